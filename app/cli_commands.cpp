@@ -1,0 +1,204 @@
+#include "cli_commands.h"
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <numbers>
+
+#include "muscle/deformer.h"
+#include "muscle/face_io.h"
+#include "muscle/script.h"
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/json_util.h"
+
+namespace facecap::cli {
+namespace {
+
+constexpr const char* kFaceHelp =
+    "default | geoface | geoface:DIR | path to face.json (or its folder) | .obj/.ply/.off mesh";
+
+// Applies NAME=VALUE settings (jaw and gaze in radians, or with a 'deg' suffix) onto `dofs`.
+void ApplySettings(const FaceModel& face, const std::vector<std::string>& settings,
+                   Eigen::VectorXd* dofs) {
+  const std::vector<Dof> list = face.Dofs();
+  for (const std::string& s : settings) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw InputError("--set " + s + ": expected NAME=VALUE");
+    }
+    const std::string name = s.substr(0, eq);
+    std::string value = s.substr(eq + 1);
+    const int index = face.DofIndex(name);
+    if (index < 0) {
+      std::string known;
+      for (const Dof& d : list) known += (known.empty() ? "" : ", ") + d.name;
+      throw InputError("--set " + s + ": face '" + face.name + "' has no DOF '" + name +
+                       "' (it has: " + known + ")");
+    }
+    double scale = 1.0;
+    if (value.size() > 3 && value.substr(value.size() - 3) == "deg") {
+      scale = std::numbers::pi / 180.0;
+      value.resize(value.size() - 3);
+    }
+    size_t used = 0;
+    double x = 0.0;
+    try {
+      x = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != value.size() || !std::isfinite(x)) {
+      throw InputError("--set " + s + ": '" + value + "' is not a number");
+    }
+    x *= scale;
+    const Dof& d = list[index];
+    if (x < d.min - 1e-12 || x > d.max + 1e-12) {
+      throw InputError("--set " + s + ": " + std::to_string(x) + " is outside the bounds [" +
+                       std::to_string(d.min) + ", " + std::to_string(d.max) + "] of " + name);
+    }
+    (*dofs)[index] = x;
+  }
+}
+
+}  // namespace
+
+void AddInfoCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("info", "Describe a face: mesh size, eyes, DOFs and markers");
+  auto face_spec = std::make_shared<std::string>("default");
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("--face", *face_spec, kFaceHelp)->capture_default_str();
+  cmd->add_flag("--json", *json, "Print JSON");
+  cmd->callback([face_spec, json]() {
+    const LoadedFace loaded = LoadFace(*face_spec);
+    const FaceModel& face = loaded.face;
+    Json out;
+    out["name"] = face.name;
+    out["units"] = face.units;
+    out["mm_per_unit"] = face.mm_per_unit;
+    out["vertices"] = face.VertexCount();
+    out["triangles"] = face.TriangleCount();
+    out["eyes"] = face.rig.eyes.size();
+    out["dofs"] = Json::array();
+    for (const Dof& d : face.Dofs()) {
+      out["dofs"].push_back(
+          {{"name", d.name}, {"type", std::string(DofTypeName(d.type))}, {"min", d.min}, {"max", d.max}});
+    }
+    out["markers"] = Json::array();
+    for (const MarkerSpec& m : face.rig.markers) out["markers"].push_back(m.name);
+    out["presets"] = loaded.presets.names;
+    if (*json) {
+      std::cout << out.dump(2) << "\n";
+      return;
+    }
+    std::cout << "face " << face.name << " (" << face.units << ", " << face.mm_per_unit
+              << " mm/unit): " << face.VertexCount() << " vertices, " << face.TriangleCount()
+              << " triangles, " << face.rig.eyes.size() << " eyes\n";
+    std::cout << face.DofCount() << " DOFs:\n";
+    for (const Dof& d : face.Dofs()) {
+      std::cout << "  " << d.name << " (" << DofTypeName(d.type) << ") [" << d.min << ", "
+                << d.max << "]\n";
+    }
+    std::cout << face.rig.markers.size() << " markers:";
+    for (const MarkerSpec& m : face.rig.markers) std::cout << ' ' << m.name;
+    std::cout << "\npresets:";
+    for (const std::string& p : loaded.presets.names) std::cout << ' ' << p;
+    std::cout << "\n";
+  });
+}
+
+void AddDeformCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "deform", "Write the face deformed by DOF settings, an expression or a script as OBJ");
+  struct Args {
+    std::string face = "default";
+    std::vector<std::string> set;
+    std::string expression;
+    std::string script;
+    double time = 0.0;
+    bool time_given = false;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--set", a->set, "NAME=VALUE (jaw/gaze in radians, or e.g. jaw=12deg); repeatable");
+  cmd->add_option("--expression", a->expression, "Start from this preset (e.g. happiness)");
+  cmd->add_option("--script", a->script, "Muscle-parameter script (.fcs) to sample");
+  auto* time_opt = cmd->add_option("--time", a->time, "Time in seconds at which to sample --script");
+  cmd->add_option("--out", a->out, "Output OBJ (the face's own vertex order)")->required();
+  cmd->callback([a, time_opt]() {
+    const LoadedFace loaded = LoadFace(a->face);
+    const FaceModel& face = loaded.face;
+    Eigen::VectorXd dofs = face.NeutralDofs();
+    if (!a->expression.empty()) {
+      const int p = loaded.presets.Index(a->expression);
+      if (p < 0) {
+        std::string known;
+        for (const auto& n : loaded.presets.names) known += (known.empty() ? "" : ", ") + n;
+        throw InputError("--expression " + a->expression + ": face '" + face.name +
+                         "' has no such preset (it has: " + known + ")");
+      }
+      dofs = loaded.presets.dofs[p];
+    }
+    if (!a->script.empty()) {
+      const Script script = LoadScript(a->script);
+      const std::vector<int> map = MapScriptDofs(script, face.DofNames());
+      const Eigen::VectorXd s = SampleFaceDofs(script, map, face.DofCount(), a->time);
+      for (size_t i = 0; i < map.size(); ++i) dofs[map[i]] = s[map[i]];
+    } else if (time_opt->count() > 0) {
+      throw InputError("--time needs --script");
+    }
+    ApplySettings(face, a->set, &dofs);
+    FaceDeformer deformer(&face);
+    Eigen::Matrix3Xd positions;
+    deformer.Deform(dofs, &positions);
+    SaveDeformedObj(face, positions, a->out);
+    std::cerr << "wrote " << a->out << " (" << face.VertexCount() << " vertices)\n";
+  });
+}
+
+void AddDemoCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "demo", "The built-in default job: perform every expression on the default head");
+  auto out = std::make_shared<std::string>("facecap-demo");
+  auto face_spec = std::make_shared<std::string>("default");
+  cmd->add_option("--out", *out, "Output folder")->capture_default_str();
+  cmd->add_option("--face", *face_spec, kFaceHelp)->capture_default_str();
+  cmd->callback([out, face_spec]() {
+    const LoadedFace loaded = LoadFace(*face_spec);
+    const FaceModel& face = loaded.face;
+    const std::filesystem::path dir = *out;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+    // A performance: from neutral to each expression's apex, hold, back (1 s each phase).
+    Script script;
+    script.fps = 30.0;
+    script.face = face.name;
+    script.dof_names = face.DofNames();
+    const Eigen::VectorXd neutral = face.NeutralDofs();
+    double t = 0.0;
+    script.AddKey(t, neutral);
+    FaceDeformer deformer(&face);
+    Eigen::Matrix3Xd positions;
+    for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
+      const std::string& name = loaded.presets.names[p];
+      if (name == "neutral") continue;
+      script.AddKey(t += 1.0, loaded.presets.dofs[p]);
+      script.AddKey(t += 1.0, loaded.presets.dofs[p]);
+      script.AddKey(t += 1.0, neutral);
+      deformer.Deform(loaded.presets.dofs[p], &positions);
+      SaveDeformedObj(face, positions, dir / (name + ".obj"));
+      const double moved = (positions - face.neutral).colwise().norm().maxCoeff() * face.mm_per_unit;
+      std::cout << name << ": apex written to " << (dir / (name + ".obj")).string()
+                << " (largest vertex motion " << moved << " mm)\n";
+    }
+    SaveScript(script, dir / "performance.fcs");
+    std::cout << "performance script: " << (dir / "performance.fcs").string() << " ("
+              << script.Duration() << " s)\n";
+  });
+}
+
+}  // namespace facecap::cli

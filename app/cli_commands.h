@@ -1,0 +1,13 @@
+// The verbs of facecap-cli. Each registers its subcommand and options on the CLI11 app and runs
+// when chosen; errors are InputError exceptions, reported by main() on stderr with exit code 1.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace facecap::cli {
+
+void AddInfoCommand(CLI::App& app);
+void AddDeformCommand(CLI::App& app);
+void AddDemoCommand(CLI::App& app);
+
+}  // namespace facecap::cli

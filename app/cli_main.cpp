@@ -1,0 +1,29 @@
+// facecap-cli: the command-line face of facecap (no Qt). `facecap-cli VERB --help` for each verb.
+#include <CLI/CLI.hpp>
+
+#include <exception>
+#include <iostream>
+
+#include "cli_commands.h"
+#include "util/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"facecap-cli — stereo marker capture and muscle-driven face animation"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", FACECAP_VERSION);
+  facecap::cli::AddInfoCommand(app);
+  facecap::cli::AddDeformCommand(app);
+  facecap::cli::AddDemoCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const facecap::InputError& e) {
+    std::cerr << "facecap-cli: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "facecap-cli: internal error: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,162 @@
+#include "muscle/face_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "util/error.h"
+
+namespace facecap {
+
+std::string_view DofTypeName(DofType type) {
+  switch (type) {
+    case DofType::kLinear: return "linear";
+    case DofType::kEllipsoid: return "ellipsoid";
+    case DofType::kJaw: return "jaw";
+    case DofType::kGaze: return "gaze";
+  }
+  return "unknown";
+}
+
+void MuscleRig::Validate(int vertex_count) const {
+  std::set<std::string> names;
+  for (const Muscle& m : muscles) {
+    m.Validate();
+    if (!names.insert(m.name).second) throw InputError("duplicate muscle name '" + m.name + "'");
+    if (m.name == "jaw" || m.name == "gaze_yaw" || m.name == "gaze_pitch") {
+      throw InputError("muscle name '" + m.name + "' is reserved for a DOF");
+    }
+  }
+  for (const Muscle& m : muscles) {
+    if (!m.mirror.empty() && !names.count(m.mirror)) {
+      throw InputError("muscle '" + m.name + "': mirror '" + m.mirror + "' is not a muscle");
+    }
+  }
+  if (!(jaw.pivot.allFinite() && jaw.axis.allFinite() && std::abs(jaw.axis.norm() - 1.0) < 1e-6)) {
+    throw InputError("jaw: pivot must be finite and axis a unit vector");
+  }
+  if (!(jaw.min_rad <= 0.0 && jaw.max_rad >= 0.0 && jaw.max_rad < 1.6)) {
+    throw InputError("jaw: range must contain 0 and stay below 90 degrees");
+  }
+  if (!(gaze.yaw_min_rad <= 0 && gaze.yaw_max_rad >= 0 && gaze.pitch_min_rad <= 0 &&
+        gaze.pitch_max_rad >= 0)) {
+    throw InputError("gaze: each range must contain 0");
+  }
+  for (const EyeSpec& e : eyes) {
+    if (!(e.centre.allFinite() && e.radius > 0 && e.iris_radius > e.pupil_radius &&
+          e.pupil_radius > 0 && e.iris_radius < e.radius)) {
+      throw InputError("eye '" + e.name + "': need radius > iris_radius > pupil_radius > 0");
+    }
+  }
+  std::set<std::string> marker_names;
+  for (const MarkerSpec& mk : markers) {
+    if (!marker_names.insert(mk.name).second) {
+      throw InputError("duplicate marker name '" + mk.name + "'");
+    }
+    if (mk.vertex < 0 || mk.vertex >= vertex_count) {
+      throw InputError("marker '" + mk.name + "': vertex " + std::to_string(mk.vertex) +
+                       " is outside the mesh (" + std::to_string(vertex_count) + " vertices)");
+    }
+  }
+}
+
+int MuscleRig::MuscleIndex(const std::string& muscle_name) const {
+  for (size_t i = 0; i < muscles.size(); ++i) {
+    if (muscles[i].name == muscle_name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void FaceModel::SetMesh(const FaceMesh& new_mesh) {
+  mesh = new_mesh;
+  const int n = static_cast<int>(mesh.n_vertices());
+  neutral.resize(3, n);
+  for (const auto vh : mesh.vertices()) {
+    const auto& p = mesh.point(vh);
+    neutral.col(vh.idx()) = Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+  triangles.clear();
+  triangles.reserve(mesh.n_faces());
+  for (const auto fh : mesh.faces()) {
+    Eigen::Vector3i tri;
+    int k = 0;
+    for (const auto vh : mesh.fv_range(fh)) {
+      if (k < 3) tri[k] = vh.idx();
+      ++k;
+    }
+    if (k != 3) throw InputError("face mesh: polygon with " + std::to_string(k) +
+                                 " corners after triangulation");
+    triangles.push_back(tri);
+  }
+  if (static_cast<int>(jaw_weights.size()) != n) jaw_weights.assign(n, 0.0);
+}
+
+int FaceModel::DofCount() const { return JawDof() + 1 + (HasGaze() ? 2 : 0); }
+
+std::vector<Dof> FaceModel::Dofs() const {
+  std::vector<Dof> dofs;
+  for (const Muscle& m : rig.muscles) {
+    dofs.push_back({m.name, m.type == MuscleType::kLinear ? DofType::kLinear : DofType::kEllipsoid,
+                    m.min, m.max});
+  }
+  dofs.push_back({"jaw", DofType::kJaw, rig.jaw.min_rad, rig.jaw.max_rad});
+  if (HasGaze()) {
+    dofs.push_back({"gaze_yaw", DofType::kGaze, rig.gaze.yaw_min_rad, rig.gaze.yaw_max_rad});
+    dofs.push_back({"gaze_pitch", DofType::kGaze, rig.gaze.pitch_min_rad, rig.gaze.pitch_max_rad});
+  }
+  return dofs;
+}
+
+std::vector<std::string> FaceModel::DofNames() const {
+  std::vector<std::string> names;
+  for (const Dof& d : Dofs()) names.push_back(d.name);
+  return names;
+}
+
+int FaceModel::DofIndex(const std::string& dof_name) const {
+  if (dof_name == "jaw") return JawDof();
+  if (dof_name == "gaze_yaw") return GazeYawDof();
+  if (dof_name == "gaze_pitch") return GazePitchDof();
+  return rig.MuscleIndex(dof_name);
+}
+
+Eigen::VectorXd FaceModel::ClampDofs(const Eigen::VectorXd& dofs) const {
+  const std::vector<Dof> d = Dofs();
+  Eigen::VectorXd out = dofs;
+  for (int i = 0; i < out.size() && i < static_cast<int>(d.size()); ++i) {
+    out[i] = std::clamp(out[i], d[i].min, d[i].max);
+  }
+  return out;
+}
+
+Eigen::VectorXd FaceModel::NeutralDofs() const {
+  return ClampDofs(Eigen::VectorXd::Zero(DofCount()));
+}
+
+void FaceModel::Validate() const {
+  const int n = VertexCount();
+  if (n == 0) throw InputError("face '" + name + "': the mesh has no vertices");
+  if (!neutral.allFinite()) throw InputError("face '" + name + "': vertex positions not finite");
+  if (static_cast<int>(jaw_weights.size()) != n) {
+    throw InputError("face '" + name + "': " + std::to_string(jaw_weights.size()) +
+                     " jaw weights for " + std::to_string(n) + " vertices");
+  }
+  for (size_t i = 0; i < jaw_weights.size(); ++i) {
+    if (!(jaw_weights[i] >= 0.0 && jaw_weights[i] <= 1.0)) {
+      throw InputError("face '" + name + "': jaw weight of vertex " + std::to_string(i) +
+                       " is outside [0, 1]");
+    }
+  }
+  for (const auto& [lm, v] : landmarks) {
+    if (v < 0 || v >= n) {
+      throw InputError("face '" + name + "': landmark '" + lm + "' vertex " + std::to_string(v) +
+                       " outside the mesh");
+    }
+  }
+  if (!(mm_per_unit > 0.0 && std::isfinite(mm_per_unit))) {
+    throw InputError("face '" + name + "': mm_per_unit must be > 0");
+  }
+  rig.Validate(n);
+}
+
+}  // namespace facecap

@@ -1,0 +1,128 @@
+// The face model: a triangle mesh (OpenMesh) with per-vertex jaw weights, named landmarks, the
+// muscle rig (muscles, jaw hinge, gaze, eyeballs, marker vertices) and its DOF set.
+// method.md §0 (frames and units), §3 (jaw and eyes).
+//
+// Model space: x toward the image right (the "left" of names is the −x side, as in GeoFace),
+// y up, z out of the face toward the viewer; units are the face's own (`units`, `mm_per_unit`).
+#pragma once
+
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "muscle/muscle.h"
+
+namespace facecap {
+
+struct FaceMeshTraits : public OpenMesh::DefaultTraits {
+  using Point = OpenMesh::Vec3d;
+  using Normal = OpenMesh::Vec3d;
+  VertexAttributes(OpenMesh::Attributes::Normal | OpenMesh::Attributes::Color);
+};
+using FaceMesh = OpenMesh::TriMesh_ArrayKernelT<FaceMeshTraits>;
+
+// Jaw hinge: unit axis through the pivot; p_θ = r + Rot(a, w·θ)(p₀ − r), θ in [min, max].
+struct Jaw {
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  double min_rad = 0.0;
+  double max_rad = 0.5;
+};
+
+// Gaze limits (radians); yaw turns about +y, pitch about +x, at each eye centre.
+struct GazeLimits {
+  double yaw_min_rad = -0.6;
+  double yaw_max_rad = 0.6;
+  double pitch_min_rad = -0.4;
+  double pitch_max_rad = 0.4;
+};
+
+// An eyeball, generated as a sphere looking along +z (sclera, iris, pupil).
+struct EyeSpec {
+  std::string name;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double radius = 12.0;
+  double iris_radius = 5.8;
+  double pupil_radius = 2.4;
+  Eigen::Vector3f iris_colour = Eigen::Vector3f(0.30f, 0.45f, 0.60f);
+};
+
+enum class MarkerRole { kAnchor, kExpression };
+
+// A marker sticker: the mesh vertex it sits on and its role in the head frame (method.md §5–6).
+struct MarkerSpec {
+  std::string name;
+  int vertex = -1;
+  MarkerRole role = MarkerRole::kExpression;
+};
+
+// What a muscles file holds (docs/formats.md, "facecap.muscles"): the animator's tuning.
+struct MuscleRig {
+  std::vector<Muscle> muscles;
+  Jaw jaw;
+  GazeLimits gaze;
+  std::vector<EyeSpec> eyes;
+  std::vector<MarkerSpec> markers;
+
+  // Throws InputError on a bad muscle, a duplicate name or a marker vertex outside the mesh.
+  void Validate(int vertex_count) const;
+  int MuscleIndex(const std::string& name) const;  // −1 when absent
+};
+
+enum class DofType { kLinear, kEllipsoid, kJaw, kGaze };
+std::string_view DofTypeName(DofType type);
+
+struct Dof {
+  std::string name;
+  DofType type = DofType::kLinear;
+  double min = 0.0;
+  double max = 1.0;
+};
+
+class FaceModel {
+ public:
+  std::string name;
+  std::string units = "mm";
+  double mm_per_unit = 1.0;
+  Eigen::Vector3f skin_colour = Eigen::Vector3f(0.87f, 0.70f, 0.60f);
+
+  // Neutral geometry. `mesh` is the OpenMesh form (I/O, topology); `neutral` and `triangles` are
+  // the same data laid out for the forward model. SetMesh() keeps them in step.
+  FaceMesh mesh;
+  Eigen::Matrix3Xd neutral;
+  std::vector<Eigen::Vector3i> triangles;
+
+  std::vector<double> jaw_weights;  // one per vertex, in [0, 1]
+  std::map<std::string, int> landmarks;
+  MuscleRig rig;
+
+  // Where the face was loaded from (to save tuning next to it); empty for built faces.
+  std::filesystem::path source_dir;
+
+  // Replaces the geometry; jaw weights are reset to 0 if their count no longer matches.
+  void SetMesh(const FaceMesh& new_mesh);
+  int VertexCount() const { return static_cast<int>(neutral.cols()); }
+  int TriangleCount() const { return static_cast<int>(triangles.size()); }
+
+  // DOF vector layout (docs/formats.md): muscles in rig order, then `jaw`, then `gaze_yaw`,
+  // `gaze_pitch` when the face has eyes.
+  int DofCount() const;
+  int JawDof() const { return static_cast<int>(rig.muscles.size()); }
+  int GazeYawDof() const { return HasGaze() ? JawDof() + 1 : -1; }
+  int GazePitchDof() const { return HasGaze() ? JawDof() + 2 : -1; }
+  bool HasGaze() const { return !rig.eyes.empty(); }
+  std::vector<Dof> Dofs() const;
+  std::vector<std::string> DofNames() const;
+  int DofIndex(const std::string& name) const;  // −1 when absent
+  Eigen::VectorXd NeutralDofs() const;          // zeros (clamped into bounds)
+  Eigen::VectorXd ClampDofs(const Eigen::VectorXd& dofs) const;
+
+  // Throws InputError when counts disagree or values are out of range.
+  void Validate() const;
+};
+
+}  // namespace facecap

@@ -1,0 +1,11 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+facecap_add_test(muscle_test muscle_test.cpp facecap_muscle)
+facecap_add_test(deformer_test deformer_test.cpp facecap_muscle)
+facecap_add_test(face_io_test face_io_test.cpp facecap_muscle)
+facecap_add_test(geoface_test geoface_test.cpp facecap_muscle)
+facecap_add_test(script_test script_test.cpp facecap_muscle)
+facecap_add_test(cli_test cli_test.cpp facecap_muscle)
+target_compile_definitions(cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
+add_dependencies(cli_test facecap-cli)
