@@ -173,22 +173,12 @@ void AddDemoCommand(CLI::App& app) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
-    // A performance: from neutral to each expression's apex, hold, back (1 s each phase).
-    Script script;
-    script.fps = 30.0;
-    script.face = face.name;
-    script.dof_names = face.DofNames();
-    const Eigen::VectorXd neutral = face.NeutralDofs();
-    double t = 0.0;
-    script.AddKey(t, neutral);
+    const Script script = ExpressionPerformance(face, loaded.presets);
     FaceDeformer deformer(&face);
     Eigen::Matrix3Xd positions;
     for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
       const std::string& name = loaded.presets.names[p];
       if (name == "neutral") continue;
-      script.AddKey(t += 1.0, loaded.presets.dofs[p]);
-      script.AddKey(t += 1.0, loaded.presets.dofs[p]);
-      script.AddKey(t += 1.0, neutral);
       deformer.Deform(loaded.presets.dofs[p], &positions);
       SaveDeformedObj(face, positions, dir / (name + ".obj"));
       const double moved = (positions - face.neutral).colwise().norm().maxCoeff() * face.mm_per_unit;

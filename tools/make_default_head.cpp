@@ -74,29 +74,41 @@ static double sdTaperCapsule(const V3& p, const V3& a, const V3& b, double r0, d
 
 struct HeadShape {
   double field(const V3& p) const {
-    double f = sdEllipsoid(p, V3(0, 28, -8), V3(75, 93, 98));                    // cranium
-    f = smin(f, sdEllipsoid(p, V3(0, -14, 16), V3(63, 46, 66)), 22);               // mid-face
-    f = smin(f, sdEllipsoid(p, V3(0, -66, 12), V3(50, 40, 70)), 20);               // jaw mass
-    f = smin(f, sdEllipsoid(p, V3(0, -96, 60), V3(21, 14, 23)), 10);               // chin
+    // cranium: a superellipsoid, fuller at the top than an ellipsoid
+    double f;
+    {
+      V3 q = (p - V3(0, 30, -6)).cwiseQuotient(V3(75, 92, 93));
+      double h = std::sqrt(q.x() * q.x() + q.z() * q.z());
+      const double n = q.y() > 0 ? 2.5 : 2.0;
+      double rr = std::pow(std::pow(h, n) + std::pow(std::fabs(q.y()), n), 1.0 / n);
+      f = (rr - 1.0) * 82;
+    }
+    f = smin(f, sdEllipsoid(p, V3(0, -14, 16), V3(61, 46, 66)), 22);               // mid-face
+    f = smin(f, sdEllipsoid(p, V3(0, -70, 12), V3(46, 40, 67)), 20);               // jaw mass
+    f = smin(f, sdEllipsoid(p, V3(0, -57, 40), V3(33, 23, 44)), 14);               // dental arch, lips
+    f = smin(f, sdEllipsoid(p, V3(0, -102, 59), V3(19, 12, 22)), 10);               // chin
     for (int s = -1; s <= 1; s += 2) {                                             // mandible
-      f = smin(f, sdTaperCapsule(p, V3(s * 20, -98, 60), V3(s * 49, -80, 2), 11, 10), 12);
-      f = smin(f, sdTaperCapsule(p, V3(s * 49, -80, 2), V3(s * 53, -38, 2), 10, 9), 12);
+      f = smin(f, sdTaperCapsule(p, V3(s * 18, -105, 57), V3(s * 47, -86, 2), 9, 9), 12);
+      f = smin(f, sdTaperCapsule(p, V3(s * 47, -86, 2), V3(s * 52, -38, 2), 9, 8), 12);
     }
     {                                                                              // neck
-      double rr = std::sqrt((p.x() / 56) * (p.x() / 56) + ((p.z() + 16) / 54) * ((p.z() + 16) / 54));
-      double dside = (rr - 1.0) * 55;
-      double dy = std::max(-178.0 - p.y(), p.y() - (-30.0));
-      double neck = std::max(dside, dy);
-      f = smin(f, neck, 26);
+      double rr = std::sqrt((p.x() / 53) * (p.x() / 53) + ((p.z() + 20) / 52) * ((p.z() + 20) / 52));
+      double dside = (rr - 1.0) * 52;
+      double dbot = -172.0 - p.y();
+      const double fr = 20;  // rounded bottom rim
+      double a = dside + fr, b = dbot + fr;
+      double neck = std::sqrt(std::pow(std::max(a, 0.0), 2) + std::pow(std::max(b, 0.0), 2)) + std::min(std::max(a, b), 0.0) - fr;
+      neck = std::max(neck, p.y() + 20);
+      f = smin(f, neck, 16);
     }
     // Nose: dorsum from the nasion to the tip, the tip, the alae.
-    double nose = sdTaperCapsule(p, V3(0, 10, 76), V3(0, -28, 93), 5.5, 7.0);
-    nose = smin(nose, sdEllipsoid(p, V3(0, -33, 92.5), V3(8.5, 8.0, 8.5)), 7);
+    double nose = sdTaperCapsule(p, V3(0, 10, 76), V3(0, -31, 93), 5.0, 6.5);
+    nose = smin(nose, sdEllipsoid(p, V3(0, -35.5, 92.5), V3(7.8, 7.8, 8.5)), 7);
     for (int s = -1; s <= 1; s += 2)
-      nose = smin(nose, sdEllipsoid(p, V3(s * 10.5, -37.5, 82), V3(6.5, 6.0, 8.0)), 4);
+      nose = smin(nose, sdEllipsoid(p, V3(s * 10.5, -40.5, 81), V3(6.0, 5.8, 8.0)), 6);
     f = smin(f, nose, 6);
     for (int s = -1; s <= 1; s += 2)                                               // nostrils
-      f = smax(f, -sdEllipsoid(p, V3(s * 6.2, -42.5, 87.5), V3(3.0, 3.4, 5.6)), 1.2);
+      f = smax(f, -sdEllipsoid(p, V3(s * 6.0, -45.5, 87.0), V3(3.0, 3.6, 5.8)), 1.2);
     return f;
   }
   // Outermost crossing along the ray from the origin.
@@ -121,25 +133,23 @@ static double relief(const V3& p) {
   // brow ridge and glabella
   d += 3.2 * gauss2(ax - 24, 13, y - 20, 4.5);
   d += 1.5 * gauss2(x, 9, y - 18, 6);
+  d -= 2.5 * gauss2(x, 9, y - 6, 6);          // nasion
+  d -= 2.5 * gauss2(ax - 18, 4.5, y - 3, 5);  // medial canthi
   // eye sockets (the lids are shaped later)
   d -= 5.0 * gauss2(ax - 31, 11, y - 4, 7.5);
   // cheekbones and the fullness under them
-  d += 4.0 * gauss2(ax - 45, 11, y + 12, 9);
-  d += 1.5 * gauss2(ax - 33, 12, y + 30, 10);
-  // nasolabial groove: a shallow valley from the alae to beside the mouth corners
-  {
-    double t = clamp01((-y - 40) / 26.0);
-    double cx = 20 + 10 * t;
-    d -= 1.2 * gauss2(ax - cx, 2.8, y + 40 + 26 * t, 16) * smoothstep(-70, -60, y);
-  }
-  // lips: upper vermilion, lower vermilion, philtrum, mentolabial sulcus, chin
-  double lipx = std::exp(-std::pow(ax / 24.0, 4));
-  d += 3.0 * lipx * gauss2(0, 1, y + 58.5, 3.3);
-  d += 4.2 * std::exp(-std::pow(ax / 22.0, 4)) * gauss2(0, 1, y + 70, 4.0);
-  d += 0.7 * gauss2(ax - 4, 1.8, y + 50, 6);
-  d -= 1.2 * gauss2(x, 2.2, y + 50, 5);
-  d -= 2.6 * gauss2(x, 16, y + 82, 3.5);
-  d += 1.8 * gauss2(x, 12, y + 98, 6);
+  d += 3.5 * gauss2(ax - 45, 11, y + 11, 9);
+  d += 4.5 * gauss2(ax - 36, 13, y + 32, 12);
+  // lips: upper vermilion (with a cupid's bow), lower vermilion, philtrum, mentolabial sulcus, chin
+  double lipx = std::exp(-std::pow(ax / 23.0, 4));
+  double bow = 0.8 * std::exp(-std::pow((ax - 5) / 3.5, 2)) - 0.5 * std::exp(-std::pow(ax / 2.2, 2));
+  d += 2.6 * lipx * gauss2(0, 1, y + 58.8 - bow, 2.6);
+  d += 1.2 * lipx * gauss2(0, 1, y + 61.5, 2.5);
+  d += 4.0 * std::exp(-std::pow(ax / 20.0, 4)) * gauss2(0, 1, y + 70.5, 3.6);
+  d += 0.6 * gauss2(ax - 4.5, 1.6, y + 50, 5);
+  d -= 0.8 * gauss2(x, 2.0, y + 50, 5);
+  d -= 1.8 * gauss2(x, 14, y + 83, 3.4);
+  d += 2.0 * gauss2(x, 11, y + 101, 6);
   return d * front;
 }
 
@@ -212,7 +222,7 @@ int main(int argc, char** argv) {
   const int NA = (int)A.size();
   const int iMid = NA / 2;
   const double betaMouth = deg(-35.6), betaEye = deg(2.6);
-  std::vector<double> B = sampleAxis({{-180, 6}, {-100, 5}, {-62, 2.2}, {-48, 1.25}, {-35.6, 1.15},
+  std::vector<double> B = sampleAxis({{-180, 6}, {-125, 5}, {-115, 2.4}, {-72, 2.4}, {-62, 2.2}, {-48, 1.25}, {-35.6, 1.15},
                                       {-18, 1.2}, {-10, 1.6}, {2.6, 1.6}, {30, 1.6}, {55, 3.5},
                                       {100, 5.5}, {180, 6}});
   B.pop_back();  // periodic: 180 == -180
@@ -238,7 +248,7 @@ int main(int argc, char** argv) {
   // ---- slits --------------------------------------------------------------------------------
   Slit mouth; mouth.name = "mouth";
   mouth.j = rowOf(betaMouth);
-  mouth.i0 = colOfX(-25.5, betaMouth);
+  mouth.i0 = colOfX(-23.0, betaMouth);
   mouth.i1 = NA - 1 - mouth.i0;
   mouth.hUp = deg(0.28); mouth.hDn = deg(0.28); mouth.pUp = 0.6; mouth.pDn = 0.6;
   mouth.L = deg(5); mouth.Ls = deg(20);
@@ -246,7 +256,7 @@ int main(int argc, char** argv) {
   eyeL.j = rowOf(betaEye);
   eyeL.i0 = colOfX(-45.5, betaEye);
   eyeL.i1 = colOfX(-17.0, betaEye);
-  eyeL.hUp = deg(5.0); eyeL.hDn = deg(3.6); eyeL.L = deg(14); eyeL.Ls = deg(14);
+  eyeL.hUp = deg(5.8); eyeL.hDn = deg(4.2); eyeL.L = deg(14); eyeL.Ls = deg(14);
   Slit eyeR = eyeL; eyeR.name = "eye_R";
   eyeR.i0 = NA - 1 - eyeL.i1; eyeR.i1 = NA - 1 - eyeL.i0;
 
@@ -371,15 +381,21 @@ int main(int argc, char** argv) {
     for (size_t k = 0; k < s.up.size(); ++k) pts.push_back(mesh.v[s.up[k]]);
     return pts;
   };
-  auto distToPolyline = [](const V3& p, const std::vector<V3>& pl) {
-    double best = 1e9;
+  // distance to a polyline; tpar receives the position along it in [0, 1] (by arc length)
+  auto distToPolylineT = [](const V3& p, const std::vector<V3>& pl, double* tpar) {
+    double best = 1e9, bestS = 0, acc = 0, total = 0;
+    for (size_t k = 0; k + 1 < pl.size(); ++k) total += (pl[k + 1] - pl[k]).norm();
     for (size_t k = 0; k + 1 < pl.size(); ++k) {
       V3 ab = pl[k + 1] - pl[k];
       double t = std::clamp((p - pl[k]).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
-      best = std::min(best, (p - (pl[k] + t * ab)).norm());
+      double d = (p - (pl[k] + t * ab)).norm();
+      if (d < best) { best = d; bestS = acc + t * ab.norm(); }
+      acc += ab.norm();
     }
+    if (tpar) *tpar = total > 0 ? bestS / total : 0.5;
     return best;
   };
+  auto distToPolyline = [&](const V3& p, const std::vector<V3>& pl) { return distToPolylineT(p, pl, nullptr); };
   {
     std::vector<V3> pl = slitPolyline(mouth);
     double xc = std::fabs(pl.front().x());
@@ -398,7 +414,7 @@ int main(int argc, char** argv) {
 
   // ---- eyes: lids wrap the eyeballs -----------------------------------------------------------
   const double eyeR_mm = 12.0, lidGap = 0.5;
-  V3 eyeC[2] = {V3(-30.5, 3.5, 58.5), V3(30.5, 3.5, 58.5)};
+  V3 eyeC[2] = {V3(-30.0, 3.5, 59.0), V3(30.0, 3.5, 59.0)};
   Slit* eyeS[2] = {&eyeL, &eyeR};
   for (int e = 0; e < 2; ++e) {
     std::vector<V3> pl = slitPolyline(*eyeS[e]);
@@ -410,14 +426,21 @@ int main(int argc, char** argv) {
     for (int k = 0; k < nSkinGrid; ++k) {
       const V3& p = mesh.v[k];
       if ((p - c).norm() > 34 || p.z() < c.z() - 12) continue;
-      double dm = std::min(distToPolyline(p, pl), distToPolyline(p, plDn));
+      double tu, td;
+      double du = distToPolylineT(p, pl, &tu), dd = distToPolylineT(p, plDn, &td);
+      double dm = std::min(du, dd);
+      double tt = 2 * (du < dd ? tu : td) - 1;  // -1 .. 1 along the fissure
       bool upper = (vj[k] > eyeS[e]->j) || (vj[k] == eyeS[e]->j && vside[k] > 0);
       double thick = 3.0 * (1 - std::exp(-dm / 2.2));
-      if (upper) thick -= 0.9 * std::exp(-std::pow((dm - 7.5) / 1.6, 2));  // lid crease
+      if (upper) thick -= 0.8 * std::exp(-std::pow((dm - 7.0) / 1.6, 2));  // lid crease
       double R = eyeR_mm + lidGap + thick;
+      // near the canthi the skin keeps its own distance from the eyeball centre
+      double rp = (p - c).norm();
+      double cw = smoothstep(0.7, 1.0, std::fabs(tt)) * (1 - smoothstep(4.0, 10.0, dm));
+      R = R + (std::max(rp, R) - R) * cw;
       V3 u = (p - c).normalized();
       V3 lid = c + R * u;
-      double wb = 1 - smoothstep(3.0, 12.0, dm);
+      double wb = 1 - smoothstep(2.5, 9.0, dm);
       V3 q = p + wb * (lid - p);
       double rq = (q - c).norm();
       if (rq < eyeR_mm + lidGap) q = c + (eyeR_mm + lidGap) * (q - c).normalized();
@@ -521,7 +544,7 @@ int main(int argc, char** argv) {
   int earFirst = (int)mesh.v.size();
   for (int e = 0; e < 2; ++e) {
     const int s = e == 0 ? -1 : 1;  // -x ear first
-    const int K = 13, M = 56;
+    const int K = 11, M = 44;
     // outline in ear coordinates (u forward, v up), mm
     auto outline = [&](double th, double& u, double& v) {
       // th = 0 forward, pi/2 up
@@ -557,7 +580,7 @@ int main(int argc, char** argv) {
       }
       hx = 0.5 * (lo + hi);
     }
-    const double flare = deg(22), tilt = deg(12);
+    const double flare = deg(30), tilt = deg(12);
     // ear frame (for the +x ear; mirrored for -x)
     Eigen::Matrix3d Rt;
     Rt = Eigen::AngleAxisd(tilt, V3(1, 0, 0)).toRotationMatrix();  // top of the ear leans back
@@ -701,7 +724,7 @@ int main(int argc, char** argv) {
                    [](const V3& p) { return p.z(); });
   int pg = argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() < -85 && mesh.v[k].y() > -108; },
                    [](const V3& p) { return p.z(); });
-  int gn = argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() < -85; },
+  int gn = argBest([&](int k) { return onMid(k) && mesh.v[k].z() > 40 && mesh.v[k].y() < -85 && mesh.v[k].y() > -125; },
                    [](const V3& p) { return p.z() - p.y(); });
   int me = argBest([&](int k) { return onMid(k) && mesh.v[k].z() > 40 && mesh.v[k].y() < -80; },
                    [](const V3& p) { return -p.y(); });

@@ -87,3 +87,37 @@ void SavePresets(const ExpressionPresets& presets, const FaceModel& face,
 }
 
 }  // namespace facecap
+
+namespace facecap {
+
+Script ExpressionPerformance(const FaceModel& face, const ExpressionPresets& presets,
+                             const std::vector<std::string>& names, double ramp_s,
+                             double hold_s) {
+  std::vector<std::string> order = names;
+  if (order.empty()) {
+    for (const std::string& n : presets.names) {
+      if (n != "neutral") order.push_back(n);
+    }
+  }
+  if (!(ramp_s > 0.0 && hold_s >= 0.0)) {
+    throw InputError("expression performance: ramp must be > 0 s and hold >= 0 s");
+  }
+  Script script;
+  script.fps = 30.0;
+  script.face = face.name;
+  script.dof_names = face.DofNames();
+  const Eigen::VectorXd neutral = face.NeutralDofs();
+  double t = 0.0;
+  script.AddKey(t, neutral);
+  script.AddKey(t += 1.0, neutral);
+  for (const std::string& name : order) {
+    const int p = presets.Index(name);
+    if (p < 0) throw InputError("expression performance: face '" + face.name + "' has no preset '" + name + "'");
+    script.AddKey(t += ramp_s, presets.dofs[p]);
+    if (hold_s > 0.0) script.AddKey(t += hold_s, presets.dofs[p]);
+    script.AddKey(t += ramp_s, neutral);
+  }
+  return script;
+}
+
+}  // namespace facecap

@@ -33,3 +33,16 @@ void SavePresets(const ExpressionPresets& presets, const FaceModel& face,
                  const std::filesystem::path& path);
 
 }  // namespace facecap
+
+#include "muscle/script.h"
+
+namespace facecap {
+
+// A performance of the named presets in turn (all but neutral when `names` is empty): for each,
+// neutral → apex over `ramp_s`, hold `hold_s`, back to neutral over `ramp_s`, after a first
+// neutral second. Linear interpolation between keys.
+Script ExpressionPerformance(const FaceModel& face, const ExpressionPresets& presets,
+                             const std::vector<std::string>& names = {}, double ramp_s = 1.0,
+                             double hold_s = 1.0);
+
+}  // namespace facecap

@@ -1,0 +1,64 @@
+// The facecap main window: the 3-D viewport with the deformed face, a DOF panel with a slider per
+// muscle, jaw and gaze, the expression presets, and demo playback of the expression performance.
+#pragma once
+
+#include <QAction>
+#include <QComboBox>
+#include <QElapsedTimer>
+#include <QLabel>
+#include <QMainWindow>
+#include <QTimer>
+#include <memory>
+
+#include "dof_panel.h"
+#include "muscle/deformer.h"
+#include "muscle/face_io.h"
+#include "muscle/script.h"
+#include "render/face_viewport.h"
+
+namespace facecap {
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit MainWindow(QWidget* parent = nullptr);
+
+  // Loads a face (spec as for facecap-cli --face); on failure shows the message and keeps the
+  // current face. Returns whether it loaded.
+  bool OpenFace(const QString& spec);
+  void SetDofs(const Eigen::VectorXd& dofs);
+  void ApplyPreset(const QString& name);
+  void SetPlaying(bool playing);
+
+  FaceViewport* viewport() const { return viewport_; }
+  DofPanel* dof_panel() const { return dof_panel_; }
+  const LoadedFace* face() const { return loaded_.get(); }
+  const Eigen::Matrix3Xd& positions() const { return positions_; }
+  bool playing() const { return play_timer_.isActive(); }
+
+ private:
+  void BuildUi();
+  void Redeform();
+  void Tick();
+  void ChooseFaceFile();
+
+  std::unique_ptr<LoadedFace> loaded_;
+  std::unique_ptr<FaceDeformer> deformer_;
+  Eigen::VectorXd dofs_;
+  Eigen::Matrix3Xd positions_;
+  Script performance_;
+
+  FaceViewport* viewport_ = nullptr;
+  DofPanel* dof_panel_ = nullptr;
+  QWidget* preset_box_ = nullptr;
+  QComboBox* face_combo_ = nullptr;
+  QAction* play_action_ = nullptr;
+  QLabel* status_face_ = nullptr;
+  QLabel* status_time_ = nullptr;
+  QTimer play_timer_;
+  QElapsedTimer play_clock_;
+  double play_offset_s_ = 0.0;
+};
+
+}  // namespace facecap

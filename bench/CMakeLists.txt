@@ -1,0 +1,5 @@
+# Speed is measured here with Google Benchmark, never asserted by a timed unit test.
+find_package(benchmark REQUIRED)
+
+add_executable(forward_model_bench forward_model_bench.cpp)
+target_link_libraries(forward_model_bench PRIVATE facecap_muscle benchmark::benchmark_main)

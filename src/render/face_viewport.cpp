@@ -1,0 +1,453 @@
+#include "render/face_viewport.h"
+
+#include <QMouseEvent>
+#include <QWheelEvent>
+#include <algorithm>
+#include <cmath>
+
+#include "muscle/deformer.h"
+
+namespace facecap {
+namespace {
+
+// Skin: Blinn-Phong with a warm key light, a cool fill, a rim light and hemisphere ambient;
+// a soft wrap on the diffuse term keeps skin from looking like plastic. Output is gamma-encoded.
+constexpr const char* kLitVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_colour;
+uniform mat4 u_mvp;
+uniform mat4 u_model_view;
+out vec3 v_position;
+out vec3 v_normal;
+out vec3 v_colour;
+void main() {
+  v_position = (u_model_view * vec4(a_position, 1.0)).xyz;
+  v_normal = mat3(u_model_view) * a_normal;
+  v_colour = a_colour;
+  gl_Position = u_mvp * vec4(a_position, 1.0);
+}
+)";
+
+constexpr const char* kLitFragment = R"(#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+in vec3 v_colour;
+uniform float u_shininess;
+uniform float u_specular;
+out vec4 frag_colour;
+vec3 light(vec3 n, vec3 v, vec3 dir, vec3 colour, float wrap) {
+  vec3 l = normalize(dir);
+  float diffuse = max((dot(n, l) + wrap) / (1.0 + wrap), 0.0);
+  vec3 h = normalize(l + v);
+  float spec = pow(max(dot(n, h), 0.0), u_shininess) * u_specular * step(0.0, dot(n, l));
+  return colour * (diffuse * v_colour + vec3(spec));
+}
+void main() {
+  vec3 n = normalize(v_normal);
+  vec3 v = normalize(-v_position);
+  if (dot(n, v) < 0.0) n = -n;
+  vec3 albedo = v_colour;
+  vec3 c = vec3(0.0);
+  c += light(n, v, vec3(-0.45, 0.55, 0.75), vec3(1.00, 0.95, 0.88) * 0.95, 0.25);
+  c += light(n, v, vec3(0.70, 0.10, 0.55), vec3(0.70, 0.80, 1.00) * 0.35, 0.4);
+  c += light(n, v, vec3(0.0, 0.3, -1.0), vec3(1.0) * 0.25, 0.0);
+  float up = 0.5 + 0.5 * n.y;
+  c += albedo * mix(vec3(0.16, 0.13, 0.12), vec3(0.20, 0.22, 0.26), up);
+  frag_colour = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+}
+)";
+
+constexpr const char* kFlatVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 2) in vec3 a_colour;
+uniform mat4 u_mvp;
+uniform float u_point_size;
+out vec3 v_colour;
+void main() {
+  v_colour = a_colour;
+  gl_Position = u_mvp * vec4(a_position, 1.0);
+  gl_PointSize = u_point_size;
+}
+)";
+
+constexpr const char* kFlatFragment = R"(#version 330 core
+in vec3 v_colour;
+uniform vec4 u_override;
+uniform bool u_round;
+out vec4 frag_colour;
+void main() {
+  if (u_round) {
+    vec2 d = gl_PointCoord - vec2(0.5);
+    if (dot(d, d) > 0.25) discard;
+  }
+  frag_colour = vec4(u_override.a > 0.0 ? u_override.rgb : v_colour, 1.0);
+}
+)";
+
+void Put(float out[3], const Eigen::Vector3d& v) {
+  out[0] = static_cast<float>(v.x());
+  out[1] = static_cast<float>(v.y());
+  out[2] = static_cast<float>(v.z());
+}
+void Put(float out[3], const Eigen::Vector3f& v) {
+  out[0] = v.x();
+  out[1] = v.y();
+  out[2] = v.z();
+}
+
+// Heat colour for a zone of influence (0 → skin, 1 → saturated orange-red).
+Eigen::Vector3f ZoneColour(const Eigen::Vector3f& skin, double t) {
+  const Eigen::Vector3f hot(0.95f, 0.25f, 0.10f);
+  const float a = static_cast<float>(std::clamp(t, 0.0, 1.0));
+  return skin * (1.0f - a) + hot * a;
+}
+
+}  // namespace
+
+FaceViewport::FaceViewport(QWidget* parent) : QOpenGLWidget(parent) {
+  setMinimumSize(320, 240);
+  setFocusPolicy(Qt::StrongFocus);
+}
+
+FaceViewport::~FaceViewport() {
+  makeCurrent();
+  for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_}) {
+    b->vao.destroy();
+    b->vbo.destroy();
+    b->ibo.destroy();
+  }
+  lit_.reset();
+  flat_.reset();
+  doneCurrent();
+}
+
+void FaceViewport::SetFace(const FaceModel* face) {
+  face_ = face;
+  positions_ = face ? face->neutral : Eigen::Matrix3Xd();
+  eye_meshes_.clear();
+  eye_poses_.clear();
+  if (face) {
+    for (const EyeSpec& e : face->rig.eyes) {
+      eye_meshes_.push_back(MakeEyeMesh(e));
+      eye_poses_.push_back(Eigen::Isometry3d::Identity());
+    }
+    const Eigen::Vector3d lo = face->neutral.rowwise().minCoeff();
+    const Eigen::Vector3d hi = face->neutral.rowwise().maxCoeff();
+    const Eigen::Vector3d c = 0.5 * (lo + hi);
+    target_ = QVector3D(static_cast<float>(c.x()), static_cast<float>(c.y()),
+                        static_cast<float>(c.z()));
+    radius_ = static_cast<float>(0.5 * (hi - lo).norm());
+  }
+  SetView(View::kFront);
+  skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
+  update();
+}
+
+void FaceViewport::SetDeformation(const Eigen::Matrix3Xd& positions,
+                                  const std::vector<Eigen::Isometry3d>& eye_poses) {
+  positions_ = positions;
+  if (eye_poses.size() == eye_meshes_.size()) eye_poses_ = eye_poses;
+  skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
+  update();
+}
+
+void FaceViewport::SetView(View view) {
+  pitch_ = 0.0f;
+  switch (view) {
+    case View::kFront: yaw_ = 0.0f; break;
+    case View::kThreeQuarter: yaw_ = -35.0f; pitch_ = 5.0f; break;
+    case View::kSide: yaw_ = -90.0f; break;
+  }
+  distance_ = radius_ * 3.3f;
+  update();
+}
+
+void FaceViewport::SetWireframe(bool on) { wireframe_ = on; update(); }
+void FaceViewport::SetShowMarkers(bool on) { show_markers_ = on; update(); }
+void FaceViewport::SetShowMuscles(bool on) {
+  show_muscles_ = on;
+  overlays_dirty_ = true;
+  update();
+}
+void FaceViewport::SetSelectedMuscle(int muscle) {
+  selected_muscle_ = muscle;
+  skin_dirty_ = overlays_dirty_ = true;
+  update();
+}
+
+void FaceViewport::initializeGL() {
+  initializeOpenGLFunctions();
+  lit_ = std::make_unique<QOpenGLShaderProgram>();
+  lit_->addShaderFromSourceCode(QOpenGLShader::Vertex, kLitVertex);
+  lit_->addShaderFromSourceCode(QOpenGLShader::Fragment, kLitFragment);
+  lit_->link();
+  flat_ = std::make_unique<QOpenGLShaderProgram>();
+  flat_->addShaderFromSourceCode(QOpenGLShader::Vertex, kFlatVertex);
+  flat_->addShaderFromSourceCode(QOpenGLShader::Fragment, kFlatFragment);
+  flat_->link();
+  for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_}) {
+    b->vao.create();
+    b->vbo.create();
+    b->ibo.create();
+  }
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_PROGRAM_POINT_SIZE);
+  gl_ready_ = true;
+}
+
+void FaceViewport::resizeGL(int, int) {}
+
+void FaceViewport::Upload(DrawBuffer* buffer, const std::vector<Vertex>& vertices,
+                          const std::vector<unsigned>& indices) {
+  buffer->vao.bind();
+  buffer->vbo.bind();
+  buffer->vbo.setUsagePattern(QOpenGLBuffer::DynamicDraw);
+  buffer->vbo.allocate(vertices.data(), static_cast<int>(vertices.size() * sizeof(Vertex)));
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex),
+                        reinterpret_cast<void*>(offsetof(Vertex, position)));
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex),
+                        reinterpret_cast<void*>(offsetof(Vertex, normal)));
+  glEnableVertexAttribArray(2);
+  glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex),
+                        reinterpret_cast<void*>(offsetof(Vertex, colour)));
+  buffer->ibo.bind();
+  buffer->ibo.allocate(indices.data(), static_cast<int>(indices.size() * sizeof(unsigned)));
+  buffer->vao.release();
+  buffer->index_count = static_cast<int>(indices.size());
+  buffer->vertex_count = static_cast<int>(vertices.size());
+}
+
+void FaceViewport::UploadSkin() {
+  skin_dirty_ = false;
+  if (!face_ || positions_.cols() != face_->VertexCount()) {
+    skin_.index_count = 0;
+    return;
+  }
+  ComputeVertexNormals(positions_, face_->triangles, &normals_);
+  std::vector<double> zone;
+  if (selected_muscle_ >= 0 && selected_muscle_ < static_cast<int>(face_->rig.muscles.size())) {
+    const Muscle& m = face_->rig.muscles[selected_muscle_];
+    zone.assign(face_->VertexCount(), 0.0);
+    double peak = 0.0;
+    for (int v = 0; v < face_->VertexCount(); ++v) {
+      zone[v] = UnitDisplacement(m, face_->neutral.col(v)).norm();
+      peak = std::max(peak, zone[v]);
+    }
+    if (peak > 0.0) {
+      for (double& z : zone) z /= peak;
+    }
+  }
+  std::vector<Vertex> vertices(face_->VertexCount());
+  for (int v = 0; v < face_->VertexCount(); ++v) {
+    Put(vertices[v].position, Eigen::Vector3d(positions_.col(v)));
+    Put(vertices[v].normal, Eigen::Vector3d(normals_.col(v)));
+    Put(vertices[v].colour, zone.empty() ? face_->skin_colour
+                                         : ZoneColour(face_->skin_colour, std::sqrt(zone[v])));
+  }
+  std::vector<unsigned> indices;
+  indices.reserve(face_->triangles.size() * 3);
+  for (const auto& t : face_->triangles) {
+    for (int k = 0; k < 3; ++k) indices.push_back(static_cast<unsigned>(t[k]));
+  }
+  Upload(&skin_, vertices, indices);
+}
+
+void FaceViewport::UploadEyes() {
+  eyes_dirty_ = false;
+  std::vector<Vertex> vertices;
+  std::vector<unsigned> indices;
+  for (size_t e = 0; e < eye_meshes_.size(); ++e) {
+    const EyeMesh& mesh = eye_meshes_[e];
+    const Eigen::Isometry3d& pose = eye_poses_[e];
+    const auto base = static_cast<unsigned>(vertices.size());
+    for (Eigen::Index i = 0; i < mesh.positions.cols(); ++i) {
+      Vertex vx{};
+      Put(vx.position, Eigen::Vector3d(pose * Eigen::Vector3d(mesh.positions.col(i))));
+      Put(vx.normal, Eigen::Vector3d(pose.linear() * mesh.normals.col(i)));
+      Put(vx.colour, Eigen::Vector3f(mesh.colours.col(i)));
+      vertices.push_back(vx);
+    }
+    for (const auto& t : mesh.triangles) {
+      for (int k = 0; k < 3; ++k) indices.push_back(base + static_cast<unsigned>(t[k]));
+    }
+  }
+  Upload(&eyes_, vertices, indices);
+}
+
+void FaceViewport::UploadOverlays() {
+  overlays_dirty_ = false;
+  if (!face_ || positions_.cols() != face_->VertexCount()) return;
+  // Markers: round blue dots lifted slightly off the skin along the normal.
+  std::vector<Vertex> points;
+  std::vector<unsigned> point_idx;
+  const double lift = 0.004 * radius_;
+  for (const MarkerSpec& mk : face_->rig.markers) {
+    Vertex vx{};
+    Eigen::Vector3d n = normals_.cols() == positions_.cols() ? Eigen::Vector3d(normals_.col(mk.vertex))
+                                                             : Eigen::Vector3d::UnitZ();
+    Put(vx.position, Eigen::Vector3d(positions_.col(mk.vertex) + lift * n));
+    Put(vx.colour, mk.role == MarkerRole::kAnchor ? Eigen::Vector3f(0.05f, 0.75f, 0.95f)
+                                                  : Eigen::Vector3f(0.10f, 0.25f, 0.95f));
+    point_idx.push_back(static_cast<unsigned>(points.size()));
+    points.push_back(vx);
+  }
+  Upload(&markers_, points, point_idx);
+
+  // Muscles: linear as origin → insertion with an arrow head; ellipsoids as three axis ellipses.
+  std::vector<Vertex> lines;
+  std::vector<unsigned> line_idx;
+  auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& c) {
+    Vertex va{}, vb{};
+    Put(va.position, a);
+    Put(vb.position, b);
+    Put(va.colour, c);
+    Put(vb.colour, c);
+    line_idx.push_back(static_cast<unsigned>(lines.size()));
+    lines.push_back(va);
+    line_idx.push_back(static_cast<unsigned>(lines.size()));
+    lines.push_back(vb);
+  };
+  if (show_muscles_ || selected_muscle_ >= 0) {
+    for (size_t i = 0; i < face_->rig.muscles.size(); ++i) {
+      const Muscle& m = face_->rig.muscles[i];
+      const bool selected = static_cast<int>(i) == selected_muscle_;
+      if (!show_muscles_ && !selected) continue;
+      const Eigen::Vector3f colour =
+          selected ? Eigen::Vector3f(1.0f, 0.85f, 0.1f) : Eigen::Vector3f(0.85f, 0.15f, 0.15f);
+      if (m.type == MuscleType::kLinear) {
+        segment(m.origin, m.insertion, colour);
+        const Eigen::Vector3d dir = (m.insertion - m.origin).normalized();
+        Eigen::Vector3d side = dir.cross(Eigen::Vector3d::UnitZ());
+        if (side.norm() < 1e-6) side = dir.cross(Eigen::Vector3d::UnitY());
+        side.normalize();
+        const double head = 0.15 * (m.insertion - m.origin).norm();
+        segment(m.insertion, m.insertion - head * dir + 0.5 * head * side, colour);
+        segment(m.insertion, m.insertion - head * dir - 0.5 * head * side, colour);
+      } else {
+        constexpr int kSteps = 48;
+        for (int plane = 0; plane < 3; ++plane) {
+          const int a = plane, b = (plane + 1) % 3;
+          for (int s = 0; s < kSteps; ++s) {
+            auto at = [&](int k) {
+              const double t = 2.0 * M_PI * k / kSteps;
+              Eigen::Vector3d local = Eigen::Vector3d::Zero();
+              local[a] = m.semi_axes[a] * std::cos(t);
+              local[b] = m.semi_axes[b] * std::sin(t);
+              return Eigen::Vector3d(m.centre + m.axes.transpose() * local);
+            };
+            segment(at(s), at(s + 1), colour);
+          }
+        }
+      }
+    }
+  }
+  Upload(&muscles_, lines, line_idx);
+}
+
+QMatrix4x4 FaceViewport::ViewMatrix() const {
+  QMatrix4x4 view;
+  view.translate(0.0f, 0.0f, -distance_);
+  view.rotate(pitch_, 1.0f, 0.0f, 0.0f);
+  view.rotate(-yaw_, 0.0f, 1.0f, 0.0f);
+  view.translate(-target_);
+  return view;
+}
+
+QMatrix4x4 FaceViewport::ProjectionMatrix() const {
+  QMatrix4x4 proj;
+  const float aspect = height() > 0 ? static_cast<float>(width()) / height() : 1.0f;
+  proj.perspective(30.0f, aspect, std::max(0.01f, distance_ - 3.0f * radius_),
+                   distance_ + 3.0f * radius_);
+  return proj;
+}
+
+void FaceViewport::paintGL() {
+  glClearColor(0.17f, 0.18f, 0.20f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  if (!face_) return;
+  if (skin_dirty_) UploadSkin();
+  if (eyes_dirty_) UploadEyes();
+  if (overlays_dirty_) UploadOverlays();
+
+  const QMatrix4x4 model_view = ViewMatrix();
+  const QMatrix4x4 mvp = ProjectionMatrix() * model_view;
+
+  lit_->bind();
+  lit_->setUniformValue("u_mvp", mvp);
+  lit_->setUniformValue("u_model_view", model_view);
+  for (DrawBuffer* b : {&skin_, &eyes_}) {
+    const bool eyes = b == &eyes_;
+    lit_->setUniformValue("u_shininess", eyes ? 80.0f : 18.0f);
+    lit_->setUniformValue("u_specular", eyes ? 0.6f : 0.08f);
+    if (b->index_count == 0) continue;
+    if (!eyes) {
+      glEnable(GL_POLYGON_OFFSET_FILL);
+      glPolygonOffset(1.0f, 1.0f);
+    }
+    b->vao.bind();
+    glDrawElements(GL_TRIANGLES, b->index_count, GL_UNSIGNED_INT, nullptr);
+    b->vao.release();
+    glDisable(GL_POLYGON_OFFSET_FILL);
+  }
+  lit_->release();
+
+  flat_->bind();
+  flat_->setUniformValue("u_mvp", mvp);
+  flat_->setUniformValue("u_round", false);
+  flat_->setUniformValue("u_point_size", 1.0f);
+  if (wireframe_ && skin_.index_count > 0) {
+    flat_->setUniformValue("u_override", QVector4D(0.25f, 0.18f, 0.15f, 1.0f));
+    glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    skin_.vao.bind();
+    glDrawElements(GL_TRIANGLES, skin_.index_count, GL_UNSIGNED_INT, nullptr);
+    skin_.vao.release();
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  }
+  flat_->setUniformValue("u_override", QVector4D(0.0f, 0.0f, 0.0f, 0.0f));
+  if (muscles_.index_count > 0) {
+    glDisable(GL_DEPTH_TEST);
+    muscles_.vao.bind();
+    glDrawElements(GL_LINES, muscles_.index_count, GL_UNSIGNED_INT, nullptr);
+    muscles_.vao.release();
+    glEnable(GL_DEPTH_TEST);
+  }
+  if (show_markers_ && markers_.index_count > 0) {
+    flat_->setUniformValue("u_round", true);
+    flat_->setUniformValue("u_point_size", std::max(6.0f, 0.012f * height()));
+    markers_.vao.bind();
+    glDrawElements(GL_POINTS, markers_.index_count, GL_UNSIGNED_INT, nullptr);
+    markers_.vao.release();
+  }
+  flat_->release();
+  ++frames_drawn_;
+}
+
+void FaceViewport::mousePressEvent(QMouseEvent* event) { last_mouse_ = event->position().toPoint(); }
+
+void FaceViewport::mouseMoveEvent(QMouseEvent* event) {
+  const QPoint p = event->position().toPoint();
+  const QPoint d = p - last_mouse_;
+  last_mouse_ = p;
+  if (event->buttons() & Qt::LeftButton) {
+    yaw_ -= 0.4f * d.x();
+    pitch_ = std::clamp(pitch_ + 0.4f * d.y(), -85.0f, 85.0f);
+  } else if (event->buttons() & (Qt::RightButton | Qt::MiddleButton)) {
+    const float scale = distance_ * 0.0015f;
+    QMatrix4x4 rot;
+    rot.rotate(yaw_, 0.0f, 1.0f, 0.0f);
+    rot.rotate(-pitch_, 1.0f, 0.0f, 0.0f);
+    target_ -= rot.map(QVector3D(d.x() * scale, -d.y() * scale, 0.0f));
+  }
+  update();
+}
+
+void FaceViewport::wheelEvent(QWheelEvent* event) {
+  const float steps = event->angleDelta().y() / 120.0f;
+  distance_ = std::clamp(distance_ * std::pow(0.88f, steps), 0.3f * radius_, 12.0f * radius_);
+  update();
+}
+
+}  // namespace facecap
