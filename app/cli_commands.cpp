@@ -9,7 +9,10 @@
 
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
+#include "muscle/personalise.h"
 #include "muscle/script.h"
+#include "rbf/rbf.h"
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/json_util.h"
@@ -188,6 +191,99 @@ void AddDemoCommand(CLI::App& app) {
     SaveScript(script, dir / "performance.fcs");
     std::cout << "performance script: " << (dir / "performance.fcs").string() << " ("
               << script.Duration() << " s)\n";
+  });
+}
+
+void AddRbfCommands(CLI::App& app) {
+  auto* rbf = app.add_subcommand("rbf", "Fit and evaluate biharmonic RBF maps (method.md §7)");
+  rbf->require_subcommand(1);
+  auto* fit = rbf->add_subcommand("fit", "Fit a map from centres to values (CSV x,y,z rows)");
+  struct FitArgs {
+    std::string centres, values, out;
+    double lambda = 0.0;
+  };
+  auto f = std::make_shared<FitArgs>();
+  fit->add_option("--centers,--centres", f->centres, "CSV of centres")->required();
+  fit->add_option("--values", f->values, "CSV of values, one row per centre")->required();
+  fit->add_option("--lambda", f->lambda, "Smoothing (0 interpolates exactly)")->capture_default_str();
+  fit->add_option("--out", f->out, "Coefficient file (JSON, facecap.rbf)")->required();
+  fit->callback([f]() {
+    const NamedPoints c = ReadPointsCsv(f->centres);
+    const NamedPoints v = ReadPointsCsv(f->values);
+    if (c.points.cols() != v.points.cols()) {
+      throw InputError(f->values + ": " + std::to_string(v.points.cols()) + " values for " +
+                       std::to_string(c.points.cols()) + " centres in " + f->centres);
+    }
+    RbfOptions options;
+    options.lambda = f->lambda;
+    RbfFitSummary summary;
+    RbfFile file;
+    file.map = RbfMap::Fit(c.points, v.points, options, &summary);
+    SaveRbf(file, f->out);
+    std::cout << summary.BriefReport() << "\n";
+  });
+  auto* eval = rbf->add_subcommand("eval", "Evaluate a fitted map at points (CSV x,y,z rows)");
+  struct EvalArgs {
+    std::string coeffs, points, out;
+  };
+  auto e = std::make_shared<EvalArgs>();
+  eval->add_option("--coeffs", e->coeffs, "Coefficient file from `rbf fit`")->required();
+  eval->add_option("--points", e->points, "CSV of points")->required();
+  eval->add_option("--out", e->out, "Output CSV")->required();
+  eval->callback([e]() {
+    const RbfFile file = LoadRbf(e->coeffs);
+    if (file.map.dimensions() != 3) {
+      throw InputError(e->coeffs + ": the map has " + std::to_string(file.map.dimensions()) +
+                       " outputs; `rbf eval` writes x,y,z");
+    }
+    const NamedPoints p = ReadPointsCsv(e->points);
+    WritePointsCsv(file.map.Evaluate(p.points), e->out);
+    std::cerr << "wrote " << p.points.cols() << " points to " << e->out << "\n";
+  });
+}
+
+void AddPersonaliseCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "personalise", "Map a face onto a subject's 3-D landmarks (CSV name,x,y,z in mm)");
+  struct Args {
+    std::string face = "default", landmarks, out;
+    double lambda = 0.0;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--landmarks", a->landmarks,
+                  "CSV rows name,x,y,z: a landmark or marker name of the face and its position on "
+                  "the subject (mm)")
+      ->required();
+  cmd->add_option("--lambda", a->lambda, "RBF smoothing")->capture_default_str();
+  cmd->add_option("--out", a->out, "Output folder for the personalised face asset")->required();
+  cmd->callback([a]() {
+    const LoadedFace loaded = LoadFace(a->face);
+    const NamedPoints lm = ReadPointsCsv(a->landmarks, true);
+    for (size_t i = 0; i < lm.names.size(); ++i) {
+      if (lm.names[i].empty()) {
+        throw InputError(a->landmarks + ": row " + std::to_string(i + 1) +
+                         " has no name; personalise needs name,x,y,z rows");
+      }
+    }
+    const std::vector<int> vertices = ResolveLandmarkNames(loaded.face, lm.names);
+    RbfOptions options;
+    options.lambda = a->lambda;
+    PersonaliseSummary summary;
+    FaceModel face = PersonaliseFace(loaded.face, vertices, lm.points, "mm", 1.0, options, &summary);
+    face.name = loaded.face.name + "-personalised";
+    // Contractions that are lengths (paper profile, ellipsoids) scale with the face, as their
+    // bounds did: scale the presets by the same per-muscle factor.
+    ExpressionPresets presets = loaded.presets;
+    for (auto& d : presets.dofs) {
+      for (size_t m = 0; m < face.rig.muscles.size(); ++m) {
+        const double old_max = loaded.face.rig.muscles[m].max;
+        if (old_max != 0.0) d[static_cast<Eigen::Index>(m)] *= face.rig.muscles[m].max / old_max;
+      }
+      d = face.ClampDofs(d);
+    }
+    SaveFaceAsset(face, presets, a->out);
+    std::cout << summary.BriefReport() << "\nwrote " << a->out << "/face.json\n";
   });
 }
 

@@ -9,5 +9,7 @@ namespace facecap::cli {
 void AddInfoCommand(CLI::App& app);
 void AddDeformCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
+void AddRbfCommands(CLI::App& app);
+void AddPersonaliseCommand(CLI::App& app);
 
 }  // namespace facecap::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   facecap::cli::AddInfoCommand(app);
   facecap::cli::AddDeformCommand(app);
   facecap::cli::AddDemoCommand(app);
+  facecap::cli::AddRbfCommands(app);
+  facecap::cli::AddPersonaliseCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

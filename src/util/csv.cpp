@@ -1,0 +1,99 @@
+#include "util/csv.h"
+
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace facecap {
+namespace {
+
+std::string Trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+bool ParseDouble(const std::string& text, double* out) {
+  const std::string t = Trim(text);
+  if (t.empty()) return false;
+  const char* begin = t.data() + (t[0] == '+' ? 1 : 0);
+  const auto [ptr, ec] = std::from_chars(begin, t.data() + t.size(), *out);
+  return ec == std::errc() && ptr == t.data() + t.size();
+}
+
+std::vector<std::string> SplitFields(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
+  if (!line.empty() && line.back() == ',') fields.push_back("");
+  return fields;
+}
+
+}  // namespace
+
+NamedPoints ParsePointsCsv(const std::string& text, const std::string& source, bool allow_names) {
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector3d> points;
+  bool first = true;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    const std::vector<std::string> f = SplitFields(trimmed);
+    const bool named = allow_names && f.size() == 4;
+    const size_t offset = named ? 1 : 0;
+    double v[3];
+    bool numeric = f.size() == 3 + offset;
+    for (size_t k = 0; numeric && k < 3; ++k) numeric = ParseDouble(f[offset + k], &v[k]);
+    if (!numeric) {
+      if (first) {  // a header line
+        first = false;
+        continue;
+      }
+      const std::string where = source + ":" + std::to_string(line_no) + ": ";
+      if (f.size() != 3 + offset) {
+        throw InputError(where + "expected " + std::string(allow_names ? "x,y,z or name,x,y,z" : "x,y,z") +
+                         " (3 numbers), found " + std::to_string(f.size()) + " fields");
+      }
+      throw InputError(where + "not a number in \"" + trimmed + "\"");
+    }
+    first = false;
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
+      throw InputError(source + ":" + std::to_string(line_no) + ": NaN/Inf not allowed");
+    }
+    names.push_back(named ? f[0] : "");
+    points.emplace_back(v[0], v[1], v[2]);
+  }
+  if (points.empty()) throw InputError(source + ": no points (expected rows of x,y,z)");
+  NamedPoints out;
+  out.names = names;
+  out.points.resize(3, static_cast<Eigen::Index>(points.size()));
+  for (size_t i = 0; i < points.size(); ++i) out.points.col(static_cast<Eigen::Index>(i)) = points[i];
+  return out;
+}
+
+NamedPoints ReadPointsCsv(const std::filesystem::path& path, bool allow_names) {
+  return ParsePointsCsv(ReadTextFile(path), path.string(), allow_names);
+}
+
+void WritePointsCsv(const Eigen::Matrix3Xd& points, const std::filesystem::path& path,
+                    const std::vector<std::string>& header) {
+  std::ostringstream out;
+  out.precision(17);
+  for (size_t i = 0; i < header.size(); ++i) out << (i ? "," : "") << header[i];
+  if (!header.empty()) out << "\n";
+  for (Eigen::Index j = 0; j < points.cols(); ++j) {
+    out << points(0, j) << "," << points(1, j) << "," << points(2, j) << "\n";
+  }
+  WriteFileAtomic(path, out.str());
+}
+
+}  // namespace facecap
