@@ -121,10 +121,16 @@ int FaceModel::DofIndex(const std::string& dof_name) const {
 }
 
 Eigen::VectorXd FaceModel::ClampDofs(const Eigen::VectorXd& dofs) const {
-  const std::vector<Dof> d = Dofs();
+  // Hot path of the forward model and the IK: bounds are read directly, without building Dofs().
   Eigen::VectorXd out = dofs;
-  for (int i = 0; i < out.size() && i < static_cast<int>(d.size()); ++i) {
-    out[i] = std::clamp(out[i], d[i].min, d[i].max);
+  const Eigen::Index muscles = static_cast<Eigen::Index>(rig.muscles.size());
+  for (Eigen::Index i = 0; i < out.size() && i < muscles; ++i) {
+    out[i] = std::clamp(out[i], rig.muscles[i].min, rig.muscles[i].max);
+  }
+  if (out.size() > muscles) out[muscles] = std::clamp(out[muscles], rig.jaw.min_rad, rig.jaw.max_rad);
+  if (HasGaze() && out.size() > muscles + 2) {
+    out[muscles + 1] = std::clamp(out[muscles + 1], rig.gaze.yaw_min_rad, rig.gaze.yaw_max_rad);
+    out[muscles + 2] = std::clamp(out[muscles + 2], rig.gaze.pitch_min_rad, rig.gaze.pitch_max_rad);
   }
   return out;
 }

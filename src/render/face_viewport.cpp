@@ -41,13 +41,13 @@ vec3 light(vec3 n, vec3 v, vec3 dir, vec3 colour, float wrap) {
   float diffuse = max((dot(n, l) + wrap) / (1.0 + wrap), 0.0);
   vec3 h = normalize(l + v);
   float spec = pow(max(dot(n, h), 0.0), u_shininess) * u_specular * step(0.0, dot(n, l));
-  return colour * (diffuse * v_colour + vec3(spec));
+  return colour * (diffuse * pow(v_colour, vec3(2.2)) + vec3(spec));
 }
 void main() {
   vec3 n = normalize(v_normal);
   vec3 v = normalize(-v_position);
   if (dot(n, v) < 0.0) n = -n;
-  vec3 albedo = v_colour;
+  vec3 albedo = pow(v_colour, vec3(2.2));  // colours are given in sRGB
   vec3 c = vec3(0.0);
   c += light(n, v, vec3(-0.45, 0.55, 0.75), vec3(1.00, 0.95, 0.88) * 0.95, 0.25);
   c += light(n, v, vec3(0.70, 0.10, 0.55), vec3(0.70, 0.80, 1.00) * 0.35, 0.4);

@@ -1,0 +1,341 @@
+#include "ik/ik_solver.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+bool GoalUsable(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid, int j) {
+  return (valid.empty() || valid[j]) && goals.col(j).allFinite();
+}
+
+}  // namespace
+
+std::string_view IkMethodName(IkMethod method) {
+  return method == IkMethod::kJacobianTranspose ? "jacobian-transpose" : "damped-least-squares";
+}
+
+std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer,
+                                       const std::vector<MarkerSpec>& markers) {
+  std::vector<MarkerBinding> out;
+  for (const MarkerSpec& m : markers) {
+    if (m.vertex < 0 || m.vertex >= deformer.face().VertexCount()) {
+      throw InputError("marker '" + m.name + "': vertex " + std::to_string(m.vertex) +
+                       " is not on the face");
+    }
+    out.push_back({m.name, m.vertex, m.role, deformer.VertexDofs(m.vertex)});
+  }
+  return out;
+}
+
+void IkOptions::Validate() const {
+  auto fail = [](const std::string& what) { throw InputError("IK options: " + what); };
+  if (max_iterations < 1) fail("max_iterations must be >= 1");
+  if (!(tolerance >= 0.0 && std::isfinite(tolerance))) fail("tolerance must be >= 0");
+  if (!(step_tolerance >= 0.0)) fail("step_tolerance must be >= 0");
+  if (!std::isfinite(beta)) fail("beta must be finite");
+  if (!(lambda_temporal >= 0.0 && std::isfinite(lambda_temporal))) fail("lambda_temporal must be >= 0");
+  if (!(lambda_regularise >= 0.0 && std::isfinite(lambda_regularise))) fail("lambda_regularise must be >= 0");
+  if (!(initial_damping > 0.0 && std::isfinite(initial_damping))) fail("initial_damping must be > 0");
+}
+
+std::string IkSummary::BriefReport() const {
+  std::ostringstream out;
+  out << IkMethodName(method) << ": " << iterations << " iterations, " << markers_used
+      << " markers, RMS residual " << initial_residual << " -> " << residual << " (" << residual_mm
+      << " mm), max " << max_marker_residual << ", " << termination << ", " << time_us << " us";
+  return out.str();
+}
+
+IkSolver::IkSolver(const FaceDeformer* deformer, std::vector<MarkerBinding> bindings)
+    : deformer_(deformer), bindings_(std::move(bindings)) {
+  const std::vector<Dof> dofs = deformer_->face().Dofs();
+  lower_.resize(static_cast<Eigen::Index>(dofs.size()));
+  upper_.resize(static_cast<Eigen::Index>(dofs.size()));
+  for (size_t i = 0; i < dofs.size(); ++i) {
+    lower_[static_cast<Eigen::Index>(i)] = dofs[i].min;
+    upper_[static_cast<Eigen::Index>(i)] = dofs[i].max;
+  }
+}
+
+Eigen::Matrix3Xd IkSolver::MarkerPositions(const Eigen::VectorXd& dofs) const {
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(bindings_.size()));
+  for (size_t j = 0; j < bindings_.size(); ++j) {
+    out.col(static_cast<Eigen::Index>(j)) = deformer_->DeformVertex(dofs, bindings_[j].vertex);
+  }
+  return out;
+}
+
+double IkSolver::Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
+                          const Eigen::VectorXd& dofs, double* max_residual) const {
+  double sum = 0.0, worst = 0.0;
+  for (int j : used) {
+    const double r = (deformer_->DeformVertex(dofs, bindings_[j].vertex) - goals.col(j)).norm();
+    sum += r * r;
+    worst = std::max(worst, r);
+  }
+  if (max_residual) *max_residual = worst;
+  return used.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(used.size()));
+}
+
+IkSummary IkSolver::Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid,
+                          const Eigen::VectorXd& previous, const IkOptions& options,
+                          Eigen::VectorXd* dofs) const {
+  options.Validate();
+  const auto start = std::chrono::steady_clock::now();
+  const FaceModel& face = deformer_->face();
+  if (goals.cols() != static_cast<Eigen::Index>(bindings_.size())) {
+    throw InputError("IK: " + std::to_string(goals.cols()) + " goals for " +
+                     std::to_string(bindings_.size()) + " markers");
+  }
+  if (!valid.empty() && valid.size() != bindings_.size()) {
+    throw InputError("IK: the valid flags do not match the markers");
+  }
+  if (previous.size() != face.DofCount() || !previous.allFinite()) {
+    throw InputError("IK: the previous DOF vector must have " + std::to_string(face.DofCount()) +
+                     " finite values");
+  }
+  std::vector<int> used;
+  for (int j = 0; j < static_cast<int>(bindings_.size()); ++j) {
+    if (GoalUsable(goals, valid, j)) used.push_back(j);
+  }
+  *dofs = face.ClampDofs(previous);
+  IkSummary summary;
+  if (used.empty()) {
+    summary.method = options.method;
+    summary.termination = "no usable marker (all lost or NaN); DOFs kept";
+  } else if (options.method == IkMethod::kJacobianTranspose) {
+    summary = SolveTranspose(goals, used, options, dofs);
+  } else {
+    summary = SolveDampedLeastSquares(goals, used, previous, options, dofs);
+  }
+  summary.markers_used = static_cast<int>(used.size());
+  summary.residual = Residual(goals, used, *dofs, &summary.max_marker_residual);
+  summary.residual_mm = summary.residual * face.mm_per_unit;
+  summary.time_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
+                                   const IkOptions& options, Eigen::VectorXd* dofs) const {
+  const FaceModel& face = deformer_->face();
+  const int jaw = face.JawDof();
+  IkSummary s;
+  s.method = IkMethod::kJacobianTranspose;
+  s.initial_residual = Residual(goals, used, *dofs);
+  s.termination = "iteration cap";
+  // The paper's approximate columns (method.md §8).
+  auto column = [&](int k, const Eigen::Vector3d& e, int vertex) -> Eigen::Vector3d {
+    if (k == jaw) {
+      const Jaw& j = face.rig.jaw;
+      return face.jaw_weights[vertex] * j.axis.cross(e - j.pivot);
+    }
+    return face.rig.muscles[k].AnchorPoint() - e;
+  };
+  for (int it = 0; it < options.max_iterations; ++it) {
+    s.iterations = it + 1;
+    for (int j : used) {
+      const MarkerBinding& b = bindings_[j];
+      if (b.dofs.empty()) continue;
+      const Eigen::Vector3d e = deformer_->DeformVertex(*dofs, b.vertex);
+      double beta = options.beta;
+      if (beta <= 0.0) {
+        double norm2 = 0.0;
+        for (int k : b.dofs) norm2 += column(k, e, b.vertex).squaredNorm();
+        beta = norm2 > 0.0 ? 1.0 / norm2 : 0.0;
+      }
+      const Eigen::Vector3d delta_e = beta * (goals.col(j) - e);
+      for (int k : b.dofs) {
+        const double step = column(k, e, b.vertex).dot(delta_e);
+        (*dofs)[k] = std::clamp((*dofs)[k] + step, lower_[k], upper_[k]);
+      }
+    }
+    if (Residual(goals, used, *dofs) <= options.tolerance) {
+      s.termination = "residual below tolerance";
+      break;
+    }
+  }
+  return s;
+}
+
+IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
+                                            const std::vector<int>& used,
+                                            const Eigen::VectorXd& previous,
+                                            const IkOptions& options,
+                                            Eigen::VectorXd* dofs) const {
+  IkSummary s;
+  s.method = IkMethod::kDampedLeastSquares;
+  // The DOFs the used markers can move; every other DOF keeps its previous value.
+  std::vector<int> active;
+  {
+    std::vector<bool> seen(static_cast<size_t>(dofs->size()), false);
+    for (int j : used) {
+      for (int k : bindings_[j].dofs) seen[k] = true;
+    }
+    for (int k = 0; k < static_cast<int>(seen.size()); ++k) {
+      if (seen[k]) active.push_back(k);
+    }
+  }
+  const int n = static_cast<int>(active.size());
+  const int m = static_cast<int>(used.size());
+  const double lt = options.lambda_temporal, lr = options.lambda_regularise;
+
+  Eigen::VectorXd r(3 * m);
+  Eigen::MatrixXd jac(3 * m, n);
+  auto evaluate = [&](const Eigen::VectorXd& phi, bool with_jacobian) {
+    double cost = 0.0;
+    for (int row = 0; row < m; ++row) {
+      const MarkerBinding& b = bindings_[used[row]];
+      r.segment<3>(3 * row) = deformer_->DeformVertex(phi, b.vertex) - goals.col(used[row]);
+      if (with_jacobian) {
+        const Eigen::Matrix3Xd full = deformer_->VertexJacobian(phi, b.vertex);
+        for (int c = 0; c < n; ++c) jac.block<3, 1>(3 * row, c) = full.col(active[c]);
+      }
+    }
+    cost = r.squaredNorm();
+    for (int k : active) {
+      cost += lt * std::pow(phi[k] - previous[k], 2) + lr * phi[k] * phi[k];
+    }
+    return cost;
+  };
+
+  double cost = evaluate(*dofs, true);
+  s.initial_residual = std::sqrt(r.squaredNorm() / m);
+  s.termination = "iteration cap";
+  if (n == 0) {
+    s.termination = "no DOF moves the used markers";
+    return s;
+  }
+  double mu = options.initial_damping;
+  Eigen::VectorXd range(n);
+  for (int c = 0; c < n; ++c) range[c] = std::max(upper_[active[c]] - lower_[active[c]], 1e-12);
+
+  for (int it = 0; it < options.max_iterations; ++it) {
+    s.iterations = it + 1;
+    if (std::sqrt(r.squaredNorm() / m) <= options.tolerance && lt == 0.0 && lr == 0.0) {
+      s.termination = "residual below tolerance";
+      break;
+    }
+    Eigen::MatrixXd h = jac.transpose() * jac;
+    Eigen::VectorXd g = jac.transpose() * r;
+    for (int c = 0; c < n; ++c) {
+      const int k = active[c];
+      h(c, c) += lt + lr;
+      g[c] += lt * ((*dofs)[k] - previous[k]) + lr * (*dofs)[k];
+    }
+    // Projection: a DOF at a bound whose gradient pushes it outward is held fixed this step.
+    std::vector<bool> free(n, true);
+    for (int c = 0; c < n; ++c) {
+      const int k = active[c];
+      const double x = (*dofs)[k];
+      if ((x <= lower_[k] && g[c] > 0.0) || (x >= upper_[k] && g[c] < 0.0)) free[c] = false;
+    }
+    double projected_gradient = 0.0;
+    for (int c = 0; c < n; ++c) {
+      if (free[c]) projected_gradient = std::max(projected_gradient, std::abs(g[c]) * range[c]);
+    }
+    if (projected_gradient <= 1e-30) {
+      s.termination = "projected gradient zero (optimal within bounds)";
+      break;
+    }
+    bool accepted = false;
+    double step_size = 0.0;
+    for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
+      Eigen::MatrixXd a = h;
+      const double diag_scale = std::max(h.diagonal().maxCoeff(), 1e-30);
+      for (int c = 0; c < n; ++c) {
+        a(c, c) += mu * std::max(h(c, c), 1e-9 * diag_scale);
+        if (!free[c]) {
+          a.row(c).setZero();
+          a.col(c).setZero();
+          a(c, c) = 1.0;
+        }
+      }
+      Eigen::VectorXd rhs = -g;
+      for (int c = 0; c < n; ++c) {
+        if (!free[c]) rhs[c] = 0.0;
+      }
+      const Eigen::VectorXd delta = a.ldlt().solve(rhs);
+      Eigen::VectorXd trial = *dofs;
+      for (int c = 0; c < n; ++c) {
+        const int k = active[c];
+        trial[k] = std::clamp(trial[k] + delta[c], lower_[k], upper_[k]);
+      }
+      const Eigen::VectorXd saved_r = r;
+      const double trial_cost = evaluate(trial, false);
+      if (trial_cost < cost) {
+        step_size = 0.0;
+        for (int c = 0; c < n; ++c) {
+          step_size = std::max(step_size, std::abs(trial[active[c]] - (*dofs)[active[c]]) / range[c]);
+        }
+        *dofs = trial;
+        cost = evaluate(*dofs, true);
+        mu = std::max(mu / 4.0, 1e-12);
+        accepted = true;
+      } else {
+        r = saved_r;
+        mu *= 8.0;
+      }
+    }
+    if (!accepted) {
+      s.termination = "no further decrease (converged to numerical precision)";
+      break;
+    }
+    if (step_size <= options.step_tolerance) {
+      s.termination = "step below tolerance";
+      break;
+    }
+  }
+  return s;
+}
+
+Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tolerance) const {
+  const FaceModel& face = deformer_->face();
+  const int n = face.DofCount();
+  Eigen::MatrixXd jac(3 * bindings_.size(), n);
+  for (size_t j = 0; j < bindings_.size(); ++j) {
+    jac.block(3 * static_cast<Eigen::Index>(j), 0, 3, n) =
+        deformer_->VertexJacobian(dofs, bindings_[j].vertex);
+  }
+  Observability out;
+  std::vector<int> observed;
+  for (int k = 0; k < n; ++k) {
+    if (jac.col(k).norm() == 0.0) {
+      out.unobserved.push_back(k);
+    } else {
+      observed.push_back(k);
+    }
+  }
+  if (observed.empty()) return out;
+  // Columns scaled by each DOF's range, so the test compares motions over the full range.
+  const std::vector<Dof> info = face.Dofs();
+  Eigen::MatrixXd scaled(jac.rows(), static_cast<Eigen::Index>(observed.size()));
+  for (size_t c = 0; c < observed.size(); ++c) {
+    const Dof& d = info[observed[c]];
+    scaled.col(static_cast<Eigen::Index>(c)) = jac.col(observed[c]) * std::max(d.max - d.min, 1e-12);
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeFullV);
+  out.singular_values = svd.singularValues();
+  const double cutoff = relative_tolerance * out.singular_values[0];
+  const Eigen::Index cols = scaled.cols();
+  out.rank = 0;
+  for (Eigen::Index i = 0; i < out.singular_values.size(); ++i) {
+    if (out.singular_values[i] > cutoff) ++out.rank;
+  }
+  // Null space: the right singular vectors past the rank (and any beyond the row count).
+  const Eigen::MatrixXd null = svd.matrixV().rightCols(cols - out.rank);
+  for (Eigen::Index c = 0; c < cols; ++c) {
+    if (null.cols() > 0 && null.row(c).norm() > 1e-6) out.ambiguous.push_back(observed[c]);
+  }
+  return out;
+}
+
+}  // namespace facecap

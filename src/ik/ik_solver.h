@@ -1,0 +1,106 @@
+// Muscle inverse kinematics (method.md §8; Woodward et al. 2017 §7, Alg. 2): find the DOFs φ
+// whose forward model puts each marker's bound vertex e_j on its goal g_j (model units).
+//
+// Two solvers share the bindings:
+//  - kJacobianTranspose: the paper's Algorithm 2, kept as the reference. Per iteration, per
+//    marker j, per DOF k of j: Δe = β_j (g_j − e_j); Δφ_k = J_kᵀ Δe with the paper's columns
+//    (o_k − e_j linear, c_k − e_j ellipsoid, w·a × (e_j − r) jaw); φ_k ← clamp(φ_k + Δφ_k);
+//    then e_j is re-evaluated. β_j defaults to 1/Σ_k |J_k|² (each step then moves e toward g).
+//  - kDampedLeastSquares (beyond the paper): min Σ_j |e_j(φ) − g_j|² + λ_t |φ − φ_prev|² +
+//    λ_r |φ|² within the DOF bounds, by projected Levenberg–Marquardt on the exact Jacobian of
+//    the forward model (FaceDeformer::VertexJacobian).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "muscle/deformer.h"
+
+namespace facecap {
+
+// A marker bound to its end-effector vertex, with the DOFs that can move that vertex.
+struct MarkerBinding {
+  std::string name;
+  int vertex = -1;
+  MarkerRole role = MarkerRole::kExpression;
+  std::vector<int> dofs;
+};
+
+// Binds each marker to its vertex and finds its DOF set (muscles whose zone can hold the
+// vertex, and the jaw where the jaw weight is > 0). Throws InputError for a bad vertex.
+std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer,
+                                       const std::vector<MarkerSpec>& markers);
+
+enum class IkMethod { kJacobianTranspose, kDampedLeastSquares };
+std::string_view IkMethodName(IkMethod method);
+
+struct IkOptions {
+  IkMethod method = IkMethod::kDampedLeastSquares;
+  int max_iterations = 30;      // the transpose method is usually given 200
+  double tolerance = 1e-9;      // stop when the RMS marker residual (model units) is below
+  double step_tolerance = 1e-13;  // stop when a step changes φ by less (relative to bounds)
+  double beta = 0.0;            // transpose gain; ≤ 0 picks 1/Σ|J_k|² per marker
+  double lambda_temporal = 0.0; // λ_t, weight of |φ − φ_prev|²
+  double lambda_regularise = 0.0;  // λ_r, weight of |φ|²
+  double initial_damping = 1e-6;   // Levenberg–Marquardt μ, relative to diag(JᵀJ)
+  void Validate() const;           // throws InputError
+};
+
+struct IkSummary {
+  IkMethod method = IkMethod::kDampedLeastSquares;
+  int iterations = 0;
+  int markers_used = 0;
+  double initial_residual = 0.0;  // RMS over used markers, model units
+  double residual = 0.0;          // RMS over used markers, model units
+  double residual_mm = 0.0;
+  double max_marker_residual = 0.0;
+  std::string termination;        // why it stopped
+  double time_us = 0.0;
+  std::string BriefReport() const;
+};
+
+// Which DOFs the markers observe at a DOF state: a DOF no marker's vertex can feel is
+// unobserved; DOFs in the null space of the marker Jacobian (several muscles moving markers
+// alike, e.g. the five acting on each brow) are ambiguous: only combinations are recovered.
+struct Observability {
+  int rank = 0;
+  std::vector<int> unobserved;
+  std::vector<int> ambiguous;
+  Eigen::VectorXd singular_values;
+};
+
+class IkSolver {
+ public:
+  // `deformer` is not owned and must outlive the solver.
+  IkSolver(const FaceDeformer* deformer, std::vector<MarkerBinding> bindings);
+
+  const std::vector<MarkerBinding>& bindings() const { return bindings_; }
+
+  // goals: 3 × markers (model units). `valid[j]` false (a lost marker) or a NaN goal skips
+  // marker j. `previous` is the warm start and the temporal term's φ_prev. DOFs no used marker
+  // can move keep their previous value. With no usable marker `dofs` = previous.
+  IkSummary Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid,
+                  const Eigen::VectorXd& previous, const IkOptions& options,
+                  Eigen::VectorXd* dofs) const;
+
+  // Marker positions (3 × markers) of the forward model at `dofs`.
+  Eigen::Matrix3Xd MarkerPositions(const Eigen::VectorXd& dofs) const;
+
+  Observability Analyse(const Eigen::VectorXd& dofs, double relative_tolerance = 1e-7) const;
+
+ private:
+  IkSummary SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
+                           const IkOptions& options, Eigen::VectorXd* dofs) const;
+  IkSummary SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
+                                    const Eigen::VectorXd& previous, const IkOptions& options,
+                                    Eigen::VectorXd* dofs) const;
+  double Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
+                  const Eigen::VectorXd& dofs, double* max_residual = nullptr) const;
+
+  const FaceDeformer* deformer_;
+  std::vector<MarkerBinding> bindings_;
+  Eigen::VectorXd lower_, upper_;
+};
+
+}  // namespace facecap

@@ -1,0 +1,292 @@
+// Inverse kinematics on noise-free and noisy synthetic targets made by the forward model from
+// known DOFs (method.md §8), on both faces.
+#include "ik/ik_solver.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "ik/expression.h"
+#include "muscle/face_io.h"
+#include "test_faces.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+constexpr double kExactResidual = 1e-6;  // model units (issue: ≤ 1e-6)
+constexpr double kFdStep = 1e-6;
+constexpr double kFdTol = 1e-5;
+constexpr double kTemporalWeight = 0.02;
+
+Eigen::VectorXd RandomDofs(const FaceModel& face, std::mt19937* rng, double lo = 0.1,
+                           double hi = 0.6) {
+  std::uniform_real_distribution<double> u(lo, hi);
+  const std::vector<Dof> info = face.Dofs();
+  Eigen::VectorXd d = face.NeutralDofs();
+  for (int i = 0; i <= face.JawDof(); ++i) d[i] = info[i].min + u(*rng) * (info[i].max - info[i].min);
+  return d;
+}
+
+class IkOnFace : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    loaded_ = std::make_unique<LoadedFace>(LoadTestFace(GetParam()));
+    deformer_ = std::make_unique<FaceDeformer>(&loaded_->face);
+    solver_ = std::make_unique<IkSolver>(deformer_.get(),
+                                         BindMarkers(*deformer_, loaded_->face.rig.markers));
+  }
+  const FaceModel& face() const { return loaded_->face; }
+  std::unique_ptr<LoadedFace> loaded_;
+  std::unique_ptr<FaceDeformer> deformer_;
+  std::unique_ptr<IkSolver> solver_;
+};
+
+TEST_P(IkOnFace, BindingsHoldTheDofsThatMoveEachMarker) {
+  for (const MarkerBinding& b : solver_->bindings()) {
+    std::mt19937 rng(2);
+    const Eigen::Matrix3Xd jac = deformer_->VertexJacobian(RandomDofs(face(), &rng), b.vertex);
+    for (int k = 0; k < face().DofCount(); ++k) {
+      const bool listed = std::find(b.dofs.begin(), b.dofs.end(), k) != b.dofs.end();
+      if (jac.col(k).norm() > 0.0) {
+        EXPECT_TRUE(listed) << b.name << " dof " << k;
+      }
+    }
+  }
+}
+
+TEST_P(IkOnFace, DampedLeastSquaresReachesExactTargetsAndBeatsTranspose) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd truth = RandomDofs(face(), &rng);
+    // DOFs no marker can feel (GeoFace's secondary frontalis) are left at rest in the truth: no
+    // solver can recover them, and the mesh comparison below would only measure that.
+    for (int k : solver_->Analyse(truth).unobserved) truth[k] = 0.0;
+    const Eigen::Matrix3Xd goals = solver_->MarkerPositions(truth);
+    IkOptions dls;
+    Eigen::VectorXd solved;
+    const IkSummary s = solver_->Solve(goals, {}, face().NeutralDofs(), dls, &solved);
+    EXPECT_LE(s.residual, kExactResidual) << s.BriefReport();
+
+    IkOptions transpose;
+    transpose.method = IkMethod::kJacobianTranspose;
+    transpose.max_iterations = 200;
+    Eigen::VectorXd solved_t;
+    const IkSummary st = solver_->Solve(goals, {}, face().NeutralDofs(), transpose, &solved_t);
+    EXPECT_LE(s.residual, st.residual) << st.BriefReport();
+    EXPECT_LT(st.residual, st.initial_residual) << "the transpose method must make progress";
+    RecordProperty("transpose_residual_" + std::to_string(trial), std::to_string(st.residual));
+
+    // Every DOF the markers observe (not unobserved, not ambiguous) is recovered.
+    const Observability obs = solver_->Analyse(truth);
+    for (int k = 0; k < face().DofCount(); ++k) {
+      const bool unobservable =
+          std::count(obs.unobserved.begin(), obs.unobserved.end(), k) +
+              std::count(obs.ambiguous.begin(), obs.ambiguous.end(), k) > 0;
+      if (!unobservable) {
+        EXPECT_NEAR(solved[k], truth[k], 1e-5) << face().Dofs()[k].name;
+      }
+    }
+    // Whole-mesh error against the true deformed face: small, and no worse than the transpose.
+    Eigen::Matrix3Xd p_true, p_dls, p_t;
+    deformer_->Deform(truth, &p_true);
+    deformer_->Deform(solved, &p_dls);
+    deformer_->Deform(solved_t, &p_t);
+    const double rms_dls = std::sqrt((p_true - p_dls).colwise().squaredNorm().mean()) * face().mm_per_unit;
+    const double rms_t = std::sqrt((p_true - p_t).colwise().squaredNorm().mean()) * face().mm_per_unit;
+    EXPECT_LT(rms_dls, 1.0) << "mesh RMS (mm)";
+    EXPECT_LE(rms_dls, rms_t + 1e-9);
+  }
+}
+
+TEST_P(IkOnFace, ObservabilityNamesWhatThirteenMarkersCannotSee) {
+  std::mt19937 rng(3);
+  const Observability obs = solver_->Analyse(RandomDofs(face(), &rng));
+  // Gaze never moves the skin.
+  if (face().HasGaze()) {
+    EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), face().GazeYawDof()),
+              obs.unobserved.end());
+  }
+  EXPECT_LE(obs.rank, 3 * static_cast<int>(face().rig.markers.size()));
+  EXPECT_GT(obs.rank, 10);
+  // Rank + null space account for every observed DOF.
+  EXPECT_LE(obs.rank + static_cast<int>(obs.unobserved.size()), face().DofCount());
+}
+
+TEST_P(IkOnFace, JacobianMatchesFiniteDifferencesAtMarkers) {
+  std::mt19937 rng(11);
+  const Eigen::VectorXd dofs = RandomDofs(face(), &rng, 0.2, 0.5);
+  for (const MarkerBinding& b : solver_->bindings()) {
+    const Eigen::Matrix3Xd jac = deformer_->VertexJacobian(dofs, b.vertex);
+    for (int k = 0; k < face().DofCount(); ++k) {
+      Eigen::VectorXd hi = dofs, lo = dofs;
+      hi[k] += kFdStep;
+      lo[k] -= kFdStep;
+      const Eigen::Vector3d fd =
+          (deformer_->DeformVertex(hi, b.vertex) - deformer_->DeformVertex(lo, b.vertex)) / (2 * kFdStep);
+      EXPECT_LE((fd - jac.col(k)).norm(), kFdTol * std::max(1.0, fd.norm()))
+          << b.name << " / " << face().Dofs()[k].name;
+    }
+  }
+}
+
+TEST_P(IkOnFace, BoundsAreNeverViolated) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 30.0 / face().mm_per_unit);
+  const std::vector<Dof> info = face().Dofs();
+  for (IkMethod method : {IkMethod::kJacobianTranspose, IkMethod::kDampedLeastSquares}) {
+    for (int trial = 0; trial < 4; ++trial) {
+      Eigen::Matrix3Xd goals = solver_->MarkerPositions(face().NeutralDofs());
+      for (Eigen::Index j = 0; j < goals.cols(); ++j) goals.col(j) += Eigen::Vector3d(n(rng), n(rng), n(rng));
+      IkOptions o;
+      o.method = method;
+      o.max_iterations = 60;
+      Eigen::VectorXd out;
+      solver_->Solve(goals, {}, face().NeutralDofs(), o, &out);
+      for (int k = 0; k < face().DofCount(); ++k) {
+        EXPECT_GE(out[k], info[k].min) << info[k].name;
+        EXPECT_LE(out[k], info[k].max) << info[k].name;
+      }
+    }
+  }
+}
+
+TEST_P(IkOnFace, LostMarkersNanGoalsAndNoMarkersAreDefined) {
+  std::mt19937 rng(9);
+  const Eigen::VectorXd truth = RandomDofs(face(), &rng);
+  Eigen::Matrix3Xd goals = solver_->MarkerPositions(truth);
+  const Eigen::VectorXd previous = face().NeutralDofs();
+  // All lost: DOFs stay as they were.
+  Eigen::VectorXd out;
+  IkSummary s = solver_->Solve(goals, std::vector<bool>(goals.cols(), false), previous, {}, &out);
+  EXPECT_EQ(s.markers_used, 0);
+  EXPECT_NE(s.termination.find("no usable marker"), std::string::npos);
+  EXPECT_TRUE(out.isApprox(previous));
+  // A NaN goal is skipped like a lost marker; the rest still solve.
+  goals(0, 5) = std::nan("");
+  s = solver_->Solve(goals, {}, previous, {}, &out);
+  EXPECT_EQ(s.markers_used, static_cast<int>(goals.cols()) - 1);
+  EXPECT_TRUE(out.allFinite());
+  EXPECT_LE(s.residual, kExactResidual);
+  // A NaN warm start is bad input.
+  Eigen::VectorXd bad = previous;
+  bad[0] = std::nan("");
+  EXPECT_THROW(solver_->Solve(goals, {}, bad, {}, &out), InputError);
+}
+
+TEST_P(IkOnFace, TemporalTermReducesJitterWithoutLag) {
+  // A still face with noisy goals, then a step to another expression.
+  std::mt19937 rng(21);
+  std::normal_distribution<double> noise(0.0, 0.5 / face().mm_per_unit);  // σ = 0.5 mm
+  Eigen::VectorXd a = RandomDofs(face(), &rng, 0.2, 0.3);
+  Eigen::VectorXd b = RandomDofs(face(), &rng, 0.5, 0.6);
+  for (int k : solver_->Analyse(a).unobserved) a[k] = b[k] = 0.0;  // as above: nobody sees them
+  const int frames = 60, step_at = 40;
+  auto run = [&](double lambda_t, std::vector<Eigen::VectorXd>* out) {
+    std::mt19937 local(99);
+    Eigen::VectorXd prev = face().NeutralDofs();
+    for (int f = 0; f < frames; ++f) {
+      Eigen::Matrix3Xd goals = solver_->MarkerPositions(f < step_at ? a : b);
+      for (Eigen::Index j = 0; j < goals.cols(); ++j) {
+        goals.col(j) += Eigen::Vector3d(noise(local), noise(local), noise(local));
+      }
+      IkOptions o;
+      o.lambda_temporal = lambda_t;
+      Eigen::VectorXd phi;
+      solver_->Solve(goals, {}, prev, o, &phi);
+      out->push_back(phi);
+      prev = phi;
+    }
+  };
+  const double lambda_t = kTemporalWeight;
+  std::vector<Eigen::VectorXd> plain, damped;
+  run(0.0, &plain);
+  run(lambda_t, &damped);
+  // Jitter: mean over observable DOFs of the std over the still stretch (frames 10..39),
+  // measured through the mesh so ambiguous DOF combinations do not count.
+  auto jitter = [&](const std::vector<Eigen::VectorXd>& seq) {
+    Eigen::Matrix3Xd mean = Eigen::Matrix3Xd::Zero(3, face().VertexCount()), p;
+    for (int f = 10; f < step_at; ++f) {
+      deformer_->Deform(seq[f], &p);
+      mean += p;
+    }
+    mean /= (step_at - 10);
+    double sum = 0.0;
+    for (int f = 10; f < step_at; ++f) {
+      deformer_->Deform(seq[f], &p);
+      sum += (p - mean).colwise().squaredNorm().mean();
+    }
+    return std::sqrt(sum / (step_at - 10));
+  };
+  const double j_plain = jitter(plain), j_damped = jitter(damped);
+  RecordProperty("jitter_plain", std::to_string(j_plain));
+  RecordProperty("jitter_damped", std::to_string(j_damped));
+  std::cout << GetParam() << ": mesh jitter (model units) " << j_plain << " -> " << j_damped << " (lambda_t "
+            << lambda_t << ")\n";
+  EXPECT_LT(j_damped, 0.8 * j_plain);
+  // Lag: one frame after the step the mesh has covered at least half of the step.
+  Eigen::Matrix3Xd pa, pb, p1;
+  deformer_->Deform(a, &pa);
+  deformer_->Deform(b, &pb);
+  deformer_->Deform(damped[step_at + 1], &p1);
+  const double covered = 1.0 - (p1 - pb).norm() / (pa - pb).norm();
+  std::cout << GetParam() << ": step covered one frame after it: " << covered << "\n";
+  EXPECT_GT(covered, 0.5) << "temporal term lags more than one frame";
+}
+
+INSTANTIATE_TEST_SUITE_P(Faces, IkOnFace, ::testing::Values("geoface", "default"));
+
+TEST(Expression, ApexFramesClassifyUnderSubjectVariation) {
+  for (const std::string& name : {std::string("geoface"), std::string("default")}) {
+    const LoadedFace loaded = LoadTestFace(name);
+    const FaceModel& face = loaded.face;
+    FaceDeformer deformer(&face);
+    IkSolver solver(&deformer, BindMarkers(deformer, face.rig.markers));
+    ExpressionEstimator estimator(&deformer, loaded.presets);
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<double> strength(0.7, 1.3);
+    std::normal_distribution<double> noise(0.0, 0.3 / face.mm_per_unit);
+    for (int subject = 0; subject < 4; ++subject) {
+      for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
+        Eigen::VectorXd truth = loaded.presets.dofs[p];
+        for (int k = 0; k < face.JawDof(); ++k) truth[k] *= strength(rng);
+        truth = face.ClampDofs(truth);
+        Eigen::Matrix3Xd goals = solver.MarkerPositions(truth);
+        for (Eigen::Index j = 0; j < goals.cols(); ++j) {
+          goals.col(j) += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+        }
+        IkOptions o;
+        o.lambda_regularise = 1e-4;
+        Eigen::VectorXd solved;
+        solver.Solve(goals, {}, face.NeutralDofs(), o, &solved);
+        const ExpressionEstimate e = estimator.Estimate(solved);
+        EXPECT_EQ(loaded.presets.names[e.nearest], loaded.presets.names[p])
+            << name << " subject " << subject;
+        EXPECT_GE(e.margin, 0.0);
+      }
+    }
+  }
+}
+
+TEST(Expression, CurvesWriteOneRowPerFrame) {
+  const LoadedFace loaded = LoadTestFace("geoface");
+  FaceDeformer deformer(&loaded.face);
+  ExpressionEstimator estimator(&deformer, loaded.presets);
+  std::vector<ExpressionEstimate> est = {estimator.Estimate(loaded.presets.dofs[0]),
+                                         estimator.Estimate(loaded.presets.dofs[1])};
+  EXPECT_EQ(est[0].nearest, 0);
+  EXPECT_DOUBLE_EQ(est[0].distances[0], 0.0);
+  const auto path = TestTempDir() / "curves.csv";
+  WriteExpressionCurves(path, estimator.names(), {0.0, 0.033}, est);
+  std::ifstream in(path);
+  std::string line;
+  int lines = 0;
+  while (std::getline(in, line)) ++lines;
+  EXPECT_EQ(lines, 3);
+}
+
+}  // namespace
+}  // namespace facecap

@@ -1,0 +1,56 @@
+// Shared test helpers: where the GeoFace data is, loading the test faces, a temp folder.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "muscle/face_io.h"
+
+namespace facecap {
+
+// FACECAP_GEOFACE_DIR when set, else ../shared/geoface beside the repository.
+inline std::filesystem::path GeoFaceTestDir() {
+  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
+  return FACECAP_GEOFACE_DEFAULT_DIR;
+}
+
+// Fails the calling test (not skips) with a message naming FACECAP_GEOFACE_DIR when absent.
+inline void RequireGeoFace() {
+  const auto dir = GeoFaceTestDir();
+  ASSERT_TRUE(std::filesystem::exists(dir / "faceline.dat"))
+      << "GeoFace data not found in " << dir.string()
+      << "; set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, index.dat, muscle.dat";
+}
+
+// "geoface" (from GeoFaceTestDir) or any LoadFace spec.
+inline LoadedFace LoadTestFace(const std::string& name) {
+  if (name == "geoface") {
+    const auto dir = GeoFaceTestDir();
+    if (!std::filesystem::exists(dir / "faceline.dat")) {
+      ADD_FAILURE() << "GeoFace data not found in " << dir.string()
+                    << "; set FACECAP_GEOFACE_DIR to the folder holding the GeoFace files";
+    }
+    return LoadFace("geoface:" + dir.string());
+  }
+  return LoadFace(name);
+}
+
+// A fresh folder for the current test under FACECAP_TEST_TMPDIR (or the system temp dir).
+inline std::filesystem::path TestTempDir() {
+  std::filesystem::path base = std::filesystem::temp_directory_path() / "facecap_tests";
+  if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) base = env;
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "test";
+  for (char& c : name) {
+    if (c == '/') c = '_';
+  }
+  const auto dir = base / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace facecap
