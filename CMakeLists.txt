@@ -45,6 +45,7 @@ include(cmake/facecap_helpers.cmake)
 
 add_subdirectory(src)
 add_subdirectory(app)
+add_subdirectory(tools)
 if(FACECAP_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -83,13 +83,13 @@ struct HeadShape {
       double rr = std::pow(std::pow(h, n) + std::pow(std::fabs(q.y()), n), 1.0 / n);
       f = (rr - 1.0) * 82;
     }
-    f = smin(f, sdEllipsoid(p, V3(0, -14, 16), V3(61, 46, 66)), 22);               // mid-face
-    f = smin(f, sdEllipsoid(p, V3(0, -70, 12), V3(46, 40, 67)), 20);               // jaw mass
+    f = smin(f, sdEllipsoid(p, V3(0, -10, 16), V3(61, 44, 66)), 30);               // mid-face
+    f = smin(f, sdEllipsoid(p, V3(0, -70, 12), V3(48, 40, 67)), 24);               // jaw mass
     f = smin(f, sdEllipsoid(p, V3(0, -57, 40), V3(33, 23, 44)), 14);               // dental arch, lips
     f = smin(f, sdEllipsoid(p, V3(0, -102, 59), V3(19, 12, 22)), 10);               // chin
     for (int s = -1; s <= 1; s += 2) {                                             // mandible
-      f = smin(f, sdTaperCapsule(p, V3(s * 18, -105, 57), V3(s * 47, -86, 2), 9, 9), 12);
-      f = smin(f, sdTaperCapsule(p, V3(s * 47, -86, 2), V3(s * 52, -38, 2), 9, 8), 12);
+      f = smin(f, sdTaperCapsule(p, V3(s * 16, -105, 56), V3(s * 44, -86, 2), 8, 8), 16);
+      f = smin(f, sdTaperCapsule(p, V3(s * 44, -86, 2), V3(s * 50, -38, 2), 8, 8), 16);
     }
     {                                                                              // neck
       double rr = std::sqrt((p.x() / 53) * (p.x() / 53) + ((p.z() + 20) / 52) * ((p.z() + 20) / 52));
@@ -108,7 +108,7 @@ struct HeadShape {
       nose = smin(nose, sdEllipsoid(p, V3(s * 10.5, -40.5, 81), V3(6.0, 5.8, 8.0)), 6);
     f = smin(f, nose, 6);
     for (int s = -1; s <= 1; s += 2)                                               // nostrils
-      f = smax(f, -sdEllipsoid(p, V3(s * 6.0, -45.5, 87.0), V3(3.0, 3.6, 5.8)), 1.2);
+      f = smax(f, -sdEllipsoid(p, V3(s * 6.2, -46.0, 86.5), V3(3.2, 3.6, 6.0)), 2.5);
     return f;
   }
   // Outermost crossing along the ray from the origin.
@@ -140,6 +140,7 @@ static double relief(const V3& p) {
   // cheekbones and the fullness under them
   d += 3.5 * gauss2(ax - 45, 11, y + 11, 9);
   d += 4.5 * gauss2(ax - 36, 13, y + 32, 12);
+  d += 3.0 * gauss2(ax - 50, 10, y + 58, 14);  // masseter
   // lips: upper vermilion (with a cupid's bow), lower vermilion, philtrum, mentolabial sulcus, chin
   double lipx = std::exp(-std::pow(ax / 23.0, 4));
   double bow = 0.8 * std::exp(-std::pow((ax - 5) / 3.5, 2)) - 0.5 * std::exp(-std::pow(ax / 2.2, 2));
@@ -222,8 +223,8 @@ int main(int argc, char** argv) {
   const int NA = (int)A.size();
   const int iMid = NA / 2;
   const double betaMouth = deg(-35.6), betaEye = deg(2.6);
-  std::vector<double> B = sampleAxis({{-180, 6}, {-125, 5}, {-115, 2.4}, {-72, 2.4}, {-62, 2.2}, {-48, 1.25}, {-35.6, 1.15},
-                                      {-18, 1.2}, {-10, 1.6}, {2.6, 1.6}, {30, 1.6}, {55, 3.5},
+  std::vector<double> B = sampleAxis({{-180, 6}, {-125, 5}, {-115, 2.4}, {-72, 2.4}, {-62, 2.2}, {-48, 1.25}, {-35.6, 1.1},
+                                      {-31, 0.8}, {-24, 0.8}, {-18, 1.2}, {-10, 1.6}, {2.6, 1.6}, {30, 1.6}, {55, 3.5},
                                       {100, 5.5}, {180, 6}});
   B.pop_back();  // periodic: 180 == -180
   const int NB = (int)B.size();
@@ -285,7 +286,7 @@ int main(int argc, char** argv) {
       s.shape[i] = s.shape[ic] * std::exp(-std::pow(da / deg(9), 2));
     }
   };
-  solveShape(mouth, [](double x) { return -64.0 + 1.8 * std::pow(std::min(1.0, std::fabs(x) / 25.5), 2); }, false);
+  solveShape(mouth, [](double x) { return -64.0 + 0.9 * std::pow(std::min(1.0, std::fabs(x) / 25.5), 2); }, false);
   auto eyeY = [](double x) {  // medial canthus at y 2, lateral canthus at y 5
     double t = std::clamp((std::fabs(x) - 17.0) / 28.5, 0.0, 1.0);
     return 2.0 + 3.0 * t;
@@ -414,7 +415,7 @@ int main(int argc, char** argv) {
 
   // ---- eyes: lids wrap the eyeballs -----------------------------------------------------------
   const double eyeR_mm = 12.0, lidGap = 0.5;
-  V3 eyeC[2] = {V3(-30.0, 3.5, 59.0), V3(30.0, 3.5, 59.0)};
+  V3 eyeC[2] = {V3(-29.5, 3.5, 59.5), V3(29.5, 3.5, 59.5)};
   Slit* eyeS[2] = {&eyeL, &eyeR};
   for (int e = 0; e < 2; ++e) {
     std::vector<V3> pl = slitPolyline(*eyeS[e]);
@@ -770,7 +771,7 @@ int main(int argc, char** argv) {
     int zy = argBest([&](int k) { const V3& p = mesh.v[k]; return p.x() * sx > 0 && p.y() > -20 && p.y() < 0 && p.z() > 10 && p.z() < 60; },
                      [&](const V3& p) { return p.x() * sx; });
     LM.push_back({std::string(sideName[e]) + "_zygion", zy});
-    int al = argBest([&](int k) { const V3& p = mesh.v[k]; return p.x() * sx > 0 && p.y() > -45 && p.y() < -30 && p.z() > 70 && std::fabs(p.x()) < 26; },
+    int al = argBest([&](int k) { const V3& p = mesh.v[k]; return p.x() * sx > 0 && p.y() > -46 && p.y() < -34 && p.z() > 76 && std::fabs(p.x()) < 20; },
                      [&](const V3& p) { return p.x() * sx; });
     LM.push_back({std::string(sideName[e]) + "_alare", al});
     int go = nearestSkin(V3(sx * 52, -84, -2), [&](int k) { return mesh.v[k].x() * sx > 0; });
@@ -996,18 +997,18 @@ int main(int argc, char** argv) {
   };
   // (left side, -x; mirrored to the right)
   V3 chL = mesh.v[mouth.up.front()];
-  addPair("zygomatic_major", skinPoint(-50, -8, 9), chL + V3(0, 0, -3.0), 24, 52, 78, 10);
-  addPair("frontalis_major", skinPoint(-22, 74, 6), skinPoint(-22, 24, 2), 20, 46, 66, 7);
-  addPair("frontalis_secondary", skinPoint(-32, 72, 6), skinPoint(-33, 30, 2), 20, 38, 58, 6);
+  addPair("zygomatic_major", skinPoint(-54, -4, 3), chL + V3(0, 0, -3.0), 26, 52, 74, 10);
+  addPair("frontalis_major", skinPoint(-22, 104, 5), skinPoint(-22, 25, 2), 24, 72, 92, 7);
+  addPair("frontalis_secondary", skinPoint(-33, 100, 5), skinPoint(-33, 32, 2), 22, 62, 82, 6);
   ells.push_back({"orbicularis_oculi_L", "orbicularis_oculi_R", eyeC[0] + V3(0, 0, 8), V3(23, 17, 16), 0.55, 3.5});
   ells.push_back({"orbicularis_oculi_R", "orbicularis_oculi_L", eyeC[1] + V3(0, 0, 8), V3(23, 17, 16), 0.55, 3.5});
   ells.push_back({"orbicularis_oris", "", V3(0, chL.y() - 1.0, chL.z() + 6.0), V3(31, 21, 20), 0.5, 5});
-  addPair("frontalis_outer", skinPoint(-44, 64, 7), skinPoint(-43, 22, 2), 18, 36, 54, 6);
-  addPair("frontalis_inner", skinPoint(-10, 76, 6), skinPoint(-12, 22, 2), 18, 46, 64, 7);
-  addPair("lateral_corrugator", skinPoint(-6, 14, 7), skinPoint(-24, 22, 2), 32, 17, 30, 5);
-  addPair("inner_labii_nasi", skinPoint(-11, 4, 6), skinPoint(-14, -46, 2), 16, 42, 58, 5);
-  addPair("labii_nasi", skinPoint(-25, -10, 7), skinPoint(-15, -55, 2), 16, 40, 56, 5);
-  addPair("angular_depressor", skinPoint(-36, -102, 7), chL + V3(-1, -1, -3.0), 22, 38, 52, 6);
+  addPair("frontalis_outer", skinPoint(-42, 96, 5), skinPoint(-43, 23, 2), 20, 66, 86, 6);
+  addPair("frontalis_inner", skinPoint(-10, 104, 5), skinPoint(-12, 23, 2), 20, 74, 94, 7);
+  addPair("lateral_corrugator", skinPoint(-6, 12, 4), skinPoint(-24, 22, 2), 32, 18, 32, 5);
+  addPair("inner_labii_nasi", skinPoint(-11, 6, 4), skinPoint(-13, -47, 2), 18, 46, 62, 7);
+  addPair("labii_nasi", skinPoint(-25, -8, 4), skinPoint(-15, -56, 2), 18, 44, 60, 7);
+  addPair("angular_depressor", skinPoint(-36, -104, 4), chL + V3(-1, -1, -3.0), 24, 38, 54, 7);
   // paper order (Table 1)
   const char* order[] = {"zygomatic_major_L", "zygomatic_major_R", "frontalis_major_L", "frontalis_major_R",
                          "frontalis_secondary_L", "frontalis_secondary_R", "orbicularis_oculi_L", "orbicularis_oculi_R",
@@ -1051,7 +1052,7 @@ int main(int argc, char** argv) {
   std::string ps =
       "{\n  \"format\": \"facecap.presets\", \"version\": 1,\n  \"presets\": {\n"
       "    \"neutral\": {},\n"
-      "    \"happiness\": {\"zygomatic_major_L\": 8.5, \"zygomatic_major_R\": 8.5, \"orbicularis_oculi_L\": 1.2, "
+      "    \"happiness\": {\"zygomatic_major_L\": 9.5, \"zygomatic_major_R\": 9.5, \"orbicularis_oculi_L\": 1.2, "
       "\"orbicularis_oculi_R\": 1.2, \"jaw\": 0.05},\n"
       "    \"sadness\": {\"frontalis_inner_L\": 4.5, \"frontalis_inner_R\": 4.5, \"lateral_corrugator_L\": 2.5, "
       "\"lateral_corrugator_R\": 2.5, \"angular_depressor_L\": 4.5, \"angular_depressor_R\": 4.5},\n"
@@ -1061,8 +1062,8 @@ int main(int argc, char** argv) {
       "    \"fear\": {\"frontalis_inner_L\": 5.5, \"frontalis_inner_R\": 5.5, \"frontalis_major_L\": 3.5, "
       "\"frontalis_major_R\": 3.5, \"lateral_corrugator_L\": 2.5, \"lateral_corrugator_R\": 2.5, "
       "\"angular_depressor_L\": 3.5, \"angular_depressor_R\": 3.5, \"jaw\": 0.1},\n"
-      "    \"disgust\": {\"inner_labii_nasi_L\": 4, \"inner_labii_nasi_R\": 4, \"labii_nasi_L\": 3.5, "
-      "\"labii_nasi_R\": 3.5, \"lateral_corrugator_L\": 2.5, \"lateral_corrugator_R\": 2.5, \"orbicularis_oculi_L\": 1.0, "
+      "    \"disgust\": {\"inner_labii_nasi_L\": 5.5, \"inner_labii_nasi_R\": 5.5, \"labii_nasi_L\": 5, "
+      "\"labii_nasi_R\": 5, \"lateral_corrugator_L\": 2.5, \"lateral_corrugator_R\": 2.5, \"orbicularis_oculi_L\": 1.0, "
       "\"orbicularis_oculi_R\": 1.0},\n"
       "    \"anger\": {\"lateral_corrugator_L\": 4.5, \"lateral_corrugator_R\": 4.5, \"frontalis_secondary_L\": 0, "
       "\"orbicularis_oculi_L\": 1.5, \"orbicularis_oculi_R\": 1.5, \"orbicularis_oris\": 3, \"angular_depressor_L\": 2, "

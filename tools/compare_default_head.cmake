@@ -1,0 +1,16 @@
+# Runs the default-head generator into OUT and checks every file equals the committed ASSET.
+file(REMOVE_RECURSE "${OUT}")
+file(MAKE_DIRECTORY "${OUT}")
+execute_process(COMMAND "${GENERATOR}" "${OUT}" RESULT_VARIABLE status OUTPUT_QUIET)
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "make_default_head failed (${status})")
+endif()
+foreach(name face.json head.obj muscles.json presets.json)
+  file(SHA256 "${OUT}/${name}" generated)
+  file(SHA256 "${ASSET}/${name}" committed)
+  if(NOT generated STREQUAL committed)
+    message(FATAL_ERROR "${name}: the committed default head differs from the generator's output; "
+                        "rerun tools/make_default_head assets/faces/default and commit")
+  endif()
+endforeach()
+message(STATUS "default head matches its generator")
