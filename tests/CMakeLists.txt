@@ -10,3 +10,13 @@ facecap_add_test(cli_test cli_test.cpp facecap_muscle)
 target_compile_definitions(cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(cli_test facecap-cli)
 facecap_add_test(ik_test ik_test.cpp facecap_ik)
+if(FACECAP_GUI)
+  find_package(Qt6 REQUIRED COMPONENTS Test)
+  add_executable(gui_test gui_test.cpp)
+  target_link_libraries(gui_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
+  target_compile_definitions(gui_test PRIVATE
+    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
+  add_test(NAME gui_test COMMAND gui_test)
+  set_tests_properties(gui_test PROPERTIES
+    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
+endif()

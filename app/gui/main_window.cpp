@@ -111,8 +111,9 @@ bool MainWindow::OpenFace(const QString& spec) {
   try {
     loaded = std::make_unique<LoadedFace>(LoadFace(spec.toStdString()));
   } catch (const std::exception& e) {
-    QMessageBox::warning(this, tr("Cannot open face"),
-                         tr("The face \"%1\" could not be opened:\n\n%2").arg(spec, e.what()));
+    ShowError(tr("Cannot open face"),
+              tr("The face \"%1\" could not be opened:\n\n%2\n\nThe current face stays open.")
+                  .arg(spec, e.what()));
     return false;
   }
   SetPlaying(false);
@@ -159,6 +160,15 @@ bool MainWindow::OpenFace(const QString& spec) {
   setWindowTitle(tr("facecap — %1").arg(QString::fromStdString(f.name)));
   Redeform();
   return true;
+}
+
+void MainWindow::ShowError(const QString& title, const QString& text) {
+  // Window-modal and non-blocking: the app (and any playback) keeps running behind it.
+  auto* box = new QMessageBox(QMessageBox::Warning, title, text, QMessageBox::Ok, this);
+  box->setObjectName("error_message");
+  box->setAttribute(Qt::WA_DeleteOnClose);
+  box->open();
+  statusBar()->showMessage(title, 8000);
 }
 
 void MainWindow::ChooseFaceFile() {

@@ -42,6 +42,7 @@ class MainWindow : public QMainWindow {
   void Redeform();
   void Tick();
   void ChooseFaceFile();
+  void ShowError(const QString& title, const QString& text);
 
   std::unique_ptr<LoadedFace> loaded_;
   std::unique_ptr<FaceDeformer> deformer_;
