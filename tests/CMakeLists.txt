@@ -20,3 +20,4 @@ if(FACECAP_GUI)
   set_tests_properties(gui_test PROPERTIES
     ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
 endif()
+facecap_add_test(tracking_test tracking_test.cpp facecap_tracking)

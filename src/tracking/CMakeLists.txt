@@ -1,0 +1,5 @@
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+facecap_add_library(tracking
+  SOURCES colour_predicate.cpp blob_detector.cpp blob_detector_opencv.cpp stereo_rig.cpp
+          triangulation.cpp head_frame.cpp temporal_filter.cpp
+  DEPS facecap_capture facecap_util Eigen3::Eigen ${OpenCV_LIBS})

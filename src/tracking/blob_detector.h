@@ -1,0 +1,76 @@
+// Marker candidates in one camera image (method.md §5.2): colour predicate → binary mask → 3×3
+// median → connected components → merge nearby components → area limits → sub-pixel centroid.
+//
+// The hot loop is written by hand (it pays: one pass over YUYV straight into the mask, the
+// median as a 3×3 count, a run-based 8-connected labeller with union-find, statistics per run)
+// and can be restricted to regions of interest around predicted markers. An OpenCV formulation
+// of the same steps (DetectBlobsOpenCv) is the benchmark baseline and a cross-check in tests.
+#pragma once
+
+#include <vector>
+
+#include "capture/frame.h"
+#include "tracking/colour_predicate.h"
+
+namespace facecap {
+
+// Half-open pixel rectangle [x0, x1) × [y0, y1).
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  PixelRect Clipped(int w, int h) const;
+};
+
+struct Blob {
+  double x = 0.0, y = 0.0;  // sub-pixel centroid, pixel centres at integer + 0.5
+  int area = 0;             // pixels in the (filtered) mask
+  double weight = 0.0;      // sum of colour weights used for the centroid
+  PixelRect bbox;
+};
+
+struct BlobDetectorOptions {
+  bool median = true;           // 3×3 median of the mask
+  int min_area = 6;             // pixels
+  int max_area = 2500;
+  double merge_distance = 4.0;  // px between centroids: pieces of one sticker are merged
+  // Centroid weighted by the predicate's soft weight over the component's box grown by 1 px
+  // (sub-pixel on anti-aliased edges); false uses the binary mask alone.
+  bool weighted_centroid = true;
+  void Validate() const;
+};
+
+class BlobDetector {
+ public:
+  // `predicate` is not owned and must outlive the detector.
+  BlobDetector(const ColourPredicate* predicate, const BlobDetectorOptions& options = {});
+
+  // Whole image, or only inside `rois` (clipped; overlapping ROIs are searched once each and
+  // duplicate blobs dropped). YUYV and UYVY are read natively; BGR and grey are converted.
+  std::vector<Blob> Detect(const Image& image, const std::vector<PixelRect>& rois = {}) const;
+
+  // The (filtered) mask of the last Detect over the whole image, for overlays (0 or 255).
+  const std::vector<std::uint8_t>& last_mask() const { return mask_; }
+
+  const BlobDetectorOptions& options() const { return options_; }
+
+ private:
+  void DetectInRect(const Image& image, const PixelRect& rect, std::vector<Blob>* out) const;
+
+  const ColourPredicate* predicate_;
+  BlobDetectorOptions options_;
+  mutable std::vector<std::uint8_t> raw_, mask_;
+  mutable std::vector<int> parent_;
+  struct Run {
+    int x0, x1, y, label;
+  };
+  mutable std::vector<Run> runs_;
+};
+
+// Same steps with OpenCV (cvtColor, per-pixel predicate via LUT/inRange, medianBlur,
+// connectedComponentsWithStats): the baseline for benchmarks.
+std::vector<Blob> DetectBlobsOpenCv(const Image& image, const ColourPredicate& predicate,
+                                    const BlobDetectorOptions& options = {});
+
+}  // namespace facecap

@@ -1,0 +1,160 @@
+#include "tracking/colour_predicate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/json_util.h"
+
+namespace facecap {
+namespace {
+
+std::uint8_t Clamp8(double x) { return static_cast<std::uint8_t>(std::clamp(std::lround(x), 0L, 255L)); }
+
+}  // namespace
+
+Yuv BgrToYuv(std::uint8_t b, std::uint8_t g, std::uint8_t r) {
+  const double y = 0.299 * r + 0.587 * g + 0.114 * b;
+  const double u = 128.0 - 0.168736 * r - 0.331264 * g + 0.5 * b;
+  const double v = 128.0 + 0.5 * r - 0.418688 * g - 0.081312 * b;
+  return {Clamp8(y), Clamp8(u), Clamp8(v)};
+}
+
+void YuvToBgr(const Yuv& p, std::uint8_t* b, std::uint8_t* g, std::uint8_t* r) {
+  const double u = p.u - 128.0, v = p.v - 128.0;
+  *r = Clamp8(p.y + 1.402 * v);
+  *g = Clamp8(p.y - 0.344136 * u - 0.714136 * v);
+  *b = Clamp8(p.y + 1.772 * u);
+}
+
+void PredicateTrainingOptions::Validate() const {
+  if (min_count < 1) throw InputError("predicate training: min_count must be >= 1");
+  if (!(negative_ratio > 0.0)) throw InputError("predicate training: negative_ratio must be > 0");
+  if (dilate_cells < 0 || dilate_cells > 8) throw InputError("predicate training: dilate_cells in 0..8");
+}
+
+ColourPredicate::ColourPredicate() { RebuildWeights(); }
+
+ColourPredicate ColourPredicate::DefaultBlue() {
+  ColourPredicate p;
+  // Blue direction in the (U−128, V−128) plane: pure blue (0, 0, 255) maps to (+127, −21).
+  const double blue_angle = std::atan2(-21.0, 127.0);
+  for (int cu = 0; cu < kCells; ++cu) {
+    for (int cv = 0; cv < kCells; ++cv) {
+      const double du = (cu + 0.5) * (256.0 / kCells) - 128.0;
+      const double dv = (cv + 0.5) * (256.0 / kCells) - 128.0;
+      const double chroma = std::hypot(du, dv);
+      double diff = std::atan2(dv, du) - blue_angle;
+      diff = std::remainder(diff, 2.0 * std::numbers::pi);
+      const bool accept = chroma >= 28.0 && std::abs(diff) <= 40.0 * std::numbers::pi / 180.0;
+      p.table_[(cu << kBits) | cv] = accept ? 1 : 0;
+    }
+  }
+  return p;
+}
+
+void ColourPredicate::Train(const std::vector<Yuv>& positive, const std::vector<Yuv>& negative,
+                            const PredicateTrainingOptions& options) {
+  options.Validate();
+  if (positive.empty()) {
+    throw InputError("predicate training: no marker pixels given; brush over the stickers first");
+  }
+  std::vector<int> pos(kCells * kCells, 0), neg(kCells * kCells, 0);
+  int y_lo = 255, y_hi = 0;
+  for (const Yuv& s : positive) {
+    ++pos[Cell(s.u, s.v)];
+    y_lo = std::min<int>(y_lo, s.y);
+    y_hi = std::max<int>(y_hi, s.y);
+  }
+  for (const Yuv& s : negative) ++neg[Cell(s.u, s.v)];
+  std::array<std::uint8_t, kCells * kCells> core{};
+  for (int c = 0; c < kCells * kCells; ++c) {
+    core[c] = pos[c] >= options.min_count && neg[c] <= options.negative_ratio * pos[c] ? 1 : 0;
+  }
+  table_ = core;
+  for (int cu = 0; cu < kCells; ++cu) {
+    for (int cv = 0; cv < kCells; ++cv) {
+      if (!core[(cu << kBits) | cv]) continue;
+      for (int du = -options.dilate_cells; du <= options.dilate_cells; ++du) {
+        for (int dv = -options.dilate_cells; dv <= options.dilate_cells; ++dv) {
+          const int u = cu + du, v = cv + dv;
+          if (u < 0 || v < 0 || u >= kCells || v >= kCells) continue;
+          const int c = (u << kBits) | v;
+          if (neg[c] <= options.negative_ratio * pos[c] || pos[c] > 0) table_[c] = 1;
+          if (neg[c] > options.negative_ratio * std::max(pos[c], 1)) table_[c] = 0;
+        }
+      }
+    }
+  }
+  // Luminance window from the samples, with a margin for lighting changes.
+  y_min_ = std::max(0, y_lo - 20);
+  y_max_ = std::min(255, y_hi + 20);
+}
+
+void ColourPredicate::SetLumaWindow(int y_min, int y_max) {
+  if (y_min < 0 || y_max > 255 || y_min > y_max) {
+    throw InputError("predicate: luminance window must satisfy 0 <= Ymin <= Ymax <= 255");
+  }
+  y_min_ = y_min;
+  y_max_ = y_max;
+}
+
+int ColourPredicate::AcceptedCells() const {
+  return static_cast<int>(std::count(table_.begin(), table_.end(), 1));
+}
+
+std::string ColourPredicate::ToJson() const {
+  Json doc;
+  doc["format"] = "facecap.predicate";
+  doc["version"] = 1;
+  doc["uv_bits"] = kBits;
+  doc["y_min"] = y_min_;
+  doc["y_max"] = y_max_;
+  // Rows of U, one character per V cell: '1' accepted, '0' not.
+  Json rows = Json::array();
+  for (int cu = 0; cu < kCells; ++cu) {
+    std::string row(kCells, '0');
+    for (int cv = 0; cv < kCells; ++cv) row[cv] = table_[(cu << kBits) | cv] ? '1' : '0';
+    rows.push_back(row);
+  }
+  doc["table"] = rows;
+  return doc.dump(1) + "\n";
+}
+
+ColourPredicate ColourPredicate::FromJson(const std::string& text, const std::string& source) {
+  const Json doc = ParseJson(text, source);
+  CheckFormat(doc, "facecap.predicate", 1, source);
+  if (GetInt(doc, "uv_bits", source) != kBits) {
+    throw InputError(source + ".uv_bits: only " + std::to_string(kBits) + " is supported");
+  }
+  ColourPredicate p;
+  p.SetLumaWindow(GetInt(doc, "y_min", source), GetInt(doc, "y_max", source));
+  const Json& rows = Field(doc, "table", source);
+  if (!rows.is_array() || rows.size() != kCells) {
+    throw InputError(source + ".table: expected " + std::to_string(kCells) + " rows");
+  }
+  for (int cu = 0; cu < kCells; ++cu) {
+    if (!rows[cu].is_string() || rows[cu].get<std::string>().size() != kCells) {
+      throw InputError(source + ".table[" + std::to_string(cu) + "]: expected " +
+                       std::to_string(kCells) + " characters of 0/1");
+    }
+    const std::string row = rows[cu].get<std::string>();
+    for (int cv = 0; cv < kCells; ++cv) {
+      if (row[cv] != '0' && row[cv] != '1') {
+        throw InputError(source + ".table[" + std::to_string(cu) + "]: only 0 and 1 allowed");
+      }
+      p.table_[(cu << kBits) | cv] = row[cv] == '1';
+    }
+  }
+  return p;
+}
+
+void ColourPredicate::Save(const std::filesystem::path& path) const { WriteFileAtomic(path, ToJson()); }
+
+ColourPredicate ColourPredicate::Load(const std::filesystem::path& path) {
+  return FromJson(ReadTextFile(path), path.string());
+}
+
+}  // namespace facecap

@@ -1,0 +1,61 @@
+#include "tracking/head_frame.h"
+
+#include <Eigen/SVD>
+#include <cmath>
+
+namespace facecap {
+
+Eigen::Isometry3d PaperHeadFrame(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2,
+                                 const Eigen::Vector3d& a3, const Eigen::Vector3d& a4) {
+  const Eigen::Vector3d r1 = (a2 - a4).normalized();
+  const Eigen::Vector3d r3 = r1.cross(a3 - a1).normalized();
+  const Eigen::Vector3d r2 = r3.cross(r1);
+  Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
+  world_from_head.linear().col(0) = r1;
+  world_from_head.linear().col(1) = r2;
+  world_from_head.linear().col(2) = r3;
+  world_from_head.translation() = 0.25 * (a1 + a2 + a3 + a4);
+  return world_from_head;
+}
+
+RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                  const std::vector<bool>& use) {
+  RigidFit fit;
+  std::vector<int> idx;
+  for (Eigen::Index i = 0; i < source.cols() && i < target.cols(); ++i) {
+    if ((use.empty() || use[static_cast<size_t>(i)]) && source.col(i).allFinite() &&
+        target.col(i).allFinite()) {
+      idx.push_back(static_cast<int>(i));
+    }
+  }
+  fit.used = static_cast<int>(idx.size());
+  if (idx.size() < 3) return fit;
+  Eigen::Vector3d cs = Eigen::Vector3d::Zero(), ct = Eigen::Vector3d::Zero();
+  for (int i : idx) {
+    cs += source.col(i);
+    ct += target.col(i);
+  }
+  cs /= static_cast<double>(idx.size());
+  ct /= static_cast<double>(idx.size());
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  double spread = 0.0;
+  for (int i : idx) {
+    h += (source.col(i) - cs) * (target.col(i) - ct).transpose();
+    spread += (source.col(i) - cs).squaredNorm();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  // Collinear points leave a rotation about their line undetermined.
+  if (!(spread > 0.0) || svd.singularValues()[1] <= 1e-9 * svd.singularValues()[0]) return fit;
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  const Eigen::Matrix3d r = svd.matrixV() * d * svd.matrixU().transpose();
+  fit.target_from_source.linear() = r;
+  fit.target_from_source.translation() = ct - r * cs;
+  double sum = 0.0;
+  for (int i : idx) sum += (fit.target_from_source * Eigen::Vector3d(source.col(i)) - target.col(i)).squaredNorm();
+  fit.rms = std::sqrt(sum / static_cast<double>(idx.size()));
+  fit.valid = true;
+  return fit;
+}
+
+}  // namespace facecap

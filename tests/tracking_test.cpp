@@ -1,0 +1,281 @@
+// Tracking primitives: colour predicate, blob detection, triangulation, head frame, filters,
+// calibration files.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "test_faces.h"
+#include "tracking/blob_detector.h"
+#include "tracking/colour_predicate.h"
+#include "tracking/head_frame.h"
+#include "tracking/stereo_rig.h"
+#include "tracking/temporal_filter.h"
+#include "tracking/triangulation.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+constexpr double kSubPixelTol = 0.05;  // px
+constexpr double kPointTol = 1e-6;     // mm
+
+// A YUYV image of a skin-coloured background with anti-aliased blue discs (4×4 supersampling).
+Image DrawDiscs(int w, int h, const std::vector<Eigen::Vector3d>& discs /* x, y, radius */) {
+  Image img(w, h, PixelFormat::kYuyv);
+  const Yuv skin = BgrToYuv(150, 175, 220), blue = BgrToYuv(200, 60, 30);
+  std::vector<double> cover(static_cast<size_t>(w) * h, 0.0);
+  for (const Eigen::Vector3d& d : discs) {
+    for (int y = std::max(0, int(d.y() - d.z() - 2)); y < std::min(h, int(d.y() + d.z() + 2)); ++y) {
+      for (int x = std::max(0, int(d.x() - d.z() - 2)); x < std::min(w, int(d.x() + d.z() + 2)); ++x) {
+        int in = 0;
+        for (int sy = 0; sy < 4; ++sy) {
+          for (int sx = 0; sx < 4; ++sx) {
+            const double px = x + (sx + 0.5) / 4.0, py = y + (sy + 0.5) / 4.0;
+            in += std::hypot(px - d.x(), py - d.y()) <= d.z();
+          }
+        }
+        cover[static_cast<size_t>(y) * w + x] = std::max(cover[static_cast<size_t>(y) * w + x], in / 16.0);
+      }
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; x += 2) {
+      const double c0 = cover[static_cast<size_t>(y) * w + x], c1 = cover[static_cast<size_t>(y) * w + x + 1];
+      auto mix = [](double a, double b, double t) { return static_cast<std::uint8_t>(std::lround(a + (b - a) * t)); };
+      std::uint8_t* m = img.row(y) + x * 2;
+      const double c = 0.5 * (c0 + c1);
+      m[0] = mix(skin.y, blue.y, c0);
+      m[1] = mix(skin.u, blue.u, c);
+      m[2] = mix(skin.y, blue.y, c1);
+      m[3] = mix(skin.v, blue.v, c);
+    }
+  }
+  return img;
+}
+
+TEST(ColourPredicate, DefaultBlueAcceptsStickersNotSkinOrGrey) {
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const Yuv blue = BgrToYuv(200, 60, 30), skin = BgrToYuv(150, 175, 220), grey = BgrToYuv(128, 128, 128);
+  EXPECT_TRUE(p.Test(blue.y, blue.u, blue.v));
+  EXPECT_FALSE(p.Test(skin.y, skin.u, skin.v));
+  EXPECT_FALSE(p.Test(grey.y, grey.u, grey.v));
+  EXPECT_FALSE(p.Test(5, blue.u, blue.v)) << "too dark: outside the luminance window";
+}
+
+TEST(ColourPredicate, TrainingLearnsAColourAndExcludesNegatives) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> n(0.0, 3.0);
+  std::vector<Yuv> pos, neg;
+  for (int i = 0; i < 500; ++i) {
+    pos.push_back(BgrToYuv(40 + n(rng), 180 + n(rng), 40 + n(rng)));  // green stickers
+    neg.push_back(BgrToYuv(150 + n(rng), 175 + n(rng), 220 + n(rng)));
+  }
+  ColourPredicate p;
+  EXPECT_EQ(p.AcceptedCells(), 0);
+  p.Train(pos, neg);
+  const Yuv g = BgrToYuv(40, 180, 40), s = BgrToYuv(150, 175, 220);
+  EXPECT_TRUE(p.Test(g.y, g.u, g.v));
+  EXPECT_FALSE(p.Test(s.y, s.u, s.v));
+  EXPECT_THROW(p.Train({}, neg), InputError);
+}
+
+TEST(ColourPredicate, SaveLoadRoundTripAndBadFiles) {
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const auto dir = TestTempDir();
+  p.Save(dir / "p.json");
+  const ColourPredicate q = ColourPredicate::Load(dir / "p.json");
+  EXPECT_EQ(q.AcceptedCells(), p.AcceptedCells());
+  EXPECT_EQ(q.y_min(), p.y_min());
+  EXPECT_EQ(q.ToJson(), p.ToJson());
+  std::ofstream(dir / "bad.json") << R"({"format": "facecap.predicate", "version": 1, "uv_bits": 6,
+    "y_min": 10, "y_max": 200, "table": ["01"]})";
+  try {
+    ColourPredicate::Load(dir / "bad.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("table"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BlobDetector, FindsEveryDiscWithSubPixelCentroids) {
+  const std::vector<Eigen::Vector3d> discs = {{100.3, 80.7, 4.1}, {300.55, 200.2, 5.0},
+                                              {500.9, 400.45, 3.6}, {320.0, 240.0, 4.5}};
+  const Image img = DrawDiscs(640, 480, discs);
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const BlobDetector detector(&p);
+  const std::vector<Blob> blobs = detector.Detect(img);
+  ASSERT_EQ(blobs.size(), discs.size());
+  for (const Eigen::Vector3d& d : discs) {
+    double best = 1e9;
+    for (const Blob& b : blobs) best = std::min(best, std::hypot(b.x - d.x(), b.y - d.y()));
+    EXPECT_LT(best, kSubPixelTol) << "disc at " << d.transpose();
+  }
+}
+
+TEST(BlobDetector, RoiModeFindsTheSameBlobsInsideTheRegions) {
+  const std::vector<Eigen::Vector3d> discs = {{100.3, 80.7, 4.1}, {300.55, 200.2, 5.0}, {500, 400, 4}};
+  const Image img = DrawDiscs(640, 480, discs);
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const BlobDetector detector(&p);
+  const std::vector<Blob> full = detector.Detect(img);
+  const std::vector<Blob> roi = detector.Detect(img, {{280, 180, 320, 220}, {80, 60, 120, 100}});
+  ASSERT_EQ(roi.size(), 2u);
+  for (const Blob& b : roi) {
+    bool found = false;
+    for (const Blob& f : full) found |= std::hypot(b.x - f.x, b.y - f.y) < 1e-9;
+    EXPECT_TRUE(found);
+  }
+}
+
+TEST(BlobDetector, DegenerateFrames) {
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const BlobDetector detector(&p);
+  EXPECT_TRUE(detector.Detect(DrawDiscs(64, 48, {})).empty()) << "no markers";
+  // A single isolated blue pixel is removed by the median; a huge blue wall by the area limit.
+  Image img = DrawDiscs(64, 48, {{10.5, 10.5, 0.5}});
+  EXPECT_TRUE(detector.Detect(img).empty());
+  EXPECT_TRUE(detector.Detect(DrawDiscs(640, 480, {{320, 240, 200}})).empty());
+  // Too many candidates are all returned (the template decides).
+  std::vector<Eigen::Vector3d> many;
+  for (int i = 0; i < 40; ++i) many.push_back({20.0 + 15 * (i % 20), 20.0 + 30 * (i / 20), 4.0});
+  EXPECT_EQ(detector.Detect(DrawDiscs(640, 480, many)).size(), 40u);
+  EXPECT_THROW(detector.Detect(Image()), InputError);
+}
+
+TEST(BlobDetector, AgreesWithTheOpenCvBaseline) {
+  const std::vector<Eigen::Vector3d> discs = {{100.3, 80.7, 4.1}, {300.55, 200.2, 5.0}, {500, 400, 4}};
+  const Image img = DrawDiscs(640, 480, discs);
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  BlobDetectorOptions binary;
+  binary.weighted_centroid = false;
+  const std::vector<Blob> ours = BlobDetector(&p, binary).Detect(img);
+  const std::vector<Blob> cv = DetectBlobsOpenCv(img, p, binary);
+  ASSERT_EQ(ours.size(), cv.size());
+  for (const Blob& b : ours) {
+    double best = 1e9;
+    for (const Blob& c : cv) best = std::min(best, std::hypot(b.x - c.x, b.y - c.y));
+    EXPECT_LT(best, 0.25);  // same mask up to border/colour-conversion rounding
+  }
+}
+
+StereoRig DistortedRig() {
+  StereoRig rig = StereoRig::PaperDefault();
+  rig.left.distortion << -0.12, 0.05, 0.001, -0.0005, 0.0;
+  rig.right.distortion << -0.10, 0.04, -0.0008, 0.0003, 0.0;
+  rig.r = Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+  return rig;
+}
+
+TEST(Triangulation, RoundTripThroughProjection) {
+  const StereoRig rig = DistortedRig();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-120.0, 120.0);
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector3d x(u(rng), u(rng), 1000.0 + u(rng));
+    const TriangulatedPoint t = Triangulate(rig, rig.ProjectLeft(x), rig.ProjectRight(x));
+    ASSERT_TRUE(t.valid);
+    EXPECT_LT((t.point_in_world - x).norm(), kPointTol);
+    EXPECT_LT(t.reprojection_px, 1e-6);
+  }
+}
+
+TEST(Triangulation, NoiseGivesAResidualAndParallelRaysAreInvalid) {
+  const StereoRig rig = StereoRig::PaperDefault();
+  const Eigen::Vector3d x(10, 20, 1000);
+  const TriangulatedPoint t = Triangulate(rig, rig.ProjectLeft(x) + Eigen::Vector2d(0.5, 0.0),
+                                          rig.ProjectRight(x) + Eigen::Vector2d(-0.5, 0.0));
+  ASSERT_TRUE(t.valid);
+  EXPECT_GT(t.reprojection_px, 0.2);
+  // The same pixel in both cameras of a vertical rig: rays parallel → at infinity.
+  const TriangulatedPoint p = Triangulate(rig, {320, 240}, {320, 240});
+  EXPECT_FALSE(p.valid);
+}
+
+TEST(StereoRig, YamlRoundTripAndBadFiles) {
+  const StereoRig rig = DistortedRig();
+  const auto dir = TestTempDir();
+  rig.Save(dir / "calib.yml");
+  const StereoRig back = StereoRig::Load(dir / "calib.yml");
+  EXPECT_TRUE(back.left.k.isApprox(rig.left.k));
+  EXPECT_TRUE(back.right.distortion.isApprox(rig.right.distortion));
+  EXPECT_TRUE(back.r.isApprox(rig.r));
+  EXPECT_TRUE(back.t.isApprox(rig.t));
+  EXPECT_NEAR(back.baseline_mm(), 150.0, 1e-9);
+  const Eigen::Vector3d x(5, -30, 950);
+  EXPECT_LT(rig.EpipolarDistance(rig.ProjectLeft(x), rig.ProjectRight(x)), 1e-6);
+  std::ofstream(dir / "bad.yml") << "%YAML:1.0\nK1: [1, 2]\n";
+  EXPECT_THROW(StereoRig::Load(dir / "bad.yml"), InputError);
+  std::ofstream(dir / "garbage.yml") << "this is { not yaml";
+  EXPECT_THROW(StereoRig::Load(dir / "garbage.yml"), InputError);
+  EXPECT_THROW(StereoRig::Load(dir / "missing.yml"), InputError);
+}
+
+TEST(HeadFrame, PaperFrameIsARotationAndMatchesTheDefinition) {
+  const Eigen::Vector3d a1(0, -60, 950), a2(-45, -20, 960), a3(0, 20, 930), a4(45, -20, 960);
+  const Eigen::Isometry3d f = PaperHeadFrame(a1, a2, a3, a4);
+  EXPECT_NEAR(f.linear().determinant(), 1.0, 1e-12);
+  EXPECT_TRUE((f.linear() * f.linear().transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-12));
+  EXPECT_TRUE(f.linear().col(0).isApprox((a2 - a4).normalized()));
+  EXPECT_TRUE(f.translation().isApprox(0.25 * (a1 + a2 + a3 + a4)));
+}
+
+TEST(HeadFrame, RigidFitRecoversMotionFromAnyThreeAnchors) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Matrix3Xd neutral(3, 4);
+  neutral << 0, -45, 0, 45, 60, 20, -20, 20, 10, -5, 15, -5;
+  for (int trial = 0; trial < 10; ++trial) {
+    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+    motion.linear() = Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                          .toRotationMatrix();
+    motion.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 50.0;
+    const Eigen::Matrix3Xd current = motion * neutral;
+    for (int drop = -1; drop < 4; ++drop) {
+      std::vector<bool> use(4, true);
+      if (drop >= 0) use[drop] = false;
+      const RigidFit fit = FitRigid(current, neutral, use);
+      ASSERT_TRUE(fit.valid);
+      EXPECT_TRUE(fit.target_from_source.isApprox(motion.inverse(), 1e-9));
+      EXPECT_LT(fit.rms, 1e-9);
+    }
+  }
+  // Two anchors, or three collinear ones, do not define a frame.
+  EXPECT_FALSE(FitRigid(neutral, neutral, {true, true, false, false}).valid);
+  Eigen::Matrix3Xd line(3, 3);
+  line << 0, 1, 2, 0, 1, 2, 0, 1, 2;
+  EXPECT_FALSE(FitRigid(line, line).valid);
+}
+
+TEST(TemporalFilter, MovingAverageHalvesVarianceAndOneEuroSmoothsStillMarkers) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (FilterKind kind : {FilterKind::kMovingAverage, FilterKind::kOneEuro}) {
+    FilterOptions o;
+    o.kind = kind;
+    MarkerFilter f(1, o);
+    double raw = 0.0, filtered = 0.0;
+    const int frames = 4000;
+    for (int i = 0; i < frames; ++i) {
+      Eigen::Matrix3Xd p(3, 1);
+      p << n(rng), n(rng), n(rng);
+      const Eigen::Matrix3Xd q = f.Filter(p, 1.0 / 60.0);
+      if (i > 10) {
+        raw += p.squaredNorm();
+        filtered += q.squaredNorm();
+      }
+    }
+    EXPECT_LT(filtered / raw, kind == FilterKind::kMovingAverage ? 0.40 : 0.2);
+  }
+  // A lost sample passes through as NaN and restarts the filter.
+  MarkerFilter f(1, FilterOptions{});
+  Eigen::Matrix3Xd lost = Eigen::Matrix3Xd::Constant(3, 1, std::nan(""));
+  EXPECT_FALSE(f.Filter(lost, 0.016).allFinite());
+  Eigen::Matrix3Xd back(3, 1);
+  back << 5, 5, 5;
+  EXPECT_TRUE(f.Filter(back, 0.016).isApprox(back));
+}
+
+}  // namespace
+}  // namespace facecap
