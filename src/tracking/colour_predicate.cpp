@@ -35,7 +35,7 @@ void PredicateTrainingOptions::Validate() const {
   if (dilate_cells < 0 || dilate_cells > 8) throw InputError("predicate training: dilate_cells in 0..8");
 }
 
-ColourPredicate::ColourPredicate() { RebuildWeights(); }
+ColourPredicate::ColourPredicate() = default;
 
 ColourPredicate ColourPredicate::DefaultBlue() {
   ColourPredicate p;
