@@ -17,6 +17,7 @@ packages=(
   g++ cmake make ccache pkg-config
   libeigen3-dev libopenmesh-dev nlohmann-json3-dev libcli11-dev libglm-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-dev libdc1394-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev libgl-dev libegl-dev
   libgl1-mesa-dri libglx-mesa0 mesa-utils xvfb xauth x11-utils imagemagick
 )

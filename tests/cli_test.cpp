@@ -1,1 +1,309 @@
+// End-to-end tests of facecap-cli (app/cli_*.cpp): runs the built binary (FACECAP_CLI) and
+// checks its output files, JSON, exit codes and messages.
 #include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "muscle/face_io.h"
+#include "muscle/script.h"
+
+namespace facecap {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kGeoFaceVertices = 478;
+constexpr int kGeoFaceTriangles = 876;
+constexpr double kMovedTol = 1e-4;  // a vertex counts as moved beyond this (model units)
+
+fs::path GeoFaceTestDir() {
+  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
+  return FACECAP_GEOFACE_DEFAULT_DIR;
+}
+
+testing::AssertionResult HaveGeoFaceData() {
+  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
+    if (!fs::exists(GeoFaceTestDir() / file)) {
+      return testing::AssertionFailure()
+             << "GeoFace data not found: " << (GeoFaceTestDir() / file).string()
+             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, "
+                "index.dat and muscle.dat.";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+fs::path TestTempDir() {
+  fs::path base = fs::temp_directory_path();
+  if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) base = env;
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir =
+      base / (std::string("cli_test_") + info->test_suite_name() + "_" + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+// Runs facecap-cli with `args` (already quoted where needed); GeoFace is found as the tests find
+// it, through FACECAP_GEOFACE_DIR.
+RunResult RunCli(const std::string& args) {
+  fs::path dir = fs::temp_directory_path();
+  if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) dir = env;
+  dir /= "cli_test_run";
+  fs::create_directories(dir);
+  const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " +
+                              Quote(FACECAP_CLI) + " " + args + " >" +
+                              Quote((dir / "stdout").string()) + " 2>" +
+                              Quote((dir / "stderr").string());
+  const int status = std::system(command.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(dir / "stdout");
+  r.err = Slurp(dir / "stderr");
+  return r;
+}
+
+// The `v` lines of an OBJ file.
+Eigen::Matrix3Xd ReadObjVertices(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<Eigen::Vector3d> v;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("v ", 0) != 0) continue;
+    std::istringstream ls(line.substr(2));
+    Eigen::Vector3d p;
+    ls >> p.x() >> p.y() >> p.z();
+    EXPECT_TRUE(static_cast<bool>(ls)) << line;
+    v.push_back(p);
+  }
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(v.size()));
+  for (size_t i = 0; i < v.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = v[i];
+  return out;
+}
+
+int CountMoved(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+  int moved = 0;
+  for (Eigen::Index i = 0; i < a.cols(); ++i) moved += (a.col(i) - b.col(i)).norm() > kMovedTol;
+  return moved;
+}
+
+TEST(Cli, InfoJsonDescribesGeoFace) {
+  ASSERT_TRUE(HaveGeoFaceData());
+  const RunResult r = RunCli("info --face geoface --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out;
+  EXPECT_EQ(j["name"], "geoface");
+  EXPECT_EQ(j["vertices"], kGeoFaceVertices);
+  EXPECT_EQ(j["triangles"], kGeoFaceTriangles);
+  EXPECT_EQ(j["eyes"], 2);
+  // 21 muscles, jaw, gaze yaw and pitch (docs/formats.md "DOFs").
+  ASSERT_TRUE(j["dofs"].is_array());
+  EXPECT_EQ(j["dofs"].size(), 24u);
+  for (const auto& d : j["dofs"]) {
+    EXPECT_TRUE(d["name"].is_string()) << d;
+    EXPECT_TRUE(d["type"].is_string()) << d;
+    EXPECT_TRUE(d["min"].is_number()) << d;
+    EXPECT_TRUE(d["max"].is_number()) << d;
+    EXPECT_LE(d["min"].get<double>(), d["max"].get<double>()) << d;
+  }
+  EXPECT_EQ(j["dofs"][0]["name"], "L_Zygomatic_Major");
+  EXPECT_EQ(j["dofs"][0]["type"], "linear");
+  EXPECT_EQ(j["dofs"][20]["type"], "ellipsoid");
+  EXPECT_EQ(j["dofs"][21]["name"], "jaw");
+  EXPECT_EQ(j["dofs"][21]["type"], "jaw");
+  EXPECT_EQ(j["dofs"][22]["name"], "gaze_yaw");
+  EXPECT_EQ(j["dofs"][23]["name"], "gaze_pitch");
+  ASSERT_TRUE(j["markers"].is_array());
+  EXPECT_EQ(j["markers"].size(), 13u);
+  EXPECT_EQ(j["markers"][0], "forehead");
+  EXPECT_EQ(j["presets"].size(), 7u);
+}
+
+TEST(Cli, InfoTextMentionsTheCounts) {
+  ASSERT_TRUE(HaveGeoFaceData());
+  const RunResult r = RunCli("info --face geoface");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("478 vertices"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("24 DOFs"), std::string::npos) << r.out;
+}
+
+TEST(Cli, DeformWritesTheExpression) {
+  ASSERT_TRUE(HaveGeoFaceData());
+  const fs::path dir = TestTempDir();
+  const fs::path neutral_obj = dir / "neutral.obj", surprise_obj = dir / "surprise.obj";
+  RunResult r = RunCli("deform --face geoface --out " + Quote(neutral_obj.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("deform --face geoface --expression surprise --out " + Quote(surprise_obj.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Eigen::Matrix3Xd neutral = ReadObjVertices(neutral_obj);
+  const Eigen::Matrix3Xd surprise = ReadObjVertices(surprise_obj);
+  ASSERT_EQ(neutral.cols(), kGeoFaceVertices);
+  ASSERT_EQ(surprise.cols(), kGeoFaceVertices);
+  // The neutral OBJ is the loaded face; surprise raises the brows and opens the jaw.
+  const LoadedFace geo = LoadFace("geoface:" + GeoFaceTestDir().string());
+  EXPECT_LE((neutral - geo.face.neutral).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_GT(CountMoved(surprise, neutral), 20);
+  // The OBJ has faces and normals too.
+  const std::string text = Slurp(surprise_obj);
+  EXPECT_NE(text.find("\nvn "), std::string::npos);
+  EXPECT_NE(text.find("\nf "), std::string::npos);
+}
+
+TEST(Cli, DeformSetMovesTheNamedDof) {
+  ASSERT_TRUE(HaveGeoFaceData());
+  const fs::path dir = TestTempDir();
+  const fs::path obj = dir / "jaw.obj";
+  const RunResult r =
+      RunCli("deform --face geoface --set jaw=15deg --set Orbicularis_Oris=0.3 --out " +
+             Quote(obj.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const LoadedFace geo = LoadFace("geoface:" + GeoFaceTestDir().string());
+  EXPECT_GT(CountMoved(ReadObjVertices(obj), geo.face.neutral), 20);
+}
+
+TEST(Cli, DeformRejectsBadSettingsOnStderr) {
+  ASSERT_TRUE(HaveGeoFaceData());
+  const fs::path obj = TestTempDir() / "bad.obj";
+  struct Case {
+    std::string args, expected;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--set BAD=1", "no DOF 'BAD'"},
+           {"--set jaw=abc", "not a number"},
+           {"--set jaw=3", "outside the bounds"},
+           {"--set jaw", "NAME=VALUE"},
+           {"--expression grumpy", "no such preset"},
+           {"--time 1.0", "--time needs --script"},
+           {"--script " + Quote((TestTempDir() / "none.fcs").string()), "none.fcs"}}) {
+    SCOPED_TRACE(c.args);
+    const RunResult r = RunCli("deform --face geoface " + c.args + " --out " + Quote(obj.string()));
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    EXPECT_FALSE(fs::exists(obj));
+  }
+}
+
+TEST(Cli, BadFaceAndMissingArgumentsFail) {
+  RunResult r = RunCli("info --face /no/such/face");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/no/such/face"), std::string::npos) << r.err;
+  r = RunCli("deform --face geoface");  // --out is required
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  r = RunCli("");  // a verb is required
+  EXPECT_NE(r.exit_code, 0);
+  r = RunCli("frobnicate");
+  EXPECT_NE(r.exit_code, 0);
+}
+
+// The verbs listed under "Subcommands:" in a CLI11 help text.
+std::vector<std::string> ListedVerbs(const std::string& help) {
+  std::vector<std::string> verbs;
+  std::istringstream in(help);
+  bool in_list = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("Subcommands:", 0) == 0 || line.rfind("SUBCOMMANDS:", 0) == 0) {
+      in_list = true;
+    } else if (in_list && line.empty()) {
+      in_list = false;
+    } else if (in_list) {
+      std::istringstream ls(line);
+      std::string verb;
+      if (ls >> verb) verbs.push_back(verb);
+    }
+  }
+  return verbs;
+}
+
+TEST(Cli, HelpWorksForEveryVerb) {
+  RunResult r = RunCli("--help");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> verbs = ListedVerbs(r.out);
+  for (const char* verb : {"info", "deform", "demo"}) {
+    EXPECT_NE(std::find(verbs.begin(), verbs.end(), verb), verbs.end())
+        << "top-level help lacks " << verb << ":\n" << r.out;
+  }
+  for (const std::string& verb : verbs) {
+    SCOPED_TRACE(verb);
+    r = RunCli(verb + " --help");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("Usage:"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--help"), std::string::npos) << r.out;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+  }
+  for (const char* verb : {"info", "deform", "demo"}) {
+    EXPECT_NE(RunCli(std::string(verb) + " --help").out.find("--face"), std::string::npos) << verb;
+  }
+  r = RunCli("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find(FACECAP_VERSION), std::string::npos) << r.out;
+}
+
+TEST(Cli, DemoWritesScriptAndExpressions) {
+  ASSERT_TRUE(HaveGeoFaceData());
+  const fs::path dir = TestTempDir() / "demo";
+  const RunResult r = RunCli("demo --face geoface --out " + Quote(dir.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const LoadedFace geo = LoadFace("geoface:" + GeoFaceTestDir().string());
+  const Script script = LoadScript(dir / "performance.fcs");
+  EXPECT_EQ(script.face, "geoface");
+  EXPECT_EQ(script.dof_names, geo.face.DofNames());
+  // It starts and ends neutral and passes through every expression's apex.
+  ASSERT_GE(script.times.size(), 1u + 2u * 6u);
+  EXPECT_GT(script.Duration(), 6.0);
+  EXPECT_EQ(script.values.front(), Eigen::VectorXd::Zero(geo.face.DofCount()));
+  EXPECT_EQ(script.values.back(), Eigen::VectorXd::Zero(geo.face.DofCount()));
+  const std::vector<int> mapping = MapScriptDofs(script, geo.face.DofNames());
+  for (const std::string& name : StandardExpressionNames()) {
+    if (name == "neutral") continue;
+    SCOPED_TRACE(name);
+    const fs::path obj = dir / (name + ".obj");
+    ASSERT_TRUE(fs::exists(obj));
+    const Eigen::Matrix3Xd v = ReadObjVertices(obj);
+    ASSERT_EQ(v.cols(), kGeoFaceVertices);
+    EXPECT_GT(CountMoved(v, geo.face.neutral), 0);
+    EXPECT_NE(r.out.find(name + ": apex written"), std::string::npos) << r.out;
+  }
+  for (size_t p = 0; p < geo.presets.names.size(); ++p) {
+    bool found = false;
+    for (size_t k = 0; k < script.times.size(); ++k) {
+      const Eigen::VectorXd dofs =
+          SampleFaceDofs(script, mapping, geo.face.DofCount(), script.times[k]);
+      found = found || dofs == geo.presets.dofs[p];
+    }
+    EXPECT_TRUE(found) << "no key holds " << geo.presets.names[p];
+  }
+}
+
+}  // namespace
+}  // namespace facecap

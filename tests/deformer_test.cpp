@@ -1,1 +1,785 @@
+// Tests of the forward model (muscle/deformer.h, method.md §3–4): the fast path against the naive
+// reference, per-vertex evaluation, candidate sets, the exact Jacobian against finite
+// differences, linearity, the jaw (hand values, order of evaluation), mirroring, degenerate
+// inputs, clamping, the eyes, and GeoFace's waters muscles against an independent float version.
+//
+// Parameterised over the faces "geoface" (GeoFace data from FACECAP_GEOFACE_DIR or the build's
+// default folder; missing data fails) and "default" (assets/faces/default).
+#include "muscle/deformer.h"
+
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "muscle/face_io.h"
+#include "muscle/geoface.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kTol = 1e-12;          // fast path vs reference; exact identities
+constexpr double kMirrorTol = 1e-9;     // mirrored deformation (jaw weights via graph distances)
+constexpr double kFdStep = 1e-6;        // central finite-difference step
+constexpr double kFdTol = 1e-6;         // relative agreement of Jacobian and finite differences
+constexpr double kKinkTol = 1e-3;       // one-sided differences further apart: a zone boundary
+constexpr double kMaxKinkFraction = 0.01;
+constexpr float kFloatRelTol = 1e-5f;   // GeoFace's float arithmetic
+constexpr double kPi = std::numbers::pi;
+
+// ---------------------------------------------------------------------------------------------
+// Faces.
+
+fs::path GeoFaceTestDir() {
+  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
+  return FACECAP_GEOFACE_DEFAULT_DIR;
+}
+
+testing::AssertionResult HaveGeoFaceData() {
+  const fs::path dir = GeoFaceTestDir();
+  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
+    if (!fs::exists(dir / file)) {
+      return testing::AssertionFailure()
+             << "GeoFace data not found: " << (dir / file).string()
+             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, "
+                "index.dat and muscle.dat.";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+struct CachedFace {
+  std::unique_ptr<LoadedFace> loaded;
+  std::string error;
+};
+
+// Faces are loaded once per test program; a failure is remembered and reported by every test.
+const CachedFace& GetFace(const std::string& name) {
+  static std::map<std::string, CachedFace> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  CachedFace& c = cache[name];
+  try {
+    const std::string spec = name == "geoface" ? "geoface:" + GeoFaceTestDir().string() : name;
+    c.loaded = std::make_unique<LoadedFace>(LoadFace(spec));
+  } catch (const InputError& e) {
+    c.error = std::string("cannot load face '") + name + "': " + e.what();
+    if (name == "default") c.error += " (the default head asset assets/faces/default is missing?)";
+    if (name == "geoface") c.error += " (set FACECAP_GEOFACE_DIR to the GeoFace data folder)";
+  }
+  return c;
+}
+
+Eigen::Vector3d Mirror(const Eigen::Vector3d& p) { return {-p.x(), p.y(), p.z()}; }
+
+// Jaw-rotated neutral position, written independently of the deformer (Eigen's AngleAxis).
+Eigen::Vector3d HandJawRotated(const FaceModel& face, int v, double theta) {
+  const Jaw& jaw = face.rig.jaw;
+  const Eigen::Vector3d p0 = face.neutral.col(v);
+  return jaw.pivot + Eigen::AngleAxisd(face.jaw_weights[v] * theta, jaw.axis) * (p0 - jaw.pivot);
+}
+
+// Uniform DOFs in their bounds shrunk by `margin` (a fraction of each range); the jaw open.
+Eigen::VectorXd RandomDofs(const FaceModel& face, std::mt19937& rng, double margin = 0.0) {
+  const std::vector<Dof> dofs = face.Dofs();
+  Eigen::VectorXd out(dofs.size());
+  for (size_t i = 0; i < dofs.size(); ++i) {
+    const double range = dofs[i].max - dofs[i].min;
+    double lo = dofs[i].min + margin * range;
+    const double hi = dofs[i].max - margin * range;
+    if (dofs[i].type == DofType::kJaw) lo = std::max(lo, 0.25 * dofs[i].max);
+    out[static_cast<Eigen::Index>(i)] = std::uniform_real_distribution<double>(lo, hi)(rng);
+  }
+  return out;
+}
+
+Eigen::VectorXd BoundDofs(const FaceModel& face, bool upper) {
+  const std::vector<Dof> dofs = face.Dofs();
+  Eigen::VectorXd out(dofs.size());
+  for (size_t i = 0; i < dofs.size(); ++i) out[i] = upper ? dofs[i].max : dofs[i].min;
+  return out;
+}
+
+double MaxColumnDiff(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+  EXPECT_EQ(a.cols(), b.cols());
+  if (a.cols() != b.cols() || a.cols() == 0) return a.cols() == b.cols() ? 0.0 : 1e300;
+  return (a - b).colwise().norm().maxCoeff();
+}
+
+// A small face built in the test: OpenMesh topology, given jaw weights and rig.
+FaceModel MakeFace(const std::vector<Eigen::Vector3d>& points,
+                   const std::vector<Eigen::Vector3i>& triangles, const std::vector<double>& weights,
+                   const MuscleRig& rig) {
+  FaceMesh mesh;
+  std::vector<FaceMesh::VertexHandle> handles;
+  for (const Eigen::Vector3d& p : points) {
+    handles.push_back(mesh.add_vertex(FaceMesh::Point(p.x(), p.y(), p.z())));
+  }
+  for (const Eigen::Vector3i& t : triangles) {
+    EXPECT_TRUE(mesh.add_face(handles[t[0]], handles[t[1]], handles[t[2]]).is_valid());
+  }
+  FaceModel face;
+  face.name = "synthetic";
+  face.SetMesh(mesh);
+  face.jaw_weights = weights;
+  face.rig = rig;
+  face.Validate();
+  return face;
+}
+
+Muscle LinearMuscle(const std::string& name, const Eigen::Vector3d& origin,
+                    const Eigen::Vector3d& insertion, double zone_deg, double rs, double rf,
+                    MuscleProfile profile = MuscleProfile::kPaper) {
+  Muscle m;
+  m.name = name;
+  m.type = MuscleType::kLinear;
+  m.profile = profile;
+  m.origin = origin;
+  m.insertion = insertion;
+  m.zone_rad = zone_deg * kPi / 180.0;
+  m.rs = rs;
+  m.rf = rf;
+  m.min = 0.0;
+  m.max = 2.0;
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parameterised over the faces.
+
+class FaceDeformerTest : public testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == "geoface") {
+      ASSERT_TRUE(HaveGeoFaceData());
+    }
+    const CachedFace& c = GetFace(GetParam());
+    ASSERT_TRUE(c.loaded) << c.error;
+    face_ = &c.loaded->face;
+    deformer_ = std::make_unique<FaceDeformer>(face_);
+  }
+  const FaceModel& face() const { return *face_; }
+  const FaceDeformer& deformer() const { return *deformer_; }
+  // Vertices to check one by one: all of a small face, an even spread of a large one.
+  std::vector<int> SampleVertices(int max_count) const {
+    const int n = face().VertexCount();
+    const int stride = std::max(1, n / max_count);
+    std::vector<int> out;
+    for (int v = 0; v < n; v += stride) out.push_back(v);
+    return out;
+  }
+
+ private:
+  const FaceModel* face_ = nullptr;
+  std::unique_ptr<FaceDeformer> deformer_;
+};
+
+TEST_P(FaceDeformerTest, DeformEqualsNaive) {
+  std::mt19937 rng(1);
+  std::vector<Eigen::VectorXd> samples = {face().NeutralDofs(), BoundDofs(face(), true),
+                                          BoundDofs(face(), false)};
+  for (int i = 0; i < 20; ++i) samples.push_back(RandomDofs(face(), rng));
+  Eigen::Matrix3Xd fast, naive;
+  for (const Eigen::VectorXd& dofs : samples) {
+    deformer().Deform(dofs, &fast);
+    DeformNaive(face(), dofs, &naive);
+    ASSERT_EQ(fast.cols(), face().VertexCount());
+    EXPECT_LE(MaxColumnDiff(fast, naive), kTol) << "dofs " << dofs.transpose();
+  }
+  // The random samples move the face (the comparison is not of two neutral faces).
+  deformer().Deform(samples.back(), &fast);
+  EXPECT_GT(MaxColumnDiff(fast, face().neutral), 1e-3);
+}
+
+TEST_P(FaceDeformerTest, DeformVertexEqualsDeformColumn) {
+  std::mt19937 rng(2);
+  Eigen::Matrix3Xd positions;
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::VectorXd dofs = i == 0 ? BoundDofs(face(), true) : RandomDofs(face(), rng);
+    deformer().Deform(dofs, &positions);
+    for (int v : SampleVertices(5000)) {
+      ASSERT_LE((deformer().DeformVertex(dofs, v) - positions.col(v)).norm(), kTol) << "vertex " << v;
+    }
+  }
+}
+
+TEST_P(FaceDeformerTest, CandidateSetsHoldEveryMovedVertex) {
+  const FaceModel& f = face();
+  const int n = f.VertexCount();
+  const int muscles = static_cast<int>(f.rig.muscles.size());
+  ASSERT_GT(muscles, 0);
+  // Jaw angles: the bounds, neutral and random ones in between (fewer for a large face).
+  std::mt19937 rng(3);
+  std::vector<double> angles = {f.rig.jaw.min_rad, 0.0, f.rig.jaw.max_rad};
+  const int extra = std::clamp(4000000 / std::max(1, n * muscles), 5, 40);
+  std::uniform_real_distribution<double> u(f.rig.jaw.min_rad, f.rig.jaw.max_rad);
+  for (int i = 0; i < extra; ++i) angles.push_back(u(rng));
+
+  long moved_total = 0;
+  for (int m = 0; m < muscles; ++m) {
+    const std::vector<int>& cand = deformer().MuscleCandidates(m);
+    EXPECT_TRUE(std::is_sorted(cand.begin(), cand.end()));
+    EXPECT_LT(static_cast<int>(cand.size()), n) << f.rig.muscles[m].name;
+    for (double theta : angles) {
+      for (int v = 0; v < n; ++v) {
+        const Eigen::Vector3d pt = HandJawRotated(f, v, theta);
+        if (UnitDisplacement(f.rig.muscles[m], pt) == Eigen::Vector3d::Zero()) continue;
+        ++moved_total;
+        ASSERT_TRUE(std::binary_search(cand.begin(), cand.end(), v))
+            << "muscle " << f.rig.muscles[m].name << " moves vertex " << v << " at jaw " << theta
+            << " but the vertex is not a candidate";
+        const std::vector<int> dofs = deformer().VertexDofs(v);
+        ASSERT_NE(std::find(dofs.begin(), dofs.end(), m), dofs.end());
+      }
+    }
+  }
+  EXPECT_GT(moved_total, 0);
+  // VertexDofs lists the jaw exactly where the weight is positive.
+  for (int v = 0; v < n; ++v) {
+    const std::vector<int> dofs = deformer().VertexDofs(v);
+    const bool has_jaw = std::find(dofs.begin(), dofs.end(), f.JawDof()) != dofs.end();
+    ASSERT_EQ(has_jaw, f.jaw_weights[v] > 0.0) << "vertex " << v;
+  }
+}
+
+TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
+  const FaceModel& f = face();
+  const std::vector<Dof> dof_list = f.Dofs();
+  std::mt19937 rng(4);
+  int jaw_checked = 0, jaw_kinks = 0, muscle_checked = 0;
+  for (int sample = 0; sample < 3; ++sample) {
+    const Eigen::VectorXd dofs = RandomDofs(f, rng, 0.1);
+    const double theta = dofs[f.JawDof()];
+    for (int v : SampleVertices(600)) {
+      const Eigen::Matrix3Xd jac = deformer().VertexJacobian(dofs, v);
+      ASSERT_EQ(jac.cols(), f.DofCount());
+      ASSERT_TRUE(jac.allFinite()) << "vertex " << v;
+      const std::vector<int> vertex_dofs = deformer().VertexDofs(v);
+      const Eigen::Vector3d pt = deformer().JawRotated(v, theta);
+      EXPECT_LE((pt - HandJawRotated(f, v, theta)).norm(), kTol);
+      for (int d = 0; d < f.DofCount(); ++d) {
+        const Eigen::Vector3d col = jac.col(d);
+        const DofType type = dof_list[d].type;
+        if (type == DofType::kGaze) {
+          EXPECT_EQ(col, Eigen::Vector3d::Zero()) << "gaze moves the skin";
+          continue;
+        }
+        if (col != Eigen::Vector3d::Zero()) {
+          EXPECT_NE(std::find(vertex_dofs.begin(), vertex_dofs.end(), d), vertex_dofs.end())
+              << "DOF " << dof_list[d].name << " moves vertex " << v << " but is not listed";
+        }
+        auto at = [&](double delta) {
+          Eigen::VectorXd x = dofs;
+          x[d] += delta;
+          return deformer().DeformVertex(x, v);
+        };
+        const Eigen::Vector3d f0 = at(0.0), fp = at(kFdStep), fm = at(-kFdStep);
+        const Eigen::Vector3d central = (fp - fm) / (2 * kFdStep);
+        const double scale = std::max(1.0, col.norm());
+        if (type == DofType::kJaw) {
+          // Crossing a zone edge or Rf within the step makes the model only C0 there; the two
+          // one-sided differences then disagree and the point is not a test of the derivative.
+          const Eigen::Vector3d forward = (fp - f0) / kFdStep, backward = (f0 - fm) / kFdStep;
+          ++jaw_checked;
+          if ((forward - backward).norm() > kKinkTol * scale) {
+            ++jaw_kinks;
+            continue;
+          }
+          EXPECT_LE((col - central).norm(), kFdTol * scale)
+              << "jaw column at vertex " << v << ": " << col.transpose() << " vs "
+              << central.transpose();
+        } else {
+          // Contractions enter linearly: the column is δ_m(p_θ) exactly.
+          EXPECT_LE((col - UnitDisplacement(f.rig.muscles[d], pt)).norm(), kTol);
+          EXPECT_LE((col - central).norm(), kFdTol * scale)
+              << dof_list[d].name << " at vertex " << v;
+          ++muscle_checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(muscle_checked, 0);
+  EXPECT_GT(jaw_checked, 0);
+  EXPECT_LE(jaw_kinks, kMaxKinkFraction * jaw_checked) << jaw_kinks << " of " << jaw_checked;
+}
+
+TEST_P(FaceDeformerTest, JawColumnIncludesTheMuscleChainTerm) {
+  // With muscles active, the exact jaw column differs from the paper's w · a × (p_θ − r) alone
+  // wherever a muscle acts on a jaw vertex; the finite-difference test above holds it to the
+  // exact one. Here: at least one vertex where the two differ clearly.
+  const FaceModel& f = face();
+  std::mt19937 rng(5);
+  const Eigen::VectorXd dofs = RandomDofs(f, rng, 0.1);
+  const Jaw& jaw = f.rig.jaw;
+  double largest = 0.0;
+  for (int v = 0; v < f.VertexCount(); ++v) {
+    if (f.jaw_weights[v] <= 0.0) continue;
+    const Eigen::Vector3d pt = deformer().JawRotated(v, dofs[f.JawDof()]);
+    const Eigen::Vector3d paper = f.jaw_weights[v] * jaw.axis.cross(pt - jaw.pivot);
+    largest = std::max(largest, (deformer().VertexJacobian(dofs, v).col(f.JawDof()) - paper).norm());
+  }
+  EXPECT_GT(largest, 1e-3);
+}
+
+TEST_P(FaceDeformerTest, LinearInContractionsAtFixedJaw) {
+  const FaceModel& f = face();
+  std::mt19937 rng(6);
+  for (const Muscle& m : f.rig.muscles) ASSERT_TRUE(m.min <= 0.0 && m.max >= 0.0) << m.name;
+  Eigen::Matrix3Xd base, at_k, at_ak;
+  for (int sample = 0; sample < 4; ++sample) {
+    // Contractions in [min/2, max/2] so that 2k stays in bounds.
+    Eigen::VectorXd k = RandomDofs(f, rng);
+    for (size_t m = 0; m < f.rig.muscles.size(); ++m) k[m] *= 0.5;
+    Eigen::VectorXd jaw_only = f.NeutralDofs();
+    jaw_only[f.JawDof()] = k[f.JawDof()];
+    deformer().Deform(jaw_only, &base);
+    deformer().Deform(k, &at_k);
+    for (double a : {0.0, 0.5, 2.0}) {
+      Eigen::VectorXd ak = k;
+      for (size_t m = 0; m < f.rig.muscles.size(); ++m) ak[m] *= a;
+      deformer().Deform(ak, &at_ak);
+      EXPECT_LE(MaxColumnDiff(at_ak - base, a * (at_k - base)), kTol) << "a = " << a;
+    }
+  }
+}
+
+TEST_P(FaceDeformerTest, JawAloneMovesOnlyWeightedVertices) {
+  const FaceModel& f = face();
+  Eigen::VectorXd dofs = f.NeutralDofs();
+  dofs[f.JawDof()] = f.rig.jaw.max_rad;
+  Eigen::Matrix3Xd positions;
+  deformer().Deform(dofs, &positions);
+  int moved = 0;
+  for (int v = 0; v < f.VertexCount(); ++v) {
+    if (f.jaw_weights[v] == 0.0) {
+      ASSERT_EQ(positions.col(v), f.neutral.col(v)) << "vertex " << v << " has jaw weight 0";
+    } else {
+      EXPECT_LE((positions.col(v) - HandJawRotated(f, v, f.rig.jaw.max_rad)).norm(), kTol);
+      if ((positions.col(v) - f.neutral.col(v)).norm() > 1e-6) ++moved;
+    }
+  }
+  EXPECT_GT(moved, 0);
+}
+
+TEST_P(FaceDeformerTest, NoNaNAtTheBounds) {
+  const FaceModel& f = face();
+  Eigen::Matrix3Xd positions, normals;
+  for (bool upper : {true, false}) {
+    const Eigen::VectorXd dofs = BoundDofs(f, upper);
+    deformer().Deform(dofs, &positions);
+    EXPECT_TRUE(positions.allFinite());
+    ComputeVertexNormals(positions, f.triangles, &normals);
+    ASSERT_TRUE(normals.allFinite());
+    for (Eigen::Index v = 0; v < normals.cols(); ++v) {
+      const double len = normals.col(v).norm();
+      EXPECT_TRUE(len == 0.0 || std::abs(len - 1.0) < 1e-9) << "normal " << v << " length " << len;
+    }
+    for (int v : SampleVertices(300)) {
+      EXPECT_TRUE(deformer().VertexJacobian(dofs, v).allFinite()) << "vertex " << v;
+    }
+  }
+}
+
+TEST_P(FaceDeformerTest, DofsAreClampedIntoBounds) {
+  const FaceModel& f = face();
+  const Eigen::VectorXd upper = BoundDofs(f, true), lower = BoundDofs(f, false);
+  const Eigen::VectorXd over = upper + Eigen::VectorXd::Constant(upper.size(), 1.0);
+  const Eigen::VectorXd under = lower - Eigen::VectorXd::Constant(lower.size(), 1.0);
+  EXPECT_EQ(f.ClampDofs(over), upper);
+  EXPECT_EQ(f.ClampDofs(under), lower);
+  Eigen::Matrix3Xd a, b;
+  deformer().Deform(over, &a);
+  deformer().Deform(upper, &b);
+  EXPECT_EQ(a, b);
+  DeformNaive(f, over, &a);
+  DeformNaive(f, upper, &b);
+  EXPECT_EQ(a, b);
+  deformer().Deform(under, &a);
+  deformer().Deform(lower, &b);
+  EXPECT_EQ(a, b);
+  for (int v : SampleVertices(50)) {
+    EXPECT_EQ(deformer().DeformVertex(over, v), deformer().DeformVertex(upper, v));
+    EXPECT_EQ(deformer().VertexJacobian(under, v), deformer().VertexJacobian(lower, v));
+  }
+  for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
+    EXPECT_TRUE(deformer().EyeFromNeutral(over, e).isApprox(deformer().EyeFromNeutral(upper, e)));
+  }
+}
+
+TEST_P(FaceDeformerTest, EyeGazeDirections) {
+  const FaceModel& f = face();
+  ASSERT_TRUE(f.HasGaze());
+  ASSERT_GT(f.rig.gaze.yaw_max_rad, 0.3);
+  ASSERT_GT(f.rig.gaze.pitch_max_rad, 0.2);
+  const Eigen::Vector3d gaze = Eigen::Vector3d::UnitZ();
+  for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
+    const Eigen::Vector3d c = f.rig.eyes[e].centre;
+    Eigen::VectorXd dofs = f.NeutralDofs();
+    EXPECT_TRUE(deformer().EyeFromNeutral(dofs, e).isApprox(Eigen::Isometry3d::Identity()));
+    dofs[f.GazeYawDof()] = 0.3;
+    Eigen::Isometry3d t = deformer().EyeFromNeutral(dofs, e);
+    EXPECT_LE((t.linear() * gaze - Eigen::Vector3d(std::sin(0.3), 0, std::cos(0.3))).norm(), kTol);
+    EXPECT_LE((t * c - c).norm(), kTol);
+    dofs[f.GazeYawDof()] = 0.0;
+    dofs[f.GazePitchDof()] = 0.2;
+    t = deformer().EyeFromNeutral(dofs, e);
+    EXPECT_LE((t.linear() * gaze - Eigen::Vector3d(0, std::sin(0.2), std::cos(0.2))).norm(), kTol);
+    EXPECT_LE((t * c - c).norm(), kTol);
+    dofs[f.GazeYawDof()] = -0.3;
+    t = deformer().EyeFromNeutral(dofs, e);
+    const Eigen::Vector3d dir = t.linear() * gaze;
+    EXPECT_LT(dir.x(), 0.0);
+    EXPECT_GT(dir.y(), 0.0);
+    EXPECT_NEAR(t.linear().determinant(), 1.0, kTol);
+    EXPECT_LE((t * c - c).norm(), kTol);
+    // A point in front of the eye swings with the gaze, at the same distance from the centre.
+    const Eigen::Vector3d front = c + f.rig.eyes[e].radius * gaze;
+    EXPECT_NEAR((t * front - c).norm(), f.rig.eyes[e].radius, kTol);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Faces, FaceDeformerTest, testing::Values("geoface", "default"),
+                         [](const testing::TestParamInfo<std::string>& info) { return info.param; });
+
+// ---------------------------------------------------------------------------------------------
+// Synthetic faces.
+
+TEST(Jaw, RotationMatchesHandValues) {
+  // Pivot r = (0, 1, 0), axis +x. Vertex p₀ = (0, 0, 1): p₀ − r = (0, −1, 1).
+  // w = 1, θ = π/2: Rot_x(90°)(0, −1, 1) = (0, −1·0 − 1·1, −1·1 + 1·0) = (0, −1, −1)
+  //   → p_θ = (0, 0, −1).
+  // w = 1/2: Rot_x(45°)(0, −1, 1) = (0, −√2/2 − √2/2, −√2/2 + √2/2) = (0, −√2, 0)
+  //   → p_θ = (0, 1 − √2, 0).
+  // w = 0: unchanged.
+  MuscleRig rig;
+  rig.jaw.pivot = Eigen::Vector3d(0, 1, 0);
+  rig.jaw.axis = Eigen::Vector3d::UnitX();
+  rig.jaw.min_rad = 0.0;
+  rig.jaw.max_rad = kPi / 2;
+  const Eigen::Vector3d p0(0, 0, 1);
+  const FaceModel face =
+      MakeFace({p0, p0, p0, Eigen::Vector3d(1, 0, 1)}, {{0, 3, 1}, {1, 3, 2}}, {1.0, 0.5, 0.0, 0.0},
+               rig);
+  const FaceDeformer deformer(&face);
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  dofs[face.JawDof()] = kPi / 2;
+  Eigen::Matrix3Xd positions;
+  deformer.Deform(dofs, &positions);
+  EXPECT_LE((positions.col(0) - Eigen::Vector3d(0, 0, -1)).norm(), kTol);
+  EXPECT_LE((positions.col(1) - Eigen::Vector3d(0, 1 - std::sqrt(2.0), 0)).norm(), kTol);
+  EXPECT_EQ(positions.col(2), p0);
+  EXPECT_LE((deformer.JawRotated(0, kPi / 2) - Eigen::Vector3d(0, 0, -1)).norm(), kTol);
+  DeformNaive(face, dofs, &positions);
+  EXPECT_LE((positions.col(1) - Eigen::Vector3d(0, 1 - std::sqrt(2.0), 0)).norm(), kTol);
+  // The paper's jaw column w · a × (p_θ − r): at vertex 0, x × (0, −1, −1) = (0, 1, −1).
+  dofs[face.JawDof()] = kPi / 4;
+  const Eigen::Vector3d pt = deformer.JawRotated(0, kPi / 4);
+  EXPECT_LE((deformer.VertexJacobian(dofs, 0).col(face.JawDof()) -
+             Eigen::Vector3d::UnitX().cross(pt - rig.jaw.pivot))
+                .norm(),
+            kTol);
+}
+
+TEST(Jaw, EvaluatedBeforeMuscles) {
+  // Jaw: pivot at the origin, axis +x, θ ∈ [0, 0.5]. A paper muscle along +z from (0, 0, 1),
+  // zone 20°, Rs 0.5, Rf 2.
+  // Vertex A at (0, 0, 2), weight 1, sits on the muscle's axis (D = 1: R = cos(π/6), A = 1) —
+  // but the jaw at θ = 0.5 carries it to (0, −2 sin 0.5, 2 cos 0.5): seen from the origin
+  // (0, 0, 1) the angle is atan(0.959/0.755) ≈ 52° > 20°, out of the zone, so A is left alone.
+  // Vertex B starts off-axis at Rot_x(−0.5)(0, 0, 2) and the jaw carries it onto the axis at
+  // (0, 0, 2), where the muscle moves it by k · (0, 0, −cos(π/6)).
+  constexpr double kTheta = 0.5;
+  constexpr double kK = 1.5;
+  MuscleRig rig;
+  rig.muscles.push_back(LinearMuscle("levator", {0, 0, 1}, {0, 0, 3}, 20.0, 0.5, 2.0));
+  rig.jaw.pivot = Eigen::Vector3d::Zero();
+  rig.jaw.axis = Eigen::Vector3d::UnitX();
+  rig.jaw.min_rad = 0.0;
+  rig.jaw.max_rad = kTheta;
+  const Eigen::Vector3d a0(0, 0, 2);
+  const Eigen::Vector3d b0(0, 2 * std::sin(kTheta), 2 * std::cos(kTheta));
+  const Eigen::Vector3d c0(3, 0, 0);
+  const FaceModel face = MakeFace({a0, b0, c0}, {{0, 2, 1}}, {1.0, 1.0, 0.0}, rig);
+  const FaceDeformer deformer(&face);
+  const Eigen::Vector3d a_theta(0, -2 * std::sin(kTheta), 2 * std::cos(kTheta));
+  const Eigen::Vector3d on_axis(0, 0, 2);
+  const double r = std::cos(kPi / 6);
+
+  // Sanity of the construction: A is in the zone at neutral, B only after the jaw.
+  ASSERT_TRUE(InZone(rig.muscles[0], a0));
+  ASSERT_FALSE(InZone(rig.muscles[0], a_theta));
+  ASSERT_FALSE(InZone(rig.muscles[0], b0));
+  EXPECT_LE((deformer.JawRotated(1, kTheta) - on_axis).norm(), kTol);
+
+  Eigen::VectorXd dofs(face.DofCount());
+  dofs << kK, kTheta;
+  for (bool naive : {false, true}) {
+    SCOPED_TRACE(naive ? "DeformNaive" : "Deform");
+    Eigen::Matrix3Xd p;
+    if (naive) {
+      DeformNaive(face, dofs, &p);
+    } else {
+      deformer.Deform(dofs, &p);
+    }
+    EXPECT_LE((p.col(0) - a_theta).norm(), kTol) << p.col(0).transpose();
+    EXPECT_LE((p.col(1) - (on_axis + kK * Eigen::Vector3d(0, 0, -r))).norm(), kTol)
+        << p.col(1).transpose();
+    EXPECT_EQ(p.col(2), c0);
+  }
+  // With the jaw closed it is the other way round.
+  dofs << kK, 0.0;
+  Eigen::Matrix3Xd p;
+  deformer.Deform(dofs, &p);
+  EXPECT_LE((p.col(0) - (a0 + kK * Eigen::Vector3d(0, 0, -r))).norm(), kTol);
+  EXPECT_EQ(p.col(1), b0);
+  // Both are candidates of the muscle (it reaches them somewhere in the jaw range).
+  EXPECT_EQ(deformer.MuscleCandidates(0), (std::vector<int>{0, 1}));
+}
+
+TEST(Degenerate, VertexAtOriginAndCentreAndZeroAreaTriangle) {
+  // Vertex 0 sits exactly on a linear muscle's origin, vertex 1 on a waters muscle's origin,
+  // vertex 2 on an ellipsoid's centre; vertices 3–5 form a zero-area triangle (collinear), and
+  // 6–8 a triangle with two coincident corners.
+  MuscleRig rig;
+  rig.muscles.push_back(LinearMuscle("paper", {0, 0, 0}, {0, 0, 1}, 60.0, 0.5, 3.0));
+  rig.muscles.push_back(
+      LinearMuscle("waters", {1, 0, 0}, {1, 0, 1}, 60.0, 0.5, 3.0, MuscleProfile::kWaters));
+  Muscle ell;
+  ell.name = "ring";
+  ell.type = MuscleType::kEllipsoid;
+  ell.centre = Eigen::Vector3d(0, 1, 0);
+  ell.semi_axes = Eigen::Vector3d(2, 2, 2);
+  ell.max = 1.0;
+  rig.muscles.push_back(ell);
+  rig.jaw.pivot = Eigen::Vector3d(0, 3, -1);
+  rig.jaw.min_rad = 0.0;
+  rig.jaw.max_rad = 0.3;
+  const std::vector<Eigen::Vector3d> points = {
+      {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.5, 0.5, 0.5}, {0.6, 0.6, 0.6}, {0.7, 0.7, 0.7},
+      {0.2, 0.1, 0.3}, {0.2, 0.1, 0.3}, {0.3, 0.4, 0.2}};
+  const FaceModel face = MakeFace(points, {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}},
+                                  {0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0}, rig);
+  const FaceDeformer deformer(&face);
+
+  Eigen::Matrix3Xd neutral_normals;
+  ComputeVertexNormals(face.neutral, face.triangles, &neutral_normals);
+  ASSERT_TRUE(neutral_normals.allFinite());
+  for (int v = 3; v < 9; ++v) EXPECT_EQ(neutral_normals.col(v), Eigen::Vector3d::Zero()) << v;
+  EXPECT_NEAR(neutral_normals.col(0).norm(), 1.0, kTol);
+
+  for (bool upper : {true, false}) {
+    const Eigen::VectorXd dofs = BoundDofs(face, upper);
+    Eigen::Matrix3Xd positions, naive, normals;
+    deformer.Deform(dofs, &positions);
+    DeformNaive(face, dofs, &naive);
+    ASSERT_TRUE(positions.allFinite()) << positions;
+    ASSERT_TRUE(naive.allFinite());
+    EXPECT_LE(MaxColumnDiff(positions, naive), kTol);
+    ComputeVertexNormals(positions, face.triangles, &normals);
+    EXPECT_TRUE(normals.allFinite());
+    for (int v = 0; v < face.VertexCount(); ++v) {
+      EXPECT_TRUE(deformer.VertexJacobian(dofs, v).allFinite()) << v;
+      EXPECT_TRUE(deformer.DeformVertex(dofs, v).allFinite()) << v;
+    }
+    // The vertex on the paper muscle's origin is not moved by it (D = 0), nor the one on the
+    // ellipsoid's centre by the ellipsoid; each may still be moved by the other muscles.
+    EXPECT_EQ(UnitDisplacement(rig.muscles[0], points[0]), Eigen::Vector3d::Zero());
+    EXPECT_EQ(UnitDisplacement(rig.muscles[1], points[1]), Eigen::Vector3d::Zero());
+    EXPECT_EQ(UnitDisplacement(rig.muscles[2], points[2]), Eigen::Vector3d::Zero());
+  }
+  // All DOFs at zero except the paper muscle: vertex 0 stays put.
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  dofs[0] = 2.0;
+  EXPECT_EQ(deformer.DeformVertex(dofs, 0), points[0]);
+}
+
+TEST(Degenerate, FaceWithoutMusclesOrEyes) {
+  MuscleRig rig;
+  const FaceModel face =
+      MakeFace({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}, {0.0, 0.0, 0.0}, rig);
+  const FaceDeformer deformer(&face);
+  EXPECT_EQ(face.DofCount(), 1);
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  dofs[0] = 0.4;
+  Eigen::Matrix3Xd positions;
+  deformer.Deform(dofs, &positions);
+  EXPECT_EQ(positions, face.neutral);
+  EXPECT_TRUE(deformer.EyeFromNeutral(dofs, 0).isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_EQ(deformer.VertexJacobian(dofs, 1), Eigen::Matrix3Xd::Zero(3, 1));
+}
+
+TEST(Degenerate, RebuildAfterEditingTheRig) {
+  MuscleRig rig;
+  rig.muscles.push_back(LinearMuscle("m", {0, 0, -1}, {0, 0, 0}, 40.0, 0.5, 1.5));
+  FaceModel face =
+      MakeFace({{0, 0, 0}, {5, 0, 0}, {0, 5, 0}}, {{0, 1, 2}}, {0.0, 0.0, 0.0}, rig);
+  FaceDeformer deformer(&face);
+  EXPECT_EQ(deformer.MuscleCandidates(0), std::vector<int>{0});
+  face.rig.muscles[0].origin = Eigen::Vector3d(5, 0, -1);
+  face.rig.muscles[0].insertion = Eigen::Vector3d(5, 0, 0);
+  deformer.Rebuild();
+  EXPECT_EQ(deformer.MuscleCandidates(0), std::vector<int>{1});
+  Eigen::VectorXd dofs(2);
+  dofs << 1.0, 0.0;
+  Eigen::Matrix3Xd fast, naive;
+  deformer.Deform(dofs, &fast);
+  DeformNaive(face, dofs, &naive);
+  EXPECT_LE(MaxColumnDiff(fast, naive), kTol);
+  EXPECT_GT((fast.col(1) - face.neutral.col(1)).norm(), 0.1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// GeoFace.
+
+class GeoFaceDeformerTest : public testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(HaveGeoFaceData());
+    const CachedFace& c = GetFace("geoface");
+    ASSERT_TRUE(c.loaded) << c.error;
+    face_ = &c.loaded->face;
+  }
+  const FaceModel& face() const { return *face_; }
+
+ private:
+  const FaceModel* face_ = nullptr;
+};
+
+TEST_F(GeoFaceDeformerTest, MirroredMusclesGiveMirroredDeformation) {
+  const GeoFaceData data = LoadGeoFace(GeoFaceTestDir());
+  const FaceModel& f = face();
+  ASSERT_EQ(f.neutral, data.vertices);
+  const auto& mirror_of = data.mirror_of;
+  for (int v = 0; v < f.VertexCount(); ++v) {
+    ASSERT_NEAR(f.jaw_weights[mirror_of[v]], f.jaw_weights[v], kTol) << "vertex " << v;
+  }
+  // Each muscle's twin is its mirror image (an ellipsoid's axes only up to the sign of a row,
+  // which leaves ρ unchanged); a muscle without a twin is its own mirror image.
+  std::vector<int> twin(f.rig.muscles.size());
+  for (size_t m = 0; m < f.rig.muscles.size(); ++m) {
+    const Muscle& muscle = f.rig.muscles[m];
+    twin[m] = muscle.mirror.empty() ? static_cast<int>(m) : f.rig.MuscleIndex(muscle.mirror);
+    ASSERT_GE(twin[m], 0) << muscle.name;
+    const Muscle& other = f.rig.muscles[twin[m]];
+    EXPECT_EQ(other.mirror.empty() ? other.name : other.mirror, muscle.name);
+    const Muscle image = MirroredMuscle(muscle);
+    EXPECT_LE((image.AnchorPoint() - other.AnchorPoint()).norm(), kTol) << muscle.name;
+    if (muscle.type == MuscleType::kLinear) {
+      EXPECT_LE((image.insertion - other.insertion).norm(), kTol) << muscle.name;
+      EXPECT_EQ(image.zone_rad, other.zone_rad);
+      EXPECT_EQ(image.rs, other.rs);
+      EXPECT_EQ(image.rf, other.rf);
+    } else {
+      EXPECT_EQ(image.semi_axes, other.semi_axes);
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_NEAR(std::abs(image.axes.row(r).dot(other.axes.row(r))), 1.0, kTol);
+      }
+    }
+    EXPECT_EQ(image.max, other.max);
+  }
+
+  const FaceDeformer deformer(&f);
+  std::mt19937 rng(8);
+  int moved = 0;
+  for (int sample = 0; sample < 5; ++sample) {
+    const Eigen::VectorXd dofs = RandomDofs(f, rng);
+    Eigen::VectorXd mirrored = dofs;
+    for (size_t m = 0; m < twin.size(); ++m) mirrored[twin[m]] = dofs[m];
+    Eigen::Matrix3Xd p, q;
+    deformer.Deform(dofs, &p);
+    deformer.Deform(mirrored, &q);
+    for (int v = 0; v < f.VertexCount(); ++v) {
+      ASSERT_LE((q.col(mirror_of[v]) - Mirror(p.col(v))).norm(), kMirrorTol) << "vertex " << v;
+      if (mirror_of[v] != v && (p.col(v) - f.neutral.col(v)).norm() > 1e-3) ++moved;
+    }
+  }
+  EXPECT_GT(moved, 0);
+}
+
+// muscle.dat read independently of the project's loader, in float as the GeoFace C program
+// read it: name, head (insertion) x y z, tail (origin) x y z, Rs Rf zone_degrees clamp.
+struct FloatWatersMuscle {
+  std::string name;
+  float head[3], tail[3];
+  float rs, rf, zone_deg, clamp;
+};
+
+std::vector<FloatWatersMuscle> ReadMuscleDatAsFloat(const fs::path& path) {
+  std::ifstream in(path);
+  int count = 0;
+  in >> count;
+  std::vector<FloatWatersMuscle> out(count);
+  for (FloatWatersMuscle& m : out) {
+    in >> m.name >> m.head[0] >> m.head[1] >> m.head[2] >> m.tail[0] >> m.tail[1] >> m.tail[2] >>
+        m.rs >> m.rf >> m.zone_deg >> m.clamp;
+  }
+  EXPECT_TRUE(static_cast<bool>(in)) << path;
+  return out;
+}
+
+// method.md §1 waters, in plain float arithmetic: q = p − tail, D = |q|,
+// cos α = (m · q)/(|m| D) with m = head − tail; inside iff D > 0, cos α ≥ cos ω, D ≤ Rf;
+// A_w = 1 − cos α / cos ω, R_w = 1 below Rs else cos(π/2 (D − Rs)/(Rf − Rs)); p += k A_w R_w q.
+void FloatWaters(const FloatWatersMuscle& m, float k, float p[3]) {
+  const float pi = 3.14159265f;
+  float mv[3], q[3];
+  for (int i = 0; i < 3; ++i) {
+    mv[i] = m.head[i] - m.tail[i];
+    q[i] = p[i] - m.tail[i];
+  }
+  const float mlen = std::sqrt(mv[0] * mv[0] + mv[1] * mv[1] + mv[2] * mv[2]);
+  const float d = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+  if (!(d > 0.0f) || d > m.rf) return;
+  const float cos_alpha = (mv[0] * q[0] + mv[1] * q[1] + mv[2] * q[2]) / (mlen * d);
+  const float cos_zone = std::cos(m.zone_deg * pi / 180.0f);
+  if (cos_alpha < cos_zone) return;
+  const float a = 1.0f - cos_alpha / cos_zone;
+  const float r = d < m.rs ? 1.0f : std::cos(pi / 2.0f * (d - m.rs) / (m.rf - m.rs));
+  for (int i = 0; i < 3; ++i) p[i] += k * a * r * q[i];
+}
+
+TEST_F(GeoFaceDeformerTest, SingleWatersMuscleMatchesFloatReimplementation) {
+  const FaceModel& f = face();
+  const std::vector<FloatWatersMuscle> muscles =
+      ReadMuscleDatAsFloat(GeoFaceTestDir() / "muscle.dat");
+  ASSERT_EQ(muscles.size(), 18u);
+  const FaceDeformer deformer(&f);
+  for (const FloatWatersMuscle& fm : muscles) {
+    SCOPED_TRACE(fm.name);
+    const int index = f.DofIndex(fm.name);
+    ASSERT_GE(index, 0);
+    const float k = fm.clamp;  // the strongest contraction muscle.dat allows
+    Eigen::VectorXd dofs = f.NeutralDofs();
+    dofs[index] = k;
+    Eigen::Matrix3Xd positions;
+    deformer.Deform(dofs, &positions);
+    int moved = 0;
+    for (int v = 0; v < f.VertexCount(); ++v) {
+      float p[3] = {static_cast<float>(f.neutral(0, v)), static_cast<float>(f.neutral(1, v)),
+                    static_cast<float>(f.neutral(2, v))};
+      FloatWaters(fm, k, p);
+      const Eigen::Vector3f expected(p[0], p[1], p[2]);
+      const Eigen::Vector3f actual = positions.col(v).cast<float>();
+      ASSERT_LE((actual - expected).norm(), kFloatRelTol * std::max(1.0f, expected.norm()))
+          << "vertex " << v << ": " << actual.transpose() << " vs " << expected.transpose();
+      if ((positions.col(v) - f.neutral.col(v)).norm() > 1e-3) ++moved;
+    }
+    EXPECT_GT(moved, 0) << "the muscle moves nothing; the comparison would be empty";
+  }
+}
+
+}  // namespace
+}  // namespace facecap

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <queue>
 #include <numbers>
 #include <sstream>
@@ -106,8 +107,15 @@ void MergeRig(const Json& doc, const std::string& source, MuscleRig* rig) {
   if (HasField(doc, "muscles")) {
     const Json& list = doc["muscles"];
     if (!list.is_array()) throw InputError(source + ": \"muscles\" must be an array");
+    std::map<std::string, size_t> in_this_file;
     for (size_t i = 0; i < list.size(); ++i) {
       Muscle m = ParseMuscle(list[i], Indexed(source, "muscles", i));
+      // Replacing is for muscles of an earlier source (GeoFace's muscle.dat); a name twice in
+      // one file is a mistake, not an edit.
+      if (const auto [it, fresh] = in_this_file.emplace(m.name, i); !fresh) {
+        throw InputError(Indexed(source, "muscles", i) + ": duplicate muscle name '" + m.name +
+                         "' (also muscles[" + std::to_string(it->second) + "])");
+      }
       const int existing = rig->MuscleIndex(m.name);
       if (existing >= 0) {
         rig->muscles[existing] = m;

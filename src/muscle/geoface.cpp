@@ -34,7 +34,7 @@ class TokenReader {
   std::string Where() const { return path_ + ":" + std::to_string(Line()) + ": "; }
 
   std::string Word(const char* what) {
-    if (AtEnd()) throw InputError(path_ + ": file ends early; expected " + what);
+    if (AtEnd()) throw InputError(Where() + "file ends early; expected " + what);
     return tokens_[pos_++].text;
   }
   double Number(const char* what) {
@@ -135,9 +135,10 @@ GeoFaceData LoadGeoFace(const std::filesystem::path& dir) {
   if (n <= 0 || n > 1000000) throw InputError(nodes.Where() + "implausible node count");
   Eigen::Matrix3Xd half(3, n);
   for (int i = 0; i < n; ++i) {
+    const std::string where = nodes.Where();
     for (int k = 0; k < 3; ++k) half(k, i) = nodes.Number("a node coordinate");
     if (half(0, i) > 1e-9) {
-      throw InputError(nodes_path.string() + ": node " + std::to_string(i + 1) +
+      throw InputError(where + "node " + std::to_string(i + 1) +
                        " has x > 0; faceline.dat holds the left half (x <= 0)");
     }
   }
