@@ -1,0 +1,324 @@
+#include "tracking/marker_tracker.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "tracking/assignment.h"
+#include "tracking/head_frame.h"
+#include "tracking/triangulation.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+constexpr double kForbidden = 1e9;
+
+PixelRect Around(const Eigen::Vector2d& p, double radius) {
+  return {static_cast<int>(std::floor(p.x() - radius)), static_cast<int>(std::floor(p.y() - radius)),
+          static_cast<int>(std::ceil(p.x() + radius)) + 1, static_cast<int>(std::ceil(p.y() + radius)) + 1};
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+void TrackerOptions::Validate() const {
+  blobs.Validate();
+  if (!(search_radius_px > 0 && max_search_radius_px >= search_radius_px && lost_radius_growth_px >= 0)) {
+    throw InputError("tracker: search radii must be > 0 and max >= initial");
+  }
+  if (!(max_epipolar_px > 0 && max_reprojection_px > 0 && max_neutral_deviation_mm > 0)) {
+    throw InputError("tracker: thresholds must be > 0");
+  }
+  if (!(init_min_depth_mm > 0 && init_max_depth_mm > init_min_depth_mm)) {
+    throw InputError("tracker: initialisation depth range must be increasing and > 0");
+  }
+  if (reinitialise_after_frames < 1) throw InputError("tracker: reinitialise_after_frames must be >= 1");
+}
+
+MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predicate,
+                             MarkerTemplate templ, const TrackerOptions& options)
+    : rig_(rig),
+      predicate_(predicate),
+      template_(std::move(templ)),
+      options_(options),
+      detector_(&predicate_, options.blobs) {
+  options_.Validate();
+  rig_.Validate();
+  template_.Validate();
+  world_ = Eigen::Matrix3Xd::Zero(3, template_.size());
+  reprojection_.assign(static_cast<size_t>(template_.size()), 0.0);
+}
+
+void MarkerTracker::Reset() {
+  initialised_ = false;
+  all_lost_frames_ = 0;
+  for (TemplateMarker& m : template_.markers) {
+    m.lost = true;
+    m.lost_frames = 0;
+    m.velocity = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  }
+}
+
+void MarkerTracker::SetNeutral(const NeutralReference& neutral) {
+  if (neutral.valid && neutral.in_head.cols() != template_.size()) {
+    throw InputError("tracker: the neutral reference does not match the template's markers");
+  }
+  template_.neutral = neutral;
+}
+
+TrackingResult MarkerTracker::Track(const StereoFrame& frame) {
+  if (frame.left.image.empty() || frame.right.image.empty()) {
+    throw InputError("tracker: a stereo frame lacks an image");
+  }
+  TrackingResult result;
+  if (!initialised_) {
+    initialised_ = Initialise(frame, &result);
+  } else {
+    TrackStep(frame, &result);
+  }
+  Fill(&result);
+  return result;
+}
+
+void MarkerTracker::Fill(TrackingResult* r) const {
+  const int n = template_.size();
+  r->initialised = initialised_;
+  r->world = world_;
+  r->lost.resize(n);
+  r->left.resize(n);
+  r->right.resize(n);
+  r->reprojection_px = reprojection_;
+  r->found = 0;
+  for (int i = 0; i < n; ++i) {
+    const TemplateMarker& m = template_.markers[i];
+    r->lost[i] = !initialised_ || m.lost;
+    r->left[i] = m.position[0];
+    r->right[i] = m.position[1];
+    if (!r->lost[i]) ++r->found;
+  }
+  if (initialised_) {
+    std::ostringstream s;
+    s << r->found << "/" << n << " markers tracked";
+    r->status = s.str();
+  }
+}
+
+bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result) {
+  const int n = template_.size();
+  result->left_candidates = detector_.Detect(frame.left.image);
+  result->right_candidates = detector_.Detect(frame.right.image);
+  const auto& lb = result->left_candidates;
+  const auto& rb = result->right_candidates;
+  std::ostringstream status;
+  if (static_cast<int>(lb.size()) < n || static_cast<int>(rb.size()) < n) {
+    status << "waiting for " << n << " markers in both views (found " << lb.size() << " left, "
+           << rb.size() << " right)";
+    result->status = status.str();
+    return false;
+  }
+  // Stereo pairs: epipolar distance, then again with a depth-consistency term.
+  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(lb.size()),
+                                                   static_cast<Eigen::Index>(rb.size()), kForbidden);
+  Eigen::MatrixXd depth = Eigen::MatrixXd::Zero(cost.rows(), cost.cols());
+  std::vector<std::vector<TriangulatedPoint>> tri(lb.size(), std::vector<TriangulatedPoint>(rb.size()));
+  for (size_t i = 0; i < lb.size(); ++i) {
+    for (size_t j = 0; j < rb.size(); ++j) {
+      const Eigen::Vector2d l(lb[i].x, lb[i].y), r(rb[j].x, rb[j].y);
+      const double epi = rig_.EpipolarDistance(l, r);
+      if (epi > options_.max_epipolar_px) continue;
+      const TriangulatedPoint t = Triangulate(rig_, l, r, false);
+      if (!t.valid) continue;
+      const double z = t.point_in_world.z();
+      if (z < options_.init_min_depth_mm || z > options_.init_max_depth_mm) continue;
+      cost(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = epi;
+      depth(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = z;
+      tri[i][j] = t;
+    }
+  }
+  std::vector<int> pairs = SolveAssignment(cost, kForbidden);
+  std::vector<double> depths;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (pairs[i] >= 0) depths.push_back(depth(static_cast<Eigen::Index>(i), pairs[i]));
+  }
+  const double z_median = Median(depths);
+  Eigen::MatrixXd cost2 = cost;
+  for (Eigen::Index i = 0; i < cost.rows(); ++i) {
+    for (Eigen::Index j = 0; j < cost.cols(); ++j) {
+      if (cost(i, j) < kForbidden) cost2(i, j) += std::abs(depth(i, j) - z_median) / 10.0;
+    }
+  }
+  pairs = SolveAssignment(cost2, kForbidden);
+  std::vector<std::pair<int, int>> stereo;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (pairs[i] >= 0) stereo.emplace_back(static_cast<int>(i), pairs[i]);
+  }
+  if (static_cast<int>(stereo.size()) < n) {
+    status << "waiting: only " << stereo.size() << " of " << n
+           << " markers pair up between the views (check the calibration)";
+    result->status = status.str();
+    return false;
+  }
+  Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(stereo.size()));
+  for (size_t k = 0; k < stereo.size(); ++k) {
+    points.col(static_cast<Eigen::Index>(k)) = tri[stereo[k].first][stereo[k].second].point_in_world;
+  }
+  // Label: align the layout to the points (similarity), assign, refit, repeat.
+  Eigen::Matrix3Xd layout(3, n);
+  for (int m = 0; m < n; ++m) layout.col(m) = template_.markers[m].layout;
+  const Eigen::Vector3d cl = layout.rowwise().mean(), cp = points.rowwise().mean();
+  const double sl = std::sqrt((layout.colwise() - cl).colwise().squaredNorm().mean());
+  const double sp = std::sqrt((points.colwise() - cp).colwise().squaredNorm().mean());
+  Eigen::Matrix4d similarity = Eigen::Matrix4d::Identity();
+  similarity.topLeftCorner<3, 3>() *= sl > 0 ? sp / sl : 1.0;
+  similarity.topRightCorner<3, 1>() = cp - similarity.topLeftCorner<3, 3>() * cl;
+  std::vector<int> label;
+  double rms = 1e9;
+  for (int it = 0; it < 8; ++it) {
+    const Eigen::Matrix3Xd placed =
+        (similarity.topLeftCorner<3, 3>() * layout).colwise() + similarity.topRightCorner<3, 1>();
+    Eigen::MatrixXd c(n, points.cols());
+    for (int m = 0; m < n; ++m) {
+      for (Eigen::Index k = 0; k < points.cols(); ++k) c(m, k) = (placed.col(m) - points.col(k)).norm();
+    }
+    label = SolveAssignment(c, kForbidden);
+    Eigen::Matrix3Xd src(3, n), dst(3, n);
+    for (int m = 0; m < n; ++m) {
+      src.col(m) = layout.col(m);
+      dst.col(m) = points.col(label[m]);
+    }
+    similarity = Eigen::umeyama(src, dst, true);
+    const Eigen::Matrix3Xd fitted =
+        (similarity.topLeftCorner<3, 3>() * src).colwise() + similarity.topRightCorner<3, 1>();
+    rms = std::sqrt((fitted - dst).colwise().squaredNorm().mean());
+  }
+  if (rms > options_.init_max_layout_rms_mm) {
+    status << "waiting: the " << stereo.size() << " candidates do not look like the marker layout "
+           << "(fit " << rms << " mm)";
+    result->status = status.str();
+    return false;
+  }
+  for (int m = 0; m < n; ++m) {
+    TemplateMarker& tm = template_.markers[m];
+    const auto [li, ri] = stereo[label[m]];
+    tm.position = {Eigen::Vector2d(lb[li].x, lb[li].y), Eigen::Vector2d(rb[ri].x, rb[ri].y)};
+    tm.velocity = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+    tm.lost = false;
+    tm.lost_frames = 0;
+    const TriangulatedPoint t = Triangulate(rig_, tm.position[0], tm.position[1], true);
+    world_.col(m) = t.point_in_world;
+    reprojection_[m] = t.reprojection_px;
+  }
+  all_lost_frames_ = 0;
+  return true;
+}
+
+void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) {
+  const int n = template_.size();
+  const Image* images[2] = {&frame.left.image, &frame.right.image};
+
+  // Head model: where each marker should be if the face were neutral (rigid fit of the tracked
+  // anchors to their neutral head-frame positions).
+  bool have_head = false;
+  Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
+  if (template_.neutral.valid) {
+    std::vector<bool> use(static_cast<size_t>(n), false);
+    for (int a : template_.AnchorIndices()) use[a] = !template_.markers[a].lost;
+    const RigidFit fit = FitRigid(template_.neutral.in_head, world_, use);
+    if (fit.valid) {
+      have_head = true;
+      world_from_head = fit.target_from_source;
+    }
+  }
+
+  // Predictions and search regions per view.
+  std::vector<std::array<Eigen::Vector2d, 2>> predicted(static_cast<size_t>(n));
+  std::vector<double> radius(static_cast<size_t>(n));
+  std::array<std::vector<PixelRect>, 2> rois;
+  for (int m = 0; m < n; ++m) {
+    const TemplateMarker& tm = template_.markers[m];
+    radius[m] = std::min(options_.max_search_radius_px,
+                         options_.search_radius_px + options_.lost_radius_growth_px * tm.lost_frames);
+    for (int v = 0; v < 2; ++v) {
+      if (!tm.lost) {
+        predicted[m][v] = tm.position[v] + tm.velocity[v];
+      } else if (have_head) {
+        const Eigen::Vector3d x = world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
+        predicted[m][v] = v == 0 ? rig_.ProjectLeft(x) : rig_.ProjectRight(x);
+      } else {
+        predicted[m][v] = tm.position[v];
+      }
+      rois[v].push_back(Around(predicted[m][v], radius[m]));
+    }
+  }
+
+  // Candidates in the regions; one-to-one assignment per view.
+  std::array<std::vector<int>, 2> assigned;
+  for (int v = 0; v < 2; ++v) {
+    std::vector<Blob> blobs = detector_.Detect(*images[v], rois[v]);
+    Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(blobs.size()), kForbidden);
+    for (int m = 0; m < n; ++m) {
+      for (size_t b = 0; b < blobs.size(); ++b) {
+        const double d = (Eigen::Vector2d(blobs[b].x, blobs[b].y) - predicted[m][v]).norm();
+        if (d <= radius[m]) cost(m, static_cast<Eigen::Index>(b)) = d;
+      }
+    }
+    assigned[v] = SolveAssignment(cost, kForbidden);
+    (v == 0 ? result->left_candidates : result->right_candidates) = std::move(blobs);
+  }
+
+  // Accept a marker with both views, the epipolar constraint, a small reprojection error and
+  // (with a head model) a plausible distance from its neutral position.
+  int found = 0;
+  for (int m = 0; m < n; ++m) {
+    TemplateMarker& tm = template_.markers[m];
+    bool ok = assigned[0][m] >= 0 && assigned[1][m] >= 0;
+    Eigen::Vector2d l, r;
+    TriangulatedPoint t;
+    if (ok) {
+      const Blob& bl = result->left_candidates[assigned[0][m]];
+      const Blob& br = result->right_candidates[assigned[1][m]];
+      l = {bl.x, bl.y};
+      r = {br.x, br.y};
+      ok = rig_.EpipolarDistance(l, r) <= options_.max_epipolar_px;
+    }
+    if (ok) {
+      t = Triangulate(rig_, l, r, true);
+      ok = t.valid && t.reprojection_px <= options_.max_reprojection_px;
+    }
+    if (ok && have_head) {
+      const Eigen::Vector3d expected = world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
+      ok = (t.point_in_world - expected).norm() <= options_.max_neutral_deviation_mm;
+    }
+    if (ok) {
+      for (int v = 0; v < 2; ++v) {
+        const Eigen::Vector2d p = v == 0 ? l : r;
+        tm.velocity[v] = tm.lost ? Eigen::Vector2d::Zero() : Eigen::Vector2d(p - tm.position[v]);
+        tm.position[v] = p;
+      }
+      tm.lost = false;
+      tm.lost_frames = 0;
+      world_.col(m) = t.point_in_world;
+      reprojection_[m] = t.reprojection_px;
+      ++found;
+    } else {
+      tm.lost = true;
+      ++tm.lost_frames;
+      tm.velocity = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+      reprojection_[m] = 0.0;
+    }
+  }
+  all_lost_frames_ = found == 0 ? all_lost_frames_ + 1 : 0;
+  if (all_lost_frames_ >= options_.reinitialise_after_frames) {
+    Reset();
+    result->status = "every marker lost: re-initialising";
+  }
+}
+
+}  // namespace facecap

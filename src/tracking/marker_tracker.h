@@ -1,0 +1,82 @@
+// The marker tracker (method.md §5, Alg. 1): finds the template's markers in each stereo frame
+// and triangulates them.
+//
+// Initialisation: when at least the expected number of candidates is seen in both views, they
+// are paired by the epipolar constraint (with a depth-consistency term that settles markers on
+// one epipolar line, e.g. the face's mid-line in a vertical rig), triangulated, and labelled by
+// aligning the template's layout to them (assignment + similarity fit, iterated).
+// Tracking: each marker is searched only in a region around its prediction (position +
+// velocity); candidates are assigned one-to-one (minimum total distance); a marker needs both
+// views, the epipolar constraint and a small reprojection error. Once a neutral reference is
+// known, a rigid fit of the anchors gates every marker against its neutral head-frame position
+// (catching label swaps) and predicts where lost markers will reappear.
+// Loss: a marker with no acceptable candidate keeps its previous position and is flagged lost.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "capture/frame.h"
+#include "tracking/blob_detector.h"
+#include "tracking/marker_template.h"
+#include "tracking/stereo_rig.h"
+
+namespace facecap {
+
+struct TrackerOptions {
+  BlobDetectorOptions blobs;
+  double search_radius_px = 12.0;     // half-size of the search region around a prediction
+  double lost_radius_growth_px = 2.0;  // per lost frame
+  double max_search_radius_px = 40.0;
+  double max_epipolar_px = 3.0;
+  double max_reprojection_px = 2.5;
+  double max_neutral_deviation_mm = 25.0;  // gate in the head frame (needs a neutral reference)
+  double init_min_depth_mm = 300.0;
+  double init_max_depth_mm = 3000.0;
+  double init_max_layout_rms_mm = 20.0;  // labelling fit must be at least this good
+  int reinitialise_after_frames = 30;    // every marker lost this long → start over
+  void Validate() const;
+};
+
+struct TrackingResult {
+  bool initialised = false;
+  std::string status;                // one line for the status bar
+  Eigen::Matrix3Xd world;            // 3 × markers, mm; lost markers keep their last position
+  std::vector<bool> lost;
+  std::vector<Eigen::Vector2d> left, right;  // per marker, pixels
+  std::vector<double> reprojection_px;       // per marker (0 when lost)
+  std::vector<Blob> left_candidates, right_candidates;
+  int found = 0;
+};
+
+class MarkerTracker {
+ public:
+  MarkerTracker(const StereoRig& rig, const ColourPredicate& predicate, MarkerTemplate templ,
+                const TrackerOptions& options = {});
+
+  TrackingResult Track(const StereoFrame& frame);
+  void Reset();  // forget the tracks (the neutral reference is kept)
+
+  const MarkerTemplate& marker_template() const { return template_; }
+  void SetNeutral(const NeutralReference& neutral);
+  bool initialised() const { return initialised_; }
+  const ColourPredicate& predicate() const { return predicate_; }
+  ColourPredicate& mutable_predicate() { return predicate_; }
+
+ private:
+  bool Initialise(const StereoFrame& frame, TrackingResult* result);
+  void TrackStep(const StereoFrame& frame, TrackingResult* result);
+  void Fill(TrackingResult* result) const;
+
+  StereoRig rig_;
+  ColourPredicate predicate_;
+  MarkerTemplate template_;
+  TrackerOptions options_;
+  BlobDetector detector_;
+  bool initialised_ = false;
+  int all_lost_frames_ = 0;
+  Eigen::Matrix3Xd world_;
+  std::vector<double> reprojection_;
+};
+
+}  // namespace facecap
