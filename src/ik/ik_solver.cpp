@@ -188,21 +188,25 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
   const int m = static_cast<int>(used.size());
   const double lt = options.lambda_temporal, lr = options.lambda_regularise;
 
+  std::vector<int> vertices;
+  Eigen::Matrix3Xd used_goals(3, m);
+  for (int row = 0; row < m; ++row) {
+    vertices.push_back(bindings_[used[row]].vertex);
+    used_goals.col(row) = goals.col(used[row]);
+  }
   Eigen::VectorXd r(3 * m);
-  Eigen::MatrixXd jac(3 * m, n);
+  Eigen::MatrixXd jac(3 * m, n), full_jac;
+  Eigen::Matrix3Xd positions;
   auto evaluate = [&](const Eigen::VectorXd& phi, bool with_jacobian) {
-    double cost = 0.0;
-    for (int row = 0; row < m; ++row) {
-      const MarkerBinding& b = bindings_[used[row]];
-      r.segment<3>(3 * row) = deformer_->DeformVertex(phi, b.vertex) - goals.col(used[row]);
-      if (with_jacobian) {
-        const Eigen::Matrix3Xd full = deformer_->VertexJacobian(phi, b.vertex);
-        for (int c = 0; c < n; ++c) jac.block<3, 1>(3 * row, c) = full.col(active[c]);
-      }
+    deformer_->EvaluateVertices(phi, vertices, &positions, with_jacobian ? &full_jac : nullptr);
+    positions -= used_goals;
+    r = Eigen::Map<const Eigen::VectorXd>(positions.data(), 3 * m);
+    if (with_jacobian) {
+      for (int c = 0; c < n; ++c) jac.col(c) = full_jac.col(active[c]);
     }
-    cost = r.squaredNorm();
+    double cost = r.squaredNorm();
     for (int k : active) {
-      cost += lt * std::pow(phi[k] - previous[k], 2) + lr * phi[k] * phi[k];
+      cost += lt * (phi[k] - previous[k]) * (phi[k] - previous[k]) + lr * phi[k] * phi[k];
     }
     return cost;
   };

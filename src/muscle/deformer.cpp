@@ -20,63 +20,12 @@ Eigen::Vector3d Rotate(const Eigen::Vector3d& axis, double angle, const Eigen::V
 
 FaceDeformer::FaceDeformer(const FaceModel* face) : face_(face) { Rebuild(); }
 
-FaceDeformer::Prepared FaceDeformer::Prepare(const Muscle& m) {
-  Prepared pm{};
-  pm.type = m.type;
-  pm.profile = m.profile;
-  if (m.type == MuscleType::kLinear) {
-    pm.anchor = m.origin;
-    pm.axis = (m.insertion - m.origin).normalized();
-    pm.cos_zone = std::cos(m.zone_rad);
-    pm.inv_one_minus_cos = 1.0 / (1.0 - pm.cos_zone);
-    pm.inv_cos = 1.0 / pm.cos_zone;
-    pm.rs = m.rs;
-    pm.rf = m.rf;
-    pm.rs_scale = kHalfPi / m.rs;
-    pm.fall_scale = kHalfPi / (m.rf - m.rs);
-  } else {
-    pm.anchor = m.centre;
-    pm.axes_scaled = m.semi_axes.cwiseInverse().asDiagonal() * m.axes;
-    pm.s = m.falloff_start;
-    pm.s_scale = kHalfPi / m.falloff_start;
-    pm.s_fall_scale = kHalfPi / (1.0 - m.falloff_start);
-  }
-  return pm;
-}
-
-// Mirrors UnitDisplacement (muscle.cpp) with the constants hoisted; tests hold the two equal.
-Eigen::Vector3d FaceDeformer::Displace(const Prepared& pm, const Eigen::Vector3d& p) {
-  if (pm.type == MuscleType::kLinear) {
-    const Eigen::Vector3d q = p - pm.anchor;
-    const double d2 = q.squaredNorm();
-    if (!(d2 > 0.0) || d2 > pm.rf * pm.rf) return Eigen::Vector3d::Zero();
-    const double d = std::sqrt(d2);
-    const double cos_alpha = pm.axis.dot(q) / d;
-    if (cos_alpha < pm.cos_zone) return Eigen::Vector3d::Zero();
-    if (pm.profile == MuscleProfile::kPaper) {
-      const double a = (cos_alpha - pm.cos_zone) * pm.inv_one_minus_cos;
-      const double r = d < pm.rs ? std::cos(pm.rs_scale * (pm.rs - d))
-                                 : std::cos(pm.fall_scale * (d - pm.rs));
-      return q * (-a * r / d);
-    }
-    const double a = 1.0 - cos_alpha * pm.inv_cos;
-    const double r = d < pm.rs ? 1.0 : std::cos(pm.fall_scale * (d - pm.rs));
-    return q * (a * r);
-  }
-  const Eigen::Vector3d e = pm.anchor - p;
-  const double rho = (pm.axes_scaled * e).norm();
-  if (!(rho > 0.0) || rho > 1.0) return Eigen::Vector3d::Zero();
-  const double r = rho < pm.s ? std::cos(pm.s_scale * (pm.s - rho))
-                              : std::cos(pm.s_fall_scale * (rho - pm.s));
-  return e * (r / e.norm());
-}
-
 void FaceDeformer::Rebuild() {
   const FaceModel& face = *face_;
   const int n = face.VertexCount();
   const auto& muscles = face.rig.muscles;
   prepared_.clear();
-  for (const Muscle& m : muscles) prepared_.push_back(Prepare(m));
+  for (const Muscle& m : muscles) prepared_.emplace_back(m);
 
   jaw_vertices_.clear();
   for (int v = 0; v < n; ++v) {
@@ -142,9 +91,9 @@ void FaceDeformer::Deform(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* posi
   for (size_t mi = 0; mi < prepared_.size(); ++mi) {
     const double k = dofs[static_cast<Eigen::Index>(mi)];
     if (k == 0.0) continue;
-    const Prepared& pm = prepared_[mi];
+    const PreparedMuscle& pm = prepared_[mi];
     for (int v : candidates_[mi]) {
-      positions->col(v) += k * Displace(pm, jaw_rotated_.col(v));
+      positions->col(v) += k * pm.Displacement(jaw_rotated_.col(v));
     }
   }
 }
@@ -157,30 +106,54 @@ Eigen::Vector3d FaceDeformer::DeformVertex(const Eigen::VectorXd& dofs_in, int v
   for (int i = vertex_muscle_start_[v]; i < vertex_muscle_start_[v + 1]; ++i) {
     const int mi = vertex_muscles_[i];
     const double k = dofs[mi];
-    if (k != 0.0) p += k * Displace(prepared_[mi], pt);
+    if (k != 0.0) p += k * prepared_[mi].Displacement(pt);
   }
   return p;
 }
 
 Eigen::Matrix3Xd FaceDeformer::VertexJacobian(const Eigen::VectorXd& dofs_in, int v) const {
-  const FaceModel& face = *face_;
-  const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
-  Eigen::Matrix3Xd jac = Eigen::Matrix3Xd::Zero(3, face.DofCount());
-  const double theta = dofs[face.JawDof()];
-  const Eigen::Vector3d pt = JawRotated(v, theta);
-  Eigen::Matrix3d chain = Eigen::Matrix3d::Identity();
-  for (int i = vertex_muscle_start_[v]; i < vertex_muscle_start_[v + 1]; ++i) {
-    const int mi = vertex_muscles_[i];
-    Eigen::Matrix3d d_disp;
-    jac.col(mi) = UnitDisplacement(face.rig.muscles[mi], pt, &d_disp);
-    chain += dofs[mi] * d_disp;
-  }
-  const double w = face.jaw_weights[v];
-  if (w > 0.0) {
-    const Jaw& jaw = face.rig.jaw;
-    jac.col(face.JawDof()) = chain * (w * jaw.axis.cross(pt - jaw.pivot));
-  }
+  const Eigen::VectorXd dofs = face_->ClampDofs(dofs_in);
+  Eigen::Matrix3Xd positions(3, 1);
+  Eigen::MatrixXd jac(3, face_->DofCount());
+  EvaluateVertices(dofs, {v}, &positions, &jac);
   return jac;
+}
+
+void FaceDeformer::EvaluateVertices(const Eigen::VectorXd& dofs, const std::vector<int>& vertices,
+                                    Eigen::Matrix3Xd* positions, Eigen::MatrixXd* jacobian) const {
+  const FaceModel& face = *face_;
+  const Eigen::Index n = static_cast<Eigen::Index>(vertices.size());
+  positions->resize(3, n);
+  if (jacobian) {
+    jacobian->resize(3 * n, face.DofCount());
+    jacobian->setZero();
+  }
+  const double theta = dofs[face.JawDof()];
+  const Jaw& jaw = face.rig.jaw;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int v = vertices[static_cast<size_t>(i)];
+    const Eigen::Vector3d pt = JawRotated(v, theta);
+    Eigen::Vector3d p = pt;
+    Eigen::Matrix3d chain = Eigen::Matrix3d::Identity();
+    for (int c = vertex_muscle_start_[v]; c < vertex_muscle_start_[v + 1]; ++c) {
+      const int mi = vertex_muscles_[c];
+      const double k = dofs[mi];
+      if (jacobian) {
+        Eigen::Matrix3d d_disp;
+        const Eigen::Vector3d unit = prepared_[mi].Displacement(pt, &d_disp);
+        jacobian->block<3, 1>(3 * i, mi) = unit;
+        p += k * unit;
+        chain += k * d_disp;
+      } else if (k != 0.0) {
+        p += k * prepared_[mi].Displacement(pt);
+      }
+    }
+    positions->col(i) = p;
+    const double w = face.jaw_weights[v];
+    if (jacobian && w > 0.0) {
+      jacobian->block<3, 1>(3 * i, face.JawDof()) = chain * (w * jaw.axis.cross(pt - jaw.pivot));
+    }
+  }
 }
 
 std::vector<int> FaceDeformer::VertexDofs(int v) const {

@@ -39,6 +39,12 @@ class FaceDeformer {
   // Exact ∂p_v/∂dofs (3 × DofCount) at `dofs` (clamped). Gaze columns are zero for the skin.
   Eigen::Matrix3Xd VertexJacobian(const Eigen::VectorXd& dofs, int v) const;
 
+  // The IK's hot path: positions (3 × n) of `vertices` and, when `jacobian` is given, their
+  // exact Jacobian (3n × DofCount, rows 3i..3i+2 for vertices[i]). `dofs` must already lie
+  // within the bounds (not clamped here); no allocation once the outputs have their size.
+  void EvaluateVertices(const Eigen::VectorXd& dofs, const std::vector<int>& vertices,
+                        Eigen::Matrix3Xd* positions, Eigen::MatrixXd* jacobian) const;
+
   // Jaw-rotated neutral position of vertex v for angle θ (radians).
   Eigen::Vector3d JawRotated(int v, double theta) const;
 
@@ -51,21 +57,8 @@ class FaceDeformer {
   Eigen::Isometry3d EyeFromNeutral(const Eigen::VectorXd& dofs, int eye) const;
 
  private:
-  // A muscle with its per-evaluation constants hoisted (same formulas as muscle.cpp).
-  struct Prepared {
-    MuscleType type;
-    MuscleProfile profile;
-    Eigen::Vector3d anchor;  // origin or centre
-    Eigen::Vector3d axis;    // unit muscle direction (linear)
-    double cos_zone, inv_one_minus_cos, inv_cos, rs, rf, rs_scale, fall_scale;
-    Eigen::Matrix3d axes_scaled;  // rows u/lx, v/ly, w/lz (ellipsoid)
-    double s, s_scale, s_fall_scale;
-  };
-  static Prepared Prepare(const Muscle& m);
-  static Eigen::Vector3d Displace(const Prepared& pm, const Eigen::Vector3d& p);
-
   const FaceModel* face_;
-  std::vector<Prepared> prepared_;
+  std::vector<PreparedMuscle> prepared_;
   std::vector<std::vector<int>> candidates_;
   std::vector<int> jaw_vertices_;       // vertices with jaw weight > 0
   std::vector<int> vertex_muscle_start_;  // CSR: muscles that can reach each vertex

@@ -28,60 +28,6 @@ double EllipsoidRadialDerivative(double rho, double s) {
   return -std::sin(kHalfPi * (rho - s) / (1.0 - s)) * kHalfPi / (1.0 - s);
 }
 
-Eigen::Vector3d LinearDisplacement(const Muscle& m, const Eigen::Vector3d& p,
-                                   Eigen::Matrix3d* jac) {
-  const Eigen::Vector3d q = p - m.origin;
-  const double d = q.norm();
-  const Eigen::Vector3d axis = (m.insertion - m.origin).normalized();
-  const double cos_zone = std::cos(m.zone_rad);
-  if (!(d > 0.0) || d > m.rf) return Eigen::Vector3d::Zero();
-  const Eigen::Vector3d n = q / d;
-  const double cos_alpha = axis.dot(n);
-  if (cos_alpha < cos_zone) return Eigen::Vector3d::Zero();
-  // Gradient of cos α with respect to p.
-  const Eigen::Vector3d grad_cos = (axis - cos_alpha * n) / d;
-
-  if (m.profile == MuscleProfile::kPaper) {
-    const double a = (cos_alpha - cos_zone) / (1.0 - cos_zone);
-    const double r = PaperRadialFactor(d, m.rs, m.rf);
-    if (jac) {
-      const Eigen::Vector3d grad_a = grad_cos / (1.0 - cos_zone);
-      const double dr = PaperRadialDerivative(d, m.rs, m.rf);
-      const Eigen::Matrix3d dn = (Eigen::Matrix3d::Identity() - n * n.transpose()) / d;
-      *jac = -(n * (r * grad_a + a * dr * n).transpose() + a * r * dn);
-    }
-    return -a * r * n;
-  }
-  const double a = 1.0 - cos_alpha / cos_zone;
-  const double r = WatersRadialFactor(d, m.rs, m.rf);
-  if (jac) {
-    const Eigen::Vector3d grad_a = -grad_cos / cos_zone;
-    const double dr = WatersRadialDerivative(d, m.rs, m.rf);
-    *jac = q * (r * grad_a + a * dr * n).transpose() + a * r * Eigen::Matrix3d::Identity();
-  }
-  return a * r * q;
-}
-
-Eigen::Vector3d EllipsoidDisplacement(const Muscle& m, const Eigen::Vector3d& p,
-                                      Eigen::Matrix3d* jac) {
-  const Eigen::Vector3d local = m.axes * (p - m.centre);
-  const Eigen::Vector3d scaled = local.cwiseQuotient(m.semi_axes);
-  const double rho = scaled.norm();
-  if (!(rho > 0.0) || rho > 1.0) return Eigen::Vector3d::Zero();
-  const Eigen::Vector3d e = m.centre - p;
-  const double len = e.norm();
-  const Eigen::Vector3d dir = e / len;
-  const double r = EllipsoidRadialFactor(rho, m.falloff_start);
-  if (jac) {
-    const Eigen::Vector3d grad_rho =
-        m.axes.transpose() * scaled.cwiseQuotient(m.semi_axes) / rho;
-    const double dr = EllipsoidRadialDerivative(rho, m.falloff_start);
-    const Eigen::Matrix3d ddir = -(Eigen::Matrix3d::Identity() - dir * dir.transpose()) / len;
-    *jac = dir * (dr * grad_rho).transpose() + r * ddir;
-  }
-  return r * dir;
-}
-
 }  // namespace
 
 double PaperRadialFactor(double d, double rs, double rf) {
@@ -142,15 +88,86 @@ double Muscle::InfluenceRadius() const {
   return type == MuscleType::kLinear ? rf : semi_axes.maxCoeff();
 }
 
+PreparedMuscle::PreparedMuscle(const Muscle& m) : type_(m.type), profile_(m.profile) {
+  if (m.type == MuscleType::kLinear) {
+    anchor_ = m.origin;
+    axis_ = (m.insertion - m.origin).normalized();
+    cos_zone_ = std::cos(m.zone_rad);
+    inv_one_minus_cos_ = 1.0 / (1.0 - cos_zone_);
+    inv_cos_ = 1.0 / cos_zone_;
+    rs_ = m.rs;
+    rf_ = m.rf;
+    rf2_ = m.rf * m.rf;
+  } else {
+    anchor_ = m.centre;
+    axis_ = Eigen::Vector3d::UnitZ();
+    axes_scaled_ = m.semi_axes.cwiseInverse().asDiagonal() * m.axes;
+    s_ = m.falloff_start;
+  }
+}
+
+Eigen::Vector3d PreparedMuscle::Displacement(const Eigen::Vector3d& p) const {
+  return type_ == MuscleType::kLinear ? Linear(p, nullptr) : Ellipsoid(p, nullptr);
+}
+
+Eigen::Vector3d PreparedMuscle::Displacement(const Eigen::Vector3d& p, Eigen::Matrix3d* jac) const {
+  if (jac) jac->setZero();
+  return type_ == MuscleType::kLinear ? Linear(p, jac) : Ellipsoid(p, jac);
+}
+
+Eigen::Vector3d PreparedMuscle::Linear(const Eigen::Vector3d& p, Eigen::Matrix3d* jac) const {
+  const Eigen::Vector3d q = p - anchor_;
+  const double d2 = q.squaredNorm();
+  if (!(d2 > 0.0) || d2 > rf2_) return Eigen::Vector3d::Zero();
+  const double d = std::sqrt(d2);
+  const Eigen::Vector3d n = q / d;
+  const double cos_alpha = axis_.dot(n);
+  if (cos_alpha < cos_zone_) return Eigen::Vector3d::Zero();
+  if (profile_ == MuscleProfile::kPaper) {
+    const double a = (cos_alpha - cos_zone_) * inv_one_minus_cos_;
+    const double r = PaperRadialFactor(d, rs_, rf_);
+    if (jac) {
+      const Eigen::Vector3d grad_a = (axis_ - cos_alpha * n) * (inv_one_minus_cos_ / d);
+      const double dr = PaperRadialDerivative(d, rs_, rf_);
+      const Eigen::Matrix3d dn = (Eigen::Matrix3d::Identity() - n * n.transpose()) / d;
+      *jac = -(n * (r * grad_a + a * dr * n).transpose() + a * r * dn);
+    }
+    return -a * r * n;
+  }
+  const double a = 1.0 - cos_alpha * inv_cos_;
+  const double r = WatersRadialFactor(d, rs_, rf_);
+  if (jac) {
+    const Eigen::Vector3d grad_a = -(axis_ - cos_alpha * n) * (inv_cos_ / d);
+    const double dr = WatersRadialDerivative(d, rs_, rf_);
+    *jac = q * (r * grad_a + a * dr * n).transpose() + a * r * Eigen::Matrix3d::Identity();
+  }
+  return a * r * q;
+}
+
+Eigen::Vector3d PreparedMuscle::Ellipsoid(const Eigen::Vector3d& p, Eigen::Matrix3d* jac) const {
+  const Eigen::Vector3d e = anchor_ - p;
+  const Eigen::Vector3d scaled = axes_scaled_ * (-e);
+  const double rho = scaled.norm();
+  if (!(rho > 0.0) || rho > 1.0) return Eigen::Vector3d::Zero();
+  const double len = e.norm();
+  const Eigen::Vector3d dir = e / len;
+  const double r = EllipsoidRadialFactor(rho, s_);
+  if (jac) {
+    const Eigen::Vector3d grad_rho = axes_scaled_.transpose() * scaled / rho;
+    const double dr = EllipsoidRadialDerivative(rho, s_);
+    const Eigen::Matrix3d ddir = -(Eigen::Matrix3d::Identity() - dir * dir.transpose()) / len;
+    *jac = dir * (dr * grad_rho).transpose() + r * ddir;
+  }
+  return r * dir;
+}
+
 Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p) {
-  return UnitDisplacement(muscle, p, nullptr);
+  return PreparedMuscle(muscle).Displacement(p);
 }
 
 Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p,
                                  Eigen::Matrix3d* d_displacement_d_p) {
-  if (d_displacement_d_p) d_displacement_d_p->setZero();
-  return muscle.type == MuscleType::kLinear ? LinearDisplacement(muscle, p, d_displacement_d_p)
-                                            : EllipsoidDisplacement(muscle, p, d_displacement_d_p);
+  return PreparedMuscle(muscle).Displacement(p, d_displacement_d_p);
 }
 
 bool InZone(const Muscle& muscle, const Eigen::Vector3d& p) {

@@ -50,6 +50,29 @@ struct Muscle {
   const Eigen::Vector3d& AnchorPoint() const { return type == MuscleType::kLinear ? origin : centre; }
 };
 
+// A muscle with its per-evaluation constants hoisted (unit axis, cos ω, radial scales, the
+// ellipsoid's scaled axes): the forward model evaluates every vertex through this.
+class PreparedMuscle {
+ public:
+  explicit PreparedMuscle(const Muscle& muscle);
+  // Unit displacement at p (k = 1), and optionally its exact derivative d δ / d p.
+  Eigen::Vector3d Displacement(const Eigen::Vector3d& p) const;
+  Eigen::Vector3d Displacement(const Eigen::Vector3d& p, Eigen::Matrix3d* d_displacement_d_p) const;
+
+ private:
+  Eigen::Vector3d Linear(const Eigen::Vector3d& p, Eigen::Matrix3d* jac) const;
+  Eigen::Vector3d Ellipsoid(const Eigen::Vector3d& p, Eigen::Matrix3d* jac) const;
+
+  MuscleType type_;
+  MuscleProfile profile_;
+  Eigen::Vector3d anchor_;       // origin (linear) or centre (ellipsoid)
+  Eigen::Vector3d axis_;         // unit muscle direction
+  double cos_zone_ = 1.0, inv_one_minus_cos_ = 0.0, inv_cos_ = 1.0;
+  double rs_ = 0.0, rf_ = 0.0, rf2_ = 0.0;
+  Eigen::Matrix3d axes_scaled_;  // rows u/lx, v/ly, w/lz
+  double s_ = 0.5;
+};
+
 // Displacement of a vertex at `p` for contraction k = 1; zero outside the zone of influence.
 Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p);
 
