@@ -78,7 +78,9 @@ struct RunResult {
 RunResult RunCli(const std::string& args) {
   fs::path dir = fs::temp_directory_path();
   if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) dir = env;
-  dir /= "cli_test_run";
+  // One folder per test (CTest runs tests in parallel processes).
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  dir /= std::string("cli_test_run_") + info->test_suite_name() + "_" + info->name();
   fs::create_directories(dir);
   const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " +
                               Quote(FACECAP_CLI) + " " + args + " >" +
