@@ -12,6 +12,7 @@
 #include "muscle/personalise.h"
 #include "muscle/script.h"
 #include "rbf/rbf.h"
+#include "tracking/calibration.h"
 #include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -284,6 +285,51 @@ void AddPersonaliseCommand(CLI::App& app) {
     }
     SaveFaceAsset(face, presets, a->out);
     std::cout << summary.BriefReport() << "\nwrote " << a->out << "/face.json\n";
+  });
+}
+
+void AddCalibrateCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("calibrate", "Stereo calibration from chessboard or circle-grid image pairs");
+  struct Args {
+    std::string left, right, board = "9x6", out;
+    double square = 25.0;
+    bool circles = false, json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--left", a->left, "Glob of the left images (quote it)")->required();
+  cmd->add_option("--right", a->right, "Glob of the right images (same count, same order)")->required();
+  cmd->add_option("--board", a->board, "Inner corners (or circles) COLSxROWS")->capture_default_str();
+  cmd->add_option("--square", a->square, "Square (or circle) spacing in mm")->capture_default_str();
+  cmd->add_flag("--circles", a->circles, "A symmetric circle grid instead of a chessboard");
+  cmd->add_option("--out", a->out, "Calibration file (OpenCV YAML)")->required();
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->callback([a]() {
+    CalibrationOptions o;
+    const auto x = a->board.find('x');
+    try {
+      if (x == std::string::npos) throw std::invalid_argument("no x");
+      o.columns = std::stoi(a->board.substr(0, x));
+      o.rows = std::stoi(a->board.substr(x + 1));
+    } catch (const std::exception&) {
+      throw InputError("--board " + a->board + ": expected COLSxROWS, e.g. 9x6");
+    }
+    o.square_mm = a->square;
+    o.pattern = a->circles ? CalibrationPattern::kCircleGrid : CalibrationPattern::kChessboard;
+    CalibrationSummary s;
+    const StereoRig rig = CalibrateStereo(MatchCalibrationImages(a->left, a->right), o, &s);
+    rig.Save(a->out);
+    if (a->json) {
+      Json out = {{"pairs_used", s.pairs_used}, {"rms_px", s.rms_px},
+                  {"epipolar_error_px", s.epipolar_error_px}, {"baseline_mm", s.baseline_mm}};
+      Json rejected = Json::array();
+      for (const CalibrationView& v : s.views) {
+        if (!v.used) rejected.push_back({{"left", v.left_name}, {"right", v.right_name}, {"why", v.note}});
+      }
+      out["rejected"] = rejected;
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::cout << s.BriefReport() << "\nwrote " << a->out << "\n";
+    }
   });
 }
 

@@ -11,5 +11,6 @@ void AddDeformCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
 void AddRbfCommands(CLI::App& app);
 void AddPersonaliseCommand(CLI::App& app);
+void AddCalibrateCommand(CLI::App& app);
 
 }  // namespace facecap::cli

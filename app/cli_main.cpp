@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddDemoCommand(app);
   facecap::cli::AddRbfCommands(app);
   facecap::cli::AddPersonaliseCommand(app);
+  facecap::cli::AddCalibrateCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

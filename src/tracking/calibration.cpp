@@ -1,0 +1,224 @@
+#include "tracking/calibration.h"
+
+#include <glob.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+std::vector<std::string> Glob(const std::string& pattern) {
+  glob_t g{};
+  std::vector<std::string> out;
+  if (::glob(pattern.c_str(), 0, nullptr, &g) == 0) {
+    for (size_t i = 0; i < g.gl_pathc; ++i) out.emplace_back(g.gl_pathv[i]);
+  }
+  globfree(&g);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool Detect(const cv::Mat& grey, const CalibrationOptions& o, std::vector<cv::Point2f>* points) {
+  const cv::Size size(o.columns, o.rows);
+  if (o.pattern == CalibrationPattern::kChessboard) {
+    if (!cv::findChessboardCorners(grey, size, *points,
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+      return false;
+    }
+    cv::cornerSubPix(grey, *points, cv::Size(5, 5), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 50, 1e-4));
+    return true;
+  }
+  return cv::findCirclesGrid(grey, size, *points, cv::CALIB_CB_SYMMETRIC_GRID);
+}
+
+double ViewError(const std::vector<cv::Point3f>& board, const std::vector<cv::Point2f>& seen,
+                 const cv::Mat& k, const cv::Mat& d, const cv::Mat& rvec, const cv::Mat& tvec) {
+  std::vector<cv::Point2f> projected;
+  cv::projectPoints(board, rvec, tvec, k, d, projected);
+  double sum = 0.0;
+  for (size_t i = 0; i < seen.size(); ++i) {
+    const cv::Point2f e = projected[i] - seen[i];
+    sum += e.x * e.x + e.y * e.y;
+  }
+  return std::sqrt(sum / static_cast<double>(seen.size()));
+}
+
+}  // namespace
+
+void CalibrationOptions::Validate() const {
+  if (columns < 2 || rows < 2) throw InputError("calibration: the board needs at least 2x2 points");
+  if (!(square_mm > 0.0)) throw InputError("calibration: square size must be > 0 mm");
+  if (min_pairs < 3) throw InputError("calibration: min_pairs must be >= 3");
+  if (!(reject_factor > 1.0)) throw InputError("calibration: reject_factor must be > 1");
+}
+
+std::string CalibrationSummary::BriefReport() const {
+  std::ostringstream s;
+  s << pairs_used << " pairs used, RMS " << rms_px << " px, epipolar " << epipolar_error_px
+    << " px, baseline " << baseline_mm << " mm";
+  for (const CalibrationView& v : views) {
+    if (!v.used) s << "\n  rejected " << v.left_name << " / " << v.right_name << ": " << v.note;
+  }
+  return s.str();
+}
+
+std::vector<CalibrationImagePair> MatchCalibrationImages(const std::string& left_glob,
+                                                         const std::string& right_glob) {
+  const std::vector<std::string> l = Glob(left_glob), r = Glob(right_glob);
+  if (l.empty()) throw InputError("calibrate: no files match --left " + left_glob);
+  if (r.empty()) throw InputError("calibrate: no files match --right " + right_glob);
+  if (l.size() != r.size()) {
+    throw InputError("calibrate: " + std::to_string(l.size()) + " left images but " +
+                     std::to_string(r.size()) + " right images; give matching pairs");
+  }
+  std::vector<CalibrationImagePair> out;
+  for (size_t i = 0; i < l.size(); ++i) {
+    out.push_back({std::filesystem::path(l[i]).filename().string(),
+                   std::filesystem::path(r[i]).filename().string(), l[i], r[i]});
+  }
+  return out;
+}
+
+StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs,
+                          const CalibrationOptions& options, CalibrationSummary* summary) {
+  options.Validate();
+  CalibrationSummary local;
+  CalibrationSummary& s = summary ? *summary : local;
+  s = CalibrationSummary{};
+  std::vector<cv::Point3f> board;
+  for (int r = 0; r < options.rows; ++r) {
+    for (int c = 0; c < options.columns; ++c) {
+      board.emplace_back(static_cast<float>(c * options.square_mm), static_cast<float>(r * options.square_mm), 0.0f);
+    }
+  }
+  std::vector<std::vector<cv::Point2f>> left_pts, right_pts;
+  std::vector<size_t> view_of;
+  cv::Size left_size, right_size;
+  for (const CalibrationImagePair& p : pairs) {
+    CalibrationView v;
+    v.left_name = p.left_name;
+    v.right_name = p.right_name;
+    const cv::Mat l = cv::imread(p.left_path.string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat r = cv::imread(p.right_path.string(), cv::IMREAD_GRAYSCALE);
+    if (l.empty() || r.empty()) {
+      v.note = "cannot read the image";
+      s.views.push_back(v);
+      continue;
+    }
+    if (left_size.empty()) {
+      left_size = l.size();
+      right_size = r.size();
+    }
+    if (l.size() != left_size || r.size() != right_size) {
+      v.note = "image size differs from the first pair";
+      s.views.push_back(v);
+      continue;
+    }
+    std::vector<cv::Point2f> lp, rp;
+    if (!Detect(l, options, &lp) || !Detect(r, options, &rp)) {
+      v.note = "pattern not found in both images";
+      s.views.push_back(v);
+      continue;
+    }
+    v.found = true;
+    left_pts.push_back(lp);
+    right_pts.push_back(rp);
+    view_of.push_back(s.views.size());
+    s.views.push_back(v);
+  }
+  auto fail = [&](const std::string& why) {
+    std::ostringstream m;
+    m << "calibrate: " << why << " (" << left_pts.size() << " pairs with the pattern, need "
+      << options.min_pairs << ")";
+    for (const CalibrationView& v : s.views) {
+      if (!v.found) m << "\n  " << v.left_name << " / " << v.right_name << ": " << v.note;
+    }
+    throw InputError(m.str());
+  };
+  if (static_cast<int>(left_pts.size()) < options.min_pairs) fail("too few usable pairs");
+
+  cv::Mat k1, d1, k2, d2, r, t, e, f;
+  for (int round = 0; round < 2; ++round) {
+    std::vector<std::vector<cv::Point3f>> objects(left_pts.size(), board);
+    std::vector<cv::Mat> rv1, tv1, rv2, tv2;
+    k1 = cv::Mat();
+    k2 = cv::Mat();
+    cv::calibrateCamera(objects, left_pts, left_size, k1, d1, rv1, tv1);
+    cv::calibrateCamera(objects, right_pts, right_size, k2, d2, rv2, tv2);
+    // Per-view errors; reject outliers once, then recalibrate.
+    std::vector<double> errors(left_pts.size());
+    for (size_t i = 0; i < left_pts.size(); ++i) {
+      errors[i] = std::max(ViewError(board, left_pts[i], k1, d1, rv1[i], tv1[i]),
+                           ViewError(board, right_pts[i], k2, d2, rv2[i], tv2[i]));
+      s.views[view_of[i]].error_px = errors[i];
+    }
+    if (round == 1) break;
+    std::vector<double> sorted = errors;
+    std::sort(sorted.begin(), sorted.end());
+    const double limit = std::max(1.0, options.reject_factor * sorted[sorted.size() / 2]);
+    std::vector<std::vector<cv::Point2f>> kl, kr;
+    std::vector<size_t> kv;
+    for (size_t i = 0; i < errors.size(); ++i) {
+      if (errors[i] <= limit) {
+        kl.push_back(left_pts[i]);
+        kr.push_back(right_pts[i]);
+        kv.push_back(view_of[i]);
+      } else {
+        std::ostringstream note;
+        note << "reprojection error " << errors[i] << " px, over " << limit << " px";
+        s.views[view_of[i]].note = note.str();
+      }
+    }
+    if (kl.size() == left_pts.size()) break;
+    left_pts = kl;
+    right_pts = kr;
+    view_of = kv;
+    if (static_cast<int>(left_pts.size()) < options.min_pairs) fail("too few pairs after rejecting outliers");
+  }
+  std::vector<std::vector<cv::Point3f>> objects(left_pts.size(), board);
+  s.rms_px = cv::stereoCalibrate(objects, left_pts, right_pts, k1, d1, k2, d2, left_size, r, t, e, f,
+                                 cv::CALIB_FIX_INTRINSIC,
+                                 cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7));
+  for (size_t i : view_of) s.views[i].used = true;
+  s.pairs_used = static_cast<int>(left_pts.size());
+
+  StereoRig rig;
+  cv::cv2eigen(k1, rig.left.k);
+  cv::cv2eigen(k2, rig.right.k);
+  for (int i = 0; i < 5; ++i) {
+    rig.left.distortion[i] = i < d1.cols * d1.rows ? d1.at<double>(i) : 0.0;
+    rig.right.distortion[i] = i < d2.cols * d2.rows ? d2.at<double>(i) : 0.0;
+  }
+  rig.left.width = left_size.width;
+  rig.left.height = left_size.height;
+  rig.right.width = right_size.width;
+  rig.right.height = right_size.height;
+  cv::cv2eigen(r, rig.r);
+  cv::cv2eigen(t, rig.t);
+  rig.Validate();
+  // Epipolar error over the used views: distance of each right corner from its epipolar line
+  // (pixels converted to facecap's convention, centre at +0.5).
+  double sum = 0.0;
+  int count = 0;
+  for (size_t i = 0; i < left_pts.size(); ++i) {
+    for (size_t k = 0; k < left_pts[i].size(); ++k) {
+      sum += rig.EpipolarDistance({left_pts[i][k].x + 0.5, left_pts[i][k].y + 0.5},
+                                  {right_pts[i][k].x + 0.5, right_pts[i][k].y + 0.5});
+      ++count;
+    }
+  }
+  s.epipolar_error_px = count ? sum / count : 0.0;
+  s.baseline_mm = rig.baseline_mm();
+  return rig;
+}
+
+}  // namespace facecap
