@@ -6,3 +6,6 @@ target_link_libraries(forward_model_bench PRIVATE facecap_muscle benchmark::benc
 
 add_executable(ik_bench ik_bench.cpp)
 target_link_libraries(ik_bench PRIVATE facecap_ik benchmark::benchmark_main)
+
+add_executable(capture_bench capture_bench.cpp)
+target_link_libraries(capture_bench PRIVATE facecap_capture_testing benchmark::benchmark_main)

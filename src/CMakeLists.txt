@@ -1,7 +1,7 @@
 # Modules in dependency order: each may use only those before it (docs/architecture.md).
 facecap_add_library(util SOURCES util/file_util.cpp util/json_util.cpp util/csv.cpp
   DEPS Eigen3::Eigen nlohmann_json::nlohmann_json)
-facecap_add_library(capture SOURCES capture/frame.cpp DEPS facecap_util)
+add_subdirectory(capture)
 add_subdirectory(tracking)
 facecap_add_library(rbf SOURCES rbf/rbf.cpp DEPS facecap_util Eigen3::Eigen)
 facecap_add_library(muscle

@@ -1,0 +1,47 @@
+// Two video files (left, right) as a stereo source through OpenCV VideoCapture: the k-th frame
+// of each file form pair k, as BGR. Timestamps are the files' own presentation times
+// (CAP_PROP_POS_MSEC) where the container has them, else k / fps.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <utility>
+
+#include "capture/stereo_source.h"
+
+namespace cv {
+class VideoCapture;
+}
+
+namespace facecap {
+
+class VideoFileSource final : public StereoSource {
+ public:
+  // Files are opened by Start(); throws InputError naming the file when it cannot be opened.
+  VideoFileSource(std::filesystem::path left_file, std::filesystem::path right_file);
+  ~VideoFileSource() override;
+
+  void Start() override;
+  void Stop() override;
+  // Ends (AtEnd) when either file ends; a length mismatch is reported through TakeNotices().
+  std::optional<StereoFrame> Next(std::chrono::milliseconds timeout) override;
+  bool AtEnd() const override { return at_end_; }
+  SourceInfo Info() const override;
+  SourceStats Stats() const override { return stats_; }
+  std::vector<std::string> TakeNotices() override { return std::exchange(notices_, {}); }
+
+ private:
+  std::filesystem::path files_[2];
+  std::unique_ptr<cv::VideoCapture> captures_[2];
+  double fps_ = 0.0;
+  int width_ = 0;
+  int height_ = 0;
+  std::int64_t frame_count_ = -1;
+  bool at_end_ = false;
+  std::uint64_t delivered_ = 0;
+  std::int64_t last_ns_[2] = {0, 0};
+  SourceStats stats_;
+  std::vector<std::string> notices_;
+};
+
+}  // namespace facecap
