@@ -28,3 +28,4 @@ facecap_add_test(capture_dc1394_test capture_dc1394_test.cpp facecap_capture_tes
 facecap_add_test(capture_worker_test capture_worker_test.cpp facecap_capture_testing)
 facecap_add_test(session_record_test session_record_test.cpp facecap_capture_testing)
 facecap_add_test(session_recovery_test session_recovery_test.cpp facecap_capture_testing)
+facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)

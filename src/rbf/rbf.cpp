@@ -91,7 +91,10 @@ RbfMap RbfMap::Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& value
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, m);
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (centres.col(i) - centres.col(j)).norm();
-    a(i, i) += options.lambda;
+    // φ(r) = r is conditionally *negative* definite, so the smoothing term of the penalised fit
+    // enters as Φ − λI (method.md writes +λI, the form for positive definite kernels; with +λI
+    // the fit gets rougher, not smoother — tests/rbf_test.cpp measures both).
+    a(i, i) -= options.lambda;
     a(i, n) = 1.0;
     a(n, i) = 1.0;
     a.block<1, 3>(i, n + 1) = centres.col(i).transpose();

@@ -4,8 +4,9 @@
 //   s(x) = c₁ + c₂x + c₃y + c₄z + Σᵢ aᵢ φ(|x − xᵢ|),   φ(r) = r,
 //
 // vector-valued (one column of a and c per output dimension), fitted by solving the symmetric
-// saddle-point system [Φ + λI, P; Pᵀ, 0] [a; c] = [f; 0]. λ = 0 interpolates the centres exactly;
-// λ > 0 smooths noisy values. Any affine map is reproduced exactly.
+// saddle-point system [Φ − λI, P; Pᵀ, 0] [a; c] = [f; 0]. λ = 0 interpolates the centres exactly;
+// λ > 0 smooths noisy values (the sign: φ = r is conditionally negative definite, see rbf.cpp).
+// Any affine map is reproduced exactly.
 //
 // Uses: marker → model mapping from a neutral frame (centres: neutral markers in the head frame,
 // mm; values: their mesh vertices, model units) and personalising a generic face (centres:
