@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli_commands.h"
+#include "cli_synth.h"
 #include "util/error.h"
 
 int main(int argc, char** argv) {
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddRbfCommands(app);
   facecap::cli::AddPersonaliseCommand(app);
   facecap::cli::AddCalibrateCommand(app);
+  facecap::cli::AddSynthCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,6 +4,9 @@ find_package(benchmark REQUIRED)
 add_executable(forward_model_bench forward_model_bench.cpp)
 target_link_libraries(forward_model_bench PRIVATE facecap_muscle benchmark::benchmark_main)
 
+add_executable(synth_bench synth_bench.cpp)
+target_link_libraries(synth_bench PRIVATE facecap_synth benchmark::benchmark_main)
+
 add_executable(ik_bench ik_bench.cpp)
 target_link_libraries(ik_bench PRIVATE facecap_ik benchmark::benchmark_main)
 

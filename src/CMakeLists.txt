@@ -9,6 +9,7 @@ facecap_add_library(muscle
           muscle/deformer.cpp muscle/eyes.cpp muscle/script.cpp muscle/presets.cpp muscle/personalise.cpp
   DEPS facecap_util facecap_rbf Eigen3::Eigen OpenMeshCore nlohmann_json::nlohmann_json)
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
+add_subdirectory(synth)
 if(FACECAP_GUI)
   add_subdirectory(render)
 endif()

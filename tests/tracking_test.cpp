@@ -24,7 +24,7 @@ constexpr double kPointTol = 1e-6;     // mm
 // A YUYV image of a skin-coloured background with anti-aliased blue discs (4×4 supersampling).
 Image DrawDiscs(int w, int h, const std::vector<Eigen::Vector3d>& discs /* x, y, radius */) {
   Image img(w, h, PixelFormat::kYuyv);
-  const Yuv skin = BgrToYuv(150, 175, 220), blue = BgrToYuv(200, 60, 30);
+  const YuvSample skin = BgrToYuv(150, 175, 220), blue = BgrToYuv(200, 60, 30);
   std::vector<double> cover(static_cast<size_t>(w) * h, 0.0);
   for (const Eigen::Vector3d& d : discs) {
     for (int y = std::max(0, int(d.y() - d.z() - 2)); y < std::min(h, int(d.y() + d.z() + 2)); ++y) {
@@ -57,7 +57,7 @@ Image DrawDiscs(int w, int h, const std::vector<Eigen::Vector3d>& discs /* x, y,
 
 TEST(ColourPredicate, DefaultBlueAcceptsStickersNotSkinOrGrey) {
   const ColourPredicate p = ColourPredicate::DefaultBlue();
-  const Yuv blue = BgrToYuv(200, 60, 30), skin = BgrToYuv(150, 175, 220), grey = BgrToYuv(128, 128, 128);
+  const YuvSample blue = BgrToYuv(200, 60, 30), skin = BgrToYuv(150, 175, 220), grey = BgrToYuv(128, 128, 128);
   EXPECT_TRUE(p.Test(blue.y, blue.u, blue.v));
   EXPECT_FALSE(p.Test(skin.y, skin.u, skin.v));
   EXPECT_FALSE(p.Test(grey.y, grey.u, grey.v));
@@ -67,7 +67,7 @@ TEST(ColourPredicate, DefaultBlueAcceptsStickersNotSkinOrGrey) {
 TEST(ColourPredicate, TrainingLearnsAColourAndExcludesNegatives) {
   std::mt19937 rng(1);
   std::normal_distribution<double> n(0.0, 3.0);
-  std::vector<Yuv> pos, neg;
+  std::vector<YuvSample> pos, neg;
   for (int i = 0; i < 500; ++i) {
     pos.push_back(BgrToYuv(40 + n(rng), 180 + n(rng), 40 + n(rng)));  // green stickers
     neg.push_back(BgrToYuv(150 + n(rng), 175 + n(rng), 220 + n(rng)));
@@ -75,7 +75,7 @@ TEST(ColourPredicate, TrainingLearnsAColourAndExcludesNegatives) {
   ColourPredicate p;
   EXPECT_EQ(p.AcceptedCells(), 0);
   p.Train(pos, neg);
-  const Yuv g = BgrToYuv(40, 180, 40), s = BgrToYuv(150, 175, 220);
+  const YuvSample g = BgrToYuv(40, 180, 40), s = BgrToYuv(150, 175, 220);
   EXPECT_TRUE(p.Test(g.y, g.u, g.v));
   EXPECT_FALSE(p.Test(s.y, s.u, s.v));
   EXPECT_THROW(p.Train({}, neg), InputError);

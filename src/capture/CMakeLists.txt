@@ -18,7 +18,7 @@ endif()
 
 facecap_add_library(capture
   SOURCES
-    frame.cpp capture_error.cpp crc32c.cpp stereo_source.cpp frame_pairer.cpp
+    frame.cpp yuv.cpp capture_error.cpp crc32c.cpp stereo_source.cpp frame_pairer.cpp
     paired_stereo_source.cpp
     v4l2_device_ops.cpp v4l2_devices.cpp v4l2_camera.cpp v4l2_stereo_source.cpp
     dc1394_ops.cpp dc1394_stereo_source.cpp

@@ -12,7 +12,7 @@ namespace facecap {
 namespace {
 
 // Reads the (Y, U, V) of pixel x of a row in any supported format.
-inline Yuv PixelYuv(const Image& image, const std::uint8_t* row, int x) {
+inline YuvSample PixelYuv(const Image& image, const std::uint8_t* row, int x) {
   switch (image.format) {
     case PixelFormat::kYuyv: {
       const std::uint8_t* m = row + (x & ~1) * 2;
@@ -87,7 +87,7 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
         const bool core = !ring && in_mask(x, y) && in_mask(x - 1, y) && in_mask(x + 1, y) &&
                           in_mask(x, y - 1) && in_mask(x, y + 1);
         if (!ring && !core) continue;
-        const Yuv p = PixelYuv(image, row, x);
+        const YuvSample p = PixelYuv(image, row, x);
         const Eigen::Vector3d c(p.y, p.u, p.v);
         if (ring) {
           background += c;
@@ -115,7 +115,7 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     for (int x = inner.x0; x < inner.x1; ++x) {
       double w;
       if (use_alpha) {
-        const Yuv p = PixelYuv(image, row, x);
+        const YuvSample p = PixelYuv(image, row, x);
         const Eigen::Vector3d c(p.y, p.u, p.v);
         w = std::clamp((c - background).dot(axis) / axis2, 0.0, 1.0);
       } else {
@@ -225,7 +225,7 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
       }
     } else {
       for (int x = 0; x < w; ++x) {
-        const Yuv p = PixelYuv(image, row, rect.x0 + x);
+        const YuvSample p = PixelYuv(image, row, rect.x0 + x);
         m[x] = pred.Test(p.y, p.u, p.v);
       }
     }

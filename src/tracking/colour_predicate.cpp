@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "capture/yuv.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/json_util.h"
@@ -15,18 +16,17 @@ std::uint8_t Clamp8(double x) { return static_cast<std::uint8_t>(std::clamp(std:
 
 }  // namespace
 
-Yuv BgrToYuv(std::uint8_t b, std::uint8_t g, std::uint8_t r) {
-  const double y = 0.299 * r + 0.587 * g + 0.114 * b;
-  const double u = 128.0 - 0.168736 * r - 0.331264 * g + 0.5 * b;
-  const double v = 128.0 + 0.5 * r - 0.418688 * g - 0.081312 * b;
-  return {Clamp8(y), Clamp8(u), Clamp8(v)};
+YuvSample BgrToYuv(std::uint8_t b, std::uint8_t g, std::uint8_t r) {
+  const YuvColour c = RgbToYuv(r, g, b);
+  return {Clamp8(c.y), Clamp8(c.u), Clamp8(c.v)};
 }
 
-void YuvToBgr(const Yuv& p, std::uint8_t* b, std::uint8_t* g, std::uint8_t* r) {
-  const double u = p.u - 128.0, v = p.v - 128.0;
-  *r = Clamp8(p.y + 1.402 * v);
-  *g = Clamp8(p.y - 0.344136 * u - 0.714136 * v);
-  *b = Clamp8(p.y + 1.772 * u);
+void YuvToBgr(const YuvSample& p, std::uint8_t* b, std::uint8_t* g, std::uint8_t* r) {
+  double rr, gg, bb;
+  YuvToRgb(YuvColour{static_cast<double>(p.y), static_cast<double>(p.u), static_cast<double>(p.v)}, &rr, &gg, &bb);
+  *r = Clamp8(rr);
+  *g = Clamp8(gg);
+  *b = Clamp8(bb);
 }
 
 void PredicateTrainingOptions::Validate() const {
@@ -55,7 +55,7 @@ ColourPredicate ColourPredicate::DefaultBlue() {
   return p;
 }
 
-void ColourPredicate::Train(const std::vector<Yuv>& positive, const std::vector<Yuv>& negative,
+void ColourPredicate::Train(const std::vector<YuvSample>& positive, const std::vector<YuvSample>& negative,
                             const PredicateTrainingOptions& options) {
   options.Validate();
   if (positive.empty()) {
@@ -63,12 +63,12 @@ void ColourPredicate::Train(const std::vector<Yuv>& positive, const std::vector<
   }
   std::vector<int> pos(kCells * kCells, 0), neg(kCells * kCells, 0);
   int y_lo = 255, y_hi = 0;
-  for (const Yuv& s : positive) {
+  for (const YuvSample& s : positive) {
     ++pos[Cell(s.u, s.v)];
     y_lo = std::min<int>(y_lo, s.y);
     y_hi = std::max<int>(y_hi, s.y);
   }
-  for (const Yuv& s : negative) ++neg[Cell(s.u, s.v)];
+  for (const YuvSample& s : negative) ++neg[Cell(s.u, s.v)];
   std::array<std::uint8_t, kCells * kCells> core{};
   for (int c = 0; c < kCells * kCells; ++c) {
     core[c] = pos[c] >= options.min_count && neg[c] <= options.negative_ratio * pos[c] ? 1 : 0;

@@ -16,14 +16,14 @@
 
 namespace facecap {
 
-struct Yuv {
+struct YuvSample {
   std::uint8_t y, u, v;
 };
 
-// BT.601 full-range conversions (JPEG/JFIF), as webcams deliver YUYV. One definition for the
-// whole project.
-Yuv BgrToYuv(std::uint8_t b, std::uint8_t g, std::uint8_t r);
-void YuvToBgr(const Yuv& yuv, std::uint8_t* b, std::uint8_t* g, std::uint8_t* r);
+// One pixel's colour through capture/yuv.h's conversion (BT.601, studio range, as cameras
+// deliver YUYV), rounded to 8 bits.
+YuvSample BgrToYuv(std::uint8_t b, std::uint8_t g, std::uint8_t r);
+void YuvToBgr(const YuvSample& yuv, std::uint8_t* b, std::uint8_t* g, std::uint8_t* r);
 
 struct PredicateTrainingOptions {
   int min_count = 2;           // positive samples a cell needs
@@ -43,7 +43,7 @@ class ColourPredicate {
   static ColourPredicate DefaultBlue();
 
   // Builds the table from samples. Throws InputError with no positive sample.
-  void Train(const std::vector<Yuv>& positive, const std::vector<Yuv>& negative,
+  void Train(const std::vector<YuvSample>& positive, const std::vector<YuvSample>& negative,
              const PredicateTrainingOptions& options = {});
 
   void SetLumaWindow(int y_min, int y_max);

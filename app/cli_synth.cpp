@@ -1,0 +1,128 @@
+#include "cli_synth.h"
+
+#include <algorithm>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "muscle/face_io.h"
+#include "synth/performer.h"
+#include "synth/synth_session.h"
+#include "util/error.h"
+
+namespace facecap::cli {
+namespace {
+
+struct SynthArgs {
+  std::string face = "default";
+  std::string performance = "all";
+  std::int64_t frames = -1;
+  std::string out;
+  double noise = 0.0;
+  std::uint64_t seed = 1;
+  double fps = 30.0;
+  std::string head_motion = "on";
+  double blur = 0.0;
+  bool hand = false;
+  double hand_start = 1.0;
+  int distractors = 0;
+  std::string wall = "gradient";
+  double skin_tone = 1.0;
+  double lighting_change = -1.0;
+  double distance = 1000.0;
+  double baseline = 150.0;
+  double focal = 770.0;
+  int width = 640;
+  int height = 480;
+  bool horizontal = false;
+  double marker_diameter = 8.0;
+  bool raw = false;
+  std::string range = "studio";
+};
+
+}  // namespace
+
+void AddSynthCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "synth", "Render a synthetic performer (face with blue marker stickers) in a virtual stereo "
+               "rig, with ground truth");
+  auto a = std::make_shared<SynthArgs>();
+  cmd->add_option("--face", a->face, "default | geoface | path to face.json")->capture_default_str();
+  cmd->add_option("--performance", a->performance,
+                  "A preset (neutral, happiness, sadness, surprise, fear, disgust, anger), all, "
+                  "or a script (.fcs)")
+      ->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Frames to render (default: the whole performance)");
+  cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_option("--noise", a->noise, "Sensor noise sigma, grey levels")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Seed (head motion, distractors, noise)")->capture_default_str();
+  cmd->add_option("--fps", a->fps, "Frame rate")->capture_default_str();
+  cmd->add_option("--head-motion", a->head_motion, "on | off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--blur", a->blur, "Gaussian blur sigma, pixels")->capture_default_str();
+  cmd->add_flag("--hand", a->hand, "A hand passes in front of the face (1.5 s)");
+  cmd->add_option("--hand-start", a->hand_start, "When the hand starts, s")->capture_default_str();
+  cmd->add_option("--distractors", a->distractors, "Blue discs on the wall")->capture_default_str();
+  cmd->add_option("--wall", a->wall, "gradient | plain")
+      ->check(CLI::IsMember({"gradient", "plain"}))
+      ->capture_default_str();
+  cmd->add_option("--skin-tone", a->skin_tone, "Skin colour scale (0.5 darker … 1.2 lighter)")
+      ->capture_default_str();
+  cmd->add_option("--lighting-change", a->lighting_change,
+                  "Time (s) at which the light dims and turns (0.5 s ramp); < 0: never")
+      ->capture_default_str();
+  cmd->add_option("--distance", a->distance, "Face distance from the rig, mm")->capture_default_str();
+  cmd->add_option("--baseline", a->baseline, "Stereo baseline, mm")->capture_default_str();
+  cmd->add_option("--focal", a->focal, "Focal length, pixels")->capture_default_str();
+  cmd->add_option("--width", a->width, "Image width")->capture_default_str();
+  cmd->add_option("--height", a->height, "Image height")->capture_default_str();
+  cmd->add_flag("--horizontal", a->horizontal, "Side-by-side cameras (default: one above the other)");
+  cmd->add_option("--marker-diameter", a->marker_diameter, "Sticker diameter, mm")->capture_default_str();
+  cmd->add_flag("--png", a->raw, "Also write left/ and right/ PNG previews of every frame");
+  cmd->add_option("--yuv-range", a->range, "studio | full")
+      ->check(CLI::IsMember({"studio", "full"}))
+      ->capture_default_str();
+  cmd->callback([a]() {
+    const LoadedFace loaded = LoadFace(a->face);
+    SynthOptions o;
+    o.rig.width = a->width;
+    o.rig.height = a->height;
+    o.rig.focal_px = a->focal;
+    o.rig.baseline_mm = a->baseline;
+    o.rig.vertical = !a->horizontal;
+    o.fps = a->fps;
+    o.seed = a->seed;
+    o.face_distance_mm = a->distance;
+    o.head_motion.enabled = a->head_motion == "on";
+    o.render.blur_sigma_px = a->blur;
+    o.noise_sigma = a->noise;
+    o.blue_distractors = a->distractors;
+    o.wall.gradient = a->wall == "gradient";
+    o.wall.distance_mm = std::max(o.wall.distance_mm, a->distance + 500.0);
+    o.appearance.skin_tone = a->skin_tone;
+    o.appearance_after = o.appearance;
+    if (a->lighting_change >= 0.0) {
+      o.appearance_change_s = a->lighting_change;
+      o.appearance_ramp_s = 0.5;
+      o.appearance_after.lighting.diffuse = 0.45;
+      o.appearance_after.lighting.ambient = 0.3;
+      o.appearance_after.lighting.to_light = Eigen::Vector3d(0.5, -0.3, -1.0).normalized();
+    }
+    o.hand.enabled = a->hand;
+    o.hand.start_s = a->hand_start;
+    o.marker_diameter_mm = a->marker_diameter;
+    o.yuv_range = a->range == "studio" ? YuvRange::kStudio : YuvRange::kFull;
+    o.keep_bgr = false;
+    SyntheticPerformer performer(&loaded.face, PerformanceByName(loaded, a->performance), o);
+    SynthSessionOptions so;
+    so.frames = a->frames;
+    so.png_previews = a->raw;
+    so.face_spec = a->face;
+    so.performance_name = a->performance;
+    const SynthSessionSummary summary = WriteSynthSession(performer, so, a->out);
+    std::cout << "synth: " << summary.Report() << " -> " << a->out << "\n";
+  });
+}
+
+}  // namespace facecap::cli

@@ -1,0 +1,358 @@
+#include "synth/performer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "muscle/presets.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+std::uint64_t SplitMix64(std::uint64_t* state) {
+  std::uint64_t z = (*state += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// xoshiro256** (Blackman & Vigna): fast, and its output is fully specified, so noise bytes do not
+// depend on the standard library.
+class Xoshiro256 {
+ public:
+  explicit Xoshiro256(std::uint64_t seed) {
+    for (auto& word : s_) word = SplitMix64(&seed);
+  }
+  std::uint64_t Next() {
+    const std::uint64_t result = Rotl(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = Rotl(s_[3], 45);
+    return result;
+  }
+
+ private:
+  static std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t s_[4];
+};
+
+// Standard normal quantiles Φ⁻¹((i + ½) / 65536): a 16-bit uniform index gives an exact
+// equal-probability discretisation of N(0, 1) (tails cut at ±4.3σ). Newton on Φ from the
+// previous quantile converges monotonically since Φ is concave for x > 0.
+const std::vector<float>& NormalQuantiles() {
+  static const std::vector<float> table = [] {
+    constexpr int kN = 65536;
+    std::vector<float> t(kN);
+    double x = 0.0;
+    for (int i = kN / 2; i < kN; ++i) {
+      const double p = (i + 0.5) / kN;
+      for (int it = 0; it < 8; ++it) {
+        const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+        const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * std::numbers::pi);
+        x += (p - cdf) / pdf;
+      }
+      t[i] = static_cast<float>(x);
+      t[kN - 1 - i] = static_cast<float>(-x);
+    }
+    return t;
+  }();
+  return table;
+}
+
+Eigen::Vector3f Lerp(const Eigen::Vector3f& a, const Eigen::Vector3f& b, double s) {
+  return a + static_cast<float>(s) * (b - a);
+}
+
+}  // namespace
+
+void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed,
+                       std::uint64_t stream, Image* bgr) {
+  if (bgr->format != PixelFormat::kBgr || bgr->width != view.width || bgr->height != view.height) {
+    *bgr = Image(view.width, view.height, PixelFormat::kBgr);
+  }
+  const float* in = view.bgr.data();
+  if (!(sigma > 0.0)) {
+    for (int y = 0; y < view.height; ++y) {
+      std::uint8_t* out = bgr->row(y);
+      for (int i = 0; i < 3 * view.width; ++i, ++in) {
+        out[i] = static_cast<std::uint8_t>(std::clamp(*in + 0.5f, 0.0f, 255.0f));
+      }
+    }
+    return;
+  }
+  const std::vector<float>& table = NormalQuantiles();
+  std::uint64_t mix = seed ^ (0xd1b54a32d192ed03ULL * (stream + 1));
+  Xoshiro256 rng(SplitMix64(&mix));
+  const float s = static_cast<float>(sigma);
+  std::uint64_t bits = 0;
+  int left = 0;
+  for (int y = 0; y < view.height; ++y) {
+    std::uint8_t* out = bgr->row(y);
+    for (int i = 0; i < 3 * view.width; ++i, ++in) {
+      if (left == 0) {
+        bits = rng.Next();
+        left = 4;
+      }
+      const float n = table[bits & 0xffff];
+      bits >>= 16;
+      --left;
+      out[i] = static_cast<std::uint8_t>(std::clamp(*in + s * n + 0.5f, 0.0f, 255.0f));
+    }
+  }
+}
+
+void SynthOptions::Check() const {
+  rig.Check();
+  head_motion.Check();
+  render.Check();
+  if (!(fps > 0.0 && fps <= 10000.0)) throw InputError("synth: fps must be in (0, 10000]");
+  if (!(face_distance_mm > 100.0) || !std::isfinite(face_distance_mm)) {
+    throw InputError("synth: face distance must be > 100 mm");
+  }
+  if (!(marker_diameter_mm > 0.0 && marker_diameter_mm < 100.0)) {
+    throw InputError("synth: marker diameter must be in (0, 100) mm");
+  }
+  if (!(noise_sigma >= 0.0 && noise_sigma <= 100.0)) {
+    throw InputError("synth: noise sigma must be in [0, 100] grey levels");
+  }
+  if (blue_distractors < 0 || blue_distractors > 100) {
+    throw InputError("synth: blue distractors must be in [0, 100]");
+  }
+  for (const Appearance* a : {&appearance, &appearance_after}) {
+    if (!(a->skin_tone > 0.0 && a->skin_tone <= 2.0)) {
+      throw InputError("synth: skin tone must be in (0, 2]");
+    }
+    if (!(a->lighting.ambient >= 0.0 && a->lighting.diffuse >= 0.0) ||
+        !(a->lighting.to_light.norm() > 0.0)) {
+      throw InputError("synth: lighting needs ambient, diffuse >= 0 and a light direction");
+    }
+  }
+  if (!(appearance_ramp_s >= 0.0)) throw InputError("synth: appearance ramp must be >= 0 s");
+  if (hand.enabled && !(hand.duration_s > 0.0 && (hand.semi_axes_mm.array() > 0.0).all())) {
+    throw InputError("synth: the hand needs a duration > 0 s and positive semi-axes");
+  }
+  if (!(wall.distance_mm > face_distance_mm)) {
+    throw InputError("synth: the wall must be farther than the face");
+  }
+}
+
+SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance,
+                                       const SynthOptions& options)
+    : face_(face),
+      script_(std::move(performance)),
+      options_(options),
+      rig_(MakeStereoRig((options.Check(), options.rig))),
+      motion_(options.head_motion, options.seed),
+      deformer_(face) {
+  script_.Validate();
+  mapping_ = MapScriptDofs(script_, face->DofNames());
+  const double s = face->mm_per_unit;
+  if (!face->rig.markers.empty()) {
+    for (const MarkerSpec& m : face->rig.markers) centre_in_head_ += s * face->neutral.col(m.vertex);
+    centre_in_head_ /= static_cast<double>(face->rig.markers.size());
+  } else {
+    centre_in_head_ = 0.5 * s * (face->neutral.rowwise().minCoeff() + face->neutral.rowwise().maxCoeff());
+  }
+  const Eigen::Vector3d axis =
+      (rig_.left.cam_from_world.linear().row(2).transpose() +
+       rig_.right.cam_from_world.linear().row(2).transpose()).normalized();
+  face_centre_world_ = rig_.Midpoint() + options_.face_distance_mm * axis;
+  const double radius_units = 0.5 * options_.marker_diameter_mm / s;
+  for (const MarkerSpec& m : face->rig.markers) {
+    std::vector<int> support;
+    const Eigen::Vector3d c = face->neutral.col(m.vertex);
+    for (int v = 0; v < face->VertexCount(); ++v) {
+      if ((face->neutral.col(v) - c).norm() <= radius_units) support.push_back(v);
+    }
+    sticker_support_.push_back(support);
+  }
+  if (options_.draw_eyes) {
+    for (const EyeSpec& e : face->rig.eyes) eye_meshes_.push_back(MakeEyeMesh(e));
+  }
+  eye_positions_.resize(eye_meshes_.size());
+  eye_normals_.resize(eye_meshes_.size());
+
+  // Distractors: on the wall, inside the left view, not behind the head.
+  std::mt19937_64 rng(options_.seed ^ 0xbb67ae8584caa73bULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double wall_z = options_.wall.distance_mm;
+  const double half_w = 0.5 * rig_.left.width / rig_.left.fx * wall_z * 0.9;
+  const double half_h = 0.5 * rig_.left.height / rig_.left.fy * wall_z * 0.9;
+  const double head_half_w = 0.5 * (face->neutral.row(0).maxCoeff() - face->neutral.row(0).minCoeff()) *
+                             s * wall_z / options_.face_distance_mm + 80.0;
+  for (int i = 0, tries = 0; i < options_.blue_distractors && tries < 10000; ++tries) {
+    WallDisc d;
+    d.centre = Eigen::Vector3d(face_centre_world_.x() + (2.0 * unit(rng) - 1.0) * half_w,
+                               rig_.Midpoint().y() + (2.0 * unit(rng) - 1.0) * half_h, wall_z);
+    d.radius_mm = 8.0 + 30.0 * unit(rng);
+    if (std::abs(d.centre.x() - face_centre_world_.x()) < head_half_w + d.radius_mm) continue;
+    d.rgb = options_.marker_rgb;
+    distractors_.push_back(d);
+    ++i;
+  }
+  // The background (unlit wall and its discs) never changes: draw it once per view.
+  Scene background;
+  background.wall = options_.wall;
+  background.distractors = distractors_;
+  RenderBackground(rig_.left, background, &backgrounds_[0]);
+  RenderBackground(rig_.right, background, &backgrounds_[1]);
+}
+
+std::int64_t SyntheticPerformer::NaturalFrameCount() const {
+  return static_cast<std::int64_t>(std::floor(script_.Duration() * options_.fps + 1e-9)) + 1;
+}
+
+Eigen::VectorXd SyntheticPerformer::DofsAt(double t_s) const {
+  return face_->ClampDofs(SampleFaceDofs(script_, mapping_, face_->DofCount(), t_s));
+}
+
+Eigen::Isometry3d SyntheticPerformer::WorldFromHeadAt(double t_s) const {
+  const Eigen::Isometry3d motion = motion_.MotionAt(t_s);
+  Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
+  flip.linear() = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  return Eigen::Translation3d(face_centre_world_ + motion.translation()) *
+         Eigen::Isometry3d(motion.linear()) * flip * Eigen::Translation3d(-centre_in_head_);
+}
+
+Appearance SyntheticPerformer::AppearanceAt(double t_s) const {
+  if (options_.appearance_change_s < 0.0 || t_s < options_.appearance_change_s) {
+    return options_.appearance;
+  }
+  const double s = options_.appearance_ramp_s > 0.0
+                       ? std::min(1.0, (t_s - options_.appearance_change_s) / options_.appearance_ramp_s)
+                       : 1.0;
+  const Appearance& a = options_.appearance;
+  const Appearance& b = options_.appearance_after;
+  Appearance out;
+  out.skin_tone = a.skin_tone + s * (b.skin_tone - a.skin_tone);
+  out.lighting.to_light =
+      ((1.0 - s) * a.lighting.to_light.normalized() + s * b.lighting.to_light.normalized()).normalized();
+  out.lighting.ambient = a.lighting.ambient + s * (b.lighting.ambient - a.lighting.ambient);
+  out.lighting.diffuse = a.lighting.diffuse + s * (b.lighting.diffuse - a.lighting.diffuse);
+  out.lighting.colour = Lerp(a.lighting.colour, b.lighting.colour, s);
+  return out;
+}
+
+bool SyntheticPerformer::HandAt(double t_s, Ellipsoid* hand) const {
+  const HandOptions& h = options_.hand;
+  if (!h.enabled || t_s < h.start_s || t_s > h.start_s + h.duration_s) return false;
+  const double s = (t_s - h.start_s) / h.duration_s;
+  hand->centre = face_centre_world_ + h.from_mm + s * (h.to_mm - h.from_mm);
+  hand->axes = Eigen::Matrix3d::Identity();
+  hand->semi_axes = h.semi_axes_mm;
+  const Appearance a = AppearanceAt(t_s);
+  hand->rgb = (face_->skin_colour * static_cast<float>(a.skin_tone)).cwiseMin(1.0f);
+  return true;
+}
+
+void SyntheticPerformer::Render(std::int64_t frame, SynthFrame* out) {
+  const double t = FrameTime(frame);
+  RenderPose(frame, DofsAt(t), WorldFromHeadAt(t), out);
+}
+
+void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& dofs_in,
+                                    const Eigen::Isometry3d& world_from_head, SynthFrame* out) {
+  const FaceModel& face = *face_;
+  const double t = FrameTime(frame);
+  const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
+  const double s = face.mm_per_unit;
+  const Eigen::Matrix3d rot = world_from_head.linear();
+  const Eigen::Vector3d tr = world_from_head.translation();
+
+  deformer_.Deform(dofs, &model_positions_);
+  ComputeVertexNormals(model_positions_, face.triangles, &model_normals_);
+  world_positions_ = (rot * (s * model_positions_)).colwise() + tr;
+  world_normals_ = rot * model_normals_;
+
+  const Appearance appearance = AppearanceAt(t);
+  Scene scene;
+  scene.lighting = appearance.lighting;
+  scene.lighting.to_light.normalize();
+  scene.sticker_rgb = options_.marker_rgb;
+  SceneMesh skin;
+  skin.positions = &world_positions_;
+  skin.normals = &world_normals_;
+  skin.triangles = &face.triangles;
+  skin.albedo = (face.skin_colour * static_cast<float>(appearance.skin_tone)).cwiseMin(1.0f);
+  scene.meshes.push_back(skin);
+  for (size_t e = 0; e < eye_meshes_.size(); ++e) {
+    const Eigen::Isometry3d eye_from_neutral = deformer_.EyeFromNeutral(dofs, static_cast<int>(e));
+    const Eigen::Matrix3d eye_rot = rot * eye_from_neutral.linear();
+    const Eigen::Vector3d eye_tr = rot * (s * eye_from_neutral.translation()) + tr;
+    eye_positions_[e] = (eye_rot * (s * eye_meshes_[e].positions)).colwise() + eye_tr;
+    eye_normals_[e] = eye_rot * eye_meshes_[e].normals;
+    SceneMesh eye;
+    eye.positions = &eye_positions_[e];
+    eye.normals = &eye_normals_[e];
+    eye.triangles = &eye_meshes_[e].triangles;
+    eye.colours = &eye_meshes_[e].colours;
+    scene.meshes.push_back(eye);
+  }
+  for (size_t k = 0; k < face.rig.markers.size(); ++k) {
+    Sticker st;
+    st.centre = world_positions_.col(face.rig.markers[k].vertex);
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    for (int v : sticker_support_[k]) normal += world_normals_.col(v);
+    st.normal = normal.norm() > 1e-9 ? normal.normalized() : rot * Eigen::Vector3d::UnitZ();
+    st.radius_mm = 0.5 * options_.marker_diameter_mm;
+    scene.stickers.push_back(st);
+  }
+  Ellipsoid hand;
+  const bool hand_active = HandAt(t, &hand);
+  if (hand_active) scene.occluders.push_back(hand);
+
+  FrameTruth& truth = out->truth;
+  truth.frame = frame;
+  truth.time_s = t;
+  truth.world_from_head = world_from_head;
+  truth.dofs = dofs;
+  truth.hand_active = hand_active;
+  truth.markers.resize(face.rig.markers.size());
+  const std::int64_t stamp_ns = std::llround(static_cast<double>(frame) * 1e9 / options_.fps);
+  std::vector<StickerView> sticker_views;
+  for (int v = 0; v < 2; ++v) {
+    const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
+    views_[v].width = backgrounds_[v].width;
+    views_[v].height = backgrounds_[v].height;
+    views_[v].bgr = backgrounds_[v].bgr;
+    RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
+    for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
+    Image& bgr = out->bgr[v];
+    QuantiseWithNoise(views_[v], options_.noise_sigma, options_.seed,
+                      2 * static_cast<std::uint64_t>(frame) + v, &bgr);
+    CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
+    BgrToYuyv(bgr, &cf.image, options_.yuv_range);
+    cf.timestamp_ns = stamp_ns;
+    cf.sequence = static_cast<std::uint64_t>(frame);
+    if (!options_.keep_bgr) bgr = Image();
+  }
+  out->stereo.sequence = static_cast<std::uint64_t>(frame);
+  for (size_t k = 0; k < truth.markers.size(); ++k) {
+    MarkerTruth& mt = truth.markers[k];
+    mt.name = face.rig.markers[k].name;
+    mt.vertex = face.rig.markers[k].vertex;
+    mt.point_in_head = s * model_positions_.col(mt.vertex);
+    mt.point_in_world = world_positions_.col(mt.vertex);
+  }
+}
+
+Script PerformanceByName(const LoadedFace& loaded, const std::string& name_or_path) {
+  if (name_or_path == "all") return ExpressionPerformance(loaded.face, loaded.presets);
+  if (loaded.presets.Index(name_or_path) >= 0) {
+    return ExpressionPerformance(loaded.face, loaded.presets, {name_or_path});
+  }
+  const std::filesystem::path path(name_or_path);
+  if (std::filesystem::exists(path)) return LoadScript(path);
+  std::string known;
+  for (const std::string& n : loaded.presets.names) known += n + ", ";
+  throw InputError("performance '" + name_or_path + "': not a preset of face '" +
+                   loaded.face.name + "' (" + known + "or all) and no such script file");
+}
+
+}  // namespace facecap

@@ -1,0 +1,100 @@
+#include "synth/stereo_rig.h"
+
+#include <cmath>
+#include <string>
+
+#include "util/error.h"
+
+namespace facecap {
+
+Eigen::Matrix3d PinholeCamera::K() const {
+  Eigen::Matrix3d k;
+  k << fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0;
+  return k;
+}
+
+Eigen::Matrix<double, 3, 4> PinholeCamera::ProjectionMatrix() const {
+  Eigen::Matrix<double, 3, 4> rt;
+  rt.leftCols<3>() = cam_from_world.linear();
+  rt.col(3) = cam_from_world.translation();
+  return K() * rt;
+}
+
+void StereoRigOptions::Check() const {
+  if (width <= 0 || height <= 0 || width % 2 != 0) {
+    throw InputError("stereo rig: image size " + std::to_string(width) + "x" +
+                     std::to_string(height) + " must be positive with an even width (YUYV)");
+  }
+  if (!(focal_px > 0.0) || !std::isfinite(focal_px)) {
+    throw InputError("stereo rig: focal length must be > 0 px");
+  }
+  if (!(baseline_mm > 0.0) || !std::isfinite(baseline_mm)) {
+    throw InputError("stereo rig: baseline must be > 0 mm");
+  }
+  if (!(converge_mm >= 0.0) || !std::isfinite(converge_mm)) {
+    throw InputError("stereo rig: convergence distance must be >= 0 mm (0 = parallel)");
+  }
+}
+
+VirtualStereoRig MakeStereoRig(const StereoRigOptions& options) {
+  options.Check();
+  VirtualStereoRig rig;
+  for (PinholeCamera* cam : {&rig.left, &rig.right}) {
+    cam->width = options.width;
+    cam->height = options.height;
+    cam->fx = cam->fy = options.focal_px;
+    cam->cx = 0.5 * (options.width - 1);
+    cam->cy = 0.5 * (options.height - 1);
+  }
+  // Right camera centre in the world (= left camera) frame.
+  const Eigen::Vector3d offset = options.vertical ? Eigen::Vector3d(0.0, options.baseline_mm, 0.0)
+                                                  : Eigen::Vector3d(options.baseline_mm, 0.0, 0.0);
+  Eigen::Matrix3d world_from_left = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d world_from_right = Eigen::Matrix3d::Identity();
+  if (options.converge_mm > 0.0) {
+    // Each camera turns by half the vergence angle about the axis perpendicular to the baseline.
+    const double half = std::atan2(0.5 * options.baseline_mm, options.converge_mm);
+    const Eigen::Vector3d axis = options.vertical ? Eigen::Vector3d::UnitX()
+                                                  : Eigen::Vector3d::UnitY();
+    // Rx(a) turns +z toward −y and Ry(a) turns +z toward +x: the top (left) camera of a vertical
+    // rig looks down (+y) with −half, the left camera of a horizontal rig looks right with +half.
+    const double sign = options.vertical ? -1.0 : 1.0;
+    world_from_left = Eigen::AngleAxisd(sign * half, axis).toRotationMatrix();
+    world_from_right = Eigen::AngleAxisd(-sign * half, axis).toRotationMatrix();
+    // Re-express everything in the turned left camera's frame (world = left camera).
+    const Eigen::Matrix3d left_from_world0 = world_from_left.transpose();
+    world_from_right = left_from_world0 * world_from_right;
+    world_from_left = Eigen::Matrix3d::Identity();
+    Eigen::Isometry3d world_from_right_iso = Eigen::Isometry3d::Identity();
+    world_from_right_iso.linear() = world_from_right;
+    world_from_right_iso.translation() = left_from_world0 * offset;
+    rig.right.cam_from_world = world_from_right_iso.inverse();
+    return rig;
+  }
+  Eigen::Isometry3d world_from_right_iso = Eigen::Isometry3d::Identity();
+  world_from_right_iso.translation() = offset;
+  rig.right.cam_from_world = world_from_right_iso.inverse();
+  return rig;
+}
+
+StereoRig CalibrationOf(const VirtualStereoRig& rig) {
+  StereoRig out;
+  out.left.k = rig.left.K();
+  out.right.k = rig.right.K();
+  out.left.width = rig.left.width;
+  out.left.height = rig.left.height;
+  out.right.width = rig.right.width;
+  out.right.height = rig.right.height;
+  for (int i = 0; i < 5; ++i) {
+    out.left.distortion[i] = rig.left.distortion[static_cast<size_t>(i)];
+    out.right.distortion[i] = rig.right.distortion[static_cast<size_t>(i)];
+  }
+  // The world is the left camera's frame only if left.cam_from_world is the identity; express
+  // the pair relative to the left camera either way.
+  const Eigen::Isometry3d right_from_left = rig.RightFromLeft();
+  out.r = right_from_left.linear();
+  out.t = right_from_left.translation();
+  return out;
+}
+
+}  // namespace facecap
