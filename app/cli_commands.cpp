@@ -11,7 +11,11 @@
 #include "muscle/face_io.h"
 #include "muscle/personalise.h"
 #include "muscle/script.h"
+#include "pipeline/offline.h"
 #include "rbf/rbf.h"
+#include "synth/performer.h"
+#include "synth/synth_session.h"
+#include "capture/yuv.h"
 #include "tracking/calibration.h"
 #include "util/csv.h"
 #include "util/error.h"
@@ -165,33 +169,47 @@ void AddDeformCommand(CLI::App& app) {
 
 void AddDemoCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "demo", "The built-in default job: perform every expression on the default head");
-  auto out = std::make_shared<std::string>("facecap-demo");
-  auto face_spec = std::make_shared<std::string>("default");
-  cmd->add_option("--out", *out, "Output folder")->capture_default_str();
-  cmd->add_option("--face", *face_spec, kFaceHelp)->capture_default_str();
-  cmd->callback([out, face_spec]() {
-    const LoadedFace loaded = LoadFace(*face_spec);
-    const FaceModel& face = loaded.face;
-    const std::filesystem::path dir = *out;
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
-    const Script script = ExpressionPerformance(face, loaded.presets);
-    FaceDeformer deformer(&face);
-    Eigen::Matrix3Xd positions;
-    for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
-      const std::string& name = loaded.presets.names[p];
-      if (name == "neutral") continue;
-      deformer.Deform(loaded.presets.dofs[p], &positions);
-      SaveDeformedObj(face, positions, dir / (name + ".obj"));
-      const double moved = (positions - face.neutral).colwise().norm().maxCoeff() * face.mm_per_unit;
-      std::cout << name << ": apex written to " << (dir / (name + ".obj")).string()
-                << " (largest vertex motion " << moved << " mm)\n";
+      "demo",
+      "The built-in default job: a synthetic performer plays all six expressions on the default "
+      "head; the recording is tracked and solved, and the results and a few frames are written");
+  struct Args {
+    std::string out = "facecap-demo", face = "default";
+    double noise = 2.0;
+    std::uint64_t seed = 1;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
+  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--noise", a->noise, "Sensor noise, grey levels")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Random seed")->capture_default_str();
+  cmd->callback([a]() {
+    const LoadedFace loaded = LoadFace(a->face);
+    const std::filesystem::path dir = a->out;
+    SynthOptions o;
+    o.noise_sigma = a->noise;
+    o.seed = a->seed;
+    SyntheticPerformer performer(&loaded.face, PerformanceByName(loaded, "all"), o);
+    SynthSessionOptions so;
+    so.face_spec = a->face;
+    so.performance_name = "all";
+    std::cout << "1/3 synthetic performer: " << WriteSynthSession(performer, so, dir / "session").Report() << "\n";
+    ProcessOptions po;
+    po.face = a->face;
+    const ProcessSummary s = ProcessSession(dir / "session", dir / "results", po);
+    std::cout << "2/3 processed: " << s.ToJson().dump() << "\n";
+    // A few frames to look at: neutral and each expression's apex (left camera).
+    SynthFrame frame;
+    Image bgr;
+    int written = 0;
+    const Script perf = PerformanceByName(loaded, "all");
+    for (size_t k = 1; k < perf.times.size(); k += 3) {
+      const auto f = static_cast<std::int64_t>(std::lround(perf.times[k] * o.fps));
+      performer.Render(f, &frame);
+      YuyvToBgr(frame.stereo.left.image, &bgr, o.yuv_range);
+      WritePng(bgr, dir / ("frame_" + std::to_string(f) + ".png"));
+      ++written;
     }
-    SaveScript(script, dir / "performance.fcs");
-    std::cout << "performance script: " << (dir / "performance.fcs").string() << " ("
-              << script.Duration() << " s)\n";
+    std::cout << "3/3 wrote " << written << " frames, the muscle script and curves to " << dir.string() << "\n";
   });
 }
 
@@ -329,6 +347,45 @@ void AddCalibrateCommand(CLI::App& app) {
       std::cout << out.dump(2) << "\n";
     } else {
       std::cout << s.BriefReport() << "\nwrote " << a->out << "\n";
+    }
+  });
+}
+
+void AddProcessCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("process", "Track a recorded session and solve its DOFs");
+  struct Args {
+    std::string dir, out, face = "default", calib, templ, predicate;
+    bool json = false, quiet = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("DIR", a->dir, "Session folder")->required();
+  cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--calib", a->calib, "Calibration (default: the session's)");
+  cmd->add_option("--template", a->templ, "Marker template (default: the face's markers)");
+  cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->callback([a]() {
+    ProcessOptions o;
+    o.face = a->face;
+    o.calibration = a->calib;
+    o.marker_template = a->templ;
+    o.predicate = a->predicate;
+    if (!a->quiet) {
+      o.progress = [](std::size_t done, std::size_t total) {
+        if (done % 10 != 0 && done != total) return;
+        const int width = 40;
+        const int filled = total ? static_cast<int>(width * done / total) : width;
+        std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done
+                  << "/" << total << (done == total ? "\n" : "") << std::flush;
+      };
+    }
+    const ProcessSummary s = ProcessSession(a->dir, a->out, o);
+    if (a->json) {
+      std::cout << s.ToJson().dump(2) << "\n";
+    } else {
+      std::cout << s.ToJson().dump() << "\nwrote " << a->out << "/{markers.csv,dofs.csv,script.fcs,expression.csv}\n";
     }
   });
 }

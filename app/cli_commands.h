@@ -12,5 +12,6 @@ void AddDemoCommand(CLI::App& app);
 void AddRbfCommands(CLI::App& app);
 void AddPersonaliseCommand(CLI::App& app);
 void AddCalibrateCommand(CLI::App& app);
+void AddProcessCommand(CLI::App& app);
 
 }  // namespace facecap::cli

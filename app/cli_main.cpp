@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddPersonaliseCommand(app);
   facecap::cli::AddCalibrateCommand(app);
   facecap::cli::AddSynthCommand(app);
+  facecap::cli::AddProcessCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

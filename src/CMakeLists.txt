@@ -10,6 +10,7 @@ facecap_add_library(muscle
   DEPS facecap_util facecap_rbf Eigen3::Eigen OpenMeshCore nlohmann_json::nlohmann_json)
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
 add_subdirectory(synth)
+facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp DEPS facecap_ik facecap_tracking facecap_capture)
 if(FACECAP_GUI)
   add_subdirectory(render)
 endif()

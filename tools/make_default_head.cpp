@@ -810,7 +810,10 @@ int main(int argc, char** argv) {
   };
   mk("forehead", fh, "anchor");
   mk("left_outer_eye", outerEye(0), "anchor");
-  mk("below_nose", sn, "anchor");
+  // Below the nose: on the philtrum a few mm under the subnasale, facing the cameras (the
+  // subnasale itself hides behind the columella from an upper camera).
+  int belowNose = nearestSkin(mesh.v[sn] + V3(0, -5, 1), [&](int k) { return onMid(k) && front(k) && W[k] == 0; });
+  mk("below_nose", belowNose, "anchor");
   mk("right_outer_eye", outerEye(1), "anchor");
   mk("left_mid_brow", lmId("left_mid_brow"), "expression");
   mk("right_mid_brow", lmId("right_mid_brow"), "expression");
@@ -818,8 +821,12 @@ int main(int argc, char** argv) {
   mk("right_cheek", cheek(1), "expression");
   mk("left_mouth_corner", corner(0), "expression");
   mk("right_mouth_corner", corner(1), "expression");
-  mk("upper_lip", ls, "expression");
-  mk("lower_lip", li, "expression");
+  // Lip stickers sit on the lips away from the slit, so the two 8 mm stickers stay apart in the
+  // images (they merge into one blob when their centres are closer than ~10 mm).
+  int upperLip = nearestSkin(mesh.v[ls] + V3(0, 0, 1), [&](int k) { return onMid(k) && front(k) && W[k] == 0; });
+  int lowerLip = nearestSkin(mesh.v[li] + V3(0, -4, 1), [&](int k) { return onMid(k) && front(k) && W[k] == 1.0; });
+  mk("upper_lip", upperLip, "expression");
+  mk("lower_lip", lowerLip, "expression");
   int chinM = nearestSkin(mesh.v[pg] + V3(0, 2, 0), [&](int k) { return onMid(k) && front(k) && W[k] == 1.0; });
   mk("chin", chinM, "expression");
 

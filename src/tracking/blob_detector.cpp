@@ -64,6 +64,8 @@ struct Stats {
 // (the ring two pixels outside the box) and the sticker's own colour (the component's mean):
 // YUV is linear in RGB, so an anti-aliased rim pixel c = bg + α (sticker − bg). This keeps the
 // centroid unbiased to a few hundredths of a pixel. Binary: the mask alone.
+// (Unmixing on the full-resolution luma alone was tried against 4:2:2 chroma sharing: on
+// synthetic sessions it came out slightly worse, shading across the sticker biasing it.)
 Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask,
               const PixelRect& mask_rect, bool weighted) {
   Blob b;

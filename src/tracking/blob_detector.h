@@ -32,7 +32,7 @@ struct Blob {
 
 struct BlobDetectorOptions {
   bool median = true;           // 3×3 median of the mask
-  int min_area = 6;             // pixels
+  int min_area = 4;             // pixels
   int max_area = 2500;
   double merge_distance = 4.0;  // px between centroids: pieces of one sticker are merged
   // Centroid weighted by the predicate's soft weight over the component's box grown by 1 px

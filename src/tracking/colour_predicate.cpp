@@ -48,7 +48,9 @@ ColourPredicate ColourPredicate::DefaultBlue() {
       const double chroma = std::hypot(du, dv);
       double diff = std::atan2(dv, du) - blue_angle;
       diff = std::remainder(diff, 2.0 * std::numbers::pi);
-      const bool accept = chroma >= 28.0 && std::abs(diff) <= 40.0 * std::numbers::pi / 180.0;
+      // Weak chroma is accepted when its hue is clearly blue: a sticker seen obliquely (mouth
+      // corners, the side of the nose) blends with the skin and loses saturation.
+      const bool accept = chroma >= 16.0 && std::abs(diff) <= 40.0 * std::numbers::pi / 180.0;
       p.table_[(cu << kBits) | cv] = accept ? 1 : 0;
     }
   }

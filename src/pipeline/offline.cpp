@@ -1,0 +1,260 @@
+#include "pipeline/offline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "capture/session_reader.h"
+#include "muscle/script.h"
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace facecap {
+namespace {
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) out.push_back(field);
+  return out;
+}
+
+// Ground truth of a synthetic session: per frame, the true world markers and DOFs.
+struct Truth {
+  std::map<long, Eigen::Matrix3Xd> world;  // frame → 3 × markers
+  std::map<long, Eigen::VectorXd> dofs;    // frame → DOFs in the face's order
+};
+
+bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* truth) {
+  const auto markers_path = dir / "ground_truth.csv";
+  const auto dofs_path = dir / "dofs_truth.csv";
+  if (!std::filesystem::exists(markers_path) || !std::filesystem::exists(dofs_path)) return false;
+  const int n = static_cast<int>(face.rig.markers.size());
+  std::ifstream m(markers_path);
+  std::string line;
+  std::getline(m, line);
+  const std::vector<std::string> header = SplitCsv(line);
+  auto column = [&](const std::vector<std::string>& h, const std::string& name, const std::filesystem::path& p) {
+    const auto it = std::find(h.begin(), h.end(), name);
+    if (it == h.end()) throw InputError(p.string() + ": no column '" + name + "'");
+    return static_cast<size_t>(it - h.begin());
+  };
+  const size_t c_frame = column(header, "frame", markers_path), c_marker = column(header, "marker", markers_path),
+               c_x = column(header, "world_x", markers_path);
+  while (std::getline(m, line)) {
+    const std::vector<std::string> f = SplitCsv(line);
+    if (f.size() < c_x + 3) continue;
+    const long frame = std::stol(f[c_frame]);
+    const int marker = std::stoi(f[c_marker]);
+    if (marker < 0 || marker >= n) throw InputError(markers_path.string() + ": marker index out of range");
+    auto& w = truth->world[frame];
+    if (w.cols() != n) w = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
+    w.col(marker) = Eigen::Vector3d(std::stod(f[c_x]), std::stod(f[c_x + 1]), std::stod(f[c_x + 2]));
+  }
+  std::ifstream d(dofs_path);
+  std::getline(d, line);
+  const std::vector<std::string> dh = SplitCsv(line);
+  std::vector<int> map;
+  for (size_t i = 2; i < dh.size(); ++i) map.push_back(face.DofIndex(dh[i]));
+  while (std::getline(d, line)) {
+    const std::vector<std::string> f = SplitCsv(line);
+    if (f.size() < 2 + map.size()) continue;
+    Eigen::VectorXd v = face.NeutralDofs();
+    for (size_t i = 0; i < map.size(); ++i) {
+      if (map[i] >= 0) v[map[i]] = std::stod(f[2 + i]);
+    }
+    truth->dofs[std::stol(f[0])] = v;
+  }
+  return true;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+Json ProcessSummary::ToJson() const {
+  Json j = {{"frames", frames},
+            {"corrupt_frames", corrupt_frames},
+            {"tracked_fraction", tracked_fraction},
+            {"fps", fps},
+            {"ik_residual_mm_median", ik_residual_mm_median}};
+  if (has_truth) {
+    j["marker_rmse_mm"] = marker_rmse_mm;
+    j["static_jitter_mm"] = static_jitter_mm;
+    j["dof_rmse"] = dof_rmse;
+    j["mesh_rmse_mm"] = mesh_rmse_mm;
+    j["expression_accuracy"] = expression_accuracy;
+    j["apex_frames"] = apex_frames;
+  }
+  return j;
+}
+
+ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
+                              const std::filesystem::path& out_dir, const ProcessOptions& options) {
+  const SessionReader reader(session_dir);
+  const LoadedFace loaded = LoadFace(options.face);
+  const FaceModel& face = loaded.face;
+  std::filesystem::path calib = options.calibration;
+  if (calib.empty()) {
+    if (reader.metadata().calibration.empty()) {
+      throw InputError(session_dir.string() + ": the session names no calibration; give --calib FILE");
+    }
+    calib = session_dir / reader.metadata().calibration;
+  }
+  const StereoRig rig = StereoRig::Load(calib);
+  if (rig.left.width != reader.metadata().width || rig.left.height != reader.metadata().height) {
+    throw InputError(calib.string() + ": calibrated for " + std::to_string(rig.left.width) + "x" +
+                     std::to_string(rig.left.height) + " images but the session has " +
+                     std::to_string(reader.metadata().width) + "x" + std::to_string(reader.metadata().height) +
+                     " (a calibration from another rig?)");
+  }
+  const MarkerTemplate templ = options.marker_template.empty() ? TemplateForFace(face)
+                                                               : MarkerTemplate::Load(options.marker_template);
+  const ColourPredicate predicate = options.predicate.empty() ? ColourPredicate::DefaultBlue()
+                                                              : ColourPredicate::Load(options.predicate);
+  PipelineOptions po = options.pipeline;
+  po.fps = reader.metadata().fps;
+  Pipeline pipeline(&loaded, rig, predicate, templ, po);
+
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+
+  const int n = templ.size();
+  std::ostringstream markers_csv, dofs_csv;
+  markers_csv.precision(9);
+  dofs_csv.precision(9);
+  markers_csv << "frame,time_s";
+  for (const TemplateMarker& m : templ.markers) {
+    markers_csv << "," << m.name << "_x," << m.name << "_y," << m.name << "_z," << m.name << "_lost";
+  }
+  markers_csv << "\n";
+  const std::vector<std::string> dof_names = face.DofNames();
+  dofs_csv << "frame,time_s";
+  for (const std::string& d : dof_names) dofs_csv << "," << d;
+  dofs_csv << ",ik_residual_mm\n";
+  Script script;
+  script.fps = po.fps;
+  script.face = face.name;
+  script.dof_names = dof_names;
+  std::vector<double> times;
+  std::vector<ExpressionEstimate> curves;
+
+  Truth truth;
+  ProcessSummary s;
+  s.has_truth = LoadTruth(session_dir, face, &truth);
+  std::vector<double> residuals;
+  double marker_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
+  long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0;
+  std::vector<Eigen::Matrix3Xd> neutral_head;
+  const std::vector<Dof> dof_info = face.Dofs();
+  Eigen::Matrix3Xd p_true, p_solved;
+  int apex_correct = 0;
+
+  const auto start = std::chrono::steady_clock::now();
+  StereoFrame frame;
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    std::string problem;
+    if (!reader.ReadInto(i, frame, &problem)) {
+      ++s.corrupt_frames;
+      continue;
+    }
+    const FrameRecord r = pipeline.Process(frame);
+    ++s.frames;
+    const long f = static_cast<long>(frame.sequence);
+    for (int j = 0; j < n; ++j) found_total += r.tracking && !r.lost[j];
+    markers_csv << f << "," << r.time_s;
+    for (int j = 0; j < n; ++j) {
+      const bool lost = !r.tracking || r.lost[j];
+      markers_csv << "," << r.world_mm(0, j) << "," << r.world_mm(1, j) << "," << r.world_mm(2, j) << ","
+                  << (lost ? 1 : 0);
+    }
+    markers_csv << "\n";
+    if (r.neutral_ready) {
+      dofs_csv << f << "," << r.time_s;
+      for (Eigen::Index k = 0; k < r.dofs.size(); ++k) dofs_csv << "," << r.dofs[k];
+      dofs_csv << "," << r.ik.residual_mm << "\n";
+      if (script.times.empty() || r.time_s > script.times.back()) script.AddKey(r.time_s, r.dofs);
+      times.push_back(r.time_s);
+      curves.push_back(r.expression);
+      residuals.push_back(r.ik.residual_mm);
+    } else if (r.tracking && r.head_mm.allFinite()) {
+      neutral_head.push_back(r.head_mm);
+    }
+    if (s.has_truth && r.tracking) {
+      const auto tw = truth.world.find(f);
+      if (tw != truth.world.end()) {
+        for (int j = 0; j < n; ++j) {
+          if (r.lost[j] || !tw->second.col(j).allFinite()) continue;
+          marker_se += (r.world_mm.col(j) - tw->second.col(j)).squaredNorm();
+          ++marker_n;
+        }
+      }
+      const auto td = truth.dofs.find(f);
+      if (r.neutral_ready && td != truth.dofs.end()) {
+        for (int k = 0; k <= face.JawDof(); ++k) {
+          dof_se += std::pow((r.dofs[k] - td->second[k]) / std::max(dof_info[k].max - dof_info[k].min, 1e-12), 2);
+          ++dof_n;
+        }
+        pipeline.deformer().Deform(td->second, &p_true);
+        pipeline.deformer().Deform(r.dofs, &p_solved);
+        mesh_se += (p_true - p_solved).colwise().squaredNorm().sum();
+        mesh_n += p_true.cols();
+        // Apex frames: the truth sits exactly on a preset other than neutral.
+        for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
+          if (loaded.presets.names[p] == "neutral") continue;
+          if ((td->second - loaded.presets.dofs[p]).cwiseAbs().maxCoeff() < 1e-9) {
+            ++s.apex_frames;
+            apex_correct += r.expression.nearest == static_cast<int>(p);
+          }
+        }
+      }
+    }
+    if (options.progress) options.progress(i + 1, reader.size());
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s.fps = seconds > 0.0 ? s.frames / seconds : 0.0;
+  s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
+  s.ik_residual_mm_median = Median(residuals);
+  if (s.has_truth) {
+    s.marker_rmse_mm = marker_n ? std::sqrt(marker_se / marker_n) : 0.0;
+    s.dof_rmse = dof_n ? std::sqrt(dof_se / dof_n) : 0.0;
+    s.mesh_rmse_mm = mesh_n ? std::sqrt(mesh_se / mesh_n) * face.mm_per_unit : 0.0;
+    s.expression_accuracy = s.apex_frames ? static_cast<double>(apex_correct) / s.apex_frames : 0.0;
+  }
+  // Static jitter: RMS deviation of the head-frame markers from their mean over the still
+  // neutral capture.
+  if (neutral_head.size() > 2) {
+    Eigen::Matrix3Xd mean = Eigen::Matrix3Xd::Zero(3, n);
+    for (const auto& m : neutral_head) mean += m;
+    mean /= static_cast<double>(neutral_head.size());
+    double se = 0.0;
+    for (const auto& m : neutral_head) se += (m - mean).colwise().squaredNorm().sum();
+    s.static_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
+  }
+  WriteFileAtomic(out_dir / "markers.csv", markers_csv.str());
+  WriteFileAtomic(out_dir / "dofs.csv", dofs_csv.str());
+  if (!script.times.empty()) SaveScript(script, out_dir / "script.fcs");
+  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), times, curves);
+  MarkerTemplate with_neutral = pipeline.marker_template();
+  with_neutral.Save(out_dir / "template.json");
+  if (!pipeline.marker_map().empty()) {
+    RbfFile rbf;
+    rbf.map = pipeline.marker_map();
+    rbf.face = face.name;
+    for (const TemplateMarker& m : templ.markers) rbf.marker_names.push_back(m.name);
+    SaveRbf(rbf, out_dir / "rbf.json");
+  }
+  WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
+  return s;
+}
+
+}  // namespace facecap

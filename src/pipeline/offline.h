@@ -1,0 +1,44 @@
+// Offline processing of a recorded session (`facecap-cli process`, `facecap-cli demo`): runs the
+// pipeline over every frame, writes markers, DOFs, the muscle-parameter script and the expression
+// curves, and — where the session has ground truth (synthetic sessions) — measures the result
+// against it.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "pipeline/pipeline.h"
+#include "util/json_util.h"
+
+namespace facecap {
+
+struct ProcessOptions {
+  std::string face = "default";
+  std::filesystem::path calibration;      // default: the session's own
+  std::filesystem::path marker_template;  // default: TemplateForFace(face)
+  std::filesystem::path predicate;        // default: ColourPredicate::DefaultBlue()
+  PipelineOptions pipeline;
+  std::function<void(std::size_t done, std::size_t total)> progress;
+};
+
+struct ProcessSummary {
+  std::size_t frames = 0;
+  std::size_t corrupt_frames = 0;
+  double tracked_fraction = 0.0;  // markers × frames found / markers × frames
+  double fps = 0.0;               // processing speed (frames per second of wall time)
+  double ik_residual_mm_median = 0.0;
+  bool has_truth = false;
+  double marker_rmse_mm = 0.0;    // tracked 3-D markers against the true ones (world)
+  double static_jitter_mm = 0.0;  // std of the head-frame markers over the still neutral second
+  double dof_rmse = 0.0;          // solved against true DOFs (muscles and jaw, after neutral)
+  double mesh_rmse_mm = 0.0;      // every vertex of the solved face against the true face
+  double expression_accuracy = 0.0;  // apex frames classified as their preset
+  int apex_frames = 0;
+  Json ToJson() const;
+};
+
+ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
+                              const std::filesystem::path& out_dir, const ProcessOptions& options);
+
+}  // namespace facecap

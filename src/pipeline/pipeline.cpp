@@ -1,0 +1,321 @@
+#include "pipeline/pipeline.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "tracking/head_frame.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Us(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+}  // namespace
+
+PipelineOptions::PipelineOptions() {
+  ik.method = IkMethod::kDampedLeastSquares;
+  ik.lambda_temporal = 0.02;
+  ik.lambda_regularise = 1e-4;
+}
+
+void PipelineOptions::Validate() const {
+  tracker.Validate();
+  filter.Validate();
+  rbf.Validate();
+  ik.Validate();
+  if (!(neutral_seconds > 0.0)) throw InputError("pipeline: neutral_seconds must be > 0");
+  if (!(neutral_max_spread_mm > 0.0)) throw InputError("pipeline: neutral_max_spread_mm must be > 0");
+  if (!(fps > 0.0)) throw InputError("pipeline: fps must be > 0");
+}
+
+MarkerTemplate TemplateForFace(const FaceModel& face) {
+  MarkerTemplate t;
+  t.face = face.name;
+  for (const MarkerSpec& m : face.rig.markers) {
+    TemplateMarker tm;
+    tm.name = m.name;
+    tm.anchor = m.role == MarkerRole::kAnchor;
+    tm.vertex = m.vertex;
+    const Eigen::Vector3d p = face.neutral.col(m.vertex) * face.mm_per_unit;
+    tm.layout = Eigen::Vector3d(p.x(), -p.y(), -p.z());
+    t.markers.push_back(tm);
+  }
+  t.Validate();
+  return t;
+}
+
+Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPredicate& predicate,
+                   MarkerTemplate marker_template, const PipelineOptions& options)
+    : face_(face),
+      rig_(rig),
+      options_(options),
+      tracker_(rig, predicate, marker_template, options.tracker),
+      filter_(marker_template.size(), options.filter),
+      deformer_(&face->face),
+      ik_(&deformer_, BindMarkers(deformer_, face->face.rig.markers)) {
+  options_.Validate();
+  const MarkerTemplate& t = tracker_.marker_template();
+  if (t.size() != static_cast<int>(face->face.rig.markers.size())) {
+    throw InputError("the marker template has " + std::to_string(t.size()) + " markers but face '" +
+                     face->face.name + "' has " + std::to_string(face->face.rig.markers.size()) +
+                     "; use a template made for this face");
+  }
+  for (int i = 0; i < t.size(); ++i) {
+    if (t.markers[i].name != face->face.rig.markers[i].name) {
+      throw InputError("the marker template's marker " + std::to_string(i) + " is '" + t.markers[i].name +
+                       "' but face '" + face->face.name + "' calls it '" + face->face.rig.markers[i].name +
+                       "'; use a template made for this face");
+    }
+  }
+  if (!t.face.empty() && t.face != face->face.name) {
+    throw InputError("the marker template was made for face '" + t.face + "', not '" + face->face.name + "'");
+  }
+  anchors_ = t.AnchorIndices();
+  expression_ = std::make_unique<ExpressionEstimator>(&deformer_, face->presets, options.expression);
+  dofs_ = face->face.NeutralDofs();
+  if (t.neutral.valid) FinishNeutral(t.neutral);
+}
+
+void Pipeline::Reset() {
+  tracker_.Reset();
+  filter_.Reset();
+  neutral_ = NeutralReference{};
+  neutral_samples_.clear();
+  last_head_.resize(3, 0);
+  map_ = RbfMap();
+  dofs_ = face_->face.NeutralDofs();
+  last_time_s_ = -1.0;
+}
+
+void Pipeline::SetNeutral(const NeutralReference& neutral) {
+  if (!neutral.valid || neutral.in_head.cols() != tracker_.marker_template().size()) {
+    throw InputError("neutral reference does not match the template's markers");
+  }
+  FinishNeutral(neutral);
+}
+
+void Pipeline::FinishNeutral(const NeutralReference& neutral) {
+  neutral_ = neutral;
+  neutral_anchor_frame_ = neutral.in_head;
+  tracker_.SetNeutral(neutral);
+  const FaceModel& face = face_->face;
+  Eigen::Matrix3Xd values(3, static_cast<Eigen::Index>(face.rig.markers.size()));
+  for (size_t j = 0; j < face.rig.markers.size(); ++j) {
+    values.col(static_cast<Eigen::Index>(j)) = face.neutral.col(face.rig.markers[j].vertex);
+  }
+  map_ = RbfMap::Fit(neutral.in_head, values, options_.rbf);
+}
+
+bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
+                             Eigen::Isometry3d* head_from_world) const {
+  if (options_.head_frame == HeadFrameMode::kPaper) {
+    if (anchors_.size() < 4) return false;
+    for (int i = 0; i < 4; ++i) {
+      if (!found[anchors_[i]]) return false;
+    }
+    *head_from_world = PaperHeadFrame(world.col(anchors_[0]), world.col(anchors_[1]),
+                                      world.col(anchors_[2]), world.col(anchors_[3]))
+                           .inverse();
+    return true;
+  }
+  std::vector<bool> use(found.size(), false);
+  for (int a : anchors_) use[a] = found[a];
+  const RigidFit fit = FitRigid(world, neutral_anchor_frame_, use);
+  if (!fit.valid) return false;
+  *head_from_world = fit.target_from_source;
+  return true;
+}
+
+void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
+                              FrameRecord* r) {
+  const int n = static_cast<int>(found.size());
+  const int needed = std::max(2, static_cast<int>(std::lround(options_.neutral_seconds * options_.fps)));
+  const MarkerTemplate& templ = tracker_.marker_template();
+  Eigen::Isometry3d head_from_world;
+  if (neutral_samples_.empty()) {
+    // The head frame is defined by the first neutral frame: the paper's anchor frame when the
+    // four anchors are seen, otherwise centred on the seen anchors with the camera's axes.
+    int seen = 0;
+    for (int a : anchors_) seen += found[a];
+    if (seen < 3) {
+      r->status = "neutral capture: waiting for at least 3 anchors";
+      return;
+    }
+    bool all4 = anchors_.size() >= 4;
+    for (size_t i = 0; i < 4 && all4; ++i) all4 = found[anchors_[i]];
+    if (all4) {
+      head_from_world = PaperHeadFrame(world.col(anchors_[0]), world.col(anchors_[1]),
+                                       world.col(anchors_[2]), world.col(anchors_[3]))
+                            .inverse();
+    } else {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int a : anchors_) {
+        if (found[a]) c += world.col(a);
+      }
+      head_from_world = Eigen::Isometry3d::Identity();
+      head_from_world.translation() = -c / static_cast<double>(seen);
+    }
+    neutral_anchor_frame_ = head_from_world * world;
+    neutral_seen_.assign(static_cast<size_t>(n), 0);
+    for (int i = 0; i < n; ++i) {
+      if (!found[i]) neutral_anchor_frame_.col(i).setConstant(std::nan(""));
+    }
+  } else if (!HeadFromWorld(world, found, &head_from_world)) {
+    r->status = "neutral capture: fewer than 3 anchors seen in this frame";
+    return;
+  }
+  Eigen::Matrix3Xd sample = head_from_world * world;
+  for (int i = 0; i < n; ++i) {
+    if (found[i]) {
+      ++neutral_seen_[i];
+      // A marker missing from the first frame joins the reference frame when first seen.
+      if (!neutral_anchor_frame_.col(i).allFinite()) neutral_anchor_frame_.col(i) = sample.col(i);
+    } else {
+      sample.col(i).setConstant(std::nan(""));
+    }
+  }
+  neutral_samples_.push_back(sample);
+  r->head_mm = sample;
+  std::ostringstream s;
+  s << "neutral capture: hold a neutral face still (" << neutral_samples_.size() << "/" << needed << ")";
+  r->status = s.str();
+  if (static_cast<int>(neutral_samples_.size()) < needed) return;
+
+  // Per marker: mean over the frames it was seen in, its spread, and the drift between the means
+  // of the first and second half of the capture (a moving face drifts; sensor noise alone
+  // scatters single frames by a millimetre or two, so the spread is not the test).
+  NeutralReference neutral;
+  neutral.frames = needed;
+  neutral.in_head = Eigen::Matrix3Xd::Zero(3, n);
+  neutral.spread_mm = Eigen::VectorXd::Zero(n);
+  const size_t half = neutral_samples_.size() / 2;
+  double worst_drift = 0.0, worst_spread = 0.0;
+  int worst_marker = 0;
+  std::string problem;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), first = sum, second = sum;
+    int count = 0, c1 = 0, c2 = 0;
+    for (size_t k = 0; k < neutral_samples_.size(); ++k) {
+      const Eigen::Vector3d p = neutral_samples_[k].col(i);
+      if (!p.allFinite()) continue;
+      sum += p;
+      ++count;
+      (k < half ? first : second) += p;
+      ++(k < half ? c1 : c2);
+    }
+    if (count < needed / 2 || c1 == 0 || c2 == 0) {
+      problem = "neutral capture: marker '" + templ.markers[i].name + "' was seen in only " +
+                std::to_string(count) + " of " + std::to_string(needed) +
+                " frames; make sure every sticker is visible to both cameras";
+      break;
+    }
+    neutral.in_head.col(i) = sum / count;
+    double se = 0.0;
+    for (const Eigen::Matrix3Xd& m : neutral_samples_) {
+      if (m.col(i).allFinite()) se += (m.col(i) - neutral.in_head.col(i)).squaredNorm();
+    }
+    neutral.spread_mm[i] = std::sqrt(se / count);
+    const double drift = (first / c1 - second / c2).norm();
+    if (drift > worst_drift) {
+      worst_drift = drift;
+      worst_marker = i;
+    }
+    worst_spread = std::max(worst_spread, neutral.spread_mm[i]);
+  }
+  neutral_samples_.clear();
+  if (!problem.empty()) {
+    r->status = problem;
+    return;
+  }
+  if (worst_drift > options_.neutral_max_spread_mm || worst_spread > 4.0 * options_.neutral_max_spread_mm) {
+    std::ostringstream msg;
+    msg << "neutral rejected: marker '" << templ.markers[worst_marker].name << "' moved "
+        << std::max(worst_drift, worst_spread) << " mm (limit " << options_.neutral_max_spread_mm
+        << " mm); hold still, capturing again";
+    r->status = msg.str();
+    return;
+  }
+  neutral.valid = true;
+  FinishNeutral(neutral);
+  r->status = "neutral captured";
+}
+
+FrameRecord Pipeline::Process(const StereoFrame& frame) {
+  const auto t0 = Clock::now();
+  FrameRecord r;
+  r.sequence = frame.sequence;
+  r.time_s = frame.timestamp_ns() != 0 ? frame.timestamp_ns() * 1e-9
+                                        : static_cast<double>(frame.sequence) / options_.fps;
+  const double dt = last_time_s_ >= 0.0 && r.time_s > last_time_s_ ? r.time_s - last_time_s_
+                                                                   : 1.0 / options_.fps;
+  last_time_s_ = r.time_s;
+
+  r.tracking_result = tracker_.Track(frame);
+  const auto t1 = Clock::now();
+  r.times.tracking_us = Us(t0, t1);
+  const TrackingResult& tr = r.tracking_result;
+  r.tracking = tr.initialised;
+  r.lost = tr.lost;
+  r.reprojection_px = tr.reprojection_px;
+  r.dofs = dofs_;
+  r.status = tr.status;
+  const int n = static_cast<int>(tr.lost.size());
+  std::vector<bool> found(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) found[i] = !tr.lost[i];
+
+  r.world_mm = tr.world;
+  r.head_mm = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
+  if (!tr.initialised) {
+    r.times.total_us = Us(t0, Clock::now());
+    return r;
+  }
+  if (!neutral_.valid) {
+    CollectNeutral(r.world_mm, found, &r);
+    r.neutral_ready = neutral_.valid;
+    r.times.total_us = Us(t0, Clock::now());
+    return r;
+  }
+  r.neutral_ready = true;
+  Eigen::Isometry3d head_from_world;
+  if (!HeadFromWorld(r.world_mm, found, &head_from_world)) {
+    r.status = tr.status + "; head frame lost (fewer than 3 anchors seen): DOFs held";
+    r.times.total_us = Us(t0, Clock::now());
+    return r;
+  }
+  const auto t2 = Clock::now();
+  r.times.head_us = Us(t1, t2);
+  // The temporal filter runs in the head frame, where only the expression moves the markers:
+  // filtering world positions would make them lag every head movement. Lost markers enter as
+  // NaN (their filters restart) and keep their last position.
+  Eigen::Matrix3Xd raw = head_from_world * r.world_mm;
+  for (int i = 0; i < n; ++i) {
+    if (!found[i]) raw.col(i).setConstant(std::nan(""));
+  }
+  r.head_mm = filter_.Filter(raw, dt);
+  for (int i = 0; i < n; ++i) {
+    if (!found[i]) r.head_mm.col(i) = last_head_.cols() == n ? last_head_.col(i) : neutral_.in_head.col(i);
+  }
+  last_head_ = r.head_mm;
+  r.world_mm = head_from_world.inverse() * r.head_mm;
+  const auto t3 = Clock::now();
+  r.times.filter_us = Us(t2, t3);
+  const Eigen::Matrix3Xd goals = map_.Evaluate(r.head_mm);
+  const auto t4 = Clock::now();
+  r.times.rbf_us = Us(t3, t4);
+  r.ik = ik_.Solve(goals, found, dofs_, options_.ik, &dofs_);
+  r.dofs = dofs_;
+  const auto t5 = Clock::now();
+  r.times.ik_us = Us(t4, t5);
+  r.expression = expression_->Estimate(dofs_);
+  const auto t6 = Clock::now();
+  r.times.expression_us = Us(t5, t6);
+  r.times.total_us = Us(t0, t6);
+  return r;
+}
+
+}  // namespace facecap

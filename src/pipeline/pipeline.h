@@ -1,0 +1,116 @@
+// The processing pipeline shared by the GUI and the CLI (method.md §5–9):
+//   stereo frame → colour predicate → blobs → marker template → triangulation → head frame
+//   → temporal filter (in the head frame) → neutral reference → RBF (head frame → face vertices)
+//   → IK → DOFs → expression estimate,
+// with per-stage timing and a per-frame record. It knows nothing of threads; a worker wraps it.
+//
+// The neutral reference is captured automatically from the first `neutral_seconds` of tracked
+// frames (the performer holds a neutral face); a capture whose markers move more than
+// `neutral_max_spread_mm` is rejected and started again, with a message saying which marker.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ik/expression.h"
+#include "ik/ik_solver.h"
+#include "muscle/face_io.h"
+#include "rbf/rbf.h"
+#include "tracking/marker_tracker.h"
+#include "tracking/temporal_filter.h"
+
+namespace facecap {
+
+enum class HeadFrameMode { kRigidFit, kPaper };
+
+struct PipelineOptions {
+  TrackerOptions tracker;
+  FilterOptions filter;
+  HeadFrameMode head_frame = HeadFrameMode::kRigidFit;
+  double neutral_seconds = 1.0;
+  double neutral_max_spread_mm = 3.0;  // drift between the halves of the capture
+  RbfOptions rbf;
+  IkOptions ik;
+  ExpressionOptions expression;
+  double fps = 30.0;  // used when frames carry no timestamps
+  PipelineOptions();
+  void Validate() const;
+};
+
+struct StageTimes {
+  double tracking_us = 0.0;  // predicate, blobs, template, triangulation
+  double filter_us = 0.0;
+  double head_us = 0.0;
+  double rbf_us = 0.0;
+  double ik_us = 0.0;
+  double expression_us = 0.0;
+  double total_us = 0.0;
+};
+
+struct FrameRecord {
+  std::uint64_t sequence = 0;
+  double time_s = 0.0;
+  bool tracking = false;       // the template is initialised
+  bool neutral_ready = false;  // the neutral reference exists (DOFs are solved)
+  std::string status;
+  Eigen::Matrix3Xd world_mm;   // 3 × markers (filtered once the neutral exists)
+  Eigen::Matrix3Xd head_mm;    // in the head frame, filtered
+  std::vector<bool> lost;
+  std::vector<double> reprojection_px;
+  Eigen::VectorXd dofs;
+  IkSummary ik;
+  ExpressionEstimate expression;
+  StageTimes times;
+  TrackingResult tracking_result;  // candidates and 2-D positions, for overlays
+};
+
+// The template for a face's markers: names, roles, vertices and their layout (mm, camera-like
+// axes: x right, y down, z away from the camera) for labelling at initialisation.
+MarkerTemplate TemplateForFace(const FaceModel& face);
+
+class Pipeline {
+ public:
+  // `face` is not owned and must outlive the pipeline.
+  Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPredicate& predicate,
+           MarkerTemplate marker_template, const PipelineOptions& options = {});
+
+  FrameRecord Process(const StereoFrame& frame);
+
+  // Uses a stored neutral reference (from a template file) instead of capturing one.
+  void SetNeutral(const NeutralReference& neutral);
+  const NeutralReference& neutral() const { return neutral_; }
+  const RbfMap& marker_map() const { return map_; }
+  const MarkerTemplate& marker_template() const { return tracker_.marker_template(); }
+  const FaceDeformer& deformer() const { return deformer_; }
+  const ExpressionEstimator& expression_estimator() const { return *expression_; }
+  void Reset();  // forget tracks, neutral and DOFs
+
+ private:
+  // head_from_world for this frame's (filtered) markers; false when too few anchors.
+  bool HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
+                     Eigen::Isometry3d* head_from_world) const;
+  void CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found, FrameRecord* r);
+  void FinishNeutral(const NeutralReference& neutral);
+
+  const LoadedFace* face_;
+  StereoRig rig_;
+  PipelineOptions options_;
+  MarkerTracker tracker_;
+  MarkerFilter filter_;
+  FaceDeformer deformer_;
+  IkSolver ik_;
+  std::unique_ptr<ExpressionEstimator> expression_;
+  std::vector<int> anchors_;
+
+  NeutralReference neutral_;
+  Eigen::Matrix3Xd neutral_anchor_frame_;  // anchors of the first neutral frame, in the head frame
+  std::vector<Eigen::Matrix3Xd> neutral_samples_;
+  std::vector<int> neutral_seen_;
+  RbfMap map_;
+  Eigen::Matrix3Xd last_head_;
+  Eigen::VectorXd dofs_;
+  double last_time_s_ = -1.0;
+};
+
+}  // namespace facecap

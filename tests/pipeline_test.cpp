@@ -1,0 +1,139 @@
+// The processing pipeline end to end on synthetic sessions with ground truth.
+#include "pipeline/offline.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "capture/session_reader.h"
+#include "muscle/script.h"
+#include "synth/performer.h"
+#include "synth/synth_session.h"
+#include "test_faces.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+std::filesystem::path MakeSession(const std::filesystem::path& base, const std::string& performance,
+                                  std::int64_t frames, double noise, bool head_motion,
+                                  const std::string& name, double marker_mm = 8.0) {
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.noise_sigma = noise;
+  o.head_motion.enabled = head_motion;
+  o.marker_diameter_mm = marker_mm;
+  o.seed = 3;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, performance), o);
+  SynthSessionOptions so;
+  so.frames = frames;
+  so.face_spec = "default";
+  so.performance_name = performance;
+  const auto dir = base / name;
+  WriteSynthSession(performer, so, dir);
+  return dir;
+}
+
+TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
+  const auto tmp = TestTempDir();
+  const auto session = MakeSession(tmp, "happiness", 150, 1.0, true, "session");
+  const auto out = tmp / "out";
+  const ProcessSummary s = ProcessSession(session, out, ProcessOptions{});
+  EXPECT_EQ(s.frames, 150u);
+  EXPECT_GT(s.tracked_fraction, 0.9);
+  ASSERT_TRUE(s.has_truth);
+  EXPECT_LT(s.marker_rmse_mm, 4.0);
+  EXPECT_LT(s.mesh_rmse_mm, 3.0);
+  EXPECT_GT(s.apex_frames, 0);
+  EXPECT_GT(s.fps, 0.0);
+  for (const char* f : {"markers.csv", "dofs.csv", "script.fcs", "expression.csv", "template.json", "rbf.json",
+                        "summary.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+  // The script plays back on the face; the template carries the neutral reference.
+  const Script script = LoadScript(out / "script.fcs");
+  EXPECT_GT(script.times.size(), 50u);
+  EXPECT_TRUE(MarkerTemplate::Load(out / "template.json").neutral.valid);
+  // Smiling moves the zygomatic major: the solved contraction at the apex is clearly > 0.
+  const LoadedFace face = LoadFace("default");
+  const int zyg = face.face.DofIndex("zygomatic_major_L");
+  double peak = 0.0;
+  for (const Eigen::VectorXd& v : script.values) peak = std::max(peak, v[zyg]);
+  EXPECT_GT(peak, 0.3 * face.presets.dofs[face.presets.Index("happiness")][zyg]);
+}
+
+TEST(Pipeline, FramesWithoutMarkersNeverInitialiseAndSayWhy) {
+  const auto session = MakeSession(TestTempDir(), "neutral", 5, 0.0, false, "blank", /*marker_mm=*/0.5);
+  const LoadedFace face = LoadFace("default");
+  const SessionReader reader(session);
+  Pipeline pipeline(&face, StereoRig::Load(session / "calib.yml"), ColourPredicate::DefaultBlue(),
+                    TemplateForFace(face.face));
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const FrameRecord r = pipeline.Process(*reader.Read(i));
+    EXPECT_FALSE(r.tracking);
+    EXPECT_NE(r.status.find("waiting for 13 markers"), std::string::npos) << r.status;
+    EXPECT_TRUE(r.dofs.allFinite());
+  }
+}
+
+TEST(Pipeline, MismatchedCalibrationAndTemplateAreRefused) {
+  const auto tmp = TestTempDir();
+  const auto session = MakeSession(tmp, "neutral", 3, 0.0, false, "small");
+  // A calibration for another image size (another rig).
+  StereoRig other = StereoRig::PaperDefault();
+  other.left.width = other.right.width = 1280;
+  other.left.height = other.right.height = 720;
+  other.Save(tmp / "other.yml");
+  ProcessOptions o;
+  o.calibration = tmp / "other.yml";
+  try {
+    ProcessSession(session, tmp / "out", o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("another rig"), std::string::npos) << e.what();
+  }
+  // A template made for another face.
+  const LoadedFace geo = LoadTestFace("geoface");
+  const LoadedFace face = LoadFace("default");
+  MarkerTemplate t = TemplateForFace(geo.face);
+  EXPECT_THROW(Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), t), InputError);
+  // A bad calibration file.
+  std::ofstream(tmp / "bad.yml") << "%YAML:1.0\nK1: 3\n";
+  o.calibration = tmp / "bad.yml";
+  EXPECT_THROW(ProcessSession(session, tmp / "out2", o), InputError);
+}
+
+TEST(Pipeline, AMarkerLostForTwoSecondsIsHeldThenRecovered) {
+  // A hand crosses the face: markers under it are lost, keep their last position, come back.
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.head_motion.enabled = false;
+  o.hand.enabled = true;
+  o.hand.start_s = 1.5;
+  o.hand.duration_s = 2.0;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "neutral"), o);
+  SynthSessionOptions so;
+  so.frames = 150;
+  const auto dir = TestTempDir() / "hand";
+  WriteSynthSession(performer, so, dir);
+  const SessionReader reader(dir);
+  Pipeline pipeline(&face, StereoRig::Load(dir / "calib.yml"), ColourPredicate::DefaultBlue(),
+                    TemplateForFace(face.face));
+  int max_lost = 0;
+  FrameRecord last;
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    last = pipeline.Process(*reader.Read(i));
+    int lost = 0;
+    for (bool l : last.lost) lost += l;
+    max_lost = std::max(max_lost, lost);
+    EXPECT_TRUE(last.world_mm.allFinite()) << "lost markers keep their last position";
+  }
+  EXPECT_GT(max_lost, 0) << "the hand must hide some markers";
+  EXPECT_TRUE(last.tracking);
+  int lost_at_end = 0;
+  for (bool l : last.lost) lost_at_end += l;
+  EXPECT_EQ(lost_at_end, 0) << "every marker is recovered after the hand has passed";
+}
+
+}  // namespace
+}  // namespace facecap
