@@ -17,6 +17,7 @@
 
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "util/json_util.h"
 
 namespace facecap {
 namespace {
@@ -271,40 +272,74 @@ TEST(Cli, HelpWorksForEveryVerb) {
   EXPECT_NE(r.out.find(FACECAP_VERSION), std::string::npos) << r.out;
 }
 
-TEST(Cli, DemoWritesScriptAndExpressions) {
+TEST(Cli, DemoSynthesisesTracksAndSolvesAPerformance) {
   ASSERT_TRUE(HaveGeoFaceData());
   const fs::path dir = TestTempDir() / "demo";
-  const RunResult r = RunCli("demo --face geoface --out " + Quote(dir.string()));
+  const RunResult r = RunCli("demo --out " + Quote(dir.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const LoadedFace geo = LoadFace("geoface:" + GeoFaceTestDir().string());
-  const Script script = LoadScript(dir / "performance.fcs");
-  EXPECT_EQ(script.face, "geoface");
-  EXPECT_EQ(script.dof_names, geo.face.DofNames());
-  // It starts and ends neutral and passes through every expression's apex.
-  ASSERT_GE(script.times.size(), 1u + 2u * 6u);
-  EXPECT_GT(script.Duration(), 6.0);
-  EXPECT_EQ(script.values.front(), Eigen::VectorXd::Zero(geo.face.DofCount()));
-  EXPECT_EQ(script.values.back(), Eigen::VectorXd::Zero(geo.face.DofCount()));
-  const std::vector<int> mapping = MapScriptDofs(script, geo.face.DofNames());
-  for (const std::string& name : StandardExpressionNames()) {
-    if (name == "neutral") continue;
-    SCOPED_TRACE(name);
-    const fs::path obj = dir / (name + ".obj");
-    ASSERT_TRUE(fs::exists(obj));
-    const Eigen::Matrix3Xd v = ReadObjVertices(obj);
-    ASSERT_EQ(v.cols(), kGeoFaceVertices);
-    EXPECT_GT(CountMoved(v, geo.face.neutral), 0);
-    EXPECT_NE(r.out.find(name + ": apex written"), std::string::npos) << r.out;
+  const LoadedFace face = LoadFace("default");
+  const Script script = LoadScript(dir / "results" / "script.fcs");
+  EXPECT_EQ(script.face, "default");
+  EXPECT_EQ(script.dof_names, face.face.DofNames());
+  EXPECT_GT(script.Duration(), 10.0) << "six expressions of 3 s each";
+  const Json summary = ParseJson(Slurp(dir / "results" / "summary.json"), "summary.json");
+  EXPECT_EQ(summary["frames"].get<int>(), 571);
+  EXPECT_GT(summary["tracked_fraction"].get<double>(), 0.9);
+  EXPECT_LT(summary["mesh_rmse_mm"].get<double>(), 2.0);
+  EXPECT_GT(summary["expression_accuracy"].get<double>(), 0.5);
+  EXPECT_TRUE(fs::exists(dir / "results" / "expression.csv"));
+  EXPECT_TRUE(fs::exists(dir / "frame_30.png"));
+  EXPECT_NE(r.out.find("3/3"), std::string::npos) << r.out;
+}
+
+TEST(Cli, RbfFitAndEvalRoundTripThroughCsv) {
+  const fs::path dir = TestTempDir();
+  std::ofstream(dir / "c.csv") << "x,y,z\n0,0,0\n10,0,0\n0,10,0\n0,0,10\n10,10,10\n5,2,7\n";
+  std::ofstream(dir / "v.csv") << "1,2,3\n21,2,3\n1,22,3\n1,2,23\n21,22,23\n11,6,17\n";  // 2x + (1,2,3)
+  RunResult r = RunCli("rbf fit --centers " + Quote((dir / "c.csv").string()) + " --values " +
+                       Quote((dir / "v.csv").string()) + " --out " + Quote((dir / "coef.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("condition"), std::string::npos) << r.out;
+  std::ofstream(dir / "p.csv") << "2.5,3,4\n";
+  r = RunCli("rbf eval --coeffs " + Quote((dir / "coef.json").string()) + " --points " +
+             Quote((dir / "p.csv").string()) + " --out " + Quote((dir / "o.csv").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir / "o.csv");
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  double x, y, z;
+  char c1, c2;
+  std::istringstream(row) >> x >> c1 >> y >> c2 >> z;
+  EXPECT_NEAR(x, 6.0, 1e-9);
+  EXPECT_NEAR(y, 8.0, 1e-9);
+  EXPECT_NEAR(z, 11.0, 1e-9);
+  // Coplanar centres are refused with the reason.
+  std::ofstream(dir / "flat.csv") << "0,0,0\n1,0,0\n0,1,0\n1,1,0\n";
+  r = RunCli("rbf fit --centers " + Quote((dir / "flat.csv").string()) + " --values " +
+             Quote((dir / "flat.csv").string()) + " --out " + Quote((dir / "x.json").string()));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("coplanar"), std::string::npos) << r.err;
+}
+
+TEST(Cli, PersonaliseWritesAFaceThatLoads) {
+  const fs::path dir = TestTempDir();
+  const LoadedFace face = LoadFace("default");
+  std::ofstream csv(dir / "landmarks.csv");
+  csv.precision(12);
+  csv << "name,x,y,z\n";
+  for (const auto& [name, v] : face.face.landmarks) {
+    const Eigen::Vector3d p = face.face.neutral.col(v) * 1.1;
+    csv << name << "," << p.x() << "," << p.y() << "," << p.z() << "\n";
   }
-  for (size_t p = 0; p < geo.presets.names.size(); ++p) {
-    bool found = false;
-    for (size_t k = 0; k < script.times.size(); ++k) {
-      const Eigen::VectorXd dofs =
-          SampleFaceDofs(script, mapping, geo.face.DofCount(), script.times[k]);
-      found = found || dofs == geo.presets.dofs[p];
-    }
-    EXPECT_TRUE(found) << "no key holds " << geo.presets.names[p];
-  }
+  csv.close();
+  const RunResult r = RunCli("personalise --face default --landmarks " + Quote((dir / "landmarks.csv").string()) +
+                             " --out " + Quote((dir / "me").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const LoadedFace mine = LoadFace((dir / "me").string());
+  EXPECT_EQ(mine.face.VertexCount(), face.face.VertexCount());
+  EXPECT_NEAR((mine.face.neutral - 1.1 * face.face.neutral).cwiseAbs().maxCoeff(), 0.0, 1e-4);  // mm
+  EXPECT_EQ(mine.presets.names, face.presets.names);
 }
 
 }  // namespace

@@ -237,6 +237,39 @@ TEST_P(IkOnFace, TemporalTermReducesJitterWithoutLag) {
   EXPECT_GT(covered, 0.5) << "temporal term lags more than one frame";
 }
 
+TEST_P(IkOnFace, AMarkerOnAVertexNoDofMovesIsHarmless) {
+  // The vertex farthest behind the face: no muscle reaches it and the jaw does not move it.
+  int back = 0;
+  for (int v = 0; v < face().VertexCount(); ++v) {
+    if (face().neutral(2, v) < face().neutral(2, back)) back = v;
+  }
+  ASSERT_TRUE(deformer_->VertexDofs(back).empty());
+  std::vector<MarkerSpec> specs = face().rig.markers;
+  specs.push_back({"back_of_head", back, MarkerRole::kExpression});
+  const IkSolver solver(deformer_.get(), BindMarkers(*deformer_, specs));
+  EXPECT_TRUE(solver.bindings().back().dofs.empty());
+  std::mt19937 rng(13);
+  const Eigen::VectorXd truth = RandomDofs(face(), &rng);
+  Eigen::Matrix3Xd goals = solver.MarkerPositions(truth);
+  goals.col(goals.cols() - 1) += Eigen::Vector3d(1.0, 1.0, 1.0);  // unreachable by any DOF
+  for (IkMethod method : {IkMethod::kJacobianTranspose, IkMethod::kDampedLeastSquares}) {
+    IkOptions o;
+    o.method = method;
+    Eigen::VectorXd out;
+    const IkSummary s = solver.Solve(goals, {}, face().NeutralDofs(), o, &out);
+    EXPECT_TRUE(out.allFinite()) << IkMethodName(method);
+    if (method == IkMethod::kDampedLeastSquares) {
+      EXPECT_NEAR(s.max_marker_residual, std::sqrt(3.0), 1e-3) << "only the dead marker keeps a residual";
+    }
+  }
+  // Alone, it leaves the DOFs where they were and says why.
+  const IkSolver lonely(deformer_.get(), BindMarkers(*deformer_, {specs.back()}));
+  Eigen::VectorXd out;
+  const IkSummary s = lonely.Solve(goals.rightCols(1), {}, face().NeutralDofs(), {}, &out);
+  EXPECT_TRUE(out.isApprox(face().NeutralDofs()));
+  EXPECT_NE(s.termination.find("no DOF"), std::string::npos) << s.termination;
+}
+
 INSTANTIATE_TEST_SUITE_P(Faces, IkOnFace, ::testing::Values("geoface", "default"));
 
 TEST(Expression, ApexFramesClassifyUnderSubjectVariation) {
