@@ -16,7 +16,10 @@ set(FACECAP_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,und
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  # base_dir makes the cache key independent of where the checkout lives, so a fresh clone (CI,
+  # a second worktree) reuses objects compiled elsewhere.
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CMAKE_COMMAND}" -E env "CCACHE_BASEDIR=${CMAKE_SOURCE_DIR}"
+      "${CCACHE_PROGRAM}")
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic -Werror)

@@ -5,9 +5,7 @@ function(facecap_add_library name)
   add_library(facecap_${name} STATIC ${ARG_SOURCES})
   target_include_directories(facecap_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(facecap_${name} PUBLIC ${ARG_DEPS})
-  target_compile_definitions(facecap_${name} PUBLIC
-    FACECAP_ASSETS_DIR="${FACECAP_ASSETS_DIR}"
-    FACECAP_VERSION="${PROJECT_VERSION}")
+  target_compile_definitions(facecap_${name} PUBLIC FACECAP_VERSION="${PROJECT_VERSION}")
 endfunction()
 
 # facecap_add_test(NAME source.cpp lib...) — a GoogleTest executable registered with CTest.

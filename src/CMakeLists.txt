@@ -8,6 +8,10 @@ facecap_add_library(muscle
   SOURCES muscle/muscle.cpp muscle/face_model.cpp muscle/face_io.cpp muscle/geoface.cpp
           muscle/deformer.cpp muscle/eyes.cpp muscle/script.cpp muscle/presets.cpp muscle/personalise.cpp
   DEPS facecap_util facecap_rbf Eigen3::Eigen OpenMeshCore nlohmann_json::nlohmann_json)
+# Only face_io.cpp needs the checkout's path (an absolute path in every command line would defeat
+# the compiler cache across checkouts).
+set_source_files_properties(muscle/face_io.cpp PROPERTIES
+  COMPILE_DEFINITIONS "FACECAP_ASSETS_DIR=\"${FACECAP_ASSETS_DIR}\"")
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp DEPS facecap_ik facecap_tracking facecap_capture)
