@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include <Eigen/Core>
+#include <Eigen/Dense>
 
 #include "util/error.h"
 
@@ -59,13 +60,63 @@ struct Stats {
   }
 };
 
-// Centroid of a component. Weighted: each pixel of the box grown by one pixel counts with its
-// sticker coverage α, found by linear unmixing of its (Y, U, V) between the local background
-// (the ring two pixels outside the box) and the sticker's own colour (the component's mean):
-// YUV is linear in RGB, so an anti-aliased rim pixel c = bg + α (sticker − bg). This keeps the
-// centroid unbiased to a few hundredths of a pixel. Binary: the mask alone.
-// (Unmixing on the full-resolution luma alone was tried against 4:2:2 chroma sharing: on
-// synthetic sessions it came out slightly worse, shading across the sticker biasing it.)
+// Centroid of a component. Weighted: each pixel near the component (within two pixels of its
+// mask) counts with its sticker coverage α, found by linear unmixing between the local
+// background and the sticker's own colour (the mean of the component's interior): YUV is linear
+// in RGB, so an anti-aliased rim pixel is c = bg + α (sticker − bg). Binary: the mask alone.
+//
+// Two things bias a plain unmixing, and both are handled here (measured on the synthetic
+// performer at σ = 0 with head motion: the bias of lip, cheek and eye-corner stickers fell from
+// 0.1–0.45 px to a few hundredths):
+//  * the background is not flat — the skin is shaded, and lips or an eye border lie beside some
+//    stickers — so it is a plane per channel, fitted by least squares to a ring of pixels 3–5 px
+//    outside the mask, refitted once without outliers;
+//  * 4:2:2 chroma is shared by each horizontal pixel pair, so chroma alone cannot place an edge
+//    inside a pair (an x bias that oscillates with a period of 2 px as the sticker moves). For
+//    YUYV/UYVY the pair's coverage comes from its chroma (robust to shading) and the split
+//    between the two pixels from their luma difference: α = α_C ± (α_Y,even − α_Y,odd) / 2.
+struct PlaneFit {
+  Eigen::Matrix3d coeff = Eigen::Matrix3d::Zero();  // column c: channel c = a + b·dx + c·dy
+  double cx = 0.0, cy = 0.0;
+  Eigen::Vector3d At(double x, double y) const {
+    return coeff.transpose() * Eigen::Vector3d(1.0, x - cx, y - cy);
+  }
+};
+
+struct RingSample {
+  float x, y;
+  Eigen::Vector3d c;
+};
+
+// Least-squares plane per channel; a constant where the ring is too thin to fix a slope.
+PlaneFit FitPlane(const std::vector<RingSample>& samples, const std::vector<char>& use, double cx, double cy) {
+  PlaneFit f;
+  f.cx = cx;
+  f.cy = cy;
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d atb = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!use[i]) continue;
+    const Eigen::Vector3d a(1.0, samples[i].x - cx, samples[i].y - cy);
+    ata += a * a.transpose();
+    atb += a * samples[i].c.transpose();
+    mean += samples[i].c;
+    ++n;
+  }
+  if (n == 0) return f;
+  mean /= n;
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(ata);
+  if (n >= 8 && ldlt.info() == Eigen::Success && ata(1, 1) > 4.0 * n && ata(2, 2) > 4.0 * n &&
+      ldlt.rcond() > 1e-6) {
+    f.coeff = ldlt.solve(atb);
+  } else {
+    f.coeff.row(0) = mean.transpose();
+  }
+  return f;
+}
+
 Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask,
               const PixelRect& mask_rect, bool weighted) {
   Blob b;
@@ -75,66 +126,165 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     return x >= mask_rect.x0 && x < mask_rect.x1 && y >= mask_rect.y0 && y < mask_rect.y1 &&
            (*mask)[static_cast<size_t>(y - mask_rect.y0) * mask_rect.width() + (x - mask_rect.x0)] != 0;
   };
-  const PixelRect inner = PixelRect{s.box.x0 - 1, s.box.y0 - 1, s.box.x1 + 1, s.box.y1 + 1}
-                              .Clipped(image.width, image.height);
-  Eigen::Vector3d sticker = Eigen::Vector3d::Zero(), background = Eigen::Vector3d::Zero();
-  int n_sticker = 0, n_background = 0;
-  if (weighted) {
-    const PixelRect outer = PixelRect{s.box.x0 - 2, s.box.y0 - 2, s.box.x1 + 2, s.box.y1 + 2}
-                                .Clipped(image.width, image.height);
-    for (int y = outer.y0; y < outer.y1; ++y) {
-      const std::uint8_t* row = image.row(y);
-      for (int x = outer.x0; x < outer.x1; ++x) {
-        const bool ring = x < inner.x0 || x >= inner.x1 || y < inner.y0 || y >= inner.y1;
-        const bool core = !ring && in_mask(x, y) && in_mask(x - 1, y) && in_mask(x + 1, y) &&
-                          in_mask(x, y - 1) && in_mask(x, y + 1);
-        if (!ring && !core) continue;
-        const YuvSample p = PixelYuv(image, row, x);
-        const Eigen::Vector3d c(p.y, p.u, p.v);
-        if (ring) {
-          background += c;
-          ++n_background;
-        } else {
-          sticker += c;
-          ++n_sticker;
+  auto grown = [&](int g) {
+    return PixelRect{s.box.x0 - g, s.box.y0 - g, s.box.x1 + g, s.box.y1 + g}.Clipped(image.width, image.height);
+  };
+  auto binary = [&]() {
+    double n = 0.0, sx = 0.0, sy = 0.0;
+    for (int y = s.box.y0; y < s.box.y1; ++y) {
+      for (int x = s.box.x0; x < s.box.x1; ++x) {
+        if (!in_mask(x, y)) continue;
+        n += 1.0;
+        sx += x + 0.5;
+        sy += y + 0.5;
+      }
+    }
+    b.x = n > 0.0 ? sx / n : 0.5 * (s.box.x0 + s.box.x1);
+    b.y = n > 0.0 ? sy / n : 0.5 * (s.box.y0 + s.box.y1);
+    b.weight = n;
+    return b;
+  };
+  if (!weighted) return binary();
+
+  // Chebyshev distance (capped at 6) from the component's mask over the box grown by 5 px.
+  const PixelRect outer = grown(5);
+  const int ow = outer.width(), oh = outer.height();
+  thread_local std::vector<std::uint8_t> dist;
+  thread_local std::vector<RingSample> ring;
+  thread_local std::vector<char> use;
+  dist.assign(static_cast<size_t>(ow) * oh, 6);
+  for (int y = s.box.y0; y < s.box.y1; ++y) {
+    for (int x = s.box.x0; x < s.box.x1; ++x) {
+      if (!in_mask(x, y)) continue;
+      for (int yy = std::max(outer.y0, y - 5); yy < std::min(outer.y1, y + 6); ++yy) {
+        for (int xx = std::max(outer.x0, x - 5); xx < std::min(outer.x1, x + 6); ++xx) {
+          std::uint8_t& d = dist[static_cast<size_t>(yy - outer.y0) * ow + (xx - outer.x0)];
+          d = std::min<std::uint8_t>(d, static_cast<std::uint8_t>(std::max(std::abs(xx - x), std::abs(yy - y))));
         }
       }
     }
   }
-  const bool unmix = weighted && n_sticker > 0 && n_background > 0;
-  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
-  double axis2 = 0.0;
-  if (unmix) {
-    sticker /= n_sticker;
-    background /= n_background;
-    axis = sticker - background;
-    axis2 = axis.squaredNorm();
-  }
-  const bool use_alpha = unmix && axis2 > 400.0;  // colours at least 20 levels apart
-  double sw = 0.0, sx = 0.0, sy = 0.0;
-  for (int y = inner.y0; y < inner.y1; ++y) {
+  auto dist_at = [&](int x, int y) { return dist[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)]; };
+
+  // The sticker's colour: the interior (mask pixels whose 4-neighbours are all in the mask).
+  Eigen::Vector3d sticker = Eigen::Vector3d::Zero();
+  int n_sticker = 0;
+  ring.clear();
+  for (int y = outer.y0; y < outer.y1; ++y) {
     const std::uint8_t* row = image.row(y);
-    for (int x = inner.x0; x < inner.x1; ++x) {
-      double w;
-      if (use_alpha) {
-        const YuvSample p = PixelYuv(image, row, x);
-        const Eigen::Vector3d c(p.y, p.u, p.v);
-        w = std::clamp((c - background).dot(axis) / axis2, 0.0, 1.0);
+    for (int x = outer.x0; x < outer.x1; ++x) {
+      const int d = dist_at(x, y);
+      const bool core = d == 0 && in_mask(x - 1, y) && in_mask(x + 1, y) && in_mask(x, y - 1) && in_mask(x, y + 1);
+      if (!core && (d < 3 || in_mask(x, y))) continue;  // neither interior nor background ring
+      const YuvSample p = PixelYuv(image, row, x);
+      const Eigen::Vector3d c(p.y, p.u, p.v);
+      if (core) {
+        sticker += c;
+        ++n_sticker;
       } else {
-        w = in_mask(x, y) ? 1.0 : 0.0;
+        ring.push_back({static_cast<float>(x + 0.5), static_cast<float>(y + 0.5), c});
       }
-      sw += w;
-      sx += w * (x + 0.5);
-      sy += w * (y + 0.5);
     }
   }
-  if (sw > 0.0) {
-    b.x = sx / sw;
-    b.y = sy / sw;
-  } else {
-    b.x = 0.5 * (s.box.x0 + s.box.x1);
-    b.y = 0.5 * (s.box.y0 + s.box.y1);
+  if (n_sticker == 0 || ring.size() < 4) return binary();
+  sticker /= n_sticker;
+  const double cx = 0.5 * (s.box.x0 + s.box.x1), cy = 0.5 * (s.box.y0 + s.box.y1);
+  // Start from the ring pixels of the ring's dominant colour (a chroma within 10 levels and a
+  // luma within 40 of the medians: skin, not lip or the dark mouth), then refit once without
+  // outliers of the plane.
+  use.assign(ring.size(), 1);
+  {
+    std::vector<double> u(ring.size()), v(ring.size()), l(ring.size());
+    for (size_t i = 0; i < ring.size(); ++i) {
+      l[i] = ring[i].c.x();
+      u[i] = ring[i].c.y();
+      v[i] = ring[i].c.z();
+    }
+    auto median = [](std::vector<double>& x) {
+      std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
+      return x[x.size() / 2];
+    };
+    const double ml = median(l), mu = median(u), mv = median(v);
+    int kept = 0;
+    for (size_t i = 0; i < ring.size(); ++i) {
+      const Eigen::Vector3d& c = ring[i].c;
+      kept += use[i] = std::hypot(c.y() - mu, c.z() - mv) <= 10.0 && std::abs(c.x() - ml) <= 40.0;
+    }
+    if (kept < 4) use.assign(ring.size(), 1);
   }
+  PlaneFit bg = FitPlane(ring, use, cx, cy);
+  {
+    std::vector<double> r;
+    for (size_t i = 0; i < ring.size(); ++i) {
+      if (use[i]) r.push_back((ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff());
+    }
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    const double limit = std::max(6.0, 3.0 * 1.4826 * r[r.size() / 2]);
+    std::vector<char> refit(ring.size(), 0);
+    int kept = 0;
+    for (size_t i = 0; i < ring.size(); ++i) {
+      kept += refit[i] = use[i] && (ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff() <= limit;
+    }
+    if (kept >= 4) bg = FitPlane(ring, refit, cx, cy);
+  }
+  if ((sticker - bg.At(cx, cy)).squaredNorm() <= 400.0) return binary();  // colours < 20 levels apart
+
+  const bool packed = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy;
+  const PixelRect support = grown(2);
+  double sw = 0.0, sx = 0.0, sy = 0.0;
+  auto add = [&](int x, int y, double w) {
+    w = std::clamp(w, 0.0, 1.0);
+    sw += w;
+    sx += w * (x + 0.5);
+    sy += w * (y + 0.5);
+  };
+  // Coverage of a colour on the background→sticker line; 0 for a colour far off that line (the
+  // dark mouth, a lip edge, an eyelid: not a mix of this background and this sticker).
+  constexpr double kOffLine = 20.0;  // grey levels
+  auto full_alpha = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& back) {
+    const Eigen::Vector3d axis = sticker - back;
+    const double a = (c - back).dot(axis) / axis.squaredNorm();
+    return (c - back - a * axis).norm() > kOffLine ? 0.0 : a;
+  };
+  for (int y = support.y0; y < support.y1; ++y) {
+    const std::uint8_t* row = image.row(y);
+    if (!packed) {
+      for (int x = support.x0; x < support.x1; ++x) {
+        if (dist_at(x, y) > 2) continue;
+        const YuvSample p = PixelYuv(image, row, x);
+        add(x, y, full_alpha(Eigen::Vector3d(p.y, p.u, p.v), bg.At(x + 0.5, y + 0.5)));
+      }
+      continue;
+    }
+    for (int x = support.x0 & ~1; x < support.x1; x += 2) {
+      const bool near0 = x >= outer.x0 && dist_at(x, y) <= 2;
+      const bool near1 = x + 1 < outer.x1 && dist_at(x + 1, y) <= 2;
+      if ((!near0 && !near1) || x + 1 >= image.width) continue;
+      const YuvSample p0 = PixelYuv(image, row, x), p1 = PixelYuv(image, row, x + 1);
+      const Eigen::Vector3d b0 = bg.At(x + 0.5, y + 0.5), b1 = bg.At(x + 1.5, y + 0.5);
+      const Eigen::Vector3d bm = 0.5 * (b0 + b1);
+      const Eigen::Vector2d chroma_axis = sticker.tail<2>() - bm.tail<2>();
+      const double luma0 = sticker.x() - b0.x(), luma1 = sticker.x() - b1.x();
+      if (chroma_axis.squaredNorm() < 100.0 || std::abs(luma0) < 15.0 || std::abs(luma1) < 15.0) {
+        add(x, y, full_alpha(Eigen::Vector3d(p0.y, p0.u, p0.v), b0));
+        add(x + 1, y, full_alpha(Eigen::Vector3d(p1.y, p1.u, p1.v), b1));
+        continue;
+      }
+      // The pair's mean colour must be a mix of background and sticker (its chroma is the mean).
+      if (full_alpha(Eigen::Vector3d(0.5 * (p0.y + p1.y), p0.u, p0.v), bm) == 0.0 &&
+          (Eigen::Vector3d(0.5 * (p0.y + p1.y), p0.u, p0.v) - bm).norm() > kOffLine) {
+        continue;
+      }
+      const double a_c =
+          (Eigen::Vector2d(p0.u, p0.v) - bm.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
+      const double half_split = 0.5 * ((p0.y - b0.x()) / luma0 - (p1.y - b1.x()) / luma1);
+      add(x, y, a_c + half_split);
+      add(x + 1, y, a_c - half_split);
+    }
+  }
+  if (!(sw > 0.0)) return binary();
+  b.x = sx / sw;
+  b.y = sy / sw;
   b.weight = sw;
   return b;
 }
