@@ -29,6 +29,8 @@ struct SynthArgs {
   std::string wall = "gradient";
   double skin_tone = 1.0;
   double lighting_change = -1.0;
+  double skin_tone_after = -1.0;
+  bool conforming = false;
   double distance = 1000.0;
   double baseline = 150.0;
   double focal = 770.0;
@@ -72,6 +74,12 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--lighting-change", a->lighting_change,
                   "Time (s) at which the light dims and turns (0.5 s ramp); < 0: never")
       ->capture_default_str();
+  cmd->add_option("--skin-tone-after", a->skin_tone_after,
+                  "Skin colour scale from --lighting-change on (the performer's skin looks different "
+                  "under the new light); < 0: unchanged")
+      ->capture_default_str();
+  cmd->add_flag("--conforming-stickers", a->conforming,
+                "Stickers bend to follow the skin (default: flat discs resting on it)");
   cmd->add_option("--distance", a->distance, "Face distance from the rig, mm")->capture_default_str();
   cmd->add_option("--baseline", a->baseline, "Stereo baseline, mm")->capture_default_str();
   cmd->add_option("--focal", a->focal, "Focal length, pixels")->capture_default_str();
@@ -96,6 +104,7 @@ void AddSynthCommand(CLI::App& app) {
     o.face_distance_mm = a->distance;
     o.head_motion.enabled = a->head_motion == "on";
     o.render.blur_sigma_px = a->blur;
+    o.render.conform_stickers = a->conforming;
     o.noise_sigma = a->noise;
     o.blue_distractors = a->distractors;
     o.wall.gradient = a->wall == "gradient";
@@ -108,6 +117,7 @@ void AddSynthCommand(CLI::App& app) {
       o.appearance_after.lighting.diffuse = 0.45;
       o.appearance_after.lighting.ambient = 0.3;
       o.appearance_after.lighting.to_light = Eigen::Vector3d(0.5, -0.3, -1.0).normalized();
+      if (a->skin_tone_after > 0.0) o.appearance_after.skin_tone = a->skin_tone_after;
     }
     o.hand.enabled = a->hand;
     o.hand.start_s = a->hand_start;

@@ -135,5 +135,36 @@ TEST(Pipeline, AMarkerLostForTwoSecondsIsHeldThenRecovered) {
   EXPECT_EQ(lost_at_end, 0) << "every marker is recovered after the hand has passed";
 }
 
+TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
+  // Blue discs on the wall behind the head (same colour class as the stickers), head motion,
+  // and mid-sequence the light dims and turns while the skin reads darker.
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.noise_sigma = 2.0;
+  o.head_motion.enabled = true;
+  o.blue_distractors = 12;
+  o.seed = 5;
+  o.appearance_after = o.appearance;
+  o.appearance_change_s = 2.0;
+  o.appearance_ramp_s = 0.5;
+  o.appearance_after.lighting.diffuse = 0.45;
+  o.appearance_after.lighting.ambient = 0.3;
+  o.appearance_after.lighting.to_light = Eigen::Vector3d(0.5, -0.3, -1.0).normalized();
+  o.appearance_after.skin_tone = 0.7;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
+  ASSERT_EQ(performer.distractors().size(), 12u);
+  SynthSessionOptions so;
+  so.frames = 150;
+  so.face_spec = "default";
+  const auto tmp = TestTempDir();
+  WriteSynthSession(performer, so, tmp / "session");
+  const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  ASSERT_TRUE(s.has_truth);
+  EXPECT_EQ(s.label_swaps, 0);
+  // Measured 0.989: the markers lost are the below-nose anchor while the nose hides it.
+  EXPECT_GT(s.tracked_fraction, 0.98);
+  EXPECT_LT(s.marker_rmse_mm, 4.0);
+}
+
 }  // namespace
 }  // namespace facecap

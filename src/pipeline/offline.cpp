@@ -89,10 +89,12 @@ Json ProcessSummary::ToJson() const {
   if (has_truth) {
     j["marker_rmse_mm"] = marker_rmse_mm;
     j["static_jitter_mm"] = static_jitter_mm;
+    j["neutral_jitter_mm"] = neutral_jitter_mm;
     j["dof_rmse"] = dof_rmse;
     j["mesh_rmse_mm"] = mesh_rmse_mm;
     j["expression_accuracy"] = expression_accuracy;
     j["apex_frames"] = apex_frames;
+    j["label_swaps"] = label_swaps;
   }
   return j;
 }
@@ -158,6 +160,32 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   const std::vector<Dof> dof_info = face.Dofs();
   Eigen::Matrix3Xd p_true, p_solved;
   int apex_correct = 0;
+  // Still stretches (truth DOFs unchanged for ≥ 0.5 s after the neutral): the filtered
+  // head-frame markers, from 0.25 s into the stretch on (the filter settles after a movement).
+  std::vector<Eigen::Matrix3Xd> still;
+  std::vector<std::vector<bool>> still_found;
+  Eigen::VectorXd still_dofs;
+  int still_age = 0;
+  double still_se = 0.0;
+  long still_n = 0;
+  auto close_stretch = [&]() {
+    if (static_cast<double>(still.size()) >= 0.25 * po.fps) {
+      for (int j = 0; j < n; ++j) {
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        int k = 0;
+        for (size_t t = 0; t < still.size(); ++t) {
+          if (still_found[t][j]) mean += still[t].col(j), ++k;
+        }
+        if (k < 2) continue;
+        mean /= k;
+        for (size_t t = 0; t < still.size(); ++t) {
+          if (still_found[t][j]) still_se += (still[t].col(j) - mean).squaredNorm(), ++still_n;
+        }
+      }
+    }
+    still.clear();
+    still_found.clear();
+  };
 
   const auto start = std::chrono::steady_clock::now();
   StereoFrame frame;
@@ -194,12 +222,33 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
       if (tw != truth.world.end()) {
         for (int j = 0; j < n; ++j) {
           if (r.lost[j] || !tw->second.col(j).allFinite()) continue;
-          marker_se += (r.world_mm.col(j) - tw->second.col(j)).squaredNorm();
+          const double own = (r.world_mm.col(j) - tw->second.col(j)).squaredNorm();
+          marker_se += own;
           ++marker_n;
+          // A label swap: the marker reported as j sits on another marker's true position.
+          for (int k = 0; k < n; ++k) {
+            if (k != j && tw->second.col(k).allFinite() &&
+                (r.world_mm.col(j) - tw->second.col(k)).squaredNorm() < std::min(own, 25.0)) {
+              ++s.label_swaps;
+              break;
+            }
+          }
         }
       }
       const auto td = truth.dofs.find(f);
       if (r.neutral_ready && td != truth.dofs.end()) {
+        if (still_dofs.size() == td->second.size() && (td->second - still_dofs).cwiseAbs().maxCoeff() < 1e-12) {
+          if (++still_age > 0.25 * po.fps && r.head_mm.allFinite()) {
+            still.push_back(r.head_mm);
+            std::vector<bool> found(static_cast<size_t>(n));
+            for (int j = 0; j < n; ++j) found[j] = !r.lost[j];
+            still_found.push_back(found);
+          }
+        } else {
+          close_stretch();
+          still_dofs = td->second;
+          still_age = 0;
+        }
         for (int k = 0; k <= face.JawDof(); ++k) {
           dof_se += std::pow((r.dofs[k] - td->second[k]) / std::max(dof_info[k].max - dof_info[k].min, 1e-12), 2);
           ++dof_n;
@@ -230,7 +279,9 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     s.mesh_rmse_mm = mesh_n ? std::sqrt(mesh_se / mesh_n) * face.mm_per_unit : 0.0;
     s.expression_accuracy = s.apex_frames ? static_cast<double>(apex_correct) / s.apex_frames : 0.0;
   }
-  // Static jitter: RMS deviation of the head-frame markers from their mean over the still
+  close_stretch();
+  if (s.has_truth) s.static_jitter_mm = still_n ? std::sqrt(still_se / still_n) : 0.0;
+  // Raw jitter: RMS deviation of the (unfiltered) head-frame markers from their mean over the
   // neutral capture.
   if (neutral_head.size() > 2) {
     Eigen::Matrix3Xd mean = Eigen::Matrix3Xd::Zero(3, n);
@@ -238,7 +289,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     mean /= static_cast<double>(neutral_head.size());
     double se = 0.0;
     for (const auto& m : neutral_head) se += (m - mean).colwise().squaredNorm().sum();
-    s.static_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
+    s.neutral_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
   }
   WriteFileAtomic(out_dir / "markers.csv", markers_csv.str());
   WriteFileAtomic(out_dir / "dofs.csv", dofs_csv.str());

@@ -30,11 +30,18 @@ struct ProcessSummary {
   double ik_residual_mm_median = 0.0;
   bool has_truth = false;
   double marker_rmse_mm = 0.0;    // tracked 3-D markers against the true ones (world)
-  double static_jitter_mm = 0.0;  // std of the head-frame markers over the still neutral second
+  // RMS deviation of the filtered head-frame markers from their mean over every still stretch
+  // of the truth (DOFs unchanged ≥ 0.5 s after the neutral: rests and held apexes), from 0.25 s
+  // into each stretch.
+  double static_jitter_mm = 0.0;
+  double neutral_jitter_mm = 0.0;  // the same over the neutral capture, before any filter
   double dof_rmse = 0.0;          // solved against true DOFs (muscles and jaw, after neutral)
   double mesh_rmse_mm = 0.0;      // every vertex of the solved face against the true face
   double expression_accuracy = 0.0;  // apex frames classified as their preset
   int apex_frames = 0;
+  // Marker-frames where a tracked marker lies on another marker's true position (within 5 mm
+  // of it and nearer to it than to its own): the tracker swapped two labels.
+  long label_swaps = 0;
   Json ToJson() const;
 };
 

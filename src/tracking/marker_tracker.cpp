@@ -165,14 +165,47 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
     result->status = status.str();
     return false;
   }
+  Eigen::Matrix3Xd layout(3, n);
+  for (int m = 0; m < n; ++m) layout.col(m) = template_.markers[m].layout;
+  const Eigen::Vector3d cl = layout.rowwise().mean();
+  // Keep the face: the largest set of points within a ball of the layout's size (1.5 × its
+  // radius) — blue things elsewhere in the scene (a poster on the wall, a mug) pair up and
+  // triangulate too, but far from the head.
+  {
+    const double radius = 1.5 * std::max(1.0, (layout.colwise() - cl).colwise().norm().maxCoeff());
+    std::vector<Eigen::Vector3d> all;
+    for (const auto& [li, ri] : stereo) all.push_back(tri[li][ri].point_in_world);
+    auto near = [&](const Eigen::Vector3d& centre) {
+      std::vector<int> in;
+      for (size_t k = 0; k < all.size(); ++k) {
+        if ((all[k] - centre).norm() <= radius) in.push_back(static_cast<int>(k));
+      }
+      return in;
+    };
+    std::vector<int> best;
+    for (const Eigen::Vector3d& seed : all) {
+      std::vector<int> in = near(seed);
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int k : in) c += all[k];
+      in = near(c / static_cast<double>(in.size()));  // recentred on the cluster
+      if (in.size() > best.size()) best = in;
+    }
+    if (static_cast<int>(best.size()) < n) {
+      status << "waiting: " << stereo.size() << " candidates pair up between the views but no " << n
+             << " of them lie together like a face (within " << std::lround(radius) << " mm)";
+      result->status = status.str();
+      return false;
+    }
+    std::vector<std::pair<int, int>> kept;
+    for (int k : best) kept.push_back(stereo[k]);
+    stereo = kept;
+  }
   Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(stereo.size()));
   for (size_t k = 0; k < stereo.size(); ++k) {
     points.col(static_cast<Eigen::Index>(k)) = tri[stereo[k].first][stereo[k].second].point_in_world;
   }
   // Label: align the layout to the points (similarity), assign, refit, repeat.
-  Eigen::Matrix3Xd layout(3, n);
-  for (int m = 0; m < n; ++m) layout.col(m) = template_.markers[m].layout;
-  const Eigen::Vector3d cl = layout.rowwise().mean(), cp = points.rowwise().mean();
+  const Eigen::Vector3d cp = points.rowwise().mean();
   const double sl = std::sqrt((layout.colwise() - cl).colwise().squaredNorm().mean());
   const double sp = std::sqrt((points.colwise() - cp).colwise().squaredNorm().mean());
   Eigen::Matrix4d similarity = Eigen::Matrix4d::Identity();
