@@ -395,6 +395,14 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
     const double plane = n.dot(c);
     const double r2 = st.radius_mm * st.radius_mm;
     long total = 0, drawn = 0;
+    double cover_w = 0.0, cover_u = 0.0, cover_v = 0.0;  // conforming: footprint centroid
+    const bool conform = options_.conform_stickers;
+    if (conform) {  // the footprint on curved skin can reach a little past the flat disc's box
+      full.x0 -= 2;
+      full.y0 -= 2;
+      full.x1 += 2;
+      full.y1 += 2;
+    }
     for (int y = full.y0; y <= full.y1; ++y) {
       for (int x = full.x0; x <= full.x1; ++x) {
         const bool in_image = x >= 0 && y >= 0 && x < cam_.width && y < cam_.height;
@@ -403,16 +411,31 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
         int inside = 0, shown = 0;
         for (int j = 0; j < s; ++j) {
           for (int i = 0; i < s; ++i) {
-            const Eigen::Vector3d d =
-                cam_.RayInCamera(x + (i + 0.5) / s - 0.5, y + (j + 0.5) / s - 0.5);
+            const double su = x + (i + 0.5) / s - 0.5, sv = y + (j + 0.5) / s - 0.5;
+            const Eigen::Vector3d d = cam_.RayInCamera(su, sv);
             const double t = plane / n.dot(d);
-            if (!(t > kNearMm) || (t * d - c).squaredNorm() > r2) continue;
-            ++inside;
-            if (!in_image || t > skin_z + tol) continue;
+            const bool in_disc = t > kNearMm && (t * d - c).squaredNorm() <= r2;
+            inside += in_disc;
+            double depth = t;
+            if (conform) {
+              // A sticker printed on the skin: the visible skin point under this sub-pixel is
+              // covered when its projection along the normal falls inside the disc (and it lies
+              // within a radius of the disc's plane: the nose in front of a sticker is not).
+              if (!in_image || !(iz > 0.0f)) continue;
+              const Eigen::Vector3d q = skin_z * d - c;
+              const double h = q.dot(n);
+              if (std::abs(h) > st.radius_mm || (q - h * n).squaredNorm() > r2) continue;
+              depth = skin_z;
+              cover_w += 1.0;
+              cover_u += su;
+              cover_v += sv;
+            } else if (!in_disc || !in_image || t > skin_z + tol) {
+              continue;
+            }
             bool occluded = false;
             for (const PreparedEllipsoid* e : near_occluders) {
               const double te = e->Hit(d, nullptr);
-              if (te > 0.0 && te < t) {
+              if (te > 0.0 && te < depth) {
                 occluded = true;
                 break;
               }
@@ -430,7 +453,8 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
         px[2] += cov * (sr - px[2]);
       }
     }
-    view.visible_fraction = total > 0 ? static_cast<double>(drawn) / total : 0.0;
+    if (conform && cover_w > 0.0) view.uv_disc = Eigen::Vector2d(cover_u / cover_w, cover_v / cover_w);
+    view.visible_fraction = total > 0 ? std::min(1.0, static_cast<double>(drawn) / total) : 0.0;
     view.state = view.visible_fraction >= kVisibleFraction  ? StickerVisibility::kVisible
                  : view.visible_fraction < kHiddenFraction ? StickerVisibility::kHidden
                                                            : StickerVisibility::kPartial;

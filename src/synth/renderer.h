@@ -15,7 +15,9 @@
 // ellipse, which is centrally symmetric), which is *not* exactly the projection of the disc's
 // centre under perspective; both are reported: `uv` (projected centre, what triangulation
 // recovers) and `uv_disc` (image-ellipse centre, what an ideal blob centroid measures). For an
-// 8 mm sticker at 1 m they differ by ≲ 0.01 px.
+// 8 mm sticker at 1 m they differ by ≲ 0.01 px. Stickers can instead conform to the skin
+// (RenderOptions::conform_stickers): the same supersampling, with the coverage test made on the
+// visible skin point under each sub-pixel.
 #pragma once
 
 #include <Eigen/Core>
@@ -97,7 +99,9 @@ const char* StickerVisibilityName(StickerVisibility v);
 
 struct StickerView {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();       // projection of the disc centre
-  Eigen::Vector2d uv_disc = Eigen::Vector2d::Zero();  // centre (= area centroid) of its image
+  // Area centroid of its image (flat disc: the image ellipse's centre; conforming sticker: the
+  // centroid of its footprint on the visible skin, the hand ignored).
+  Eigen::Vector2d uv_disc = Eigen::Vector2d::Zero();
   double visible_fraction = 0.0;                      // drawn / unoccluded coverage
   StickerVisibility state = StickerVisibility::kOutside;
 };
@@ -109,7 +113,16 @@ enum class RasterMode : std::uint8_t {
 
 struct RenderOptions {
   int sticker_supersampling = 8;         // S: S×S sub-pixels per sticker pixel
-  double sticker_depth_tolerance_mm = 3.0;  // a sticker shows through skin this close behind it
+  double sticker_depth_tolerance_mm = 3.0;  // flat stickers show through skin this close behind it
+  // Stickers follow the skin (a real paper sticker bends to the face): the skin point seen at a
+  // sub-pixel is covered when its projection along the sticker's normal lies inside the disc.
+  // false: rigid flat discs, which in a concave spot (the philtrum) sink into the skin at their
+  // rim and in a convex one stand off it. Measured on `synth --performance all --noise 2
+  // --head-motion on --seed 1`: conforming stickers give mesh_rmse 0.57 mm against 0.61 but
+  // marker_rmse 2.0 mm against 1.8 — a sticker wrapped round a lip has its image centroid up to
+  // 1.3 px from the projection of its centre vertex, differently in each view — so flat stays the
+  // default.
+  bool conform_stickers = false;
   bool cull_back_faces = true;           // needs outward (counter-clockwise) winding
   bool draw_stickers = true;             // false: a clean plate (sticker truth still computed)
   double blur_sigma_px = 0.0;            // Gaussian blur of the finished view (0 = none)
