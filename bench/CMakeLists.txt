@@ -12,3 +12,6 @@ target_link_libraries(ik_bench PRIVATE facecap_ik benchmark::benchmark_main)
 
 add_executable(capture_bench capture_bench.cpp)
 target_link_libraries(capture_bench PRIVATE facecap_capture_testing benchmark::benchmark_main)
+
+add_executable(tracking_bench tracking_bench.cpp)
+target_link_libraries(tracking_bench PRIVATE facecap_pipeline facecap_synth benchmark::benchmark_main)

@@ -1,0 +1,240 @@
+// Detection and the whole pipeline on synthetic 640×480 YUYV stereo frames of the default head
+// (noise σ = 2, the six expressions, head motion), rendered once per process.
+//
+//   BM_DetectFullFrame         hand-written detector over both whole images
+//   BM_DetectFullFrame_Baseline  OpenCV (cvtColor, LUT predicate, medianBlur,
+//                                connectedComponentsWithStats) over both whole images
+//   BM_DetectRoi               hand-written detector in the tracker's regions of interest
+//                              (13 markers × 2 views, ±12 px around each) — tracking mode
+//   BM_DetectRoi_Baseline      the same ROIs cut out and handed to the OpenCV formulation
+//   BM_Pipeline                Pipeline::Process per stereo frame from memory (tracking, filter,
+//                              head frame, RBF, IK, expression), the shipped configuration
+//   BM_Pipeline_Baseline       the paper's configuration: full-frame detection every frame,
+//                              3-frame mean filter, the anchor head frame, 200 transpose
+//                              iterations of IK
+//   BM_Triangulate / _Baseline  13 markers, linear + reprojection refinement vs cv::triangulatePoints
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Core>
+#include <cstring>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "pipeline/pipeline.h"
+#include "synth/performer.h"
+#include "synth/stereo_rig.h"
+#include "tracking/triangulation.h"
+
+namespace facecap {
+namespace {
+
+struct Fixture {
+  LoadedFace face = LoadFace("default");
+  std::vector<StereoFrame> frames;
+  std::vector<FrameTruth> truth;
+  StereoRig rig;
+  NeutralReference neutral;
+};
+
+const Fixture& Data() {
+  static const Fixture* data = [] {
+    auto* f = new Fixture;
+    SynthOptions o;
+    o.fps = 60.0;
+    o.noise_sigma = 2.0;
+    o.head_motion.enabled = true;
+    o.keep_bgr = false;
+    SyntheticPerformer performer(&f->face.face, PerformanceByName(f->face, "all"), o);
+    f->rig = CalibrationOf(performer.rig());
+    // 4 s: the neutral second, then into the first expression.
+    for (std::int64_t k = 0; k < 240; ++k) {
+      SynthFrame frame;
+      performer.Render(k, &frame);
+      f->frames.push_back(std::move(frame.stereo));
+      f->truth.push_back(std::move(frame.truth));
+    }
+    Pipeline pipeline(&f->face, f->rig, ColourPredicate::DefaultBlue(), TemplateForFace(f->face.face));
+    for (const StereoFrame& frame : f->frames) pipeline.Process(frame);
+    f->neutral = pipeline.neutral();
+    if (!f->neutral.valid) throw std::runtime_error("benchmark fixture: no neutral reference captured");
+    return f;
+  }();
+  return *data;
+}
+
+const ColourPredicate& Predicate() {
+  static const ColourPredicate p = ColourPredicate::DefaultBlue();
+  return p;
+}
+
+std::array<std::vector<PixelRect>, 2> TruthRois(const FrameTruth& truth, int half) {
+  std::array<std::vector<PixelRect>, 2> rois;
+  for (const MarkerTruth& m : truth.markers) {
+    for (int v = 0; v < 2; ++v) {
+      const Eigen::Vector2d& p = m.views[v].uv;
+      const int x = static_cast<int>(p.x()), y = static_cast<int>(p.y());
+      rois[v].push_back(PixelRect{x - half, y - half, x + half + 1, y + half + 1}.Clipped(640, 480));
+    }
+  }
+  return rois;
+}
+
+void BM_DetectFullFrame(benchmark::State& state) {
+  const Fixture& d = Data();
+  BlobDetector detector(&Predicate());
+  std::size_t k = 60, blobs = 0;
+  for (auto _ : state) {
+    const StereoFrame& f = d.frames[k++ % d.frames.size()];
+    blobs += detector.Detect(f.left.image).size() + detector.Detect(f.right.image).size();
+  }
+  state.counters["blobs/frame"] = static_cast<double>(blobs) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DetectFullFrame)->Unit(benchmark::kMicrosecond);
+
+void BM_DetectFullFrame_Baseline(benchmark::State& state) {
+  const Fixture& d = Data();
+  std::size_t k = 60, blobs = 0;
+  for (auto _ : state) {
+    const StereoFrame& f = d.frames[k++ % d.frames.size()];
+    blobs += DetectBlobsOpenCv(f.left.image, Predicate()).size() + DetectBlobsOpenCv(f.right.image, Predicate()).size();
+  }
+  state.counters["blobs/frame"] = static_cast<double>(blobs) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DetectFullFrame_Baseline)->Unit(benchmark::kMicrosecond);
+
+void BM_DetectRoi(benchmark::State& state) {
+  const Fixture& d = Data();
+  BlobDetector detector(&Predicate());
+  std::vector<std::array<std::vector<PixelRect>, 2>> rois;
+  for (const FrameTruth& t : d.truth) rois.push_back(TruthRois(t, 12));
+  std::size_t k = 60, blobs = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ % d.frames.size();
+    blobs += detector.Detect(d.frames[i].left.image, rois[i][0]).size() +
+             detector.Detect(d.frames[i].right.image, rois[i][1]).size();
+  }
+  state.counters["blobs/frame"] = static_cast<double>(blobs) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DetectRoi)->Unit(benchmark::kMicrosecond);
+
+// The OpenCV formulation on the same regions: each ROI is cut out (a view, no copy) and detected.
+void BM_DetectRoi_Baseline(benchmark::State& state) {
+  const Fixture& d = Data();
+  std::vector<std::array<std::vector<PixelRect>, 2>> rois;
+  for (const FrameTruth& t : d.truth) rois.push_back(TruthRois(t, 12));
+  std::size_t k = 60, blobs = 0;
+  Image crop;
+  for (auto _ : state) {
+    const std::size_t i = k++ % d.frames.size();
+    for (int v = 0; v < 2; ++v) {
+      const Image& image = v == 0 ? d.frames[i].left.image : d.frames[i].right.image;
+      for (const PixelRect& r : rois[i][v]) {
+        // YUYV pairs: start on an even column.
+        const int x0 = r.x0 & ~1, w = ((r.x1 - x0) + 1) & ~1, h = r.height();
+        if (w <= 0 || h <= 0 || x0 + w > image.width) continue;
+        crop.format = image.format;
+        crop.width = w;
+        crop.height = h;
+        crop.stride = image.stride;
+        crop.data.resize(static_cast<std::size_t>(image.stride) * h);
+        // The crop keeps the source's stride so each row is one contiguous copy.
+        for (int y = 0; y < h; ++y) {
+          std::memcpy(crop.data.data() + static_cast<std::size_t>(y) * image.stride,
+                      image.row(r.y0 + y) + 2 * x0, static_cast<std::size_t>(2 * w));
+        }
+        blobs += DetectBlobsOpenCv(crop, Predicate()).size();
+      }
+    }
+  }
+  state.counters["blobs/frame"] = static_cast<double>(blobs) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DetectRoi_Baseline)->Unit(benchmark::kMicrosecond);
+
+void RunPipeline(benchmark::State& state, const PipelineOptions& options) {
+  const Fixture& d = Data();
+  std::int64_t frames = 0;
+  double tracked = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Pipeline pipeline(&d.face, d.rig, ColourPredicate::DefaultBlue(), TemplateForFace(d.face.face), options);
+    pipeline.SetNeutral(d.neutral);
+    state.ResumeTiming();
+    for (const StereoFrame& f : d.frames) {
+      const FrameRecord r = pipeline.Process(f);
+      tracked += r.tracking_result.found;
+      ++frames;
+    }
+  }
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["us/frame"] = benchmark::Counter(static_cast<double>(frames),
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["markers/frame"] = tracked / static_cast<double>(frames);
+}
+
+void BM_Pipeline(benchmark::State& state) { RunPipeline(state, PipelineOptions{}); }
+BENCHMARK(BM_Pipeline)->Unit(benchmark::kMillisecond);
+
+void BM_Pipeline_Baseline(benchmark::State& state) {
+  PipelineOptions o;
+  o.tracker.search_radius_px = o.tracker.max_search_radius_px = 10000.0;  // every frame whole
+  o.filter.kind = FilterKind::kMovingAverage;
+  o.head_frame = HeadFrameMode::kPaper;
+  o.ik.method = IkMethod::kJacobianTranspose;
+  o.ik.max_iterations = 200;
+  o.ik.tolerance = 0.0;
+  RunPipeline(state, o);
+}
+BENCHMARK(BM_Pipeline_Baseline)->Unit(benchmark::kMillisecond);
+
+std::pair<std::vector<Eigen::Vector2d>, std::vector<Eigen::Vector2d>> TruthPixels(const FrameTruth& t) {
+  std::vector<Eigen::Vector2d> l, r;
+  for (const MarkerTruth& m : t.markers) {
+    l.push_back(m.views[0].uv);
+    r.push_back(m.views[1].uv);
+  }
+  return {l, r};
+}
+
+void BM_Triangulate(benchmark::State& state) {
+  const Fixture& d = Data();
+  const auto [l, r] = TruthPixels(d.truth[100]);
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < l.size(); ++i) benchmark::DoNotOptimize(Triangulate(d.rig, l[i], r[i]));
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(l.size()));
+}
+BENCHMARK(BM_Triangulate)->Unit(benchmark::kMicrosecond);
+
+// OpenCV: undistortPoints then triangulatePoints (linear only) for the same markers.
+void BM_Triangulate_Baseline(benchmark::State& state) {
+  const Fixture& d = Data();
+  const auto [l, r] = TruthPixels(d.truth[100]);
+  std::vector<cv::Point2d> pl, pr;
+  for (std::size_t i = 0; i < l.size(); ++i) {
+    pl.emplace_back(l[i].x() - 0.5, l[i].y() - 0.5);  // OpenCV: pixel centres at integers
+    pr.emplace_back(r[i].x() - 0.5, r[i].y() - 0.5);
+  }
+  cv::Mat k1, k2, d1, d2, rot, trans;
+  cv::eigen2cv(d.rig.left.k, k1);
+  cv::eigen2cv(d.rig.right.k, k2);
+  cv::eigen2cv(d.rig.left.distortion, d1);
+  cv::eigen2cv(d.rig.right.distortion, d2);
+  cv::eigen2cv(d.rig.r, rot);
+  cv::eigen2cv(d.rig.t, trans);
+  cv::Mat rt;
+  cv::hconcat(rot, trans, rt);
+  const cv::Mat p1 = k1 * cv::Mat::eye(3, 4, CV_64F), p2 = k2 * rt;
+  for (auto _ : state) {
+    std::vector<cv::Point2d> ul, ur;
+    cv::undistortPoints(pl, ul, k1, d1, cv::noArray(), k1);
+    cv::undistortPoints(pr, ur, k2, d2, cv::noArray(), k2);
+    cv::Mat x;
+    cv::triangulatePoints(p1, p2, ul, ur, x);
+    benchmark::DoNotOptimize(x.data);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(l.size()));
+}
+BENCHMARK(BM_Triangulate_Baseline)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace facecap
