@@ -12,6 +12,11 @@ facecap_add_library(muscle
 # the compiler cache across checkouts).
 set_source_files_properties(muscle/face_io.cpp PROPERTIES
   COMPILE_DEFINITIONS "FACECAP_ASSETS_DIR=\"${FACECAP_ASSETS_DIR}\"")
+# Marker trajectories in and out (C3D, TRC, wide CSV); no Qt, used by pipeline/import.
+facecap_add_library(interchange
+  SOURCES interchange/marker_trajectories.cpp interchange/c3d.cpp interchange/trc.cpp
+          interchange/wide_csv.cpp interchange/text_table.cpp
+  DEPS facecap_util Eigen3::Eigen)
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp DEPS facecap_ik facecap_tracking facecap_capture)
