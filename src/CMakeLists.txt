@@ -19,7 +19,8 @@ facecap_add_library(interchange
   DEPS facecap_util Eigen3::Eigen)
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
 add_subdirectory(synth)
-facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp DEPS facecap_ik facecap_tracking facecap_capture)
+facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp pipeline/performance_writer.cpp
+  pipeline/import.cpp DEPS facecap_ik facecap_tracking facecap_capture facecap_interchange)
 if(FACECAP_GUI)
   add_subdirectory(render)
 endif()

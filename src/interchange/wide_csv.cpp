@@ -103,6 +103,10 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
     for (int i = 1; i < t.frames(); ++i) dt.push_back(t.time_s[i] - t.time_s[i - 1]);
     std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
     t.rate_hz = 1.0 / dt[dt.size() / 2];
+    // Times printed with a few decimals (1/30 s as 0.033333) measure 30.0003 Hz: take the whole
+    // rate they were rounded from.
+    const double whole = std::round(t.rate_hz);
+    if (whole > 0.0 && std::abs(t.rate_hz - whole) < 1e-4 * whole) t.rate_hz = whole;
   } else {
     throw InputError(source + ": " + std::to_string(t.frames()) + " data rows: the frame rate cannot be measured; give it with --fps");
   }

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "capture/session_reader.h"
-#include "muscle/script.h"
+#include "pipeline/performance_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -129,29 +129,11 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   if (ec) throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
 
   const int n = templ.size();
-  std::ostringstream markers_csv, dofs_csv;
-  markers_csv.precision(9);
-  dofs_csv.precision(9);
-  markers_csv << "frame,time_s";
-  for (const TemplateMarker& m : templ.markers) {
-    markers_csv << "," << m.name << "_x," << m.name << "_y," << m.name << "_z," << m.name << "_lost";
-  }
-  markers_csv << "\n";
-  const std::vector<std::string> dof_names = face.DofNames();
-  dofs_csv << "frame,time_s";
-  for (const std::string& d : dof_names) dofs_csv << "," << d;
-  dofs_csv << ",ik_residual_mm\n";
-  Script script;
-  script.fps = po.fps;
-  script.face = face.name;
-  script.dof_names = dof_names;
-  std::vector<double> times;
-  std::vector<ExpressionEstimate> curves;
+  PerformanceWriter writer(face, templ, po.fps);
 
   Truth truth;
   ProcessSummary s;
   s.has_truth = LoadTruth(session_dir, face, &truth);
-  std::vector<double> residuals;
   double marker_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
   long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0;
   std::vector<Eigen::Matrix3Xd> neutral_head;
@@ -171,24 +153,8 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     ++s.frames;
     const long f = static_cast<long>(frame.sequence);
     for (int j = 0; j < n; ++j) found_total += r.tracking && !r.lost[j];
-    markers_csv << f << "," << r.time_s;
-    for (int j = 0; j < n; ++j) {
-      const bool lost = !r.tracking || r.lost[j];
-      markers_csv << "," << r.world_mm(0, j) << "," << r.world_mm(1, j) << "," << r.world_mm(2, j) << ","
-                  << (lost ? 1 : 0);
-    }
-    markers_csv << "\n";
-    if (r.neutral_ready) {
-      dofs_csv << f << "," << r.time_s;
-      for (Eigen::Index k = 0; k < r.dofs.size(); ++k) dofs_csv << "," << r.dofs[k];
-      dofs_csv << "," << r.ik.residual_mm << "\n";
-      if (script.times.empty() || r.time_s > script.times.back()) script.AddKey(r.time_s, r.dofs);
-      times.push_back(r.time_s);
-      curves.push_back(r.expression);
-      residuals.push_back(r.ik.residual_mm);
-    } else if (r.tracking && r.head_mm.allFinite()) {
-      neutral_head.push_back(r.head_mm);
-    }
+    writer.Add(f, r);
+    if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) neutral_head.push_back(r.head_mm);
     if (s.has_truth && r.tracking) {
       const auto tw = truth.world.find(f);
       if (tw != truth.world.end()) {
@@ -223,7 +189,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.fps = seconds > 0.0 ? s.frames / seconds : 0.0;
   s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
-  s.ik_residual_mm_median = Median(residuals);
+  s.ik_residual_mm_median = Median(writer.ik_residuals_mm());
   if (s.has_truth) {
     s.marker_rmse_mm = marker_n ? std::sqrt(marker_se / marker_n) : 0.0;
     s.dof_rmse = dof_n ? std::sqrt(dof_se / dof_n) : 0.0;
@@ -240,19 +206,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     for (const auto& m : neutral_head) se += (m - mean).colwise().squaredNorm().sum();
     s.static_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
   }
-  WriteFileAtomic(out_dir / "markers.csv", markers_csv.str());
-  WriteFileAtomic(out_dir / "dofs.csv", dofs_csv.str());
-  if (!script.times.empty()) SaveScript(script, out_dir / "script.fcs");
-  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), times, curves);
-  MarkerTemplate with_neutral = pipeline.marker_template();
-  with_neutral.Save(out_dir / "template.json");
-  if (!pipeline.marker_map().empty()) {
-    RbfFile rbf;
-    rbf.map = pipeline.marker_map();
-    rbf.face = face.name;
-    for (const TemplateMarker& m : templ.markers) rbf.marker_names.push_back(m.name);
-    SaveRbf(rbf, out_dir / "rbf.json");
-  }
+  writer.Write(out_dir, pipeline);
   WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
   return s;
 }

@@ -90,6 +90,7 @@ void Pipeline::Reset() {
   map_ = RbfMap();
   dofs_ = face_->face.NeutralDofs();
   last_time_s_ = -1.0;
+  marker_frames_ = 0;
 }
 
 void Pipeline::SetNeutral(const NeutralReference& neutral) {
@@ -245,15 +246,19 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
   r->status = "neutral captured";
 }
 
+double Pipeline::StepTime(double time_s) {
+  const double dt = last_time_s_ >= 0.0 && time_s > last_time_s_ ? time_s - last_time_s_ : 1.0 / options_.fps;
+  last_time_s_ = time_s;
+  return dt;
+}
+
 FrameRecord Pipeline::Process(const StereoFrame& frame) {
   const auto t0 = Clock::now();
   FrameRecord r;
   r.sequence = frame.sequence;
   r.time_s = frame.timestamp_ns() != 0 ? frame.timestamp_ns() * 1e-9
                                         : static_cast<double>(frame.sequence) / options_.fps;
-  const double dt = last_time_s_ >= 0.0 && r.time_s > last_time_s_ ? r.time_s - last_time_s_
-                                                                   : 1.0 / options_.fps;
-  last_time_s_ = r.time_s;
+  const double dt = StepTime(r.time_s);
 
   r.tracking_result = tracker_.Track(frame);
   const auto t1 = Clock::now();
@@ -274,18 +279,56 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
     r.times.total_us = Us(t0, Clock::now());
     return r;
   }
+  SolveMarkers(found, dt, t0, t1, &r);
+  return r;
+}
+
+FrameRecord Pipeline::ProcessMarkers(const Eigen::Matrix3Xd& world_mm, const std::vector<bool>& found,
+                                     double time_s) {
+  const auto t0 = Clock::now();
+  const int n = tracker_.marker_template().size();
+  if (world_mm.cols() != n || static_cast<int>(found.size()) != n) {
+    throw InputError("ProcessMarkers: " + std::to_string(world_mm.cols()) + " positions and " +
+                     std::to_string(found.size()) + " flags given for " + std::to_string(n) + " markers");
+  }
+  if (!std::isfinite(time_s)) throw InputError("ProcessMarkers: the frame time is not finite");
+  FrameRecord r;
+  r.sequence = marker_frames_++;
+  r.time_s = time_s;
+  const double dt = StepTime(time_s);
+  std::vector<bool> ok(found);
+  r.tracking = true;
+  r.world_mm = world_mm;
+  r.lost.assign(static_cast<size_t>(n), false);
+  for (int i = 0; i < n; ++i) {
+    ok[i] = found[i] && world_mm.col(i).allFinite();
+    r.lost[i] = !ok[i];
+    if (!ok[i]) r.world_mm.col(i).setConstant(std::nan(""));
+  }
+  r.reprojection_px.assign(static_cast<size_t>(n), 0.0);
+  r.dofs = dofs_;
+  r.status = "3-D markers given";
+  r.head_mm = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
+  SolveMarkers(ok, dt, t0, t0, &r);
+  return r;
+}
+
+void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::time_point t0, Clock::time_point t1,
+                            FrameRecord* rec) {
+  FrameRecord& r = *rec;
+  const int n = static_cast<int>(found.size());
   if (!neutral_.valid) {
     CollectNeutral(r.world_mm, found, &r);
     r.neutral_ready = neutral_.valid;
     r.times.total_us = Us(t0, Clock::now());
-    return r;
+    return;
   }
   r.neutral_ready = true;
   Eigen::Isometry3d head_from_world;
   if (!HeadFromWorld(r.world_mm, found, &head_from_world)) {
-    r.status = tr.status + "; head frame lost (fewer than 3 anchors seen): DOFs held";
+    r.status += "; head frame lost (fewer than 3 anchors seen): DOFs held";
     r.times.total_us = Us(t0, Clock::now());
-    return r;
+    return;
   }
   const auto t2 = Clock::now();
   r.times.head_us = Us(t1, t2);
@@ -315,7 +358,6 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
   const auto t6 = Clock::now();
   r.times.expression_us = Us(t5, t6);
   r.times.total_us = Us(t0, t6);
-  return r;
 }
 
 }  // namespace facecap

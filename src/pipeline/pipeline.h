@@ -3,12 +3,15 @@
 //   → temporal filter (in the head frame) → neutral reference → RBF (head frame → face vertices)
 //   → IK → DOFs → expression estimate,
 // with per-stage timing and a per-frame record. It knows nothing of threads; a worker wraps it.
+// ProcessMarkers runs the stages after triangulation alone, for 3-D markers measured elsewhere
+// (another motion-capture system, a trajectory file: pipeline/import.h).
 //
 // The neutral reference is captured automatically from the first `neutral_seconds` of tracked
 // frames (the performer holds a neutral face); a capture whose markers move more than
 // `neutral_max_spread_mm` is rejected and started again, with a message saying which marker.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -75,7 +78,13 @@ class Pipeline {
   Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPredicate& predicate,
            MarkerTemplate marker_template, const PipelineOptions& options = {});
 
+  // Tracking (predicate → blobs → template → triangulation), then the stages of ProcessMarkers.
   FrameRecord Process(const StereoFrame& frame);
+  // Filter → head frame → neutral capture → RBF → IK → expression for markers measured elsewhere:
+  // `world_mm` is 3 × the template's markers (mm, any fixed world frame), `found` says which
+  // columns hold a measurement (a missing marker keeps its last head-frame position and is left
+  // out of the IK), `time_s` increases from call to call. Throws InputError on mismatched sizes.
+  FrameRecord ProcessMarkers(const Eigen::Matrix3Xd& world_mm, const std::vector<bool>& found, double time_s);
 
   // Uses a stored neutral reference (from a template file) instead of capturing one.
   void SetNeutral(const NeutralReference& neutral);
@@ -90,6 +99,11 @@ class Pipeline {
   // head_from_world for this frame's (filtered) markers; false when too few anchors.
   bool HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
                      Eigen::Isometry3d* head_from_world) const;
+  using Clock = std::chrono::steady_clock;
+  double StepTime(double time_s);  // dt since the previous frame
+  // The stages after tracking; `r` holds the frame's world markers, lost flags and status.
+  void SolveMarkers(const std::vector<bool>& found, double dt, Clock::time_point t0, Clock::time_point t1,
+                    FrameRecord* r);
   void CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found, FrameRecord* r);
   void FinishNeutral(const NeutralReference& neutral);
 
@@ -111,6 +125,7 @@ class Pipeline {
   Eigen::Matrix3Xd last_head_;
   Eigen::VectorXd dofs_;
   double last_time_s_ = -1.0;
+  std::uint64_t marker_frames_ = 0;  // sequence numbers of ProcessMarkers frames
 };
 
 }  // namespace facecap

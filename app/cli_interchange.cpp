@@ -1,0 +1,114 @@
+#include "cli_interchange.h"
+
+#include <functional>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "interchange/c3d.h"
+#include "interchange/trc.h"
+#include "interchange/wide_csv.h"
+#include "pipeline/import.h"
+#include "util/error.h"
+
+namespace facecap::cli {
+
+void AddImportCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("import", "Drive the face from external 3-D marker trajectories (C3D, TRC, CSV)");
+  struct Args {
+    std::string file, map, face = "default", units, out, neutral;
+    double fps = 0.0;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("FILE", a->file, "Trajectories: .c3d, .trc or .csv (time, NAME_x, NAME_y, NAME_z, …)")->required();
+  cmd->add_option("--markers", a->map, "MAP.json: which marker of the file plays which facecap marker")->required();
+  cmd->add_option("--face", a->face, "default | geoface | geoface:DIR | face.json | mesh")->capture_default_str();
+  cmd->add_option("--units", a->units, "Units of the file's coordinates (default: the file's own; CSV: mm)")
+      ->check(CLI::IsMember({"mm", "cm", "m"}));
+  cmd->add_option("--fps", a->fps, "Frame rate (default: the file's)");
+  cmd->add_option("--neutral-frames", a->neutral,
+                  "FIRST-LAST: frames (0-based, inclusive) of a still neutral face (default: the first still second)");
+  cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->callback([a]() {
+    TrajectoryReadOptions ro;
+    ro.units = a->units;
+    if (a->fps != 0.0) {
+      if (!(a->fps > 0.0)) throw InputError("--fps must be > 0");
+      ro.rate_hz = a->fps;
+    }
+    ImportOptions o;
+    o.face = a->face;
+    if (!a->neutral.empty()) {
+      const auto dash = a->neutral.find('-');
+      try {
+        if (dash == std::string::npos) throw std::invalid_argument("no dash");
+        std::size_t used = 0;
+        o.neutral_first = std::stoi(a->neutral.substr(0, dash), &used);
+        if (used != dash) throw std::invalid_argument("junk");
+        const std::string tail = a->neutral.substr(dash + 1);
+        o.neutral_last = std::stoi(tail, &used);
+        if (used != tail.size()) throw std::invalid_argument("junk");
+      } catch (const std::exception&) {
+        throw InputError("--neutral-frames " + a->neutral + ": expected FIRST-LAST, e.g. 0-29");
+      }
+    }
+    const MarkerTrajectories t = ReadTrajectories(a->file, ro);
+    const ImportSummary s = ImportTrajectories(t, a->file, MarkerMap::Load(a->map), a->out, o);
+    if (a->json) {
+      std::cout << s.ToJson().dump(2) << "\n";
+    } else {
+      std::cout << s.ToJson().dump() << "\nwrote " << a->out << "/{markers.csv,dofs.csv,script.fcs,expression.csv}\n";
+    }
+  });
+}
+
+namespace {
+
+// One output of `export`: its option, its help, and how it writes the processed folder DIR to
+// OUT. Another format is one more entry.
+struct ExportTarget {
+  std::string option;
+  std::string help;
+  std::function<void(const std::filesystem::path& dir, const std::filesystem::path& out)> write;
+};
+
+std::vector<ExportTarget> ExportTargets() {
+  return {
+      {"--c3d", "C3D file (Intel, float storage, mm)",
+       [](const auto& dir, const auto& out) { WriteC3d(LoadProcessedMarkers(dir), out); }},
+      {"--trc", "TRC file (mm)", [](const auto& dir, const auto& out) { WriteTrc(LoadProcessedMarkers(dir), out); }},
+      {"--csv", "Wide CSV file (time, NAME_x, NAME_y, NAME_z, …; mm; blank = missing)",
+       [](const auto& dir, const auto& out) { WriteWideCsv(LoadProcessedMarkers(dir), out); }},
+  };
+}
+
+}  // namespace
+
+void AddExportCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("export", "Write the tracked markers of a processed session (gaps where lost)");
+  struct Args {
+    std::string dir;
+    std::vector<std::string> outs;
+    std::vector<ExportTarget> targets = ExportTargets();
+  };
+  auto a = std::make_shared<Args>();
+  a->outs.resize(a->targets.size());
+  cmd->add_option("DIR", a->dir, "A `process` output folder, or a session folder processed into itself")->required();
+  auto* group = cmd->add_option_group("output", "What to write (exactly one)");
+  for (std::size_t i = 0; i < a->targets.size(); ++i) {
+    group->add_option(a->targets[i].option, a->outs[i], a->targets[i].help);
+  }
+  group->require_option(1);
+  cmd->callback([a]() {
+    for (std::size_t i = 0; i < a->targets.size(); ++i) {
+      if (a->outs[i].empty()) continue;
+      a->targets[i].write(a->dir, a->outs[i]);
+      std::cout << "wrote " << a->outs[i] << "\n";
+    }
+  });
+}
+
+}  // namespace facecap::cli

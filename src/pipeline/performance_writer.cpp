@@ -1,0 +1,64 @@
+#include "pipeline/performance_writer.h"
+
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace facecap {
+
+PerformanceWriter::PerformanceWriter(const FaceModel& face, const MarkerTemplate& marker_template, double fps)
+    : face_name_(face.name) {
+  markers_csv_.precision(9);
+  dofs_csv_.precision(9);
+  markers_csv_ << "frame,time_s";
+  for (const TemplateMarker& m : marker_template.markers) {
+    marker_names_.push_back(m.name);
+    markers_csv_ << "," << m.name << "_x," << m.name << "_y," << m.name << "_z," << m.name << "_lost";
+  }
+  markers_csv_ << "\n";
+  const std::vector<std::string> dof_names = face.DofNames();
+  dofs_csv_ << "frame,time_s";
+  for (const std::string& d : dof_names) dofs_csv_ << "," << d;
+  dofs_csv_ << ",ik_residual_mm\n";
+  script_.fps = fps;
+  script_.face = face.name;
+  script_.dof_names = dof_names;
+}
+
+void PerformanceWriter::Add(long frame, const FrameRecord& r) {
+  const int n = static_cast<int>(marker_names_.size());
+  markers_csv_ << frame << "," << r.time_s;
+  for (int j = 0; j < n; ++j) {
+    const bool lost = !r.tracking || r.lost[j];
+    markers_csv_ << "," << r.world_mm(0, j) << "," << r.world_mm(1, j) << "," << r.world_mm(2, j) << ","
+                 << (lost ? 1 : 0);
+  }
+  markers_csv_ << "\n";
+  if (!r.neutral_ready) return;
+  dofs_csv_ << frame << "," << r.time_s;
+  for (Eigen::Index k = 0; k < r.dofs.size(); ++k) dofs_csv_ << "," << r.dofs[k];
+  dofs_csv_ << "," << r.ik.residual_mm << "\n";
+  if (script_.times.empty() || r.time_s > script_.times.back()) script_.AddKey(r.time_s, r.dofs);
+  times_.push_back(r.time_s);
+  curves_.push_back(r.expression);
+  residuals_.push_back(r.ik.residual_mm);
+}
+
+void PerformanceWriter::Write(const std::filesystem::path& out_dir, const Pipeline& pipeline) const {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  WriteFileAtomic(out_dir / "markers.csv", markers_csv_.str());
+  WriteFileAtomic(out_dir / "dofs.csv", dofs_csv_.str());
+  if (!script_.times.empty()) SaveScript(script_, out_dir / "script.fcs");
+  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), times_, curves_);
+  pipeline.marker_template().Save(out_dir / "template.json");
+  if (!pipeline.marker_map().empty()) {
+    RbfFile rbf;
+    rbf.map = pipeline.marker_map();
+    rbf.face = face_name_;
+    rbf.marker_names = marker_names_;
+    SaveRbf(rbf, out_dir / "rbf.json");
+  }
+}
+
+}  // namespace facecap
