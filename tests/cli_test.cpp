@@ -342,5 +342,49 @@ TEST(Cli, PersonaliseWritesAFaceThatLoads) {
   EXPECT_EQ(mine.presets.names, face.presets.names);
 }
 
+TEST(Cli, ExportThenImportTrajectories) {
+  const fs::path dir = TestTempDir();
+  const std::string session = Quote((dir / "s").string()), out = Quote((dir / "r").string());
+  RunResult r = RunCli("synth --face default --performance happiness --frames 60 --out " + session);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("export " + session + " --c3d " + Quote((dir / "x.c3d").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("process the session first"), std::string::npos) << r.err;
+  r = RunCli("process " + session + " --out " + out + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* ext : {"c3d", "trc", "csv"}) {
+    r = RunCli("export " + out + " --" + ext + " " + Quote((dir / (std::string("m.") + ext)).string()));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / (std::string("m.") + ext))) << ext;
+  }
+  r = RunCli("export " + out + " --c3d a.c3d --trc a.trc");
+  EXPECT_NE(r.exit_code, 0) << "exactly one output";
+
+  Json markers = Json::object();
+  for (const MarkerSpec& m : LoadFace("default").face.rig.markers) markers[m.name] = m.name;
+  std::ofstream(dir / "map.json") << Json{{"format", "facecap.marker_map"}, {"version", 1}, {"markers", markers}}.dump();
+  for (const char* ext : {"c3d", "trc", "csv"}) {
+    SCOPED_TRACE(ext);
+    r = RunCli("import " + Quote((dir / (std::string("m.") + ext)).string()) + " --markers " +
+               Quote((dir / "map.json").string()) + " --face default --out " + Quote((dir / "i").string()) + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Json s = ParseJson(r.out, "stdout");
+    EXPECT_EQ(s["frames"].get<int>(), 60);
+    EXPECT_EQ(s["markers_used"].get<int>(), 13);
+    EXPECT_GE(s["gaps_filled"].get<int>(), 0);
+    EXPECT_LT(s["ik_residual_mm_median"].get<double>(), 5.0);
+    EXPECT_GE(s["ik_residual_mm_p95"].get<double>(), s["ik_residual_mm_median"].get<double>());
+    EXPECT_TRUE(fs::exists(dir / "i" / "script.fcs"));
+  }
+  r = RunCli("import " + Quote((dir / "m.c3d").string()) + " --markers " + Quote((dir / "map.json").string()) +
+             " --neutral-frames 5 --out " + Quote((dir / "j").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("FIRST-LAST"), std::string::npos) << r.err;
+  r = RunCli("import " + Quote((dir / "map.json").string()) + " --markers " + Quote((dir / "map.json").string()) +
+             " --out " + Quote((dir / "j").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unknown trajectory format"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace facecap
