@@ -324,6 +324,47 @@ TEST(C3d, AnyTruncationOrByteDamageGivesTrajectoriesOrAnInputError) {
   EXPECT_GT(refused, 0);
 }
 
+TEST(C3d, RepeatedAndEmptyLabelsBecomeUnique) {
+  MarkerTrajectories t = MakeTrajectories(3, 4);
+  t.names = {"AAAA", "AAAB", "AAAC", "AAAD"};
+  std::string b = EncodeC3d(t);
+  const size_t labels = FindParameter(b, 1, "LABELS") + 2 + 6 + 2 + 4;  // name, pointer, type, dims
+  b.replace(labels + 4, 4, "AAAA");  // the second label repeats the first
+  b.replace(labels + 8, 4, "    ");  // the third is blank
+  const MarkerTrajectories back = ParseC3d(b, "labels.c3d");
+  EXPECT_EQ(back.names, (std::vector<std::string>{"AAAA", "AAAA_2", "point_3", "AAAD"}));
+}
+
+TEST(TextReaders, RandomDamageGivesTrajectoriesOrAnInputError) {
+  const MarkerTrajectories t = MakeTrajectories(10, 3);
+  std::mt19937 rng(11);
+  const std::string alphabet = "0123456789.,-+eE\t\n\r naNxyz_";
+  for (const std::string& good : {EncodeTrc(t), EncodeWideCsv(t)}) {
+    std::uniform_int_distribution<size_t> where(0, good.size() - 1);
+    std::uniform_int_distribution<size_t> pick(0, alphabet.size() - 1);
+    for (int trial = 0; trial < 2000; ++trial) {
+      std::string b = good;
+      for (int e = 0; e < 1 + trial % 6; ++e) {
+        if (b.empty()) break;
+        const size_t at = where(rng) % b.size();
+        if (trial % 4 == 0) {
+          b.erase(at, 1 + at % 5);
+        } else {
+          b[at] = trial % 3 ? alphabet[pick(rng)] : static_cast<char>(rng() & 0xff);
+        }
+      }
+      try {
+        if (good[0] == 'P') {
+          ParseTrc(b, "damaged.trc");
+        } else {
+          ParseWideCsv(b, "damaged.csv");
+        }
+      } catch (const InputError&) {
+      }
+    }
+  }
+}
+
 TEST(Trc, RoundTripWithGaps) {
   const MarkerTrajectories t = MakeTrajectories();
   const std::string text = EncodeTrc(t, "x.trc");

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <set>
 
 #include "util/error.h"
 #include "util/file_util.h"
@@ -298,14 +299,10 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
   }
   labels.resize(static_cast<std::size_t>(n));
   // Unnamed and repeated labels happen in real files; keep every point under a unique name.
+  std::set<std::string> taken;
   for (int j = 0; j < n; ++j) {
     if (labels[j].empty()) labels[j] = "point_" + std::to_string(j + 1);
-    for (int k = 0; k < j; ++k) {
-      if (labels[k] == labels[j]) {
-        labels[j] += "_" + std::to_string(j + 1);
-        k = -1;
-      }
-    }
+    while (!taken.insert(labels[j]).second) labels[j] += "_" + std::to_string(j + 1);
   }
   std::string units = "mm";
   if (const C3dParameter* p = Find(info, "POINT:UNITS")) {
@@ -372,7 +369,7 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
       res[j] = valid[j] ? (word & 0xff) * abs_scale * mm : std::nan("");
       mask[j] = valid[j] ? (word >> 8) & 0x7f : 0;
     }
-    t.AddFrame((first - 1 + f) / rate, pos, valid);
+    t.AddFrame((static_cast<double>(first) - 1.0 + f) / rate, pos, valid);
     t.residual_mm.push_back(res);
     info.camera_mask.push_back(mask);
   }
