@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -174,6 +176,21 @@ TEST(Import, C3dOfTheTrueMarkersRecoversDofsAtLeastAsWellAsTheCameras) {
   RecordProperty("import_dof_rmse", std::to_string(import_rmse));
   RecordProperty("camera_dof_rmse", std::to_string(camera_rmse));
   std::cout << "dof_rmse: import " << import_rmse << ", cameras " << camera_rmse << "\n";
+
+  // The same markers in another system's world frame (Z up, metres, elsewhere) through TRC give
+  // the same DOFs: the head frame is fitted to the anchors, whatever the world.
+  MarkerTrajectories moved = truth;
+  const Eigen::Isometry3d other_from_camera =
+      Eigen::Translation3d(250.0, -1800.0, 900.0) * Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()) *
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY());
+  for (Eigen::Matrix3Xd& p : moved.positions_mm) p = (other_from_camera * p) / 1000.0;
+  WriteTrajectories(moved, tmp / "moved.trc");  // numbers in metres, labelled mm…
+  TrajectoryReadOptions metres;
+  metres.units = "m";  // …so the import is told (as --units m does)
+  ImportTrajectories(ReadTrajectories(tmp / "moved.trc", metres), "moved.trc", ExtMap(face.face), tmp / "moved",
+                     ImportOptions{});
+  const double moved_rmse = DofRmse(ReadDofs(tmp / "moved" / "dofs.csv", face.face), true_dofs, camera_dofs, face.face);
+  EXPECT_NEAR(moved_rmse, import_rmse, 2e-3);
 
   // The gaps are flagged lost in markers.csv, and held (finite) meanwhile.
   const MarkerTrajectories out = LoadProcessedMarkers(tmp / "import");
