@@ -130,6 +130,7 @@ ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string&
   Eigen::Matrix3Xd world;
   std::vector<bool> found;
 
+  // The pipelines below run ProcessMarkers only: their rig and colour predicate are never used.
   // Pass 1: the neutral reference.
   int first = 0, last = t.frames() - 1;
   const bool range = options.neutral_first >= 0 || options.neutral_last >= 0;
