@@ -3,6 +3,7 @@
 // reader (each must give an InputError that says what is wrong, never crash).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -242,6 +243,90 @@ TEST(C3d, MoreThan65535FramesGoThroughTheTrialFields) {
   EXPECT_NEAR(back.time_s[kFrames - 1], (kFrames - 1) / 1000.0, 1e-9);
 }
 
+// Re-encodes an Intel file written by facecap (float or 16-bit storage) for the DEC (85) or MIPS
+// (86) processor: walks the header, the parameter section and the data, and rewrites every
+// 16-bit word and float in that processor's format.
+std::string ToProcessor(const std::string& intel, int processor, bool float_storage) {
+  std::string b = intel;
+  auto word = [&](size_t at) {
+    if (processor == 86) std::swap(b[at], b[at + 1]);
+  };
+  auto real = [&](size_t at) {
+    if (processor == 86) {
+      std::reverse(b.begin() + static_cast<long>(at), b.begin() + static_cast<long>(at) + 4);
+      return;
+    }
+    // VAX F = IEEE with the exponent raised by 2 (value × 4), its 16-bit halves swapped.
+    const float v = F32(intel, at) * 4.0f;
+    std::uint32_t u = std::bit_cast<std::uint32_t>(v);
+    if (F32(intel, at) == 0.0f) u = 0;
+    const char c[4] = {static_cast<char>(u >> 16), static_cast<char>(u >> 24), static_cast<char>(u), static_cast<char>(u >> 8)};
+    std::memcpy(&b[at], c, 4);
+  };
+  for (size_t at = 2; at < 512; at += 2) {
+    if (at == 12 || at == 14 || at == 20 || at == 22) continue;
+    word(at);
+  }
+  real(12);
+  real(20);
+  b[512 + 3] = static_cast<char>(processor);
+  size_t pos = 512 + 4;
+  while (true) {
+    const int len = std::abs(static_cast<std::int8_t>(intel[pos]));
+    const int id = static_cast<std::int8_t>(intel[pos + 1]);
+    if (len == 0) break;
+    const size_t ptr = pos + 2 + static_cast<size_t>(len);
+    const int offset = U16(intel, ptr);
+    word(ptr);
+    if (id > 0) {
+      const int type = static_cast<std::int8_t>(intel[ptr + 2]);
+      const int ndims = static_cast<std::uint8_t>(intel[ptr + 3]);
+      size_t count = 1;
+      for (int k = 0; k < ndims; ++k) count *= static_cast<std::uint8_t>(intel[ptr + 4 + static_cast<size_t>(k)]);
+      const size_t data = ptr + 4 + static_cast<size_t>(ndims);
+      for (size_t i = 0; i < count; ++i) {
+        if (type == 2) word(data + 2 * i);
+        if (type == 4) real(data + 4 * i);
+      }
+    }
+    if (offset == 0) break;
+    pos = ptr + static_cast<size_t>(offset);
+  }
+  const size_t data_start = (static_cast<size_t>(U16(intel, 16)) - 1) * 512;
+  for (size_t at = data_start; at + (float_storage ? 4 : 2) <= intel.size(); at += float_storage ? 4 : 2) {
+    if (float_storage) {
+      real(at);
+    } else {
+      word(at);
+    }
+  }
+  return b;
+}
+
+TEST(C3d, DecAndMipsFilesReadAsTheirIntelTwin) {
+  const MarkerTrajectories t = MakeTrajectories(25, 3);
+  for (const bool float_storage : {true, false}) {
+    C3dWriteOptions o;
+    o.storage = float_storage ? C3dStorage::kFloat : C3dStorage::kInt16;
+    const std::string intel = EncodeC3d(t, o);
+    const MarkerTrajectories expected = ParseC3d(intel, "intel.c3d");
+    for (const int processor : {85, 86}) {
+      SCOPED_TRACE(processor);
+      C3dInfo info;
+      const std::string other = ToProcessor(intel, processor, float_storage);
+      const MarkerTrajectories back = ParseC3d(other, "other.c3d", {}, &info);
+      EXPECT_EQ(info.processor, processor);
+      ExpectSame(expected, back, 1e-9);
+      EXPECT_DOUBLE_EQ(info.parameters.at("POINT:RATE").Numbers().at(0), kRate);
+      if (processor == 85) {
+        // 60.0 as a VAX F float, worked out by hand: 0.9375 × 2^6, exponent 134, words 0x4370 0x0000.
+        const size_t rate = FindParameter(other, 1, "RATE") + 2 + 4 + 2 + 2;
+        EXPECT_EQ(other.substr(rate, 4), std::string("\x70\x43\x00\x00", 4));
+      }
+    }
+  }
+}
+
 TEST(C3d, MalformedFilesAreRefusedWithAReason) {
   const std::string good = EncodeC3d(MakeTrajectories(30, 3));
   const int data_start = U16(good, 16);
@@ -257,8 +342,6 @@ TEST(C3d, MalformedFilesAreRefusedWithAReason) {
   b[0] = 90;  // past the end
   ExpectInputError([&] { ParseC3d(b, "pointer2.c3d"); }, "truncated");
   b = good;
-  b[512 + 3] = 85;
-  ExpectInputError([&] { ParseC3d(b, "dec.c3d"); }, "DEC");
   b[512 + 3] = 7;
   ExpectInputError([&] { ParseC3d(b, "cpu.c3d"); }, "processor byte");
   // The data section cut in the middle of frame 12.

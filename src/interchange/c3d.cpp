@@ -18,10 +18,43 @@ constexpr std::size_t kBlock = 512;
 constexpr int kIntel = 84;
 constexpr int kPointKey = 0x50;
 
-// Little-endian (Intel) reads with bounds checks: every offset comes from the file.
+constexpr int kDec = 85;
+constexpr int kMips = 86;
+
+// Decoding of the three processor types' numbers (C3D "processor type", parameter header byte 4):
+// Intel: little-endian integers, IEEE floats; DEC: little-endian integers, VAX F floats; MIPS
+// (SGI): big-endian integers and IEEE floats.
+std::uint16_t DecodeU16(const std::uint8_t* b, int processor) {
+  return processor == kMips ? static_cast<std::uint16_t>((b[0] << 8) | b[1])
+                            : static_cast<std::uint16_t>(b[0] | (b[1] << 8));
+}
+
+float DecodeF32(const std::uint8_t* b, int processor) {
+  if (processor == kDec) {
+    // VAX F: two little-endian 16-bit words, the high one first; sign, 8-bit exponent (bias
+    // 128), 23-bit fraction of a mantissa 0.1f in [0.5, 1). Exponent 0 is zero.
+    const int sign = b[1] >> 7;
+    const int exponent = ((b[1] & 0x7f) << 1) | (b[0] >> 7);
+    const std::uint32_t fraction = (static_cast<std::uint32_t>(b[0] & 0x7f) << 16) | (b[3] << 8) | b[2];
+    if (exponent == 0) return 0.0f;
+    const double v = std::ldexp(1.0 + fraction / 8388608.0, exponent - 129);
+    return static_cast<float>(sign ? -v : v);
+  }
+  std::uint32_t u = 0;
+  if (processor == kMips) {
+    for (int k = 0; k < 4; ++k) u = (u << 8) | b[k];
+  } else {
+    for (int k = 3; k >= 0; --k) u = (u << 8) | b[k];
+  }
+  return std::bit_cast<float>(u);
+}
+
+// Reads with bounds checks (every offset comes from the file), in the file's processor format
+// once the parameter header has told it (the header words are read after that).
 class Reader {
  public:
   Reader(const std::string& bytes, const std::string& source) : b_(bytes), source_(source) {}
+  void SetProcessor(int processor) { processor_ = processor; }
   std::size_t size() const { return b_.size(); }
   void Need(std::size_t at, std::size_t n, const std::string& what) const {
     if (at > b_.size() || n > b_.size() - at) {
@@ -35,14 +68,12 @@ class Reader {
   }
   std::uint16_t U16(std::size_t at) const {
     Need(at, 2, "a 16-bit word");
-    return static_cast<std::uint16_t>(static_cast<std::uint8_t>(b_[at]) | (static_cast<std::uint8_t>(b_[at + 1]) << 8));
+    return DecodeU16(Ptr(at), processor_);
   }
   std::int16_t I16(std::size_t at) const { return static_cast<std::int16_t>(U16(at)); }
   float F32(std::size_t at) const {
     Need(at, 4, "a float");
-    std::uint32_t u = 0;
-    for (int k = 3; k >= 0; --k) u = (u << 8) | static_cast<std::uint8_t>(b_[at + k]);
-    return std::bit_cast<float>(u);
+    return DecodeF32(Ptr(at), processor_);
   }
   std::string Str(std::size_t at, std::size_t n) const {
     Need(at, n, "a string");
@@ -53,8 +84,10 @@ class Reader {
   }
 
  private:
+  const std::uint8_t* Ptr(std::size_t at) const { return reinterpret_cast<const std::uint8_t*>(b_.data()) + at; }
   const std::string& b_;
   const std::string& source_;
+  int processor_ = kIntel;
 };
 
 std::string Trim(std::string s) {
@@ -71,34 +104,26 @@ std::string Upper(std::string s) {
   return s;
 }
 
-double UnpackNumber(const std::vector<std::uint8_t>& d, int type, std::size_t i) {
+double UnpackNumber(const std::vector<std::uint8_t>& d, int type, std::size_t i, int processor) {
   switch (type) {
     case 1: return static_cast<double>(d[i]);
-    case 2: return static_cast<double>(static_cast<std::int16_t>(d[2 * i] | (d[2 * i + 1] << 8)));
-    case 4: {
-      std::uint32_t u = 0;
-      for (int k = 3; k >= 0; --k) u = (u << 8) | d[4 * i + k];
-      return static_cast<double>(std::bit_cast<float>(u));
-    }
+    case 2: return static_cast<double>(static_cast<std::int16_t>(DecodeU16(&d[2 * i], processor)));
+    case 4: return static_cast<double>(DecodeF32(&d[4 * i], processor));
     default: return 0.0;
   }
 }
 
 // Parses the parameter section starting at `start`; throws on anything that does not fit.
-void ParseParameters(const Reader& r, std::size_t start, C3dInfo* info) {
+void ParseParameters(Reader& r, std::size_t start, C3dInfo* info) {
   r.Need(start, 4, "the parameter section header");
   const int blocks = r.U8(start + 2);
   const int processor = r.U8(start + 3);
-  if (processor != kIntel) {
-    if (processor == 85 || processor == 86) {
-      throw InputError("processor type " + std::string(processor == 85 ? "DEC" : "SGI/MIPS") + " (" +
-                       std::to_string(processor) + "): only Intel/PC C3D files (processor byte 84) are read; "
-                       "re-export the file as Intel/PC from the capture software");
-    }
+  if (processor != kIntel && processor != kDec && processor != kMips) {
     r.Bad("the parameter section's processor byte is " + std::to_string(processor) +
           " (expected 84 Intel, 85 DEC or 86 MIPS): is the header's parameter pointer right?");
   }
   info->processor = processor;
+  r.SetProcessor(processor);
   const std::size_t end = blocks > 0 ? std::min(r.size(), start + static_cast<std::size_t>(blocks) * kBlock) : r.size();
   std::map<int, std::string> groups;
   struct Pending {
@@ -132,6 +157,7 @@ void ParseParameters(const Reader& r, std::size_t start, C3dInfo* info) {
       item.group = id;
       item.name = name;
       item.p.type = static_cast<std::int8_t>(r.U8(p));
+      item.p.processor = processor;
       const int ndims = r.U8(p + 1);
       if (item.p.type != -1 && item.p.type != 1 && item.p.type != 2 && item.p.type != 4) {
         r.Bad("parameter '" + name + "' has type " + std::to_string(item.p.type) + " (expected -1, 1, 2 or 4)");
@@ -196,7 +222,7 @@ std::vector<double> C3dParameter::Numbers() const {
   std::vector<double> out;
   if (type == -1 || type == 0) return out;
   const std::size_t n = data.size() / static_cast<std::size_t>(std::abs(type));
-  for (std::size_t i = 0; i < n; ++i) out.push_back(UnpackNumber(data, type, i));
+  for (std::size_t i = 0; i < n; ++i) out.push_back(UnpackNumber(data, type, i, processor));
   return out;
 }
 
@@ -216,7 +242,7 @@ std::vector<std::string> C3dParameter::Strings() const {
 
 MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
                             const TrajectoryReadOptions& options, C3dInfo* info_out) {
-  const Reader r(bytes, source);
+  Reader r(bytes, source);
   if (bytes.size() < kBlock) {
     throw InputError(source + ": truncated: " + std::to_string(bytes.size()) +
                      " bytes, but a C3D file starts with a 512-byte header");
@@ -275,8 +301,10 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
   const C3dParameter* te = Find(info, "TRIAL:ACTUAL_END_FIELD");
   if ((!has_frames || frames >= 65535) && ts && te && ts->type == 2 && te->type == 2 && ts->data.size() >= 4 &&
       te->data.size() >= 4) {
-    auto field = [](const C3dParameter* p) {
-      return static_cast<double>(p->data[0] | (p->data[1] << 8)) + 65536.0 * static_cast<double>(p->data[2] | (p->data[3] << 8));
+    auto field = [](const C3dParameter* p) {  // two unsigned 16-bit words, low first
+      const std::vector<double> w = p->Numbers();
+      auto u = [](double x) { return x < 0 ? x + 65536.0 : x; };
+      return u(w[0]) + 65536.0 * u(w[1]);
     };
     const double s = field(ts), e = field(te);
     if (e < s) r.Bad("TRIAL:ACTUAL_END_FIELD is before ACTUAL_START_FIELD");

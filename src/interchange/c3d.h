@@ -3,8 +3,8 @@
 // (X, Y, Z and a residual/camera word) with interleaved analog samples.
 //
 // Hand-written: Debian packages no C3D library (ezc3d, btk are not in Debian 12), and the subset
-// facecap needs is small. Supported on read: the Intel/PC processor type (byte 4 of the parameter
-// header = 84); DEC and MIPS files are refused with a message saying so. 16-bit integer storage
+// facecap needs is small. Read: the three processor types (byte 4 of the parameter header: 84
+// Intel/PC, 85 DEC with VAX floats, 86 SGI/MIPS big-endian); written: Intel. 16-bit integer storage
 // (POINT:SCALE > 0, coordinates × SCALE) and float storage (SCALE < 0); the fourth word's low byte
 // × |SCALE| is the residual and a negative word marks an invalid sample; analog samples are
 // skipped; POINT:USED, RATE, SCALE, DATA_START, FRAMES, LABELS (+ LABELS2), UNITS; frame counts
@@ -30,9 +30,10 @@ struct C3dWriteOptions {
 };
 
 // A parameter as stored: type −1 (char), 1 (byte), 2 (int16), 4 (float); dimensions; raw bytes
-// (Intel byte order).
+// (in the file's processor format).
 struct C3dParameter {
   int type = 0;
+  int processor = 84;  // how its numbers are encoded (84 Intel, 85 DEC, 86 MIPS)
   std::vector<int> dims;
   std::vector<std::uint8_t> data;
   std::string description;
@@ -43,7 +44,7 @@ struct C3dParameter {
 
 // What a C3D file holds beyond the trajectories (for inspection and tests).
 struct C3dInfo {
-  int processor = 0;             // 84 Intel
+  int processor = 0;             // 84 Intel, 85 DEC, 86 MIPS
   C3dStorage storage = C3dStorage::kFloat;
   double scale = 0.0;            // POINT:SCALE
   int first_frame = 1;
