@@ -19,6 +19,13 @@ if(FACECAP_GUI)
   add_test(NAME gui_test COMMAND gui_test)
   set_tests_properties(gui_test PROPERTIES
     ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
+  add_executable(gui_edit_test gui_edit_test.cpp)
+  target_link_libraries(gui_edit_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
+  target_compile_definitions(gui_edit_test PRIVATE
+    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
+  add_test(NAME gui_edit_test COMMAND gui_edit_test)
+  set_tests_properties(gui_edit_test PROPERTIES
+    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
 endif()
 facecap_add_test(tracking_test tracking_test.cpp facecap_tracking)
 facecap_add_test(synth_test synth_test.cpp facecap_synth opencv_calib3d)

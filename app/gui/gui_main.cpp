@@ -7,6 +7,8 @@
 #include <cstdio>
 
 #include "main_window.h"
+#include "muscle_editor.h"
+#include "tracking_panel.h"
 
 int main(int argc, char** argv) {
   QSurfaceFormat format;
@@ -34,8 +36,11 @@ int main(int argc, char** argv) {
   QCommandLineOption shot_opt("screenshot", "Save the whole window to FILE before quitting.", "FILE");
   QCommandLineOption quit_opt("quit-after", "Quit after SECONDS.", "SECONDS");
   QCommandLineOption size_opt("size", "Window size WxH.", "WxH", "1400x900");
+  QCommandLineOption dock_opt("dock", "Bring a dock to the front: muscles or tracking.", "DOCK");
+  QCommandLineOption edit_opt("edit-muscle", "Select this muscle in the muscle editor.", "NAME");
+  QCommandLineOption motion_opt("motion", "Draw motion vectors from the neutral face.");
   parser.addOptions({face_opt, demo_opt, expression_opt, view_opt, muscles_opt, wire_opt, shot_opt,
-                     quit_opt, size_opt});
+                     quit_opt, size_opt, dock_opt, edit_opt, motion_opt});
   parser.process(app);
 
   facecap::MainWindow window;
@@ -51,6 +56,13 @@ int main(int argc, char** argv) {
                                                        : facecap::FaceViewport::View::kFront);
   window.viewport()->SetShowMuscles(parser.isSet(muscles_opt));
   window.viewport()->SetWireframe(parser.isSet(wire_opt));
+  window.viewport()->SetShowMotion(parser.isSet(motion_opt));
+  if (parser.value(dock_opt) == "muscles") window.muscle_editor()->raise();
+  if (parser.value(dock_opt) == "tracking") window.tracking_panel()->raise();
+  if (parser.isSet(edit_opt) && window.face()) {
+    window.muscle_editor()->raise();
+    window.muscle_editor()->SelectMuscle(window.face()->face.rig.MuscleIndex(parser.value(edit_opt).toStdString()));
+  }
   window.show();
   if (parser.isSet(demo_opt)) window.SetPlaying(true);
 

@@ -15,6 +15,8 @@
 #include <cmath>
 
 #include "muscle/presets.h"
+#include "muscle_editor.h"
+#include "tracking_panel.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -100,6 +102,12 @@ void MainWindow::BuildUi() {
     Redeform();
   });
 
+  AddEditDocks(dock);
+  auto* motion = tools->addAction(tr("Motion"));
+  motion->setCheckable(true);
+  motion->setToolTip(tr("Motion vectors from the neutral face"));
+  connect(motion, &QAction::toggled, viewport_, &FaceViewport::SetShowMotion);
+
   status_face_ = new QLabel;
   status_time_ = new QLabel;
   statusBar()->addWidget(status_face_, 1);
@@ -123,6 +131,8 @@ bool MainWindow::OpenFace(const QString& spec) {
   performance_ = ExpressionPerformance(loaded_->face, loaded_->presets);
   viewport_->SetFace(&loaded_->face);
   dof_panel_->SetFace(&loaded_->face);
+  muscle_editor_->SetFace(&loaded_->face, viewport_);
+  tracking_panel_->SetFace(loaded_.get(), viewport_);
 
   auto* grid = static_cast<QGridLayout*>(preset_box_->layout());
   while (QLayoutItem* item = grid->takeAt(0)) {
@@ -160,6 +170,38 @@ bool MainWindow::OpenFace(const QString& spec) {
   setWindowTitle(tr("facecap — %1").arg(QString::fromStdString(f.name)));
   Redeform();
   return true;
+}
+
+void MainWindow::AddEditDocks(QDockWidget* beside) {
+  muscle_editor_ = new MuscleEditor(this);
+  tracking_panel_ = new TrackingPanel(this);
+  addDockWidget(Qt::RightDockWidgetArea, muscle_editor_);
+  addDockWidget(Qt::RightDockWidgetArea, tracking_panel_);
+  tabifyDockWidget(beside, muscle_editor_);
+  tabifyDockWidget(muscle_editor_, tracking_panel_);
+  beside->raise();
+  // Muscle edits: rebuild the forward model and redraw; bounds or a loaded rig: re-read the DOFs.
+  connect(muscle_editor_, &MuscleEditor::RigEdited, this, [this] {
+    if (!loaded_) return;
+    deformer_->Rebuild();
+    Redeform();
+  });
+  connect(muscle_editor_, &MuscleEditor::RigReplaced, this, [this] {
+    if (!loaded_) return;
+    const FaceModel& f = loaded_->face;
+    deformer_->Rebuild();
+    dofs_ = dofs_.size() == f.DofCount() ? f.ClampDofs(dofs_) : f.NeutralDofs();
+    dof_panel_->SetFace(&f);
+    dof_panel_->SetDofs(dofs_);
+    Redeform();
+  });
+  connect(muscle_editor_, &MuscleEditor::PreviewContraction, this, [this](int dof, double k) {
+    if (!loaded_ || dof < 0 || dof >= dofs_.size()) return;
+    SetPlaying(false);
+    Eigen::VectorXd d = dofs_;
+    d[dof] = k;
+    SetDofs(d);
+  });
 }
 
 void MainWindow::ShowError(const QString& title, const QString& text) {

@@ -4,6 +4,7 @@
 
 #include <QAction>
 #include <QComboBox>
+#include <QDockWidget>
 #include <QElapsedTimer>
 #include <QLabel>
 #include <QMainWindow>
@@ -17,6 +18,9 @@
 #include "render/face_viewport.h"
 
 namespace facecap {
+
+class MuscleEditor;
+class TrackingPanel;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -36,6 +40,10 @@ class MainWindow : public QMainWindow {
   const LoadedFace* face() const { return loaded_.get(); }
   const Eigen::Matrix3Xd& positions() const { return positions_; }
   bool playing() const { return play_timer_.isActive(); }
+  MuscleEditor* muscle_editor() const { return muscle_editor_; }
+  TrackingPanel* tracking_panel() const { return tracking_panel_; }
+  // The editing docks (muscle editor, tracking set-up), tabbed with the DOF dock.
+  void AddEditDocks(QDockWidget* beside);
 
  private:
   void BuildUi();
@@ -57,6 +65,8 @@ class MainWindow : public QMainWindow {
   QAction* play_action_ = nullptr;
   QLabel* status_face_ = nullptr;
   QLabel* status_time_ = nullptr;
+  MuscleEditor* muscle_editor_ = nullptr;
+  TrackingPanel* tracking_panel_ = nullptr;
   QTimer play_timer_;
   QElapsedTimer play_clock_;
   double play_offset_s_ = 0.0;

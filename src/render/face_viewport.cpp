@@ -4,6 +4,8 @@
 #include <QWheelEvent>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <QLineF>
 
 #include "muscle/deformer.h"
 
@@ -103,7 +105,97 @@ Eigen::Vector3f ZoneColour(const Eigen::Vector3f& skin, double t) {
   return skin * (1.0f - a) + hot * a;
 }
 
+// A unit sphere (latitude/longitude), for handles.
+void SphereMesh(int stacks, int slices, std::vector<Eigen::Vector3d>* points,
+                std::vector<Eigen::Vector3i>* triangles) {
+  for (int i = 0; i <= stacks; ++i) {
+    const double theta = M_PI * i / stacks;
+    for (int j = 0; j <= slices; ++j) {
+      const double phi = 2.0 * M_PI * j / slices;
+      points->emplace_back(std::sin(theta) * std::cos(phi), std::cos(theta),
+                           std::sin(theta) * std::sin(phi));
+    }
+  }
+  for (int i = 0; i < stacks; ++i) {
+    for (int j = 0; j < slices; ++j) {
+      const int a = i * (slices + 1) + j, b = a + slices + 1;
+      triangles->emplace_back(a, b, a + 1);
+      triangles->emplace_back(a + 1, b, b + 1);
+    }
+  }
+}
+
+Eigen::Vector3d ToEigen(const QVector3D& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
 }  // namespace
+
+std::vector<Eigen::Vector3d> MuscleHandles(const Muscle& muscle) {
+  if (muscle.type == MuscleType::kLinear) return {muscle.origin, muscle.insertion};
+  std::vector<Eigen::Vector3d> handles = {muscle.centre};
+  for (int a = 0; a < 3; ++a) {
+    handles.push_back(muscle.centre + muscle.semi_axes[a] * muscle.axes.row(a).transpose());
+  }
+  return handles;
+}
+
+void MoveMuscleHandle(Muscle* muscle, int handle, const Eigen::Vector3d& position) {
+  if (muscle->type == MuscleType::kLinear) {
+    (handle == 0 ? muscle->origin : muscle->insertion) = position;
+    return;
+  }
+  if (handle == 0) {
+    muscle->centre = position;
+    return;
+  }
+  const int a = std::clamp(handle - 1, 0, 2);
+  const double floor = 0.01 * muscle->semi_axes.mean();
+  muscle->semi_axes[a] =
+      std::max(floor, std::abs((position - muscle->centre).dot(muscle->axes.row(a).transpose())));
+}
+
+// Möller–Trumbore against every triangle: a brute-force loop (≈28 k triangles for the default
+// head, well under a millisecond) keeps the picking exact on the deformed mesh without a BVH
+// that would need rebuilding every frame.
+bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                   Eigen::Vector3d* hit, int* vertex) {
+  double best = std::numeric_limits<double>::infinity();
+  int best_triangle = -1;
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    const Eigen::Vector3d a = positions.col(triangles[t][0]);
+    const Eigen::Vector3d e1 = positions.col(triangles[t][1]) - a;
+    const Eigen::Vector3d e2 = positions.col(triangles[t][2]) - a;
+    const Eigen::Vector3d p = direction.cross(e2);
+    const double det = e1.dot(p);
+    if (std::abs(det) < 1e-14) continue;
+    const double inv = 1.0 / det;
+    const Eigen::Vector3d s = origin - a;
+    const double u = s.dot(p) * inv;
+    if (u < 0.0 || u > 1.0) continue;
+    const Eigen::Vector3d q = s.cross(e1);
+    const double v = direction.dot(q) * inv;
+    if (v < 0.0 || u + v > 1.0) continue;
+    const double dist = e2.dot(q) * inv;
+    if (dist > 0.0 && dist < best) {
+      best = dist;
+      best_triangle = static_cast<int>(t);
+    }
+  }
+  if (best_triangle < 0) return false;
+  const Eigen::Vector3d point = origin + best * direction;
+  if (hit) *hit = point;
+  if (vertex) {
+    int nearest = triangles[best_triangle][0];
+    for (int k = 1; k < 3; ++k) {
+      const int c = triangles[best_triangle][k];
+      if ((positions.col(c) - point).squaredNorm() < (positions.col(nearest) - point).squaredNorm()) {
+        nearest = c;
+      }
+    }
+    *vertex = nearest;
+  }
+  return true;
+}
 
 FaceViewport::FaceViewport(QWidget* parent) : QOpenGLWidget(parent) {
   setMinimumSize(320, 240);
@@ -112,7 +204,7 @@ FaceViewport::FaceViewport(QWidget* parent) : QOpenGLWidget(parent) {
 
 FaceViewport::~FaceViewport() {
   makeCurrent();
-  for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_}) {
+  for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_, &handles_, &goals_}) {
     b->vao.destroy();
     b->vbo.destroy();
     b->ibo.destroy();
@@ -171,9 +263,76 @@ void FaceViewport::SetShowMuscles(bool on) {
   update();
 }
 void FaceViewport::SetSelectedMuscle(int muscle) {
+  if (muscle == selected_muscle_) return;
   selected_muscle_ = muscle;
   skin_dirty_ = overlays_dirty_ = true;
   update();
+}
+void FaceViewport::SetShowMotion(bool on) {
+  show_motion_ = on;
+  overlays_dirty_ = true;
+  update();
+}
+void FaceViewport::SetMarkerGoals(const Eigen::Matrix3Xd& goals) {
+  goals_model_ = goals;
+  overlays_dirty_ = true;
+  update();
+}
+void FaceViewport::SetHighlightedMarker(int marker) {
+  highlighted_marker_ = marker;
+  overlays_dirty_ = true;
+  update();
+}
+void FaceViewport::RigChanged() {
+  skin_dirty_ = overlays_dirty_ = true;
+  update();
+}
+
+QPointF FaceViewport::Project(const Eigen::Vector3d& point) const {
+  const QMatrix4x4 mvp = ProjectionMatrix() * ViewMatrix();
+  const QVector3D ndc = mvp.map(QVector3D(static_cast<float>(point.x()), static_cast<float>(point.y()),
+                                          static_cast<float>(point.z())));
+  return QPointF((ndc.x() + 1.0) * 0.5 * width(), (1.0 - ndc.y()) * 0.5 * height());
+}
+
+void FaceViewport::Ray(const QPointF& pixel, Eigen::Vector3d* origin,
+                       Eigen::Vector3d* direction) const {
+  const QMatrix4x4 inverse = (ProjectionMatrix() * ViewMatrix()).inverted();
+  const float x = static_cast<float>(2.0 * pixel.x() / std::max(1, width()) - 1.0);
+  const float y = static_cast<float>(1.0 - 2.0 * pixel.y() / std::max(1, height()));
+  const Eigen::Vector3d near_point = ToEigen(inverse.map(QVector3D(x, y, -1.0f)));
+  const Eigen::Vector3d far_point = ToEigen(inverse.map(QVector3D(x, y, 1.0f)));
+  *origin = near_point;
+  *direction = (far_point - near_point).normalized();
+}
+
+int FaceViewport::PickVertex(const QPointF& pixel, Eigen::Vector3d* hit) const {
+  if (!face_ || positions_.cols() != face_->VertexCount()) return -1;
+  Eigen::Vector3d o, d;
+  Ray(pixel, &o, &d);
+  int vertex = -1;
+  return IntersectMesh(positions_, face_->triangles, o, d, hit, &vertex) ? vertex : -1;
+}
+
+std::pair<int, int> FaceViewport::PickHandle(const QPointF& pixel) const {
+  if (!face_) return {-1, -1};
+  constexpr double kReachPx = 12.0;
+  std::pair<int, int> best = {-1, -1};
+  double best_d = kReachPx;
+  const int n = static_cast<int>(face_->rig.muscles.size());
+  for (int m = 0; m < n; ++m) {
+    if (!show_muscles_ && m != selected_muscle_) continue;
+    const std::vector<Eigen::Vector3d> handles = MuscleHandles(face_->rig.muscles[m]);
+    for (int h = 0; h < static_cast<int>(handles.size()); ++h) {
+      // The selected muscle's handles win ties with the others'.
+      const double d = QLineF(Project(handles[h]), pixel).length() - (m == selected_muscle_ ? 3.0 : 0.0);
+      if (d < best_d) {
+        best_d = d;
+        best = {m, h};
+      }
+    }
+  }
+  return best;
 }
 
 void FaceViewport::initializeGL() {
@@ -186,7 +345,7 @@ void FaceViewport::initializeGL() {
   flat_->addShaderFromSourceCode(QOpenGLShader::Vertex, kFlatVertex);
   flat_->addShaderFromSourceCode(QOpenGLShader::Fragment, kFlatFragment);
   flat_->link();
-  for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_}) {
+  for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_, &handles_, &goals_}) {
     b->vao.create();
     b->vbo.create();
     b->ibo.create();
@@ -294,21 +453,78 @@ void FaceViewport::UploadOverlays() {
     point_idx.push_back(static_cast<unsigned>(points.size()));
     points.push_back(vx);
   }
+  // Marker goals (green) and the highlighted marker (yellow, drawn last so it is on top).
+  const bool goals = goals_model_.cols() == static_cast<Eigen::Index>(face_->rig.markers.size());
+  if (goals) {
+    for (Eigen::Index j = 0; j < goals_model_.cols(); ++j) {
+      if (!goals_model_.col(j).allFinite()) continue;
+      Vertex vx{};
+      Put(vx.position, Eigen::Vector3d(goals_model_.col(j)));
+      Put(vx.colour, Eigen::Vector3f(0.15f, 0.85f, 0.25f));
+      point_idx.push_back(static_cast<unsigned>(points.size()));
+      points.push_back(vx);
+    }
+  }
+  if (highlighted_marker_ >= 0 && highlighted_marker_ < static_cast<int>(face_->rig.markers.size())) {
+    const int v = face_->rig.markers[highlighted_marker_].vertex;
+    Vertex vx{};
+    Put(vx.position, Eigen::Vector3d(positions_.col(v) + 2.0 * lift * Eigen::Vector3d(normals_.col(v))));
+    Put(vx.colour, Eigen::Vector3f(1.0f, 0.85f, 0.1f));
+    point_idx.push_back(static_cast<unsigned>(points.size()));
+    points.push_back(vx);
+  }
   Upload(&markers_, points, point_idx);
+
+  // Depth-tested lines: motion vectors from the neutral face (pale yellow → red with length)
+  // and goal → bound-vertex connectors.
+  // A line segment a → b coloured ca → cb, appended to a vertex and an index list.
+  auto add_segment = [](std::vector<Vertex>* out, std::vector<unsigned>* idx, const Eigen::Vector3d& a,
+                        const Eigen::Vector3d& b, const Eigen::Vector3f& ca, const Eigen::Vector3f& cb) {
+    Vertex va{}, vb{};
+    Put(va.position, a);
+    Put(vb.position, b);
+    Put(va.colour, ca);
+    Put(vb.colour, cb);
+    for (const Vertex& v : {va, vb}) {
+      idx->push_back(static_cast<unsigned>(out->size()));
+      out->push_back(v);
+    }
+  };
+  std::vector<Vertex> surface_lines;
+  std::vector<unsigned> surface_idx;
+  auto surface_segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3f& ca, const Eigen::Vector3f& cb) {
+    add_segment(&surface_lines, &surface_idx, a, b, ca, cb);
+  };
+  if (show_motion_) {
+    const Eigen::VectorXd length = (positions_ - face_->neutral).colwise().norm();
+    const double peak = length.maxCoeff();
+    const int stride = std::max(1, face_->VertexCount() / 2500);
+    if (peak > 1e-6 * radius_) {
+      for (int v = 0; v < face_->VertexCount(); v += stride) {
+        if (length[v] < 0.03 * peak) continue;
+        const float t = static_cast<float>(length[v] / peak);
+        const Eigen::Vector3d n = normals_.col(v);
+        surface_segment(face_->neutral.col(v) + lift * n, positions_.col(v) + lift * n,
+                        Eigen::Vector3f(0.2f, 0.2f, 0.9f),
+                        Eigen::Vector3f(1.0f, 0.9f - 0.7f * t, 0.2f - 0.15f * t));
+      }
+    }
+  }
+  if (goals) {
+    for (Eigen::Index j = 0; j < goals_model_.cols(); ++j) {
+      if (!goals_model_.col(j).allFinite()) continue;
+      surface_segment(goals_model_.col(j), positions_.col(face_->rig.markers[j].vertex),
+                      Eigen::Vector3f(0.15f, 0.85f, 0.25f), Eigen::Vector3f(0.15f, 0.85f, 0.25f));
+    }
+  }
+  Upload(&goals_, surface_lines, surface_idx);
 
   // Muscles: linear as origin → insertion with an arrow head; ellipsoids as three axis ellipses.
   std::vector<Vertex> lines;
   std::vector<unsigned> line_idx;
   auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& c) {
-    Vertex va{}, vb{};
-    Put(va.position, a);
-    Put(vb.position, b);
-    Put(va.colour, c);
-    Put(vb.colour, c);
-    line_idx.push_back(static_cast<unsigned>(lines.size()));
-    lines.push_back(va);
-    line_idx.push_back(static_cast<unsigned>(lines.size()));
-    lines.push_back(vb);
+    add_segment(&lines, &line_idx, a, b, c, c);
   };
   if (show_muscles_ || selected_muscle_ >= 0) {
     for (size_t i = 0; i < face_->rig.muscles.size(); ++i) {
@@ -345,6 +561,39 @@ void FaceViewport::UploadOverlays() {
     }
   }
   Upload(&muscles_, lines, line_idx);
+
+  // Handles of the selected muscle (all muscles' when they are shown): small lit spheres,
+  // the origin/centre red, the insertion/axis tips yellow, the one being dragged white.
+  std::vector<Vertex> sphere_vertices;
+  std::vector<unsigned> sphere_idx;
+  std::vector<Eigen::Vector3d> unit_points;
+  std::vector<Eigen::Vector3i> unit_triangles;
+  SphereMesh(8, 14, &unit_points, &unit_triangles);
+  const int n = static_cast<int>(face_->rig.muscles.size());
+  for (int m = 0; m < n; ++m) {
+    const bool selected = m == selected_muscle_;
+    if (!show_muscles_ && !selected) continue;
+    const std::vector<Eigen::Vector3d> handles = MuscleHandles(face_->rig.muscles[m]);
+    for (int h = 0; h < static_cast<int>(handles.size()); ++h) {
+      const double r = (selected ? 0.022 : 0.012) * radius_;
+      Eigen::Vector3f colour = h == 0 ? Eigen::Vector3f(0.90f, 0.20f, 0.15f)
+                                      : Eigen::Vector3f(1.00f, 0.80f, 0.10f);
+      if (!selected) colour *= 0.7f;
+      if (m == drag_.muscle && h == drag_.handle) colour = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
+      const auto base = static_cast<unsigned>(sphere_vertices.size());
+      for (const Eigen::Vector3d& u : unit_points) {
+        Vertex vx{};
+        Put(vx.position, Eigen::Vector3d(handles[h] + r * u));
+        Put(vx.normal, u);
+        Put(vx.colour, colour);
+        sphere_vertices.push_back(vx);
+      }
+      for (const auto& t : unit_triangles) {
+        for (int k = 0; k < 3; ++k) sphere_idx.push_back(base + static_cast<unsigned>(t[k]));
+      }
+    }
+  }
+  Upload(&handles_, sphere_vertices, sphere_idx);
 }
 
 QMatrix4x4 FaceViewport::ViewMatrix() const {
@@ -407,6 +656,11 @@ void FaceViewport::paintGL() {
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   }
   flat_->setUniformValue("u_override", QVector4D(0.0f, 0.0f, 0.0f, 0.0f));
+  if (goals_.index_count > 0) {
+    goals_.vao.bind();
+    glDrawElements(GL_LINES, goals_.index_count, GL_UNSIGNED_INT, nullptr);
+    goals_.vao.release();
+  }
   if (muscles_.index_count > 0) {
     glDisable(GL_DEPTH_TEST);
     muscles_.vao.bind();
@@ -422,15 +676,80 @@ void FaceViewport::paintGL() {
     markers_.vao.release();
   }
   flat_->release();
+  if (handles_.index_count > 0) {
+    // Handles stay visible through the skin (origins lie under it, on the bone).
+    glClear(GL_DEPTH_BUFFER_BIT);
+    lit_->bind();
+    lit_->setUniformValue("u_mvp", mvp);
+    lit_->setUniformValue("u_model_view", model_view);
+    lit_->setUniformValue("u_shininess", 40.0f);
+    lit_->setUniformValue("u_specular", 0.3f);
+    handles_.vao.bind();
+    glDrawElements(GL_TRIANGLES, handles_.index_count, GL_UNSIGNED_INT, nullptr);
+    handles_.vao.release();
+    lit_->release();
+  }
   ++frames_drawn_;
 }
 
-void FaceViewport::mousePressEvent(QMouseEvent* event) { last_mouse_ = event->position().toPoint(); }
+void FaceViewport::mousePressEvent(QMouseEvent* event) {
+  last_mouse_ = press_mouse_ = event->position().toPoint();
+  moved_since_press_ = false;
+  drag_ = Drag{};
+  if (event->button() != Qt::LeftButton || !face_) return;
+  const auto [m, h] = PickHandle(event->position());
+  if (m < 0) return;
+  drag_.muscle = m;
+  drag_.handle = h;
+  const Eigen::Vector3d handle = MuscleHandles(face_->rig.muscles[m])[h];
+  drag_.plane_point = handle;
+  Eigen::Vector3d hit;
+  drag_.on_skin = PickVertex(Project(handle), &hit) >= 0;
+  if (drag_.on_skin) drag_.offset = handle - hit;
+  overlays_dirty_ = true;
+  emit HandlePressed(m, h);
+  update();
+}
+
+void FaceViewport::mouseReleaseEvent(QMouseEvent* event) {
+  if (drag_.muscle >= 0) {
+    const Drag done = drag_;
+    drag_ = Drag{};
+    overlays_dirty_ = true;
+    emit HandleReleased(done.muscle, done.handle);
+    update();
+    return;
+  }
+  if (event->button() == Qt::LeftButton && !moved_since_press_) {
+    Eigen::Vector3d hit;
+    const int v = PickVertex(event->position(), &hit);
+    if (v >= 0) emit VertexClicked(v, hit);
+  }
+}
 
 void FaceViewport::mouseMoveEvent(QMouseEvent* event) {
   const QPoint p = event->position().toPoint();
   const QPoint d = p - last_mouse_;
   last_mouse_ = p;
+  if ((p - press_mouse_).manhattanLength() > 3) moved_since_press_ = true;
+  if (drag_.muscle >= 0 && (event->buttons() & Qt::LeftButton)) {
+    // Along the skin, keeping the handle's offset from the skin under it; off the skin, in the
+    // screen-parallel plane through where the handle was.
+    Eigen::Vector3d hit, position;
+    if (drag_.on_skin && PickVertex(event->position(), &hit) >= 0) {
+      position = hit + drag_.offset;
+    } else {
+      Eigen::Vector3d o, dir;
+      Ray(event->position(), &o, &dir);
+      Eigen::Vector3d forward, unused;
+      Ray(QPointF(0.5 * width(), 0.5 * height()), &unused, &forward);
+      const double denom = dir.dot(forward);
+      if (std::abs(denom) < 1e-9) return;
+      position = o + ((drag_.plane_point - o).dot(forward) / denom) * dir;
+    }
+    emit HandleDragged(drag_.muscle, drag_.handle, position);
+    return;
+  }
   if (event->buttons() & Qt::LeftButton) {
     yaw_ -= 0.4f * d.x();
     pitch_ = std::clamp(pitch_ + 0.4f * d.y(), -85.0f, 85.0f);

@@ -1,9 +1,18 @@
 // The 3-D viewport (QOpenGLWidget, OpenGL 3.3 core profile): the deformed face lit and
-// smooth-shaded with its eyeballs, optional wireframe, marker vertices and muscles, with
-// orbit (left drag), pan (right or middle drag), zoom (wheel) and front/side/three-quarter views.
+// smooth-shaded with its eyeballs, optional wireframe, marker vertices, marker goals and muscles
+// (linear as origin → insertion arrows, ellipsoids as three axis ellipses, the selected muscle's
+// zone of influence as a colour map and its handles as small spheres), motion vectors from the
+// neutral face (the paper's Fig. 10), with orbit (left drag), pan (right or middle drag), zoom
+// (wheel) and front/side/three-quarter views.
+//
+// Editing: a left press on a muscle handle (the selected muscle's, or any muscle's while the
+// muscles are shown) drags it along the skin instead of orbiting (HandlePressed/Dragged/
+// Released); a left click that does not drag emits VertexClicked with the skin vertex under the
+// cursor. Picking casts the cursor's ray against the deformed mesh on the CPU.
 //
 // It knows faces (muscle module), not the pipeline: callers hand it a face and deformed
-// positions; it copies what it draws, so the caller's data may change afterwards.
+// positions; it copies what it draws, so the caller's data may change afterwards. After editing
+// the face's muscles or markers in place, call RigChanged().
 #pragma once
 
 #include <QMatrix4x4>
@@ -21,6 +30,19 @@
 #include "muscle/face_model.h"
 
 namespace facecap {
+
+// A muscle's handles: linear — 0 origin, 1 insertion; ellipsoid — 0 centre, 1..3 the tips of its
+// u, v, w semi-axes.
+std::vector<Eigen::Vector3d> MuscleHandles(const Muscle& muscle);
+// Moves handle `handle` of `muscle` to `position`: origin, insertion and centre move; an axis tip
+// sets that semi-axis to the tip's distance along its axis (at least 1 % of the others' mean).
+void MoveMuscleHandle(Muscle* muscle, int handle, const Eigen::Vector3d& position);
+
+// Nearest intersection of the ray origin + t·direction (t > 0) with the mesh (positions 3 × V);
+// false when it misses. `vertex` is the hit triangle's corner nearest the hit point.
+bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                   Eigen::Vector3d* hit, int* vertex);
 
 class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   Q_OBJECT
@@ -41,8 +63,27 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   void SetWireframe(bool on);
   void SetShowMarkers(bool on);
   void SetShowMuscles(bool on);
-  // Highlights one muscle (−1 for none).
+  // Highlights one muscle (−1 for none): zone colour map, handles.
   void SetSelectedMuscle(int muscle);
+  int selected_muscle() const { return selected_muscle_; }
+  // Motion vectors from the neutral face to the deformed one.
+  void SetShowMotion(bool on);
+  // Marker goals (model units, one column per face marker; NaN columns are not drawn), joined
+  // to their bound vertices; an empty matrix hides them.
+  void SetMarkerGoals(const Eigen::Matrix3Xd& goals);
+  // Rings one marker (−1 for none), e.g. the one being bound.
+  void SetHighlightedMarker(int marker);
+  // The face's muscles or markers were edited in place: redraw the zone map, muscles, markers.
+  void RigChanged();
+
+  // Picking, in widget coordinates (logical pixels).
+  QPointF Project(const Eigen::Vector3d& point) const;
+  void Ray(const QPointF& pixel, Eigen::Vector3d* origin, Eigen::Vector3d* direction) const;
+  // The deformed-skin vertex under `pixel`, or −1.
+  int PickVertex(const QPointF& pixel, Eigen::Vector3d* hit = nullptr) const;
+  // {muscle, handle} under `pixel` (within 12 px), or {−1, −1}.
+  std::pair<int, int> PickHandle(const QPointF& pixel) const;
+  const Eigen::Matrix3Xd& positions() const { return positions_; }
 
   bool wireframe() const { return wireframe_; }
   // Number of frames drawn so far (for tests and the status bar).
@@ -54,7 +95,14 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   void paintGL() override;
   void mousePressEvent(QMouseEvent* event) override;
   void mouseMoveEvent(QMouseEvent* event) override;
+  void mouseReleaseEvent(QMouseEvent* event) override;
   void wheelEvent(QWheelEvent* event) override;
+
+ signals:
+  void HandlePressed(int muscle, int handle);
+  void HandleDragged(int muscle, int handle, const Eigen::Vector3d& position);
+  void HandleReleased(int muscle, int handle);
+  void VertexClicked(int vertex, const Eigen::Vector3d& point);
 
  private:
   struct Vertex {
@@ -86,7 +134,7 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
 
   std::unique_ptr<QOpenGLShaderProgram> lit_;
   std::unique_ptr<QOpenGLShaderProgram> flat_;
-  DrawBuffer skin_, eyes_, markers_, muscles_;
+  DrawBuffer skin_, eyes_, markers_, muscles_, handles_, goals_;
   bool gl_ready_ = false;
   bool skin_dirty_ = true, eyes_dirty_ = true, overlays_dirty_ = true;
 
@@ -94,6 +142,19 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   bool show_markers_ = true;
   bool show_muscles_ = false;
   int selected_muscle_ = -1;
+  bool show_motion_ = false;
+  Eigen::Matrix3Xd goals_model_;
+  int highlighted_marker_ = -1;
+
+  // Mouse: a press on a handle drags it; otherwise a drag orbits/pans and a still click picks.
+  struct Drag {
+    int muscle = -1, handle = -1;
+    Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // handle − skin hit under it at the press
+    bool on_skin = false;
+    Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();  // fallback: screen-parallel plane
+  } drag_;
+  QPoint press_mouse_;
+  bool moved_since_press_ = false;
 
   // Camera: orbit about `target_` at `distance_`, yaw/pitch in degrees.
   QVector3D target_;
