@@ -39,8 +39,9 @@ int main(int argc, char** argv) {
   QCommandLineOption dock_opt("dock", "Bring a dock to the front: muscles or tracking.", "DOCK");
   QCommandLineOption edit_opt("edit-muscle", "Select this muscle in the muscle editor.", "NAME");
   QCommandLineOption motion_opt("motion", "Draw motion vectors from the neutral face.");
+  QCommandLineOption find_opt("find-markers", "Find and label the markers in the tracking preview.");
   parser.addOptions({face_opt, demo_opt, expression_opt, view_opt, muscles_opt, wire_opt, shot_opt,
-                     quit_opt, size_opt, dock_opt, edit_opt, motion_opt});
+                     quit_opt, size_opt, dock_opt, edit_opt, motion_opt, find_opt});
   parser.process(app);
 
   facecap::MainWindow window;
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
   window.viewport()->SetShowMotion(parser.isSet(motion_opt));
   if (parser.value(dock_opt) == "muscles") window.muscle_editor()->raise();
   if (parser.value(dock_opt) == "tracking") window.tracking_panel()->raise();
+  if (parser.isSet(find_opt)) window.tracking_panel()->FindMarkers();
   if (parser.isSet(edit_opt) && window.face()) {
     window.muscle_editor()->raise();
     window.muscle_editor()->SelectMuscle(window.face()->face.rig.MuscleIndex(parser.value(edit_opt).toStdString()));

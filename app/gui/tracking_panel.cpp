@@ -156,12 +156,17 @@ void BrushView::paintEvent(QPaintEvent*) {
   p.setFont(font);
   for (const auto& [at, text] : labels_) {
     const QPointF w = ToWidget(at);
-    p.setPen(QPen(QColor(60, 255, 90), 1.5));
+    const bool named = text.contains(' ');
+    p.setPen(QPen(named ? QColor(255, 215, 30) : QColor(60, 255, 90), named ? 2.0 : 1.5));
     p.setBrush(Qt::NoBrush);
     p.drawEllipse(w, 5.0, 5.0);
     if (!text.isEmpty()) {
-      p.setPen(QColor(230, 255, 230));
-      p.drawText(w + QPointF(7.0, -4.0), text);
+      // Dark halo under the text so it reads on skin and wall alike.
+      const QPointF at = w + QPointF(6.0, -5.0);
+      p.setPen(QColor(0, 0, 0, 200));
+      for (const QPointF& d : {QPointF(1, 0), QPointF(-1, 0), QPointF(0, 1), QPointF(0, -1)}) p.drawText(at + d, text);
+      p.setPen(named ? QColor(255, 230, 90) : QColor(230, 255, 230));
+      p.drawText(at, text);
     }
   }
 }
@@ -260,6 +265,7 @@ void TrackingPanel::BuildUi() {
   pl->addWidget(help);
   predicate_status_ = new QLabel;
   predicate_status_->setObjectName("predicate_status");
+  predicate_status_->setWordWrap(true);
   pl->addWidget(predicate_status_);
   auto* prow = new QHBoxLayout;
   auto* reset = new QPushButton(tr("Default blue"));
@@ -315,7 +321,7 @@ void TrackingPanel::BuildUi() {
   table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::Stretch);
   table_->horizontalHeader()->setSectionResizeMode(1, QHeaderView::ResizeToContents);
   table_->horizontalHeader()->setSectionResizeMode(2, QHeaderView::ResizeToContents);
-  table_->verticalHeader()->setVisible(false);
+  table_->verticalHeader()->setVisible(true);  // row numbers label the preview's rings
   table_->verticalHeader()->setDefaultSectionSize(22);
   table_->setSelectionBehavior(QAbstractItemView::SelectRows);
   table_->setSelectionMode(QAbstractItemView::SingleSelection);
@@ -327,6 +333,7 @@ void TrackingPanel::BuildUi() {
   });
   connect(table_, &QTableWidget::currentCellChanged, this, [this](int row, int, int, int) {
     if (viewport_) viewport_->SetHighlightedMarker(row);
+    RefreshPreview();
   });
   table_->setMinimumHeight(150);
   tl->addWidget(table_, 1);
@@ -447,7 +454,7 @@ void TrackingPanel::SetFace(LoadedFace* face, FaceViewport* viewport) {
           const QPointF uv(m.views[v].uv.x(), m.views[v].uv.y());
           box = box.isNull() ? QRectF(uv, QSizeF(1, 1)) : box.united(QRectF(uv, QSizeF(1, 1)));
         }
-        const double side = 1.9 * std::max(box.width(), box.height());
+        const double side = 1.4 * std::max(box.width(), box.height());
         crops_[v] = box.isNull() ? QRectF()
                                  : QRectF(box.center().x() - 0.65 * side, box.center().y() - 0.5 * side,
                                           1.3 * side, side);
@@ -522,13 +529,18 @@ void TrackingPanel::RefreshPredicateStatus() {
     for (const YuvSample& y : s) ok += predicate_.Test(y.y, y.u, y.v) == want;
     return QString::number(100.0 * ok / static_cast<double>(s.size()), 'f', 1) + "%";
   };
+  if (positive_.empty() && negative_.empty()) {
+    predicate_status_->setText(tr("Untrained predicate (%1 colour cells). Brush to train it on these "
+                                  "stickers and this light.")
+                                   .arg(predicate_.AcceptedCells()));
+    return;
+  }
   predicate_status_->setText(tr("%1 marker / %2 background samples; %3 colour cells; accepts %4 of "
                                 "marker, rejects %5 of background samples")
                                  .arg(positive_.size())
                                  .arg(negative_.size())
                                  .arg(predicate_.AcceptedCells())
                                  .arg(share(positive_, true), share(negative_, false)));
-  predicate_status_->setWordWrap(true);
 }
 
 void TrackingPanel::RefreshPreview() {
@@ -536,11 +548,15 @@ void TrackingPanel::RefreshPreview() {
   const Image& image = ViewImage(view);
   brush_->SetView(view);
   brush_->SetImage(ToQImage(image), PredicateMask(image, predicate_));
+  // Found markers are ringed with their row number; the selected row's also with its name.
   std::vector<std::pair<QPointF, QString>> labels;
   const auto& points = view == 0 ? last_found_.left : last_found_.right;
+  const int selected = table_->currentRow();
   for (size_t i = 0; i < points.size() && i < last_found_.lost.size(); ++i) {
     if (last_found_.lost[i] || i >= template_.markers.size()) continue;
-    labels.emplace_back(QPointF(points[i].x(), points[i].y()), QString::fromStdString(template_.markers[i].name));
+    QString text = QString::number(i + 1);
+    if (static_cast<int>(i) == selected) text += " " + QString::fromStdString(template_.markers[i].name);
+    labels.emplace_back(QPointF(points[i].x(), points[i].y()), text);
   }
   brush_->SetLabels(labels);
 }

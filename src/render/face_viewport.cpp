@@ -475,7 +475,7 @@ void FaceViewport::UploadOverlays() {
   }
   Upload(&markers_, points, point_idx);
 
-  // Depth-tested lines: motion vectors from the neutral face (pale yellow → red with length)
+  // Depth-tested lines: motion vectors from the neutral face (yellow → red with length, dark at the tail)
   // and goal → bound-vertex connectors.
   // A line segment a → b coloured ca → cb, appended to a vertex and an index list.
   auto add_segment = [](std::vector<Vertex>* out, std::vector<unsigned>* idx, const Eigen::Vector3d& a,
@@ -504,10 +504,9 @@ void FaceViewport::UploadOverlays() {
       for (int v = 0; v < face_->VertexCount(); v += stride) {
         if (length[v] < 0.03 * peak) continue;
         const float t = static_cast<float>(length[v] / peak);
-        const Eigen::Vector3d n = normals_.col(v);
-        surface_segment(face_->neutral.col(v) + lift * n, positions_.col(v) + lift * n,
-                        Eigen::Vector3f(0.2f, 0.2f, 0.9f),
-                        Eigen::Vector3f(1.0f, 0.9f - 0.7f * t, 0.2f - 0.15f * t));
+        const Eigen::Vector3d n = 3.0 * lift * normals_.col(v);
+        const Eigen::Vector3f tip(1.0f, 0.95f - 0.8f * t, 0.25f - 0.2f * t);  // yellow → red
+        surface_segment(face_->neutral.col(v) + n, positions_.col(v) + n, 0.55f * tip, tip);
       }
     }
   }
