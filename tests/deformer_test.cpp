@@ -641,6 +641,34 @@ TEST(Degenerate, RebuildAfterEditingTheRig) {
   EXPECT_GT((fast.col(1) - face.neutral.col(1)).norm(), 0.1);
 }
 
+TEST(Degenerate, RebuildingEditedMusclesOnlyEqualsAFullRebuild) {
+  LoadedFace loaded = LoadFace("default");
+  FaceModel& face = loaded.face;
+  FaceDeformer deformer(&face);
+  face.rig.muscles[0].insertion += Eigen::Vector3d(-8.0, -6.0, -3.0);
+  face.rig.muscles[5].rf *= 1.4;
+  face.rig.muscles[7].centre += Eigen::Vector3d(0.0, 4.0, 0.0);
+  deformer.RebuildMuscles({0, 5, 7});
+  const FaceDeformer fresh(&face);
+  for (int m = 0; m < static_cast<int>(face.rig.muscles.size()); ++m) {
+    EXPECT_EQ(deformer.MuscleCandidates(m), fresh.MuscleCandidates(m)) << face.rig.muscles[m].name;
+  }
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  for (int m = 0; m < static_cast<int>(face.rig.muscles.size()); ++m) dofs[m] = 0.5 * face.rig.muscles[m].max;
+  dofs[face.JawDof()] = 0.5 * face.rig.jaw.max_rad;
+  Eigen::Matrix3Xd a, b;
+  deformer.Deform(dofs, &a);
+  fresh.Deform(dofs, &b);
+  EXPECT_EQ(MaxColumnDiff(a, b), 0.0);
+  EXPECT_EQ(deformer.VertexDofs(1234), fresh.VertexDofs(1234));
+  // A changed muscle count is not a parameter edit: it falls back to a full rebuild.
+  face.rig.muscles.push_back(face.rig.muscles[0]);
+  face.rig.muscles.back().name = "extra";
+  deformer.RebuildMuscles({0});
+  EXPECT_EQ(deformer.MuscleCandidates(static_cast<int>(face.rig.muscles.size()) - 1),
+            deformer.MuscleCandidates(0));
+}
+
 // ---------------------------------------------------------------------------------------------
 // GeoFace.
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <QApplication>
+#include <QElapsedTimer>
 #include <QMouseEvent>
 #include <QSignalSpy>
 #include <QSurfaceFormat>
@@ -78,7 +79,10 @@ TEST(GuiEdit, DraggingAMuscleHandleChangesTheMuscleAndTheMeshAndUndoRestoresBoth
   const int width = viewport->width();
   const QPointF handle = viewport->Project(before.insertion);
   EXPECT_EQ(viewport->PickHandle(handle), std::make_pair(m, 1));
+  QElapsedTimer clock;
+  clock.start();
   Drag(viewport, handle, handle + QPointF(-30.0, 25.0));
+  std::fprintf(stderr, "drag of 6 moves (pick, rebuild, deform each): %.1f ms per move\n", clock.elapsed() / 6.0);
   Pump(50);
 
   EXPECT_EQ(viewport->width(), width) << "the editor's dock must not resize the view mid-drag";
@@ -301,6 +305,7 @@ TEST(GuiEdit, NeutralCaptureThenTemplateAndRbfFilesRoundTrip) {
   EXPECT_TRUE(panel->capturing());
   ASSERT_TRUE(done.wait(120000)) << panel->neutral_status().toStdString();
   ASSERT_TRUE(done.at(0).at(0).toBool()) << panel->neutral_status().toStdString();
+  std::fprintf(stderr, "%s\n", panel->neutral_status().toStdString().c_str());
   const MarkerTemplate captured = panel->marker_template();
   ASSERT_TRUE(captured.neutral.valid);
   // The pipeline's stillness check accepted it: no marker drifted more than its limit.

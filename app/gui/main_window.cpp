@@ -181,9 +181,9 @@ void MainWindow::AddEditDocks(QDockWidget* beside) {
   tabifyDockWidget(muscle_editor_, tracking_panel_);
   beside->raise();
   // Muscle edits: rebuild the forward model and redraw; bounds or a loaded rig: re-read the DOFs.
-  connect(muscle_editor_, &MuscleEditor::RigEdited, this, [this] {
+  connect(muscle_editor_, &MuscleEditor::RigEdited, this, [this](const std::vector<int>& muscles) {
     if (!loaded_) return;
-    deformer_->Rebuild();
+    deformer_->RebuildMuscles(muscles);
     Redeform();
   });
   connect(muscle_editor_, &MuscleEditor::RigReplaced, this, [this] {

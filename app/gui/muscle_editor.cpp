@@ -291,10 +291,14 @@ bool MuscleEditor::ApplyEdit(int muscle, const Muscle& edited, int merge_key) {
 
 void MuscleEditor::SetMuscles(const std::vector<std::pair<int, Muscle>>& muscles) {
   if (!face_) return;
-  for (const auto& [index, m] : muscles) face_->rig.muscles[index] = m;
+  std::vector<int> changed;
+  for (const auto& [index, m] : muscles) {
+    face_->rig.muscles[index] = m;
+    changed.push_back(index);
+  }
   RefreshFields();
   if (viewport_) viewport_->RigChanged();
-  emit RigEdited();
+  emit RigEdited(changed);
 }
 
 void MuscleEditor::RefreshFields() {

@@ -5,8 +5,9 @@
 // field edit), try the muscle at a contraction so the face deforms live while editing, and save
 // or load the muscles file (docs/formats.md, "facecap.muscles").
 //
-// It edits the face's rig in place and says so (RigEdited: parameters changed; RigReplaced: a
-// different rig was loaded, the DOF count may differ); the window rebuilds its deformer.
+// It edits the face's rig in place and says so (RigEdited: these muscles' parameters changed;
+// RigReplaced: a different rig was loaded or bounds changed, the DOFs may differ); the window
+// rebuilds its deformer.
 #pragma once
 
 #include <QCheckBox>
@@ -51,7 +52,7 @@ class MuscleEditor : public QDockWidget {
   QString message() const { return message_->text(); }
 
  signals:
-  void RigEdited();
+  void RigEdited(const std::vector<int>& muscles);
   void RigReplaced();
   // Try muscle DOF `dof` at contraction `value` (the window sets it on the current DOFs).
   void PreviewContraction(int dof, double value);

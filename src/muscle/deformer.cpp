@@ -33,32 +33,54 @@ void FaceDeformer::Rebuild() {
   }
 
   candidates_.assign(muscles.size(), {});
+  for (size_t mi = 0; mi < muscles.size(); ++mi) candidates_[mi] = ReachableVertices(static_cast<int>(mi));
+  IndexVertexMuscles();
+}
+
+void FaceDeformer::RebuildMuscles(const std::vector<int>& muscles) {
+  if (prepared_.size() != face_->rig.muscles.size()) {
+    Rebuild();
+    return;
+  }
+  for (int mi : muscles) {
+    if (mi < 0 || mi >= static_cast<int>(prepared_.size())) continue;
+    prepared_[mi] = PreparedMuscle(face_->rig.muscles[mi]);
+    candidates_[mi] = ReachableVertices(mi);
+  }
+  IndexVertexMuscles();
+}
+
+std::vector<int> FaceDeformer::ReachableVertices(int mi) const {
+  const FaceModel& face = *face_;
+  const Muscle& m = face.rig.muscles[mi];
   const Jaw& jaw = face.rig.jaw;
   const double step = (jaw.max_rad - jaw.min_rad) / kJawSamples;
-  for (size_t mi = 0; mi < muscles.size(); ++mi) {
-    const Muscle& m = muscles[mi];
-    const Eigen::Vector3d anchor = m.AnchorPoint();
-    const double radius = m.InfluenceRadius();
-    for (int v = 0; v < n; ++v) {
-      const double w = face.jaw_weights[v];
-      const Eigen::Vector3d p0 = face.neutral.col(v);
-      bool reach = false;
-      if (w <= 0.0) {
-        reach = InZone(m, p0);
-      } else {
-        // Distance-only test along the jaw arc, widened by half the chord between samples.
-        const double slack = 0.5 * w * step * (p0 - jaw.pivot).norm() + 1e-9;
-        for (int s = 0; s <= kJawSamples && !reach; ++s) {
-          const Eigen::Vector3d p = JawRotated(v, jaw.min_rad + s * step);
-          reach = (p - anchor).norm() <= radius + slack;
-        }
+  const Eigen::Vector3d anchor = m.AnchorPoint();
+  const double radius = m.InfluenceRadius();
+  std::vector<int> out;
+  for (int v = 0; v < face.VertexCount(); ++v) {
+    const double w = face.jaw_weights[v];
+    const Eigen::Vector3d p0 = face.neutral.col(v);
+    bool reach = false;
+    if (w <= 0.0) {
+      reach = InZone(m, p0);
+    } else {
+      // Distance-only test along the jaw arc, widened by half the chord between samples.
+      const double slack = 0.5 * w * step * (p0 - jaw.pivot).norm() + 1e-9;
+      for (int s = 0; s <= kJawSamples && !reach; ++s) {
+        const Eigen::Vector3d p = JawRotated(v, jaw.min_rad + s * step);
+        reach = (p - anchor).norm() <= radius + slack;
       }
-      if (reach) candidates_[mi].push_back(v);
     }
+    if (reach) out.push_back(v);
   }
+  return out;
+}
 
+void FaceDeformer::IndexVertexMuscles() {
+  const int n = face_->VertexCount();
   std::vector<std::vector<int>> per_vertex(n);
-  for (size_t mi = 0; mi < muscles.size(); ++mi) {
+  for (size_t mi = 0; mi < candidates_.size(); ++mi) {
     for (int v : candidates_[mi]) per_vertex[v].push_back(static_cast<int>(mi));
   }
   vertex_muscle_start_.assign(n + 1, 0);

@@ -26,6 +26,9 @@ class FaceDeformer {
   // editing the face's muscles, jaw or mesh.
   explicit FaceDeformer(const FaceModel* face);
   void Rebuild();
+  // After editing only these muscles' parameters (same muscle count, mesh and jaw): re-prepares
+  // just them, as Rebuild would (the editor calls this on every drag step).
+  void RebuildMuscles(const std::vector<int>& muscles);
 
   const FaceModel& face() const { return *face_; }
 
@@ -57,6 +60,9 @@ class FaceDeformer {
   Eigen::Isometry3d EyeFromNeutral(const Eigen::VectorXd& dofs, int eye) const;
 
  private:
+  std::vector<int> ReachableVertices(int muscle) const;  // sorted
+  void IndexVertexMuscles();  // the per-vertex muscle lists from candidates_
+
   const FaceModel* face_;
   std::vector<PreparedMuscle> prepared_;
   std::vector<std::vector<int>> candidates_;
