@@ -318,6 +318,13 @@ TEST(GuiEdit, NeutralCaptureThenTemplateAndRbfFilesRoundTrip) {
     EXPECT_LT((goal - w.face().neutral.col(captured.markers[j].vertex)).norm(), 1e-6);
   }
 
+  // The viewport shows the goals, on the bound vertices at the neutral.
+  const Eigen::Matrix3Xd& goals = w.window.viewport()->marker_goals();
+  ASSERT_EQ(goals.cols(), captured.size());
+  for (int j = 0; j < captured.size(); ++j) {
+    EXPECT_LT((goals.col(j) - w.face().neutral.col(captured.markers[j].vertex)).norm(), 1e-6);
+  }
+
   const auto tpath = TestTempDir() / "gui_edit_template.json";
   const auto rpath = TestTempDir() / "gui_edit_rbf.json";
   ASSERT_TRUE(panel->SaveTemplate(QString::fromStdString(tpath.string())));

@@ -565,6 +565,7 @@ void TrackingPanel::InitialiseTemplate() {
   template_ = MarkerTemplate{};
   rbf_ = RbfFile{};
   last_found_ = TrackingResult{};
+  if (viewport_) viewport_->SetMarkerGoals(Eigen::Matrix3Xd());
   if (face_) {
     try {
       template_ = TemplateForFace(face_->face);
@@ -607,6 +608,7 @@ void TrackingPanel::TemplateChanged(const QString& what) {
   const bool had = template_.neutral.valid || !rbf_.map.empty();
   template_.neutral = NeutralReference{};
   rbf_ = RbfFile{};
+  if (viewport_) viewport_->SetMarkerGoals(Eigen::Matrix3Xd());
   RefreshTable();
   if (viewport_) viewport_->RigChanged();
   emit MarkersEdited();
@@ -744,6 +746,8 @@ void TrackingPanel::CaptureStep() {
                                  .arg(rbf_.map.centre_count()));
     capture_.reset();
     RefreshPreview();
+    // The RBF's goals for the neutral markers, drawn on the face: they sit on the bound vertices.
+    if (viewport_) viewport_->SetMarkerGoals(rbf_.map.Evaluate(template_.neutral.in_head));
     emit NeutralFinished(true);
     return;
   }
@@ -856,7 +860,11 @@ bool TrackingPanel::LoadTemplate(const QString& path) {
   last_found_ = TrackingResult{};
   RefreshTable();
   RefreshPreview();
-  if (viewport_) viewport_->RigChanged();
+  if (viewport_) {
+    viewport_->SetMarkerGoals(rbf_.map.empty() ? Eigen::Matrix3Xd()
+                                               : Eigen::Matrix3Xd(rbf_.map.Evaluate(template_.neutral.in_head)));
+    viewport_->RigChanged();
+  }
   emit MarkersEdited();
   neutral_status_->setText(template_.neutral.valid
                                ? tr("Neutral reference from the template (%1 frames).").arg(template_.neutral.frames)

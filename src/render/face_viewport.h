@@ -71,6 +71,7 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   // Marker goals (model units, one column per face marker; NaN columns are not drawn), joined
   // to their bound vertices; an empty matrix hides them.
   void SetMarkerGoals(const Eigen::Matrix3Xd& goals);
+  const Eigen::Matrix3Xd& marker_goals() const { return goals_model_; }
   // Rings one marker (−1 for none), e.g. the one being bound.
   void SetHighlightedMarker(int marker);
   // The face's muscles or markers were edited in place: redraw the zone map, muscles, markers.
