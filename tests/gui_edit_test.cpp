@@ -142,6 +142,45 @@ TEST(GuiEdit, DraggingAnEllipsoidCentreWithoutMirrorLeavesTheTwin) {
   EXPECT_LT(MaxDiff(w.window.positions(), mesh_before), 1e-9);
 }
 
+TEST(GuiEdit, PressingAHandleInTheViewportPicksItsMuscleAndATipScalesAnEllipsoid) {
+  Window w;
+  MuscleEditor* editor = w.window.muscle_editor();
+  FaceViewport* viewport = w.window.viewport();
+  viewport->SetShowMuscles(true);
+  Pump(20);
+  // A muscle whose origin handle is not hidden behind another's.
+  int m = -1;
+  for (int i = 0; i < static_cast<int>(w.face().rig.muscles.size()) && m < 0; ++i) {
+    const QPointF at = viewport->Project(MuscleHandles(w.face().rig.muscles[i])[0]);
+    if (viewport->PickHandle(at) == std::make_pair(i, 0)) m = i;
+  }
+  ASSERT_GE(m, 0);
+  const QPointF at = viewport->Project(MuscleHandles(w.face().rig.muscles[m])[0]);
+  Mouse(viewport, QEvent::MouseButtonPress, at, Qt::LeftButton, Qt::LeftButton);
+  Mouse(viewport, QEvent::MouseButtonRelease, at, Qt::LeftButton, Qt::NoButton);
+  EXPECT_EQ(editor->selected(), m);
+  EXPECT_EQ(editor->muscle_list()->currentRow(), m);
+  EXPECT_EQ(viewport->selected_muscle(), m);
+  EXPECT_EQ(editor->undo_stack()->count(), 0) << "a press without a drag edits nothing";
+
+  // The u-axis tip of orbicularis_oris, dragged outward along u, lengthens that semi-axis only.
+  viewport->SetShowMuscles(false);
+  const int oris = w.face().rig.MuscleIndex("orbicularis_oris");
+  editor->SelectMuscle(oris);
+  Pump(20);
+  const Muscle before = w.face().rig.muscles[oris];
+  const QPointF tip = viewport->Project(MuscleHandles(before)[1]);
+  ASSERT_EQ(viewport->PickHandle(tip), std::make_pair(oris, 1));
+  Drag(viewport, tip, tip + QPointF(15.0, 0.0));
+  const Muscle& after = w.face().rig.muscles[oris];
+  EXPECT_GT(after.semi_axes.x(), before.semi_axes.x() + 2.0);
+  EXPECT_EQ(after.semi_axes.y(), before.semi_axes.y());
+  EXPECT_EQ(after.semi_axes.z(), before.semi_axes.z());
+  EXPECT_EQ(after.centre, before.centre);
+  editor->undo_stack()->undo();
+  EXPECT_EQ(w.face().rig.muscles[oris].semi_axes, before.semi_axes);
+}
+
 TEST(GuiEdit, NumericEditsAreValidatedMirroredAndUndoable) {
   Window w;
   MuscleEditor* editor = w.window.muscle_editor();
