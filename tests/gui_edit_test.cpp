@@ -407,7 +407,12 @@ TEST(GuiEdit, MarkersAreNamedAnchoredAndBoundByClickingTheFace) {
   // Duplicate names and fewer than three anchors are refused.
   EXPECT_FALSE(panel->RenameMarker(1, QString::fromStdString(initial.markers[0].name)));
   EXPECT_EQ(panel->marker_template().markers[1].name, initial.markers[1].name);
-  EXPECT_TRUE(panel->RenameMarker(1, "left_eye_corner"));
+  // Through the table, as the user types it.
+  panel->table()->item(1, 0)->setText("left_eye_corner");
+  EXPECT_EQ(panel->marker_template().markers[1].name, "left_eye_corner");
+  EXPECT_EQ(panel->table()->item(1, 0)->text(), "left_eye_corner");
+  panel->table()->item(2, 0)->setText(QString::fromStdString(initial.markers[0].name));
+  EXPECT_EQ(panel->table()->item(2, 0)->text().toStdString(), initial.markers[2].name) << "refused, reverted";
   EXPECT_EQ(w.face().rig.markers[1].name, "left_eye_corner") << "the face's marker follows";
   const std::vector<int> anchors = initial.AnchorIndices();
   ASSERT_GE(anchors.size(), 3u);

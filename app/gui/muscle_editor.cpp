@@ -65,8 +65,7 @@ QString Vec(const Eigen::Vector3d& v) {
 
 MuscleEditor::MuscleEditor(QWidget* parent) : QDockWidget(tr("Muscle editor"), parent) {
   setObjectName("muscle_editor");
-  setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
-              QDockWidget::DockWidgetClosable);
+  setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
   auto* body = new QWidget;
   auto* layout = new QVBoxLayout(body);
 

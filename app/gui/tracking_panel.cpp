@@ -213,8 +213,7 @@ TrackingPanel::TrackingPanel(QWidget* parent)
     : QDockWidget(tr("Tracking set-up"), parent), predicate_(ColourPredicate::DefaultBlue()),
       rig_(StereoRig::PaperDefault()) {
   setObjectName("tracking_panel");
-  setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
-              QDockWidget::DockWidgetClosable);
+  setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
   countdown_timer_.setInterval(100);
   connect(&countdown_timer_, &QTimer::timeout, this, [this] {
     countdown_left_s_ -= 0.1;
@@ -587,18 +586,22 @@ void TrackingPanel::RefreshTable() {
   refreshing_ = true;
   const int current = table_->currentRow();
   table_->setRowCount(template_.size());
+  // Items are updated in place, never replaced: this runs from the table's own itemChanged.
   for (int i = 0; i < template_.size(); ++i) {
     const TemplateMarker& m = template_.markers[i];
-    auto* name = new QTableWidgetItem(QString::fromStdString(m.name));
-    auto* anchor = new QTableWidgetItem;
-    anchor->setFlags(Qt::ItemIsUserCheckable | Qt::ItemIsEnabled | Qt::ItemIsSelectable);
-    anchor->setCheckState(m.anchor ? Qt::Checked : Qt::Unchecked);
-    auto* vertex = new QTableWidgetItem(QString::number(m.vertex));
-    vertex->setFlags(Qt::ItemIsEnabled | Qt::ItemIsSelectable);
-    vertex->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
-    table_->setItem(i, 0, name);
-    table_->setItem(i, 1, anchor);
-    table_->setItem(i, 2, vertex);
+    if (!table_->item(i, 0)) {
+      table_->setItem(i, 0, new QTableWidgetItem);
+      auto* anchor = new QTableWidgetItem;
+      anchor->setFlags(Qt::ItemIsUserCheckable | Qt::ItemIsEnabled | Qt::ItemIsSelectable);
+      table_->setItem(i, 1, anchor);
+      auto* vertex = new QTableWidgetItem;
+      vertex->setFlags(Qt::ItemIsEnabled | Qt::ItemIsSelectable);
+      vertex->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+      table_->setItem(i, 2, vertex);
+    }
+    table_->item(i, 0)->setText(QString::fromStdString(m.name));
+    table_->item(i, 1)->setCheckState(m.anchor ? Qt::Checked : Qt::Unchecked);
+    table_->item(i, 2)->setText(QString::number(m.vertex));
   }
   if (current >= 0 && current < template_.size()) table_->setCurrentCell(current, 0);
   refreshing_ = false;
