@@ -176,7 +176,7 @@ BENCHMARK(BM_Pipeline)->Unit(benchmark::kMillisecond);
 
 void BM_Pipeline_Baseline(benchmark::State& state) {
   PipelineOptions o;
-  o.tracker.search_radius_px = o.tracker.max_search_radius_px = 10000.0;  // every frame whole
+  o.tracker.full_frame = true;
   o.filter.kind = FilterKind::kMovingAverage;
   o.head_frame = HeadFrameMode::kPaper;
   o.ik.method = IkMethod::kJacobianTranspose;

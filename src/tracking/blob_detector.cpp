@@ -146,18 +146,19 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   };
   if (!weighted) return binary();
 
-  // Chebyshev distance (capped at 6) from the component's mask over the box grown by 5 px.
+  // Chebyshev distance from the component's mask over the box grown by 5 px, capped at 3 (the
+  // ring is everything 3 px or more away).
   const PixelRect outer = grown(5);
   const int ow = outer.width(), oh = outer.height();
   thread_local std::vector<std::uint8_t> dist;
   thread_local std::vector<RingSample> ring;
   thread_local std::vector<char> use;
-  dist.assign(static_cast<size_t>(ow) * oh, 6);
+  dist.assign(static_cast<size_t>(ow) * oh, 3);
   for (int y = s.box.y0; y < s.box.y1; ++y) {
     for (int x = s.box.x0; x < s.box.x1; ++x) {
       if (!in_mask(x, y)) continue;
-      for (int yy = std::max(outer.y0, y - 5); yy < std::min(outer.y1, y + 6); ++yy) {
-        for (int xx = std::max(outer.x0, x - 5); xx < std::min(outer.x1, x + 6); ++xx) {
+      for (int yy = std::max(outer.y0, y - 2); yy < std::min(outer.y1, y + 3); ++yy) {
+        for (int xx = std::max(outer.x0, x - 2); xx < std::min(outer.x1, x + 3); ++xx) {
           std::uint8_t& d = dist[static_cast<size_t>(yy - outer.y0) * ow + (xx - outer.x0)];
           d = std::min<std::uint8_t>(d, static_cast<std::uint8_t>(std::max(std::abs(xx - x), std::abs(yy - y))));
         }
@@ -194,7 +195,10 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   // outliers of the plane.
   use.assign(ring.size(), 1);
   {
-    std::vector<double> u(ring.size()), v(ring.size()), l(ring.size());
+    thread_local std::vector<double> u, v, l;
+    u.resize(ring.size());
+    v.resize(ring.size());
+    l.resize(ring.size());
     for (size_t i = 0; i < ring.size(); ++i) {
       l[i] = ring[i].c.x();
       u[i] = ring[i].c.y();
@@ -208,19 +212,22 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     int kept = 0;
     for (size_t i = 0; i < ring.size(); ++i) {
       const Eigen::Vector3d& c = ring[i].c;
-      kept += use[i] = std::hypot(c.y() - mu, c.z() - mv) <= 10.0 && std::abs(c.x() - ml) <= 40.0;
+      const double du = c.y() - mu, dv = c.z() - mv;
+      kept += use[i] = du * du + dv * dv <= 100.0 && std::abs(c.x() - ml) <= 40.0;
     }
     if (kept < 4) use.assign(ring.size(), 1);
   }
   PlaneFit bg = FitPlane(ring, use, cx, cy);
   {
-    std::vector<double> r;
+    thread_local std::vector<double> r;
+    r.clear();
     for (size_t i = 0; i < ring.size(); ++i) {
       if (use[i]) r.push_back((ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff());
     }
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     const double limit = std::max(6.0, 3.0 * 1.4826 * r[r.size() / 2]);
-    std::vector<char> refit(ring.size(), 0);
+    thread_local std::vector<char> refit;
+    refit.assign(ring.size(), 0);
     int kept = 0;
     for (size_t i = 0; i < ring.size(); ++i) {
       kept += refit[i] = use[i] && (ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff() <= limit;
@@ -340,9 +347,29 @@ std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<Pix
   if (rois.empty()) {
     DetectInRect(image, {0, 0, image.width, image.height}, &blobs);
   } else {
+    // Overlapping regions (neighbouring markers) are merged into their bounding boxes first, so
+    // each sticker is labelled and measured once and none is cut by another region's edge.
+    std::vector<PixelRect> merged;
     for (const PixelRect& roi : rois) {
       const PixelRect r = roi.Clipped(image.width, image.height);
-      if (r.empty()) continue;
+      if (!r.empty()) merged.push_back(r);
+    }
+    for (bool again = true; again;) {
+      again = false;
+      for (size_t i = 0; i < merged.size() && !again; ++i) {
+        for (size_t j = i + 1; j < merged.size(); ++j) {
+          const PixelRect& a = merged[i];
+          const PixelRect& b = merged[j];
+          if (a.x0 <= b.x1 && b.x0 <= a.x1 && a.y0 <= b.y1 && b.y0 <= a.y1) {
+            merged[i] = {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+            merged.erase(merged.begin() + static_cast<std::ptrdiff_t>(j));
+            again = true;
+            break;
+          }
+        }
+      }
+    }
+    for (const PixelRect& r : merged) {
       std::vector<Blob> found;
       DetectInRect(image, r, &found);
       for (const Blob& b : found) {
@@ -360,53 +387,111 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
                                 std::vector<Blob>* out) const {
   const int w = rect.width(), h = rect.height();
   const ColourPredicate& pred = *predicate_;
-  // 1. Predicate straight into the mask (one pass over the pixels).
-  raw_.assign(static_cast<size_t>(w) * h, 0);
+  // 1. Predicate straight into the mask (one pass over the pixels). YUYV/UYVY: the chroma cell is
+  // looked up once per pixel pair and the luma window tested only where the chroma passes. The
+  // mask is sparse, so each row's first and last set pixel are kept: the median and the
+  // labeller visit only those spans.
+  raw_.resize(static_cast<size_t>(w) * h);
+  row_lo_.assign(static_cast<size_t>(h), w);
+  row_hi_.assign(static_cast<size_t>(h), -1);
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* row = image.row(rect.y0 + y);
     std::uint8_t* m = raw_.data() + static_cast<size_t>(y) * w;
+    int lo = w, hi = -1;
     if (image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy) {
-      const bool yuyv = image.format == PixelFormat::kYuyv;
-      for (int x = 0; x < w; ++x) {
+      const int yo = image.format == PixelFormat::kYuyv ? 0 : 1;  // offset of Y0 in a macropixel
+      const int uo = image.format == PixelFormat::kYuyv ? 1 : 0;
+      int x = 0;
+      while (x < w) {
         const int ix = rect.x0 + x;
         const std::uint8_t* mp = row + (ix & ~1) * 2;
-        const std::uint8_t u = yuyv ? mp[1] : mp[0];
-        const std::uint8_t v = yuyv ? mp[3] : mp[2];
-        const std::uint8_t luma = yuyv ? mp[(ix & 1) ? 2 : 0] : mp[(ix & 1) ? 3 : 1];
-        m[x] = pred.Test(luma, u, v);
+        if (!pred.TestChroma(mp[uo], mp[uo + 2])) {
+          m[x] = 0;
+          if ((ix & 1) == 0 && x + 1 < w) m[++x] = 0;
+          ++x;
+          continue;
+        }
+        // Chroma passes: each pixel of the pair that lies in the rect tests its own luma.
+        for (int k = ix & 1; k < 2 && x < w; ++k, ++x) {
+          const std::uint8_t on = pred.TestLuma(mp[yo + 2 * k]) ? 1 : 0;
+          m[x] = on;
+          if (on) {
+            lo = std::min(lo, x);
+            hi = x;
+          }
+        }
       }
     } else {
       for (int x = 0; x < w; ++x) {
         const YuvSample p = PixelYuv(image, row, rect.x0 + x);
         m[x] = pred.Test(p.y, p.u, p.v);
+        if (m[x]) {
+          lo = std::min(lo, x);
+          hi = x;
+        }
       }
     }
+    row_lo_[y] = lo;
+    row_hi_[y] = hi;
   }
-  // 2. 3×3 median of a binary mask = at least 5 of the 9 set (borders: of those present).
+  // 2. 3×3 median of a binary mask = at least 5 of the 9 set (borders: of those present), only
+  // within a pixel of the set spans of the row and its neighbours.
   const std::vector<std::uint8_t>* mask = &raw_;
+  mask_.assign(raw_.size(), 0);
   if (options_.median) {
-    mask_.assign(raw_.size(), 0);
-    std::vector<int> col(static_cast<size_t>(w));
     for (int y = 0; y < h; ++y) {
       const int ya = std::max(0, y - 1), yb = std::min(h - 1, y + 1);
-      const int rows = yb - ya + 1;
-      for (int x = 0; x < w; ++x) {
-        int s = 0;
-        for (int yy = ya; yy <= yb; ++yy) s += raw_[static_cast<size_t>(yy) * w + x];
-        col[x] = s;
+      int lo = w, hi = -1;
+      for (int yy = ya; yy <= yb; ++yy) {
+        lo = std::min(lo, row_lo_[yy]);
+        hi = std::max(hi, row_hi_[yy]);
       }
+      if (hi < 0) continue;
+      lo = std::max(0, lo - 1);
+      hi = std::min(w - 1, hi + 1);
+      const int rows = yb - ya + 1;
       std::uint8_t* m = mask_.data() + static_cast<size_t>(y) * w;
-      for (int x = 0; x < w; ++x) {
-        const int xa = std::max(0, x - 1), xb = std::min(w - 1, x + 1);
-        int s = 0;
-        for (int xx = xa; xx <= xb; ++xx) s += col[xx];
-        const int n = rows * (xb - xa + 1);
-        m[x] = 2 * s > n ? 1 : 0;
+      auto column = [&](int x) {
+        int c = 0;
+        for (int yy = ya; yy <= yb; ++yy) c += raw_[static_cast<size_t>(yy) * w + x];
+        return c;
+      };
+      // Sliding window of three column sums.
+      int left = lo > 0 ? column(lo - 1) : 0, centre = column(lo);
+      for (int x = lo; x <= hi; ++x) {
+        const int right = x + 1 < w ? column(x + 1) : 0;
+        const int n = rows * ((x > 0) + 1 + (x + 1 < w));
+        m[x] = 2 * (left + centre + right) > n ? 1 : 0;
+        left = centre;
+        centre = right;
       }
     }
     mask = &mask_;
+    // The spans of the filtered mask (within those of the raw mask's neighbourhood).
+    for (int y = 0; y < h; ++y) {
+      const int ya = std::max(0, y - 1), yb = std::min(h - 1, y + 1);
+      int lo = w, hi = -1;
+      for (int yy = ya; yy <= yb; ++yy) {
+        lo = std::min(lo, row_lo_[yy]);
+        hi = std::max(hi, row_hi_[yy]);
+      }
+      span_lo_.resize(static_cast<size_t>(h));
+      span_hi_.resize(static_cast<size_t>(h));
+      span_lo_[y] = std::max(0, lo - 1);
+      span_hi_[y] = hi < 0 ? -1 : std::min(w - 1, hi + 1);
+    }
   } else {
-    mask_ = raw_;
+    for (int y = 0; y < h; ++y) {
+      const int lo = row_lo_[y], hi = row_hi_[y];
+      if (hi >= 0) {
+        std::copy(raw_.begin() + static_cast<std::ptrdiff_t>(y) * w + lo,
+                  raw_.begin() + static_cast<std::ptrdiff_t>(y) * w + hi + 1,
+                  mask_.begin() + static_cast<std::ptrdiff_t>(y) * w + lo);
+      }
+    }
+    mask = &mask_;
+    span_lo_ = row_lo_;
+    span_hi_ = row_hi_;
   }
   // 3. Runs, 8-connected union-find between consecutive rows.
   runs_.clear();
@@ -415,12 +500,13 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* m = mask->data() + static_cast<size_t>(y) * w;
     const size_t row_begin = runs_.size();
-    int x = 0;
-    while (x < w) {
-      while (x < w && !m[x]) ++x;
-      if (x >= w) break;
+    int x = span_lo_[y];
+    const int x_end = span_hi_[y] + 1;
+    while (x < x_end) {
+      while (x < x_end && !m[x]) ++x;
+      if (x >= x_end) break;
       const int x0 = x;
-      while (x < w && m[x]) ++x;
+      while (x < x_end && m[x]) ++x;
       const int label = static_cast<int>(parent_.size());
       parent_.push_back(label);
       runs_.push_back({x0, x, y, label});

@@ -62,6 +62,7 @@ class BlobDetector {
   BlobDetectorOptions options_;
   mutable std::vector<std::uint8_t> raw_, mask_;
   mutable std::vector<int> parent_;
+  mutable std::vector<int> row_lo_, row_hi_, span_lo_, span_hi_;  // set spans per row
   struct Run {
     int x0, x1, y, label;
   };

@@ -53,6 +53,8 @@ class ColourPredicate {
   bool Test(std::uint8_t y, std::uint8_t u, std::uint8_t v) const {
     return y >= y_min_ && y <= y_max_ && table_[Cell(u, v)] != 0;
   }
+  bool TestChroma(std::uint8_t u, std::uint8_t v) const { return table_[Cell(u, v)] != 0; }
+  bool TestLuma(std::uint8_t y) const { return y >= y_min_ && y <= y_max_; }
   int AcceptedCells() const;
 
   // Serialisation ("format": "facecap.predicate", version 1).

@@ -294,7 +294,7 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   // Candidates in the regions; one-to-one assignment per view.
   std::array<std::vector<int>, 2> assigned;
   for (int v = 0; v < 2; ++v) {
-    std::vector<Blob> blobs = detector_.Detect(*images[v], rois[v]);
+    std::vector<Blob> blobs = options_.full_frame ? detector_.Detect(*images[v]) : detector_.Detect(*images[v], rois[v]);
     Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(blobs.size()), kForbidden);
     for (int m = 0; m < n; ++m) {
       for (size_t b = 0; b < blobs.size(); ++b) {

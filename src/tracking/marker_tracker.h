@@ -35,6 +35,7 @@ struct TrackerOptions {
   double init_max_depth_mm = 3000.0;
   double init_max_layout_rms_mm = 20.0;  // labelling fit must be at least this good
   int reinitialise_after_frames = 30;    // every marker lost this long → start over
+  bool full_frame = false;  // detect over the whole images every frame (as the paper), not in ROIs
   void Validate() const;
 };
 
