@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli_commands.h"
+#include "cli_gltf.h"
 #include "cli_synth.h"
 #include "util/error.h"
 
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddCalibrateCommand(app);
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddProcessCommand(app);
+  facecap::cli::AddGltfCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

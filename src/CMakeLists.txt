@@ -13,6 +13,8 @@ facecap_add_library(muscle
 set_source_files_properties(muscle/face_io.cpp PROPERTIES
   COMPILE_DEFINITIONS "FACECAP_ASSETS_DIR=\"${FACECAP_ASSETS_DIR}\"")
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
+# Interchange: glTF export (uses muscle only).
+facecap_add_library(gltf SOURCES gltf/gltf_export.cpp DEPS facecap_muscle nlohmann_json::nlohmann_json)
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp DEPS facecap_ik facecap_tracking facecap_capture)
 if(FACECAP_GUI)

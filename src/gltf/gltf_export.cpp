@@ -1,0 +1,605 @@
+#include "gltf/gltf_export.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "muscle/deformer.h"
+#include "muscle/eyes.h"
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace facecap {
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr std::uint32_t kGlbMagic = 0x46546C67;  // "glTF"
+constexpr std::uint32_t kChunkJson = 0x4E4F534A;  // "JSON"
+constexpr std::uint32_t kChunkBin = 0x004E4942;   // "BIN\0"
+constexpr int kFloat = 5126;
+constexpr int kUnsignedByte = 5121;
+constexpr int kUnsignedInt = 5125;
+constexpr int kArrayBuffer = 34962;
+constexpr int kElementArrayBuffer = 34963;
+
+// The muscle contraction a morph target holds: its maximum (or its minimum when the range lies
+// at or below 0), so that a morph weight of 1 is full contraction.
+double FullContraction(const Muscle& m) { return m.max > 0.0 ? m.max : m.min; }
+
+// Appends typed arrays to the BIN chunk and records their bufferViews and accessors.
+class GltfBuilder {
+ public:
+  Json doc;
+  std::vector<std::uint8_t> bin;
+
+  GltfBuilder() {
+    doc["bufferViews"] = Json::array();
+    doc["accessors"] = Json::array();
+  }
+
+  // A float accessor of `count` elements of `components` (1, 3 or 4): "SCALAR", "VEC3", "VEC4".
+  // min/max are written when `bounds` (required for POSITION and animation inputs).
+  int AddFloats(const std::vector<float>& data, int components, bool bounds, int target) {
+    const int count = static_cast<int>(data.size()) / components;
+    const int view = AddView(data.data(), data.size() * sizeof(float), target);
+    Json a = {{"bufferView", view}, {"componentType", kFloat}, {"count", count},
+              {"type", TypeName(components)}};
+    if (bounds) {
+      Json lo = Json::array(), hi = Json::array();
+      for (int c = 0; c < components; ++c) {
+        float mn = std::numeric_limits<float>::max(), mx = std::numeric_limits<float>::lowest();
+        for (int i = 0; i < count; ++i) {
+          mn = std::min(mn, data[static_cast<size_t>(i * components + c)]);
+          mx = std::max(mx, data[static_cast<size_t>(i * components + c)]);
+        }
+        lo.push_back(mn);
+        hi.push_back(mx);
+      }
+      a["min"] = lo;
+      a["max"] = hi;
+    }
+    doc["accessors"].push_back(a);
+    return static_cast<int>(doc["accessors"].size()) - 1;
+  }
+
+  int AddIndices(const std::vector<std::uint32_t>& data) {
+    const int view = AddView(data.data(), data.size() * sizeof(std::uint32_t), kElementArrayBuffer);
+    doc["accessors"].push_back({{"bufferView", view}, {"componentType", kUnsignedInt},
+                                {"count", data.size()}, {"type", "SCALAR"}});
+    return static_cast<int>(doc["accessors"].size()) - 1;
+  }
+
+  int AddJoints(const std::vector<std::uint8_t>& data) {
+    const int view = AddView(data.data(), data.size(), kArrayBuffer);
+    doc["accessors"].push_back({{"bufferView", view}, {"componentType", kUnsignedByte},
+                                {"count", data.size() / 4}, {"type", "VEC4"}});
+    return static_cast<int>(doc["accessors"].size()) - 1;
+  }
+
+  int AddMat4s(const std::vector<float>& data) {
+    const int view = AddView(data.data(), data.size() * sizeof(float), -1);
+    doc["accessors"].push_back({{"bufferView", view}, {"componentType", kFloat},
+                                {"count", data.size() / 16}, {"type", "MAT4"}});
+    return static_cast<int>(doc["accessors"].size()) - 1;
+  }
+
+ private:
+  static const char* TypeName(int components) {
+    return components == 1 ? "SCALAR" : components == 3 ? "VEC3" : "VEC4";
+  }
+
+  int AddView(const void* data, size_t bytes, int target) {
+    while (bin.size() % 4 != 0) bin.push_back(0);
+    const size_t offset = bin.size();
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    bin.insert(bin.end(), p, p + bytes);
+    Json v = {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes}};
+    if (target > 0) v["target"] = target;
+    doc["bufferViews"].push_back(v);
+    return static_cast<int>(doc["bufferViews"].size()) - 1;
+  }
+};
+
+std::vector<float> ToFloats(const Eigen::Matrix3Xd& m, double scale) {
+  std::vector<float> out(static_cast<size_t>(m.size()));
+  for (Eigen::Index i = 0; i < m.size(); ++i) out[static_cast<size_t>(i)] = static_cast<float>(m.data()[i] * scale);
+  return out;
+}
+
+// Unit normals; an isolated vertex (zero normal) gets +z so that every NORMAL is unit length, as
+// glTF requires.
+Eigen::Matrix3Xd UnitNormals(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& tris) {
+  Eigen::Matrix3Xd n;
+  ComputeVertexNormals(positions, tris, &n);
+  for (Eigen::Index v = 0; v < n.cols(); ++v) {
+    const double len = n.col(v).norm();
+    n.col(v) = len > 1e-12 ? Eigen::Vector3d(n.col(v) / len) : Eigen::Vector3d::UnitZ();
+  }
+  return n;
+}
+
+Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Eigen::Quaterniond JawRotation(const FaceModel& face, double theta) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(theta, face.rig.jaw.axis));
+}
+
+// The same rotation as FaceDeformer::EyeFromNeutral.
+Eigen::Quaterniond EyeRotation(double yaw, double pitch) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
+                            Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitX()));
+}
+
+void PushQuat(const Eigen::Quaterniond& q_in, std::vector<float>* out) {
+  const Eigen::Quaterniond q = q_in.normalized();
+  out->insert(out->end(), {static_cast<float>(q.x()), static_cast<float>(q.y()),
+                           static_cast<float>(q.z()), static_cast<float>(q.w())});
+}
+
+std::uint32_t ReadU32(const std::vector<std::uint8_t>& b, size_t at) {
+  std::uint32_t v;
+  std::memcpy(&v, b.data() + at, 4);
+  return v;
+}
+
+void AppendU32(std::vector<std::uint8_t>* b, std::uint32_t v) {
+  const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+  b->insert(b->end(), p, p + 4);
+}
+
+}  // namespace
+
+void Performance::Validate(int dof_count) const {
+  const std::string where = source.empty() ? "performance" : source;
+  if (times.empty()) throw InputError(where + ": no keyframes; a performance needs at least one");
+  if (times.size() != dofs.size()) {
+    throw InputError(where + ": " + std::to_string(times.size()) + " times for " +
+                     std::to_string(dofs.size()) + " DOF vectors");
+  }
+  if (interpolation == Interpolation::kCubic) {
+    throw InputError(where + ": cubic interpolation must be resampled first (PerformanceFromScript)");
+  }
+  for (size_t i = 0; i < times.size(); ++i) {
+    if (!std::isfinite(times[i]) || (i > 0 && !(times[i] > times[i - 1]))) {
+      throw InputError(where + ": keyframe " + std::to_string(i) +
+                       ": times must be finite and strictly increasing");
+    }
+    if (dofs[i].size() != dof_count || !dofs[i].allFinite()) {
+      throw InputError(where + ": keyframe " + std::to_string(i) + ": expected " +
+                       std::to_string(dof_count) + " finite DOF values, got " +
+                       std::to_string(dofs[i].size()));
+    }
+  }
+}
+
+Performance PerformanceFromScript(const Script& script, const FaceModel& face) {
+  script.Validate();
+  const std::vector<int> mapping = MapScriptDofs(script, face.DofNames());
+  Performance p;
+  p.source = script.source_name.empty() ? "script" : script.source_name;
+  if (script.interpolation == Interpolation::kCubic) {
+    p.interpolation = Interpolation::kLinear;
+    const double t0 = script.times.front();
+    const double t1 = script.times.back();
+    const double dt = 1.0 / script.fps;
+    for (long i = 0;; ++i) {
+      const double t = t0 + static_cast<double>(i) * dt;
+      if (t >= t1 - 1e-9 * std::max(1.0, std::abs(t1))) break;
+      p.times.push_back(t);
+      p.dofs.push_back(SampleFaceDofs(script, mapping, face.DofCount(), t));
+    }
+    p.times.push_back(t1);
+    p.dofs.push_back(SampleFaceDofs(script, mapping, face.DofCount(), t1));
+  } else {
+    p.interpolation = script.interpolation;
+    for (double t : script.times) {
+      p.times.push_back(t);
+      p.dofs.push_back(SampleFaceDofs(script, mapping, face.DofCount(), t));
+    }
+  }
+  return p;
+}
+
+Performance ParseDofsCsv(const std::string& text, const std::string& source, const FaceModel& face) {
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::string field;
+    std::istringstream ss(s);
+    while (std::getline(ss, field, ',')) out.push_back(field);
+    if (!s.empty() && s.back() == ',') out.emplace_back();
+    return out;
+  };
+  std::vector<int> column_dof;  // per column: face DOF index, −1 ignored
+  int time_col = -1;
+  Performance p;
+  p.source = source;
+  p.interpolation = Interpolation::kLinear;
+  size_t columns = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::vector<std::string> f = split(line);
+    const std::string at = source + ":" + std::to_string(line_no) + ": ";
+    if (time_col < 0) {
+      std::vector<std::string> unknown;
+      for (size_t c = 0; c < f.size(); ++c) {
+        if (f[c] == "time_s") {
+          time_col = static_cast<int>(c);
+          column_dof.push_back(-1);
+        } else if (f[c] == "frame" || f[c] == "ik_residual_mm") {
+          column_dof.push_back(-1);
+        } else {
+          const int d = face.DofIndex(f[c]);
+          if (d < 0) unknown.push_back(f[c]);
+          column_dof.push_back(d);
+        }
+      }
+      if (time_col < 0) throw InputError(at + "the header has no 'time_s' column (expected frame,time_s,<DOF names>)");
+      if (!unknown.empty()) {
+        std::string names;
+        for (const auto& u : unknown) names += (names.empty() ? "" : ", ") + u;
+        throw InputError(at + "DOF column(s) " + names + " not in the face '" + face.name + "'");
+      }
+      columns = f.size();
+      continue;
+    }
+    if (f.size() != columns) {
+      throw InputError(at + "expected " + std::to_string(columns) + " fields, found " + std::to_string(f.size()));
+    }
+    Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
+    double t = 0.0;
+    for (size_t c = 0; c < f.size(); ++c) {
+      if (static_cast<int>(c) != time_col && column_dof[c] < 0) continue;
+      double v = 0.0;
+      try {
+        size_t used = 0;
+        v = std::stod(f[c], &used);
+        if (used != f[c].size()) throw std::invalid_argument("trailing");
+      } catch (const std::exception&) {
+        throw InputError(at + "column " + std::to_string(c + 1) + ": '" + f[c] + "' is not a number");
+      }
+      if (!std::isfinite(v)) throw InputError(at + "column " + std::to_string(c + 1) + ": value must be finite");
+      if (static_cast<int>(c) == time_col) t = v; else dofs[column_dof[c]] = v;
+    }
+    if (!p.times.empty() && !(t > p.times.back())) {
+      throw InputError(at + "time_s " + f[static_cast<size_t>(time_col)] + " is not after the previous row's");
+    }
+    p.times.push_back(t);
+    p.dofs.push_back(face.ClampDofs(dofs));
+  }
+  if (time_col < 0) throw InputError(source + ": empty file; expected a header frame,time_s,<DOF names>");
+  if (p.times.empty()) throw InputError(source + ": no data rows after the header");
+  return p;
+}
+
+Performance LoadDofsCsv(const std::filesystem::path& path, const FaceModel& face) {
+  return ParseDofsCsv(ReadTextFile(path), path.string(), face);
+}
+
+void GltfOptions::Check() const {
+  if (eye_rings < 3 || eye_rings > 256 || eye_segments < 3 || eye_segments > 256) {
+    throw InputError("glTF options: eye_rings and eye_segments must be in [3, 256]");
+  }
+}
+
+std::string GltfSummary::Report() const {
+  std::ostringstream s;
+  s << vertices << " vertices, " << triangles << " triangles, " << morph_targets << " morph targets, "
+    << joints << " joints, " << eyes << " eyes, " << keyframes << " keyframes over " << duration_s
+    << " s, " << bytes << " bytes";
+  return s.str();
+}
+
+std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance,
+                                   const GltfOptions& options, GltfSummary* summary) {
+  options.Check();
+  if (face.VertexCount() == 0 || face.TriangleCount() == 0) {
+    throw InputError("face '" + face.name + "': no mesh to export");
+  }
+  if (performance) performance->Validate(face.DofCount());
+  const double scale = face.mm_per_unit / 1000.0;  // model units → metres
+  const int n = face.VertexCount();
+  const int muscles = static_cast<int>(face.rig.muscles.size());
+  GltfBuilder b;
+  Json& doc = b.doc;
+  doc["asset"] = {{"version", "2.0"}, {"generator", std::string("facecap ") + FACECAP_VERSION}};
+
+  // Materials: skin, and the eyes' vertex colours over white.
+  const Eigen::Vector3f& sc = face.skin_colour;
+  doc["materials"] = Json::array(
+      {{{"name", "skin"},
+        {"pbrMetallicRoughness",
+         {{"baseColorFactor", {sc.x(), sc.y(), sc.z(), 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}},
+       {{"name", "eye"},
+        {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.2}}}}});
+
+  // Face mesh.
+  const Eigen::Matrix3Xd normals = UnitNormals(face.neutral, face.triangles);
+  std::vector<std::uint32_t> indices;
+  indices.reserve(face.triangles.size() * 3);
+  for (const Eigen::Vector3i& t : face.triangles) {
+    for (int k = 0; k < 3; ++k) indices.push_back(static_cast<std::uint32_t>(t[k]));
+  }
+  Json attributes;
+  attributes["POSITION"] = b.AddFloats(ToFloats(face.neutral, scale), 3, true, kArrayBuffer);
+  attributes["NORMAL"] = b.AddFloats(ToFloats(normals, 1.0), 3, false, kArrayBuffer);
+  std::vector<std::uint8_t> joints(static_cast<size_t>(n) * 4, 0);
+  std::vector<float> weights(static_cast<size_t>(n) * 4, 0.0f);
+  for (int v = 0; v < n; ++v) {
+    const float w = static_cast<float>(face.jaw_weights[static_cast<size_t>(v)]);
+    // A joint slot with zero weight must name joint 0 (the validator warns otherwise).
+    if (w > 0.0f) joints[static_cast<size_t>(v) * 4 + 1] = 1;
+    weights[static_cast<size_t>(v) * 4] = 1.0f - w;
+    weights[static_cast<size_t>(v) * 4 + 1] = w;
+  }
+  attributes["JOINTS_0"] = b.AddJoints(joints);
+  attributes["WEIGHTS_0"] = b.AddFloats(weights, 4, false, kArrayBuffer);
+
+  FaceDeformer deformer(&face);
+  Json targets = Json::array();
+  Json target_names = Json::array();
+  for (int m = 0; m < muscles; ++m) {
+    Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
+    dofs[m] = FullContraction(face.rig.muscles[static_cast<size_t>(m)]);
+    Eigen::Matrix3Xd moved;
+    deformer.Deform(dofs, &moved);
+    Json t;
+    t["POSITION"] = b.AddFloats(ToFloats(moved - face.neutral, scale), 3, true, kArrayBuffer);
+    if (options.morph_normals) {
+      t["NORMAL"] = b.AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
+    }
+    targets.push_back(t);
+    target_names.push_back(face.rig.muscles[static_cast<size_t>(m)].name);
+  }
+  Json primitive = {{"attributes", attributes}, {"indices", b.AddIndices(indices)}, {"material", 0}, {"mode", 4}};
+  Json face_mesh = {{"name", face.name.empty() ? "face" : face.name}, {"primitives", Json::array({primitive})}};
+  if (muscles > 0) {
+    face_mesh["primitives"][0]["targets"] = targets;
+    face_mesh["weights"] = std::vector<double>(static_cast<size_t>(muscles), 0.0);
+    face_mesh["extras"] = {{"targetNames", target_names}};  // Blender's shape key names
+  }
+  doc["meshes"] = Json::array({face_mesh});
+
+  // Nodes: 0 head (skeleton root), 1 jaw (child of head, at the pivot), 2 the skinned face,
+  // then one node per eye (children of head).
+  const Eigen::Vector3d pivot = face.rig.jaw.pivot * scale;
+  Json nodes = Json::array();
+  nodes.push_back({{"name", "head"}, {"children", Json::array({1})}});
+  nodes.push_back({{"name", "jaw"}, {"translation", Vec3Json(pivot)}});
+  nodes.push_back({{"name", face.name.empty() ? "face" : face.name}, {"mesh", 0}, {"skin", 0}});
+  const bool eyes = options.include_eyes && face.HasGaze();
+  std::vector<int> eye_nodes;
+  if (eyes) {
+    for (const EyeSpec& e : face.rig.eyes) {
+      EyeMesh em = MakeEyeMesh(e, options.eye_rings, options.eye_segments);
+      Eigen::Matrix3Xd local = em.positions.colwise() - e.centre;
+      std::vector<float> colours(static_cast<size_t>(em.colours.size()));
+      for (Eigen::Index i = 0; i < em.colours.size(); ++i) colours[static_cast<size_t>(i)] = std::clamp(em.colours.data()[i], 0.0f, 1.0f);
+      std::vector<std::uint32_t> eye_idx;
+      for (const Eigen::Vector3i& t : em.triangles) {
+        for (int k = 0; k < 3; ++k) eye_idx.push_back(static_cast<std::uint32_t>(t[k]));
+      }
+      Eigen::Matrix3Xd en = em.normals;
+      for (Eigen::Index v = 0; v < en.cols(); ++v) {
+        const double len = en.col(v).norm();
+        en.col(v) = len > 1e-12 ? Eigen::Vector3d(en.col(v) / len) : Eigen::Vector3d::UnitZ();
+      }
+      Json ea;
+      ea["POSITION"] = b.AddFloats(ToFloats(local, scale), 3, true, kArrayBuffer);
+      ea["NORMAL"] = b.AddFloats(ToFloats(en, 1.0), 3, false, kArrayBuffer);
+      ea["COLOR_0"] = b.AddFloats(colours, 3, false, kArrayBuffer);
+      doc["meshes"].push_back({{"name", e.name},
+                               {"primitives", Json::array({{{"attributes", ea},
+                                                            {"indices", b.AddIndices(eye_idx)},
+                                                            {"material", 1},
+                                                            {"mode", 4}}})}});
+      eye_nodes.push_back(static_cast<int>(nodes.size()));
+      nodes.push_back({{"name", e.name}, {"mesh", static_cast<int>(doc["meshes"].size()) - 1},
+                       {"translation", Vec3Json(e.centre * scale)}});
+      nodes[0]["children"].push_back(eye_nodes.back());
+    }
+  }
+  doc["nodes"] = nodes;
+  doc["scenes"] = Json::array({{{"name", "facecap"}, {"nodes", Json::array({0, 2})}}});
+  doc["scene"] = 0;
+
+  // Skin: inverse bind matrices (column-major): identity for head, translate(−pivot) for jaw.
+  std::vector<float> ibm(32, 0.0f);
+  for (int j = 0; j < 2; ++j) {
+    for (int k = 0; k < 4; ++k) ibm[static_cast<size_t>(j * 16 + k * 5)] = 1.0f;
+  }
+  for (int k = 0; k < 3; ++k) ibm[static_cast<size_t>(16 + 12 + k)] = static_cast<float>(-pivot[k]);
+  doc["skins"] = Json::array({{{"name", "facecap_rig"}, {"joints", {0, 1}}, {"skeleton", 0},
+                               {"inverseBindMatrices", b.AddMat4s(ibm)}}});
+
+  int keyframes = 0;
+  double duration = 0.0;
+  if (performance) {
+    const Performance& p = *performance;
+    const double t0 = p.times.front();
+    std::vector<float> times;
+    std::vector<size_t> keys;  // performance keys kept (float times must stay increasing)
+    for (size_t i = 0; i < p.times.size(); ++i) {
+      const float t = static_cast<float>(p.times[i] - t0);
+      if (!times.empty() && !(t > times.back())) continue;
+      times.push_back(t);
+      keys.push_back(i);
+    }
+    keyframes = static_cast<int>(keys.size());
+    duration = times.back();
+    const int input = b.AddFloats(times, 1, true, -1);
+    const char* interp = p.interpolation == Interpolation::kStep ? "STEP" : "LINEAR";
+    Json samplers = Json::array(), channels = Json::array();
+    auto add = [&](int node, const char* path, const std::vector<float>& values, int components) {
+      samplers.push_back({{"input", input}, {"output", b.AddFloats(values, components, false, -1)},
+                          {"interpolation", interp}});
+      channels.push_back({{"sampler", static_cast<int>(samplers.size()) - 1},
+                          {"target", {{"node", node}, {"path", path}}}});
+    };
+    if (muscles > 0) {
+      std::vector<float> w;
+      for (size_t i : keys) {
+        for (int m = 0; m < muscles; ++m) {
+          w.push_back(static_cast<float>(p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
+        }
+      }
+      add(2, "weights", w, 1);
+    }
+    std::vector<float> jaw;
+    for (size_t i : keys) PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
+    add(1, "rotation", jaw, 4);
+    if (eyes) {
+      std::vector<float> eye;
+      for (size_t i : keys) {
+        const Eigen::VectorXd d = face.ClampDofs(p.dofs[i]);
+        PushQuat(EyeRotation(d[face.GazeYawDof()], d[face.GazePitchDof()]), &eye);
+      }
+      for (int node : eye_nodes) add(node, "rotation", eye, 4);
+    }
+    doc["animations"] = Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
+  }
+
+  while (b.bin.size() % 4 != 0) b.bin.push_back(0);
+  doc["buffers"] = Json::array({{{"byteLength", b.bin.size()}}});
+  std::string json = doc.dump();
+  while (json.size() % 4 != 0) json.push_back(' ');
+
+  std::vector<std::uint8_t> out;
+  const std::uint32_t total = static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + b.bin.size());
+  AppendU32(&out, kGlbMagic);
+  AppendU32(&out, 2);
+  AppendU32(&out, total);
+  AppendU32(&out, static_cast<std::uint32_t>(json.size()));
+  AppendU32(&out, kChunkJson);
+  out.insert(out.end(), json.begin(), json.end());
+  AppendU32(&out, static_cast<std::uint32_t>(b.bin.size()));
+  AppendU32(&out, kChunkBin);
+  out.insert(out.end(), b.bin.begin(), b.bin.end());
+
+  if (summary) {
+    summary->vertices = n;
+    summary->triangles = face.TriangleCount();
+    summary->morph_targets = muscles;
+    summary->joints = 2;
+    summary->eyes = eyes ? static_cast<int>(face.rig.eyes.size()) : 0;
+    summary->keyframes = keyframes;
+    summary->duration_s = duration;
+    summary->bytes = out.size();
+  }
+  return out;
+}
+
+GltfSummary ExportGltf(const LoadedFace& loaded, const Performance* performance,
+                       const std::filesystem::path& out_glb, const GltfOptions& options) {
+  GltfSummary summary;
+  const std::vector<std::uint8_t> bytes = BuildGlb(loaded.face, performance, options, &summary);
+  WriteFileAtomic(out_glb, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  return summary;
+}
+
+Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source) {
+  if (bytes.size() < 20) throw InputError(source + ": too short for a GLB file (" + std::to_string(bytes.size()) + " bytes)");
+  if (ReadU32(bytes, 0) != kGlbMagic) throw InputError(source + ": not a GLB file (no 'glTF' magic)");
+  if (ReadU32(bytes, 4) != 2) throw InputError(source + ": GLB version " + std::to_string(ReadU32(bytes, 4)) + ", expected 2");
+  if (ReadU32(bytes, 8) != bytes.size()) throw InputError(source + ": header length disagrees with the file size");
+  Glb glb;
+  size_t at = 12;
+  bool have_json = false;
+  while (at + 8 <= bytes.size()) {
+    const std::uint32_t len = ReadU32(bytes, at);
+    const std::uint32_t type = ReadU32(bytes, at + 4);
+    if (at + 8 + len > bytes.size()) throw InputError(source + ": chunk at byte " + std::to_string(at) + " runs past the end");
+    const auto begin = bytes.begin() + static_cast<std::ptrdiff_t>(at + 8);
+    if (type == kChunkJson && !have_json) {
+      try {
+        glb.json = Json::parse(begin, begin + len);
+      } catch (const Json::exception& e) {
+        throw InputError(source + ": JSON chunk: " + e.what());
+      }
+      have_json = true;
+    } else if (type == kChunkBin) {
+      glb.bin.assign(begin, begin + len);
+    }
+    at += 8 + len;
+  }
+  if (!have_json) throw InputError(source + ": no JSON chunk");
+  return glb;
+}
+
+Glb ReadGlb(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open");
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return ParseGlb(bytes, path.string());
+}
+
+GltfPoseModel::GltfPoseModel(const FaceModel& face) : face_(&face) {
+  FaceDeformer deformer(&face);
+  for (size_t m = 0; m < face.rig.muscles.size(); ++m) {
+    Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
+    dofs[static_cast<Eigen::Index>(m)] = FullContraction(face.rig.muscles[m]);
+    Eigen::Matrix3Xd moved;
+    deformer.Deform(dofs, &moved);
+    targets_.push_back(moved - face.neutral);
+  }
+}
+
+void GltfPoseModel::Pose(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* positions) const {
+  const FaceModel& face = *face_;
+  const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
+  Eigen::Matrix3Xd morphed = face.neutral;
+  for (size_t m = 0; m < targets_.size(); ++m) {
+    morphed += (dofs[static_cast<Eigen::Index>(m)] / FullContraction(face.rig.muscles[m])) * targets_[m];
+  }
+  const Eigen::Matrix3d r = JawRotation(face, dofs[face.JawDof()]).toRotationMatrix();
+  const Eigen::Vector3d& c = face.rig.jaw.pivot;
+  positions->resize(3, morphed.cols());
+  for (Eigen::Index v = 0; v < morphed.cols(); ++v) {
+    const double w = face.jaw_weights[static_cast<size_t>(v)];
+    const Eigen::Vector3d p = morphed.col(v);
+    positions->col(v) = (1.0 - w) * p + w * (c + r * (p - c));
+  }
+}
+
+LinearisationError MeasureGltfLinearisation(const LoadedFace& loaded) {
+  const FaceModel& face = loaded.face;
+  FaceDeformer deformer(&face);
+  GltfPoseModel pose(face);
+  LinearisationError e;
+  double se = 0.0;
+  long count = 0;
+  Eigen::Matrix3Xd truth, gltf;
+  for (size_t i = 0; i < loaded.presets.names.size(); ++i) {
+    deformer.Deform(loaded.presets.dofs[i], &truth);
+    pose.Pose(loaded.presets.dofs[i], &gltf);
+    for (Eigen::Index v = 0; v < truth.cols(); ++v) {
+      const double d = (truth.col(v) - gltf.col(v)).norm() * face.mm_per_unit;
+      se += d * d;
+      ++count;
+      if (d > e.max_mm) {
+        e.max_mm = d;
+        e.worst_preset = loaded.presets.names[i];
+      }
+    }
+    Eigen::VectorXd jaw_only = face.NeutralDofs();
+    jaw_only[face.JawDof()] = loaded.presets.dofs[i][face.JawDof()];
+    deformer.Deform(jaw_only, &truth);
+    pose.Pose(jaw_only, &gltf);
+    e.jaw_only_max_mm = std::max(e.jaw_only_max_mm, (truth - gltf).colwise().norm().maxCoeff() * face.mm_per_unit);
+  }
+  e.rms_mm = count > 0 ? std::sqrt(se / static_cast<double>(count)) : 0.0;
+  return e;
+}
+
+}  // namespace facecap
