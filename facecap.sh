@@ -20,7 +20,12 @@ packages=(
   libopencv-dev libdc1394-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev libgl-dev libegl-dev
   libgl1-mesa-dri libglx-mesa0 mesa-utils xvfb xauth x11-utils imagemagick
+  liblo-dev
 )
+# The glTF validator test runs the npm package gltf-validator under Node.js; Debian's nodejs and
+# npm only where no node is installed already (a node from elsewhere would conflict).
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 install_deps() {
   local missing=()

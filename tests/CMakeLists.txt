@@ -33,3 +33,12 @@ facecap_add_test(session_recovery_test session_recovery_test.cpp facecap_capture
 facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)
 facecap_add_test(pipeline_test pipeline_test.cpp facecap_pipeline facecap_synth)
 facecap_add_test(gltf_test gltf_test.cpp facecap_gltf)
+# The Khronos glTF validator (npm gltf-validator, pinned) on GLBs written by facecap-cli.
+add_test(NAME GltfValidator.KhronosZeroErrors
+  COMMAND ${CMAKE_COMMAND} -D FACECAP_CLI=$<TARGET_FILE:facecap-cli>
+          -D NODE_PREFIX=${CMAKE_BINARY_DIR}/node -D VALIDATOR_VERSION=2.0.0-dev.3.10
+          -D SCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.js
+          -D OUT_DIR=${CMAKE_BINARY_DIR}/test_tmp/gltf_validator
+          -D GEOFACE_DIR=${FACECAP_GEOFACE_DEFAULT_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.cmake)
+set_tests_properties(GltfValidator.KhronosZeroErrors PROPERTIES TIMEOUT 600)
