@@ -15,6 +15,10 @@ set_source_files_properties(muscle/face_io.cpp PROPERTIES
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
 # Interchange: glTF export (uses muscle only).
 facecap_add_library(gltf SOURCES gltf/gltf_export.cpp DEPS facecap_muscle nlohmann_json::nlohmann_json)
+# Live DOF streaming over OSC/UDP (liblo, send-only).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
+facecap_add_library(stream SOURCES stream/blend_map.cpp stream/osc_streamer.cpp DEPS facecap_muscle PkgConfig::LIBLO)
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp DEPS facecap_ik facecap_tracking facecap_capture)
 if(FACECAP_GUI)

@@ -42,3 +42,4 @@ add_test(NAME GltfValidator.KhronosZeroErrors
           -D GEOFACE_DIR=${FACECAP_GEOFACE_DEFAULT_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.cmake)
 set_tests_properties(GltfValidator.KhronosZeroErrors PROPERTIES TIMEOUT 600)
+facecap_add_test(stream_test stream_test.cpp facecap_stream)

@@ -1,0 +1,142 @@
+#include "stream/osc_streamer.h"
+
+#include <lo/lo.h>
+#include <netdb.h>
+#include <sys/socket.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "util/error.h"
+
+namespace facecap {
+
+OscDestination ParseOscDestination(const std::string& text) {
+  const std::string hint = "expected HOST:PORT, e.g. 127.0.0.1:39539";
+  std::string host, port;
+  if (!text.empty() && text.front() == '[') {
+    const auto close = text.find(']');
+    if (close == std::string::npos || close + 1 >= text.size() || text[close + 1] != ':') {
+      throw InputError("OSC destination '" + text + "': " + hint + " or [IPv6]:PORT");
+    }
+    host = text.substr(1, close - 1);
+    port = text.substr(close + 2);
+  } else {
+    const auto colon = text.rfind(':');
+    if (colon == std::string::npos || text.find(':') != colon) {
+      throw InputError("OSC destination '" + text + "': " + hint);
+    }
+    host = text.substr(0, colon);
+    port = text.substr(colon + 1);
+  }
+  if (host.empty()) throw InputError("OSC destination '" + text + "': no host; " + hint);
+  int p = 0;
+  size_t used = 0;
+  try {
+    p = std::stoi(port, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (port.empty() || used != port.size() || p < 1 || p > 65535) {
+    throw InputError("OSC destination '" + text + "': port '" + port + "' must be a number in 1..65535");
+  }
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* res = nullptr;
+  const int rc = getaddrinfo(host.c_str(), port.c_str(), &hints, &res);
+  if (rc != 0) {
+    throw InputError("OSC destination '" + text + "': cannot resolve host '" + host + "' (" +
+                     gai_strerror(rc) + ")");
+  }
+  freeaddrinfo(res);
+  return {host, p};
+}
+
+void OscStreamOptions::Check() const {
+  if (to.host.empty() || to.port < 1 || to.port > 65535) {
+    throw InputError("OSC stream: no destination; give HOST:PORT");
+  }
+  if (!facecap_dofs && !vmc) throw InputError("OSC stream: nothing to send (neither facecap DOFs nor VMC)");
+}
+
+std::string OscStreamSummary::Report() const {
+  std::ostringstream s;
+  s << frames << " frames, " << messages << " messages, " << failed_sends << " failed sends";
+  if (!last_error.empty()) s << " (last: " << last_error << ")";
+  return s.str();
+}
+
+OscStreamer::OscStreamer(const FaceModel* face, const OscStreamOptions& options, const BlendMap* blend_map)
+    : face_(face), options_(options), dof_names_(face->DofNames()) {
+  options_.Check();
+  if (options_.vmc) {
+    if (!blend_map) throw InputError("OSC stream: VMC needs a blend map (--mapping, or the default)");
+    bound_ = std::make_unique<BoundBlendMap>(*blend_map, *face);
+  }
+  const std::string port = std::to_string(options_.to.port);
+  address_ = lo_address_new_with_proto(LO_UDP, options_.to.host.c_str(), port.c_str());
+  if (!address_) {
+    throw InputError("OSC stream: cannot open a UDP address for " + options_.to.host + ":" + port);
+  }
+}
+
+OscStreamer::~OscStreamer() {
+  if (address_) lo_address_free(static_cast<lo_address>(address_));
+}
+
+bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs) {
+  if (dofs.size() != static_cast<Eigen::Index>(dof_names_.size()) || !std::isfinite(time_s)) {
+    throw InputError("OSC stream: frame with " + std::to_string(dofs.size()) + " DOFs for a face with " +
+                     std::to_string(dof_names_.size()) + " (or a non-finite time)");
+  }
+  if (!first_time_s_) {
+    first_time_s_ = time_s;
+    lo_timetag now;
+    lo_timetag_now(&now);
+    start_ = {now.sec, now.frac};
+  }
+  // The frame's time tag: start + (time_s − first), carried in 64-bit fixed point.
+  const double offset = time_s - *first_time_s_;
+  const auto start_fixed = (static_cast<std::uint64_t>(start_.sec) << 32) | start_.frac;
+  const auto tag_fixed = start_fixed + static_cast<std::int64_t>(std::llround(offset * 4294967296.0));
+  lo_timetag tag;
+  tag.sec = static_cast<std::uint32_t>(tag_fixed >> 32);
+  tag.frac = static_cast<std::uint32_t>(tag_fixed & 0xffffffffu);
+
+  lo_bundle bundle = lo_bundle_new(tag);
+  long messages = 0;
+  auto add = [&](const char* path, const std::string* name, const double* value) {
+    lo_message m = lo_message_new();
+    if (name) lo_message_add_string(m, name->c_str());
+    if (value) lo_message_add_float(m, static_cast<float>(*value));
+    lo_bundle_add_message(bundle, path, m);  // the bundle takes a reference
+    ++messages;
+  };
+  if (options_.facecap_dofs) {
+    for (size_t d = 0; d < dof_names_.size(); ++d) {
+      const double v = dofs[static_cast<Eigen::Index>(d)];
+      add("/facecap/dof", &dof_names_[d], &v);
+    }
+  }
+  if (bound_) {
+    const Eigen::VectorXd w = bound_->Evaluate(dofs);
+    for (size_t s = 0; s < bound_->blendshapes().size(); ++s) {
+      const double v = w[static_cast<Eigen::Index>(s)];
+      add("/VMC/Ext/Blend/Val", &bound_->blendshapes()[s], &v);
+    }
+    add("/VMC/Ext/Blend/Apply", nullptr, nullptr);
+  }
+  const int rc = lo_send_bundle(static_cast<lo_address>(address_), bundle);
+  lo_bundle_free_recursive(bundle);
+  ++summary_.frames;
+  if (rc < 0) {
+    ++summary_.failed_sends;
+    const char* err = lo_address_errstr(static_cast<lo_address>(address_));
+    summary_.last_error = err ? err : "send failed";
+    return false;
+  }
+  summary_.messages += messages;
+  return true;
+}
+
+}  // namespace facecap
