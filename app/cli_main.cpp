@@ -6,6 +6,7 @@
 
 #include "cli_commands.h"
 #include "cli_gltf.h"
+#include "cli_stream.h"
 #include "cli_synth.h"
 #include "util/error.h"
 
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddProcessCommand(app);
   facecap::cli::AddGltfCommand(app);
+  facecap::cli::AddStreamCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,109 @@
+#include "cli_stream.h"
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "gltf/gltf_export.h"
+#include "muscle/face_io.h"
+#include "muscle/script.h"
+#include "stream/osc_streamer.h"
+#include "util/error.h"
+
+namespace facecap::cli {
+
+int RunStream(const StreamRequest& r, std::ostream& out) {
+  if ((r.script.empty() ? 0 : 1) + (r.dofs_csv.empty() ? 0 : 1) != 1) {
+    throw InputError("stream: give exactly one of --script S and --dofs DOFS.csv");
+  }
+  if (r.fps < 0.0 || !std::isfinite(r.fps)) throw InputError("stream: --fps must be > 0");
+  OscStreamOptions options;
+  options.to = ParseOscDestination(r.to);
+  options.vmc = r.vmc;
+  options.facecap_dofs = !r.no_dofs;
+
+  std::unique_ptr<Script> script;
+  if (!r.script.empty()) script = std::make_unique<Script>(LoadScript(r.script));
+  const std::string face_spec = !r.face.empty() ? r.face : script && !script->face.empty() ? script->face : "default";
+  const LoadedFace loaded = LoadFace(face_spec);
+  const FaceModel& face = loaded.face;
+
+  // Frames: a script sampled at its (or the given) rate; a dofs.csv row by row.
+  std::vector<double> times;
+  std::vector<Eigen::VectorXd> frames;
+  if (script) {
+    const std::vector<int> mapping = MapScriptDofs(*script, face.DofNames());
+    const double fps = r.fps > 0.0 ? r.fps : script->fps;
+    const double t0 = script->times.front();
+    const double t1 = script->times.back();
+    for (long i = 0;; ++i) {
+      const double t = t0 + static_cast<double>(i) / fps;
+      if (t > t1 + 1e-9) break;
+      times.push_back(t);
+      frames.push_back(SampleFaceDofs(*script, mapping, face.DofCount(), t));
+    }
+  } else {
+    const Performance p = LoadDofsCsv(r.dofs_csv, face);
+    times = p.times;
+    frames = p.dofs;
+  }
+
+  std::unique_ptr<BlendMap> map;
+  if (r.vmc) map = std::make_unique<BlendMap>(LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
+  OscStreamer streamer(&face, options, map.get());
+
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (r.realtime) {
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(times[i] - times.front())));
+    }
+    streamer.SendFrame(times[i], frames[i]);
+  }
+  const OscStreamSummary& s = streamer.summary();
+  if (r.json) {
+    nlohmann::json j = {{"to", options.to.host + ":" + std::to_string(options.to.port)},
+                        {"face", face.name},
+                        {"frames", s.frames},
+                        {"messages", s.messages},
+                        {"failed_sends", s.failed_sends},
+                        {"blendshapes", streamer.blend_map() ? streamer.blend_map()->blendshapes().size() : 0},
+                        {"duration_s", times.back() - times.front()}};
+    if (!s.last_error.empty()) j["last_error"] = s.last_error;
+    out << j.dump(2) << "\n";
+  } else {
+    out << "streamed to " << options.to.host << ":" << options.to.port << ": " << s.Report() << "\n";
+  }
+  if (s.failed_sends > 0) {
+    std::cerr << "facecap-cli: error: " << s.failed_sends << " of " << s.frames
+              << " bundles could not be sent (" << s.last_error << ")\n";
+    return 1;
+  }
+  return 0;
+}
+
+void AddStreamCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "stream", "Send a performance's DOFs over OSC/UDP (/facecap/dof, optionally VMC blendshapes)");
+  auto r = std::make_shared<StreamRequest>();
+  cmd->add_option("--to", r->to, "Receiver HOST:PORT (e.g. 127.0.0.1:39539, VMC's usual port)")->required();
+  cmd->add_option("--face", r->face, "Face (default: the script's face, else 'default')");
+  auto* script = cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to play");
+  auto* dofs = cmd->add_option("--dofs", r->dofs_csv, "A process output's dofs.csv to play");
+  script->excludes(dofs);
+  cmd->add_flag("--vmc", r->vmc, "Also send /VMC/Ext/Blend/Val + /VMC/Ext/Blend/Apply");
+  cmd->add_flag("--no-dofs", r->no_dofs, "Leave out the /facecap/dof messages");
+  cmd->add_option("--mapping", r->mapping, "DOF -> blendshape map (facecap.blendmap JSON)");
+  cmd->add_flag("--realtime", r->realtime, "Pace the frames by their times");
+  cmd->add_option("--fps", r->fps, "Script sampling rate (default: the script's)");
+  cmd->add_flag("--json", r->json, "Print the summary as JSON");
+  cmd->callback([r]() {
+    const int rc = RunStream(*r, std::cout);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace facecap::cli

@@ -1,0 +1,141 @@
+// End-to-end tests of `facecap-cli gltf` and `facecap-cli stream` (app/cli_gltf.cpp,
+// app/cli_stream.cpp): runs the built binary and checks the GLB it writes, the OSC bundles it
+// sends to a loopback receiver, and its messages and exit codes for bad input.
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <arpa/inet.h>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "gltf/gltf_export.h"
+#include "test_faces.h"
+
+namespace facecap {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+RunResult RunCli(const fs::path& dir, const std::string& args) {
+  const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " +
+                              Quote(FACECAP_CLI) + " " + args + " >" + Quote((dir / "stdout").string()) +
+                              " 2>" + Quote((dir / "stderr").string());
+  const int status = std::system(command.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(dir / "stdout");
+  r.err = Slurp(dir / "stderr");
+  return r;
+}
+
+fs::path WriteScript(const fs::path& dir) {
+  const fs::path p = dir / "perf.fcs";
+  std::ofstream(p) << "facecap-script 1\nfps 10\nface geoface\ninterpolation linear\n"
+                      "dofs L_Zygomatic_Major jaw gaze_yaw\n"
+                      "0 0 0 0\n1 0.5 0.2 -0.3\n2 0 0 0\n";
+  return p;
+}
+
+TEST(GltfCli, ExportsAScriptAsAnAnimatedGlb) {
+  const fs::path dir = TestTempDir();
+  const RunResult r = RunCli(dir, "gltf --face geoface --script " + Quote(WriteScript(dir).string()) +
+                                      " --out " + Quote((dir / "g.glb").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["morph_targets"], 21);
+  EXPECT_EQ(j["keyframes"], 3);
+  EXPECT_DOUBLE_EQ(j["duration_s"].get<double>(), 2.0);
+  const Glb glb = ReadGlb(dir / "g.glb");
+  EXPECT_EQ(glb.json["animations"][0]["samplers"][0]["interpolation"], "LINEAR");
+}
+
+TEST(GltfCli, BadInputsGiveClearMessages) {
+  const fs::path dir = TestTempDir();
+  RunResult r = RunCli(dir, "gltf --face default --dofs /nonexistent/dofs.csv --out " + Quote((dir / "x.glb").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/nonexistent/dofs.csv"), std::string::npos) << r.err;
+  std::ofstream(dir / "bad.csv") << "frame,time_s,not_a_dof\n0,0,1\n";
+  r = RunCli(dir, "gltf --face default --dofs " + Quote((dir / "bad.csv").string()) + " --out " + Quote((dir / "x.glb").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("not_a_dof"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "x.glb"));
+}
+
+// The bundles of a CLI run, received on loopback after it ends (the socket buffers them).
+TEST(StreamCli, SendsEveryFrameOfAScriptToTheReceiver) {
+  const fs::path dir = TestTempDir();
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  socklen_t len = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  int size = 1 << 22;
+  setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
+  timeval tv{2, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  const std::string to = "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  const RunResult r = RunCli(dir, "stream --to " + to + " --vmc --script " + Quote(WriteScript(dir).string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 21);  // 0 … 2 s at 10 fps
+  EXPECT_EQ(j["failed_sends"], 0);
+  int bundles = 0;
+  std::vector<char> buf(65536);
+  while (bundles < 21) {
+    const ssize_t n = recv(fd, buf.data(), buf.size(), 0);
+    if (n <= 0) break;
+    EXPECT_EQ(std::memcmp(buf.data(), "#bundle", 8), 0);
+    const std::string text(buf.data(), static_cast<size_t>(n));
+    EXPECT_NE(text.find("/facecap/dof"), std::string::npos);
+    EXPECT_NE(text.find("/VMC/Ext/Blend/Apply"), std::string::npos);
+    EXPECT_NE(text.find("mouthSmileLeft"), std::string::npos);
+    ++bundles;
+  }
+  close(fd);
+  EXPECT_EQ(bundles, 21);
+}
+
+TEST(StreamCli, BadDestinationAndMappingGiveClearMessages) {
+  const fs::path dir = TestTempDir();
+  const std::string script = Quote(WriteScript(dir).string());
+  RunResult r = RunCli(dir, "stream --to 127.0.0.1:99999 --script " + script);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("1..65535"), std::string::npos) << r.err;
+  std::ofstream(dir / "map.json") << R"({"format": "facecap.blendmap", "version": 1, "entries": {"jaw": [{"weight": 1}]}})";
+  r = RunCli(dir, "stream --to 127.0.0.1:9 --vmc --mapping " + Quote((dir / "map.json").string()) + " --script " + script);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("map.json: entries.jaw[0]"), std::string::npos) << r.err;
+  r = RunCli(dir, "stream --to 127.0.0.1:9");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("exactly one of --script"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace facecap
