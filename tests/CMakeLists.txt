@@ -46,3 +46,12 @@ facecap_add_test(stream_test stream_test.cpp facecap_stream)
 facecap_add_test(interchange_cli_test interchange_cli_test.cpp facecap_gltf)
 target_compile_definitions(interchange_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(interchange_cli_test facecap-cli)
+if(FACECAP_GUI)
+  add_executable(gui_interchange_test gui_interchange_test.cpp)
+  target_link_libraries(gui_interchange_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
+  target_compile_definitions(gui_interchange_test PRIVATE
+    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
+  add_test(NAME GuiInterchange COMMAND gui_interchange_test)
+  set_tests_properties(GuiInterchange PROPERTIES
+    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
+endif()

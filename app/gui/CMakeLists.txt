@@ -3,6 +3,6 @@ set(CMAKE_AUTOMOC ON)
 # The window as a library so the GUI tests drive the same code the application runs.
 add_library(facecap_gui STATIC main_window.cpp main_window.h dof_panel.cpp dof_panel.h)
 target_include_directories(facecap_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(facecap_gui PUBLIC facecap_render facecap_muscle Qt6::Widgets)
+target_link_libraries(facecap_gui PUBLIC facecap_render facecap_muscle facecap_gltf facecap_stream Qt6::Widgets)
 add_executable(facecap gui_main.cpp)
 target_link_libraries(facecap PRIVATE facecap_gui)

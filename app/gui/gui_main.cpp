@@ -34,8 +34,11 @@ int main(int argc, char** argv) {
   QCommandLineOption shot_opt("screenshot", "Save the whole window to FILE before quitting.", "FILE");
   QCommandLineOption quit_opt("quit-after", "Quit after SECONDS.", "SECONDS");
   QCommandLineOption size_opt("size", "Window size WxH.", "WxH", "1400x900");
+  QCommandLineOption osc_opt("osc", "Stream the DOFs over OSC (UDP) to HOST:PORT.", "HOST:PORT");
+  QCommandLineOption vmc_opt("vmc", "With --osc: also send VMC blendshapes (/VMC/Ext/Blend/*).");
+  QCommandLineOption map_opt("osc-mapping", "With --vmc: DOF -> blendshape map (JSON).", "FILE");
   parser.addOptions({face_opt, demo_opt, expression_opt, view_opt, muscles_opt, wire_opt, shot_opt,
-                     quit_opt, size_opt});
+                     quit_opt, size_opt, osc_opt, vmc_opt, map_opt});
   parser.process(app);
 
   facecap::MainWindow window;
@@ -45,6 +48,9 @@ int main(int argc, char** argv) {
     window.OpenFace("default");
   }
   if (parser.isSet(expression_opt)) window.ApplyPreset(parser.value(expression_opt));
+  if (parser.isSet(osc_opt)) {
+    window.StartOscStream(parser.value(osc_opt), parser.isSet(vmc_opt), parser.value(map_opt));
+  }
   const QString view = parser.value(view_opt);
   window.viewport()->SetView(view == "side"            ? facecap::FaceViewport::View::kSide
                              : view == "three-quarter" ? facecap::FaceViewport::View::kThreeQuarter

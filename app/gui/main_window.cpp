@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "gltf/gltf_export.h"
 #include "muscle/presets.h"
 #include "util/error.h"
 
@@ -75,6 +76,11 @@ void MainWindow::BuildUi() {
   play_action_->setCheckable(true);
   play_action_->setToolTip(tr("Play the six expressions in turn on this face"));
   connect(play_action_, &QAction::toggled, this, &MainWindow::SetPlaying);
+  tools->addSeparator();
+  auto* gltf = tools->addAction(tr("Export glTF…"));
+  gltf->setObjectName("export_gltf_action");
+  gltf->setToolTip(tr("Save the face, its muscles as morph targets, jaw, eyes and the expression performance as .glb"));
+  connect(gltf, &QAction::triggered, this, &MainWindow::ChooseGltfFile);
 
   // Right dock: presets above the DOF sliders.
   auto* dock = new QDockWidget(tr("Expression and muscles"), this);
@@ -117,6 +123,7 @@ bool MainWindow::OpenFace(const QString& spec) {
     return false;
   }
   SetPlaying(false);
+  StopOscStream();  // the streamer points at the face being replaced
   loaded_ = std::move(loaded);
   deformer_ = std::make_unique<FaceDeformer>(&loaded_->face);
   dofs_ = loaded_->face.NeutralDofs();
@@ -178,6 +185,54 @@ void MainWindow::ChooseFaceFile() {
   if (!path.isEmpty()) OpenFace(path);
 }
 
+void MainWindow::ChooseGltfFile() {
+  const QString path = QFileDialog::getSaveFileName(this, tr("Export glTF"), QString(),
+                                                    tr("Binary glTF (*.glb)"));
+  if (!path.isEmpty()) ExportGltf(path.endsWith(".glb") ? path : path + ".glb");
+}
+
+bool MainWindow::ExportGltf(const QString& path) {
+  if (!loaded_) return false;
+  try {
+    const Performance p = PerformanceFromScript(performance_, loaded_->face);
+    const GltfSummary s = facecap::ExportGltf(*loaded_, &p, path.toStdString());
+    statusBar()->showMessage(tr("Wrote %1: %2").arg(path, QString::fromStdString(s.Report())), 8000);
+    return true;
+  } catch (const std::exception& e) {
+    ShowError(tr("Cannot export glTF"), tr("%1 could not be written:\n\n%2").arg(path, e.what()));
+    return false;
+  }
+}
+
+bool MainWindow::StartOscStream(const QString& to, bool vmc, const QString& mapping) {
+  if (!loaded_) return false;
+  try {
+    OscStreamOptions options;
+    options.to = ParseOscDestination(to.toStdString());
+    options.vmc = vmc;
+    std::unique_ptr<BlendMap> map;
+    if (vmc) {
+      map = std::make_unique<BlendMap>(
+          LoadBlendMap(mapping.isEmpty() ? DefaultBlendMapPath() : std::filesystem::path(mapping.toStdString())));
+    }
+    auto streamer = std::make_unique<OscStreamer>(&loaded_->face, options, map.get());
+    osc_map_ = std::move(map);
+    osc_ = std::move(streamer);
+    osc_clock_.start();
+    osc_->SendFrame(0.0, dofs_);
+    statusBar()->showMessage(tr("Streaming DOFs over OSC to %1").arg(to), 8000);
+    return true;
+  } catch (const std::exception& e) {
+    ShowError(tr("Cannot stream over OSC"), tr("%1").arg(e.what()));
+    return false;
+  }
+}
+
+void MainWindow::StopOscStream() {
+  osc_.reset();
+  osc_map_.reset();
+}
+
 void MainWindow::SetDofs(const Eigen::VectorXd& dofs) {
   if (!loaded_ || dofs.size() != loaded_->face.DofCount()) return;
   dofs_ = loaded_->face.ClampDofs(dofs);
@@ -229,6 +284,7 @@ void MainWindow::Redeform() {
     eyes.push_back(deformer_->EyeFromNeutral(dofs_, static_cast<int>(e)));
   }
   viewport_->SetDeformation(positions_, eyes);
+  if (osc_) osc_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_);
   status_time_->setText(tr("forward model %1 µs").arg(us, 0, 'f', 0));
 }
 

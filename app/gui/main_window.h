@@ -15,6 +15,7 @@
 #include "muscle/face_io.h"
 #include "muscle/script.h"
 #include "render/face_viewport.h"
+#include "stream/osc_streamer.h"
 
 namespace facecap {
 
@@ -37,12 +38,23 @@ class MainWindow : public QMainWindow {
   const Eigen::Matrix3Xd& positions() const { return positions_; }
   bool playing() const { return play_timer_.isActive(); }
 
+  // Writes the face and its expression performance as glTF 2.0 (src/gltf); on failure shows the
+  // message. Returns whether it was written.
+  bool ExportGltf(const QString& path);
+  // Streams every displayed DOF vector (sliders, presets, playback) over OSC to HOST:PORT, with
+  // the VMC blendshapes when `vmc` (blend map `mapping`, empty for the default). On bad input
+  // shows the message and returns false. StopOscStream ends it.
+  bool StartOscStream(const QString& to, bool vmc, const QString& mapping = {});
+  void StopOscStream();
+  const OscStreamer* osc_stream() const { return osc_.get(); }
+
  private:
   void BuildUi();
   void Redeform();
   void Tick();
   void ChooseFaceFile();
   void ShowError(const QString& title, const QString& text);
+  void ChooseGltfFile();
 
   std::unique_ptr<LoadedFace> loaded_;
   std::unique_ptr<FaceDeformer> deformer_;
@@ -60,6 +72,9 @@ class MainWindow : public QMainWindow {
   QTimer play_timer_;
   QElapsedTimer play_clock_;
   double play_offset_s_ = 0.0;
+  std::unique_ptr<BlendMap> osc_map_;
+  std::unique_ptr<OscStreamer> osc_;
+  QElapsedTimer osc_clock_;
 };
 
 }  // namespace facecap
