@@ -16,6 +16,7 @@
 #include <cstring>
 
 #include "gltf/gltf_export.h"
+#include "loopback_udp.h"
 #include "main_window.h"
 #include "test_faces.h"
 
@@ -37,40 +38,30 @@ TEST(GuiInterchange, ExportsTheFaceAndItsPerformanceAsGlb) {
 }
 
 TEST(GuiInterchange, StreamsThePlayedBackDofsOverOsc) {
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  socklen_t len = sizeof a;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  timeval tv{2, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-
+  LoopbackReceiver rx;
   MainWindow window;
   ASSERT_TRUE(window.OpenFace("default"));
   window.show();
   ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
   EXPECT_FALSE(window.StartOscStream("127.0.0.1:0", false));
-  ASSERT_TRUE(window.StartOscStream(QString("127.0.0.1:%1").arg(ntohs(a.sin_port)), true));
+  ASSERT_TRUE(window.StartOscStream(QString("127.0.0.1:%1").arg(rx.port()), true));
   window.ApplyPreset("surprise");
   window.SetPlaying(true);
-  QTest::qWait(300);
+  // Wait for a few playback ticks (bounded, so a broken timer fails instead of hanging).
+  for (int i = 0; i < 200 && window.osc_stream()->summary().frames < 5; ++i) QTest::qWait(50);
   window.SetPlaying(false);
   const long frames = window.osc_stream()->summary().frames;
-  EXPECT_GE(frames, 3);  // the start frame, the preset, playback ticks
-  std::vector<char> buf(65536);
+  EXPECT_GE(frames, 5);  // the start frame, the preset, playback ticks
   long received = 0;
   bool saw_jaw_open = false;
   for (long i = 0; i < frames; ++i) {
-    const ssize_t n = recv(fd, buf.data(), buf.size(), 0);
-    if (n <= 0) break;
+    const std::vector<std::uint8_t> b = rx.Receive();
+    if (b.empty()) break;
     ++received;
-    const std::string text(buf.data(), static_cast<size_t>(n));
+    const std::string text(b.begin(), b.end());
     EXPECT_EQ(text.rfind("#bundle", 0), 0u);
     saw_jaw_open = saw_jaw_open || text.find("jawOpen") != std::string::npos;
   }
-  close(fd);
   EXPECT_EQ(received, frames);
   EXPECT_TRUE(saw_jaw_open);
   // Opening another face ends the stream (it referred to the old face).

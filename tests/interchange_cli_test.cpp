@@ -16,6 +16,7 @@
 #include <string>
 
 #include "gltf/gltf_export.h"
+#include "loopback_udp.h"
 #include "test_faces.h"
 
 namespace facecap {
@@ -89,36 +90,24 @@ TEST(GltfCli, BadInputsGiveClearMessages) {
 // The bundles of a CLI run, received on loopback after it ends (the socket buffers them).
 TEST(StreamCli, SendsEveryFrameOfAScriptToTheReceiver) {
   const fs::path dir = TestTempDir();
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  socklen_t len = sizeof a;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  int size = 1 << 22;
-  setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
-  timeval tv{2, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  const std::string to = "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  LoopbackReceiver rx;
+  const std::string to = "127.0.0.1:" + std::to_string(rx.port());
   const RunResult r = RunCli(dir, "stream --to " + to + " --vmc --script " + Quote(WriteScript(dir).string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["frames"], 21);  // 0 … 2 s at 10 fps
   EXPECT_EQ(j["failed_sends"], 0);
   int bundles = 0;
-  std::vector<char> buf(65536);
   while (bundles < 21) {
-    const ssize_t n = recv(fd, buf.data(), buf.size(), 0);
-    if (n <= 0) break;
-    EXPECT_EQ(std::memcmp(buf.data(), "#bundle", 8), 0);
-    const std::string text(buf.data(), static_cast<size_t>(n));
+    const std::vector<std::uint8_t> b = rx.Receive();
+    if (b.empty()) break;
+    const std::string text(b.begin(), b.end());
+    EXPECT_EQ(text.rfind(std::string("#bundle\0", 8), 0), 0u);
     EXPECT_NE(text.find("/facecap/dof"), std::string::npos);
     EXPECT_NE(text.find("/VMC/Ext/Blend/Apply"), std::string::npos);
     EXPECT_NE(text.find("mouthSmileLeft"), std::string::npos);
     ++bundles;
   }
-  close(fd);
   EXPECT_EQ(bundles, 21);
 }
 

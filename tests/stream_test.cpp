@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "loopback_udp.h"
 #include "test_faces.h"
 #include "util/error.h"
 
@@ -23,38 +24,6 @@ namespace {
 
 constexpr double kTagTolS = 1e-6;  // time tags are 2^-32 s fixed point; offsets rounded once
 constexpr float kValueTol = 0.0f;  // floats travel bit-exact
-
-// A UDP socket bound to 127.0.0.1 on a free port, with a receive timeout so a test never hangs.
-class LoopbackReceiver {
- public:
-  LoopbackReceiver() {
-    fd_ = socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = 0;
-    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-    socklen_t len = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
-    port_ = ntohs(a.sin_port);
-    timeval tv{2, 0};
-    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    int size = 1 << 22;
-    setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
-  }
-  ~LoopbackReceiver() { close(fd_); }
-  int port() const { return port_; }
-  std::vector<std::uint8_t> Receive() {
-    std::vector<std::uint8_t> buf(65536);
-    const ssize_t n = recv(fd_, buf.data(), buf.size(), 0);
-    buf.resize(n > 0 ? static_cast<size_t>(n) : 0);
-    return buf;
-  }
-
- private:
-  int fd_ = -1;
-  int port_ = 0;
-};
 
 struct Message {
   std::string path;
