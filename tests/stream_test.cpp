@@ -67,8 +67,9 @@ Bundle Decode(std::vector<std::uint8_t> data) {
       m.types = lo_message_get_types(msg);
       lo_arg** argv = lo_message_get_argv(msg);
       if (m.types == "sf") {
-        m.s = &argv[0]->s;
-        m.f = argv[1]->f;
+        // OSC arguments are 4-byte aligned, lo_arg is an 8-byte union: read through bytes.
+        m.s = reinterpret_cast<const char*>(argv[0]);
+        std::memcpy(&m.f, argv[1], sizeof m.f);
       }
       lo_message_free(msg);
     }

@@ -311,6 +311,12 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   const double scale = face.mm_per_unit / 1000.0;  // model units → metres
   const int n = face.VertexCount();
   const int muscles = static_cast<int>(face.rig.muscles.size());
+  for (const Muscle& m : face.rig.muscles) {
+    if (FullContraction(m) == 0.0) {
+      throw InputError("muscle '" + m.name + "': its range [" + std::to_string(m.min) + ", " +
+                       std::to_string(m.max) + "] has no non-zero end to export as a morph target");
+    }
+  }
   GltfBuilder b;
   Json& doc = b.doc;
   doc["asset"] = {{"version", "2.0"}, {"generator", std::string("facecap ") + FACECAP_VERSION}};

@@ -51,6 +51,19 @@ foreach(spec IN ITEMS "default" "geoface:${GEOFACE_DIR}")
   endforeach()
 endforeach()
 
+# Degenerate performances: a single dofs.csv row, and capture timestamps far from 0.
+file(WRITE "${OUT_DIR}/one.csv" "frame,time_s,jaw\n0,5.0,0.2\n")
+file(WRITE "${OUT_DIR}/epoch.csv" "frame,time_s,jaw,gaze_yaw\n0,1e9,0.2,0.1\n1,1000000000.0333,0.1,-0.2\n")
+foreach(csv IN ITEMS one epoch)
+  set(glb "${OUT_DIR}/geoface_${csv}.glb")
+  execute_process(COMMAND "${FACECAP_CLI}" gltf --face "geoface:${GEOFACE_DIR}" --dofs "${OUT_DIR}/${csv}.csv"
+                          --out "${glb}" RESULT_VARIABLE rc ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "facecap-cli gltf --dofs ${csv}.csv failed (exit ${rc}): ${err}")
+  endif()
+  list(APPEND glbs "${glb}")
+endforeach()
+
 execute_process(COMMAND "${NODE}" "${SCRIPT}" "${NODE_PREFIX}/node_modules/gltf-validator" ${glbs}
                 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
