@@ -19,7 +19,8 @@ int RunGltf(const GltfRequest& r, std::ostream& out) {
   const LoadedFace loaded = LoadFace(r.face);
   std::unique_ptr<Performance> performance;
   if (!r.script.empty()) {
-    performance = std::make_unique<Performance>(PerformanceFromScript(LoadScript(r.script), loaded.face));
+    performance =
+        std::make_unique<Performance>(PerformanceFromScript(LoadScript(r.script), loaded.face));
   } else if (!r.dofs_csv.empty()) {
     performance = std::make_unique<Performance>(LoadDofsCsv(r.dofs_csv, loaded.face));
   } else if (r.demo) {
@@ -30,10 +31,10 @@ int RunGltf(const GltfRequest& r, std::ostream& out) {
   options.morph_normals = r.morph_normals;
   const GltfSummary s = ExportGltf(loaded, performance.get(), r.out, options);
   if (r.json) {
-    nlohmann::json j = {{"out", r.out.string()},     {"vertices", s.vertices},
-                        {"triangles", s.triangles},  {"morph_targets", s.morph_targets},
-                        {"joints", s.joints},        {"eyes", s.eyes},
-                        {"keyframes", s.keyframes},  {"duration_s", s.duration_s},
+    nlohmann::json j = {{"out", r.out.string()},    {"vertices", s.vertices},
+                        {"triangles", s.triangles}, {"morph_targets", s.morph_targets},
+                        {"joints", s.joints},       {"eyes", s.eyes},
+                        {"keyframes", s.keyframes}, {"duration_s", s.duration_s},
                         {"bytes", s.bytes}};
     out << j.dump(2) << "\n";
   } else {
@@ -43,12 +44,15 @@ int RunGltf(const GltfRequest& r, std::ostream& out) {
 }
 
 void AddGltfCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "gltf", "Export the face (mesh, one morph target per muscle, jaw joint, eyes) and a performance as glTF 2.0 (.glb)");
+  auto* cmd = app.add_subcommand("gltf",
+                                 "Export the face (mesh, one morph target per muscle, jaw joint, "
+                                 "eyes) and a performance as glTF 2.0 (.glb)");
   auto r = std::make_shared<GltfRequest>();
   auto no_normals = std::make_shared<bool>(false);
-  cmd->add_option("--face", r->face, "default | geoface | geoface:DIR | face.json | mesh")->capture_default_str();
-  auto* script = cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to animate");
+  cmd->add_option("--face", r->face, "default | geoface | geoface:DIR | face.json | mesh")
+      ->capture_default_str();
+  auto* script =
+      cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to animate");
   auto* dofs = cmd->add_option("--dofs", r->dofs_csv, "A process output's dofs.csv to animate");
   auto* demo = cmd->add_flag("--demo", r->demo, "Animate the six expressions in turn");
   script->excludes(dofs)->excludes(demo);

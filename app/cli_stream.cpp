@@ -27,7 +27,9 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
 
   std::unique_ptr<Script> script;
   if (!r.script.empty()) script = std::make_unique<Script>(LoadScript(r.script));
-  const std::string face_spec = !r.face.empty() ? r.face : script && !script->face.empty() ? script->face : "default";
+  const std::string face_spec = !r.face.empty()                   ? r.face
+                                : script && !script->face.empty() ? script->face
+                                                                  : "default";
   const LoadedFace loaded = LoadFace(face_spec);
   const FaceModel& face = loaded.face;
 
@@ -52,30 +54,35 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   }
 
   std::unique_ptr<BlendMap> map;
-  if (r.vmc) map = std::make_unique<BlendMap>(LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
+  if (r.vmc)
+    map = std::make_unique<BlendMap>(
+        LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
   OscStreamer streamer(&face, options, map.get());
 
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < frames.size(); ++i) {
     if (r.realtime) {
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(times[i] - times.front())));
+      std::this_thread::sleep_until(start +
+                                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(times[i] - times.front())));
     }
     streamer.SendFrame(times[i], frames[i]);
   }
   const OscStreamSummary& s = streamer.summary();
   if (r.json) {
-    nlohmann::json j = {{"to", options.to.host + ":" + std::to_string(options.to.port)},
-                        {"face", face.name},
-                        {"frames", s.frames},
-                        {"messages", s.messages},
-                        {"failed_sends", s.failed_sends},
-                        {"blendshapes", streamer.blend_map() ? streamer.blend_map()->blendshapes().size() : 0},
-                        {"duration_s", times.back() - times.front()}};
+    nlohmann::json j = {
+        {"to", options.to.host + ":" + std::to_string(options.to.port)},
+        {"face", face.name},
+        {"frames", s.frames},
+        {"messages", s.messages},
+        {"failed_sends", s.failed_sends},
+        {"blendshapes", streamer.blend_map() ? streamer.blend_map()->blendshapes().size() : 0},
+        {"duration_s", times.back() - times.front()}};
     if (!s.last_error.empty()) j["last_error"] = s.last_error;
     out << j.dump(2) << "\n";
   } else {
-    out << "streamed to " << options.to.host << ":" << options.to.port << ": " << s.Report() << "\n";
+    out << "streamed to " << options.to.host << ":" << options.to.port << ": " << s.Report()
+        << "\n";
   }
   if (s.failed_sends > 0) {
     std::cerr << "facecap-cli: error: " << s.failed_sends << " of " << s.frames
@@ -87,9 +94,11 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
 
 void AddStreamCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "stream", "Send a performance's DOFs over OSC/UDP (/facecap/dof, optionally VMC blendshapes)");
+      "stream",
+      "Send a performance's DOFs over OSC/UDP (/facecap/dof, optionally VMC blendshapes)");
   auto r = std::make_shared<StreamRequest>();
-  cmd->add_option("--to", r->to, "Receiver HOST:PORT (e.g. 127.0.0.1:39539, VMC's usual port)")->required();
+  cmd->add_option("--to", r->to, "Receiver HOST:PORT (e.g. 127.0.0.1:39539, VMC's usual port)")
+      ->required();
   cmd->add_option("--face", r->face, "Face (default: the script's face, else 'default')");
   auto* script = cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to play");
   auto* dofs = cmd->add_option("--dofs", r->dofs_csv, "A process output's dofs.csv to play");

@@ -9,15 +9,15 @@
 namespace facecap::cli {
 
 struct StreamRequest {
-  std::string to;                  // HOST:PORT
-  std::string face;                // empty: the script's face, else "default"
-  std::filesystem::path script;    // exactly one of script and dofs_csv
+  std::string to;                // HOST:PORT
+  std::string face;              // empty: the script's face, else "default"
+  std::filesystem::path script;  // exactly one of script and dofs_csv
   std::filesystem::path dofs_csv;
   bool vmc = false;
-  bool no_dofs = false;            // leave out /facecap/dof
-  std::filesystem::path mapping;   // empty: assets/stream/blendmap.json
-  bool realtime = false;           // pace frames by their times (else as fast as possible)
-  double fps = 0.0;                // script sampling rate; 0: the script's fps
+  bool no_dofs = false;           // leave out /facecap/dof
+  std::filesystem::path mapping;  // empty: assets/stream/blendmap.json
+  bool realtime = false;          // pace frames by their times (else as fast as possible)
+  double fps = 0.0;               // script sampling rate; 0: the script's fps
   bool json = false;
 };
 

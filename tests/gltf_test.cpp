@@ -23,8 +23,8 @@ namespace {
 
 using Json = nlohmann::json;
 
-constexpr double kFloatTolMm = 1e-3;   // float32 storage of metre coordinates (~0.1 mm heads)
-constexpr double kTimeTol = 1e-5;      // seconds, float32 animation times
+constexpr double kFloatTolMm = 1e-3;  // float32 storage of metre coordinates (~0.1 mm heads)
+constexpr double kTimeTol = 1e-5;     // seconds, float32 animation times
 // Stated bounds on the glTF linearisation error over the presets (docs/formats.md). Measured
 // worst cases: 1.93 mm on the default head (happiness), 4.65 mm on GeoFace (fear); skinning
 // alone (muscles at 0) accounts for 0.50 / 0.64 mm, the rest is the muscles being evaluated at
@@ -62,7 +62,8 @@ struct Exported {
 
 Exported ExportWithDemo(const std::string& face_name) {
   Exported e{LoadTestFace(face_name), {}, {}};
-  e.performance = PerformanceFromScript(ExpressionPerformance(e.loaded.face, e.loaded.presets), e.loaded.face);
+  e.performance =
+      PerformanceFromScript(ExpressionPerformance(e.loaded.face, e.loaded.presets), e.loaded.face);
   const auto path = TestTempDir() / (face_name + ".glb");
   const GltfSummary s = ExportGltf(e.loaded, &e.performance, path);
   EXPECT_EQ(s.bytes, std::filesystem::file_size(path));
@@ -95,7 +96,8 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   ASSERT_EQ(static_cast<int>(prim["targets"].size()), muscles);
   ASSERT_EQ(static_cast<int>(j["meshes"][0]["extras"]["targetNames"].size()), muscles);
   for (int m = 0; m < muscles; ++m) {
-    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m], face.rig.muscles[static_cast<size_t>(m)].name);
+    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m],
+              face.rig.muscles[static_cast<size_t>(m)].name);
     EXPECT_EQ(count(prim["targets"][m]["POSITION"]), face.VertexCount());
   }
 
@@ -119,7 +121,8 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   }
   const Json& weights_channel = anim["channels"][0];
   EXPECT_EQ(weights_channel["target"]["path"], "weights");
-  EXPECT_EQ(count(anim["samplers"][weights_channel["sampler"].get<int>()]["output"]), keys * muscles);
+  EXPECT_EQ(count(anim["samplers"][weights_channel["sampler"].get<int>()]["output"]),
+            keys * muscles);
 }
 
 // The morph targets and skin weights as stored, evaluated like a viewer does, reproduce the
@@ -129,9 +132,11 @@ TEST_P(GltfFaces, MorphTargetsFromTheFileReproduceTheDeformerAtNeutralJaw) {
   const FaceModel& face = e.loaded.face;
   const double to_units = 1000.0 / face.mm_per_unit;
   const Json& prim = e.glb.json["meshes"][0]["primitives"][0];
-  const Eigen::Matrix3Xd base = ToMatrix(ReadFloatAccessor(e.glb, prim["attributes"]["POSITION"]), to_units);
+  const Eigen::Matrix3Xd base =
+      ToMatrix(ReadFloatAccessor(e.glb, prim["attributes"]["POSITION"]), to_units);
   std::vector<Eigen::Matrix3Xd> targets;
-  for (const Json& t : prim["targets"]) targets.push_back(ToMatrix(ReadFloatAccessor(e.glb, t["POSITION"]), to_units));
+  for (const Json& t : prim["targets"])
+    targets.push_back(ToMatrix(ReadFloatAccessor(e.glb, t["POSITION"]), to_units));
 
   FaceDeformer deformer(&face);
   Eigen::Matrix3Xd truth;
@@ -165,12 +170,14 @@ TEST_P(GltfFaces, JawKeysAreThePerformanceJawAngles) {
   const Json& anim = e.glb.json["animations"][0];
   const Json& jaw_channel = anim["channels"][1];
   ASSERT_EQ(jaw_channel["target"]["node"], 1);
-  const std::vector<float> q = ReadFloatAccessor(e.glb, anim["samplers"][jaw_channel["sampler"].get<int>()]["output"]);
+  const std::vector<float> q =
+      ReadFloatAccessor(e.glb, anim["samplers"][jaw_channel["sampler"].get<int>()]["output"]);
   ASSERT_EQ(q.size(), 4 * e.performance.times.size());
   double max_theta = 0.0;
   for (size_t i = 0; i < e.performance.times.size(); ++i) {
     const double theta = e.performance.dofs[i][face.JawDof()];
-    const double half = std::atan2(Eigen::Vector3d(q[4 * i], q[4 * i + 1], q[4 * i + 2]).dot(face.rig.jaw.axis), q[4 * i + 3]);
+    const double half = std::atan2(
+        Eigen::Vector3d(q[4 * i], q[4 * i + 1], q[4 * i + 2]).dot(face.rig.jaw.axis), q[4 * i + 3]);
     EXPECT_NEAR(2.0 * half, theta, 1e-6) << "key " << i;
     max_theta = std::max(max_theta, theta);
   }
@@ -216,9 +223,9 @@ TEST(GltfExport, StepScriptKeepsItsKeysAndStepSampler) {
   EXPECT_EQ(times, (std::vector<float>{0.0f, 0.5f, 2.0f}));
   const std::vector<float> w = ReadFloatAccessor(glb, sampler["output"]);
   ASSERT_EQ(w.size(), 3u * 21u);
-  EXPECT_FLOAT_EQ(w[0], 0.5f);       // zygomatic_major_L 5 of max 10
+  EXPECT_FLOAT_EQ(w[0], 0.5f);  // zygomatic_major_L 5 of max 10
   EXPECT_FLOAT_EQ(w[21], 1.0f);
-  EXPECT_FLOAT_EQ(w[1], 0.0f);       // zygomatic_major_R not in the script
+  EXPECT_FLOAT_EQ(w[1], 0.0f);  // zygomatic_major_R not in the script
 }
 
 TEST(GltfExport, CubicScriptIsResampledAtItsFps) {
@@ -266,7 +273,8 @@ TEST(GltfExport, DofsCsvRoundTrip) {
   }
   // Times are shifted to start at 0 in the file.
   const Glb glb = ParseGlb(BuildGlb(face, &p, {}), "mem");
-  const std::vector<float> t = ReadFloatAccessor(glb, glb.json["animations"][0]["samplers"][0]["input"]);
+  const std::vector<float> t =
+      ReadFloatAccessor(glb, glb.json["animations"][0]["samplers"][0]["input"]);
   EXPECT_FLOAT_EQ(t.front(), 0.0f);
   EXPECT_NEAR(t.back(), 0.1, kTimeTol);
 }
@@ -286,8 +294,10 @@ TEST(GltfExport, MalformedDofsCsvIsRejectedWithTheLine) {
   EXPECT_NE(CsvError("frame,jaw\n0,0.1\n").find("no 'time_s' column"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,nose_wiggle\n").find("nose_wiggle"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n").find("no data rows"), std::string::npos);
-  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,0.1\n1,0,0.2\n").find("bad.csv:3: time_s"), std::string::npos);
-  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,abc\n").find("bad.csv:2: column 3: 'abc'"), std::string::npos);
+  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,0.1\n1,0,0.2\n").find("bad.csv:3: time_s"),
+            std::string::npos);
+  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,abc\n").find("bad.csv:2: column 3: 'abc'"),
+            std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0\n").find("expected 3 fields"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,nan\n").find("finite"), std::string::npos);
 }

@@ -6,11 +6,11 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include <arpa/inet.h>
 #include <QApplication>
 #include <QMessageBox>
 #include <QSurfaceFormat>
 #include <QTest>
-#include <arpa/inet.h>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,7 +29,8 @@ TEST(GuiInterchange, ExportsTheFaceAndItsPerformanceAsGlb) {
   const auto path = TestTempDir() / "gui.glb";
   ASSERT_TRUE(window.ExportGltf(QString::fromStdString(path.string())));
   const Glb glb = ReadGlb(path);
-  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(), window.face()->face.rig.muscles.size());
+  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(),
+            window.face()->face.rig.muscles.size());
   ASSERT_EQ(glb.json["animations"].size(), 1u);
   // An unwritable path is a message, not a crash, and nothing is written.
   EXPECT_FALSE(window.ExportGltf("/nonexistent-dir/x.glb"));

@@ -43,9 +43,9 @@ struct RunResult {
 };
 
 RunResult RunCli(const fs::path& dir, const std::string& args) {
-  const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " +
-                              Quote(FACECAP_CLI) + " " + args + " >" + Quote((dir / "stdout").string()) +
-                              " 2>" + Quote((dir / "stderr").string());
+  const std::string command =
+      "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " + Quote(FACECAP_CLI) + " " +
+      args + " >" + Quote((dir / "stdout").string()) + " 2>" + Quote((dir / "stderr").string());
   const int status = std::system(command.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -64,8 +64,9 @@ fs::path WriteScript(const fs::path& dir) {
 
 TEST(GltfCli, ExportsAScriptAsAnAnimatedGlb) {
   const fs::path dir = TestTempDir();
-  const RunResult r = RunCli(dir, "gltf --face geoface --script " + Quote(WriteScript(dir).string()) +
-                                      " --out " + Quote((dir / "g.glb").string()) + " --json");
+  const RunResult r =
+      RunCli(dir, "gltf --face geoface --script " + Quote(WriteScript(dir).string()) + " --out " +
+                      Quote((dir / "g.glb").string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["morph_targets"], 21);
@@ -77,11 +78,13 @@ TEST(GltfCli, ExportsAScriptAsAnAnimatedGlb) {
 
 TEST(GltfCli, BadInputsGiveClearMessages) {
   const fs::path dir = TestTempDir();
-  RunResult r = RunCli(dir, "gltf --face default --dofs /nonexistent/dofs.csv --out " + Quote((dir / "x.glb").string()));
+  RunResult r = RunCli(dir, "gltf --face default --dofs /nonexistent/dofs.csv --out " +
+                                Quote((dir / "x.glb").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("/nonexistent/dofs.csv"), std::string::npos) << r.err;
   std::ofstream(dir / "bad.csv") << "frame,time_s,not_a_dof\n0,0,1\n";
-  r = RunCli(dir, "gltf --face default --dofs " + Quote((dir / "bad.csv").string()) + " --out " + Quote((dir / "x.glb").string()));
+  r = RunCli(dir, "gltf --face default --dofs " + Quote((dir / "bad.csv").string()) + " --out " +
+                      Quote((dir / "x.glb").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("not_a_dof"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "x.glb"));
@@ -92,7 +95,8 @@ TEST(StreamCli, SendsEveryFrameOfAScriptToTheReceiver) {
   const fs::path dir = TestTempDir();
   LoopbackReceiver rx;
   const std::string to = "127.0.0.1:" + std::to_string(rx.port());
-  const RunResult r = RunCli(dir, "stream --to " + to + " --vmc --script " + Quote(WriteScript(dir).string()) + " --json");
+  const RunResult r = RunCli(
+      dir, "stream --to " + to + " --vmc --script " + Quote(WriteScript(dir).string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["frames"], 21);  // 0 … 2 s at 10 fps
@@ -117,8 +121,10 @@ TEST(StreamCli, BadDestinationAndMappingGiveClearMessages) {
   RunResult r = RunCli(dir, "stream --to 127.0.0.1:99999 --script " + script);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("1..65535"), std::string::npos) << r.err;
-  std::ofstream(dir / "map.json") << R"({"format": "facecap.blendmap", "version": 1, "entries": {"jaw": [{"weight": 1}]}})";
-  r = RunCli(dir, "stream --to 127.0.0.1:9 --vmc --mapping " + Quote((dir / "map.json").string()) + " --script " + script);
+  std::ofstream(dir / "map.json")
+      << R"({"format": "facecap.blendmap", "version": 1, "entries": {"jaw": [{"weight": 1}]}})";
+  r = RunCli(dir, "stream --to 127.0.0.1:9 --vmc --mapping " + Quote((dir / "map.json").string()) +
+                      " --script " + script);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("map.json: entries.jaw[0]"), std::string::npos) << r.err;
   r = RunCli(dir, "stream --to 127.0.0.1:9");

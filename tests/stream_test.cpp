@@ -94,7 +94,7 @@ TEST(OscStream, LoopbackReceiverDecodesEveryDofBlendshapeAndTimetag) {
   std::vector<Eigen::VectorXd> frames;
   for (size_t i = 0; i < times.size(); ++i) {
     Eigen::VectorXd d = face.NeutralDofs();
-    d[0] = 2.5 * static_cast<double>(i);                 // zygomatic_major_L
+    d[0] = 2.5 * static_cast<double>(i);  // zygomatic_major_L
     d[face.JawDof()] = 0.1 * static_cast<double>(i);
     d[face.GazeYawDof()] = -0.2 * static_cast<double>(i);
     frames.push_back(d);
@@ -104,7 +104,8 @@ TEST(OscStream, LoopbackReceiverDecodesEveryDofBlendshapeAndTimetag) {
   const std::vector<std::string> names = face.DofNames();
   for (size_t i = 0; i < times.size(); ++i) {
     const Bundle b = Decode(rx.Receive());
-    EXPECT_NEAR(b.tag.Seconds() - streamer.start_timetag().Seconds(), times[i] - times[0], kTagTolS);
+    EXPECT_NEAR(b.tag.Seconds() - streamer.start_timetag().Seconds(), times[i] - times[0],
+                kTagTolS);
     ASSERT_EQ(b.messages.size(), names.size() + bound.blendshapes().size() + 1) << "frame " << i;
     for (size_t d = 0; d < names.size(); ++d) {
       const Message& m = b.messages[d];
@@ -157,7 +158,8 @@ TEST(BlendMap, NormalisesByTheDofBoundsAndClampsTheSum) {
     return it == n.end() ? -1.0 : w[it - n.begin()];
   };
   Eigen::VectorXd d = face.NeutralDofs();
-  EXPECT_EQ(bound.Evaluate(d), Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bound.blendshapes().size())));
+  EXPECT_EQ(bound.Evaluate(d),
+            Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bound.blendshapes().size())));
   d[face.DofIndex("zygomatic_major_L")] = 5.0;  // max 10
   d[face.DofIndex("frontalis_inner_L")] = 7.0;  // all at max: 0.5 + 0.5 + 0.3 + 0.3 > 1
   d[face.DofIndex("frontalis_inner_R")] = 7.0;
@@ -197,16 +199,33 @@ std::string MapError(const std::string& text) {
 
 TEST(BlendMap, MalformedMapsAreRejectedWithTheField) {
   EXPECT_NE(MapError("{").find("map.json"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.presets","version":1,"entries":{}})").find("format"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":9,"entries":{}})").find("version"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1})").find("entries"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":[]})").find("expected an object"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{}})").find("no DOF"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":3}})").find("entries.jaw"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"weight":1}]}})").find("blendshape"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"blendshape":"jawOpen","weight":"x"}]}})").find("weight"), std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.presets","version":1,"entries":{}})").find("format"),
+            std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":9,"entries":{}})").find("version"),
+            std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1})").find("entries"),
+            std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":[]})")
+                .find("expected an object"),
+            std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{}})").find("no DOF"),
+            std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":3}})")
+                .find("entries.jaw"),
+            std::string::npos);
+  EXPECT_NE(
+      MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"weight":1}]}})")
+          .find("blendshape"),
+      std::string::npos);
+  EXPECT_NE(
+      MapError(
+          R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"blendshape":"jawOpen","weight":"x"}]}})")
+          .find("weight"),
+      std::string::npos);
   const LoadedFace loaded = LoadTestFace("default");
-  const BlendMap other = ParseBlendMap(R"({"format":"facecap.blendmap","version":1,"entries":{"nose":[{"blendshape":"a"}]}})", "other.json");
+  const BlendMap other = ParseBlendMap(
+      R"({"format":"facecap.blendmap","version":1,"entries":{"nose":[{"blendshape":"a"}]}})",
+      "other.json");
   try {
     BoundBlendMap bound(other, loaded.face);
     ADD_FAILURE() << "a map naming none of the face's DOFs was accepted";
@@ -233,7 +252,8 @@ TEST(OscStream, BadDestinationsAreRejected) {
   EXPECT_NE(DestinationError("127.0.0.1:0").find("1..65535"), std::string::npos);
   EXPECT_NE(DestinationError("127.0.0.1:70000").find("1..65535"), std::string::npos);
   EXPECT_NE(DestinationError("127.0.0.1:abc").find("1..65535"), std::string::npos);
-  EXPECT_NE(DestinationError("no-such-host.invalid:9000").find("cannot resolve"), std::string::npos);
+  EXPECT_NE(DestinationError("no-such-host.invalid:9000").find("cannot resolve"),
+            std::string::npos);
 }
 
 TEST(OscStream, BadStreamerUseIsRejected) {

@@ -20,7 +20,7 @@ namespace {
 
 using Json = nlohmann::json;
 
-constexpr std::uint32_t kGlbMagic = 0x46546C67;  // "glTF"
+constexpr std::uint32_t kGlbMagic = 0x46546C67;   // "glTF"
 constexpr std::uint32_t kChunkJson = 0x4E4F534A;  // "JSON"
 constexpr std::uint32_t kChunkBin = 0x004E4942;   // "BIN\0"
 constexpr int kFloat = 5126;
@@ -49,7 +49,9 @@ class GltfBuilder {
   int AddFloats(const std::vector<float>& data, int components, bool bounds, int target) {
     const int count = static_cast<int>(data.size()) / components;
     const int view = AddView(data.data(), data.size() * sizeof(float), target);
-    Json a = {{"bufferView", view}, {"componentType", kFloat}, {"count", count},
+    Json a = {{"bufferView", view},
+              {"componentType", kFloat},
+              {"count", count},
               {"type", TypeName(components)}};
     if (bounds) {
       Json lo = Json::array(), hi = Json::array();
@@ -71,22 +73,28 @@ class GltfBuilder {
 
   int AddIndices(const std::vector<std::uint32_t>& data) {
     const int view = AddView(data.data(), data.size() * sizeof(std::uint32_t), kElementArrayBuffer);
-    doc["accessors"].push_back({{"bufferView", view}, {"componentType", kUnsignedInt},
-                                {"count", data.size()}, {"type", "SCALAR"}});
+    doc["accessors"].push_back({{"bufferView", view},
+                                {"componentType", kUnsignedInt},
+                                {"count", data.size()},
+                                {"type", "SCALAR"}});
     return static_cast<int>(doc["accessors"].size()) - 1;
   }
 
   int AddJoints(const std::vector<std::uint8_t>& data) {
     const int view = AddView(data.data(), data.size(), kArrayBuffer);
-    doc["accessors"].push_back({{"bufferView", view}, {"componentType", kUnsignedByte},
-                                {"count", data.size() / 4}, {"type", "VEC4"}});
+    doc["accessors"].push_back({{"bufferView", view},
+                                {"componentType", kUnsignedByte},
+                                {"count", data.size() / 4},
+                                {"type", "VEC4"}});
     return static_cast<int>(doc["accessors"].size()) - 1;
   }
 
   int AddMat4s(const std::vector<float>& data) {
     const int view = AddView(data.data(), data.size() * sizeof(float), -1);
-    doc["accessors"].push_back({{"bufferView", view}, {"componentType", kFloat},
-                                {"count", data.size() / 16}, {"type", "MAT4"}});
+    doc["accessors"].push_back({{"bufferView", view},
+                                {"componentType", kFloat},
+                                {"count", data.size() / 16},
+                                {"type", "MAT4"}});
     return static_cast<int>(doc["accessors"].size()) - 1;
   }
 
@@ -109,13 +117,15 @@ class GltfBuilder {
 
 std::vector<float> ToFloats(const Eigen::Matrix3Xd& m, double scale) {
   std::vector<float> out(static_cast<size_t>(m.size()));
-  for (Eigen::Index i = 0; i < m.size(); ++i) out[static_cast<size_t>(i)] = static_cast<float>(m.data()[i] * scale);
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    out[static_cast<size_t>(i)] = static_cast<float>(m.data()[i] * scale);
   return out;
 }
 
 // Unit normals; an isolated vertex (zero normal) gets +z so that every NORMAL is unit length, as
 // glTF requires.
-Eigen::Matrix3Xd UnitNormals(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& tris) {
+Eigen::Matrix3Xd UnitNormals(const Eigen::Matrix3Xd& positions,
+                             const std::vector<Eigen::Vector3i>& tris) {
   Eigen::Matrix3Xd n;
   ComputeVertexNormals(positions, tris, &n);
   for (Eigen::Index v = 0; v < n.cols(); ++v) {
@@ -164,7 +174,8 @@ void Performance::Validate(int dof_count) const {
                      std::to_string(dofs.size()) + " DOF vectors");
   }
   if (interpolation == Interpolation::kCubic) {
-    throw InputError(where + ": cubic interpolation must be resampled first (PerformanceFromScript)");
+    throw InputError(where +
+                     ": cubic interpolation must be resampled first (PerformanceFromScript)");
   }
   for (size_t i = 0; i < times.size(); ++i) {
     if (!std::isfinite(times[i]) || (i > 0 && !(times[i] > times[i - 1]))) {
@@ -207,7 +218,8 @@ Performance PerformanceFromScript(const Script& script, const FaceModel& face) {
   return p;
 }
 
-Performance ParseDofsCsv(const std::string& text, const std::string& source, const FaceModel& face) {
+Performance ParseDofsCsv(const std::string& text, const std::string& source,
+                         const FaceModel& face) {
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
@@ -245,7 +257,9 @@ Performance ParseDofsCsv(const std::string& text, const std::string& source, con
           column_dof.push_back(d);
         }
       }
-      if (time_col < 0) throw InputError(at + "the header has no 'time_s' column (expected frame,time_s,<DOF names>)");
+      if (time_col < 0)
+        throw InputError(at +
+                         "the header has no 'time_s' column (expected frame,time_s,<DOF names>)");
       if (!unknown.empty()) {
         std::string names;
         for (const auto& u : unknown) names += (names.empty() ? "" : ", ") + u;
@@ -255,7 +269,8 @@ Performance ParseDofsCsv(const std::string& text, const std::string& source, con
       continue;
     }
     if (f.size() != columns) {
-      throw InputError(at + "expected " + std::to_string(columns) + " fields, found " + std::to_string(f.size()));
+      throw InputError(at + "expected " + std::to_string(columns) + " fields, found " +
+                       std::to_string(f.size()));
     }
     Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
     double t = 0.0;
@@ -267,18 +282,25 @@ Performance ParseDofsCsv(const std::string& text, const std::string& source, con
         v = std::stod(f[c], &used);
         if (used != f[c].size()) throw std::invalid_argument("trailing");
       } catch (const std::exception&) {
-        throw InputError(at + "column " + std::to_string(c + 1) + ": '" + f[c] + "' is not a number");
+        throw InputError(at + "column " + std::to_string(c + 1) + ": '" + f[c] +
+                         "' is not a number");
       }
-      if (!std::isfinite(v)) throw InputError(at + "column " + std::to_string(c + 1) + ": value must be finite");
-      if (static_cast<int>(c) == time_col) t = v; else dofs[column_dof[c]] = v;
+      if (!std::isfinite(v))
+        throw InputError(at + "column " + std::to_string(c + 1) + ": value must be finite");
+      if (static_cast<int>(c) == time_col)
+        t = v;
+      else
+        dofs[column_dof[c]] = v;
     }
     if (!p.times.empty() && !(t > p.times.back())) {
-      throw InputError(at + "time_s " + f[static_cast<size_t>(time_col)] + " is not after the previous row's");
+      throw InputError(at + "time_s " + f[static_cast<size_t>(time_col)] +
+                       " is not after the previous row's");
     }
     p.times.push_back(t);
     p.dofs.push_back(face.ClampDofs(dofs));
   }
-  if (time_col < 0) throw InputError(source + ": empty file; expected a header frame,time_s,<DOF names>");
+  if (time_col < 0)
+    throw InputError(source + ": empty file; expected a header frame,time_s,<DOF names>");
   if (p.times.empty()) throw InputError(source + ": no data rows after the header");
   return p;
 }
@@ -295,9 +317,9 @@ void GltfOptions::Check() const {
 
 std::string GltfSummary::Report() const {
   std::ostringstream s;
-  s << vertices << " vertices, " << triangles << " triangles, " << morph_targets << " morph targets, "
-    << joints << " joints, " << eyes << " eyes, " << keyframes << " keyframes over " << duration_s
-    << " s, " << bytes << " bytes";
+  s << vertices << " vertices, " << triangles << " triangles, " << morph_targets
+    << " morph targets, " << joints << " joints, " << eyes << " eyes, " << keyframes
+    << " keyframes over " << duration_s << " s, " << bytes << " bytes";
   return s.str();
 }
 
@@ -326,7 +348,9 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   doc["materials"] = Json::array(
       {{{"name", "skin"},
         {"pbrMetallicRoughness",
-         {{"baseColorFactor", {sc.x(), sc.y(), sc.z(), 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}},
+         {{"baseColorFactor", {sc.x(), sc.y(), sc.z(), 1.0}},
+          {"metallicFactor", 0.0},
+          {"roughnessFactor", 0.6}}}},
        {{"name", "eye"},
         {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.2}}}}});
 
@@ -363,13 +387,16 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     Json t;
     t["POSITION"] = b.AddFloats(ToFloats(moved - face.neutral, scale), 3, true, kArrayBuffer);
     if (options.morph_normals) {
-      t["NORMAL"] = b.AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
+      t["NORMAL"] = b.AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3,
+                                false, kArrayBuffer);
     }
     targets.push_back(t);
     target_names.push_back(face.rig.muscles[static_cast<size_t>(m)].name);
   }
-  Json primitive = {{"attributes", attributes}, {"indices", b.AddIndices(indices)}, {"material", 0}, {"mode", 4}};
-  Json face_mesh = {{"name", face.name.empty() ? "face" : face.name}, {"primitives", Json::array({primitive})}};
+  Json primitive = {
+      {"attributes", attributes}, {"indices", b.AddIndices(indices)}, {"material", 0}, {"mode", 4}};
+  Json face_mesh = {{"name", face.name.empty() ? "face" : face.name},
+                    {"primitives", Json::array({primitive})}};
   if (muscles > 0) {
     face_mesh["primitives"][0]["targets"] = targets;
     face_mesh["weights"] = std::vector<double>(static_cast<size_t>(muscles), 0.0);
@@ -391,7 +418,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
       EyeMesh em = MakeEyeMesh(e, options.eye_rings, options.eye_segments);
       Eigen::Matrix3Xd local = em.positions.colwise() - e.centre;
       std::vector<float> colours(static_cast<size_t>(em.colours.size()));
-      for (Eigen::Index i = 0; i < em.colours.size(); ++i) colours[static_cast<size_t>(i)] = std::clamp(em.colours.data()[i], 0.0f, 1.0f);
+      for (Eigen::Index i = 0; i < em.colours.size(); ++i)
+        colours[static_cast<size_t>(i)] = std::clamp(em.colours.data()[i], 0.0f, 1.0f);
       std::vector<std::uint32_t> eye_idx;
       for (const Eigen::Vector3i& t : em.triangles) {
         for (int k = 0; k < 3; ++k) eye_idx.push_back(static_cast<std::uint32_t>(t[k]));
@@ -411,7 +439,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
                                                             {"material", 1},
                                                             {"mode", 4}}})}});
       eye_nodes.push_back(static_cast<int>(nodes.size()));
-      nodes.push_back({{"name", e.name}, {"mesh", static_cast<int>(doc["meshes"].size()) - 1},
+      nodes.push_back({{"name", e.name},
+                       {"mesh", static_cast<int>(doc["meshes"].size()) - 1},
                        {"translation", Vec3Json(e.centre * scale)}});
       nodes[0]["children"].push_back(eye_nodes.back());
     }
@@ -426,7 +455,9 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     for (int k = 0; k < 4; ++k) ibm[static_cast<size_t>(j * 16 + k * 5)] = 1.0f;
   }
   for (int k = 0; k < 3; ++k) ibm[static_cast<size_t>(16 + 12 + k)] = static_cast<float>(-pivot[k]);
-  doc["skins"] = Json::array({{{"name", "facecap_rig"}, {"joints", {0, 1}}, {"skeleton", 0},
+  doc["skins"] = Json::array({{{"name", "facecap_rig"},
+                               {"joints", {0, 1}},
+                               {"skeleton", 0},
                                {"inverseBindMatrices", b.AddMat4s(ibm)}}});
 
   int keyframes = 0;
@@ -448,7 +479,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     const char* interp = p.interpolation == Interpolation::kStep ? "STEP" : "LINEAR";
     Json samplers = Json::array(), channels = Json::array();
     auto add = [&](int node, const char* path, const std::vector<float>& values, int components) {
-      samplers.push_back({{"input", input}, {"output", b.AddFloats(values, components, false, -1)},
+      samplers.push_back({{"input", input},
+                          {"output", b.AddFloats(values, components, false, -1)},
                           {"interpolation", interp}});
       channels.push_back({{"sampler", static_cast<int>(samplers.size()) - 1},
                           {"target", {{"node", node}, {"path", path}}}});
@@ -457,13 +489,15 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
       std::vector<float> w;
       for (size_t i : keys) {
         for (int m = 0; m < muscles; ++m) {
-          w.push_back(static_cast<float>(p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
+          w.push_back(static_cast<float>(
+              p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
         }
       }
       add(2, "weights", w, 1);
     }
     std::vector<float> jaw;
-    for (size_t i : keys) PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
+    for (size_t i : keys)
+      PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
     add(1, "rotation", jaw, 4);
     if (eyes) {
       std::vector<float> eye;
@@ -473,7 +507,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
       }
       for (int node : eye_nodes) add(node, "rotation", eye, 4);
     }
-    doc["animations"] = Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
+    doc["animations"] =
+        Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
   }
 
   while (b.bin.size() % 4 != 0) b.bin.push_back(0);
@@ -510,22 +545,30 @@ GltfSummary ExportGltf(const LoadedFace& loaded, const Performance* performance,
                        const std::filesystem::path& out_glb, const GltfOptions& options) {
   GltfSummary summary;
   const std::vector<std::uint8_t> bytes = BuildGlb(loaded.face, performance, options, &summary);
-  WriteFileAtomic(out_glb, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(out_glb,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   return summary;
 }
 
 Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source) {
-  if (bytes.size() < 20) throw InputError(source + ": too short for a GLB file (" + std::to_string(bytes.size()) + " bytes)");
-  if (ReadU32(bytes, 0) != kGlbMagic) throw InputError(source + ": not a GLB file (no 'glTF' magic)");
-  if (ReadU32(bytes, 4) != 2) throw InputError(source + ": GLB version " + std::to_string(ReadU32(bytes, 4)) + ", expected 2");
-  if (ReadU32(bytes, 8) != bytes.size()) throw InputError(source + ": header length disagrees with the file size");
+  if (bytes.size() < 20)
+    throw InputError(source + ": too short for a GLB file (" + std::to_string(bytes.size()) +
+                     " bytes)");
+  if (ReadU32(bytes, 0) != kGlbMagic)
+    throw InputError(source + ": not a GLB file (no 'glTF' magic)");
+  if (ReadU32(bytes, 4) != 2)
+    throw InputError(source + ": GLB version " + std::to_string(ReadU32(bytes, 4)) +
+                     ", expected 2");
+  if (ReadU32(bytes, 8) != bytes.size())
+    throw InputError(source + ": header length disagrees with the file size");
   Glb glb;
   size_t at = 12;
   bool have_json = false;
   while (at + 8 <= bytes.size()) {
     const std::uint32_t len = ReadU32(bytes, at);
     const std::uint32_t type = ReadU32(bytes, at + 4);
-    if (at + 8 + len > bytes.size()) throw InputError(source + ": chunk at byte " + std::to_string(at) + " runs past the end");
+    if (at + 8 + len > bytes.size())
+      throw InputError(source + ": chunk at byte " + std::to_string(at) + " runs past the end");
     const auto begin = bytes.begin() + static_cast<std::ptrdiff_t>(at + 8);
     if (type == kChunkJson && !have_json) {
       try {
@@ -546,7 +589,8 @@ Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source) 
 Glb ReadGlb(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
   return ParseGlb(bytes, path.string());
 }
 
@@ -566,7 +610,8 @@ void GltfPoseModel::Pose(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* posit
   const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   Eigen::Matrix3Xd morphed = face.neutral;
   for (size_t m = 0; m < targets_.size(); ++m) {
-    morphed += (dofs[static_cast<Eigen::Index>(m)] / FullContraction(face.rig.muscles[m])) * targets_[m];
+    morphed +=
+        (dofs[static_cast<Eigen::Index>(m)] / FullContraction(face.rig.muscles[m])) * targets_[m];
   }
   const Eigen::Matrix3d r = JawRotation(face, dofs[face.JawDof()]).toRotationMatrix();
   const Eigen::Vector3d& c = face.rig.jaw.pivot;
@@ -602,7 +647,8 @@ LinearisationError MeasureGltfLinearisation(const LoadedFace& loaded) {
     jaw_only[face.JawDof()] = loaded.presets.dofs[i][face.JawDof()];
     deformer.Deform(jaw_only, &truth);
     pose.Pose(jaw_only, &gltf);
-    e.jaw_only_max_mm = std::max(e.jaw_only_max_mm, (truth - gltf).colwise().norm().maxCoeff() * face.mm_per_unit);
+    e.jaw_only_max_mm =
+        std::max(e.jaw_only_max_mm, (truth - gltf).colwise().norm().maxCoeff() * face.mm_per_unit);
   }
   e.rms_mm = count > 0 ? std::sqrt(se / static_cast<double>(count)) : 0.0;
   return e;

@@ -35,7 +35,7 @@ struct Performance {
   std::vector<double> times;
   std::vector<Eigen::VectorXd> dofs;
   Interpolation interpolation = Interpolation::kLinear;  // kStep or kLinear
-  std::string source;  // for messages
+  std::string source;                                    // for messages
 
   // Throws InputError when counts disagree, times are not increasing or values not finite.
   void Validate(int dof_count) const;
@@ -51,8 +51,8 @@ Performance LoadDofsCsv(const std::filesystem::path& path, const FaceModel& face
 Performance ParseDofsCsv(const std::string& text, const std::string& source, const FaceModel& face);
 
 struct GltfOptions {
-  bool morph_normals = true;   // NORMAL deltas in each morph target
-  bool include_eyes = true;    // eye meshes and gaze rotations (when the face has eyes)
+  bool morph_normals = true;  // NORMAL deltas in each morph target
+  bool include_eyes = true;   // eye meshes and gaze rotations (when the face has eyes)
   int eye_rings = 16;
   int eye_segments = 24;
   void Check() const;  // throws InputError on values out of range

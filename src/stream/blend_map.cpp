@@ -14,17 +14,20 @@ BlendMap ParseBlendMap(const std::string& text, const std::string& source) {
   const Json doc = ParseJson(text, source);
   CheckFormat(doc, "facecap.blendmap", 1, source);
   const Json& entries = Field(doc, "entries", source);
-  if (!entries.is_object()) throw InputError(source + ": entries: expected an object DOF name → list");
+  if (!entries.is_object())
+    throw InputError(source + ": entries: expected an object DOF name → list");
   BlendMap map;
   map.source = source;
   for (const auto& [dof, list] : entries.items()) {
     const std::string where = source + ": entries." + dof;
     if (dof.empty()) throw InputError(source + ": entries: empty DOF name");
-    if (!list.is_array()) throw InputError(where + ": expected a list of {\"blendshape\", \"weight\"}");
+    if (!list.is_array())
+      throw InputError(where + ": expected a list of {\"blendshape\", \"weight\"}");
     std::vector<BlendMapEntry>& out = map.entries[dof];
     for (size_t i = 0; i < list.size(); ++i) {
       const std::string at = where + "[" + std::to_string(i) + "]";
-      if (!list[i].is_object()) throw InputError(at + ": expected {\"blendshape\": NAME, \"weight\": W}");
+      if (!list[i].is_object())
+        throw InputError(at + ": expected {\"blendshape\": NAME, \"weight\": W}");
       BlendMapEntry e;
       e.blendshape = GetString(list[i], "blendshape", at);
       if (e.blendshape.empty()) throw InputError(at + ".blendshape: must not be empty");

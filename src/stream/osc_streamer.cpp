@@ -38,7 +38,8 @@ OscDestination ParseOscDestination(const std::string& text) {
     used = 0;
   }
   if (port.empty() || used != port.size() || p < 1 || p > 65535) {
-    throw InputError("OSC destination '" + text + "': port '" + port + "' must be a number in 1..65535");
+    throw InputError("OSC destination '" + text + "': port '" + port +
+                     "' must be a number in 1..65535");
   }
   addrinfo hints{};
   hints.ai_socktype = SOCK_DGRAM;
@@ -56,7 +57,8 @@ void OscStreamOptions::Check() const {
   if (to.host.empty() || to.port < 1 || to.port > 65535) {
     throw InputError("OSC stream: no destination; give HOST:PORT");
   }
-  if (!facecap_dofs && !vmc) throw InputError("OSC stream: nothing to send (neither facecap DOFs nor VMC)");
+  if (!facecap_dofs && !vmc)
+    throw InputError("OSC stream: nothing to send (neither facecap DOFs nor VMC)");
 }
 
 std::string OscStreamSummary::Report() const {
@@ -66,11 +68,13 @@ std::string OscStreamSummary::Report() const {
   return s.str();
 }
 
-OscStreamer::OscStreamer(const FaceModel* face, const OscStreamOptions& options, const BlendMap* blend_map)
+OscStreamer::OscStreamer(const FaceModel* face, const OscStreamOptions& options,
+                         const BlendMap* blend_map)
     : face_(face), options_(options), dof_names_(face->DofNames()) {
   options_.Check();
   if (options_.vmc) {
-    if (!blend_map) throw InputError("OSC stream: VMC needs a blend map (--mapping, or the default)");
+    if (!blend_map)
+      throw InputError("OSC stream: VMC needs a blend map (--mapping, or the default)");
     bound_ = std::make_unique<BoundBlendMap>(*blend_map, *face);
   }
   const std::string port = std::to_string(options_.to.port);
@@ -86,8 +90,9 @@ OscStreamer::~OscStreamer() {
 
 bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs) {
   if (dofs.size() != static_cast<Eigen::Index>(dof_names_.size()) || !std::isfinite(time_s)) {
-    throw InputError("OSC stream: frame with " + std::to_string(dofs.size()) + " DOFs for a face with " +
-                     std::to_string(dof_names_.size()) + " (or a non-finite time)");
+    throw InputError("OSC stream: frame with " + std::to_string(dofs.size()) +
+                     " DOFs for a face with " + std::to_string(dof_names_.size()) +
+                     " (or a non-finite time)");
   }
   if (!first_time_s_) {
     first_time_s_ = time_s;
@@ -98,7 +103,8 @@ bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs) {
   // The frame's time tag: start + (time_s − first), carried in 64-bit fixed point.
   const double offset = time_s - *first_time_s_;
   const auto start_fixed = (static_cast<std::uint64_t>(start_.sec) << 32) | start_.frac;
-  const auto tag_fixed = start_fixed + static_cast<std::int64_t>(std::llround(offset * 4294967296.0));
+  const auto tag_fixed =
+      start_fixed + static_cast<std::int64_t>(std::llround(offset * 4294967296.0));
   lo_timetag tag;
   tag.sec = static_cast<std::uint32_t>(tag_fixed >> 32);
   tag.frac = static_cast<std::uint32_t>(tag_fixed & 0xffffffffu);
