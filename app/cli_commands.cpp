@@ -13,6 +13,7 @@
 #include "muscle/script.h"
 #include "pipeline/offline.h"
 #include "rbf/rbf.h"
+#include "stream/osc_streamer.h"
 #include "synth/performer.h"
 #include "synth/synth_session.h"
 #include "capture/yuv.h"
@@ -354,8 +355,8 @@ void AddCalibrateCommand(CLI::App& app) {
 void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session and solve its DOFs");
   struct Args {
-    std::string dir, out, face = "default", calib, templ, predicate;
-    bool json = false, quiet = false;
+    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping;
+    bool json = false, quiet = false, vmc = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("DIR", a->dir, "Session folder")->required();
@@ -366,8 +367,30 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs over OSC to HOST:PORT");
+  cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes");
+  cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
   cmd->callback([a]() {
     ProcessOptions o;
+    // The stream (off unless --osc) checks its destination and map before any work is done.
+    std::unique_ptr<LoadedFace> osc_face;
+    std::unique_ptr<BlendMap> osc_map;
+    std::unique_ptr<OscStreamer> osc;
+    if (!a->osc.empty()) {
+      OscStreamOptions so;
+      so.to = ParseOscDestination(a->osc);
+      so.vmc = a->vmc;
+      osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
+      if (a->vmc) {
+        osc_map = std::make_unique<BlendMap>(
+            LoadBlendMap(a->osc_mapping.empty() ? DefaultBlendMapPath()
+                                            : std::filesystem::path(a->osc_mapping)));
+      }
+      osc = std::make_unique<OscStreamer>(&osc_face->face, so, osc_map.get());
+      o.on_dofs = [&osc](double t, const Eigen::VectorXd& dofs) { osc->SendFrame(t, dofs); };
+    } else if (a->vmc || !a->osc_mapping.empty()) {
+      throw InputError("process: --vmc and --osc-mapping need --osc HOST:PORT");
+    }
     o.face = a->face;
     o.calibration = a->calib;
     o.marker_template = a->templ;
@@ -382,6 +405,7 @@ void AddProcessCommand(CLI::App& app) {
       };
     }
     const ProcessSummary s = ProcessSession(a->dir, a->out, o);
+    if (osc) std::cerr << "OSC stream to " << a->osc << ": " << osc->summary().Report() << "\n";
     if (a->json) {
       std::cout << s.ToJson().dump(2) << "\n";
     } else {

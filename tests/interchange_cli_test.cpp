@@ -115,6 +115,34 @@ TEST(StreamCli, SendsEveryFrameOfAScriptToTheReceiver) {
   EXPECT_EQ(bundles, 21);
 }
 
+// Processing a recorded (synthetic) session streams every solved frame: one bundle per row of
+// the dofs.csv it writes.
+TEST(StreamCli, ProcessStreamsEverySolvedFrame) {
+  const fs::path dir = TestTempDir();
+  const std::string session = Quote((dir / "S").string());
+  RunResult r = RunCli(dir, "synth --face default --performance happiness --frames 45 --out " + session);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  LoopbackReceiver rx;
+  r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R").string()) +
+                      " --quiet --vmc --osc 127.0.0.1:" + std::to_string(rx.port()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream csv(dir / "R" / "dofs.csv");
+  int rows = -1;  // the header
+  for (std::string line; std::getline(csv, line);) ++rows;
+  ASSERT_GT(rows, 0);
+  int bundles = 0;
+  for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) {
+    const std::string text(b.begin(), b.end());
+    EXPECT_NE(text.find("/facecap/dof"), std::string::npos);
+    EXPECT_NE(text.find("/VMC/Ext/Blend/Apply"), std::string::npos);
+    ++bundles;
+  }
+  EXPECT_EQ(bundles, rows);
+  r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R2").string()) + " --vmc");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("need --osc"), std::string::npos) << r.err;
+}
+
 TEST(StreamCli, BadDestinationAndMappingGiveClearMessages) {
   const fs::path dir = TestTempDir();
   const std::string script = Quote(WriteScript(dir).string());

@@ -182,6 +182,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
       dofs_csv << f << "," << r.time_s;
       for (Eigen::Index k = 0; k < r.dofs.size(); ++k) dofs_csv << "," << r.dofs[k];
       dofs_csv << "," << r.ik.residual_mm << "\n";
+      if (options.on_dofs) options.on_dofs(r.time_s, r.dofs);
       if (script.times.empty() || r.time_s > script.times.back()) script.AddKey(r.time_s, r.dofs);
       times.push_back(r.time_s);
       curves.push_back(r.expression);

@@ -20,6 +20,8 @@ struct ProcessOptions {
   std::filesystem::path predicate;        // default: ColourPredicate::DefaultBlue()
   PipelineOptions pipeline;
   std::function<void(std::size_t done, std::size_t total)> progress;
+  // Called with each solved frame's time and full DOF vector (e.g. to stream it over OSC).
+  std::function<void(double time_s, const Eigen::VectorXd& dofs)> on_dofs;
 };
 
 struct ProcessSummary {
