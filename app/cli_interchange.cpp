@@ -1,5 +1,7 @@
 #include "cli_interchange.h"
 
+#include "cli_gltf.h"
+
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -75,6 +77,12 @@ struct ExportTarget {
   std::function<void(const std::filesystem::path& dir, const std::filesystem::path& out)> write;
 };
 
+// The face for --gltf (set from the export verb's --face before the targets run).
+std::string& ExportFace() {
+  static std::string face = "default";
+  return face;
+}
+
 std::vector<ExportTarget> ExportTargets() {
   return {
       {"--c3d", "C3D file (Intel, float storage, mm)",
@@ -82,6 +90,17 @@ std::vector<ExportTarget> ExportTargets() {
       {"--trc", "TRC file (mm)", [](const auto& dir, const auto& out) { WriteTrc(LoadProcessedMarkers(dir), out); }},
       {"--csv", "Wide CSV file (time, NAME_x, NAME_y, NAME_z, …; mm; blank = missing)",
        [](const auto& dir, const auto& out) { WriteWideCsv(LoadProcessedMarkers(dir), out); }},
+      {"--gltf", "glTF 2.0 binary (.glb): the face (--face) with the solved performance (dofs.csv) as an animation",
+       [](const auto& dir, const auto& out) {
+         GltfRequest r;
+         r.face = ExportFace();
+         r.dofs_csv = std::filesystem::path(dir) / "dofs.csv";
+         if (!std::filesystem::exists(r.dofs_csv)) {
+           throw InputError(r.dofs_csv.string() + ": not found; export --gltf needs a `process` output folder");
+         }
+         r.out = out;
+         RunGltf(r, std::cout);
+       }},
   };
 }
 
@@ -102,6 +121,7 @@ void AddExportCommand(CLI::App& app) {
     group->add_option(a->targets[i].option, a->outs[i], a->targets[i].help);
   }
   group->require_option(1);
+  cmd->add_option("--face", ExportFace(), "With --gltf: the face the session was solved on")->capture_default_str();
   cmd->callback([a]() {
     for (std::size_t i = 0; i < a->targets.size(); ++i) {
       if (a->outs[i].empty()) continue;

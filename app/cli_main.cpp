@@ -6,6 +6,8 @@
 
 #include "cli_commands.h"
 #include "cli_interchange.h"
+#include "cli_gltf.h"
+#include "cli_stream.h"
 #include "cli_synth.h"
 #include "util/error.h"
 
@@ -23,6 +25,8 @@ int main(int argc, char** argv) {
   facecap::cli::AddProcessCommand(app);
   facecap::cli::AddImportCommand(app);
   facecap::cli::AddExportCommand(app);
+  facecap::cli::AddGltfCommand(app);
+  facecap::cli::AddStreamCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

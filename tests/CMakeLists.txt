@@ -41,3 +41,26 @@ facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)
 facecap_add_test(pipeline_test pipeline_test.cpp facecap_pipeline facecap_synth)
 facecap_add_test(interchange_test interchange_test.cpp facecap_interchange facecap_muscle)
 facecap_add_test(import_test import_test.cpp facecap_pipeline facecap_synth)
+facecap_add_test(gltf_test gltf_test.cpp facecap_gltf)
+# The Khronos glTF validator (npm gltf-validator, pinned) on GLBs written by facecap-cli.
+add_test(NAME GltfValidator.KhronosZeroErrors
+  COMMAND ${CMAKE_COMMAND} -D FACECAP_CLI=$<TARGET_FILE:facecap-cli>
+          -D NODE_PREFIX=${CMAKE_BINARY_DIR}/node -D VALIDATOR_VERSION=2.0.0-dev.3.10
+          -D SCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.js
+          -D OUT_DIR=${CMAKE_BINARY_DIR}/test_tmp/gltf_validator
+          -D GEOFACE_DIR=${FACECAP_GEOFACE_DEFAULT_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.cmake)
+set_tests_properties(GltfValidator.KhronosZeroErrors PROPERTIES TIMEOUT 600)
+facecap_add_test(stream_test stream_test.cpp facecap_stream)
+facecap_add_test(interchange_cli_test interchange_cli_test.cpp facecap_gltf)
+target_compile_definitions(interchange_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
+add_dependencies(interchange_cli_test facecap-cli)
+if(FACECAP_GUI)
+  add_executable(gui_interchange_test gui_interchange_test.cpp)
+  target_link_libraries(gui_interchange_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
+  target_compile_definitions(gui_interchange_test PRIVATE
+    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
+  add_test(NAME GuiInterchange COMMAND gui_interchange_test)
+  set_tests_properties(GuiInterchange PROPERTIES
+    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
+endif()

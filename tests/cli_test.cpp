@@ -359,6 +359,18 @@ TEST(Cli, ExportThenImportTrajectories) {
   }
   r = RunCli("export " + out + " --c3d a.c3d --trc a.trc");
   EXPECT_NE(r.exit_code, 0) << "exactly one output";
+  // The solved performance as glTF: a GLB (magic "glTF", version 2) with the face's morph targets.
+  r = RunCli("export " + out + " --face default --gltf " + Quote((dir / "p.glb").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  {
+    std::ifstream glb(dir / "p.glb", std::ios::binary);
+    char head[8] = {};
+    glb.read(head, 8);
+    EXPECT_EQ(std::string(head, 4), "glTF");
+    EXPECT_EQ(head[4], 2);
+  }
+  r = RunCli("export " + session + " --gltf " + Quote((dir / "q.glb").string()));
+  EXPECT_EQ(r.exit_code, 1) << "a session that was not processed has no dofs.csv";
 
   Json markers = Json::object();
   for (const MarkerSpec& m : LoadFace("default").face.rig.markers) markers[m.name] = m.name;

@@ -40,8 +40,12 @@ int main(int argc, char** argv) {
   QCommandLineOption edit_opt("edit-muscle", "Select this muscle in the muscle editor.", "NAME");
   QCommandLineOption motion_opt("motion", "Draw motion vectors from the neutral face.");
   QCommandLineOption find_opt("find-markers", "Find and label the markers in the tracking preview.");
+  QCommandLineOption osc_opt("osc", "Stream the DOFs over OSC (UDP) to HOST:PORT.", "HOST:PORT");
+  QCommandLineOption vmc_opt("vmc", "With --osc: also send VMC blendshapes (/VMC/Ext/Blend/*).");
+  QCommandLineOption map_opt("osc-mapping", "With --vmc: DOF -> blendshape map (JSON).", "FILE");
   parser.addOptions({face_opt, demo_opt, expression_opt, view_opt, muscles_opt, wire_opt, shot_opt,
-                     quit_opt, size_opt, dock_opt, edit_opt, motion_opt, find_opt});
+                     quit_opt, size_opt, dock_opt, edit_opt, motion_opt, find_opt, osc_opt, vmc_opt,
+                     map_opt});
   parser.process(app);
 
   facecap::MainWindow window;
@@ -51,6 +55,9 @@ int main(int argc, char** argv) {
     window.OpenFace("default");
   }
   if (parser.isSet(expression_opt)) window.ApplyPreset(parser.value(expression_opt));
+  if (parser.isSet(osc_opt)) {
+    window.StartOscStream(parser.value(osc_opt), parser.isSet(vmc_opt), parser.value(map_opt));
+  }
   const QString view = parser.value(view_opt);
   window.viewport()->SetView(view == "side"            ? facecap::FaceViewport::View::kSide
                              : view == "three-quarter" ? facecap::FaceViewport::View::kThreeQuarter

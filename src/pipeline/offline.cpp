@@ -182,6 +182,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     const long f = static_cast<long>(frame.sequence);
     for (int j = 0; j < n; ++j) found_total += r.tracking && !r.lost[j];
     writer.Add(f, r);
+    if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs);
     if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) neutral_head.push_back(r.head_mm);
     if (s.has_truth && r.tracking) {
       const auto tw = truth.world.find(f);

@@ -1,0 +1,91 @@
+// The GUI's glTF export and OSC streaming (app/gui/main_window.cpp) under a real X display
+// (./facecap.sh test starts a private Xvfb; QOpenGLWidget needs OpenGL).
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <unistd.h>
+
+#include <arpa/inet.h>
+#include <QApplication>
+#include <QMessageBox>
+#include <QSurfaceFormat>
+#include <QTest>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include "gltf/gltf_export.h"
+#include "loopback_udp.h"
+#include "main_window.h"
+#include "test_faces.h"
+
+namespace facecap {
+namespace {
+
+TEST(GuiInterchange, ExportsTheFaceAndItsPerformanceAsGlb) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace(QString::fromStdString("geoface:" + GeoFaceTestDir().string())));
+  const auto path = TestTempDir() / "gui.glb";
+  ASSERT_TRUE(window.ExportGltf(QString::fromStdString(path.string())));
+  const Glb glb = ReadGlb(path);
+  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(),
+            window.face()->face.rig.muscles.size());
+  ASSERT_EQ(glb.json["animations"].size(), 1u);
+  // An unwritable path is a message, not a crash, and nothing is written.
+  EXPECT_FALSE(window.ExportGltf("/nonexistent-dir/x.glb"));
+  QApplication::processEvents();
+  EXPECT_NE(window.findChild<QMessageBox*>("error_message"), nullptr);
+}
+
+TEST(GuiInterchange, StreamsThePlayedBackDofsOverOsc) {
+  LoopbackReceiver rx;
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  EXPECT_FALSE(window.StartOscStream("127.0.0.1:0", false));
+  ASSERT_TRUE(window.StartOscStream(QString("127.0.0.1:%1").arg(rx.port()), true));
+  window.ApplyPreset("surprise");
+  window.SetPlaying(true);
+  // Wait for a few playback ticks (bounded, so a broken timer fails instead of hanging).
+  for (int i = 0; i < 200 && window.osc_stream()->summary().frames < 5; ++i) QTest::qWait(50);
+  window.SetPlaying(false);
+  const long frames = window.osc_stream()->summary().frames;
+  EXPECT_GE(frames, 5);  // the start frame, the preset, playback ticks
+  long received = 0;
+  bool saw_jaw_open = false;
+  for (long i = 0; i < frames; ++i) {
+    const std::vector<std::uint8_t> b = rx.Receive();
+    if (b.empty()) break;
+    ++received;
+    const std::string text(b.begin(), b.end());
+    EXPECT_EQ(text.rfind("#bundle", 0), 0u);
+    saw_jaw_open = saw_jaw_open || text.find("jawOpen") != std::string::npos;
+  }
+  EXPECT_EQ(received, frames);
+  EXPECT_TRUE(saw_jaw_open);
+  // Opening another face ends the stream (it referred to the old face).
+  ASSERT_TRUE(window.OpenFace("default"));
+  EXPECT_EQ(window.osc_stream(), nullptr);
+}
+
+}  // namespace
+}  // namespace facecap
+
+int main(int argc, char** argv) {
+  if (!std::getenv("DISPLAY")) {
+    std::fprintf(stderr,
+                 "gui_interchange_test needs an X display with OpenGL (run it through "
+                 "./facecap.sh test, which starts Xvfb, or set DISPLAY)\n");
+    return 1;
+  }
+  QSurfaceFormat format;
+  format.setVersion(3, 3);
+  format.setProfile(QSurfaceFormat::CoreProfile);
+  format.setDepthBufferSize(24);
+  QSurfaceFormat::setDefaultFormat(format);
+  QApplication app(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
