@@ -4,13 +4,18 @@
 
 #include <QApplication>
 #include <QMessageBox>
+#include <QSignalSpy>
 #include <QSlider>
+#include <QStandardPaths>
 #include <QSurfaceFormat>
 #include <QTest>
 #include <cstdlib>
+#include <functional>
 
 #include "main_window.h"
+#include "rbf/rbf.h"
 #include "test_faces.h"
+#include "tracking/marker_template.h"
 
 namespace facecap {
 namespace {
@@ -18,6 +23,32 @@ namespace {
 void Pump(int ms) {
   QTest::qWait(ms);
   QApplication::processEvents();
+}
+
+// Pumps events until `done` holds or `seconds` pass; returns whether it held.
+bool WaitFor(const std::function<bool()>& done, double seconds) {
+  QElapsedTimer clock;
+  clock.start();
+  while (!done()) {
+    if (clock.elapsed() > seconds * 1000.0) return false;
+    QTest::qWait(20);
+  }
+  return true;
+}
+
+// The demo running until the neutral reference is captured and DOFs are solved.
+::testing::AssertionResult WaitForSolvedFrames(MainWindow& window, double seconds = 90.0) {
+  const bool ok = WaitFor(
+      [&] {
+        const auto& f = window.stereo_view()->frame();
+        return f && f->record.neutral_ready && window.measurement().frames_painted > 5;
+      },
+      seconds);
+  if (ok) return ::testing::AssertionSuccess();
+  const auto& f = window.stereo_view()->frame();
+  return ::testing::AssertionFailure()
+         << "no solved frame reached the viewport; source error \"" << window.last_source_error().toStdString()
+         << "\", pipeline status \"" << (f ? f->record.status : std::string("no frame")) << "\"";
 }
 
 TEST(Gui, StartsOnTheDefaultHeadAndDrawsIt) {
@@ -85,6 +116,213 @@ TEST(Gui, AFaceThatCannotBeOpenedShowsAMessageAndKeepsTheCurrentFace) {
   box->close();
 }
 
+TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  const Eigen::Matrix3Xd neutral = window.positions();
+  window.StartDemo();
+  ASSERT_TRUE(WaitForSolvedFrames(window));
+  EXPECT_TRUE(window.capturing());
+  const auto frame = window.stereo_view()->frame();
+  ASSERT_TRUE(frame);
+  EXPECT_EQ(frame->left.width() * frame->decimation, 640);
+  EXPECT_EQ(frame->left.height() * frame->decimation, 480);
+  EXPECT_FALSE(frame->right.isNull());
+  // The tracker labelled the face's markers and most are found.
+  const TrackingResult& t = frame->record.tracking_result;
+  EXPECT_EQ(t.left.size(), window.face()->face.rig.markers.size());
+  int found = 0;
+  for (bool lost : t.lost) found += !lost;
+  EXPECT_GT(found, static_cast<int>(t.lost.size()) * 3 / 4);
+  EXPECT_GE(t.left_candidates.size(), static_cast<size_t>(found));
+  // The viewport shows the solved face (the performer is past neutral within a few seconds).
+  ASSERT_TRUE(WaitFor([&] { return (window.positions() - neutral).colwise().norm().maxCoeff() > 0.5; }, 30.0))
+      << "the solved face never left neutral although the performer makes expressions";
+  EXPECT_EQ(window.positions().cols(), neutral.cols());
+  // Latency was measured for painted frames, and the mailbox never held more than one result.
+  EXPECT_GT(window.measurement().latency.count(), 0u);
+  EXPECT_GT(window.measurement().latency.Percentile(0.5), 0.0);
+  const WorkerStats w = window.worker()->stats();
+  EXPECT_GT(w.frames, 5u);
+  EXPECT_LE(w.mailbox_depth_max, 1);
+  // The expression chart has one line per expression (neutral is not plotted) with points.
+  ASSERT_TRUE(WaitFor([&] { return window.expression_chart()->points_in(0) > 2; }, 10.0));
+  EXPECT_EQ(window.expression_chart()->series_count(), 6);
+  EXPECT_TRUE(window.expression_chart()->estimate_text().startsWith("Estimate: "));
+  EXPECT_FALSE(window.expression_chart()->estimate_text().contains(QChar(0x2014)));
+}
+
+TEST(Gui, MovingADofSliderDuringCaptureStopsFollowingAndPosesTheFace) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  window.StartDemo();
+  ASSERT_TRUE(WaitForSolvedFrames(window));
+  const int jaw = window.face()->face.JawDof();
+  QSlider* slider = window.dof_panel()->slider(jaw);
+  slider->setValue(slider->maximum());
+  Pump(300);  // frames keep arriving; the hand-posed face must stay
+  EXPECT_FALSE(window.follow_capture());
+  EXPECT_NEAR(window.dofs()[jaw], window.face()->face.rig.jaw.max_rad, 1e-9);
+  Eigen::Matrix3Xd posed;
+  FaceDeformer(&window.face()->face).Deform(window.dofs(), &posed);
+  EXPECT_LT((window.positions() - posed).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(Gui, SavedTemplateAndRbfCoefficientsRoundTrip) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  window.StartDemo();
+  ASSERT_TRUE(WaitForSolvedFrames(window));
+  const auto dir = TestTempDir() / "gui_roundtrip";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const QString templ = QString::fromStdString((dir / "template.json").string());
+  const QString rbf = QString::fromStdString((dir / "markers.rbf.json").string());
+  ASSERT_EQ(window.SaveTemplate(templ).toStdString(), "");
+  ASSERT_EQ(window.SaveRbf(rbf).toStdString(), "");
+
+  const MarkerTemplate t = MarkerTemplate::Load(templ.toStdString());
+  ASSERT_TRUE(t.neutral.valid);
+  EXPECT_EQ(t.size(), static_cast<int>(window.face()->face.rig.markers.size()));
+  const RbfFile first = LoadRbf(rbf.toStdString());
+  EXPECT_EQ(first.face, window.face()->face.name);
+  ASSERT_EQ(first.marker_names.size(), static_cast<size_t>(t.size()));
+  EXPECT_EQ(first.marker_names[0], t.markers[0].name);
+  // The RBF's centres are the template's neutral markers.
+  EXPECT_LT((first.map.centres() - t.neutral.in_head).cwiseAbs().maxCoeff(), 1e-9);
+  // The map reproduces the face's marker vertices at its centres.
+  for (int j = 0; j < t.size(); ++j) {
+    const Eigen::Vector3d at = first.map.Evaluate(Eigen::Vector3d(t.neutral.in_head.col(j)));
+    const Eigen::Vector3d vertex = window.face()->face.neutral.col(window.face()->face.rig.markers[j].vertex);
+    EXPECT_LT((at - vertex).norm(), 1e-6) << t.markers[j].name;
+  }
+  // Reopening the template in the pipeline gives the same coefficients again.
+  ASSERT_EQ(window.LoadTemplate(templ).toStdString(), "");
+  const QString rbf2 = QString::fromStdString((dir / "again.rbf.json").string());
+  ASSERT_EQ(window.SaveRbf(rbf2).toStdString(), "");
+  const RbfFile second = LoadRbf(rbf2.toStdString());
+  EXPECT_LT((second.map.weights() - first.map.weights()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((second.map.polynomial() - first.map.polynomial()).cwiseAbs().maxCoeff(), 1e-9);
+  // A template for another face is refused with a message naming the file.
+  MarkerTemplate other = t;
+  other.markers.pop_back();
+  other.neutral.in_head.conservativeResize(3, other.size());
+  const QString bad = QString::fromStdString((dir / "short.json").string());
+  other.Save(bad.toStdString());
+  const QString error = window.LoadTemplate(bad);
+  EXPECT_TRUE(error.contains("short.json")) << error.toStdString();
+}
+
+TEST(Gui, AMissingCameraShowsAMessageAndTheAppKeepsRunning) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  SourceRequest r;
+  r.kind = SourceRequest::Kind::kSpec;
+  r.spec = "v4l2:/dev/facecap-missing-left,/dev/facecap-missing-right";
+  QSignalSpy status(&window, &MainWindow::SourceStatusChanged);
+  window.OpenSource(r);
+  ASSERT_TRUE(WaitFor([&] { return !status.isEmpty(); }, 20.0));
+  EXPECT_FALSE(status.first().at(0).toBool());
+  EXPECT_FALSE(window.capturing());
+  auto* box = window.findChild<QMessageBox*>("error_message");
+  ASSERT_NE(box, nullptr);
+  EXPECT_TRUE(box->text().contains("facecap-missing-left")) << box->text().toStdString();
+  box->close();
+  // The window still works: the demo starts and frames arrive.
+  window.StartDemo();
+  EXPECT_TRUE(WaitFor([&] { return window.measurement().frames_painted > 3; }, 30.0));
+}
+
+TEST(Gui, RecordedSessionReopensWithATimeline) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  window.StartDemo();
+  ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > 3; }, 30.0));
+  const auto dir = TestTempDir() / "gui_session";
+  std::filesystem::remove_all(dir);
+  const QString folder = QString::fromStdString(dir.string());
+  QMetaObject::invokeMethod(window.worker(), [&] { window.worker()->StartRecording(folder); },
+                            Qt::BlockingQueuedConnection);
+  Pump(1000);
+  QMetaObject::invokeMethod(window.worker(), [&] { window.worker()->StopRecording(); },
+                            Qt::BlockingQueuedConnection);
+  ASSERT_TRUE(std::filesystem::exists(dir / "session.json"));
+  ASSERT_TRUE(std::filesystem::exists(dir / "calib.yml"));
+  SourceRequest r;
+  r.kind = SourceRequest::Kind::kSpec;
+  r.spec = "session:" + folder;
+  QSignalSpy status(&window, &MainWindow::SourceStatusChanged);
+  window.OpenSource(r);
+  ASSERT_TRUE(WaitFor([&] { return !status.isEmpty(); }, 20.0));
+  ASSERT_TRUE(status.first().at(0).toBool()) << status.first().at(1).toString().toStdString();
+  EXPECT_TRUE(status.first().at(1).toString().startsWith("session")) << status.first().at(1).toString().toStdString();
+  const std::uint64_t before = window.measurement().frames_shown;
+  ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > before + 2; }, 20.0));
+  const auto frame = window.stereo_view()->frame();
+  EXPECT_GT(frame->length, 10);  // about 60 frames in a second, fewer on a loaded machine
+  // Pausing and seeking shows the frame asked for.
+  window.worker()->SetPaused(true);
+  window.worker()->Seek(3);
+  EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 3; }, 10.0));
+  Pump(200);
+  EXPECT_EQ(window.stereo_view()->frame()->position, 3);
+}
+
+TEST(Gui, StereoViewBrushesPixelsAndSelectsMarkers) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  window.StartDemo();
+  ASSERT_TRUE(WaitForSolvedFrames(window));
+  window.worker()->SetPaused(true);
+  Pump(300);  // a frame in flight lands; then the views stay still
+  StereoView* view = window.stereo_view();
+  // Clicking on a tracked marker selects it.
+  const auto frame = view->frame();
+  const TrackingResult& t = frame->record.tracking_result;
+  int marker = 0;
+  while (marker < static_cast<int>(t.lost.size()) && t.lost[marker]) ++marker;
+  ASSERT_LT(marker, static_cast<int>(t.lost.size()));
+  QSignalSpy clicked(view, &StereoView::markerClicked);
+  const QPointF at = view->ImageToWidget(0, QPointF(t.left[marker].x(), t.left[marker].y()));
+  QTest::mouseClick(view, Qt::LeftButton, Qt::NoModifier, at.toPoint());
+  ASSERT_EQ(clicked.count(), 1);
+  const int picked = clicked.first().at(0).toInt();
+  // The nearest marker to the click (markers can sit a few pixels apart).
+  const Eigen::Vector2d a = t.left[picked];
+  EXPECT_LT((view->ImageToWidget(0, QPointF(a.x(), a.y())) - at).manhattanLength(), 20.0);
+  EXPECT_EQ(view->selected_marker(), picked);
+  // In brush mode a right-button stroke gives negative samples: pixels inside the image around
+  // the stroke, in image coordinates.
+  view->SetBrushMode(true);
+  view->SetBrushRadius(2);
+  QSignalSpy brushed(view, &StereoView::brushed);
+  const QPointF from = view->ImageToWidget(1, QPointF(300, 240));
+  const QPointF to = view->ImageToWidget(1, QPointF(310, 240));
+  QTest::mousePress(view, Qt::RightButton, Qt::NoModifier, from.toPoint());
+  QMouseEvent move(QEvent::MouseMove, QPointF(to.toPoint()), view->mapToGlobal(QPointF(to.toPoint())), Qt::NoButton, Qt::RightButton, Qt::NoModifier);
+  QApplication::sendEvent(view, &move);
+  QTest::mouseRelease(view, Qt::RightButton, Qt::NoModifier, to.toPoint());
+  ASSERT_EQ(brushed.count(), 1);
+  EXPECT_EQ(brushed.first().at(0).toInt(), 1);
+  EXPECT_FALSE(brushed.first().at(2).toBool());
+  const auto pixels = brushed.first().at(1).value<QVector<QPoint>>();
+  ASSERT_FALSE(pixels.isEmpty());
+  const QPointF start_px = view->WidgetToImage(1, QPointF(from.toPoint()));
+  const QPointF end_px = view->WidgetToImage(1, QPointF(to.toPoint()));
+  for (const QPoint& p : pixels) {
+    EXPECT_GE(p.x(), static_cast<int>(std::floor(std::min(start_px.x(), end_px.x()))) - 2);
+    EXPECT_LE(p.x(), static_cast<int>(std::floor(std::max(start_px.x(), end_px.x()))) + 2);
+    EXPECT_NEAR(p.y(), start_px.y(), 3.0);
+  }
+}
+
 }  // namespace
 }  // namespace facecap
 
@@ -101,6 +339,7 @@ int main(int argc, char** argv) {
   format.setDepthBufferSize(24);
   QSurfaceFormat::setDefaultFormat(format);
   QApplication app(argc, argv);
+  QStandardPaths::setTestModeEnabled(true);  // QSettings go to a test location
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }

@@ -1,19 +1,55 @@
 // facecap: the desktop application. `facecap --help` lists the options.
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QDockWidget>
+#include <QFile>
+#include <QJsonDocument>
+#include <QJsonObject>
 #include <QScreen>
+#include <QSettings>
 #include <QSurfaceFormat>
 #include <QTimer>
 #include <cstdio>
+#include <fstream>
+#include <string>
 
+#include "calibration_wizard.h"
 #include "main_window.h"
+#include "source_dialog.h"
+
+namespace {
+
+// Resident set size of this process (kB), from /proc/self/status; 0 where unavailable.
+long ResidentKb() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmRSS:") {
+      long kb = 0;
+      status >> kb;
+      return kb;
+    }
+    status.ignore(1 << 12, '\n');
+  }
+  return 0;
+}
+
+bool SaveImage(const QImage& image, const QString& path) {
+  if (image.save(path)) return true;
+  std::fprintf(stderr, "facecap: cannot save the screenshot to %s\n", qPrintable(path));
+  return false;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   QSurfaceFormat format;
   format.setVersion(3, 3);
   format.setProfile(QSurfaceFormat::CoreProfile);
   format.setDepthBufferSize(24);
-  format.setSamples(4);
+  // Multisampling quadruples the fragment work, which a software rasteriser (Mesa's llvmpipe
+  // under Xvfb) pays on the CPU the pipeline needs; it is kept for hardware OpenGL only.
+  format.setSamples(qEnvironmentVariableIsSet("LIBGL_ALWAYS_SOFTWARE") ? 0 : 4);
   QSurfaceFormat::setDefaultFormat(format);
   QApplication app(argc, argv);
   QApplication::setApplicationName("facecap");
@@ -26,21 +62,48 @@ int main(int argc, char** argv) {
   parser.addVersionOption();
   QCommandLineOption face_opt("face", "Face: default, geoface, geoface:DIR or a face path.", "FACE",
                               "default");
-  QCommandLineOption demo_opt("demo", "Start on the built-in default, playing the expressions.");
+  QCommandLineOption demo_opt("demo",
+                              "Start on the built-in default: the default head and the synthetic "
+                              "performer running the six expressions at 60 frames/s.");
+  QCommandLineOption source_opt("source",
+                                "Capture from SPEC (v4l2:/dev/video0,/dev/video2 | dc1394 | "
+                                "session:DIR | videos:L,R | images:L,R).",
+                                "SPEC");
+  QCommandLineOption calib_opt("calib", "Stereo calibration (OpenCV YAML) for --source.", "FILE");
+  QCommandLineOption fps_opt("fps", "Rate of the synthetic performer in --demo.", "FPS", "60");
   QCommandLineOption expression_opt("expression", "Show this expression preset.", "NAME");
   QCommandLineOption view_opt("view", "Camera: front, three-quarter or side.", "VIEW", "front");
   QCommandLineOption muscles_opt("muscles", "Draw the muscles.");
   QCommandLineOption wire_opt("wireframe", "Draw the wireframe.");
-  QCommandLineOption shot_opt("screenshot", "Save the whole window to FILE before quitting.", "FILE");
+  QCommandLineOption shot_opt("screenshot", "Save the whole window (or --panel) to FILE before quitting.",
+                              "FILE");
+  QCommandLineOption panel_opt("panel",
+                               "What --screenshot saves: window, cameras, expressions, muscles, "
+                               "source (the source dialog) or calibration (the wizard).",
+                               "NAME", "window");
+  QCommandLineOption overlays_opt("overlays", "Camera overlays on: any of mask,candidates,markers,labels,epipolar.",
+                                  "LIST");
+  QCommandLineOption select_opt("select-marker", "Select marker INDEX (its epipolar lines are drawn).", "INDEX");
   QCommandLineOption quit_opt("quit-after", "Quit after SECONDS.", "SECONDS");
-  QCommandLineOption size_opt("size", "Window size WxH.", "WxH", "1400x900");
-  parser.addOptions({face_opt, demo_opt, expression_opt, view_opt, muscles_opt, wire_opt, shot_opt,
-                     quit_opt, size_opt});
+  QCommandLineOption measure_opt("measure",
+                                 "Measure frame-to-face latency, drops and queue depth for SECONDS "
+                                 "(after 3 s of warm-up), write --report and quit.",
+                                 "SECONDS");
+  QCommandLineOption report_opt("report", "JSON report of --measure.", "FILE", "facecap-measure.json");
+  QCommandLineOption size_opt("size", "Window size WxH.", "WxH", "1600x1000");
+  QCommandLineOption no_settings_opt("no-settings", "Neither restore nor save the window layout and settings.");
+  parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, expression_opt, view_opt,
+                     muscles_opt, wire_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
+                     measure_opt, report_opt, size_opt, no_settings_opt});
   parser.process(app);
 
+  const bool scripted = parser.isSet(shot_opt) || parser.isSet(measure_opt) || parser.isSet(no_settings_opt);
   facecap::MainWindow window;
-  const QStringList size = parser.value(size_opt).split('x');
-  if (size.size() == 2) window.resize(size[0].toInt(), size[1].toInt());
+  if (!scripted) window.RestoreSettings();
+  if (scripted || !QSettings().contains("window/geometry")) {
+    const QStringList size = parser.value(size_opt).split('x');
+    if (size.size() == 2) window.resize(size[0].toInt(), size[1].toInt());
+  }
   if (!window.OpenFace(parser.value(face_opt)) && parser.value(face_opt) != "default") {
     window.OpenFace("default");
   }
@@ -51,16 +114,102 @@ int main(int argc, char** argv) {
                                                        : facecap::FaceViewport::View::kFront);
   window.viewport()->SetShowMuscles(parser.isSet(muscles_opt));
   window.viewport()->SetWireframe(parser.isSet(wire_opt));
+  if (parser.isSet(overlays_opt)) {
+    const QStringList on = parser.value(overlays_opt).split(',');
+    for (const char* name : {"mask", "candidates", "markers", "labels", "epipolar"}) {
+      if (auto* a = window.findChild<QAction*>(QString("overlay_") + name)) a->setChecked(on.contains(name));
+    }
+  }
+  if (parser.isSet(select_opt)) window.stereo_view()->SetSelectedMarker(parser.value(select_opt).toInt());
   window.show();
-  if (parser.isSet(demo_opt)) window.SetPlaying(true);
+  if (parser.isSet(source_opt)) {
+    facecap::SourceRequest r;
+    r.kind = facecap::SourceRequest::Kind::kSpec;
+    r.spec = parser.value(source_opt);
+    r.calibration = parser.value(calib_opt);
+    r.face = parser.value(face_opt);
+    window.OpenSource(r);
+  } else if (parser.isSet(demo_opt) || parser.isSet(measure_opt)) {
+    facecap::SourceRequest r;
+    r.fps = parser.value(fps_opt).toDouble();
+    r.face = parser.value(face_opt);
+    window.OpenSource(r);
+  }
+
+  const QString panel = parser.value(panel_opt);
+  facecap::SourceDialog* source_dialog = nullptr;
+  facecap::CalibrationWizard* wizard = nullptr;
+  if (panel == "source") {
+    source_dialog = new facecap::SourceDialog(facecap::SourceRequest{}, &window);
+    source_dialog->show();
+  } else if (panel == "calibration") {
+    wizard = new facecap::CalibrationWizard(&window);
+    QObject::connect(&window, &facecap::MainWindow::FrameShown, wizard, &facecap::CalibrationWizard::SetFrame);
+    wizard->show();
+  }
+
+  if (parser.isSet(measure_opt)) {
+    const double seconds = parser.value(measure_opt).toDouble();
+    const QString report = parser.value(report_opt);
+    auto* rss_start = new long(0);
+    QTimer::singleShot(3000, &window, [&window, rss_start] {
+      window.ResetMeasurement();
+      *rss_start = ResidentKb();
+    });
+    QTimer::singleShot(static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, rss_start, seconds, report] {
+      const facecap::LiveMeasurement& m = window.measurement();
+      const facecap::WorkerStats w = window.worker()->stats();
+      QJsonObject o;
+      o["seconds"] = seconds;
+      o["source"] = "synthetic performer, default head, six expressions";
+      o["frames_processed"] = static_cast<double>(w.frames);
+      o["frames_shown"] = static_cast<double>(m.frames_shown);
+      o["frames_painted"] = static_cast<double>(m.frames_painted);
+      o["results_dropped"] = static_cast<double>(w.dropped_results);
+      o["source_frames_skipped"] = static_cast<double>(w.source_overrun);
+      o["queue_depth_max"] = w.mailbox_depth_max;
+      o["queue_depth_final"] = w.mailbox_depth;
+      o["capture_fps"] = w.capture_fps;
+      o["latency_ms_p50"] = m.latency.Percentile(0.5);
+      o["latency_ms_p99"] = m.latency.Percentile(0.99);
+      o["latency_ms_max"] = m.latency.max_ms();
+      o["latency_samples"] = static_cast<double>(m.latency.count());
+      o["rss_kb_start"] = static_cast<double>(*rss_start);
+      o["rss_kb_end"] = static_cast<double>(ResidentKb());
+      QFile file(report);
+      if (!file.open(QIODevice::WriteOnly) || file.write(QJsonDocument(o).toJson()) < 0) {
+        std::fprintf(stderr, "facecap: cannot write the report %s\n", qPrintable(report));
+        QApplication::exit(1);
+        return;
+      }
+      std::printf("%s", QJsonDocument(o).toJson().constData());
+      QApplication::quit();
+    });
+  }
 
   if (parser.isSet(quit_opt)) {
     const int ms = static_cast<int>(parser.value(quit_opt).toDouble() * 1000.0);
     const QString shot = parser.value(shot_opt);
-    QTimer::singleShot(ms, &window, [&window, shot] {
+    QTimer::singleShot(ms, &window, [&window, shot, panel, source_dialog, wizard] {
       if (!shot.isEmpty()) {
-        if (!window.grab().save(shot)) {
-          std::fprintf(stderr, "facecap: cannot save the screenshot to %s\n", qPrintable(shot));
+        QImage image;
+        if (source_dialog) {
+          image = source_dialog->grab().toImage();
+        } else if (wizard) {
+          image = wizard->grab().toImage();
+        } else if (panel == "window") {
+          image = window.grab().toImage();
+        } else {
+          const QString name = panel == "cameras" ? "stereo_dock" : panel == "expressions" ? "chart_dock" : "dof_dock";
+          auto* dock = window.findChild<QDockWidget*>(name);
+          if (!dock) {
+            std::fprintf(stderr, "facecap: --panel %s: no such panel\n", qPrintable(panel));
+            QApplication::exit(2);
+            return;
+          }
+          image = dock->grab().toImage();
+        }
+        if (!SaveImage(image, shot)) {
           QApplication::exit(1);
           return;
         }
@@ -68,5 +217,7 @@ int main(int argc, char** argv) {
       QApplication::quit();
     });
   }
-  return app.exec();
+  const int status = app.exec();
+  if (!scripted) window.SaveSettings();
+  return status;
 }

@@ -2,34 +2,91 @@
 
 #include <QActionGroup>
 #include <QApplication>
-#include <QDockWidget>
+#include <QCloseEvent>
 #include <QFileDialog>
 #include <QGridLayout>
+#include <QInputDialog>
+#include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
 #include <QScrollArea>
+#include <QSettings>
 #include <QStatusBar>
+#include <QStyle>
 #include <QToolBar>
 #include <QVBoxLayout>
 #include <chrono>
 #include <cmath>
 
+#include "calibration_wizard.h"
+#include "capture/camera_stream.h"
 #include "muscle/presets.h"
+#include "source_dialog.h"
 #include "util/error.h"
 
 namespace facecap {
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   setWindowTitle(tr("facecap"));
-  resize(1400, 900);
+  resize(1600, 1000);
+  worker_ = new PipelineWorker;
+  worker_->moveToThread(&worker_thread_);
+  connect(&worker_thread_, &QThread::finished, worker_, &QObject::deleteLater);
+  worker_thread_.setObjectName("pipeline");
+  worker_thread_.start();
+  connect(worker_, &PipelineWorker::ResultReady, this, &MainWindow::TakeResult, Qt::QueuedConnection);
+  connect(worker_, &PipelineWorker::SourceOpened, this,
+          [this](const QString& description, const QStringList& warnings) {
+            capturing_ = true;
+            last_source_error_.clear();
+            status_source_->setText(description);
+            for (const QString& w : warnings) statusBar()->showMessage(w, 10000);
+            emit SourceStatusChanged(true, description);
+          });
+  connect(worker_, &PipelineWorker::SourceFailed, this, [this](const QString& message) {
+    capturing_ = false;
+    last_source_error_ = message;
+    status_source_->setText(tr("no capture"));
+    ShowError(tr("Capture source"), tr("%1\n\nThe application keeps running; pick another source with "
+                                       "Capture ▸ Source…").arg(message));
+    emit SourceStatusChanged(false, message);
+  });
+  connect(worker_, &PipelineWorker::Notice, this,
+          [this](const QString& message) { statusBar()->showMessage(message, 6000); });
+  connect(worker_, &PipelineWorker::RecordingChanged, this, [this](bool recording, const QString& message) {
+    const QSignalBlocker block(record_action_);
+    record_action_->setChecked(recording);
+    statusBar()->showMessage(message, 10000);
+    if (!recording && message.startsWith(tr("Cannot"))) ShowError(tr("Recording"), message);
+  });
+
   BuildUi();
   play_timer_.setInterval(16);
   connect(&play_timer_, &QTimer::timeout, this, &MainWindow::Tick);
+  status_timer_.setInterval(250);
+  connect(&status_timer_, &QTimer::timeout, this, &MainWindow::UpdateStatus);
+  status_timer_.start();
+  dof_panel_clock_.start();
+}
+
+MainWindow::~MainWindow() {
+  QMetaObject::invokeMethod(worker_, &PipelineWorker::Close, Qt::BlockingQueuedConnection);
+  worker_thread_.quit();
+  worker_thread_.wait();
+}
+
+QDockWidget* MainWindow::MakeDock(const QString& title, const QString& name, QWidget* body) {
+  auto* dock = new QDockWidget(title, this);
+  dock->setObjectName(name);
+  dock->setWidget(body);
+  return dock;
 }
 
 void MainWindow::BuildUi() {
   viewport_ = new FaceViewport;
   setCentralWidget(viewport_);
+  connect(viewport_, &QOpenGLWidget::frameSwapped, this, &MainWindow::OnPainted);
+  setDockOptions(QMainWindow::AnimatedDocks | QMainWindow::AllowTabbedDocks);
 
   auto* tools = addToolBar(tr("View"));
   tools->setObjectName("view_toolbar");
@@ -71,17 +128,18 @@ void MainWindow::BuildUi() {
   muscles->setObjectName("muscles_action");
   connect(muscles, &QAction::toggled, viewport_, &FaceViewport::SetShowMuscles);
   tools->addSeparator();
-  play_action_ = tools->addAction(tr("▶ Play expressions"));
-  play_action_->setCheckable(true);
-  play_action_->setToolTip(tr("Play the six expressions in turn on this face"));
-  connect(play_action_, &QAction::toggled, this, &MainWindow::SetPlaying);
+  follow_action_ = tools->addAction(tr("● Follow capture"));
+  follow_action_->setCheckable(true);
+  follow_action_->setChecked(true);
+  follow_action_->setObjectName("follow_action");
+  follow_action_->setToolTip(tr("Show the solved face of the live capture (moving a slider poses "
+                                "the face by hand and turns this off)"));
+  connect(follow_action_, &QAction::toggled, this, &MainWindow::SetFollowCapture);
 
-  // Right dock: presets above the DOF sliders.
-  auto* dock = new QDockWidget(tr("Expression and muscles"), this);
-  dock->setObjectName("dof_dock");
-  dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  // Right: presets above the DOF sliders.
   auto* dock_body = new QWidget;
   auto* dock_layout = new QVBoxLayout(dock_body);
+  dock_layout->setContentsMargins(4, 4, 4, 4);
   preset_box_ = new QWidget;
   new QGridLayout(preset_box_);
   dock_layout->addWidget(preset_box_);
@@ -91,19 +149,210 @@ void MainWindow::BuildUi() {
   scroll->setWidgetResizable(true);
   scroll->setFrameShape(QFrame::NoFrame);
   dock_layout->addWidget(scroll, 1);
-  dock->setWidget(dock_body);
-  dock->setMinimumWidth(380);
-  addDockWidget(Qt::RightDockWidgetArea, dock);
+  dof_dock_ = MakeDock(tr("Expression and muscles"), "dof_dock", dock_body);
+  dof_dock_->setMinimumWidth(360);
+  addDockWidget(Qt::RightDockWidgetArea, dof_dock_);
   connect(dof_panel_, &DofPanel::DofsChanged, this, [this](const Eigen::VectorXd& d) {
     SetPlaying(false);
+    SetFollowCapture(false);
     dofs_ = d;
     Redeform();
   });
 
-  status_face_ = new QLabel;
-  status_time_ = new QLabel;
-  statusBar()->addWidget(status_face_, 1);
-  statusBar()->addPermanentWidget(status_time_);
+  // Left: the two camera views.
+  stereo_view_ = new StereoView;
+  stereo_view_->setObjectName("stereo_view");
+  stereo_dock_ = MakeDock(tr("Cameras"), "stereo_dock", stereo_view_);
+  addDockWidget(Qt::LeftDockWidgetArea, stereo_dock_);
+
+  // Bottom: the expression chart.
+  chart_ = new ExpressionChart;
+  auto* chart_body = new QWidget;
+  auto* chart_layout = new QVBoxLayout(chart_body);
+  chart_layout->setContentsMargins(0, 0, 0, 0);
+  chart_layout->addWidget(chart_, 1);
+  auto* store = new QPushButton(tr("Store current DOFs as preset…"));
+  store->setObjectName("store_preset");
+  connect(store, &QPushButton::clicked, this, &MainWindow::StorePreset);
+  chart_layout->addWidget(store, 0, Qt::AlignLeft);
+  chart_dock_ = MakeDock(tr("Expressions"), "chart_dock", chart_body);
+  addDockWidget(Qt::BottomDockWidgetArea, chart_dock_);
+  resizeDocks({stereo_dock_, dof_dock_}, {430, 380}, Qt::Horizontal);
+  resizeDocks({chart_dock_}, {250}, Qt::Vertical);
+
+  BuildTransport();
+  BuildMenus();
+
+  status_source_ = new QLabel(tr("no capture"));
+  status_fps_ = new QLabel;
+  status_process_ = new QLabel;
+  status_latency_ = new QLabel;
+  status_latency_->setObjectName("status_latency");
+  status_markers_ = new QLabel;
+  status_ik_ = new QLabel;
+  statusBar()->addWidget(status_source_, 1);
+  for (QLabel* l : {status_fps_, status_process_, status_latency_, status_markers_, status_ik_}) {
+    statusBar()->addPermanentWidget(l);
+  }
+}
+
+void MainWindow::BuildTransport() {
+  auto* bar = new QToolBar(tr("Transport"));
+  bar->setObjectName("transport_toolbar");
+  addToolBar(Qt::BottomToolBarArea, bar);
+  bar->setToolButtonStyle(Qt::ToolButtonTextBesideIcon);
+  pause_action_ = bar->addAction(style()->standardIcon(QStyle::SP_MediaPause), tr("Pause"));
+  pause_action_->setCheckable(true);
+  pause_action_->setObjectName("pause_action");
+  pause_action_->setToolTip(tr("Pause or resume a session or the synthetic performer"));
+  connect(pause_action_, &QAction::toggled, this, [this](bool paused) {
+    worker_->SetPaused(paused);
+    pause_action_->setText(paused ? tr("Resume") : tr("Pause"));
+    pause_action_->setIcon(style()->standardIcon(paused ? QStyle::SP_MediaPlay : QStyle::SP_MediaPause));
+  });
+  timeline_ = new QSlider(Qt::Horizontal);
+  timeline_->setObjectName("timeline");
+  timeline_->setMinimumWidth(400);
+  timeline_->setEnabled(false);
+  connect(timeline_, &QSlider::sliderPressed, this, [this] { scrubbing_ = true; });
+  connect(timeline_, &QSlider::sliderReleased, this, [this] { scrubbing_ = false; });
+  connect(timeline_, &QSlider::sliderMoved, this, [this](int frame) { worker_->Seek(frame); });
+  bar->addWidget(timeline_);
+  timeline_label_ = new QLabel("  —  ");
+  timeline_label_->setMinimumWidth(130);
+  bar->addWidget(timeline_label_);
+  bar->addSeparator();
+  record_action_ = bar->addAction(tr("● Record"));
+  record_action_->setCheckable(true);
+  record_action_->setObjectName("record_action");
+  record_action_->setToolTip(tr("Record the capture as a session"));
+  connect(record_action_, &QAction::toggled, this, &MainWindow::ToggleRecording);
+  bar->addSeparator();
+  play_action_ = bar->addAction(tr("▶ Play script"));
+  play_action_->setCheckable(true);
+  play_action_->setObjectName("play_script_action");
+  play_action_->setToolTip(tr("Play the muscle script (the six expressions until you open one) on the face"));
+  connect(play_action_, &QAction::toggled, this, &MainWindow::SetPlaying);
+}
+
+void MainWindow::BuildMenus() {
+  QMenu* file = menuBar()->addMenu(tr("&File"));
+  file->addAction(tr("Open &face…"), this, &MainWindow::ChooseFaceFile);
+  file->addAction(tr("Open &session…"), this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Open session"));
+    if (dir.isEmpty()) return;
+    SourceRequest r;
+    r.kind = SourceRequest::Kind::kSpec;
+    r.face = face_spec_;
+    r.spec = "session:" + dir;
+    OpenSource(r);
+  });
+  file->addAction(tr("Open s&cript…"), this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open muscle script"), QString(),
+                                                      tr("Muscle scripts (*.fcs);;All files (*)"));
+    if (!path.isEmpty() && OpenScript(path)) SetPlaying(true);
+  });
+  file->addAction(tr("&Export script…"), this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export muscle script"), "performance.fcs",
+                                                      tr("Muscle scripts (*.fcs)"));
+    if (path.isEmpty()) return;
+    const QString error = ExportScript(path);
+    if (error.isEmpty()) {
+      statusBar()->showMessage(tr("Wrote %1").arg(path), 6000);
+    } else {
+      ShowError(tr("Export script"), error);
+    }
+  });
+  file->addAction(record_action_);
+  file->addSeparator();
+  file->addAction(tr("Save marker &template…"), this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save marker template"), "template.json",
+                                                      tr("Templates (*.json)"));
+    if (path.isEmpty()) return;
+    const QString error = SaveTemplate(path);
+    if (!error.isEmpty()) ShowError(tr("Save template"), error);
+  });
+  file->addAction(tr("Load marker template…"), this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Load marker template"), QString(),
+                                                      tr("Templates (*.json)"));
+    if (path.isEmpty()) return;
+    const QString error = LoadTemplate(path);
+    if (!error.isEmpty()) ShowError(tr("Load template"), error);
+  });
+  file->addAction(tr("Save &RBF coefficients…"), this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save RBF coefficients"), "markers.rbf.json",
+                                                      tr("RBF coefficients (*.json)"));
+    if (path.isEmpty()) return;
+    const QString error = SaveRbf(path);
+    if (!error.isEmpty()) ShowError(tr("Save RBF coefficients"), error);
+  });
+  file->addAction(tr("Save &presets…"), this, [this] {
+    if (!loaded_) return;
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save presets"), "presets.json",
+                                                      tr("Presets (*.json)"));
+    if (path.isEmpty()) return;
+    try {
+      SavePresets(loaded_->presets, loaded_->face, path.toStdString());
+    } catch (const std::exception& e) {
+      ShowError(tr("Save presets"), QString::fromUtf8(e.what()));
+    }
+  });
+  file->addSeparator();
+  file->addAction(tr("&Quit"), QKeySequence::Quit, this, &QWidget::close);
+
+  QMenu* capture = menuBar()->addMenu(tr("&Capture"));
+  capture->addAction(tr("&Source…"), this, &MainWindow::ChooseSource);
+  capture->addAction(tr("Synthetic &demo"), this, &MainWindow::StartDemo);
+  capture->addAction(pause_action_);
+  capture->addAction(tr("S&top"), this, &MainWindow::StopSource);
+
+  QMenu* tools = menuBar()->addMenu(tr("&Tools"));
+  tools->addAction(tr("&Calibration wizard…"), this, [this] {
+    auto* wizard = new CalibrationWizard(this);
+    wizard->setAttribute(Qt::WA_DeleteOnClose);
+    connect(this, &MainWindow::FrameShown, wizard, &CalibrationWizard::SetFrame);
+    wizard->show();
+  });
+
+  view_menu_ = menuBar()->addMenu(tr("&View"));
+  auto overlay = [this](const QString& label, bool StereoView::Overlays::*field, const char* name) {
+    QAction* a = view_menu_->addAction(label);
+    a->setCheckable(true);
+    a->setObjectName(name);
+    a->setChecked(stereo_view_->overlays().*field);
+    connect(a, &QAction::toggled, this, [this, field](bool on) {
+      StereoView::Overlays o = stereo_view_->overlays();
+      o.*field = on;
+      stereo_view_->SetOverlays(o);
+      if (field == &StereoView::Overlays::mask) worker_->SetMaskWanted(on);
+    });
+  };
+  overlay(tr("Predicate &mask"), &StereoView::Overlays::mask, "overlay_mask");
+  overlay(tr("Candidate &blobs"), &StereoView::Overlays::candidates, "overlay_candidates");
+  overlay(tr("Template m&arkers"), &StereoView::Overlays::markers, "overlay_markers");
+  overlay(tr("Marker &labels"), &StereoView::Overlays::labels, "overlay_labels");
+  overlay(tr("&Epipolar lines (selected marker)"), &StereoView::Overlays::epipolar, "overlay_epipolar");
+  QAction* zoom = view_menu_->addAction(tr("&Zoom cameras to the face"));
+  zoom->setCheckable(true);
+  zoom->setChecked(true);
+  connect(zoom, &QAction::toggled, stereo_view_, &StereoView::SetZoomToFace);
+  view_menu_->addSeparator();
+  for (QDockWidget* d : {stereo_dock_, dof_dock_, chart_dock_}) view_menu_->addAction(d->toggleViewAction());
+
+  QMenu* help = menuBar()->addMenu(tr("&Help"));
+  help->addAction(tr("&About facecap"), this, [this] {
+    QMessageBox::about(this, tr("About facecap"),
+                       tr("<b>facecap %1</b><p>Live stereo marker capture and muscle-driven face "
+                          "animation, after Woodward et al. 2017.</p><p>Capture ▸ Source… picks "
+                          "the cameras; the synthetic performer runs without any.</p>")
+                           .arg(QApplication::applicationVersion()));
+  });
+}
+
+void MainWindow::AddEditorDock(QDockWidget* dock) {
+  addDockWidget(Qt::RightDockWidgetArea, dock);
+  tabifyDockWidget(dof_dock_, dock);
+  view_menu_->addAction(dock->toggleViewAction());
 }
 
 bool MainWindow::OpenFace(const QString& spec) {
@@ -118,11 +367,15 @@ bool MainWindow::OpenFace(const QString& spec) {
   }
   SetPlaying(false);
   loaded_ = std::move(loaded);
+  face_spec_ = spec;
   deformer_ = std::make_unique<FaceDeformer>(&loaded_->face);
   dofs_ = loaded_->face.NeutralDofs();
   performance_ = ExpressionPerformance(loaded_->face, loaded_->presets);
   viewport_->SetFace(&loaded_->face);
   dof_panel_->SetFace(&loaded_->face);
+  stereo_view_->SetTemplate(TemplateForFace(loaded_->face));
+  chart_->SetPresets(loaded_->presets.names);  // the estimator's order (ik/expression.h)
+  last_frame_.reset();
 
   auto* grid = static_cast<QGridLayout*>(preset_box_->layout());
   while (QLayoutItem* item = grid->takeAt(0)) {
@@ -151,31 +404,215 @@ bool MainWindow::OpenFace(const QString& spec) {
   const int combo = face_combo_->findData(spec);
   if (combo >= 0) face_combo_->setCurrentIndex(combo);
   const FaceModel& f = loaded_->face;
-  status_face_->setText(tr("%1 — %2 vertices, %3 triangles, %4 muscles, %5 markers")
-                            .arg(QString::fromStdString(f.name))
-                            .arg(f.VertexCount())
-                            .arg(f.TriangleCount())
-                            .arg(f.rig.muscles.size())
-                            .arg(f.rig.markers.size()));
-  setWindowTitle(tr("facecap — %1").arg(QString::fromStdString(f.name)));
+  setWindowTitle(tr("facecap — %1 (%2 vertices, %3 muscles, %4 markers)")
+                     .arg(QString::fromStdString(f.name))
+                     .arg(f.VertexCount())
+                     .arg(f.rig.muscles.size())
+                     .arg(f.rig.markers.size()));
   Redeform();
+  if (capturing_) {
+    request_.face = spec;
+    OpenSource(request_);
+  }
   return true;
 }
 
 void MainWindow::ShowError(const QString& title, const QString& text) {
-  // Window-modal and non-blocking: the app (and any playback) keeps running behind it.
+  // Window-modal and non-blocking: the app (and the capture) keeps running behind it.
   auto* box = new QMessageBox(QMessageBox::Warning, title, text, QMessageBox::Ok, this);
   box->setObjectName("error_message");
   box->setAttribute(Qt::WA_DeleteOnClose);
   box->open();
-  statusBar()->showMessage(title, 8000);
+  statusBar()->showMessage(title + ": " + text.section('\n', 0, 0), 10000);
 }
 
 void MainWindow::ChooseFaceFile() {
   const QString path = QFileDialog::getOpenFileName(
-      this, tr("Open face"), QString(),
-      tr("Faces (face.json *.obj *.ply *.off);;All files (*)"));
+      this, tr("Open face"), QString(), tr("Faces (face.json *.obj *.ply *.off);;All files (*)"));
   if (!path.isEmpty()) OpenFace(path);
+}
+
+void MainWindow::ChooseSource() {
+  request_.face = face_spec_;
+  SourceDialog dialog(request_, this);
+  if (dialog.exec() == QDialog::Accepted) OpenSource(dialog.request());
+}
+
+void MainWindow::OpenSource(const SourceRequest& request) {
+  request_ = request;
+  request_.face = face_spec_;
+  ResetMeasurement();
+  last_frame_.reset();
+  status_source_->setText(tr("opening %1…").arg(request.kind == SourceRequest::Kind::kSynthetic
+                                                   ? tr("the synthetic performer")
+                                                   : request.spec));
+  if (pause_action_->isChecked()) pause_action_->setChecked(false);
+  SetFollowCapture(true);
+  SetPlaying(false);
+  const SourceRequest copy = request_;
+  QMetaObject::invokeMethod(worker_, [w = worker_, copy] { w->Open(copy); }, Qt::QueuedConnection);
+}
+
+void MainWindow::StopSource() {
+  QMetaObject::invokeMethod(worker_, &PipelineWorker::Close, Qt::QueuedConnection);
+  capturing_ = false;
+  status_source_->setText(tr("no capture"));
+  timeline_->setEnabled(false);
+}
+
+void MainWindow::StartDemo() {
+  SourceRequest r;
+  r.kind = SourceRequest::Kind::kSynthetic;
+  r.fps = 60.0;
+  r.performance = "all";
+  OpenSource(r);
+}
+
+void MainWindow::SetFollowCapture(bool on) {
+  follow_capture_ = on;
+  if (follow_action_->isChecked() != on) {
+    const QSignalBlocker block(follow_action_);
+    follow_action_->setChecked(on);
+  }
+}
+
+void MainWindow::ResetMeasurement() {
+  measurement_ = LiveMeasurement{};
+  pending_paint_capture_ns_ = -1;
+}
+
+void MainWindow::TakeResult() {
+  std::shared_ptr<const LiveFrame> frame = worker_->TakeLatest();
+  if (!frame) return;
+  last_frame_ = frame;
+  stereo_view_->SetFrame(frame);
+  const FrameRecord& r = frame->record;
+  if (follow_capture_ && loaded_ && frame->positions.cols() == loaded_->face.VertexCount()) {
+    dofs_ = r.dofs;
+    positions_ = frame->positions;
+    viewport_->SetDeformation(positions_, frame->eyes);
+    ++measurement_.frames_shown;
+    pending_paint_capture_ns_ = frame->capture_ns;
+    // Sliders follow at 10 Hz: they are for reading, and 30 sliders at 60 Hz cost the GUI.
+    if (dof_panel_clock_.elapsed() >= 100) {
+      dof_panel_->SetDofs(dofs_);
+      dof_panel_clock_.restart();
+    }
+  }
+  if (!r.expression.distances.empty()) {
+    chart_->AddSample(r.time_s, r.expression.distances, r.expression.nearest, r.expression.margin);
+  }
+  if (frame->length > 0 && !scrubbing_) {
+    timeline_->setEnabled(true);
+    if (timeline_->maximum() != frame->length - 1) timeline_->setRange(0, static_cast<int>(frame->length - 1));
+    const QSignalBlocker block(timeline_);
+    timeline_->setValue(static_cast<int>(frame->position));
+    const double fps = frame->fps > 0 ? frame->fps : 30.0;
+    timeline_label_->setText(tr("  %1 / %2 s  ").arg(frame->position / fps, 0, 'f', 1).arg(frame->length / fps, 0, 'f', 1));
+  } else if (frame->length == 0) {
+    timeline_->setEnabled(false);
+    timeline_label_->setText(tr("  live  "));
+  }
+  emit FrameShown(frame);
+}
+
+void MainWindow::OnPainted() {
+  if (pending_paint_capture_ns_ < 0) return;
+  const double ms = static_cast<double>(MonotonicNowNs() - pending_paint_capture_ns_) / 1e6;
+  measurement_.latency.Add(ms);
+  ++measurement_.frames_painted;
+  pending_paint_capture_ns_ = -1;
+}
+
+void MainWindow::UpdateStatus() {
+  measurement_.worker = worker_->stats();
+  const WorkerStats& w = measurement_.worker;
+  if (!capturing_) {
+    for (QLabel* l : {status_fps_, status_process_, status_latency_, status_markers_, status_ik_}) l->clear();
+    return;
+  }
+  status_fps_->setText(tr("capture %1 fps · skew %2 ms · dropped %3")
+                           .arg(w.capture_fps, 0, 'f', 1)
+                           .arg(w.skew_ms, 0, 'f', 1)
+                           .arg(w.source_overrun + w.dropped_camera + w.dropped_results));
+  status_process_->setText(tr("process %1 ms").arg(w.process_ms, 0, 'f', 1));
+  status_latency_->setText(tr("frame→face p50 %1 / p99 %2 ms")
+                               .arg(measurement_.latency.Percentile(0.5), 0, 'f', 1)
+                               .arg(measurement_.latency.Percentile(0.99), 0, 'f', 1));
+  if (last_frame_) {
+    const FrameRecord& r = last_frame_->record;
+    const int total = static_cast<int>(r.lost.size());
+    int tracked = 0;
+    for (bool lost : r.lost) tracked += !lost;
+    status_markers_->setText(tr("markers %1/%2").arg(tracked).arg(total));
+    status_ik_->setText(r.neutral_ready ? tr("IK %1 mm").arg(r.ik.residual_mm, 0, 'f', 2)
+                                        : tr("capturing neutral…"));
+  }
+}
+
+void MainWindow::ToggleRecording(bool on) {
+  if (!on) {
+    QMetaObject::invokeMethod(worker_, &PipelineWorker::StopRecording, Qt::QueuedConnection);
+    return;
+  }
+  const QString dir = QFileDialog::getSaveFileName(this, tr("Record session to a new folder"), "session");
+  if (dir.isEmpty()) {
+    const QSignalBlocker block(record_action_);
+    record_action_->setChecked(false);
+    return;
+  }
+  QMetaObject::invokeMethod(worker_, [w = worker_, dir] { w->StartRecording(dir); }, Qt::QueuedConnection);
+}
+
+void MainWindow::StorePreset() {
+  if (!loaded_) return;
+  bool ok = false;
+  const QString name = QInputDialog::getText(this, tr("Store preset"), tr("Name of the preset:"),
+                                             QLineEdit::Normal, tr("my_expression"), &ok)
+                           .trimmed();
+  if (!ok || name.isEmpty()) return;
+  if (name.contains(' ')) {
+    ShowError(tr("Store preset"), tr("\"%1\": preset names have no spaces (use _).").arg(name));
+    return;
+  }
+  loaded_->presets.Set(name.toStdString(), dofs_);
+  statusBar()->showMessage(tr("Stored the current DOFs as preset \"%1\" (File ▸ Save presets… writes them)").arg(name), 8000);
+}
+
+QString MainWindow::OnWorker(const std::function<QString()>& call) {
+  QString result;
+  QMetaObject::invokeMethod(worker_, [&] { result = call(); }, Qt::BlockingQueuedConnection);
+  return result;
+}
+
+QString MainWindow::SaveTemplate(const QString& path) {
+  return OnWorker([&] { return worker_->SaveTemplate(path); });
+}
+
+QString MainWindow::SaveRbf(const QString& path) {
+  return OnWorker([&] { return worker_->SaveRbf(path); });
+}
+
+QString MainWindow::LoadTemplate(const QString& path) {
+  return OnWorker([&] { return worker_->LoadTemplate(path); });
+}
+
+QString MainWindow::ExportScript(const QString& path) {
+  return OnWorker([&] { return worker_->ExportScript(path); });
+}
+
+bool MainWindow::OpenScript(const QString& path) {
+  if (!loaded_) return false;
+  try {
+    Script s = LoadScript(path.toStdString());
+    MapScriptDofs(s, loaded_->face.DofNames());  // throws for a DOF the face lacks
+    performance_ = std::move(s);
+    play_offset_s_ = 0.0;
+    return true;
+  } catch (const std::exception& e) {
+    ShowError(tr("Open script"), QString::fromUtf8(e.what()));
+    return false;
+  }
 }
 
 void MainWindow::SetDofs(const Eigen::VectorXd& dofs) {
@@ -190,12 +627,14 @@ void MainWindow::ApplyPreset(const QString& name) {
   const int p = loaded_->presets.Index(name.toStdString());
   if (p < 0) return;
   SetPlaying(false);
+  SetFollowCapture(false);
   SetDofs(loaded_->presets.dofs[p]);
 }
 
 void MainWindow::SetPlaying(bool playing) {
   if (playing == play_timer_.isActive()) return;
   if (playing) {
+    SetFollowCapture(false);
     play_clock_.start();
     play_timer_.start();
   } else {
@@ -216,20 +655,53 @@ void MainWindow::Tick() {
   if (duration > 0.0) t = std::fmod(t, duration);
   const std::vector<int> mapping = MapScriptDofs(performance_, loaded_->face.DofNames());
   SetDofs(SampleFaceDofs(performance_, mapping, loaded_->face.DofCount(), t));
+  timeline_label_->setText(tr("  script %1 / %2 s  ").arg(t, 0, 'f', 1).arg(duration, 0, 'f', 1));
 }
 
 void MainWindow::Redeform() {
   if (!loaded_) return;
-  const auto start = std::chrono::steady_clock::now();
   deformer_->Deform(dofs_, &positions_);
-  const double us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   std::vector<Eigen::Isometry3d> eyes;
   for (size_t e = 0; e < loaded_->face.rig.eyes.size(); ++e) {
     eyes.push_back(deformer_->EyeFromNeutral(dofs_, static_cast<int>(e)));
   }
   viewport_->SetDeformation(positions_, eyes);
-  status_time_->setText(tr("forward model %1 µs").arg(us, 0, 'f', 0));
+}
+
+void MainWindow::RestoreSettings() {
+  QSettings s;
+  if (s.contains("window/geometry")) restoreGeometry(s.value("window/geometry").toByteArray());
+  if (s.contains("window/state")) restoreState(s.value("window/state").toByteArray());
+  StereoView::Overlays o = stereo_view_->overlays();
+  o.mask = s.value("overlays/mask", o.mask).toBool();
+  o.candidates = s.value("overlays/candidates", o.candidates).toBool();
+  o.markers = s.value("overlays/markers", o.markers).toBool();
+  o.labels = s.value("overlays/labels", o.labels).toBool();
+  o.epipolar = s.value("overlays/epipolar", o.epipolar).toBool();
+  for (auto [name, on] : {std::pair{"overlay_mask", o.mask}, std::pair{"overlay_candidates", o.candidates},
+                          std::pair{"overlay_markers", o.markers}, std::pair{"overlay_labels", o.labels},
+                          std::pair{"overlay_epipolar", o.epipolar}}) {
+    if (auto* a = findChild<QAction*>(name)) a->setChecked(on);
+  }
+  request_.calibration = s.value("capture/calibration").toString();
+}
+
+void MainWindow::SaveSettings() const {
+  QSettings s;
+  s.setValue("window/geometry", saveGeometry());
+  s.setValue("window/state", saveState());
+  const StereoView::Overlays& o = stereo_view_->overlays();
+  s.setValue("overlays/mask", o.mask);
+  s.setValue("overlays/candidates", o.candidates);
+  s.setValue("overlays/markers", o.markers);
+  s.setValue("overlays/labels", o.labels);
+  s.setValue("overlays/epipolar", o.epipolar);
+  s.setValue("capture/calibration", request_.calibration);
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  SaveSettings();
+  event->accept();
 }
 
 }  // namespace facecap

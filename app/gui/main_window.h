@@ -1,65 +1,168 @@
-// The facecap main window: the 3-D viewport with the deformed face, a DOF panel with a slider per
-// muscle, jaw and gaze, the expression presets, and demo playback of the expression performance.
+// The facecap main window: the 3-D viewport with the solved face in the centre; docks with the
+// stereo camera views and their overlays, the DOF sliders and presets, and the expression chart;
+// a transport bar (play/pause/scrub the source, play a muscle script, record); menus File,
+// Capture, Tools, View, Help; a status bar with capture fps, processing time, frame-to-face
+// latency, markers tracked and IK residual. The pipeline runs on a worker thread
+// (pipeline_worker.h); the window only ever shows its latest result, so it never blocks.
+//
+// Other panels (the muscle editor, the tracking panel) plug in through AddEditorDock() and the
+// accessors below.
 #pragma once
 
 #include <QAction>
 #include <QComboBox>
+#include <QDockWidget>
 #include <QElapsedTimer>
 #include <QLabel>
 #include <QMainWindow>
+#include <QSlider>
+#include <QThread>
 #include <QTimer>
+#include <QToolButton>
+#include <functional>
 #include <memory>
 
 #include "dof_panel.h"
+#include "expression_chart.h"
+#include "latency_histogram.h"
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "pipeline_worker.h"
 #include "render/face_viewport.h"
+#include "stereo_view.h"
 
 namespace facecap {
+
+// Frame-to-face figures since the source was opened (or since ResetMeasurement()).
+struct LiveMeasurement {
+  std::uint64_t frames_shown = 0;   // results taken from the worker and handed to the viewport
+  std::uint64_t frames_painted = 0;  // of those, painted (a newer one may replace one unpainted)
+  LatencyHistogram latency;          // painted − captured, ms
+  WorkerStats worker;
+};
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
 
  public:
   explicit MainWindow(QWidget* parent = nullptr);
+  ~MainWindow() override;
 
   // Loads a face (spec as for facecap-cli --face); on failure shows the message and keeps the
-  // current face. Returns whether it loaded.
+  // current face. Returns whether it loaded. A running capture restarts on the new face.
   bool OpenFace(const QString& spec);
   void SetDofs(const Eigen::VectorXd& dofs);
   void ApplyPreset(const QString& name);
+  // Plays the loaded muscle script (the six expressions until another is opened) on the face.
   void SetPlaying(bool playing);
+  bool OpenScript(const QString& path);
+  // Starts capturing from `request` (asynchronously; failures arrive as a message).
+  void OpenSource(const SourceRequest& request);
+  void StopSource();
+  // The demo: the synthetic performer running the six expressions at 60 frames/s.
+  void StartDemo();
+  // Whether the viewport follows the capture (off while the user poses the face by hand).
+  void SetFollowCapture(bool on);
+  void RestoreSettings();
+  void SaveSettings() const;
+
+  // Hook for other panels: docks it on the right, tabified with the DOF panel, and lists it in
+  // View.
+  void AddEditorDock(QDockWidget* dock);
 
   FaceViewport* viewport() const { return viewport_; }
   DofPanel* dof_panel() const { return dof_panel_; }
+  StereoView* stereo_view() const { return stereo_view_; }
+  ExpressionChart* expression_chart() const { return chart_; }
+  PipelineWorker* worker() const { return worker_; }
   const LoadedFace* face() const { return loaded_.get(); }
+  LoadedFace* mutable_face() { return loaded_.get(); }
+  const Eigen::VectorXd& dofs() const { return dofs_; }
   const Eigen::Matrix3Xd& positions() const { return positions_; }
   bool playing() const { return play_timer_.isActive(); }
+  bool capturing() const { return capturing_; }
+  bool follow_capture() const { return follow_capture_; }
+  const LiveMeasurement& measurement() const { return measurement_; }
+  void ResetMeasurement();
+  const QString& last_source_error() const { return last_source_error_; }
+
+  // Files of the running pipeline (blocking on the worker briefly); "" or the error.
+  QString SaveTemplate(const QString& path);
+  QString SaveRbf(const QString& path);
+  QString LoadTemplate(const QString& path);
+  QString ExportScript(const QString& path);
+
+ signals:
+  void FrameShown(std::shared_ptr<const facecap::LiveFrame> frame);
+  void SourceStatusChanged(bool capturing, const QString& message);
+
+ protected:
+  void closeEvent(QCloseEvent* event) override;
 
  private:
   void BuildUi();
+  void BuildMenus();
+  void BuildTransport();
   void Redeform();
   void Tick();
+  void TakeResult();
+  void OnPainted();
+  void UpdateStatus();
   void ChooseFaceFile();
   void ShowError(const QString& title, const QString& text);
+  void ChooseSource();
+  void ToggleRecording(bool on);
+  void StorePreset();
+  // Runs `call` on the worker thread and waits for its answer (file saves: milliseconds).
+  QString OnWorker(const std::function<QString()>& call);
+  QDockWidget* MakeDock(const QString& title, const QString& name, QWidget* body);
 
   std::unique_ptr<LoadedFace> loaded_;
+  QString face_spec_ = "default";
   std::unique_ptr<FaceDeformer> deformer_;
   Eigen::VectorXd dofs_;
   Eigen::Matrix3Xd positions_;
   Script performance_;
 
+  QThread worker_thread_;
+  PipelineWorker* worker_ = nullptr;
+  SourceRequest request_;
+  bool capturing_ = false;
+  bool follow_capture_ = true;
+  QString last_source_error_;
+  std::shared_ptr<const LiveFrame> last_frame_;
+  std::int64_t pending_paint_capture_ns_ = -1;  // capture time of the frame awaiting paint
+  LiveMeasurement measurement_;
+  QElapsedTimer dof_panel_clock_;
+
   FaceViewport* viewport_ = nullptr;
   DofPanel* dof_panel_ = nullptr;
+  StereoView* stereo_view_ = nullptr;
+  ExpressionChart* chart_ = nullptr;
+  QDockWidget* dof_dock_ = nullptr;
+  QDockWidget* stereo_dock_ = nullptr;
+  QDockWidget* chart_dock_ = nullptr;
+  QMenu* view_menu_ = nullptr;
   QWidget* preset_box_ = nullptr;
   QComboBox* face_combo_ = nullptr;
   QAction* play_action_ = nullptr;
-  QLabel* status_face_ = nullptr;
-  QLabel* status_time_ = nullptr;
+  QAction* follow_action_ = nullptr;
+  QAction* record_action_ = nullptr;
+  QAction* pause_action_ = nullptr;
+  QSlider* timeline_ = nullptr;
+  QLabel* timeline_label_ = nullptr;
+  QLabel* status_source_ = nullptr;
+  QLabel* status_fps_ = nullptr;
+  QLabel* status_process_ = nullptr;
+  QLabel* status_latency_ = nullptr;
+  QLabel* status_markers_ = nullptr;
+  QLabel* status_ik_ = nullptr;
+  QTimer status_timer_;
   QTimer play_timer_;
   QElapsedTimer play_clock_;
   double play_offset_s_ = 0.0;
+  bool scrubbing_ = false;
 };
 
 }  // namespace facecap

@@ -1,0 +1,118 @@
+#include "expression_chart.h"
+
+#include <QGraphicsLayout>
+#include <QVBoxLayout>
+#include <algorithm>
+
+namespace facecap {
+namespace {
+
+// Distinct colours per expression, fixed so the legend reads the same every run.
+QColor PresetColour(const std::string& name) {
+  if (name == "happiness") return QColor(230, 160, 0);
+  if (name == "sadness") return QColor(40, 100, 220);
+  if (name == "surprise") return QColor(0, 170, 170);
+  if (name == "fear") return QColor(140, 60, 200);
+  if (name == "disgust") return QColor(60, 160, 40);
+  if (name == "anger") return QColor(220, 40, 40);
+  return QColor(120, 120, 120);
+}
+
+}  // namespace
+
+ExpressionChart::ExpressionChart(QWidget* parent) : QWidget(parent) {
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(4, 2, 4, 2);
+  estimate_ = new QLabel(tr("Estimate: —"));
+  estimate_->setObjectName("expression_estimate");
+  QFont f = estimate_->font();
+  f.setBold(true);
+  estimate_->setFont(f);
+  layout->addWidget(estimate_);
+  chart_ = new QChart;
+  chart_->legend()->setAlignment(Qt::AlignRight);
+  chart_->setMargins(QMargins(2, 2, 2, 2));
+  chart_->layout()->setContentsMargins(0, 0, 0, 0);
+  chart_->setBackgroundRoundness(0);
+  x_axis_ = new QValueAxis;
+  x_axis_->setTitleText(tr("time (s)"));
+  x_axis_->setLabelFormat("%.0f");
+  y_axis_ = new QValueAxis;
+  y_axis_->setTitleText(tr("distance"));
+  y_axis_->setLabelFormat("%.1f");
+  chart_->addAxis(x_axis_, Qt::AlignBottom);
+  chart_->addAxis(y_axis_, Qt::AlignLeft);
+  view_ = new QChartView(chart_);
+  view_->setRenderHint(QPainter::Antialiasing);
+  view_->setMinimumHeight(160);
+  layout->addWidget(view_, 1);
+  since_redraw_.start();
+}
+
+void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
+  names_ = names;
+  for (QLineSeries* s : series_) {
+    chart_->removeSeries(s);
+    delete s;
+  }
+  series_.clear();
+  plotted_.clear();
+  samples_.clear();
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == "neutral") continue;
+    auto* s = new QLineSeries;
+    QString label = QString::fromStdString(names[i]);
+    if (!label.isEmpty()) label[0] = label[0].toUpper();
+    s->setName(label);
+    QPen pen(PresetColour(names[i]));
+    pen.setWidthF(2.0);
+    s->setPen(pen);
+    chart_->addSeries(s);
+    s->attachAxis(x_axis_);
+    s->attachAxis(y_axis_);
+    series_.push_back(s);
+    plotted_.push_back(static_cast<int>(i));
+  }
+  x_axis_->setRange(0, window_s_);
+  y_axis_->setRange(0, 1);
+}
+
+void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest,
+                                double margin) {
+  if (distances.size() != names_.size()) return;
+  if (!samples_.empty() && time_s < samples_.back().first) samples_.clear();  // the source restarted
+  samples_.emplace_back(time_s, distances);
+  while (!samples_.empty() && samples_.front().first < time_s - window_s_) samples_.pop_front();
+  if (since_redraw_.elapsed() >= 100) {
+    if (nearest >= 0 && nearest < static_cast<int>(names_.size())) {
+      QString name = QString::fromStdString(names_[nearest]);
+      if (!name.isEmpty()) name[0] = name[0].toUpper();
+      estimate_->setText(tr("Estimate: %1   (margin %2)").arg(name).arg(margin, 0, 'f', 2));
+    }
+    Redraw();
+    since_redraw_.restart();
+  }
+}
+
+int ExpressionChart::points_in(int series) const {
+  return static_cast<int>(series_.at(series)->count());
+}
+
+void ExpressionChart::Redraw() {
+  if (samples_.empty()) return;
+  double y_max = 0.0;
+  for (size_t s = 0; s < series_.size(); ++s) {
+    QList<QPointF> points;
+    points.reserve(static_cast<qsizetype>(samples_.size()));
+    for (const auto& [t, d] : samples_) {
+      points.append(QPointF(t, d[plotted_[s]]));
+      y_max = std::max(y_max, d[plotted_[s]]);
+    }
+    series_[s]->replace(points);
+  }
+  const double t_end = samples_.back().first;
+  x_axis_->setRange(std::max(0.0, t_end - window_s_), std::max(window_s_, t_end));
+  y_axis_->setRange(0.0, std::max(0.1, y_max * 1.05));
+}
+
+}  // namespace facecap

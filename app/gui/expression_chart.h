@@ -1,0 +1,48 @@
+// The distance of the current face to each expression preset over the last seconds (the
+// paper's Fig. 12), one line per preset, with the current estimate (nearest preset and margin)
+// above the chart. Points are appended per frame; the series are redrawn at most every 100 ms.
+#pragma once
+
+#include <QChartView>
+#include <QElapsedTimer>
+#include <QLabel>
+#include <QLineSeries>
+#include <QValueAxis>
+#include <QWidget>
+#include <deque>
+#include <string>
+#include <vector>
+
+namespace facecap {
+
+class ExpressionChart : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit ExpressionChart(QWidget* parent = nullptr);
+
+  // Starts over with these preset names (the estimator's order); "neutral" is not plotted.
+  void SetPresets(const std::vector<std::string>& names);
+  void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin);
+  void SetWindowSeconds(double seconds) { window_s_ = seconds; }
+  int series_count() const { return static_cast<int>(series_.size()); }
+  int points_in(int series) const;
+  QString estimate_text() const { return estimate_->text(); }
+
+ private:
+  void Redraw();
+
+  QChartView* view_ = nullptr;
+  QChart* chart_ = nullptr;
+  QValueAxis* x_axis_ = nullptr;
+  QValueAxis* y_axis_ = nullptr;
+  QLabel* estimate_ = nullptr;
+  std::vector<std::string> names_;
+  std::vector<int> plotted_;  // distance index per series
+  std::vector<QLineSeries*> series_;
+  std::deque<std::pair<double, std::vector<double>>> samples_;
+  double window_s_ = 10.0;
+  QElapsedTimer since_redraw_;
+};
+
+}  // namespace facecap
