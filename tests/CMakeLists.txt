@@ -32,3 +32,4 @@ facecap_add_test(session_record_test session_record_test.cpp facecap_capture_tes
 facecap_add_test(session_recovery_test session_recovery_test.cpp facecap_capture_testing)
 facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)
 facecap_add_test(pipeline_test pipeline_test.cpp facecap_pipeline facecap_synth)
+facecap_add_test(synth_source_test synth_source_test.cpp facecap_synth)
