@@ -37,6 +37,7 @@ ExpressionChart::ExpressionChart(QWidget* parent) : QWidget(parent) {
   x_axis_ = new QValueAxis;
   x_axis_->setTitleText(tr("time (s)"));
   x_axis_->setLabelFormat("%.0f");
+  x_axis_->setTickCount(6);
   y_axis_ = new QValueAxis;
   y_axis_->setTitleText(tr("distance"));
   y_axis_->setLabelFormat("%.1f");
@@ -57,7 +58,7 @@ void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
   }
   series_.clear();
   plotted_.clear();
-  samples_.clear();
+  Restart();
   for (size_t i = 0; i < names.size(); ++i) {
     if (names[i] == "neutral") continue;
     auto* s = new QLineSeries;
@@ -80,7 +81,13 @@ void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
 void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest,
                                 double margin) {
   if (distances.size() != names_.size()) return;
-  if (!samples_.empty() && time_s < samples_.back().first) samples_.clear();  // the source restarted
+  // Seconds since the first sample of this source (frame times are steady-clock seconds).
+  if (origin_s_ < 0.0 || time_s < origin_s_) {
+    origin_s_ = time_s;
+    samples_.clear();
+  }
+  time_s -= origin_s_;
+  if (!samples_.empty() && time_s < samples_.back().first) samples_.clear();
   samples_.emplace_back(time_s, distances);
   while (!samples_.empty() && samples_.front().first < time_s - window_s_) samples_.pop_front();
   if (since_redraw_.elapsed() >= 100) {
@@ -92,6 +99,13 @@ void ExpressionChart::AddSample(double time_s, const std::vector<double>& distan
     Redraw();
     since_redraw_.restart();
   }
+}
+
+void ExpressionChart::Restart() {
+  samples_.clear();
+  origin_s_ = -1.0;
+  for (QLineSeries* s : series_) s->clear();
+  estimate_->setText(tr("Estimate: —"));
 }
 
 int ExpressionChart::points_in(int series) const {

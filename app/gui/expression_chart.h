@@ -23,6 +23,8 @@ class ExpressionChart : public QWidget {
 
   // Starts over with these preset names (the estimator's order); "neutral" is not plotted.
   void SetPresets(const std::vector<std::string>& names);
+  // Forgets the samples (a new source): time starts again at 0.
+  void Restart();
   void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin);
   void SetWindowSeconds(double seconds) { window_s_ = seconds; }
   int series_count() const { return static_cast<int>(series_.size()); }
@@ -42,6 +44,7 @@ class ExpressionChart : public QWidget {
   std::vector<QLineSeries*> series_;
   std::deque<std::pair<double, std::vector<double>>> samples_;
   double window_s_ = 10.0;
+  double origin_s_ = -1.0;
   QElapsedTimer since_redraw_;
 };
 

@@ -443,6 +443,7 @@ void MainWindow::OpenSource(const SourceRequest& request) {
   request_.face = face_spec_;
   ResetMeasurement();
   last_frame_.reset();
+  chart_->Restart();
   status_source_->setText(tr("opening %1…").arg(request.kind == SourceRequest::Kind::kSynthetic
                                                    ? tr("the synthetic performer")
                                                    : request.spec));

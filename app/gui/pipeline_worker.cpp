@@ -246,6 +246,7 @@ void PipelineWorker::Step() {
 void PipelineWorker::Publish(const StereoFrame& frame, FrameRecord record) {
   auto live = std::make_shared<LiveFrame>();
   live->capture_ns = frame.left.timestamp_ns;
+  live->rig = rig_;
   const int d = decimation_;
   live->decimation = d;
   live->left = ToDisplay(frame.left.image, d);

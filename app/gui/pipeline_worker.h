@@ -48,6 +48,7 @@ struct LiveFrame {
   int decimation = 1;
   QImage left_mask, right_mask;  // the colour predicate (when asked for), same size
   FrameRecord record;
+  StereoRig rig;                 // the calibration the frame was processed with
   Eigen::Matrix3Xd positions;    // the solved face, deformed
   std::vector<Eigen::Isometry3d> eyes;
 };

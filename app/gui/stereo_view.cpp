@@ -3,7 +3,9 @@
 #include <QMouseEvent>
 #include <QPainter>
 #include <QPainterPath>
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace facecap {
 namespace {
@@ -122,6 +124,7 @@ void StereoView::PaintView(QPainter& p, int view) {
   const QRectF source_display(source.x() / d, source.y() / d, source.width() / d, source.height() / d);
   p.save();
   p.setClipRect(target);
+  p.setRenderHint(QPainter::SmoothPixmapTransform);
   p.drawImage(target, image, source_display);
   const QImage& mask = view == 0 ? f.left_mask : f.right_mask;
   if (overlays_.mask && !mask.isNull()) p.drawImage(target, mask, source_display);
@@ -140,8 +143,10 @@ void StereoView::PaintView(QPainter& p, int view) {
   const auto& points = view == 0 ? t.left : t.right;
   if (overlays_.markers) {
     QFont font = p.font();
-    font.setPointSizeF(std::clamp(scale * 2.2, 6.5, 9.0));
+    font.setPointSizeF(std::clamp(scale * 2.0, 6.5, 8.5));
     p.setFont(font);
+    const QFontMetricsF metrics(font);
+    std::vector<QRectF> placed;  // labels drawn so far: later ones go where they do not overlap
     for (size_t i = 0; i < points.size(); ++i) {
       const QPointF c = ImageToWidget(view, QPointF(points[i].x(), points[i].y()));
       const bool lost = i < t.lost.size() && t.lost[i];
@@ -163,19 +168,40 @@ void StereoView::PaintView(QPainter& p, int view) {
         }
       }
       if (overlays_.labels && static_cast<int>(i) < template_.size()) {
-        const QString name = QString::fromStdString(template_.markers[i].name);
-        const QPointF at = c + QPointF(r + 2, -r + 1);
-        p.setPen(QColor(0, 0, 0, 180));
-        p.drawText(at + QPointF(1, 1), name);
+        QString name = QString::fromStdString(template_.markers[i].name);
+        name.replace('_', ' ');
+        const QSizeF size = metrics.size(Qt::TextSingleLine, name);
+        // Right, left, above, below the marker: the first place free of other labels.
+        const QPointF candidates[] = {c + QPointF(r + 2, -size.height() / 2),
+                                      c + QPointF(-r - 2 - size.width(), -size.height() / 2),
+                                      c + QPointF(-size.width() / 2, -r - 1 - size.height()),
+                                      c + QPointF(-size.width() / 2, r + 1)};
+        QRectF box;
+        double least = 1e18;
+        for (const QPointF& at : candidates) {
+          const QRectF trial(at, size);
+          double overlap = 0.0;
+          for (const QRectF& o : placed) {
+            const QRectF both = o.intersected(trial);
+            if (!both.isEmpty()) overlap += both.width() * both.height();
+          }
+          if (overlap < least) {
+            least = overlap;
+            box = trial;
+          }
+          if (overlap == 0.0) break;
+        }
+        placed.push_back(box);
+        p.fillRect(box.adjusted(-1, 0, 1, 0), QColor(0, 0, 0, 110));
         p.setPen(lost ? QColor(180, 180, 180) : QColor(255, 255, 255));
-        p.drawText(at, name);
+        p.drawText(box, Qt::AlignCenter, name);
       }
     }
   }
   // Epipolar line of the selected marker, seen from the other view.
   if (overlays_.epipolar && selected_ >= 0 && selected_ < static_cast<int>(t.left.size()) &&
       selected_ < static_cast<int>(t.right.size())) {
-    const Eigen::Matrix3d fm = rig_.Fundamental();  // x_rightᵀ F x_left = 0, OpenCV pixels
+    const Eigen::Matrix3d fm = f.rig.Fundamental();  // x_rightᵀ F x_left = 0, OpenCV pixels
     const Eigen::Vector2d other = view == 0 ? t.right[selected_] : t.left[selected_];
     const Eigen::Vector3d x(other.x() - 0.5, other.y() - 0.5, 1.0);
     const Eigen::Vector3d line = view == 0 ? Eigen::Vector3d(fm.transpose() * x) : Eigen::Vector3d(fm * x);

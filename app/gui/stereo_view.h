@@ -3,7 +3,8 @@
 // with labels (anchors as squares, lost markers as grey crosses at their predicted place), and
 // the epipolar lines of the selected marker in both views. "Zoom to face" crops both views to
 // the tracked markers. A brush mode lets another panel collect image pixels for training the
-// predicate: left drag brushes positive samples, right drag negative ones.
+// predicate: left drag brushes positive samples, right drag negative ones. The epipolar lines
+// use the calibration each frame was processed with (LiveFrame::rig).
 #pragma once
 
 #include <QImage>
@@ -33,7 +34,6 @@ class StereoView : public QWidget {
 
   void SetFrame(std::shared_ptr<const LiveFrame> frame);
   void SetTemplate(const MarkerTemplate& marker_template) { template_ = marker_template; update(); }
-  void SetRig(const StereoRig& rig) { rig_ = rig; update(); }
   void SetOverlays(const Overlays& overlays) { overlays_ = overlays; update(); }
   const Overlays& overlays() const { return overlays_; }
   void SetZoomToFace(bool on) { zoom_to_face_ = on; update(); }
@@ -70,7 +70,6 @@ class StereoView : public QWidget {
 
   std::shared_ptr<const LiveFrame> frame_;
   MarkerTemplate template_;
-  StereoRig rig_;
   Overlays overlays_;
   bool zoom_to_face_ = true;
   QRectF face_rect_[2];  // smoothed crop per view, image pixels
