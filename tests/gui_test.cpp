@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <functional>
 
+#include "calibration_wizard.h"
 #include "main_window.h"
 #include "rbf/rbf.h"
 #include "test_faces.h"
@@ -321,6 +322,45 @@ TEST(Gui, StereoViewBrushesPixelsAndSelectsMarkers) {
     EXPECT_LE(p.x(), static_cast<int>(std::floor(std::max(start_px.x(), end_px.x()))) + 2);
     EXPECT_NEAR(p.y(), start_px.y(), 3.0);
   }
+}
+
+TEST(Gui, CalibrationWizardCalibratesTheSyntheticChessboard) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  CalibrationWizard wizard(&window);
+  QObject::connect(&window, &MainWindow::FrameShown, &wizard, &CalibrationWizard::SetFrame);
+  std::int64_t last_pose = -1;
+  int refused = 0;
+  QObject::connect(&window, &MainWindow::FrameShown, &wizard, [&](std::shared_ptr<const LiveFrame> f) {
+    if (f->position <= last_pose || wizard.views() >= 8) return;
+    last_pose = f->position;
+    if (!wizard.AddViewPair(f->left, f->right)) ++refused;
+  });
+  SourceRequest r;
+  r.kind = SourceRequest::Kind::kChessboard;
+  r.fps = 8.0;
+  window.OpenSource(r);
+  ASSERT_TRUE(WaitFor([&] { return wizard.views() >= 8; }, 60.0)) << wizard.views() << " views, " << refused << " refused";
+  EXPECT_GT(wizard.coverage(0), 0.3);
+  EXPECT_GT(wizard.coverage(1), 0.3);
+  QSignalSpy done(&wizard, &CalibrationWizard::Calibrated);
+  wizard.Calibrate();
+  ASSERT_TRUE(WaitFor([&] { return !done.isEmpty(); }, 120.0));
+  ASSERT_TRUE(done.first().at(0).toBool()) << wizard.report().toStdString();
+  ASSERT_TRUE(wizard.calibration().has_value());
+  // The virtual rig: f = 770 px, 150 mm vertical baseline (right camera below the left).
+  const StereoRig& rig = *wizard.calibration();
+  EXPECT_NEAR(rig.baseline_mm(), 150.0, 2.0);
+  EXPECT_NEAR(rig.left.k(0, 0), 770.0, 8.0);
+  EXPECT_NEAR(rig.right.k(1, 1), 770.0, 8.0);
+  EXPECT_NEAR(std::abs(rig.t.y()), 150.0, 3.0);
+  EXPECT_TRUE(wizard.report().contains("RMS reprojection error")) << wizard.report().toStdString();
+  // A view without the board is refused.
+  QImage blank(640, 480, QImage::Format_RGB888);
+  blank.fill(Qt::gray);
+  EXPECT_FALSE(wizard.AddViewPair(blank, blank));
+  EXPECT_EQ(wizard.views(), 8);
 }
 
 }  // namespace

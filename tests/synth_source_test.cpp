@@ -113,6 +113,40 @@ TEST(SynthSource, BadOptionsAreRefused) {
   EXPECT_THROW(IndexedStereoSource(0, CountingFetch(), SourceInfo{}, Unpaced(true)), InputError);
   EXPECT_THROW(IndexedStereoSource(3, nullptr, SourceInfo{}, Unpaced(true)), InputError);
   EXPECT_THROW(MakeSynthStereoSource(nullptr), InputError);
+  ChessboardSourceOptions board;
+  board.columns = 1;
+  EXPECT_THROW(MakeChessboardSource(board), InputError);
+  board = ChessboardSourceOptions{};
+  board.square_mm = 0.0;
+  EXPECT_THROW(MakeChessboardSource(board), InputError);
+}
+
+TEST(SynthSource, ChessboardFramesShowTheBoardInBothViews) {
+  ChessboardSourceOptions o;
+  o.pacing = Unpaced(false);
+  o.poses = 3;
+  auto source = MakeChessboardSource(o);
+  source->Start();
+  for (int i = 0; i < 3; ++i) {
+    const auto f = source->Next(std::chrono::milliseconds(1));
+    ASSERT_TRUE(f);
+    for (const Image* image : {&f->left.image, &f->right.image}) {
+      ASSERT_EQ(image->format, PixelFormat::kYuyv);
+      // Dark squares and the white board both present: luma spans the board's contrast.
+      int dark = 0, bright = 0;
+      for (int y = 0; y < image->height; ++y) {
+        const std::uint8_t* row = image->row(y);
+        for (int x = 0; x < image->width; ++x) {
+          const int luma = row[2 * x];
+          dark += luma < 50;
+          bright += luma > 190;
+        }
+      }
+      EXPECT_GT(dark, 2000) << "pose " << i;
+      EXPECT_GT(bright, 2000) << "pose " << i;
+    }
+  }
+  EXPECT_TRUE(source->AtEnd());
 }
 
 TEST(SynthSource, TheSyntheticPerformerIsDeliveredFrameForFrame) {

@@ -129,6 +129,11 @@ int main(int argc, char** argv) {
     r.calibration = parser.value(calib_opt);
     r.face = parser.value(face_opt);
     window.OpenSource(r);
+  } else if (parser.value(panel_opt) == "calibration") {
+    facecap::SourceRequest r;  // the wizard is shown on the synthetic chessboard
+    r.kind = facecap::SourceRequest::Kind::kChessboard;
+    r.fps = 4.0;
+    window.OpenSource(r);
   } else if (parser.isSet(demo_opt) || parser.isSet(measure_opt)) {
     facecap::SourceRequest r;
     r.fps = parser.value(fps_opt).toDouble();
@@ -145,6 +150,15 @@ int main(int argc, char** argv) {
   } else if (panel == "calibration") {
     wizard = new facecap::CalibrationWizard(&window);
     QObject::connect(&window, &facecap::MainWindow::FrameShown, wizard, &facecap::CalibrationWizard::SetFrame);
+    // Scripted: capture each chessboard pose once, then calibrate.
+    auto* last_pose = new std::int64_t(-1);
+    QObject::connect(&window, &facecap::MainWindow::FrameShown, wizard,
+                     [wizard, last_pose](std::shared_ptr<const facecap::LiveFrame> f) {
+                       if (f->position <= *last_pose || wizard->views() >= 10) return;
+                       *last_pose = f->position;
+                       wizard->AddViewPair(f->left, f->right);
+                       if (wizard->views() == 10) wizard->Calibrate();
+                     });
     wizard->show();
   }
 

@@ -123,6 +123,13 @@ void PipelineWorker::Open(const SourceRequest& request) {
       auto synth = MakeSynthStereoSource(std::move(performer));
       seekable = synth.get();
       source = std::move(synth);
+    } else if (request.kind == SourceRequest::Kind::kChessboard) {
+      ChessboardSourceOptions o;
+      o.pacing.fps = request.fps;
+      rig_ = CalibrationOf(MakeStereoRig(o.rig));
+      auto board = MakeChessboardSource(o);
+      seekable = board.get();
+      source = std::move(board);
     } else {
       const SourceSpec spec = SourceSpec::Parse(request.spec.toStdString());
       std::filesystem::path calibration = request.calibration.toStdString();

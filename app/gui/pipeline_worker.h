@@ -25,10 +25,10 @@ namespace facecap {
 
 // What to capture from.
 struct SourceRequest {
-  enum class Kind { kSynthetic, kSpec };
+  enum class Kind { kSynthetic, kChessboard, kSpec };
   Kind kind = Kind::kSynthetic;
   QString face = "default";  // face spec the pipeline solves for
-  // kSynthetic
+  // kSynthetic (fps also for kChessboard: poses a second)
   double fps = 60.0;
   double noise = 2.0;
   QString performance = "all";

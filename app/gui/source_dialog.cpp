@@ -15,7 +15,7 @@
 
 namespace facecap {
 namespace {
-enum Kind { kSynthetic, kV4l2, kDc1394, kSession, kVideos };
+enum Kind { kSynthetic, kChessboard, kV4l2, kDc1394, kSession, kVideos };
 }
 
 QLineEdit* SourceDialog::PathEdit(const QString& object_name, bool folder, const QString& filter,
@@ -73,6 +73,8 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   synth_form->addRow(tr("Sensor noise"), synth_noise_);
   synth_form->addRow(tr("Performance"), performance_);
   add_kind(kSynthetic, tr("Synthetic performer"), synth);
+  auto* board_note = new QLabel(tr("a 9×6 chessboard in 12 poses, for the calibration wizard"));
+  add_kind(kChessboard, tr("Synthetic chessboard"), board_note);
 
   auto* v4l2 = new QWidget;
   auto* v4l2_form = new QFormLayout(v4l2);
@@ -129,7 +131,7 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   layout->addWidget(buttons);
 
   ListDevices();
-  int kind = kSynthetic;
+  int kind = current.kind == SourceRequest::Kind::kChessboard ? kChessboard : kSynthetic;
   if (current.kind == SourceRequest::Kind::kSpec) {
     const QString& s = current.spec;
     kind = s.startsWith("v4l2") ? kV4l2 : s.startsWith("dc1394") ? kDc1394 : s.startsWith("session:") ? kSession : kVideos;
@@ -199,6 +201,10 @@ SourceRequest SourceDialog::request() const {
       r.fps = synth_fps_->value();
       r.noise = synth_noise_->value();
       r.performance = performance_->currentData().toString();
+      break;
+    case kChessboard:
+      r.kind = SourceRequest::Kind::kChessboard;
+      r.fps = 2.0;
       break;
     case kV4l2:
       r.kind = SourceRequest::Kind::kSpec;
