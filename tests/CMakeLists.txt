@@ -64,3 +64,4 @@ if(FACECAP_GUI)
   set_tests_properties(GuiInterchange PROPERTIES
     ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
 endif()
+facecap_add_test(synth_source_test synth_source_test.cpp facecap_synth)
