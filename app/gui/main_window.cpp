@@ -524,6 +524,10 @@ bool MainWindow::StartOscStream(const QString& to, bool vmc, const QString& mapp
     return true;
   } catch (const std::exception& e) {
     ShowError(tr("Cannot stream over OSC"), tr("%1").arg(e.what()));
+    return false;
+  }
+}
+
 void MainWindow::ChooseSource() {
   request_.face = face_spec_;
   SourceDialog dialog(request_, this);
