@@ -6,6 +6,7 @@
 #                        (GUI tests under a private Xvfb)
 #   ./facecap.sh build   install and build Release only
 #   ./facecap.sh deps    install the Debian packages only
+#   ./facecap.sh bench   build Release, run every benchmark, write docs/performance.md
 # Environment: FACECAP_JOBS (default 2), FACECAP_BUILD_DIR (default ./build).
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -20,7 +21,7 @@ packages=(
   libopencv-dev libdc1394-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev libgl-dev libegl-dev
   libgl1-mesa-dri libglx-mesa0 mesa-utils xvfb xauth x11-utils imagemagick
-  liblo-dev
+  liblo-dev python3
 )
 # The glTF validator test runs the npm package gltf-validator under Node.js; Debian's nodejs and
 # npm only where no node is installed already (a node from elsewhere would conflict).
@@ -85,6 +86,19 @@ run_tests() {
       ctest --output-on-failure -j "$jobs")
 }
 
+run_bench() {  # every benchmark in bench/, Release, then docs/performance.md
+  build_release
+  local out="$build_dir/bench-results"
+  rm -rf "$out"
+  mkdir -p "$out"
+  for b in "$build_dir"/release/bench/*_bench; do
+    echo "facecap: $(basename "$b")"
+    "$b" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+      --benchmark_out="$out/$(basename "$b").json" --benchmark_out_format=json
+  done
+  python3 "$root/tools/perf_report.py" "$out" "$root/docs/performance.md"
+}
+
 run_default() {
   build_release
   if [ -n "${DISPLAY:-}" ] && xdpyinfo >/dev/null 2>&1; then
@@ -99,6 +113,7 @@ case "${1:-}" in
   test) install_deps && run_tests ;;
   build) install_deps && build_release ;;
   deps) install_deps ;;
+  bench) install_deps && run_bench ;;
   *)
     sed -n '2,10p' "$0"
     exit 2

@@ -13,6 +13,7 @@
 //                              3-frame mean filter, the anchor head frame, 200 transpose
 //                              iterations of IK
 //   BM_Triangulate / _Baseline  13 markers, linear + reprojection refinement vs cv::triangulatePoints
+//   BM_HeadFrame / _Baseline    rigid fit of the 4 anchors vs Eigen::umeyama
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
@@ -23,7 +24,10 @@
 #include "pipeline/pipeline.h"
 #include "synth/performer.h"
 #include "synth/stereo_rig.h"
+#include "tracking/head_frame.h"
 #include "tracking/triangulation.h"
+
+#include <Eigen/Geometry>
 
 namespace facecap {
 namespace {
@@ -235,6 +239,36 @@ void BM_Triangulate_Baseline(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(l.size()));
 }
 BENCHMARK(BM_Triangulate_Baseline)->Unit(benchmark::kMicrosecond);
+
+
+// The head frame: the least-squares rigid fit of the 4 anchors (neutral → this frame).
+std::pair<Eigen::Matrix3Xd, Eigen::Matrix3Xd> AnchorPairs() {
+  const Fixture& d = Data();
+  Eigen::Matrix3Xd src(3, 4), dst(3, 4);
+  int k = 0;
+  for (const MarkerTruth& m : d.truth[100].markers) {
+    if (k == 4) break;
+    src.col(k) = m.point_in_head;
+    dst.col(k) = m.point_in_world;
+    ++k;
+  }
+  return {src, dst};
+}
+
+void BM_HeadFrame(benchmark::State& state) {
+  const auto [src, dst] = AnchorPairs();
+  for (auto _ : state) benchmark::DoNotOptimize(FitRigid(src, dst).rms);
+}
+BENCHMARK(BM_HeadFrame)->Unit(benchmark::kMicrosecond);
+
+void BM_HeadFrame_Baseline(benchmark::State& state) {
+  const auto [src, dst] = AnchorPairs();
+  for (auto _ : state) {
+    const Eigen::Matrix4d t = Eigen::umeyama(src, dst, false);
+    benchmark::DoNotOptimize(t.data());
+  }
+}
+BENCHMARK(BM_HeadFrame_Baseline)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace facecap

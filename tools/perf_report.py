@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""Writes docs/performance.md from Google Benchmark JSON files (./facecap.sh bench).
+
+Each BM_<Stage>[/arg] is paired with BM_<Stage>_Baseline[/arg] from the same run; the table
+shows the medians over the repetitions (CPU time: the machines are shared, so wall time is
+noisier), the ratio baseline / stage, and the target the issues set, met or not.
+"""
+import json
+import os
+import platform
+import subprocess
+import sys
+from datetime import datetime, timezone
+
+# name -> (description, target text, check(stage_cpu_s, ratio, counters) -> bool or None)
+TARGETS = {
+    "BM_ForwardModel/geoface": ("forward model, GeoFace (478 vertices)", "≤ 30 µs",
+                                lambda t, r, c: t <= 30e-6),
+    "BM_ForwardModel/default": ("forward model, default head (14,211 vertices)", "≤ 0.3 ms",
+                                lambda t, r, c: t <= 0.3e-3),
+    "BM_IkSolve/geoface": ("IK per 60 fps frame (DLS vs 200 transpose iterations), GeoFace", "≤ 50 µs",
+                           lambda t, r, c: t <= 50e-6),
+    "BM_IkSolve/default": ("IK per 60 fps frame (DLS vs 200 transpose iterations), default head", "≤ 50 µs",
+                           lambda t, r, c: t <= 50e-6),
+    "BM_IkToTransposeResidual/geoface": ("IK to the transpose method's residual, GeoFace", "≤ 1/10 of baseline",
+                                         lambda t, r, c: r is not None and r >= 10),
+    "BM_IkToTransposeResidual/default": ("IK to the transpose method's residual, default head",
+                                         "≤ 1/10 of baseline", lambda t, r, c: r is not None and r >= 10),
+    "BM_DetectFullFrame": ("marker detection, 640×480 YUYV stereo pair, full frame (vs OpenCV)",
+                           "≤ 1.5 ms and ≥ 5× baseline",
+                           lambda t, r, c: t <= 1.5e-3 and r is not None and r >= 5),
+    "BM_DetectRoi": ("marker detection in the tracker's regions of interest (vs OpenCV on the same crops)",
+                     "≤ 0.3 ms", lambda t, r, c: t <= 0.3e-3),
+    "BM_Pipeline": ("whole pipeline per stereo frame from memory (240 frames; vs the paper's configuration)",
+                    "≥ 500 frames/s", lambda t, r, c: c.get("frames/s", 0) >= 500),
+    "BM_Triangulate": ("triangulation of 13 markers, linear + refined (vs OpenCV, linear only)", None, None),
+    "BM_HeadFrame": ("head frame: rigid fit of the 4 anchors (vs Eigen::umeyama)", None, None),
+    "BM_RbfFit/13": ("RBF fit, 13 centres (vs dense LU)", None, None),
+    "BM_RbfFit/60": ("RBF fit, 60 centres (vs dense LU)", None, None),
+    "BM_SynthRender": ("synthetic performer, one stereo frame (vs the reference rasteriser)", None, None),
+    "BM_SessionReplay": ("session replay with CRC checks (vs a plain read)", None, None),
+}
+
+
+def fmt_time(seconds):
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.1f} µs"
+    if seconds < 1:
+        return f"{seconds * 1e3:.2f} ms"
+    return f"{seconds:.2f} s"
+
+
+def load(folder):
+    runs, context = {}, None
+    for name in sorted(os.listdir(folder)):
+        if not name.endswith(".json"):
+            continue
+        with open(os.path.join(folder, name)) as f:
+            data = json.load(f)
+        context = context or data.get("context")
+        for b in data["benchmarks"]:
+            if b.get("aggregate_name") not in (None, "median"):
+                continue
+            if b.get("run_type") == "aggregate" or b.get("aggregate_name") == "median":
+                key = b["run_name"]
+            else:
+                key = b["name"]
+                if key in runs:  # keep the aggregate when both exist
+                    continue
+            unit = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[b.get("time_unit", "ns")]
+            counters = {k: v for k, v in b.items() if isinstance(v, (int, float)) and k not in (
+                "real_time", "cpu_time", "iterations", "repetitions", "repetition_index", "threads",
+                "family_index", "per_family_instance_index")}
+            runs[key] = {"cpu": b["cpu_time"] * unit, "real": b["real_time"] * unit, "counters": counters,
+                         "bench": name[:-5]}
+    return runs, context or {}
+
+
+def baseline_name(name):
+    if "/" in name:
+        stage, arg = name.split("/", 1)
+        return f"{stage}_Baseline/{arg}"
+    return name + "_Baseline"
+
+
+def main():
+    folder, out = sys.argv[1], sys.argv[2]
+    runs, ctx = load(folder)
+    cpu = subprocess.run(["sh", "-c", "lscpu | sed -n 's/^Model name: *//p'"], capture_output=True,
+                         text=True).stdout.strip() or platform.processor()
+    compiler = subprocess.run(["sh", "-c", "c++ --version | head -1"], capture_output=True, text=True).stdout.strip()
+    lines = [
+        "# Performance",
+        "",
+        "Written by `./facecap.sh bench` (tools/perf_report.py) from the Google Benchmark programs in",
+        "`bench/`; every figure below comes from that one command. Each stage is measured against its",
+        "baseline in the same run; times are medians of 5 repetitions of CPU time (the machine is shared:",
+        "compare ratios rather than absolute times).",
+        "",
+        f"- Run: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
+        f"- Machine: {cpu}, {ctx.get('num_cpus', os.cpu_count())} cores, load average at start "
+        f"{', '.join(f'{x:.1f}' for x in ctx.get('load_avg', []))}",
+        f"- Build: Release (-O2 via CMake's Release flags), {compiler}",
+        "",
+        "| stage | median | baseline | ratio (baseline / stage) | target | met |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    shown = set()
+    for name, (desc, target, check) in TARGETS.items():
+        if name not in runs:
+            continue
+        r = runs[name]
+        b = runs.get(baseline_name(name))
+        ratio = b["cpu"] / r["cpu"] if b and r["cpu"] > 0 else None
+        extra = ""
+        if "frames/s" in r["counters"]:
+            extra = f" ({r['counters']['frames/s']:.0f} frames/s)"
+        met = "" if check is None else ("yes" if check(r["cpu"], ratio, r["counters"]) else "**no**")
+        lines.append(f"| {desc} | {fmt_time(r['cpu'])}{extra} | {fmt_time(b['cpu']) if b else '—'} | "
+                     f"{f'{ratio:.1f}×' if ratio else '—'} | {target or '—'} | {met} |")
+        shown.update({name, baseline_name(name)})
+    rest = [n for n in runs if n not in shown]
+    if rest:
+        lines += ["", "Other benchmarks in the run:", "", "| benchmark | median (CPU) |", "| --- | --- |"]
+        lines += [f"| `{n}` | {fmt_time(runs[n]['cpu'])} |" for n in sorted(rest)]
+    extra_path = os.path.join(os.path.dirname(out), "performance_notes.md")
+    if os.path.exists(extra_path):
+        with open(extra_path) as f:
+            lines += ["", f.read().rstrip()]
+    with open(out, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print(f"wrote {out} ({len(runs)} benchmarks)")
+
+
+if __name__ == "__main__":
+    main()
