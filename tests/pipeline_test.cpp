@@ -166,5 +166,41 @@ TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
   EXPECT_LT(s.marker_rmse_mm, 4.0);
 }
 
+TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {
+  // True 3-D markers straight into the solver stages: the neutral second, then frames where two
+  // of the four anchors are missing (no head frame: DOFs held), then all back.
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.head_motion.enabled = true;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
+  Pipeline pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), TemplateForFace(face.face));
+  const MarkerTemplate& t = pipeline.marker_template();
+  const std::vector<int> anchors = t.AnchorIndices();
+  ASSERT_EQ(anchors.size(), 4u);
+  SynthFrame frame;
+  FrameRecord r;
+  Eigen::VectorXd held;
+  for (std::int64_t k = 0; k < 75; ++k) {
+    performer.Render(k, &frame);
+    Eigen::Matrix3Xd world(3, t.size());
+    for (int m = 0; m < t.size(); ++m) world.col(m) = frame.truth.markers[m].point_in_world;
+    std::vector<bool> found(static_cast<size_t>(t.size()), true);
+    const bool hide = k >= 50 && k < 60;
+    if (hide) found[anchors[0]] = found[anchors[1]] = false;
+    r = pipeline.ProcessMarkers(world, found, frame.truth.time_s);
+    if (k == 49) {
+      ASSERT_TRUE(r.neutral_ready) << r.status;
+      held = r.dofs;
+    }
+    if (hide) {
+      EXPECT_NE(r.status.find("head frame lost"), std::string::npos) << r.status;
+      EXPECT_EQ(r.dofs, held) << "DOFs are held while the head frame is lost";
+      EXPECT_TRUE(r.dofs.allFinite());
+    }
+  }
+  EXPECT_EQ(r.status.find("head frame lost"), std::string::npos) << r.status;
+  EXPECT_GT((r.dofs - held).norm(), 1e-3) << "solving resumes once three anchors are back";
+}
+
 }  // namespace
 }  // namespace facecap
