@@ -3,7 +3,9 @@
 #   ./facecap.sh run     install what is missing, build (Release), run the built-in default:
 #                        the GUI in demo mode where there is a display, `facecap-cli demo` otherwise
 #   ./facecap.sh test    install what is missing, build Release and ASan+UBSan, run every test
-#                        (GUI tests under a private Xvfb)
+#                        (GUI tests under a private Xvfb), then the threading tests under TSan
+#   ./facecap.sh fuzz [SECONDS]  build the libFuzzer parser targets (clang, build/fuzz) and run
+#                        each for SECONDS (default 600), one at a time, niced (docs/robustness.md)
 #   ./facecap.sh build   install and build Release only
 #   ./facecap.sh deps    install the Debian packages only
 # Environment: FACECAP_JOBS (default 2), FACECAP_BUILD_DIR (default ./build).
@@ -78,6 +80,68 @@ run_tests() {
   (cd "$build_dir/asan" &&
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --output-on-failure -j "$jobs")
+  run_tsan_tests
+}
+
+# The tests that run threads (the capture worker and its queue, the session writer it feeds,
+# the recorder killed mid-write) under ThreadSanitizer. Only their executables are built, so this
+# stage adds a few minutes (ctest names the unbuilt ones *_NOT_BUILT; the filter skips them).
+tsan_targets=(capture_worker_test session_recovery_test)
+tsan_filter='^(BoundedQueue|CaptureWorker|Kinds/CaptureWorkerErrors|SessionRecovery)\.'
+run_tsan_tests() {
+  echo "facecap: ThreadSanitizer build and the threading tests (${tsan_targets[*]})"
+  mkdir -p "$build_dir"
+  cmake -S "$root" -B "$build_dir/tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACECAP_GUI=OFF \
+    -DFACECAP_BENCH=OFF -DFACECAP_SANITIZE=thread >"$build_dir/tsan.configure.log" 2>&1 || {
+    cat "$build_dir/tsan.configure.log"
+    exit 1
+  }
+  cmake --build "$build_dir/tsan" -j "$jobs" --target "${tsan_targets[@]}"
+  (cd "$build_dir/tsan" &&
+    TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+      ctest --output-on-failure -j "$jobs" -R "$tsan_filter")
+}
+
+# Builds every libFuzzer target of fuzz/targets.cmake with clang in build/fuzz and runs each for
+# $1 seconds (default 600) on a copy of its seed corpus, one fuzzer at a time at the lowest
+# priority (the machine is shared). Crashes are written to fuzz/crashes/<target>/; each log is
+# kept in build/fuzz/logs/<target>.log and its last status line summarised (executions,
+# coverage, corpus) in build/fuzz/summary.txt, the figures docs/robustness.md quotes.
+run_fuzz() {
+  local seconds=${1:-600}
+  local dir=$build_dir/fuzz
+  mkdir -p "$dir"
+  cmake -S "$root" -B "$dir" -DCMAKE_CXX_COMPILER=clang++ -DFACECAP_FUZZ=ON \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
+    -DFACECAP_GUI=OFF -DFACECAP_TESTS=OFF -DFACECAP_BENCH=OFF >"$dir.configure.log" 2>&1 || {
+    cat "$dir.configure.log"
+    exit 1
+  }
+  nice -n 19 cmake --build "$dir" -j "$jobs" --target fuzz_all
+  mkdir -p "$dir/logs" "$dir/work"
+  : >"$dir/summary.txt"
+  local status=0 target
+  while read -r target; do
+    [ -n "$target" ] || continue
+    mkdir -p "$root/fuzz/crashes/$target" "$dir/work/$target"
+    echo "facecap: fuzzing $target for ${seconds}s"
+    # The corpus grows in build/fuzz/work (the committed seeds stay small); -rss_limit_mb keeps
+    # a runaway allocation a reported crash rather than a stalled machine.
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      nice -n 19 "$dir/fuzz/fuzz_$target" -max_total_time="$seconds" -rss_limit_mb=2048 \
+      -timeout=25 -print_final_stats=1 -artifact_prefix="$root/fuzz/crashes/$target/" \
+      "$dir/work/$target" "$root/fuzz/corpus/$target" >"$dir/logs/$target.log" 2>&1 || {
+      status=1
+      echo "facecap: $target FOUND A CRASH: see $dir/logs/$target.log and fuzz/crashes/$target/"
+    }
+    {
+      printf '%s: ' "$target"
+      grep -E '^#[0-9]+' "$dir/logs/$target.log" | tail -1
+      grep -E '^stat::number_of_executed_units' "$dir/logs/$target.log" | tail -1
+    } >>"$dir/summary.txt"
+  done <"$dir/fuzz_targets.txt"
+  cat "$dir/summary.txt"
+  return $status
 }
 
 run_default() {
@@ -94,8 +158,9 @@ case "${1:-}" in
   test) install_deps && run_tests ;;
   build) install_deps && build_release ;;
   deps) install_deps ;;
+  fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" ;;
   *)
-    sed -n '2,10p' "$0"
+    sed -n '2,12p' "$0"
     exit 2
     ;;
 esac

@@ -32,3 +32,19 @@ facecap_add_test(session_record_test session_record_test.cpp facecap_capture_tes
 facecap_add_test(session_recovery_test session_recovery_test.cpp facecap_capture_testing)
 facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)
 facecap_add_test(pipeline_test pipeline_test.cpp facecap_pipeline facecap_synth)
+# The fuzz targets' seeds and crashes replayed in every CI run (fuzz/targets.cmake lists them).
+set(FACECAP_FUZZ_REPLAY_SOURCES "")
+set(FACECAP_FUZZ_REPLAY_LIBS "")
+function(facecap_fuzz_target name)
+  cmake_parse_arguments(ARG "" "" "LIBS;SOURCES" ${ARGN})
+  set(FACECAP_FUZZ_REPLAY_SOURCES ${FACECAP_FUZZ_REPLAY_SOURCES}
+      ${PROJECT_SOURCE_DIR}/fuzz/targets/${name}.cpp PARENT_SCOPE)
+  set(FACECAP_FUZZ_REPLAY_LIBS ${FACECAP_FUZZ_REPLAY_LIBS} ${ARG_LIBS} PARENT_SCOPE)
+endfunction()
+include(${PROJECT_SOURCE_DIR}/fuzz/targets.cmake)
+facecap_add_test(fuzz_replay_test fuzz_replay_test.cpp ${FACECAP_FUZZ_REPLAY_LIBS})
+target_sources(fuzz_replay_test PRIVATE ${FACECAP_FUZZ_REPLAY_SOURCES}
+  ${PROJECT_SOURCE_DIR}/fuzz/fuzz_support.cpp)
+target_include_directories(fuzz_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
+target_compile_definitions(fuzz_replay_test PRIVATE FACECAP_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz")
+facecap_add_test(faults_test faults_test.cpp facecap_pipeline facecap_synth)

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <tuple>
 
 #include "tracking/head_frame.h"
 #include "util/error.h"
@@ -74,6 +75,18 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
   }
   if (!t.face.empty() && t.face != face->face.name) {
     throw InputError("the marker template was made for face '" + t.face + "', not '" + face->face.name + "'");
+  }
+  // Faces share the standard marker names, so a template made for another face (or before the
+  // markers were moved) is told apart by the vertices its markers are bound to.
+  for (int i = 0; i < t.size(); ++i) {
+    const int vertex = t.markers[i].vertex;
+    const int expected = face->face.rig.markers[i].vertex;
+    if (vertex >= 0 && vertex != expected) {
+      throw InputError("the marker template binds '" + t.markers[i].name + "' to vertex " +
+                       std::to_string(vertex) + " but face '" + face->face.name + "' has it on vertex " +
+                       std::to_string(expected) + " (of " + std::to_string(face->face.VertexCount()) +
+                       "); the template was made for another face: make a new one for this face");
+    }
   }
   anchors_ = t.AnchorIndices();
   expression_ = std::make_unique<ExpressionEstimator>(&deformer_, face->presets, options.expression);
@@ -255,6 +268,15 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
                                                                    : 1.0 / options_.fps;
   last_time_s_ = r.time_s;
 
+  for (const auto& [view, image, camera] :
+       {std::tuple{"left", &frame.left.image, &rig_.left}, std::tuple{"right", &frame.right.image, &rig_.right}}) {
+    if (!image->empty() && (image->width != camera->width || image->height != camera->height)) {
+      throw InputError(std::string("the ") + view + " camera delivers " + std::to_string(image->width) + "x" +
+                       std::to_string(image->height) + " images but the calibration is for " +
+                       std::to_string(camera->width) + "x" + std::to_string(camera->height) +
+                       " (a calibration from another rig?); calibrate this rig or load its calibration");
+    }
+  }
   r.tracking_result = tracker_.Track(frame);
   const auto t1 = Clock::now();
   r.times.tracking_us = Us(t0, t1);
