@@ -103,10 +103,11 @@ run_tsan_tests() {
 }
 
 # Builds every libFuzzer target of fuzz/targets.cmake with clang in build/fuzz and runs each for
-# $1 seconds (default 600) on a copy of its seed corpus, one fuzzer at a time at the lowest
-# priority (the machine is shared). Crashes are written to fuzz/crashes/<target>/; each log is
-# kept in build/fuzz/logs/<target>.log and its last status line summarised (executions,
-# coverage, corpus) in build/fuzz/summary.txt, the figures docs/robustness.md quotes.
+# $1 seconds (default 600) from its seed corpus, one fuzzer at a time at the lowest priority
+# (the machine is shared). -fork=1 with -ignore_crashes keeps one fuzzing process that saves
+# each crash to fuzz/crashes/<target>/ and goes on for the whole time. Each log is kept in
+# build/fuzz/logs/<target>.log and its last status line (executions, coverage, features, corpus,
+# crashes) summarised in build/fuzz/summary.txt, the figures docs/robustness.md quotes.
 run_fuzz() {
   local seconds=${1:-600}
   local dir=$build_dir/fuzz
@@ -120,25 +121,25 @@ run_fuzz() {
   nice -n 19 cmake --build "$dir" -j "$jobs" --target fuzz_all
   mkdir -p "$dir/logs" "$dir/work"
   : >"$dir/summary.txt"
-  local status=0 target
+  local status=0 target before after
   while read -r target; do
     [ -n "$target" ] || continue
     mkdir -p "$root/fuzz/crashes/$target" "$dir/work/$target"
     echo "facecap: fuzzing $target for ${seconds}s"
+    before=$(find "$root/fuzz/crashes/$target" -type f | wc -l)
     # The corpus grows in build/fuzz/work (the committed seeds stay small); -rss_limit_mb keeps
     # a runaway allocation a reported crash rather than a stalled machine.
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    TMPDIR=${TMPDIR:-/dev/shm} ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
       nice -n 19 "$dir/fuzz/fuzz_$target" -max_total_time="$seconds" -rss_limit_mb=2048 \
-      -timeout=25 -print_final_stats=1 -artifact_prefix="$root/fuzz/crashes/$target/" \
-      "$dir/work/$target" "$root/fuzz/corpus/$target" >"$dir/logs/$target.log" 2>&1 || {
+      -timeout=25 -fork=1 -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1 \
+      -artifact_prefix="$root/fuzz/crashes/$target/" \
+      "$dir/work/$target" "$root/fuzz/corpus/$target" >"$dir/logs/$target.log" 2>&1 || status=1
+    after=$(find "$root/fuzz/crashes/$target" -type f | wc -l)
+    if ((after > before)); then
       status=1
-      echo "facecap: $target FOUND A CRASH: see $dir/logs/$target.log and fuzz/crashes/$target/"
-    }
-    {
-      printf '%s: ' "$target"
-      grep -E '^#[0-9]+' "$dir/logs/$target.log" | tail -1
-      grep -E '^stat::number_of_executed_units' "$dir/logs/$target.log" | tail -1
-    } >>"$dir/summary.txt"
+      echo "facecap: $target found $((after - before)) crash(es): fuzz/crashes/$target/, $dir/logs/$target.log"
+    fi
+    printf '%s: %s\n' "$target" "$(grep -E '^#[0-9]+' "$dir/logs/$target.log" | tail -1)" >>"$dir/summary.txt"
   done <"$dir/fuzz_targets.txt"
   cat "$dir/summary.txt"
   return $status

@@ -29,8 +29,13 @@ namespace {
 struct Scratch {
   std::filesystem::path dir;
   Scratch() {
+    // Targets that read files rewrite them for every input: in memory (/dev/shm) that costs
+    // microseconds, on a disk file system (ext4 flushes a truncated-and-rewritten file on close)
+    // it costs milliseconds and slows fuzzing tenfold. TMPDIR still overrides.
     const char* base = std::getenv("TMPDIR");
-    std::string pattern = std::string(base && *base ? base : "/tmp") + "/facecap-fuzz-XXXXXX";
+    std::string root = base && *base ? base : "/tmp";
+    if (!(base && *base) && std::filesystem::is_directory("/dev/shm")) root = "/dev/shm";
+    std::string pattern = root + "/facecap-fuzz-XXXXXX";
     if (mkdtemp(pattern.data()) == nullptr) Fail("cannot create a scratch folder " + pattern);
     dir = pattern;
   }

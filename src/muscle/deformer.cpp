@@ -2,12 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace facecap {
 namespace {
 
-constexpr double kHalfPi = std::numbers::pi / 2.0;
 constexpr int kJawSamples = 32;  // candidate search over the jaw range
 
 Eigen::Vector3d Rotate(const Eigen::Vector3d& axis, double angle, const Eigen::Vector3d& v) {
