@@ -48,3 +48,5 @@ target_sources(fuzz_replay_test PRIVATE ${FACECAP_FUZZ_REPLAY_SOURCES}
 target_include_directories(fuzz_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 target_compile_definitions(fuzz_replay_test PRIVATE FACECAP_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz")
 facecap_add_test(faults_test faults_test.cpp facecap_pipeline facecap_synth)
+facecap_add_test(fuzz_regression_test fuzz_regression_test.cpp facecap_pipeline)
+target_compile_definitions(fuzz_regression_test PRIVATE FACECAP_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz")

@@ -3,10 +3,12 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
 #include "util/error.h"
+#include "util/file_util.h"
 
 namespace facecap {
 
@@ -113,17 +115,45 @@ void StereoRig::Save(const std::filesystem::path& path) const {
 StereoRig StereoRig::Load(const std::filesystem::path& path) {
   const std::string source = path.string();
   if (!std::filesystem::exists(path)) throw InputError(source + ": calibration file not found");
+  // OpenCV's YAML parser misreads bytes outside printable ASCII (fuzzing found a key with 0xFF
+  // bytes that made it build a 51 GB string), and a calibration it writes is plain ASCII: refuse
+  // anything else before OpenCV sees it.
+  const std::string text = ReadTextFile(path);
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x80 || (c < 0x20 && c != '\n' && c != '\r' && c != '\t')) {
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02X", c);
+      throw InputError(source + ": not an OpenCV YAML/XML calibration (byte " + byte + " at offset " +
+                       std::to_string(i) + "; calibration files are plain ASCII text)");
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(source, cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
     throw InputError(source + ": not a readable OpenCV YAML/XML calibration (" + e.msg + ")");
+  } catch (const std::exception& e) {  // OpenCV's parser also lets std::length_error etc. out
+    throw InputError(source + ": not a readable OpenCV YAML/XML calibration (" + e.what() + ")");
   }
   if (!fs.isOpened()) throw InputError(source + ": not a readable OpenCV YAML/XML calibration");
   StereoRig rig;
   auto get = [&](const char* name, auto* eigen, int rows, int cols) {
+    // OpenCV allocates rows × cols before it reads the data, so a corrupt size would ask for
+    // gigabytes (fuzzing found a 51 GB request): check the declared size first.
+    const cv::FileNode node = fs[name];
+    if (node.isMap()) {
+      const cv::FileNode node_rows = node["rows"], node_cols = node["cols"];
+      const auto small = [](const cv::FileNode& n) {
+        return n.isInt() && static_cast<int>(n) >= 1 && static_cast<int>(n) <= 16;
+      };
+      if (!small(node_rows) || !small(node_cols)) {
+        throw InputError(source + ": " + name + " must be " + std::to_string(rows) + "x" +
+                         std::to_string(cols) + " (its rows and cols are not small integers)");
+      }
+    }
     cv::Mat m;
-    fs[name] >> m;
+    node >> m;
     if (m.empty()) throw InputError(source + ": missing " + name);
     if (m.rows * m.cols != rows * cols) {
       throw InputError(source + ": " + name + " must be " + std::to_string(rows) + "x" +
@@ -153,6 +183,10 @@ StereoRig StereoRig::Load(const std::filesystem::path& path) {
     rig.right.height = fs["image_height_2"].empty() ? rig.left.height : static_cast<int>(fs["image_height_2"]);
   } catch (const cv::Exception& e) {
     throw InputError(source + ": malformed calibration (" + e.msg + ")");
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(source + ": malformed calibration (" + e.what() + ")");
   }
   try {
     rig.Validate();

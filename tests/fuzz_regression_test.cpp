@@ -1,0 +1,62 @@
+// One test per cause of the crashes the fuzzers found (fuzz/crashes/<target>/, docs/robustness.md):
+// each reads a crash file and checks that the parser now refuses it with a message naming the
+// file and what is wrong. fuzz_replay_test replays every crash file as well.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "test_faces.h"
+#include "tracking/stereo_rig.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+const std::filesystem::path kCrashes = std::filesystem::path(FACECAP_FUZZ_DIR) / "crashes";
+
+std::string MessageOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no InputError)";
+}
+
+// The crash file copied to `name` in a fresh folder (the loaders choose the format by name).
+std::filesystem::path AsFile(const std::string& target, const std::string& crash, const std::string& name) {
+  const auto source = kCrashes / target / crash;
+  EXPECT_TRUE(std::filesystem::exists(source)) << source;
+  const auto path = TestTempDir() / name;
+  std::filesystem::copy_file(source, path, std::filesystem::copy_options::overwrite_existing);
+  return path;
+}
+
+TEST(FuzzRegression, CalibrationWithBytesOutsideAsciiIsRefusedBeforeOpenCvReadsIt) {
+  // A key with 0xFF bytes made OpenCV 4.6's YAML parser throw std::length_error (a 51 GB string).
+  for (const char* crash : {"crash-18cd1760333979e94167ff6343d139a5d8e5a19e",
+                            "timeout-f4dcff28088a84a0709433f2cc5f182d3819d113"}) {
+    const auto path = AsFile("calibration_yaml", crash, "calib.yml");
+    const std::string message = MessageOf([&] { StereoRig::Load(path); });
+    EXPECT_NE(message.find(path.string() + ": not an OpenCV YAML/XML calibration (byte 0xFF at offset 21"),
+              std::string::npos)
+        << crash << ": " << message;
+  }
+}
+
+TEST(FuzzRegression, CalibrationMatrixOfCorruptSizeIsRefusedBeforeOpenCvAllocatesIt) {
+  // "rows: opencv-matrix" / "cols: AAAA…3": OpenCV asked for 51 GB before reading the data.
+  for (const char* crash : {"crash-831d0245ee7837fbfb4c9444df57c874cdfb4cb0",
+                            "crash-56e1e40cacf349829c11a36853b882764a1a699e"}) {
+    const auto path = AsFile("calibration_yaml", crash, "calib.yml");
+    const std::string message = MessageOf([&] { StereoRig::Load(path); });
+    EXPECT_NE(message.find(path.string() + ": K1 must be 3x3 (its rows and cols are not small integers)"),
+              std::string::npos)
+        << crash << ": " << message;
+  }
+}
+
+}  // namespace
+}  // namespace facecap
