@@ -8,7 +8,10 @@
 #include <string>
 
 #include "test_faces.h"
+#include "tracking/colour_predicate.h"
+#include "tracking/marker_template.h"
 #include "tracking/stereo_rig.h"
+#include "util/file_util.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -56,6 +59,33 @@ TEST(FuzzRegression, CalibrationMatrixOfCorruptSizeIsRefusedBeforeOpenCvAllocate
               std::string::npos)
         << crash << ": " << message;
   }
+}
+
+// nlohmann-json throws out_of_range (not parse_error) for a number too large for a double; it
+// escaped ParseJson as a non-InputError exception for every JSON file.
+TEST(FuzzRegression, JsonNumberOverflowIsAnInputError) {
+  const auto path = kCrashes / "marker_template" / "crash-4d993e62e1b820ad13d1d635572f8356bfc7a41a";
+  const std::string message = MessageOf([&] { MarkerTemplate::FromJson(ReadTextFile(path), "t.json"); });
+  EXPECT_NE(message.find("t.json: invalid JSON: number overflow parsing '-11111211311E555'"), std::string::npos)
+      << message;
+}
+
+// Found by hand with the marker_template target's check (its 10-minute run did not reach them):
+// a predicate with an empty luminance window was refused without naming the file, and a
+// template colour of 1e300 was converted to int (undefined behaviour, UBSan).
+TEST(FuzzRegression, PredicateLuminanceWindowErrorNamesTheFile) {
+  const auto path = kCrashes / "marker_template" / "byhand-predicate-luma-window.json";
+  const std::string message = MessageOf([&] { ColourPredicate::FromJson(ReadTextFile(path), "p.json"); });
+  EXPECT_NE(message.find("p.json.y_min/y_max: predicate: luminance window must satisfy 0 <= Ymin <= Ymax"),
+            std::string::npos)
+      << message;
+}
+
+TEST(FuzzRegression, TemplateColourOutOfRangeIsRefused) {
+  const auto path = kCrashes / "marker_template" / "byhand-template-colour-overflow.json";
+  const std::string message = MessageOf([&] { MarkerTemplate::FromJson(ReadTextFile(path), "t.json"); });
+  EXPECT_NE(message.find("t.json.markers[0].colour_yuv: expected Y, U, V in 0..255"), std::string::npos)
+      << message;
 }
 
 }  // namespace

@@ -132,7 +132,11 @@ ColourPredicate ColourPredicate::FromJson(const std::string& text, const std::st
     throw InputError(source + ".uv_bits: only " + std::to_string(kBits) + " is supported");
   }
   ColourPredicate p;
-  p.SetLumaWindow(GetInt(doc, "y_min", source), GetInt(doc, "y_max", source));
+  try {
+    p.SetLumaWindow(GetInt(doc, "y_min", source), GetInt(doc, "y_max", source));
+  } catch (const InputError& e) {
+    throw InputError(source + ".y_min/y_max: " + e.what());
+  }
   const Json& rows = Field(doc, "table", source);
   if (!rows.is_array() || rows.size() != kCells) {
     throw InputError(source + ".table: expected " + std::to_string(kCells) + " rows");

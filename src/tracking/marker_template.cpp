@@ -85,6 +85,9 @@ MarkerTemplate MarkerTemplate::FromJson(const std::string& text, const std::stri
     m.vertex = HasField(list[i], "vertex") ? GetInt(list[i], "vertex", where) : -1;
     if (HasField(list[i], "colour_yuv")) {
       const Eigen::Vector3d c = GetVec3(list[i], "colour_yuv", where);
+      if ((c.array() < 0.0).any() || (c.array() > 255.0).any()) {
+        throw InputError(where + ".colour_yuv: expected Y, U, V in 0..255");
+      }
       for (int k = 0; k < 3; ++k) m.colour_yuv[k] = static_cast<int>(c[k]);
     }
     m.layout = HasField(list[i], "layout") ? GetVec3(list[i], "layout", where) : Eigen::Vector3d::Zero();

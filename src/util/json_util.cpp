@@ -9,7 +9,7 @@ namespace facecap {
 Json ParseJson(const std::string& text, const std::string& source) {
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, and out_of_range for a number like 1E555
     std::string what = e.what();
     // Drop nlohmann's "[json.exception.parse_error.101] " prefix: the rest says where and why.
     if (const auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
