@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "capture/session_metadata.h"
 #include "test_faces.h"
 #include "tracking/colour_predicate.h"
 #include "tracking/marker_template.h"
@@ -68,6 +69,11 @@ TEST(FuzzRegression, JsonNumberOverflowIsAnInputError) {
   const std::string message = MessageOf([&] { MarkerTemplate::FromJson(ReadTextFile(path), "t.json"); });
   EXPECT_NE(message.find("t.json: invalid JSON: number overflow parsing '-11111211311E555'"), std::string::npos)
       << message;
+  // The same cause, found again by fuzz_session in session.json.
+  const auto session = AsFile("session", "crash-7885c6cda5c435483bdc3182c8e19843f8aedd1d", "session.json");
+  const std::string session_message = MessageOf([&] { ReadSessionMetadata(session.parent_path()); });
+  EXPECT_NE(session_message.find(session.string() + ": invalid JSON: number overflow parsing"), std::string::npos)
+      << session_message;
 }
 
 // Found by hand with the marker_template target's check (its 10-minute run did not reach them):
