@@ -129,11 +129,11 @@ run_fuzz() {
     before=$(find "$root/fuzz/crashes/$target" -type f | wc -l)
     # The corpus grows in build/fuzz/work (the committed seeds stay small); -rss_limit_mb keeps
     # a runaway allocation a reported crash rather than a stalled machine.
-    TMPDIR=${TMPDIR:-/dev/shm} ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
       nice -n 19 "$dir/fuzz/fuzz_$target" -max_total_time="$seconds" -rss_limit_mb=2048 \
       -timeout=25 -fork=1 -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1 \
       -artifact_prefix="$root/fuzz/crashes/$target/" \
-      "$dir/work/$target" "$root/fuzz/corpus/$target" >"$dir/logs/$target.log" 2>&1 || status=1
+      "$dir/work/$target" "$root/fuzz/corpus/$target" </dev/null >"$dir/logs/$target.log" 2>&1 || status=1
     after=$(find "$root/fuzz/crashes/$target" -type f | wc -l)
     if ((after > before)); then
       status=1
