@@ -1,0 +1,27 @@
+// CSV marker trajectories: parse; what parses must validate, encode and parse back to the same
+// names and frame count.
+#include "fuzz_target.h"
+#include "interchange/wide_csv.h"
+
+FACECAP_FUZZ_TARGET(csv) {
+  using namespace facecap;
+  using namespace facecap::fuzz;
+  const std::string source = "fuzz.csv";
+  MarkerTrajectories t;
+  if (!ParsesOrRejects(source, [&] { t = ParseWideCsv(std::string(data), source); })) return;
+  if (!ParsesOrRejects(source, [&] { t.Validate(source); })) Fail("a parsed file does not validate");
+  if (t.markers() == 0 || t.frames() == 0) return;
+  std::string bytes;
+  try {
+    bytes = EncodeWideCsv(t);
+  } catch (const InputError&) {
+    return;  // a writer limit (e.g. C3D's 255 labels), not a parser fault
+  }
+  MarkerTrajectories round;
+  if (!ParsesOrRejects("round trip", [&] { round = ParseWideCsv(bytes, "round trip"); })) {
+    Fail("trajectories that parsed do not parse after EncodeWideCsv");
+  }
+  if (round.names != t.names || round.frames() != t.frames()) {
+    Fail("EncodeWideCsv -> ParseWideCsv changed the names or the frame count");
+  }
+}
