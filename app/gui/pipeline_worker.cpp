@@ -238,7 +238,13 @@ void PipelineWorker::Step() {
                                        .arg(summary.frames));
     }
   }
-  FrameRecord record = pipeline_->Process(*frame);
+  FrameRecord record;
+  try {
+    record = pipeline_->Process(*frame);
+  } catch (const std::exception& e) {  // e.g. frames of another size than the calibration
+    Fail(QString::fromUtf8(e.what()));
+    return;
+  }
   KeepDofs(frame->left.timestamp_ns, record);
   // The synthetic performer holds its neutral face (the performance's first second) until the
   // neutral reference is captured, as a performer is asked to: on a slow machine the frames of
