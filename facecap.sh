@@ -4,7 +4,7 @@
 #                        the GUI in demo mode where there is a display, `facecap-cli demo` otherwise
 #   ./facecap.sh test    install what is missing, build Release and ASan+UBSan, run every test
 #                        (GUI tests under a private Xvfb), then the threading tests under TSan
-#   ./facecap.sh fuzz [SECONDS]  build the libFuzzer parser targets (clang, build/fuzz) and run
+#   ./facecap.sh fuzz [SECONDS [TARGET...]]  build the libFuzzer parser targets (clang, build/fuzz) and run
 #                        each for SECONDS (default 600), one at a time, niced (docs/robustness.md)
 #   ./facecap.sh build   install and build Release only
 #   ./facecap.sh deps    install the Debian packages only
@@ -116,6 +116,8 @@ run_tsan_tests() {
 # crashes) summarised in build/fuzz/summary.txt, the figures docs/robustness.md quotes.
 run_fuzz() {
   local seconds=${1:-600}
+  shift || true
+  local only=("$@")  # optional: just these targets
   local dir=$build_dir/fuzz
   mkdir -p "$dir"
   cmake -S "$root" -B "$dir" -DCMAKE_CXX_COMPILER=clang++ -DFACECAP_FUZZ=ON \
@@ -130,6 +132,7 @@ run_fuzz() {
   local status=0 target before after
   while read -r target; do
     [ -n "$target" ] || continue
+    if ((${#only[@]} > 0)) && [[ ! " ${only[*]} " =~ " $target " ]]; then continue; fi
     mkdir -p "$root/fuzz/crashes/$target" "$dir/work/$target"
     echo "facecap: fuzzing $target for ${seconds}s"
     before=$(find "$root/fuzz/crashes/$target" -type f | wc -l)
@@ -179,7 +182,7 @@ case "${1:-}" in
   build) install_deps && build_release ;;
   deps) install_deps ;;
   bench) install_deps && run_bench ;;
-  fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" ;;
+  fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" "${@:3}" ;;
   *)
     sed -n '2,12p' "$0"
     exit 2

@@ -15,3 +15,6 @@ target_link_libraries(capture_bench PRIVATE facecap_capture_testing benchmark::b
 
 add_executable(tracking_bench tracking_bench.cpp)
 target_link_libraries(tracking_bench PRIVATE facecap_pipeline facecap_synth benchmark::benchmark_main)
+
+add_executable(scaling_bench scaling_bench.cpp)
+target_link_libraries(scaling_bench PRIVATE facecap_ik facecap_synth facecap_tracking benchmark::benchmark_main)

@@ -119,6 +119,21 @@ def main():
         lines.append(f"| {desc} | {fmt_time(r['cpu'])}{extra} | {fmt_time(b['cpu']) if b else '—'} | "
                      f"{f'{ratio:.1f}×' if ratio else '—'} | {target or '—'} | {met} |")
         shown.update({name, baseline_name(name)})
+    scaling = [("BM_ScaleMarkers/13", "13 markers"), ("BM_ScaleMarkers/30", "30 markers"),
+               ("BM_ScaleMarkers/60", "60 markers"), ("BM_ScaleMarkers/120", "120 markers"),
+               ("BM_ForwardModel/geoface", "GeoFace, 478 vertices"),
+               ("BM_ForwardModel/default", "default head, 14,211 vertices"),
+               ("BM_ScaleImage/640", "640×480"), ("BM_ScaleImage/1280", "1280×720"),
+               ("BM_ScaleImage/1920", "1920×1080")]
+    axes = {"markers": "RBF + IK per frame", "vertices": "forward model", "×": "full-frame detection, stereo pair"}
+    if any(n in runs for n, _ in scaling):
+        lines += ["", "## Scaling", "", "| axis | size | stage | median (CPU) |", "| --- | --- | --- | --- |"]
+        for n, label in scaling:
+            if n not in runs:
+                continue
+            axis = next(k for k in axes if k in label)
+            lines.append(f"| {axis.replace('×', 'image size')} | {label} | {axes[axis]} | {fmt_time(runs[n]['cpu'])} |")
+            shown.add(n)
     rest = [n for n in runs if n not in shown]
     if rest:
         lines += ["", "Other benchmarks in the run:", "", "| benchmark | median (CPU) |", "| --- | --- |"]
