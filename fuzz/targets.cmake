@@ -16,6 +16,12 @@ facecap_fuzz_target(calibration_yaml LIBS facecap_tracking SOURCES tracking/ster
 facecap_fuzz_target(session LIBS facecap_capture
   SOURCES capture/session_metadata.cpp capture/session_reader.cpp capture/session_record.cpp
           capture/crc32c.cpp capture/frame.cpp)
-facecap_fuzz_target(c3d LIBS facecap_interchange SOURCES interchange/c3d.cpp interchange/marker_trajectories.cpp)
-facecap_fuzz_target(trc LIBS facecap_interchange SOURCES interchange/trc.cpp interchange/text_table.cpp interchange/marker_trajectories.cpp)
-facecap_fuzz_target(csv LIBS facecap_interchange SOURCES interchange/wide_csv.cpp interchange/text_table.cpp interchange/marker_trajectories.cpp)
+facecap_fuzz_target(c3d LIBS facecap_interchange
+  SOURCES interchange/c3d.cpp interchange/trc.cpp interchange/wide_csv.cpp interchange/text_table.cpp
+          interchange/marker_trajectories.cpp)
+facecap_fuzz_target(trc LIBS facecap_interchange
+  SOURCES interchange/c3d.cpp interchange/trc.cpp interchange/wide_csv.cpp interchange/text_table.cpp
+          interchange/marker_trajectories.cpp)
+facecap_fuzz_target(csv LIBS facecap_interchange
+  SOURCES interchange/c3d.cpp interchange/trc.cpp interchange/wide_csv.cpp interchange/text_table.cpp
+          interchange/marker_trajectories.cpp)

@@ -4,6 +4,8 @@
 // of the template and the RBF coefficients).
 #include <gtest/gtest.h>
 
+#include "gui_test_main.h"
+
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QMouseEvent>
@@ -441,18 +443,5 @@ TEST(GuiEdit, MarkersAreNamedAnchoredAndBoundByClickingTheFace) {
 }  // namespace facecap
 
 int main(int argc, char** argv) {
-  if (!std::getenv("DISPLAY")) {
-    std::fprintf(stderr,
-                 "gui_edit_test needs an X display with OpenGL (run it through ./facecap.sh test, "
-                 "which starts Xvfb, or set DISPLAY)\n");
-    return 1;
-  }
-  QSurfaceFormat format;
-  format.setVersion(3, 3);
-  format.setProfile(QSurfaceFormat::CoreProfile);
-  format.setDepthBufferSize(24);
-  QSurfaceFormat::setDefaultFormat(format);
-  QApplication app(argc, argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
+  return facecap::testing::RunGuiTests(argc, argv, "gui_edit_test");
 }

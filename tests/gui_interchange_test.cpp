@@ -1,6 +1,8 @@
 // The GUI's glTF export and OSC streaming (app/gui/main_window.cpp) under a real X display
 // (./facecap.sh test starts a private Xvfb; QOpenGLWidget needs OpenGL).
 #include <gtest/gtest.h>
+
+#include "gui_test_main.h"
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/time.h>
@@ -74,18 +76,5 @@ TEST(GuiInterchange, StreamsThePlayedBackDofsOverOsc) {
 }  // namespace facecap
 
 int main(int argc, char** argv) {
-  if (!std::getenv("DISPLAY")) {
-    std::fprintf(stderr,
-                 "gui_interchange_test needs an X display with OpenGL (run it through "
-                 "./facecap.sh test, which starts Xvfb, or set DISPLAY)\n");
-    return 1;
-  }
-  QSurfaceFormat format;
-  format.setVersion(3, 3);
-  format.setProfile(QSurfaceFormat::CoreProfile);
-  format.setDepthBufferSize(24);
-  QSurfaceFormat::setDefaultFormat(format);
-  QApplication app(argc, argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
+  return facecap::testing::RunGuiTests(argc, argv, "gui_interchange_test");
 }

@@ -2,6 +2,8 @@
 // one). QOpenGLWidget needs OpenGL, so QT_QPA_PLATFORM=offscreen is not enough.
 #include <gtest/gtest.h>
 
+#include "gui_test_main.h"
+
 #include <QApplication>
 #include <QMessageBox>
 #include <QSignalSpy>
@@ -371,19 +373,5 @@ TEST(Gui, CalibrationWizardCalibratesTheSyntheticChessboard) {
 }  // namespace facecap
 
 int main(int argc, char** argv) {
-  if (!std::getenv("DISPLAY")) {
-    std::fprintf(stderr,
-                 "gui_test needs an X display with OpenGL (run it through ./facecap.sh test, "
-                 "which starts Xvfb, or set DISPLAY)\n");
-    return 1;
-  }
-  QSurfaceFormat format;
-  format.setVersion(3, 3);
-  format.setProfile(QSurfaceFormat::CoreProfile);
-  format.setDepthBufferSize(24);
-  QSurfaceFormat::setDefaultFormat(format);
-  QApplication app(argc, argv);
-  QStandardPaths::setTestModeEnabled(true);  // QSettings go to a test location
-  ::testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
+  return facecap::testing::RunGuiTests(argc, argv, "gui_test");
 }
