@@ -211,7 +211,11 @@ bool Count(const C3dInfo& info, const std::string& key, double* value, const Rea
   if (v.empty() || p->type == -1) r.Bad(key + " is not a number");
   double x = v[0];
   if (p->type == 2 && x < 0) x += 65536.0;
-  if (!std::isfinite(x) || x < 0) r.Bad(key + " is " + std::to_string(x) + " (expected a count ≥ 0)");
+  // A count must be a whole number that fits an int (a float parameter can hold anything; found
+  // by fuzz_c3d: 2.5e9 converted to int is undefined behaviour).
+  if (!std::isfinite(x) || x < 0 || x > 2147483647.0 || x != std::floor(x)) {
+    r.Bad(key + " is " + std::to_string(x) + " (expected a whole count ≥ 0)");
+  }
   *value = x;
   return true;
 }
@@ -550,6 +554,12 @@ std::string EncodeC3d(const MarkerTrajectories& t, const C3dWriteOptions& option
     scale = std::max(max_abs / 32000.0, 1e-4 / mm);
   }
   const float fscale = static_cast<float>(scale);
+  // A value beyond a 32-bit float (a residual or coordinate read from a damaged file, say) has
+  // no C3D form (found by fuzz_c3d: the scale was written as -inf and the file did not read back).
+  if (!std::isfinite(fscale) || fscale == 0.0f || max_abs > 3.0e38) {
+    throw InputError(where + ": coordinates or residuals too large for a C3D file (largest coordinate " +
+                     std::to_string(max_abs) + ", residual " + std::to_string(max_res) + ")");
+  }
   scale = fscale;  // encode with the scale the file stores, so a reader decodes what was meant
   const float frate = static_cast<float>(t.rate_hz);
 
