@@ -9,6 +9,8 @@
 #   ./facecap.sh build   install and build Release only
 #   ./facecap.sh deps    install the Debian packages only
 #   ./facecap.sh bench   build Release, run every benchmark, write docs/performance.md
+#   ./facecap.sh soak [MINUTES]  the synthetic performer live at 60 frames/s through the pipeline for
+#                        MINUTES (default 30); its figures go to docs/performance.md
 # Environment: FACECAP_JOBS (default 2), FACECAP_BUILD_DIR (default ./build).
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -164,7 +166,23 @@ run_bench() {  # every benchmark in bench/, Release, then docs/performance.md
     "$b" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
       --benchmark_out="$out/$(basename "$b").json" --benchmark_out_format=json
   done
-  python3 "$root/tools/perf_report.py" "$out" "$root/docs/performance.md"
+  perf_report
+}
+
+perf_report() {  # docs/performance.md from the latest benchmark and soak results
+  python3 "$root/tools/perf_report.py" "$build_dir/bench-results" "$root/docs/performance.md" \
+    "$build_dir/soak-results/soak.json"
+}
+
+run_soak() {  # $1 minutes of the live synthetic performer through the pipeline (not in CI)
+  build_release
+  mkdir -p "$build_dir/soak-results"
+  "$build_dir/release/app/facecap-cli" soak --minutes "$1" --fps 60 --out "$build_dir/soak-results/soak.json"
+  if [ -d "$build_dir/bench-results" ]; then
+    perf_report
+  else
+    echo "facecap: no benchmark results yet: ./facecap.sh bench writes docs/performance.md with the soak"
+  fi
 }
 
 run_default() {
@@ -182,9 +200,10 @@ case "${1:-}" in
   build) install_deps && build_release ;;
   deps) install_deps ;;
   bench) install_deps && run_bench ;;
+  soak) install_deps && run_soak "${2:-30}" ;;
   fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" "${@:3}" ;;
   *)
-    sed -n '2,12p' "$0"
+    sed -n '2,14p' "$0"
     exit 2
     ;;
 esac

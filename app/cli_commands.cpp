@@ -7,11 +7,14 @@
 #include <memory>
 #include <numbers>
 
+#include <unistd.h>
+
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/personalise.h"
 #include "muscle/script.h"
 #include "pipeline/offline.h"
+#include "pipeline/soak.h"
 #include "rbf/rbf.h"
 #include "stream/osc_streamer.h"
 #include "synth/performer.h"
@@ -410,6 +413,58 @@ void AddProcessCommand(CLI::App& app) {
       std::cout << s.ToJson().dump(2) << "\n";
     } else {
       std::cout << s.ToJson().dump() << "\nwrote " << a->out << "/{markers.csv,dofs.csv,script.fcs,expression.csv}\n";
+    }
+  });
+}
+
+void AddSoakCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "soak",
+      "Run the synthetic performer live (default 60 frames/s) through the whole pipeline for a long "
+      "time; report frames processed and dropped, latency and memory per interval and overall");
+  struct Args {
+    SoakOptions o;
+    double minutes = 30.0;
+    std::string out;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--minutes", a->minutes, "Measured time, minutes")->capture_default_str();
+  cmd->add_option("--fps", a->o.fps, "Frame rate of the performer")->capture_default_str();
+  cmd->add_option("--face", a->o.face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--warmup", a->o.warmup_s, "Seconds not counted at the start")->capture_default_str();
+  cmd->add_option("--interval", a->o.sample_every_s, "Seconds per progress sample")->capture_default_str();
+  cmd->add_option("--noise", a->o.noise_sigma, "Sensor noise, grey levels")->capture_default_str();
+  cmd->add_option("--seed", a->o.seed, "Random seed")->capture_default_str();
+  cmd->add_option("--out", a->out, "Also write the JSON report to this file");
+  cmd->add_flag("--json", a->json, "Print the report as JSON");
+  cmd->callback([a]() {
+    a->o.seconds = a->minutes * 60.0;
+    a->o.Check();
+    if (!a->out.empty()) {  // fail now, not after half an hour
+      const std::filesystem::path dir = std::filesystem::path(a->out).parent_path();
+      const std::filesystem::path where = dir.empty() ? "." : dir;
+      if (!std::filesystem::is_directory(where) || ::access(where.c_str(), W_OK) != 0) {
+        throw InputError("soak: cannot write the report into " + where.string() +
+                         " (no such folder, or no permission); give --out a writable path");
+      }
+    }
+    std::cerr << "soak: " << a->o.seconds << " s at " << a->o.fps << " frames/s after " << a->o.warmup_s
+              << " s of warm-up\n";
+    const SoakReport r = RunSoak(a->o, [](const SoakSample& s) {
+      std::cerr << "soak: t = " << std::lround(s.t_s) << " s: " << s.processed << " processed, " << s.dropped
+                << " dropped, latency p50 " << s.latency_ms_p50 << " / p99 " << s.latency_ms_p99 << " ms, RSS "
+                << s.rss_kb / 1024 << " MiB\n";
+    });
+    const std::string text = r.ToJson().dump(2) + "\n";
+    if (!a->out.empty()) WriteFileAtomic(a->out, text);
+    for (const std::string& n : r.notices) std::cerr << "soak: " << n << "\n";
+    if (a->json) {
+      std::cout << text;
+    } else {
+      std::cout << r.frames_processed << " frames processed, " << r.frames_dropped << " dropped in " << r.elapsed_s
+                << " s; latency p50 " << r.latency_ms_p50 << " ms, p99 " << r.latency_ms_p99 << " ms; RSS "
+                << r.rss_kb_start / 1024 << " -> " << r.rss_kb_end / 1024 << " MiB\n";
     }
   });
 }

@@ -13,5 +13,6 @@ void AddRbfCommands(CLI::App& app);
 void AddPersonaliseCommand(CLI::App& app);
 void AddCalibrateCommand(CLI::App& app);
 void AddProcessCommand(CLI::App& app);
+void AddSoakCommand(CLI::App& app);
 
 }  // namespace facecap::cli

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddCalibrateCommand(app);
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddProcessCommand(app);
+  facecap::cli::AddSoakCommand(app);
   facecap::cli::AddImportCommand(app);
   facecap::cli::AddExportCommand(app);
   facecap::cli::AddGltfCommand(app);

@@ -1,5 +1,5 @@
 # Modules in dependency order: each may use only those before it (docs/architecture.md).
-facecap_add_library(util SOURCES util/file_util.cpp util/json_util.cpp util/csv.cpp
+facecap_add_library(util SOURCES util/file_util.cpp util/json_util.cpp util/csv.cpp util/process_stats.cpp
   DEPS Eigen3::Eigen nlohmann_json::nlohmann_json)
 add_subdirectory(capture)
 add_subdirectory(tracking)
@@ -27,6 +27,8 @@ facecap_add_library(stream SOURCES stream/blend_map.cpp stream/osc_streamer.cpp 
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp pipeline/performance_writer.cpp
   pipeline/import.cpp DEPS facecap_ik facecap_tracking facecap_capture facecap_interchange)
+# The soak run: the synthetic performer live through the pipeline (facecap-cli soak).
+facecap_add_library(soak SOURCES pipeline/soak.cpp DEPS facecap_pipeline facecap_synth)
 if(FACECAP_GUI)
   add_subdirectory(render)
 endif()

@@ -41,6 +41,7 @@ facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)
 facecap_add_test(pipeline_test pipeline_test.cpp facecap_pipeline facecap_synth)
 facecap_add_test(interchange_test interchange_test.cpp facecap_interchange facecap_muscle)
 facecap_add_test(import_test import_test.cpp facecap_pipeline facecap_synth)
+facecap_add_test(soak_test soak_test.cpp facecap_soak)
 facecap_add_test(gltf_test gltf_test.cpp facecap_gltf)
 # The Khronos glTF validator (npm gltf-validator, pinned) on GLBs written by facecap-cli.
 add_test(NAME GltfValidator.KhronosZeroErrors

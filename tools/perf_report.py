@@ -83,8 +83,45 @@ def baseline_name(name):
     return name + "_Baseline"
 
 
+def soak_section(path):
+    """The soak run's figures (facecap-cli soak via ./facecap.sh soak): totals and per interval."""
+    with open(path) as f:
+        s = json.load(f)
+    when = datetime.fromtimestamp(os.path.getmtime(path), timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
+    minutes = s["elapsed_s"] / 60
+    dropped_pct = 100.0 * s["frames_dropped"] / max(1, s["frames_processed"] + s["frames_dropped"])
+    lines = [
+        "", "## Soak", "",
+        f"`./facecap.sh soak` (`facecap-cli soak --minutes {s['seconds'] / 60:g} --fps {s['fps']:g}`), finished {when}: "
+        f"the synthetic performer ({s['performance']}, {s['face']} head, noise {s['noise']:g}) rendered live on the "
+        "capture thread, the pipeline and the forward model on another, for "
+        f"{minutes:.1f} minutes after {s['warmup_s']:g} s of warm-up. Latency is from the moment a frame "
+        "became available to the deformed mesh being ready (the GUI's display adds to it; see the README).",
+        "",
+        "| frames processed | dropped | tracked | queue max | latency p50 / p99 / max | processing p50 / p99 | "
+        "RSS start → end (max) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+        f"| {s['frames_processed']:,} ({s['frames_processed'] / max(1e-9, s['elapsed_s']):.1f}/s) | "
+        f"{s['frames_dropped']:,} ({dropped_pct:.2f} %: {s['source_overrun']} by the source, {s['queue_dropped']} "
+        f"from the queue) | {s['tracked_fraction']:.3f} | {s['queue_depth_max']} | "
+        f"{s['latency_ms_p50']:.1f} / {s['latency_ms_p99']:.1f} / {s['latency_ms_max']:.1f} ms | "
+        f"{s['process_ms_p50']:.2f} / {s['process_ms_p99']:.2f} ms | "
+        f"{s['rss_kb_start'] / 1024:.1f} → {s['rss_kb_end'] / 1024:.1f} ({s['rss_kb_max'] / 1024:.1f}) MiB |",
+        "", "Per interval:", "",
+        "| minute | processed | dropped | latency p50 | latency p99 | RSS |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for x in s["samples"]:
+        lines.append(f"| {x['t_s'] / 60:.1f} | {x['processed']:,} | {x['dropped']} | {x['latency_ms_p50']:.1f} ms | "
+                     f"{x['latency_ms_p99']:.1f} ms | {x['rss_kb'] / 1024:.1f} MiB |")
+    for n in s.get("notices", []):
+        lines.append(f"\n- Notice: {n}")
+    return lines
+
+
 def main():
     folder, out = sys.argv[1], sys.argv[2]
+    soak_path = sys.argv[3] if len(sys.argv) > 3 else None
     runs, ctx = load(folder)
     cpu = subprocess.run(["sh", "-c", "lscpu | sed -n 's/^Model name: *//p'"], capture_output=True,
                          text=True).stdout.strip() or platform.processor()
@@ -138,6 +175,8 @@ def main():
     if rest:
         lines += ["", "Other benchmarks in the run:", "", "| benchmark | median (CPU) |", "| --- | --- |"]
         lines += [f"| `{n}` | {fmt_time(runs[n]['cpu'])} |" for n in sorted(rest)]
+    if soak_path and os.path.exists(soak_path):
+        lines += soak_section(soak_path)
     extra_path = os.path.join(os.path.dirname(out), "performance_notes.md")
     if os.path.exists(extra_path):
         with open(extra_path) as f:

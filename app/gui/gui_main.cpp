@@ -10,7 +10,6 @@
 #include <QSurfaceFormat>
 #include <QTimer>
 #include <cstdio>
-#include <fstream>
 #include <string>
 
 #include "calibration_wizard.h"
@@ -18,23 +17,9 @@
 #include "muscle_editor.h"
 #include "tracking_panel.h"
 #include "source_dialog.h"
+#include "util/process_stats.h"
 
 namespace {
-
-// Resident set size of this process (kB), from /proc/self/status; 0 where unavailable.
-long ResidentKb() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmRSS:") {
-      long kb = 0;
-      status >> kb;
-      return kb;
-    }
-    status.ignore(1 << 12, '\n');
-  }
-  return 0;
-}
 
 bool SaveImage(const QImage& image, const QString& path) {
   if (image.save(path)) return true;
@@ -189,7 +174,7 @@ int main(int argc, char** argv) {
     auto* rss_start = new long(0);
     QTimer::singleShot(3000, &window, [&window, rss_start] {
       window.ResetMeasurement();
-      *rss_start = ResidentKb();
+      *rss_start = facecap::ResidentSetKb();
     });
     QTimer::singleShot(static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, rss_start, seconds, report] {
       const facecap::LiveMeasurement& m = window.measurement();
@@ -210,7 +195,7 @@ int main(int argc, char** argv) {
       o["latency_ms_max"] = m.latency.max_ms();
       o["latency_samples"] = static_cast<double>(m.latency.count());
       o["rss_kb_start"] = static_cast<double>(*rss_start);
-      o["rss_kb_end"] = static_cast<double>(ResidentKb());
+      o["rss_kb_end"] = static_cast<double>(facecap::ResidentSetKb());
       QFile file(report);
       if (!file.open(QIODevice::WriteOnly) || file.write(QJsonDocument(o).toJson()) < 0) {
         std::fprintf(stderr, "facecap: cannot write the report %s\n", qPrintable(report));

@@ -24,7 +24,7 @@
 
 #include "dof_panel.h"
 #include "expression_chart.h"
-#include "latency_histogram.h"
+#include "util/latency_histogram.h"
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
