@@ -3,7 +3,8 @@
 //   BM_ForwardModel/FACE           FaceDeformer::Deform (candidate sets, hoisted constants)
 //   BM_ForwardModel_Baseline/FACE  DeformNaive (every vertex against every muscle)
 //   BM_ForwardModelNormals/FACE    Deform + ComputeVertexNormals (what a frame of the GUI costs)
-// Targets: ≤ 30 µs for GeoFace, ≤ 0.3 ms for the default head (Deform alone).
+// Targets: ≤ 30 µs for GeoFace, ≤ 0.3 ms for the default head (Deform alone). "default-x4" is the
+// default head subdivided once (SubdivideFace: ~4× the vertices), for the scaling table.
 //
 // GeoFace is read from FACECAP_GEOFACE_DIR or the asset's default folder; a face that does not
 // load is reported as an error of its benchmarks, not a crash.
@@ -35,7 +36,10 @@ const BenchFace& GetFace(const std::string& name) {
   if (it != cache.end()) return it->second;
   BenchFace& f = cache[name];
   try {
-    f.loaded = std::make_unique<LoadedFace>(LoadFace(name));
+    // "NAME-x4": the face subdivided once (each triangle into four), the vertex-count axis.
+    const bool subdivided = name.size() > 3 && name.ends_with("-x4");
+    f.loaded = std::make_unique<LoadedFace>(LoadFace(subdivided ? name.substr(0, name.size() - 3) : name));
+    if (subdivided) f.loaded->face = SubdivideFace(f.loaded->face, 1);
     const FaceModel& face = f.loaded->face;
     f.deformer = std::make_unique<FaceDeformer>(&face);
     std::mt19937 rng(12345);
@@ -110,7 +114,7 @@ void ForwardModelNormals(benchmark::State& state, const std::string& name) {
 }
 
 const bool kRegistered = [] {
-  for (const std::string face : {"geoface", "default"}) {
+  for (const std::string face : {"geoface", "default", "default-x4"}) {
     benchmark::RegisterBenchmark(("BM_ForwardModel/" + face).c_str(), ForwardModel, face)
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark(("BM_ForwardModel_Baseline/" + face).c_str(),

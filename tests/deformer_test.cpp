@@ -19,6 +19,7 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -456,6 +457,41 @@ INSTANTIATE_TEST_SUITE_P(Faces, FaceDeformerTest, testing::Values("geoface", "de
 
 // ---------------------------------------------------------------------------------------------
 // Synthetic faces.
+
+TEST_P(FaceDeformerTest, SubdividedFaceMovesTheOriginalVerticesAlike) {
+  const FaceModel fine = SubdivideFace(face(), 1);
+  ASSERT_NO_THROW(fine.Validate());
+  std::set<std::pair<int, int>> edges;
+  for (const Eigen::Vector3i& t : face().triangles) {
+    for (int k = 0; k < 3; ++k) edges.emplace(std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]));
+  }
+  EXPECT_EQ(fine.VertexCount(), face().VertexCount() + static_cast<int>(edges.size()));
+  EXPECT_EQ(fine.TriangleCount(), 4 * face().TriangleCount());
+  EXPECT_EQ(fine.neutral.leftCols(face().VertexCount()), face().neutral);
+  EXPECT_EQ(fine.rig.markers.size(), face().rig.markers.size());
+  // Triangle i's children are 4i…4i+3, the first with corner a and the midpoints of ab and ca.
+  const Eigen::Index n = face().VertexCount();
+  for (size_t i = 0; i < face().triangles.size(); i += 97) {
+    const Eigen::Vector3i& t = face().triangles[i];
+    const Eigen::Vector3i& c = fine.triangles[4 * i];
+    EXPECT_EQ(c[0], t[0]);
+    EXPECT_LE((fine.neutral.col(c[1]) - 0.5 * (face().neutral.col(t[0]) + face().neutral.col(t[1]))).norm(), kTol);
+    EXPECT_LE((fine.neutral.col(c[2]) - 0.5 * (face().neutral.col(t[2]) + face().neutral.col(t[0]))).norm(), kTol);
+  }
+  const FaceDeformer fine_deformer(&fine);
+  std::mt19937 rng(3);
+  Eigen::Matrix3Xd coarse_out, fine_out;
+  for (int i = 0; i < 5; ++i) {
+    const Eigen::VectorXd dofs = RandomDofs(face(), rng);
+    deformer().Deform(dofs, &coarse_out);
+    fine_deformer.Deform(dofs, &fine_out);
+    EXPECT_LE(MaxColumnDiff(fine_out.leftCols(n), coarse_out), kTol);
+    EXPECT_GT(MaxColumnDiff(fine_out.rightCols(fine.VertexCount() - n), fine.neutral.rightCols(fine.VertexCount() - n)),
+              1e-3);
+  }
+  EXPECT_THROW(SubdivideFace(face(), 5), InputError);
+  EXPECT_THROW(SubdivideFace(face(), -1), InputError);
+}
 
 TEST(Jaw, RotationMatchesHandValues) {
   // Pivot r = (0, 1, 0), axis +x. Vertex p₀ = (0, 0, 1): p₀ − r = (0, −1, 1).

@@ -160,6 +160,7 @@ def main():
                ("BM_ScaleMarkers/60", "60 markers"), ("BM_ScaleMarkers/120", "120 markers"),
                ("BM_ForwardModel/geoface", "GeoFace, 478 vertices"),
                ("BM_ForwardModel/default", "default head, 14,211 vertices"),
+               ("BM_ForwardModel/default-x4", "default head subdivided once, 56,826 vertices"),
                ("BM_ScaleImage/640", "640×480"), ("BM_ScaleImage/1280", "1280×720"),
                ("BM_ScaleImage/1920", "1920×1080")]
     axes = {"markers": "RBF + IK per frame", "vertices": "forward model", "×": "full-frame detection, stereo pair"}

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
+#include <utility>
 
 #include "util/error.h"
 
@@ -163,6 +165,50 @@ void FaceModel::Validate() const {
     throw InputError("face '" + name + "': mm_per_unit must be > 0");
   }
   rig.Validate(n);
+}
+
+FaceModel SubdivideFace(const FaceModel& face, int steps) {
+  if (steps < 0 || steps > 4) throw InputError("subdivide: steps must be in [0, 4]");
+  FaceModel out = face;
+  for (int step = 0; step < steps; ++step) {
+    const int n = out.VertexCount();
+    std::vector<Eigen::Vector3d> points(n);
+    for (int v = 0; v < n; ++v) points[v] = out.neutral.col(v);
+    std::vector<double> jaw = out.jaw_weights;
+    std::map<std::pair<int, int>, int> midpoint;  // edge (low, high) → new vertex
+    auto mid = [&](int a, int b) {
+      const std::pair<int, int> key(std::min(a, b), std::max(a, b));
+      const auto [it, inserted] = midpoint.try_emplace(key, static_cast<int>(points.size()));
+      if (inserted) {
+        points.push_back(0.5 * (points[a] + points[b]));
+        jaw.push_back(0.5 * (jaw[a] + jaw[b]));
+      }
+      return it->second;
+    };
+    FaceMesh mesh;
+    std::vector<FaceMesh::VertexHandle> handles;
+    std::vector<Eigen::Vector3i> triangles;
+    triangles.reserve(4 * out.triangles.size());
+    for (const Eigen::Vector3i& t : out.triangles) {
+      const int ab = mid(t[0], t[1]), bc = mid(t[1], t[2]), ca = mid(t[2], t[0]);
+      triangles.emplace_back(t[0], ab, ca);
+      triangles.emplace_back(ab, t[1], bc);
+      triangles.emplace_back(ca, bc, t[2]);
+      triangles.emplace_back(ab, bc, ca);
+    }
+    handles.reserve(points.size());
+    for (const Eigen::Vector3d& p : points) handles.push_back(mesh.add_vertex(FaceMesh::Point(p.x(), p.y(), p.z())));
+    for (const Eigen::Vector3i& t : triangles) {
+      if (!mesh.add_face(handles[t[0]], handles[t[1]], handles[t[2]]).is_valid()) {
+        throw InputError("subdivide: the face mesh is not a manifold (a split triangle was refused)");
+      }
+    }
+    out.jaw_weights = std::move(jaw);
+    out.SetMesh(mesh);
+  }
+  out.source_dir.clear();  // a derived face: tuning is not saved over the original's files
+  if (steps > 0) out.name = face.name + " (subdivided ×" + std::to_string(1 << (2 * steps)) + ")";
+  return out;
 }
 
 }  // namespace facecap

@@ -125,4 +125,14 @@ class FaceModel {
   void Validate() const;
 };
 
+// The face with every triangle split into four at its edge midpoints, `steps` times (vertices
+// ≈ ×4 per step). The surface is unchanged (linear split, no smoothing), the original vertices
+// keep their indices (so markers and landmarks stay bound), new vertices take the mean jaw weight
+// of their edge and the muscles are geometric, so the forward model moves every original vertex
+// exactly as on the coarse face. Triangle i (a, b, c) becomes 4i…4i+3: (a, ab, ca), (ab, b, bc),
+// (ca, bc, c), (ab, bc, ca). Used for the vertex-count axis of the scaling benchmark.
+// Hand-written: OpenMesh's uniform subdividers smooth (Loop) or drop the original vertices
+// (MidpointT). Throws InputError for steps outside [0, 4].
+FaceModel SubdivideFace(const FaceModel& face, int steps);
+
 }  // namespace facecap
