@@ -129,6 +129,57 @@ TEST(BlobDetector, RoiModeFindsTheSameBlobsInsideTheRegions) {
   }
 }
 
+TEST(BlobDetector, ChromaBoxHoldsEveryAcceptedColour) {
+  // The detector rejects pixels outside the predicate's (U, V) box before the table: the box must
+  // hold every colour the table accepts, for the default and for a trained predicate.
+  const ColourPredicate blue = ColourPredicate::DefaultBlue();
+  ColourPredicate trained;
+  std::mt19937 rng(2);
+  std::normal_distribution<double> n(0.0, 4.0);
+  std::vector<YuvSample> green;
+  for (int i = 0; i < 300; ++i) green.push_back(BgrToYuv(40 + n(rng), 190 + n(rng), 60 + n(rng)));
+  trained.Train(green, {});
+  for (const ColourPredicate* p : {&blue, static_cast<const ColourPredicate*>(&trained)}) {
+    const ColourPredicate::ChromaBox box = p->ChromaBounds();
+    int accepted = 0;
+    for (int u = 0; u < 256; ++u) {
+      for (int v = 0; v < 256; ++v) {
+        if (!p->TestChroma(static_cast<std::uint8_t>(u), static_cast<std::uint8_t>(v))) continue;
+        ++accepted;
+        ASSERT_TRUE(u >= box.u_min && u <= box.u_max && v >= box.v_min && v <= box.v_max) << u << "," << v;
+      }
+    }
+    EXPECT_GT(accepted, 0);
+  }
+  const ColourPredicate::ChromaBox none = ColourPredicate().ChromaBounds();
+  EXPECT_GT(none.u_min, none.u_max);
+}
+
+TEST(BlobDetector, OddRegionsAndReuseGiveTheSameBlobs) {
+  // Regions starting and ending on odd columns (half a YUYV macropixel, and not a multiple of the
+  // four macropixels tested at once), and a detector reused after a busier frame, find exactly
+  // what a fresh full-frame detection finds.
+  const std::vector<Eigen::Vector3d> discs = {{101.3, 80.7, 4.1}, {303.55, 200.2, 5.0}, {501, 401, 4}};
+  const Image img = DrawDiscs(640, 480, discs);
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const std::vector<Blob> fresh = BlobDetector(&p).Detect(img);
+  ASSERT_EQ(fresh.size(), discs.size());
+  const BlobDetector reused(&p);
+  std::vector<Eigen::Vector3d> many;
+  for (int i = 0; i < 60; ++i) many.push_back({17.0 + 10.3 * (i % 60), 23.0 + 7.1 * (i % 9), 3.0});
+  EXPECT_FALSE(reused.Detect(DrawDiscs(640, 480, many)).empty());
+  const std::vector<Blob> again = reused.Detect(img);
+  const std::vector<Blob> odd = reused.Detect(img, {{91, 71, 113, 93}, {289, 187, 317, 215}, {487, 389, 515, 413}});
+  for (const std::vector<Blob>* found : {&again, &odd}) {
+    ASSERT_EQ(found->size(), fresh.size());
+    for (const Blob& b : *found) {
+      double best = 1e9;
+      for (const Blob& f : fresh) best = std::min(best, std::hypot(b.x - f.x, b.y - f.y));
+      EXPECT_LT(best, 1e-9);
+    }
+  }
+}
+
 TEST(BlobDetector, DegenerateFrames) {
   const ColourPredicate p = ColourPredicate::DefaultBlue();
   const BlobDetector detector(&p);

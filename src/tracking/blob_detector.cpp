@@ -1,11 +1,16 @@
 #include "tracking/blob_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
 #include <Eigen/Core>
 #include <Eigen/Dense>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "util/error.h"
 
@@ -88,33 +93,57 @@ struct RingSample {
   Eigen::Vector3d c;
 };
 
-// Least-squares plane per channel; a constant where the ring is too thin to fix a slope.
+// Least-squares plane per channel; a constant where the ring is too thin to fix a slope. The
+// normal equations are accumulated as scalar sums (Eigen's per-sample 3×3 outer products cost
+// several times more here, and this runs twice for every blob of every frame).
 PlaneFit FitPlane(const std::vector<RingSample>& samples, const std::vector<char>& use, double cx, double cy) {
   PlaneFit f;
   f.cx = cx;
   f.cy = cy;
-  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d atb = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  int n = 0;
+  double n = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+  double c[3] = {0.0, 0.0, 0.0}, cx_sum[3] = {0.0, 0.0, 0.0}, cy_sum[3] = {0.0, 0.0, 0.0};
   for (size_t i = 0; i < samples.size(); ++i) {
     if (!use[i]) continue;
-    const Eigen::Vector3d a(1.0, samples[i].x - cx, samples[i].y - cy);
-    ata += a * a.transpose();
-    atb += a * samples[i].c.transpose();
-    mean += samples[i].c;
-    ++n;
+    const double dx = samples[i].x - cx, dy = samples[i].y - cy;
+    n += 1.0;
+    sx += dx;
+    sy += dy;
+    sxx += dx * dx;
+    sxy += dx * dy;
+    syy += dy * dy;
+    for (int k = 0; k < 3; ++k) {
+      const double v = samples[i].c[k];
+      c[k] += v;
+      cx_sum[k] += v * dx;
+      cy_sum[k] += v * dy;
+    }
   }
-  if (n == 0) return f;
-  mean /= n;
+  if (n == 0.0) return f;
+  Eigen::Matrix3d ata;
+  ata << n, sx, sy, sx, sxx, sxy, sy, sxy, syy;
+  Eigen::Matrix3d atb;
+  atb << c[0], c[1], c[2], cx_sum[0], cx_sum[1], cx_sum[2], cy_sum[0], cy_sum[1], cy_sum[2];
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(ata);
-  if (n >= 8 && ldlt.info() == Eigen::Success && ata(1, 1) > 4.0 * n && ata(2, 2) > 4.0 * n &&
-      ldlt.rcond() > 1e-6) {
+  if (n >= 8.0 && ldlt.info() == Eigen::Success && sxx > 4.0 * n && syy > 4.0 * n && ldlt.rcond() > 1e-6) {
     f.coeff = ldlt.solve(atb);
   } else {
-    f.coeff.row(0) = mean.transpose();
+    f.coeff.row(0) = atb.row(0) / n;
   }
   return f;
+}
+
+// The median (the element of rank size/2, as nth_element gives it) of channel k of the ring's
+// 8-bit samples, by counting: O(n + 256) instead of a partial sort of doubles.
+double ByteMedian(const std::vector<RingSample>& ring, int k) {
+  std::array<int, 256> count{};
+  for (const RingSample& r : ring) ++count[static_cast<int>(r.c[k])];
+  const auto rank = static_cast<int>(ring.size() / 2);
+  int seen = 0;
+  for (int b = 0; b < 256; ++b) {
+    seen += count[b];
+    if (seen > rank) return b;
+  }
+  return 255;
 }
 
 Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask,
@@ -150,19 +179,44 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   // ring is everything 3 px or more away).
   const PixelRect outer = grown(5);
   const int ow = outer.width(), oh = outer.height();
-  thread_local std::vector<std::uint8_t> dist;
+  thread_local std::vector<std::uint8_t> dist, win, horizontal;
   thread_local std::vector<RingSample> ring;
   thread_local std::vector<char> use;
-  dist.assign(static_cast<size_t>(ow) * oh, 3);
+  // The detector's mask over `outer` (0 outside its rect), read many times below.
+  win.assign(static_cast<size_t>(ow) * oh, 0);
+  for (int y = std::max(outer.y0, mask_rect.y0); y < std::min(outer.y1, mask_rect.y1); ++y) {
+    const std::uint8_t* m = mask->data() + static_cast<size_t>(y - mask_rect.y0) * mask_rect.width();
+    std::uint8_t* w = win.data() + static_cast<size_t>(y - outer.y0) * ow;
+    for (int x = std::max(outer.x0, mask_rect.x0); x < std::min(outer.x1, mask_rect.x1); ++x) {
+      w[x - outer.x0] = m[x - mask_rect.x0] != 0;
+    }
+  }
+  auto win_at = [&](int x, int y) {
+    return x >= outer.x0 && x < outer.x1 && y >= outer.y0 && y < outer.y1 &&
+           win[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)] != 0;
+  };
+  // Separable Chebyshev distance from the mask pixels inside the component's box: per row the
+  // horizontal distance to the nearest seed (|dx| ≤ 2, else 3), then d = min over |dy| ≤ 2 of
+  // max(|dy|, horizontal).
+  horizontal.assign(static_cast<size_t>(ow) * oh, 3);
   for (int y = s.box.y0; y < s.box.y1; ++y) {
+    const std::uint8_t* w = win.data() + static_cast<size_t>(y - outer.y0) * ow;
+    std::uint8_t* h = horizontal.data() + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = s.box.x0; x < s.box.x1; ++x) {
-      if (!in_mask(x, y)) continue;
-      for (int yy = std::max(outer.y0, y - 2); yy < std::min(outer.y1, y + 3); ++yy) {
-        for (int xx = std::max(outer.x0, x - 2); xx < std::min(outer.x1, x + 3); ++xx) {
-          std::uint8_t& d = dist[static_cast<size_t>(yy - outer.y0) * ow + (xx - outer.x0)];
-          d = std::min<std::uint8_t>(d, static_cast<std::uint8_t>(std::max(std::abs(xx - x), std::abs(yy - y))));
-        }
+      if (!w[x - outer.x0]) continue;
+      for (int xx = std::max(outer.x0, x - 2); xx < std::min(outer.x1, x + 3); ++xx) {
+        std::uint8_t& d = h[xx - outer.x0];
+        d = std::min<std::uint8_t>(d, static_cast<std::uint8_t>(std::abs(xx - x)));
       }
+    }
+  }
+  dist.assign(static_cast<size_t>(ow) * oh, 3);
+  for (int y = std::max(outer.y0, s.box.y0 - 2); y < std::min(outer.y1, s.box.y1 + 2); ++y) {
+    std::uint8_t* d = dist.data() + static_cast<size_t>(y - outer.y0) * ow;
+    for (int yy = std::max(s.box.y0, y - 2); yy < std::min(s.box.y1, y + 3); ++yy) {
+      const auto dy = static_cast<std::uint8_t>(std::abs(yy - y));
+      const std::uint8_t* h = horizontal.data() + static_cast<size_t>(yy - outer.y0) * ow;
+      for (int i = 0; i < ow; ++i) d[i] = std::min(d[i], std::max(dy, h[i]));
     }
   }
   auto dist_at = [&](int x, int y) { return dist[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)]; };
@@ -173,10 +227,12 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   ring.clear();
   for (int y = outer.y0; y < outer.y1; ++y) {
     const std::uint8_t* row = image.row(y);
+    const std::uint8_t* w = win.data() + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = outer.x0; x < outer.x1; ++x) {
       const int d = dist_at(x, y);
-      const bool core = d == 0 && in_mask(x - 1, y) && in_mask(x + 1, y) && in_mask(x, y - 1) && in_mask(x, y + 1);
-      if (!core && (d < 3 || in_mask(x, y))) continue;  // neither interior nor background ring
+      const bool here = w[x - outer.x0] != 0;
+      const bool core = d == 0 && win_at(x - 1, y) && win_at(x + 1, y) && win_at(x, y - 1) && win_at(x, y + 1);
+      if (!core && (d < 3 || here)) continue;  // neither interior nor background ring
       const YuvSample p = PixelYuv(image, row, x);
       const Eigen::Vector3d c(p.y, p.u, p.v);
       if (core) {
@@ -195,20 +251,7 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   // outliers of the plane.
   use.assign(ring.size(), 1);
   {
-    thread_local std::vector<double> u, v, l;
-    u.resize(ring.size());
-    v.resize(ring.size());
-    l.resize(ring.size());
-    for (size_t i = 0; i < ring.size(); ++i) {
-      l[i] = ring[i].c.x();
-      u[i] = ring[i].c.y();
-      v[i] = ring[i].c.z();
-    }
-    auto median = [](std::vector<double>& x) {
-      std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
-      return x[x.size() / 2];
-    };
-    const double ml = median(l), mu = median(u), mv = median(v);
+    const double ml = ByteMedian(ring, 0), mu = ByteMedian(ring, 1), mv = ByteMedian(ring, 2);
     int kept = 0;
     for (size_t i = 0; i < ring.size(); ++i) {
       const Eigen::Vector3d& c = ring[i].c;
@@ -219,19 +262,21 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   }
   PlaneFit bg = FitPlane(ring, use, cx, cy);
   {
-    thread_local std::vector<double> r;
+    // Each used sample's residual (largest channel), computed once for the median and the refit.
+    thread_local std::vector<double> residual, r;
+    residual.assign(ring.size(), 0.0);
     r.clear();
     for (size_t i = 0; i < ring.size(); ++i) {
-      if (use[i]) r.push_back((ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff());
+      if (!use[i]) continue;
+      residual[i] = (ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff();
+      r.push_back(residual[i]);
     }
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     const double limit = std::max(6.0, 3.0 * 1.4826 * r[r.size() / 2]);
     thread_local std::vector<char> refit;
     refit.assign(ring.size(), 0);
     int kept = 0;
-    for (size_t i = 0; i < ring.size(); ++i) {
-      kept += refit[i] = use[i] && (ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff() <= limit;
-    }
+    for (size_t i = 0; i < ring.size(); ++i) kept += refit[i] = use[i] && residual[i] <= limit;
     if (kept >= 4) bg = FitPlane(ring, refit, cx, cy);
   }
   if ((sticker - bg.At(cx, cy)).squaredNorm() <= 400.0) return binary();  // colours < 20 levels apart
@@ -343,6 +388,7 @@ BlobDetector::BlobDetector(const ColourPredicate* predicate, const BlobDetectorO
 
 std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<PixelRect>& rois) const {
   if (image.empty()) throw InputError("blob detector: empty image");
+  chroma_box_ = predicate_->ChromaBounds();  // the predicate may have been retrained
   std::vector<Blob> blobs;
   if (rois.empty()) {
     DetectInRect(image, {0, 0, image.width, image.height}, &blobs);
@@ -387,48 +433,73 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
                                 std::vector<Blob>* out) const {
   const int w = rect.width(), h = rect.height();
   const ColourPredicate& pred = *predicate_;
-  // 1. Predicate straight into the mask (one pass over the pixels). YUYV/UYVY: the chroma cell is
+  // 1. Predicate straight into the mask (one pass over the pixels). `raw_` and `mask_` are all
+  // zero between calls (what this call sets is cleared at its end, within the spans below), so
+  // only set pixels are written. YUYV/UYVY: four macropixels at a time are first tested against
+  // the predicate's (U, V) box with SSE2 (most pixels of a face fail it), then the chroma cell is
   // looked up once per pixel pair and the luma window tested only where the chroma passes. The
   // mask is sparse, so each row's first and last set pixel are kept: the median and the
   // labeller visit only those spans.
   raw_.resize(static_cast<size_t>(w) * h);
   row_lo_.assign(static_cast<size_t>(h), w);
   row_hi_.assign(static_cast<size_t>(h), -1);
+  const bool packed = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy;
+  const ColourPredicate::ChromaBox box = chroma_box_;
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* row = image.row(rect.y0 + y);
     std::uint8_t* m = raw_.data() + static_cast<size_t>(y) * w;
     int lo = w, hi = -1;
-    if (image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy) {
+    if (packed) {
       const int yo = image.format == PixelFormat::kYuyv ? 0 : 1;  // offset of Y0 in a macropixel
       const int uo = image.format == PixelFormat::kYuyv ? 1 : 0;
-      int x = 0;
-      while (x < w) {
-        const int ix = rect.x0 + x;
-        const std::uint8_t* mp = row + (ix & ~1) * 2;
-        if (!pred.TestChroma(mp[uo], mp[uo + 2])) {
-          m[x] = 0;
-          if ((ix & 1) == 0 && x + 1 < w) m[++x] = 0;
-          ++x;
-          continue;
+      // Macropixel j holds image pixels 2j and 2j + 1; those inside the rect are tested.
+      auto test_pair = [&](int j) {
+        const std::uint8_t* mp = row + 4 * j;
+        const std::uint8_t u = mp[uo], v = mp[uo + 2];
+        if (u < box.u_min || u > box.u_max || v < box.v_min || v > box.v_max || !pred.TestChroma(u, v)) return;
+        for (int k = 0; k < 2; ++k) {
+          const int x = 2 * j + k - rect.x0;
+          if (x < 0 || x >= w || !pred.TestLuma(mp[yo + 2 * k])) continue;
+          m[x] = 1;
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
         }
-        // Chroma passes: each pixel of the pair that lies in the rect tests its own luma.
-        for (int k = ix & 1; k < 2 && x < w; ++k, ++x) {
-          const std::uint8_t on = pred.TestLuma(mp[yo + 2 * k]) ? 1 : 0;
-          m[x] = on;
-          if (on) {
-            lo = std::min(lo, x);
-            hi = x;
+      };
+      int j = rect.x0 >> 1;
+      const int j_end = (rect.x1 + 1) >> 1;  // one past the last macropixel touching the rect
+#if defined(__SSE2__)
+      {
+        // Per byte of a macropixel: U and V within the box, Y anything.
+        alignas(16) std::uint8_t lo_bytes[16], hi_bytes[16];
+        for (int b = 0; b < 16; ++b) {
+          const int c = (b - uo) & 3;  // 0: U, 2: V, odd: Y
+          lo_bytes[b] = c == 0 ? box.u_min : c == 2 ? box.v_min : 0;
+          hi_bytes[b] = c == 0 ? box.u_max : c == 2 ? box.v_max : 255;
+        }
+        const __m128i lo_v = _mm_load_si128(reinterpret_cast<const __m128i*>(lo_bytes));
+        const __m128i hi_v = _mm_load_si128(reinterpret_cast<const __m128i*>(hi_bytes));
+        const __m128i ones = _mm_set1_epi32(-1);
+        for (; j + 4 <= j_end; j += 4) {
+          const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + 4 * j));
+          const __m128i in = _mm_and_si128(_mm_cmpeq_epi8(_mm_max_epu8(px, lo_v), px),
+                                           _mm_cmpeq_epi8(_mm_min_epu8(px, hi_v), px));
+          int bits = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(in, ones)));
+          while (bits) {
+            const int k = __builtin_ctz(static_cast<unsigned>(bits));
+            test_pair(j + k);
+            bits &= bits - 1;
           }
         }
       }
+#endif
+      for (; j < j_end; ++j) test_pair(j);
     } else {
       for (int x = 0; x < w; ++x) {
         const YuvSample p = PixelYuv(image, row, rect.x0 + x);
-        m[x] = pred.Test(p.y, p.u, p.v);
-        if (m[x]) {
-          lo = std::min(lo, x);
-          hi = x;
-        }
+        if (!pred.Test(p.y, p.u, p.v)) continue;
+        m[x] = 1;
+        lo = std::min(lo, x);
+        hi = x;
       }
     }
     row_lo_[y] = lo;
@@ -437,7 +508,7 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
   // 2. 3×3 median of a binary mask = at least 5 of the 9 set (borders: of those present), only
   // within a pixel of the set spans of the row and its neighbours.
   const std::vector<std::uint8_t>* mask = &raw_;
-  mask_.assign(raw_.size(), 0);
+  mask_.resize(raw_.size());
   if (options_.median) {
     for (int y = 0; y < h; ++y) {
       const int ya = std::max(0, y - 1), yb = std::min(h - 1, y + 1);
@@ -536,6 +607,12 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
   for (const Stats& s : stats) {
     if (s.area > options_.max_area * 4) continue;  // far too big even after merging (a wall)
     out->push_back(Centroid(image, s, mask, rect, options_.weighted_centroid));
+  }
+  // Back to all zero for the next call: only the spans were written.
+  for (int y = 0; y < h; ++y) {
+    const auto row = static_cast<std::ptrdiff_t>(y) * w;
+    if (row_hi_[y] >= 0) std::fill(raw_.begin() + row + row_lo_[y], raw_.begin() + row + row_hi_[y] + 1, 0);
+    if (span_hi_[y] >= 0) std::fill(mask_.begin() + row + span_lo_[y], mask_.begin() + row + span_hi_[y] + 1, 0);
   }
 }
 

@@ -50,9 +50,6 @@ class BlobDetector {
   // duplicate blobs dropped). YUYV and UYVY are read natively; BGR and grey are converted.
   std::vector<Blob> Detect(const Image& image, const std::vector<PixelRect>& rois = {}) const;
 
-  // The (filtered) mask of the last Detect over the whole image, for overlays (0 or 255).
-  const std::vector<std::uint8_t>& last_mask() const { return mask_; }
-
   const BlobDetectorOptions& options() const { return options_; }
 
  private:
@@ -60,7 +57,8 @@ class BlobDetector {
 
   const ColourPredicate* predicate_;
   BlobDetectorOptions options_;
-  mutable std::vector<std::uint8_t> raw_, mask_;
+  mutable std::vector<std::uint8_t> raw_, mask_;  // all zero between calls
+  mutable ColourPredicate::ChromaBox chroma_box_;
   mutable std::vector<int> parent_;
   mutable std::vector<int> row_lo_, row_hi_, span_lo_, span_hi_;  // set spans per row
   struct Run {

@@ -107,6 +107,21 @@ int ColourPredicate::AcceptedCells() const {
   return static_cast<int>(std::count(table_.begin(), table_.end(), 1));
 }
 
+ColourPredicate::ChromaBox ColourPredicate::ChromaBounds() const {
+  ChromaBox b;
+  constexpr int kLevels = 1 << (8 - kBits);  // chroma levels per cell
+  for (int cu = 0; cu < kCells; ++cu) {
+    for (int cv = 0; cv < kCells; ++cv) {
+      if (!table_[(cu << kBits) | cv]) continue;
+      b.u_min = std::min<std::uint8_t>(b.u_min, static_cast<std::uint8_t>(cu * kLevels));
+      b.u_max = std::max<std::uint8_t>(b.u_max, static_cast<std::uint8_t>(cu * kLevels + kLevels - 1));
+      b.v_min = std::min<std::uint8_t>(b.v_min, static_cast<std::uint8_t>(cv * kLevels));
+      b.v_max = std::max<std::uint8_t>(b.v_max, static_cast<std::uint8_t>(cv * kLevels + kLevels - 1));
+    }
+  }
+  return b;
+}
+
 std::string ColourPredicate::ToJson() const {
   Json doc;
   doc["format"] = "facecap.predicate";

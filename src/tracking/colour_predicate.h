@@ -56,6 +56,12 @@ class ColourPredicate {
   bool TestChroma(std::uint8_t u, std::uint8_t v) const { return table_[Cell(u, v)] != 0; }
   bool TestLuma(std::uint8_t y) const { return y >= y_min_ && y <= y_max_; }
   int AcceptedCells() const;
+  // The smallest (U, V) box holding every accepted cell (u_min > u_max when none is): a quick
+  // reject before the table, which most pixels of a face fail.
+  struct ChromaBox {
+    std::uint8_t u_min = 255, u_max = 0, v_min = 255, v_max = 0;
+  };
+  ChromaBox ChromaBounds() const;
 
   // Serialisation ("format": "facecap.predicate", version 1).
   std::string ToJson() const;
