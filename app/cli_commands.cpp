@@ -358,8 +358,9 @@ void AddCalibrateCommand(CLI::App& app) {
 void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session and solve its DOFs");
   struct Args {
-    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping;
+    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter;
     bool json = false, quiet = false, vmc = false;
+    FilterOptions f;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("DIR", a->dir, "Session folder")->required();
@@ -370,6 +371,11 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->add_option("--filter", a->filter, "Temporal filter of the 3-D markers: one-euro (default), mean (the paper's), none")
+      ->check(CLI::IsMember({"one-euro", "mean", "none"}));
+  cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
+  cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
+  cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs over OSC to HOST:PORT");
   cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
@@ -394,6 +400,14 @@ void AddProcessCommand(CLI::App& app) {
     } else if (a->vmc || !a->osc_mapping.empty()) {
       throw InputError("process: --vmc and --osc-mapping need --osc HOST:PORT");
     }
+    if (!a->filter.empty()) {
+      a->f.kind = a->filter == "mean" ? FilterKind::kMovingAverage : a->filter == "none" ? FilterKind::kNone : FilterKind::kOneEuro;
+    }
+    o.pipeline.filter.kind = a->f.kind;
+    o.pipeline.filter.min_cutoff_hz = a->f.min_cutoff_hz;
+    o.pipeline.filter.beta = a->f.beta;
+    o.pipeline.filter.window = a->f.window;
+    o.pipeline.filter.Validate();
     o.face = a->face;
     o.calibration = a->calib;
     o.marker_template = a->templ;

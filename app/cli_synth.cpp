@@ -32,6 +32,7 @@ struct SynthArgs {
   double skin_tone_after = -1.0;
   bool conforming = false;
   double distance = 1000.0;
+  double elevation = 0.0;
   double baseline = 150.0;
   double focal = 770.0;
   int width = 640;
@@ -81,6 +82,8 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_flag("--conforming-stickers", a->conforming,
                 "Stickers bend to follow the skin (default: flat discs resting on it)");
   cmd->add_option("--distance", a->distance, "Face distance from the rig, mm")->capture_default_str();
+  cmd->add_option("--elevation", a->elevation, "The rig sees the face from this many degrees below (negative: above)")
+      ->capture_default_str();
   cmd->add_option("--baseline", a->baseline, "Stereo baseline, mm")->capture_default_str();
   cmd->add_option("--focal", a->focal, "Focal length, pixels")->capture_default_str();
   cmd->add_option("--width", a->width, "Image width")->capture_default_str();
@@ -102,6 +105,7 @@ void AddSynthCommand(CLI::App& app) {
     o.fps = a->fps;
     o.seed = a->seed;
     o.face_distance_mm = a->distance;
+    o.view_elevation_deg = a->elevation;
     o.head_motion.enabled = a->head_motion == "on";
     o.render.blur_sigma_px = a->blur;
     o.render.conform_stickers = a->conforming;

@@ -227,6 +227,16 @@ TEST(Cli, BadFaceAndMissingArgumentsFail) {
   EXPECT_NE(r.exit_code, 0);
   r = RunCli("frobnicate");
   EXPECT_NE(r.exit_code, 0);
+  // Out-of-range settings are refused by name before any work is done.
+  r = RunCli("synth --elevation 60 --out " + Quote((TestTempDir() / "s").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("elevation"), std::string::npos) << r.err;
+  r = RunCli("process /nonexistent --out x --filter kalman");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--filter"), std::string::npos) << r.err;
+  r = RunCli("soak --minutes 1 --fps 0");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("fps"), std::string::npos) << r.err;
 }
 
 // The verbs listed under "Subcommands:" in a CLI11 help text.

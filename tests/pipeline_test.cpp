@@ -11,6 +11,7 @@
 #include "synth/synth_session.h"
 #include "test_faces.h"
 #include "util/error.h"
+#include "util/file_util.h"
 
 namespace facecap {
 namespace {
@@ -60,6 +61,25 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   double peak = 0.0;
   for (const Eigen::VectorXd& v : script.values) peak = std::max(peak, v[zyg]);
   EXPECT_GT(peak, 0.3 * face.presets.dofs[face.presets.Index("happiness")][zyg]);
+
+  // Per-marker errors, in template order, and the error before the filter: the tracker does not
+  // depend on the filter, so without one the filtered error is the raw error, and the raw error
+  // is the same as with the default filter.
+  ASSERT_EQ(s.markers.size(), face.face.rig.markers.size());
+  for (size_t j = 0; j < s.markers.size(); ++j) {
+    EXPECT_EQ(s.markers[j].name, face.face.rig.markers[j].name);
+    EXPECT_GT(s.markers[j].found, 0.5);
+    EXPECT_LE(s.markers[j].found, 1.0);
+    EXPECT_GT(s.markers[j].raw_rmse_mm, 0.0);
+  }
+  EXPECT_GT(s.raw_marker_rmse_mm, 0.0);
+  ProcessOptions unfiltered;
+  unfiltered.pipeline.filter.kind = FilterKind::kNone;
+  const ProcessSummary u = ProcessSession(session, tmp / "unfiltered", unfiltered);
+  EXPECT_NEAR(u.marker_rmse_mm, u.raw_marker_rmse_mm, 1e-9);
+  EXPECT_NEAR(u.raw_marker_rmse_mm, s.raw_marker_rmse_mm, 1e-9);
+  EXPECT_NE(u.marker_rmse_mm, s.marker_rmse_mm);
+  EXPECT_TRUE(Json::parse(ReadTextFile(out / "summary.json")).contains("markers"));
 }
 
 TEST(Pipeline, FramesWithoutMarkersNeverInitialiseAndSayWhy) {

@@ -88,6 +88,7 @@ Json ProcessSummary::ToJson() const {
             {"ik_residual_mm_median", ik_residual_mm_median}};
   if (has_truth) {
     j["marker_rmse_mm"] = marker_rmse_mm;
+    j["raw_marker_rmse_mm"] = raw_marker_rmse_mm;
     j["static_jitter_mm"] = static_jitter_mm;
     j["neutral_jitter_mm"] = neutral_jitter_mm;
     j["dof_rmse"] = dof_rmse;
@@ -95,6 +96,11 @@ Json ProcessSummary::ToJson() const {
     j["expression_accuracy"] = expression_accuracy;
     j["apex_frames"] = apex_frames;
     j["label_swaps"] = label_swaps;
+    Json per = Json::object();
+    for (const MarkerError& m : markers) {
+      per[m.name] = {{"rmse_mm", m.rmse_mm}, {"raw_rmse_mm", m.raw_rmse_mm}, {"found", m.found}};
+    }
+    j["markers"] = per;
   }
   return j;
 }
@@ -136,8 +142,10 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   Truth truth;
   ProcessSummary s;
   s.has_truth = LoadTruth(session_dir, face, &truth);
-  double marker_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
+  double marker_se = 0.0, raw_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
   long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0;
+  std::vector<double> own_se(static_cast<size_t>(n), 0.0), own_raw_se(static_cast<size_t>(n), 0.0);
+  std::vector<long> own_n(static_cast<size_t>(n), 0), own_found(static_cast<size_t>(n), 0);
   std::vector<Eigen::Matrix3Xd> neutral_head;
   const std::vector<Dof> dof_info = face.Dofs();
   Eigen::Matrix3Xd p_true, p_solved;
@@ -180,7 +188,10 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     const FrameRecord r = pipeline.Process(frame);
     ++s.frames;
     const long f = static_cast<long>(frame.sequence);
-    for (int j = 0; j < n; ++j) found_total += r.tracking && !r.lost[j];
+    for (int j = 0; j < n; ++j) {
+      found_total += r.tracking && !r.lost[j];
+      own_found[j] += r.tracking && !r.lost[j];
+    }
     writer.Add(f, r);
     if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs);
     if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) neutral_head.push_back(r.head_mm);
@@ -190,8 +201,13 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
         for (int j = 0; j < n; ++j) {
           if (r.lost[j] || !tw->second.col(j).allFinite()) continue;
           const double own = (r.world_mm.col(j) - tw->second.col(j)).squaredNorm();
+          const double raw = (r.tracking_result.world.col(j) - tw->second.col(j)).squaredNorm();
           marker_se += own;
+          raw_se += raw;
           ++marker_n;
+          own_se[j] += own;
+          own_raw_se[j] += raw;
+          ++own_n[j];
           // A label swap: the marker reported as j sits on another marker's true position.
           for (int k = 0; k < n; ++k) {
             if (k != j && tw->second.col(k).allFinite() &&
@@ -242,6 +258,15 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   s.ik_residual_mm_median = Median(writer.ik_residuals_mm());
   if (s.has_truth) {
     s.marker_rmse_mm = marker_n ? std::sqrt(marker_se / marker_n) : 0.0;
+    s.raw_marker_rmse_mm = marker_n ? std::sqrt(raw_se / marker_n) : 0.0;
+    for (int j = 0; j < n; ++j) {
+      ProcessSummary::MarkerError m;
+      m.name = templ.markers[j].name;
+      m.rmse_mm = own_n[j] ? std::sqrt(own_se[j] / own_n[j]) : 0.0;
+      m.raw_rmse_mm = own_n[j] ? std::sqrt(own_raw_se[j] / own_n[j]) : 0.0;
+      m.found = s.frames ? static_cast<double>(own_found[j]) / static_cast<double>(s.frames) : 0.0;
+      s.markers.push_back(m);
+    }
     s.dof_rmse = dof_n ? std::sqrt(dof_se / dof_n) : 0.0;
     s.mesh_rmse_mm = mesh_n ? std::sqrt(mesh_se / mesh_n) * face.mm_per_unit : 0.0;
     s.expression_accuracy = s.apex_frames ? static_cast<double>(apex_correct) / s.apex_frames : 0.0;

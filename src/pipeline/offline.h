@@ -32,6 +32,13 @@ struct ProcessSummary {
   double ik_residual_mm_median = 0.0;
   bool has_truth = false;
   double marker_rmse_mm = 0.0;    // tracked 3-D markers against the true ones (world)
+  double raw_marker_rmse_mm = 0.0;  // the same before the temporal filter (triangulated)
+  // Per marker (template order): name, filtered and raw RMS error (mm), fraction of frames found.
+  struct MarkerError {
+    std::string name;
+    double rmse_mm = 0.0, raw_rmse_mm = 0.0, found = 0.0;
+  };
+  std::vector<MarkerError> markers;
   // RMS deviation of the filtered head-frame markers from their mean over every still stretch
   // of the truth (DOFs unchanged ≥ 0.5 s after the neutral: rests and held apexes), from 0.25 s
   // into each stretch.

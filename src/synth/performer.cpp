@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <random>
 
@@ -112,6 +113,7 @@ void SynthOptions::Check() const {
   head_motion.Check();
   render.Check();
   if (!(fps > 0.0 && fps <= 10000.0)) throw InputError("synth: fps must be in (0, 10000]");
+  if (!(std::abs(view_elevation_deg) <= 45.0)) throw InputError("synth: view elevation must be in [-45, 45] degrees");
   if (!(face_distance_mm > 100.0) || !std::isfinite(face_distance_mm)) {
     throw InputError("synth: face distance must be > 100 mm");
   }
@@ -216,8 +218,10 @@ Eigen::Isometry3d SyntheticPerformer::WorldFromHeadAt(double t_s) const {
   const Eigen::Isometry3d motion = motion_.MotionAt(t_s);
   Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
   flip.linear() = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  // Seen from below by θ: the face turns about the rig's x axis, chin (world +y) toward the rig.
+  const Eigen::AngleAxisd elevation(-options_.view_elevation_deg * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX());
   return Eigen::Translation3d(face_centre_world_ + motion.translation()) *
-         Eigen::Isometry3d(motion.linear()) * flip * Eigen::Translation3d(-centre_in_head_);
+         Eigen::Isometry3d(motion.linear() * elevation.toRotationMatrix()) * flip * Eigen::Translation3d(-centre_in_head_);
 }
 
 Appearance SyntheticPerformer::AppearanceAt(double t_s) const {

@@ -69,6 +69,9 @@ struct SynthOptions {
   double fps = 30.0;
   std::uint64_t seed = 1;  // head motion, distractor placement and sensor noise
   double face_distance_mm = 1000.0;
+  // The rig sees the face from this many degrees below its level (the cameras look up at it, as
+  // from a desk below a monitor; negative: from above). The head stays on the rig's axis.
+  double view_elevation_deg = 0.0;
   HeadMotionOptions head_motion;
 
   double marker_diameter_mm = 8.0;
