@@ -11,11 +11,14 @@
 #include <QStandardPaths>
 #include <QSurfaceFormat>
 #include <QTest>
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 
 #include "calibration_wizard.h"
 #include "main_window.h"
+#include "tracking_panel.h"
 #include "rbf/rbf.h"
 #include "test_faces.h"
 #include "tracking/marker_template.h"
@@ -324,6 +327,53 @@ TEST(Gui, StereoViewBrushesPixelsAndSelectsMarkers) {
     EXPECT_LE(p.x(), static_cast<int>(std::floor(std::max(start_px.x(), end_px.x()))) + 2);
     EXPECT_NEAR(p.y(), start_px.y(), 3.0);
   }
+}
+
+TEST(Gui, BrushingTheCameraViewsTrainsTheTrackingPredicate) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  window.StartDemo();
+  auto* brush = window.findChild<QAction*>("brush_cameras");
+  ASSERT_NE(brush, nullptr);
+  brush->setChecked(true);
+  ASSERT_TRUE(WaitForSolvedFrames(window));
+  ASSERT_TRUE(WaitFor([&] { return window.stereo_view()->frame() && window.stereo_view()->frame()->raw; }, 20.0));
+  window.worker()->SetPaused(true);
+  Pump(300);
+  StereoView* view = window.stereo_view();
+  const auto shown = view->frame();
+  ASSERT_TRUE(shown->raw);
+  const TrackingResult& t = shown->record.tracking_result;
+  int marker = 0;
+  while (marker < static_cast<int>(t.lost.size()) && t.lost[marker]) ++marker;
+  ASSERT_LT(marker, static_cast<int>(t.lost.size()));
+  // A short left-drag across the sticker's centre in the left view.
+  view->SetBrushRadius(1);
+  const QPointF c(t.left[marker].x(), t.left[marker].y());
+  const QPointF from = view->ImageToWidget(0, c - QPointF(1.0, 0.0));
+  const QPointF to = view->ImageToWidget(0, c + QPointF(1.0, 0.0));
+  QTest::mousePress(view, Qt::LeftButton, Qt::NoModifier, from.toPoint());
+  QMouseEvent move(QEvent::MouseMove, QPointF(to.toPoint()), view->mapToGlobal(QPointF(to.toPoint())), Qt::NoButton,
+                   Qt::LeftButton, Qt::NoModifier);
+  QApplication::sendEvent(view, &move);
+  QTest::mouseRelease(view, Qt::LeftButton, Qt::NoModifier, to.toPoint());
+  // The tracking dock now holds the frame brushed on and a predicate trained on the sticker.
+  TrackingPanel* panel = window.tracking_panel();
+  const Image& left = panel->frame().left.image;
+  ASSERT_EQ(left.width, shown->raw->left.image.width);
+  ASSERT_EQ(left.height, shown->raw->left.image.height);
+  EXPECT_TRUE(std::equal(left.data.begin(), left.data.end(), shown->raw->left.image.data.begin()));
+  const ColourPredicate& p = panel->predicate();
+  EXPECT_GT(p.AcceptedCells(), 0);
+  EXPECT_NE(p.AcceptedCells(), ColourPredicate::DefaultBlue().AcceptedCells());
+  const int x = static_cast<int>(std::floor(c.x())), y = static_cast<int>(std::floor(c.y()));
+  const std::uint8_t* m = left.row(y) + (x & ~1) * 2;
+  EXPECT_TRUE(p.Test(m[(x & 1) ? 2 : 0], m[1], m[3])) << "the brushed sticker colour is accepted";
+  // Off again: frames are no longer copied for brushing.
+  brush->setChecked(false);
+  window.worker()->SetPaused(false);
+  EXPECT_TRUE(WaitFor([&] { return view->frame() && view->frame() != shown && !view->frame()->raw; }, 20.0));
 }
 
 TEST(Gui, CalibrationWizardCalibratesTheSyntheticChessboard) {

@@ -350,6 +350,29 @@ void MainWindow::BuildMenus() {
   overlay(tr("Template m&arkers"), &StereoView::Overlays::markers, "overlay_markers");
   overlay(tr("Marker &labels"), &StereoView::Overlays::labels, "overlay_labels");
   overlay(tr("&Epipolar lines (selected marker)"), &StereoView::Overlays::epipolar, "overlay_epipolar");
+  // Brushing on the live camera views trains the tracking dock's colour predicate on the frame
+  // shown (left drag: sticker, right drag: background).
+  QAction* brush = view_menu_->addAction(tr("&Brush colour samples on the cameras"));
+  brush->setCheckable(true);
+  brush->setObjectName("brush_cameras");
+  connect(brush, &QAction::toggled, this, [this](bool on) {
+    stereo_view_->SetBrushMode(on);
+    worker_->SetRawWanted(on);
+    if (on) {
+      tracking_panel_->raise();
+      statusBar()->showMessage(tr("Brush on a camera view: left-drag over a sticker, right-drag over "
+                                  "background; the tracking dock retrains its colour predicate."), 8000);
+    }
+  });
+  connect(stereo_view_, &StereoView::brushed, this, [this](int view, const QVector<QPoint>& pixels, bool positive) {
+    const std::shared_ptr<const LiveFrame> shown = stereo_view_->frame();
+    if (!shown || !shown->raw) {
+      statusBar()->showMessage(tr("No camera frame to brush on yet: wait for the next frame."), 5000);
+      return;
+    }
+    tracking_panel_->SetFrame(*shown->raw);
+    tracking_panel_->AddBrushSamples(view, pixels, positive);
+  });
   QAction* zoom = view_menu_->addAction(tr("&Zoom cameras to the face"));
   zoom->setCheckable(true);
   zoom->setChecked(true);

@@ -264,6 +264,7 @@ void PipelineWorker::Publish(const StereoFrame& frame, FrameRecord record) {
   live->decimation = d;
   live->left = ToDisplay(frame.left.image, d);
   live->right = ToDisplay(frame.right.image, d);
+  if (raw_wanted_) live->raw = std::make_shared<const StereoFrame>(frame);
   if (mask_wanted_) {
     const ColourPredicate predicate = ColourPredicate::DefaultBlue();
     live->left_mask = PredicateMask(frame.left.image, predicate, d);

@@ -47,6 +47,7 @@ struct LiveFrame {
   QImage left, right;            // RGB888 for display, `decimation` × smaller than the frames
   int decimation = 1;
   QImage left_mask, right_mask;  // the colour predicate (when asked for), same size
+  std::shared_ptr<const StereoFrame> raw;  // the frame as captured (when asked for: brushing)
   FrameRecord record;
   StereoRig rig;                 // the calibration the frame was processed with
   Eigen::Matrix3Xd positions;    // the solved face, deformed
@@ -78,6 +79,8 @@ class PipelineWorker : public QObject {
   WorkerStats stats() const;
   // Overlays the worker prepares (any thread).
   void SetMaskWanted(bool on) { mask_wanted_ = on; }
+  // Publish each frame as captured too (LiveFrame::raw), for brushing colour samples on it.
+  void SetRawWanted(bool on) { raw_wanted_ = on; }
   void SetDisplayDecimation(int d) { decimation_ = d < 1 ? 1 : d; }
 
   // Seekable sources (synthetic, sessions): any thread.
@@ -124,6 +127,7 @@ class PipelineWorker : public QObject {
   bool keep_all_ = false;
 
   std::atomic<bool> mask_wanted_{false};
+  std::atomic<bool> raw_wanted_{false};
   std::atomic<int> decimation_{1};
 
   mutable std::mutex mutex_;  // mailbox_, stats_
