@@ -13,10 +13,12 @@ namespace facecap {
 namespace {
 
 TEST(Soak, CountersAddUpAndTheFaceIsSolved) {
+  // 15 frames/s and a 5-s warm-up: the neutral (a second of frames) is captured even by the
+  // ASan+UBSan Debug build, which renders the performer an order of magnitude slower.
   SoakOptions o;
   o.seconds = 6.0;
-  o.warmup_s = 3.0;
-  o.fps = 30.0;
+  o.warmup_s = 5.0;
+  o.fps = 15.0;
   o.sample_every_s = 2.0;
   int callbacks = 0;
   const SoakReport r = RunSoak(o, [&callbacks](const SoakSample&) { ++callbacks; });

@@ -32,7 +32,7 @@ class CalibrationWizard : public QDialog {
 
   // The newest camera frame (connected to MainWindow::FrameShown).
   void SetFrame(std::shared_ptr<const facecap::LiveFrame> frame);
-  // Adds a view pair from images (RGB888), as the Capture button does; false when the pattern
+  // Adds a view pair from images (any format), as the Capture button does; false when the pattern
   // is not found in both.
   bool AddViewPair(const QImage& left, const QImage& right);
   // Calibrates from the captured views on a background thread; the result lands in

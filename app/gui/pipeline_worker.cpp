@@ -13,36 +13,38 @@
 namespace facecap {
 namespace {
 
-// The frame as RGB888 for display, `d` times smaller (area-averaged), through OpenCV.
+// The frame as 32-bit RGB for display, `d` times smaller (area-averaged), through OpenCV.
 QImage ToDisplay(const Image& image, int d) {
+  // 32-bit (QImage::Format_RGB32 is B, G, R, 0xff in memory, OpenCV's BGRA): the raster paint
+  // engine draws it without converting every frame, which it must do for 24-bit RGB.
   if (image.empty()) return {};
-  cv::Mat rgb;
+  cv::Mat bgra;
   switch (image.format) {
     case PixelFormat::kYuyv:
     case PixelFormat::kUyvy: {
       const cv::Mat src(image.height, image.width, CV_8UC2, const_cast<std::uint8_t*>(image.data.data()),
                         static_cast<size_t>(image.stride));
-      cv::cvtColor(src, rgb, image.format == PixelFormat::kYuyv ? cv::COLOR_YUV2RGB_YUYV
-                                                                : cv::COLOR_YUV2RGB_UYVY);
+      cv::cvtColor(src, bgra, image.format == PixelFormat::kYuyv ? cv::COLOR_YUV2BGRA_YUYV
+                                                                 : cv::COLOR_YUV2BGRA_UYVY);
       break;
     }
     case PixelFormat::kBgr: {
       const cv::Mat src(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.data.data()),
                         static_cast<size_t>(image.stride));
-      cv::cvtColor(src, rgb, cv::COLOR_BGR2RGB);
+      cv::cvtColor(src, bgra, cv::COLOR_BGR2BGRA);
       break;
     }
     case PixelFormat::kGrey: {
       const cv::Mat src(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.data.data()),
                         static_cast<size_t>(image.stride));
-      cv::cvtColor(src, rgb, cv::COLOR_GRAY2RGB);
+      cv::cvtColor(src, bgra, cv::COLOR_GRAY2BGRA);
       break;
     }
   }
-  if (d > 1) cv::resize(rgb, rgb, cv::Size(image.width / d, image.height / d), 0, 0, cv::INTER_AREA);
-  QImage out(rgb.cols, rgb.rows, QImage::Format_RGB888);
-  for (int y = 0; y < rgb.rows; ++y) {
-    std::memcpy(out.scanLine(y), rgb.ptr(y), static_cast<size_t>(rgb.cols) * 3);
+  if (d > 1) cv::resize(bgra, bgra, cv::Size(image.width / d, image.height / d), 0, 0, cv::INTER_AREA);
+  QImage out(bgra.cols, bgra.rows, QImage::Format_RGB32);
+  for (int y = 0; y < bgra.rows; ++y) {
+    std::memcpy(out.scanLine(y), bgra.ptr(y), static_cast<size_t>(bgra.cols) * 4);
   }
   return out;
 }

@@ -44,7 +44,7 @@ struct LiveFrame {
   std::int64_t position = -1;    // frame index in a seekable source, else −1
   std::int64_t length = 0;       // frames in a seekable source, else 0
   double fps = 0.0;              // the source's nominal rate (for the timeline)
-  QImage left, right;            // RGB888 for display, `decimation` × smaller than the frames
+  QImage left, right;            // RGB32 for display, `decimation` × smaller than the frames
   int decimation = 1;
   QImage left_mask, right_mask;  // the colour predicate (when asked for), same size
   std::shared_ptr<const StereoFrame> raw;  // the frame as captured (when asked for: brushing)
