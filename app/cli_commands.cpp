@@ -467,7 +467,8 @@ void AddSoakCommand(CLI::App& app) {
               << " s of warm-up\n";
     const SoakReport r = RunSoak(a->o, [](const SoakSample& s) {
       std::cerr << "soak: t = " << std::lround(s.t_s) << " s: " << s.processed << " processed, " << s.dropped
-                << " dropped, latency p50 " << s.latency_ms_p50 << " / p99 " << s.latency_ms_p99 << " ms, RSS "
+                << " dropped, tracked " << s.tracked_fraction << ", latency p50 " << s.latency_ms_p50 << " / p99 "
+                << s.latency_ms_p99 << " ms, RSS "
                 << s.rss_kb / 1024 << " MiB\n";
     });
     const std::string text = r.ToJson().dump(2) + "\n";

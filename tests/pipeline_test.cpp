@@ -3,11 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "capture/session_reader.h"
 #include "muscle/script.h"
 #include "synth/performer.h"
+#include "synth/stereo_rig.h"
 #include "synth/synth_session.h"
 #include "test_faces.h"
 #include "util/error.h"
@@ -153,6 +155,46 @@ TEST(Pipeline, AMarkerLostForTwoSecondsIsHeldThenRecovered) {
   int lost_at_end = 0;
   for (bool l : last.lost) lost_at_end += l;
   EXPECT_EQ(lost_at_end, 0) << "every marker is recovered after the hand has passed";
+}
+
+TEST(Pipeline, AJumpOfTheWholeHeadIsRecoveredByReinitialising) {
+  // A looping performance (as the live demo and the soak play it) or a cut in a video: the head
+  // jumps between two frames, further than the search regions reach. The tracker must not stay
+  // with most markers lost: within a second every marker is tracked again.
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.fps = 60.0;
+  o.noise_sigma = 1.0;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "all"), o);
+  Pipeline pipeline(&face, CalibrationOf(performer.rig()), ColourPredicate::DefaultBlue(), TemplateForFace(face.face));
+  SynthFrame frame;
+  auto lost_count = [](const FrameRecord& r) { return static_cast<int>(std::count(r.lost.begin(), r.lost.end(), true)); };
+  FrameRecord r;
+  for (std::int64_t k = 0; k < 90; ++k) {
+    performer.Render(k, &frame);
+    frame.stereo.left.timestamp_ns = frame.stereo.right.timestamp_ns = k * 1'000'000'000LL / 60;
+    r = pipeline.Process(frame.stereo);
+  }
+  ASSERT_TRUE(r.neutral_ready) << r.status;
+  // The end of the performance, then the jump back to its start.
+  const std::int64_t end = performer.NaturalFrameCount() - 1;
+  const Eigen::Isometry3d before = performer.WorldFromHeadAt(static_cast<double>(end) / 60.0);
+  const Eigen::Isometry3d after = performer.WorldFromHeadAt(0.0);
+  ASSERT_GT((after.translation() - before.translation()).norm(), 5.0) << "the jump must leave the search regions";
+  std::int64_t t = 90;
+  for (std::int64_t k = end - 60; k <= end; ++k, ++t) {
+    performer.Render(k, &frame);
+    frame.stereo.left.timestamp_ns = frame.stereo.right.timestamp_ns = t * 1'000'000'000LL / 60;
+    r = pipeline.Process(frame.stereo);
+  }
+  int worst_late = 0;
+  for (std::int64_t k = 0; k < 120; ++k, ++t) {
+    performer.Render(k, &frame);
+    frame.stereo.left.timestamp_ns = frame.stereo.right.timestamp_ns = t * 1'000'000'000LL / 60;
+    r = pipeline.Process(frame.stereo);
+    if (k >= 60) worst_late = std::max(worst_late, lost_count(r));
+  }
+  EXPECT_LE(worst_late, 1) << "markers still lost a second after the jump: " << r.status;
 }
 
 TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {

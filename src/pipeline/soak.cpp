@@ -36,6 +36,7 @@ nlohmann::json SoakSample::ToJson() const {
           {"dropped", dropped},
           {"latency_ms_p50", latency_ms_p50},
           {"latency_ms_p99", latency_ms_p99},
+          {"tracked_fraction", tracked_fraction},
           {"rss_kb", rss_kb}};
 }
 
@@ -111,7 +112,7 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(const So
   CaptureWorker::Stats base{};  // the worker's counters when measuring began
   SoakSample last{};            // counters at the previous sample
   double next_sample_s = options.sample_every_s;
-  std::uint64_t solved_markers = 0, solved_found = 0;
+  std::uint64_t solved_markers = 0, solved_found = 0, interval_markers = 0, interval_found = 0;
 
   auto drop_count = [](const CaptureWorker::Stats& s) { return s.source.overrun + s.queue_dropped; };
   auto take_sample = [&](double t_s) {
@@ -122,6 +123,8 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(const So
     sample.dropped = (drop_count(s) - drop_count(base)) - last.dropped;
     sample.latency_ms_p50 = interval_latency.Percentile(0.5);
     sample.latency_ms_p99 = interval_latency.Percentile(0.99);
+    sample.tracked_fraction = interval_markers ? static_cast<double>(interval_found) / static_cast<double>(interval_markers) : 0.0;
+    interval_markers = interval_found = 0;
     sample.rss_kb = ResidentSetKb();
     report.rss_kb_max = std::max(report.rss_kb_max, sample.rss_kb);
     last.processed += sample.processed;
@@ -161,8 +164,11 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(const So
     ++report.frames_processed;
     if (record.neutral_ready) {
       ++report.frames_solved;
+      const auto found = static_cast<std::uint64_t>(std::count(record.lost.begin(), record.lost.end(), false));
       solved_markers += record.lost.size();
-      solved_found += static_cast<std::uint64_t>(std::count(record.lost.begin(), record.lost.end(), false));
+      solved_found += found;
+      interval_markers += record.lost.size();
+      interval_found += found;
     }
     const double t_s = std::chrono::duration<double>(Clock::now() - measure_start).count();
     if (t_s >= next_sample_s) {

@@ -35,6 +35,7 @@ struct SoakSample {
   std::uint64_t dropped = 0;  // frames the pipeline did not get to (source overrun + queue)
   double latency_ms_p50 = 0.0;
   double latency_ms_p99 = 0.0;
+  double tracked_fraction = 0.0;  // markers found in the interval's solved frames
   long rss_kb = 0;
   nlohmann::json ToJson() const;
 };

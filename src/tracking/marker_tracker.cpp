@@ -59,6 +59,7 @@ MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predic
 void MarkerTracker::Reset() {
   initialised_ = false;
   all_lost_frames_ = 0;
+  poor_frames_ = 0;
   for (TemplateMarker& m : template_.markers) {
     m.lost = true;
     m.lost_frames = 0;
@@ -348,10 +349,42 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     }
   }
   all_lost_frames_ = found == 0 ? all_lost_frames_ + 1 : 0;
+  poor_frames_ = found < n - n / 4 ? poor_frames_ + 1 : 0;
   if (all_lost_frames_ >= options_.reinitialise_after_frames) {
     Reset();
     result->status = "every marker lost: re-initialising";
+  } else if (poor_frames_ >= options_.reinitialise_after_frames && poor_frames_ % 10 == 0) {
+    // A loss that does not heal (the whole head jumped, a cut in the video, labels confused by a
+    // fast movement: the regions of interest then search where the markers are not). Every 10
+    // frames a fresh initialisation is tried on a copy; it replaces the tracks only when every
+    // marker is found and, with a neutral reference, the new labels fit it rigidly (so a hand
+    // still over the face or blue clutter cannot relabel the markers).
+    MarkerTracker fresh(*this);
+    TrackingResult probe;
+    if (fresh.Initialise(frame, &probe) && fresh.ConsistentWithNeutral()) {
+      template_ = fresh.template_;
+      world_ = fresh.world_;
+      reprojection_ = fresh.reprojection_;
+      poor_frames_ = 0;
+      result->left_candidates = std::move(probe.left_candidates);
+      result->right_candidates = std::move(probe.right_candidates);
+      result->status = "markers recovered by re-initialising";
+    }
   }
+}
+
+bool MarkerTracker::ConsistentWithNeutral() const {
+  if (!template_.neutral.valid) return true;
+  const int n = template_.size();
+  std::vector<bool> use(static_cast<size_t>(n), false);
+  for (int a : template_.AnchorIndices()) use[a] = true;
+  const RigidFit fit = FitRigid(template_.neutral.in_head, world_, use);
+  if (!fit.valid || fit.rms > 5.0) return false;
+  for (int m = 0; m < n; ++m) {
+    const Eigen::Vector3d expected = fit.target_from_source * Eigen::Vector3d(template_.neutral.in_head.col(m));
+    if ((world_.col(m) - expected).norm() > options_.max_neutral_deviation_mm) return false;
+  }
+  return true;
 }
 
 }  // namespace facecap

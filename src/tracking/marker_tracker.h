@@ -67,6 +67,9 @@ class MarkerTracker {
  private:
   bool Initialise(const StereoFrame& frame, TrackingResult* result);
   void TrackStep(const StereoFrame& frame, TrackingResult* result);
+  // The tracked markers sit where the neutral reference puts them, up to a rigid motion of the
+  // anchors (true without a neutral).
+  bool ConsistentWithNeutral() const;
   void Fill(TrackingResult* result) const;
 
   StereoRig rig_;
@@ -76,6 +79,7 @@ class MarkerTracker {
   BlobDetector detector_;
   bool initialised_ = false;
   int all_lost_frames_ = 0;
+  int poor_frames_ = 0;  // consecutive frames with a quarter or more of the markers lost
   Eigen::Matrix3Xd world_;
   std::vector<double> reprojection_;
 };
