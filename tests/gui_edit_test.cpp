@@ -31,14 +31,17 @@ void Pump(int ms) {
   QApplication::processEvents();
 }
 
-void Mouse(QWidget* w, QEvent::Type type, const QPointF& at, Qt::MouseButton button,
+// On a widget or a window (the 3-D viewport is a native OpenGL window).
+template <typename Target>
+void Mouse(Target* w, QEvent::Type type, const QPointF& at, Qt::MouseButton button,
            Qt::MouseButtons buttons) {
   QMouseEvent e(type, at, w->mapToGlobal(at), button, buttons, Qt::NoModifier);
   QApplication::sendEvent(w, &e);
 }
 
 // Press at `from`, move in `steps` to `to`, release: a real drag as the user makes it.
-void Drag(QWidget* w, const QPointF& from, const QPointF& to, int steps = 6) {
+template <typename Target>
+void Drag(Target* w, const QPointF& from, const QPointF& to, int steps = 6) {
   Mouse(w, QEvent::MouseButtonPress, from, Qt::LeftButton, Qt::LeftButton);
   for (int i = 1; i <= steps; ++i) {
     Mouse(w, QEvent::MouseMove, from + (to - from) * (static_cast<double>(i) / steps), Qt::NoButton,

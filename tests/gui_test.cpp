@@ -66,7 +66,7 @@ TEST(Gui, StartsOnTheDefaultHeadAndDrawsIt) {
   EXPECT_GT(window.viewport()->frames_drawn(), 0) << "the OpenGL viewport never painted";
   EXPECT_EQ(window.positions().cols(), window.face()->face.VertexCount());
   // The image is not blank: the face covers part of the viewport.
-  const QImage image = window.viewport()->grabFramebuffer();
+  const QImage image = window.viewport()->Grab();
   ASSERT_FALSE(image.isNull());
   const QRgb background = image.pixel(2, 2);
   int differing = 0;
@@ -74,8 +74,20 @@ TEST(Gui, StartsOnTheDefaultHeadAndDrawsIt) {
     for (int x = 0; x < image.width(); x += 8) differing += image.pixel(x, y) != background;
   }
   EXPECT_GT(differing, (image.width() / 8) * (image.height() / 8) / 10);
+  // The viewport is a native OpenGL window, which a widget grab leaves blank: the window's
+  // screenshot must show the face where the viewport is.
+  const QImage shot = window.Screenshot();
+  const QPoint origin = window.centralWidget()->mapTo(&window, QPoint(0, 0));
+  int samples = 0, same = 0;
+  for (int y = 0; y < image.height(); y += 8) {
+    for (int x = 0; x < image.width(); x += 8) {
+      ++samples;
+      same += shot.pixel(origin + QPoint(x, y)) == image.pixel(x, y);
+    }
+  }
+  EXPECT_GT(same, samples * 95 / 100) << "the screenshot does not show the 3-D view";
   const auto path = TestTempDir() / "gui_default.png";
-  EXPECT_TRUE(window.grab().save(QString::fromStdString(path.string())));
+  EXPECT_TRUE(shot.save(QString::fromStdString(path.string())));
 }
 
 TEST(Gui, MovingADofSliderChangesTheMesh) {

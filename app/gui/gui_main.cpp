@@ -10,6 +10,9 @@
 #include <QSurfaceFormat>
 #include <QTimer>
 #include <cstdio>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <string>
 
 #include "calibration_wizard.h"
@@ -30,6 +33,14 @@ bool SaveImage(const QImage& image, const QString& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // Every frame, the software rasteriser (Mesa's llvmpipe: vertex outputs, bins) and the frame
+  // images allocate and free buffers of a megabyte or so. glibc maps each such block from the
+  // kernel and unmaps it on free, so every frame faulted all of that memory in again: a tenth of
+  // the CPU in page faults, measured under perf. Serve them from the heap and keep it.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
   QSurfaceFormat format;
   format.setVersion(3, 3);
   format.setProfile(QSurfaceFormat::CoreProfile);
@@ -194,6 +205,14 @@ int main(int argc, char** argv) {
       o["latency_ms_p99"] = m.latency.Percentile(0.99);
       o["latency_ms_max"] = m.latency.max_ms();
       o["latency_samples"] = static_cast<double>(m.latency.count());
+      const std::pair<const char*, const facecap::LatencyHistogram*> stages[] = {
+          {"process", &m.process}, {"deliver", &m.deliver}, {"wait_paint", &m.wait_paint},
+          {"draw", &m.draw}};
+      QJsonObject breakdown;
+      for (const auto& [name, h] : stages) {
+        breakdown[name] = QJsonObject{{"p50", h->Percentile(0.5)}, {"p99", h->Percentile(0.99)}};
+      }
+      o["latency_stages_ms"] = breakdown;
       o["rss_kb_start"] = static_cast<double>(*rss_start);
       o["rss_kb_end"] = static_cast<double>(facecap::ResidentSetKb());
       QFile file(report);
@@ -218,7 +237,7 @@ int main(int argc, char** argv) {
         } else if (wizard) {
           image = wizard->grab().toImage();
         } else if (panel == "window") {
-          image = window.grab().toImage();
+          image = window.Screenshot();
         } else {
           const QString name = panel == "cameras" ? "stereo_dock" : panel == "expressions" ? "chart_dock" : "dof_dock";
           auto* dock = window.findChild<QDockWidget*>(name);

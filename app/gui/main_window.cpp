@@ -1,6 +1,7 @@
 #include "main_window.h"
 
 #include <QActionGroup>
+#include <QPainter>
 #include <QApplication>
 #include <QCloseEvent>
 #include <QFileDialog>
@@ -8,6 +9,7 @@
 #include <QInputDialog>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QPainter>
 #include <QPushButton>
 #include <QScrollArea>
 #include <QSettings>
@@ -78,6 +80,16 @@ MainWindow::~MainWindow() {
   worker_thread_.wait();
 }
 
+QImage MainWindow::Screenshot() {
+  QImage image = grab().toImage();
+  const QImage view = viewport_->Grab();
+  if (!view.isNull() && viewport_container_->isVisible()) {
+    QPainter painter(&image);
+    painter.drawImage(viewport_container_->mapTo(this, QPoint(0, 0)), view);
+  }
+  return image;
+}
+
 QDockWidget* MainWindow::MakeDock(const QString& title, const QString& name, QWidget* body) {
   auto* dock = new QDockWidget(title, this);
   dock->setObjectName(name);
@@ -86,9 +98,15 @@ QDockWidget* MainWindow::MakeDock(const QString& title, const QString& name, QWi
 }
 
 void MainWindow::BuildUi() {
+  // The viewport is a native OpenGL window in a container (see face_viewport.h for why).
   viewport_ = new FaceViewport;
-  setCentralWidget(viewport_);
-  connect(viewport_, &QOpenGLWidget::frameSwapped, this, &MainWindow::OnPainted);
+  viewport_container_ = QWidget::createWindowContainer(viewport_, this);
+  viewport_container_->setObjectName("viewport");
+  viewport_container_->setMinimumSize(320, 240);
+  viewport_container_->setFocusPolicy(Qt::StrongFocus);
+  setCentralWidget(viewport_container_);
+  connect(viewport_, &QOpenGLWindow::frameSwapped, this, &MainWindow::OnPainted);
+  connect(viewport_, &FaceViewport::PaintStarted, this, [this] { paint_started_ns_ = MonotonicNowNs(); });
   setDockOptions(QMainWindow::AnimatedDocks | QMainWindow::AllowTabbedDocks);
 
   auto* tools = addToolBar(tr("View"));
@@ -613,6 +631,8 @@ void MainWindow::TakeResult() {
     viewport_->SetDeformation(positions_, frame->eyes);
     ++measurement_.frames_shown;
     pending_paint_capture_ns_ = frame->capture_ns;
+    pending_published_ns_ = frame->published_ns;
+    pending_taken_ns_ = MonotonicNowNs();
     // Sliders follow at 10 Hz: they are for reading, and 30 sliders at 60 Hz cost the GUI.
     if (dof_panel_clock_.elapsed() >= 100) {
       dof_panel_->SetDofs(dofs_);
@@ -638,8 +658,15 @@ void MainWindow::TakeResult() {
 
 void MainWindow::OnPainted() {
   if (pending_paint_capture_ns_ < 0) return;
-  const double ms = static_cast<double>(MonotonicNowNs() - pending_paint_capture_ns_) / 1e6;
-  measurement_.latency.Add(ms);
+  const std::int64_t now = MonotonicNowNs();
+  const auto ms = [](std::int64_t from, std::int64_t to) { return static_cast<double>(to - from) / 1e6; };
+  measurement_.latency.Add(ms(pending_paint_capture_ns_, now));
+  if (pending_published_ns_ > 0 && paint_started_ns_ >= pending_taken_ns_) {
+    measurement_.process.Add(ms(pending_paint_capture_ns_, pending_published_ns_));
+    measurement_.deliver.Add(ms(pending_published_ns_, pending_taken_ns_));
+    measurement_.wait_paint.Add(ms(pending_taken_ns_, paint_started_ns_));
+    measurement_.draw.Add(ms(paint_started_ns_, now));
+  }
   ++measurement_.frames_painted;
   pending_paint_capture_ns_ = -1;
 }

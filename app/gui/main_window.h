@@ -42,6 +42,9 @@ struct LiveMeasurement {
   std::uint64_t frames_shown = 0;   // results taken from the worker and handed to the viewport
   std::uint64_t frames_painted = 0;  // of those, painted (a newer one may replace one unpainted)
   LatencyHistogram latency;          // painted − captured, ms
+  // Where it goes, ms: capture → result published by the worker → taken by the GUI thread →
+  // the viewport starts drawing → the frame is swapped to the screen.
+  LatencyHistogram process, deliver, wait_paint, draw;
   WorkerStats worker;
 };
 
@@ -75,6 +78,9 @@ class MainWindow : public QMainWindow {
   void AddEditorDock(QDockWidget* dock);
 
   FaceViewport* viewport() const { return viewport_; }
+  // The whole window as the user sees it, the 3-D view included (a plain widget grab leaves the
+  // native viewport window blank).
+  QImage Screenshot();
   DofPanel* dof_panel() const { return dof_panel_; }
   StereoView* stereo_view() const { return stereo_view_; }
   ExpressionChart* expression_chart() const { return chart_; }
@@ -152,9 +158,11 @@ class MainWindow : public QMainWindow {
   QString last_source_error_;
   std::shared_ptr<const LiveFrame> last_frame_;
   std::int64_t pending_paint_capture_ns_ = -1;  // capture time of the frame awaiting paint
+  std::int64_t pending_published_ns_ = -1, pending_taken_ns_ = -1, paint_started_ns_ = -1;
   LiveMeasurement measurement_;
   QElapsedTimer dof_panel_clock_;
 
+  QWidget* viewport_container_ = nullptr;
   FaceViewport* viewport_ = nullptr;
   DofPanel* dof_panel_ = nullptr;
   StereoView* stereo_view_ = nullptr;

@@ -1,5 +1,6 @@
 #include "muscle/face_model.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -209,6 +210,25 @@ FaceModel SubdivideFace(const FaceModel& face, int steps) {
   out.source_dir.clear();  // a derived face: tuning is not saved over the original's files
   if (steps > 0) out.name = face.name + " (subdivided ×" + std::to_string(1 << (2 * steps)) + ")";
   return out;
+}
+
+bool IsClosedOutward(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles) {
+  if (triangles.empty()) return false;
+  // Each directed edge (a → b) once; its reverse must be there too, from the neighbour.
+  std::set<std::pair<int, int>> directed;
+  double volume6 = 0.0;
+  for (const Eigen::Vector3i& t : triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (a < 0 || b < 0 || a >= positions.cols() || b >= positions.cols() || a == b) return false;
+      if (!directed.emplace(a, b).second) return false;  // two triangles wound the same way
+    }
+    volume6 += positions.col(t[0]).dot(positions.col(t[1]).cross(positions.col(t[2])));
+  }
+  for (const auto& [a, b] : directed) {
+    if (!directed.count({b, a})) return false;  // an open edge
+  }
+  return volume6 > 0.0;
 }
 
 }  // namespace facecap

@@ -135,4 +135,10 @@ class FaceModel {
 // (MidpointT). Throws InputError for steps outside [0, 4].
 FaceModel SubdivideFace(const FaceModel& face, int steps);
 
+// Whether the triangle mesh is closed (every edge shared by exactly two triangles), consistently
+// wound (the two run along the edge in opposite directions) and wound outward (positive enclosed
+// volume). Then a viewer outside it never sees a back face and may cull them. Hand-written: a
+// directed-edge count is all it takes, and OpenMesh refuses inconsistent meshes on load.
+bool IsClosedOutward(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles);
+
 }  // namespace facecap

@@ -1,6 +1,8 @@
 #include "render/face_viewport.h"
 
+#include <QCoreApplication>
 #include <QMouseEvent>
+#include <QOpenGLFramebufferObject>
 #include <QWheelEvent>
 #include <algorithm>
 #include <cmath>
@@ -13,7 +15,10 @@ namespace facecap {
 namespace {
 
 // Skin: Blinn-Phong with a warm key light, a cool fill, a rim light and hemisphere ambient;
-// a soft wrap on the diffuse term keeps skin from looking like plastic. Output is gamma-encoded.
+// a soft wrap on the diffuse term keeps skin from looking like plastic. Colours are given in
+// sRGB: the vertex shader linearises them once per vertex (not per fragment and light), the
+// light directions are constants, and the output is gamma-encoded. On a software rasteriser the
+// fragment shader is most of the cost of a frame, so it does no work a vertex can do.
 constexpr const char* kLitVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
@@ -22,11 +27,11 @@ uniform mat4 u_mvp;
 uniform mat4 u_model_view;
 out vec3 v_position;
 out vec3 v_normal;
-out vec3 v_colour;
+out vec3 v_albedo;
 void main() {
   v_position = (u_model_view * vec4(a_position, 1.0)).xyz;
   v_normal = mat3(u_model_view) * a_normal;
-  v_colour = a_colour;
+  v_albedo = pow(a_colour, vec3(2.2));
   gl_Position = u_mvp * vec4(a_position, 1.0);
 }
 )";
@@ -34,30 +39,75 @@ void main() {
 constexpr const char* kLitFragment = R"(#version 330 core
 in vec3 v_position;
 in vec3 v_normal;
-in vec3 v_colour;
+in vec3 v_albedo;
 uniform float u_shininess;
 uniform float u_specular;
 out vec4 frag_colour;
-vec3 light(vec3 n, vec3 v, vec3 dir, vec3 colour, float wrap) {
-  vec3 l = normalize(dir);
-  float diffuse = max((dot(n, l) + wrap) / (1.0 + wrap), 0.0);
-  vec3 h = normalize(l + v);
-  float spec = pow(max(dot(n, h), 0.0), u_shininess) * u_specular * step(0.0, dot(n, l));
-  return colour * (diffuse * pow(v_colour, vec3(2.2)) + vec3(spec));
+const vec3 kKey = vec3(-0.4355, 0.5323, 0.7259);   // normalize(-0.45, 0.55, 0.75)
+const vec3 kFill = vec3(0.7814, 0.1116, 0.6140);   // normalize(0.70, 0.10, 0.55)
+const vec3 kRim = vec3(0.0, 0.2873, -0.9578);      // normalize(0.0, 0.3, -1.0)
+vec3 light(vec3 n, vec3 v, vec3 l, vec3 colour, float wrap) {
+  float nl = dot(n, l);
+  float diffuse = max((nl + wrap) / (1.0 + wrap), 0.0);
+  float spec = nl > 0.0 ? pow(max(dot(n, normalize(l + v)), 0.0), u_shininess) * u_specular : 0.0;
+  return colour * (diffuse * v_albedo + vec3(spec));
 }
 void main() {
   vec3 n = normalize(v_normal);
   vec3 v = normalize(-v_position);
   if (dot(n, v) < 0.0) n = -n;
-  vec3 albedo = pow(v_colour, vec3(2.2));  // colours are given in sRGB
-  vec3 c = vec3(0.0);
-  c += light(n, v, vec3(-0.45, 0.55, 0.75), vec3(1.00, 0.95, 0.88) * 0.95, 0.25);
-  c += light(n, v, vec3(0.70, 0.10, 0.55), vec3(0.70, 0.80, 1.00) * 0.35, 0.4);
-  c += light(n, v, vec3(0.0, 0.3, -1.0), vec3(1.0) * 0.25, 0.0);
+  vec3 c = light(n, v, kKey, vec3(0.950, 0.9025, 0.836), 0.25);
+  c += light(n, v, kFill, vec3(0.245, 0.280, 0.350), 0.4);
+  c += light(n, v, kRim, vec3(0.25), 0.0);
   float up = 0.5 + 0.5 * n.y;
-  c += albedo * mix(vec3(0.16, 0.13, 0.12), vec3(0.20, 0.22, 0.26), up);
+  c += v_albedo * mix(vec3(0.16, 0.13, 0.12), vec3(0.20, 0.22, 0.26), up);
   frag_colour = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
 }
+)";
+
+// The skin of a dense mesh, cheaper: it is most of the pixels, and on a software rasteriser
+// (Mesa's llvmpipe) the per-fragment lighting above was half of a frame's cost (measured: 10 →
+// 5 ms of rasterisation per frame). With a vertex every few pixels (the default head), lighting
+// each vertex and interpolating the result (Gouraud) looks the same: the same lights, wrap,
+// ambient and gamma, the specular sheen of the key light included. Coarse meshes keep the
+// per-fragment shader (FaceViewport::kDenseSkinVertices).
+constexpr const char* kSkinVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_colour;
+uniform mat4 u_mvp;
+uniform mat4 u_model_view;
+uniform float u_shininess;
+uniform float u_specular;
+out vec3 v_colour;
+const vec3 kKey = vec3(-0.4355, 0.5323, 0.7259);   // normalize(-0.45, 0.55, 0.75)
+const vec3 kFill = vec3(0.7814, 0.1116, 0.6140);   // normalize(0.70, 0.10, 0.55)
+const vec3 kRim = vec3(0.0, 0.2873, -0.9578);      // normalize(0.0, 0.3, -1.0)
+vec3 light(vec3 n, vec3 v, vec3 l, vec3 colour, float wrap, vec3 albedo) {
+  float nl = dot(n, l);
+  float diffuse = max((nl + wrap) / (1.0 + wrap), 0.0);
+  float spec = nl > 0.0 ? pow(max(dot(n, normalize(l + v)), 0.0), u_shininess) * u_specular : 0.0;
+  return colour * (diffuse * albedo + vec3(spec));
+}
+void main() {
+  vec3 position = (u_model_view * vec4(a_position, 1.0)).xyz;
+  vec3 n = normalize(mat3(u_model_view) * a_normal);
+  vec3 v = normalize(-position);
+  if (dot(n, v) < 0.0) n = -n;
+  vec3 albedo = pow(a_colour, vec3(2.2));
+  vec3 c = light(n, v, kKey, vec3(0.950, 0.9025, 0.836), 0.25, albedo);
+  c += light(n, v, kFill, vec3(0.245, 0.280, 0.350), 0.4, albedo);
+  c += light(n, v, kRim, vec3(0.25), 0.0, albedo);
+  c += albedo * mix(vec3(0.16, 0.13, 0.12), vec3(0.20, 0.22, 0.26), 0.5 + 0.5 * n.y);
+  v_colour = pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2));
+  gl_Position = u_mvp * vec4(a_position, 1.0);
+}
+)";
+
+constexpr const char* kSkinFragment = R"(#version 330 core
+in vec3 v_colour;
+out vec4 frag_colour;
+void main() { frag_colour = vec4(v_colour, 1.0); }
 )";
 
 constexpr const char* kFlatVertex = R"(#version 330 core
@@ -197,12 +247,10 @@ bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::V
   return true;
 }
 
-FaceViewport::FaceViewport(QWidget* parent) : QOpenGLWidget(parent) {
-  setMinimumSize(320, 240);
-  setFocusPolicy(Qt::StrongFocus);
-}
+FaceViewport::FaceViewport(QWindow* parent) : QOpenGLWindow(NoPartialUpdate, parent) {}
 
 FaceViewport::~FaceViewport() {
+  if (!gl_ready_) return;
   makeCurrent();
   for (DrawBuffer* b : {&skin_, &eyes_, &markers_, &muscles_, &handles_, &goals_}) {
     b->vao.destroy();
@@ -210,6 +258,7 @@ FaceViewport::~FaceViewport() {
     b->ibo.destroy();
   }
   lit_.reset();
+  skin_program_.reset();
   flat_.reset();
   doneCurrent();
 }
@@ -231,6 +280,7 @@ void FaceViewport::SetFace(const FaceModel* face) {
                         static_cast<float>(c.z()));
     radius_ = static_cast<float>(0.5 * (hi - lo).norm());
   }
+  cull_skin_ = face && IsClosedOutward(face->neutral, face->triangles);
   SetView(View::kFront);
   skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
   update();
@@ -241,7 +291,11 @@ void FaceViewport::SetDeformation(const Eigen::Matrix3Xd& positions,
   positions_ = positions;
   if (eye_poses.size() == eye_meshes_.size()) eye_poses_ = eye_poses;
   skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
+  // A new face is drawn at once, not after the 5 ms by which Qt defers update() to coalesce
+  // requests (QT_QPA_UPDATE_IDLE_TIME): for a live capture those 5 ms are latency. The posted
+  // UpdateRequest paints what update() marked dirty; the deferred one then finds nothing to do.
   update();
+  QCoreApplication::postEvent(this, new QEvent(QEvent::UpdateRequest));
 }
 
 void FaceViewport::SetView(View view) {
@@ -341,6 +395,10 @@ void FaceViewport::initializeGL() {
   lit_->addShaderFromSourceCode(QOpenGLShader::Vertex, kLitVertex);
   lit_->addShaderFromSourceCode(QOpenGLShader::Fragment, kLitFragment);
   lit_->link();
+  skin_program_ = std::make_unique<QOpenGLShaderProgram>();
+  skin_program_->addShaderFromSourceCode(QOpenGLShader::Vertex, kSkinVertex);
+  skin_program_->addShaderFromSourceCode(QOpenGLShader::Fragment, kSkinFragment);
+  skin_program_->link();
   flat_ = std::make_unique<QOpenGLShaderProgram>();
   flat_->addShaderFromSourceCode(QOpenGLShader::Vertex, kFlatVertex);
   flat_->addShaderFromSourceCode(QOpenGLShader::Fragment, kFlatFragment);
@@ -613,6 +671,29 @@ QMatrix4x4 FaceViewport::ProjectionMatrix() const {
 }
 
 void FaceViewport::paintGL() {
+  emit PaintStarted();
+  Draw();
+  ++frames_drawn_;
+}
+
+QImage FaceViewport::Grab() {
+  if (!gl_ready_ || !isValid()) return {};
+  makeCurrent();
+  QOpenGLFramebufferObjectFormat format;
+  format.setAttachment(QOpenGLFramebufferObject::Depth);
+  QOpenGLFramebufferObject fbo(size() * devicePixelRatio(), format);
+  fbo.bind();
+  Draw();
+  QImage image = fbo.toImage();
+  fbo.release();
+  doneCurrent();
+  image.setDevicePixelRatio(devicePixelRatio());
+  return image;
+}
+
+void FaceViewport::Draw() {
+  const qreal dpr = devicePixelRatio();
+  glViewport(0, 0, static_cast<int>(width() * dpr), static_cast<int>(height() * dpr));
   glClearColor(0.17f, 0.18f, 0.20f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   if (!face_) return;
@@ -623,24 +704,37 @@ void FaceViewport::paintGL() {
   const QMatrix4x4 model_view = ViewMatrix();
   const QMatrix4x4 mvp = ProjectionMatrix() * model_view;
 
-  lit_->bind();
-  lit_->setUniformValue("u_mvp", mvp);
-  lit_->setUniformValue("u_model_view", model_view);
-  for (DrawBuffer* b : {&skin_, &eyes_}) {
-    const bool eyes = b == &eyes_;
-    lit_->setUniformValue("u_shininess", eyes ? 80.0f : 18.0f);
-    lit_->setUniformValue("u_specular", eyes ? 0.6f : 0.08f);
-    if (b->index_count == 0) continue;
-    if (!eyes) {
-      glEnable(GL_POLYGON_OFFSET_FILL);
-      glPolygonOffset(1.0f, 1.0f);
-    }
-    b->vao.bind();
-    glDrawElements(GL_TRIANGLES, b->index_count, GL_UNSIGNED_INT, nullptr);
-    b->vao.release();
+  if (skin_.index_count > 0) {
+    QOpenGLShaderProgram* program = face_->VertexCount() >= kDenseSkinVertices ? skin_program_.get()
+                                                                               : lit_.get();
+    program->bind();
+    program->setUniformValue("u_mvp", mvp);
+    program->setUniformValue("u_model_view", model_view);
+    program->setUniformValue("u_shininess", 18.0f);
+    program->setUniformValue("u_specular", 0.08f);
+    // A closed, outward-wound skin never shows a back face from outside: culling them halves
+    // the triangles rasterised (a third of a frame's cost on a software rasteriser).
+    if (cull_skin_) glEnable(GL_CULL_FACE);
+    glEnable(GL_POLYGON_OFFSET_FILL);  // the wireframe, when drawn, lies on top
+    glPolygonOffset(1.0f, 1.0f);
+    skin_.vao.bind();
+    glDrawElements(GL_TRIANGLES, skin_.index_count, GL_UNSIGNED_INT, nullptr);
+    skin_.vao.release();
     glDisable(GL_POLYGON_OFFSET_FILL);
+    glDisable(GL_CULL_FACE);
+    program->release();
   }
-  lit_->release();
+  if (eyes_.index_count > 0) {
+    lit_->bind();
+    lit_->setUniformValue("u_mvp", mvp);
+    lit_->setUniformValue("u_model_view", model_view);
+    lit_->setUniformValue("u_shininess", 80.0f);
+    lit_->setUniformValue("u_specular", 0.6f);
+    eyes_.vao.bind();
+    glDrawElements(GL_TRIANGLES, eyes_.index_count, GL_UNSIGNED_INT, nullptr);
+    eyes_.vao.release();
+    lit_->release();
+  }
 
   flat_->bind();
   flat_->setUniformValue("u_mvp", mvp);
@@ -688,7 +782,6 @@ void FaceViewport::paintGL() {
     handles_.vao.release();
     lit_->release();
   }
-  ++frames_drawn_;
 }
 
 void FaceViewport::mousePressEvent(QMouseEvent* event) {

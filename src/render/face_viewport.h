@@ -1,4 +1,4 @@
-// The 3-D viewport (QOpenGLWidget, OpenGL 3.3 core profile): the deformed face lit and
+// The 3-D viewport (a QOpenGLWindow, OpenGL 3.3 core profile): the deformed face lit and
 // smooth-shaded with its eyeballs, optional wireframe, marker vertices, marker goals and muscles
 // (linear as origin → insertion arrows, ellipsoids as three axis ellipses, the selected muscle's
 // zone of influence as a colour map and its handles as small spheres), motion vectors from the
@@ -10,6 +10,12 @@
 // Released); a left click that does not drag emits VertexClicked with the skin vertex under the
 // cursor. Picking casts the cursor's ray against the deformed mesh on the CPU.
 //
+// It is a native OpenGL window, not a QOpenGLWidget: a QOpenGLWidget makes Qt compose the whole
+// main window through OpenGL on every repaint of any widget, which on a software rasteriser
+// (Mesa's llvmpipe) cost most of the CPU and held the live view to ~20 frames/s. Embed it with
+// QWidget::createWindowContainer (MainWindow does). Grab() renders a frame offscreen for
+// screenshots, since widget grabs do not see a native child window's pixels.
+//
 // It knows faces (muscle module), not the pipeline: callers hand it a face and deformed
 // positions; it copies what it draws, so the caller's data may change afterwards. After editing
 // the face's muscles or markers in place, call RigChanged().
@@ -19,7 +25,8 @@
 #include <QOpenGLBuffer>
 #include <QOpenGLShaderProgram>
 #include <QOpenGLVertexArrayObject>
-#include <QOpenGLWidget>
+#include <QOpenGLWindow>
+#include <QImage>
 #include <QOpenGLExtraFunctions>
 #include <QVector3D>
 #include <Eigen/Geometry>
@@ -44,13 +51,16 @@ bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::V
                    const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                    Eigen::Vector3d* hit, int* vertex);
 
-class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
+class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   Q_OBJECT
 
  public:
   enum class View { kFront, kThreeQuarter, kSide };
+  // From this many skin vertices on, the skin is lit per vertex (see kSkinVertex); coarser meshes
+  // are lit per fragment.
+  static constexpr int kDenseSkinVertices = 5000;
 
-  explicit FaceViewport(QWidget* parent = nullptr);
+  explicit FaceViewport(QWindow* parent = nullptr);
   ~FaceViewport() override;
 
   // Shows `face` (not owned; it must outlive its use here or be replaced). Resets the camera.
@@ -87,6 +97,9 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   const Eigen::Matrix3Xd& positions() const { return positions_; }
 
   bool wireframe() const { return wireframe_; }
+  // The current view rendered offscreen at the window's size (device pixels), whatever has been
+  // swapped to the screen; a null image before the window's OpenGL is up.
+  QImage Grab();
   // Number of frames drawn so far (for tests and the status bar).
   int frames_drawn() const { return frames_drawn_; }
 
@@ -104,6 +117,8 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
   void HandleDragged(int muscle, int handle, const Eigen::Vector3d& position);
   void HandleReleased(int muscle, int handle);
   void VertexClicked(int vertex, const Eigen::Vector3d& point);
+  // A frame starts drawing (frameSwapped follows when it is on the screen).
+  void PaintStarted();
 
  private:
   struct Vertex {
@@ -119,6 +134,7 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
     int vertex_count = 0;
   };
 
+  void Draw();  // one frame into the bound framebuffer
   void UploadSkin();
   void UploadEyes();
   void UploadOverlays();
@@ -135,6 +151,8 @@ class FaceViewport : public QOpenGLWidget, protected QOpenGLExtraFunctions {
 
   std::unique_ptr<QOpenGLShaderProgram> lit_;
   std::unique_ptr<QOpenGLShaderProgram> flat_;
+  std::unique_ptr<QOpenGLShaderProgram> skin_program_;
+  bool cull_skin_ = false;  // the skin is closed and wound outward (IsClosedOutward)
   DrawBuffer skin_, eyes_, markers_, muscles_, handles_, goals_;
   bool gl_ready_ = false;
   bool skin_dirty_ = true, eyes_dirty_ = true, overlays_dirty_ = true;
