@@ -1,5 +1,5 @@
 // The GUI's glTF export and OSC streaming (app/gui/main_window.cpp) under a real X display
-// (./facecap.sh test starts a private Xvfb; QOpenGLWidget needs OpenGL).
+// (./facecap.sh test starts a private Xvfb; the OpenGL viewport needs a display).
 #include <gtest/gtest.h>
 
 #include "gui_test_main.h"

@@ -1,5 +1,5 @@
 // GUI smoke tests under a real X display (Xvfb with Mesa's llvmpipe; ./facecap.sh test starts
-// one). QOpenGLWidget needs OpenGL, so QT_QPA_PLATFORM=offscreen is not enough.
+// one). The OpenGL viewport needs a display, so QT_QPA_PLATFORM=offscreen is not enough.
 #include <gtest/gtest.h>
 
 #include "gui_test_main.h"

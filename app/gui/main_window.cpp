@@ -482,6 +482,18 @@ bool MainWindow::OpenFace(const QString& spec) {
 void MainWindow::AddEditDocks(QDockWidget* beside) {
   muscle_editor_ = new MuscleEditor(this);
   tracking_panel_ = new TrackingPanel(this);
+  // Both panels are taller than a laptop screen leaves them: they scroll, so the window still
+  // fits the screen (unscrolled, they made its minimum height 1139 px).
+  for (QDockWidget* dock : {static_cast<QDockWidget*>(muscle_editor_),
+                            static_cast<QDockWidget*>(tracking_panel_)}) {
+    QWidget* body = dock->widget();
+    auto* scroll = new QScrollArea;
+    scroll->setWidgetResizable(true);
+    scroll->setFrameShape(QFrame::NoFrame);
+    scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+    dock->setWidget(scroll);
+    scroll->setWidget(body);
+  }
   addDockWidget(Qt::RightDockWidgetArea, muscle_editor_);
   addDockWidget(Qt::RightDockWidgetArea, tracking_panel_);
   tabifyDockWidget(beside, muscle_editor_);

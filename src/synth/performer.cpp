@@ -93,17 +93,25 @@ void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed
   const float s = static_cast<float>(sigma);
   std::uint64_t bits = 0;
   int left = 0;
-  for (int y = 0; y < view.height; ++y) {
-    std::uint8_t* out = bgr->row(y);
-    for (int i = 0; i < 3 * view.width; ++i, ++in) {
+  // Two passes a row: the noise draws (a table look-up per 16 random bits, scalar), then the
+  // add-and-quantise, which the compiler vectorises. The same numbers as one fused loop, about a
+  // quarter faster (perf, relative to the renderer); it runs on every sample of every frame.
+  const int n = 3 * view.width;
+  std::vector<float> noise(static_cast<size_t>(n));
+  for (int y = 0; y < view.height; ++y, in += n) {
+    for (int i = 0; i < n; ++i) {
       if (left == 0) {
         bits = rng.Next();
         left = 4;
       }
-      const float n = table[bits & 0xffff];
+      noise[i] = table[bits & 0xffff];
       bits >>= 16;
       --left;
-      out[i] = static_cast<std::uint8_t>(std::clamp(*in + s * n + 0.5f, 0.0f, 255.0f));
+    }
+    std::uint8_t* out = bgr->row(y);
+    const float* nz = noise.data();
+    for (int i = 0; i < n; ++i) {
+      out[i] = static_cast<std::uint8_t>(std::clamp(in[i] + s * nz[i] + 0.5f, 0.0f, 255.0f));
     }
   }
 }
