@@ -361,6 +361,7 @@ void AddProcessCommand(CLI::App& app) {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter;
     bool json = false, quiet = false, vmc = false;
     FilterOptions f;
+    double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("DIR", a->dir, "Session folder")->required();
@@ -376,6 +377,9 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
   cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
   cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
+  cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
+                  "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
+      ->capture_default_str();
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs over OSC to HOST:PORT");
   cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
@@ -407,6 +411,7 @@ void AddProcessCommand(CLI::App& app) {
     o.pipeline.filter.min_cutoff_hz = a->f.min_cutoff_hz;
     o.pipeline.filter.beta = a->f.beta;
     o.pipeline.filter.window = a->f.window;
+    o.pipeline.anchor_outlier_mm = a->anchor_outlier_mm;
     o.pipeline.filter.Validate();
     o.face = a->face;
     o.calibration = a->calib;

@@ -32,6 +32,9 @@ void PipelineOptions::Validate() const {
   if (!(neutral_seconds > 0.0)) throw InputError("pipeline: neutral_seconds must be > 0");
   if (!(neutral_max_spread_mm > 0.0)) throw InputError("pipeline: neutral_max_spread_mm must be > 0");
   if (!(fps > 0.0)) throw InputError("pipeline: fps must be > 0");
+  if (!(anchor_outlier_mm >= 0.0) || !std::isfinite(anchor_outlier_mm)) {
+    throw InputError("pipeline: anchor_outlier_mm must be >= 0 (0 keeps every anchor)");
+  }
 }
 
 MarkerTemplate TemplateForFace(const FaceModel& face) {
@@ -100,6 +103,7 @@ void Pipeline::Reset() {
   neutral_ = NeutralReference{};
   neutral_samples_.clear();
   last_head_.resize(3, 0);
+  excluded_anchor_ = -1;
   map_ = RbfMap();
   dofs_ = face_->face.NeutralDofs();
   last_time_s_ = -1.0;
@@ -126,7 +130,7 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
 }
 
 bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
-                             Eigen::Isometry3d* head_from_world) const {
+                             Eigen::Isometry3d* head_from_world) {
   if (options_.head_frame == HeadFrameMode::kPaper) {
     if (anchors_.size() < 4) return false;
     for (int i = 0; i < 4; ++i) {
@@ -139,7 +143,9 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
   }
   std::vector<bool> use(found.size(), false);
   for (int a : anchors_) use[a] = found[a];
-  const RigidFit fit = FitRigid(world, neutral_anchor_frame_, use);
+  const RigidFit fit = FitRigidRobust(world, neutral_anchor_frame_, use, options_.anchor_outlier_mm,
+                                      excluded_anchor_);
+  excluded_anchor_ = fit.valid ? fit.excluded : -1;
   if (!fit.valid) return false;
   *head_from_world = fit.target_from_source;
   return true;

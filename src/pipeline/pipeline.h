@@ -33,6 +33,9 @@ struct PipelineOptions {
   HeadFrameMode head_frame = HeadFrameMode::kRigidFit;
   double neutral_seconds = 1.0;
   double neutral_max_spread_mm = 3.0;  // drift between the halves of the capture
+  // kRigidFit: an anchor this far (mm) from where the others put it is left out of the head
+  // frame for the frame (FitRigidRobust); 0 keeps every anchor.
+  double anchor_outlier_mm = 1.5;
   RbfOptions rbf;
   IkOptions ik;
   ExpressionOptions expression;
@@ -98,7 +101,7 @@ class Pipeline {
  private:
   // head_from_world for this frame's (filtered) markers; false when too few anchors.
   bool HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
-                     Eigen::Isometry3d* head_from_world) const;
+                     Eigen::Isometry3d* head_from_world);
   using Clock = std::chrono::steady_clock;
   double StepTime(double time_s);  // dt since the previous frame
   // The stages after tracking; `r` holds the frame's world markers, lost flags and status.
@@ -119,6 +122,7 @@ class Pipeline {
 
   NeutralReference neutral_;
   Eigen::Matrix3Xd neutral_anchor_frame_;  // anchors of the first neutral frame, in the head frame
+  int excluded_anchor_ = -1;  // the anchor the last head frame left out (FitRigidRobust), or −1
   std::vector<Eigen::Matrix3Xd> neutral_samples_;
   std::vector<int> neutral_seen_;
   RbfMap map_;

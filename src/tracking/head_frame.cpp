@@ -1,6 +1,7 @@
 #include "tracking/head_frame.h"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 namespace facecap {
@@ -56,6 +57,71 @@ RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
   fit.rms = std::sqrt(sum / static_cast<double>(idx.size()));
   fit.valid = true;
   return fit;
+}
+
+namespace {
+
+// The largest residual of the fit over the columns in `use`; its column in *worst.
+double MaxResidual(const RigidFit& fit, const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                   const std::vector<bool>& use, int* worst) {
+  double max = 0.0;
+  *worst = -1;
+  for (Eigen::Index i = 0; i < source.cols() && i < target.cols(); ++i) {
+    if (!use[static_cast<size_t>(i)] || !source.col(i).allFinite() || !target.col(i).allFinite()) continue;
+    const double r = (fit.target_from_source * Eigen::Vector3d(source.col(i)) - target.col(i)).norm();
+    if (r > max) {
+      max = r;
+      *worst = static_cast<int>(i);
+    }
+  }
+  return max;
+}
+
+}  // namespace
+
+RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                        const std::vector<bool>& use, double outlier, int keep_out) {
+  const RigidFit all = FitRigid(source, target, use);
+  if (!all.valid || all.used < 4 || !(outlier > 0.0)) return all;
+  std::vector<bool> in(static_cast<size_t>(std::min(source.cols(), target.cols())), false);
+  for (size_t i = 0; i < in.size(); ++i) in[i] = use.empty() || use[i];
+  if (keep_out >= 0 && static_cast<size_t>(keep_out) < in.size() && in[static_cast<size_t>(keep_out)]) {
+    std::vector<bool> rest = in;
+    rest[static_cast<size_t>(keep_out)] = false;
+    RigidFit fit = FitRigid(source, target, rest);
+    int unused = -1;
+    if (fit.valid && MaxResidual(fit, source, target, rest, &unused) <= outlier / 2.0 &&
+        (fit.target_from_source * Eigen::Vector3d(source.col(keep_out)) - target.col(keep_out)).norm() >
+            outlier / 2.0) {
+      fit.excluded = keep_out;
+      return fit;
+    }
+  }
+  int worst = -1;
+  if (MaxResidual(all, source, target, in, &worst) <= outlier) return all;
+  RigidFit best;
+  double best_agreement = outlier / 2.0;
+  for (size_t k = 0; k < in.size(); ++k) {
+    if (!in[k] || !source.col(static_cast<Eigen::Index>(k)).allFinite() ||
+        !target.col(static_cast<Eigen::Index>(k)).allFinite()) {
+      continue;
+    }
+    std::vector<bool> rest = in;
+    rest[k] = false;
+    RigidFit fit = FitRigid(source, target, rest);
+    if (!fit.valid) continue;
+    int unused = -1;
+    const double agreement = MaxResidual(fit, source, target, rest, &unused);
+    const double off = (fit.target_from_source * Eigen::Vector3d(source.col(static_cast<Eigen::Index>(k))) -
+                        target.col(static_cast<Eigen::Index>(k)))
+                           .norm();
+    if (agreement <= best_agreement && off > outlier) {
+      best_agreement = agreement;
+      fit.excluded = static_cast<int>(k);
+      best = fit;
+    }
+  }
+  return best.valid ? best : all;
 }
 
 }  // namespace facecap

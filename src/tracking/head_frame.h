@@ -22,11 +22,24 @@ struct RigidFit {
   double rms = 0.0;   // residual after the fit (units of the points)
   int used = 0;
   bool valid = false;  // false with fewer than 3 usable points or (nearly) collinear ones
+  int excluded = -1;   // FitRigidRobust: the column left out, or −1
 };
 
 // Best rigid motion taking source columns onto target columns, over the columns with use[i]
 // (all when `use` is empty) and finite values.
 RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                   const std::vector<bool>& use = {});
+
+// FitRigid that leaves out one point moving against the others. Anchors sit on skin, and an
+// expression can move one: the default head's forehead sticker rises 7.8 mm in surprise, which
+// tilts a least-squares head frame by 3° and moves the other markers by up to 5 mm in it. With
+// four or more points, when a point's residual exceeds `outlier`, each point is left out in turn;
+// the fit whose points agree best is kept if they agree within outlier / 2 (every residual) and
+// the left-out point is off by more than `outlier`. Otherwise, and with three points, it is the
+// plain fit. `outlier` ≤ 0 disables it. `keep_out`, the point left out of the last frame's fit,
+// stays out while it is off by more than outlier / 2 (hysteresis: a point near the threshold
+// would otherwise switch the frame between two fits from one frame to the next).
+RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                        const std::vector<bool>& use, double outlier, int keep_out = -1);
 
 }  // namespace facecap
