@@ -1,7 +1,6 @@
 #include "main_window.h"
 
 #include <QActionGroup>
-#include <QPainter>
 #include <QApplication>
 #include <QCloseEvent>
 #include <QFileDialog>
