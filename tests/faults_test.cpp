@@ -29,12 +29,16 @@ std::string MessageOf(const std::function<void()>& f) {
 }
 
 TEST(Faults, TemplateFromAnotherFaceWithTheSameMarkerNamesIsRefused) {
-  // GeoFace uses the same 13 marker names as the default head; with its face name cleared (as
-  // a hand-edited or older template might be) only the vertices tell the faces apart.
+  // GeoFace's 13 markers are the default head's but for one anchor (below_nose, the paper's,
+  // where the default head has nasion); renamed to match and with its face name cleared (as a
+  // hand-edited or older template might be), only the vertices tell the faces apart.
   const LoadedFace geo = LoadTestFace("geoface");
   const LoadedFace face = LoadFace("default");
   MarkerTemplate t = TemplateForFace(geo.face);
   t.face.clear();
+  for (TemplateMarker& m : t.markers) {
+    if (m.name == "below_nose") m.name = "nasion";
+  }
   const std::string message = MessageOf(
       [&] { Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), t); });
   EXPECT_NE(message.find("binds 'forehead' to vertex " + std::to_string(geo.face.rig.markers[0].vertex)),

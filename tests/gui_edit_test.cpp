@@ -269,14 +269,14 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   TrackingPanel* panel = w.window.tracking_panel();
   const SynthFrame truth = PanelFrame(*w.window.face());
   ASSERT_EQ(panel->frame().left.image.data, truth.stereo.left.image.data);
-  // Brush the stickers of the first half of the markers (3×3 around the centre), and skin and
-  // wall as background.
+  // Brush every other sticker, over the whole face (5×5 around the centre, as the brush's radius
+  // 2), and skin and wall as background.
   const int n = static_cast<int>(truth.truth.markers.size());
   QVector<QPoint> sticker, background;
-  for (int i = 0; i < n / 2; ++i) {
+  for (int i = 0; i < n; i += 2) {
     const Eigen::Vector2d uv = truth.truth.markers[i].views[0].uv;
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) sticker.push_back(QPoint(std::lround(uv.x()) + dx, std::lround(uv.y()) + dy));
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) sticker.push_back(QPoint(std::lround(uv.x()) + dx, std::lround(uv.y()) + dy));
     }
   }
   const Eigen::Vector2d cheek = truth.truth.markers[0].views[0].uv;
@@ -296,12 +296,11 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   };
   for (const QPoint& p : background) EXPECT_FALSE(accepted(p.x(), p.y())) << p.x() << "," << p.y();
   // It generalises to the stickers it was not shown.
-  int others = 0;
-  for (int i = n / 2; i < n; ++i) {
+  for (int i = 1; i < n; i += 2) {
     const Eigen::Vector2d uv = truth.truth.markers[i].views[0].uv;
-    others += accepted(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
+    EXPECT_TRUE(accepted(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y()))))
+        << truth.truth.markers[i].name << " is not accepted";
   }
-  EXPECT_EQ(others, n - n / 2);
   // Brushing every sticker in both views as the brush does (radius 2), and the skin around them
   // as background, lets the tracker find and label them all.
   for (int view = 0; view < 2; ++view) {

@@ -246,10 +246,10 @@ TEST(Import, BadMarkerMapsAreRefusedWithAReason) {
   };
   expect({{{"nose_tip", "A"}}}, "has no marker 'nose_tip'");
   expect({{{"forehead", "Z"}}}, "t.c3d has no marker 'Z'");
-  expect({{{"forehead", "A"}, {"below_nose", "B"}, {"chin", "C"}}}, "2 anchors mapped");
-  expect({{{"forehead", "A"}, {"below_nose", "B"}, {"left_outer_eye", "C"}, {"chin", "E"}}}, "has no valid sample");
+  expect({{{"forehead", "A"}, {"nasion", "B"}, {"chin", "C"}}}, "2 anchors mapped");
+  expect({{{"forehead", "A"}, {"nasion", "B"}, {"left_outer_eye", "C"}, {"chin", "E"}}}, "has no valid sample");
   // Random points do not hold still: no neutral.
-  expect({{{"forehead", "A"}, {"below_nose", "B"}, {"left_outer_eye", "C"}}}, "no still neutral");
+  expect({{{"forehead", "A"}, {"nasion", "B"}, {"left_outer_eye", "C"}}}, "no still neutral");
 
   EXPECT_THROW(MarkerMap::FromJson("{\"format\": \"facecap.marker_map\", \"version\": 1}", "m.json"), InputError);
   EXPECT_THROW(MarkerMap::FromJson("{\"format\": \"facecap.marker_map\", \"version\": 1, \"markers\": {\"a\": 3}}", "m.json"),

@@ -219,9 +219,47 @@ TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
   const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
   ASSERT_TRUE(s.has_truth);
   EXPECT_EQ(s.label_swaps, 0);
-  // Measured 0.989: the markers lost are the below-nose anchor while the nose hides it.
-  EXPECT_GT(s.tracked_fraction, 0.98);
-  EXPECT_LT(s.marker_rmse_mm, 4.0);
+  // Measured 1.000 and 0.60 mm (with the old below-nose anchor, which the nose hid from the upper
+  // camera: 0.989 and ~1.5 mm).
+  EXPECT_GE(s.tracked_fraction, 0.995);
+  EXPECT_LT(s.marker_rmse_mm, 1.0);
+}
+
+TEST(Pipeline, TheTrackerFollowsTheOpenJawWhileSurpriseRaisesTheForeheadAnchor) {
+  // Surprise raises the forehead anchor 7.8 mm (frontalis) and drops the chin 21 mm (jaw). The
+  // tracker's head model predicts lost markers and gates every marker against its neutral place;
+  // fitted to all four anchors it tilts with the forehead, and the chin then fell outside the
+  // gate and stayed lost (measured, seed 1: chin found 0.94 with 57 label swaps; seeds 2 and 3:
+  // 0.66 and 0.64). Leaving out the moved anchor keeps every marker (1.000 on the three seeds).
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.noise_sigma = 2.0;
+  o.head_motion.enabled = true;
+  o.seed = 2;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
+  SynthSessionOptions so;
+  so.face_spec = "default";
+  const auto tmp = TestTempDir();
+  WriteSynthSession(performer, so, tmp / "session");
+  auto chin_found = [](const ProcessSummary& s) {
+    for (const auto& m : s.markers) {
+      if (m.name == "chin") return m.found;
+    }
+    ADD_FAILURE() << "no chin in the summary";
+    return 0.0;
+  };
+  const ProcessSummary robust = ProcessSession(tmp / "session", tmp / "robust", ProcessOptions{});
+  ASSERT_TRUE(robust.has_truth);
+  EXPECT_GE(robust.tracked_fraction, 0.995);
+  EXPECT_GE(chin_found(robust), 0.99);
+  EXPECT_EQ(robust.label_swaps, 0);
+  EXPECT_LT(robust.mesh_rmse_mm, 1.0);
+  // The same session with every anchor kept in the head model (and the head frame).
+  ProcessOptions plain;
+  plain.pipeline.anchor_outlier_mm = 0.0;
+  const ProcessSummary all_anchors = ProcessSession(tmp / "session", tmp / "plain", plain);
+  EXPECT_LT(chin_found(all_anchors), 0.9);
+  EXPECT_GT(all_anchors.mesh_rmse_mm, robust.mesh_rmse_mm);
 }
 
 TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {

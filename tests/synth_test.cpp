@@ -254,9 +254,8 @@ TEST(SynthPerformer, GroundTruthIsConsistent) {
         const Eigen::Vector3d h = cam.ProjectionMatrix() * m.point_in_world.homogeneous();
         EXPECT_LT((h.hnormalized() - m.views[v].uv).norm(), kPixelTol);
         EXPECT_LT((m.views[v].uv_disc - m.views[v].uv).norm(), 0.02);  // perspective bias
-        // Every sticker is seen, except below_nose: the default head's vertex for it (5905,
-        // subnasale) lies in the pocket behind the columella, which hides it from the front.
-        if (m.name == "below_nose") continue;
+        // Every sticker is seen whole by both cameras (the default rig's anchors include the
+        // nasion rather than a philtrum sticker the nose hides from the upper camera).
         EXPECT_EQ(m.views[v].state, StickerVisibility::kVisible)
             << m.name << " frame " << f << " view " << v << " fraction " << m.views[v].visible_fraction;
       }
@@ -329,7 +328,7 @@ TEST(SynthPerformer, HandOccludesMarkersAndIsFlagged) {
   for (std::int64_t f = 30; f <= 60; ++f) {
     p.Render(f, &frame);
     for (const MarkerTruth& m : frame.truth.markers) {
-      partial += m.name != "below_nose" && m.views[0].state == StickerVisibility::kPartial;
+      partial += m.views[0].state == StickerVisibility::kPartial;
     }
   }
   EXPECT_GT(partial, 0);

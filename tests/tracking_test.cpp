@@ -300,7 +300,7 @@ TEST(HeadFrame, RigidFitRecoversMotionFromAnyThreeAnchors) {
 }
 
 TEST(HeadFrame, RobustFitLeavesOutTheOneAnchorAnExpressionMoves) {
-  // The default head's four anchors (mm): forehead, outer eyes, below the nose.
+  // Four anchors laid out as the paper's (mm): forehead, outer eyes, below the nose.
   Eigen::Matrix3Xd neutral(3, 4);
   neutral << 0, -49, 49, 0, 47, 4.5, 4.5, -45, 86, 67, 67, 82;
   std::mt19937 rng(11);

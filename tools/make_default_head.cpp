@@ -810,10 +810,12 @@ int main(int argc, char** argv) {
   };
   mk("forehead", fh, "anchor");
   mk("left_outer_eye", outerEye(0), "anchor");
-  // Below the nose: on the philtrum a few mm under the subnasale, facing the cameras (the
-  // subnasale itself hides behind the columella from an upper camera).
-  int belowNose = nearestSkin(mesh.v[sn] + V3(0, -5, 1), [&](int k) { return onMid(k) && front(k) && W[k] == 0; });
-  mk("below_nose", belowNose, "anchor");
+  // The fourth anchor sits on the nasion, not below the nose as in the paper: a sticker on the
+  // philtrum is partly hidden by the nose from the upper camera of the vertical rig (seen at 53 %
+  // and 77 % in the two views), which put it ~5 mm off and tilted the head frame, while the nasion
+  // is seen whole by both cameras, is far from the other anchors in depth and height, and no
+  // muscle of the rig moves it.
+  mk("nasion", lmId("nasion"), "anchor");
   mk("right_outer_eye", outerEye(1), "anchor");
   mk("left_mid_brow", lmId("left_mid_brow"), "expression");
   mk("right_mid_brow", lmId("right_mid_brow"), "expression");

@@ -16,6 +16,13 @@ double Us(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::micro>(b - a).count();
 }
 
+// The tracker's head model leaves out the same moved anchor as the pipeline's head frame.
+TrackerOptions TrackerOptionsFor(const PipelineOptions& options) {
+  TrackerOptions t = options.tracker;
+  t.anchor_outlier_mm = options.anchor_outlier_mm;
+  return t;
+}
+
 }  // namespace
 
 PipelineOptions::PipelineOptions() {
@@ -58,7 +65,7 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
     : face_(face),
       rig_(rig),
       options_(options),
-      tracker_(rig, predicate, marker_template, options.tracker),
+      tracker_(rig, predicate, marker_template, TrackerOptionsFor(options)),
       filter_(marker_template.size(), options.filter),
       deformer_(&face->face),
       ik_(&deformer_, BindMarkers(deformer_, face->face.rig.markers)) {

@@ -36,6 +36,9 @@ void TrackerOptions::Validate() const {
   if (!(max_epipolar_px > 0 && max_reprojection_px > 0 && max_neutral_deviation_mm > 0)) {
     throw InputError("tracker: thresholds must be > 0");
   }
+  if (!(anchor_outlier_mm >= 0.0) || !std::isfinite(anchor_outlier_mm)) {
+    throw InputError("tracker: anchor_outlier_mm must be >= 0 (0 keeps every anchor)");
+  }
   if (!(init_min_depth_mm > 0 && init_max_depth_mm > init_min_depth_mm)) {
     throw InputError("tracker: initialisation depth range must be increasing and > 0");
   }
@@ -60,6 +63,7 @@ void MarkerTracker::Reset() {
   initialised_ = false;
   all_lost_frames_ = 0;
   poor_frames_ = 0;
+  excluded_anchor_ = -1;
   for (TemplateMarker& m : template_.markers) {
     m.lost = true;
     m.lost_frames = 0;
@@ -258,13 +262,18 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   const Image* images[2] = {&frame.left.image, &frame.right.image};
 
   // Head model: where each marker should be if the face were neutral (rigid fit of the tracked
-  // anchors to their neutral head-frame positions).
+  // anchors to their neutral head-frame positions). It is robust to one anchor an expression
+  // moved: a plain fit tilts with a raised forehead sticker, and the error it puts on the
+  // predictions and the neutral gate grows with the distance from the anchors — the chin of an
+  // open-mouthed surprise was rejected and stayed lost for 1.4 s.
   bool have_head = false;
   Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
   if (template_.neutral.valid) {
     std::vector<bool> use(static_cast<size_t>(n), false);
     for (int a : template_.AnchorIndices()) use[a] = !template_.markers[a].lost;
-    const RigidFit fit = FitRigid(template_.neutral.in_head, world_, use);
+    const RigidFit fit =
+        FitRigidRobust(template_.neutral.in_head, world_, use, options_.anchor_outlier_mm, excluded_anchor_);
+    excluded_anchor_ = fit.valid ? fit.excluded : -1;
     if (fit.valid) {
       have_head = true;
       world_from_head = fit.target_from_source;
@@ -349,7 +358,13 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     }
   }
   all_lost_frames_ = found == 0 ? all_lost_frames_ + 1 : 0;
-  poor_frames_ = found < n - n / 4 ? poor_frames_ + 1 : 0;
+  // Poor: a quarter of the markers lost, or (with a neutral reference) fewer than three anchors —
+  // then nothing checks the labels, and after a jump of the head the search regions can hold
+  // the wrong stickers (measured: 10 of 13 "tracked" for a second, none of them right).
+  int anchors_found = 0;
+  for (int a : template_.AnchorIndices()) anchors_found += !template_.markers[a].lost;
+  const bool poor = found < n - n / 4 || (template_.neutral.valid && anchors_found < 3);
+  poor_frames_ = poor ? poor_frames_ + 1 : 0;
   if (all_lost_frames_ >= options_.reinitialise_after_frames) {
     Reset();
     result->status = "every marker lost: re-initialising";
@@ -378,7 +393,7 @@ bool MarkerTracker::ConsistentWithNeutral() const {
   const int n = template_.size();
   std::vector<bool> use(static_cast<size_t>(n), false);
   for (int a : template_.AnchorIndices()) use[a] = true;
-  const RigidFit fit = FitRigid(template_.neutral.in_head, world_, use);
+  const RigidFit fit = FitRigidRobust(template_.neutral.in_head, world_, use, options_.anchor_outlier_mm);
   if (!fit.valid || fit.rms > 5.0) return false;
   for (int m = 0; m < n; ++m) {
     const Eigen::Vector3d expected = fit.target_from_source * Eigen::Vector3d(template_.neutral.in_head.col(m));

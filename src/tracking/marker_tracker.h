@@ -8,7 +8,7 @@
 // Tracking: each marker is searched only in a region around its prediction (position +
 // velocity); candidates are assigned one-to-one (minimum total distance); a marker needs both
 // views, the epipolar constraint and a small reprojection error. Once a neutral reference is
-// known, a rigid fit of the anchors gates every marker against its neutral head-frame position
+// known, a rigid fit of the anchors (leaving out one an expression moved) gates every marker against its neutral head-frame position
 // (catching label swaps) and predicts where lost markers will reappear.
 // Loss: a marker with no acceptable candidate keeps its previous position and is flagged lost.
 #pragma once
@@ -31,6 +31,9 @@ struct TrackerOptions {
   double max_epipolar_px = 3.0;
   double max_reprojection_px = 2.5;
   double max_neutral_deviation_mm = 25.0;  // gate in the head frame (needs a neutral reference)
+  // The head model leaves out an anchor this far (mm) from where the others put it
+  // (FitRigidRobust); 0 keeps every anchor. The pipeline sets it to its own head-frame value.
+  double anchor_outlier_mm = 1.5;
   double init_min_depth_mm = 300.0;
   double init_max_depth_mm = 3000.0;
   double init_max_layout_rms_mm = 20.0;  // labelling fit must be at least this good
@@ -79,7 +82,8 @@ class MarkerTracker {
   BlobDetector detector_;
   bool initialised_ = false;
   int all_lost_frames_ = 0;
-  int poor_frames_ = 0;  // consecutive frames with a quarter or more of the markers lost
+  int poor_frames_ = 0;  // consecutive frames with a quarter of the markers, or the head model, lost
+  int excluded_anchor_ = -1;  // the anchor the head model left out last frame (hysteresis)
   Eigen::Matrix3Xd world_;
   std::vector<double> reprojection_;
 };
