@@ -184,7 +184,7 @@ TEST(BlobDetector, DegenerateFrames) {
   const ColourPredicate p = ColourPredicate::DefaultBlue();
   const BlobDetector detector(&p);
   EXPECT_TRUE(detector.Detect(DrawDiscs(64, 48, {})).empty()) << "no markers";
-  // A single isolated blue pixel is removed by the median; a huge blue wall by the area limit.
+  // A single isolated blue pixel and a huge blue wall are removed by the area limits.
   Image img = DrawDiscs(64, 48, {{10.5, 10.5, 0.5}});
   EXPECT_TRUE(detector.Detect(img).empty());
   EXPECT_TRUE(detector.Detect(DrawDiscs(640, 480, {{320, 240, 200}})).empty());
@@ -193,6 +193,23 @@ TEST(BlobDetector, DegenerateFrames) {
   for (int i = 0; i < 40; ++i) many.push_back({20.0 + 15 * (i % 20), 20.0 + 30 * (i / 20), 4.0});
   EXPECT_EQ(detector.Detect(DrawDiscs(640, 480, many)).size(), 40u);
   EXPECT_THROW(detector.Detect(Image()), InputError);
+}
+
+TEST(BlobDetector, AStickerSeenEdgeOnIsFoundUnlessTheMedianIsOn) {
+  // A sticker seen nearly edge-on: its blue core is a line one pixel thick (10 px long, at
+  // y = 20). The paper's 3×3 median erases it; the default detector keeps it.
+  std::vector<Eigen::Vector3d> line;
+  for (int x = 10; x < 20; ++x) line.push_back({x + 0.5, 20.5, 0.55});
+  const Image img = DrawDiscs(64, 48, line);
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const std::vector<Blob> found = BlobDetector(&p).Detect(img);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NEAR(found[0].x, 15.0, 0.1);
+  EXPECT_NEAR(found[0].y, 20.5, 0.1);
+  BlobDetectorOptions paper;
+  paper.median = true;
+  EXPECT_TRUE(BlobDetector(&p, paper).Detect(img).empty());
+  EXPECT_TRUE(DetectBlobsOpenCv(img, p, paper).empty());
 }
 
 TEST(BlobDetector, AgreesWithTheOpenCvBaseline) {

@@ -83,8 +83,12 @@ struct Stats {
 struct PlaneFit {
   Eigen::Matrix3d coeff = Eigen::Matrix3d::Zero();  // column c: channel c = a + b·dx + c·dy
   double cx = 0.0, cy = 0.0;
+  // Written out per channel: the product with a temporary Eigen::Vector3d(1, dx, dy) went through
+  // the stack with a store-forwarding stall, the costliest instruction of ROI detection.
   Eigen::Vector3d At(double x, double y) const {
-    return coeff.transpose() * Eigen::Vector3d(1.0, x - cx, y - cy);
+    const double dx = x - cx, dy = y - cy;
+    return {coeff(0, 0) + coeff(1, 0) * dx + coeff(2, 0) * dy, coeff(0, 1) + coeff(1, 1) * dx + coeff(2, 1) * dy,
+            coeff(0, 2) + coeff(1, 2) * dx + coeff(2, 2) * dy};
   }
 };
 
@@ -184,24 +188,29 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   thread_local std::vector<char> use;
   // The detector's mask over `outer` (0 outside its rect), read many times below.
   win.assign(static_cast<size_t>(ow) * oh, 0);
+  // Raw pointers into the thread-local buffers: through the vectors every byte store could alias
+  // their internals, and the loops below reloaded the thread-local address for each pixel (8 %
+  // of the centroid's time in a profile of ROI detection).
+  std::uint8_t* const winp = win.data();
   for (int y = std::max(outer.y0, mask_rect.y0); y < std::min(outer.y1, mask_rect.y1); ++y) {
     const std::uint8_t* m = mask->data() + static_cast<size_t>(y - mask_rect.y0) * mask_rect.width();
-    std::uint8_t* w = win.data() + static_cast<size_t>(y - outer.y0) * ow;
+    std::uint8_t* w = winp + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = std::max(outer.x0, mask_rect.x0); x < std::min(outer.x1, mask_rect.x1); ++x) {
       w[x - outer.x0] = m[x - mask_rect.x0] != 0;
     }
   }
   auto win_at = [&](int x, int y) {
     return x >= outer.x0 && x < outer.x1 && y >= outer.y0 && y < outer.y1 &&
-           win[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)] != 0;
+           winp[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)] != 0;
   };
   // Separable Chebyshev distance from the mask pixels inside the component's box: per row the
   // horizontal distance to the nearest seed (|dx| ≤ 2, else 3), then d = min over |dy| ≤ 2 of
   // max(|dy|, horizontal).
   horizontal.assign(static_cast<size_t>(ow) * oh, 3);
+  std::uint8_t* const horizontalp = horizontal.data();
   for (int y = s.box.y0; y < s.box.y1; ++y) {
-    const std::uint8_t* w = win.data() + static_cast<size_t>(y - outer.y0) * ow;
-    std::uint8_t* h = horizontal.data() + static_cast<size_t>(y - outer.y0) * ow;
+    const std::uint8_t* w = winp + static_cast<size_t>(y - outer.y0) * ow;
+    std::uint8_t* h = horizontalp + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = s.box.x0; x < s.box.x1; ++x) {
       if (!w[x - outer.x0]) continue;
       for (int xx = std::max(outer.x0, x - 2); xx < std::min(outer.x1, x + 3); ++xx) {
@@ -211,15 +220,16 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     }
   }
   dist.assign(static_cast<size_t>(ow) * oh, 3);
+  std::uint8_t* const distp = dist.data();
   for (int y = std::max(outer.y0, s.box.y0 - 2); y < std::min(outer.y1, s.box.y1 + 2); ++y) {
-    std::uint8_t* d = dist.data() + static_cast<size_t>(y - outer.y0) * ow;
+    std::uint8_t* d = distp + static_cast<size_t>(y - outer.y0) * ow;
     for (int yy = std::max(s.box.y0, y - 2); yy < std::min(s.box.y1, y + 3); ++yy) {
       const auto dy = static_cast<std::uint8_t>(std::abs(yy - y));
-      const std::uint8_t* h = horizontal.data() + static_cast<size_t>(yy - outer.y0) * ow;
+      const std::uint8_t* h = horizontalp + static_cast<size_t>(yy - outer.y0) * ow;
       for (int i = 0; i < ow; ++i) d[i] = std::min(d[i], std::max(dy, h[i]));
     }
   }
-  auto dist_at = [&](int x, int y) { return dist[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)]; };
+  auto dist_at = [&](int x, int y) { return distp[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)]; };
 
   // The sticker's colour: the interior (mask pixels whose 4-neighbours are all in the mask).
   Eigen::Vector3d sticker = Eigen::Vector3d::Zero();
@@ -227,19 +237,27 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   ring.clear();
   for (int y = outer.y0; y < outer.y1; ++y) {
     const std::uint8_t* row = image.row(y);
-    const std::uint8_t* w = win.data() + static_cast<size_t>(y - outer.y0) * ow;
+    const std::uint8_t* w = winp + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = outer.x0; x < outer.x1; ++x) {
       const int d = dist_at(x, y);
       const bool here = w[x - outer.x0] != 0;
       const bool core = d == 0 && win_at(x - 1, y) && win_at(x + 1, y) && win_at(x, y - 1) && win_at(x, y + 1);
       if (!core && (d < 3 || here)) continue;  // neither interior nor background ring
       const YuvSample p = PixelYuv(image, row, x);
-      const Eigen::Vector3d c(p.y, p.u, p.v);
+      // Scalar stores: a temporary Eigen::Vector3d here was written and re-read through the
+      // stack with a store-forwarding stall (10 % of the centroid's time).
       if (core) {
-        sticker += c;
+        sticker[0] += p.y;
+        sticker[1] += p.u;
+        sticker[2] += p.v;
         ++n_sticker;
       } else {
-        ring.push_back({static_cast<float>(x + 0.5), static_cast<float>(y + 0.5), c});
+        RingSample& r = ring.emplace_back();
+        r.x = static_cast<float>(x + 0.5);
+        r.y = static_cast<float>(y + 0.5);
+        r.c[0] = p.y;
+        r.c[1] = p.u;
+        r.c[2] = p.v;
       }
     }
   }

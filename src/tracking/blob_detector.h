@@ -31,7 +31,13 @@ struct Blob {
 };
 
 struct BlobDetectorOptions {
-  bool median = true;           // 3×3 median of the mask
+  // 3×3 median of the mask (the paper's). Off by default: it erases a sticker seen edge-on, whose
+  // blue core is a line a pixel or two thick — a cheek raised in a smile under a head turn was
+  // lost for a second (seed 2) — while the area limit already removes isolated noise pixels and
+  // the weighted centroid does not need a smooth mask. Measured on five synthetic sessions
+  // (noise 2, head motion): tracked 0.996–1.000 → 1.000 every one; with distractors, a hand and
+  // a light change 0.979 → 0.989, every marker-frame the hand does not hide.
+  bool median = false;
   int min_area = 4;             // pixels
   int max_area = 2500;
   double merge_distance = 4.0;  // px between centroids: pieces of one sticker are merged
