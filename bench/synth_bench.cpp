@@ -5,6 +5,10 @@
 //   BM_SynthRender_Baseline  the reference rasteriser (every triangle, per-pixel barycentrics
 //                            from scratch, no culling), otherwise identical
 //   BM_SynthRender_Noise     as BM_SynthRender with σ = 2 grey levels of sensor noise
+//   BM_SynthLive             the live demo's camera: σ = 2, the wall's noise cycled over 16
+//                            frames and fresh noise only where the face, stickers and hand are
+//   BM_SynthLive_Baseline    the same frames with fresh noise on every pixel (= _Noise without
+//                            the BGR images)
 // The time includes deformation, normals, both views, quantisation and YUYV conversion.
 // Target: 5–20 ms per stereo frame.
 #include <benchmark/benchmark.h>
@@ -33,7 +37,8 @@ const LoadedFace* DefaultFace(std::string* error) {
   return face.get();
 }
 
-void RunRender(benchmark::State& state, RasterMode mode, double noise) {
+void RunRender(benchmark::State& state, RasterMode mode, double noise, int background_noise_frames = 0,
+               bool keep_bgr = true) {
   std::string error;
   const LoadedFace* face = DefaultFace(&error);
   if (!face) {
@@ -43,6 +48,8 @@ void RunRender(benchmark::State& state, RasterMode mode, double noise) {
   SynthOptions options;
   options.render.mode = mode;
   options.noise_sigma = noise;
+  options.background_noise_frames = background_noise_frames;
+  options.keep_bgr = keep_bgr;
   SyntheticPerformer performer(&face->face, PerformanceByName(*face, "all"), options);
   const std::int64_t n = performer.NaturalFrameCount();
   SynthFrame frame;
@@ -62,10 +69,14 @@ void BM_SynthRender_Baseline(benchmark::State& state) {
   RunRender(state, RasterMode::kReference, 0.0);
 }
 void BM_SynthRender_Noise(benchmark::State& state) { RunRender(state, RasterMode::kFast, 2.0); }
+void BM_SynthLive(benchmark::State& state) { RunRender(state, RasterMode::kFast, 2.0, 16, false); }
+void BM_SynthLive_Baseline(benchmark::State& state) { RunRender(state, RasterMode::kFast, 2.0, 0, false); }
 
 BENCHMARK(BM_SynthRender)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SynthRender_Baseline)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SynthRender_Noise)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SynthLive)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SynthLive_Baseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace facecap

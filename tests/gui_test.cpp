@@ -165,6 +165,16 @@ TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
   const WorkerStats w = window.worker()->stats();
   EXPECT_GT(w.frames, 5u);
   EXPECT_LE(w.mailbox_depth_max, 1);
+  // Each live frame is drawn once: over two seconds of capture the viewport draws no more often
+  // than frames are shown (a stray update() drew every live frame twice, halving the frame rate
+  // the software rasteriser could keep), give or take an expose.
+  const int drawn_before = window.viewport()->frames_drawn();
+  const std::uint64_t shown_before = window.measurement().frames_shown;
+  QTest::qWait(2000);
+  const int drawn = window.viewport()->frames_drawn() - drawn_before;
+  const auto shown = static_cast<int>(window.measurement().frames_shown - shown_before);
+  EXPECT_GT(shown, 10);
+  EXPECT_LE(drawn, shown + 3) << drawn << " draws for " << shown << " frames shown";
   // The expression chart has one line per expression (neutral is not plotted) with points.
   ASSERT_TRUE(WaitFor([&] { return window.expression_chart()->points_in(0) > 2; }, 10.0));
   EXPECT_EQ(window.expression_chart()->series_count(), 6);

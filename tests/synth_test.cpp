@@ -235,6 +235,77 @@ TEST(SynthPerformer, SameSeedSameBytesDifferentSeedDifferentNoise) {
   EXPECT_EQ(fa.stereo.skew_ns(), 0);
 }
 
+TEST(SynthPerformer, CycledBackgroundNoiseRendersTheSameFace) {
+  // The live demo's mode: the wall's noise is drawn once for 16 frames and cycled, and only the
+  // pixels the foreground drew get fresh noise. Without noise it must give the full render's
+  // bytes exactly, in any order of frames (the face, the stickers and a hand crossing the view
+  // move the drawn region every frame); with noise, the same statistics.
+  const LoadedFace& face = DefaultFace();
+  const Script script = PerformanceByName(face, "surprise");
+  SynthOptions full = NoisyOptions(5);
+  full.hand.enabled = true;
+  full.hand.start_s = 0.5;
+  full.hand.duration_s = 1.0;
+  full.keep_bgr = false;
+  SynthOptions cycled = full;
+  cycled.background_noise_frames = 16;
+  for (double sigma : {0.0, 2.0}) {
+    full.noise_sigma = cycled.noise_sigma = sigma;
+    SyntheticPerformer a(&face.face, script, full);
+    SyntheticPerformer b(&face.face, script, cycled);
+    SynthOptions clean_options = full;
+    clean_options.noise_sigma = 0.0;
+    SyntheticPerformer clean(&face.face, script, clean_options);
+    SynthFrame fa, fb, fc, fb16;
+    double sum_full = 0.0, sum2_full = 0.0, sum_cycled = 0.0, sum2_cycled = 0.0;
+    long n = 0;
+    for (std::int64_t f : {0, 20, 21, 35, 3, 44, 60}) {
+      a.Render(f, &fa);
+      b.Render(f, &fb);
+      EXPECT_TRUE(fb.bgr[0].empty());
+      if (sigma == 0.0) {
+        EXPECT_EQ(fa.stereo.left.image.data, fb.stereo.left.image.data) << "frame " << f;
+        EXPECT_EQ(fa.stereo.right.image.data, fb.stereo.right.image.data) << "frame " << f;
+        continue;
+      }
+      clean.Render(f, &fc);
+      for (size_t i = 0; i < fc.stereo.left.image.data.size(); i += 2) {  // luma bytes
+        const int c = fc.stereo.left.image.data[i];
+        if (c < 20 || c > 235) continue;
+        const double da = static_cast<double>(fa.stereo.left.image.data[i]) - c;
+        const double db = static_cast<double>(fb.stereo.left.image.data[i]) - c;
+        sum_full += da;
+        sum2_full += da * da;
+        sum_cycled += db;
+        sum2_cycled += db * db;
+        ++n;
+      }
+    }
+    if (sigma == 0.0) continue;
+    const double sd_full = std::sqrt(sum2_full / n - std::pow(sum_full / n, 2));
+    const double sd_cycled = std::sqrt(sum2_cycled / n - std::pow(sum_cycled / n, 2));
+    EXPECT_NEAR(sum_cycled / n, sum_full / n, 0.05);
+    EXPECT_NEAR(sd_cycled, sd_full, 0.05 * sd_full);
+    EXPECT_GT(sd_cycled, 1.0);
+    // The wall's noise repeats after 16 frames (the top-left corner is wall), the face's does not.
+    b.Render(10, &fb);
+    b.Render(26, &fb16);
+    b.Render(11, &fc);
+    const Image& i10 = fb.stereo.left.image;
+    auto corner_equal = [&](const Image& other) {
+      for (int y = 0; y < 40; ++y) {
+        if (!std::equal(i10.row(y), i10.row(y) + 160, other.row(y))) return false;
+      }
+      return true;
+    };
+    EXPECT_TRUE(corner_equal(fb16.stereo.left.image));
+    EXPECT_FALSE(corner_equal(fc.stereo.left.image));
+    EXPECT_NE(i10.data, fb16.stereo.left.image.data) << "the face region has fresh noise";
+  }
+  cycled.keep_bgr = true;
+  EXPECT_THROW(SyntheticPerformer(&face.face, script, cycled), InputError);
+}
+
 TEST(SynthPerformer, GroundTruthIsConsistent) {
   const LoadedFace& face = DefaultFace();
   SyntheticPerformer p(&face.face, PerformanceByName(face, "all"), SynthOptions{});

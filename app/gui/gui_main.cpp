@@ -196,6 +196,7 @@ int main(int argc, char** argv) {
       o["frames_processed"] = static_cast<double>(w.frames);
       o["frames_shown"] = static_cast<double>(m.frames_shown);
       o["frames_painted"] = static_cast<double>(m.frames_painted);
+      o["viewport_draws_total"] = static_cast<double>(window.viewport()->frames_drawn());  // since start
       o["results_dropped"] = static_cast<double>(w.dropped_results);
       o["source_frames_skipped"] = static_cast<double>(w.source_overrun);
       o["queue_depth_max"] = w.mailbox_depth_max;

@@ -69,6 +69,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   connect(&play_timer_, &QTimer::timeout, this, &MainWindow::Tick);
   status_timer_.setInterval(250);
   connect(&status_timer_, &QTimer::timeout, this, &MainWindow::UpdateStatus);
+  display_timer_.setSingleShot(true);
+  connect(&display_timer_, &QTimer::timeout, this, &MainWindow::ShowFrameDetails);
   status_timer_.start();
   dof_panel_clock_.start();
 }
@@ -634,16 +636,16 @@ void MainWindow::TakeResult() {
   std::shared_ptr<const LiveFrame> frame = worker_->TakeLatest();
   if (!frame) return;
   last_frame_ = frame;
-  stereo_view_->SetFrame(frame);
   const FrameRecord& r = frame->record;
   if (follow_capture_ && loaded_ && frame->positions.cols() == loaded_->face.VertexCount()) {
     dofs_ = r.dofs;
     positions_ = frame->positions;
-    viewport_->SetDeformation(positions_, frame->eyes);
     ++measurement_.frames_shown;
     pending_paint_capture_ns_ = frame->capture_ns;
     pending_published_ns_ = frame->published_ns;
     pending_taken_ns_ = MonotonicNowNs();
+    // The face first, painted now: the rest of this frame's display can wait for it.
+    viewport_->SetDeformation(positions_, frame->eyes, /*paint_now=*/true);
     // Sliders follow at 10 Hz: they are for reading, and 30 sliders at 60 Hz cost the GUI.
     if (dof_panel_clock_.elapsed() >= 100) {
       dof_panel_->SetDofs(dofs_);
@@ -653,6 +655,24 @@ void MainWindow::TakeResult() {
   if (!r.expression.distances.empty()) {
     chart_->AddSample(r.time_s, r.expression.distances, r.expression.nearest, r.expression.margin);
   }
+  // The camera views and the timeline follow at up to 30 Hz: they are for watching, and
+  // repainting them for every frame of a 60 Hz source held the face's next frame back. A frame
+  // that comes sooner is shown when the 33 ms are up (the last of a scrub must not be lost).
+  const qint64 since = display_clock_.isValid() ? display_clock_.elapsed() : 1000;
+  if (since >= kDisplayIntervalMs) {
+    ShowFrameDetails();
+  } else if (!display_timer_.isActive()) {
+    display_timer_.start(static_cast<int>(kDisplayIntervalMs - since));
+  }
+  emit FrameShown(frame);
+}
+
+void MainWindow::ShowFrameDetails() {
+  display_timer_.stop();
+  display_clock_.start();
+  if (!last_frame_) return;
+  const std::shared_ptr<const LiveFrame>& frame = last_frame_;
+  stereo_view_->SetFrame(frame);
   if (frame->length > 0 && !scrubbing_) {
     timeline_->setEnabled(true);
     if (timeline_->maximum() != frame->length - 1) timeline_->setRange(0, static_cast<int>(frame->length - 1));
@@ -664,7 +684,6 @@ void MainWindow::TakeResult() {
     timeline_->setEnabled(false);
     timeline_label_->setText(tr("  live  "));
   }
-  emit FrameShown(frame);
 }
 
 void MainWindow::OnPainted() {

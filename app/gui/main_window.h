@@ -132,6 +132,7 @@ class MainWindow : public QMainWindow {
   void Tick();
   void TakeResult();
   void OnPainted();
+  void ShowFrameDetails();  // the last frame into the camera views and the timeline
   void UpdateStatus();
   void ChooseFaceFile();
   void ShowError(const QString& title, const QString& text);
@@ -161,6 +162,10 @@ class MainWindow : public QMainWindow {
   std::int64_t pending_published_ns_ = -1, pending_taken_ns_ = -1, paint_started_ns_ = -1;
   LiveMeasurement measurement_;
   QElapsedTimer dof_panel_clock_;
+  // The camera views and the timeline follow a live source at up to 30 Hz (ShowFrameDetails).
+  static constexpr qint64 kDisplayIntervalMs = 33;
+  QElapsedTimer display_clock_;
+  QTimer display_timer_;
 
   QWidget* viewport_container_ = nullptr;
   FaceViewport* viewport_ = nullptr;

@@ -119,6 +119,7 @@ void PipelineWorker::Open(const SourceRequest& request) {
       o.fps = request.fps;
       o.noise_sigma = request.noise;
       o.keep_bgr = false;
+      o.background_noise_frames = 16;  // the camera should not take the CPU the app needs
       auto performer = std::make_unique<SyntheticPerformer>(
           &face_->face, PerformanceByName(*face_, request.performance.toStdString()), o);
       rig_ = CalibrationOf(performer->rig());

@@ -83,6 +83,7 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(const So
   so.noise_sigma = options.noise_sigma;
   so.seed = options.seed;
   so.keep_bgr = false;
+  so.background_noise_frames = 16;  // as the GUI's live demo
   auto performer = std::make_unique<SyntheticPerformer>(&face.face, PerformanceByName(face, options.performance), so);
   const StereoRig rig = CalibrationOf(performer->rig());
   SynthSourceOptions source_options;

@@ -282,20 +282,25 @@ void FaceViewport::SetFace(const FaceModel* face) {
   }
   cull_skin_ = face && IsClosedOutward(face->neutral, face->triangles);
   SetView(View::kFront);
-  skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
+  skin_dirty_ = eyes_dirty_ = overlays_dirty_ = skin_topology_dirty_ = true;
   update();
 }
 
 void FaceViewport::SetDeformation(const Eigen::Matrix3Xd& positions,
-                                  const std::vector<Eigen::Isometry3d>& eye_poses) {
+                                  const std::vector<Eigen::Isometry3d>& eye_poses, bool paint_now) {
   positions_ = positions;
   if (eye_poses.size() == eye_meshes_.size()) eye_poses_ = eye_poses;
   skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
   // A new face is drawn at once, not after the 5 ms by which Qt defers update() to coalesce
-  // requests (QT_QPA_UPDATE_IDLE_TIME): for a live capture those 5 ms are latency. The posted
-  // UpdateRequest paints what update() marked dirty; the deferred one then finds nothing to do.
-  update();
-  QCoreApplication::postEvent(this, new QEvent(QEvent::UpdateRequest));
+  // requests (QT_QPA_UPDATE_IDLE_TIME): for a live capture those 5 ms are latency. One
+  // UpdateRequest and no update(): QOpenGLWindow paints on every UpdateRequest, so update() as
+  // well drew each live frame twice (measured: 106 draws a second for 59 frames).
+  if (paint_now && isExposed()) {
+    QEvent request(QEvent::UpdateRequest);
+    QCoreApplication::sendEvent(this, &request);
+  } else {
+    QCoreApplication::postEvent(this, new QEvent(QEvent::UpdateRequest));
+  }
 }
 
 void FaceViewport::SetView(View view) {
@@ -457,13 +462,24 @@ void FaceViewport::UploadSkin() {
       for (double& z : zone) z /= peak;
     }
   }
-  std::vector<Vertex> vertices(face_->VertexCount());
+  std::vector<Vertex>& vertices = skin_vertices_;
+  vertices.resize(static_cast<size_t>(face_->VertexCount()));
   for (int v = 0; v < face_->VertexCount(); ++v) {
     Put(vertices[v].position, Eigen::Vector3d(positions_.col(v)));
     Put(vertices[v].normal, Eigen::Vector3d(normals_.col(v)));
     Put(vertices[v].colour, zone.empty() ? face_->skin_colour
                                          : ZoneColour(face_->skin_colour, std::sqrt(zone[v])));
   }
+  const int index_count = static_cast<int>(3 * face_->triangles.size());
+  if (!skin_topology_dirty_ && skin_.vertex_count == face_->VertexCount() && skin_.index_count == index_count) {
+    // The triangles do not change with the expression: only the vertices go to the GPU again
+    // (the 85,000 indices of the default head were rebuilt and re-sent with every frame).
+    skin_.vbo.bind();
+    skin_.vbo.allocate(vertices.data(), static_cast<int>(vertices.size() * sizeof(Vertex)));
+    skin_.vbo.release();
+    return;
+  }
+  skin_topology_dirty_ = false;
   std::vector<unsigned> indices;
   indices.reserve(face_->triangles.size() * 3);
   for (const auto& t : face_->triangles) {

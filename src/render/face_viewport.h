@@ -65,9 +65,11 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
 
   // Shows `face` (not owned; it must outlive its use here or be replaced). Resets the camera.
   void SetFace(const FaceModel* face);
-  // New deformed skin positions (3 × V) and eye poses (one per eye); repaints.
+  // New deformed skin positions (3 × V) and eye poses (one per eye); repaints. `paint_now`:
+  // inside this call rather than in an UpdateRequest queued behind whatever the event loop holds
+  // (a repaint of the camera views or the chart), for a live frame.
   void SetDeformation(const Eigen::Matrix3Xd& positions,
-                      const std::vector<Eigen::Isometry3d>& eye_poses);
+                      const std::vector<Eigen::Isometry3d>& eye_poses, bool paint_now = false);
   void SetView(View view);
 
   void SetWireframe(bool on);
@@ -133,6 +135,7 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
     int index_count = 0;
     int vertex_count = 0;
   };
+  bool skin_topology_dirty_ = true;  // the skin's index buffer must be (re)built
 
   void Draw();  // one frame into the bound framebuffer
   void UploadSkin();
@@ -146,6 +149,7 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   const FaceModel* face_ = nullptr;
   Eigen::Matrix3Xd positions_;
   Eigen::Matrix3Xd normals_;
+  std::vector<Vertex> skin_vertices_;  // kept between frames (half a megabyte for the default head)
   std::vector<EyeMesh> eye_meshes_;
   std::vector<Eigen::Isometry3d> eye_poses_;
 

@@ -74,15 +74,26 @@ Eigen::Vector3f Lerp(const Eigen::Vector3f& a, const Eigen::Vector3f& b, double 
 
 void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed,
                        std::uint64_t stream, Image* bgr) {
-  if (bgr->format != PixelFormat::kBgr || bgr->width != view.width || bgr->height != view.height) {
-    *bgr = Image(view.width, view.height, PixelFormat::kBgr);
+  QuantiseWithNoise(view, PixelRegion{0, 0, view.width, view.height}, sigma, seed, stream, bgr);
+}
+
+void QuantiseWithNoise(const ViewBuffers& view, const PixelRegion& region, double sigma, std::uint64_t seed,
+                       std::uint64_t stream, Image* bgr) {
+  if (region.x0 < 0 || region.y0 < 0 || region.x1 > view.width || region.y1 > view.height || region.empty()) {
+    throw InputError("QuantiseWithNoise: the region is empty or leaves the " + std::to_string(view.width) + "x" +
+                     std::to_string(view.height) + " buffer");
   }
-  const float* in = view.bgr.data();
+  const int rw = region.x1 - region.x0, rh = region.y1 - region.y0;
+  if (bgr->format != PixelFormat::kBgr || bgr->width != rw || bgr->height != rh) {
+    *bgr = Image(rw, rh, PixelFormat::kBgr);
+  }
+  const size_t row_floats = 3 * static_cast<size_t>(view.width);
+  const float* in = view.bgr.data() + static_cast<size_t>(region.y0) * row_floats + 3 * static_cast<size_t>(region.x0);
   if (!(sigma > 0.0)) {
-    for (int y = 0; y < view.height; ++y) {
+    for (int y = 0; y < rh; ++y, in += row_floats) {
       std::uint8_t* out = bgr->row(y);
-      for (int i = 0; i < 3 * view.width; ++i, ++in) {
-        out[i] = static_cast<std::uint8_t>(std::clamp(*in + 0.5f, 0.0f, 255.0f));
+      for (int i = 0; i < 3 * rw; ++i) {
+        out[i] = static_cast<std::uint8_t>(std::clamp(in[i] + 0.5f, 0.0f, 255.0f));
       }
     }
     return;
@@ -96,9 +107,9 @@ void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed
   // Two passes a row: the noise draws (a table look-up per 16 random bits, scalar), then the
   // add-and-quantise, which the compiler vectorises. The same numbers as one fused loop, about a
   // quarter faster (perf, relative to the renderer); it runs on every sample of every frame.
-  const int n = 3 * view.width;
+  const int n = 3 * rw;
   std::vector<float> noise(static_cast<size_t>(n));
-  for (int y = 0; y < view.height; ++y, in += n) {
+  for (int y = 0; y < rh; ++y, in += row_floats) {
     for (int i = 0; i < n; ++i) {
       if (left == 0) {
         bits = rng.Next();
@@ -130,6 +141,13 @@ void SynthOptions::Check() const {
   }
   if (!(noise_sigma >= 0.0 && noise_sigma <= 100.0)) {
     throw InputError("synth: noise sigma must be in [0, 100] grey levels");
+  }
+  if (background_noise_frames < 0 || background_noise_frames > 256) {
+    throw InputError("synth: background noise frames must be in [0, 256]");
+  }
+  if (background_noise_frames > 0 && keep_bgr) {
+    throw InputError("synth: cycled background noise (background_noise_frames > 0) returns no BGR images; "
+                     "set keep_bgr = false");
   }
   if (blue_distractors < 0 || blue_distractors > 100) {
     throw InputError("synth: blue distractors must be in [0, 100]");
@@ -212,6 +230,15 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
   background.distractors = distractors_;
   RenderBackground(rig_.left, background, &backgrounds_[0]);
   RenderBackground(rig_.right, background, &backgrounds_[1]);
+  // Its noisy YUYV frames, cycled when asked for (streams apart from the per-frame ones).
+  noisy_backgrounds_.resize(static_cast<size_t>(options_.background_noise_frames));
+  for (size_t k = 0; k < noisy_backgrounds_.size(); ++k) {
+    for (int v = 0; v < 2; ++v) {
+      QuantiseWithNoise(backgrounds_[v], options_.noise_sigma, options_.seed,
+                        (std::uint64_t{1} << 62) + 2 * k + static_cast<std::uint64_t>(v), &region_bgr_);
+      BgrToYuyv(region_bgr_, &noisy_backgrounds_[k][v], options_.yuv_range);
+    }
+  }
 }
 
 std::int64_t SyntheticPerformer::NaturalFrameCount() const {
@@ -330,19 +357,43 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
   std::vector<StickerView> sticker_views;
   for (int v = 0; v < 2; ++v) {
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
-    views_[v].width = backgrounds_[v].width;
-    views_[v].height = backgrounds_[v].height;
-    views_[v].bgr = backgrounds_[v].bgr;
+    RestoreBackground(backgrounds_[v], &views_[v]);
     RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
     for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
-    Image& bgr = out->bgr[v];
-    QuantiseWithNoise(views_[v], options_.noise_sigma, options_.seed,
-                      2 * static_cast<std::uint64_t>(frame) + v, &bgr);
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
-    BgrToYuyv(bgr, &cf.image, options_.yuv_range);
+    const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;
+    if (noisy_backgrounds_.empty()) {
+      Image& bgr = out->bgr[v];
+      QuantiseWithNoise(views_[v], options_.noise_sigma, options_.seed, stream, &bgr);
+      BgrToYuyv(bgr, &cf.image, options_.yuv_range);
+      if (!options_.keep_bgr) bgr = Image();
+    } else {
+      // A cycled noisy background, then fresh noise over what the foreground drew (whole YUYV
+      // pairs: x from an even column).
+      const auto k = static_cast<size_t>(((frame % static_cast<std::int64_t>(noisy_backgrounds_.size())) +
+                                          static_cast<std::int64_t>(noisy_backgrounds_.size())) %
+                                         static_cast<std::int64_t>(noisy_backgrounds_.size()));
+      const Image& cached = noisy_backgrounds_[k][v];
+      if (cf.image.format == cached.format && cf.image.width == cached.width && cf.image.height == cached.height &&
+          cf.image.data.size() == cached.data.size()) {
+        std::copy(cached.data.begin(), cached.data.end(), cf.image.data.begin());
+      } else {
+        cf.image = cached;
+      }
+      PixelRegion r = views_[v].drawn;
+      r.x0 &= ~1;
+      r.x1 = std::min(views_[v].width, (r.x1 + 1) & ~1);
+      if (!r.empty()) {
+        QuantiseWithNoise(views_[v], r, options_.noise_sigma, options_.seed, stream, &region_bgr_);
+        BgrToYuyv(region_bgr_, &region_yuyv_, options_.yuv_range);
+        for (int y = 0; y < region_yuyv_.height; ++y) {
+          std::copy_n(region_yuyv_.row(y), 2 * region_yuyv_.width, cf.image.row(r.y0 + y) + 2 * r.x0);
+        }
+      }
+      out->bgr[v] = Image();
+    }
     cf.timestamp_ns = stamp_ns;
     cf.sequence = static_cast<std::uint64_t>(frame);
-    if (!options_.keep_bgr) bgr = Image();
   }
   out->stereo.sequence = static_cast<std::uint64_t>(frame);
   for (size_t k = 0; k < truth.markers.size(); ++k) {

@@ -91,6 +91,12 @@ struct SynthOptions {
   RenderOptions render;
   YuvRange yuv_range = YuvRange::kStudio;
   bool keep_bgr = true;  // also return the BGR images the YUYV frames were made from
+  // > 0: the noise on the static background is drawn once for this many frames and cycled, and
+  // only the pixels the face, stickers and hand cover get fresh noise each frame — a live camera
+  // costs the machine next to nothing, and the full-frame noise made the synthetic one take
+  // ~0.7 of a core at 60 frames/s (the live demo and the soak use 16). 0: fresh noise on every
+  // pixel of every frame, as sessions with ground truth are made. Needs keep_bgr = false.
+  int background_noise_frames = 0;
 
   // Throws InputError naming the option at fault.
   void Check() const;
@@ -165,6 +171,8 @@ class SyntheticPerformer {
   Eigen::Matrix3Xd model_positions_, model_normals_, world_positions_, world_normals_;
   std::vector<Eigen::Matrix3Xd> eye_positions_, eye_normals_;
   std::array<ViewBuffers, 2> views_;
+  std::vector<std::array<Image, 2>> noisy_backgrounds_;  // YUYV, background_noise_frames of them
+  Image region_bgr_, region_yuyv_;
 };
 
 // The performance named on the command line: one of the face's presets (neutral 1 s → apex over
@@ -175,6 +183,10 @@ Script PerformanceByName(const LoadedFace& face, const std::string& name_or_path
 // Adds Gaussian noise (σ grey levels, seeded) to a float BGR buffer and rounds it into an 8-bit
 // BGR image. The same (seed, stream) gives the same bytes.
 void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed,
+                       std::uint64_t stream, Image* bgr);
+// The same over `region` of the buffer only, into an image of the region's size (the whole
+// buffer gives the bytes of the function above).
+void QuantiseWithNoise(const ViewBuffers& view, const PixelRegion& region, double sigma, std::uint64_t seed,
                        std::uint64_t stream, Image* bgr);
 
 }  // namespace facecap

@@ -142,10 +142,20 @@ class ViewRasteriser {
   ViewRasteriser(const PinholeCamera& cam, const Scene& scene, const RenderOptions& options,
                  ViewBuffers* buffers)
       : cam_(cam), scene_(scene), options_(options), buf_(*buffers) {
+    const size_t pixels = static_cast<size_t>(cam.width) * cam.height;
+    if (buf_.width == cam.width && buf_.height == cam.height && buf_.inv_z.size() == pixels) {
+      // The depth buffer is 0 outside the last foreground's region.
+      const PixelRegion& d = buf_.drawn;
+      for (int y = d.y0; y < d.y1; ++y) {
+        std::fill_n(buf_.inv_z.begin() + static_cast<std::ptrdiff_t>(y) * cam.width + d.x0, d.x1 - d.x0, 0.0f);
+      }
+    } else {
+      buf_.inv_z.assign(pixels, 0.0f);
+    }
     buf_.width = cam.width;
     buf_.height = cam.height;
-    buf_.bgr.resize(3 * static_cast<size_t>(cam.width) * cam.height);
-    buf_.inv_z.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
+    buf_.bgr.resize(3 * pixels);
+    buf_.drawn = {};
     for (const Ellipsoid& e : scene.occluders) occluders_.push_back(PrepareEllipsoid(cam, e));
   }
 
@@ -158,6 +168,20 @@ class ViewRasteriser {
 
  private:
   float* Pixel(int x, int y) { return buf_.bgr.data() + 3 * (static_cast<size_t>(y) * buf_.width + x); }
+  // Adds the inclusive box [x0, x1] × [y0, y1] (clipped to the image) to the drawn region.
+  void Touch(int x0, int y0, int x1, int y1) {
+    x0 = std::max(x0, 0);
+    y0 = std::max(y0, 0);
+    x1 = std::min(x1 + 1, buf_.width);
+    y1 = std::min(y1 + 1, buf_.height);
+    if (x1 <= x0 || y1 <= y0) return;
+    PixelRegion& d = buf_.drawn;
+    if (d.empty()) {
+      d = {x0, y0, x1, y1};
+    } else {
+      d = {std::min(d.x0, x0), std::min(d.y0, y0), std::max(d.x1, x1), std::max(d.y1, y1)};
+    }
+  }
   float& InvZ(int x, int y) { return buf_.inv_z[static_cast<size_t>(y) * buf_.width + x]; }
   Eigen::Vector3f WallRgb(const Eigen::Vector3d& point_in_world) const;
   void FillTriangleFast(const ProjectedVertex& a, const ProjectedVertex& b,
@@ -290,6 +314,7 @@ void ViewRasteriser::FillTriangleFast(const ProjectedVertex& a, const ProjectedV
   const int y0 = std::max(0, static_cast<int>(std::ceil(std::min({a.v, b.v, c.v}))));
   const int y1 = std::min(cam_.height - 1, static_cast<int>(std::floor(std::max({a.v, b.v, c.v}))));
   if (x1 < x0 || y1 < y0) return;
+  Touch(x0, y0, x1, y1);
   // Edge function of p0→p1 at (x, y): (p1.u − p0.u)(y − p0.v) − (p1.v − p0.v)(x − p0.u).
   // w0 (edge b→c) weighs a, w1 (c→a) weighs b, w2 (a→b) weighs c.
   const double e0x = -(c.v - b.v), e0y = c.u - b.u;
@@ -348,6 +373,7 @@ void ViewRasteriser::FillTriangleReference(const ProjectedVertex& a, const Proje
   const int x1 = std::min(cam_.width - 1, static_cast<int>(std::floor(std::max({a.u, b.u, c.u}))));
   const int y0 = std::max(0, static_cast<int>(std::ceil(std::min({a.v, b.v, c.v}))));
   const int y1 = std::min(cam_.height - 1, static_cast<int>(std::floor(std::max({a.v, b.v, c.v}))));
+  Touch(x0, y0, x1, y1);
   for (int y = y0; y <= y1; ++y) {
     for (int x = x0; x <= x1; ++x) {
       const double la = ((b.u - x) * (c.v - y) - (c.u - x) * (b.v - y)) / area;
@@ -403,6 +429,7 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
       full.x1 += 2;
       full.y1 += 2;
     }
+    if (options_.draw_stickers) Touch(full.x0, full.y0, full.x1, full.y1);
     for (int y = full.y0; y <= full.y1; ++y) {
       for (int x = full.x0; x <= full.x1; ++x) {
         const bool in_image = x >= 0 && y >= 0 && x < cam_.width && y < cam_.height;
@@ -465,6 +492,7 @@ void ViewRasteriser::DrawOccluders() {
   const Lighting& light = scene_.lighting;
   for (const PreparedEllipsoid& e : occluders_) {
     if (e.box.empty()) continue;
+    Touch(e.box.x0, e.box.y0, e.box.x1, e.box.y1);
     for (int y = e.box.y0; y <= e.box.y1; ++y) {
       for (int x = e.box.x0; x <= e.box.x1; ++x) {
         Eigen::Vector3d q;
@@ -495,6 +523,7 @@ void ViewRasteriser::Blur(double sigma) {
   }
   for (float& k : kernel) k /= sum;
   const int w = buf_.width, h = buf_.height;
+  Touch(0, 0, w - 1, h - 1);
   std::vector<float> tmp(buf_.bgr.size());
   // Horizontal then vertical, borders clamped to the edge.
   for (int y = 0; y < h; ++y) {
@@ -579,6 +608,28 @@ void RenderBackground(const PinholeCamera& camera, const Scene& scene, ViewBuffe
   ViewRasteriser r(camera, scene, options, buffers);
   r.DrawWall();
   r.DrawDistractors();
+  buffers->drawn = {};  // a background: nothing drawn over it
+}
+
+void RestoreBackground(const ViewBuffers& background, ViewBuffers* view) {
+  const size_t pixels = static_cast<size_t>(background.width) * background.height;
+  if (view->width != background.width || view->height != background.height ||
+      view->bgr.size() != background.bgr.size() || view->inv_z.size() != pixels) {
+    view->width = background.width;
+    view->height = background.height;
+    view->bgr = background.bgr;
+    view->inv_z.assign(pixels, 0.0f);
+    view->drawn = {};
+    return;
+  }
+  const PixelRegion& d = view->drawn;
+  for (int y = d.y0; y < d.y1; ++y) {
+    const size_t at = 3 * (static_cast<size_t>(y) * background.width + d.x0);
+    std::copy_n(background.bgr.begin() + static_cast<std::ptrdiff_t>(at), 3 * (d.x1 - d.x0),
+                view->bgr.begin() + static_cast<std::ptrdiff_t>(at));
+    std::fill_n(view->inv_z.begin() + static_cast<std::ptrdiff_t>(y) * background.width + d.x0, d.x1 - d.x0, 0.0f);
+  }
+  view->drawn = {};
 }
 
 void RenderForeground(const PinholeCamera& camera, const Scene& scene, const RenderOptions& options,

@@ -131,13 +131,27 @@ struct RenderOptions {
   void Check() const;
 };
 
+// A pixel rectangle, half-open: [x0, x1) × [y0, y1).
+struct PixelRegion {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
 // Float BGR image (0–255 scale) with its inverse-depth buffer.
 struct ViewBuffers {
   int width = 0;
   int height = 0;
   std::vector<float> bgr;    // 3 × width × height
   std::vector<float> inv_z;  // 1 / camera z of the nearest surface, 0 where only the wall
+  // What the last RenderForeground wrote (empty: nothing, or a fresh background): outside it
+  // `bgr` holds the background it drew over and `inv_z` is 0.
+  PixelRegion drawn;
 };
+
+// Makes `view` the background again: copies only the region the last foreground drew when
+// `view` already holds this background (the face covers a tenth of a 640×480 view, and the
+// whole copy was 4 % of a live demo's CPU), else all of it.
+void RestoreBackground(const ViewBuffers& background, ViewBuffers* view);
 
 // Renders `scene` as seen by `camera` into `buffers` (resized as needed) and writes one
 // StickerView per scene sticker into `stickers` (resized).
@@ -147,7 +161,8 @@ void RenderView(const PinholeCamera& camera, const Scene& scene, const RenderOpt
 // The two halves of RenderView, so a static background (wall and distractors, which are unlit
 // and never move) can be drawn once and copied: RenderBackground draws it (resizing `buffers`);
 // RenderForeground draws meshes, stickers, occluders and blur over whatever `buffers` holds
-// (which must have the camera's size) after clearing the depth buffer.
+// (which must have the camera's size) after clearing the depth buffer (only `drawn` when the
+// buffer is already sized: it is 0 elsewhere), and sets `drawn`.
 void RenderBackground(const PinholeCamera& camera, const Scene& scene, ViewBuffers* buffers);
 void RenderForeground(const PinholeCamera& camera, const Scene& scene, const RenderOptions& options,
                       ViewBuffers* buffers, std::vector<StickerView>* stickers);
