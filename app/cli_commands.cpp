@@ -376,6 +376,9 @@ void AddProcessCommand(CLI::App& app) {
       ->check(CLI::IsMember({"one-euro", "mean", "none"}));
   cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
   cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
+  cmd->add_option("--filter-speed-cutoff", a->f.derivative_cutoff_hz,
+                  "One-Euro cutoff of the speed estimate, Hz")
+      ->capture_default_str();
   cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
   cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
                   "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
@@ -410,6 +413,7 @@ void AddProcessCommand(CLI::App& app) {
     o.pipeline.filter.kind = a->f.kind;
     o.pipeline.filter.min_cutoff_hz = a->f.min_cutoff_hz;
     o.pipeline.filter.beta = a->f.beta;
+    o.pipeline.filter.derivative_cutoff_hz = a->f.derivative_cutoff_hz;
     o.pipeline.filter.window = a->f.window;
     o.pipeline.anchor_outlier_mm = a->anchor_outlier_mm;
     o.pipeline.filter.Validate();
