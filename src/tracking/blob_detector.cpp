@@ -188,9 +188,8 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   thread_local std::vector<char> use;
   // The detector's mask over `outer` (0 outside its rect), read many times below.
   win.assign(static_cast<size_t>(ow) * oh, 0);
-  // Raw pointers into the thread-local buffers: through the vectors every byte store could alias
-  // their internals, and the loops below reloaded the thread-local address for each pixel (8 %
-  // of the centroid's time in a profile of ROI detection).
+  // Raw pointers into the thread-local buffers, so the loops below index plain arrays rather than
+  // reload each vector (byte stores may alias its internals) through the thread-local address.
   std::uint8_t* const winp = win.data();
   for (int y = std::max(outer.y0, mask_rect.y0); y < std::min(outer.y1, mask_rect.y1); ++y) {
     const std::uint8_t* m = mask->data() + static_cast<size_t>(y - mask_rect.y0) * mask_rect.width();

@@ -360,7 +360,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   all_lost_frames_ = found == 0 ? all_lost_frames_ + 1 : 0;
   // Poor: a quarter of the markers lost, or (with a neutral reference) fewer than three anchors —
   // then nothing checks the labels, and after a jump of the head the search regions can hold
-  // the wrong stickers (measured: 10 of 13 "tracked" for a second, none of them right).
+  // the wrong stickers (measured after a jump: 10 of 13 "tracked" for a second with the head
+  // model lost; once it came back, its gate rejected all but 3 of them).
   int anchors_found = 0;
   for (int a : template_.AnchorIndices()) anchors_found += !template_.markers[a].lost;
   const bool poor = found < n - n / 4 || (template_.neutral.valid && anchors_found < 3);
