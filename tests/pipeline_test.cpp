@@ -219,8 +219,8 @@ TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
   const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
   ASSERT_TRUE(s.has_truth);
   EXPECT_EQ(s.label_swaps, 0);
-  // Measured 1.000 and 0.60 mm (with the old below-nose anchor, which the nose hid from the upper
-  // camera: 0.989 and ~1.5 mm).
+  // Measured 1.000 and 0.60 mm (the old below-nose anchor, which the nose hid from the upper
+  // camera, gave a tracked fraction of 0.989).
   EXPECT_GE(s.tracked_fraction, 0.995);
   EXPECT_LT(s.marker_rmse_mm, 1.0);
 }
