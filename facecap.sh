@@ -78,13 +78,36 @@ with_xvfb() {  # runs "$@" with DISPLAY on a private Xvfb
   return $status
 }
 
+# The test run's peak disk use under $build_dir: the Release, ASan and TSan trees, plus the
+# sessions of the two tests running at a time (a passing test's folder is removed as it ends;
+# tests/test_tmp_cleanup.h), plus what ccache adds. Checked first, so that a full disk is said
+# in one line before the build rather than as a failing test an hour later.
+tests_need_gib=4
+check_disk() {
+  mkdir -p "$build_dir"
+  local free_kib have_kib
+  free_kib=$(df -Pk "$build_dir" | awk 'NR == 2 { print $4 }')
+  have_kib=$(du -sk "$build_dir" | cut -f1)  # trees built before are reused, not added
+  echo "facecap: $((free_kib / 1048576)) GiB free for $build_dir, which holds" \
+    "$((have_kib / 1048576)) GiB (the tests need about $1 GiB in all)"
+  if ((free_kib + have_kib < $1 * 1048576)); then
+    echo "facecap: not enough disk space for the tests under $build_dir: free some, or set" \
+      "FACECAP_BUILD_DIR to a folder on a larger disk" >&2
+    exit 1
+  fi
+}
+
 run_tests() {
+  check_disk "$tests_need_gib"
   build_release
   echo "facecap: Release tests"
   (cd "$build_dir/release" && with_xvfb ctest --output-on-failure -j "$jobs")
   echo "facecap: ASan+UBSan build and tests (core and CLI)"
-  configure_and_build "$build_dir/asan" -DCMAKE_BUILD_TYPE=Debug -DFACECAP_GUI=OFF \
-    -DFACECAP_BENCH=OFF -DFACECAP_SANITIZE=address,undefined
+  # Debug keeps the assertions; -O1 is what ASan's authors advise (at -O0 the slowest test took
+  # 98 s, now 7 s; the stage's tests 5 minutes in all) and -g1 keeps the line tables its reports
+  # need: full -g made this tree 4.7 GB, now 1.4 GB.
+  configure_and_build "$build_dir/asan" -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" \
+    -DFACECAP_GUI=OFF -DFACECAP_BENCH=OFF -DFACECAP_SANITIZE=address,undefined
   (cd "$build_dir/asan" &&
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --output-on-failure -j "$jobs")

@@ -11,7 +11,7 @@ endfunction()
 # facecap_add_test(NAME source.cpp lib...) — a GoogleTest executable registered with CTest.
 function(facecap_add_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARGN} facecap_test_main)
   target_compile_definitions(${name} PRIVATE
     FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST

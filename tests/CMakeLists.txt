@@ -1,6 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# GoogleTest's main() plus removing the temporary folders of passed tests (test_tmp_cleanup.h).
+add_library(facecap_test_main STATIC test_main.cpp)
+target_include_directories(facecap_test_main PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(facecap_test_main PUBLIC GTest::gtest)
+
 facecap_add_test(muscle_test muscle_test.cpp facecap_muscle)
 facecap_add_test(deformer_test deformer_test.cpp facecap_muscle)
 facecap_add_test(face_io_test face_io_test.cpp facecap_muscle)

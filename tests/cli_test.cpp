@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
 #include "util/json_util.h"
@@ -53,6 +54,7 @@ fs::path TestTempDir() {
       base / (std::string("cli_test_") + info->test_suite_name() + "_" + info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);
+  facecap::test_tmp::Register(dir);
   return dir;
 }
 
@@ -83,6 +85,7 @@ RunResult RunCli(const std::string& args) {
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
   dir /= std::string("cli_test_run_") + info->test_suite_name() + "_" + info->name();
   fs::create_directories(dir);
+  facecap::test_tmp::Register(dir);
   const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " +
                               Quote(FACECAP_CLI) + " " + args + " >" +
                               Quote((dir / "stdout").string()) + " 2>" +

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/testing/test_tmp.h"
 #include "muscle/geoface.h"
 #include "muscle/presets.h"
 #include "util/error.h"
@@ -53,6 +54,7 @@ fs::path TestTempDir(const std::string& suffix = "") {
                                info->name() + suffix);
   fs::remove_all(dir);
   fs::create_directories(dir);
+  facecap::test_tmp::Register(dir);
   return dir;
 }
 

@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -64,6 +65,7 @@ fs::path TestTempDir() {
                                info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);
+  facecap::test_tmp::Register(dir);
   return dir;
 }
 

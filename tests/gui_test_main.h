@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "test_tmp_cleanup.h"
+
 namespace facecap::testing {
 
 inline int RunGuiTests(int argc, char** argv, const char* program) {
@@ -29,6 +31,7 @@ inline int RunGuiTests(int argc, char** argv, const char* program) {
   QApplication app(argc, argv);
   QStandardPaths::setTestModeEnabled(true);  // QSettings go to a test location
   ::testing::InitGoogleTest(&argc, argv);
+  test_tmp::InstallTempDirCleanup();
   return RUN_ALL_TESTS();
 }
 

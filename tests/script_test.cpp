@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/testing/test_tmp.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -146,6 +147,7 @@ TEST(Script, SaveAndLoadThroughTempDir) {
       std::filesystem::temp_directory_path() /
       ("facecap_script_test_" + std::to_string(std::random_device{}()));
   std::filesystem::create_directories(dir);
+  facecap::test_tmp::Register(dir);
   const std::filesystem::path path = dir / "performance.fcs";
 
   Script script =

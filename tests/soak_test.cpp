@@ -32,8 +32,10 @@ TEST(Soak, CountersAddUpAndTheFaceIsSolved) {
   EXPECT_LE(std::abs(accounted - static_cast<std::int64_t>(r.frames_captured)), 3);
   EXPECT_EQ(r.frames_dropped, r.source_overrun + r.queue_dropped);
   EXPECT_LE(r.queue_depth_max, 3u);
-  // No more frames than the pacing allows.
-  EXPECT_LE(static_cast<double>(r.frames_captured + r.source_overrun), o.fps * r.elapsed_s + 2.0);
+  // No more frames than the pacing allows. The source counts the frames it fell behind by when
+  // it next renders, so frames that fell due while the frame in hand at the start was being
+  // rendered count too: one or two more at 15 frames/s when a render takes ~100 ms (ASan).
+  EXPECT_LE(static_cast<double>(r.frames_captured + r.source_overrun), o.fps * r.elapsed_s + 4.0);
 
   ASSERT_GE(r.samples.size(), 3u);
   EXPECT_EQ(static_cast<int>(r.samples.size()), callbacks);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "capture/frame.h"
+#include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
 
 namespace facecap::synth_test {
@@ -25,6 +26,7 @@ inline std::filesystem::path TestDir(const std::string& name) {
   std::filesystem::path dir = std::filesystem::path(env ? env : "/tmp") / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  test_tmp::Register(dir);
   return dir;
 }
 

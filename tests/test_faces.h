@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
 
 namespace facecap {
@@ -50,6 +51,7 @@ inline std::filesystem::path TestTempDir() {
   const auto dir = base / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  test_tmp::Register(dir);
   return dir;
 }
 

@@ -1,5 +1,7 @@
 #include "capture/testing/test_frames.h"
 
+#include "capture/testing/test_tmp.h"
+
 #include <unistd.h>
 
 #include <cstdlib>
@@ -54,6 +56,7 @@ std::filesystem::path FreshTempDir(const std::string& name) {
   dir /= name + "_" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  test_tmp::Register(dir);
   return dir;
 }
 
