@@ -298,5 +298,70 @@ TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {
   EXPECT_GT((r.dofs - held).norm(), 1e-3) << "solving resumes once three anchors are back";
 }
 
+TEST(Pipeline, AnAnchorLostWhileTheExpressionMovesAnotherKeepsTheHeadFrame) {
+  // Sadness raises the forehead anchor 5 mm, so the head frame leaves it out (FitRigidRobust)
+  // and rests on the other three. When one of those is lost (a hand over an eye corner) only
+  // three anchors remain, the raised forehead among them: fitted to its neutral place it tilted
+  // the frame, moved the chin 5.6 mm and turned the solved sadness into anger. True markers, a
+  // turned head, no noise.
+  const LoadedFace face = LoadFace("default");
+  Pipeline pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), TemplateForFace(face.face));
+  const MarkerTemplate& t = pipeline.marker_template();
+  const auto index = [&t](const std::string& name) {
+    for (int m = 0; m < t.size(); ++m) {
+      if (t.markers[m].name == name) return m;
+    }
+    ADD_FAILURE() << "no marker " << name;
+    return 0;
+  };
+  const int forehead = index("forehead"), eye = index("left_outer_eye"), chin = index("chin");
+  ASSERT_TRUE(t.markers[forehead].anchor && t.markers[eye].anchor);
+  int sadness = -1;
+  for (size_t p = 0; p < face.presets.names.size(); ++p) {
+    if (face.presets.names[p] == "sadness") sadness = static_cast<int>(p);
+  }
+  ASSERT_GE(sadness, 0);
+  const Eigen::VectorXd neutral = face.face.NeutralDofs();
+  const Eigen::VectorXd sad = face.presets.dofs[static_cast<size_t>(sadness)];
+  Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
+  world_from_head.rotate(Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.3, 1.0, 0.1).normalized()));
+  world_from_head.translation() = Eigen::Vector3d(20.0, -10.0, 950.0);
+  const FaceDeformer& deformer = pipeline.deformer();
+  Eigen::Matrix3Xd positions;
+  auto markers_at = [&](const Eigen::VectorXd& dofs) {
+    deformer.Deform(dofs, &positions);
+    Eigen::Matrix3Xd world(3, t.size());
+    for (int m = 0; m < t.size(); ++m) {
+      world.col(m) = world_from_head * (positions.col(t.markers[m].vertex) * face.face.mm_per_unit);
+    }
+    return world;
+  };
+  const Eigen::Matrix3Xd at_neutral = markers_at(neutral), at_sad = markers_at(sad);
+  ASSERT_GT((at_sad.col(forehead) - at_neutral.col(forehead)).norm(), 3.0) << "the forehead must move";
+  std::vector<bool> found(static_cast<size_t>(t.size()), true);
+  FrameRecord r;
+  int frame = 0;
+  auto step = [&](const Eigen::Matrix3Xd& world) {
+    r = pipeline.ProcessMarkers(world, found, frame++ / 30.0);
+  };
+  for (int k = 0; k < 40; ++k) step(at_neutral);
+  ASSERT_TRUE(r.neutral_ready) << r.status;
+  for (int k = 0; k <= 10; ++k) step(markers_at(neutral + (sad - neutral) * (k / 10.0)));
+  for (int k = 0; k < 30; ++k) step(at_sad);
+  ASSERT_EQ(r.expression.nearest, sadness);
+  const Eigen::Vector3d chin_before = r.head_mm.col(chin);
+  found[eye] = false;
+  for (int k = 0; k < 10; ++k) {
+    step(at_sad);
+    EXPECT_LT((r.head_mm.col(chin) - chin_before).norm(), 0.2) << "frame " << k << " without the eye corner";
+    EXPECT_EQ(r.expression.nearest, sadness) << "frame " << k << " without the eye corner";
+  }
+  found[eye] = true;
+  for (int k = 0; k < 10; ++k) {
+    step(at_sad);
+    EXPECT_LT((r.head_mm.col(chin) - chin_before).norm(), 0.2) << "frame " << k << " with the eye corner back";
+  }
+}
+
 }  // namespace
 }  // namespace facecap

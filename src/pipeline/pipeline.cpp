@@ -111,6 +111,7 @@ void Pipeline::Reset() {
   neutral_samples_.clear();
   last_head_.resize(3, 0);
   excluded_anchor_ = -1;
+  anchor_reference_.resize(3, 0);
   map_ = RbfMap();
   dofs_ = face_->face.NeutralDofs();
   last_time_s_ = -1.0;
@@ -127,6 +128,7 @@ void Pipeline::SetNeutral(const NeutralReference& neutral) {
 void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   neutral_ = neutral;
   neutral_anchor_frame_ = neutral.in_head;
+  anchor_reference_ = neutral_anchor_frame_;
   tracker_.SetNeutral(neutral);
   const FaceModel& face = face_->face;
   Eigen::Matrix3Xd values(3, static_cast<Eigen::Index>(face.rig.markers.size()));
@@ -136,7 +138,7 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   map_ = RbfMap::Fit(neutral.in_head, values, options_.rbf);
 }
 
-bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
+bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found, double dt,
                              Eigen::Isometry3d* head_from_world) {
   if (options_.head_frame == HeadFrameMode::kPaper) {
     if (anchors_.size() < 4) return false;
@@ -149,12 +151,37 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
     return true;
   }
   std::vector<bool> use(found.size(), false);
-  for (int a : anchors_) use[a] = found[a];
+  int seen = 0;
+  for (int a : anchors_) {
+    use[a] = found[a];
+    seen += found[a];
+  }
+  if (anchor_reference_.cols() != world.cols()) anchor_reference_ = neutral_anchor_frame_;
+  if (seen == 3) {
+    // Three anchors fix the frame but cannot show which of them has moved: fit them to where
+    // they were last seen (before, a lost eye corner left the raised forehead in the fit and
+    // tilted the frame, moving the chin 5.6 mm and the expression from sadness to anger).
+    excluded_anchor_ = -1;
+    const RigidFit fit = FitRigid(world, anchor_reference_, use);
+    if (!fit.valid) return false;
+    *head_from_world = fit.target_from_source;
+    return true;
+  }
   const RigidFit fit = FitRigidRobust(world, neutral_anchor_frame_, use, options_.anchor_outlier_mm,
                                       excluded_anchor_);
   excluded_anchor_ = fit.valid ? fit.excluded : -1;
   if (!fit.valid) return false;
   *head_from_world = fit.target_from_source;
+  if (seen >= 4) {
+    // A running mean over ~0.1 s: the noise of one frame would otherwise stay in the reference
+    // for as long as an anchor is lost, while an expression moves an anchor over ~0.5 s.
+    const double a = std::clamp(dt / (0.1 + dt), 0.0, 1.0);
+    for (int i : anchors_) {
+      if (!found[i]) continue;
+      const Eigen::Vector3d now = *head_from_world * world.col(i);
+      anchor_reference_.col(i) = anchor_reference_.col(i).allFinite() ? (1.0 - a) * anchor_reference_.col(i) + a * now : now;
+    }
+  }
   return true;
 }
 
@@ -192,7 +219,7 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
     for (int i = 0; i < n; ++i) {
       if (!found[i]) neutral_anchor_frame_.col(i).setConstant(std::nan(""));
     }
-  } else if (!HeadFromWorld(world, found, &head_from_world)) {
+  } else if (!HeadFromWorld(world, found, /*dt=*/0.0, &head_from_world)) {  // no reference update
     r->status = "neutral capture: fewer than 3 anchors seen in this frame";
     return;
   }
@@ -360,8 +387,10 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   }
   r.neutral_ready = true;
   Eigen::Isometry3d head_from_world;
-  if (!HeadFromWorld(r.world_mm, found, &head_from_world)) {
+  if (!HeadFromWorld(r.world_mm, found, dt, &head_from_world)) {
     r.status += "; head frame lost (fewer than 3 anchors seen): DOFs held";
+    // The face shown is the held one: so is its expression.
+    r.expression = expression_->Estimate(dofs_);
     r.times.total_us = Us(t0, Clock::now());
     return;
   }

@@ -100,7 +100,7 @@ class Pipeline {
 
  private:
   // head_from_world for this frame's (filtered) markers; false when too few anchors.
-  bool HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
+  bool HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bool>& found, double dt,
                      Eigen::Isometry3d* head_from_world);
   using Clock = std::chrono::steady_clock;
   double StepTime(double time_s);  // dt since the previous frame
@@ -123,6 +123,11 @@ class Pipeline {
   NeutralReference neutral_;
   Eigen::Matrix3Xd neutral_anchor_frame_;  // anchors of the first neutral frame, in the head frame
   int excluded_anchor_ = -1;  // the anchor the last head frame left out (FitRigidRobust), or −1
+  // Where each anchor sat in the head frame over the last frames that saw four or more of them
+  // (a short running mean, columns of the template), to fit the frame to when only three are
+  // seen: an anchor the expression has moved (the forehead in sadness) is then fitted where it
+  // is, not where it was at neutral.
+  Eigen::Matrix3Xd anchor_reference_;
   std::vector<Eigen::Matrix3Xd> neutral_samples_;
   std::vector<int> neutral_seen_;
   RbfMap map_;
