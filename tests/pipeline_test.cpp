@@ -225,6 +225,32 @@ TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
   EXPECT_LT(s.marker_rmse_mm, 1.0);
 }
 
+TEST(Pipeline, TheFindableTrackedFractionLeavesOutWhatTheHandHides) {
+  // A hand across the mouth: the markers it hides cannot be found, so tracked_fraction falls
+  // below 1; findable_tracked_fraction counts only the marker-frames the truth has at least half
+  // seen in both views, and every one of those must be found.
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.noise_sigma = 1.0;
+  o.hand.enabled = true;
+  o.hand.start_s = 1.5;
+  o.hand.duration_s = 1.2;
+  o.hand.from_mm.y() = o.hand.to_mm.y() = 45.0;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
+  SynthSessionOptions so;
+  so.frames = 120;
+  so.face_spec = "default";
+  const auto tmp = TestTempDir();
+  WriteSynthSession(performer, so, tmp / "session");
+  const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  ASSERT_TRUE(s.has_truth);
+  EXPECT_LT(s.tracked_fraction, 0.99) << "the hand must hide markers (else the test proves nothing)";
+  EXPECT_GE(s.findable_tracked_fraction, 0.995);
+  EXPECT_LE(s.findable_tracked_fraction, 1.0);
+  EXPECT_EQ(s.label_swaps, 0);
+  EXPECT_TRUE(s.ToJson().contains("findable_tracked_fraction"));
+}
+
 TEST(Pipeline, TheTrackerFollowsTheOpenJawWhileSurpriseRaisesTheForeheadAnchor) {
   // Surprise raises the forehead anchor 7.8 mm (frontalis) and drops the chin 21 mm (jaw). The
   // tracker's head model predicts lost markers and gates every marker against its neutral place;

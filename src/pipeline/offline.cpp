@@ -27,6 +27,9 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 struct Truth {
   std::map<long, Eigen::Matrix3Xd> world;  // frame → 3 × markers
   std::map<long, Eigen::VectorXd> dofs;    // frame → DOFs in the face's order
+  // frame → per marker: at least half of the sticker seen in both views (neither view's state
+  // "hidden" or "outside"); empty for sessions written without the state columns.
+  std::map<long, std::vector<bool>> findable;
 };
 
 bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* truth) {
@@ -45,6 +48,10 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
   };
   const size_t c_frame = column(header, "frame", markers_path), c_marker = column(header, "marker", markers_path),
                c_x = column(header, "world_x", markers_path);
+  const auto c_left = std::find(header.begin(), header.end(), "left_state");
+  const auto c_right = std::find(header.begin(), header.end(), "right_state");
+  const bool states = c_left != header.end() && c_right != header.end();
+  const size_t c_ls = static_cast<size_t>(c_left - header.begin()), c_rs = static_cast<size_t>(c_right - header.begin());
   while (std::getline(m, line)) {
     const std::vector<std::string> f = SplitCsv(line);
     if (f.size() < c_x + 3) continue;
@@ -54,6 +61,12 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
     auto& w = truth->world[frame];
     if (w.cols() != n) w = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
     w.col(marker) = Eigen::Vector3d(std::stod(f[c_x]), std::stod(f[c_x + 1]), std::stod(f[c_x + 2]));
+    if (states && f.size() > std::max(c_ls, c_rs)) {
+      auto& v = truth->findable[frame];
+      v.resize(static_cast<size_t>(n), false);
+      const auto seen = [](const std::string& state) { return state == "visible" || state == "partial"; };
+      v[static_cast<size_t>(marker)] = seen(f[c_ls]) && seen(f[c_rs]);
+    }
   }
   std::ifstream d(dofs_path);
   std::getline(d, line);
@@ -87,6 +100,7 @@ Json ProcessSummary::ToJson() const {
             {"fps", fps},
             {"ik_residual_mm_median", ik_residual_mm_median}};
   if (has_truth) {
+    if (findable_tracked_fraction >= 0.0) j["findable_tracked_fraction"] = findable_tracked_fraction;
     j["marker_rmse_mm"] = marker_rmse_mm;
     j["raw_marker_rmse_mm"] = raw_marker_rmse_mm;
     j["static_jitter_mm"] = static_jitter_mm;
@@ -143,7 +157,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   ProcessSummary s;
   s.has_truth = LoadTruth(session_dir, face, &truth);
   double marker_se = 0.0, raw_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
-  long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0;
+  long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0, findable_n = 0, findable_found = 0;
   std::vector<double> own_se(static_cast<size_t>(n), 0.0), own_raw_se(static_cast<size_t>(n), 0.0);
   std::vector<long> own_n(static_cast<size_t>(n), 0), own_found(static_cast<size_t>(n), 0);
   std::vector<Eigen::Matrix3Xd> neutral_head;
@@ -188,9 +202,15 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     const FrameRecord r = pipeline.Process(frame);
     ++s.frames;
     const long f = static_cast<long>(frame.sequence);
+    const auto fv = truth.findable.find(f);
     for (int j = 0; j < n; ++j) {
-      found_total += r.tracking && !r.lost[j];
-      own_found[j] += r.tracking && !r.lost[j];
+      const bool found = r.tracking && !r.lost[j];
+      found_total += found;
+      own_found[j] += found;
+      if (fv != truth.findable.end() && fv->second[static_cast<size_t>(j)]) {
+        ++findable_n;
+        findable_found += found;
+      }
     }
     writer.Add(f, r);
     if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs);
@@ -257,6 +277,8 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
   s.ik_residual_mm_median = Median(writer.ik_residuals_mm());
   if (s.has_truth) {
+    s.findable_tracked_fraction =
+        findable_n ? static_cast<double>(findable_found) / static_cast<double>(findable_n) : -1.0;
     s.marker_rmse_mm = marker_n ? std::sqrt(marker_se / marker_n) : 0.0;
     s.raw_marker_rmse_mm = marker_n ? std::sqrt(raw_se / marker_n) : 0.0;
     for (int j = 0; j < n; ++j) {

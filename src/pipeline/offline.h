@@ -31,6 +31,10 @@ struct ProcessSummary {
   double fps = 0.0;               // processing speed (frames per second of wall time)
   double ik_residual_mm_median = 0.0;
   bool has_truth = false;
+  // tracked_fraction over the marker-frames the truth says can be found (at least half of the
+  // sticker seen in both views: a hand over it, or the head turned away, hides the others);
+  // −1 when the session's truth has no visibility columns.
+  double findable_tracked_fraction = -1.0;
   double marker_rmse_mm = 0.0;    // tracked 3-D markers against the true ones (world)
   double raw_marker_rmse_mm = 0.0;  // the same before the temporal filter (triangulated)
   // Per marker (template order): name, filtered and raw RMS error (mm), fraction of frames found.
