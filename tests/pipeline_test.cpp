@@ -37,6 +37,17 @@ std::filesystem::path MakeSession(const std::filesystem::path& base, const std::
   return dir;
 }
 
+// Writes `frames` of `performer` as a session of the default face in this test's folder and
+// processes it with the default options.
+ProcessSummary WriteAndProcess(SyntheticPerformer& performer, std::int64_t frames) {
+  SynthSessionOptions so;
+  so.frames = frames;
+  so.face_spec = "default";
+  const auto tmp = TestTempDir();
+  WriteSynthSession(performer, so, tmp / "session");
+  return ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+}
+
 TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   const auto tmp = TestTempDir();
   const auto session = MakeSession(tmp, "happiness", 150, 1.0, true, "session");
@@ -211,12 +222,7 @@ TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
   o.appearance_after.skin_tone = 0.7;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
   ASSERT_EQ(performer.distractors().size(), 12u);
-  SynthSessionOptions so;
-  so.frames = 150;
-  so.face_spec = "default";
-  const auto tmp = TestTempDir();
-  WriteSynthSession(performer, so, tmp / "session");
-  const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  const ProcessSummary s = WriteAndProcess(performer, 150);
   ASSERT_TRUE(s.has_truth);
   EXPECT_EQ(s.label_swaps, 0);
   // Measured 1.000 and 0.60 mm (the old below-nose anchor, which the nose hid from the upper
@@ -237,12 +243,7 @@ TEST(Pipeline, TheFindableTrackedFractionLeavesOutWhatTheHandHides) {
   o.hand.duration_s = 1.2;
   o.hand.from_mm.y() = o.hand.to_mm.y() = 45.0;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
-  SynthSessionOptions so;
-  so.frames = 120;
-  so.face_spec = "default";
-  const auto tmp = TestTempDir();
-  WriteSynthSession(performer, so, tmp / "session");
-  const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  const ProcessSummary s = WriteAndProcess(performer, 120);
   ASSERT_TRUE(s.has_truth);
   EXPECT_LT(s.tracked_fraction, 0.99) << "the hand must hide markers (else the test proves nothing)";
   EXPECT_GE(s.findable_tracked_fraction, 0.995);
