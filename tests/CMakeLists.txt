@@ -66,6 +66,10 @@ if(FACECAP_GUI)
   target_link_libraries(gui_interchange_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
   target_compile_definitions(gui_interchange_test PRIVATE
     FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
+  add_test(NAME GuiMeasure.ReportSplitsTheLatencyAndTheGuiThread
+    COMMAND ${CMAKE_COMMAND} -D FACECAP_GUI_EXE=$<TARGET_FILE:facecap>
+            -D OUT_DIR=${CMAKE_BINARY_DIR}/test_tmp/gui_measure -P ${CMAKE_CURRENT_SOURCE_DIR}/gui/measure.cmake)
+  set_tests_properties(GuiMeasure.ReportSplitsTheLatencyAndTheGuiThread PROPERTIES TIMEOUT 180)
   add_test(NAME GuiInterchange COMMAND gui_interchange_test)
   set_tests_properties(GuiInterchange PROPERTIES
     ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)

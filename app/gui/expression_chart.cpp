@@ -114,14 +114,24 @@ int ExpressionChart::points_in(int series) const {
 
 void ExpressionChart::Redraw() {
   if (samples_.empty()) return;
+  // At most a point per two pixels of the plot: a 60 Hz source fills the 10-s window with 600
+  // samples per curve, and stroking six antialiased curves of 600 points took the GUI thread
+  // long enough to delay the face's next frame. The curves are smooth at this scale, so every
+  // k-th sample (and the newest) draws the same picture.
+  const auto n = static_cast<qsizetype>(samples_.size());
+  const qsizetype wanted = std::max<qsizetype>(100, view_->width() / 2);
+  const qsizetype step = std::max<qsizetype>(1, (n + wanted - 1) / wanted);
   double y_max = 0.0;
+  for (const auto& sample : samples_) {
+    for (int p : plotted_) y_max = std::max(y_max, sample.second[p]);
+  }
   for (size_t s = 0; s < series_.size(); ++s) {
     QList<QPointF> points;
-    points.reserve(static_cast<qsizetype>(samples_.size()));
-    for (const auto& [t, d] : samples_) {
-      points.append(QPointF(t, d[plotted_[s]]));
-      y_max = std::max(y_max, d[plotted_[s]]);
+    points.reserve(n / step + 2);
+    for (qsizetype i = 0; i < n; i += step) {
+      points.append(QPointF(samples_[i].first, samples_[i].second[plotted_[s]]));
     }
+    if ((n - 1) % step != 0) points.append(QPointF(samples_.back().first, samples_.back().second[plotted_[s]]));
     series_[s]->replace(points);
   }
   const double t_end = samples_.back().first;

@@ -3,17 +3,23 @@
 #include <QCommandLineParser>
 #include <QDockWidget>
 #include <QFile>
+#include <QElapsedTimer>
+#include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QScreen>
 #include <QSettings>
 #include <QSurfaceFormat>
+#include <QThread>
 #include <QTimer>
+#include <algorithm>
 #include <cstdio>
+#include <map>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
 #include <string>
+#include <vector>
 
 #include "calibration_wizard.h"
 #include "main_window.h"
@@ -23,6 +29,60 @@
 #include "util/process_stats.h"
 
 namespace {
+
+// --measure: the GUI thread's time per kind of event and receiver (paints of each widget class,
+// the queued hand-over of a result, timers), to say which part of the window costs the live
+// face its frame time. Times are inclusive: a window's UpdateRequest holds its widgets' paints.
+class ProfilingApplication : public QApplication {
+ public:
+  using QApplication::QApplication;
+  void EnableProfile() { profiling_ = true; }
+  void ResetProfile() { costs_.clear(); }
+  QJsonArray ProfileJson(double seconds) const {
+    std::vector<std::pair<QString, Cost>> sorted(costs_.begin(), costs_.end());
+    std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second.ms > b.second.ms; });
+    QJsonArray out;
+    for (size_t i = 0; i < sorted.size() && i < 12; ++i) {
+      const auto& [name, c] = sorted[i];
+      out.append(QJsonObject{{"event", name},
+                             {"ms_per_s", c.ms / seconds},
+                             {"per_s", static_cast<double>(c.count) / seconds},
+                             {"max_ms", c.max_ms}});
+    }
+    return out;
+  }
+
+  bool notify(QObject* receiver, QEvent* event) override {
+    // The GUI thread's events only (notify also runs in the pipeline thread, for its timer).
+    if (!profiling_ || QThread::currentThread() != thread()) return QApplication::notify(receiver, event);
+    const QEvent::Type type = event->type();
+    const char* kind = type == QEvent::Paint           ? "Paint"
+                       : type == QEvent::UpdateRequest ? "UpdateRequest"
+                       : type == QEvent::MetaCall      ? "MetaCall"
+                       : type == QEvent::Timer         ? "Timer"
+                                                       : nullptr;
+    if (!kind) return QApplication::notify(receiver, event);
+    // Named before: handling the event may delete the receiver.
+    const QString name = QString("%1 %2").arg(kind, receiver->metaObject()->className());
+    QElapsedTimer clock;
+    clock.start();
+    const bool result = QApplication::notify(receiver, event);
+    const double ms = static_cast<double>(clock.nsecsElapsed()) / 1e6;
+    Cost& c = costs_[name];
+    c.ms += ms;
+    c.max_ms = std::max(c.max_ms, ms);
+    ++c.count;
+    return result;
+  }
+
+ private:
+  struct Cost {
+    double ms = 0.0, max_ms = 0.0;
+    std::uint64_t count = 0;
+  };
+  bool profiling_ = false;
+  std::map<QString, Cost> costs_;
+};
 
 bool SaveImage(const QImage& image, const QString& path) {
   if (image.save(path)) return true;
@@ -49,7 +109,7 @@ int main(int argc, char** argv) {
   // under Xvfb) pays on the CPU the pipeline needs; it is kept for hardware OpenGL only.
   format.setSamples(qEnvironmentVariableIsSet("LIBGL_ALWAYS_SOFTWARE") ? 0 : 4);
   QSurfaceFormat::setDefaultFormat(format);
-  QApplication app(argc, argv);
+  ProfilingApplication app(argc, argv);
   QApplication::setApplicationName("facecap");
   QApplication::setOrganizationName("facecap");
   QApplication::setApplicationVersion(FACECAP_VERSION);
@@ -183,11 +243,13 @@ int main(int argc, char** argv) {
     const double seconds = parser.value(measure_opt).toDouble();
     const QString report = parser.value(report_opt);
     auto* rss_start = new long(0);
-    QTimer::singleShot(3000, &window, [&window, rss_start] {
+    app.EnableProfile();
+    QTimer::singleShot(3000, &window, [&window, &app, rss_start] {
       window.ResetMeasurement();
+      app.ResetProfile();
       *rss_start = facecap::ResidentSetKb();
     });
-    QTimer::singleShot(static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, rss_start, seconds, report] {
+    QTimer::singleShot(static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, &app, rss_start, seconds, report] {
       const facecap::LiveMeasurement& m = window.measurement();
       const facecap::WorkerStats w = window.worker()->stats();
       QJsonObject o;
@@ -214,6 +276,7 @@ int main(int argc, char** argv) {
         breakdown[name] = QJsonObject{{"p50", h->Percentile(0.5)}, {"p99", h->Percentile(0.99)}};
       }
       o["latency_stages_ms"] = breakdown;
+      o["gui_thread_events"] = app.ProfileJson(seconds);
       o["rss_kb_start"] = static_cast<double>(*rss_start);
       o["rss_kb_end"] = static_cast<double>(facecap::ResidentSetKb());
       QFile file(report);
