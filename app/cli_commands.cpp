@@ -372,14 +372,27 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
-  cmd->add_option("--filter", a->filter, "Temporal filter of the 3-D markers: one-euro (default), mean (the paper's), none")
-      ->check(CLI::IsMember({"one-euro", "mean", "none"}));
+  cmd->add_option("--filter", a->filter,
+                  "Temporal filter of the 3-D markers: imm (still/moving Kalman), one-euro, mean (the paper's), none; default " +
+                      std::string(FilterKindName(FilterOptions{}.kind)))
+      ->check(CLI::IsMember({"imm", "one-euro", "mean", "none"}));
   cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
   cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
   cmd->add_option("--filter-speed-cutoff", a->f.derivative_cutoff_hz,
                   "One-Euro cutoff of the speed estimate, Hz")
       ->capture_default_str();
   cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
+  cmd->add_option("--filter-process-noise", a->f.process_noise,
+                  "IMM moving model's acceleration noise, mm²/s³ (higher follows faster, smooths less)")
+      ->capture_default_str();
+  cmd->add_option("--filter-noise-scale", a->f.noise_scale, "IMM: each marker's σ is its neutral spread times this")
+      ->capture_default_str();
+  cmd->add_option("--filter-still-noise", a->f.still_noise, "IMM still model's drift, mm²/s")->capture_default_str();
+  cmd->add_option("--filter-switch-rate", a->f.switch_rate_hz, "IMM changes between still and moving per second")
+      ->capture_default_str();
+  cmd->add_option("--filter-noise", a->f.measurement_noise_mm,
+                  "IMM per-axis marker noise, mm, where the neutral capture measured none")
+      ->capture_default_str();
   cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
                   "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
       ->capture_default_str();
@@ -408,13 +421,18 @@ void AddProcessCommand(CLI::App& app) {
       throw InputError("process: --vmc and --osc-mapping need --osc HOST:PORT");
     }
     if (!a->filter.empty()) {
-      a->f.kind = a->filter == "mean" ? FilterKind::kMovingAverage : a->filter == "none" ? FilterKind::kNone : FilterKind::kOneEuro;
+      a->f.kind = ParseFilterKind(a->filter);
     }
     o.pipeline.filter.kind = a->f.kind;
     o.pipeline.filter.min_cutoff_hz = a->f.min_cutoff_hz;
     o.pipeline.filter.beta = a->f.beta;
     o.pipeline.filter.derivative_cutoff_hz = a->f.derivative_cutoff_hz;
     o.pipeline.filter.window = a->f.window;
+    o.pipeline.filter.process_noise = a->f.process_noise;
+    o.pipeline.filter.still_noise = a->f.still_noise;
+    o.pipeline.filter.noise_scale = a->f.noise_scale;
+    o.pipeline.filter.switch_rate_hz = a->f.switch_rate_hz;
+    o.pipeline.filter.measurement_noise_mm = a->f.measurement_noise_mm;
     o.pipeline.anchor_outlier_mm = a->anchor_outlier_mm;
     o.pipeline.filter.Validate();
     o.face = a->face;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "capture/session_reader.h"
 #include "muscle/script.h"
@@ -67,7 +68,25 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   // The script plays back on the face; the template carries the neutral reference.
   const Script script = LoadScript(out / "script.fcs");
   EXPECT_GT(script.times.size(), 50u);
-  EXPECT_TRUE(MarkerTemplate::Load(out / "template.json").neutral.valid);
+  const MarkerTemplate saved = MarkerTemplate::Load(out / "template.json");
+  EXPECT_TRUE(saved.neutral.valid);
+  // The per-axis noise of each marker is kept, depth (the head frame's z) the noisiest.
+  ASSERT_EQ(saved.neutral.axis_spread_mm.cols(), saved.size());
+  EXPECT_GT(saved.neutral.axis_spread_mm.minCoeff(), 0.0);
+  EXPECT_GT(saved.neutral.axis_spread_mm.row(2).sum(), saved.neutral.axis_spread_mm.row(0).sum());
+  nlohmann::json doc = nlohmann::json::parse(saved.ToJson());
+  doc["markers"][1]["neutral_axis_spread_mm"] = {0.1, -0.2, 0.3};
+  try {
+    MarkerTemplate::FromJson(doc.dump(), "t.json");
+    ADD_FAILURE() << "a negative spread was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.json.markers[1].neutral_axis_spread_mm"), std::string::npos) << e.what();
+  }
+  // A template saved before the per-axis spread was kept still loads, without it.
+  for (auto& m : doc["markers"]) m.erase("neutral_axis_spread_mm");
+  const MarkerTemplate older = MarkerTemplate::FromJson(doc.dump(), "t.json");
+  EXPECT_TRUE(older.neutral.valid);
+  EXPECT_EQ(older.neutral.axis_spread_mm.size(), 0);
   // Smiling moves the zygomatic major: the solved contraction at the apex is clearly > 0.
   const LoadedFace face = LoadFace("default");
   const int zyg = face.face.DofIndex("zygomatic_major_L");

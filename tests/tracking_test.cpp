@@ -394,5 +394,90 @@ TEST(TemporalFilter, MovingAverageHalvesVarianceAndOneEuroSmoothsStillMarkers) {
   EXPECT_TRUE(f.Filter(back, 0.016).isApprox(back));
 }
 
+// One marker through still → a steady 20 mm/s move along x → still, with white noise of σ
+// 0.3 mm per axis, 30 frames a second: the error of the filtered position against the truth,
+// RMS over the still stretch after `settle` seconds, and the mean along x over the last half of
+// the move (the lag).
+struct FilterRun {
+  double still_rms = 0.0, raw_still_rms = 0.0, lag = 0.0, after_stop_rms = 0.0, after_stop_max = 0.0;
+};
+FilterRun RunStillMoveStill(const FilterOptions& options, const Eigen::Vector3d& noise_told) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> n(0.0, 0.3);
+  MarkerFilter f(1, options);
+  f.SetMeasurementNoise(noise_told);
+  const double dt = 1.0 / 30.0;
+  FilterRun run;
+  double still_se = 0.0, raw_se = 0.0, lag = 0.0, stop_se = 0.0;
+  int still_n = 0, lag_n = 0, stop_n = 0;
+  for (int i = 0; i < 150; ++i) {
+    const double t = i * dt;  // still 0–2 s, moving 2–3 s, still 3–5 s
+    const double x = t < 2.0 ? 0.0 : t < 3.0 ? 20.0 * (t - 2.0) : 20.0;
+    const Eigen::Vector3d truth(x, 0.0, 0.0);
+    Eigen::Matrix3Xd p(3, 1);
+    p.col(0) = truth + Eigen::Vector3d(n(rng), n(rng), n(rng));
+    const Eigen::Vector3d e = f.Filter(p, dt).col(0) - truth;
+    if (t >= 1.0 && t < 2.0) {
+      still_se += e.squaredNorm();
+      raw_se += (p.col(0) - truth).squaredNorm();
+      ++still_n;
+    } else if (t >= 2.5 && t < 3.0) {
+      lag += -e.x();
+      ++lag_n;
+    } else if (t >= 3.25) {
+      stop_se += e.squaredNorm();
+      ++stop_n;
+      run.after_stop_max = std::max(run.after_stop_max, e.norm());
+    }
+  }
+  run.still_rms = std::sqrt(still_se / still_n);
+  run.raw_still_rms = std::sqrt(raw_se / still_n);
+  run.lag = lag / lag_n;
+  run.after_stop_rms = std::sqrt(stop_se / stop_n);
+  return run;
+}
+
+TEST(TemporalFilter, ImmFollowsASteadyMoveWithoutTheLagOfOneEuroAndSettlesWhenItStops) {
+  FilterOptions imm;
+  imm.kind = FilterKind::kImm;
+  imm.noise_scale = 1.0;
+  const FilterRun i = RunStillMoveStill(imm, Eigen::Vector3d::Constant(0.3));
+  FilterOptions one_euro;
+  one_euro.kind = FilterKind::kOneEuro;
+  const FilterRun o = RunStillMoveStill(one_euro, Eigen::Vector3d::Constant(0.3));
+  // Still: smoothed at least as hard as One-Euro.
+  EXPECT_LT(i.still_rms, 0.5 * i.raw_still_rms);
+  EXPECT_LT(i.still_rms, 1.1 * o.still_rms);
+  // Moving at 20 mm/s: One-Euro trails by its time constant times the speed; the IMM follows.
+  EXPECT_GT(o.lag, 1.0);
+  EXPECT_LT(std::abs(i.lag), 0.25 * o.lag);
+  // Stopped: from a quarter second on, no overshoot left.
+  EXPECT_LT(i.after_stop_max, 0.6);
+  EXPECT_LT(i.after_stop_rms, 0.45 * i.raw_still_rms);
+}
+
+TEST(TemporalFilter, ImmTakesEachAxisNoiseFromTheNeutralCapture) {
+  // Told the noise is 0.05 mm on every axis, the filter smooths less than when told the true 0.3
+  // mm (it trusts the samples more), and a bad value (0, NaN, < 0) falls back to measurement_noise_mm.
+  FilterOptions imm;
+  imm.kind = FilterKind::kImm;
+  imm.noise_scale = 1.0;
+  const FilterRun trusting = RunStillMoveStill(imm, Eigen::Vector3d::Constant(0.05));
+  const FilterRun told = RunStillMoveStill(imm, Eigen::Vector3d::Constant(0.3));
+  EXPECT_GT(trusting.still_rms, 2.0 * told.still_rms);
+  const FilterRun fallback = RunStillMoveStill(imm, Eigen::Vector3d(0.0, std::nan(""), -1.0));
+  EXPECT_NEAR(fallback.still_rms, told.still_rms, 1e-9) << "measurement_noise_mm is 0.3";
+  MarkerFilter f(2, imm);
+  EXPECT_THROW(f.SetMeasurementNoise(Eigen::Matrix3Xd::Constant(3, 3, 0.3)), InputError);
+  FilterOptions bad = imm;
+  bad.process_noise = 0.0;
+  EXPECT_THROW(bad.Validate(), InputError);
+  bad = imm;
+  bad.noise_scale = std::nan("");
+  EXPECT_THROW(bad.Validate(), InputError);
+  EXPECT_EQ(ParseFilterKind("imm"), FilterKind::kImm);
+  EXPECT_THROW(ParseFilterKind("kalman"), InputError);
+}
+
 }  // namespace
 }  // namespace facecap

@@ -130,6 +130,14 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   neutral_anchor_frame_ = neutral.in_head;
   anchor_reference_ = neutral_anchor_frame_;
   tracker_.SetNeutral(neutral);
+  // Each marker's noise along each head-frame axis, for the IMM filter; a template saved before
+  // the per-axis spread was kept spreads its 3-D figure evenly.
+  const auto markers = static_cast<Eigen::Index>(tracker_.marker_template().size());
+  if (neutral.axis_spread_mm.cols() == markers) {
+    filter_.SetMeasurementNoise(neutral.axis_spread_mm);
+  } else if (neutral.spread_mm.size() == markers) {
+    filter_.SetMeasurementNoise((neutral.spread_mm / std::sqrt(3.0)).transpose().replicate<3, 1>());
+  }
   const FaceModel& face = face_->face;
   Eigen::Matrix3Xd values(3, static_cast<Eigen::Index>(face.rig.markers.size()));
   for (size_t j = 0; j < face.rig.markers.size(); ++j) {
@@ -247,6 +255,7 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
   neutral.frames = needed;
   neutral.in_head = Eigen::Matrix3Xd::Zero(3, n);
   neutral.spread_mm = Eigen::VectorXd::Zero(n);
+  neutral.axis_spread_mm = Eigen::Matrix3Xd::Zero(3, n);
   const size_t half = neutral_samples_.size() / 2;
   double worst_drift = 0.0, worst_spread = 0.0;
   int worst_marker = 0;
@@ -269,11 +278,12 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
       break;
     }
     neutral.in_head.col(i) = sum / count;
-    double se = 0.0;
+    Eigen::Vector3d se = Eigen::Vector3d::Zero();
     for (const Eigen::Matrix3Xd& m : neutral_samples_) {
-      if (m.col(i).allFinite()) se += (m.col(i) - neutral.in_head.col(i)).squaredNorm();
+      if (m.col(i).allFinite()) se += (m.col(i) - neutral.in_head.col(i)).cwiseAbs2();
     }
-    neutral.spread_mm[i] = std::sqrt(se / count);
+    neutral.spread_mm[i] = std::sqrt(se.sum() / count);
+    neutral.axis_spread_mm.col(i) = (se / count).cwiseSqrt();
     const double drift = (first / c1 - second / c2).norm();
     if (drift > worst_drift) {
       worst_drift = drift;

@@ -38,6 +38,11 @@ void MarkerTemplate::Validate() const {
     throw InputError("template: the neutral reference has " + std::to_string(neutral.in_head.cols()) +
                      " markers, the template " + std::to_string(size()));
   }
+  if (neutral.valid && neutral.axis_spread_mm.size() > 0 && neutral.axis_spread_mm.cols() != size()) {
+    throw InputError("template: the neutral reference has a per-axis spread for " +
+                     std::to_string(neutral.axis_spread_mm.cols()) + " markers, the template " +
+                     std::to_string(size()));
+  }
 }
 
 std::string MarkerTemplate::ToJson() const {
@@ -57,6 +62,7 @@ std::string MarkerTemplate::ToJson() const {
     if (neutral.valid) {
       j["neutral_in_head"] = FromVec3(neutral.in_head.col(i));
       j["neutral_spread_mm"] = neutral.spread_mm[i];
+      if (neutral.axis_spread_mm.cols() == size()) j["neutral_axis_spread_mm"] = FromVec3(neutral.axis_spread_mm.col(i));
     }
     doc["markers"].push_back(j);
   }
@@ -98,10 +104,19 @@ MarkerTemplate MarkerTemplate::FromJson(const std::string& text, const std::stri
     t.neutral.valid = true;
     t.neutral.in_head.resize(3, t.size());
     t.neutral.spread_mm.resize(t.size());
+    bool axes = true;
+    for (int i = 0; i < t.size(); ++i) axes = axes && HasField(list[i], "neutral_axis_spread_mm");
+    if (axes) t.neutral.axis_spread_mm.resize(3, t.size());
     for (int i = 0; i < t.size(); ++i) {
       const std::string where = source + ".markers[" + std::to_string(i) + "]";
       t.neutral.in_head.col(i) = GetVec3(list[i], "neutral_in_head", where);
       t.neutral.spread_mm[i] = GetNumberOr(list[i], "neutral_spread_mm", 0.0, where);
+      if (axes) {
+        t.neutral.axis_spread_mm.col(i) = GetVec3(list[i], "neutral_axis_spread_mm", where);
+        if (!(t.neutral.axis_spread_mm.col(i).array() >= 0.0).all()) {
+          throw InputError(where + ".neutral_axis_spread_mm: a spread cannot be negative (or NaN)");
+        }
+      }
     }
     t.neutral.frames = HasField(doc, "neutral_frames") ? GetInt(doc, "neutral_frames", source) : 0;
   }

@@ -31,6 +31,9 @@ struct NeutralReference {
   bool valid = false;
   Eigen::Matrix3Xd in_head;  // 3 × markers, mm
   Eigen::VectorXd spread_mm;  // per-marker RMS spread during the capture
+  // Per marker (column) and head-frame axis (row): the RMS spread, the marker's noise along that
+  // axis (depth is the noisiest); empty when unknown (a template saved before it was kept).
+  Eigen::Matrix3Xd axis_spread_mm;
   int frames = 0;
 };
 
