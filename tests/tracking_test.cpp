@@ -474,7 +474,12 @@ TEST(TemporalFilter, ImmTakesEachAxisNoiseFromTheNeutralCapture) {
   EXPECT_THROW(bad.Validate(), InputError);
   bad = imm;
   bad.noise_scale = std::nan("");
-  EXPECT_THROW(bad.Validate(), InputError);
+  try {
+    bad.Validate();
+    ADD_FAILURE() << "a NaN noise scale was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("IMM noise scale must be finite"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(ParseFilterKind("imm"), FilterKind::kImm);
   EXPECT_THROW(ParseFilterKind("kalman"), InputError);
 }

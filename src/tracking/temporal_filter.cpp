@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <utility>
 
 #include "util/error.h"
 
@@ -38,9 +40,14 @@ void FilterOptions::Validate() const {
   if (!(min_cutoff_hz > 0.0 && derivative_cutoff_hz > 0.0 && beta >= 0.0)) {
     throw InputError("filter: One-Euro cut-offs must be > 0 and beta >= 0");
   }
-  for (double v : {process_noise, still_noise, switch_rate_hz, measurement_noise_mm, noise_scale}) {
+  const std::pair<const char*, double> imm[] = {{"process noise", process_noise},
+                                                {"still noise", still_noise},
+                                                {"switch rate", switch_rate_hz},
+                                                {"measurement noise", measurement_noise_mm},
+                                                {"noise scale", noise_scale}};
+  for (const auto& [name, v] : imm) {
     if (!(v > 0.0 && std::isfinite(v))) {
-      throw InputError("filter: the IMM noise levels, noise scale and switch rate must be finite and > 0");
+      throw InputError(std::string("filter: the IMM ") + name + " must be finite and > 0, not " + std::to_string(v));
     }
   }
 }
