@@ -68,7 +68,7 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   // The script plays back on the face; the template carries the neutral reference.
   const Script script = LoadScript(out / "script.fcs");
   EXPECT_GT(script.times.size(), 50u);
-  const MarkerTemplate saved = MarkerTemplate::Load(out / "template.json");
+  MarkerTemplate saved = MarkerTemplate::Load(out / "template.json");
   EXPECT_TRUE(saved.neutral.valid);
   // The per-axis noise of each marker is kept, depth (the head frame's z) the noisiest.
   ASSERT_EQ(saved.neutral.axis_spread_mm.cols(), saved.size());
@@ -82,11 +82,29 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("t.json.markers[1].neutral_axis_spread_mm"), std::string::npos) << e.what();
   }
+  // The spread survives saving and loading; given for only some markers, it is refused.
+  const MarkerTemplate again = MarkerTemplate::FromJson(saved.ToJson(), "t.json");
+  EXPECT_TRUE(again.neutral.axis_spread_mm.isApprox(saved.neutral.axis_spread_mm, 1e-9));
+  doc["markers"][1].erase("neutral_axis_spread_mm");
+  EXPECT_THROW(MarkerTemplate::FromJson(doc.dump(), "t.json"), InputError);
   // A template saved before the per-axis spread was kept still loads, without it.
   for (auto& m : doc["markers"]) m.erase("neutral_axis_spread_mm");
   const MarkerTemplate older = MarkerTemplate::FromJson(doc.dump(), "t.json");
   EXPECT_TRUE(older.neutral.valid);
   EXPECT_EQ(older.neutral.axis_spread_mm.size(), 0);
+  // The filter takes its noise from the template's neutral: told the markers are 30× noisier,
+  // it smooths the still stretch harder.
+  MarkerTemplate noisier = saved;
+  noisier.neutral.axis_spread_mm *= 30.0;
+  noisier.Save(tmp / "noisier.json");
+  saved.Save(tmp / "as_captured.json");
+  ProcessOptions with_template;
+  with_template.marker_template = tmp / "as_captured.json";
+  const ProcessSummary captured = ProcessSession(session, tmp / "as_captured", with_template);
+  with_template.marker_template = tmp / "noisier.json";
+  const ProcessSummary smoothed = ProcessSession(session, tmp / "noisier", with_template);
+  EXPECT_GT(captured.static_jitter_mm, 0.0);
+  EXPECT_LT(smoothed.static_jitter_mm, 0.8 * captured.static_jitter_mm);
   // Smiling moves the zygomatic major: the solved contraction at the apex is clearly > 0.
   const LoadedFace face = LoadFace("default");
   const int zyg = face.face.DofIndex("zygomatic_major_L");

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "test_faces.h"
@@ -437,6 +438,22 @@ FilterRun RunStillMoveStill(const FilterOptions& options, const Eigen::Vector3d&
   return run;
 }
 
+TEST(TemporalFilter, ImmRestartsAtTheSampleAfterALoss) {
+  FilterOptions imm;
+  imm.kind = FilterKind::kImm;
+  MarkerFilter f(1, imm);
+  Eigen::Matrix3Xd p(3, 1);
+  for (int i = 0; i < 20; ++i) {  // moving at 30 mm/s: the filter has a velocity
+    p << i * 1.0, 0.0, 0.0;
+    f.Filter(p, 1.0 / 30.0);
+  }
+  EXPECT_FALSE(f.Filter(Eigen::Matrix3Xd::Constant(3, 1, std::nan("")), 1.0 / 30.0).allFinite());
+  p << -40.0, 7.0, 3.0;  // back somewhere else
+  EXPECT_TRUE(f.Filter(p, 1.0 / 30.0).isApprox(p)) << "no velocity or position carried over the loss";
+  p << -40.0, 7.0, 3.0;
+  EXPECT_LT((f.Filter(p, 1.0 / 30.0) - p).norm(), 0.05);
+}
+
 TEST(TemporalFilter, ImmFollowsASteadyMoveWithoutTheLagOfOneEuroAndSettlesWhenItStops) {
   FilterOptions imm;
   imm.kind = FilterKind::kImm;
@@ -465,8 +482,36 @@ TEST(TemporalFilter, ImmTakesEachAxisNoiseFromTheNeutralCapture) {
   const FilterRun trusting = RunStillMoveStill(imm, Eigen::Vector3d::Constant(0.05));
   const FilterRun told = RunStillMoveStill(imm, Eigen::Vector3d::Constant(0.3));
   EXPECT_GT(trusting.still_rms, 2.0 * told.still_rms);
-  const FilterRun fallback = RunStillMoveStill(imm, Eigen::Vector3d(0.0, std::nan(""), -1.0));
+  const FilterRun fallback =
+      RunStillMoveStill(imm, Eigen::Vector3d(std::numeric_limits<double>::infinity(), std::nan(""), -1.0));
   EXPECT_NEAR(fallback.still_rms, told.still_rms, 1e-9) << "measurement_noise_mm is 0.3";
+  // Each marker and each axis has its own: two markers of the same true noise (0.3 mm), one
+  // told 0.05 mm, and a marker noisy along z only (0.1, 0.1, 0.6 mm) told so or told 0.1 mm.
+  {
+    std::mt19937 rng(5);
+    std::normal_distribution<double> n(0.0, 1.0);
+    MarkerFilter two(2, imm);
+    two.SetMeasurementNoise((Eigen::Matrix3Xd(3, 2) << 0.05, 0.3, 0.05, 0.3, 0.05, 0.3).finished());
+    MarkerFilter depth_told(1, imm), depth_untold(1, imm);
+    depth_told.SetMeasurementNoise(Eigen::Vector3d(0.1, 0.1, 0.6));
+    depth_untold.SetMeasurementNoise(Eigen::Vector3d(0.1, 0.1, 0.1));
+    Eigen::Vector2d se = Eigen::Vector2d::Zero();
+    Eigen::Vector3d se_told = Eigen::Vector3d::Zero(), se_untold = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 300; ++i) {
+      Eigen::Matrix3Xd p(3, 2);
+      for (int k = 0; k < 6; ++k) p(k % 3, k / 3) = 0.3 * n(rng);
+      const Eigen::Matrix3Xd q = two.Filter(p, 1.0 / 30.0);
+      Eigen::Matrix3Xd d(3, 1);
+      d << 0.1 * n(rng), 0.1 * n(rng), 0.6 * n(rng);
+      const Eigen::Vector3d a = depth_told.Filter(d, 1.0 / 30.0).col(0), b = depth_untold.Filter(d, 1.0 / 30.0).col(0);
+      if (i < 30) continue;
+      se += q.colwise().squaredNorm().transpose();
+      se_told += a.cwiseAbs2();
+      se_untold += b.cwiseAbs2();
+    }
+    EXPECT_GT(se[0], 2.0 * se[1]) << "marker 0 was told it is cleaner: it is smoothed less";
+    EXPECT_LT(se_told.z(), 0.6 * se_untold.z()) << "the noisy axis, known as such, is smoothed more";
+  }
   MarkerFilter f(2, imm);
   EXPECT_THROW(f.SetMeasurementNoise(Eigen::Matrix3Xd::Constant(3, 3, 0.3)), InputError);
   FilterOptions bad = imm;

@@ -132,11 +132,15 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   tracker_.SetNeutral(neutral);
   // Each marker's noise along each head-frame axis, for the IMM filter; a template saved before
   // the per-axis spread was kept spreads its 3-D figure evenly.
+  // A new neutral is a new head frame: every marker's filter starts again.
   const auto markers = static_cast<Eigen::Index>(tracker_.marker_template().size());
+  filter_.Reset();
   if (neutral.axis_spread_mm.cols() == markers) {
     filter_.SetMeasurementNoise(neutral.axis_spread_mm);
   } else if (neutral.spread_mm.size() == markers) {
     filter_.SetMeasurementNoise((neutral.spread_mm / std::sqrt(3.0)).transpose().replicate<3, 1>());
+  } else {
+    filter_.SetMeasurementNoise(Eigen::Matrix3Xd::Constant(3, markers, std::nan("")));  // the default σ
   }
   const FaceModel& face = face_->face;
   Eigen::Matrix3Xd values(3, static_cast<Eigen::Index>(face.rig.markers.size()));
@@ -399,6 +403,9 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   Eigen::Isometry3d head_from_world;
   if (!HeadFromWorld(r.world_mm, found, dt, &head_from_world)) {
     r.status += "; head frame lost (fewer than 3 anchors seen): DOFs held";
+    // The filters start again when the head frame returns: their velocities are stale by then,
+    // and the time since their last sample is not the one frame the next step would assume.
+    filter_.Reset();
     // The face shown is the held one: so is its expression.
     r.expression = expression_->Estimate(dofs_);
     r.times.total_us = Us(t0, Clock::now());

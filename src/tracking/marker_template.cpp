@@ -104,8 +104,13 @@ MarkerTemplate MarkerTemplate::FromJson(const std::string& text, const std::stri
     t.neutral.valid = true;
     t.neutral.in_head.resize(3, t.size());
     t.neutral.spread_mm.resize(t.size());
-    bool axes = true;
-    for (int i = 0; i < t.size(); ++i) axes = axes && HasField(list[i], "neutral_axis_spread_mm");
+    int with_axes = 0;
+    for (int i = 0; i < t.size(); ++i) with_axes += HasField(list[i], "neutral_axis_spread_mm");
+    if (with_axes != 0 && with_axes != t.size()) {
+      throw InputError(source + ": " + std::to_string(with_axes) + " of " + std::to_string(t.size()) +
+                       " markers have neutral_axis_spread_mm; give it for every marker or none");
+    }
+    const bool axes = with_axes == t.size() && t.size() > 0;
     if (axes) t.neutral.axis_spread_mm.resize(3, t.size());
     for (int i = 0; i < t.size(); ++i) {
       const std::string where = source + ".markers[" + std::to_string(i) + "]";

@@ -71,8 +71,9 @@ void MarkerFilter::SetMeasurementNoise(const Eigen::Matrix3Xd& axis_rms_mm) {
   for (Eigen::Index j = 0; j < axis_rms_mm.cols(); ++j) {
     for (int a = 0; a < 3; ++a) {
       const double rms = axis_rms_mm(a, j) * options_.noise_scale;
-      // No axis is trusted below a tenth of the default σ (a spread of 0 would freeze it).
-      noise_var_(a, j) = std::isfinite(rms) && rms > 0.0 ? std::max(rms * rms, 0.01 * fallback) : fallback;
+      // No axis is trusted below a tenth of the default σ: a spread of 0 (noise-free imported
+      // data) would freeze its filter. Negative or not finite: unknown, the default σ.
+      noise_var_(a, j) = std::isfinite(rms) && rms >= 0.0 ? std::max(rms * rms, 0.01 * fallback) : fallback;
     }
   }
 }
@@ -146,7 +147,9 @@ Eigen::Vector3d MarkerFilter::ImmStep(const Eigen::Vector3d& r, const Eigen::Vec
   }
   // Mixing: each model starts from the blend of both, weighted by how likely each is to have
   // turned into it since the last frame.
-  const double change = 1.0 - std::exp(-options_.switch_rate_hz * dt);
+  // The two-state Markov chain switching at `switch_rate_hz` each way: over dt it has changed
+  // state with probability (1 − e^(−2λ·dt)) / 2, which tends to 1/2 (forgotten), never above.
+  const double change = 0.5 * (1.0 - std::exp(-2.0 * options_.switch_rate_hz * dt));
   const double transition[2][2] = {{1.0 - change, change}, {change, 1.0 - change}};
   double predicted[2];
   for (int to = 0; to < 2; ++to) {

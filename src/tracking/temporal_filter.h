@@ -56,8 +56,11 @@ class MarkerFilter {
   Eigen::Matrix3Xd Filter(const Eigen::Matrix3Xd& positions, double dt);
   void Reset();
   // IMM: each marker's noise, 3 × markers, the RMS in mm along each axis of the frame the
-  // positions are given in (the neutral capture's spread). A value <= 0 or not finite keeps
-  // options.measurement_noise_mm for that axis. The other filters ignore it.
+  // positions are given in (the neutral capture's spread), times options.noise_scale, at least a
+  // tenth of options.measurement_noise_mm. A value < 0 or not finite keeps
+  // options.measurement_noise_mm for that axis. The other filters ignore it. The noise stays
+  // fixed along these axes: a head turned far from where it was at the capture brings some of
+  // the cameras' depth noise into its sideways axis (noise_scale covers it).
   void SetMeasurementNoise(const Eigen::Matrix3Xd& axis_rms_mm);
 
  private:
