@@ -130,9 +130,9 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   neutral_anchor_frame_ = neutral.in_head;
   anchor_reference_ = neutral_anchor_frame_;
   tracker_.SetNeutral(neutral);
-  // Each marker's noise along each head-frame axis, for the IMM filter; a template saved before
-  // the per-axis spread was kept spreads its 3-D figure evenly.
-  // A new neutral is a new head frame: every marker's filter starts again.
+  // A new neutral is a new head frame: every marker's filter starts again, with each marker's
+  // noise along each head-frame axis for the IMM filter (a template saved before the per-axis
+  // spread was kept spreads its 3-D figure evenly).
   const auto markers = static_cast<Eigen::Index>(tracker_.marker_template().size());
   filter_.Reset();
   if (neutral.axis_spread_mm.cols() == markers) {
