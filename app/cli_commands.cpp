@@ -387,6 +387,9 @@ void AddProcessCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--filter-noise-scale", a->f.noise_scale, "IMM: each marker's σ is its neutral spread times this")
       ->capture_default_str();
+  cmd->add_option("--filter-outlier-gate", a->f.outlier_gate,
+                  "IMM: a sample this surprising (normalised innovation squared) or more counts for less")
+      ->capture_default_str();
   cmd->add_option("--filter-still-noise", a->f.still_noise, "IMM still model's drift, mm²/s")->capture_default_str();
   cmd->add_option("--filter-switch-rate", a->f.switch_rate_hz, "IMM changes between still and moving per second")
       ->capture_default_str();
@@ -431,6 +434,7 @@ void AddProcessCommand(CLI::App& app) {
     o.pipeline.filter.process_noise = a->f.process_noise;
     o.pipeline.filter.still_noise = a->f.still_noise;
     o.pipeline.filter.noise_scale = a->f.noise_scale;
+    o.pipeline.filter.outlier_gate = a->f.outlier_gate;
     o.pipeline.filter.switch_rate_hz = a->f.switch_rate_hz;
     o.pipeline.filter.measurement_noise_mm = a->f.measurement_noise_mm;
     o.pipeline.anchor_outlier_mm = a->anchor_outlier_mm;

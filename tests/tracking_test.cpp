@@ -454,6 +454,32 @@ TEST(TemporalFilter, ImmRestartsAtTheSampleAfterALoss) {
   EXPECT_LT((f.Filter(p, 1.0 / 30.0) - p).norm(), 0.05);
 }
 
+TEST(TemporalFilter, ImmLetsASampleNeitherModelExpectsCountForLess) {
+  // A still marker (σ 0.3 mm) whose sample jumps 6 mm for one frame, as a sticker's centroid
+  // does under the edge of a passing hand: with the gate the estimate moves a fraction as far.
+  const auto jump_seen = [](double gate) {
+    FilterOptions imm;
+    imm.kind = FilterKind::kImm;
+    imm.noise_scale = 1.0;
+    imm.outlier_gate = gate;
+    MarkerFilter f(1, imm);
+    f.SetMeasurementNoise(Eigen::Vector3d::Constant(0.3));
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n(0.0, 0.3);
+    Eigen::Matrix3Xd p(3, 1);
+    for (int i = 0; i < 60; ++i) {
+      p << n(rng), n(rng), n(rng);
+      f.Filter(p, 1.0 / 30.0);
+    }
+    p << 6.0, 0.0, 0.0;
+    return f.Filter(p, 1.0 / 30.0)(0, 0);
+  };
+  const double gated = jump_seen(FilterOptions{}.outlier_gate), ungated = jump_seen(1e12);
+  EXPECT_GT(ungated, 1.0);
+  EXPECT_LT(gated, 0.5 * ungated);
+  EXPECT_GT(gated, 0.0) << "counts for less, not for nothing";
+}
+
 TEST(TemporalFilter, ImmFollowsASteadyMoveWithoutTheLagOfOneEuroAndSettlesWhenItStops) {
   FilterOptions imm;
   imm.kind = FilterKind::kImm;

@@ -107,6 +107,7 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
 void Pipeline::Reset() {
   tracker_.Reset();
   filter_.Reset();
+  filter_gap_s_ = 0.0;
   neutral_ = NeutralReference{};
   neutral_samples_.clear();
   last_head_.resize(3, 0);
@@ -135,6 +136,7 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   // spread was kept spreads its 3-D figure evenly).
   const auto markers = static_cast<Eigen::Index>(tracker_.marker_template().size());
   filter_.Reset();
+  filter_gap_s_ = 0.0;
   if (neutral.axis_spread_mm.cols() == markers) {
     filter_.SetMeasurementNoise(neutral.axis_spread_mm);
   } else if (neutral.spread_mm.size() == markers) {
@@ -403,9 +405,9 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   Eigen::Isometry3d head_from_world;
   if (!HeadFromWorld(r.world_mm, found, dt, &head_from_world)) {
     r.status += "; head frame lost (fewer than 3 anchors seen): DOFs held";
-    // The filters start again when the head frame returns: their velocities are stale by then,
-    // and the time since their last sample is not the one frame the next step would assume.
-    filter_.Reset();
+    // The filters see no sample while the head frame is lost; when it returns, their next step
+    // spans the whole gap, not the one frame since the last call.
+    filter_gap_s_ += dt;
     // The face shown is the held one: so is its expression.
     r.expression = expression_->Estimate(dofs_);
     r.times.total_us = Us(t0, Clock::now());
@@ -420,7 +422,8 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   for (int i = 0; i < n; ++i) {
     if (!found[i]) raw.col(i).setConstant(std::nan(""));
   }
-  r.head_mm = filter_.Filter(raw, dt);
+  r.head_mm = filter_.Filter(raw, dt + filter_gap_s_);
+  filter_gap_s_ = 0.0;
   for (int i = 0; i < n; ++i) {
     if (!found[i]) r.head_mm.col(i) = last_head_.cols() == n ? last_head_.col(i) : neutral_.in_head.col(i);
   }

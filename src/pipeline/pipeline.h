@@ -132,6 +132,7 @@ class Pipeline {
   std::vector<int> neutral_seen_;
   RbfMap map_;
   Eigen::Matrix3Xd last_head_;
+  double filter_gap_s_ = 0.0;  // time the filters have gone without a sample (head frame lost)
   Eigen::VectorXd dofs_;
   double last_time_s_ = -1.0;
   std::uint64_t marker_frames_ = 0;  // sequence numbers of ProcessMarkers frames

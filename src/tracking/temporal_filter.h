@@ -46,6 +46,10 @@ struct FilterOptions {
   // stretches of a performance: up to 4× the capture's along depth, the forehead's 0.034 →
   // 0.136 mm once the expression moves it out of the head-frame fit).
   double noise_scale = 2.0;
+  // IMM: a sample whose normalised innovation squared exceeds this under both models has its
+  // noise inflated by the excess (a robust update; χ² with 3 degrees of freedom is above 16.3
+  // one time in a thousand).
+  double outlier_gate = 60.0;
   void Validate() const;
 };
 
