@@ -7,7 +7,8 @@ facecap_add_library(rbf SOURCES rbf/rbf.cpp DEPS facecap_util Eigen3::Eigen)
 facecap_add_library(muscle
   SOURCES muscle/muscle.cpp muscle/face_model.cpp muscle/face_io.cpp muscle/geoface.cpp
           muscle/deformer.cpp muscle/eyes.cpp muscle/script.cpp muscle/presets.cpp muscle/personalise.cpp
-  DEPS facecap_util facecap_rbf Eigen3::Eigen OpenMeshCore nlohmann_json::nlohmann_json)
+          muscle/simplify.cpp
+  DEPS facecap_util facecap_rbf Eigen3::Eigen OpenMeshCore OpenMeshTools nlohmann_json::nlohmann_json)
 # Only face_io.cpp needs the checkout's path (an absolute path in every command line would defeat
 # the compiler cache across checkouts).
 set_source_files_properties(muscle/face_io.cpp PROPERTIES

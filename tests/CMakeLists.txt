@@ -8,6 +8,7 @@ target_link_libraries(facecap_test_main PUBLIC GTest::gtest)
 
 facecap_add_test(muscle_test muscle_test.cpp facecap_muscle)
 facecap_add_test(deformer_test deformer_test.cpp facecap_muscle)
+facecap_add_test(simplify_test simplify_test.cpp facecap_muscle)
 facecap_add_test(face_io_test face_io_test.cpp facecap_muscle)
 facecap_add_test(geoface_test geoface_test.cpp facecap_muscle)
 facecap_add_test(script_test script_test.cpp facecap_muscle)

@@ -234,4 +234,35 @@ void ComputeVertexNormals(const Eigen::Matrix3Xd& positions,
   }
 }
 
+VertexTriangles BuildVertexTriangles(int vertex_count, const std::vector<Eigen::Vector3i>& triangles) {
+  VertexTriangles out;
+  out.start.assign(static_cast<size_t>(vertex_count) + 1, 0);
+  for (const Eigen::Vector3i& t : triangles) {
+    for (int k = 0; k < 3; ++k) ++out.start[t[k] + 1];
+  }
+  for (int v = 0; v < vertex_count; ++v) out.start[v + 1] += out.start[v];
+  out.triangles.resize(out.start.back());
+  std::vector<int> next(out.start.begin(), out.start.end() - 1);
+  for (int i = 0; i < static_cast<int>(triangles.size()); ++i) {
+    for (int k = 0; k < 3; ++k) out.triangles[next[triangles[i][k]]++] = i;
+  }
+  return out;
+}
+
+void ComputeVertexNormalsAt(const Eigen::Matrix3Xd& positions,
+                            const std::vector<Eigen::Vector3i>& triangles, const VertexTriangles& around,
+                            const std::vector<int>& vertices, Eigen::Matrix3Xd* normals) {
+  if (normals->cols() != positions.cols()) normals->setZero(3, positions.cols());
+  for (const int v : vertices) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int i = around.start[v]; i < around.start[v + 1]; ++i) {
+      const Eigen::Vector3i& t = triangles[around.triangles[i]];
+      const Eigen::Vector3d a = positions.col(t[0]);
+      sum += (positions.col(t[1]) - a).cross(positions.col(t[2]) - a);
+    }
+    const double len = sum.norm();
+    normals->col(v) = len > 0.0 ? Eigen::Vector3d(sum / len) : Eigen::Vector3d::Zero();
+  }
+}
+
 }  // namespace facecap

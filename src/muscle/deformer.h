@@ -80,4 +80,16 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs, Eigen::Matr
 void ComputeVertexNormals(const Eigen::Matrix3Xd& positions,
                           const std::vector<Eigen::Vector3i>& triangles, Eigen::Matrix3Xd* normals);
 
+// The triangles around each vertex: those of vertex v are triangles[start[v] .. start[v + 1]).
+struct VertexTriangles {
+  std::vector<int> start;
+  std::vector<int> triangles;
+};
+VertexTriangles BuildVertexTriangles(int vertex_count, const std::vector<Eigen::Vector3i>& triangles);
+// ComputeVertexNormals at the listed vertices only (the few a drawing needs): their columns of
+// `normals` are set, the others kept (the matrix is zeroed first when it is not 3 × V).
+void ComputeVertexNormalsAt(const Eigen::Matrix3Xd& positions,
+                            const std::vector<Eigen::Vector3i>& triangles, const VertexTriangles& around,
+                            const std::vector<int>& vertices, Eigen::Matrix3Xd* normals);
+
 }  // namespace facecap
