@@ -133,6 +133,10 @@ int main(int argc, char** argv) {
   QCommandLineOption view_opt("view", "Camera: front, three-quarter or side.", "VIEW", "front");
   QCommandLineOption muscles_opt("muscles", "Draw the muscles.");
   QCommandLineOption wire_opt("wireframe", "Draw the wireframe.");
+  QCommandLineOption detail_opt("mesh-detail",
+                                "Face mesh detail: auto (a reduced mesh when OpenGL runs in software), "
+                                "full or reduced.",
+                                "DETAIL");
   QCommandLineOption shot_opt("screenshot", "Save the whole window (or --panel) to FILE before quitting.",
                               "FILE");
   QCommandLineOption panel_opt("panel",
@@ -158,7 +162,7 @@ int main(int argc, char** argv) {
   QCommandLineOption vmc_opt("vmc", "With --osc: also send VMC blendshapes (/VMC/Ext/Blend/*).");
   QCommandLineOption map_opt("osc-mapping", "With --vmc: DOF -> blendshape map (JSON).", "FILE");
   parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, expression_opt, view_opt,
-                     muscles_opt, wire_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
+                     muscles_opt, wire_opt, detail_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
                      measure_opt, report_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
                      find_opt, osc_opt, vmc_opt, map_opt});
   parser.process(app);
@@ -183,6 +187,11 @@ int main(int argc, char** argv) {
                                                        : facecap::FaceViewport::View::kFront);
   window.viewport()->SetShowMuscles(parser.isSet(muscles_opt));
   window.viewport()->SetWireframe(parser.isSet(wire_opt));
+  if (parser.isSet(detail_opt) && !window.SetMeshDetail(parser.value(detail_opt))) {
+    std::fprintf(stderr, "facecap: --mesh-detail %s: give auto, full or reduced\n",
+                 qPrintable(parser.value(detail_opt)));
+    return 2;
+  }
   window.viewport()->SetShowMotion(parser.isSet(motion_opt));
   if (parser.value(dock_opt) == "muscles") window.muscle_editor()->raise();
   if (parser.value(dock_opt) == "tracking") window.tracking_panel()->raise();
@@ -279,6 +288,10 @@ int main(int argc, char** argv) {
       o["gui_thread_events"] = app.ProfileJson(seconds);
       o["rss_kb_start"] = static_cast<double>(*rss_start);
       o["rss_kb_end"] = static_cast<double>(facecap::ResidentSetKb());
+      o["window_size"] = QString("%1x%2").arg(window.width()).arg(window.height());
+      o["viewport_size"] = QString("%1x%2").arg(window.viewport()->width()).arg(window.viewport()->height());
+      o["gl_renderer"] = window.viewport()->renderer();
+      o["skin_triangles_drawn"] = window.viewport()->skin_triangles_drawn();
       QFile file(report);
       if (!file.open(QIODevice::WriteOnly) || file.write(QJsonDocument(o).toJson()) < 0) {
         std::fprintf(stderr, "facecap: cannot write the report %s\n", qPrintable(report));

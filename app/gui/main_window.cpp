@@ -396,6 +396,20 @@ void MainWindow::BuildMenus() {
   zoom->setCheckable(true);
   zoom->setChecked(true);
   connect(zoom, &QAction::toggled, stereo_view_, &StereoView::SetZoomToFace);
+  // Dense faces on software OpenGL are drawn through a reduced mesh (FaceViewport::MeshDetail).
+  QMenu* detail = view_menu_->addMenu(tr("Face mesh &detail"));
+  auto* detail_group = new QActionGroup(this);
+  for (auto [label, name, value] :
+       {std::tuple{tr("&Automatic (reduced on software OpenGL)"), "mesh_detail_auto", FaceViewport::MeshDetail::kAutomatic},
+        std::tuple{tr("&Full"), "mesh_detail_full", FaceViewport::MeshDetail::kFull},
+        std::tuple{tr("&Reduced"), "mesh_detail_reduced", FaceViewport::MeshDetail::kReduced}}) {
+    QAction* a = detail->addAction(label);
+    a->setCheckable(true);
+    a->setObjectName(name);
+    a->setChecked(value == viewport_->mesh_detail());
+    detail_group->addAction(a);
+    connect(a, &QAction::triggered, this, [this, value] { viewport_->SetMeshDetail(value); });
+  }
   view_menu_->addSeparator();
   for (QDockWidget* d : {stereo_dock_, dof_dock_, chart_dock_}) view_menu_->addAction(d->toggleViewAction());
 
@@ -404,8 +418,11 @@ void MainWindow::BuildMenus() {
     QMessageBox::about(this, tr("About facecap"),
                        tr("<b>facecap %1</b><p>Live stereo marker capture and muscle-driven face "
                           "animation, after Woodward et al. 2017.</p><p>Capture ▸ Source… picks "
-                          "the cameras; the synthetic performer runs without any.</p>")
-                           .arg(QApplication::applicationVersion()));
+                          "the cameras; the synthetic performer runs without any.</p>"
+                          "<p>OpenGL: %2; the face is drawn with %3 triangles.</p>")
+                           .arg(QApplication::applicationVersion(),
+                                viewport_->renderer().isEmpty() ? tr("not started") : viewport_->renderer().toHtmlEscaped())
+                           .arg(viewport_->skin_triangles_drawn()));
   });
 }
 
@@ -867,6 +884,23 @@ void MainWindow::RestoreSettings() {
     if (auto* a = findChild<QAction*>(name)) a->setChecked(on);
   }
   request_.calibration = s.value("capture/calibration").toString();
+  SetMeshDetail(s.value("view/mesh_detail", "auto").toString());
+}
+
+bool MainWindow::SetMeshDetail(const QString& name) {
+  FaceViewport::MeshDetail detail;
+  if (name == "auto") {
+    detail = FaceViewport::MeshDetail::kAutomatic;
+  } else if (name == "full") {
+    detail = FaceViewport::MeshDetail::kFull;
+  } else if (name == "reduced") {
+    detail = FaceViewport::MeshDetail::kReduced;
+  } else {
+    return false;
+  }
+  viewport_->SetMeshDetail(detail);
+  if (auto* a = findChild<QAction*>("mesh_detail_" + name)) a->setChecked(true);
+  return true;
 }
 
 void MainWindow::SaveSettings() const {
@@ -880,6 +914,10 @@ void MainWindow::SaveSettings() const {
   s.setValue("overlays/labels", o.labels);
   s.setValue("overlays/epipolar", o.epipolar);
   s.setValue("capture/calibration", request_.calibration);
+  const FaceViewport::MeshDetail d = viewport_->mesh_detail();
+  s.setValue("view/mesh_detail", d == FaceViewport::MeshDetail::kFull      ? "full"
+                                 : d == FaceViewport::MeshDetail::kReduced ? "reduced"
+                                                                           : "auto");
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {

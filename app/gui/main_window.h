@@ -72,6 +72,9 @@ class MainWindow : public QMainWindow {
   void SetFollowCapture(bool on);
   void RestoreSettings();
   void SaveSettings() const;
+  // The face's mesh detail: "auto", "full" or "reduced" (FaceViewport::MeshDetail); false for
+  // any other name.
+  bool SetMeshDetail(const QString& name);
 
   // Hook for other panels: docks it on the right, tabified with the DOF panel, and lists it in
   // View.

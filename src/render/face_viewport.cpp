@@ -3,6 +3,7 @@
 #include <QCoreApplication>
 #include <QMouseEvent>
 #include <QOpenGLFramebufferObject>
+#include <QThreadPool>
 #include <QWheelEvent>
 #include <algorithm>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <QLineF>
 
 #include "muscle/deformer.h"
+#include "muscle/simplify.h"
 
 namespace facecap {
 namespace {
@@ -247,7 +249,10 @@ bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::V
   return true;
 }
 
-FaceViewport::FaceViewport(QWindow* parent) : QOpenGLWindow(NoPartialUpdate, parent) {}
+FaceViewport::FaceViewport(QWindow* parent) : QOpenGLWindow(NoPartialUpdate, parent) {
+  reduced_poll_.setInterval(100);
+  connect(&reduced_poll_, &QTimer::timeout, this, &FaceViewport::PollReducedSkin);
+}
 
 FaceViewport::~FaceViewport() {
   if (!gl_ready_) return;
@@ -269,9 +274,11 @@ void FaceViewport::SetFace(const FaceModel* face) {
   eye_meshes_.clear();
   eye_poses_.clear();
   if (face) {
+    cull_eyes_ = true;
     for (const EyeSpec& e : face->rig.eyes) {
       eye_meshes_.push_back(MakeEyeMesh(e));
       eye_poses_.push_back(Eigen::Isometry3d::Identity());
+      cull_eyes_ = cull_eyes_ && IsClosedOutward(eye_meshes_.back().positions, eye_meshes_.back().triangles);
     }
     const Eigen::Vector3d lo = face->neutral.rowwise().minCoeff();
     const Eigen::Vector3d hi = face->neutral.rowwise().maxCoeff();
@@ -281,6 +288,10 @@ void FaceViewport::SetFace(const FaceModel* face) {
     radius_ = static_cast<float>(0.5 * (hi - lo).norm());
   }
   cull_skin_ = face && IsClosedOutward(face->neutral, face->triangles);
+  reduced_build_.reset();  // a build still running for the last face finishes unseen
+  skin_reduced_ = false;
+  full_normals_ = false;
+  around_ = face ? BuildVertexTriangles(face->VertexCount(), face->triangles) : VertexTriangles{};
   SetView(View::kFront);
   skin_dirty_ = eyes_dirty_ = overlays_dirty_ = skin_topology_dirty_ = true;
   update();
@@ -314,7 +325,26 @@ void FaceViewport::SetView(View view) {
   update();
 }
 
-void FaceViewport::SetWireframe(bool on) { wireframe_ = on; update(); }
+void FaceViewport::SetWireframe(bool on) {
+  wireframe_ = on;
+  skin_dirty_ = true;  // the wireframe shows the full mesh
+  update();
+}
+
+void FaceViewport::SetMeshDetail(MeshDetail detail) {
+  mesh_detail_ = detail;
+  skin_dirty_ = true;
+  update();
+}
+
+bool FaceViewport::IsSoftwareRenderer(const QString& renderer) {
+  const QString r = renderer.toLower();
+  for (const char* name : {"llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader",
+                           "basic render driver", "gdi generic"}) {
+    if (r.contains(QLatin1String(name))) return true;
+  }
+  return false;
+}
 void FaceViewport::SetShowMarkers(bool on) { show_markers_ = on; update(); }
 void FaceViewport::SetShowMuscles(bool on) {
   show_muscles_ = on;
@@ -415,6 +445,9 @@ void FaceViewport::initializeGL() {
   }
   glEnable(GL_DEPTH_TEST);
   glEnable(GL_PROGRAM_POINT_SIZE);
+  const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  renderer_ = renderer ? QString::fromLatin1(renderer) : QString();
+  software_renderer_ = IsSoftwareRenderer(renderer_);
   gl_ready_ = true;
 }
 
@@ -448,7 +481,16 @@ void FaceViewport::UploadSkin() {
     skin_.index_count = 0;
     return;
   }
-  ComputeVertexNormals(positions_, face_->triangles, &normals_);
+  const bool reduced = UseReducedSkin();
+  if (reduced) {
+    // The full mesh's normals at the kept vertices only: the reduced skin shades as the full
+    // one (its own normals, from fewer and longer triangles, showed ripples on the cheeks).
+    ComputeVertexNormalsAt(positions_, face_->triangles, around_, reduced_build_->mesh.vertices, &normals_);
+    full_normals_ = false;
+  } else {
+    ComputeVertexNormals(positions_, face_->triangles, &normals_);
+    full_normals_ = true;
+  }
   std::vector<double> zone;
   if (selected_muscle_ >= 0 && selected_muscle_ < static_cast<int>(face_->rig.muscles.size())) {
     const Muscle& m = face_->rig.muscles[selected_muscle_];
@@ -462,16 +504,21 @@ void FaceViewport::UploadSkin() {
       for (double& z : zone) z /= peak;
     }
   }
+  const DisplayMesh* shown = reduced ? &reduced_build_->mesh : nullptr;
+  const int count = shown ? static_cast<int>(shown->vertices.size()) : face_->VertexCount();
   std::vector<Vertex>& vertices = skin_vertices_;
-  vertices.resize(static_cast<size_t>(face_->VertexCount()));
-  for (int v = 0; v < face_->VertexCount(); ++v) {
-    Put(vertices[v].position, Eigen::Vector3d(positions_.col(v)));
-    Put(vertices[v].normal, Eigen::Vector3d(normals_.col(v)));
-    Put(vertices[v].colour, zone.empty() ? face_->skin_colour
+  vertices.resize(static_cast<size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const int v = shown ? shown->vertices[i] : i;
+    Put(vertices[i].position, Eigen::Vector3d(positions_.col(v)));
+    Put(vertices[i].normal, Eigen::Vector3d(normals_.col(v)));
+    Put(vertices[i].colour, zone.empty() ? face_->skin_colour
                                          : ZoneColour(face_->skin_colour, std::sqrt(zone[v])));
   }
-  const int index_count = static_cast<int>(3 * face_->triangles.size());
-  if (!skin_topology_dirty_ && skin_.vertex_count == face_->VertexCount() && skin_.index_count == index_count) {
+  const std::vector<Eigen::Vector3i>& triangles = shown ? shown->triangles : face_->triangles;
+  const int index_count = static_cast<int>(3 * triangles.size());
+  if (!skin_topology_dirty_ && skin_reduced_ == reduced && skin_.vertex_count == count &&
+      skin_.index_count == index_count) {
     // The triangles do not change with the expression: only the vertices go to the GPU again
     // (the 85,000 indices of the default head were rebuilt and re-sent with every frame).
     skin_.vbo.bind();
@@ -480,12 +527,46 @@ void FaceViewport::UploadSkin() {
     return;
   }
   skin_topology_dirty_ = false;
+  skin_reduced_ = reduced;
   std::vector<unsigned> indices;
-  indices.reserve(face_->triangles.size() * 3);
-  for (const auto& t : face_->triangles) {
+  indices.reserve(triangles.size() * 3);
+  for (const auto& t : triangles) {
     for (int k = 0; k < 3; ++k) indices.push_back(static_cast<unsigned>(t[k]));
   }
   Upload(&skin_, vertices, indices);
+}
+
+bool FaceViewport::UseReducedSkin() {
+  if (!face_ || wireframe_) return false;
+  const bool want = mesh_detail_ == MeshDetail::kReduced ||
+                    (mesh_detail_ == MeshDetail::kAutomatic && software_renderer_);
+  if (!want || face_->TriangleCount() <= kReducedSkinTriangles) return false;
+  if (!reduced_build_) {
+    // The decimation takes about a second for the default head: it runs on Qt's thread pool
+    // on copies of the geometry, and the full skin is drawn until it is done (PollReducedSkin).
+    auto build = std::make_shared<ReducedBuild>();
+    reduced_build_ = build;
+    QThreadPool::globalInstance()->start(
+        [build, neutral = face_->neutral, triangles = face_->triangles] {
+          try {
+            build->mesh = SimplifyForDisplay(neutral, triangles, kReducedSkinTriangles);
+            build->closed = IsClosedOutward(neutral(Eigen::all, build->mesh.vertices), build->mesh.triangles);
+          } catch (const std::exception&) {
+            build->mesh = {};  // a mesh the decimater cannot hold is drawn whole
+          }
+          build->done.store(true, std::memory_order_release);
+        });
+    reduced_poll_.start();
+  }
+  return reduced_build_->done.load(std::memory_order_acquire) && !reduced_build_->mesh.triangles.empty();
+}
+
+void FaceViewport::PollReducedSkin() {
+  if (!reduced_build_ || reduced_build_->done.load(std::memory_order_acquire)) {
+    reduced_poll_.stop();
+    skin_dirty_ = true;
+    update();
+  }
 }
 
 void FaceViewport::UploadEyes() {
@@ -510,9 +591,22 @@ void FaceViewport::UploadEyes() {
   Upload(&eyes_, vertices, indices);
 }
 
+void FaceViewport::OverlayNormals() {
+  if (full_normals_) return;
+  if (show_motion_) {  // motion vectors start all over the skin
+    ComputeVertexNormals(positions_, face_->triangles, &normals_);
+    full_normals_ = true;
+    return;
+  }
+  overlay_vertices_.clear();
+  for (const MarkerSpec& mk : face_->rig.markers) overlay_vertices_.push_back(mk.vertex);
+  ComputeVertexNormalsAt(positions_, face_->triangles, around_, overlay_vertices_, &normals_);
+}
+
 void FaceViewport::UploadOverlays() {
   overlays_dirty_ = false;
   if (!face_ || positions_.cols() != face_->VertexCount()) return;
+  OverlayNormals();
   // Markers: round blue dots lifted slightly off the skin along the normal.
   std::vector<Vertex> points;
   std::vector<unsigned> point_idx;
@@ -730,7 +824,7 @@ void FaceViewport::Draw() {
     program->setUniformValue("u_specular", 0.08f);
     // A closed, outward-wound skin never shows a back face from outside: culling them halves
     // the triangles rasterised (a third of a frame's cost on a software rasteriser).
-    if (cull_skin_) glEnable(GL_CULL_FACE);
+    if (skin_reduced_ ? reduced_build_ && reduced_build_->closed : cull_skin_) glEnable(GL_CULL_FACE);
     glEnable(GL_POLYGON_OFFSET_FILL);  // the wireframe, when drawn, lies on top
     glPolygonOffset(1.0f, 1.0f);
     skin_.vao.bind();
@@ -746,9 +840,12 @@ void FaceViewport::Draw() {
     lit_->setUniformValue("u_model_view", model_view);
     lit_->setUniformValue("u_shininess", 80.0f);
     lit_->setUniformValue("u_specular", 0.6f);
+    // The far half of an eyeball faces away: culled, as the skin's back faces are.
+    if (cull_eyes_) glEnable(GL_CULL_FACE);
     eyes_.vao.bind();
     glDrawElements(GL_TRIANGLES, eyes_.index_count, GL_UNSIGNED_INT, nullptr);
     eyes_.vao.release();
+    glDisable(GL_CULL_FACE);
     lit_->release();
   }
 

@@ -27,14 +27,18 @@
 #include <QOpenGLVertexArrayObject>
 #include <QOpenGLWindow>
 #include <QImage>
+#include <QTimer>
 #include <QOpenGLExtraFunctions>
 #include <QVector3D>
 #include <Eigen/Geometry>
+#include <atomic>
 #include <memory>
 #include <vector>
 
+#include "muscle/deformer.h"
 #include "muscle/eyes.h"
 #include "muscle/face_model.h"
+#include "muscle/simplify.h"
 
 namespace facecap {
 
@@ -59,6 +63,12 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   // From this many skin vertices on, the skin is lit per vertex (see kSkinVertex); coarser meshes
   // are lit per fragment.
   static constexpr int kDenseSkinVertices = 5000;
+  // Skins with more triangles than this are drawn through a reduced mesh of about this many
+  // when the detail asks for it (muscle/simplify.h).
+  static constexpr int kReducedSkinTriangles = 7000;
+  // kAutomatic: reduced when OpenGL runs in software (IsSoftwareRenderer), full on a GPU.
+  // The wireframe always shows the full mesh; picking and the overlays always use it.
+  enum class MeshDetail { kAutomatic, kFull, kReduced };
 
   explicit FaceViewport(QWindow* parent = nullptr);
   ~FaceViewport() override;
@@ -73,6 +83,16 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   void SetView(View view);
 
   void SetWireframe(bool on);
+  void SetMeshDetail(MeshDetail detail);
+  MeshDetail mesh_detail() const { return mesh_detail_; }
+  // Whether the last frame drew the reduced skin, and its triangle count (0 when it drew none).
+  bool drawing_reduced_skin() const { return skin_reduced_; }
+  int skin_triangles_drawn() const { return skin_.index_count / 3; }
+  // GL_RENDERER of the window's context (empty before it is up).
+  const QString& renderer() const { return renderer_; }
+  // Whether an OpenGL renderer string names a software rasteriser (Mesa's llvmpipe, softpipe or
+  // swrast, SwiftShader, Windows' basic renderers).
+  static bool IsSoftwareRenderer(const QString& renderer);
   void SetShowMarkers(bool on);
   void SetShowMuscles(bool on);
   // Highlights one muscle (−1 for none): zone colour map, handles.
@@ -139,6 +159,9 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
 
   void Draw();  // one frame into the bound framebuffer
   void UploadSkin();
+  bool UseReducedSkin();  // decides, and starts building the reduced mesh on first use
+  void PollReducedSkin();
+  void OverlayNormals();  // the full mesh's normals where the overlays need them
   void UploadEyes();
   void UploadOverlays();
   void Upload(DrawBuffer* buffer, const std::vector<Vertex>& vertices,
@@ -157,6 +180,25 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   std::unique_ptr<QOpenGLShaderProgram> flat_;
   std::unique_ptr<QOpenGLShaderProgram> skin_program_;
   bool cull_skin_ = false;  // the skin is closed and wound outward (IsClosedOutward)
+  bool cull_eyes_ = false;  // every eyeball mesh is closed and wound outward
+  MeshDetail mesh_detail_ = MeshDetail::kAutomatic;
+  QString renderer_;
+  bool software_renderer_ = false;
+  // The reduced skin of the current face, built on Qt's thread pool on first use (the worker
+  // owns a share, so a face switched away from mid-build costs nothing but the CPU).
+  struct ReducedBuild {
+    std::atomic<bool> done{false};
+    DisplayMesh mesh;     // empty when the face could not be reduced: then it is drawn whole
+    bool closed = false;  // IsClosedOutward, so back faces may be culled
+  };
+  std::shared_ptr<ReducedBuild> reduced_build_;
+  QTimer reduced_poll_;  // while a build runs: redraw with it once done
+  bool skin_reduced_ = false;   // the skin buffers hold the reduced mesh
+  // normals_ holds every vertex's normal for positions_ (else only those of the reduced skin and
+  // the overlays).
+  bool full_normals_ = false;
+  VertexTriangles around_;  // the skin's triangles around each vertex
+  std::vector<int> overlay_vertices_;
   DrawBuffer skin_, eyes_, markers_, muscles_, handles_, goals_;
   bool gl_ready_ = false;
   bool skin_dirty_ = true, eyes_dirty_ = true, overlays_dirty_ = true;
