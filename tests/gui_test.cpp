@@ -13,10 +13,12 @@
 #include <QTest>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 
 #include "calibration_wizard.h"
+#include "expression_chart.h"
 #include "main_window.h"
 #include "tracking_panel.h"
 #include "rbf/rbf.h"
@@ -103,6 +105,129 @@ TEST(Gui, MovingADofSliderChangesTheMesh) {
   const double moved = (window.positions() - before).colwise().norm().maxCoeff();
   EXPECT_GT(moved, 5.0) << "opening the jaw fully must move the chin by millimetres";
   EXPECT_NEAR(window.dof_panel()->dofs()[jaw], window.face()->face.rig.jaw.max_rad, 1e-9);
+}
+
+TEST(Gui, SoftwareRenderersAreRecognisedByName) {
+  for (const char* name : {"llvmpipe (LLVM 15.0.6, 256 bits)", "softpipe", "Software Rasterizer",
+                           "Google SwiftShader", "Microsoft Basic Render Driver", "GDI Generic"}) {
+    EXPECT_TRUE(FaceViewport::IsSoftwareRenderer(name)) << name;
+  }
+  for (const char* name : {"NVIDIA GeForce RTX 3060/PCIe/SSE2", "Mesa Intel(R) UHD Graphics 620 (KBL GT2)",
+                           "AMD Radeon RX 6600 (radeonsi, navi23, LLVM 15.0.6, DRM 3.49)", ""}) {
+    EXPECT_FALSE(FaceViewport::IsSoftwareRenderer(name)) << name;
+  }
+}
+
+// Mean absolute difference of two same-sized images over the pixels either draws (not the
+// background colour of both), in grey levels per channel.
+double MeanDifferenceOnFace(const QImage& a, const QImage& b) {
+  const QRgb background = a.pixel(2, 2);
+  double sum = 0.0;
+  long count = 0;
+  for (int y = 0; y < a.height(); ++y) {
+    for (int x = 0; x < a.width(); ++x) {
+      const QRgb p = a.pixel(x, y), q = b.pixel(x, y);
+      if (p == background && q == background) continue;
+      sum += (std::abs(qRed(p) - qRed(q)) + std::abs(qGreen(p) - qGreen(q)) + std::abs(qBlue(p) - qBlue(q))) / 3.0;
+      ++count;
+    }
+  }
+  return count > 0 ? sum / count : 1e9;
+}
+
+TEST(Gui, ADenseFaceIsDrawnThroughAReducedMeshOnSoftwareOpenGLAndInFullOnRequest) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  FaceViewport* viewport = window.viewport();
+  const int full = window.face()->face.TriangleCount();
+  ASSERT_GT(full, FaceViewport::kReducedSkinTriangles);
+  ASSERT_TRUE(WaitFor([&] { return !viewport->renderer().isEmpty(); }, 10.0));
+  // Automatic: reduced exactly when OpenGL runs in software (Xvfb's llvmpipe here).
+  const bool software = FaceViewport::IsSoftwareRenderer(viewport->renderer());
+  EXPECT_EQ(viewport->mesh_detail(), FaceViewport::MeshDetail::kAutomatic);
+  if (software) {
+    // The reduced mesh is built in the background; the full one is drawn meanwhile.
+    ASSERT_TRUE(WaitFor([&] { return viewport->drawing_reduced_skin(); }, 60.0))
+        << "the reduced skin was never drawn on " << viewport->renderer().toStdString();
+  } else {
+    Pump(2000);
+    EXPECT_FALSE(viewport->drawing_reduced_skin()) << viewport->renderer().toStdString();
+    EXPECT_EQ(viewport->skin_triangles_drawn(), full);
+  }
+  // Reduced on request, whatever the renderer.
+  ASSERT_TRUE(window.SetMeshDetail("reduced"));
+  ASSERT_TRUE(WaitFor([&] { return viewport->drawing_reduced_skin(); }, 60.0));
+  const QImage reduced = viewport->Grab();
+  EXPECT_LE(viewport->skin_triangles_drawn(), FaceViewport::kReducedSkinTriangles);
+  EXPECT_GE(viewport->skin_triangles_drawn(), FaceViewport::kReducedSkinTriangles * 8 / 10);
+  // Full on request: the same picture to within a few grey levels where the face is.
+  ASSERT_TRUE(window.SetMeshDetail("full"));
+  const QImage whole = viewport->Grab();
+  EXPECT_FALSE(viewport->drawing_reduced_skin());
+  EXPECT_EQ(viewport->skin_triangles_drawn(), full);
+  ASSERT_EQ(reduced.size(), whole.size());
+  const double difference = MeanDifferenceOnFace(reduced, whole);
+  std::printf("reduced %d / full %d triangles: mean difference %.2f grey levels on the face\n",
+              FaceViewport::kReducedSkinTriangles, full, difference);
+  EXPECT_LT(difference, 3.0) << "the reduced face does not look like the full one";
+  EXPECT_GT(difference, 0.0) << "no triangle was removed";
+  // The wireframe always shows the full mesh.
+  ASSERT_TRUE(window.SetMeshDetail("reduced"));
+  viewport->SetWireframe(true);
+  viewport->Grab();
+  EXPECT_FALSE(viewport->drawing_reduced_skin());
+  EXPECT_EQ(viewport->skin_triangles_drawn(), full);
+  viewport->SetWireframe(false);
+  viewport->Grab();
+  EXPECT_TRUE(viewport->drawing_reduced_skin());
+  EXPECT_FALSE(window.SetMeshDetail("medium"));
+}
+
+TEST(Gui, TheExpressionChartThinsItsPointsAndMovesItsAxesInSteps) {
+  EXPECT_EQ(ExpressionChart::NiceCeiling(1.0), 1.0);
+  EXPECT_EQ(ExpressionChart::NiceCeiling(1.01), 2.0);
+  EXPECT_EQ(ExpressionChart::NiceCeiling(2.2), 2.5);
+  EXPECT_EQ(ExpressionChart::NiceCeiling(3.0), 5.0);
+  EXPECT_EQ(ExpressionChart::NiceCeiling(7.0), 10.0);
+  EXPECT_NEAR(ExpressionChart::NiceCeiling(0.031), 0.05, 1e-12);
+  EXPECT_EQ(ExpressionChart::NiceCeiling(std::nan("")), 1.0);
+  EXPECT_EQ(ExpressionChart::NiceCeiling(-2.0), 1.0);
+
+  ExpressionChart chart;
+  chart.resize(900, 300);
+  chart.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&chart));
+  chart.SetPresets({"neutral", "happiness", "sadness"});
+  ASSERT_EQ(chart.series_count(), 2);
+  // 25 s of a 60 Hz source; the chart redraws at most every 100 ms of wall time, so each
+  // simulated second ends with a pause.
+  double peak = 0.0;
+  for (int second = 0; second < 25; ++second) {
+    for (int k = 0; k < 60; ++k) {
+      const double t = second + k / 60.0;
+      const double d = 3.0 + 2.0 * std::sin(0.4 * t);
+      peak = std::max(peak, d);
+      chart.AddSample(t, {0.0, d, 1.0}, 1, 0.5);
+    }
+    QTest::qWait(110);
+    const double last = second + 59 / 60.0;
+    chart.AddSample(last + 1e-3, {0.0, 3.0 + 2.0 * std::sin(0.4 * last), 1.0}, 1, 0.5);
+    const auto [t0, t1] = chart.time_range();
+    // Whole seconds, 10 s wide, the newest sample within the last second of it.
+    EXPECT_EQ(t1, std::floor(t1)) << "second " << second;
+    EXPECT_NEAR(t1 - t0, 10.0, 1e-9);
+    EXPECT_GE(t1, last);
+    EXPECT_LE(t1, std::max(10.0, last + 1.0));
+    // A round top above every curve, not more than twice the highest.
+    const double top = chart.distance_top();
+    EXPECT_EQ(top, ExpressionChart::NiceCeiling(top));
+    EXPECT_GE(top, peak * 0.999);
+  }
+  // 601 samples in the window, thinned to about one point per four pixels of the plot.
+  EXPECT_LE(chart.points_in(0), 900 / 4 + 2);
+  EXPECT_GE(chart.points_in(0), 60);
 }
 
 TEST(Gui, PresetsAndPlaybackDriveTheFace) {

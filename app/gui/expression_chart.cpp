@@ -3,6 +3,7 @@
 #include <QGraphicsLayout>
 #include <QVBoxLayout>
 #include <algorithm>
+#include <cmath>
 
 namespace facecap {
 namespace {
@@ -76,6 +77,8 @@ void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
   }
   x_axis_->setRange(0, window_s_);
   y_axis_->setRange(0, 1);
+  x_end_ = window_s_;
+  y_top_ = 1.0;
 }
 
 void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest,
@@ -112,14 +115,24 @@ int ExpressionChart::points_in(int series) const {
   return static_cast<int>(series_.at(series)->count());
 }
 
+double ExpressionChart::NiceCeiling(double value) {
+  if (!(value > 0.0) || !std::isfinite(value)) return 1.0;
+  const double decade = std::pow(10.0, std::floor(std::log10(value)));
+  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0}) {
+    if (m * decade >= value * (1.0 - 1e-12)) return m * decade;
+  }
+  return 10.0 * decade;
+}
+
 void ExpressionChart::Redraw() {
   if (samples_.empty()) return;
-  // At most a point per two pixels of the plot: a 60 Hz source fills the 10-s window with 600
-  // samples per curve, and stroking six antialiased curves of 600 points took the GUI thread
-  // long enough to delay the face's next frame. The curves are smooth at this scale, so every
+  // A point per four pixels of the plot: a 60 Hz source fills the 10-s window with 600 samples
+  // per curve, and QtCharts strokes every curve twice per update (its hover shape, then the
+  // paint), which held the face's next frame back. The curves are smooth at this scale, so every
   // k-th sample (and the newest) draws the same picture.
   const auto n = static_cast<qsizetype>(samples_.size());
-  const qsizetype wanted = std::max<qsizetype>(100, view_->width() / 2);
+  const qreal plot_width = chart_->plotArea().width() > 0 ? chart_->plotArea().width() : view_->width();
+  const qsizetype wanted = std::max<qsizetype>(60, static_cast<qsizetype>(plot_width / 4));
   const qsizetype step = std::max<qsizetype>(1, (n + wanted - 1) / wanted);
   double y_max = 0.0;
   for (const auto& sample : samples_) {
@@ -134,9 +147,20 @@ void ExpressionChart::Redraw() {
     if ((n - 1) % step != 0) points.append(QPointF(samples_.back().first, samples_.back().second[plotted_[s]]));
     series_[s]->replace(points);
   }
-  const double t_end = samples_.back().first;
-  x_axis_->setRange(std::max(0.0, t_end - window_s_), std::max(window_s_, t_end));
-  y_axis_->setRange(0.0, std::max(0.1, y_max * 1.05));
+  // The axes move in steps, not with every redraw: a new range lays out and shapes every tick
+  // label again. Time advances a whole second at a time (the newest sample is within a second of
+  // the right edge); the distance axis ends on a round number, grows at once and shrinks only
+  // when the curves use less than half of it.
+  const double t_end = std::max(window_s_, std::ceil(samples_.back().first));
+  if (t_end != x_end_) {
+    x_end_ = t_end;
+    x_axis_->setRange(t_end - window_s_, t_end);
+  }
+  const double needed = NiceCeiling(std::max(0.1, y_max * 1.05));
+  if (needed > y_top_ || needed < 0.5 * y_top_) {
+    y_top_ = needed;
+    y_axis_->setRange(0.0, y_top_);
+  }
 }
 
 }  // namespace facecap

@@ -30,6 +30,11 @@ class ExpressionChart : public QWidget {
   int series_count() const { return static_cast<int>(series_.size()); }
   int points_in(int series) const;
   QString estimate_text() const { return estimate_->text(); }
+  // The axes' current ranges (time in seconds since the first sample; distance from 0).
+  std::pair<double, double> time_range() const { return {x_axis_->min(), x_axis_->max()}; }
+  double distance_top() const { return y_axis_->max(); }
+  // The smallest of 1, 2, 2.5, 5 × 10^k at or above `value` (1 for a non-positive or NaN value).
+  static double NiceCeiling(double value);
 
  private:
   void Redraw();
@@ -45,6 +50,8 @@ class ExpressionChart : public QWidget {
   std::deque<std::pair<double, std::vector<double>>> samples_;
   double window_s_ = 10.0;
   double origin_s_ = -1.0;
+  double x_end_ = 0.0;  // the time axis' right end, as last set
+  double y_top_ = 1.0;  // the distance axis' top, as last set
   QElapsedTimer since_redraw_;
 };
 
