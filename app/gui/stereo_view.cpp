@@ -143,9 +143,24 @@ void StereoView::PaintView(QPainter& p, int view) {
   const auto& points = view == 0 ? t.left : t.right;
   if (overlays_.markers) {
     QFont font = p.font();
-    font.setPointSizeF(std::clamp(scale * 2.0, 6.5, 8.5));
+    // Half-point steps, so that the labels are laid out again only when the size really changes.
+    font.setPointSizeF(std::round(2.0 * std::clamp(scale * 2.0, 6.5, 8.5)) / 2.0);
     p.setFont(font);
-    const QFontMetricsF metrics(font);
+    if (overlays_.labels && (font.pointSizeF() != labels_point_size_ ||
+                             static_cast<int>(labels_.size()) != template_.size())) {
+      labels_.clear();
+      for (const auto& m : template_.markers) {
+        QString name = QString::fromStdString(m.name);
+        name.replace('_', ' ');
+        Label label{QStaticText(name), QSizeF()};
+        label.text.setTextFormat(Qt::PlainText);
+        label.text.setPerformanceHint(QStaticText::AggressiveCaching);
+        label.text.prepare(QTransform(), font);
+        label.size = label.text.size();
+        labels_.push_back(std::move(label));
+      }
+      labels_point_size_ = font.pointSizeF();
+    }
     std::vector<QRectF> placed;  // labels drawn so far: later ones go where they do not overlap
     for (size_t i = 0; i < points.size(); ++i) {
       const QPointF c = ImageToWidget(view, QPointF(points[i].x(), points[i].y()));
@@ -168,9 +183,8 @@ void StereoView::PaintView(QPainter& p, int view) {
         }
       }
       if (overlays_.labels && static_cast<int>(i) < template_.size()) {
-        QString name = QString::fromStdString(template_.markers[i].name);
-        name.replace('_', ' ');
-        const QSizeF size = metrics.size(Qt::TextSingleLine, name);
+        const Label& label = labels_[i];
+        const QSizeF size = label.size;
         // Right, left, above, below the marker: the first place free of other labels.
         const QPointF candidates[] = {c + QPointF(r + 2, -size.height() / 2),
                                       c + QPointF(-r - 2 - size.width(), -size.height() / 2),
@@ -194,7 +208,7 @@ void StereoView::PaintView(QPainter& p, int view) {
         placed.push_back(box);
         p.fillRect(box.adjusted(-1, 0, 1, 0), QColor(0, 0, 0, 110));
         p.setPen(lost ? QColor(180, 180, 180) : QColor(255, 255, 255));
-        p.drawText(box, Qt::AlignCenter, name);
+        p.drawStaticText(box.topLeft(), label.text);
       }
     }
   }

@@ -9,6 +9,7 @@
 
 #include <QImage>
 #include <QVector>
+#include <QStaticText>
 #include <QWidget>
 #include <memory>
 
@@ -33,7 +34,11 @@ class StereoView : public QWidget {
   explicit StereoView(QWidget* parent = nullptr);
 
   void SetFrame(std::shared_ptr<const LiveFrame> frame);
-  void SetTemplate(const MarkerTemplate& marker_template) { template_ = marker_template; update(); }
+  void SetTemplate(const MarkerTemplate& marker_template) {
+    template_ = marker_template;
+    labels_.clear();
+    update();
+  }
   void SetOverlays(const Overlays& overlays) { overlays_ = overlays; update(); }
   const Overlays& overlays() const { return overlays_; }
   void SetZoomToFace(bool on) { zoom_to_face_ = on; update(); }
@@ -70,6 +75,14 @@ class StereoView : public QWidget {
 
   std::shared_ptr<const LiveFrame> frame_;
   MarkerTemplate template_;
+  // The markers' name labels laid out once (QStaticText) for `labels_point_size_`: shaping and
+  // laying out two dozen labels on every repaint was a tenth of the GUI thread at 60 frames/s.
+  struct Label {
+    QStaticText text;
+    QSizeF size;
+  };
+  std::vector<Label> labels_;
+  double labels_point_size_ = -1.0;
   Overlays overlays_;
   bool zoom_to_face_ = true;
   QRectF face_rect_[2];  // smoothed crop per view, image pixels
