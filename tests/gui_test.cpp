@@ -220,10 +220,15 @@ TEST(Gui, TheExpressionChartThinsItsPointsAndMovesItsAxesInSteps) {
     EXPECT_NEAR(t1 - t0, 10.0, 1e-9);
     EXPECT_GE(t1, last);
     EXPECT_LE(t1, std::max(10.0, last + 1.0));
-    // A round top above every curve, not more than twice the highest.
+    // A top above every curve on a round step, two to four steps high.
     const double top = chart.distance_top();
-    EXPECT_EQ(top, ExpressionChart::NiceCeiling(top));
+    const double step = chart.distance_step();
+    EXPECT_EQ(step, ExpressionChart::NiceCeiling(step));
+    EXPECT_NEAR(top / step, std::round(top / step), 1e-9);
+    EXPECT_GE(top / step, 2.0 - 1e-9);
+    EXPECT_LE(top / step, 4.0 + 1e-9);
     EXPECT_GE(top, peak * 0.999);
+    EXPECT_LE(top, 2.0 * peak * 1.05);
   }
   // 601 samples in the window, thinned to about one point per four pixels of the plot.
   EXPECT_LE(chart.points_in(0), 900 / 4 + 2);

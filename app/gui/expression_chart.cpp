@@ -38,10 +38,17 @@ ExpressionChart::ExpressionChart(QWidget* parent) : QWidget(parent) {
   x_axis_ = new QValueAxis;
   x_axis_->setTitleText(tr("time (s)"));
   x_axis_->setLabelFormat("%.0f");
-  x_axis_->setTickCount(6);
+  // Ticks on whole multiples of 2 s (and of a round distance step below), not spread evenly
+  // over whatever range the window shows.
+  x_axis_->setTickType(QValueAxis::TicksDynamic);
+  x_axis_->setTickAnchor(0.0);
+  x_axis_->setTickInterval(2.0);
   y_axis_ = new QValueAxis;
   y_axis_->setTitleText(tr("distance"));
-  y_axis_->setLabelFormat("%.1f");
+  y_axis_->setLabelFormat("%g");
+  y_axis_->setTickType(QValueAxis::TicksDynamic);
+  y_axis_->setTickAnchor(0.0);
+  y_axis_->setTickInterval(0.25);
   chart_->addAxis(x_axis_, Qt::AlignBottom);
   chart_->addAxis(y_axis_, Qt::AlignLeft);
   view_ = new QChartView(chart_);
@@ -149,16 +156,18 @@ void ExpressionChart::Redraw() {
   }
   // The axes move in steps, not with every redraw: a new range lays out and shapes every tick
   // label again. Time advances a whole second at a time (the newest sample is within a second of
-  // the right edge); the distance axis ends on a round number, grows at once and shrinks only
-  // when the curves use less than half of it.
+  // the right edge); the distance axis ends on a multiple of a round step, grows at once and
+  // shrinks only when the curves use less than half of it.
   const double t_end = std::max(window_s_, std::ceil(samples_.back().first));
   if (t_end != x_end_) {
     x_end_ = t_end;
     x_axis_->setRange(t_end - window_s_, t_end);
   }
-  const double needed = NiceCeiling(std::max(0.1, y_max * 1.05));
+  const double needed = std::max(0.1, y_max * 1.05);
   if (needed > y_top_ || needed < 0.5 * y_top_) {
-    y_top_ = needed;
+    const double step = NiceCeiling(needed / 4.0);  // two to four intervals
+    y_top_ = std::ceil(needed / step - 1e-9) * step;
+    y_axis_->setTickInterval(step);
     y_axis_->setRange(0.0, y_top_);
   }
 }

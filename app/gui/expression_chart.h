@@ -33,6 +33,7 @@ class ExpressionChart : public QWidget {
   // The axes' current ranges (time in seconds since the first sample; distance from 0).
   std::pair<double, double> time_range() const { return {x_axis_->min(), x_axis_->max()}; }
   double distance_top() const { return y_axis_->max(); }
+  double distance_step() const { return y_axis_->tickInterval(); }
   // The smallest of 1, 2, 2.5, 5 × 10^k at or above `value` (1 for a non-positive or NaN value).
   static double NiceCeiling(double value);
 
