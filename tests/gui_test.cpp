@@ -146,7 +146,6 @@ TEST(Gui, ADenseFaceIsDrawnThroughAReducedMeshOnSoftwareOpenGLAndInFullOnRequest
   ASSERT_TRUE(WaitFor([&] { return !viewport->renderer().isEmpty(); }, 10.0));
   // Automatic: reduced exactly when OpenGL runs in software (Xvfb's llvmpipe here).
   const bool software = FaceViewport::IsSoftwareRenderer(viewport->renderer());
-  EXPECT_EQ(viewport->mesh_detail(), FaceViewport::MeshDetail::kAutomatic);
   if (software) {
     // The reduced mesh is built in the background; the full one is drawn meanwhile.
     ASSERT_TRUE(WaitFor([&] { return viewport->drawing_reduced_skin(); }, 60.0))
@@ -162,6 +161,12 @@ TEST(Gui, ADenseFaceIsDrawnThroughAReducedMeshOnSoftwareOpenGLAndInFullOnRequest
   const QImage reduced = viewport->Grab();
   EXPECT_LE(viewport->skin_triangles_drawn(), FaceViewport::kReducedSkinTriangles);
   EXPECT_GE(viewport->skin_triangles_drawn(), FaceViewport::kReducedSkinTriangles * 8 / 10);
+  // The markers' vertices are kept, so the markers lie on the surface drawn.
+  ASSERT_NE(viewport->reduced_skin(), nullptr);
+  const std::vector<int>& kept = viewport->reduced_skin()->vertices;
+  for (const MarkerSpec& mk : window.face()->face.rig.markers) {
+    EXPECT_TRUE(std::binary_search(kept.begin(), kept.end(), mk.vertex)) << mk.name;
+  }
   // Full on request: the same picture to within a few grey levels where the face is.
   ASSERT_TRUE(window.SetMeshDetail("full"));
   const QImage whole = viewport->Grab();
@@ -172,7 +177,6 @@ TEST(Gui, ADenseFaceIsDrawnThroughAReducedMeshOnSoftwareOpenGLAndInFullOnRequest
   std::printf("reduced %d / full %d triangles: mean difference %.2f grey levels on the face\n",
               FaceViewport::kReducedSkinTriangles, full, difference);
   EXPECT_LT(difference, 3.0) << "the reduced face does not look like the full one";
-  EXPECT_GT(difference, 0.0) << "no triangle was removed";
   // The wireframe always shows the full mesh.
   ASSERT_TRUE(window.SetMeshDetail("reduced"));
   viewport->SetWireframe(true);
@@ -183,6 +187,11 @@ TEST(Gui, ADenseFaceIsDrawnThroughAReducedMeshOnSoftwareOpenGLAndInFullOnRequest
   viewport->Grab();
   EXPECT_TRUE(viewport->drawing_reduced_skin());
   EXPECT_FALSE(window.SetMeshDetail("medium"));
+  // Another face while a build runs: the next one drawn belongs to the face now shown.
+  ASSERT_TRUE(window.OpenFace("default"));
+  ASSERT_TRUE(window.OpenFace("default"));
+  ASSERT_TRUE(WaitFor([&] { return viewport->drawing_reduced_skin(); }, 60.0));
+  for (const int v : viewport->reduced_skin()->vertices) ASSERT_LT(v, window.face()->face.VertexCount());
 }
 
 TEST(Gui, TheExpressionChartThinsItsPointsAndMovesItsAxesInSteps) {

@@ -53,7 +53,10 @@ TEST(Simplify, TheDefaultHeadKeepsItsVerticesItsShapeAndStaysClosed) {
   const FaceModel& face = loaded.face;
   ASSERT_GT(face.TriangleCount(), 20000);
   const auto start = std::chrono::steady_clock::now();
-  const DisplayMesh reduced = SimplifyForDisplay(face.neutral, face.triangles, 7000);
+  std::vector<int> markers;
+  for (const MarkerSpec& mk : face.rig.markers) markers.push_back(mk.vertex);
+  ASSERT_GE(markers.size(), 10u);
+  const DisplayMesh reduced = SimplifyForDisplay(face.neutral, face.triangles, 7000, markers);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const int n = static_cast<int>(reduced.vertices.size());
   EXPECT_LE(reduced.triangles.size(), 7000u);
@@ -72,6 +75,10 @@ TEST(Simplify, TheDefaultHeadKeepsItsVerticesItsShapeAndStaysClosed) {
     for (int k = 0; k < 3; ++k) ++used[t[k]];
   }
   EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0);
+  // The vertices asked to be kept are.
+  for (const int v : markers) {
+    EXPECT_TRUE(std::binary_search(reduced.vertices.begin(), reduced.vertices.end(), v)) << "marker vertex " << v;
+  }
   // The kept positions are the full mesh's own, so the deformed face is drawn by picking columns.
   const Eigen::Matrix3Xd kept = face.neutral(Eigen::all, reduced.vertices);
   // Closed and wound outward, as the full head is: back faces may still be culled.
@@ -94,8 +101,8 @@ TEST(Simplify, TheDefaultHeadKeepsItsVerticesItsShapeAndStaysClosed) {
   RecordProperty("mean_deviation_mm", std::to_string(sum / count));
   std::printf("reduced to %zu triangles, %d vertices in %.0f ms; removed vertices off the surface: mean %.3f mm, "
               "max %.3f mm\n", reduced.triangles.size(), n, ms, sum / count, worst);
-  EXPECT_LT(sum / count, 0.15);
-  EXPECT_LT(worst, 1.5);
+  EXPECT_LT(sum / count, 0.12);
+  EXPECT_LT(worst, 0.8);
 }
 
 TEST(Simplify, AMeshAtOrBelowTheTargetComesBackWhole) {
@@ -124,6 +131,12 @@ TEST(Simplify, RefusesBadInputWithAMessage) {
     ADD_FAILURE() << "a corner outside the vertices was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("outside the 5 vertices"), std::string::npos) << e.what();
+  }
+  try {
+    SimplifyForDisplay(p, {{0, 1, 2}}, 4, {5});
+    ADD_FAILURE() << "a vertex to keep outside the mesh was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("vertex 5 to keep"), std::string::npos) << e.what();
   }
   // Three triangles on the edge 0–1: OpenMesh cannot hold it.
   try {

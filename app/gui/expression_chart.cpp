@@ -86,6 +86,7 @@ void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
   y_axis_->setRange(0, 1);
   x_end_ = window_s_;
   y_top_ = 1.0;
+  y_axis_->setTickInterval(0.25);
 }
 
 void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest,

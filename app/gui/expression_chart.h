@@ -26,7 +26,10 @@ class ExpressionChart : public QWidget {
   // Forgets the samples (a new source): time starts again at 0.
   void Restart();
   void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin);
-  void SetWindowSeconds(double seconds) { window_s_ = seconds; }
+  void SetWindowSeconds(double seconds) {
+    window_s_ = seconds;
+    x_end_ = -1.0;  // the next redraw sets the time axis
+  }
   int series_count() const { return static_cast<int>(series_.size()); }
   int points_in(int series) const;
   QString estimate_text() const { return estimate_->text(); }

@@ -170,6 +170,7 @@ int main(int argc, char** argv) {
   const bool scripted = parser.isSet(shot_opt) || parser.isSet(measure_opt) || parser.isSet(no_settings_opt);
   facecap::MainWindow window;
   if (!scripted) window.RestoreSettings();
+  window.SetSettingsEnabled(!scripted);
   if (scripted || !QSettings().contains("window/geometry")) {
     const QStringList size = parser.value(size_opt).split('x');
     if (size.size() == 2) window.resize(size[0].toInt(), size[1].toInt());
@@ -187,7 +188,7 @@ int main(int argc, char** argv) {
                                                        : facecap::FaceViewport::View::kFront);
   window.viewport()->SetShowMuscles(parser.isSet(muscles_opt));
   window.viewport()->SetWireframe(parser.isSet(wire_opt));
-  if (parser.isSet(detail_opt) && !window.SetMeshDetail(parser.value(detail_opt))) {
+  if (parser.isSet(detail_opt) && !window.SetMeshDetail(parser.value(detail_opt), /*remember=*/false)) {
     std::fprintf(stderr, "facecap: --mesh-detail %s: give auto, full or reduced\n",
                  qPrintable(parser.value(detail_opt)));
     return 2;

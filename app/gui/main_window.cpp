@@ -399,16 +399,14 @@ void MainWindow::BuildMenus() {
   // Dense faces on software OpenGL are drawn through a reduced mesh (FaceViewport::MeshDetail).
   QMenu* detail = view_menu_->addMenu(tr("Face mesh &detail"));
   auto* detail_group = new QActionGroup(this);
-  for (auto [label, name, value] :
-       {std::tuple{tr("&Automatic (reduced on software OpenGL)"), "mesh_detail_auto", FaceViewport::MeshDetail::kAutomatic},
-        std::tuple{tr("&Full"), "mesh_detail_full", FaceViewport::MeshDetail::kFull},
-        std::tuple{tr("&Reduced"), "mesh_detail_reduced", FaceViewport::MeshDetail::kReduced}}) {
+  for (auto [label, name] : {std::pair{tr("&Automatic (reduced on software OpenGL)"), QString("auto")},
+                             std::pair{tr("&Full"), QString("full")}, std::pair{tr("&Reduced"), QString("reduced")}}) {
     QAction* a = detail->addAction(label);
     a->setCheckable(true);
-    a->setObjectName(name);
-    a->setChecked(value == viewport_->mesh_detail());
+    a->setObjectName("mesh_detail_" + name);
+    a->setChecked(name == "auto");
     detail_group->addAction(a);
-    connect(a, &QAction::triggered, this, [this, value] { viewport_->SetMeshDetail(value); });
+    connect(a, &QAction::triggered, this, [this, name = name] { SetMeshDetail(name); });
   }
   view_menu_->addSeparator();
   for (QDockWidget* d : {stereo_dock_, dof_dock_, chart_dock_}) view_menu_->addAction(d->toggleViewAction());
@@ -887,7 +885,7 @@ void MainWindow::RestoreSettings() {
   SetMeshDetail(s.value("view/mesh_detail", "auto").toString());
 }
 
-bool MainWindow::SetMeshDetail(const QString& name) {
+bool MainWindow::SetMeshDetail(const QString& name, bool remember) {
   FaceViewport::MeshDetail detail;
   if (name == "auto") {
     detail = FaceViewport::MeshDetail::kAutomatic;
@@ -900,6 +898,7 @@ bool MainWindow::SetMeshDetail(const QString& name) {
   }
   viewport_->SetMeshDetail(detail);
   if (auto* a = findChild<QAction*>("mesh_detail_" + name)) a->setChecked(true);
+  if (remember) saved_mesh_detail_ = name;
   return true;
 }
 
@@ -914,14 +913,11 @@ void MainWindow::SaveSettings() const {
   s.setValue("overlays/labels", o.labels);
   s.setValue("overlays/epipolar", o.epipolar);
   s.setValue("capture/calibration", request_.calibration);
-  const FaceViewport::MeshDetail d = viewport_->mesh_detail();
-  s.setValue("view/mesh_detail", d == FaceViewport::MeshDetail::kFull      ? "full"
-                                 : d == FaceViewport::MeshDetail::kReduced ? "reduced"
-                                                                           : "auto");
+  s.setValue("view/mesh_detail", saved_mesh_detail_);
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {
-  SaveSettings();
+  if (settings_enabled_) SaveSettings();
   event->accept();
 }
 

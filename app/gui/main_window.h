@@ -72,9 +72,12 @@ class MainWindow : public QMainWindow {
   void SetFollowCapture(bool on);
   void RestoreSettings();
   void SaveSettings() const;
+  // Closing the window saves the settings unless this is off (--no-settings, scripted runs).
+  void SetSettingsEnabled(bool on) { settings_enabled_ = on; }
   // The face's mesh detail: "auto", "full" or "reduced" (FaceViewport::MeshDetail); false for
-  // any other name.
-  bool SetMeshDetail(const QString& name);
+  // any other name. `remember`: the settings keep it (the menu's choice; a command-line one
+  // holds for this run only).
+  bool SetMeshDetail(const QString& name, bool remember = true);
 
   // Hook for other panels: docks it on the right, tabified with the DOF panel, and lists it in
   // View.
@@ -165,6 +168,8 @@ class MainWindow : public QMainWindow {
   std::int64_t pending_published_ns_ = -1, pending_taken_ns_ = -1, paint_started_ns_ = -1;
   LiveMeasurement measurement_;
   QElapsedTimer dof_panel_clock_;
+  bool settings_enabled_ = true;
+  QString saved_mesh_detail_ = "auto";
   // The camera views and the timeline follow a live source at up to 30 Hz (ShowFrameDetails).
   static constexpr qint64 kDisplayIntervalMs = 33;
   QElapsedTimer display_clock_;

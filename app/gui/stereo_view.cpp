@@ -146,9 +146,10 @@ void StereoView::PaintView(QPainter& p, int view) {
     // Half-point steps, so that the labels are laid out again only when the size really changes.
     font.setPointSizeF(std::round(2.0 * std::clamp(scale * 2.0, 6.5, 8.5)) / 2.0);
     p.setFont(font);
-    if (overlays_.labels && (font.pointSizeF() != labels_point_size_ ||
-                             static_cast<int>(labels_.size()) != template_.size())) {
-      labels_.clear();
+    std::vector<Label>& labels = labels_[view];  // per view: the two crops may differ in scale
+    if (overlays_.labels && (font.pointSizeF() != labels_point_size_[view] ||
+                             static_cast<int>(labels.size()) != template_.size())) {
+      labels.clear();
       for (const auto& m : template_.markers) {
         QString name = QString::fromStdString(m.name);
         name.replace('_', ' ');
@@ -157,9 +158,9 @@ void StereoView::PaintView(QPainter& p, int view) {
         label.text.setPerformanceHint(QStaticText::AggressiveCaching);
         label.text.prepare(QTransform(), font);
         label.size = label.text.size();
-        labels_.push_back(std::move(label));
+        labels.push_back(std::move(label));
       }
-      labels_point_size_ = font.pointSizeF();
+      labels_point_size_[view] = font.pointSizeF();
     }
     std::vector<QRectF> placed;  // labels drawn so far: later ones go where they do not overlap
     for (size_t i = 0; i < points.size(); ++i) {
@@ -183,7 +184,7 @@ void StereoView::PaintView(QPainter& p, int view) {
         }
       }
       if (overlays_.labels && static_cast<int>(i) < template_.size()) {
-        const Label& label = labels_[i];
+        const Label& label = labels[i];
         const QSizeF size = label.size;
         // Right, left, above, below the marker: the first place free of other labels.
         const QPointF candidates[] = {c + QPointF(r + 2, -size.height() / 2),

@@ -36,7 +36,7 @@ class StereoView : public QWidget {
   void SetFrame(std::shared_ptr<const LiveFrame> frame);
   void SetTemplate(const MarkerTemplate& marker_template) {
     template_ = marker_template;
-    labels_.clear();
+    for (auto& l : labels_) l.clear();
     update();
   }
   void SetOverlays(const Overlays& overlays) { overlays_ = overlays; update(); }
@@ -81,8 +81,8 @@ class StereoView : public QWidget {
     QStaticText text;
     QSizeF size;
   };
-  std::vector<Label> labels_;
-  double labels_point_size_ = -1.0;
+  std::vector<Label> labels_[2];
+  double labels_point_size_[2] = {-1.0, -1.0};
   Overlays overlays_;
   bool zoom_to_face_ = true;
   QRectF face_rect_[2];  // smoothed crop per view, image pixels

@@ -24,7 +24,7 @@ using SimplifyMesh = OpenMesh::TriMesh_ArrayKernelT<SimplifyTraits>;
 
 DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
                                const std::vector<Eigen::Vector3i>& triangles, int target_triangles,
-                               double max_normal_deviation_deg) {
+                               const std::vector<int>& keep, double max_normal_deviation_deg) {
   if (target_triangles < 4) {
     throw InputError("SimplifyForDisplay: the target of " + std::to_string(target_triangles) +
                      " triangles is below 4");
@@ -34,6 +34,12 @@ DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
     if (t.minCoeff() < 0 || t.maxCoeff() >= n) {
       throw InputError("SimplifyForDisplay: a triangle corner lies outside the " + std::to_string(n) +
                        " vertices");
+    }
+  }
+  for (const int v : keep) {
+    if (v < 0 || v >= n) {
+      throw InputError("SimplifyForDisplay: vertex " + std::to_string(v) + " to keep lies outside the " +
+                       std::to_string(n) + " vertices");
     }
   }
   DisplayMesh out;
@@ -62,6 +68,8 @@ DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
                      "MeshLab) or draw it at full detail");
   }
 
+  mesh.request_vertex_status();
+  for (const int v : keep) mesh.status(handles[v]).set_locked(true);  // the decimater collapses no locked vertex
   mesh.request_face_normals();  // for ModNormalFlippingT
   mesh.update_face_normals();
   OpenMesh::Decimater::DecimaterT<SimplifyMesh> decimater(mesh);

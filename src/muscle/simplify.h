@@ -25,8 +25,10 @@ struct DisplayMesh {
 // About a second for the default head: callers with a user waiting build it off their thread.
 // Throws InputError for a target below 4, a corner outside `positions`, or a triangulation
 // OpenMesh cannot hold (a non-manifold edge).
+// Vertices listed in `keep` (e.g. those the markers sit on) are never removed, so what is drawn
+// on them lies on the reduced surface too; entries outside the mesh throw.
 DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
                                const std::vector<Eigen::Vector3i>& triangles, int target_triangles,
-                               double max_normal_deviation_deg = 25.0);
+                               const std::vector<int>& keep = {}, double max_normal_deviation_deg = 25.0);
 
 }  // namespace facecap

@@ -482,9 +482,10 @@ void FaceViewport::UploadSkin() {
     return;
   }
   const bool reduced = UseReducedSkin();
-  if (reduced) {
+  if (reduced && !show_motion_) {
     // The full mesh's normals at the kept vertices only: the reduced skin shades as the full
     // one (its own normals, from fewer and longer triangles, showed ripples on the cheeks).
+    // Motion vectors start all over the skin and need them all.
     ComputeVertexNormalsAt(positions_, face_->triangles, around_, reduced_build_->mesh.vertices, &normals_);
     full_normals_ = false;
   } else {
@@ -541,18 +542,27 @@ bool FaceViewport::UseReducedSkin() {
   const bool want = mesh_detail_ == MeshDetail::kReduced ||
                     (mesh_detail_ == MeshDetail::kAutomatic && software_renderer_);
   if (!want || face_->TriangleCount() <= kReducedSkinTriangles) return false;
+  // The marker vertices stay in the reduced mesh, so the markers lie on the surface drawn; a
+  // marker bound to another vertex (the tracking dock) asks for a new one.
+  std::vector<int> markers;
+  for (const MarkerSpec& mk : face_->rig.markers) markers.push_back(mk.vertex);
+  if (reduced_build_ && reduced_build_->markers != markers) reduced_build_.reset();
   if (!reduced_build_) {
     // The decimation takes about a second for the default head: it runs on Qt's thread pool
     // on copies of the geometry, and the full skin is drawn until it is done (PollReducedSkin).
     auto build = std::make_shared<ReducedBuild>();
+    build->markers = markers;
     reduced_build_ = build;
     QThreadPool::globalInstance()->start(
         [build, neutral = face_->neutral, triangles = face_->triangles] {
-          try {
-            build->mesh = SimplifyForDisplay(neutral, triangles, kReducedSkinTriangles);
-            build->closed = IsClosedOutward(neutral(Eigen::all, build->mesh.vertices), build->mesh.triangles);
-          } catch (const std::exception&) {
-            build->mesh = {};  // a mesh the decimater cannot hold is drawn whole
+          // Nobody waits for a build the viewport has dropped (another face, other markers).
+          if (build.use_count() > 1) {
+            try {
+              build->mesh = SimplifyForDisplay(neutral, triangles, kReducedSkinTriangles, build->markers);
+              build->closed = IsClosedOutward(neutral(Eigen::all, build->mesh.vertices), build->mesh.triangles);
+            } catch (...) {
+              build->mesh = {};  // a mesh the decimater cannot hold is drawn whole
+            }
           }
           build->done.store(true, std::memory_order_release);
         });

@@ -14,7 +14,9 @@
 // main window through OpenGL on every repaint of any widget, which on a software rasteriser
 // (Mesa's llvmpipe) cost most of the CPU and held the live view to ~20 frames/s. Embed it with
 // QWidget::createWindowContainer (MainWindow does). Grab() renders a frame offscreen for
-// screenshots, since widget grabs do not see a native child window's pixels.
+// screenshots, since widget grabs do not see a native child window's pixels. On a software
+// rasteriser a dense skin is drawn through a reduced mesh (MeshDetail, muscle/simplify.h),
+// which halved the live frame's draw for the default head.
 //
 // It knows faces (muscle module), not the pipeline: callers hand it a face and deformed
 // positions; it copies what it draws, so the caller's data may change afterwards. After editing
@@ -88,6 +90,8 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   // Whether the last frame drew the reduced skin, and its triangle count (0 when it drew none).
   bool drawing_reduced_skin() const { return skin_reduced_; }
   int skin_triangles_drawn() const { return skin_.index_count / 3; }
+  // The reduced mesh being drawn, or null (for tests).
+  const DisplayMesh* reduced_skin() const { return skin_reduced_ && reduced_build_ ? &reduced_build_->mesh : nullptr; }
   // GL_RENDERER of the window's context (empty before it is up).
   const QString& renderer() const { return renderer_; }
   // Whether an OpenGL renderer string names a software rasteriser (Mesa's llvmpipe, softpipe or
@@ -187,6 +191,7 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   // The reduced skin of the current face, built on Qt's thread pool on first use (the worker
   // owns a share, so a face switched away from mid-build costs nothing but the CPU).
   struct ReducedBuild {
+    std::vector<int> markers;  // the marker vertices it keeps (set before it starts)
     std::atomic<bool> done{false};
     DisplayMesh mesh;     // empty when the face could not be reduced: then it is drawn whole
     bool closed = false;  // IsClosedOutward, so back faces may be culled
