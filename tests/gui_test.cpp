@@ -194,7 +194,7 @@ TEST(Gui, ADenseFaceIsDrawnThroughAReducedMeshOnSoftwareOpenGLAndInFullOnRequest
   for (const int v : viewport->reduced_skin()->vertices) ASSERT_LT(v, window.face()->face.VertexCount());
 }
 
-TEST(Gui, TheExpressionChartThinsItsPointsAndMovesItsAxesInSteps) {
+TEST(Gui, TheExpressionChartScrollsThinnedPointsUnderFixedAxes) {
   EXPECT_EQ(ExpressionChart::NiceCeiling(1.0), 1.0);
   EXPECT_EQ(ExpressionChart::NiceCeiling(1.01), 2.0);
   EXPECT_EQ(ExpressionChart::NiceCeiling(2.2), 2.5);
@@ -213,22 +213,38 @@ TEST(Gui, TheExpressionChartThinsItsPointsAndMovesItsAxesInSteps) {
   // 25 s of a 60 Hz source; the chart redraws at most every 100 ms of wall time, so each
   // simulated second ends with a pause.
   double peak = 0.0;
+  std::vector<double> plotted_before;  // times of the last redraw's points (not its newest)
   for (int second = 0; second < 25; ++second) {
     for (int k = 0; k < 60; ++k) {
       const double t = second + k / 60.0;
       const double d = 3.0 + 2.0 * std::sin(0.4 * t);
       peak = std::max(peak, d);
-      chart.AddSample(t, {0.0, d, 1.0}, 1, 0.5);
+      // A frame that has other repaints to make does not redraw the chart.
+      chart.AddSample(t, {0.0, d, 1.0}, 1, 0.5, /*may_redraw=*/false);
     }
     QTest::qWait(110);
     const double last = second + 59 / 60.0;
+    const int redraws = chart.redraw_count();
     chart.AddSample(last + 1e-3, {0.0, 3.0 + 2.0 * std::sin(0.4 * last), 1.0}, 1, 0.5);
+    // The time axis does not move: 10 s up to now; the curves end at now.
     const auto [t0, t1] = chart.time_range();
-    // Whole seconds, 10 s wide, the newest sample within the last second of it.
-    EXPECT_EQ(t1, std::floor(t1)) << "second " << second;
-    EXPECT_NEAR(t1 - t0, 10.0, 1e-9);
-    EXPECT_GE(t1, last);
-    EXPECT_LE(t1, std::max(10.0, last + 1.0));
+    EXPECT_EQ(t0, -10.0) << "second " << second;
+    EXPECT_EQ(t1, 0.0);
+    const int count = chart.points_in(0);
+    ASSERT_GT(count, 1);
+    EXPECT_EQ(chart.redraw_count(), redraws + 1) << "second " << second;
+    EXPECT_EQ(chart.point(0, count - 1).x(), 0.0);
+    EXPECT_GE(chart.point(0, 0).x(), -10.0 - 1e-9);
+    // A point plotted once stays plotted (at the same sample) while it is in the window: the
+    // thinning does not shimmer as the curves scroll.
+    std::vector<double> plotted;
+    for (int i = 0; i + 1 < count; ++i) plotted.push_back(chart.point(0, i).x() + last + 1e-3);
+    for (double t : plotted_before) {
+      if (t < last + 1e-3 - 10.0 + 0.05) continue;  // scrolled out of the window
+      const bool kept = std::any_of(plotted.begin(), plotted.end(), [t](double u) { return std::abs(u - t) < 1e-6; });
+      EXPECT_TRUE(kept) << "the sample at " << t << " s was dropped, second " << second;
+    }
+    plotted_before = plotted;
     // A top above every curve on a round step, two to four steps high.
     const double top = chart.distance_top();
     const double step = chart.distance_step();
@@ -242,6 +258,13 @@ TEST(Gui, TheExpressionChartThinsItsPointsAndMovesItsAxesInSteps) {
   // 601 samples in the window, thinned to about one point per four pixels of the plot.
   EXPECT_LE(chart.points_in(0), 900 / 4 + 2);
   EXPECT_GE(chart.points_in(0), 60);
+  // Held back for longer than 300 ms, the chart redraws anyway.
+  const int redraws = chart.redraw_count();
+  chart.AddSample(25.1, {0.0, 1.0, 1.0}, 1, 0.5, /*may_redraw=*/false);
+  EXPECT_EQ(chart.redraw_count(), redraws);
+  QTest::qWait(320);
+  chart.AddSample(25.5, {0.0, 1.0, 1.0}, 1, 0.5, /*may_redraw=*/false);
+  EXPECT_EQ(chart.redraw_count(), redraws + 1);
 }
 
 TEST(Gui, PresetsAndPlaybackDriveTheFace) {
@@ -403,6 +426,57 @@ TEST(Gui, AMissingCameraShowsAMessageAndTheAppKeepsRunning) {
   // The window still works: the demo starts and frames arrive.
   window.StartDemo();
   EXPECT_TRUE(WaitFor([&] { return window.measurement().frames_painted > 3; }, 30.0));
+}
+
+TEST(Gui, TheFrameTraceHasALinePerPaintedFrame) {
+  const auto path = TestTempDir() / "gui_frames.csv";
+  std::filesystem::remove(path);
+  std::uint64_t painted = 0;
+  {
+    MainWindow window;
+    ASSERT_TRUE(window.OpenFace("default"));
+    window.show();
+    QString error;
+    EXPECT_FALSE(window.StartFrameTrace("/nonexistent-facecap-dir/frames.csv", &error));
+    EXPECT_TRUE(error.contains("/nonexistent-facecap-dir/frames.csv")) << error.toStdString();
+    window.StartDemo();
+    ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_painted > 3; }, 30.0));
+    window.ResetMeasurement();
+    ASSERT_TRUE(window.StartFrameTrace(QString::fromStdString(path.string()), &error)) << error.toStdString();
+    ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_painted >= 40; }, 30.0));
+    window.StopSource();
+    Pump(300);
+    painted = window.measurement().frames_painted;
+  }  // the window closes the trace
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  char header[256] = {};
+  ASSERT_NE(std::fgets(header, sizeof header, f), nullptr);
+  EXPECT_STREQ(header,
+               "capture_ns,published_ns,taken_ns,paint_started_ns,swapped_ns,latency_ms,camera_views_before,"
+               "chart_before\n");
+  long long capture = 0, published = 0, taken = 0, started = 0, swapped = 0;
+  double latency = 0.0;
+  int views = 0, chart = 0;
+  std::uint64_t lines = 0;
+  long long previous_capture = 0;
+  while (std::fscanf(f, "%lld,%lld,%lld,%lld,%lld,%lf,%d,%d", &capture, &published, &taken, &started, &swapped,
+                     &latency, &views, &chart) == 8) {
+    ++lines;
+    // The stages in order on one clock, and the latency their span.
+    EXPECT_LE(capture, published);
+    EXPECT_LE(published, taken);
+    EXPECT_LE(taken, started);
+    EXPECT_LE(started, swapped);
+    EXPECT_GT(capture, previous_capture);
+    previous_capture = capture;
+    EXPECT_NEAR(latency, static_cast<double>(swapped - capture) / 1e6, 1e-3);
+    EXPECT_TRUE(views == 0 || views == 1);
+    EXPECT_TRUE(chart == 0 || chart == 1);
+  }
+  EXPECT_TRUE(std::feof(f)) << "a malformed line after " << lines;
+  std::fclose(f);
+  EXPECT_EQ(lines, painted);
 }
 
 TEST(Gui, RecordedSessionReopensWithATimeline) {

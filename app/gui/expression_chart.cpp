@@ -35,11 +35,13 @@ ExpressionChart::ExpressionChart(QWidget* parent) : QWidget(parent) {
   chart_->setMargins(QMargins(2, 2, 2, 2));
   chart_->layout()->setContentsMargins(0, 0, 0, 0);
   chart_->setBackgroundRoundness(0);
+  // Time runs to the left of now (0): the axis stays put while the curves scroll under it. An
+  // axis that moved with the samples laid out and shaped its tick labels again each time, and
+  // once a second that redraw held the next face of a 60 Hz source back by up to 15 ms.
   x_axis_ = new QValueAxis;
-  x_axis_->setTitleText(tr("time (s)"));
+  x_axis_->setTitleText(tr("seconds before now"));
   x_axis_->setLabelFormat("%.0f");
-  // Ticks on whole multiples of 2 s (and of a round distance step below), not spread evenly
-  // over whatever range the window shows.
+  // Ticks on whole multiples of 2 s (and of a round distance step below).
   x_axis_->setTickType(QValueAxis::TicksDynamic);
   x_axis_->setTickAnchor(0.0);
   x_axis_->setTickInterval(2.0);
@@ -82,15 +84,14 @@ void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
     series_.push_back(s);
     plotted_.push_back(static_cast<int>(i));
   }
-  x_axis_->setRange(0, window_s_);
+  x_axis_->setRange(-window_s_, 0.0);
   y_axis_->setRange(0, 1);
-  x_end_ = window_s_;
   y_top_ = 1.0;
   y_axis_->setTickInterval(0.25);
 }
 
 void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest,
-                                double margin) {
+                                double margin, bool may_redraw) {
   if (distances.size() != names_.size()) return;
   // Seconds since the first sample of this source (frame times are steady-clock seconds).
   if (origin_s_ < 0.0 || time_s < origin_s_) {
@@ -98,22 +99,25 @@ void ExpressionChart::AddSample(double time_s, const std::vector<double>& distan
     samples_.clear();
   }
   time_s -= origin_s_;
-  if (!samples_.empty() && time_s < samples_.back().first) samples_.clear();
-  samples_.emplace_back(time_s, distances);
-  while (!samples_.empty() && samples_.front().first < time_s - window_s_) samples_.pop_front();
-  if (since_redraw_.elapsed() >= 100) {
+  if (!samples_.empty() && time_s < samples_.back().time_s) samples_.clear();
+  samples_.push_back({time_s, next_sequence_++, distances});
+  while (!samples_.empty() && samples_.front().time_s < time_s - window_s_) samples_.pop_front();
+  const qint64 since = since_redraw_.elapsed();
+  if ((may_redraw && since >= 100) || since >= 300) {
     if (nearest >= 0 && nearest < static_cast<int>(names_.size())) {
       QString name = QString::fromStdString(names_[nearest]);
       if (!name.isEmpty()) name[0] = name[0].toUpper();
       estimate_->setText(tr("Estimate: %1   (margin %2)").arg(name).arg(margin, 0, 'f', 2));
     }
     Redraw();
+    ++redraws_;
     since_redraw_.restart();
   }
 }
 
 void ExpressionChart::Restart() {
   samples_.clear();
+  thin_step_ = 0;
   origin_s_ = -1.0;
   for (QLineSeries* s : series_) s->clear();
   estimate_->setText(tr("Estimate: —"));
@@ -137,38 +141,42 @@ void ExpressionChart::Redraw() {
   // A point per four pixels of the plot: a 60 Hz source fills the 10-s window with 600 samples
   // per curve, and QtCharts strokes every curve twice per update (its hover shape, then the
   // paint), which held the face's next frame back. The curves are smooth at this scale, so every
-  // k-th sample (and the newest) draws the same picture.
+  // k-th sample (and the newest) draws the same picture. The k-th by sequence number, not by
+  // place in the window, so that a sample plotted once stays plotted while it scrolls.
   const auto n = static_cast<qsizetype>(samples_.size());
   const qreal plot_width = chart_->plotArea().width() > 0 ? chart_->plotArea().width() : view_->width();
   const qsizetype wanted = std::max<qsizetype>(60, static_cast<qsizetype>(plot_width / 4));
-  const qsizetype step = std::max<qsizetype>(1, (n + wanted - 1) / wanted);
+  // The step follows from the rate of samples, not their count, so it holds while the window
+  // fills, and changes only when the rate moves the points per curve 25 % off the wanted count.
+  const double span = samples_.back().time_s - samples_.front().time_s;
+  const double expected = span > 0.0 ? static_cast<double>(n - 1) / span * window_s_ : static_cast<double>(n);
+  const double per_curve = thin_step_ > 0 ? expected / static_cast<double>(thin_step_) : 0.0;
+  if (thin_step_ <= 0 || per_curve > 1.25 * static_cast<double>(wanted) || per_curve < 0.75 * static_cast<double>(wanted)) {
+    thin_step_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(expected / static_cast<double>(wanted))));
+  }
+  const std::int64_t step = thin_step_;
+  const double now = samples_.back().time_s;
   double y_max = 0.0;
-  for (const auto& sample : samples_) {
-    for (int p : plotted_) y_max = std::max(y_max, sample.second[p]);
+  for (const Sample& sample : samples_) {
+    for (int p : plotted_) y_max = std::max(y_max, sample.distances[p]);
   }
   for (size_t s = 0; s < series_.size(); ++s) {
     QList<QPointF> points;
     points.reserve(n / step + 2);
-    for (qsizetype i = 0; i < n; i += step) {
-      points.append(QPointF(samples_[i].first, samples_[i].second[plotted_[s]]));
+    for (const Sample& sample : samples_) {
+      if (sample.sequence % step == 0 || &sample == &samples_.back()) {
+        points.append(QPointF(sample.time_s - now, sample.distances[plotted_[s]]));
+      }
     }
-    if ((n - 1) % step != 0) points.append(QPointF(samples_.back().first, samples_.back().second[plotted_[s]]));
     series_[s]->replace(points);
   }
-  // The axes move in steps, not with every redraw: a new range lays out and shapes every tick
-  // label again. Time advances a whole second at a time (the newest sample is within a second of
-  // the right edge); the distance axis ends on a multiple of a round step, grows at once and
-  // shrinks only when the curves use less than half of it.
-  const double t_end = std::max(window_s_, std::ceil(samples_.back().first));
-  if (t_end != x_end_) {
-    x_end_ = t_end;
-    x_axis_->setRange(t_end - window_s_, t_end);
-  }
+  // The distance axis ends on a multiple of a round step, grows at once and shrinks only when
+  // the curves use less than half of it (a new range lays its labels out again).
   const double needed = std::max(0.1, y_max * 1.05);
   if (needed > y_top_ || needed < 0.5 * y_top_) {
-    const double step = NiceCeiling(needed / 4.0);  // two to four intervals
-    y_top_ = std::ceil(needed / step - 1e-9) * step;
-    y_axis_->setTickInterval(step);
+    const double step_y = NiceCeiling(needed / 4.0);  // two to four intervals
+    y_top_ = std::ceil(needed / step_y - 1e-9) * step_y;
+    y_axis_->setTickInterval(step_y);
     y_axis_->setRange(0.0, y_top_);
   }
 }

@@ -1,6 +1,7 @@
 // The distance of the current face to each expression preset over the last seconds (the
 // paper's Fig. 12), one line per preset, with the current estimate (nearest preset and margin)
-// above the chart. Points are appended per frame; the series are redrawn at most every 100 ms.
+// above the chart. Points are appended per frame; the series are redrawn at most every 100 ms
+// and scroll to the left under a fixed time axis (0 = the newest sample).
 #pragma once
 
 #include <QChartView>
@@ -9,6 +10,7 @@
 #include <QLineSeries>
 #include <QValueAxis>
 #include <QWidget>
+#include <cstdint>
 #include <deque>
 #include <string>
 #include <vector>
@@ -25,16 +27,22 @@ class ExpressionChart : public QWidget {
   void SetPresets(const std::vector<std::string>& names);
   // Forgets the samples (a new source): time starts again at 0.
   void Restart();
-  void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin);
+  // The curves are redrawn at up to 10 Hz, and only when `may_redraw` (the caller's frame has no
+  // other repaint to make), though never less often than every 300 ms.
+  void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin,
+                 bool may_redraw = true);
   void SetWindowSeconds(double seconds) {
     window_s_ = seconds;
-    x_end_ = -1.0;  // the next redraw sets the time axis
+    x_axis_->setRange(-window_s_, 0.0);
   }
+  int redraw_count() const { return redraws_; }
   int series_count() const { return static_cast<int>(series_.size()); }
   int points_in(int series) const;
   QString estimate_text() const { return estimate_->text(); }
-  // The axes' current ranges (time in seconds since the first sample; distance from 0).
+  // The axes' current ranges (time in seconds before the newest sample; distance from 0).
   std::pair<double, double> time_range() const { return {x_axis_->min(), x_axis_->max()}; }
+  // A plotted point of a series (x: seconds before the newest sample).
+  QPointF point(int series, int i) const { return series_.at(series)->at(i); }
   double distance_top() const { return y_axis_->max(); }
   double distance_step() const { return y_axis_->tickInterval(); }
   // The smallest of 1, 2, 2.5, 5 × 10^k at or above `value` (1 for a non-positive or NaN value).
@@ -51,12 +59,19 @@ class ExpressionChart : public QWidget {
   std::vector<std::string> names_;
   std::vector<int> plotted_;  // distance index per series
   std::vector<QLineSeries*> series_;
-  std::deque<std::pair<double, std::vector<double>>> samples_;
+  struct Sample {
+    double time_s = 0.0;  // since the first sample of the source
+    std::int64_t sequence = 0;
+    std::vector<double> distances;
+  };
+  std::deque<Sample> samples_;
+  std::int64_t next_sequence_ = 0;
+  std::int64_t thin_step_ = 0;  // every thin_step_-th sample is plotted (0: not chosen yet)
   double window_s_ = 10.0;
   double origin_s_ = -1.0;
-  double x_end_ = 0.0;  // the time axis' right end, as last set
   double y_top_ = 1.0;  // the distance axis' top, as last set
   QElapsedTimer since_redraw_;
+  int redraws_ = 0;
 };
 
 }  // namespace facecap

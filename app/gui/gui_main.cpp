@@ -152,6 +152,10 @@ int main(int argc, char** argv) {
                                  "(after 3 s of warm-up), write --report and quit.",
                                  "SECONDS");
   QCommandLineOption report_opt("report", "JSON report of --measure.", "FILE", "facecap-measure.json");
+  QCommandLineOption trace_opt("trace",
+                               "With --measure: one CSV line per painted frame (stage timestamps, latency, "
+                               "whether the camera views or the chart repainted before it).",
+                               "FILE");
   QCommandLineOption size_opt("size", "Window size WxH.", "WxH", "1600x1000");
   QCommandLineOption no_settings_opt("no-settings", "Neither restore nor save the window layout and settings.");
   QCommandLineOption dock_opt("dock", "Bring a dock to the front: muscles or tracking.", "DOCK");
@@ -163,7 +167,7 @@ int main(int argc, char** argv) {
   QCommandLineOption map_opt("osc-mapping", "With --vmc: DOF -> blendshape map (JSON).", "FILE");
   parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, expression_opt, view_opt,
                      muscles_opt, wire_opt, detail_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
-                     measure_opt, report_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
+                     measure_opt, report_opt, trace_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
                      find_opt, osc_opt, vmc_opt, map_opt});
   parser.process(app);
 
@@ -254,8 +258,13 @@ int main(int argc, char** argv) {
     const QString report = parser.value(report_opt);
     auto* rss_start = new long(0);
     app.EnableProfile();
-    QTimer::singleShot(3000, &window, [&window, &app, rss_start] {
+    const QString trace = parser.value(trace_opt);
+    QTimer::singleShot(3000, &window, [&window, &app, rss_start, trace] {
       window.ResetMeasurement();
+      QString error;
+      if (!trace.isEmpty() && !window.StartFrameTrace(trace, &error)) {
+        std::fprintf(stderr, "facecap: %s (the measurement goes on without it)\n", qPrintable(error));
+      }
       app.ResetProfile();
       *rss_start = facecap::ResidentSetKb();
     });

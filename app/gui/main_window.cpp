@@ -18,6 +18,7 @@
 #include <QVBoxLayout>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "calibration_wizard.h"
 #include "capture/camera_stream.h"
@@ -667,22 +668,36 @@ void MainWindow::TakeResult() {
       dof_panel_clock_.restart();
     }
   }
-  if (!r.expression.distances.empty()) {
-    chart_->AddSample(r.time_s, r.expression.distances, r.expression.nearest, r.expression.margin);
-  }
   // The camera views and the timeline follow at up to 30 Hz: they are for watching, and
   // repainting them for every frame of a 60 Hz source held the face's next frame back. A frame
-  // that comes sooner is shown when the 33 ms are up (the last of a scrub must not be lost).
+  // that comes sooner is shown by the next one's slot, or by a timer when none follows (the last
+  // of a scrub must not be lost).
   const qint64 since = display_clock_.isValid() ? display_clock_.elapsed() : 1000;
-  if (since >= kDisplayIntervalMs) {
+  const bool details_now = since >= kDisplayIntervalMs;
+  if (!r.expression.distances.empty()) {
+    // Nor does the chart (10 Hz) repaint in the same gap between frames as the camera views
+    // when frames come at more than 40 a second: the two together held the next face back by
+    // up to 17 ms (seen in `facecap --measure --trace`).
+    const double fps = frame->fps > 0 ? frame->fps : measurement_.worker.capture_fps;
+    const bool may_redraw = !details_now || fps < 40.0;
+    const int redraws = chart_->redraw_count();
+    chart_->AddSample(r.time_s, r.expression.distances, r.expression.nearest, r.expression.margin, may_redraw);
+    if (chart_->redraw_count() != redraws) repaints_before_paint_ |= kChartRepainted;
+  }
+  if (details_now) {
     ShowFrameDetails();
   } else if (!display_timer_.isActive()) {
-    display_timer_.start(static_cast<int>(kDisplayIntervalMs - since));
+    // Only for a frame no other follows (the last of a scrub, a paused source): while frames
+    // flow, the next one's slot shows the details right after its face, in the gap between
+    // frames. A timer due when the 33 ms are up could fire just before a frame, which then
+    // waited for the camera views to repaint.
+    display_timer_.start(static_cast<int>(kDisplayIntervalMs - since + kDisplayGraceMs));
   }
   emit FrameShown(frame);
 }
 
 void MainWindow::ShowFrameDetails() {
+  repaints_before_paint_ |= kCameraViewsRepainted;
   display_timer_.stop();
   display_clock_.start();
   if (!last_frame_) return;
@@ -713,7 +728,41 @@ void MainWindow::OnPainted() {
     measurement_.draw.Add(ms(paint_started_ns_, now));
   }
   ++measurement_.frames_painted;
+  if (trace_) WriteTraceLine(now);
+  repaints_before_paint_ = 0;
   pending_paint_capture_ns_ = -1;
+}
+
+bool MainWindow::StartFrameTrace(const QString& path, QString* error) {
+  auto file = std::make_unique<QFile>(path);
+  if (!file->open(QIODevice::WriteOnly | QIODevice::Truncate | QIODevice::Unbuffered) ||
+      file->write("capture_ns,published_ns,taken_ns,paint_started_ns,swapped_ns,latency_ms,"
+                  "camera_views_before,chart_before\n") < 0) {
+    if (error) *error = tr("cannot write the frame trace %1: %2").arg(path, file->errorString());
+    return false;
+  }
+  trace_ = std::move(file);
+  repaints_before_paint_ = 0;
+  return true;
+}
+
+void MainWindow::WriteTraceLine(std::int64_t swapped_ns) {
+  const QByteArray line = QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8\n")
+                              .arg(pending_paint_capture_ns_)
+                              .arg(pending_published_ns_)
+                              .arg(pending_taken_ns_)
+                              .arg(paint_started_ns_)
+                              .arg(swapped_ns)
+                              .arg(static_cast<double>(swapped_ns - pending_paint_capture_ns_) / 1e6, 0, 'f', 3)
+                              .arg((repaints_before_paint_ & kCameraViewsRepainted) ? 1 : 0)
+                              .arg((repaints_before_paint_ & kChartRepainted) ? 1 : 0)
+                              .toLatin1();
+  if (trace_->write(line) < 0) {
+    // A full disk stops the trace, not the measurement or the capture.
+    std::fprintf(stderr, "facecap: the frame trace %s stopped: %s\n", qPrintable(trace_->fileName()),
+                 qPrintable(trace_->errorString()));
+    trace_.reset();
+  }
 }
 
 void MainWindow::UpdateStatus() {

@@ -13,6 +13,7 @@
 #include <QComboBox>
 #include <QDockWidget>
 #include <QElapsedTimer>
+#include <QFile>
 #include <QLabel>
 #include <QMainWindow>
 #include <QSlider>
@@ -115,6 +116,11 @@ class MainWindow : public QMainWindow {
   bool follow_capture() const { return follow_capture_; }
   const LiveMeasurement& measurement() const { return measurement_; }
   void ResetMeasurement();
+  // From now on, one CSV line per painted live frame: its stage timestamps (steady clock, ns),
+  // its latency and whether the camera views or the chart repainted since the previous face —
+  // to find what the slow frames have in common. False (and `error`) when the file cannot be
+  // written; a write that fails later stops the trace with a message on stderr.
+  bool StartFrameTrace(const QString& path, QString* error = nullptr);
   const QString& last_source_error() const { return last_source_error_; }
 
   // Files of the running pipeline (blocking on the worker briefly); "" or the error.
@@ -167,11 +173,16 @@ class MainWindow : public QMainWindow {
   std::int64_t pending_paint_capture_ns_ = -1;  // capture time of the frame awaiting paint
   std::int64_t pending_published_ns_ = -1, pending_taken_ns_ = -1, paint_started_ns_ = -1;
   LiveMeasurement measurement_;
+  void WriteTraceLine(std::int64_t swapped_ns);
+  std::unique_ptr<QFile> trace_;
+  static constexpr int kCameraViewsRepainted = 1, kChartRepainted = 2;
+  int repaints_before_paint_ = 0;  // since the last face was painted
   QElapsedTimer dof_panel_clock_;
   bool settings_enabled_ = true;
   QString saved_mesh_detail_ = "auto";
   // The camera views and the timeline follow a live source at up to 30 Hz (ShowFrameDetails).
   static constexpr qint64 kDisplayIntervalMs = 33;
+  static constexpr qint64 kDisplayGraceMs = 25;
   QElapsedTimer display_clock_;
   QTimer display_timer_;
 

@@ -1,6 +1,7 @@
 # ctest driver for GuiMeasure.ReportSplitsTheLatencyAndTheGuiThread: runs the application's
 # --measure on the demo (the synthetic performer at 60 frames/s) for a few seconds and checks the
-# report it writes: frames painted, the latency stages, and the GUI thread's time per event.
+# report it writes: frames painted, the latency stages, and the GUI thread's time per event; and
+# the --trace it writes: a header and a line per painted frame.
 # Speed is not checked (that is the README's measured table), only that the report holds it.
 # -D FACECAP_GUI_EXE=… -D OUT_DIR=…
 if(NOT DEFINED ENV{DISPLAY})
@@ -10,7 +11,9 @@ endif()
 file(REMOVE_RECURSE "${OUT_DIR}")
 file(MAKE_DIRECTORY "${OUT_DIR}")
 set(report "${OUT_DIR}/measure.json")
+set(trace "${OUT_DIR}/frames.csv")
 execute_process(COMMAND "${FACECAP_GUI_EXE}" --measure 3 --no-settings --size 1024x640 --report "${report}"
+                        --trace "${trace}"
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 120)
 if(NOT rc EQUAL 0 OR NOT EXISTS "${report}")
   message(FATAL_ERROR "facecap --measure failed (exit ${rc}):\n${out}\n${err}")
@@ -44,4 +47,17 @@ foreach(i RANGE ${last})
 endforeach()
 if(NOT viewport)
   message(FATAL_ERROR "gui_thread_events has no time for the viewport's draws:\n${json}")
+endif()
+if(NOT EXISTS "${trace}")
+  message(FATAL_ERROR "facecap --measure --trace wrote no ${trace}")
+endif()
+file(STRINGS "${trace}" lines)
+list(LENGTH lines count)
+list(GET lines 0 header)
+if(NOT header MATCHES "^capture_ns,published_ns,taken_ns,paint_started_ns,swapped_ns,latency_ms,")
+  message(FATAL_ERROR "the trace's header is not as documented: ${header}")
+endif()
+math(EXPR frames "${count} - 1")
+if(NOT frames EQUAL painted)
+  message(FATAL_ERROR "the trace has ${frames} frames, the report ${painted} painted")
 endif()
