@@ -255,16 +255,24 @@ TEST(Gui, TheExpressionChartScrollsThinnedPointsUnderFixedAxes) {
     EXPECT_GE(top, peak * 0.999);
     EXPECT_LE(top, 2.0 * peak * 1.05);
   }
-  // 601 samples in the window, thinned to about one point per four pixels of the plot.
+  // About 610 samples in the window, thinned to about one point per four pixels of the plot.
   EXPECT_LE(chart.points_in(0), 900 / 4 + 2);
   EXPECT_GE(chart.points_in(0), 60);
   // Held back for longer than 300 ms, the chart redraws anyway.
+  QTest::qWait(110);
+  chart.AddSample(25.05, {0.0, 1.0, 1.0}, 1, 0.5);  // a redraw (more than 100 ms since the last)
   const int redraws = chart.redraw_count();
   chart.AddSample(25.1, {0.0, 1.0, 1.0}, 1, 0.5, /*may_redraw=*/false);
   EXPECT_EQ(chart.redraw_count(), redraws);
   QTest::qWait(320);
   chart.AddSample(25.5, {0.0, 1.0, 1.0}, 1, 0.5, /*may_redraw=*/false);
   EXPECT_EQ(chart.redraw_count(), redraws + 1);
+  // A redraw held back by the caller and followed by no sample is made shortly after.
+  QTest::qWait(110);
+  chart.AddSample(25.6, {0.0, 2.0, 1.0}, 2, 0.25, /*may_redraw=*/false);
+  EXPECT_EQ(chart.redraw_count(), redraws + 1);
+  EXPECT_TRUE(WaitFor([&] { return chart.redraw_count() == redraws + 2; }, 2.0));
+  EXPECT_TRUE(chart.estimate_text().contains("Sadness")) << chart.estimate_text().toStdString();
 }
 
 TEST(Gui, PresetsAndPlaybackDriveTheFace) {
@@ -440,7 +448,7 @@ TEST(Gui, TheFrameTraceHasALinePerPaintedFrame) {
     EXPECT_FALSE(window.StartFrameTrace("/nonexistent-facecap-dir/frames.csv", &error));
     EXPECT_TRUE(error.contains("/nonexistent-facecap-dir/frames.csv")) << error.toStdString();
     window.StartDemo();
-    ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_painted > 3; }, 30.0));
+    ASSERT_TRUE(WaitForSolvedFrames(window));  // the chart plots solved frames only
     window.ResetMeasurement();
     ASSERT_TRUE(window.StartFrameTrace(QString::fromStdString(path.string()), &error)) << error.toStdString();
     ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_painted >= 40; }, 30.0));
@@ -454,14 +462,15 @@ TEST(Gui, TheFrameTraceHasALinePerPaintedFrame) {
   ASSERT_NE(std::fgets(header, sizeof header, f), nullptr);
   EXPECT_STREQ(header,
                "capture_ns,published_ns,taken_ns,paint_started_ns,swapped_ns,latency_ms,camera_views_before,"
-               "chart_before\n");
+               "chart_before,sliders_before\n");
   long long capture = 0, published = 0, taken = 0, started = 0, swapped = 0;
   double latency = 0.0;
-  int views = 0, chart = 0;
+  int views = 0, chart = 0, sliders = 0;
+  int with_views = 0, with_chart = 0, with_sliders = 0;
   std::uint64_t lines = 0;
   long long previous_capture = 0;
-  while (std::fscanf(f, "%lld,%lld,%lld,%lld,%lld,%lf,%d,%d", &capture, &published, &taken, &started, &swapped,
-                     &latency, &views, &chart) == 8) {
+  while (std::fscanf(f, "%lld,%lld,%lld,%lld,%lld,%lf,%d,%d,%d", &capture, &published, &taken, &started, &swapped,
+                     &latency, &views, &chart, &sliders) == 9) {
     ++lines;
     // The stages in order on one clock, and the latency their span.
     EXPECT_LE(capture, published);
@@ -471,12 +480,18 @@ TEST(Gui, TheFrameTraceHasALinePerPaintedFrame) {
     EXPECT_GT(capture, previous_capture);
     previous_capture = capture;
     EXPECT_NEAR(latency, static_cast<double>(swapped - capture) / 1e6, 1e-3);
-    EXPECT_TRUE(views == 0 || views == 1);
-    EXPECT_TRUE(chart == 0 || chart == 1);
+    with_views += views;
+    with_chart += chart;
+    with_sliders += sliders;
   }
   EXPECT_TRUE(std::feof(f)) << "a malformed line after " << lines;
   std::fclose(f);
   EXPECT_EQ(lines, painted);
+  // In 40 solved frames or more (two thirds of a second at 60 Hz) the camera views (30 Hz), the
+  // chart and the sliders (10 Hz each) each repainted before some frame.
+  EXPECT_GT(with_views, 0);
+  EXPECT_GT(with_chart, 0);
+  EXPECT_GT(with_sliders, 0);
 }
 
 TEST(Gui, RecordedSessionReopensWithATimeline) {
@@ -513,6 +528,14 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 3; }, 10.0));
   Pump(200);
   EXPECT_EQ(window.stereo_view()->frame()->position, 3);
+  // Two seeks in quick succession, as a scrub makes: the views end on the last one, though it
+  // came sooner than their 30-Hz refresh allows and no frame follows it.
+  window.worker()->Seek(7);
+  Pump(5);
+  window.worker()->Seek(9);
+  EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 9; }, 10.0));
+  Pump(200);
+  EXPECT_EQ(window.stereo_view()->frame()->position, 9);
 }
 
 TEST(Gui, StereoViewBrushesPixelsAndSelectsMarkers) {

@@ -58,6 +58,8 @@ ExpressionChart::ExpressionChart(QWidget* parent) : QWidget(parent) {
   view_->setMinimumHeight(160);
   layout->addWidget(view_, 1);
   since_redraw_.start();
+  held_redraw_.setSingleShot(true);
+  connect(&held_redraw_, &QTimer::timeout, this, &ExpressionChart::RedrawNow);
 }
 
 void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
@@ -102,22 +104,40 @@ void ExpressionChart::AddSample(double time_s, const std::vector<double>& distan
   if (!samples_.empty() && time_s < samples_.back().time_s) samples_.clear();
   samples_.push_back({time_s, next_sequence_++, distances});
   while (!samples_.empty() && samples_.front().time_s < time_s - window_s_) samples_.pop_front();
+  nearest_ = nearest;
+  margin_ = margin;
   const qint64 since = since_redraw_.elapsed();
   if ((may_redraw && since >= 100) || since >= 300) {
-    if (nearest >= 0 && nearest < static_cast<int>(names_.size())) {
-      QString name = QString::fromStdString(names_[nearest]);
-      if (!name.isEmpty()) name[0] = name[0].toUpper();
-      estimate_->setText(tr("Estimate: %1   (margin %2)").arg(name).arg(margin, 0, 'f', 2));
-    }
-    Redraw();
-    ++redraws_;
-    since_redraw_.restart();
+    RedrawNow();
+  } else if (since >= 100 && !held_redraw_.isActive()) {
+    held_redraw_.start(150);
   }
 }
 
+void ExpressionChart::RedrawNow() {
+  held_redraw_.stop();
+  if (nearest_ >= 0 && nearest_ < static_cast<int>(names_.size())) {
+    QString name = QString::fromStdString(names_[nearest_]);
+    if (!name.isEmpty()) name[0] = name[0].toUpper();
+    estimate_->setText(tr("Estimate: %1   (margin %2)").arg(name).arg(margin_, 0, 'f', 2));
+  }
+  Redraw();
+  ++redraws_;
+  since_redraw_.restart();
+}
+
+void ExpressionChart::SetWindowSeconds(double seconds) {
+  if (!(seconds > 0.0) || !std::isfinite(seconds)) return;
+  window_s_ = seconds;
+  x_axis_->setRange(-window_s_, 0.0);
+  thin_step_ = 0;
+}
+
 void ExpressionChart::Restart() {
+  held_redraw_.stop();
   samples_.clear();
   thin_step_ = 0;
+  nearest_ = -1;
   origin_s_ = -1.0;
   for (QLineSeries* s : series_) s->clear();
   estimate_->setText(tr("Estimate: —"));

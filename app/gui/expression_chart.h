@@ -8,6 +8,7 @@
 #include <QElapsedTimer>
 #include <QLabel>
 #include <QLineSeries>
+#include <QTimer>
 #include <QValueAxis>
 #include <QWidget>
 #include <cstdint>
@@ -28,13 +29,12 @@ class ExpressionChart : public QWidget {
   // Forgets the samples (a new source): time starts again at 0.
   void Restart();
   // The curves are redrawn at up to 10 Hz, and only when `may_redraw` (the caller's frame has no
-  // other repaint to make), though never less often than every 300 ms.
+  // other repaint to make), though never less often than every 300 ms; a redraw held back and
+  // followed by no sample (a pause, the end of a scrub) is made 150 ms later.
   void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin,
                  bool may_redraw = true);
-  void SetWindowSeconds(double seconds) {
-    window_s_ = seconds;
-    x_axis_->setRange(-window_s_, 0.0);
-  }
+  // The span of time shown (seconds, finite and > 0; other values are ignored).
+  void SetWindowSeconds(double seconds);
   int redraw_count() const { return redraws_; }
   int series_count() const { return static_cast<int>(series_.size()); }
   int points_in(int series) const;
@@ -50,6 +50,7 @@ class ExpressionChart : public QWidget {
 
  private:
   void Redraw();
+  void RedrawNow();  // the estimate's label and the curves, now
 
   QChartView* view_ = nullptr;
   QChart* chart_ = nullptr;
@@ -71,7 +72,10 @@ class ExpressionChart : public QWidget {
   double origin_s_ = -1.0;
   double y_top_ = 1.0;  // the distance axis' top, as last set
   QElapsedTimer since_redraw_;
+  QTimer held_redraw_;  // a redraw held back by may_redraw = false, made if no sample follows
   int redraws_ = 0;
+  int nearest_ = -1;
+  double margin_ = 0.0;
 };
 
 }  // namespace facecap

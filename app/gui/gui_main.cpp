@@ -253,6 +253,9 @@ int main(int argc, char** argv) {
     wizard->show();
   }
 
+  if (parser.isSet(trace_opt) && !parser.isSet(measure_opt)) {
+    std::fprintf(stderr, "facecap: --trace is written during --measure; add --measure SECONDS\n");
+  }
   if (parser.isSet(measure_opt)) {
     const double seconds = parser.value(measure_opt).toDouble();
     const QString report = parser.value(report_opt);
@@ -269,6 +272,7 @@ int main(int argc, char** argv) {
       *rss_start = facecap::ResidentSetKb();
     });
     QTimer::singleShot(static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, &app, rss_start, seconds, report] {
+      window.StopFrameTrace();  // its lines end with the frames the report counts
       const facecap::LiveMeasurement& m = window.measurement();
       const facecap::WorkerStats w = window.worker()->stats();
       QJsonObject o;

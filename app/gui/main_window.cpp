@@ -17,8 +17,10 @@
 #include <QToolBar>
 #include <QVBoxLayout>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "calibration_wizard.h"
 #include "capture/camera_stream.h"
@@ -72,6 +74,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   connect(&status_timer_, &QTimer::timeout, this, &MainWindow::UpdateStatus);
   display_timer_.setSingleShot(true);
   connect(&display_timer_, &QTimer::timeout, this, &MainWindow::ShowFrameDetails);
+  sliders_timer_.setSingleShot(true);
+  connect(&sliders_timer_, &QTimer::timeout, this, &MainWindow::ShowDofsOnSliders);
   status_timer_.start();
   dof_panel_clock_.start();
 }
@@ -608,6 +612,8 @@ void MainWindow::OpenSource(const SourceRequest& request) {
   request_ = request;
   request_.face = face_spec_;
   ResetMeasurement();
+  frame_interval_ms_ = 0.0;  // the new source's rate is measured afresh
+  take_clock_.invalidate();
   last_frame_.reset();
   chart_->Restart();
   status_source_->setText(tr("opening %1…").arg(request.kind == SourceRequest::Kind::kSynthetic
@@ -637,6 +643,7 @@ void MainWindow::StartDemo() {
 
 void MainWindow::SetFollowCapture(bool on) {
   follow_capture_ = on;
+  if (!on) sliders_timer_.stop();  // the sliders are the user's now
   if (follow_action_->isChecked() != on) {
     const QSignalBlocker block(follow_action_);
     follow_action_->setChecked(on);
@@ -653,7 +660,26 @@ void MainWindow::TakeResult() {
   if (!frame) return;
   last_frame_ = frame;
   const FrameRecord& r = frame->record;
-  if (follow_capture_ && loaded_ && frame->positions.cols() == loaded_->face.VertexCount()) {
+  // How often results arrive here (not the source's nominal rate: a 60 Hz source taken at 30 Hz
+  // leaves the gaps of a 30 Hz one), smoothed over about ten frames; a pause is not a rate.
+  if (take_clock_.isValid()) {
+    const double dt = static_cast<double>(take_clock_.nsecsElapsed()) / 1e6;
+    if (dt < 250.0) frame_interval_ms_ = frame_interval_ms_ > 0.0 ? 0.9 * frame_interval_ms_ + 0.1 * dt : dt;
+  }
+  take_clock_.start();
+  // What repaints follow the face in this slot. The camera views and the timeline follow at up
+  // to 30 Hz: they are for watching, and repainting them for every frame of a 60 Hz source held
+  // the face's next frame back; they are due when the next frame would come after the 33 ms
+  // (so every other frame at 60 Hz, every frame at 30 Hz). With more than 40 frames a second
+  // the chart and the sliders (10 Hz each) repaint only in slots the camera views leave free,
+  // and the sliders not with the chart: two repaints in one gap between frames held the next
+  // face back by up to 17 ms (seen in `facecap --measure --trace`).
+  const double since = display_clock_.isValid() ? static_cast<double>(display_clock_.nsecsElapsed()) / 1e6 : 1e9;
+  const bool details_now = since + std::min(0.5 * frame_interval_ms_, 8.0) >= kDisplayIntervalMs;
+  const bool crowded = frame_interval_ms_ > 0.0 && frame_interval_ms_ < 25.0;
+  const bool free_slot = !details_now || !crowded;
+  const bool followed = follow_capture_ && loaded_ && frame->positions.cols() == loaded_->face.VertexCount();
+  if (followed) {
     dofs_ = r.dofs;
     positions_ = frame->positions;
     ++measurement_.frames_shown;
@@ -662,38 +688,40 @@ void MainWindow::TakeResult() {
     pending_taken_ns_ = MonotonicNowNs();
     // The face first, painted now: the rest of this frame's display can wait for it.
     viewport_->SetDeformation(positions_, frame->eyes, /*paint_now=*/true);
-    // Sliders follow at 10 Hz: they are for reading, and 30 sliders at 60 Hz cost the GUI.
-    if (dof_panel_clock_.elapsed() >= 100) {
-      dof_panel_->SetDofs(dofs_);
-      dof_panel_clock_.restart();
-    }
   }
-  // The camera views and the timeline follow at up to 30 Hz: they are for watching, and
-  // repainting them for every frame of a 60 Hz source held the face's next frame back. A frame
-  // that comes sooner is shown by the next one's slot, or by a timer when none follows (the last
-  // of a scrub must not be lost).
-  const qint64 since = display_clock_.isValid() ? display_clock_.elapsed() : 1000;
-  const bool details_now = since >= kDisplayIntervalMs;
+  bool chart_redrawn = false;
   if (!r.expression.distances.empty()) {
-    // Nor does the chart (10 Hz) repaint in the same gap between frames as the camera views
-    // when frames come at more than 40 a second: the two together held the next face back by
-    // up to 17 ms (seen in `facecap --measure --trace`).
-    const double fps = frame->fps > 0 ? frame->fps : measurement_.worker.capture_fps;
-    const bool may_redraw = !details_now || fps < 40.0;
     const int redraws = chart_->redraw_count();
-    chart_->AddSample(r.time_s, r.expression.distances, r.expression.nearest, r.expression.margin, may_redraw);
-    if (chart_->redraw_count() != redraws) repaints_before_paint_ |= kChartRepainted;
+    chart_->AddSample(r.time_s, r.expression.distances, r.expression.nearest, r.expression.margin, free_slot);
+    chart_redrawn = chart_->redraw_count() != redraws;
+    if (chart_redrawn) repaints_before_paint_ |= kChartRepainted;
+  }
+  // Sliders follow at 10 Hz, in a slot of their own when frames crowd: they are for reading, and
+  // 30 sliders at 60 Hz cost the GUI.
+  const qint64 since_sliders = dof_panel_clock_.elapsed();
+  if (followed && ((free_slot && !(crowded && chart_redrawn) && since_sliders >= 100) || since_sliders >= 300)) {
+    ShowDofsOnSliders();
+  } else if (followed && !sliders_timer_.isActive()) {
+    sliders_timer_.start(150);  // the last DOFs reach the sliders even if no frame follows
   }
   if (details_now) {
     ShowFrameDetails();
   } else if (!display_timer_.isActive()) {
     // Only for a frame no other follows (the last of a scrub, a paused source): while frames
-    // flow, the next one's slot shows the details right after its face, in the gap between
-    // frames. A timer due when the 33 ms are up could fire just before a frame, which then
-    // waited for the camera views to repaint.
-    display_timer_.start(static_cast<int>(kDisplayIntervalMs - since + kDisplayGraceMs));
+    // flow, a later slot shows the details right after its face, in the gap between frames. A
+    // timer due when the 33 ms were up could fire just before a frame, which then waited for
+    // the camera views to repaint; this one waits half a frame longer than the next should take.
+    const double grace = std::clamp(1.5 * frame_interval_ms_, static_cast<double>(kDisplayGraceMs), 100.0);
+    display_timer_.start(static_cast<int>(std::ceil(kDisplayIntervalMs - since + grace)));
   }
   emit FrameShown(frame);
+}
+
+void MainWindow::ShowDofsOnSliders() {
+  sliders_timer_.stop();
+  dof_panel_->SetDofs(dofs_);
+  dof_panel_clock_.restart();
+  repaints_before_paint_ |= kSlidersRepainted;
 }
 
 void MainWindow::ShowFrameDetails() {
@@ -733,11 +761,18 @@ void MainWindow::OnPainted() {
   pending_paint_capture_ns_ = -1;
 }
 
+namespace {
+constexpr char kTraceHeader[] =
+    "capture_ns,published_ns,taken_ns,paint_started_ns,swapped_ns,latency_ms,camera_views_before,chart_before,"
+    "sliders_before\n";
+}  // namespace
+
+void MainWindow::StopFrameTrace() { trace_.reset(); }
+
 bool MainWindow::StartFrameTrace(const QString& path, QString* error) {
   auto file = std::make_unique<QFile>(path);
   if (!file->open(QIODevice::WriteOnly | QIODevice::Truncate | QIODevice::Unbuffered) ||
-      file->write("capture_ns,published_ns,taken_ns,paint_started_ns,swapped_ns,latency_ms,"
-                  "camera_views_before,chart_before\n") < 0) {
+      file->write(kTraceHeader) != static_cast<qint64>(std::strlen(kTraceHeader))) {
     if (error) *error = tr("cannot write the frame trace %1: %2").arg(path, file->errorString());
     return false;
   }
@@ -747,7 +782,7 @@ bool MainWindow::StartFrameTrace(const QString& path, QString* error) {
 }
 
 void MainWindow::WriteTraceLine(std::int64_t swapped_ns) {
-  const QByteArray line = QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8\n")
+  const QByteArray line = QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8,%9\n")
                               .arg(pending_paint_capture_ns_)
                               .arg(pending_published_ns_)
                               .arg(pending_taken_ns_)
@@ -756,8 +791,9 @@ void MainWindow::WriteTraceLine(std::int64_t swapped_ns) {
                               .arg(static_cast<double>(swapped_ns - pending_paint_capture_ns_) / 1e6, 0, 'f', 3)
                               .arg((repaints_before_paint_ & kCameraViewsRepainted) ? 1 : 0)
                               .arg((repaints_before_paint_ & kChartRepainted) ? 1 : 0)
+                              .arg((repaints_before_paint_ & kSlidersRepainted) ? 1 : 0)
                               .toLatin1();
-  if (trace_->write(line) < 0) {
+  if (trace_->write(line) != line.size()) {
     // A full disk stops the trace, not the measurement or the capture.
     std::fprintf(stderr, "facecap: the frame trace %s stopped: %s\n", qPrintable(trace_->fileName()),
                  qPrintable(trace_->errorString()));

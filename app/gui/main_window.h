@@ -117,10 +117,11 @@ class MainWindow : public QMainWindow {
   const LiveMeasurement& measurement() const { return measurement_; }
   void ResetMeasurement();
   // From now on, one CSV line per painted live frame: its stage timestamps (steady clock, ns),
-  // its latency and whether the camera views or the chart repainted since the previous face —
-  // to find what the slow frames have in common. False (and `error`) when the file cannot be
-  // written; a write that fails later stops the trace with a message on stderr.
+  // its latency and whether the camera views, the chart or the sliders repainted since the
+  // previous face — to find what the slow frames have in common. False (and `error`) when the
+  // file cannot be written; a write that fails later stops the trace with a message on stderr.
   bool StartFrameTrace(const QString& path, QString* error = nullptr);
+  void StopFrameTrace();  // closes the file (also done when the window goes)
   const QString& last_source_error() const { return last_source_error_; }
 
   // Files of the running pipeline (blocking on the worker briefly); "" or the error.
@@ -175,15 +176,19 @@ class MainWindow : public QMainWindow {
   LiveMeasurement measurement_;
   void WriteTraceLine(std::int64_t swapped_ns);
   std::unique_ptr<QFile> trace_;
-  static constexpr int kCameraViewsRepainted = 1, kChartRepainted = 2;
+  static constexpr int kCameraViewsRepainted = 1, kChartRepainted = 2, kSlidersRepainted = 4;
   int repaints_before_paint_ = 0;  // since the last face was painted
   QElapsedTimer dof_panel_clock_;
+  QTimer sliders_timer_;  // the sliders' update held back, made if no frame follows
+  void ShowDofsOnSliders();
   bool settings_enabled_ = true;
   QString saved_mesh_detail_ = "auto";
   // The camera views and the timeline follow a live source at up to 30 Hz (ShowFrameDetails).
   static constexpr qint64 kDisplayIntervalMs = 33;
   static constexpr qint64 kDisplayGraceMs = 25;
   QElapsedTimer display_clock_;
+  QElapsedTimer take_clock_;        // since the last result was taken
+  double frame_interval_ms_ = 0.0;  // between results taken, smoothed (0: not known yet)
   QTimer display_timer_;
 
   QWidget* viewport_container_ = nullptr;
