@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
   QCommandLineOption report_opt("report", "JSON report of --measure.", "FILE", "facecap-measure.json");
   QCommandLineOption trace_opt("trace",
                                "With --measure: one CSV line per painted frame (stage timestamps, latency, "
-                               "whether the camera views or the chart repainted before it).",
+                               "whether the camera views, the chart or the sliders repainted before it).",
                                "FILE");
   QCommandLineOption size_opt("size", "Window size WxH.", "WxH", "1600x1000");
   QCommandLineOption no_settings_opt("no-settings", "Neither restore nor save the window layout and settings.");
