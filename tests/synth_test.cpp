@@ -235,6 +235,33 @@ TEST(SynthPerformer, SameSeedSameBytesDifferentSeedDifferentNoise) {
   EXPECT_EQ(fa.stereo.skew_ns(), 0);
 }
 
+TEST(SynthPerformer, YieldPointsAreCalledThroughoutAndChangeNoPixel) {
+  // The live demo yields the CPU between chunks of rendering (RenderOptions::yield_point).
+  const LoadedFace& face = DefaultFace();
+  const Script script = PerformanceByName(face, "happiness");
+  SynthOptions options = NoisyOptions(11);
+  options.background_noise_frames = 16;
+  options.keep_bgr = false;
+  SyntheticPerformer plain(&face.face, script, options);
+  int calls = 0;
+  options.render.yield_point = [&calls] { ++calls; };
+  SyntheticPerformer yielding(&face.face, script, options);
+  SynthFrame expected, got;
+  for (std::int64_t frame : {0, 40}) {
+    calls = 0;
+    plain.Render(frame, &expected);
+    yielding.Render(frame, &got);
+    EXPECT_EQ(got.stereo.left.image.data, expected.stereo.left.image.data) << "frame " << frame;
+    EXPECT_EQ(got.stereo.right.image.data, expected.stereo.right.image.data) << "frame " << frame;
+    // Per view: one every 512 triangles of the skin, one after each sticker but the first, one
+    // before and one after the view.
+    const int skin = static_cast<int>(face.face.triangles.size()) / RenderOptions::kTrianglesPerYield;
+    const int stickers = static_cast<int>(face.face.rig.markers.size()) - 1;
+    EXPECT_GE(calls, 2 * (skin + stickers + 2)) << "frame " << frame;
+    EXPECT_LE(calls, 2 * (skin + stickers + 2) + 8) << "frame " << frame << ": the eyes add a few";
+  }
+}
+
 TEST(SynthPerformer, CycledBackgroundNoiseRendersTheSameFace) {
   // The live demo's mode: the wall's noise is drawn once for 16 frames and cycled, and only the
   // pixels the foreground drew get fresh noise. Without noise it must give the full render's

@@ -357,8 +357,11 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
   std::vector<StickerView> sticker_views;
   for (int v = 0; v < 2; ++v) {
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
+    const std::function<void()>& yield = options_.render.yield_point;
+    if (yield) yield();
     RestoreBackground(backgrounds_[v], &views_[v]);
     RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
+    if (yield) yield();
     for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
     const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;

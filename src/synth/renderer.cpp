@@ -280,7 +280,13 @@ void ViewRasteriser::DrawMesh(const SceneMesh& mesh) {
     pv.b = shade * albedo[2] * light.colour[2];
   }
   const bool fast = options_.mode == RasterMode::kFast;
+  const std::function<void()>& yield = options_.yield_point;
+  int until_yield = RenderOptions::kTrianglesPerYield;
   for (const Eigen::Vector3i& t : *mesh.triangles) {
+    if (yield && --until_yield == 0) {
+      yield();
+      until_yield = RenderOptions::kTrianglesPerYield;
+    }
     const ProjectedVertex& a = projected_[t[0]];
     const ProjectedVertex& b = projected_[t[1]];
     const ProjectedVertex& c = projected_[t[2]];
@@ -398,6 +404,7 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
   views->assign(scene_.stickers.size(), StickerView{});
   std::vector<const PreparedEllipsoid*> near_occluders;
   for (size_t k = 0; k < scene_.stickers.size(); ++k) {
+    if (k > 0 && options_.yield_point) options_.yield_point();
     const Sticker& st = scene_.stickers[k];
     StickerView& view = (*views)[k];
     const Eigen::Vector3d c = cam_.cam_from_world * st.centre;
