@@ -7,6 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "muscle/eyes.h"
 #include "synth/head_motion.h"
 #include "synth/performer.h"
 #include "synth/stereo_rig.h"
@@ -253,12 +254,22 @@ TEST(SynthPerformer, YieldPointsAreCalledThroughoutAndChangeNoPixel) {
     yielding.Render(frame, &got);
     EXPECT_EQ(got.stereo.left.image.data, expected.stereo.left.image.data) << "frame " << frame;
     EXPECT_EQ(got.stereo.right.image.data, expected.stereo.right.image.data) << "frame " << frame;
-    // Per view: one every 512 triangles of the skin, one after each sticker but the first, one
-    // before and one after the view.
-    const int skin = static_cast<int>(face.face.triangles.size()) / RenderOptions::kTrianglesPerYield;
-    const int stickers = static_cast<int>(face.face.rig.markers.size()) - 1;
-    EXPECT_GE(calls, 2 * (skin + stickers + 2)) << "frame " << frame;
-    EXPECT_LE(calls, 2 * (skin + stickers + 2) + 8) << "frame " << frame << ": the eyes add a few";
+    // Truth too: the stickers' image positions and visibility.
+    ASSERT_EQ(got.truth.markers.size(), expected.truth.markers.size());
+    for (size_t k = 0; k < got.truth.markers.size(); ++k) {
+      for (int v = 0; v < 2; ++v) {
+        EXPECT_EQ(got.truth.markers[k].views[v].uv, expected.truth.markers[k].views[v].uv);
+        EXPECT_EQ(got.truth.markers[k].views[v].state, expected.truth.markers[k].views[v].state);
+      }
+    }
+    // Per view: one every kTrianglesPerYield triangles of each mesh (skin and eyes), one before
+    // each sticker but the first, one before and one after the view.
+    int per_view = static_cast<int>(face.face.triangles.size()) / RenderOptions::kTrianglesPerYield;
+    for (const EyeSpec& eye : face.face.rig.eyes) {
+      per_view += static_cast<int>(MakeEyeMesh(eye).triangles.size()) / RenderOptions::kTrianglesPerYield;
+    }
+    per_view += static_cast<int>(face.face.rig.markers.size()) - 1 + 2;
+    EXPECT_EQ(calls, 2 * per_view) << "frame " << frame;
   }
 }
 
