@@ -6,6 +6,7 @@ add_library(facecap_test_main STATIC test_main.cpp)
 target_include_directories(facecap_test_main PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(facecap_test_main PUBLIC GTest::gtest)
 
+facecap_add_test(util_test util_test.cpp facecap_util)
 facecap_add_test(muscle_test muscle_test.cpp facecap_muscle)
 facecap_add_test(deformer_test deformer_test.cpp facecap_muscle)
 facecap_add_test(simplify_test simplify_test.cpp facecap_muscle)

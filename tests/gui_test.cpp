@@ -345,6 +345,12 @@ TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
   const auto shown = static_cast<int>(window.measurement().frames_shown - shown_before);
   EXPECT_GT(shown, 10);
   EXPECT_LE(drawn, shown + 3) << drawn << " draws for " << shown << " frames shown";
+  // The status bar shows the latency of the last 10 s, and its tooltip that of the whole run.
+  const auto* latency = window.findChild<QLabel*>("status_latency");
+  ASSERT_NE(latency, nullptr);
+  EXPECT_TRUE(latency->text().startsWith(QString::fromUtf8("frame→face p50 "))) << latency->text().toStdString();
+  EXPECT_TRUE(latency->toolTip().contains("over the last 10 s")) << latency->toolTip().toStdString();
+  EXPECT_TRUE(latency->toolTip().contains("Since the source opened: p50 ")) << latency->toolTip().toStdString();
   // The expression chart has one line per expression (neutral is not plotted) with points.
   ASSERT_TRUE(WaitFor([&] { return window.expression_chart()->points_in(0) > 2; }, 10.0));
   EXPECT_EQ(window.expression_chart()->series_count(), 6);

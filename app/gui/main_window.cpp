@@ -612,6 +612,7 @@ void MainWindow::OpenSource(const SourceRequest& request) {
   request_ = request;
   request_.face = face_spec_;
   ResetMeasurement();
+  status_latency_->clear();  // the last source's figures are not this one's
   frame_interval_ms_ = 0.0;  // the new source's rate is measured afresh
   take_clock_.invalidate();
   last_frame_.reset();
@@ -652,6 +653,7 @@ void MainWindow::SetFollowCapture(bool on) {
 
 void MainWindow::ResetMeasurement() {
   measurement_ = LiveMeasurement{};
+  recent_latency_.Clear();
   pending_paint_capture_ns_ = -1;
 }
 
@@ -749,6 +751,7 @@ void MainWindow::OnPainted() {
   const std::int64_t now = MonotonicNowNs();
   const auto ms = [](std::int64_t from, std::int64_t to) { return static_cast<double>(to - from) / 1e6; };
   measurement_.latency.Add(ms(pending_paint_capture_ns_, now));
+  recent_latency_.Add(now, ms(pending_paint_capture_ns_, now));
   if (pending_published_ns_ > 0 && paint_started_ns_ >= pending_taken_ns_) {
     measurement_.process.Add(ms(pending_paint_capture_ns_, pending_published_ns_));
     measurement_.deliver.Add(ms(pending_published_ns_, pending_taken_ns_));
@@ -813,9 +816,21 @@ void MainWindow::UpdateStatus() {
                            .arg(w.skew_ms, 0, 'f', 1)
                            .arg(w.source_overrun + w.dropped_camera + w.dropped_results));
   status_process_->setText(tr("process %1 ms").arg(w.process_ms, 0, 'f', 1));
-  status_latency_->setText(tr("frame→face p50 %1 / p99 %2 ms")
-                               .arg(measurement_.latency.Percentile(0.5), 0, 'f', 1)
-                               .arg(measurement_.latency.Percentile(0.99), 0, 'f', 1));
+  // The last 10 s: a slow start (the full mesh drawn until the reduced one is ready) would
+  // otherwise stay in the p99 for minutes. A paused source keeps the last figures shown.
+  recent_latency_.Expire(MonotonicNowNs());
+  if (recent_latency_.size() > 0) {
+    status_latency_->setText(tr("frame→face p50 %1 / p99 %2 ms")
+                                 .arg(recent_latency_.Quantile(0.5), 0, 'f', 1)
+                                 .arg(recent_latency_.Quantile(0.99), 0, 'f', 1));
+  }
+  status_latency_->setToolTip(
+      tr("From the end of a camera frame to its face on the screen, over the last 10 s.\n"
+         "Since the source opened: p50 %1 / p99 %2 / max %3 ms over %4 frames.")
+          .arg(measurement_.latency.Percentile(0.5), 0, 'f', 1)
+          .arg(measurement_.latency.Percentile(0.99), 0, 'f', 1)
+          .arg(measurement_.latency.max_ms(), 0, 'f', 1)
+          .arg(measurement_.latency.count()));
   if (last_frame_) {
     const FrameRecord& r = last_frame_->record;
     const int total = static_cast<int>(r.lost.size());

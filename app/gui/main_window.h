@@ -26,6 +26,7 @@
 #include "dof_panel.h"
 #include "expression_chart.h"
 #include "util/latency_histogram.h"
+#include "util/recent_values.h"
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
@@ -174,6 +175,8 @@ class MainWindow : public QMainWindow {
   std::int64_t pending_paint_capture_ns_ = -1;  // capture time of the frame awaiting paint
   std::int64_t pending_published_ns_ = -1, pending_taken_ns_ = -1, paint_started_ns_ = -1;
   LiveMeasurement measurement_;
+  // The status bar's latency covers the last 10 s; measurement_ holds the whole run's (tooltip).
+  RecentValues recent_latency_{10'000'000'000};
   void WriteTraceLine(std::int64_t swapped_ns);
   std::unique_ptr<QFile> trace_;
   static constexpr int kCameraViewsRepainted = 1, kChartRepainted = 2, kSlidersRepainted = 4;
