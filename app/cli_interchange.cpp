@@ -2,6 +2,7 @@
 
 #include "cli_gltf.h"
 
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -16,54 +17,126 @@
 
 namespace facecap::cli {
 
-void AddImportCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("import", "Drive the face from external 3-D marker trajectories (C3D, TRC, CSV)");
-  struct Args {
-    std::string file, map, face = "default", units, out, neutral;
-    double fps = 0.0;
-    bool json = false;
-  };
-  auto a = std::make_shared<Args>();
-  cmd->add_option("FILE", a->file, "Trajectories: .c3d, .trc or .csv (time, NAME_x, NAME_y, NAME_z, …)")->required();
-  cmd->add_option("--markers", a->map, "MAP.json: which marker of the file plays which facecap marker")->required();
+namespace {
+
+// The options `import` and `calibrate-performer` share: which trajectories, how to read them,
+// which face and where its neutral is.
+struct TrajectoryArgs {
+  std::string file, map, face = "default", units, neutral;
+  double fps = 0.0;
+};
+
+void AddTrajectoryOptions(CLI::App* cmd, TrajectoryArgs* a) {
+  cmd->add_option("FILE", a->file,
+                  "Trajectories: .c3d, .trc or .csv (time, NAME_x, NAME_y, NAME_z, …), or a processed session folder")
+      ->required();
+  cmd->add_option("--markers", a->map,
+                  "MAP.json: which marker of the file plays which facecap marker (a processed folder needs none)");
   cmd->add_option("--face", a->face, "default | geoface | geoface:DIR | face.json | mesh")->capture_default_str();
   cmd->add_option("--units", a->units, "Units of the file's coordinates (default: the file's own; CSV: mm)")
       ->check(CLI::IsMember({"mm", "cm", "m"}));
   cmd->add_option("--fps", a->fps, "Frame rate (default: the file's)");
   cmd->add_option("--neutral-frames", a->neutral,
                   "FIRST-LAST: frames (0-based, inclusive) of a still neutral face (default: the first still second)");
+}
+
+ImportOptions ParseImportOptions(const TrajectoryArgs& a) {
+  ImportOptions o;
+  o.face = a.face;
+  if (!a.neutral.empty()) {
+    const auto dash = a.neutral.find('-');
+    try {
+      if (dash == std::string::npos) throw std::invalid_argument("no dash");
+      std::size_t used = 0;
+      o.neutral_first = std::stoi(a.neutral.substr(0, dash), &used);
+      if (used != dash) throw std::invalid_argument("junk");
+      const std::string tail = a.neutral.substr(dash + 1);
+      o.neutral_last = std::stoi(tail, &used);
+      if (used != tail.size()) throw std::invalid_argument("junk");
+    } catch (const std::exception&) {
+      throw InputError("--neutral-frames " + a.neutral + ": expected FIRST-LAST, e.g. 0-29");
+    }
+  }
+  return o;
+}
+
+// The trajectories and their marker map: a file with --markers, or a processed folder, whose
+// markers are the face's own (each plays itself).
+std::pair<MarkerTrajectories, MarkerMap> ReadInput(const TrajectoryArgs& a) {
+  TrajectoryReadOptions ro;
+  ro.units = a.units;
+  if (a.fps != 0.0) {
+    if (!(a.fps > 0.0)) throw InputError("--fps must be > 0");
+    ro.rate_hz = a.fps;
+  }
+  if (std::filesystem::is_directory(a.file)) {
+    MarkerTrajectories t = LoadProcessedMarkers(a.file);
+    if (a.fps > 0.0) t.rate_hz = a.fps;
+    MarkerMap map;
+    if (!a.map.empty()) {
+      map = MarkerMap::Load(a.map);
+    } else {
+      for (const std::string& name : t.names) map.facecap_to_external.emplace_back(name, name);
+    }
+    return {std::move(t), std::move(map)};
+  }
+  if (a.map.empty()) throw InputError(a.file + ": give --markers MAP.json saying which marker plays which facecap marker");
+  return {ReadTrajectories(a.file, ro), MarkerMap::Load(a.map)};
+}
+
+}  // namespace
+
+void AddImportCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("import", "Drive the face from external 3-D marker trajectories (C3D, TRC, CSV)");
+  struct Args {
+    TrajectoryArgs in;
+    std::string out, performer;
+    bool json = false, no_calibrate = false;
+  };
+  auto a = std::make_shared<Args>();
+  AddTrajectoryOptions(cmd, &a->in);
   cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_option("--performer", a->performer,
+                  "performer.json from calibrate-performer (default: fit the performer from this take)");
+  cmd->add_flag("--no-calibrate", a->no_calibrate,
+                "Solve with the face's own marker model (no performer fitted from the take)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->callback([a]() {
-    TrajectoryReadOptions ro;
-    ro.units = a->units;
-    if (a->fps != 0.0) {
-      if (!(a->fps > 0.0)) throw InputError("--fps must be > 0");
-      ro.rate_hz = a->fps;
-    }
-    ImportOptions o;
-    o.face = a->face;
-    if (!a->neutral.empty()) {
-      const auto dash = a->neutral.find('-');
-      try {
-        if (dash == std::string::npos) throw std::invalid_argument("no dash");
-        std::size_t used = 0;
-        o.neutral_first = std::stoi(a->neutral.substr(0, dash), &used);
-        if (used != dash) throw std::invalid_argument("junk");
-        const std::string tail = a->neutral.substr(dash + 1);
-        o.neutral_last = std::stoi(tail, &used);
-        if (used != tail.size()) throw std::invalid_argument("junk");
-      } catch (const std::exception&) {
-        throw InputError("--neutral-frames " + a->neutral + ": expected FIRST-LAST, e.g. 0-29");
-      }
-    }
-    const MarkerTrajectories t = ReadTrajectories(a->file, ro);
-    const ImportSummary s = ImportTrajectories(t, a->file, MarkerMap::Load(a->map), a->out, o);
+    if (!a->performer.empty() && a->no_calibrate) throw InputError("--performer and --no-calibrate: give one");
+    ImportOptions o = ParseImportOptions(a->in);
+    o.performer_file = a->performer;
+    o.calibrate = !a->no_calibrate;
+    const auto [t, map] = ReadInput(a->in);
+    const ImportSummary s = ImportTrajectories(t, a->in.file, map, a->out, o);
     if (a->json) {
       std::cout << s.ToJson().dump(2) << "\n";
     } else {
       std::cout << s.ToJson().dump() << "\nwrote " << a->out << "/{markers.csv,dofs.csv,script.fcs,expression.csv}\n";
     }
+  });
+}
+
+void AddCalibratePerformerCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "calibrate-performer",
+      "Fit a performer's own marker model (gains, cross terms, ranges) from a range-of-motion take");
+  struct Args {
+    TrajectoryArgs in;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  AddTrajectoryOptions(cmd, &a->in);
+  cmd->add_option("--out", a->out, "performer.json to write")->required();
+  cmd->callback([a]() {
+    const ImportOptions o = ParseImportOptions(a->in);
+    const auto [t, map] = ReadInput(a->in);
+    ImportSummary s;
+    const PerformerModel m = CalibratePerformer(t, a->in.file, map, o, &s);
+    m.Save(a->out, LoadFace(o.face).face.mm_per_unit);
+    std::cout << "fitted the performer of " << a->in.file << " from " << m.frames << " frames: IK residual median "
+              << m.residual_mm_median_before << " -> " << m.residual_mm_median_after << " mm, p95 "
+              << m.residual_mm_p95_before << " -> " << m.residual_mm_p95_after << " mm\n"
+              << s.ToJson()["performer"].dump() << "\nwrote " << a->out << "\n";
   });
 }
 

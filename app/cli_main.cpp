@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddProcessCommand(app);
   facecap::cli::AddSoakCommand(app);
   facecap::cli::AddImportCommand(app);
+  facecap::cli::AddCalibratePerformerCommand(app);
   facecap::cli::AddExportCommand(app);
   facecap::cli::AddGltfCommand(app);
   facecap::cli::AddStreamCommand(app);

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "ik/ik_solver.h"
+#include "ik/performer.h"
 #include "muscle/face_io.h"
 #include "muscle/personalise.h"
 #include "rbf/rbf.h"
@@ -151,6 +152,44 @@ void BM_PersonaliseDefaultHead(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PersonaliseDefaultHead)->Unit(benchmark::kMillisecond);
+
+// Performer calibration (ik/performer.h) of a 30 s take at 60 frames/s against the plain solve of
+// the same take (the baseline): target ≤ 2 s on one core. The take is the expression
+// performance repeated, with an upper lip that rises as the jaw opens (motion the model lacks).
+TakeGoals ThirtySecondTake(const IkFixture& f) {
+  TakeGoals take;
+  const int lip = [&] {
+    for (size_t j = 0; j < f.solver->bindings().size(); ++j) {
+      if (f.solver->bindings()[j].name == "upper_lip") return static_cast<int>(j);
+    }
+    return 0;
+  }();
+  const int jaw = f.loaded.face.JawDof();
+  for (int i = 0; i < 1800; ++i) {
+    const size_t k = static_cast<size_t>(i) % f.goals.size();
+    Eigen::Matrix3Xd g = f.goals[k];
+    g.col(lip) += f.truth[k][jaw] * Eigen::Vector3d(0, 5.0, 4.0) / f.loaded.face.mm_per_unit;
+    take.goals.push_back(g);
+    take.valid.emplace_back(g.cols(), true);
+  }
+  return take;
+}
+
+void BM_PerformerFit(benchmark::State& state) {
+  IkFixture& f = Fixture("default");
+  const TakeGoals take = ThirtySecondTake(f);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(FitPerformer(*f.solver, take, IkOptions{}, PerformerFitOptions{}, "bench"));
+  }
+}
+BENCHMARK(BM_PerformerFit)->Unit(benchmark::kMillisecond);
+
+void BM_PerformerFit_Baseline(benchmark::State& state) {
+  IkFixture& f = Fixture("default");
+  const TakeGoals take = ThirtySecondTake(f);
+  for (auto _ : state) benchmark::DoNotOptimize(SolveTake(*f.solver, take, IkOptions{}, nullptr));
+}
+BENCHMARK(BM_PerformerFit_Baseline)->Unit(benchmark::kMillisecond);
 
 const bool kRegistered = [] {
   for (const std::string face : {"geoface", "default"}) {

@@ -18,7 +18,7 @@ facecap_add_library(interchange
   SOURCES interchange/marker_trajectories.cpp interchange/c3d.cpp interchange/trc.cpp
           interchange/wide_csv.cpp interchange/text_table.cpp
   DEPS facecap_util Eigen3::Eigen)
-facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp DEPS facecap_muscle)
+facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp ik/performer.cpp DEPS facecap_muscle)
 # Interchange: glTF export (uses muscle only).
 facecap_add_library(gltf SOURCES gltf/gltf_export.cpp DEPS facecap_muscle nlohmann_json::nlohmann_json)
 # Live DOF streaming over OSC/UDP (liblo, send-only).

@@ -17,6 +17,10 @@ facecap_add_test(cli_test cli_test.cpp facecap_muscle)
 target_compile_definitions(cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(cli_test facecap-cli)
 facecap_add_test(ik_test ik_test.cpp facecap_ik)
+# The performer model; its real-take tests read ../shared/data/animface (FACECAP_ANIMFACE_DIR).
+facecap_add_test(performer_test performer_test.cpp facecap_pipeline)
+target_compile_definitions(performer_test PRIVATE
+  FACECAP_ANIMFACE_DEFAULT_DIR="${CMAKE_SOURCE_DIR}/../shared/data/animface")
 if(FACECAP_GUI)
   find_package(Qt6 REQUIRED COMPONENTS Test)
   add_executable(gui_test gui_test.cpp)

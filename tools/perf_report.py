@@ -26,6 +26,8 @@ TARGETS = {
                                          lambda t, r, c: r is not None and r >= 10),
     "BM_IkToTransposeResidual/default": ("IK to the transpose method's residual, default head",
                                          "≤ 1/10 of baseline", lambda t, r, c: r is not None and r >= 10),
+    "BM_PerformerFit": ("performer calibration of a 30 s take at 60 frames/s (vs its plain solve)", "≤ 2 s",
+                        lambda t, r, c: t <= 2.0),
     "BM_DetectFullFrame": ("marker detection, 640×480 YUYV stereo pair, full frame (vs OpenCV)",
                            "≤ 1.5 ms and ≥ 5× baseline",
                            lambda t, r, c: t <= 1.5e-3 and r is not None and r >= 5),

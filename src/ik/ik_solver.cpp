@@ -43,6 +43,7 @@ void IkOptions::Validate() const {
   if (!std::isfinite(beta)) fail("beta must be finite");
   if (!(lambda_temporal >= 0.0 && std::isfinite(lambda_temporal))) fail("lambda_temporal must be >= 0");
   if (!(lambda_regularise >= 0.0 && std::isfinite(lambda_regularise))) fail("lambda_regularise must be >= 0");
+  if (!(muscle_prior_mm2 >= 0.0 && std::isfinite(muscle_prior_mm2))) fail("muscle_prior_mm2 must be >= 0");
   if (!(initial_damping > 0.0 && std::isfinite(initial_damping))) fail("initial_damping must be > 0");
 }
 
@@ -63,12 +64,34 @@ IkSolver::IkSolver(const FaceDeformer* deformer, std::vector<MarkerBinding> bind
     lower_[static_cast<Eigen::Index>(i)] = dofs[i].min;
     upper_[static_cast<Eigen::Index>(i)] = dofs[i].max;
   }
+  neutral_ = deformer_->face().NeutralDofs();
+}
+
+void IkSolver::SetCorrection(const Eigen::MatrixXd& correction) {
+  if (correction.size() == 0) {
+    correction_.resize(0, 0);
+    return;
+  }
+  const auto rows = static_cast<Eigen::Index>(3 * bindings_.size());
+  if (correction.rows() != rows || correction.cols() != neutral_.size()) {
+    throw InputError("IK: a marker correction of " + std::to_string(correction.rows()) + " × " +
+                     std::to_string(correction.cols()) + " for " + std::to_string(bindings_.size()) +
+                     " markers and " + std::to_string(neutral_.size()) + " DOFs");
+  }
+  if (!correction.allFinite()) throw InputError("IK: the marker correction holds a value that is not finite");
+  correction_ = correction;
+}
+
+Eigen::Vector3d IkSolver::Marker(const Eigen::VectorXd& dofs, int j) const {
+  Eigen::Vector3d p = deformer_->DeformVertex(dofs, bindings_[j].vertex);
+  if (correction_.size() != 0) p += correction_.middleRows(3 * j, 3) * (dofs - neutral_);
+  return p;
 }
 
 Eigen::Matrix3Xd IkSolver::MarkerPositions(const Eigen::VectorXd& dofs) const {
   Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(bindings_.size()));
   for (size_t j = 0; j < bindings_.size(); ++j) {
-    out.col(static_cast<Eigen::Index>(j)) = deformer_->DeformVertex(dofs, bindings_[j].vertex);
+    out.col(static_cast<Eigen::Index>(j)) = Marker(dofs, static_cast<int>(j));
   }
   return out;
 }
@@ -77,7 +100,7 @@ double IkSolver::Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>&
                           const Eigen::VectorXd& dofs, double* max_residual) const {
   double sum = 0.0, worst = 0.0;
   for (int j : used) {
-    const double r = (deformer_->DeformVertex(dofs, bindings_[j].vertex) - goals.col(j)).norm();
+    const double r = (Marker(dofs, j) - goals.col(j)).norm();
     sum += r * r;
     worst = std::max(worst, r);
   }
@@ -133,28 +156,33 @@ IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vec
   s.initial_residual = Residual(goals, used, *dofs);
   s.termination = "iteration cap";
   // The paper's approximate columns (method.md §8).
-  auto column = [&](int k, const Eigen::Vector3d& e, int vertex) -> Eigen::Vector3d {
+  auto column = [&](int k, const Eigen::Vector3d& e, int marker) -> Eigen::Vector3d {
+    const int vertex = bindings_[marker].vertex;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
     if (k == jaw) {
       const Jaw& j = face.rig.jaw;
-      return face.jaw_weights[vertex] * j.axis.cross(e - j.pivot);
+      c = face.jaw_weights[vertex] * j.axis.cross(e - j.pivot);
+    } else if (k < jaw) {
+      c = face.rig.muscles[k].AnchorPoint() - e;
     }
-    return face.rig.muscles[k].AnchorPoint() - e;
+    if (correction_.size() != 0) c += correction_.block(3 * marker, k, 3, 1);
+    return c;
   };
   for (int it = 0; it < options.max_iterations; ++it) {
     s.iterations = it + 1;
     for (int j : used) {
       const MarkerBinding& b = bindings_[j];
       if (b.dofs.empty()) continue;
-      const Eigen::Vector3d e = deformer_->DeformVertex(*dofs, b.vertex);
+      const Eigen::Vector3d e = Marker(*dofs, j);
       double beta = options.beta;
       if (beta <= 0.0) {
         double norm2 = 0.0;
-        for (int k : b.dofs) norm2 += column(k, e, b.vertex).squaredNorm();
+        for (int k : b.dofs) norm2 += column(k, e, j).squaredNorm();
         beta = norm2 > 0.0 ? 1.0 / norm2 : 0.0;
       }
       const Eigen::Vector3d delta_e = beta * (goals.col(j) - e);
       for (int k : b.dofs) {
-        const double step = column(k, e, b.vertex).dot(delta_e);
+        const double step = column(k, e, j).dot(delta_e);
         (*dofs)[k] = std::clamp((*dofs)[k] + step, lower_[k], upper_[k]);
       }
     }
@@ -179,6 +207,11 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
     std::vector<bool> seen(static_cast<size_t>(dofs->size()), false);
     for (int j : used) {
       for (int k : bindings_[j].dofs) seen[k] = true;
+      if (correction_.size() != 0) {
+        for (Eigen::Index k = 0; k < correction_.cols(); ++k) {
+          if (correction_.block(3 * j, k, 3, 1).squaredNorm() > 0.0) seen[static_cast<size_t>(k)] = true;
+        }
+      }
     }
     for (int k = 0; k < static_cast<int>(seen.size()); ++k) {
       if (seen[k]) active.push_back(k);
@@ -187,6 +220,21 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
   const int n = static_cast<int>(active.size());
   const int m = static_cast<int>(used.size());
   const double lt = options.lambda_temporal, lr = options.lambda_regularise;
+  // The muscle prior per DOF, in model units² per DOF unit² (0 for the jaw and the gaze).
+  const FaceModel& face = deformer_->face();
+  Eigen::VectorXd lm = Eigen::VectorXd::Zero(dofs->size());
+  if (options.muscle_prior_mm2 > 0.0) {
+    for (int k = 0; k < face.JawDof(); ++k) {
+      const double range = std::max(upper_[k] - lower_[k], 1e-12);
+      lm[k] = options.muscle_prior_mm2 / (face.mm_per_unit * face.mm_per_unit * range * range);
+    }
+  }
+  const bool corrected = correction_.size() != 0;
+  Eigen::MatrixXd used_correction;
+  if (corrected) {
+    used_correction.resize(3 * m, dofs->size());
+    for (int row = 0; row < m; ++row) used_correction.middleRows(3 * row, 3) = correction_.middleRows(3 * used[row], 3);
+  }
 
   std::vector<int> vertices;
   Eigen::Matrix3Xd used_goals(3, m);
@@ -201,12 +249,16 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
     deformer_->EvaluateVertices(phi, vertices, &positions, with_jacobian ? &full_jac : nullptr);
     positions -= used_goals;
     r = Eigen::Map<const Eigen::VectorXd>(positions.data(), 3 * m);
+    if (corrected) r += used_correction * (phi - neutral_);
     if (with_jacobian) {
-      for (int c = 0; c < n; ++c) jac.col(c) = full_jac.col(active[c]);
+      for (int c = 0; c < n; ++c) {
+        jac.col(c) = full_jac.col(active[c]);
+        if (corrected) jac.col(c) += used_correction.col(active[c]);
+      }
     }
     double cost = r.squaredNorm();
     for (int k : active) {
-      cost += lt * (phi[k] - previous[k]) * (phi[k] - previous[k]) + lr * phi[k] * phi[k];
+      cost += lt * (phi[k] - previous[k]) * (phi[k] - previous[k]) + lr * phi[k] * phi[k] + lm[k] * phi[k] * phi[k];
     }
     return cost;
   };
@@ -224,7 +276,8 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
 
   for (int it = 0; it < options.max_iterations; ++it) {
     s.iterations = it + 1;
-    if (std::sqrt(r.squaredNorm() / m) <= options.tolerance && lt == 0.0 && lr == 0.0) {
+    if (std::sqrt(r.squaredNorm() / m) <= options.tolerance && lt == 0.0 && lr == 0.0 &&
+        options.muscle_prior_mm2 == 0.0) {
       s.termination = "residual below tolerance";
       break;
     }
@@ -232,8 +285,8 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
     Eigen::VectorXd g = jac.transpose() * r;
     for (int c = 0; c < n; ++c) {
       const int k = active[c];
-      h(c, c) += lt + lr;
-      g[c] += lt * ((*dofs)[k] - previous[k]) + lr * (*dofs)[k];
+      h(c, c) += lt + lr + lm[k];
+      g[c] += lt * ((*dofs)[k] - previous[k]) + (lr + lm[k]) * (*dofs)[k];
     }
     // Projection: a DOF at a bound whose gradient pushes it outward is held fixed this step.
     std::vector<bool> free(n, true);
@@ -301,14 +354,20 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
   return s;
 }
 
+Eigen::MatrixXd IkSolver::MarkerJacobian(const Eigen::VectorXd& dofs) const {
+  const int n = deformer_->face().DofCount();
+  Eigen::MatrixXd jac(3 * bindings_.size(), n);
+  for (size_t j = 0; j < bindings_.size(); ++j) {
+    jac.block(3 * static_cast<Eigen::Index>(j), 0, 3, n) = deformer_->VertexJacobian(dofs, bindings_[j].vertex);
+  }
+  if (correction_.size() != 0) jac += correction_;
+  return jac;
+}
+
 Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tolerance) const {
   const FaceModel& face = deformer_->face();
   const int n = face.DofCount();
-  Eigen::MatrixXd jac(3 * bindings_.size(), n);
-  for (size_t j = 0; j < bindings_.size(); ++j) {
-    jac.block(3 * static_cast<Eigen::Index>(j), 0, 3, n) =
-        deformer_->VertexJacobian(dofs, bindings_[j].vertex);
-  }
+  const Eigen::MatrixXd jac = MarkerJacobian(dofs);
   Observability out;
   std::vector<int> observed;
   for (int k = 0; k < n; ++k) {

@@ -43,6 +43,9 @@ struct IkOptions {
   double beta = 0.0;            // transpose gain; ≤ 0 picks 1/Σ|J_k|² per marker
   double lambda_temporal = 0.0; // λ_t, weight of |φ − φ_prev|²
   double lambda_regularise = 0.0;  // λ_r, weight of |φ|²
+  // Cost of each muscle at its full range, in mm² of marker residual: Σ_m λ_m (φ_m / range_m)²
+  // (damped least squares only). 0: none.
+  double muscle_prior_mm2 = 0.0;
   double initial_damping = 1e-6;   // Levenberg–Marquardt μ, relative to diag(JᵀJ)
   void Validate() const;           // throws InputError
 };
@@ -76,6 +79,7 @@ class IkSolver {
   IkSolver(const FaceDeformer* deformer, std::vector<MarkerBinding> bindings);
 
   const std::vector<MarkerBinding>& bindings() const { return bindings_; }
+  const FaceDeformer& deformer() const { return *deformer_; }
 
   // goals: 3 × markers (model units). `valid[j]` false (a lost marker) or a NaN goal skips
   // marker j. `previous` is the warm start and the temporal term's φ_prev. DOFs no used marker
@@ -84,8 +88,17 @@ class IkSolver {
                   const Eigen::VectorXd& previous, const IkOptions& options,
                   Eigen::VectorXd* dofs) const;
 
-  // Marker positions (3 × markers) of the forward model at `dofs`.
+  // Marker positions (3 × markers) of the forward model at `dofs`, with the correction.
   Eigen::Matrix3Xd MarkerPositions(const Eigen::VectorXd& dofs) const;
+
+  // A performer's linear correction of the marker model (ik/performer.h): (3 · markers) × DOFs,
+  // model units per DOF unit, about the neutral DOFs; an empty matrix removes it. Throws
+  // InputError for another size or a value that is not finite.
+  void SetCorrection(const Eigen::MatrixXd& correction);
+  const Eigen::MatrixXd& correction() const { return correction_; }
+
+  // ∂(marker positions)/∂dofs, (3 · markers) × DOFs, with the correction.
+  Eigen::MatrixXd MarkerJacobian(const Eigen::VectorXd& dofs) const;
 
   Observability Analyse(const Eigen::VectorXd& dofs, double relative_tolerance = 1e-7) const;
 
@@ -98,9 +111,13 @@ class IkSolver {
   double Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
                   const Eigen::VectorXd& dofs, double* max_residual = nullptr) const;
 
+  // Marker j's model position: the forward model at its vertex plus the correction.
+  Eigen::Vector3d Marker(const Eigen::VectorXd& dofs, int j) const;
+
   const FaceDeformer* deformer_;
   std::vector<MarkerBinding> bindings_;
-  Eigen::VectorXd lower_, upper_;
+  Eigen::VectorXd lower_, upper_, neutral_;
+  Eigen::MatrixXd correction_;  // empty, or (3 · markers) × DOFs
 };
 
 }  // namespace facecap

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <set>
+#include <tuple>
 
 #include "interchange/wide_csv.h"
 #include "pipeline/performance_writer.h"
@@ -19,10 +21,59 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::max<std::size_t>(k, 0)];
 }
 
+// Frame f's positions of the driven markers (3 × markers, mm) and which of them were measured.
+void FrameMarkers(const MarkerTrajectories& t, const std::vector<int>& external, int f, Eigen::Matrix3Xd* world,
+                  std::vector<bool>* found) {
+  const auto n = static_cast<Eigen::Index>(external.size());
+  world->resize(3, n);
+  found->assign(static_cast<std::size_t>(n), false);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    world->col(k) = t.positions_mm[f].col(external[k]);
+    (*found)[k] = t.valid[f][external[k]];
+  }
+}
+
 std::string Join(const std::vector<std::string>& names) {
   std::string s;
   for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
   return s;
+}
+
+// The summary's account of the performer model: where it came from, the gains it fitted and its
+// largest corrections.
+Json PerformerSummaryJson(const std::string& from, const PerformerModel& m) {
+  Json out = {{"from", from}};
+  if (m.empty()) return out;
+  if (m.explained_by_face) {
+    out["fitted"] = "nothing: the face model explains this take";
+    out["residual_mm_without"] = {{"median", m.residual_mm_median_before}, {"p95", m.residual_mm_p95_before}};
+    return out;
+  }
+  Json gains = Json::object();
+  for (std::size_t k = 0; k < m.dof_names.size(); ++k) {
+    const double g = m.gain[static_cast<Eigen::Index>(k)];
+    if (g != 1.0) gains[m.dof_names[k]] = g;
+  }
+  // The largest cross terms: a DOF's motion (mm over its take range) of a marker its model does
+  // not move.
+  std::vector<std::tuple<double, std::string, std::string>> terms;
+  for (std::size_t j = 0; j < m.marker_names.size(); ++j) {
+    for (std::size_t k = 0; k < m.dof_names.size(); ++k) {
+      const auto kk = static_cast<Eigen::Index>(k);
+      const double span = m.take_max.size() == m.correction.cols() ? m.take_max[kk] - m.take_min[kk] : 0.0;
+      const double mm = m.correction.block(3 * static_cast<Eigen::Index>(j), kk, 3, 1).norm() * span;
+      if (mm > 0.0) terms.emplace_back(mm, m.marker_names[j], m.dof_names[k]);
+    }
+  }
+  std::sort(terms.rbegin(), terms.rend());
+  Json largest = Json::array();
+  for (std::size_t i = 0; i < std::min<std::size_t>(terms.size(), 5); ++i) {
+    largest.push_back({{"marker", std::get<1>(terms[i])}, {"dof", std::get<2>(terms[i])}, {"mm", std::get<0>(terms[i])}});
+  }
+  out["gains"] = gains;
+  out["largest_corrections"] = largest;
+  out["residual_mm_without"] = {{"median", m.residual_mm_median_before}, {"p95", m.residual_mm_p95_before}};
+  return out;
 }
 
 }  // namespace
@@ -56,6 +107,8 @@ std::string MarkerMap::ToJson() const {
 }
 
 Json ImportSummary::ToJson() const {
+  Json pinned_dofs = Json::object();
+  for (const auto& [name, fraction] : pinned.per_dof) pinned_dofs[name] = fraction;
   return {{"frames", frames},
           {"markers_used", markers_used},
           {"rate_hz", rate_hz},
@@ -63,19 +116,33 @@ Json ImportSummary::ToJson() const {
           {"ik_residual_mm_median", ik_residual_mm_median},
           {"ik_residual_mm_p95", ik_residual_mm_p95},
           {"gaps_filled", gaps_filled},
-          {"head_frame_lost", head_frame_lost}};
+          {"head_frame_lost", head_frame_lost},
+          {"performer", PerformerSummaryJson(performer, performer_model)},
+          {"pinned_fraction", pinned.fraction},
+          {"pinned_dofs", pinned_dofs}};
 }
 
-ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string& source, const MarkerMap& map,
-                                 const std::filesystem::path& out_dir, const ImportOptions& options) {
+namespace {
+
+// A file checked against the map and the face, with its neutral reference found.
+struct PreparedImport {
+  LoadedFace face;           // the face with only the markers the map drives
+  std::vector<int> external;  // per driven marker: its column in the file
+  PipelineOptions pipeline;
+  NeutralReference neutral;
+  ImportSummary summary;     // frames, markers, rate and neutral filled in
+};
+
+PreparedImport Prepare(const MarkerTrajectories& t, const std::string& source, const MarkerMap& map,
+                       const ImportOptions& options) {
   t.Validate(source);
   if (t.frames() == 0) throw InputError(source + ": no frames");
   const LoadedFace loaded = LoadFace(options.face);
   const std::vector<MarkerSpec>& all = loaded.face.rig.markers;
 
-  // The face with only the markers the map drives, in the face's order.
-  std::vector<int> external;  // per driven marker: its column in the file
-  LoadedFace face = loaded;
+  PreparedImport prep{loaded, {}, options.pipeline, {}, {}};
+  LoadedFace& face = prep.face;
+  std::vector<int>& external = prep.external;
   face.face.rig.markers.clear();
   std::vector<std::string> face_names;
   for (const MarkerSpec& m : all) face_names.push_back(m.name);
@@ -112,26 +179,14 @@ ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string&
     throw InputError("marker map: " + std::to_string(anchors) + " anchors mapped; the head frame needs at least 3 of " +
                      Join(names));
   }
-  const int n = static_cast<int>(external.size());
-  auto frame_markers = [&](int f, Eigen::Matrix3Xd* world, std::vector<bool>* found) {
-    world->resize(3, n);
-    found->assign(static_cast<std::size_t>(n), false);
-    for (int k = 0; k < n; ++k) {
-      world->col(k) = t.positions_mm[f].col(external[k]);
-      (*found)[k] = t.valid[f][external[k]];
-    }
-  };
-
-  PipelineOptions po = options.pipeline;
+  PipelineOptions& po = prep.pipeline;
   po.fps = t.rate_hz;
-  ImportSummary s;
+  ImportSummary& s = prep.summary;
   s.rate_hz = t.rate_hz;
-  s.markers_used = n;
-  Eigen::Matrix3Xd world;
-  std::vector<bool> found;
+  s.markers_used = static_cast<int>(external.size());
+  s.frames = t.frames();
 
-  // The pipelines below run ProcessMarkers only: their rig and colour predicate are never used.
-  // Pass 1: the neutral reference.
+  // The pipelines run ProcessMarkers only: their rig and colour predicate are never used.
   int first = 0, last = t.frames() - 1;
   const bool range = options.neutral_first >= 0 || options.neutral_last >= 0;
   if (range) {
@@ -144,46 +199,112 @@ ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string&
     if (last == first) throw InputError("neutral frames: give at least 2 frames");
     po.neutral_seconds = (last - first + 1) / t.rate_hz;
   }
-  NeutralReference neutral;
   std::string status;
   int neutral_end = last;
-  {
-    Pipeline p(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), TemplateForFace(face.face), po);
-    for (int f = first; f <= last; ++f) {
-      frame_markers(f, &world, &found);
-      const FrameRecord r = p.ProcessMarkers(world, found, t.time_s[f]);
-      status = r.status;
-      if (p.neutral().valid) {
-        neutral_end = f;
-        break;
-      }
+  Pipeline p(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), TemplateForFace(face.face), po);
+  Eigen::Matrix3Xd world;
+  std::vector<bool> found;
+  for (int f = first; f <= last; ++f) {
+    FrameMarkers(t, external, f, &world, &found);
+    const FrameRecord r = p.ProcessMarkers(world, found, t.time_s[f]);
+    status = r.status;
+    if (p.neutral().valid) {
+      neutral_end = f;
+      break;
     }
-    if (!p.neutral().valid) {
-      throw InputError(source + ": " +
-                       (range ? "frames " + std::to_string(first) + "–" + std::to_string(last) + " give no neutral"
-                              : std::string("no still neutral stretch found")) +
-                       " (" + status + "); give frames where the face is still and neutral with --neutral-frames");
-    }
-    neutral = p.neutral();
   }
+  if (!p.neutral().valid) {
+    throw InputError(source + ": " +
+                     (range ? "frames " + std::to_string(first) + "–" + std::to_string(last) + " give no neutral"
+                            : std::string("no still neutral stretch found")) +
+                     " (" + status + "); give frames where the face is still and neutral with --neutral-frames");
+  }
+  prep.neutral = p.neutral();
   s.neutral_last = neutral_end;
-  s.neutral_first = range ? first : std::max(0, neutral_end - neutral.frames + 1);
+  s.neutral_first = range ? first : std::max(0, neutral_end - prep.neutral.frames + 1);
+  return prep;
+}
 
-  // Pass 2: every frame against that neutral.
-  Pipeline pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), TemplateForFace(face.face), po);
-  pipeline.SetNeutral(neutral);
-  PerformanceWriter writer(face.face, pipeline.marker_template(), t.rate_hz);
+std::unique_ptr<Pipeline> MakePipeline(const PreparedImport& prep) {
+  auto p = std::make_unique<Pipeline>(&prep.face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(),
+                                      TemplateForFace(prep.face.face), prep.pipeline);
+  p->SetNeutral(prep.neutral);
+  return p;
+}
+
+// Every frame through `pipeline` (with `prep`'s neutral); `writer` (may be null) gets each
+// record. Returns the IK's goals of the solved frames, for calibration, and their DOFs.
+TakeGoals RunFrames(const MarkerTrajectories& t, const PreparedImport& prep, Pipeline* pipeline,
+                    PerformanceWriter* writer, ImportSummary* s, std::vector<Eigen::VectorXd>* dofs) {
+  TakeGoals take;
+  Eigen::Matrix3Xd world;
+  std::vector<bool> found;
   for (int f = 0; f < t.frames(); ++f) {
-    frame_markers(f, &world, &found);
-    const FrameRecord r = pipeline.ProcessMarkers(world, found, t.time_s[f]);
-    for (bool ok : found) s.gaps_filled += !ok;
-    s.head_frame_lost += r.status.find("head frame lost") != std::string::npos;
-    writer.Add(f, r);
+    FrameMarkers(t, prep.external, f, &world, &found);
+    const FrameRecord r = pipeline->ProcessMarkers(world, found, t.time_s[f]);
+    if (s != nullptr) {
+      for (bool ok : found) s->gaps_filled += !ok;
+      s->head_frame_lost += r.status.find("head frame lost") != std::string::npos;
+    }
+    if (writer != nullptr) writer->Add(f, r);
+    if (r.goals.cols() > 0) {
+      take.goals.push_back(r.goals);
+      take.valid.push_back(found);
+      if (dofs != nullptr) dofs->push_back(r.dofs);
+    }
   }
-  s.frames = t.frames();
+  return take;
+}
+
+PerformerModel FitFromTake(const MarkerTrajectories& t, const std::string& source, const PreparedImport& prep,
+                           const ImportOptions& options) {
+  const std::unique_ptr<Pipeline> p = MakePipeline(prep);
+  const TakeGoals take = RunFrames(t, prep, p.get(), nullptr, nullptr, nullptr);
+  return FitPerformer(p->ik_solver(), take, prep.pipeline.ik, options.performer_fit, source);
+}
+
+}  // namespace
+
+PerformerModel CalibratePerformer(const MarkerTrajectories& t, const std::string& source, const MarkerMap& map,
+                                  const ImportOptions& options, ImportSummary* summary) {
+  const PreparedImport prep = Prepare(t, source, map, options);
+  PerformerModel model = FitFromTake(t, source, prep, options);
+  if (summary != nullptr) {
+    *summary = prep.summary;
+    summary->performer = "fitted from the take";
+    summary->performer_model = model;
+  }
+  return model;
+}
+
+ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string& source, const MarkerMap& map,
+                                 const std::filesystem::path& out_dir, const ImportOptions& options) {
+  const PreparedImport prep = Prepare(t, source, map, options);
+  ImportSummary s = prep.summary;
+  PerformerModel performer;
+  if (!options.performer_file.empty()) {
+    performer = PerformerModel::Load(options.performer_file);
+    performer.CheckFor(prep.face.face, MakePipeline(prep)->ik_solver().bindings(), options.performer_file.string());
+    s.performer = options.performer_file.string();
+  } else if (options.calibrate) {
+    performer = FitFromTake(t, source, prep, options);
+    s.performer = "fitted from the take";
+  }
+  s.performer_model = performer;
+
+  // Every frame against the neutral, with the performer.
+  const std::unique_ptr<Pipeline> pipeline = MakePipeline(prep);
+  pipeline->SetPerformer(performer);
+  PerformanceWriter writer(prep.face.face, pipeline->marker_template(), t.rate_hz);
+  std::vector<Eigen::VectorXd> dofs;
+  RunFrames(t, prep, pipeline.get(), &writer, &s, &dofs);
+  s.pinned = CountPinned(prep.face.face, dofs);
   s.ik_residual_mm_median = Percentile(writer.ik_residuals_mm(), 0.5);
   s.ik_residual_mm_p95 = Percentile(writer.ik_residuals_mm(), 0.95);
-  writer.Write(out_dir, pipeline);
+  writer.Write(out_dir, *pipeline);
+  if (!performer.empty() && options.performer_file.empty()) {
+    performer.Save(out_dir / "performer.json", prep.face.face.mm_per_unit);
+  }
   WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
   return s;
 }

@@ -35,6 +35,11 @@ struct ImportOptions {
   int neutral_first = -1;  // frame range (0-based, inclusive) of a neutral face; −1: the first
   int neutral_last = -1;   // still `pipeline.neutral_seconds` of the file
   PipelineOptions pipeline;
+  // The performer (ik/performer.h): a file made by `calibrate-performer`, or else, with
+  // `calibrate`, fitted from this take itself (written to OUT/performer.json).
+  std::filesystem::path performer_file;
+  bool calibrate = true;
+  PerformerFitOptions performer_fit;
 };
 
 struct ImportSummary {
@@ -46,16 +51,25 @@ struct ImportSummary {
   double ik_residual_mm_p95 = 0.0;
   long gaps_filled = 0;    // marker samples missing from the file, held at their last position
   int head_frame_lost = 0;  // frames with fewer than 3 anchors: DOFs held
+  // Where the performer model came from: "fitted from the take", the file, or "none".
+  std::string performer = "none";
+  PerformerModel performer_model;  // empty for "none"
+  PinnedReport pinned;             // frames with a DOF on a bound other than its rest value
   Json ToJson() const;
 };
 
 // Solves `trajectories` and writes markers.csv, dofs.csv, script.fcs, expression.csv,
-// template.json, rbf.json and summary.json into `out_dir`. Throws InputError for a map that
+// template.json, rbf.json, summary.json and (when fitted here) performer.json into `out_dir`. Throws InputError for a map that
 // names markers the face or the file lacks, fewer than 3 anchors mapped, a marker the file never
 // measures, a neutral range outside the file, or a range (or a file) with no still neutral face.
 ImportSummary ImportTrajectories(const MarkerTrajectories& trajectories, const std::string& source,
                                  const MarkerMap& map, const std::filesystem::path& out_dir,
                                  const ImportOptions& options);
+
+// Fits the performer model of `trajectories` (its neutral found as ImportTrajectories finds it)
+// without writing a performance: `facecap-cli calibrate-performer`.
+PerformerModel CalibratePerformer(const MarkerTrajectories& trajectories, const std::string& source,
+                                  const MarkerMap& map, const ImportOptions& options, ImportSummary* summary = nullptr);
 
 // The tracked markers of a processed session: DIR/markers.csv of a `process` (or `import`)
 // output folder, or of a session folder processed into itself. Lost samples are gaps.

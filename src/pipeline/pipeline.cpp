@@ -98,6 +98,7 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
                        "); the template was made for another face: make a new one for this face");
     }
   }
+  base_muscle_prior_mm2_ = options_.ik.muscle_prior_mm2;
   anchors_ = t.AnchorIndices();
   expression_ = std::make_unique<ExpressionEstimator>(&deformer_, face->presets, options.expression);
   dofs_ = face->face.NeutralDofs();
@@ -124,6 +125,17 @@ void Pipeline::SetNeutral(const NeutralReference& neutral) {
     throw InputError("neutral reference does not match the template's markers");
   }
   FinishNeutral(neutral);
+}
+
+void Pipeline::SetPerformer(const PerformerModel& performer) {
+  if (performer.empty()) {
+    ik_.SetCorrection(Eigen::MatrixXd());
+    options_.ik.muscle_prior_mm2 = base_muscle_prior_mm2_;
+    return;
+  }
+  performer.CheckFor(face_->face, ik_.bindings(), "the performer model");
+  ik_.SetCorrection(performer.correction);
+  options_.ik.muscle_prior_mm2 = std::max(base_muscle_prior_mm2_, performer.muscle_prior_mm2);
 }
 
 void Pipeline::FinishNeutral(const NeutralReference& neutral) {
@@ -435,6 +447,7 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   const auto t4 = Clock::now();
   r.times.rbf_us = Us(t3, t4);
   r.ik = ik_.Solve(goals, found, dofs_, options_.ik, &dofs_);
+  r.goals = goals;
   r.dofs = dofs_;
   const auto t5 = Clock::now();
   r.times.ik_us = Us(t4, t5);

@@ -18,6 +18,7 @@
 
 #include "ik/expression.h"
 #include "ik/ik_solver.h"
+#include "ik/performer.h"
 #include "muscle/face_io.h"
 #include "rbf/rbf.h"
 #include "tracking/marker_tracker.h"
@@ -64,6 +65,7 @@ struct FrameRecord {
   Eigen::Matrix3Xd head_mm;    // in the head frame, filtered
   std::vector<bool> lost;
   std::vector<double> reprojection_px;
+  Eigen::Matrix3Xd goals;      // the IK's goals (model units); empty where no DOFs were solved
   Eigen::VectorXd dofs;
   IkSummary ik;
   ExpressionEstimate expression;
@@ -95,6 +97,10 @@ class Pipeline {
   const RbfMap& marker_map() const { return map_; }
   const MarkerTemplate& marker_template() const { return tracker_.marker_template(); }
   const FaceDeformer& deformer() const { return deformer_; }
+  const IkSolver& ik_solver() const { return ik_; }
+  // Solves with a performer's own marker model (ik/performer.h); an empty model removes it.
+  // Throws InputError for a model made for another face or other markers.
+  void SetPerformer(const PerformerModel& performer);
   const ExpressionEstimator& expression_estimator() const { return *expression_; }
   void Reset();  // forget tracks, neutral and DOFs
 
@@ -119,6 +125,7 @@ class Pipeline {
   IkSolver ik_;
   std::unique_ptr<ExpressionEstimator> expression_;
   std::vector<int> anchors_;
+  double base_muscle_prior_mm2_ = 0.0;  // options.ik's, restored when the performer is removed
 
   NeutralReference neutral_;
   Eigen::Matrix3Xd neutral_anchor_frame_;  // anchors of the first neutral frame, in the head frame

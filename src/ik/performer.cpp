@@ -1,0 +1,399 @@
+#include "ik/performer.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace facecap {
+namespace {
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+TakeSolve SolveWith(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik) {
+  TakeSolve out;
+  const FaceModel& face = solver.deformer().face();
+  Eigen::VectorXd previous = face.NeutralDofs(), dofs;
+  for (std::size_t f = 0; f < take.goals.size(); ++f) {
+    const IkSummary s = solver.Solve(take.goals[f], take.valid[f], previous, ik, &dofs);
+    out.dofs.push_back(dofs);
+    out.residual_mm.push_back(s.residual_mm);
+    previous = dofs;
+  }
+  return out;
+}
+
+}  // namespace
+
+void PerformerFitOptions::Validate() const {
+  auto fail = [](const std::string& what) { throw InputError("performer calibration: " + what); };
+  if (iterations < 1) fail("iterations must be >= 1");
+  if (!(first_pass_muscle_prior_mm2 >= 0.0 && std::isfinite(first_pass_muscle_prior_mm2))) {
+    fail("first_pass_muscle_prior_mm2 must be >= 0");
+  }
+  if (!(muscle_prior_mm2 >= 0.0 && std::isfinite(muscle_prior_mm2))) fail("muscle_prior_mm2 must be >= 0");
+  if (!(ridge_frames > 0.0 && std::isfinite(ridge_frames))) fail("ridge_frames must be > 0");
+  if (!(reach_mm >= 0.0 && std::isfinite(reach_mm))) fail("reach_mm must be >= 0");
+  if (!(gain_step > 1.0 && std::isfinite(gain_step))) fail("gain_step must be > 1");
+  if (!(explained_mm >= 0.0 && std::isfinite(explained_mm))) fail("explained_mm must be >= 0");
+  if (!(explained_pinned >= 0.0 && explained_pinned <= 1.0)) fail("explained_pinned must lie in [0, 1]");
+  if (!(gain_quantile > 0.5 && gain_quantile < 1.0)) fail("gain_quantile must lie in (0.5, 1)");
+  if (!(gain_fill > 0.0 && gain_fill <= 1.0)) fail("gain_fill must lie in (0, 1]");
+  if (!(max_gain >= 1.0 && std::isfinite(max_gain))) fail("max_gain must be >= 1");
+}
+
+TakeSolve SolveTake(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
+                    const PerformerModel* performer) {
+  IkSolver s = solver;
+  s.SetCorrection(performer != nullptr && !performer->empty() ? performer->correction : Eigen::MatrixXd());
+  return SolveWith(s, take, ik);
+}
+
+PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
+                            const PerformerFitOptions& options_in, const std::string& source) {
+  options_in.Validate();
+  PerformerFitOptions options = options_in;
+  ik.Validate();
+  const FaceModel& face = solver.deformer().face();
+  const std::vector<MarkerBinding>& bindings = solver.bindings();
+  const int markers = static_cast<int>(bindings.size());
+  const int n = face.DofCount();
+  const int frames = static_cast<int>(take.goals.size());
+  if (take.valid.size() != take.goals.size()) throw InputError(source + ": the valid flags do not match the frames");
+  constexpr int kMinFrames = 30;
+  if (frames < kMinFrames) {
+    throw InputError(source + ": " + std::to_string(frames) + " solved frames; calibrating a performer needs at least " +
+                     std::to_string(kMinFrames) + " (a take of the performer's range of motion)");
+  }
+  for (int j = 0; j < markers; ++j) {
+    bool seen = false;
+    for (int f = 0; f < frames && !seen; ++f) seen = take.valid[f].empty() || take.valid[f][j];
+    if (!seen) {
+      throw InputError(source + ": marker '" + bindings[j].name +
+                       "' is lost throughout the take; calibrating needs every marker (check its sticker)");
+    }
+  }
+
+  // Which DOFs may take a term at which marker: skin DOFs (muscles and the jaw) whose reach (the
+  // vertices they move) passes within `reach_mm` of it: skin carries a muscle's pull a little
+  // beyond the model's zone, not across the face.
+  const int skin_dofs = face.JawDof() + 1;
+  const FaceDeformer& deformer = solver.deformer();
+  const double reach = options.reach_mm / face.mm_per_unit;
+  std::vector<std::vector<int>> local(static_cast<std::size_t>(markers));
+  for (int k = 0; k < skin_dofs; ++k) {
+    std::vector<int> moved;
+    if (k == face.JawDof()) {
+      for (int v = 0; v < face.VertexCount(); ++v) {
+        if (face.jaw_weights[v] > 0.0) moved.push_back(v);
+      }
+    } else {
+      moved = deformer.MuscleCandidates(k);
+    }
+    for (int j = 0; j < markers; ++j) {
+      const Eigen::Vector3d p = face.neutral.col(bindings[j].vertex);
+      bool near = false;
+      for (std::size_t i = 0; i < moved.size() && !near; ++i) near = (face.neutral.col(moved[i]) - p).norm() <= reach;
+      if (near) local[j].push_back(k);
+    }
+  }
+  const std::vector<Dof> info = face.Dofs();
+  const Eigen::VectorXd neutral = face.NeutralDofs();
+  Eigen::VectorXd range(n);
+  for (int k = 0; k < n; ++k) range[k] = std::max(info[k].max - info[k].min, 1e-12);
+
+  PerformerModel model;
+  model.face = face.name;
+  model.source = source;
+  model.frames = frames;
+  for (const MarkerBinding& b : bindings) model.marker_names.push_back(b.name);
+  model.dof_names = face.DofNames();
+  model.gain = Eigen::VectorXd::Ones(n);
+  Eigen::MatrixXd local_terms = Eigen::MatrixXd::Zero(3 * markers, n);
+  Eigen::MatrixXd mean_jacobian = Eigen::MatrixXd::Zero(3 * markers, n);
+
+  IkSolver s = solver;
+  s.SetCorrection(Eigen::MatrixXd());
+  const TakeSolve before = SolveWith(s, take, ik);
+  model.residual_mm_median_before = Quantile(before.residual_mm, 0.5);
+  model.residual_mm_p95_before = Quantile(before.residual_mm, 0.95);
+  // A performer the face model already explains (little residual, nothing against a bound) is
+  // the face: correcting it would only fit its noise.
+  const double pinned_before = CountPinned(face, before.dofs).fraction;
+  if (model.residual_mm_median_before <= options.explained_mm && pinned_before <= options.explained_pinned) {
+    model.correction = Eigen::MatrixXd::Zero(3 * markers, n);
+    model.muscle_prior_mm2 = ik.muscle_prior_mm2;
+    model.residual_mm_median_after = model.residual_mm_median_before;
+    model.residual_mm_p95_after = model.residual_mm_p95_before;
+    model.take_min = model.take_max = neutral;
+    for (const Eigen::VectorXd& d : before.dofs) {
+      model.take_min = model.take_min.cwiseMin(d);
+      model.take_max = model.take_max.cwiseMax(d);
+    }
+    model.explained_by_face = true;
+    return model;
+  }
+
+  auto correction = [&]() {
+    Eigen::MatrixXd c = local_terms;
+    for (int k = 0; k < n; ++k) c.col(k) += (model.gain[k] - 1.0) * mean_jacobian.col(k);
+    return c;
+  };
+  IkOptions first = ik, later = ik;
+  first.muscle_prior_mm2 = std::max(ik.muscle_prior_mm2, options.first_pass_muscle_prior_mm2);
+  later.muscle_prior_mm2 = std::max(ik.muscle_prior_mm2, options.muscle_prior_mm2);
+  model.muscle_prior_mm2 = later.muscle_prior_mm2;
+  TakeSolve solve;
+  for (int it = 0; it < options.iterations; ++it) {
+    s.SetCorrection(correction());
+    solve = SolveWith(s, take, it == 0 ? first : later);
+    // The model's own Jacobian over the take (the gains scale it), without the correction.
+    IkSolver plain = solver;
+    plain.SetCorrection(Eigen::MatrixXd());
+    mean_jacobian.setZero();
+    const int stride = std::max(1, frames / 200);
+    int sampled = 0;
+    for (int f = 0; f < frames; f += stride, ++sampled) mean_jacobian += plain.MarkerJacobian(solve.dofs[f]);
+    mean_jacobian /= std::max(sampled, 1);
+
+    // Each marker's motion that the face's model leaves unexplained, regressed (ridge) on the
+    // skin DOFs near it, in units of their ranges: local_terms refitted from zero each pass.
+    const Eigen::MatrixXd c = correction();
+    for (int j = 0; j < markers; ++j) {
+      const std::vector<int>& ks = local[j];
+      if (ks.empty()) continue;
+      const auto p = static_cast<Eigen::Index>(ks.size());
+      Eigen::MatrixXd ztz = Eigen::MatrixXd::Zero(p, p);
+      Eigen::MatrixXd zty = Eigen::MatrixXd::Zero(p, 3);
+      for (int f = 0; f < frames; ++f) {
+        if (!take.valid[f].empty() && !take.valid[f][j]) continue;
+        const Eigen::Vector3d goal = take.goals[f].col(j);
+        if (!goal.allFinite()) continue;
+        const Eigen::VectorXd d = solve.dofs[f] - neutral;
+        Eigen::Vector3d model_pos = plain.deformer().DeformVertex(solve.dofs[f], bindings[j].vertex) +
+                                    c.middleRows(3 * j, 3) * d;
+        Eigen::Vector3d y = goal - model_pos + local_terms.middleRows(3 * j, 3) * d;
+        Eigen::VectorXd z(p);
+        for (Eigen::Index q = 0; q < p; ++q) z[q] = d[ks[q]] / range[ks[q]];
+        ztz.noalias() += z * z.transpose();
+        zty.noalias() += z * y.transpose();
+      }
+      ztz.diagonal().array() += options.ridge_frames;
+      const Eigen::MatrixXd coef = ztz.ldlt().solve(zty);  // p × 3, per unit of range
+      local_terms.middleRows(3 * j, 3).setZero();
+      for (Eigen::Index q = 0; q < p; ++q) {
+        local_terms.block(3 * j, ks[q], 3, 1) = coef.row(q).transpose() / range[ks[q]];
+      }
+    }
+    // Gains: a DOF that the take drives against a bound other than its rest value.
+    for (int k = 0; k < skin_dofs; ++k) {
+      std::vector<double> v;
+      v.reserve(solve.dofs.size());
+      for (const Eigen::VectorXd& d : solve.dofs) v.push_back(d[k]);
+      const double hi = Quantile(v, options.gain_quantile), lo = Quantile(v, 1.0 - options.gain_quantile);
+      double need = 1.0;
+      if (info[k].max > neutral[k]) {
+        need = std::max(need, (hi - neutral[k]) / (options.gain_fill * (info[k].max - neutral[k])));
+      }
+      if (info[k].min < neutral[k]) {
+        need = std::max(need, (neutral[k] - lo) / (options.gain_fill * (neutral[k] - info[k].min)));
+      }
+      // A DOF at its bound shows only that it needs more: grow by a quarter at a time.
+      if (need > 1.0) model.gain[k] = std::min(options.max_gain, model.gain[k] * std::min(need * 1.15, options.gain_step));
+    }
+  }
+  model.correction = correction();
+  s.SetCorrection(model.correction);
+  solve = SolveWith(s, take, later);
+  model.residual_mm_median_after = Quantile(solve.residual_mm, 0.5);
+  model.residual_mm_p95_after = Quantile(solve.residual_mm, 0.95);
+  model.take_min = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  model.take_max = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
+  for (const Eigen::VectorXd& d : solve.dofs) {
+    model.take_min = model.take_min.cwiseMin(d);
+    model.take_max = model.take_max.cwiseMax(d);
+  }
+  return model;
+}
+
+PinnedReport CountPinned(const FaceModel& face, const std::vector<Eigen::VectorXd>& dofs, double tolerance) {
+  PinnedReport out;
+  if (dofs.empty()) return out;
+  const std::vector<Dof> info = face.Dofs();
+  const Eigen::VectorXd rest = face.NeutralDofs();
+  std::vector<int> per(info.size(), 0);
+  int any = 0;
+  for (const Eigen::VectorXd& d : dofs) {
+    bool pinned = false;
+    for (std::size_t k = 0; k < info.size(); ++k) {
+      const auto kk = static_cast<Eigen::Index>(k);
+      const double tol = tolerance * (info[k].max - info[k].min);
+      const bool hi = info[k].max != rest[kk] && d[kk] >= info[k].max - tol;
+      const bool lo = info[k].min != rest[kk] && d[kk] <= info[k].min + tol;
+      if (hi || lo) {
+        ++per[k];
+        pinned = true;
+      }
+    }
+    any += pinned;
+  }
+  const auto frames = static_cast<double>(dofs.size());
+  out.fraction = any / frames;
+  for (std::size_t k = 0; k < info.size(); ++k) {
+    if (per[k] > 0) out.per_dof.emplace_back(info[k].name, per[k] / frames);
+  }
+  return out;
+}
+
+void PerformerModel::CheckFor(const FaceModel& face_model, const std::vector<MarkerBinding>& bindings,
+                              const std::string& where) const {
+  if (face != face_model.name) {
+    throw InputError(where + ": the performer file was made for face '" + face + "', not '" + face_model.name +
+                     "'; calibrate the performer on this face (facecap-cli calibrate-performer)");
+  }
+  std::vector<std::string> names;
+  for (const MarkerBinding& b : bindings) names.push_back(b.name);
+  if (names != marker_names) {
+    std::string have, want;
+    for (const std::string& m : marker_names) have += (have.empty() ? "" : ", ") + m;
+    for (const std::string& m : names) want += (want.empty() ? "" : ", ") + m;
+    throw InputError(where + ": the performer file was fitted to the markers " + have + " but this take drives " +
+                     want + "; calibrate the performer with this marker template");
+  }
+  if (dof_names != face_model.DofNames()) {
+    throw InputError(where + ": the performer file's DOFs differ from face '" + face_model.name +
+                     "' (its muscles were edited since); calibrate the performer again");
+  }
+}
+
+Json PerformerModel::ToJson(double mm_per_unit) const {
+  Json dofs = Json::object();
+  for (std::size_t k = 0; k < dof_names.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    dofs[dof_names[k]] = {{"gain", gain[kk]}, {"take_range", {take_min[kk], take_max[kk]}}};
+  }
+  Json cross = Json::object();
+  for (std::size_t j = 0; j < marker_names.size(); ++j) {
+    Json per = Json::object();
+    for (std::size_t k = 0; k < dof_names.size(); ++k) {
+      const Eigen::Vector3d c = correction.block(3 * static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k), 3, 1);
+      if (c.squaredNorm() > 0.0) per[dof_names[k]] = FromVec3(c);
+    }
+    cross[marker_names[j]] = per;
+  }
+  return {{"format", "facecap.performer"},
+          {"version", 1},
+          {"face", face},
+          {"units_mm_per_unit", mm_per_unit},
+          {"markers", marker_names},
+          {"dof_order", dof_names},
+          {"muscle_prior_mm2", muscle_prior_mm2},
+          {"explained_by_face", explained_by_face},
+          {"fitted_from", {{"source", source}, {"frames", frames}}},
+          {"residual_mm",
+           {{"before", {{"median", residual_mm_median_before}, {"p95", residual_mm_p95_before}}},
+            {"after", {{"median", residual_mm_median_after}, {"p95", residual_mm_p95_after}}}}},
+          {"dofs", dofs},
+          {"correction", cross}};
+}
+
+PerformerModel PerformerModel::FromJson(const std::string& text, const std::string& src) {
+  const Json doc = ParseJson(text, src);
+  CheckFormat(doc, "facecap.performer", 1, src);
+  PerformerModel m;
+  m.face = GetString(doc, "face", src);
+  const Json& markers = Field(doc, "markers", src);
+  if (!markers.is_array() || markers.empty()) throw InputError(src + ": markers: expected a list of marker names");
+  for (const Json& v : markers) {
+    if (!v.is_string()) throw InputError(src + ": markers: expected a list of marker names");
+    m.marker_names.push_back(v.get<std::string>());
+  }
+  const Json& dofs = Field(doc, "dofs", src);
+  if (!dofs.is_object() || dofs.empty()) throw InputError(src + ": dofs: expected an object {\"DOF\": {\"gain\": …}}");
+  // A JSON object's keys carry no order: "dof_order" gives the face's (the file writes it).
+  std::vector<std::string> order;
+  if (HasField(doc, "dof_order")) {
+    for (const Json& v : Field(doc, "dof_order", src)) {
+      if (!v.is_string()) throw InputError(src + ": dof_order: expected DOF names");
+      order.push_back(v.get<std::string>());
+    }
+  } else {
+    for (auto it = dofs.begin(); it != dofs.end(); ++it) order.push_back(it.key());
+  }
+  const auto n = static_cast<Eigen::Index>(order.size());
+  m.dof_names = order;
+  m.gain.resize(n);
+  m.take_min.resize(n);
+  m.take_max.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const std::string where = src + ": dofs." + order[static_cast<std::size_t>(k)];
+    const Json& d = Field(dofs, order[static_cast<std::size_t>(k)].c_str(), src + ": dofs");
+    m.gain[k] = GetNumber(d, "gain", where);
+    if (!(m.gain[k] > 0.0)) throw InputError(where + ".gain: expected a number > 0");
+    const Json& r = Field(d, "take_range", where);
+    if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number()) {
+      throw InputError(where + ".take_range: expected [min, max]");
+    }
+    m.take_min[k] = r[0].get<double>();
+    m.take_max[k] = r[1].get<double>();
+  }
+  const auto rows = static_cast<Eigen::Index>(3 * m.marker_names.size());
+  m.correction = Eigen::MatrixXd::Zero(rows, n);
+  const Json& cross = Field(doc, "correction", src);
+  if (!cross.is_object()) throw InputError(src + ": correction: expected {\"marker\": {\"DOF\": [x, y, z]}}");
+  for (auto it = cross.begin(); it != cross.end(); ++it) {
+    const auto mj = std::find(m.marker_names.begin(), m.marker_names.end(), it.key());
+    if (mj == m.marker_names.end()) throw InputError(src + ": correction." + it.key() + ": not one of the file's markers");
+    if (!it.value().is_object()) throw InputError(src + ": correction." + it.key() + ": expected {\"DOF\": [x, y, z]}");
+    for (auto d = it.value().begin(); d != it.value().end(); ++d) {
+      const auto dk = std::find(order.begin(), order.end(), d.key());
+      const std::string where = src + ": correction." + it.key() + "." + d.key();
+      if (dk == order.end()) throw InputError(where + ": not one of the file's DOFs");
+      m.correction.block(3 * (mj - m.marker_names.begin()), dk - order.begin(), 3, 1) = ToVec3(d.value(), where);
+    }
+  }
+  m.muscle_prior_mm2 = GetNumberOr(doc, "muscle_prior_mm2", 0.0, src);
+  if (HasField(doc, "explained_by_face")) {
+    if (!doc["explained_by_face"].is_boolean()) throw InputError(src + ": explained_by_face: expected true or false");
+    m.explained_by_face = doc["explained_by_face"].get<bool>();
+  }
+  if (!(m.muscle_prior_mm2 >= 0.0 && std::isfinite(m.muscle_prior_mm2))) {
+    throw InputError(src + ": muscle_prior_mm2: expected a number >= 0");
+  }
+  if (HasField(doc, "fitted_from")) {
+    const Json& f = Field(doc, "fitted_from", src);
+    m.source = GetStringOr(f, "source", "", src + ": fitted_from");
+    m.frames = static_cast<int>(GetNumberOr(f, "frames", 0, src + ": fitted_from"));
+  }
+  if (HasField(doc, "residual_mm")) {
+    const Json& r = Field(doc, "residual_mm", src);
+    if (HasField(r, "before")) {
+      m.residual_mm_median_before = GetNumberOr(r["before"], "median", 0.0, src + ": residual_mm.before");
+      m.residual_mm_p95_before = GetNumberOr(r["before"], "p95", 0.0, src + ": residual_mm.before");
+    }
+    if (HasField(r, "after")) {
+      m.residual_mm_median_after = GetNumberOr(r["after"], "median", 0.0, src + ": residual_mm.after");
+      m.residual_mm_p95_after = GetNumberOr(r["after"], "p95", 0.0, src + ": residual_mm.after");
+    }
+  }
+  return m;
+}
+
+void PerformerModel::Save(const std::filesystem::path& path, double mm_per_unit) const {
+  WriteFileAtomic(path, ToJson(mm_per_unit).dump(2) + "\n");
+}
+
+PerformerModel PerformerModel::Load(const std::filesystem::path& path) {
+  return FromJson(ReadTextFile(path), path.string());
+}
+
+}  // namespace facecap

@@ -1,0 +1,119 @@
+// A performer's own face as the IK sees it (docs/method.md "Performer calibration").
+//
+// The face model is not the performer: a real upper lip rises as the jaw opens where the model's
+// does not, a real smile moves the cheek further than the model's zygomatic. Left alone, the IK
+// explains such motion with whatever muscle can move the marker, and pins it at its bound (a
+// sneer while the jaw opens). The performer model adds, per marker j, a linear correction of the
+// face's forward model e_j (model units):
+//
+//   m_j(φ) = e_j(φ) + C_j (φ − φ₀)          C_j: 3 × DOFs, φ₀ the neutral DOFs
+//
+// fitted from a take of that performer (FitPerformer), alternating a solve of every frame with a
+// ridge regression of what the solve left unexplained:
+//  - local terms: each DOF's extra motion of the markers near what it moves (the upper lip with
+//    the jaw; the cheek with the smile), regressed on the DOFs' values;
+//  - gains: a scale of a DOF's whole marker motion where the take drives it against its bound
+//    (C_k += (g_k − 1) J̄_k, J̄ its mean Jacobian over the take). The DOFs φ stay the face's
+//    own: a gain of 1.4 on the jaw means the performer's widest open is the avatar's widest.
+// The first solve weighs muscles heavily (a muscle must clearly fit before it moves), so that
+// motion no muscle of the model makes stays in the residual for the local terms to take rather
+// than in a muscle against its bound; the later solves, and the performer's own, keep a lighter
+// muscle prior (muscle_prior_mm2): the relaxed face unless the markers ask for more.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "ik/ik_solver.h"
+#include "util/json_util.h"
+
+namespace facecap {
+
+struct PerformerModel {
+  std::string face;                       // the face it was fitted for (FaceModel::name)
+  std::vector<std::string> marker_names;  // the face's markers, in its order
+  std::vector<std::string> dof_names;     // FaceModel::DofNames()
+  Eigen::MatrixXd correction;             // C: (3 · markers) × DOFs, model units per DOF unit
+  Eigen::VectorXd gain;                   // g_k (1: the model's own motion)
+  Eigen::VectorXd take_min, take_max;     // each DOF's range over the calibration take
+  double muscle_prior_mm2 = 0.0;          // the IK's muscle prior for this performer (IkOptions)
+  // The face model alone explained the calibration take (PerformerFitOptions::explained_mm):
+  // the correction is zero.
+  bool explained_by_face = false;
+  // What the fit saw (for the summary and the file; not used by the solve).
+  std::string source;
+  int frames = 0;
+  double residual_mm_median_before = 0.0, residual_mm_p95_before = 0.0;
+  double residual_mm_median_after = 0.0, residual_mm_p95_after = 0.0;
+
+  bool empty() const { return correction.size() == 0; }
+  // Throws InputError when the model was made for another face or other markers, naming which.
+  void CheckFor(const FaceModel& face, const std::vector<MarkerBinding>& bindings,
+                const std::string& where) const;
+
+  // docs/formats.md "Performer file".
+  Json ToJson(double mm_per_unit) const;
+  static PerformerModel FromJson(const std::string& text, const std::string& source);
+  void Save(const std::filesystem::path& path, double mm_per_unit) const;
+  static PerformerModel Load(const std::filesystem::path& path);
+};
+
+struct PerformerFitOptions {
+  int iterations = 6;  // alternations of (solve every frame, refit C)
+  // A muscle's cost at its full range during the first solve, in mm² of marker residual: the
+  // first pass explains motion with the jaw and with muscles that clearly fit it, so that motion
+  // no muscle of the model makes is left in the residual, where the cross terms can take it.
+  double first_pass_muscle_prior_mm2 = 25.0;
+  // A muscle's cost at its full range in the later solves and in the performer's (mm²).
+  double muscle_prior_mm2 = 8.0;
+  // Ridge of the cross terms, in frames at a DOF's full range: a DOF the take drives little
+  // learns little.
+  double ridge_frames = 20.0;
+  // A DOF takes terms only at markers within this distance (mm) of a vertex it moves.
+  double reach_mm = 15.0;
+  // A DOF whose take quantile `gain_quantile` lies beyond `gain_fill` of its range gets the gain
+  // that brings it there (at most `max_gain`).
+  double gain_quantile = 0.98;
+  double gain_fill = 0.9;
+  double max_gain = 3.0;
+  double gain_step = 1.5;  // the most a gain grows in one pass
+  // A take the face model alone solves with a median IK residual of at most `explained_mm` and
+  // at most `explained_pinned` of its frames pinned is the face's own: no correction is fitted.
+  double explained_mm = 0.5;
+  double explained_pinned = 0.01;
+  void Validate() const;  // throws InputError
+};
+
+// Goals of one take: per frame 3 × markers (model units) and which markers were measured.
+struct TakeGoals {
+  std::vector<Eigen::Matrix3Xd> goals;
+  std::vector<std::vector<bool>> valid;
+};
+
+// Fits the performer model of `take` for `solver`'s face and markers, solving each frame with
+// `ik` (warm-started from the previous frame). Throws InputError for a take with too few frames
+// or a marker never measured. `solver` is used as given (its own performer model is ignored).
+PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
+                            const PerformerFitOptions& options, const std::string& source);
+
+// Solves every frame of `take` (warm-started, in order) with `performer` (may be empty):
+// the DOFs per frame and each frame's RMS residual in mm.
+struct TakeSolve {
+  std::vector<Eigen::VectorXd> dofs;
+  std::vector<double> residual_mm;
+};
+TakeSolve SolveTake(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
+                    const PerformerModel* performer);
+
+// Frames whose DOFs sit on a bound other than their rest value (a muscle relaxed at 0 is at rest,
+// not pinned): within `tolerance` of the DOF's range. The measure of a solve forced against the
+// face's limits (docs/accuracy.md).
+struct PinnedReport {
+  double fraction = 0.0;                                // frames with any DOF pinned
+  std::vector<std::pair<std::string, double>> per_dof;  // DOFs pinned in any frame: their fraction
+};
+PinnedReport CountPinned(const FaceModel& face, const std::vector<Eigen::VectorXd>& dofs, double tolerance = 1e-3);
+
+}  // namespace facecap
