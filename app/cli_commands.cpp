@@ -358,8 +358,8 @@ void AddCalibrateCommand(CLI::App& app) {
 void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session and solve its DOFs");
   struct Args {
-    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter;
-    bool json = false, quiet = false, vmc = false;
+    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
+    bool json = false, quiet = false, vmc = false, no_calibrate = false;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
@@ -369,6 +369,10 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
   cmd->add_option("--calib", a->calib, "Calibration (default: the session's)");
   cmd->add_option("--template", a->templ, "Marker template (default: the face's markers)");
+  cmd->add_option("--performer", a->performer,
+                  "performer.json from calibrate-performer (default: fit the performer from this session)");
+  cmd->add_flag("--no-calibrate", a->no_calibrate,
+                "Solve with the face's own marker model (no performer fitted from the session)");
   cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
@@ -443,6 +447,9 @@ void AddProcessCommand(CLI::App& app) {
     o.calibration = a->calib;
     o.marker_template = a->templ;
     o.predicate = a->predicate;
+    if (!a->performer.empty() && a->no_calibrate) throw InputError("--performer and --no-calibrate: give one");
+    o.performer_file = a->performer;
+    o.calibrate = !a->no_calibrate;
     if (!a->quiet) {
       o.progress = [](std::size_t done, std::size_t total) {
         if (done % 10 != 0 && done != total) return;

@@ -1,6 +1,7 @@
 #include "cli_synth.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -41,6 +42,8 @@ struct SynthArgs {
   double marker_diameter = 8.0;
   bool raw = false;
   std::string range = "studio";
+  std::string performer = "self";
+  std::uint64_t performer_seed = 0;
 };
 
 }  // namespace
@@ -94,8 +97,20 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--yuv-range", a->range, "studio | full")
       ->check(CLI::IsMember({"studio", "full"}))
       ->capture_default_str();
+  cmd->add_option("--performer", a->performer,
+                  "self (the face itself) | random (a face of its own: other proportions, moved and "
+                  "stronger or weaker muscles, skin motion no muscle makes) | synth_performer.json")
+      ->capture_default_str();
+  cmd->add_option("--performer-seed", a->performer_seed, "Seed of the random performer (default: --seed)");
   cmd->callback([a]() {
     const LoadedFace loaded = LoadFace(a->face);
+    std::shared_ptr<const PerformerVariation> variation;
+    if (a->performer == "random") {
+      variation = std::make_shared<const PerformerVariation>(
+          PerformerVariation::Random(loaded.face, a->performer_seed != 0 ? a->performer_seed : a->seed));
+    } else if (a->performer != "self") {
+      variation = std::make_shared<const PerformerVariation>(PerformerVariation::Load(a->performer));
+    }
     SynthOptions o;
     o.rig.width = a->width;
     o.rig.height = a->height;
@@ -128,6 +143,7 @@ void AddSynthCommand(CLI::App& app) {
     o.marker_diameter_mm = a->marker_diameter;
     o.yuv_range = a->range == "studio" ? YuvRange::kStudio : YuvRange::kFull;
     o.keep_bgr = false;
+    o.performer = variation;
     SyntheticPerformer performer(&loaded.face, PerformanceByName(loaded, a->performance), o);
     SynthSessionOptions so;
     so.frames = a->frames;
@@ -135,6 +151,8 @@ void AddSynthCommand(CLI::App& app) {
     so.face_spec = a->face;
     so.performance_name = a->performance;
     const SynthSessionSummary summary = WriteSynthSession(performer, so, a->out);
+    // The performer's own face, to render it again or to study it (docs/formats.md).
+    if (variation) variation->Save(std::filesystem::path(a->out) / "synth_performer.json");
     std::cout << "synth: " << summary.Report() << " -> " << a->out << "\n";
   });
 }

@@ -46,7 +46,23 @@ Eigen::Matrix3Xd ExpressionEstimator::Markers(const Eigen::VectorXd& dofs) const
   for (size_t j = 0; j < markers.size(); ++j) {
     out.col(static_cast<Eigen::Index>(j)) = deformer_->DeformVertex(dofs, markers[j].vertex);
   }
+  if (correction_.size() != 0) {
+    const Eigen::VectorXd d = dofs - deformer_->face().NeutralDofs();
+    for (Eigen::Index j = 0; j < out.cols(); ++j) out.col(j) += correction_.middleRows(3 * j, 3) * d;
+  }
   return out;
+}
+
+void ExpressionEstimator::SetCorrection(const Eigen::MatrixXd& correction) {
+  const auto rows = static_cast<Eigen::Index>(3 * deformer_->face().rig.markers.size());
+  if (correction.size() != 0 && (correction.rows() != rows || correction.cols() != weights_.size())) {
+    throw InputError("expression estimation: a marker correction of another size than the face's markers and DOFs");
+  }
+  correction_ = correction;
+  if (options_.space == ExpressionSpace::kMarkers) {
+    preset_markers_.clear();
+    for (const Eigen::VectorXd& p : presets_) preset_markers_.push_back(Markers(p));
+  }
 }
 
 ExpressionEstimate ExpressionEstimator::Nearest(std::vector<double> distances) const {

@@ -40,6 +40,9 @@ class ExpressionEstimator {
   ExpressionEstimator(const FaceDeformer* deformer, const ExpressionPresets& presets,
                       const ExpressionOptions& options = {});
   ExpressionEstimate Estimate(const Eigen::VectorXd& dofs) const;
+  // Marker space: measure with a performer's marker model, the face's markers plus its
+  // correction (ik/performer.h; (3 · markers) × DOFs), as the IK solves; empty removes it.
+  void SetCorrection(const Eigen::MatrixXd& correction);
   const std::vector<std::string>& names() const { return names_; }
 
  private:
@@ -52,6 +55,7 @@ class ExpressionEstimator {
   std::vector<Eigen::VectorXd> presets_;
   std::vector<Eigen::Matrix3Xd> preset_markers_;
   Eigen::VectorXd weights_;
+  Eigen::MatrixXd correction_;  // empty, or (3 · markers) × DOFs
 };
 
 // Writes the curves as CSV: time_s, one distance column per preset, nearest, margin.

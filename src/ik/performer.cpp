@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "util/error.h"
 #include "util/file_util.h"
@@ -46,6 +47,8 @@ void PerformerFitOptions::Validate() const {
   if (!(gain_step > 1.0 && std::isfinite(gain_step))) fail("gain_step must be > 1");
   if (!(explained_mm >= 0.0 && std::isfinite(explained_mm))) fail("explained_mm must be >= 0");
   if (!(explained_pinned >= 0.0 && explained_pinned <= 1.0)) fail("explained_pinned must lie in [0, 1]");
+  if (!(min_improvement >= 0.0 && min_improvement < 1.0)) fail("min_improvement must lie in [0, 1)");
+  if (!(min_pinned_drop >= 0.0 && min_pinned_drop <= 1.0)) fail("min_pinned_drop must lie in [0, 1]");
   if (!(gain_quantile > 0.5 && gain_quantile < 1.0)) fail("gain_quantile must lie in (0.5, 1)");
   if (!(gain_fill > 0.0 && gain_fill <= 1.0)) fail("gain_fill must lie in (0, 1]");
   if (!(max_gain >= 1.0 && std::isfinite(max_gain))) fail("max_gain must be >= 1");
@@ -129,8 +132,9 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   // A performer the face model already explains (little residual, nothing against a bound) is
   // the face: correcting it would only fit its noise.
   const double pinned_before = CountPinned(face, before.dofs).fraction;
-  if (model.residual_mm_median_before <= options.explained_mm && pinned_before <= options.explained_pinned) {
+  auto as_the_face = [&]() {
     model.correction = Eigen::MatrixXd::Zero(3 * markers, n);
+    model.gain = Eigen::VectorXd::Ones(n);
     model.muscle_prior_mm2 = ik.muscle_prior_mm2;
     model.residual_mm_median_after = model.residual_mm_median_before;
     model.residual_mm_p95_after = model.residual_mm_p95_before;
@@ -141,6 +145,9 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     }
     model.explained_by_face = true;
     return model;
+  };
+  if (model.residual_mm_median_before <= options.explained_mm && pinned_before <= options.explained_pinned) {
+    return as_the_face();
   }
 
   auto correction = [&]() {
@@ -213,9 +220,19 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   }
   model.correction = correction();
   s.SetCorrection(model.correction);
+  later.muscle_prior_mm2 = model.muscle_prior_mm2;
   solve = SolveWith(s, take, later);
   model.residual_mm_median_after = Quantile(solve.residual_mm, 0.5);
   model.residual_mm_p95_after = Quantile(solve.residual_mm, 0.95);
+  // A model that neither explains clearly more of the motion nor frees the bounds has fitted
+  // the noise of a take the face already explains.
+  const double pinned_after = CountPinned(face, solve.dofs).fraction;
+  const bool explains_more =
+      model.residual_mm_median_after <= (1.0 - options.min_improvement) * model.residual_mm_median_before;
+  const bool frees_bounds = pinned_after <= pinned_before - options.min_pinned_drop && pinned_after <= 0.5 * pinned_before;
+  if (!explains_more && !frees_bounds) {
+    return as_the_face();
+  }
   model.take_min = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   model.take_max = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
   for (const Eigen::VectorXd& d : solve.dofs) {
@@ -386,6 +403,42 @@ PerformerModel PerformerModel::FromJson(const std::string& text, const std::stri
     }
   }
   return m;
+}
+
+Json PerformerModel::SummaryJson(const std::string& from) const {
+  const PerformerModel& m = *this;
+  Json out = {{"from", from}};
+  if (m.empty()) return out;
+  if (m.explained_by_face) {
+    out["fitted"] = "nothing: the face model explains this take";
+    out["residual_mm_without"] = {{"median", m.residual_mm_median_before}, {"p95", m.residual_mm_p95_before}};
+    return out;
+  }
+  Json gains = Json::object();
+  for (std::size_t k = 0; k < m.dof_names.size(); ++k) {
+    const double g = m.gain[static_cast<Eigen::Index>(k)];
+    if (g != 1.0) gains[m.dof_names[k]] = g;
+  }
+  // The largest cross terms: a DOF's motion (mm over its take range) of a marker its model does
+  // not move.
+  std::vector<std::tuple<double, std::string, std::string>> terms;
+  for (std::size_t j = 0; j < m.marker_names.size(); ++j) {
+    for (std::size_t k = 0; k < m.dof_names.size(); ++k) {
+      const auto kk = static_cast<Eigen::Index>(k);
+      const double span = m.take_max.size() == m.correction.cols() ? m.take_max[kk] - m.take_min[kk] : 0.0;
+      const double mm = m.correction.block(3 * static_cast<Eigen::Index>(j), kk, 3, 1).norm() * span;
+      if (mm > 0.0) terms.emplace_back(mm, m.marker_names[j], m.dof_names[k]);
+    }
+  }
+  std::sort(terms.rbegin(), terms.rend());
+  Json largest = Json::array();
+  for (std::size_t i = 0; i < std::min<std::size_t>(terms.size(), 5); ++i) {
+    largest.push_back({{"marker", std::get<1>(terms[i])}, {"dof", std::get<2>(terms[i])}, {"mm", std::get<0>(terms[i])}});
+  }
+  out["gains"] = gains;
+  out["largest_corrections"] = largest;
+  out["residual_mm_without"] = {{"median", m.residual_mm_median_before}, {"p95", m.residual_mm_p95_before}};
+  return out;
 }
 
 void PerformerModel::Save(const std::filesystem::path& path, double mm_per_unit) const {

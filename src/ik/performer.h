@@ -53,6 +53,10 @@ struct PerformerModel {
   void CheckFor(const FaceModel& face, const std::vector<MarkerBinding>& bindings,
                 const std::string& where) const;
 
+  // A summary's account of the model: where it came from (`from`), the gains it fitted, its five
+  // largest corrections (mm over the take) and the residual without it.
+  Json SummaryJson(const std::string& from) const;
+
   // docs/formats.md "Performer file".
   Json ToJson(double mm_per_unit) const;
   static PerformerModel FromJson(const std::string& text, const std::string& source);
@@ -83,6 +87,12 @@ struct PerformerFitOptions {
   // at most `explained_pinned` of its frames pinned is the face's own: no correction is fitted.
   double explained_mm = 0.5;
   double explained_pinned = 0.01;
+  // A fitted model is kept only when it lowers the median residual by `min_improvement` (a
+  // fraction), or the fraction of pinned frames by `min_pinned_drop` and at least by half;
+  // otherwise the take is the face's own (its residual is noise, which no correction should
+  // learn).
+  double min_improvement = 0.2;
+  double min_pinned_drop = 0.05;
   void Validate() const;  // throws InputError
 };
 

@@ -39,43 +39,6 @@ std::string Join(const std::vector<std::string>& names) {
   return s;
 }
 
-// The summary's account of the performer model: where it came from, the gains it fitted and its
-// largest corrections.
-Json PerformerSummaryJson(const std::string& from, const PerformerModel& m) {
-  Json out = {{"from", from}};
-  if (m.empty()) return out;
-  if (m.explained_by_face) {
-    out["fitted"] = "nothing: the face model explains this take";
-    out["residual_mm_without"] = {{"median", m.residual_mm_median_before}, {"p95", m.residual_mm_p95_before}};
-    return out;
-  }
-  Json gains = Json::object();
-  for (std::size_t k = 0; k < m.dof_names.size(); ++k) {
-    const double g = m.gain[static_cast<Eigen::Index>(k)];
-    if (g != 1.0) gains[m.dof_names[k]] = g;
-  }
-  // The largest cross terms: a DOF's motion (mm over its take range) of a marker its model does
-  // not move.
-  std::vector<std::tuple<double, std::string, std::string>> terms;
-  for (std::size_t j = 0; j < m.marker_names.size(); ++j) {
-    for (std::size_t k = 0; k < m.dof_names.size(); ++k) {
-      const auto kk = static_cast<Eigen::Index>(k);
-      const double span = m.take_max.size() == m.correction.cols() ? m.take_max[kk] - m.take_min[kk] : 0.0;
-      const double mm = m.correction.block(3 * static_cast<Eigen::Index>(j), kk, 3, 1).norm() * span;
-      if (mm > 0.0) terms.emplace_back(mm, m.marker_names[j], m.dof_names[k]);
-    }
-  }
-  std::sort(terms.rbegin(), terms.rend());
-  Json largest = Json::array();
-  for (std::size_t i = 0; i < std::min<std::size_t>(terms.size(), 5); ++i) {
-    largest.push_back({{"marker", std::get<1>(terms[i])}, {"dof", std::get<2>(terms[i])}, {"mm", std::get<0>(terms[i])}});
-  }
-  out["gains"] = gains;
-  out["largest_corrections"] = largest;
-  out["residual_mm_without"] = {{"median", m.residual_mm_median_before}, {"p95", m.residual_mm_p95_before}};
-  return out;
-}
-
 }  // namespace
 
 MarkerMap MarkerMap::FromJson(const std::string& text, const std::string& source) {
@@ -117,7 +80,7 @@ Json ImportSummary::ToJson() const {
           {"ik_residual_mm_p95", ik_residual_mm_p95},
           {"gaps_filled", gaps_filled},
           {"head_frame_lost", head_frame_lost},
-          {"performer", PerformerSummaryJson(performer, performer_model)},
+          {"performer", performer_model.SummaryJson(performer)},
           {"pinned_fraction", pinned.fraction},
           {"pinned_dofs", pinned_dofs}};
 }
@@ -287,8 +250,14 @@ ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string&
     performer.CheckFor(prep.face.face, MakePipeline(prep)->ik_solver().bindings(), options.performer_file.string());
     s.performer = options.performer_file.string();
   } else if (options.calibrate) {
-    performer = FitFromTake(t, source, prep, options);
-    s.performer = "fitted from the take";
+    // A take that cannot calibrate (too short, a marker never measured) is solved without a
+    // performer, and the summary says why: the import goes through either way.
+    try {
+      performer = FitFromTake(t, source, prep, options);
+      s.performer = "fitted from the take";
+    } catch (const InputError& e) {
+      s.performer = std::string("none (not calibrated: ") + e.what() + ")";
+    }
   }
   s.performer_model = performer;
 

@@ -26,6 +26,7 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 // Ground truth of a synthetic session: per frame, the true world markers and DOFs.
 struct Truth {
   std::map<long, Eigen::Matrix3Xd> world;  // frame → 3 × markers
+  std::map<long, Eigen::Matrix3Xd> head;   // frame → 3 × markers in the performer's head frame (mm)
   std::map<long, Eigen::VectorXd> dofs;    // frame → DOFs in the face's order
   // frame → per marker: at least half of the sticker seen in both views (neither view's state
   // "hidden" or "outside"); empty for sessions written without the state columns.
@@ -51,6 +52,8 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
   const auto c_left = std::find(header.begin(), header.end(), "left_state");
   const auto c_right = std::find(header.begin(), header.end(), "right_state");
   const bool states = c_left != header.end() && c_right != header.end();
+  const auto c_head = std::find(header.begin(), header.end(), "head_x");
+  const size_t c_hx = static_cast<size_t>(c_head - header.begin());
   const size_t c_ls = static_cast<size_t>(c_left - header.begin()), c_rs = static_cast<size_t>(c_right - header.begin());
   while (std::getline(m, line)) {
     const std::vector<std::string> f = SplitCsv(line);
@@ -61,6 +64,11 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
     auto& w = truth->world[frame];
     if (w.cols() != n) w = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
     w.col(marker) = Eigen::Vector3d(std::stod(f[c_x]), std::stod(f[c_x + 1]), std::stod(f[c_x + 2]));
+    if (c_head != header.end() && f.size() >= c_hx + 3) {
+      auto& h = truth->head[frame];
+      if (h.cols() != n) h = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
+      h.col(marker) = Eigen::Vector3d(std::stod(f[c_hx]), std::stod(f[c_hx + 1]), std::stod(f[c_hx + 2]));
+    }
     if (states && f.size() > std::max(c_ls, c_rs)) {
       auto& v = truth->findable[frame];
       v.resize(static_cast<size_t>(n), false);
@@ -98,7 +106,9 @@ Json ProcessSummary::ToJson() const {
             {"corrupt_frames", corrupt_frames},
             {"tracked_fraction", tracked_fraction},
             {"fps", fps},
-            {"ik_residual_mm_median", ik_residual_mm_median}};
+            {"ik_residual_mm_median", ik_residual_mm_median},
+            {"pinned_fraction", pinned.fraction},
+            {"performer", performer}};
   if (has_truth) {
     if (findable_tracked_fraction >= 0.0) j["findable_tracked_fraction"] = findable_tracked_fraction;
     j["marker_rmse_mm"] = marker_rmse_mm;
@@ -110,6 +120,7 @@ Json ProcessSummary::ToJson() const {
     j["expression_accuracy"] = expression_accuracy;
     j["apex_frames"] = apex_frames;
     j["label_swaps"] = label_swaps;
+    j["solved_marker_rmse_mm"] = solved_marker_rmse_mm;
     Json per = Json::object();
     for (const MarkerError& m : markers) {
       per[m.name] = {{"rmse_mm", m.rmse_mm}, {"raw_rmse_mm", m.raw_rmse_mm}, {"found", m.found}};
@@ -146,6 +157,41 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   po.fps = reader.metadata().fps;
   Pipeline pipeline(&loaded, rig, predicate, templ, po);
 
+  // The performer: a file, or fitted from a first pass over the session (its tracked goals). A
+  // session that cannot calibrate (too short, a marker never found) is processed without one and
+  // the summary says why: the user's take is processed either way.
+  PerformerModel performer;
+  std::string performer_from = "none";
+  if (!options.performer_file.empty()) {
+    performer = PerformerModel::Load(options.performer_file);
+    performer.CheckFor(face, pipeline.ik_solver().bindings(), options.performer_file.string());
+    performer_from = options.performer_file.string();
+  } else if (options.calibrate) {
+    Pipeline first(&loaded, rig, predicate, templ, po);
+    TakeGoals take;
+    StereoFrame frame;
+    std::string problem;
+    for (std::size_t i = 0; i < reader.size(); ++i) {
+      if (!reader.ReadInto(i, frame, &problem)) continue;
+      const FrameRecord r = first.Process(frame);
+      if (r.goals.cols() == 0) continue;
+      take.goals.push_back(r.goals);
+      std::vector<bool> found(r.lost.size());
+      for (std::size_t j = 0; j < r.lost.size(); ++j) found[j] = !r.lost[j];
+      take.valid.push_back(found);
+      if (options.progress) options.progress(i + 1, 2 * reader.size());
+    }
+    try {
+      performer = FitPerformer(first.ik_solver(), take, po.ik, options.performer_fit, session_dir.string());
+      performer_from = "fitted from the session";
+    } catch (const InputError& e) {
+      performer_from = std::string("none (not calibrated: ") + e.what() + ")";
+    }
+  }
+  pipeline.SetPerformer(performer);
+  const bool two_passes = options.performer_file.empty() && options.calibrate;
+  const std::size_t progress_done = two_passes ? reader.size() : 0, progress_total = (two_passes ? 2 : 1) * reader.size();
+
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
@@ -155,6 +201,11 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
 
   Truth truth;
   ProcessSummary s;
+  s.performer = performer.SummaryJson(performer_from);
+  std::vector<Eigen::VectorXd> solved_dofs;
+  double solved_se = 0.0;
+  long solved_n = 0;
+  const Eigen::Matrix3Xd solver_neutral = pipeline.ik_solver().MarkerPositions(face.NeutralDofs());
   s.has_truth = LoadTruth(session_dir, face, &truth);
   double marker_se = 0.0, raw_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
   long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0, findable_n = 0, findable_found = 0;
@@ -213,6 +264,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
       }
     }
     writer.Add(f, r);
+    if (r.neutral_ready) solved_dofs.push_back(r.dofs);
     if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs);
     if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) neutral_head.push_back(r.head_mm);
     if (s.has_truth && r.tracking) {
@@ -256,6 +308,16 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
           dof_se += std::pow((r.dofs[k] - td->second[k]) / std::max(dof_info[k].max - dof_info[k].min, 1e-12), 2);
           ++dof_n;
         }
+        // The solved face's marker motion against the performer's true marker motion.
+        const auto th = truth.head.find(f), th0 = truth.head.begin();
+        if (th != truth.head.end()) {
+          const Eigen::Matrix3Xd solved = pipeline.ik_solver().MarkerPositions(r.dofs);
+          for (int j = 0; j < n; ++j) {
+            const Eigen::Vector3d performed = th->second.col(j) - th0->second.col(j);
+            const Eigen::Vector3d made = (solved.col(j) - solver_neutral.col(j)) * face.mm_per_unit;
+            if (performed.allFinite()) solved_se += (made - performed).squaredNorm(), ++solved_n;
+          }
+        }
         pipeline.deformer().Deform(td->second, &p_true);
         pipeline.deformer().Deform(r.dofs, &p_solved);
         mesh_se += (p_true - p_solved).colwise().squaredNorm().sum();
@@ -270,12 +332,14 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
         }
       }
     }
-    if (options.progress) options.progress(i + 1, reader.size());
+    if (options.progress) options.progress(progress_done + i + 1, progress_total);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.fps = seconds > 0.0 ? s.frames / seconds : 0.0;
   s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
   s.ik_residual_mm_median = Median(writer.ik_residuals_mm());
+  s.pinned = CountPinned(face, solved_dofs);
+  s.solved_marker_rmse_mm = solved_n ? std::sqrt(solved_se / solved_n) : 0.0;
   if (s.has_truth) {
     s.findable_tracked_fraction =
         findable_n ? static_cast<double>(findable_found) / static_cast<double>(findable_n) : -1.0;
@@ -306,6 +370,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     s.neutral_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
   }
   writer.Write(out_dir, pipeline);
+  if (!performer.empty() && options.performer_file.empty()) performer.Save(out_dir / "performer.json", face.mm_per_unit);
   WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
   return s;
 }

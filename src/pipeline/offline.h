@@ -22,6 +22,11 @@ struct ProcessOptions {
   std::function<void(std::size_t done, std::size_t total)> progress;
   // Called with each solved frame's time and full DOF vector (e.g. to stream it over OSC).
   std::function<void(double time_s, const Eigen::VectorXd& dofs)> on_dofs;
+  // The performer (ik/performer.h): a file from `calibrate-performer`, or else, with `calibrate`,
+  // fitted from this session itself in a first pass over it (written to OUT/performer.json).
+  std::filesystem::path performer_file;
+  bool calibrate = true;
+  PerformerFitOptions performer_fit;
 };
 
 struct ProcessSummary {
@@ -55,6 +60,13 @@ struct ProcessSummary {
   // Marker-frames where a tracked marker lies on another marker's true position (within 5 mm
   // of it and nearer to it than to its own): the tracker swapped two labels.
   long label_swaps = 0;
+  // The solved face's marker motion (its markers at the solved DOFs, less their neutral, mm)
+  // against the performer's true marker motion in its head frame: how well the face performs
+  // what the performer did, whether or not the performer's face is the solver's.
+  double solved_marker_rmse_mm = 0.0;
+  PinnedReport pinned;  // frames with a DOF on a bound other than its rest value
+  // The performer model: {"from": "fitted from the session" | FILE | "none", …} (as import's).
+  Json performer;
   Json ToJson() const;
 };
 

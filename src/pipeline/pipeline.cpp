@@ -130,11 +130,13 @@ void Pipeline::SetNeutral(const NeutralReference& neutral) {
 void Pipeline::SetPerformer(const PerformerModel& performer) {
   if (performer.empty()) {
     ik_.SetCorrection(Eigen::MatrixXd());
+    expression_->SetCorrection(Eigen::MatrixXd());
     options_.ik.muscle_prior_mm2 = base_muscle_prior_mm2_;
     return;
   }
   performer.CheckFor(face_->face, ik_.bindings(), "the performer model");
   ik_.SetCorrection(performer.correction);
+  expression_->SetCorrection(performer.correction);
   options_.ik.muscle_prior_mm2 = std::max(base_muscle_prior_mm2_, performer.muscle_prior_mm2);
 }
 

@@ -172,12 +172,14 @@ void SynthOptions::Check() const {
 
 SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance,
                                        const SynthOptions& options)
-    : face_(face),
+    : own_face_(options.performer ? std::make_shared<const FaceModel>(options.performer->Apply(*face)) : nullptr),
+      face_(own_face_ ? own_face_.get() : face),
       script_(std::move(performance)),
       options_(options),
       rig_(MakeStereoRig((options.Check(), options.rig))),
       motion_(options.head_motion, options.seed),
-      deformer_(face) {
+      deformer_(face_) {
+  face = face_;
   script_.Validate();
   mapping_ = MapScriptDofs(script_, face->DofNames());
   const double s = face->mm_per_unit;
@@ -304,7 +306,12 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
   const Eigen::Matrix3d rot = world_from_head.linear();
   const Eigen::Vector3d tr = world_from_head.translation();
 
-  deformer_.Deform(dofs, &model_positions_);
+  if (options_.performer) {
+    deformer_.Deform(options_.performer->DrivenDofs(face, dofs), &model_positions_);
+    options_.performer->AddSkinMotion(face, dofs, &model_positions_);
+  } else {
+    deformer_.Deform(dofs, &model_positions_);
+  }
   ComputeVertexNormals(model_positions_, face.triangles, &model_normals_);
   world_positions_ = (rot * (s * model_positions_)).colwise() + tr;
   world_normals_ = rot * model_normals_;

@@ -40,6 +40,7 @@
 #include "muscle/face_io.h"
 #include "muscle/script.h"
 #include "synth/head_motion.h"
+#include "synth/performer_variation.h"
 #include "synth/renderer.h"
 #include "synth/stereo_rig.h"
 #include "capture/yuv.h"
@@ -98,6 +99,10 @@ struct SynthOptions {
   // pixel of every frame, as sessions with ground truth are made. Needs keep_bgr = false.
   int background_noise_frames = 0;
 
+  // A performer whose face is not the given one (synth/performer_variation.h); null: the face
+  // itself (the "self" performer).
+  std::shared_ptr<const PerformerVariation> performer;
+
   // Throws InputError naming the option at fault.
   void Check() const;
 };
@@ -128,7 +133,8 @@ struct SynthFrame {
 class SyntheticPerformer {
  public:
   // Keeps a pointer to `face` (not owned; it must outlive the performer). The script's DOFs are
-  // mapped onto the face by name (InputError for a DOF the face lacks).
+  // mapped onto the face by name (InputError for a DOF the face lacks). With
+  // `options.performer`, the performer renders its own face made from `face` (face() is that).
   SyntheticPerformer(const FaceModel* face, Script performance, const SynthOptions& options);
 
   const FaceModel& face() const { return *face_; }
@@ -154,6 +160,7 @@ class SyntheticPerformer {
                   const Eigen::Isometry3d& world_from_head, SynthFrame* out);
 
  private:
+  std::shared_ptr<const FaceModel> own_face_;  // the variation's face, when there is one
   const FaceModel* face_;
   Script script_;
   std::vector<int> mapping_;
