@@ -178,9 +178,9 @@ TakeGoals ThirtySecondTake(const IkFixture& f) {
 void BM_PerformerFit(benchmark::State& state) {
   IkFixture& f = Fixture("default");
   const TakeGoals take = ThirtySecondTake(f);
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(FitPerformer(*f.solver, take, IkOptions{}, PerformerFitOptions{}, "bench"));
-  }
+  PerformerFitOptions options;
+  options.explained_mm = 0.0;  // every pass runs, whatever the take's residual
+  for (auto _ : state) benchmark::DoNotOptimize(FitPerformer(*f.solver, take, IkOptions{}, options, "bench"));
 }
 BENCHMARK(BM_PerformerFit)->Unit(benchmark::kMillisecond);
 
