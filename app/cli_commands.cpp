@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include "ik/ik_solver.h"
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/personalise.h"
@@ -101,6 +102,22 @@ void AddInfoCommand(CLI::App& app) {
     out["markers"] = Json::array();
     for (const MarkerSpec& m : face.rig.markers) out["markers"].push_back(m.name);
     out["presets"] = loaded.presets.names;
+    // What the face's markers can tell apart (IkSolver::Analyse at the neutral face).
+    Json observability = Json::object();
+    if (!face.rig.markers.empty()) {
+      const FaceDeformer deformer(&face);
+      const IkSolver solver(&deformer, BindMarkers(deformer, face.rig.markers));
+      const Observability obs = solver.Analyse(face.NeutralDofs());
+      const std::vector<std::string> names = face.DofNames();
+      observability["rank"] = obs.rank;
+      observability["unobserved"] = Json::array();
+      for (int k : obs.unobserved) observability["unobserved"].push_back(names[k]);
+      observability["alike"] = Json::array();
+      for (const Observability::AlikePair& p : obs.alike) {
+        observability["alike"].push_back({{"dofs", {names[p.a], names[p.b]}}, {"cosine", p.cosine}});
+      }
+    }
+    out["observability"] = observability;
     if (*json) {
       std::cout << out.dump(2) << "\n";
       return;
@@ -118,6 +135,20 @@ void AddInfoCommand(CLI::App& app) {
     std::cout << "\npresets:";
     for (const std::string& p : loaded.presets.names) std::cout << ' ' << p;
     std::cout << "\n";
+    if (!observability.empty()) {
+      std::cout << "the markers see " << observability["rank"].get<int>() << " independent motions of the "
+                << face.DofCount() << " DOFs at the neutral face";
+      if (!observability["unobserved"].empty()) {
+        std::cout << "; no marker moves with";
+        for (const Json& n : observability["unobserved"]) std::cout << ' ' << n.get<std::string>();
+      }
+      std::cout << "\n";
+      if (!observability["alike"].empty()) std::cout << "the markers can hardly tell apart (cosine of their motions):\n";
+      for (const Json& p : observability["alike"]) {
+        std::cout << "  " << p["dofs"][0].get<std::string>() << " ~ " << p["dofs"][1].get<std::string>() << " ("
+                  << p["cosine"].get<double>() << ")\n";
+      }
+    }
   });
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -114,6 +115,48 @@ TEST_P(IkOnFace, ObservabilityNamesWhatThirteenMarkersCannotSee) {
   EXPECT_GT(obs.rank, 10);
   // Rank + null space account for every observed DOF.
   EXPECT_LE(obs.rank + static_cast<int>(obs.unobserved.size()), face().DofCount());
+}
+
+TEST_P(IkOnFace, AlikeDofsAreThePairsWhoseMarkerMotionsAreParallel) {
+  const Eigen::VectorXd neutral = face().NeutralDofs();
+  const Observability obs = solver_->Analyse(neutral);
+  // Brute force over every pair of observed DOFs, from the Jacobian scaled by the ranges.
+  const Eigen::MatrixXd jac = solver_->MarkerJacobian(neutral);
+  const std::vector<Dof> info = face().Dofs();
+  size_t expected = 0;
+  for (int a = 0; a < face().DofCount(); ++a) {
+    for (int b = a + 1; b < face().DofCount(); ++b) {
+      const Eigen::VectorXd ca = jac.col(a) * (info[a].max - info[a].min), cb = jac.col(b) * (info[b].max - info[b].min);
+      if (ca.norm() == 0.0 || cb.norm() == 0.0) continue;
+      const double cosine = ca.dot(cb) / (ca.norm() * cb.norm());
+      if (std::abs(cosine) < 0.95) continue;
+      ++expected;
+      const auto it = std::find_if(obs.alike.begin(), obs.alike.end(), [&](const Observability::AlikePair& p) {
+        return p.a == a && p.b == b;
+      });
+      ASSERT_NE(it, obs.alike.end()) << info[a].name << " ~ " << info[b].name;
+      EXPECT_NEAR(it->cosine, cosine, 1e-12);
+    }
+  }
+  EXPECT_EQ(obs.alike.size(), expected);
+  for (size_t i = 1; i < obs.alike.size(); ++i) {
+    EXPECT_GE(std::abs(obs.alike[i - 1].cosine), std::abs(obs.alike[i].cosine));
+  }
+}
+
+TEST(IkObservability, ADuplicatedMuscleCannotBeToldApartFromItsTwin) {
+  LoadedFace loaded = LoadFace("default");
+  Muscle twin = loaded.face.rig.muscles[0];
+  twin.name = "twin";
+  twin.mirror.clear();
+  loaded.face.rig.muscles.insert(loaded.face.rig.muscles.begin() + 1, twin);
+  const FaceDeformer deformer(&loaded.face);
+  const IkSolver solver(&deformer, BindMarkers(deformer, loaded.face.rig.markers));
+  const Observability obs = solver.Analyse(loaded.face.NeutralDofs());
+  ASSERT_FALSE(obs.alike.empty());
+  EXPECT_EQ(obs.alike[0].a, 0);
+  EXPECT_EQ(obs.alike[0].b, 1);
+  EXPECT_NEAR(obs.alike[0].cosine, 1.0, 1e-12);
 }
 
 TEST_P(IkOnFace, JacobianMatchesFiniteDifferencesAtMarkers) {

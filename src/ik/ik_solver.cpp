@@ -364,7 +364,7 @@ Eigen::MatrixXd IkSolver::MarkerJacobian(const Eigen::VectorXd& dofs) const {
   return jac;
 }
 
-Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tolerance) const {
+Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tolerance, double alike_cosine) const {
   const FaceModel& face = deformer_->face();
   const int n = face.DofCount();
   const Eigen::MatrixXd jac = MarkerJacobian(dofs);
@@ -385,6 +385,15 @@ Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tol
     const Dof& d = info[observed[c]];
     scaled.col(static_cast<Eigen::Index>(c)) = jac.col(observed[c]) * std::max(d.max - d.min, 1e-12);
   }
+  for (Eigen::Index c1 = 0; c1 < scaled.cols(); ++c1) {
+    for (Eigen::Index c2 = c1 + 1; c2 < scaled.cols(); ++c2) {
+      const double cosine = scaled.col(c1).dot(scaled.col(c2)) / (scaled.col(c1).norm() * scaled.col(c2).norm());
+      if (std::abs(cosine) >= alike_cosine) out.alike.push_back({observed[c1], observed[c2], cosine});
+    }
+  }
+  std::sort(out.alike.begin(), out.alike.end(), [](const Observability::AlikePair& x, const Observability::AlikePair& y) {
+    return std::abs(x.cosine) > std::abs(y.cosine);
+  });
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeFullV);
   out.singular_values = svd.singularValues();
   const double cutoff = relative_tolerance * out.singular_values[0];

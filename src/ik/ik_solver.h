@@ -71,6 +71,14 @@ struct Observability {
   std::vector<int> unobserved;
   std::vector<int> ambiguous;
   Eigen::VectorXd singular_values;
+  // Pairs of observed DOFs whose marker motions over their full ranges point nearly the same way
+  // (|cosine| ≥ `alike_cosine` of Analyse): the markers can hardly tell them apart, so the solve
+  // recovers their combination; most alike first.
+  struct AlikePair {
+    int a = -1, b = -1;
+    double cosine = 0.0;
+  };
+  std::vector<AlikePair> alike;
 };
 
 class IkSolver {
@@ -100,7 +108,8 @@ class IkSolver {
   // ∂(marker positions)/∂dofs, (3 · markers) × DOFs, with the correction.
   Eigen::MatrixXd MarkerJacobian(const Eigen::VectorXd& dofs) const;
 
-  Observability Analyse(const Eigen::VectorXd& dofs, double relative_tolerance = 1e-7) const;
+  Observability Analyse(const Eigen::VectorXd& dofs, double relative_tolerance = 1e-7,
+                        double alike_cosine = 0.95) const;
 
  private:
   IkSummary SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
