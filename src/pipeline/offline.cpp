@@ -205,7 +205,15 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   std::vector<Eigen::VectorXd> solved_dofs;
   double solved_se = 0.0;
   long solved_n = 0;
-  const Eigen::Matrix3Xd solver_neutral = pipeline.ik_solver().MarkerPositions(face.NeutralDofs());
+  // The face's own markers (the forward model alone, not the performer's correction): the avatar.
+  auto face_markers = [&](const Eigen::VectorXd& dofs) {
+    Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(face.rig.markers.size()));
+    for (std::size_t j = 0; j < face.rig.markers.size(); ++j) {
+      out.col(static_cast<Eigen::Index>(j)) = pipeline.deformer().DeformVertex(dofs, face.rig.markers[j].vertex);
+    }
+    return out;
+  };
+  const Eigen::Matrix3Xd solver_neutral = face_markers(face.NeutralDofs());
   s.has_truth = LoadTruth(session_dir, face, &truth);
   double marker_se = 0.0, raw_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
   long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0, findable_n = 0, findable_found = 0;
@@ -311,7 +319,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
         // The solved face's marker motion against the performer's true marker motion.
         const auto th = truth.head.find(f), th0 = truth.head.begin();
         if (th != truth.head.end()) {
-          const Eigen::Matrix3Xd solved = pipeline.ik_solver().MarkerPositions(r.dofs);
+          const Eigen::Matrix3Xd solved = face_markers(r.dofs);
           for (int j = 0; j < n; ++j) {
             const Eigen::Vector3d performed = th->second.col(j) - th0->second.col(j);
             const Eigen::Vector3d made = (solved.col(j) - solver_neutral.col(j)) * face.mm_per_unit;

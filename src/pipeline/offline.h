@@ -60,9 +60,10 @@ struct ProcessSummary {
   // Marker-frames where a tracked marker lies on another marker's true position (within 5 mm
   // of it and nearer to it than to its own): the tracker swapped two labels.
   long label_swaps = 0;
-  // The solved face's marker motion (its markers at the solved DOFs, less their neutral, mm)
-  // against the performer's true marker motion in its head frame: how well the face performs
-  // what the performer did, whether or not the performer's face is the solver's.
+  // The solved face's marker motion (the face's own markers at the solved DOFs, without the
+  // performer's correction, less their neutral; mm) against the performer's true marker motion
+  // in its head frame: how the avatar performs what the performer did, whether or not the
+  // performer's face is the solver's.
   double solved_marker_rmse_mm = 0.0;
   PinnedReport pinned;  // frames with a DOF on a bound other than its rest value
   // The performer model: {"from": "fitted from the session" | FILE | "none", …} (as import's).
