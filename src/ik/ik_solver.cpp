@@ -44,6 +44,10 @@ void IkOptions::Validate() const {
   if (!(lambda_temporal >= 0.0 && std::isfinite(lambda_temporal))) fail("lambda_temporal must be >= 0");
   if (!(lambda_regularise >= 0.0 && std::isfinite(lambda_regularise))) fail("lambda_regularise must be >= 0");
   if (!(muscle_prior_mm2 >= 0.0 && std::isfinite(muscle_prior_mm2))) fail("muscle_prior_mm2 must be >= 0");
+  if (prior && (prior->precision.rows() != prior->mean.size() || prior->precision.cols() != prior->mean.size() ||
+                !prior->precision.allFinite() || !prior->mean.allFinite())) {
+    fail("the DOF prior's mean and precision must be finite and of one size");
+  }
   if (!(initial_damping > 0.0 && std::isfinite(initial_damping))) fail("initial_damping must be > 0");
 }
 
@@ -223,7 +227,12 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
   // The muscle prior per DOF, in model units² per DOF unit² (0 for the jaw and the gaze).
   const FaceModel& face = deformer_->face();
   Eigen::VectorXd lm = Eigen::VectorXd::Zero(dofs->size());
-  if (options.muscle_prior_mm2 > 0.0) {
+  const DofPrior* prior = options.prior.get();
+  if (prior != nullptr && prior->mean.size() != dofs->size()) {
+    throw InputError("IK: the DOF prior has " + std::to_string(prior->mean.size()) + " DOFs, the face " +
+                     std::to_string(dofs->size()));
+  }
+  if (options.muscle_prior_mm2 > 0.0 && prior == nullptr) {
     for (int k = 0; k < face.JawDof(); ++k) {
       const double range = std::max(upper_[k] - lower_[k], 1e-12);
       lm[k] = options.muscle_prior_mm2 / (face.mm_per_unit * face.mm_per_unit * range * range);
@@ -260,6 +269,15 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
     for (int k : active) {
       cost += lt * (phi[k] - previous[k]) * (phi[k] - previous[k]) + lr * phi[k] * phi[k] + lm[k] * phi[k] * phi[k];
     }
+    if (prior != nullptr) {
+      // Over the active DOFs; the others keep their values, so their part is a constant.
+      double q = 0.0;
+      for (int a = 0; a < n; ++a) {
+        const double da = phi[active[a]] - prior->mean[active[a]];
+        for (int b = 0; b < n; ++b) q += da * prior->precision(active[a], active[b]) * (phi[active[b]] - prior->mean[active[b]]);
+      }
+      cost += q;
+    }
     return cost;
   };
 
@@ -277,7 +295,7 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
   for (int it = 0; it < options.max_iterations; ++it) {
     s.iterations = it + 1;
     if (std::sqrt(r.squaredNorm() / m) <= options.tolerance && lt == 0.0 && lr == 0.0 &&
-        options.muscle_prior_mm2 == 0.0) {
+        options.muscle_prior_mm2 == 0.0 && prior == nullptr) {
       s.termination = "residual below tolerance";
       break;
     }
@@ -287,6 +305,15 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
       const int k = active[c];
       h(c, c) += lt + lr + lm[k];
       g[c] += lt * ((*dofs)[k] - previous[k]) + (lr + lm[k]) * (*dofs)[k];
+    }
+    if (prior != nullptr) {
+      for (int a = 0; a < n; ++a) {
+        for (int b = 0; b < n; ++b) {
+          const double p = prior->precision(active[a], active[b]);
+          h(a, b) += p;
+          g[a] += p * ((*dofs)[active[b]] - prior->mean[active[b]]);
+        }
+      }
     }
     // Projection: a DOF at a bound whose gradient pushes it outward is held fixed this step.
     std::vector<bool> free(n, true);

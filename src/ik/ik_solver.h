@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,14 @@ struct MarkerBinding {
 std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer,
                                        const std::vector<MarkerSpec>& markers);
 
+// A Gaussian prior on the DOFs, (φ − mean)ᵀ P (φ − mean) added to the cost in model units²
+// (damped least squares only): which combinations of DOFs a face plausibly makes
+// (ik/performer.h PresetPrior). Rows and columns of DOFs it does not constrain are zero.
+struct DofPrior {
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd precision;  // symmetric, positive semi-definite, DOFs × DOFs
+};
+
 enum class IkMethod { kJacobianTranspose, kDampedLeastSquares };
 std::string_view IkMethodName(IkMethod method);
 
@@ -46,6 +55,8 @@ struct IkOptions {
   // Cost of each muscle at its full range, in mm² of marker residual: Σ_m λ_m (φ_m / range_m)²
   // (damped least squares only). 0: none.
   double muscle_prior_mm2 = 0.0;
+  // A prior over DOF combinations (replaces muscle_prior_mm2 where given); null: none.
+  std::shared_ptr<const DofPrior> prior;
   double initial_damping = 1e-6;   // Levenberg–Marquardt μ, relative to diag(JᵀJ)
   void Validate() const;           // throws InputError
 };

@@ -46,9 +46,10 @@ void PerformerFitOptions::Validate() const {
   if (!(reach_mm >= 0.0 && std::isfinite(reach_mm))) fail("reach_mm must be >= 0");
   if (!(gain_step > 1.0 && std::isfinite(gain_step))) fail("gain_step must be > 1");
   if (!(explained_mm >= 0.0 && std::isfinite(explained_mm))) fail("explained_mm must be >= 0");
-  if (!(explained_pinned >= 0.0 && explained_pinned <= 1.0)) fail("explained_pinned must lie in [0, 1]");
+  if (!(explained_p95_mm >= 0.0 && std::isfinite(explained_p95_mm))) fail("explained_p95_mm must be >= 0");
   if (!(min_improvement >= 0.0 && min_improvement < 1.0)) fail("min_improvement must lie in [0, 1)");
   if (!(min_pinned_drop >= 0.0 && min_pinned_drop <= 1.0)) fail("min_pinned_drop must lie in [0, 1]");
+  if (!(prior_along >= 0.0 && std::isfinite(prior_along))) fail("prior_along must be >= 0");
   if (!(gain_quantile > 0.5 && gain_quantile < 1.0)) fail("gain_quantile must lie in (0.5, 1)");
   if (!(gain_fill > 0.0 && gain_fill <= 1.0)) fail("gain_fill must lie in (0, 1]");
   if (!(max_gain >= 1.0 && std::isfinite(max_gain))) fail("max_gain must be >= 1");
@@ -136,6 +137,7 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     model.correction = Eigen::MatrixXd::Zero(3 * markers, n);
     model.gain = Eigen::VectorXd::Ones(n);
     model.muscle_prior_mm2 = ik.muscle_prior_mm2;
+    model.preset_prior = false;
     model.residual_mm_median_after = model.residual_mm_median_before;
     model.residual_mm_p95_after = model.residual_mm_p95_before;
     model.take_min = model.take_max = neutral;
@@ -146,7 +148,8 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     model.explained_by_face = true;
     return model;
   };
-  if (model.residual_mm_median_before <= options.explained_mm && pinned_before <= options.explained_pinned) {
+  if (model.residual_mm_median_before <= options.explained_mm &&
+      model.residual_mm_p95_before <= options.explained_p95_mm) {
     return as_the_face();
   }
 
@@ -159,6 +162,12 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   first.muscle_prior_mm2 = std::max(ik.muscle_prior_mm2, options.first_pass_muscle_prior_mm2);
   later.muscle_prior_mm2 = std::max(ik.muscle_prior_mm2, options.muscle_prior_mm2);
   model.muscle_prior_mm2 = later.muscle_prior_mm2;
+  if (options.presets != nullptr) {
+    later.prior = std::make_shared<const DofPrior>(
+        PresetPrior(face, *options.presets, later.muscle_prior_mm2, options.prior_along));
+    model.preset_prior = true;
+    model.prior_along = options.prior_along;
+  }
   TakeSolve solve;
   for (int it = 0; it < options.iterations; ++it) {
     s.SetCorrection(correction());
@@ -227,8 +236,9 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   // A model that neither explains clearly more of the motion nor frees the bounds has fitted
   // the noise of a take the face already explains.
   const double pinned_after = CountPinned(face, solve.dofs).fraction;
-  const bool explains_more =
-      model.residual_mm_median_after <= (1.0 - options.min_improvement) * model.residual_mm_median_before;
+  const double keep = 1.0 - options.min_improvement;
+  const bool explains_more = model.residual_mm_median_after <= keep * model.residual_mm_median_before ||
+                             model.residual_mm_p95_after <= keep * model.residual_mm_p95_before;
   const bool frees_bounds = pinned_after <= pinned_before - options.min_pinned_drop && pinned_after <= 0.5 * pinned_before;
   if (!explains_more && !frees_bounds) {
     return as_the_face();
@@ -240,6 +250,33 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     model.take_max = model.take_max.cwiseMax(d);
   }
   return model;
+}
+
+DofPrior PresetPrior(const FaceModel& face, const ExpressionPresets& presets, double cost_mm2, double along) {
+  if (!(cost_mm2 >= 0.0 && std::isfinite(cost_mm2)) || !(along >= 0.0 && std::isfinite(along))) {
+    throw InputError("preset prior: the cost and the weight along the presets must be finite and >= 0");
+  }
+  const int n = face.DofCount(), m = face.JawDof();
+  const std::vector<Dof> info = face.Dofs();
+  Eigen::VectorXd range(m);
+  for (int k = 0; k < m; ++k) range[k] = std::max(info[k].max - info[k].min, 1e-12);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Identity(m, m);
+  for (const Eigen::VectorXd& b : presets.dofs) {
+    if (b.size() != n) throw InputError("preset prior: a preset does not match the face's DOFs");
+    const Eigen::VectorXd z = b.head(m).cwiseQuotient(range);
+    if (z.norm() < 1e-9) continue;
+    const Eigen::VectorXd u = z.normalized();
+    cov += along * u * u.transpose();
+  }
+  const Eigen::MatrixXd precision_z = cov.ldlt().solve(Eigen::MatrixXd::Identity(m, m)) *
+                                      (cost_mm2 / (face.mm_per_unit * face.mm_per_unit));
+  DofPrior prior;
+  prior.mean = Eigen::VectorXd::Zero(n);
+  prior.precision = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 0; k < m; ++k) {
+    for (int l = 0; l < m; ++l) prior.precision(k, l) = precision_z(k, l) / (range[k] * range[l]);
+  }
+  return prior;
 }
 
 PinnedReport CountPinned(const FaceModel& face, const std::vector<Eigen::VectorXd>& dofs, double tolerance) {
@@ -314,6 +351,8 @@ Json PerformerModel::ToJson(double mm_per_unit) const {
           {"markers", marker_names},
           {"dof_order", dof_names},
           {"muscle_prior_mm2", muscle_prior_mm2},
+          {"prior", preset_prior ? "presets" : "muscles"},
+          {"prior_along", prior_along},
           {"explained_by_face", explained_by_face},
           {"fitted_from", {{"source", source}, {"frames", frames}}},
           {"residual_mm",
@@ -379,6 +418,11 @@ PerformerModel PerformerModel::FromJson(const std::string& text, const std::stri
     }
   }
   m.muscle_prior_mm2 = GetNumberOr(doc, "muscle_prior_mm2", 0.0, src);
+  const std::string prior = GetStringOr(doc, "prior", "muscles", src);
+  if (prior != "presets" && prior != "muscles") throw InputError(src + ": prior: expected \"presets\" or \"muscles\"");
+  m.preset_prior = prior == "presets";
+  m.prior_along = GetNumberOr(doc, "prior_along", 10.0, src);
+  if (!(m.prior_along >= 0.0 && std::isfinite(m.prior_along))) throw InputError(src + ": prior_along: expected a number >= 0");
   if (HasField(doc, "explained_by_face")) {
     if (!doc["explained_by_face"].is_boolean()) throw InputError(src + ": explained_by_face: expected true or false");
     m.explained_by_face = doc["explained_by_face"].get<bool>();

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "ik/ik_solver.h"
+#include "muscle/presets.h"
 #include "util/json_util.h"
 
 namespace facecap {
@@ -39,6 +40,10 @@ struct PerformerModel {
   Eigen::VectorXd gain;                   // g_k (1: the model's own motion)
   Eigen::VectorXd take_min, take_max;     // each DOF's range over the calibration take
   double muscle_prior_mm2 = 0.0;          // the IK's muscle prior for this performer (IkOptions)
+  // The prior's shape: along the face's presets (PresetPrior, with `prior_along`), or the same
+  // for every muscle (IkOptions::muscle_prior_mm2).
+  bool preset_prior = false;
+  double prior_along = 10.0;
   // The face model alone explained the calibration take (PerformerFitOptions::explained_mm):
   // the correction is zero.
   bool explained_by_face = false;
@@ -70,8 +75,11 @@ struct PerformerFitOptions {
   // first pass explains motion with the jaw and with muscles that clearly fit it, so that motion
   // no muscle of the model makes is left in the residual, where the cross terms can take it.
   double first_pass_muscle_prior_mm2 = 25.0;
-  // A muscle's cost at its full range in the later solves and in the performer's (mm²).
-  double muscle_prior_mm2 = 8.0;
+  // A muscle's cost at its full range in the later solves and in the performer's (mm²); with
+  // `presets`, off every preset (PresetPrior), else for every muscle alike.
+  double muscle_prior_mm2 = 16.0;
+  const ExpressionPresets* presets = nullptr;  // not owned; null: the same prior for every muscle
+  double prior_along = 10.0;
   // Ridge of the cross terms, in frames at a DOF's full range: a DOF the take drives little
   // learns little.
   double ridge_frames = 20.0;
@@ -83,12 +91,16 @@ struct PerformerFitOptions {
   double gain_fill = 0.9;
   double max_gain = 3.0;
   double gain_step = 1.5;  // the most a gain grows in one pass
-  // A take the face model alone solves with a median IK residual of at most `explained_mm` and
-  // at most `explained_pinned` of its frames pinned is the face's own: no correction is fitted.
+  // A take the face model alone solves with a median IK residual of at most `explained_mm` and a
+  // 95th percentile of at most `explained_p95_mm` is the face's own: no frame shows motion the
+  // model cannot make beyond the sensor's noise, and no correction is fitted (a DOF the markers
+  // cannot tell from another may still drift to a bound there: that is the markers' ambiguity,
+  // not the performer's).
   double explained_mm = 0.5;
-  double explained_pinned = 0.01;
-  // A fitted model is kept only when it lowers the median residual by `min_improvement` (a
-  // fraction), or the fraction of pinned frames by `min_pinned_drop` and at least by half;
+  double explained_p95_mm = 0.75;
+  // A fitted model is kept only when it lowers the median or the 95th-percentile residual by
+  // `min_improvement` (a fraction), or the fraction of pinned frames by `min_pinned_drop` and at
+  // least by half;
   // otherwise the take is the face's own (its residual is noise, which no correction should
   // learn).
   double min_improvement = 0.2;
@@ -116,6 +128,16 @@ struct TakeSolve {
 };
 TakeSolve SolveTake(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
                     const PerformerModel* performer);
+
+// A prior over muscle combinations from the face's presets (in the spirit of the local models of
+// Chai et al. 2003, learned here from the presets rather than a motion database): in units of
+// the muscles' ranges, z = φ / range, the cost is cost_mm2 · zᵀ (I + along · Σ_i û_i û_iᵀ)⁻¹ z,
+// û_i the unit direction of preset i's muscles. A muscle at its full range off every preset
+// costs cost_mm2 of marker residual; the same along a preset (a smile's two zygomatics) about
+// `along` + 1 times less, so an expression the presets know is barely shrunk while a combination
+// they never make (a sneer while the jaw opens) must be asked for by the markers. The jaw and
+// the gaze are free (zero rows and columns).
+DofPrior PresetPrior(const FaceModel& face, const ExpressionPresets& presets, double cost_mm2, double along = 10.0);
 
 // Frames whose DOFs sit on a bound other than their rest value (a muscle relaxed at 0 is at rest,
 // not pinned): within `tolerance` of the DOF's range. The measure of a solve forced against the

@@ -223,7 +223,9 @@ PerformerModel FitFromTake(const MarkerTrajectories& t, const std::string& sourc
                            const ImportOptions& options) {
   const std::unique_ptr<Pipeline> p = MakePipeline(prep);
   const TakeGoals take = RunFrames(t, prep, p.get(), nullptr, nullptr, nullptr);
-  return FitPerformer(p->ik_solver(), take, prep.pipeline.ik, options.performer_fit, source);
+  PerformerFitOptions fit = options.performer_fit;
+  if (fit.presets == nullptr) fit.presets = &prep.face.presets;
+  return FitPerformer(p->ik_solver(), take, prep.pipeline.ik, fit, source);
 }
 
 }  // namespace

@@ -182,7 +182,9 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
       if (options.progress) options.progress(i + 1, 2 * reader.size());
     }
     try {
-      performer = FitPerformer(first.ik_solver(), take, po.ik, options.performer_fit, session_dir.string());
+      PerformerFitOptions fit = options.performer_fit;
+      if (fit.presets == nullptr) fit.presets = &loaded.presets;
+      performer = FitPerformer(first.ik_solver(), take, po.ik, fit, session_dir.string());
       performer_from = "fitted from the session";
     } catch (const InputError& e) {
       performer_from = std::string("none (not calibrated: ") + e.what() + ")";

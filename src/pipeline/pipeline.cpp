@@ -99,6 +99,7 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
     }
   }
   base_muscle_prior_mm2_ = options_.ik.muscle_prior_mm2;
+  base_prior_ = options_.ik.prior;
   anchors_ = t.AnchorIndices();
   expression_ = std::make_unique<ExpressionEstimator>(&deformer_, face->presets, options.expression);
   dofs_ = face->face.NeutralDofs();
@@ -132,12 +133,17 @@ void Pipeline::SetPerformer(const PerformerModel& performer) {
     ik_.SetCorrection(Eigen::MatrixXd());
     expression_->SetCorrection(Eigen::MatrixXd());
     options_.ik.muscle_prior_mm2 = base_muscle_prior_mm2_;
+    options_.ik.prior = base_prior_;
     return;
   }
   performer.CheckFor(face_->face, ik_.bindings(), "the performer model");
   ik_.SetCorrection(performer.correction);
   expression_->SetCorrection(performer.correction);
   options_.ik.muscle_prior_mm2 = std::max(base_muscle_prior_mm2_, performer.muscle_prior_mm2);
+  options_.ik.prior = performer.preset_prior
+                          ? std::make_shared<const DofPrior>(PresetPrior(face_->face, face_->presets,
+                                                                         options_.ik.muscle_prior_mm2, performer.prior_along))
+                          : base_prior_;
 }
 
 void Pipeline::FinishNeutral(const NeutralReference& neutral) {

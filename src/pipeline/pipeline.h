@@ -126,6 +126,7 @@ class Pipeline {
   std::unique_ptr<ExpressionEstimator> expression_;
   std::vector<int> anchors_;
   double base_muscle_prior_mm2_ = 0.0;  // options.ik's, restored when the performer is removed
+  std::shared_ptr<const DofPrior> base_prior_;
 
   NeutralReference neutral_;
   Eigen::Matrix3Xd neutral_anchor_frame_;  // anchors of the first neutral frame, in the head frame
