@@ -5,6 +5,7 @@
 #include "gui_test_main.h"
 
 #include <QApplication>
+#include <QListWidget>
 #include <QMessageBox>
 #include <QSignalSpy>
 #include <QSlider>
@@ -20,6 +21,7 @@
 #include "calibration_wizard.h"
 #include "expression_chart.h"
 #include "main_window.h"
+#include "performer_calibration.h"
 #include "tracking_panel.h"
 #include "rbf/rbf.h"
 #include "test_faces.h"
@@ -356,6 +358,59 @@ TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
   EXPECT_EQ(window.expression_chart()->series_count(), 6);
   EXPECT_TRUE(window.expression_chart()->estimate_text().startsWith("Estimate: "));
   EXPECT_FALSE(window.expression_chart()->estimate_text().contains(QChar(0x2014)));
+}
+
+TEST(Gui, PerformerCalibrationPromptsEachPoseFitsAndSavesThePerformer) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  const auto dir = TestTempDir();
+  window.SetPerformerPath(QString::fromStdString((dir / "performer.json").string()));
+  PerformerCalibration* dialog = window.OpenPerformerCalibration();
+  // Short poses (counted in the source's frames, so the same on any machine).
+  dialog->SetTiming(0.1, 0.25);
+  dialog->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(dialog));
+
+  // Started before the neutral is captured, the first poses see no solved frame: refused, naming
+  // them, and nothing is written.
+  window.StartDemo();
+  dialog->Start();
+  ASSERT_TRUE(WaitFor([&] { return dialog->finished(); }, 120.0));
+  const QStringList missing = dialog->MissingPoses();
+  ASSERT_FALSE(missing.isEmpty());
+  EXPECT_EQ(missing.front(), "neutral");
+  const auto* result = dialog->findChild<QLabel*>("performer_result");
+  ASSERT_NE(result, nullptr);
+  EXPECT_TRUE(result->text().contains("No frame was solved while these poses were held: neutral"))
+      << result->text().toStdString();
+  EXPECT_FALSE(std::filesystem::exists(dir / "performer.json"));
+
+  // After the neutral capture every pose is held over solved frames; the take is fitted and saved.
+  ASSERT_TRUE(WaitForSolvedFrames(window));
+  dialog->Start();
+  ASSERT_TRUE(WaitFor([&] { return dialog->pose() >= 4; }, 120.0));
+  // Restarting cleared the first take's ticks: only the poses held so far carry one.
+  const auto* list = dialog->findChild<QListWidget*>();
+  ASSERT_NE(list, nullptr);
+  EXPECT_TRUE(list->item(0)->text().startsWith(QString::fromUtf8("✓")));
+  EXPECT_FALSE(list->item(11)->text().startsWith(QString::fromUtf8("✓")));
+  if (const char* shots = std::getenv("FACECAP_SCREENSHOT_DIR"); shots && *shots) {
+    dialog->grab().save(QString(shots) + "/gui_performer_calibration.png");
+  }
+  ASSERT_TRUE(WaitFor([&] { return dialog->finished(); }, 120.0));
+  EXPECT_TRUE(dialog->MissingPoses().isEmpty()) << dialog->MissingPoses().join(", ").toStdString();
+  ASSERT_TRUE(WaitFor([&] { return result->text().contains("Saved to"); }, 30.0)) << result->text().toStdString();
+  ASSERT_TRUE(std::filesystem::exists(dir / "performer.json"));
+  const PerformerModel performer = PerformerModel::Load(dir / "performer.json");
+  EXPECT_EQ(performer.face, "default");
+  EXPECT_EQ(performer.marker_names.size(), window.face()->face.rig.markers.size());
+  EXPECT_GE(performer.frames, 12 * 20) << "every pose's frames are in the take";
+  // The window says what was fitted; a fitted model explains the take at least as well.
+  EXPECT_LE(performer.residual_mm_median_after, performer.residual_mm_median_before);
+  EXPECT_TRUE(result->text().contains(performer.explained_by_face ? "already explains this performer" : "Fitted from"))
+      << result->text().toStdString();
 }
 
 TEST(Gui, MovingADofSliderDuringCaptureStopsFollowingAndPosesTheFace) {

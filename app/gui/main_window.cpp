@@ -3,7 +3,9 @@
 #include <QActionGroup>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QDir>
 #include <QFileDialog>
+#include <QFileInfo>
 #include <QGridLayout>
 #include <QInputDialog>
 #include <QMenuBar>
@@ -23,6 +25,7 @@
 #include <cstring>
 
 #include "calibration_wizard.h"
+#include "performer_calibration.h"
 #include "capture/camera_stream.h"
 #include "gltf/gltf_export.h"
 #include "muscle/presets.h"
@@ -347,6 +350,8 @@ void MainWindow::BuildMenus() {
   capture->addAction(tr("Synthetic &demo"), this, &MainWindow::StartDemo);
   capture->addAction(pause_action_);
   capture->addAction(tr("S&top"), this, &MainWindow::StopSource);
+  capture->addSeparator();
+  capture->addAction(tr("Calibrate &performer…"), this, [this] { OpenPerformerCalibration()->show(); });
 
   QMenu* tools = menuBar()->addMenu(tr("&Tools"));
   tools->addAction(tr("&Calibration wizard…"), this, [this] {
@@ -878,7 +883,49 @@ QString MainWindow::OnWorker(const std::function<QString()>& call) {
 }
 
 QString MainWindow::SaveTemplate(const QString& path) {
-  return OnWorker([&] { return worker_->SaveTemplate(path); });
+  const QString error = OnWorker([&] { return worker_->SaveTemplate(path); });
+  if (error.isEmpty()) performer_path_ = QFileInfo(path).dir().filePath("performer.json");
+  return error;
+}
+
+PerformerCalibration* MainWindow::OpenPerformerCalibration() {
+  if (performer_calibration_ == nullptr) {
+    performer_calibration_ = new PerformerCalibration(this);
+    connect(this, &MainWindow::FrameShown, performer_calibration_, &PerformerCalibration::SetFrame);
+    connect(performer_calibration_, &PerformerCalibration::TakeFinished, this, &MainWindow::FinishPerformerCalibration);
+  }
+  return performer_calibration_;
+}
+
+void MainWindow::FinishPerformerCalibration() {
+  PerformerCalibration* dialog = performer_calibration_;
+  const QStringList missing = dialog->MissingPoses();
+  if (!missing.isEmpty()) {
+    dialog->ShowResult(tr("No frame was solved while these poses were held: %1. Capture the neutral face first and "
+                          "keep every sticker in view of both cameras, then press Restart. (A recording in progress "
+                          "goes on.)")
+                           .arg(missing.join(", ")),
+                       false);
+    return;
+  }
+  QString path = performer_path_;
+  if (path.isEmpty()) {
+    path = QFileDialog::getSaveFileName(this, tr("Save the performer"), "performer.json", tr("Performer (*.json)"));
+    if (path.isEmpty()) {
+      dialog->ShowResult(tr("Not saved: press Restart to calibrate again."), false);
+      return;
+    }
+  }
+  QString report;
+  const TakeGoals take = dialog->take();
+  const QString error = OnWorker([&] { return worker_->CalibratePerformer(take, path, &report); });
+  if (!error.isEmpty()) {
+    dialog->ShowResult(tr("Calibration failed: %1").arg(error), false);
+    return;
+  }
+  performer_path_ = path;
+  dialog->ShowResult(report + " " + tr("Saved to %1; facecap solves with it from now on.").arg(path), true);
+  statusBar()->showMessage(tr("Performer calibrated: %1").arg(path), 8000);
 }
 
 QString MainWindow::SaveRbf(const QString& path) {
@@ -886,7 +933,9 @@ QString MainWindow::SaveRbf(const QString& path) {
 }
 
 QString MainWindow::LoadTemplate(const QString& path) {
-  return OnWorker([&] { return worker_->LoadTemplate(path); });
+  const QString error = OnWorker([&] { return worker_->LoadTemplate(path); });
+  if (error.isEmpty()) performer_path_ = QFileInfo(path).dir().filePath("performer.json");
+  return error;
 }
 
 QString MainWindow::ExportScript(const QString& path) {

@@ -38,6 +38,7 @@
 namespace facecap {
 
 class MuscleEditor;
+class PerformerCalibration;
 class TrackingPanel;
 // Frame-to-face figures since the source was opened (or since ResetMeasurement()).
 struct LiveMeasurement {
@@ -131,6 +132,13 @@ class MainWindow : public QMainWindow {
   QString LoadTemplate(const QString& path);
   QString ExportScript(const QString& path);
 
+  // Capture ▸ Calibrate performer: the dialog (made on first use, performer_calibration.h). The
+  // fitted performer is saved to performer_path(): performer.json beside the marker template last
+  // saved or loaded, or where the user says when there is none.
+  PerformerCalibration* OpenPerformerCalibration();
+  void SetPerformerPath(const QString& path) { performer_path_ = path; }
+  const QString& performer_path() const { return performer_path_; }
+
  signals:
   void FrameShown(std::shared_ptr<const facecap::LiveFrame> frame);
   void SourceStatusChanged(bool capturing, const QString& message);
@@ -156,6 +164,7 @@ class MainWindow : public QMainWindow {
   void StorePreset();
   // Runs `call` on the worker thread and waits for its answer (file saves: milliseconds).
   QString OnWorker(const std::function<QString()>& call);
+  void FinishPerformerCalibration();
   QDockWidget* MakeDock(const QString& title, const QString& name, QWidget* body);
 
   std::unique_ptr<LoadedFace> loaded_;
@@ -167,6 +176,8 @@ class MainWindow : public QMainWindow {
 
   QThread worker_thread_;
   PipelineWorker* worker_ = nullptr;
+  PerformerCalibration* performer_calibration_ = nullptr;
+  QString performer_path_;
   SourceRequest request_;
   bool capturing_ = false;
   bool follow_capture_ = true;

@@ -411,6 +411,41 @@ QString PipelineWorker::SaveTemplate(const QString& path) {
   }
 }
 
+QString PipelineWorker::CalibratePerformer(const TakeGoals& take, const QString& path, QString* report) {
+  if (!pipeline_) return tr("No pipeline is running: open a capture source first.");
+  try {
+    PerformerFitOptions fit;
+    fit.presets = &face_->presets;
+    const PerformerModel model =
+        FitPerformer(pipeline_->ik_solver(), take, PipelineOptions().ik, fit, "the calibration take");
+    // Saved before it is applied: a file that cannot be written leaves the solve as it was.
+    model.Save(path.toStdString(), face_->face.mm_per_unit);
+    pipeline_->SetPerformer(model);
+    if (report != nullptr) {
+      if (model.explained_by_face) {
+        *report = tr("The face model already explains this performer (IK residual median %1 mm over %2 frames): "
+                     "nothing to correct.")
+                      .arg(model.residual_mm_median_before, 0, 'f', 2)
+                      .arg(model.frames);
+      } else {
+        QStringList gains;
+        for (std::size_t k = 0; k < model.dof_names.size(); ++k) {
+          const double g = model.gain[static_cast<Eigen::Index>(k)];
+          if (g != 1.0) gains << QString("%1 ×%2").arg(QString::fromStdString(model.dof_names[k])).arg(g, 0, 'f', 2);
+        }
+        *report = tr("Fitted from %1 frames: IK residual median %2 → %3 mm. Gains: %4.")
+                      .arg(model.frames)
+                      .arg(model.residual_mm_median_before, 0, 'f', 2)
+                      .arg(model.residual_mm_median_after, 0, 'f', 2)
+                      .arg(gains.isEmpty() ? tr("none") : gains.join(", "));
+      }
+    }
+    return {};
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+}
+
 QString PipelineWorker::SaveRbf(const QString& path) {
   if (!pipeline_) return tr("No pipeline is running: open a capture source first.");
   if (pipeline_->marker_map().empty()) {

@@ -99,6 +99,10 @@ class PipelineWorker : public QObject {
   // The solved DOFs as a muscle-parameter script: everything since recording started, else the
   // last five minutes.
   QString ExportScript(const QString& path);
+  // Fits the performer from `take` (PerformerCalibration) for the running pipeline's face and
+  // markers, solves with it from now on and saves it to `path`; "" or the error. `report` gets
+  // a line for the user (what was fitted).
+  QString CalibratePerformer(const facecap::TakeGoals& take, const QString& path, QString* report);
 
  signals:
   void ResultReady();  // a result is in the mailbox (at most one of these pending)
