@@ -22,7 +22,7 @@ MAP = {"forehead": "ForeHead_M", "nasion": "NoseTop", "left_outer_eye": "Leye_Ou
        "right_outer_eye": "Reye_Outside", "left_mid_brow": "Leyebrow_M", "right_mid_brow": "Reyebrow_M",
        "left_cheek": "Lcheek_Up", "right_cheek": "Rcheek_up", "left_mouth_corner": "Mouth_Lend",
        "right_mouth_corner": "Mouth_Rend", "upper_lip": "Mouth_Up", "lower_lip": "Mouth_Down", "chin": "Chin"}
-# region: (DOFs summed, the real feature's two markers, label)
+# region: (DOFs summed, or {DOF: weight} per unit of its range, the real feature's two markers, label)
 REGIONS = {
     "jaw": (["jaw"], ("Chin", "NoseHead"), "chin–nose tip"),
     "smile": (["zygomatic_major_L", "zygomatic_major_R"], ("Mouth_Lend", "Mouth_Rend"), "mouth corners"),
@@ -32,6 +32,9 @@ REGIONS = {
                ("Reyebrow_M", "Reye_Up"), "right brow–upper lid"),
     "sneer": (["labii_nasi_L", "labii_nasi_R", "inner_labii_nasi_L", "inner_labii_nasi_R"],
               ("NoseHead_L", "NoseHead_R"), "nose wings"),
+    # What widens the mouth less what narrows it, each by its range (default head: 10 and 5).
+    "mouth width": ({"zygomatic_major_L": 0.1, "zygomatic_major_R": 0.1, "orbicularis_oris": -0.2},
+                    ("Mouth_Lend", "Mouth_Rend"), "mouth corners"),
 }
 
 
@@ -56,7 +59,7 @@ def evaluate(take_markers, out_dir):
            "p95": summary["ik_residual_mm_p95"], "pinned_dofs": summary["pinned_dofs"], "series": {}}
     for region, (names, (a, b), _) in REGIONS.items():
         feature = np.linalg.norm(take_markers[a] - take_markers[b], axis=1)[frames]
-        solved = sum(dofs[n] for n in names)
+        solved = sum(w * dofs[n] for n, w in names.items()) if isinstance(names, dict) else sum(dofs[n] for n in names)
         row[region] = float(np.corrcoef(solved, feature)[0, 1]) if solved.std() > 0 else float("nan")
         row["series"][region] = (dofs["time_s"], feature, solved)
     return row
@@ -79,12 +82,12 @@ def main():
             subprocess.run([cli, "import", take, "--units", "cm", "--markers", map_path, "--out", d] + extra,
                            check=True, stdout=subprocess.DEVNULL)
             results[(name, mode)] = evaluate(markers, d)
-    print("| take | solve | frames with a DOF pinned | IK residual median / p95 (mm) | jaw r | smile r |"
-          " brow L / R r | sneer r |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| take | solve | frames with a DOF pinned | IK residual median / p95 (mm) | jaw r | mouth width r |"
+          " smile r | brow L / R r | sneer r |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for (name, mode), r in results.items():
         print(f"| {name} | {mode} | {100 * r['pinned']:.1f} % | {r['median']:.2f} / {r['p95']:.2f} | {r['jaw']:.3f} |"
-              f" {r['smile']:.2f} | {r['brow L']:.2f} / {r['brow R']:.2f} | {r['sneer']:.2f} |")
+              f" {r['mouth width']:.2f} | {r['smile']:.2f} | {r['brow L']:.2f} / {r['brow R']:.2f} | {r['sneer']:.2f} |")
     for (name, mode), r in results.items():
         print(f"{name}, {mode}: pinned DOFs " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in r["pinned_dofs"].items()))
 
@@ -92,7 +95,7 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     names = sorted({n for n, _ in results})[::-1]
-    shown = ["jaw", "smile", "sneer"]
+    shown = ["jaw", "mouth width", "sneer"]
     fig, axes = plt.subplots(len(shown), len(names), figsize=(7 * len(names), 2.6 * len(shown)), squeeze=False)
     for c, name in enumerate(names):
         for r_i, region in enumerate(shown):
@@ -101,12 +104,15 @@ def main():
             ax.plot(t, feature, color="black", lw=1.2, label=REGIONS[region][2] + " (real, mm)")
             ax.set_ylabel("mm")
             twin = ax.twinx()
+            dofs_label = REGIONS[region][0]
+            if isinstance(dofs_label, dict):
+                dofs_label = "zygomatics − orbicularis oris (by range)"
+            else:
+                dofs_label = "+".join(dofs_label[:2]) + ("…" if len(dofs_label) > 2 else "")
             for mode, colour in (("face model", "tab:red"), ("performer", "tab:blue")):
                 rr = results[(name, mode)]
                 _, _, solved = rr["series"][region]
-                twin.plot(t, solved, color=colour, lw=0.9, alpha=0.85,
-                          label=f"{'+'.join(REGIONS[region][0][:2])}{'…' if len(REGIONS[region][0]) > 2 else ''}"
-                                f", {mode} (r {rr[region]:.2f})")
+                twin.plot(t, solved, color=colour, lw=0.9, alpha=0.85, label=f"{dofs_label}, {mode} (r {rr[region]:.2f})")
             twin.set_ylabel("DOF")
             ax.set_title(f"{name} take: {region}")
             lines = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
