@@ -180,6 +180,7 @@ void BM_PerformerFit(benchmark::State& state) {
   const TakeGoals take = ThirtySecondTake(f);
   PerformerFitOptions options;
   options.explained_mm = 0.0;  // every pass runs, whatever the take's residual
+  options.presets = &f.loaded.presets;  // the prior import and process use
   for (auto _ : state) benchmark::DoNotOptimize(FitPerformer(*f.solver, take, IkOptions{}, options, "bench"));
 }
 BENCHMARK(BM_PerformerFit)->Unit(benchmark::kMillisecond);
