@@ -411,6 +411,15 @@ TEST(Gui, PerformerCalibrationPromptsEachPoseFitsAndSavesThePerformer) {
   EXPECT_LE(performer.residual_mm_median_after, performer.residual_mm_median_before);
   EXPECT_TRUE(result->text().contains(performer.explained_by_face ? "already explains this performer" : "Fitted from"))
       << result->text().toStdString();
+  // The file loads again; one for another face is refused by name and the solve goes on.
+  EXPECT_EQ(window.LoadPerformer(QString::fromStdString((dir / "performer.json").string())), QString());
+  PerformerModel other = performer;
+  other.face = "geoface";
+  other.Save(dir / "other.json", 1.0);
+  const QString refused = window.LoadPerformer(QString::fromStdString((dir / "other.json").string()));
+  EXPECT_TRUE(refused.contains("made for face 'geoface'")) << refused.toStdString();
+  const std::uint64_t shown = window.measurement().frames_shown;
+  EXPECT_TRUE(WaitFor([&] { return window.measurement().frames_shown > shown + 5; }, 30.0));
 }
 
 TEST(Gui, MovingADofSliderDuringCaptureStopsFollowingAndPosesTheFace) {

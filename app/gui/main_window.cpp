@@ -324,6 +324,16 @@ void MainWindow::BuildMenus() {
     const QString error = LoadTemplate(path);
     if (!error.isEmpty()) ShowError(tr("Load template"), error);
   });
+  file->addAction(tr("Load &performer…"), this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Load performer"), QString(), tr("Performer (*.json)"));
+    if (path.isEmpty()) return;
+    const QString error = LoadPerformer(path);
+    if (error.isEmpty()) {
+      statusBar()->showMessage(tr("Solving with the performer of %1").arg(path), 8000);
+    } else {
+      ShowError(tr("Load performer"), error);
+    }
+  });
   file->addAction(tr("Save &RBF coefficients…"), this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, tr("Save RBF coefficients"), "markers.rbf.json",
                                                       tr("RBF coefficients (*.json)"));
@@ -934,7 +944,22 @@ QString MainWindow::SaveRbf(const QString& path) {
 
 QString MainWindow::LoadTemplate(const QString& path) {
   const QString error = OnWorker([&] { return worker_->LoadTemplate(path); });
-  if (error.isEmpty()) performer_path_ = QFileInfo(path).dir().filePath("performer.json");
+  if (!error.isEmpty()) return error;
+  // The performer calibrated with this template travels with it.
+  performer_path_ = QFileInfo(path).dir().filePath("performer.json");
+  if (QFileInfo::exists(performer_path_)) {
+    const QString performer_error = LoadPerformer(performer_path_);
+    statusBar()->showMessage(performer_error.isEmpty()
+                                 ? tr("Loaded the template and the performer beside it (%1)").arg(performer_path_)
+                                 : tr("Loaded the template; the performer beside it was not used: %1").arg(performer_error),
+                             10000);
+  }
+  return {};
+}
+
+QString MainWindow::LoadPerformer(const QString& path) {
+  const QString error = OnWorker([&] { return worker_->LoadPerformer(path); });
+  if (error.isEmpty()) performer_path_ = path;
   return error;
 }
 

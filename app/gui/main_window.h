@@ -137,6 +137,8 @@ class MainWindow : public QMainWindow {
   // saved or loaded, or where the user says when there is none.
   PerformerCalibration* OpenPerformerCalibration();
   void SetPerformerPath(const QString& path) { performer_path_ = path; }
+  // Solves with a performer file from now on (File ▸ Load performer…); "" or the error.
+  QString LoadPerformer(const QString& path);
   const QString& performer_path() const { return performer_path_; }
 
  signals:

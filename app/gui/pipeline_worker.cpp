@@ -446,6 +446,18 @@ QString PipelineWorker::CalibratePerformer(const TakeGoals& take, const QString&
   }
 }
 
+QString PipelineWorker::LoadPerformer(const QString& path) {
+  if (!pipeline_) return tr("No pipeline is running: open a capture source first.");
+  try {
+    const PerformerModel model = PerformerModel::Load(path.toStdString());
+    model.CheckFor(face_->face, pipeline_->ik_solver().bindings(), path.toStdString());
+    pipeline_->SetPerformer(model);
+    return {};
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+}
+
 QString PipelineWorker::SaveRbf(const QString& path) {
   if (!pipeline_) return tr("No pipeline is running: open a capture source first.");
   if (pipeline_->marker_map().empty()) {

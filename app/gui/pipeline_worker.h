@@ -103,6 +103,9 @@ class PipelineWorker : public QObject {
   // markers, solves with it from now on and saves it to `path`; "" or the error. `report` gets
   // a line for the user (what was fitted).
   QString CalibratePerformer(const facecap::TakeGoals& take, const QString& path, QString* report);
+  // Solves with the performer of `path` (performer.json) from now on; "" or the error (a file
+  // made for another face or markers is refused by name, and the solve stays as it was).
+  QString LoadPerformer(const QString& path);
 
  signals:
   void ResultReady();  // a result is in the mailbox (at most one of these pending)
