@@ -351,7 +351,7 @@ TEST(RealTakes, CheekTakePinsLessAndLeavesLessUnexplained) {
   ASSERT_FALSE(cal.jaw.empty());
   EXPECT_LT(cal.summary.pinned.fraction, 0.5 * plain.summary.pinned.fraction);
   EXPECT_LT(cal.summary.ik_residual_mm_median, 0.4 * plain.summary.ik_residual_mm_median);
-  // docs/accuracy.md: 0.947 here (0.961 with the face model alone), just short of the 0.95
+  // docs/accuracy.md: 0.949 here (0.961 with the face model alone), just short of the 0.95
   // target: the smiles' lip motion shares the chin–nose distance.
   EXPECT_GE(Correlation(cal.jaw, cal.chin_nose), 0.94);
   EXPECT_LE(cal.summary.pinned.fraction, 0.05);

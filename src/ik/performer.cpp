@@ -153,9 +153,13 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     return as_the_face();
   }
 
+  // A gain scales the DOF's whole marker motion, the model's and its local terms alike: the local
+  // terms are per unit of the performer's own activation g_k φ_k.
   auto correction = [&]() {
-    Eigen::MatrixXd c = local_terms;
-    for (int k = 0; k < n; ++k) c.col(k) += (model.gain[k] - 1.0) * mean_jacobian.col(k);
+    Eigen::MatrixXd c(3 * markers, n);
+    for (int k = 0; k < n; ++k) {
+      c.col(k) = model.gain[k] * local_terms.col(k) + (model.gain[k] - 1.0) * mean_jacobian.col(k);
+    }
     return c;
   };
   IkOptions first = ik, later = ik;
@@ -197,9 +201,10 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
         const Eigen::VectorXd d = solve.dofs[f] - neutral;
         Eigen::Vector3d model_pos = plain.deformer().DeformVertex(solve.dofs[f], bindings[j].vertex) +
                                     c.middleRows(3 * j, 3) * d;
-        Eigen::Vector3d y = goal - model_pos + local_terms.middleRows(3 * j, 3) * d;
+        const Eigen::VectorXd active = model.gain.cwiseProduct(d);  // the performer's activations
+        Eigen::Vector3d y = goal - model_pos + local_terms.middleRows(3 * j, 3) * active;
         Eigen::VectorXd z(p);
-        for (Eigen::Index q = 0; q < p; ++q) z[q] = d[ks[q]] / range[ks[q]];
+        for (Eigen::Index q = 0; q < p; ++q) z[q] = active[ks[q]] / range[ks[q]];
         ztz.noalias() += z * z.transpose();
         zty.noalias() += z * y.transpose();
       }

@@ -70,7 +70,7 @@ struct PerformerModel {
 };
 
 struct PerformerFitOptions {
-  int iterations = 6;  // alternations of (solve every frame, refit C)
+  int iterations = 8;  // alternations of (solve every frame, refit C)
   // A muscle's cost at its full range during the first solve, in mm² of marker residual: the
   // first pass explains motion with the jaw and with muscles that clearly fit it, so that motion
   // no muscle of the model makes is left in the residual, where the cross terms can take it.
