@@ -340,14 +340,14 @@ Json PerformerModel::ToJson(double mm_per_unit) const {
     const auto kk = static_cast<Eigen::Index>(k);
     dofs[dof_names[k]] = {{"gain", gain[kk]}, {"take_range", {take_min[kk], take_max[kk]}}};
   }
-  Json cross = Json::object();
+  Json columns = Json::object();
   for (std::size_t j = 0; j < marker_names.size(); ++j) {
     Json per = Json::object();
     for (std::size_t k = 0; k < dof_names.size(); ++k) {
       const Eigen::Vector3d c = correction.block(3 * static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k), 3, 1);
       if (c.squaredNorm() > 0.0) per[dof_names[k]] = FromVec3(c);
     }
-    cross[marker_names[j]] = per;
+    columns[marker_names[j]] = per;
   }
   return {{"format", "facecap.performer"},
           {"version", 1},
@@ -364,7 +364,7 @@ Json PerformerModel::ToJson(double mm_per_unit) const {
            {{"before", {{"median", residual_mm_median_before}, {"p95", residual_mm_p95_before}}},
             {"after", {{"median", residual_mm_median_after}, {"p95", residual_mm_p95_after}}}}},
           {"dofs", dofs},
-          {"correction", cross}};
+          {"correction", columns}};
 }
 
 PerformerModel PerformerModel::FromJson(const std::string& text, const std::string& src) {
@@ -468,8 +468,8 @@ Json PerformerModel::SummaryJson(const std::string& from) const {
     const double g = m.gain[static_cast<Eigen::Index>(k)];
     if (g != 1.0) gains[m.dof_names[k]] = g;
   }
-  // The largest cross terms: a DOF's motion (mm over its take range) of a marker its model does
-  // not move.
+  // The largest corrections: a DOF's motion of a marker beyond the face model's, in mm over the
+  // DOF's range in the take.
   std::vector<std::tuple<double, std::string, std::string>> terms;
   for (std::size_t j = 0; j < m.marker_names.size(); ++j) {
     for (std::size_t k = 0; k < m.dof_names.size(); ++k) {

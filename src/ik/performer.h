@@ -10,15 +10,16 @@
 //
 // fitted from a take of that performer (FitPerformer), alternating a solve of every frame with a
 // ridge regression of what the solve left unexplained:
-//  - local terms: each DOF's extra motion of the markers near what it moves (the upper lip with
-//    the jaw; the cheek with the smile), regressed on the DOFs' values;
-//  - gains: a scale of a DOF's whole marker motion where the take drives it against its bound
-//    (C_k += (g_k − 1) J̄_k, J̄ its mean Jacobian over the take). The DOFs φ stay the face's
-//    own: a gain of 1.4 on the jaw means the performer's widest open is the avatar's widest.
-// The first solve weighs muscles heavily (a muscle must clearly fit before it moves), so that
-// motion no muscle of the model makes stays in the residual for the local terms to take rather
-// than in a muscle against its bound; the later solves, and the performer's own, keep a lighter
-// muscle prior (muscle_prior_mm2): the relaxed face unless the markers ask for more.
+//  - local terms L_k: each DOF's extra motion of the markers near what it moves (the upper lip
+//    with the jaw; the cheek with the smile), regressed on the performer's activations g_k φ_k;
+//  - gains g_k: a scale of a DOF's whole marker motion where the take drives it against its
+//    bound, C_k = g_k L_k + (g_k − 1) J̄_k (J̄ its mean Jacobian over the take). The DOFs φ stay
+//    the face's own: a gain of 1.4 on the jaw means the performer's widest open is the avatar's.
+// The first solve weighs every muscle heavily (a muscle must clearly fit before it moves), so
+// that motion no muscle of the model makes stays in the residual for the local terms to take
+// rather than in a muscle against its bound; the later solves, and the performer's own, keep a
+// prior over muscle combinations from the face's presets (PresetPrior): an expression the
+// presets know costs little, a combination they never make must be asked for by the markers.
 #pragma once
 
 #include <Eigen/Core>
@@ -73,20 +74,21 @@ struct PerformerFitOptions {
   int iterations = 8;  // alternations of (solve every frame, refit C)
   // A muscle's cost at its full range during the first solve, in mm² of marker residual: the
   // first pass explains motion with the jaw and with muscles that clearly fit it, so that motion
-  // no muscle of the model makes is left in the residual, where the cross terms can take it.
+  // no muscle of the model makes is left in the residual, where the local terms can take it.
   double first_pass_muscle_prior_mm2 = 25.0;
   // A muscle's cost at its full range in the later solves and in the performer's (mm²); with
   // `presets`, off every preset (PresetPrior), else for every muscle alike.
   double muscle_prior_mm2 = 16.0;
   const ExpressionPresets* presets = nullptr;  // not owned; null: the same prior for every muscle
   double prior_along = 10.0;
-  // Ridge of the cross terms, in frames at a DOF's full range: a DOF the take drives little
+  // Ridge of the local terms, in frames at a DOF's full range: a DOF the take drives little
   // learns little.
   double ridge_frames = 20.0;
   // A DOF takes terms only at markers within this distance (mm) of a vertex it moves.
   double reach_mm = 15.0;
-  // A DOF whose take quantile `gain_quantile` lies beyond `gain_fill` of its range gets the gain
-  // that brings it there (at most `max_gain`).
+  // A DOF whose take quantile `gain_quantile` (or 1 − it, towards a lower bound that is not its
+  // rest) lies beyond `gain_fill` of its range from rest grows its gain towards what brings it
+  // there, by at most `gain_step` a pass and to at most `max_gain`.
   double gain_quantile = 0.98;
   double gain_fill = 0.9;
   double max_gain = 3.0;
@@ -100,9 +102,8 @@ struct PerformerFitOptions {
   double explained_p95_mm = 0.75;
   // A fitted model is kept only when it lowers the median or the 95th-percentile residual by
   // `min_improvement` (a fraction), or the fraction of pinned frames by `min_pinned_drop` and at
-  // least by half;
-  // otherwise the take is the face's own (its residual is noise, which no correction should
-  // learn).
+  // least by half; otherwise the take is the face's own (its residual is noise, which no
+  // correction should learn).
   double min_improvement = 0.2;
   double min_pinned_drop = 0.05;
   void Validate() const;  // throws InputError
