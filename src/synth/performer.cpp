@@ -179,7 +179,7 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
       rig_(MakeStereoRig((options.Check(), options.rig))),
       motion_(options.head_motion, options.seed),
       deformer_(face_) {
-  face = face_;
+  face = face_;  // from here on the performer's own face (the given one without a variation)
   script_.Validate();
   mapping_ = MapScriptDofs(script_, face->DofNames());
   const double s = face->mm_per_unit;
