@@ -411,5 +411,52 @@ TEST(Cli, ExportThenImportTrajectories) {
   EXPECT_NE(r.err.find("unknown trajectory format"), std::string::npos) << r.err;
 }
 
+// The performer from the command line: a random performer's session processed (the performer
+// fitted from it by default), calibrate-performer from the processed folder, process with that
+// file, and the refusals.
+TEST(Cli, CalibratePerformerThenProcessWithIt) {
+  const fs::path dir = TestTempDir();
+  const std::string session = Quote((dir / "s").string());
+  RunResult r = RunCli("synth --face default --performance happiness --frames 150 --noise 2 --performer random "
+                       "--performer-seed 2 --out " + session);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "s" / "synth_performer.json"));
+  r = RunCli("process " + session + " --out " + Quote((dir / "fitted").string()) + " --quiet --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Json s = ParseJson(r.out, "stdout");
+  EXPECT_EQ(s["performer"]["from"], "fitted from the session");
+  EXPECT_TRUE(fs::exists(dir / "fitted" / "performer.json"));
+  EXPECT_TRUE(s.contains("solved_marker_rmse_mm"));
+  const double fitted_pinned = s["pinned_fraction"].get<double>();
+
+  // From the processed folder (its markers play themselves: no map needed).
+  r = RunCli("calibrate-performer " + Quote((dir / "fitted").string()) + " --out " +
+             Quote((dir / "performer.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("fitted the performer of"), std::string::npos) << r.out;
+  r = RunCli("process " + session + " --out " + Quote((dir / "with").string()) + " --quiet --json --performer " +
+             Quote((dir / "performer.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  s = ParseJson(r.out, "stdout");
+  EXPECT_EQ(s["performer"]["from"], (dir / "performer.json").string());
+  EXPECT_LE(s["pinned_fraction"].get<double>(), fitted_pinned + 0.05);
+
+  r = RunCli("process " + session + " --out " + Quote((dir / "plain").string()) + " --quiet --json --no-calibrate");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ParseJson(r.out, "stdout")["performer"]["from"], "none");
+  r = RunCli("process " + session + " --out x --no-calibrate --performer " + Quote((dir / "performer.json").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("give one"), std::string::npos) << r.err;
+  // A performer of the default head refused for GeoFace, naming both.
+  r = RunCli("process " + session + " --face geoface --out " + Quote((dir / "g").string()) + " --quiet --performer " +
+             Quote((dir / "performer.json").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("made for face 'default'"), std::string::npos) << r.err;
+  // A trajectory file needs its marker map.
+  r = RunCli("calibrate-performer " + Quote((dir / "s" / "synth_performer.json").string()) + " --out x.json");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--markers"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace facecap
