@@ -91,9 +91,7 @@ void PerformerCalibration::SetFrame(std::shared_ptr<const facecap::LiveFrame> fr
   // range of motion, not only the apexes.
   if (r.goals.cols() > 0) {
     take_.goals.push_back(r.goals);
-    std::vector<bool> found(r.lost.size());
-    for (std::size_t j = 0; j < r.lost.size(); ++j) found[j] = !r.lost[j];
-    take_.valid.push_back(found);
+    take_.valid.push_back(r.Found());
     if (state_ == State::kHold) ++solved_per_pose_[static_cast<std::size_t>(pose_)];
   }
   Advance(frame->fps > 0.0 ? frame->fps : 30.0);

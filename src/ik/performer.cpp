@@ -3,21 +3,25 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tuple>
 
 #include "util/error.h"
+#include "util/stats.h"
 #include "util/file_util.h"
 
 namespace facecap {
 namespace {
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+// Each DOF's range over a take's solved frames.
+void SetTakeRange(const std::vector<Eigen::VectorXd>& dofs, PerformerModel* model) {
+  const auto n = model->gain.size();
+  model->take_min = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  model->take_max = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
+  for (const Eigen::VectorXd& d : dofs) {
+    model->take_min = model->take_min.cwiseMin(d);
+    model->take_max = model->take_max.cwiseMax(d);
+  }
 }
 
 TakeSolve SolveWith(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik) {
@@ -140,11 +144,7 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     model.preset_prior = false;
     model.residual_mm_median_after = model.residual_mm_median_before;
     model.residual_mm_p95_after = model.residual_mm_p95_before;
-    model.take_min = model.take_max = neutral;
-    for (const Eigen::VectorXd& d : before.dofs) {
-      model.take_min = model.take_min.cwiseMin(d);
-      model.take_max = model.take_max.cwiseMax(d);
-    }
+    SetTakeRange(before.dofs, &model);
     model.explained_by_face = true;
     return model;
   };
@@ -248,12 +248,7 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   if (!explains_more && !frees_bounds) {
     return as_the_face();
   }
-  model.take_min = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
-  model.take_max = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
-  for (const Eigen::VectorXd& d : solve.dofs) {
-    model.take_min = model.take_min.cwiseMin(d);
-    model.take_max = model.take_max.cwiseMax(d);
-  }
+  SetTakeRange(solve.dofs, &model);
   return model;
 }
 

@@ -10,16 +10,10 @@
 #include "pipeline/performance_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/stats.h"
 
 namespace facecap {
 namespace {
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1));
-  return v[std::max<std::size_t>(k, 0)];
-}
 
 // Frame f's positions of the driven markers (3 × markers, mm) and which of them were measured.
 void FrameMarkers(const MarkerTrajectories& t, const std::vector<int>& external, int f, Eigen::Matrix3Xd* world,
@@ -270,8 +264,8 @@ ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string&
   std::vector<Eigen::VectorXd> dofs;
   RunFrames(t, prep, pipeline.get(), &writer, &s, &dofs);
   s.pinned = CountPinned(prep.face.face, dofs);
-  s.ik_residual_mm_median = Percentile(writer.ik_residuals_mm(), 0.5);
-  s.ik_residual_mm_p95 = Percentile(writer.ik_residuals_mm(), 0.95);
+  s.ik_residual_mm_median = Quantile(writer.ik_residuals_mm(), 0.5);
+  s.ik_residual_mm_p95 = Quantile(writer.ik_residuals_mm(), 0.95);
   writer.Write(out_dir, *pipeline);
   if (!performer.empty() && options.performer_file.empty()) {
     performer.Save(out_dir / "performer.json", prep.face.face.mm_per_unit);

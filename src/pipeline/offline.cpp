@@ -176,9 +176,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
       const FrameRecord r = first.Process(frame);
       if (r.goals.cols() == 0) continue;
       take.goals.push_back(r.goals);
-      std::vector<bool> found(r.lost.size());
-      for (std::size_t j = 0; j < r.lost.size(); ++j) found[j] = !r.lost[j];
-      take.valid.push_back(found);
+      take.valid.push_back(r.Found());
       if (options.progress) options.progress(i + 1, 2 * reader.size());
     }
     try {

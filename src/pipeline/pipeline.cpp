@@ -44,6 +44,12 @@ void PipelineOptions::Validate() const {
   }
 }
 
+std::vector<bool> FrameRecord::Found() const {
+  std::vector<bool> found(lost.size());
+  for (std::size_t j = 0; j < lost.size(); ++j) found[j] = !lost[j];
+  return found;
+}
+
 MarkerTemplate TemplateForFace(const FaceModel& face) {
   MarkerTemplate t;
   t.face = face.name;

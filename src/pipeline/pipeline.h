@@ -71,6 +71,7 @@ struct FrameRecord {
   ExpressionEstimate expression;
   StageTimes times;
   TrackingResult tracking_result;  // candidates and 2-D positions, for overlays
+  std::vector<bool> Found() const;  // per marker: measured in this frame (not lost)
 };
 
 // The template for a face's markers: names, roles, vertices and their layout (mm, camera-like
