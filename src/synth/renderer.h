@@ -133,7 +133,7 @@ struct RenderOptions {
   // SyntheticPerformer) before and after each view. Empty: not called. The GUI's live demo
   // passes sched_yield: a thread of the viewport or of the X server that the kernel queued
   // behind the camera's thread then runs at the next yield point rather than at the
-  // scheduler's next tick, 4 ms later on the 2-core machine of the README's latency section,
+  // scheduler's next tick, 4 ms later on the 2-core machine of docs/performance.md "Frame-to-face latency",
   // while the other core may sit idle. A camera is hardware and holds up none of the
   // threads its frames are shown with; the synthetic one should hold them up as little as it can.
   std::function<void()> yield_point;

@@ -13,7 +13,7 @@
 //    capture (SetMeasurementNoise): depth, and a sticker seen obliquely, count for less. The
 //    default: on seven synthetic performances with head motion it took the marker error from
 //    0.46–0.51 to 0.34–0.40 mm and the still jitter from 0.11–0.21 to 0.08–0.17 mm against
-//    One-Euro (README).
+//    One-Euro (docs/accuracy.md).
 //  - kNone.
 // A lost sample (NaN) is not filtered in; the filter restarts when the marker comes back.
 #pragma once
