@@ -58,7 +58,7 @@ void ExpressionEstimator::SetCorrection(const Eigen::MatrixXd& correction) {
   if (correction.size() != 0 && (correction.rows() != rows || correction.cols() != weights_.size())) {
     throw InputError("expression estimation: a marker correction of another size than the face's markers and DOFs");
   }
-  correction_ = correction;
+  correction_ = correction.size() != 0 && correction.isZero(0.0) ? Eigen::MatrixXd() : correction;
   if (options_.space == ExpressionSpace::kMarkers) {
     preset_markers_.clear();
     for (const Eigen::VectorXd& p : presets_) preset_markers_.push_back(Markers(p));

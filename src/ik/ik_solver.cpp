@@ -83,6 +83,11 @@ void IkSolver::SetCorrection(const Eigen::MatrixXd& correction) {
                      " markers and " + std::to_string(neutral_.size()) + " DOFs");
   }
   if (!correction.allFinite()) throw InputError("IK: the marker correction holds a value that is not finite");
+  // A zero correction (a performer the face explains) is none: the solve skips its products.
+  if (correction.isZero(0.0)) {
+    correction_.resize(0, 0);
+    return;
+  }
   correction_ = correction;
 }
 

@@ -111,7 +111,7 @@ class IkSolver {
   Eigen::Matrix3Xd MarkerPositions(const Eigen::VectorXd& dofs) const;
 
   // A performer's linear correction of the marker model (ik/performer.h): (3 · markers) × DOFs,
-  // model units per DOF unit, about the neutral DOFs; an empty matrix removes it. Throws
+  // model units per DOF unit, about the neutral DOFs; an empty (or zero) matrix removes it. Throws
   // InputError for another size or a value that is not finite.
   void SetCorrection(const Eigen::MatrixXd& correction);
   const Eigen::MatrixXd& correction() const { return correction_; }
