@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -18,6 +19,8 @@
 #include "synth/synth_session.h"
 #include "test_faces.h"
 #include "util/error.h"
+#include "util/file_util.h"
+#include "util/json_util.h"
 
 namespace facecap {
 namespace {
@@ -158,6 +161,11 @@ TEST(Import, C3dOfTheTrueMarkersRecoversDofsAtLeastAsWellAsTheCameras) {
   EXPECT_LT(s.ik_residual_mm_median, 0.5);
   EXPECT_LT(s.ik_residual_mm_p95, 1.0);
   EXPECT_GE(s.ik_residual_mm_p95, s.ik_residual_mm_median);
+  ASSERT_EQ(s.marker_residuals.size(), 13u) << "every driven marker";
+  for (const ImportSummary::MarkerResidual& m : s.marker_residuals) {
+    EXPECT_LE(m.median_mm, m.p95_mm) << m.marker;
+    EXPECT_LT(m.p95_mm, 1.5) << m.marker << ": the true markers are the face's own";
+  }
   for (const char* f : {"markers.csv", "dofs.csv", "script.fcs", "expression.csv", "template.json", "rbf.json",
                         "summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(tmp / "import" / f)) << f;
@@ -199,6 +207,22 @@ TEST(Import, C3dOfTheTrueMarkersRecoversDofsAtLeastAsWellAsTheCameras) {
   EXPECT_FALSE(out.valid[95][kGapAnchor]);
   EXPECT_TRUE(out.valid[85][kGapMarker]);
   EXPECT_EQ(out.names[0], "forehead");
+
+  // A sticker that slipped 6 mm after the neutral stands out in the per-marker residuals.
+  MarkerTrajectories slipped = read;
+  const int kSlipped = 9;  // an expression marker
+  ASSERT_NE(kSlipped, kGapMarker);
+  for (int f = 40; f < kFrames; ++f) slipped.positions_mm[f].col(kSlipped) += Eigen::Vector3d(4.0, -4.0, 2.0);
+  ImportOptions plain;
+  plain.calibrate = false;
+  const ImportSummary ss = ImportTrajectories(slipped, "slipped", ExtMap(face.face), tmp / "slipped", plain);
+  const auto worst = std::max_element(ss.marker_residuals.begin(), ss.marker_residuals.end(),
+                                      [](const auto& a, const auto& b) { return a.median_mm < b.median_mm; });
+  const std::string slipped_name = read.names[kSlipped].substr(std::string("EXT_").size());
+  EXPECT_EQ(worst->marker, slipped_name);
+  EXPECT_GT(worst->median_mm, 2.0);
+  const Json js = Json::parse(ReadTextFile(tmp / "slipped" / "summary.json"));
+  EXPECT_NEAR(js["marker_residual_mm"][slipped_name]["median"].get<double>(), worst->median_mm, 1e-9);
 }
 
 TEST(Import, ANeutralRangeIsUsedAndBadRangesAreRefused) {

@@ -66,6 +66,8 @@ std::string MarkerMap::ToJson() const {
 Json ImportSummary::ToJson() const {
   Json pinned_dofs = Json::object();
   for (const auto& [name, fraction] : pinned.per_dof) pinned_dofs[name] = fraction;
+  Json residuals = Json::object();
+  for (const MarkerResidual& m : marker_residuals) residuals[m.marker] = {{"median", m.median_mm}, {"p95", m.p95_mm}};
   return {{"frames", frames},
           {"markers_used", markers_used},
           {"rate_hz", rate_hz},
@@ -76,7 +78,8 @@ Json ImportSummary::ToJson() const {
           {"head_frame_lost", head_frame_lost},
           {"performer", performer_model.SummaryJson(performer)},
           {"pinned_fraction", pinned.fraction},
-          {"pinned_dofs", pinned_dofs}};
+          {"pinned_dofs", pinned_dofs},
+          {"marker_residual_mm", residuals}};
 }
 
 namespace {
@@ -190,12 +193,15 @@ std::unique_ptr<Pipeline> MakePipeline(const PreparedImport& prep) {
 }
 
 // Every frame through `pipeline` (with `prep`'s neutral); `writer` (may be null) gets each
-// record. Returns the IK's goals of the solved frames, for calibration, and their DOFs.
+// record, and `s` (may be null) the gaps, the lost head frames and the per-marker residuals.
+// Returns the IK's goals of the solved frames, for calibration, and their DOFs.
 TakeGoals RunFrames(const MarkerTrajectories& t, const PreparedImport& prep, Pipeline* pipeline,
                     PerformanceWriter* writer, ImportSummary* s, std::vector<Eigen::VectorXd>* dofs) {
   TakeGoals take;
   Eigen::Matrix3Xd world;
   std::vector<bool> found;
+  const std::vector<MarkerBinding>& bindings = pipeline->ik_solver().bindings();
+  std::vector<std::vector<double>> residual_mm(bindings.size());
   for (int f = 0; f < t.frames(); ++f) {
     FrameMarkers(t, prep.external, f, &world, &found);
     const FrameRecord r = pipeline->ProcessMarkers(world, found, t.time_s[f]);
@@ -208,6 +214,20 @@ TakeGoals RunFrames(const MarkerTrajectories& t, const PreparedImport& prep, Pip
       take.goals.push_back(r.goals);
       take.valid.push_back(found);
       if (dofs != nullptr) dofs->push_back(r.dofs);
+      if (s != nullptr) {
+        const Eigen::Matrix3Xd solved = pipeline->ik_solver().MarkerPositions(r.dofs);
+        for (std::size_t j = 0; j < bindings.size(); ++j) {
+          if (!found[j] || !r.goals.col(j).allFinite()) continue;
+          residual_mm[j].push_back((solved.col(j) - r.goals.col(j)).norm() * prep.face.face.mm_per_unit);
+        }
+      }
+    }
+  }
+  if (s != nullptr) {
+    s->marker_residuals.clear();
+    for (std::size_t j = 0; j < bindings.size(); ++j) {
+      if (residual_mm[j].empty()) continue;
+      s->marker_residuals.push_back({bindings[j].name, Quantile(residual_mm[j], 0.5), Quantile(residual_mm[j], 0.95)});
     }
   }
   return take;

@@ -55,6 +55,14 @@ struct ImportSummary {
   std::string performer = "none";
   PerformerModel performer_model;  // empty for "none"
   PinnedReport pinned;             // frames with a DOF on a bound other than its rest value
+  // Per driven marker (the face's order): the median and 95th percentile over the solved frames
+  // of its distance (mm) from where the solved face puts it: a sticker the face cannot follow
+  // (misplaced, or moving in a way no DOF makes) stands out here.
+  struct MarkerResidual {
+    std::string marker;
+    double median_mm = 0.0, p95_mm = 0.0;
+  };
+  std::vector<MarkerResidual> marker_residuals;
   Json ToJson() const;
 };
 
