@@ -44,6 +44,7 @@ struct SynthArgs {
   std::string range = "studio";
   std::string performer = "self";
   std::uint64_t performer_seed = 0;
+  WebcamOptions webcam;
 };
 
 }  // namespace
@@ -102,6 +103,21 @@ void AddSynthCommand(CLI::App& app) {
                   "stronger or weaker muscles, skin motion no muscle makes) | synth_performer.json")
       ->capture_default_str();
   cmd->add_option("--performer-seed", a->performer_seed, "Seed of the random performer (default: --seed)");
+  // The synthetic webcam (synth/webcam.h).
+  cmd->add_option("--camera-offset-ms", a->webcam.right_offset_ms,
+                  "The right camera's clock ahead of the left's, ms (unsynchronised webcams: up to half a frame)")
+      ->capture_default_str();
+  cmd->add_option("--camera-drift-ppm", a->webcam.right_drift_ppm, "How fast the right camera's clock runs ahead, ppm")
+      ->capture_default_str();
+  cmd->add_option("--jpeg-quality", a->webcam.jpeg_quality,
+                  "Motion-JPEG at this quality (1–100, 4:2:0 chroma; frames stored as the decoded BGR); 0: YUYV")
+      ->capture_default_str();
+  cmd->add_option("--exposure-wander", a->webcam.exposure_wander,
+                  "Automatic exposure: relative size of its drift and jumps per camera (e.g. 0.15)")
+      ->capture_default_str();
+  cmd->add_option("--white-balance-wander", a->webcam.white_balance_wander,
+                  "Automatic white balance: relative size of the blue and red gains' drift and jumps (e.g. 0.1)")
+      ->capture_default_str();
   cmd->callback([a]() {
     const LoadedFace loaded = LoadFace(a->face);
     std::shared_ptr<const PerformerVariation> variation;
@@ -119,6 +135,7 @@ void AddSynthCommand(CLI::App& app) {
     o.rig.vertical = !a->horizontal;
     o.fps = a->fps;
     o.seed = a->seed;
+    o.webcam = a->webcam;
     o.face_distance_mm = a->distance;
     o.view_elevation_deg = a->elevation;
     o.head_motion.enabled = a->head_motion == "on";

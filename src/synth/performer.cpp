@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <random>
 
+#include "capture/yuv.h"
 #include "muscle/presets.h"
 #include "util/error.h"
 
@@ -131,6 +132,7 @@ void SynthOptions::Check() const {
   rig.Check();
   head_motion.Check();
   render.Check();
+  webcam.Check();
   if (!(fps > 0.0 && fps <= 10000.0)) throw InputError("synth: fps must be in (0, 10000]");
   if (!(std::abs(view_elevation_deg) <= 45.0)) throw InputError("synth: view elevation must be in [-45, 45] degrees");
   if (!(face_distance_mm > 100.0) || !std::isfinite(face_distance_mm)) {
@@ -294,14 +296,22 @@ bool SyntheticPerformer::HandAt(double t_s, Ellipsoid* hand) const {
 
 void SyntheticPerformer::Render(std::int64_t frame, SynthFrame* out) {
   const double t = FrameTime(frame);
-  RenderPose(frame, DofsAt(t), WorldFromHeadAt(t), out);
+  const double t_right = options_.webcam.CaptureTime(1, t);
+  if (t_right == t) {
+    RenderPose(frame, DofsAt(t), WorldFromHeadAt(t), out);
+  } else {
+    RenderViews(frame, {DofsAt(t), DofsAt(t_right)}, {WorldFromHeadAt(t), WorldFromHeadAt(t_right)}, out);
+  }
 }
 
-void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& dofs_in,
+void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& dofs,
                                     const Eigen::Isometry3d& world_from_head, SynthFrame* out) {
+  RenderViews(frame, {dofs, dofs}, {world_from_head, world_from_head}, out);
+}
+
+void SyntheticPerformer::BuildScene(double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head,
+                                    Scene* scene, bool* hand_active) {
   const FaceModel& face = *face_;
-  const double t = FrameTime(frame);
-  const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   const double s = face.mm_per_unit;
   const Eigen::Matrix3d rot = world_from_head.linear();
   const Eigen::Vector3d tr = world_from_head.translation();
@@ -317,16 +327,16 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
   world_normals_ = rot * model_normals_;
 
   const Appearance appearance = AppearanceAt(t);
-  Scene scene;
-  scene.lighting = appearance.lighting;
-  scene.lighting.to_light.normalize();
-  scene.sticker_rgb = options_.marker_rgb;
+  *scene = Scene();
+  scene->lighting = appearance.lighting;
+  scene->lighting.to_light.normalize();
+  scene->sticker_rgb = options_.marker_rgb;
   SceneMesh skin;
   skin.positions = &world_positions_;
   skin.normals = &world_normals_;
   skin.triangles = &face.triangles;
   skin.albedo = (face.skin_colour * static_cast<float>(appearance.skin_tone)).cwiseMin(1.0f);
-  scene.meshes.push_back(skin);
+  scene->meshes.push_back(skin);
   for (size_t e = 0; e < eye_meshes_.size(); ++e) {
     const Eigen::Isometry3d eye_from_neutral = deformer_.EyeFromNeutral(dofs, static_cast<int>(e));
     const Eigen::Matrix3d eye_rot = rot * eye_from_neutral.linear();
@@ -338,7 +348,7 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
     eye.normals = &eye_normals_[e];
     eye.triangles = &eye_meshes_[e].triangles;
     eye.colours = &eye_meshes_[e].colours;
-    scene.meshes.push_back(eye);
+    scene->meshes.push_back(eye);
   }
   for (size_t k = 0; k < face.rig.markers.size(); ++k) {
     Sticker st;
@@ -347,22 +357,47 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
     for (int v : sticker_support_[k]) normal += world_normals_.col(v);
     st.normal = normal.norm() > 1e-9 ? normal.normalized() : rot * Eigen::Vector3d::UnitZ();
     st.radius_mm = 0.5 * options_.marker_diameter_mm;
-    scene.stickers.push_back(st);
+    scene->stickers.push_back(st);
   }
   Ellipsoid hand;
-  const bool hand_active = HandAt(t, &hand);
-  if (hand_active) scene.occluders.push_back(hand);
+  *hand_active = HandAt(t, &hand);
+  if (*hand_active) scene->occluders.push_back(hand);
+}
 
+void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen::VectorXd, 2>& dofs_in,
+                                     const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out) {
+  const FaceModel& face = *face_;
+  const double t = FrameTime(frame);
+  const double s = face.mm_per_unit;
+  const WebcamOptions& webcam = options_.webcam;
+  const std::array<Eigen::VectorXd, 2> dofs = {face.ClampDofs(dofs_in[0]), face.ClampDofs(dofs_in[1])};
+  const bool same_pose =
+      dofs[0] == dofs[1] && world_from_head[0].matrix() == world_from_head[1].matrix();
+
+  // The truth is the left camera's instant (the world frame's camera); each view's sticker truth
+  // is its own camera's.
   FrameTruth& truth = out->truth;
   truth.frame = frame;
   truth.time_s = t;
-  truth.world_from_head = world_from_head;
-  truth.dofs = dofs;
-  truth.hand_active = hand_active;
+  truth.world_from_head = world_from_head[0];
+  truth.dofs = dofs[0];
   truth.markers.resize(face.rig.markers.size());
-  const std::int64_t stamp_ns = std::llround(static_cast<double>(frame) * 1e9 / options_.fps);
+  Scene scene;
   std::vector<StickerView> sticker_views;
   for (int v = 0; v < 2; ++v) {
+    const double t_view = webcam.CaptureTime(v, t);
+    bool hand_active = false;
+    if (v == 0 || !same_pose) BuildScene(t_view, dofs[v], world_from_head[v], &scene, &hand_active);
+    if (v == 0) {
+      truth.hand_active = hand_active;
+      for (size_t k = 0; k < truth.markers.size(); ++k) {
+        MarkerTruth& mt = truth.markers[k];
+        mt.name = face.rig.markers[k].name;
+        mt.vertex = face.rig.markers[k].vertex;
+        mt.point_in_head = s * model_positions_.col(mt.vertex);
+        mt.point_in_world = world_positions_.col(mt.vertex);
+      }
+    }
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
     const std::function<void()>& yield = options_.render.yield_point;
     if (yield) yield();
@@ -372,10 +407,17 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
     for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
     const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;
+    const bool webcam_image = webcam.jpeg_quality > 0 || webcam.exposure_wander > 0.0 ||
+                              webcam.white_balance_wander > 0.0;
     if (noisy_backgrounds_.empty()) {
       Image& bgr = out->bgr[v];
       QuantiseWithNoise(views_[v], options_.noise_sigma, options_.seed, stream, &bgr);
-      BgrToYuyv(bgr, &cf.image, options_.yuv_range);
+      if (webcam_image) {
+        ApplyWebcamImage(v, t_view, &bgr);
+        cf.image = bgr;
+      } else {
+        BgrToYuyv(bgr, &cf.image, options_.yuv_range);
+      }
       if (!options_.keep_bgr) bgr = Image();
     } else {
       // A cycled noisy background, then fresh noise over what the foreground drew (whole YUYV
@@ -400,19 +442,23 @@ void SyntheticPerformer::RenderPose(std::int64_t frame, const Eigen::VectorXd& d
           std::copy_n(region_yuyv_.row(y), 2 * region_yuyv_.width, cf.image.row(r.y0 + y) + 2 * r.x0);
         }
       }
+      if (webcam_image) {
+        YuyvToBgr(cf.image, &region_bgr_, options_.yuv_range);
+        ApplyWebcamImage(v, t_view, &region_bgr_);
+        cf.image = region_bgr_;
+      }
       out->bgr[v] = Image();
     }
-    cf.timestamp_ns = stamp_ns;
+    cf.timestamp_ns = std::llround(t_view * 1e9);
     cf.sequence = static_cast<std::uint64_t>(frame);
   }
   out->stereo.sequence = static_cast<std::uint64_t>(frame);
-  for (size_t k = 0; k < truth.markers.size(); ++k) {
-    MarkerTruth& mt = truth.markers[k];
-    mt.name = face.rig.markers[k].name;
-    mt.vertex = face.rig.markers[k].vertex;
-    mt.point_in_head = s * model_positions_.col(mt.vertex);
-    mt.point_in_world = world_positions_.col(mt.vertex);
-  }
+}
+
+void SyntheticPerformer::ApplyWebcamImage(int view, double t_view, Image* bgr) const {
+  const WebcamOptions& webcam = options_.webcam;
+  ApplyGains(AutoGains(webcam, options_.seed, view, t_view), bgr);
+  if (webcam.jpeg_quality > 0) MotionJpegRoundTrip(webcam.jpeg_quality, bgr);
 }
 
 Script PerformanceByName(const LoadedFace& loaded, const std::string& name_or_path) {

@@ -43,6 +43,7 @@
 #include "synth/performer_variation.h"
 #include "synth/renderer.h"
 #include "synth/stereo_rig.h"
+#include "synth/webcam.h"
 #include "capture/yuv.h"
 
 namespace facecap {
@@ -99,6 +100,9 @@ struct SynthOptions {
   // pixel of every frame, as sessions with ground truth are made. Needs keep_bgr = false.
   int background_noise_frames = 0;
 
+  // What two webcams do to the images and their timestamps (synth/webcam.h); nothing by default.
+  WebcamOptions webcam;
+
   // A performer whose face is not the given one (synth/performer_variation.h); null: the face
   // itself (the "self" performer).
   std::shared_ptr<const PerformerVariation> performer;
@@ -125,7 +129,9 @@ struct FrameTruth {
 };
 
 struct SynthFrame {
-  StereoFrame stereo;          // YUYV, timestamps frame/fps, sequence = frame index
+  // YUYV (BGR with the webcam's Motion-JPEG or automatic controls), each camera stamped with its
+  // capture time (frame/fps for the left), sequence = frame index.
+  StereoFrame stereo;
   std::array<Image, 2> bgr;    // left, right (when keep_bgr)
   FrameTruth truth;
 };
@@ -155,11 +161,20 @@ class SyntheticPerformer {
   // Renders frame `frame` (time frame / fps) with its ground truth. Not thread-safe (one
   // performer per thread); frames may be rendered in any order with identical results.
   void Render(std::int64_t frame, SynthFrame* out);
-  // As Render, with the DOFs and head pose given instead of taken from the script and motion.
+  // As Render, with the DOFs and head pose given instead of taken from the script and motion
+  // (both cameras see that pose; their clocks still stamp the frames).
   void RenderPose(std::int64_t frame, const Eigen::VectorXd& dofs,
                   const Eigen::Isometry3d& world_from_head, SynthFrame* out);
 
  private:
+  // Each view at its own pose (the pose at its camera's capture time).
+  void RenderViews(std::int64_t frame, const std::array<Eigen::VectorXd, 2>& dofs,
+                   const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out);
+  // The deformed face, eyes, stickers and hand at time t (fills the position workspaces).
+  void BuildScene(double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head, Scene* scene,
+                  bool* hand_active);
+  void ApplyWebcamImage(int view, double t_view, Image* bgr) const;
+
   std::shared_ptr<const FaceModel> own_face_;  // the variation's face, when there is one
   const FaceModel* face_;
   Script script_;

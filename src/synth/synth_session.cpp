@@ -103,6 +103,10 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
                    {"from_mm", FromVec3(so.hand.from_mm)}, {"to_mm", FromVec3(so.hand.to_mm)},
                    {"semi_axes_mm", FromVec3(so.hand.semi_axes_mm)}};
   }
+  const WebcamOptions& w = so.webcam;
+  opt["webcam"] = {{"right_offset_ms", w.right_offset_ms},     {"right_drift_ppm", w.right_drift_ppm},
+                   {"jpeg_quality", w.jpeg_quality},           {"exposure_wander", w.exposure_wander},
+                   {"white_balance_wander", w.white_balance_wander}, {"jump_interval_s", w.jump_interval_s}};
   j["options"] = opt;
   return j;
 }
@@ -205,9 +209,13 @@ SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer,
     const FrameTruth& t = frame.truth;
     writer.Append(frame.stereo);
     for (int v = 0; options.png_previews && v < 2; ++v) {
-      const Image& yuyv = v == 0 ? frame.stereo.left.image : frame.stereo.right.image;
-      YuyvToBgr(yuyv, &bgr, performer.options().yuv_range);
-      WritePng(bgr, dir / (v == 0 ? "left" : "right") / FrameName(f, "png"));
+      const Image& image = v == 0 ? frame.stereo.left.image : frame.stereo.right.image;
+      if (image.format == PixelFormat::kBgr) {
+        WritePng(image, dir / (v == 0 ? "left" : "right") / FrameName(f, "png"));  // the webcam's decoded JPEG
+      } else {
+        YuyvToBgr(image, &bgr, performer.options().yuv_range);
+        WritePng(bgr, dir / (v == 0 ? "left" : "right") / FrameName(f, "png"));
+      }
     }
     for (size_t k = 0; k < t.markers.size(); ++k) {
       const MarkerTruth& m = t.markers[k];

@@ -1,0 +1,55 @@
+// The synthetic webcam (docs/method.md "Synthetic webcams"): what two USB webcams do to the
+// synthetic performer's images and timestamps, each effect off by default.
+//  - Clocks: each camera runs on its own clock. The right camera captures at
+//      t_right(t) = t + offset + drift · t        (t the left camera's capture time, s)
+//    and stamps its frame with t_right; the two images of a pair are then up to half a frame
+//    apart, as unsynchronised cameras deliver them.
+//  - Automatic exposure and white balance: per camera, a gain on each BGR channel that wanders
+//    smoothly (a sum of slow sines) and jumps (a step every few seconds, as a camera's control
+//    loop settles on a new value), seeded per camera:
+//      gain_c(t) = (1 + exposure(t)) · (1 + balance_c(t))
+//    exposure and balance each the sum of the wander and the jumps, of relative size
+//    `exposure_wander` and `white_balance_wander`.
+//  - Motion-JPEG: each image is encoded at `jpeg_quality` with 4:2:0 chroma (what a webcam sends)
+//    and decoded to BGR, as the V4L2 source decodes it (capture/v4l2_camera.h): the frames are
+//    then BGR, not YUYV.
+// Truth stays exact: every view's sticker truth is taken at that camera's own capture time.
+#pragma once
+
+#include <cstdint>
+
+#include "capture/frame.h"
+
+namespace facecap {
+
+struct WebcamOptions {
+  double right_offset_ms = 0.0;  // the right camera's clock ahead of the left's (−100 … 100 ms)
+  double right_drift_ppm = 0.0;  // and how fast it runs ahead (parts per million, |·| ≤ 1000)
+  int jpeg_quality = 0;          // 1–100: Motion-JPEG at that quality; 0: raw YUYV frames
+  double exposure_wander = 0.0;  // relative size of the exposure gain's wander and jumps (0 … 0.5)
+  double white_balance_wander = 0.0;  // the same for each colour channel's gain (0 … 0.5)
+  double jump_interval_s = 3.0;  // the automatic controls jump about this often
+
+  bool any() const {
+    return right_offset_ms != 0.0 || right_drift_ppm != 0.0 || jpeg_quality > 0 || exposure_wander > 0.0 ||
+           white_balance_wander > 0.0;
+  }
+  // The capture time of `view` (0 left, 1 right) for the left camera's time `t_s`.
+  double CaptureTime(int view, double t_s) const;
+  void Check() const;  // throws InputError naming the option at fault
+};
+
+// Per camera gains of the automatic exposure and white balance at time `t_s`: B, G, R.
+struct ChannelGains {
+  double b = 1.0, g = 1.0, r = 1.0;
+};
+ChannelGains AutoGains(const WebcamOptions& options, std::uint64_t seed, int view, double t_s);
+
+// Multiplies an 8-bit BGR image by `gains` (saturating).
+void ApplyGains(const ChannelGains& gains, Image* bgr);
+
+// Encodes an 8-bit BGR image as JPEG at `quality` (4:2:0 chroma) through OpenCV and decodes it
+// back into `bgr`. Throws InputError when OpenCV cannot.
+void MotionJpegRoundTrip(int quality, Image* bgr);
+
+}  // namespace facecap
