@@ -390,7 +390,7 @@ void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session and solve its DOFs");
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
-    bool json = false, quiet = false, vmc = false, no_calibrate = false;
+    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
@@ -434,11 +434,15 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
                   "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
       ->capture_default_str();
+  cmd->add_flag("--no-align-views", a->no_align_views,
+                "Triangulate the two images of a pair as they are (default: bring the right view to the left "
+                "camera's instant from the frames' timestamps, for unsynchronised cameras)");
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs over OSC to HOST:PORT");
   cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
   cmd->callback([a]() {
     ProcessOptions o;
+    o.pipeline.tracker.align_views = !a->no_align_views;
     // The stream (off unless --osc) checks its destination and map before any work is done.
     std::unique_ptr<LoadedFace> osc_face;
     std::unique_ptr<BlendMap> osc_map;

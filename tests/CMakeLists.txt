@@ -51,6 +51,7 @@ facecap_add_test(session_recovery_test session_recovery_test.cpp facecap_capture
 facecap_add_test(rbf_test rbf_test.cpp facecap_muscle)
 facecap_add_test(pipeline_test pipeline_test.cpp facecap_pipeline facecap_synth)
 facecap_add_test(synth_performer_test synth_performer_test.cpp facecap_pipeline facecap_synth)
+facecap_add_test(webcam_test webcam_test.cpp facecap_pipeline facecap_synth)
 facecap_add_test(interchange_test interchange_test.cpp facecap_interchange facecap_muscle)
 facecap_add_test(import_test import_test.cpp facecap_pipeline facecap_synth)
 facecap_add_test(soak_test soak_test.cpp facecap_soak)

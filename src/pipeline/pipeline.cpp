@@ -351,8 +351,10 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
   const auto t0 = Clock::now();
   FrameRecord r;
   r.sequence = frame.sequence;
-  r.time_s = frame.timestamp_ns() != 0 ? frame.timestamp_ns() * 1e-9
-                                        : static_cast<double>(frame.sequence) / options_.fps;
+  // The instant the markers are measured at: the left camera's when the tracker brings the right
+  // view to it (TrackerOptions::align_views), else the pair's mean.
+  const std::int64_t stamp_ns = options_.tracker.align_views ? frame.left.timestamp_ns : frame.timestamp_ns();
+  r.time_s = stamp_ns != 0 ? stamp_ns * 1e-9 : static_cast<double>(frame.sequence) / options_.fps;
   const double dt = StepTime(r.time_s);
 
   for (const auto& [view, image, camera] :

@@ -64,6 +64,7 @@ void MarkerTracker::Reset() {
   all_lost_frames_ = 0;
   poor_frames_ = 0;
   excluded_anchor_ = -1;
+  last_stamp_ns_[0] = last_stamp_ns_[1] = 0;
   for (TemplateMarker& m : template_.markers) {
     m.lost = true;
     m.lost_frames = 0;
@@ -88,6 +89,8 @@ TrackingResult MarkerTracker::Track(const StereoFrame& frame) {
   } else {
     TrackStep(frame, &result);
   }
+  last_stamp_ns_[0] = frame.left.timestamp_ns;
+  last_stamp_ns_[1] = frame.right.timestamp_ns;
   Fill(&result);
   return result;
 }
@@ -316,6 +319,11 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     (v == 0 ? result->left_candidates : result->right_candidates) = std::move(blobs);
   }
 
+  // The right view brought to the left's instant: by its velocity since its previous frame.
+  const double skew_s = 1e-9 * static_cast<double>(frame.right.timestamp_ns - frame.left.timestamp_ns);
+  const double right_step_s = 1e-9 * static_cast<double>(frame.right.timestamp_ns - last_stamp_ns_[1]);
+  const bool align = options_.align_views && skew_s != 0.0 && right_step_s > 0.0;
+
   // Accept a marker with both views, the epipolar constraint, a small reprojection error and
   // (with a head model) a plausible distance from its neutral position.
   int found = 0;
@@ -329,10 +337,14 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       const Blob& br = result->right_candidates[assigned[1][m]];
       l = {bl.x, bl.y};
       r = {br.x, br.y};
-      ok = rig_.EpipolarDistance(l, r) <= options_.max_epipolar_px;
     }
+    // The right view at the left's instant (a marker tracked in the previous frame has a
+    // velocity); `r` stays the measured position for the track itself.
+    Eigen::Vector2d r_at_left = r;
+    if (ok && align && !tm.lost) r_at_left = r - (r - tm.position[1]) * (skew_s / right_step_s);
+    if (ok) ok = rig_.EpipolarDistance(l, r_at_left) <= options_.max_epipolar_px;
     if (ok) {
-      t = Triangulate(rig_, l, r, true);
+      t = Triangulate(rig_, l, r_at_left, true);
       ok = t.valid && t.reprojection_px <= options_.max_reprojection_px;
     }
     if (ok && have_head) {

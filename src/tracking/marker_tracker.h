@@ -39,6 +39,11 @@ struct TrackerOptions {
   double init_max_layout_rms_mm = 20.0;  // labelling fit must be at least this good
   int reinitialise_after_frames = 30;    // every marker lost this long → start over
   bool full_frame = false;  // detect over the whole images every frame (as the paper), not in ROIs
+  // Triangulate each marker at the left camera's instant: the right view's position is moved
+  // along its image velocity (from its previous frame) by the two frames' timestamp difference.
+  // Unsynchronised cameras capture a pair up to half a frame apart; triangulating the two views
+  // of a moving sticker as they are puts it off its ray (docs/method.md "Unsynchronised cameras").
+  bool align_views = true;
   void Validate() const;
 };
 
@@ -84,6 +89,7 @@ class MarkerTracker {
   int all_lost_frames_ = 0;
   int poor_frames_ = 0;  // consecutive frames with a quarter of the markers, or the head model, lost
   int excluded_anchor_ = -1;  // the anchor the head model left out last frame (hysteresis)
+  std::int64_t last_stamp_ns_[2] = {0, 0};  // the previous frame's left and right timestamps
   Eigen::Matrix3Xd world_;
   std::vector<double> reprojection_;
 };

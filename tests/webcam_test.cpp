@@ -1,0 +1,144 @@
+// The synthetic webcam (synth/webcam.h) and the tracker's alignment of unsynchronised views
+// (TrackerOptions::align_views).
+#include "synth/webcam.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "pipeline/offline.h"
+#include "synth/performer.h"
+#include "synth/synth_session.h"
+#include "test_faces.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+TEST(Webcam, TheRightCameraCapturesAtItsOwnClock) {
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.head_motion.enabled = true;
+  o.webcam.right_offset_ms = 16.0;
+  o.webcam.right_drift_ppm = 500.0;
+  SyntheticPerformer late(&face.face, PerformanceByName(face, "surprise"), o);
+  SynthOptions sync_options = o;
+  sync_options.webcam = WebcamOptions();
+  SyntheticPerformer sync(&face.face, PerformanceByName(face, "surprise"), sync_options);
+
+  const std::int64_t frame = 45;  // the jaw opening
+  const double t = late.FrameTime(frame);
+  const double t_right = t + 0.016 + 500e-6 * t;
+  EXPECT_DOUBLE_EQ(o.webcam.CaptureTime(1, t), t_right);
+  SynthFrame a, b;
+  late.Render(frame, &a);
+  EXPECT_EQ(a.stereo.left.timestamp_ns, std::llround(t * 1e9));
+  EXPECT_EQ(a.stereo.right.timestamp_ns, std::llround(t_right * 1e9));
+  // Each view shows the face at its camera's instant: the right one as the synchronised rig
+  // would show the pose at t_right; the truth is the left camera's instant.
+  sync.RenderPose(frame, sync.DofsAt(t_right), sync.WorldFromHeadAt(t_right), &b);
+  double moved = 0.0;
+  for (size_t k = 0; k < a.truth.markers.size(); ++k) {
+    EXPECT_LT((a.truth.markers[k].views[1].uv - b.truth.markers[k].views[1].uv).norm(), 1e-9);
+    moved = std::max(moved, (a.truth.markers[k].views[0].uv - b.truth.markers[k].views[0].uv).norm());
+  }
+  EXPECT_GT(moved, 0.3) << "the face must move within 16 ms for this test to mean anything";
+  EXPECT_EQ(a.truth.time_s, t);
+}
+
+TEST(Webcam, AutomaticGainsWanderAndJumpWithinTheirSize) {
+  WebcamOptions o;
+  o.exposure_wander = 0.2;
+  o.white_balance_wander = 0.1;
+  double lo = 10.0, hi = 0.0, largest_step = 0.0, previous = 1.0;
+  for (int i = 0; i < 3000; ++i) {
+    const double t = i / 100.0;
+    const ChannelGains g = AutoGains(o, 7, 0, t);
+    lo = std::min({lo, g.g}), hi = std::max({hi, g.g});
+    EXPECT_LE(std::abs(g.b / g.g - 1.0), 0.1 + 1e-12);
+    EXPECT_LE(std::abs(g.r / g.g - 1.0), 0.1 + 1e-12);
+    if (i > 0) largest_step = std::max(largest_step, std::abs(g.g - previous));
+    previous = g.g;
+  }
+  EXPECT_GE(lo, 0.8 - 1e-12);
+  EXPECT_LE(hi, 1.2 + 1e-12);
+  EXPECT_GT(hi - lo, 0.1) << "over 30 s the exposure must move";
+  EXPECT_GT(largest_step, 0.005) << "a jump moves the gain within a frame or two";
+  // Seeded per camera, and the same again.
+  EXPECT_NE(AutoGains(o, 7, 0, 5.0).r, AutoGains(o, 7, 1, 5.0).r);
+  EXPECT_EQ(AutoGains(o, 7, 1, 5.0).r, AutoGains(o, 7, 1, 5.0).r);
+  EXPECT_EQ(AutoGains(WebcamOptions(), 7, 0, 5.0).b, 1.0);
+
+  Image bgr(4, 1, PixelFormat::kBgr);
+  for (int i = 0; i < 12; ++i) bgr.data[i] = static_cast<std::uint8_t>(20 * i + 10);
+  ApplyGains({2.0, 1.0, 0.5}, &bgr);
+  EXPECT_EQ(bgr.data[0], 20);   // blue doubled
+  EXPECT_EQ(bgr.data[1], 30);   // green kept
+  EXPECT_EQ(bgr.data[2], 25);   // red halved
+  EXPECT_EQ(bgr.data[9], 255);  // 190 · 2 saturates
+}
+
+TEST(Webcam, MotionJpegKeepsTheImageButSmearsItsColour) {
+  Image bgr(64, 48, PixelFormat::kBgr);
+  for (int y = 0; y < 48; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      std::uint8_t* p = bgr.row(y) + 3 * x;
+      const bool sticker = (x - 32) * (x - 32) + (y - 24) * (y - 24) <= 16;
+      p[0] = sticker ? 200 : 120;
+      p[1] = sticker ? 60 : 150;
+      p[2] = sticker ? 30 : 200;
+    }
+  }
+  Image jpeg = bgr;
+  MotionJpegRoundTrip(75, &jpeg);
+  ASSERT_EQ(jpeg.width, 64);
+  double error = 0.0;
+  for (size_t i = 0; i < bgr.data.size(); ++i) error += std::abs(int(jpeg.data[i]) - int(bgr.data[i]));
+  error /= static_cast<double>(bgr.data.size());
+  EXPECT_GT(error, 0.2) << "JPEG at quality 75 is lossy";
+  EXPECT_LT(error, 8.0);
+  EXPECT_THROW(MotionJpegRoundTrip(0, &jpeg), InputError);
+  WebcamOptions bad;
+  bad.jpeg_quality = 101;
+  EXPECT_THROW(bad.Check(), InputError);
+  bad = WebcamOptions();
+  bad.right_offset_ms = 200.0;
+  EXPECT_THROW(bad.Check(), InputError);
+}
+
+// The surprise (the jaw opens 20 mm) with head motion, as a session of `frames`.
+ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name) {
+  SynthOptions o;
+  o.noise_sigma = 1.0;
+  o.head_motion.enabled = true;
+  o.seed = 4;
+  o.webcam.right_offset_ms = offset_ms;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
+  SynthSessionOptions so;
+  so.frames = 100;
+  so.face_spec = "default";
+  const auto tmp = TestTempDir();
+  WriteSynthSession(performer, so, tmp / name);
+  ProcessOptions po;
+  po.pipeline.tracker.align_views = align;
+  return ProcessSession(tmp / name, tmp / (name + "_out"), po);
+}
+
+TEST(Webcam, UnsynchronisedCamerasAreTriangulatedAtOneInstant) {
+  const LoadedFace face = LoadFace("default");
+  const ProcessSummary sync = Process(face, 0.0, true, "sync");
+  ASSERT_TRUE(sync.has_truth);
+  for (double offset : {16.0, -16.0}) {
+    const ProcessSummary raw = Process(face, offset, false, "raw");
+    const ProcessSummary aligned = Process(face, offset, true, "aligned");
+    std::cout << "offset " << offset << " ms: marker RMSE synchronised " << sync.marker_rmse_mm << ", as paired "
+              << raw.marker_rmse_mm << ", aligned " << aligned.marker_rmse_mm << " mm\n";
+    EXPECT_GE(aligned.tracked_fraction, 0.995);
+    EXPECT_LE(aligned.marker_rmse_mm, 1.2 * sync.marker_rmse_mm) << offset;
+    EXPECT_GT(raw.marker_rmse_mm, 1.5 * aligned.marker_rmse_mm) << "the offset must matter: " << offset;
+  }
+}
+
+}  // namespace
+}  // namespace facecap
