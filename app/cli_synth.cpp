@@ -45,6 +45,7 @@ struct SynthArgs {
   std::string performer = "self";
   std::uint64_t performer_seed = 0;
   WebcamOptions webcam;
+  std::vector<double> distortion;
 };
 
 }  // namespace
@@ -103,6 +104,11 @@ void AddSynthCommand(CLI::App& app) {
                   "stronger or weaker muscles, skin motion no muscle makes) | synth_performer.json")
       ->capture_default_str();
   cmd->add_option("--performer-seed", a->performer_seed, "Seed of the random performer (default: --seed)");
+  cmd->add_option("--distortion", a->distortion,
+                  "Lens distortion K1[,K2,P1,P2,K3] (OpenCV's model, both cameras; a webcam's wide lens: -0.2); "
+                  "written into calib.yml")
+      ->delimiter(',')
+      ->expected(1, 5);
   // The synthetic webcam (synth/webcam.h).
   cmd->add_option("--camera-offset-ms", a->webcam.right_offset_ms,
                   "The right camera's clock ahead of the left's, ms (unsynchronised webcams: up to half a frame)")
@@ -133,6 +139,7 @@ void AddSynthCommand(CLI::App& app) {
     o.rig.focal_px = a->focal;
     o.rig.baseline_mm = a->baseline;
     o.rig.vertical = !a->horizontal;
+    for (size_t i = 0; i < a->distortion.size(); ++i) o.rig.distortion[i] = a->distortion[i];
     o.fps = a->fps;
     o.seed = a->seed;
     o.webcam = a->webcam;

@@ -8,6 +8,10 @@
 #include <cstdlib>
 
 #include "pipeline/offline.h"
+#include "synth/stereo_rig.h"
+#include "tracking/blob_detector.h"
+#include "tracking/colour_predicate.h"
+#include "tracking/stereo_rig.h"
 #include "synth/performer.h"
 #include "synth/synth_session.h"
 #include "test_faces.h"
@@ -107,12 +111,47 @@ TEST(Webcam, MotionJpegKeepsTheImageButSmearsItsColour) {
   EXPECT_THROW(bad.Check(), InputError);
 }
 
+TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.rig.distortion = {-0.6, 0.2, 0.002, -0.002, 0.0};  // strong, so that the face near the centre moves
+  o.head_motion.enabled = true;
+  SyntheticPerformer p(&face.face, PerformanceByName(face, "happiness"), o);
+  EXPECT_TRUE(p.rig().left.distorted());
+  SynthFrame f;
+  p.Render(40, &f);
+  const ColourPredicate predicate = ColourPredicate::DefaultBlue();
+  const BlobDetector detector(&predicate);
+  const std::vector<Blob> blobs = detector.Detect(f.stereo.left.image);
+  double worst = 0.0, moved = 0.0;
+  for (const MarkerTruth& m : f.truth.markers) {
+    const Eigen::Vector2d truth = m.views[0].uv_disc;
+    double best = 1e9;
+    // The tracker's pixel centres sit at integer + 0.5, the renderer's at integers.
+    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - truth).norm());
+    worst = std::max(worst, best);
+    const Eigen::Vector2d pinhole = p.rig().left.Project(m.point_in_world);
+    moved = std::max(moved, (pinhole - m.views[0].uv).norm());
+  }
+  std::cout << "lens: stickers moved up to " << moved << " px; detected within " << worst << " px of the truth\n";
+  EXPECT_LT(worst, 0.25) << "every sticker is drawn where the distorted truth says";
+  EXPECT_GT(moved, 1.0) << "the lens must move the stickers for this test to mean anything";
+  EXPECT_EQ(CalibrationOf(p.rig()).left.distortion[0], -0.6);
+
+  SynthOptions live = o;
+  live.keep_bgr = false;
+  live.background_noise_frames = 16;
+  EXPECT_THROW(live.Check(), InputError);
+}
+
 // The surprise (the jaw opens 20 mm) with head motion, as a session of `frames`.
-ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name) {
+ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name,
+                       double k1 = 0.0, const std::string& calib = "") {
   SynthOptions o;
   o.noise_sigma = 1.0;
   o.head_motion.enabled = true;
   o.seed = 4;
+  o.rig.distortion[0] = k1;
   o.webcam.right_offset_ms = offset_ms;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
   SynthSessionOptions so;
@@ -122,6 +161,14 @@ ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, con
   WriteSynthSession(performer, so, tmp / name);
   ProcessOptions po;
   po.pipeline.tracker.align_views = align;
+  if (!calib.empty()) {
+    // The same rig without its distortion: a calibration that left the lens out.
+    StereoRig rig = StereoRig::Load(tmp / name / "calib.yml");
+    rig.left.distortion.setZero();
+    rig.right.distortion.setZero();
+    rig.Save(tmp / calib);
+    po.calibration = tmp / calib;
+  }
   return ProcessSession(tmp / name, tmp / (name + "_out"), po);
 }
 
@@ -138,6 +185,18 @@ TEST(Webcam, UnsynchronisedCamerasAreTriangulatedAtOneInstant) {
     EXPECT_LE(aligned.marker_rmse_mm, 1.2 * sync.marker_rmse_mm) << offset;
     EXPECT_GT(raw.marker_rmse_mm, 1.5 * aligned.marker_rmse_mm) << "the offset must matter: " << offset;
   }
+}
+
+TEST(Webcam, AWideLensIsUndistortedFromTheCalibration) {
+  const LoadedFace face = LoadFace("default");
+  const ProcessSummary sync = Process(face, 0.0, true, "plain");
+  const ProcessSummary lens = Process(face, 0.0, true, "lens", -0.2);
+  const ProcessSummary ignored = Process(face, 0.0, true, "ignored", -0.2, "no_distortion.yml");
+  std::cout << "k1 = -0.2: marker RMSE " << lens.marker_rmse_mm << " mm (no lens " << sync.marker_rmse_mm
+            << ", distortion left out of the calibration " << ignored.marker_rmse_mm << ")\n";
+  EXPECT_GE(lens.tracked_fraction, 0.995);
+  EXPECT_LE(lens.marker_rmse_mm, 0.6);
+  EXPECT_GT(ignored.marker_rmse_mm, 2.0 * lens.marker_rmse_mm) << "the lens must matter";
 }
 
 }  // namespace

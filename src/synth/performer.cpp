@@ -6,6 +6,9 @@
 #include <filesystem>
 #include <random>
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "capture/yuv.h"
 #include "muscle/presets.h"
 #include "util/error.h"
@@ -73,6 +76,47 @@ Eigen::Vector3f Lerp(const Eigen::Vector3f& a, const Eigen::Vector3f& b, double 
 
 }  // namespace
 
+namespace {
+
+LensWarp LensMap(const PinholeCamera& cam) {
+  // For every pixel of the distorted image, where the pinhole image holds what it shows: OpenCV's
+  // iterative undistortion of the pixel grid, once per camera.
+  std::vector<cv::Point2f> grid;
+  grid.reserve(static_cast<size_t>(cam.width) * cam.height);
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) grid.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  }
+  cv::Mat k = (cv::Mat_<double>(3, 3) << cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0);
+  cv::Mat d(1, 5, CV_64F);
+  for (int i = 0; i < 5; ++i) d.at<double>(0, i) = cam.distortion[static_cast<size_t>(i)];
+  std::vector<cv::Point2f> undistorted;
+  cv::undistortPoints(grid, undistorted, k, d, cv::noArray(), k,
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-6));
+  LensWarp w;
+  w.x.resize(undistorted.size());
+  w.y.resize(undistorted.size());
+  for (size_t i = 0; i < undistorted.size(); ++i) {
+    w.x[i] = undistorted[i].x;
+    w.y[i] = undistorted[i].y;
+  }
+  return w;
+}
+
+void ApplyLens(const LensWarp& w, const ViewBuffers& pinhole, ViewBuffers* out) {
+  out->width = pinhole.width;
+  out->height = pinhole.height;
+  out->bgr.resize(pinhole.bgr.size());
+  out->inv_z.clear();
+  out->drawn = PixelRegion{0, 0, pinhole.width, pinhole.height};
+  const cv::Mat src(pinhole.height, pinhole.width, CV_32FC3, const_cast<float*>(pinhole.bgr.data()));
+  cv::Mat dst(pinhole.height, pinhole.width, CV_32FC3, out->bgr.data());
+  const cv::Mat mx(pinhole.height, pinhole.width, CV_32FC1, const_cast<float*>(w.x.data()));
+  const cv::Mat my(pinhole.height, pinhole.width, CV_32FC1, const_cast<float*>(w.y.data()));
+  cv::remap(src, dst, mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+}
+
+}  // namespace
+
 void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed,
                        std::uint64_t stream, Image* bgr) {
   QuantiseWithNoise(view, PixelRegion{0, 0, view.width, view.height}, sigma, seed, stream, bgr);
@@ -133,6 +177,11 @@ void SynthOptions::Check() const {
   head_motion.Check();
   render.Check();
   webcam.Check();
+  for (double d : rig.distortion) {
+    if (d != 0.0 && background_noise_frames > 0) {
+      throw InputError("synth: lens distortion needs fresh noise on every frame (background_noise_frames = 0)");
+    }
+  }
   if (!(fps > 0.0 && fps <= 10000.0)) throw InputError("synth: fps must be in (0, 10000]");
   if (!(std::abs(view_elevation_deg) <= 45.0)) throw InputError("synth: view elevation must be in [-45, 45] degrees");
   if (!(face_distance_mm > 100.0) || !std::isfinite(face_distance_mm)) {
@@ -195,6 +244,10 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
       (rig_.left.cam_from_world.linear().row(2).transpose() +
        rig_.right.cam_from_world.linear().row(2).transpose()).normalized();
   face_centre_world_ = rig_.Midpoint() + options_.face_distance_mm * axis;
+  for (int v = 0; v < 2; ++v) {
+    const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
+    if (cam.distorted()) lens_maps_[v] = LensMap(cam);
+  }
   const double radius_units = 0.5 * options_.marker_diameter_mm / s;
   for (const MarkerSpec& m : face->rig.markers) {
     std::vector<int> support;
@@ -405,13 +458,23 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
     if (yield) yield();
     for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
+    // The lens: the pinhole image warped by the camera's distortion, and the truth with it.
+    const bool lens = !lens_maps_[v].x.empty();
+    if (lens) {
+      ApplyLens(lens_maps_[v], views_[v], &lens_views_[v]);
+      for (MarkerTruth& mt : truth.markers) {
+        mt.views[v].uv = cam.Distort(mt.views[v].uv);
+        mt.views[v].uv_disc = cam.Distort(mt.views[v].uv_disc);
+      }
+    }
+    const ViewBuffers& seen = lens ? lens_views_[v] : views_[v];
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
     const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;
     const bool webcam_image = webcam.jpeg_quality > 0 || webcam.exposure_wander > 0.0 ||
                               webcam.white_balance_wander > 0.0;
     if (noisy_backgrounds_.empty()) {
       Image& bgr = out->bgr[v];
-      QuantiseWithNoise(views_[v], options_.noise_sigma, options_.seed, stream, &bgr);
+      QuantiseWithNoise(seen, options_.noise_sigma, options_.seed, stream, &bgr);
       if (webcam_image) {
         ApplyWebcamImage(v, t_view, &bgr);
         cf.image = bgr;

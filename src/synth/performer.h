@@ -136,6 +136,11 @@ struct SynthFrame {
   FrameTruth truth;
 };
 
+// A lens's warp: per pixel of the distorted image, where in the pinhole image it looks.
+struct LensWarp {
+  std::vector<float> x, y;  // row-major, width × height
+};
+
 class SyntheticPerformer {
  public:
   // Keeps a pointer to `face` (not owned; it must outlive the performer). The script's DOFs are
@@ -194,6 +199,8 @@ class SyntheticPerformer {
   std::vector<Eigen::Matrix3Xd> eye_positions_, eye_normals_;
   std::array<ViewBuffers, 2> views_;
   std::vector<std::array<Image, 2>> noisy_backgrounds_;  // YUYV, background_noise_frames of them
+  std::array<LensWarp, 2> lens_maps_;   // empty for an undistorted camera
+  std::array<ViewBuffers, 2> lens_views_;  // the views through the lens
   Image region_bgr_, region_yuyv_;
 };
 

@@ -31,6 +31,9 @@ void StereoRigOptions::Check() const {
   if (!(baseline_mm > 0.0) || !std::isfinite(baseline_mm)) {
     throw InputError("stereo rig: baseline must be > 0 mm");
   }
+  for (double d : distortion) {
+    if (!(std::abs(d) <= 1.0)) throw InputError("stereo rig: distortion coefficients must lie in [-1, 1]");
+  }
   if (!(converge_mm >= 0.0) || !std::isfinite(converge_mm)) {
     throw InputError("stereo rig: convergence distance must be >= 0 mm (0 = parallel)");
   }
@@ -45,6 +48,7 @@ VirtualStereoRig MakeStereoRig(const StereoRigOptions& options) {
     cam->fx = cam->fy = options.focal_px;
     cam->cx = 0.5 * (options.width - 1);
     cam->cy = 0.5 * (options.height - 1);
+    cam->distortion = options.distortion;
   }
   // Right camera centre in the world (= left camera) frame.
   const Eigen::Vector3d offset = options.vertical ? Eigen::Vector3d(0.0, options.baseline_mm, 0.0)
@@ -75,6 +79,16 @@ VirtualStereoRig MakeStereoRig(const StereoRigOptions& options) {
   world_from_right_iso.translation() = offset;
   rig.right.cam_from_world = world_from_right_iso.inverse();
   return rig;
+}
+
+Eigen::Vector2d PinholeCamera::Distort(const Eigen::Vector2d& uv) const {
+  const double x = (uv.x() - cx) / fx, y = (uv.y() - cy) / fy;
+  const auto& [k1, k2, p1, p2, k3] = distortion;
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+  return {fx * xd + cx, fy * yd + cy};
 }
 
 StereoRig CalibrationOf(const VirtualStereoRig& rig) {

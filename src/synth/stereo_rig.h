@@ -5,7 +5,8 @@
 // (reference) camera's frame, so left.cam_from_world is the identity. Pixel convention: OpenCV's,
 // the centre of pixel (i, j) is at (u, v) = (i, j); pixel i covers [i − ½, i + ½).
 // Projection: (u, v, 1)ᵀ ∝ K [R | T] X with K = [fx 0 cx; 0 fy cy; 0 0 1], R, T = cam_from_world.
-// Distortion is zero (k1 k2 p1 p2 k3 in OpenCV order, kept so calibrations can carry it).
+// Lens distortion (k1 k2 p1 p2 k3, OpenCV's model and order) is applied to the rendered images
+// afterwards (synth/performer.h); the renderer itself projects through the pinhole.
 #pragma once
 
 #include "tracking/stereo_rig.h"
@@ -24,7 +25,7 @@ struct PinholeCamera {
   double fy = 770.0;
   double cx = 319.5;
   double cy = 239.5;
-  std::array<double, 5> distortion{};  // always zero for the synthetic rig
+  std::array<double, 5> distortion{};  // k1 k2 p1 p2 k3 (OpenCV): what the lens adds to the pinhole
   Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
 
   Eigen::Matrix3d K() const;
@@ -44,6 +45,12 @@ struct PinholeCamera {
   Eigen::Vector3d RayInCamera(double u, double v) const {
     return {(u - cx) / fx, (v - cy) / fy, 1.0};
   }
+  bool distorted() const {
+    for (double d : distortion) if (d != 0.0) return true;
+    return false;
+  }
+  // The pixel at which the lens shows what the pinhole puts at `uv` (OpenCV's model).
+  Eigen::Vector2d Distort(const Eigen::Vector2d& uv) const;
   bool InImage(const Eigen::Vector2d& uv) const {
     return uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() < width - 0.5 && uv.y() < height - 0.5;
   }
@@ -60,6 +67,8 @@ struct StereoRigOptions {
   bool vertical = true;
   // Inward toe-in of each camera toward the rig's midline at `converge_mm` (0 = parallel).
   double converge_mm = 0.0;
+  // Both lenses' distortion, k1 k2 p1 p2 k3 (OpenCV's model; a webcam's wide lens has k1 ≈ −0.2).
+  std::array<double, 5> distortion{};
 
   // Throws InputError on a non-positive size, focal length or baseline.
   void Check() const;
