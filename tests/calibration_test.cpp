@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "test_faces.h"
@@ -101,6 +103,42 @@ TEST(Calibration, RecoversTheRigFromRenderedChessboards) {
   // The globs used by the CLI find the same pairs.
   const auto matched = MatchCalibrationImages((dir / "left_*.png").string(), (dir / "right_*.png").string());
   EXPECT_EQ(matched.size(), pairs.size());
+}
+
+TEST(Calibration, OddImagesAreNamedAndTheRestIsUsed) {
+  // An image of another size at the head of the list, a blurred pair and an unreadable file:
+  // the calibration uses the other pairs and says what was wrong with each odd one.
+  const auto dir = TestTempDir();
+  const StereoRig truth = StereoRig::PaperDefault();
+  std::vector<CalibrationImagePair> good = RenderViews(truth, 10, dir);
+  std::vector<CalibrationImagePair> pairs;
+  cv::Mat big;
+  cv::resize(cv::imread(good[0].left_path.string(), cv::IMREAD_GRAYSCALE), big, cv::Size(1280, 960));
+  cv::imwrite((dir / "a_big.png").string(), big);
+  pairs.push_back({"a_big.png", good[0].right_name, dir / "a_big.png", good[0].right_path});
+  pairs.insert(pairs.end(), good.begin(), good.end());
+  cv::Mat blurred;
+  cv::GaussianBlur(cv::imread(good[1].right_path.string(), cv::IMREAD_GRAYSCALE), blurred, cv::Size(0, 0), 12.0);
+  cv::imwrite((dir / "z_blurred.png").string(), blurred);
+  pairs.push_back({good[1].left_name, "z_blurred.png", good[1].left_path, dir / "z_blurred.png"});
+  std::ofstream(dir / "z_broken.png") << "not a PNG";
+  pairs.push_back({"z_broken.png", good[2].right_name, dir / "z_broken.png", good[2].right_path});
+
+  CalibrationSummary s;
+  const StereoRig rig = CalibrateStereo(pairs, CalibrationOptions{}, &s);
+  EXPECT_GE(s.pairs_used, 9);
+  EXPECT_NEAR(s.baseline_mm, 150.0, kBaselineTolMm);
+  EXPECT_EQ(rig.left.width, 640);
+  auto note = [&](const std::string& name) {
+    for (const CalibrationView& v : s.views) {
+      if (v.left_name == name || v.right_name == name) return v.used ? std::string("used") : v.note;
+    }
+    return std::string("missing");
+  };
+  EXPECT_NE(note("a_big.png").find("1280x960 / 640x480 differs from the set's 640x480 / 640x480"), std::string::npos)
+      << note("a_big.png");
+  EXPECT_NE(note("z_blurred.png").find("right image (blurred"), std::string::npos) << note("z_blurred.png");
+  EXPECT_NE(note("z_broken.png").find("cannot read the left image"), std::string::npos) << note("z_broken.png");
 }
 
 TEST(Calibration, TooFewViewsNamesWhatWasWrong) {

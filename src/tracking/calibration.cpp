@@ -8,6 +8,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <map>
 #include <sstream>
 
 #include "util/error.h"
@@ -102,33 +103,86 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs,
   }
   std::vector<std::vector<cv::Point2f>> left_pts, right_pts;
   std::vector<size_t> view_of;
+  // Every pair read first: the set's image size is the one most pairs have (an odd image at the
+  // head of the list must not decide it), and a blurred image is named against the set's median
+  // sharpness (the variance of its Laplacian).
+  struct Loaded {
+    cv::Mat left, right;
+    double left_sharpness = 0.0, right_sharpness = 0.0;
+  };
+  auto sharpness = [](const cv::Mat& grey) {
+    cv::Mat lap;
+    cv::Laplacian(grey, lap, CV_64F);
+    cv::Scalar mean, sd;
+    cv::meanStdDev(lap, mean, sd);
+    return sd[0] * sd[0];
+  };
+  std::vector<Loaded> loaded(pairs.size());
+  std::map<std::pair<std::pair<int, int>, std::pair<int, int>>, int> size_count;
+  std::vector<double> all_sharpness;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    Loaded& d = loaded[i];
+    d.left = cv::imread(pairs[i].left_path.string(), cv::IMREAD_GRAYSCALE);
+    d.right = cv::imread(pairs[i].right_path.string(), cv::IMREAD_GRAYSCALE);
+    if (d.left.empty() || d.right.empty()) continue;
+    ++size_count[{{d.left.cols, d.left.rows}, {d.right.cols, d.right.rows}}];
+    d.left_sharpness = sharpness(d.left);
+    d.right_sharpness = sharpness(d.right);
+    all_sharpness.push_back(d.left_sharpness);
+    all_sharpness.push_back(d.right_sharpness);
+  }
   cv::Size left_size, right_size;
-  for (const CalibrationImagePair& p : pairs) {
+  int most = 0;
+  for (const auto& [sizes, count] : size_count) {
+    if (count > most) {
+      most = count;
+      left_size = cv::Size(sizes.first.first, sizes.first.second);
+      right_size = cv::Size(sizes.second.first, sizes.second.second);
+    }
+  }
+  double median_sharpness = 0.0;
+  if (!all_sharpness.empty()) {
+    std::nth_element(all_sharpness.begin(), all_sharpness.begin() + all_sharpness.size() / 2, all_sharpness.end());
+    median_sharpness = all_sharpness[all_sharpness.size() / 2];
+  }
+  auto size_text = [](const cv::Size& z) { return std::to_string(z.width) + "x" + std::to_string(z.height); };
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const CalibrationImagePair& p = pairs[i];
+    Loaded& d = loaded[i];
     CalibrationView v;
     v.left_name = p.left_name;
     v.right_name = p.right_name;
-    const cv::Mat l = cv::imread(p.left_path.string(), cv::IMREAD_GRAYSCALE);
-    const cv::Mat r = cv::imread(p.right_path.string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat& l = d.left;
+    const cv::Mat& r = d.right;
     if (l.empty() || r.empty()) {
-      v.note = "cannot read the image";
+      v.note = std::string("cannot read the ") + (l.empty() ? "left" : "right") + " image";
       s.views.push_back(v);
       continue;
     }
-    if (left_size.empty()) {
-      left_size = l.size();
-      right_size = r.size();
-    }
     if (l.size() != left_size || r.size() != right_size) {
-      v.note = "image size differs from the first pair";
+      v.note = "image size " + size_text(l.size()) + " / " + size_text(r.size()) + " differs from the set's " +
+               size_text(left_size) + " / " + size_text(right_size) + " (" + std::to_string(most) + " of " +
+               std::to_string(pairs.size()) + " pairs)";
       s.views.push_back(v);
       continue;
     }
     std::vector<cv::Point2f> lp, rp;
-    if (!Detect(l, options, &lp) || !Detect(r, options, &rp)) {
-      v.note = "pattern not found in both images";
+    const bool left_found = Detect(l, options, &lp);
+    const bool right_found = left_found && Detect(r, options, &rp);
+    if (!left_found || !right_found) {
+      const bool left_side = !left_found;
+      const double sharp = left_side ? d.left_sharpness : d.right_sharpness;
+      v.note = std::string("pattern not found in the ") + (left_side ? "left" : "right") + " image";
+      if (median_sharpness > 0.0 && sharp < 0.3 * median_sharpness) {
+        std::ostringstream m;
+        m.precision(2);
+        m << " (blurred: sharpness " << sharp / median_sharpness << " of the set's median)";
+        v.note += m.str();
+      }
       s.views.push_back(v);
       continue;
     }
+    d = Loaded{};  // the pixels are no longer needed
     v.found = true;
     left_pts.push_back(lp);
     right_pts.push_back(rp);
