@@ -387,7 +387,7 @@ void AddCalibrateCommand(CLI::App& app) {
 }
 
 void AddProcessCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("process", "Track a recorded session and solve its DOFs");
+  auto* cmd = app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
     bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false;
@@ -395,10 +395,12 @@ void AddProcessCommand(CLI::App& app) {
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("DIR", a->dir, "Session folder")->required();
+  cmd->add_option("SOURCE", a->dir,
+                  "A session folder (or session:DIR), or videos:LEFT,RIGHT | images:LEFT_DIR,RIGHT_DIR with --calib")
+      ->required();
   cmd->add_option("--out", a->out, "Output folder")->required();
   cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
-  cmd->add_option("--calib", a->calib, "Calibration (default: the session's)");
+  cmd->add_option("--calib", a->calib, "Calibration (default: the session's; needed for videos and images)");
   cmd->add_option("--template", a->templ, "Marker template (default: the face's markers)");
   cmd->add_option("--performer", a->performer,
                   "performer.json from calibrate-performer (default: fit the performer from this session)");
@@ -494,7 +496,9 @@ void AddProcessCommand(CLI::App& app) {
                   << "/" << total << (done == total ? "\n" : "") << std::flush;
       };
     }
-    const ProcessSummary s = ProcessSession(a->dir, a->out, o);
+    std::vector<std::string> notices;
+    const ProcessSummary s = ProcessSource(a->dir, a->out, o, &notices);
+    for (const std::string& n : notices) std::cerr << "process: " << n << "\n";
     if (osc) std::cerr << "OSC stream to " << a->osc << ": " << osc->summary().Report() << "\n";
     if (a->json) {
       std::cout << s.ToJson().dump(2) << "\n";

@@ -592,6 +592,12 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > before + 2; }, 20.0));
   const auto frame = window.stereo_view()->frame();
   EXPECT_GT(frame->length, 10);  // about 60 frames in a second, fewer on a loaded machine
+  // A recording's frame stamps are its own: no frame→face latency is shown for it.
+  EXPECT_FALSE(frame->live);
+  const auto* latency = window.findChild<QLabel*>("status_latency");
+  ASSERT_NE(latency, nullptr);
+  EXPECT_TRUE(WaitFor([&] { return latency->text() == "recording: no latency"; }, 10.0))
+      << latency->text().toStdString();
   // Pausing and seeking shows the frame asked for.
   window.worker()->SetPaused(true);
   window.worker()->Seek(3);

@@ -700,7 +700,7 @@ void MainWindow::TakeResult() {
     dofs_ = r.dofs;
     positions_ = frame->positions;
     ++measurement_.frames_shown;
-    pending_paint_capture_ns_ = frame->capture_ns;
+    pending_paint_capture_ns_ = frame->live ? frame->capture_ns : -1;  // a recording has no latency
     pending_published_ns_ = frame->published_ns;
     pending_taken_ns_ = MonotonicNowNs();
     // The face first, painted now: the rest of this frame's display can wait for it.
@@ -834,7 +834,9 @@ void MainWindow::UpdateStatus() {
   // The last 10 s: a slow start (the full mesh drawn until the reduced one is ready) would
   // otherwise stay in the p99 for minutes. A paused source keeps the last figures shown.
   recent_latency_.Expire(MonotonicNowNs());
-  if (recent_latency_.size() > 0) {
+  if (last_frame_ && !last_frame_->live) {
+    status_latency_->setText(tr("recording: no latency"));
+  } else if (recent_latency_.size() > 0) {
     status_latency_->setText(tr("frame→face p50 %1 / p99 %2 ms")
                                  .arg(recent_latency_.Quantile(0.5), 0, 'f', 1)
                                  .arg(recent_latency_.Quantile(0.99), 0, 'f', 1));

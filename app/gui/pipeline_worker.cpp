@@ -287,6 +287,7 @@ void PipelineWorker::Publish(const StereoFrame& frame, FrameRecord record) {
   const SourceInfo info = source_->Info();
   const SourceStats s = source_->Stats();
   live->fps = info.fps;
+  live->live = info.live;
   if (seekable_) {
     live->position = seekable_->position();
     live->length = seekable_->length();

@@ -44,6 +44,9 @@ struct LiveFrame {
   std::int64_t position = -1;    // frame index in a seekable source, else −1
   std::int64_t length = 0;       // frames in a seekable source, else 0
   double fps = 0.0;              // the source's nominal rate (for the timeline)
+  // A live source (cameras, the synthetic performer): its frames are stamped on the steady clock
+  // when captured, so frame→face is a latency. A recording's stamps are its own: no latency.
+  bool live = false;
   QImage left, right;            // RGB32 for display, `decimation` × smaller than the frames
   int decimation = 1;
   QImage left_mask, right_mask;  // the colour predicate (when asked for), same size

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "capture/session_reader.h"
+#include "capture/source_factory.h"
 #include "pipeline/performance_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -99,6 +101,100 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The frames of one offline take, read once per pass: a recorded session, or any source the
+// GUI opens (two videos, two image folders, …) re-opened for each pass.
+class FrameFeed {
+ public:
+  virtual ~FrameFeed() = default;
+  virtual std::size_t size() const = 0;  // frames expected (for the progress bar)
+  virtual void Rewind() = 0;
+  // The next frame (false at the end); `skipped` counts the unreadable ones passed over.
+  virtual bool Next(StereoFrame* frame, std::size_t* skipped) = 0;
+};
+
+class SessionFeed final : public FrameFeed {
+ public:
+  explicit SessionFeed(const SessionReader* reader) : reader_(reader) {}
+  std::size_t size() const override { return reader_->size(); }
+  void Rewind() override { next_ = 0; }
+  bool Next(StereoFrame* frame, std::size_t* skipped) override {
+    std::string problem;
+    while (next_ < reader_->size()) {
+      if (reader_->ReadInto(next_++, *frame, &problem)) return true;
+      ++*skipped;
+    }
+    return false;
+  }
+
+ private:
+  const SessionReader* reader_;
+  std::size_t next_ = 0;
+};
+
+class SourceFeed final : public FrameFeed {
+ public:
+  explicit SourceFeed(SourceSpec spec) : spec_(std::move(spec)) { Rewind(); }
+  ~SourceFeed() override {
+    if (source_) source_->Stop();
+  }
+  std::size_t size() const override { return info_.frame_count > 0 ? static_cast<std::size_t>(info_.frame_count) : 0; }
+  const SourceInfo& info() const { return info_; }
+  void Rewind() override {
+    if (source_) source_->Stop();
+    source_ = OpenStereoSource(spec_);
+    source_->Start();
+    notices_.clear();
+    // The first frame read now: an image folder knows its size only from its first image.
+    pending_.reset();
+    StereoFrame first;
+    std::size_t skipped = 0;
+    if (Read(&first, &skipped)) pending_ = std::move(first);
+    info_ = source_->Info();
+    if (pending_ && info_.width == 0) {
+      info_.width = pending_->left.image.width;
+      info_.height = pending_->left.image.height;
+    }
+  }
+  bool Next(StereoFrame* frame, std::size_t* skipped) override {
+    if (pending_) {
+      *frame = std::move(*pending_);
+      pending_.reset();
+      return true;
+    }
+    return Read(frame, skipped);
+  }
+  const std::vector<std::string>& notices() const { return notices_; }
+
+ private:
+  bool Read(StereoFrame* frame, std::size_t* skipped) {
+    while (!source_->AtEnd()) {
+      std::optional<StereoFrame> f = source_->Next(std::chrono::milliseconds(5000));
+      for (std::string& n : source_->TakeNotices()) notices_.push_back(std::move(n));
+      if (f) {
+        *frame = std::move(*f);
+        return true;
+      }
+    }
+    *skipped = source_->Stats().skipped_corrupt;
+    return false;
+  }
+
+  SourceSpec spec_;
+  std::optional<StereoFrame> pending_;
+  std::unique_ptr<StereoSource> source_;
+  SourceInfo info_;
+  std::vector<std::string> notices_;
+};
+
+// What ProcessFrames needs to know of the take besides its frames.
+struct TakeInfo {
+  std::string name;                 // for messages
+  std::filesystem::path calibration;  // resolved
+  int width = 0, height = 0;
+  double fps = 30.0;
+  std::filesystem::path truth_dir;  // a synthetic session's folder, or empty
+};
+
 }  // namespace
 
 Json ProcessSummary::ToJson() const {
@@ -130,23 +226,18 @@ Json ProcessSummary::ToJson() const {
   return j;
 }
 
-ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
-                              const std::filesystem::path& out_dir, const ProcessOptions& options) {
-  const SessionReader reader(session_dir);
+namespace {
+
+ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::filesystem::path& out_dir,
+                             const ProcessOptions& options) {
   const LoadedFace loaded = LoadFace(options.face);
   const FaceModel& face = loaded.face;
-  std::filesystem::path calib = options.calibration;
-  if (calib.empty()) {
-    if (reader.metadata().calibration.empty()) {
-      throw InputError(session_dir.string() + ": the session names no calibration; give --calib FILE");
-    }
-    calib = session_dir / reader.metadata().calibration;
-  }
+  const std::filesystem::path& calib = take.calibration;
   const StereoRig rig = StereoRig::Load(calib);
-  if (rig.left.width != reader.metadata().width || rig.left.height != reader.metadata().height) {
+  if (rig.left.width != take.width || rig.left.height != take.height) {
     throw InputError(calib.string() + ": calibrated for " + std::to_string(rig.left.width) + "x" +
-                     std::to_string(rig.left.height) + " images but the session has " +
-                     std::to_string(reader.metadata().width) + "x" + std::to_string(reader.metadata().height) +
+                     std::to_string(rig.left.height) + " images but " + take.name + " has " +
+                     std::to_string(take.width) + "x" + std::to_string(take.height) +
                      " (a calibration from another rig?)");
   }
   const MarkerTemplate templ = options.marker_template.empty() ? TemplateForFace(face)
@@ -154,7 +245,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   const ColourPredicate predicate = options.predicate.empty() ? ColourPredicate::DefaultBlue()
                                                               : ColourPredicate::Load(options.predicate);
   PipelineOptions po = options.pipeline;
-  po.fps = reader.metadata().fps;
+  po.fps = take.fps;
   Pipeline pipeline(&loaded, rig, predicate, templ, po);
 
   // The performer: a file, or fitted from a first pass over the session (its tracked goals). A
@@ -168,21 +259,22 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     performer_from = options.performer_file.string();
   } else if (options.calibrate) {
     Pipeline first(&loaded, rig, predicate, templ, po);
-    TakeGoals take;
+    TakeGoals goals;
     StereoFrame frame;
-    std::string problem;
-    for (std::size_t i = 0; i < reader.size(); ++i) {
-      if (!reader.ReadInto(i, frame, &problem)) continue;
+    std::size_t skipped = 0, i = 0;
+    feed.Rewind();
+    while (feed.Next(&frame, &skipped)) {
+      ++i;
       const FrameRecord r = first.Process(frame);
+      if (options.progress) options.progress(std::min(i, feed.size()), 2 * feed.size());
       if (r.goals.cols() == 0) continue;
-      take.goals.push_back(r.goals);
-      take.valid.push_back(r.Found());
-      if (options.progress) options.progress(i + 1, 2 * reader.size());
+      goals.goals.push_back(r.goals);
+      goals.valid.push_back(r.Found());
     }
     try {
       PerformerFitOptions fit = options.performer_fit;
       if (fit.presets == nullptr) fit.presets = &loaded.presets;
-      performer = FitPerformer(first.ik_solver(), take, po.ik, fit, session_dir.string());
+      performer = FitPerformer(first.ik_solver(), goals, po.ik, fit, take.name);
       performer_from = "fitted from the session";
     } catch (const InputError& e) {
       performer_from = std::string("none (not calibrated: ") + e.what() + ")";
@@ -190,7 +282,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   }
   pipeline.SetPerformer(performer);
   const bool two_passes = options.performer_file.empty() && options.calibrate;
-  const std::size_t progress_done = two_passes ? reader.size() : 0, progress_total = (two_passes ? 2 : 1) * reader.size();
+  const std::size_t progress_done = two_passes ? feed.size() : 0, progress_total = (two_passes ? 2 : 1) * feed.size();
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
@@ -214,7 +306,7 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
     return out;
   };
   const Eigen::Matrix3Xd solver_neutral = face_markers(face.NeutralDofs());
-  s.has_truth = LoadTruth(session_dir, face, &truth);
+  s.has_truth = !take.truth_dir.empty() && LoadTruth(take.truth_dir, face, &truth);
   double marker_se = 0.0, raw_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
   long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0, findable_n = 0, findable_found = 0;
   std::vector<double> own_se(static_cast<size_t>(n), 0.0), own_raw_se(static_cast<size_t>(n), 0.0);
@@ -252,12 +344,9 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
 
   const auto start = std::chrono::steady_clock::now();
   StereoFrame frame;
-  for (std::size_t i = 0; i < reader.size(); ++i) {
-    std::string problem;
-    if (!reader.ReadInto(i, frame, &problem)) {
-      ++s.corrupt_frames;
-      continue;
-    }
+  std::size_t skipped = 0, i = 0;
+  feed.Rewind();
+  while (feed.Next(&frame, &skipped)) {
     const FrameRecord r = pipeline.Process(frame);
     ++s.frames;
     const long f = static_cast<long>(frame.sequence);
@@ -340,8 +429,10 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
         }
       }
     }
-    if (options.progress) options.progress(progress_done + i + 1, progress_total);
+    ++i;
+    if (options.progress) options.progress(progress_done + std::min(i, feed.size()), progress_total);
   }
+  s.corrupt_frames = skipped;
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.fps = seconds > 0.0 ? s.frames / seconds : 0.0;
   s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
@@ -380,6 +471,52 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
   writer.Write(out_dir, pipeline);
   if (!performer.empty() && options.performer_file.empty()) performer.Save(out_dir / "performer.json", face.mm_per_unit);
   WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
+  return s;
+}
+
+}  // namespace
+
+ProcessSummary ProcessSession(const std::filesystem::path& session_dir, const std::filesystem::path& out_dir,
+                              const ProcessOptions& options) {
+  const SessionReader reader(session_dir);
+  TakeInfo take;
+  take.name = session_dir.string();
+  take.calibration = options.calibration;
+  if (take.calibration.empty()) {
+    if (reader.metadata().calibration.empty()) {
+      throw InputError(session_dir.string() + ": the session names no calibration; give --calib FILE");
+    }
+    take.calibration = session_dir / reader.metadata().calibration;
+  }
+  take.width = reader.metadata().width;
+  take.height = reader.metadata().height;
+  take.fps = reader.metadata().fps;
+  take.truth_dir = session_dir;
+  SessionFeed feed(&reader);
+  return ProcessFrames(feed, take, out_dir, options);
+}
+
+ProcessSummary ProcessSource(const std::string& source, const std::filesystem::path& out_dir,
+                             const ProcessOptions& options, std::vector<std::string>* notices) {
+  if (std::filesystem::is_directory(source)) return ProcessSession(source, out_dir, options);
+  const SourceSpec spec = SourceSpec::Parse(source);
+  if (spec.kind == SourceSpec::Kind::kSession) return ProcessSession(spec.left, out_dir, options);
+  if (spec.kind == SourceSpec::Kind::kV4l2 || spec.kind == SourceSpec::Kind::kDc1394) {
+    throw InputError(source + ": a live source has no end; record it first (facecap-cli record " + source +
+                     " --out SESSION --seconds N), then process the session");
+  }
+  if (options.calibration.empty()) {
+    throw InputError(source + ": give the rig's calibration with --calib FILE (facecap-cli calibrate makes one)");
+  }
+  SourceFeed feed(spec);
+  TakeInfo take;
+  take.name = source;
+  take.calibration = options.calibration;
+  take.width = feed.info().width;
+  take.height = feed.info().height;
+  take.fps = feed.info().fps > 0.0 ? feed.info().fps : 30.0;
+  ProcessSummary s = ProcessFrames(feed, take, out_dir, options);
+  if (notices != nullptr) *notices = feed.notices();
   return s;
 }
 

@@ -1,4 +1,5 @@
-// Offline processing of a recorded session (`facecap-cli process`, `facecap-cli demo`): runs the
+// Offline processing of a recorded session or any finite source (`facecap-cli process`,
+// `facecap-cli demo`): runs the
 // pipeline over every frame, writes markers, DOFs, the muscle-parameter script and the expression
 // curves, and — where the session has ground truth (synthetic sessions) — measures the result
 // against it.
@@ -7,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "pipeline/pipeline.h"
 #include "util/json_util.h"
@@ -73,5 +75,13 @@ struct ProcessSummary {
 
 ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
                               const std::filesystem::path& out_dir, const ProcessOptions& options);
+
+// Any source the GUI opens that ends (capture/source_factory.h): `videos:L,R`, `images:L,R`,
+// `session:DIR` or a session folder. Sources other than sessions need `options.calibration`; a
+// live source (v4l2, dc1394) is refused (record it first). The source is read once per pass
+// (twice when the performer is fitted from it). `notices` (may be null) gets what the source
+// reported: files of different lengths, frames skipped.
+ProcessSummary ProcessSource(const std::string& source, const std::filesystem::path& out_dir,
+                             const ProcessOptions& options, std::vector<std::string>* notices = nullptr);
 
 }  // namespace facecap
