@@ -390,7 +390,8 @@ void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
-    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false;
+    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false;
+    double offset_ms = 0.0, max_offset_s = 5.0;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
@@ -436,6 +437,14 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
                   "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
       ->capture_default_str();
+  cmd->add_option("--offset-ms", a->offset_ms,
+                  "Two videos started at different moments: the right one started this many ms after the left")
+      ->capture_default_str();
+  cmd->add_flag("--estimate-offset", a->estimate_offset,
+                "Two videos: estimate the offset between them from the markers' motion (the performer must move "
+                "the head) and use it");
+  cmd->add_option("--max-offset-s", a->max_offset_s, "With --estimate-offset: search this far either way, s")
+      ->capture_default_str();
   cmd->add_flag("--no-align-views", a->no_align_views,
                 "Triangulate the two images of a pair as they are (default: bring the right view to the left "
                 "camera's instant from the frames' timestamps, for unsynchronised cameras)");
@@ -445,6 +454,10 @@ void AddProcessCommand(CLI::App& app) {
   cmd->callback([a]() {
     ProcessOptions o;
     o.pipeline.tracker.align_views = !a->no_align_views;
+    if (a->estimate_offset && a->offset_ms != 0.0) throw InputError("--offset-ms and --estimate-offset: give one");
+    o.right_offset_ms = a->offset_ms;
+    o.estimate_offset = a->estimate_offset;
+    o.max_offset_s = a->max_offset_s;
     // The stream (off unless --osc) checks its destination and map before any work is done.
     std::unique_ptr<LoadedFace> osc_face;
     std::unique_ptr<BlendMap> osc_map;

@@ -27,7 +27,7 @@ pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 facecap_add_library(stream SOURCES stream/blend_map.cpp stream/osc_streamer.cpp DEPS facecap_muscle PkgConfig::LIBLO)
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp pipeline/performance_writer.cpp
-  pipeline/import.cpp DEPS facecap_ik facecap_tracking facecap_capture facecap_interchange)
+  pipeline/import.cpp pipeline/camera_offset.cpp DEPS facecap_ik facecap_tracking facecap_capture facecap_interchange)
 # The soak run: the synthetic performer live through the pipeline (facecap-cli soak).
 facecap_add_library(soak SOURCES pipeline/soak.cpp DEPS facecap_pipeline facecap_synth)
 if(FACECAP_GUI)

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "pipeline/camera_offset.h"
 #include "pipeline/offline.h"
 #include "synth/performer.h"
 #include "synth/synth_session.h"
@@ -101,6 +102,80 @@ TEST(ProcessSource, ImageFoldersAndVideosAreProcessedAsASessionIs) {
   o.calibration = tmp / "other.yml";
   EXPECT_NE(ExpectInputError([&] { ProcessSource(images, tmp / "x", o); }).find("calibrated for 320x240"),
             std::string::npos);
+}
+
+// Writes frames [first, last) of a preview folder as a Motion-JPEG AVI at 30 frames/s.
+void WriteVideo(const std::filesystem::path& folder, int first, int last, const std::filesystem::path& file) {
+  cv::VideoWriter w(file.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(640, 480));
+  ASSERT_TRUE(w.isOpened()) << "this OpenCV cannot write MJPG AVI";
+  for (int k = first; k < last; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d.png", k);
+    w.write(cv::imread((folder / name).string(), cv::IMREAD_COLOR));
+  }
+}
+
+TEST(ProcessSource, TheOffsetBetweenTwoVideosIsEstimatedFromTheMarkersMotion) {
+  // The right camera's clock 16 ms ahead and its video started 10 frames later: its frame j shows
+  // the face at (j + 10) / 30 s + 16 ms of the left's clock, an offset of 349.3 ms.
+  const auto tmp = TestTempDir();
+  const LoadedFace face = LoadFace("default");
+  SynthOptions so;
+  so.noise_sigma = 1.0;
+  so.head_motion.enabled = true;
+  so.seed = 2;
+  so.webcam.right_offset_ms = 16.0;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "all"), so);
+  SynthSessionOptions sso;
+  sso.frames = 240;
+  sso.png_previews = true;
+  sso.face_spec = "default";
+  WriteSynthSession(performer, sso, tmp / "session");
+  WriteVideo(tmp / "session" / "left", 0, 240, tmp / "left.avi");
+  WriteVideo(tmp / "session" / "right", 10, 240, tmp / "right.avi");
+  const double truth_ms = 10.0 * 1000.0 / 30.0 + 16.0;
+
+  const std::string videos = "videos:" + (tmp / "left.avi").string() + "," + (tmp / "right.avi").string();
+  const StereoRig rig = StereoRig::Load(tmp / "session" / "calib.yml");
+  SourceSpec spec = SourceSpec::Parse(videos);
+  const CameraOffsetEstimate e =
+      EstimateCameraOffset(spec, rig, ColourPredicate::DefaultBlue(), TemplateForFace(face.face), 2.0);
+  std::cout << e.Report() << " (truth " << truth_ms << " ms)\n";
+  EXPECT_NEAR(e.offset_ms, truth_ms, 2.0);
+  EXPECT_GT(e.correlation, 0.5);
+  EXPECT_LT(e.epipolar_px_after, e.epipolar_px_before + 1e-9);
+
+  // Processed with the estimate, the pairs are the frames of one instant; processed as if the
+  // videos had started together, they are a third of a second apart.
+  ProcessOptions o;
+  o.calibrate = false;
+  o.calibration = tmp / "session" / "calib.yml";
+  o.estimate_offset = true;
+  o.max_offset_s = 2.0;
+  const ProcessSummary estimated = ProcessSource(videos, tmp / "estimated", o);
+  EXPECT_NEAR(estimated.camera_offset_ms, truth_ms, 2.0);
+  EXPECT_EQ(estimated.frames, 230u) << "the left video's first 10 frames have no partner";
+  o.estimate_offset = false;
+  const ProcessSummary together = ProcessSource(videos, tmp / "together", o);
+  std::cout << "tracked: with the estimated offset " << estimated.tracked_fraction << ", without "
+            << together.tracked_fraction << "\n";
+  EXPECT_GE(estimated.tracked_fraction, 0.98);
+  EXPECT_LT(together.tracked_fraction, 0.5) << "a third of a second apart, the pairs do not match";
+
+  // A still performer gives nothing to correlate.
+  SynthOptions still = so;
+  still.head_motion.enabled = false;
+  SyntheticPerformer statue(&face.face, PerformanceByName(face, "neutral"), still);
+  sso.frames = 60;
+  WriteSynthSession(statue, sso, tmp / "still");
+  WriteVideo(tmp / "still" / "left", 0, 60, tmp / "still_left.avi");
+  WriteVideo(tmp / "still" / "right", 0, 60, tmp / "still_right.avi");
+  const std::string still_videos = "videos:" + (tmp / "still_left.avi").string() + "," + (tmp / "still_right.avi").string();
+  const std::string why = ExpectInputError([&] {
+    EstimateCameraOffset(SourceSpec::Parse(still_videos), rig, ColourPredicate::DefaultBlue(),
+                         TemplateForFace(face.face), 1.0);
+  });
+  EXPECT_NE(why.find("move the head"), std::string::npos) << why;
 }
 
 }  // namespace

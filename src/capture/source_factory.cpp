@@ -70,6 +70,9 @@ SourceSpec SourceSpec::Parse(const std::string& text) {
 }
 
 std::unique_ptr<StereoSource> OpenStereoSource(const SourceSpec& spec) {
+  if (spec.right_offset_ms != 0.0 && spec.kind != SourceSpec::Kind::kVideos) {
+    throw InputError("an offset between the cameras (--offset-ms) applies to two videos only");
+  }
   switch (spec.kind) {
     case SourceSpec::Kind::kV4l2: {
       V4l2Camera::Options o;
@@ -102,7 +105,7 @@ std::unique_ptr<StereoSource> OpenStereoSource(const SourceSpec& spec) {
       return std::make_unique<ImageFolderSource>(spec.left, spec.right, o);
     }
     case SourceSpec::Kind::kVideos:
-      return std::make_unique<VideoFileSource>(spec.left, spec.right);
+      return std::make_unique<VideoFileSource>(spec.left, spec.right, spec.right_offset_ms);
   }
   throw InputError("OpenStereoSource: unknown source kind");
 }

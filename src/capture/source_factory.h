@@ -25,6 +25,9 @@ struct SourceSpec {
   double fps = 30.0;       // live cameras and image folders
   bool realtime = false;   // sessions: pace by recorded time
   bool loop = false;       // file sources
+  // videos: the right video started this many ms after the left (VideoFileSource); not part of
+  // the text form (the CLI's --offset-ms).
+  double right_offset_ms = 0.0;
 
   // Throws InputError quoting `text` and listing the accepted forms.
   static SourceSpec Parse(const std::string& text);

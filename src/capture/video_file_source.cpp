@@ -9,8 +9,11 @@
 
 namespace facecap {
 
-VideoFileSource::VideoFileSource(std::filesystem::path left_file, std::filesystem::path right_file)
-    : files_{std::move(left_file), std::move(right_file)} {}
+VideoFileSource::VideoFileSource(std::filesystem::path left_file, std::filesystem::path right_file,
+                                 double right_offset_ms)
+    : files_{std::move(left_file), std::move(right_file)}, right_offset_ms_(right_offset_ms) {
+  if (!std::isfinite(right_offset_ms_)) throw InputError("videos: the offset between the videos is not finite");
+}
 
 VideoFileSource::~VideoFileSource() { Stop(); }
 
@@ -31,8 +34,19 @@ void VideoFileSource::Start() {
   if (!(fps_ > 0.0) || !std::isfinite(fps_)) fps_ = 30.0;
   width_ = static_cast<int>(captures_[0]->get(cv::CAP_PROP_FRAME_WIDTH));
   height_ = static_cast<int>(captures_[0]->get(cv::CAP_PROP_FRAME_HEIGHT));
-  const auto n0 = static_cast<std::int64_t>(captures_[0]->get(cv::CAP_PROP_FRAME_COUNT));
-  const auto n1 = static_cast<std::int64_t>(captures_[1]->get(cv::CAP_PROP_FRAME_COUNT));
+  // The earlier video's first frames have no partner in the later one.
+  const auto skip = static_cast<std::int64_t>(std::llround(std::abs(right_offset_ms_) * 1e-3 * fps_));
+  const int earlier = right_offset_ms_ > 0.0 ? 0 : 1;
+  read_[0] = read_[1] = 0;
+  for (std::int64_t i = 0; i < skip; ++i) {
+    if (!captures_[earlier]->grab()) {
+      throw InputError(files_[earlier].string() + ": ended within the " + std::to_string(skip) +
+                       " frames the offset between the videos skips");
+    }
+    ++read_[earlier];
+  }
+  const auto n0 = static_cast<std::int64_t>(captures_[0]->get(cv::CAP_PROP_FRAME_COUNT)) - read_[0];
+  const auto n1 = static_cast<std::int64_t>(captures_[1]->get(cv::CAP_PROP_FRAME_COUNT)) - read_[1];
   frame_count_ = (n0 > 0 && n1 > 0) ? std::min(n0, n1) : -1;
   at_end_ = false;
   delivered_ = 0;
@@ -55,13 +69,13 @@ std::optional<StereoFrame> VideoFileSource::Next(std::chrono::milliseconds) {
     // After read(), POS_MSEC is the decoded frame's presentation time for most backends; some
     // report the next frame's or nothing, so a time that does not advance falls back to k / fps.
     const double pos_ms = captures_[k]->get(cv::CAP_PROP_POS_MSEC);
-    auto t_ns = static_cast<std::int64_t>(std::llround(
-        std::isfinite(pos_ms) ? pos_ms * 1e6 : -1.0));
-    if (delivered_ > 0 && t_ns <= last_ns_[k]) {
-      t_ns = static_cast<std::int64_t>(std::llround(static_cast<double>(delivered_) * 1e9 / fps_));
-      if (t_ns <= last_ns_[k]) t_ns = last_ns_[k] + 1;
+    const std::int64_t shift_ns = k == 1 ? std::llround(right_offset_ms_ * 1e6) : 0;
+    auto t_ns = std::isfinite(pos_ms) && pos_ms >= 0.0 ? std::llround(pos_ms * 1e6) + shift_ns : -1;
+    const std::int64_t index = read_[k]++;
+    if ((delivered_ > 0 && t_ns <= last_ns_[k]) || t_ns < 0) {
+      t_ns = std::llround(static_cast<double>(index) * 1e9 / fps_) + shift_ns;
+      if (delivered_ > 0 && t_ns <= last_ns_[k]) t_ns = last_ns_[k] + 1;
     }
-    if (delivered_ == 0 && t_ns < 0) t_ns = 0;
     last_ns_[k] = t_ns;
     cams[k]->timestamp_ns = t_ns;
     cams[k]->sequence = delivered_;

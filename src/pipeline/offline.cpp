@@ -10,6 +10,7 @@
 
 #include "capture/session_reader.h"
 #include "capture/source_factory.h"
+#include "pipeline/camera_offset.h"
 #include "pipeline/performance_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -205,6 +206,8 @@ Json ProcessSummary::ToJson() const {
             {"ik_residual_mm_median", ik_residual_mm_median},
             {"pinned_fraction", pinned.fraction},
             {"performer", performer}};
+  if (camera_offset_ms != 0.0) j["camera_offset_ms"] = camera_offset_ms;
+  if (!camera_offset.is_null()) j["camera_offset"] = camera_offset;
   if (has_truth) {
     if (findable_tracked_fraction >= 0.0) j["findable_tracked_fraction"] = findable_tracked_fraction;
     j["marker_rmse_mm"] = marker_rmse_mm;
@@ -508,7 +511,24 @@ ProcessSummary ProcessSource(const std::string& source, const std::filesystem::p
   if (options.calibration.empty()) {
     throw InputError(source + ": give the rig's calibration with --calib FILE (facecap-cli calibrate makes one)");
   }
-  SourceFeed feed(spec);
+  SourceSpec opened = spec;
+  opened.right_offset_ms = options.right_offset_ms;
+  Json offset_json;
+  if (options.estimate_offset) {
+    if (spec.kind != SourceSpec::Kind::kVideos) throw InputError(source + ": --estimate-offset needs two videos");
+    const LoadedFace loaded = LoadFace(options.face);
+    const CameraOffsetEstimate e = EstimateCameraOffset(
+        spec, StereoRig::Load(options.calibration),
+        options.predicate.empty() ? ColourPredicate::DefaultBlue() : ColourPredicate::Load(options.predicate),
+        options.marker_template.empty() ? TemplateForFace(loaded.face) : MarkerTemplate::Load(options.marker_template),
+        options.max_offset_s);
+    opened.right_offset_ms = e.offset_ms;
+    offset_json = {{"offset_ms", e.offset_ms},         {"coarse_ms", e.coarse_ms},
+                   {"correlation", e.correlation},     {"samples", e.samples},
+                   {"epipolar_px_before", e.epipolar_px_before}, {"epipolar_px_after", e.epipolar_px_after}};
+    if (notices != nullptr) notices->push_back(e.Report());
+  }
+  SourceFeed feed(opened);
   TakeInfo take;
   take.name = source;
   take.calibration = options.calibration;
@@ -516,7 +536,10 @@ ProcessSummary ProcessSource(const std::string& source, const std::filesystem::p
   take.height = feed.info().height;
   take.fps = feed.info().fps > 0.0 ? feed.info().fps : 30.0;
   ProcessSummary s = ProcessFrames(feed, take, out_dir, options);
-  if (notices != nullptr) *notices = feed.notices();
+  s.camera_offset_ms = opened.right_offset_ms;
+  s.camera_offset = offset_json;
+  if (notices != nullptr) notices->insert(notices->end(), feed.notices().begin(), feed.notices().end());
+  if (s.camera_offset_ms != 0.0) WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
   return s;
 }
 

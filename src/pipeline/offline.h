@@ -29,6 +29,12 @@ struct ProcessOptions {
   std::filesystem::path performer_file;
   bool calibrate = true;
   PerformerFitOptions performer_fit;
+  // Two videos (ProcessSource): the right one started this many ms after the left
+  // (VideoFileSource), or, with `estimate_offset`, estimated from the markers' motion
+  // (pipeline/camera_offset.h) within `max_offset_s`.
+  double right_offset_ms = 0.0;
+  bool estimate_offset = false;
+  double max_offset_s = 5.0;
 };
 
 struct ProcessSummary {
@@ -70,6 +76,9 @@ struct ProcessSummary {
   PinnedReport pinned;  // frames with a DOF on a bound other than its rest value
   // The performer model: {"from": "fitted from the session" | FILE | "none", …} (as import's).
   Json performer;
+  // Two videos: the offset used between them (ms) and, when estimated, how.
+  double camera_offset_ms = 0.0;
+  Json camera_offset;  // null unless estimated
   Json ToJson() const;
 };
 
