@@ -391,7 +391,7 @@ void AddProcessCommand(CLI::App& app) {
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
     bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false;
-    double offset_ms = 0.0, max_offset_s = 5.0;
+    double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
@@ -445,6 +445,9 @@ void AddProcessCommand(CLI::App& app) {
                 "the head) and use it");
   cmd->add_option("--max-offset-s", a->max_offset_s, "With --estimate-offset: search this far either way, s")
       ->capture_default_str();
+  cmd->add_option("--rolling-shutter-ms", a->readout_ms,
+                  "The cameras' rolling shutter: rows read out over this time, first to last (0: global shutter)")
+      ->capture_default_str();
   cmd->add_flag("--no-align-views", a->no_align_views,
                 "Triangulate the two images of a pair as they are (default: bring the right view to the left "
                 "camera's instant from the frames' timestamps, for unsynchronised cameras)");
@@ -454,6 +457,7 @@ void AddProcessCommand(CLI::App& app) {
   cmd->callback([a]() {
     ProcessOptions o;
     o.pipeline.tracker.align_views = !a->no_align_views;
+    o.pipeline.tracker.readout_ms = a->readout_ms;
     if (a->estimate_offset && a->offset_ms != 0.0) throw InputError("--offset-ms and --estimate-offset: give one");
     o.right_offset_ms = a->offset_ms;
     o.estimate_offset = a->estimate_offset;

@@ -115,6 +115,9 @@ void AddSynthCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--camera-drift-ppm", a->webcam.right_drift_ppm, "How fast the right camera's clock runs ahead, ppm")
       ->capture_default_str();
+  cmd->add_option("--rolling-shutter-ms", a->webcam.readout_ms,
+                  "Rolling shutter: the rows are read out over this time, first to last (0: global shutter)")
+      ->capture_default_str();
   cmd->add_option("--jpeg-quality", a->webcam.jpeg_quality,
                   "Motion-JPEG at this quality (1–100, 4:2:0 chroma; frames stored as the decoded BGR); 0: YUYV")
       ->capture_default_str();

@@ -146,12 +146,14 @@ TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
 
 // The surprise (the jaw opens 20 mm) with head motion, as a session of `frames`.
 ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name,
-                       double k1 = 0.0, const std::string& calib = "") {
+                       double k1 = 0.0, const std::string& calib = "", double readout_ms = 0.0,
+                       double compensate_readout_ms = 0.0) {
   SynthOptions o;
   o.noise_sigma = 1.0;
   o.head_motion.enabled = true;
   o.seed = 4;
   o.rig.distortion[0] = k1;
+  o.webcam.readout_ms = readout_ms;
   o.webcam.right_offset_ms = offset_ms;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
   SynthSessionOptions so;
@@ -161,6 +163,7 @@ ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, con
   WriteSynthSession(performer, so, tmp / name);
   ProcessOptions po;
   po.pipeline.tracker.align_views = align;
+  po.pipeline.tracker.readout_ms = compensate_readout_ms;
   if (!calib.empty()) {
     // The same rig without its distortion: a calibration that left the lens out.
     StereoRig rig = StereoRig::Load(tmp / name / "calib.yml");
@@ -197,6 +200,48 @@ TEST(Webcam, AWideLensIsUndistortedFromTheCalibration) {
   EXPECT_GE(lens.tracked_fraction, 0.995);
   EXPECT_LE(lens.marker_rmse_mm, 0.6);
   EXPECT_GT(ignored.marker_rmse_mm, 2.0 * lens.marker_rmse_mm) << "the lens must matter";
+}
+
+TEST(Webcam, ARollingShutterReadsRowsOutInTurnAndTheTrackerUndoesIt) {
+  const LoadedFace face = LoadFace("default");
+  // The truth of each sticker is the band of rows that read it out: the detected centroids lie
+  // on it, and the head has moved between the top and the bottom of the image.
+  SynthOptions o;
+  o.head_motion.enabled = true;
+  o.webcam.readout_ms = 30.0;
+  SyntheticPerformer p(&face.face, PerformanceByName(face, "surprise"), o);
+  SynthOptions global = o;
+  global.webcam.readout_ms = 0.0;
+  SyntheticPerformer g(&face.face, PerformanceByName(face, "surprise"), global);
+  SynthFrame f, fg;
+  p.Render(45, &f);
+  g.Render(45, &fg);
+  const ColourPredicate predicate = ColourPredicate::DefaultBlue();
+  const BlobDetector detector(&predicate);
+  const std::vector<Blob> blobs = detector.Detect(f.stereo.left.image);
+  double worst = 0.0, moved = 0.0;
+  for (size_t k = 0; k < f.truth.markers.size(); ++k) {
+    const Eigen::Vector2d truth = f.truth.markers[k].views[0].uv_disc;
+    double best = 1e9;
+    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - truth).norm());
+    worst = std::max(worst, best);
+    moved = std::max(moved, (truth - fg.truth.markers[k].views[0].uv_disc).norm());
+    EXPECT_LT((f.truth.markers[k].point_in_world - fg.truth.markers[k].point_in_world).norm(), 1e-9)
+        << "the 3-D truth is the frame's first row's instant";
+  }
+  std::cout << "rolling shutter: stickers moved up to " << moved << " px; detected within " << worst << " px\n";
+  EXPECT_LT(worst, 0.25);
+  EXPECT_GT(moved, 0.3) << "the face must move during the readout for this test to mean anything";
+
+  // Through the pipeline: with the readout given, the markers are measured at the frame's instant.
+  const ProcessSummary sync = Process(face, 0.0, true, "global");
+  const ProcessSummary raw = Process(face, 0.0, true, "rolling", 0.0, "", 20.0, 0.0);
+  const ProcessSummary undone = Process(face, 0.0, true, "undone", 0.0, "", 20.0, 20.0);
+  std::cout << "20 ms rolling shutter: marker RMSE " << raw.marker_rmse_mm << " mm, with the readout "
+            << undone.marker_rmse_mm << " (global shutter " << sync.marker_rmse_mm << ")\n";
+  EXPECT_GE(undone.tracked_fraction, 0.995);
+  EXPECT_LE(undone.marker_rmse_mm, 1.2 * sync.marker_rmse_mm);
+  EXPECT_LT(undone.marker_rmse_mm, raw.marker_rmse_mm);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <filesystem>
 #include <random>
@@ -177,6 +178,9 @@ void SynthOptions::Check() const {
   head_motion.Check();
   render.Check();
   webcam.Check();
+  if (webcam.readout_ms > 0.0 && background_noise_frames > 0) {
+    throw InputError("synth: a rolling shutter needs fresh noise on every frame (background_noise_frames = 0)");
+  }
   for (double d : rig.distortion) {
     if (d != 0.0 && background_noise_frames > 0) {
       throw InputError("synth: lens distortion needs fresh noise on every frame (background_noise_frames = 0)");
@@ -350,10 +354,11 @@ bool SyntheticPerformer::HandAt(double t_s, Ellipsoid* hand) const {
 void SyntheticPerformer::Render(std::int64_t frame, SynthFrame* out) {
   const double t = FrameTime(frame);
   const double t_right = options_.webcam.CaptureTime(1, t);
-  if (t_right == t) {
+  if (t_right == t && options_.webcam.readout_ms <= 0.0) {
     RenderPose(frame, DofsAt(t), WorldFromHeadAt(t), out);
   } else {
-    RenderViews(frame, {DofsAt(t), DofsAt(t_right)}, {WorldFromHeadAt(t), WorldFromHeadAt(t_right)}, out);
+    RenderViews(frame, {DofsAt(t), DofsAt(t_right)}, {WorldFromHeadAt(t), WorldFromHeadAt(t_right)}, out,
+                options_.webcam.readout_ms > 0.0);
   }
 }
 
@@ -418,7 +423,8 @@ void SyntheticPerformer::BuildScene(double t, const Eigen::VectorXd& dofs, const
 }
 
 void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen::VectorXd, 2>& dofs_in,
-                                     const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out) {
+                                     const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out,
+                                     bool rolling) {
   const FaceModel& face = *face_;
   const double t = FrameTime(frame);
   const double s = face.mm_per_unit;
@@ -454,20 +460,25 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
     const std::function<void()>& yield = options_.render.yield_point;
     if (yield) yield();
-    RestoreBackground(backgrounds_[v], &views_[v]);
-    RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
+    if (!rolling) {
+      RestoreBackground(backgrounds_[v], &views_[v]);
+      RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
+      for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
+    } else {
+      RenderRollingShutter(v, t_view, &truth);
+    }
     if (yield) yield();
-    for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
+    const ViewBuffers& pinhole = rolling ? rolling_views_[v] : views_[v];
     // The lens: the pinhole image warped by the camera's distortion, and the truth with it.
     const bool lens = !lens_maps_[v].x.empty();
     if (lens) {
-      ApplyLens(lens_maps_[v], views_[v], &lens_views_[v]);
+      ApplyLens(lens_maps_[v], pinhole, &lens_views_[v]);
       for (MarkerTruth& mt : truth.markers) {
         mt.views[v].uv = cam.Distort(mt.views[v].uv);
         mt.views[v].uv_disc = cam.Distort(mt.views[v].uv_disc);
       }
     }
-    const ViewBuffers& seen = lens ? lens_views_[v] : views_[v];
+    const ViewBuffers& seen = lens ? lens_views_[v] : pinhole;
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
     const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;
     const bool webcam_image = webcam.jpeg_quality > 0 || webcam.exposure_wander > 0.0 ||
@@ -516,6 +527,46 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     cf.sequence = static_cast<std::uint64_t>(frame);
   }
   out->stereo.sequence = static_cast<std::uint64_t>(frame);
+}
+
+void SyntheticPerformer::RenderRollingShutter(int v, double t_view, FrameTruth* truth) {
+  const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
+  const WebcamOptions& webcam = options_.webcam;
+  const int bands = std::min(webcam.readout_bands, cam.height);
+  ViewBuffers& composed = rolling_views_[v];
+  Scene scene;
+  std::vector<StickerView> stickers;
+  std::vector<int> chosen(truth->markers.size(), -1);
+  std::vector<double> nearest(truth->markers.size(), std::numeric_limits<double>::infinity());
+  for (int b = 0; b < bands; ++b) {
+    const int y0 = b * cam.height / bands, y1 = (b + 1) * cam.height / bands;
+    const double t_band = t_view + 1e-3 * webcam.readout_ms * (0.5 * (y0 + y1)) / cam.height;
+    bool hand_active = false;
+    BuildScene(t_band, face_->ClampDofs(DofsAt(t_band)), WorldFromHeadAt(t_band), &scene, &hand_active);
+    RestoreBackground(backgrounds_[v], &views_[v]);
+    RenderForeground(cam, scene, options_.render, &views_[v], &stickers);
+    if (b == 0) {
+      composed.width = views_[v].width;
+      composed.height = views_[v].height;
+      composed.bgr.resize(views_[v].bgr.size());
+      composed.inv_z.clear();
+      composed.drawn = PixelRegion{0, 0, composed.width, composed.height};
+    }
+    const auto row = static_cast<size_t>(3 * composed.width);
+    std::copy(views_[v].bgr.begin() + static_cast<std::ptrdiff_t>(row * y0),
+              views_[v].bgr.begin() + static_cast<std::ptrdiff_t>(row * y1),
+              composed.bgr.begin() + static_cast<std::ptrdiff_t>(row * y0));
+    // A sticker's truth is the band that read out the row its image centre lies on (pixel y
+    // covers [y − ½, y + ½)).
+    for (size_t k = 0; k < stickers.size(); ++k) {
+      const double y = stickers[k].uv.y();
+      const double off = y < y0 - 0.5 ? (y0 - 0.5) - y : (y >= y1 - 0.5 ? y - (y1 - 0.5) : 0.0);
+      if (off < nearest[k]) {
+        nearest[k] = off;
+        truth->markers[k].views[v] = stickers[k];
+      }
+    }
+  }
 }
 
 void SyntheticPerformer::ApplyWebcamImage(int view, double t_view, Image* bgr) const {

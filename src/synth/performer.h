@@ -173,8 +173,12 @@ class SyntheticPerformer {
 
  private:
   // Each view at its own pose (the pose at its camera's capture time).
+  // With `rolling` (Render only: the times are known), each view through the rolling shutter.
   void RenderViews(std::int64_t frame, const std::array<Eigen::VectorXd, 2>& dofs,
-                   const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out);
+                   const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out, bool rolling = false);
+  // View `v` read out row band by row band from `t_view` on into rolling_views_[v], with each
+  // sticker's truth from the band that read it.
+  void RenderRollingShutter(int v, double t_view, FrameTruth* truth);
   // The deformed face, eyes, stickers and hand at time t (fills the position workspaces).
   void BuildScene(double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head, Scene* scene,
                   bool* hand_active);
@@ -201,6 +205,7 @@ class SyntheticPerformer {
   std::vector<std::array<Image, 2>> noisy_backgrounds_;  // YUYV, background_noise_frames of them
   std::array<LensWarp, 2> lens_maps_;   // empty for an undistorted camera
   std::array<ViewBuffers, 2> lens_views_;  // the views through the lens
+  std::array<ViewBuffers, 2> rolling_views_;  // the views read out by a rolling shutter
   Image region_bgr_, region_yuyv_;
 };
 

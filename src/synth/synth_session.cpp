@@ -106,7 +106,8 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
   const WebcamOptions& w = so.webcam;
   opt["webcam"] = {{"right_offset_ms", w.right_offset_ms},     {"right_drift_ppm", w.right_drift_ppm},
                    {"jpeg_quality", w.jpeg_quality},           {"exposure_wander", w.exposure_wander},
-                   {"white_balance_wander", w.white_balance_wander}, {"jump_interval_s", w.jump_interval_s}};
+                   {"white_balance_wander", w.white_balance_wander}, {"jump_interval_s", w.jump_interval_s},
+                   {"readout_ms", w.readout_ms},               {"readout_bands", w.readout_bands}};
   j["options"] = opt;
   return j;
 }

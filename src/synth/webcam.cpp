@@ -50,6 +50,8 @@ void WebcamOptions::Check() const {
   if (!(white_balance_wander >= 0.0 && white_balance_wander <= 0.5)) {
     throw InputError("synth: white-balance wander must be in [0, 0.5]");
   }
+  if (!(readout_ms >= 0.0 && readout_ms <= 100.0)) throw InputError("synth: rolling-shutter readout must be in [0, 100] ms");
+  if (readout_bands < 1 || readout_bands > 480) throw InputError("synth: rolling-shutter bands must be in 1–480");
   if (!(jump_interval_s >= 0.5 && std::isfinite(jump_interval_s))) {
     throw InputError("synth: the automatic controls' jump interval must be >= 0.5 s");
   }

@@ -10,6 +10,9 @@
 //      gain_c(t) = (1 + exposure(t)) · (1 + balance_c(t))
 //    exposure and balance each the sum of the wander and the jumps, of relative size
 //    `exposure_wander` and `white_balance_wander`.
+//  - Rolling shutter: the rows of an image are read out one after another over `readout_ms`,
+//    row y at t_view + readout · y / height; rendered in `readout_bands` bands of rows, each at
+//    its band's middle time.
 //  - Motion-JPEG: each image is encoded at `jpeg_quality` with 4:2:0 chroma (what a webcam sends)
 //    and decoded to BGR, as the V4L2 source decodes it (capture/v4l2_camera.h): the frames are
 //    then BGR, not YUYV.
@@ -29,10 +32,12 @@ struct WebcamOptions {
   double exposure_wander = 0.0;  // relative size of the exposure gain's wander and jumps (0 … 0.5)
   double white_balance_wander = 0.0;  // the same for each colour channel's gain (0 … 0.5)
   double jump_interval_s = 3.0;  // the automatic controls jump about this often
+  double readout_ms = 0.0;       // rolling shutter: first to last row (0: a global shutter)
+  int readout_bands = 16;        // bands of rows the rolling shutter is rendered in
 
   bool any() const {
     return right_offset_ms != 0.0 || right_drift_ppm != 0.0 || jpeg_quality > 0 || exposure_wander > 0.0 ||
-           white_balance_wander > 0.0;
+           white_balance_wander > 0.0 || readout_ms > 0.0;
   }
   // The capture time of `view` (0 left, 1 right) for the left camera's time `t_s`.
   double CaptureTime(int view, double t_s) const;

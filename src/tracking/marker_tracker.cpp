@@ -33,6 +33,7 @@ void TrackerOptions::Validate() const {
   if (!(search_radius_px > 0 && max_search_radius_px >= search_radius_px && lost_radius_growth_px >= 0)) {
     throw InputError("tracker: search radii must be > 0 and max >= initial");
   }
+  if (!(readout_ms >= 0.0 && readout_ms <= 1000.0)) throw InputError("tracker: readout_ms must lie in [0, 1000]");
   if (!(max_epipolar_px > 0 && max_reprojection_px > 0 && max_neutral_deviation_mm > 0)) {
     throw InputError("tracker: thresholds must be > 0");
   }
@@ -319,10 +320,17 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     (v == 0 ? result->left_candidates : result->right_candidates) = std::move(blobs);
   }
 
-  // The right view brought to the left's instant: by its velocity since its previous frame.
+  // Each view brought to the left's instant (its stamp) by its velocity since its previous frame:
+  // the right by the stamps' difference, and with a rolling shutter both by their rows' delay.
   const double skew_s = 1e-9 * static_cast<double>(frame.right.timestamp_ns - frame.left.timestamp_ns);
-  const double right_step_s = 1e-9 * static_cast<double>(frame.right.timestamp_ns - last_stamp_ns_[1]);
-  const bool align = options_.align_views && skew_s != 0.0 && right_step_s > 0.0;
+  const double step_s[2] = {1e-9 * static_cast<double>(frame.left.timestamp_ns - last_stamp_ns_[0]),
+                            1e-9 * static_cast<double>(frame.right.timestamp_ns - last_stamp_ns_[1])};
+  const double readout_s = 1e-3 * options_.readout_ms;
+  const bool align = options_.align_views && (skew_s != 0.0 || readout_s > 0.0) && step_s[0] > 0.0 && step_s[1] > 0.0;
+  const double heights[2] = {static_cast<double>(std::max(1, images[0]->height)),
+                             static_cast<double>(std::max(1, images[1]->height))};
+  // How long after the left's stamp view v saw a marker at image row y.
+  auto delay = [&](int v, double y) { return (v == 1 ? skew_s : 0.0) + readout_s * std::clamp(y / heights[v], 0.0, 1.0); };
 
   // Accept a marker with both views, the epipolar constraint, a small reprojection error and
   // (with a head model) a plausible distance from its neutral position.
@@ -340,11 +348,14 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     }
     // The right view at the left's instant (a marker tracked in the previous frame has a
     // velocity); `r` stays the measured position for the track itself.
-    Eigen::Vector2d r_at_left = r;
-    if (ok && align && !tm.lost) r_at_left = r - (r - tm.position[1]) * (skew_s / right_step_s);
-    if (ok) ok = rig_.EpipolarDistance(l, r_at_left) <= options_.max_epipolar_px;
+    Eigen::Vector2d l_at_left = l, r_at_left = r;
+    if (ok && align && !tm.lost) {
+      l_at_left = l - (l - tm.position[0]) * (delay(0, l.y()) / step_s[0]);
+      r_at_left = r - (r - tm.position[1]) * (delay(1, r.y()) / step_s[1]);
+    }
+    if (ok) ok = rig_.EpipolarDistance(l_at_left, r_at_left) <= options_.max_epipolar_px;
     if (ok) {
-      t = Triangulate(rig_, l, r_at_left, true);
+      t = Triangulate(rig_, l_at_left, r_at_left, true);
       ok = t.valid && t.reprojection_px <= options_.max_reprojection_px;
     }
     if (ok && have_head) {

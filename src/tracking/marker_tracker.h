@@ -44,6 +44,10 @@ struct TrackerOptions {
   // Unsynchronised cameras capture a pair up to half a frame apart; triangulating the two views
   // of a moving sticker as they are puts it off its ray (docs/method.md "Unsynchronised cameras").
   bool align_views = true;
+  // Rolling shutter: each camera reads its rows out over this time, row y at its frame's stamp
+  // + readout · y / height; with align_views every marker is brought to the left camera's stamp
+  // (its first row) from the row it was seen on. 0: a global shutter.
+  double readout_ms = 0.0;
   void Validate() const;
 };
 
