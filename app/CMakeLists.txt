@@ -1,5 +1,6 @@
 # facecap-cli links the core alone (no Qt).
-add_executable(facecap-cli cli_main.cpp cli_commands.cpp cli_synth.cpp cli_interchange.cpp cli_gltf.cpp cli_stream.cpp)
+add_executable(facecap-cli cli_main.cpp cli_commands.cpp cli_synth.cpp cli_interchange.cpp cli_gltf.cpp cli_stream.cpp
+  cli_record.cpp)
 target_link_libraries(facecap-cli PRIVATE facecap_muscle facecap_tracking facecap_synth facecap_pipeline facecap_soak
   facecap_interchange facecap_gltf facecap_stream CLI11::CLI11)
 

@@ -6,6 +6,7 @@
 
 #include "cli_commands.h"
 #include "cli_interchange.h"
+#include "cli_record.h"
 #include "cli_gltf.h"
 #include "cli_stream.h"
 #include "cli_synth.h"
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddCalibrateCommand(app);
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddProcessCommand(app);
+  facecap::cli::AddRecordCommand(app);
   facecap::cli::AddSoakCommand(app);
   facecap::cli::AddImportCommand(app);
   facecap::cli::AddCalibratePerformerCommand(app);

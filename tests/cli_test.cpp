@@ -460,3 +460,39 @@ TEST(Cli, CalibratePerformerThenProcessWithIt) {
 
 }  // namespace
 }  // namespace facecap
+
+namespace facecap {
+namespace {
+
+TEST(Cli, RecordWritesASessionThatProcessReads) {
+  // Two image folders from another recorder, recorded headless into a session with its
+  // calibration, then processed like any session.
+  const fs::path dir = TestTempDir();
+  const fs::path synth = dir / "synth";
+  RunResult r = RunCli("synth --performance surprise --frames 40 --png --noise 1 --out " + Quote(synth.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string images = "images:" + (synth / "left").string() + "," + (synth / "right").string();
+  const fs::path session = dir / "recorded";
+  r = RunCli("record " + Quote(images) + " --frames 30 --quiet --calib " + Quote((synth / "calib.yml").string()) +
+             " --out " + Quote(session.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("recorded 30 frames"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(session / "calib.yml"));
+  r = RunCli("process " + Quote(session.string()) + " --no-calibrate --quiet --json --out " + Quote((dir / "out").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json s = ParseJson(r.out, "stdout");
+  EXPECT_EQ(s["frames"].get<int>(), 30);
+  EXPECT_GE(s["tracked_fraction"].get<double>(), 0.98);
+
+  // A camera that is not there, a calibration for other images, a folder that holds a session.
+  r = RunCli("record v4l2:/dev/video97,/dev/video98 --seconds 1 --out " + Quote((dir / "none").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/dev/video97"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "none")) << "nothing is created for a camera that never delivered";
+  r = RunCli("record " + Quote(images) + " --out " + Quote(session.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("already holds a session"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace facecap

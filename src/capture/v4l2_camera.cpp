@@ -58,7 +58,7 @@ void V4l2Camera::Fail(const std::string& what, int err) const {
       throw CaptureError(CaptureErrorKind::kNoDevice,
                          who + ": no such video device (" + reason +
                              "); check that the camera is plugged in and pick one of the "
-                             "devices listed by `facecap-cli devices` or `ls /dev/video*`");
+                             "devices listed by `v4l2-ctl --list-devices` or `ls /dev/video*`");
     case EBUSY:
       throw CaptureError(CaptureErrorKind::kDeviceBusy,
                          who + ": " + what + ": device busy; close the other program using the "

@@ -1,0 +1,147 @@
+#include "cli_record.h"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "capture/capture_error.h"
+#include "capture/session_writer.h"
+#include "capture/source_factory.h"
+#include "tracking/stereo_rig.h"
+#include "util/error.h"
+
+namespace facecap::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void OnInterrupt(int) { g_interrupted = true; }
+
+struct RecordArgs {
+  std::string source, out, calib;
+  double seconds = 0.0;
+  long frames = 0;
+  int width = 640, height = 480;
+  double fps = 30.0;
+  bool quiet = false;
+};
+
+void Record(const RecordArgs& a) {
+  if (a.seconds < 0.0 || a.frames < 0) throw InputError("record: --seconds and --frames must be >= 0");
+  SourceSpec spec = SourceSpec::Parse(a.source);
+  spec.width = a.width;
+  spec.height = a.height;
+  spec.fps = a.fps;
+  std::optional<StereoRig> rig;
+  if (!a.calib.empty()) rig = StereoRig::Load(a.calib);
+  std::unique_ptr<StereoSource> source = OpenStereoSource(spec);
+  source->Start();
+  for (const std::string& w : source->Info().warnings) std::cerr << "record: " << w << "\n";
+
+  // The first pair gives the size and format a folder of images only knows once read.
+  std::optional<StereoFrame> first;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!first && !source->AtEnd() && !g_interrupted && std::chrono::steady_clock::now() < give_up) {
+    first = source->Next(std::chrono::milliseconds(100));
+  }
+  if (!first) {
+    source->Stop();
+    throw InputError("record: " + a.source + " delivered no frame" +
+                     (source->AtEnd() ? " (it is empty)" : " within 10 s (are the cameras connected and free?)"));
+  }
+  const SourceInfo info = source->Info();
+  if (rig && (rig->left.width != first->left.image.width || rig->left.height != first->left.image.height)) {
+    source->Stop();
+    throw InputError(a.calib + ": calibrated for " + std::to_string(rig->left.width) + "x" +
+                     std::to_string(rig->left.height) + " images but the source delivers " +
+                     std::to_string(first->left.image.width) + "x" + std::to_string(first->left.image.height));
+  }
+  SessionMetadata meta;
+  meta.source = info.description;
+  if (info.cameras.size() == 2) meta.cameras = {{"left", info.cameras[0]}, {"right", info.cameras[1]}};
+  meta.width = first->left.image.width;
+  meta.height = first->left.image.height;
+  meta.pixel_format = first->left.image.format;
+  meta.fps = info.fps > 0.0 ? info.fps : a.fps;
+  if (rig) meta.calibration = "calib.yml";
+  const std::filesystem::path dir = a.out;
+  SessionWriter writer(dir, meta);
+  if (rig) rig->Save(dir / "calib.yml");
+
+  auto* previous = std::signal(SIGINT, OnInterrupt);
+  const auto start = std::chrono::steady_clock::now();
+  auto last_report = start;
+  std::string ended = "the source ended";
+  std::string error;
+  std::optional<StereoFrame> frame = std::move(first);
+  try {
+    while (true) {
+      if (frame) {
+        writer.Append(*frame);
+        frame.reset();
+      }
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const auto written = static_cast<long>(writer.summary().frames);
+      if (a.frames > 0 && written >= a.frames) {
+        ended = std::to_string(a.frames) + " frames recorded";
+        break;
+      }
+      if (a.seconds > 0.0 && elapsed >= a.seconds) {
+        ended = std::to_string(a.seconds) + " s recorded";
+        break;
+      }
+      if (g_interrupted) {
+        ended = "interrupted";
+        break;
+      }
+      if (source->AtEnd()) break;
+      if (!a.quiet && std::chrono::steady_clock::now() - last_report > std::chrono::seconds(1)) {
+        last_report = std::chrono::steady_clock::now();
+        std::cerr << "\rrecording: " << written << " frames, " << static_cast<int>(elapsed) << " s · "
+                  << source->Stats().OneLine() << std::flush;
+      }
+      frame = source->Next(std::chrono::milliseconds(200));
+      for (const std::string& n : source->TakeNotices()) std::cerr << "\nrecord: " << n << "\n";
+    }
+  } catch (const std::exception& e) {
+    // A camera unplugged or a full disk: what was written stays a readable session.
+    error = e.what();
+  }
+  std::signal(SIGINT, previous);
+  g_interrupted = false;
+  source->Stop();
+  if (error.empty()) writer.extra()["capture"] = source->Stats().OneLine();
+  const SessionWriter::Summary s = writer.Close();
+  if (!a.quiet) std::cerr << "\n";
+  if (!error.empty() || s.failed) {
+    throw InputError("record: stopped after " + std::to_string(s.frames) + " frames (kept in " + dir.string() +
+                     "): " + (error.empty() ? s.error : error));
+  }
+  std::cout << "recorded " << s.frames << " frames to " << dir.string() << " (" << ended << ")"
+            << (rig ? "" : "; no calibration given: process it with --calib FILE") << "\n";
+}
+
+}  // namespace
+
+void AddRecordCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("record", "Record any source (two webcams, IEEE-1394 cameras, videos, images) as a session");
+  auto a = std::make_shared<RecordArgs>();
+  cmd->add_option("SOURCE", a->source,
+                  "v4l2:/dev/video0,/dev/video2 | dc1394[:GUID,GUID] | videos:L,R | images:L_DIR,R_DIR | session:DIR")
+      ->required();
+  cmd->add_option("--out", a->out, "Session folder to create")->required();
+  cmd->add_option("--calib", a->calib, "The rig's calibration, copied into the session as calib.yml");
+  cmd->add_option("--seconds", a->seconds, "Stop after this long (default: at the source's end or Ctrl-C)");
+  cmd->add_option("--frames", a->frames, "Stop after this many pairs");
+  cmd->add_option("--width", a->width, "Live cameras: image width")->capture_default_str();
+  cmd->add_option("--height", a->height, "Live cameras: image height")->capture_default_str();
+  cmd->add_option("--fps", a->fps, "Live cameras and image folders: frame rate")->capture_default_str();
+  cmd->add_flag("--quiet", a->quiet, "No progress line");
+  cmd->callback([a]() { Record(*a); });
+}
+
+}  // namespace facecap::cli
