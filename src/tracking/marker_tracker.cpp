@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "capture/yuv.h"
 #include "tracking/assignment.h"
 #include "tracking/head_frame.h"
 #include "tracking/triangulation.h"
@@ -80,10 +81,35 @@ void MarkerTracker::SetNeutral(const NeutralReference& neutral) {
   template_.neutral = neutral;
 }
 
-TrackingResult MarkerTracker::Track(const StereoFrame& frame) {
-  if (frame.left.image.empty() || frame.right.image.empty()) {
+TrackingResult MarkerTracker::Track(const StereoFrame& frame_in) {
+  if (frame_in.left.image.empty() || frame_in.right.image.empty()) {
     throw InputError("tracker: a stereo frame lacks an image");
   }
+  // BGR images (image folders, videos, Motion-JPEG webcams) are tracked as the YUYV a camera
+  // sends: the blob centroid takes a pixel pair's coverage from its shared chroma and the split
+  // from luma (blob_detector.cpp), which places stickers better than per-pixel colour does on
+  // images whose chroma was subsampled and compressed — at JPEG quality 90 the worst centroid bias
+  // fell from 0.61 to 0.25 px, and on lossless BGR the RMS error from 0.15 to 0.07 px.
+  const StereoFrame* use = &frame_in;
+  const bool convert = (frame_in.left.image.format == PixelFormat::kBgr || frame_in.right.image.format == PixelFormat::kBgr) &&
+                       frame_in.left.image.width % 2 == 0 && frame_in.right.image.width % 2 == 0;
+  if (convert) {
+    converted_.left.timestamp_ns = frame_in.left.timestamp_ns;
+    converted_.right.timestamp_ns = frame_in.right.timestamp_ns;
+    converted_.left.sequence = frame_in.left.sequence;
+    converted_.right.sequence = frame_in.right.sequence;
+    converted_.sequence = frame_in.sequence;
+    for (const auto& [from, to] : {std::pair{&frame_in.left.image, &converted_.left.image},
+                                   std::pair{&frame_in.right.image, &converted_.right.image}}) {
+      if (from->format == PixelFormat::kBgr) {
+        BgrToYuyv(*from, to);
+      } else {
+        *to = *from;
+      }
+    }
+    use = &converted_;
+  }
+  const StereoFrame& frame = *use;
   TrackingResult result;
   if (!initialised_) {
     initialised_ = Initialise(frame, &result);

@@ -94,6 +94,7 @@ class MarkerTracker {
   int poor_frames_ = 0;  // consecutive frames with a quarter of the markers, or the head model, lost
   int excluded_anchor_ = -1;  // the anchor the head model left out last frame (hysteresis)
   std::int64_t last_stamp_ns_[2] = {0, 0};  // the previous frame's left and right timestamps
+  StereoFrame converted_;  // BGR frames as YUYV (Track)
   Eigen::Matrix3Xd world_;
   std::vector<double> reprojection_;
 };
