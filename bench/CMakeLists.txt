@@ -18,3 +18,6 @@ target_link_libraries(tracking_bench PRIVATE facecap_pipeline facecap_synth benc
 
 add_executable(scaling_bench scaling_bench.cpp)
 target_link_libraries(scaling_bench PRIVATE facecap_ik facecap_synth facecap_tracking benchmark::benchmark_main)
+
+add_executable(video_bench video_bench.cpp)
+target_link_libraries(video_bench PRIVATE facecap_pipeline facecap_synth opencv_videoio benchmark::benchmark_main)

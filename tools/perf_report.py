@@ -35,6 +35,9 @@ TARGETS = {
                      "≤ 0.3 ms", lambda t, r, c: t <= 0.3e-3),
     "BM_Pipeline": ("whole pipeline per stereo frame from memory (240 frames; vs the paper's configuration)",
                     "≥ 500 frames/s", lambda t, r, c: c.get("frames/s", 0) >= 500),
+    "BM_ProcessVideos": ("`process videos:L,R`, two 640×480 Motion-JPEG videos, decoding included "
+                         "(120 frames; vs decoding alone)", "≥ 200 frames/s",
+                         lambda t, r, c: c.get("frames/s", 0) >= 200),
     "BM_Triangulate": ("triangulation of 13 markers, linear + refined (vs OpenCV, linear only)", None, None),
     "BM_HeadFrame": ("head frame: rigid fit of the 4 anchors (vs Eigen::umeyama)", None, None),
     "BM_RbfFit/13": ("RBF fit, 13 centres (vs dense LU)", None, None),
