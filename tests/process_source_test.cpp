@@ -92,6 +92,14 @@ TEST(ProcessSource, ImageFoldersAndVideosAreProcessedAsASessionIs) {
   for (const std::string& n : notices) all += n + "\n";
   EXPECT_NE(all.find("right"), std::string::npos) << all;
 
+  // An offset between cameras applies to two videos only.
+  ProcessOptions with_offset = o;
+  with_offset.right_offset_ms = 100.0;
+  EXPECT_NE(ExpectInputError([&] { ProcessSource(images, tmp / "x", with_offset); }).find("two videos"),
+            std::string::npos);
+  EXPECT_NE(ExpectInputError([&] { ProcessSource(session.string(), tmp / "x", with_offset); }).find("two videos"),
+            std::string::npos);
+
   // A live source has no end; a calibration of another size is refused.
   EXPECT_NE(ExpectInputError([&] { ProcessSource("v4l2:/dev/video0,/dev/video2", tmp / "x", o); }).find("record"),
             std::string::npos);

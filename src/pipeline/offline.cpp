@@ -269,7 +269,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
     while (feed.Next(&frame, &skipped)) {
       ++i;
       const FrameRecord r = first.Process(frame);
-      if (options.progress) options.progress(std::min(i, feed.size()), 2 * feed.size());
+      if (options.progress && feed.size() > 0) options.progress(std::min(i, feed.size()), 2 * feed.size());
       if (r.goals.cols() == 0) continue;
       goals.goals.push_back(r.goals);
       goals.valid.push_back(r.Found());
@@ -433,7 +433,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
       }
     }
     ++i;
-    if (options.progress) options.progress(progress_done + std::min(i, feed.size()), progress_total);
+    if (options.progress && feed.size() > 0) options.progress(progress_done + std::min(i, feed.size()), progress_total);
   }
   s.corrupt_frames = skipped;
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -501,8 +501,12 @@ ProcessSummary ProcessSession(const std::filesystem::path& session_dir, const st
 
 ProcessSummary ProcessSource(const std::string& source, const std::filesystem::path& out_dir,
                              const ProcessOptions& options, std::vector<std::string>* notices) {
+  const bool offset = options.right_offset_ms != 0.0 || options.estimate_offset;
+  const SourceSpec spec = std::filesystem::is_directory(source) ? SourceSpec{} : SourceSpec::Parse(source);
+  if (offset && (std::filesystem::is_directory(source) || spec.kind != SourceSpec::Kind::kVideos)) {
+    throw InputError(source + ": --offset-ms and --estimate-offset apply to two videos (videos:LEFT,RIGHT)");
+  }
   if (std::filesystem::is_directory(source)) return ProcessSession(source, out_dir, options);
-  const SourceSpec spec = SourceSpec::Parse(source);
   if (spec.kind == SourceSpec::Kind::kSession) return ProcessSession(spec.left, out_dir, options);
   if (spec.kind == SourceSpec::Kind::kV4l2 || spec.kind == SourceSpec::Kind::kDc1394) {
     throw InputError(source + ": a live source has no end; record it first (facecap-cli record " + source +
@@ -515,7 +519,6 @@ ProcessSummary ProcessSource(const std::string& source, const std::filesystem::p
   opened.right_offset_ms = options.right_offset_ms;
   Json offset_json;
   if (options.estimate_offset) {
-    if (spec.kind != SourceSpec::Kind::kVideos) throw InputError(source + ": --estimate-offset needs two videos");
     const LoadedFace loaded = LoadFace(options.face);
     const CameraOffsetEstimate e = EstimateCameraOffset(
         spec, StereoRig::Load(options.calibration),
