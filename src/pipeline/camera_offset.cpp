@@ -1,5 +1,7 @@
 #include "pipeline/camera_offset.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,24 +12,12 @@
 #include "tracking/blob_detector.h"
 #include "tracking/marker_tracker.h"
 #include "util/error.h"
+#include "util/stats.h"
 
 namespace facecap {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-
-double MedianOf(std::vector<double> v) {
-  if (v.empty()) return kNan;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-// The stickers' median image position in each frame of one view (NaN where fewer than 3 are
-// seen).
-struct ViewMotion {
-  std::vector<double> x, y;
-};
 
 // The signed distance (px) of the right pixel from the left pixel's epipolar line.
 double SignedEpipolar(const StereoRig& rig, const Eigen::Matrix3d& essential, const Eigen::Vector2d& l,
@@ -56,9 +46,12 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
   videos.right_offset_ms = 0.0;
   CameraOffsetEstimate out;
 
-  // 1. Coarse: each view's motion on its own, frame by frame.
+  // 1. Coarse: each view's image motion on its own, frame by frame: the median displacement of
+  // its stickers from their nearest blob in the previous frame (robust to a sticker missed in
+  // one frame, which would make a median position jump).
   const BlobDetector detector(&predicate);
-  ViewMotion motion[2];
+  std::vector<double> d[2][2];  // [view][x, y]: per frame, NaN where it cannot be measured
+  std::vector<Eigen::Vector2d> previous[2];
   double fps = 30.0;
   {
     std::unique_ptr<StereoSource> source = OpenStereoSource(videos);
@@ -68,45 +61,42 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
       const std::optional<StereoFrame> f = source->Next(std::chrono::milliseconds(5000));
       if (!f) continue;
       for (int v = 0; v < 2; ++v) {
-        const std::vector<Blob> blobs = detector.Detect(v == 0 ? f->left.image : f->right.image);
-        std::vector<double> xs, ys;
-        for (const Blob& b : blobs) xs.push_back(b.x), ys.push_back(b.y);
-        const bool ok = blobs.size() >= 3;
-        motion[v].x.push_back(ok ? MedianOf(xs) : kNan);
-        motion[v].y.push_back(ok ? MedianOf(ys) : kNan);
+        std::vector<Eigen::Vector2d> now;
+        for (const Blob& b : detector.Detect(v == 0 ? f->left.image : f->right.image)) now.emplace_back(b.x, b.y);
+        std::vector<double> dx, dy;
+        for (const Eigen::Vector2d& p : now) {
+          double best = 15.0 * 15.0;  // px: farther is another sticker, or a new one
+          const Eigen::Vector2d* match = nullptr;
+          for (const Eigen::Vector2d& q : previous[v]) {
+            if ((p - q).squaredNorm() < best) best = (p - q).squaredNorm(), match = &q;
+          }
+          if (match != nullptr) dx.push_back(p.x() - match->x()), dy.push_back(p.y() - match->y());
+        }
+        const bool ok = dx.size() >= 3;
+        d[v][0].push_back(ok ? Quantile(dx, 0.5) : kNan);
+        d[v][1].push_back(ok ? Quantile(dy, 0.5) : kNan);
+        previous[v] = std::move(now);
       }
     }
   }
-  const int n = static_cast<int>(motion[0].x.size());
+  const int n = static_cast<int>(d[0][0].size());
   if (n < 30) throw InputError("offset between the videos: " + std::to_string(n) + " frame pairs, need at least 30");
-  // The stickers must move across the image for their motion to say anything: a range (5th to
-  // 95th percentile) of their median position of at least 2 px in each view.
+  // The stickers must move for their motion to say anything: in a tenth of the frames at least
+  // 0.3 px (sensor noise alone moves a centroid by a few hundredths).
   for (int v = 0; v < 2; ++v) {
-    double extent = 0.0;
-    for (const std::vector<double>* s : {&motion[v].x, &motion[v].y}) {
-      std::vector<double> finite;
-      for (double x : *s) {
-        if (std::isfinite(x)) finite.push_back(x);
-      }
-      if (finite.size() < 30) {
-        throw InputError(std::string("offset between the videos: the ") + (v == 0 ? "left" : "right") +
-                         " video shows fewer than 3 stickers in most frames");
-      }
-      std::sort(finite.begin(), finite.end());
-      extent = std::max(extent, finite[finite.size() * 95 / 100] - finite[finite.size() * 5 / 100]);
+    int measured = 0;
+    for (int i = 0; i < n; ++i) measured += std::isfinite(d[v][0][i]) ? 1 : 0;
+    if (measured < n / 2) {
+      throw InputError(std::string("offset between the videos: the ") + (v == 0 ? "left" : "right") +
+                       " video shows fewer than 3 stickers in most frames");
     }
-    if (extent < 2.0) {
+    std::vector<double> step;
+    for (int i = 0; i < n; ++i) {
+      if (std::isfinite(d[v][0][i])) step.push_back(std::hypot(d[v][0][i], d[v][1][i]));
+    }
+    if (Quantile(step, 0.9) < 0.3) {
       throw InputError("offset between the videos: the stickers hardly move in the " + std::string(v == 0 ? "left" : "right") +
                        " video; the performer must move the head during the take (or give --offset-ms)");
-    }
-  }
-  // Frame-to-frame motion (NaN where either frame lacks stickers).
-  std::vector<double> d[2][2];
-  for (int v = 0; v < 2; ++v) {
-    for (int c = 0; c < 2; ++c) {
-      const std::vector<double>& s = c == 0 ? motion[v].x : motion[v].y;
-      d[v][c].assign(static_cast<size_t>(n), kNan);
-      for (int i = 1; i < n; ++i) d[v][c][i] = s[i] - s[i - 1];
     }
   }
   const int max_lag = std::min(n / 2, static_cast<int>(std::lround(max_offset_s * fps)));
@@ -192,22 +182,27 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
     }
     return samples;
   };
+  // δ and a constant c (the calibration's and the centroids' own epipolar bias) by least squares
+  // of d₀ + g δ + c, twice, the second time without samples beyond 3 robust σ.
   auto solve = [](const std::vector<Sample>& samples) {
-    double delta = 0.0;
+    double delta = 0.0, bias = 0.0;
     std::vector<char> use(samples.size(), 1);
     for (int round = 0; round < 2; ++round) {
-      double sgg = 0.0, sgd = 0.0;
+      Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d b = Eigen::Vector2d::Zero();
       for (size_t i = 0; i < samples.size(); ++i) {
         if (!use[i]) continue;
-        sgg += samples[i].g * samples[i].g;
-        sgd += samples[i].g * samples[i].d0;
+        const Eigen::Vector2d row(samples[i].g, 1.0);
+        a += row * row.transpose();
+        b -= row * samples[i].d0;
       }
-      if (!(sgg > 0.0)) return 0.0;
-      delta = -sgd / sgg;
+      if (!(a.determinant() > 1e-12 * a.trace() * a.trace())) return 0.0;
+      const Eigen::Vector2d x = a.ldlt().solve(b);
+      delta = x[0], bias = x[1];
       std::vector<double> abs_res;
-      for (const Sample& s : samples) abs_res.push_back(std::abs(s.d0 + s.g * delta));
-      const double limit = 3.0 * 1.4826 * MedianOf(abs_res);
-      for (size_t i = 0; i < samples.size(); ++i) use[i] = std::abs(samples[i].d0 + samples[i].g * delta) <= limit;
+      for (const Sample& s : samples) abs_res.push_back(std::abs(s.d0 + s.g * delta + bias));
+      const double limit = 3.0 * 1.4826 * Quantile(abs_res, 0.5);
+      for (size_t i = 0; i < samples.size(); ++i) use[i] = std::abs(samples[i].d0 + samples[i].g * delta + bias) <= limit;
     }
     return delta;
   };

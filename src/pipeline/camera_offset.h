@@ -1,13 +1,14 @@
 // The time offset between two videos recorded by cameras started at different moments, from the
 // markers' own motion (docs/method.md "Offset between two videos").
-//  1. Coarse: in each view independently, the stickers' median image position per frame; the
-//     lag that best correlates the two views' frame-to-frame motion (normalised
-//     cross-correlation over ±max_offset_s), refined to a fraction of a frame by a parabola
-//     through the peak.
+//  1. Coarse: in each view independently, the stickers' median image motion per frame (each
+//     blob's displacement from its nearest blob in the previous frame); the lag that best
+//     correlates the two views' motion (normalised cross-correlation over ±max_offset_s), refined
+//     to a fraction of a frame by a parabola through the peak.
 //  2. Fine: the videos paired at the coarse offset and tracked; with the right view brought to
 //     the left's instant along its image velocity, a wrong offset δ moves the right marker by
-//     v·δ off its epipolar line. The signed epipolar distances, linear in δ, give δ by least
-//     squares (twice, leaving out samples beyond 3 robust σ).
+//     v·δ off its epipolar line. The signed epipolar distances, linear in δ, give δ (with a
+//     constant for the rig's own epipolar bias) by least squares, twice, leaving out samples
+//     beyond 3 robust σ; re-paired and solved again until δ < 0.2 ms.
 #pragma once
 
 #include <string>
