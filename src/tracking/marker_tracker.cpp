@@ -372,8 +372,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       l = {bl.x, bl.y};
       r = {br.x, br.y};
     }
-    // The right view at the left's instant (a marker tracked in the previous frame has a
-    // velocity); `r` stays the measured position for the track itself.
+    // Both views at the left's instant (a marker tracked in the previous frame has a velocity);
+    // `l` and `r` stay the measured positions for the track itself.
     Eigen::Vector2d l_at_left = l, r_at_left = r;
     if (ok && align && !tm.lost) {
       l_at_left = l - (l - tm.position[0]) * (delay(0, l.y()) / step_s[0]);
