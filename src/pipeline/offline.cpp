@@ -14,6 +14,7 @@
 #include "pipeline/performance_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/stats.h"
 
 namespace facecap {
 namespace {
@@ -96,11 +97,6 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
   return true;
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 // The frames of one offline take, read once per pass: a recorded session, or any source the
 // GUI opens (two videos, two image folders, …) re-opened for each pass.
@@ -439,7 +435,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.fps = seconds > 0.0 ? s.frames / seconds : 0.0;
   s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
-  s.ik_residual_mm_median = Median(writer.ik_residuals_mm());
+  s.ik_residual_mm_median = Quantile(writer.ik_residuals_mm(), 0.5);
   s.pinned = CountPinned(face, solved_dofs);
   s.solved_marker_rmse_mm = solved_n ? std::sqrt(solved_se / solved_n) : 0.0;
   if (s.has_truth) {

@@ -446,7 +446,9 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
   for (int v = 0; v < 2; ++v) {
     const double t_view = webcam.CaptureTime(v, t);
     bool hand_active = false;
-    if (v == 0 || !same_pose) BuildScene(t_view, dofs[v], world_from_head[v], &scene, &hand_active);
+    // v = 0 always (the truth is its instant); the right view only when it sees another pose and is
+    // not read out band by band (RenderRollingShutter builds its own scenes).
+    if (v == 0 || (!same_pose && !rolling)) BuildScene(t_view, dofs[v], world_from_head[v], &scene, &hand_active);
     if (v == 0) {
       truth.hand_active = hand_active;
       for (size_t k = 0; k < truth.markers.size(); ++k) {

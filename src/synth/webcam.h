@@ -35,10 +35,6 @@ struct WebcamOptions {
   double readout_ms = 0.0;       // rolling shutter: first to last row (0: a global shutter)
   int readout_bands = 16;        // bands of rows the rolling shutter is rendered in
 
-  bool any() const {
-    return right_offset_ms != 0.0 || right_drift_ppm != 0.0 || jpeg_quality > 0 || exposure_wander > 0.0 ||
-           white_balance_wander > 0.0 || readout_ms > 0.0;
-  }
   // The capture time of `view` (0 left, 1 right) for the left camera's time `t_s`.
   double CaptureTime(int view, double t_s) const;
   void Check() const;  // throws InputError naming the option at fault

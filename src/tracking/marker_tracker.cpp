@@ -9,6 +9,7 @@
 #include "tracking/assignment.h"
 #include "tracking/head_frame.h"
 #include "tracking/triangulation.h"
+#include "util/stats.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -21,11 +22,6 @@ PixelRect Around(const Eigen::Vector2d& p, double radius) {
           static_cast<int>(std::ceil(p.x() + radius)) + 1, static_cast<int>(std::ceil(p.y() + radius)) + 1};
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 
@@ -182,7 +178,7 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
   for (size_t i = 0; i < pairs.size(); ++i) {
     if (pairs[i] >= 0) depths.push_back(depth(static_cast<Eigen::Index>(i), pairs[i]));
   }
-  const double z_median = Median(depths);
+  const double z_median = Quantile(depths, 0.5);
   Eigen::MatrixXd cost2 = cost;
   for (Eigen::Index i = 0; i < cost.rows(); ++i) {
     for (Eigen::Index j = 0; j < cost.cols(); ++j) {
