@@ -390,7 +390,8 @@ void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
-    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false;
+    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false,
+         no_pose_filter = false;
     double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
@@ -451,12 +452,15 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_flag("--no-align-views", a->no_align_views,
                 "Triangulate the two images of a pair as they are (default: bring the right view to the left "
                 "camera's instant from the frames' timestamps, for unsynchronised cameras)");
+  cmd->add_flag("--no-head-pose-filter", a->no_pose_filter,
+                "Place the world markers by each frame's own head pose (default: by the filtered pose)");
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs over OSC to HOST:PORT");
   cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
   cmd->callback([a]() {
     ProcessOptions o;
     o.pipeline.tracker.align_views = !a->no_align_views;
+    o.pipeline.filter_head_pose = !a->no_pose_filter;
     o.pipeline.tracker.readout_ms = a->readout_ms;
     if (a->estimate_offset && a->offset_ms != 0.0) throw InputError("--offset-ms and --estimate-offset: give one");
     o.right_offset_ms = a->offset_ms;

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <fstream>
+#include <optional>
+#include <random>
 #include <nlohmann/json.hpp>
 
 #include "capture/session_reader.h"
@@ -61,8 +63,12 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   EXPECT_LT(s.mesh_rmse_mm, 3.0);
   EXPECT_GT(s.apex_frames, 0);
   EXPECT_GT(s.fps, 0.0);
-  for (const char* f : {"markers.csv", "dofs.csv", "script.fcs", "expression.csv", "template.json", "rbf.json",
-                        "summary.json"}) {
+  // The head pose follows the true one once the fixed offset between the two head frames is out.
+  EXPECT_GE(s.head_rotation_deg, 0.0);
+  EXPECT_LT(s.head_rotation_deg, 1.5);
+  EXPECT_LT(s.head_position_mm, 2.0);
+  for (const char* f : {"markers.csv", "dofs.csv", "head_pose.csv", "script.fcs", "expression.csv", "template.json",
+                        "rbf.json", "summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   }
   // The script plays back on the face; the template carries the neutral reference.
@@ -425,6 +431,57 @@ TEST(Pipeline, AnAnchorLostWhileTheExpressionMovesAnotherKeepsTheHeadFrame) {
     step(at_sad);
     EXPECT_LT((r.head_mm.col(chin) - chin_before).norm(), 0.2) << "frame " << k << " with the eye corner back";
   }
+}
+
+TEST(Pipeline, TheFilteredHeadPosePlacesTheMarkersCloserThanEachFramesOwn) {
+  // A still neutral face on a head that nods and sways, every marker measured with 0.5 mm of
+  // noise. Each frame's own head pose carries the anchors' noise as a rotation, which the lever
+  // arm to the chin multiplies; the markers placed by the filtered pose do not.
+  const LoadedFace face = LoadFace("default");
+  const MarkerTemplate t = TemplateForFace(face.face);
+  Eigen::Matrix3Xd positions;
+  FaceDeformer(&face.face).Deform(face.face.NeutralDofs(), &positions);
+  Eigen::Matrix3Xd in_head(3, t.size());
+  for (int m = 0; m < t.size(); ++m) in_head.col(m) = positions.col(t.markers[m].vertex) * face.face.mm_per_unit;
+  auto pose_at = [](double time_s) {
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.translation() = Eigen::Vector3d(15.0 * std::sin(1.3 * time_s), 5.0 * std::sin(0.7 * time_s), 950.0);
+    p.rotate(Eigen::AngleAxisd(0.15 * std::sin(1.9 * time_s), Eigen::Vector3d::UnitX()));
+    p.rotate(Eigen::AngleAxisd(0.2 * std::sin(1.1 * time_s), Eigen::Vector3d::UnitY()));
+    return p;
+  };
+  auto run = [&](bool filter_pose, double* rotation_error_deg) {
+    PipelineOptions o;
+    o.filter_head_pose = filter_pose;
+    Pipeline pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), t, o);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.5);
+    const std::vector<bool> found(static_cast<size_t>(t.size()), true);
+    double se = 0.0;
+    long count = 0;
+    std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> poses;  // solved, true
+    for (int frame = 0; frame < 300; ++frame) {
+      const double time_s = frame / 30.0;
+      const Eigen::Matrix3Xd truth = pose_at(time_s) * in_head;
+      Eigen::Matrix3Xd measured = truth;
+      for (Eigen::Index k = 0; k < measured.size(); ++k) measured.data()[k] += noise(rng);
+      const FrameRecord r = pipeline.ProcessMarkers(measured, found, time_s);
+      if (!r.neutral_ready) continue;
+      // The world markers are the head-frame ones placed by the recorded pose.
+      EXPECT_LT((r.head_from_world.inverse() * r.head_mm - r.world_mm).cwiseAbs().maxCoeff(), 1e-9);
+      if (frame < 60) continue;
+      se += (r.world_mm - truth).colwise().squaredNorm().sum();
+      count += t.size();
+      poses.emplace_back(r.head_from_world.inverse(), pose_at(time_s));
+    }
+    double position_mm = -1.0;
+    HeadPoseError(poses, rotation_error_deg, &position_mm);
+    return std::sqrt(se / static_cast<double>(count));
+  };
+  double filtered_deg = 0.0, own_deg = 0.0;
+  const double filtered = run(true, &filtered_deg), own = run(false, &own_deg);
+  EXPECT_LT(filtered, 0.8 * own) << "filtered pose " << filtered << " mm, each frame's own " << own << " mm";
+  EXPECT_LT(filtered_deg, 0.8 * own_deg) << filtered_deg << "° against " << own_deg << "°";
 }
 
 }  // namespace

@@ -8,6 +8,9 @@
 #include <optional>
 #include <sstream>
 
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
 #include "capture/session_reader.h"
 #include "capture/source_factory.h"
 #include "pipeline/camera_offset.h"
@@ -35,7 +38,9 @@ struct Truth {
   // frame → per marker: at least half of the sticker seen in both views (neither view's state
   // "hidden" or "outside"); empty for sessions written without the state columns.
   std::map<long, std::vector<bool>> findable;
+  std::map<long, Eigen::Isometry3d> world_from_head;  // head_pose_truth.csv, when present
 };
+
 
 bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* truth) {
   const auto markers_path = dir / "ground_truth.csv";
@@ -93,6 +98,20 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
       if (map[i] >= 0) v[map[i]] = std::stod(f[2 + i]);
     }
     truth->dofs[std::stol(f[0])] = v;
+  }
+  const auto pose_path = dir / "head_pose_truth.csv";
+  std::ifstream pose(pose_path);
+  if (pose && std::getline(pose, line)) {
+    const std::vector<std::string> ph = SplitCsv(line);
+    const size_t c_r00 = column(ph, "r00", pose_path), c_tx = column(ph, "tx", pose_path);
+    while (std::getline(pose, line)) {
+      const std::vector<std::string> f = SplitCsv(line);
+      if (f.size() < std::max(c_r00 + 9, c_tx + 3)) continue;
+      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+      for (int k = 0; k < 9; ++k) t.linear()(k / 3, k % 3) = std::stod(f[c_r00 + static_cast<size_t>(k)]);
+      for (int k = 0; k < 3; ++k) t.translation()[k] = std::stod(f[c_tx + static_cast<size_t>(k)]);
+      truth->world_from_head[std::stol(f[0])] = t;
+    }
   }
   return true;
 }
@@ -194,6 +213,34 @@ struct TakeInfo {
 
 }  // namespace
 
+void HeadPoseError(const std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>>& solved_true,
+                   double* rotation_deg, double* position_mm) {
+  if (solved_true.size() < 2) return;
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  for (const auto& [solved, truth] : solved_true) {
+    sum += truth.linear().transpose() * solved.linear();
+    origin += truth.inverse() * solved.translation();
+  }
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d x = svd.matrixU() * svd.matrixV().transpose();
+  if (x.determinant() < 0.0) {
+    Eigen::Matrix3d flip = Eigen::Matrix3d::Identity();
+    flip(2, 2) = -1.0;
+    x = svd.matrixU() * flip * svd.matrixV().transpose();
+  }
+  origin /= static_cast<double>(solved_true.size());
+  double angle_se = 0.0, position_se = 0.0;
+  for (const auto& [solved, truth] : solved_true) {
+    const Eigen::AngleAxisd off(Eigen::Matrix3d(truth.linear() * x * solved.linear().transpose()));
+    angle_se += off.angle() * off.angle();
+    position_se += (solved.translation() - truth * origin).squaredNorm();
+  }
+  const double n = static_cast<double>(solved_true.size());
+  *rotation_deg = std::sqrt(angle_se / n) * 180.0 / M_PI;
+  *position_mm = std::sqrt(position_se / n);
+}
+
 Json ProcessSummary::ToJson() const {
   Json j = {{"frames", frames},
             {"corrupt_frames", corrupt_frames},
@@ -216,6 +263,10 @@ Json ProcessSummary::ToJson() const {
     j["apex_frames"] = apex_frames;
     j["label_swaps"] = label_swaps;
     j["solved_marker_rmse_mm"] = solved_marker_rmse_mm;
+    if (head_rotation_deg >= 0.0) {
+      j["head_rotation_deg"] = head_rotation_deg;
+      j["head_position_mm"] = head_position_mm;
+    }
     Json per = Json::object();
     for (const MarkerError& m : markers) {
       per[m.name] = {{"rmse_mm", m.rmse_mm}, {"raw_rmse_mm", m.raw_rmse_mm}, {"found", m.found}};
@@ -314,6 +365,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
   const std::vector<Dof> dof_info = face.Dofs();
   Eigen::Matrix3Xd p_true, p_solved;
   int apex_correct = 0;
+  std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> head_poses;  // solved, true
   // Still stretches (truth DOFs unchanged for ≥ 0.5 s after the neutral): the filtered
   // head-frame markers, from 0.25 s into the stretch on (the filter settles after a movement).
   std::vector<Eigen::Matrix3Xd> still;
@@ -386,6 +438,10 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
           }
         }
       }
+      const auto tp = truth.world_from_head.find(f);
+      if (r.neutral_ready && tp != truth.world_from_head.end()) {
+        head_poses.emplace_back(r.head_from_world.inverse(), tp->second);
+      }
       const auto td = truth.dofs.find(f);
       if (r.neutral_ready && td != truth.dofs.end()) {
         if (still_dofs.size() == td->second.size() && (td->second - still_dofs).cwiseAbs().maxCoeff() < 1e-12) {
@@ -454,6 +510,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
     s.dof_rmse = dof_n ? std::sqrt(dof_se / dof_n) : 0.0;
     s.mesh_rmse_mm = mesh_n ? std::sqrt(mesh_se / mesh_n) * face.mm_per_unit : 0.0;
     s.expression_accuracy = s.apex_frames ? static_cast<double>(apex_correct) / s.apex_frames : 0.0;
+    HeadPoseError(head_poses, &s.head_rotation_deg, &s.head_position_mm);
   }
   close_stretch();
   if (s.has_truth) s.static_jitter_mm = still_n ? std::sqrt(still_se / still_n) : 0.0;

@@ -73,6 +73,10 @@ struct ProcessSummary {
   // in its head frame: how the avatar performs what the performer did, whether or not the
   // performer's face is the solver's.
   double solved_marker_rmse_mm = 0.0;
+  // The filtered head pose (head_pose.csv) against the truth's, after the fixed transform
+  // between the two head frames (fitted over the take): RMS angle (degrees) and RMS distance of
+  // the head frame's origin (mm); −1 without pose truth.
+  double head_rotation_deg = -1.0, head_position_mm = -1.0;
   PinnedReport pinned;  // frames with a DOF on a bound other than its rest value
   // The performer model: {"from": "fitted from the session" | FILE | "none", …} (as import's).
   Json performer;
@@ -81,6 +85,14 @@ struct ProcessSummary {
   Json camera_offset;  // null unless estimated
   Json ToJson() const;
 };
+
+// The RMS error of solved head poses against true ones, each pair (solved, true) a
+// world_from_head. The two head frames differ by a fixed transform X (solved = true · X): its
+// rotation is the chordal mean of R_trueᵀ R_solved over the pairs, its translation the mean of
+// the solved origin in the true head frame. Gives the RMS angle (degrees) and origin distance
+// (mm); leaves them as they are with fewer than two pairs.
+void HeadPoseError(const std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>>& solved_true,
+                   double* rotation_deg, double* position_mm);
 
 ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
                               const std::filesystem::path& out_dir, const ProcessOptions& options);

@@ -19,6 +19,9 @@ PerformanceWriter::PerformanceWriter(const FaceModel& face, const MarkerTemplate
   dofs_csv_ << "frame,time_s";
   for (const std::string& d : dof_names) dofs_csv_ << "," << d;
   dofs_csv_ << ",ik_residual_mm\n";
+  // The layout of a synthetic session's head_pose_truth.csv: world_from_head, row-major.
+  head_pose_csv_.precision(9);
+  head_pose_csv_ << "frame,time_s,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz\n";
   script_.fps = fps;
   script_.face = face.name;
   script_.dof_names = dof_names;
@@ -37,6 +40,13 @@ void PerformanceWriter::Add(long frame, const FrameRecord& r) {
   dofs_csv_ << frame << "," << r.time_s;
   for (Eigen::Index k = 0; k < r.dofs.size(); ++k) dofs_csv_ << "," << r.dofs[k];
   dofs_csv_ << "," << r.ik.residual_mm << "\n";
+  const Eigen::Isometry3d world_from_head = r.head_from_world.inverse();
+  head_pose_csv_ << frame << "," << r.time_s;
+  for (int row = 0; row < 3; ++row) {
+    for (int col = 0; col < 3; ++col) head_pose_csv_ << "," << world_from_head.linear()(row, col);
+  }
+  for (int k = 0; k < 3; ++k) head_pose_csv_ << "," << world_from_head.translation()[k];
+  head_pose_csv_ << "\n";
   if (script_.times.empty() || r.time_s > script_.times.back()) script_.AddKey(r.time_s, r.dofs);
   times_.push_back(r.time_s);
   curves_.push_back(r.expression);
@@ -49,6 +59,7 @@ void PerformanceWriter::Write(const std::filesystem::path& out_dir, const Pipeli
   if (ec) throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
   WriteFileAtomic(out_dir / "markers.csv", markers_csv_.str());
   WriteFileAtomic(out_dir / "dofs.csv", dofs_csv_.str());
+  WriteFileAtomic(out_dir / "head_pose.csv", head_pose_csv_.str());
   if (!script_.times.empty()) SaveScript(script_, out_dir / "script.fcs");
   WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), times_, curves_);
   pipeline.marker_template().Save(out_dir / "template.json");

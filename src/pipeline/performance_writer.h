@@ -1,6 +1,7 @@
 // The files a solved performance leaves in its output folder (docs/formats.md, "Processing
 // output"), written the same way by `facecap-cli process` (camera sessions) and `import` (marker
-// trajectories): markers.csv (world markers with lost flags), dofs.csv, script.fcs (the
+// trajectories): markers.csv (world markers with lost flags), dofs.csv, head_pose.csv (the
+// filtered head pose of each solved frame), script.fcs (the
 // muscle-parameter script), expression.csv (expression curves), template.json (with the neutral
 // reference) and rbf.json.
 #pragma once
@@ -19,8 +20,8 @@ class PerformanceWriter {
  public:
   PerformanceWriter(const FaceModel& face, const MarkerTemplate& marker_template, double fps);
 
-  // One frame: its markers row always; its DOFs row, script key and expression once the neutral
-  // exists (r.neutral_ready).
+  // One frame: its markers row always; its DOFs and head-pose rows, script key and expression
+  // once the neutral exists (r.neutral_ready).
   void Add(long frame, const FrameRecord& r);
   // Writes every file into `out_dir` (created when missing); each file atomically.
   void Write(const std::filesystem::path& out_dir, const Pipeline& pipeline) const;
@@ -30,7 +31,7 @@ class PerformanceWriter {
  private:
   std::string face_name_;
   std::vector<std::string> marker_names_;
-  std::ostringstream markers_csv_, dofs_csv_;
+  std::ostringstream markers_csv_, dofs_csv_, head_pose_csv_;
   Script script_;
   std::vector<double> times_;
   std::vector<ExpressionEstimate> curves_;

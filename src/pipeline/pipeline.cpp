@@ -39,10 +39,24 @@ void PipelineOptions::Validate() const {
   if (!(neutral_seconds > 0.0)) throw InputError("pipeline: neutral_seconds must be > 0");
   if (!(neutral_max_spread_mm > 0.0)) throw InputError("pipeline: neutral_max_spread_mm must be > 0");
   if (!(fps > 0.0)) throw InputError("pipeline: fps must be > 0");
+  if (!(head_pose_process_noise > 0.0) || !std::isfinite(head_pose_process_noise)) {
+    throw InputError("pipeline: head_pose_process_noise must be > 0 (mm²/s³)");
+  }
   if (!(anchor_outlier_mm >= 0.0) || !std::isfinite(anchor_outlier_mm)) {
     throw InputError("pipeline: anchor_outlier_mm must be >= 0 (0 keeps every anchor)");
   }
 }
+
+namespace {
+
+// The head pose's filter is the markers' with the head's own (larger) accelerations.
+FilterOptions HeadPoseFilterOptions(const PipelineOptions& options) {
+  FilterOptions f = options.filter;
+  f.process_noise = options.head_pose_process_noise;
+  return f;
+}
+
+}  // namespace
 
 std::vector<bool> FrameRecord::Found() const {
   std::vector<bool> found(lost.size());
@@ -73,6 +87,7 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
       options_(options),
       tracker_(rig, predicate, marker_template, TrackerOptionsFor(options)),
       filter_(marker_template.size(), options.filter),
+      pose_filter_(marker_template.size(), HeadPoseFilterOptions(options)),
       deformer_(&face->face),
       ik_(&deformer_, BindMarkers(deformer_, face->face.rig.markers)) {
   options_.Validate();
@@ -115,6 +130,7 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
 void Pipeline::Reset() {
   tracker_.Reset();
   filter_.Reset();
+  pose_filter_.Reset();
   filter_gap_s_ = 0.0;
   neutral_ = NeutralReference{};
   neutral_samples_.clear();
@@ -162,14 +178,16 @@ void Pipeline::FinishNeutral(const NeutralReference& neutral) {
   // spread was kept spreads its 3-D figure evenly).
   const auto markers = static_cast<Eigen::Index>(tracker_.marker_template().size());
   filter_.Reset();
+  pose_filter_.Reset();
   filter_gap_s_ = 0.0;
+  Eigen::Matrix3Xd noise = Eigen::Matrix3Xd::Constant(3, markers, std::nan(""));  // the default σ
   if (neutral.axis_spread_mm.cols() == markers) {
-    filter_.SetMeasurementNoise(neutral.axis_spread_mm);
+    noise = neutral.axis_spread_mm;
   } else if (neutral.spread_mm.size() == markers) {
-    filter_.SetMeasurementNoise((neutral.spread_mm / std::sqrt(3.0)).transpose().replicate<3, 1>());
-  } else {
-    filter_.SetMeasurementNoise(Eigen::Matrix3Xd::Constant(3, markers, std::nan("")));  // the default σ
+    noise = (neutral.spread_mm / std::sqrt(3.0)).transpose().replicate<3, 1>();
   }
+  filter_.SetMeasurementNoise(noise);
+  pose_filter_.SetMeasurementNoise(noise);
   const FaceModel& face = face_->face;
   Eigen::Matrix3Xd values(3, static_cast<Eigen::Index>(face.rig.markers.size()));
   for (size_t j = 0; j < face.rig.markers.size(); ++j) {
@@ -275,6 +293,7 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
   }
   neutral_samples_.push_back(sample);
   r->head_mm = sample;
+  r->head_from_world = head_from_world;
   std::ostringstream s;
   s << "neutral capture: hold a neutral face still (" << neutral_samples_.size() << "/" << needed << ")";
   r->status = s.str();
@@ -450,13 +469,20 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   for (int i = 0; i < n; ++i) {
     if (!found[i]) raw.col(i).setConstant(std::nan(""));
   }
-  r.head_mm = filter_.Filter(raw, dt + filter_gap_s_);
+  const double gap_s = filter_gap_s_;
+  r.head_mm = filter_.Filter(raw, dt + gap_s);
   filter_gap_s_ = 0.0;
   for (int i = 0; i < n; ++i) {
     if (!found[i]) r.head_mm.col(i) = last_head_.cols() == n ? last_head_.col(i) : neutral_.in_head.col(i);
   }
   last_head_ = r.head_mm;
-  r.world_mm = head_from_world.inverse() * r.head_mm;
+  r.head_from_world = head_from_world;
+  if (options_.filter_head_pose) {
+    const Eigen::Matrix3Xd carried = pose_filter_.Filter(head_from_world.inverse() * neutral_.in_head, dt + gap_s);
+    const RigidFit pose = FitRigid(carried, neutral_.in_head);
+    if (pose.valid) r.head_from_world = pose.target_from_source;
+  }
+  r.world_mm = r.head_from_world.inverse() * r.head_mm;
   const auto t3 = Clock::now();
   r.times.filter_us = Us(t2, t3);
   const Eigen::Matrix3Xd goals = map_.Evaluate(r.head_mm);

@@ -37,6 +37,14 @@ struct PipelineOptions {
   // kRigidFit: an anchor this far (mm) from where the others put it is left out of the head
   // frame for the frame (FitRigidRobust); 0 keeps every anchor.
   double anchor_outlier_mm = 1.5;
+  // The head's pose is filtered too (docs/method.md, "Head pose"), and the world markers are the
+  // filtered head-frame markers placed by the filtered pose: placed by each frame's own pose,
+  // they would carry the anchors' noise as a rotation that the lever arm to the chin multiplies.
+  // The pose goes through the markers' filter with the head's own acceleration spectral density
+  // (mm²/s³; a head turns and sways faster than the skin moves on it). false places the markers
+  // by each frame's own pose. The head-frame markers, and so the face, are the same either way.
+  bool filter_head_pose = true;
+  double head_pose_process_noise = 1000.0;
   RbfOptions rbf;
   IkOptions ik;
   ExpressionOptions expression;
@@ -63,6 +71,8 @@ struct FrameRecord {
   std::string status;
   Eigen::Matrix3Xd world_mm;   // 3 × markers (filtered once the neutral exists)
   Eigen::Matrix3Xd head_mm;    // in the head frame, filtered
+  // The filtered head pose (world → head frame) once the neutral exists; identity before.
+  Eigen::Isometry3d head_from_world = Eigen::Isometry3d::Identity();
   std::vector<bool> lost;
   std::vector<double> reprojection_px;
   Eigen::Matrix3Xd goals;      // the IK's goals (model units); empty where no DOFs were solved
@@ -122,6 +132,8 @@ class Pipeline {
   PipelineOptions options_;
   MarkerTracker tracker_;
   MarkerFilter filter_;
+  // The head pose, filtered as the world positions of the neutral markers it carries.
+  MarkerFilter pose_filter_;
   FaceDeformer deformer_;
   IkSolver ik_;
   std::unique_ptr<ExpressionEstimator> expression_;
