@@ -1,5 +1,5 @@
 // Virtual muscles of the face: the linear muscle (two profiles) and the ellipsoid (sphincter)
-// muscle of ../shared/docs/method.md §1–2 (Woodward et al. 2017, §4.1, Eq. 1–3).
+// muscle of method.md §1–2 (Woodward et al. 2017, §4.1, Eq. 1–3).
 //
 // Units are the face's model units; angles are radians. A muscle's displacement is linear in its
 // contraction k, so everything here is written for k = 1 ("unit displacement") and scaled by the
