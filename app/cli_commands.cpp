@@ -99,9 +99,25 @@ void AddInfoCommand(CLI::App& app) {
       out["dofs"].push_back(
           {{"name", d.name}, {"type", std::string(DofTypeName(d.type))}, {"min", d.min}, {"max", d.max}});
     }
+    // Each marker with the vertex its sticker sits on, its role and where the neutral face has
+    // it (mm, model axes); each preset with its DOF values.
     out["markers"] = Json::array();
-    for (const MarkerSpec& m : face.rig.markers) out["markers"].push_back(m.name);
-    out["presets"] = loaded.presets.names;
+    for (const MarkerSpec& m : face.rig.markers) {
+      const Eigen::Vector3d p = face.neutral.col(m.vertex) * face.mm_per_unit;
+      out["markers"].push_back({{"name", m.name},
+                                {"vertex", m.vertex},
+                                {"role", m.role == MarkerRole::kAnchor ? "anchor" : "expression"},
+                                {"neutral_mm", {p.x(), p.y(), p.z()}}});
+    }
+    out["presets"] = Json::array();
+    const std::vector<std::string> dof_names = face.DofNames();
+    for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
+      Json values = Json::object();
+      for (size_t k = 0; k < dof_names.size(); ++k) {
+        values[dof_names[k]] = loaded.presets.dofs[p][static_cast<Eigen::Index>(k)];
+      }
+      out["presets"].push_back({{"name", loaded.presets.names[p]}, {"dofs", values}});
+    }
     // What the face's markers can tell apart (IkSolver::Analyse at the neutral face).
     Json observability = Json::object();
     if (!face.rig.markers.empty()) {

@@ -150,8 +150,22 @@ TEST(Cli, InfoJsonDescribesGeoFace) {
   EXPECT_EQ(j["dofs"][23]["name"], "gaze_pitch");
   ASSERT_TRUE(j["markers"].is_array());
   EXPECT_EQ(j["markers"].size(), 13u);
-  EXPECT_EQ(j["markers"][0], "forehead");
-  EXPECT_EQ(j["presets"].size(), 7u);
+  EXPECT_EQ(j["markers"][0]["name"], "forehead");
+  EXPECT_EQ(j["markers"][0]["role"], "anchor");
+  EXPECT_GE(j["markers"][0]["vertex"].get<int>(), 0);
+  EXPECT_LT(j["markers"][0]["vertex"].get<int>(), j["vertices"].get<int>());
+  ASSERT_EQ(j["markers"][0]["neutral_mm"].size(), 3u);
+  ASSERT_EQ(j["presets"].size(), 7u);
+  EXPECT_TRUE(j["presets"][0].contains("name"));
+  // Each preset gives a value for every DOF, within its range.
+  for (const auto& preset : j["presets"]) {
+    ASSERT_EQ(preset["dofs"].size(), j["dofs"].size()) << preset["name"];
+    for (const auto& d : j["dofs"]) {
+      const double v = preset["dofs"][d["name"].get<std::string>()].get<double>();
+      EXPECT_GE(v, d["min"].get<double>() - 1e-9) << preset["name"] << " " << d["name"];
+      EXPECT_LE(v, d["max"].get<double>() + 1e-9) << preset["name"] << " " << d["name"];
+    }
+  }
 }
 
 TEST(Cli, InfoTextMentionsTheCounts) {

@@ -356,12 +356,20 @@ TEST(Expression, CurvesWriteOneRowPerFrame) {
   EXPECT_EQ(est[0].nearest, 0);
   EXPECT_DOUBLE_EQ(est[0].distances[0], 0.0);
   const auto path = TestTempDir() / "curves.csv";
-  WriteExpressionCurves(path, estimator.names(), {0.0, 0.033}, est);
+  WriteExpressionCurves(path, estimator.names(), {7, 8}, {0.0, 0.033}, est);
   std::ifstream in(path);
   std::string line;
-  int lines = 0;
-  while (std::getline(in, line)) ++lines;
-  EXPECT_EQ(lines, 3);
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0].rfind("frame,time_s,d_", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[1].rfind("7,0,", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[2].rfind("8,0.033,", 0), 0u) << lines[2];
+  // An estimate without its distances (a frame nothing was solved in) is refused, not written
+  // as an empty row.
+  est[1] = ExpressionEstimate{};
+  EXPECT_THROW(WriteExpressionCurves(path, estimator.names(), {7, 8}, {0.0, 0.033}, est), InputError);
+  EXPECT_THROW(WriteExpressionCurves(path, estimator.names(), {7}, {0.0, 0.033}, est), InputError);
 }
 
 }  // namespace

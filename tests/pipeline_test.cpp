@@ -138,6 +138,18 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   EXPECT_TRUE(Json::parse(ReadTextFile(out / "summary.json")).contains("markers"));
 }
 
+TEST(Pipeline, ATakeWithoutAStillStretchHasNoStaticJitter) {
+  // Static jitter is measured over the still stretches of the truth; a take without one says so
+  // rather than reporting a jitter of 0.
+  ProcessSummary s;
+  s.has_truth = true;
+  EXPECT_EQ(s.ToJson()["static_jitter_mm"], "none");
+  s.static_jitter_mm = 0.12;
+  EXPECT_DOUBLE_EQ(s.ToJson()["static_jitter_mm"].get<double>(), 0.12);
+  s.static_jitter_mm = 0.0;
+  EXPECT_DOUBLE_EQ(s.ToJson()["static_jitter_mm"].get<double>(), 0.0) << "a perfectly still take is 0, not none";
+}
+
 TEST(Pipeline, FramesWithoutMarkersNeverInitialiseAndSayWhy) {
   const auto session = MakeSession(TestTempDir(), "neutral", 5, 0.0, false, "blank", /*marker_mm=*/0.5);
   const LoadedFace face = LoadFace("default");

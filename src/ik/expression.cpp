@@ -102,18 +102,23 @@ ExpressionEstimate ExpressionEstimator::Estimate(const Eigen::VectorXd& dofs) co
 }
 
 void WriteExpressionCurves(const std::filesystem::path& path, const std::vector<std::string>& names,
-                           const std::vector<double>& times,
+                           const std::vector<long>& frames, const std::vector<double>& times,
                            const std::vector<ExpressionEstimate>& estimates) {
-  if (times.size() != estimates.size()) {
-    throw InputError(path.string() + ": times and estimates differ in count");
+  if (times.size() != estimates.size() || frames.size() != estimates.size()) {
+    throw InputError(path.string() + ": frames, times and estimates differ in count");
   }
   std::ostringstream out;
   out.precision(9);
-  out << "time_s";
+  out << "frame,time_s";
   for (const std::string& n : names) out << ",d_" << n;
   out << ",nearest,margin\n";
   for (size_t f = 0; f < times.size(); ++f) {
-    out << times[f];
+    if (estimates[f].distances.size() != names.size()) {
+      throw InputError(path.string() + ": the estimate of frame " + std::to_string(frames[f]) + " has " +
+                       std::to_string(estimates[f].distances.size()) + " distances for " +
+                       std::to_string(names.size()) + " presets");
+    }
+    out << frames[f] << ',' << times[f];
     for (double d : estimates[f].distances) out << ',' << d;
     out << ',' << (estimates[f].nearest >= 0 ? names[estimates[f].nearest] : "") << ','
         << estimates[f].margin << '\n';

@@ -58,9 +58,11 @@ class ExpressionEstimator {
   Eigen::MatrixXd correction_;  // empty, or (3 · markers) × DOFs
 };
 
-// Writes the curves as CSV: time_s, one distance column per preset, nearest, margin.
+// Writes the curves as CSV: frame, time_s, one distance column per preset (d_NAME), nearest,
+// margin; a row per estimate. Throws InputError when the three lists differ in length or an
+// estimate has no distance for some preset.
 void WriteExpressionCurves(const std::filesystem::path& path, const std::vector<std::string>& names,
-                           const std::vector<double>& times,
+                           const std::vector<long>& frames, const std::vector<double>& times,
                            const std::vector<ExpressionEstimate>& estimates);
 
 }  // namespace facecap

@@ -255,7 +255,11 @@ Json ProcessSummary::ToJson() const {
     if (findable_tracked_fraction >= 0.0) j["findable_tracked_fraction"] = findable_tracked_fraction;
     j["marker_rmse_mm"] = marker_rmse_mm;
     j["raw_marker_rmse_mm"] = raw_marker_rmse_mm;
-    j["static_jitter_mm"] = static_jitter_mm;
+    if (static_jitter_mm >= 0.0) {
+      j["static_jitter_mm"] = static_jitter_mm;
+    } else {
+      j["static_jitter_mm"] = "none";  // no still stretch in the take to measure it over
+    }
     j["neutral_jitter_mm"] = neutral_jitter_mm;
     j["dof_rmse"] = dof_rmse;
     j["mesh_rmse_mm"] = mesh_rmse_mm;
@@ -513,7 +517,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
     HeadPoseError(head_poses, &s.head_rotation_deg, &s.head_position_mm);
   }
   close_stretch();
-  if (s.has_truth) s.static_jitter_mm = still_n ? std::sqrt(still_se / still_n) : 0.0;
+  if (s.has_truth && still_n > 0) s.static_jitter_mm = std::sqrt(still_se / still_n);
   // Raw jitter: RMS deviation of the (unfiltered) head-frame markers from their mean over the
   // neutral capture.
   if (neutral_head.size() > 2) {

@@ -59,7 +59,7 @@ struct ProcessSummary {
   // RMS deviation of the filtered head-frame markers from their mean over every still stretch
   // of the truth (DOFs unchanged ≥ 0.5 s after the neutral: rests and held apexes), from 0.25 s
   // into each stretch.
-  double static_jitter_mm = 0.0;
+  double static_jitter_mm = -1.0;  // −1 when the take has no still stretch (JSON: "none")
   double neutral_jitter_mm = 0.0;  // the same over the neutral capture, before any filter
   double dof_rmse = 0.0;          // solved against true DOFs (muscles and jaw, after neutral)
   double mesh_rmse_mm = 0.0;      // every vertex of the solved face against the true face

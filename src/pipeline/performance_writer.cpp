@@ -48,6 +48,7 @@ void PerformanceWriter::Add(long frame, const FrameRecord& r) {
   for (int k = 0; k < 3; ++k) head_pose_csv_ << "," << world_from_head.translation()[k];
   head_pose_csv_ << "\n";
   if (script_.times.empty() || r.time_s > script_.times.back()) script_.AddKey(r.time_s, r.dofs);
+  frames_.push_back(frame);
   times_.push_back(r.time_s);
   curves_.push_back(r.expression);
   residuals_.push_back(r.ik.residual_mm);
@@ -61,7 +62,8 @@ void PerformanceWriter::Write(const std::filesystem::path& out_dir, const Pipeli
   WriteFileAtomic(out_dir / "dofs.csv", dofs_csv_.str());
   WriteFileAtomic(out_dir / "head_pose.csv", head_pose_csv_.str());
   if (!script_.times.empty()) SaveScript(script_, out_dir / "script.fcs");
-  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), times_, curves_);
+  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), frames_, times_,
+                        curves_);
   pipeline.marker_template().Save(out_dir / "template.json");
   if (!pipeline.marker_map().empty()) {
     RbfFile rbf;

@@ -33,6 +33,7 @@ class PerformanceWriter {
   std::vector<std::string> marker_names_;
   std::ostringstream markers_csv_, dofs_csv_, head_pose_csv_;
   Script script_;
+  std::vector<long> frames_;
   std::vector<double> times_;
   std::vector<ExpressionEstimate> curves_;
   std::vector<double> residuals_;

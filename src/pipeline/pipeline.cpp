@@ -445,6 +445,12 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   if (!neutral_.valid) {
     CollectNeutral(r.world_mm, found, &r);
     r.neutral_ready = neutral_.valid;
+    if (r.neutral_ready) {
+      // The frame that completes the neutral shows the neutral face: its DOFs and estimate are
+      // those of rest (not an empty row in expression.csv).
+      r.dofs = dofs_;
+      r.expression = expression_->Estimate(dofs_);
+    }
     r.times.total_us = Us(t0, Clock::now());
     return;
   }
