@@ -1,6 +1,7 @@
 #include "tracking/assignment.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace facecap {
@@ -13,7 +14,10 @@ std::vector<int> SolveAssignment(const Eigen::MatrixXd& cost_in, double forbidde
   // Square matrix; padding and forbidden pairs cost `forbidden` (they are dropped afterwards).
   Eigen::MatrixXd a = Eigen::MatrixXd::Constant(n, n, forbidden);
   for (int i = 0; i < rows; ++i) {
-    for (int j = 0; j < cols; ++j) a(i, j) = std::min(cost_in(i, j), forbidden);
+    for (int j = 0; j < cols; ++j) {
+      const double c = cost_in(i, j);
+      a(i, j) = std::isfinite(c) ? std::min(c, forbidden) : forbidden;  // NaN or ∞: never assigned
+    }
   }
   // Potentials formulation (1-based arrays as in the classic description).
   const double inf = std::numeric_limits<double>::infinity();

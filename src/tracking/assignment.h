@@ -1,6 +1,6 @@
 // Minimum-cost assignment (the Hungarian / Kuhn–Munkres method, O(n³)), for matching markers to
 // candidates. Written by hand: neither OpenCV nor Eigen exposes one. Rectangular costs are
-// padded; pairs with cost ≥ `forbidden` are never assigned.
+// padded; pairs with cost ≥ `forbidden`, or not finite, are never assigned.
 #pragma once
 
 #include <Eigen/Core>
