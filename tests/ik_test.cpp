@@ -206,7 +206,8 @@ TEST_P(IkOnFace, LostMarkersNanGoalsAndNoMarkersAreDefined) {
   Eigen::VectorXd out;
   IkSummary s = solver_->Solve(goals, std::vector<bool>(goals.cols(), false), previous, {}, &out);
   EXPECT_EQ(s.markers_used, 0);
-  EXPECT_NE(s.termination.find("no usable marker"), std::string::npos);
+  EXPECT_EQ(s.termination, IkTermination::kNoUsableMarker);
+  EXPECT_NE(s.BriefReport().find("no usable marker"), std::string::npos) << s.BriefReport();
   EXPECT_TRUE(out.isApprox(previous));
   // A NaN goal is skipped like a lost marker; the rest still solve.
   goals(0, 5) = std::nan("");
@@ -310,7 +311,7 @@ TEST_P(IkOnFace, AMarkerOnAVertexNoDofMovesIsHarmless) {
   Eigen::VectorXd out;
   const IkSummary s = lonely.Solve(goals.rightCols(1), {}, face().NeutralDofs(), {}, &out);
   EXPECT_TRUE(out.isApprox(face().NeutralDofs()));
-  EXPECT_NE(s.termination.find("no DOF"), std::string::npos) << s.termination;
+  EXPECT_EQ(s.termination, IkTermination::kNoDofMoves) << IkTerminationMessage(s.termination);
 }
 
 INSTANTIATE_TEST_SUITE_P(Faces, IkOnFace, ::testing::Values("geoface", "default"));

@@ -160,6 +160,7 @@ TEST(Pipeline, FramesWithoutMarkersNeverInitialiseAndSayWhy) {
     const FrameRecord r = pipeline.Process(*reader.Read(i));
     EXPECT_FALSE(r.tracking);
     EXPECT_NE(r.status.find("waiting for 13 markers"), std::string::npos) << r.status;
+    EXPECT_EQ(r.outcome, FrameOutcome::kNotTracking);
     EXPECT_TRUE(r.dofs.allFinite());
   }
 }
@@ -366,17 +367,21 @@ TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {
     const bool hide = k >= 50 && k < 60;
     if (hide) found[anchors[0]] = found[anchors[1]] = false;
     r = pipeline.ProcessMarkers(world, found, frame.truth.time_s);
+    if (!r.neutral_ready) {
+      EXPECT_EQ(r.outcome, FrameOutcome::kNeutralCapture) << k << ": " << r.status;
+    }
     if (k == 49) {
       ASSERT_TRUE(r.neutral_ready) << r.status;
+      EXPECT_EQ(r.outcome, FrameOutcome::kSolved) << r.status;
       held = r.dofs;
     }
     if (hide) {
-      EXPECT_NE(r.status.find("head frame lost"), std::string::npos) << r.status;
+      EXPECT_EQ(r.outcome, FrameOutcome::kHeadFrameLost) << r.status;
       EXPECT_EQ(r.dofs, held) << "DOFs are held while the head frame is lost";
       EXPECT_TRUE(r.dofs.allFinite());
     }
   }
-  EXPECT_EQ(r.status.find("head frame lost"), std::string::npos) << r.status;
+  EXPECT_EQ(r.outcome, FrameOutcome::kSolved) << r.status;
   EXPECT_GT((r.dofs - held).norm(), 1e-3) << "solving resumes once three anchors are back";
 }
 

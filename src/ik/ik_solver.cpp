@@ -51,11 +51,25 @@ void IkOptions::Validate() const {
   if (!(initial_damping > 0.0 && std::isfinite(initial_damping))) fail("initial_damping must be > 0");
 }
 
+const char* IkTerminationMessage(IkTermination termination) {
+  switch (termination) {
+    case IkTermination::kNotRun: return "not run";
+    case IkTermination::kNoUsableMarker: return "no usable marker (all lost or NaN); DOFs kept";
+    case IkTermination::kNoDofMoves: return "no DOF moves the used markers";
+    case IkTermination::kResidualTolerance: return "residual below tolerance";
+    case IkTermination::kProjectedGradient: return "projected gradient zero (optimal within bounds)";
+    case IkTermination::kNoDecrease: return "no further decrease (converged to numerical precision)";
+    case IkTermination::kStepTolerance: return "step below tolerance";
+    case IkTermination::kIterationCap: return "iteration cap";
+  }
+  return "unknown";
+}
+
 std::string IkSummary::BriefReport() const {
   std::ostringstream out;
   out << IkMethodName(method) << ": " << iterations << " iterations, " << markers_used
       << " markers, RMS residual " << initial_residual << " -> " << residual << " (" << residual_mm
-      << " mm), max " << max_marker_residual << ", " << termination << ", " << time_us << " us";
+      << " mm), max " << max_marker_residual << ", " << IkTerminationMessage(termination) << ", " << time_us << " us";
   return out.str();
 }
 
@@ -142,7 +156,7 @@ IkSummary IkSolver::Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>
   IkSummary summary;
   if (used.empty()) {
     summary.method = options.method;
-    summary.termination = "no usable marker (all lost or NaN); DOFs kept";
+    summary.termination = IkTermination::kNoUsableMarker;
   } else if (options.method == IkMethod::kJacobianTranspose) {
     summary = SolveTranspose(goals, used, options, dofs);
   } else {
@@ -163,7 +177,7 @@ IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vec
   IkSummary s;
   s.method = IkMethod::kJacobianTranspose;
   s.initial_residual = Residual(goals, used, *dofs);
-  s.termination = "iteration cap";
+  s.termination = IkTermination::kIterationCap;
   // The paper's approximate columns (method.md §8).
   auto column = [&](int k, const Eigen::Vector3d& e, int marker) -> Eigen::Vector3d {
     const int vertex = bindings_[marker].vertex;
@@ -196,7 +210,7 @@ IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vec
       }
     }
     if (Residual(goals, used, *dofs) <= options.tolerance) {
-      s.termination = "residual below tolerance";
+      s.termination = IkTermination::kResidualTolerance;
       break;
     }
   }
@@ -288,9 +302,9 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
 
   double cost = evaluate(*dofs, true);
   s.initial_residual = std::sqrt(r.squaredNorm() / m);
-  s.termination = "iteration cap";
+  s.termination = IkTermination::kIterationCap;
   if (n == 0) {
-    s.termination = "no DOF moves the used markers";
+    s.termination = IkTermination::kNoDofMoves;
     return s;
   }
   double mu = options.initial_damping;
@@ -301,7 +315,7 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
     s.iterations = it + 1;
     if (std::sqrt(r.squaredNorm() / m) <= options.tolerance && lt == 0.0 && lr == 0.0 &&
         options.muscle_prior_mm2 == 0.0 && prior == nullptr) {
-      s.termination = "residual below tolerance";
+      s.termination = IkTermination::kResidualTolerance;
       break;
     }
     Eigen::MatrixXd h = jac.transpose() * jac;
@@ -332,7 +346,7 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
       if (free[c]) projected_gradient = std::max(projected_gradient, std::abs(g[c]) * range[c]);
     }
     if (projected_gradient <= 1e-30) {
-      s.termination = "projected gradient zero (optimal within bounds)";
+      s.termination = IkTermination::kProjectedGradient;
       break;
     }
     bool accepted = false;
@@ -375,11 +389,11 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
       }
     }
     if (!accepted) {
-      s.termination = "no further decrease (converged to numerical precision)";
+      s.termination = IkTermination::kNoDecrease;
       break;
     }
     if (step_size <= options.step_tolerance) {
-      s.termination = "step below tolerance";
+      s.termination = IkTermination::kStepTolerance;
       break;
     }
   }

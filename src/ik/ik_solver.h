@@ -61,6 +61,20 @@ struct IkOptions {
   void Validate() const;           // throws InputError
 };
 
+// Why a solve stopped.
+enum class IkTermination {
+  kNotRun,             // no solve yet
+  kNoUsableMarker,     // every marker lost or NaN: the DOFs are kept
+  kNoDofMoves,         // no DOF moves the used markers
+  kResidualTolerance,  // the residual fell below the tolerance
+  kProjectedGradient,  // the projected gradient is zero: optimal within the bounds
+  kNoDecrease,         // no step decreases the cost any more (numerical precision)
+  kStepTolerance,      // the step fell below the tolerance
+  kIterationCap,       // the iteration cap was reached
+};
+// One line saying what the outcome means, for reports and logs.
+const char* IkTerminationMessage(IkTermination termination);
+
 struct IkSummary {
   IkMethod method = IkMethod::kDampedLeastSquares;
   int iterations = 0;
@@ -69,7 +83,7 @@ struct IkSummary {
   double residual = 0.0;          // RMS over used markers, model units
   double residual_mm = 0.0;
   double max_marker_residual = 0.0;
-  std::string termination;        // why it stopped
+  IkTermination termination = IkTermination::kNotRun;
   double time_us = 0.0;
   std::string BriefReport() const;
 };

@@ -207,7 +207,7 @@ TakeGoals RunFrames(const MarkerTrajectories& t, const PreparedImport& prep, Pip
     const FrameRecord r = pipeline->ProcessMarkers(world, found, t.time_s[f]);
     if (s != nullptr) {
       for (bool ok : found) s->gaps_filled += !ok;
-      s->head_frame_lost += r.status.find("head frame lost") != std::string::npos;
+      s->head_frame_lost += r.outcome == FrameOutcome::kHeadFrameLost;
     }
     if (writer != nullptr) writer->Add(f, r);
     if (r.goals.cols() > 0) {

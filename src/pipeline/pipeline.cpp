@@ -445,6 +445,7 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   if (!neutral_.valid) {
     CollectNeutral(r.world_mm, found, &r);
     r.neutral_ready = neutral_.valid;
+    r.outcome = r.neutral_ready ? FrameOutcome::kSolved : FrameOutcome::kNeutralCapture;
     if (r.neutral_ready) {
       // The frame that completes the neutral shows the neutral face: its DOFs and estimate are
       // those of rest (not an empty row in expression.csv).
@@ -457,6 +458,7 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   r.neutral_ready = true;
   Eigen::Isometry3d head_from_world;
   if (!HeadFromWorld(r.world_mm, found, dt, &head_from_world)) {
+    r.outcome = FrameOutcome::kHeadFrameLost;
     r.status += "; head frame lost (fewer than 3 anchors seen): DOFs held";
     // The filters see no sample while the head frame is lost; when it returns, their next step
     // spans the whole gap, not the one frame since the last call.
@@ -495,6 +497,7 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   const auto t4 = Clock::now();
   r.times.rbf_us = Us(t3, t4);
   r.ik = ik_.Solve(goals, found, dofs_, options_.ik, &dofs_);
+  r.outcome = FrameOutcome::kSolved;
   r.goals = goals;
   r.dofs = dofs_;
   const auto t5 = Clock::now();

@@ -63,11 +63,20 @@ struct StageTimes {
   double total_us = 0.0;
 };
 
+// What became of a frame; FrameRecord::status says it in words.
+enum class FrameOutcome {
+  kNotTracking,     // the template is not initialised: the markers are not (yet) found
+  kNeutralCapture,  // the neutral reference is being captured, or was refused
+  kSolved,          // the DOFs are solved (the frame that completes the neutral is the neutral face)
+  kHeadFrameLost,   // fewer than 3 anchors seen: the DOFs are held
+};
+
 struct FrameRecord {
   std::uint64_t sequence = 0;
   double time_s = 0.0;
   bool tracking = false;       // the template is initialised
   bool neutral_ready = false;  // the neutral reference exists (DOFs are solved)
+  FrameOutcome outcome = FrameOutcome::kNotTracking;
   std::string status;
   Eigen::Matrix3Xd world_mm;   // 3 × markers (filtered once the neutral exists)
   Eigen::Matrix3Xd head_mm;    // in the head frame, filtered
