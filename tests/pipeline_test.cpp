@@ -359,6 +359,7 @@ TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {
   SynthFrame frame;
   FrameRecord r;
   Eigen::VectorXd held;
+  Eigen::Isometry3d held_pose = Eigen::Isometry3d::Identity();
   for (std::int64_t k = 0; k < 75; ++k) {
     performer.Render(k, &frame);
     Eigen::Matrix3Xd world(3, t.size());
@@ -374,9 +375,12 @@ TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {
       ASSERT_TRUE(r.neutral_ready) << r.status;
       EXPECT_EQ(r.outcome, FrameOutcome::kSolved) << r.status;
       held = r.dofs;
+      held_pose = r.head_from_world;
+      EXPECT_GT(held_pose.translation().norm(), 100.0) << "a pose in front of the cameras, not the identity";
     }
     if (hide) {
       EXPECT_EQ(r.outcome, FrameOutcome::kHeadFrameLost) << r.status;
+      EXPECT_TRUE(r.head_from_world.isApprox(held_pose)) << "the head pose is held with the DOFs";
       EXPECT_EQ(r.dofs, held) << "DOFs are held while the head frame is lost";
       EXPECT_TRUE(r.dofs.allFinite());
     }

@@ -135,6 +135,7 @@ void Pipeline::Reset() {
   neutral_ = NeutralReference{};
   neutral_samples_.clear();
   last_head_.resize(3, 0);
+  last_head_from_world_ = Eigen::Isometry3d::Identity();
   excluded_anchor_ = -1;
   anchor_reference_.resize(3, 0);
   map_ = RbfMap();
@@ -294,6 +295,7 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
   neutral_samples_.push_back(sample);
   r->head_mm = sample;
   r->head_from_world = head_from_world;
+  last_head_from_world_ = head_from_world;
   std::ostringstream s;
   s << "neutral capture: hold a neutral face still (" << neutral_samples_.size() << "/" << needed << ")";
   r->status = s.str();
@@ -459,6 +461,7 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
   Eigen::Isometry3d head_from_world;
   if (!HeadFromWorld(r.world_mm, found, dt, &head_from_world)) {
     r.outcome = FrameOutcome::kHeadFrameLost;
+    r.head_from_world = last_head_from_world_;  // held, as the DOFs are
     r.status += "; head frame lost (fewer than 3 anchors seen): DOFs held";
     // The filters see no sample while the head frame is lost; when it returns, their next step
     // spans the whole gap, not the one frame since the last call.
@@ -490,6 +493,7 @@ void Pipeline::SolveMarkers(const std::vector<bool>& found, double dt, Clock::ti
     const RigidFit pose = FitRigid(carried, neutral_.in_head);
     if (pose.valid) r.head_from_world = pose.target_from_source;
   }
+  last_head_from_world_ = r.head_from_world;
   r.world_mm = r.head_from_world.inverse() * r.head_mm;
   const auto t3 = Clock::now();
   r.times.filter_us = Us(t2, t3);

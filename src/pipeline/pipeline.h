@@ -80,7 +80,8 @@ struct FrameRecord {
   std::string status;
   Eigen::Matrix3Xd world_mm;   // 3 × markers (filtered once the neutral exists)
   Eigen::Matrix3Xd head_mm;    // in the head frame, filtered
-  // The filtered head pose (world → head frame) once the neutral exists; identity before.
+  // The head pose (world → head frame): filtered once the neutral exists, each frame's own during
+  // the capture, the last one held while the head frame is lost; identity before any.
   Eigen::Isometry3d head_from_world = Eigen::Isometry3d::Identity();
   std::vector<bool> lost;
   std::vector<double> reprojection_px;
@@ -162,6 +163,7 @@ class Pipeline {
   std::vector<int> neutral_seen_;
   RbfMap map_;
   Eigen::Matrix3Xd last_head_;
+  Eigen::Isometry3d last_head_from_world_ = Eigen::Isometry3d::Identity();  // the last frame's (filtered) pose
   double filter_gap_s_ = 0.0;  // time the filters have gone without a sample (head frame lost)
   Eigen::VectorXd dofs_;
   double last_time_s_ = -1.0;
