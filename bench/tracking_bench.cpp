@@ -186,6 +186,7 @@ void BM_Pipeline_Baseline(benchmark::State& state) {
   o.ik.method = IkMethod::kJacobianTranspose;
   o.ik.max_iterations = 200;
   o.ik.tolerance = 0.0;
+  o.filter_head_pose = false;  // the paper places the markers by each frame's own head frame
   RunPipeline(state, o);
 }
 BENCHMARK(BM_Pipeline_Baseline)->Unit(benchmark::kMillisecond);

@@ -41,7 +41,6 @@ struct Truth {
   std::map<long, Eigen::Isometry3d> world_from_head;  // head_pose_truth.csv, when present
 };
 
-
 bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* truth) {
   const auto markers_path = dir / "ground_truth.csv";
   const auto dofs_path = dir / "dofs_truth.csv";
