@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # facecap's one entry point for a fresh Debian 12 machine (see README.md):
-#   ./facecap.sh run     install what is missing, build (Release), run the built-in default:
-#                        the GUI in demo mode where there is a display, `facecap-cli demo` otherwise
+#   ./facecap.sh run     install what is missing, build the two programs (Release), run the
+#                        built-in default: the GUI in demo mode where there is a display,
+#                        `facecap-cli demo` otherwise
 #   ./facecap.sh test    install what is missing, build Release and ASan+UBSan, run every test
 #                        (GUI tests under a private Xvfb), then the threading tests under TSan
 #   ./facecap.sh fuzz [SECONDS [TARGET...]]  build the libFuzzer parser targets (clang, build/fuzz) and run
@@ -48,6 +49,9 @@ install_deps() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
 }
 
+# Configures `dir` with the cmake arguments and builds it: everything, or only the targets named
+# in $build_targets (with the libraries they link).
+build_targets=""
 configure_and_build() {  # dir, extra cmake args...
   local dir=$1
   shift
@@ -55,7 +59,12 @@ configure_and_build() {  # dir, extra cmake args...
     cat "$dir.configure.log"
     exit 1
   }
-  cmake --build "$dir" -j "$jobs"
+  if [ -n "$build_targets" ]; then
+    # shellcheck disable=SC2086  # a list of target names
+    cmake --build "$dir" -j "$jobs" --target $build_targets
+  else
+    cmake --build "$dir" -j "$jobs"
+  fi
 }
 
 build_release() {
@@ -209,6 +218,8 @@ run_soak() {  # $1 minutes of the live synthetic performer through the pipeline 
 }
 
 run_default() {
+  # The two programs and their libraries only: the tests and benchmarks take most of a full build.
+  build_targets="facecap facecap-cli"
   build_release
   if [ -n "${DISPLAY:-}" ] && xdpyinfo >/dev/null 2>&1; then
     exec "$build_dir/release/app/gui/facecap" --demo
@@ -226,7 +237,7 @@ case "${1:-}" in
   soak) install_deps && run_soak "${2:-30}" ;;
   fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" "${@:3}" ;;
   *)
-    sed -n '2,14p' "$0"
+    sed -n '2,15p' "$0"
     exit 2
     ;;
 esac

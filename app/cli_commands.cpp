@@ -18,9 +18,6 @@
 #include "pipeline/soak.h"
 #include "rbf/rbf.h"
 #include "stream/osc_streamer.h"
-#include "synth/performer.h"
-#include "synth/synth_session.h"
-#include "capture/yuv.h"
 #include "tracking/calibration.h"
 #include "util/csv.h"
 #include "util/error.h"
@@ -29,9 +26,6 @@
 
 namespace facecap::cli {
 namespace {
-
-constexpr const char* kFaceHelp =
-    "default | geoface | geoface:DIR | path to face.json (or its folder) | .obj/.ply/.off mesh";
 
 // Applies NAME=VALUE settings (jaw and gaze in radians, or with a 'deg' suffix) onto `dofs`.
 void ApplySettings(const FaceModel& face, const std::vector<std::string>& settings,
@@ -215,52 +209,6 @@ void AddDeformCommand(CLI::App& app) {
     deformer.Deform(dofs, &positions);
     SaveDeformedObj(face, positions, a->out);
     std::cerr << "wrote " << a->out << " (" << face.VertexCount() << " vertices)\n";
-  });
-}
-
-void AddDemoCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "demo",
-      "The built-in default job: a synthetic performer plays all six expressions on the default "
-      "head; the recording is tracked and solved, and the results and a few frames are written");
-  struct Args {
-    std::string out = "facecap-demo", face = "default";
-    double noise = 2.0;
-    std::uint64_t seed = 1;
-  };
-  auto a = std::make_shared<Args>();
-  cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
-  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
-  cmd->add_option("--noise", a->noise, "Sensor noise, grey levels")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "Random seed")->capture_default_str();
-  cmd->callback([a]() {
-    const LoadedFace loaded = LoadFace(a->face);
-    const std::filesystem::path dir = a->out;
-    SynthOptions o;
-    o.noise_sigma = a->noise;
-    o.seed = a->seed;
-    SyntheticPerformer performer(&loaded.face, PerformanceByName(loaded, "all"), o);
-    SynthSessionOptions so;
-    so.face_spec = a->face;
-    so.performance_name = "all";
-    std::cout << "1/3 synthetic performer: " << WriteSynthSession(performer, so, dir / "session").Report() << "\n";
-    ProcessOptions po;
-    po.face = a->face;
-    const ProcessSummary s = ProcessSession(dir / "session", dir / "results", po);
-    std::cout << "2/3 processed: " << s.ToJson().dump() << "\n";
-    // A few frames to look at: neutral and each expression's apex (left camera).
-    SynthFrame frame;
-    Image bgr;
-    int written = 0;
-    const Script perf = PerformanceByName(loaded, "all");
-    for (size_t k = 1; k < perf.times.size(); k += 3) {
-      const auto f = static_cast<std::int64_t>(std::lround(perf.times[k] * o.fps));
-      performer.Render(f, &frame);
-      YuyvToBgr(frame.stereo.left.image, &bgr, o.yuv_range);
-      WritePng(bgr, dir / ("frame_" + std::to_string(f) + ".png"));
-      ++written;
-    }
-    std::cout << "3/3 wrote " << written << " frames, the muscle script and curves to " << dir.string() << "\n";
   });
 }
 

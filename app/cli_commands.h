@@ -6,6 +6,10 @@
 
 namespace facecap::cli {
 
+// The help of every --face option.
+inline constexpr const char* kFaceHelp =
+    "default | geoface | geoface:DIR | path to face.json (or its folder) | .obj/.ply/.off mesh";
+
 void AddInfoCommand(CLI::App& app);
 void AddDeformCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);

@@ -13,7 +13,8 @@ facecap_add_test(simplify_test simplify_test.cpp facecap_muscle)
 facecap_add_test(face_io_test face_io_test.cpp facecap_muscle)
 facecap_add_test(geoface_test geoface_test.cpp facecap_muscle)
 facecap_add_test(script_test script_test.cpp facecap_muscle)
-facecap_add_test(cli_test cli_test.cpp facecap_muscle)
+facecap_add_test(csv_test csv_test.cpp facecap_muscle)  # muscle: tests/test_faces.h
+facecap_add_test(cli_test cli_test.cpp facecap_muscle facecap_tracking)  # tracking: OpenCV reads the demo's PNGs
 target_compile_definitions(cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(cli_test facecap-cli)
 facecap_add_test(ik_test ik_test.cpp facecap_ik)

@@ -5,19 +5,24 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "util/csv.h"
 #include "util/json_util.h"
 
 namespace facecap {
@@ -315,8 +320,36 @@ TEST(Cli, DemoSynthesisesTracksAndSolvesAPerformance) {
   EXPECT_LT(summary["mesh_rmse_mm"].get<double>(), 2.0);
   EXPECT_GT(summary["expression_accuracy"].get<double>(), 0.5);
   EXPECT_TRUE(fs::exists(dir / "results" / "expression.csv"));
-  EXPECT_TRUE(fs::exists(dir / "frame_30.png"));
-  EXPECT_NE(r.out.find("3/3"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("3/3 wrote 6 apex pictures"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("expression_distance.png"), std::string::npos) << r.out;
+  const cv::Mat plot = cv::imread((dir / "expression_distance.png").string());
+  ASSERT_FALSE(plot.empty());
+  EXPECT_GT(cv::countNonZero(plot.reshape(1) < 200), 5000) << "the plot has curves and text";
+
+  // Each apex picture is three panels of one size (camera | solved | true) under a title: the
+  // solved face must look like the true face (0.1–0.7 grey levels apart on average here), and
+  // the true faces of two apexes (another expression, another head pose) unlike each other.
+  std::map<std::string, std::array<cv::Mat, 3>> panels;
+  for (const char* name : {"happiness", "sadness", "surprise", "fear", "disgust", "anger"}) {
+    SCOPED_TRACE(name);
+    const cv::Mat apex = cv::imread((dir / (std::string("apex_") + name + ".png")).string());
+    ASSERT_FALSE(apex.empty());
+    EXPECT_NE(r.out.find(std::string("apex_") + name + ".png"), std::string::npos) << r.out;
+    const int gap = 6, width = (apex.cols - 2 * gap) / 3, top = apex.rows / 5;
+    ASSERT_GT(width, 100);
+    for (int k = 0; k < 3; ++k) {
+      cv::Mat grey;
+      cv::cvtColor(apex(cv::Rect(k * (width + gap), top, width, apex.rows - top)), grey, cv::COLOR_BGR2GRAY);
+      cv::resize(grey, grey, cv::Size(240, 320), 0, 0, cv::INTER_AREA);  // each apex's crop has its own size
+      grey.convertTo(panels[name][static_cast<size_t>(k)], CV_32F);
+    }
+  }
+  auto mean_abs = [](const cv::Mat& a, const cv::Mat& b) { return cv::mean(cv::abs(a - b))[0]; };
+  const std::array<cv::Mat, 3>& happy = panels["happiness"];
+  const std::array<cv::Mat, 3>& surprise = panels["surprise"];
+  for (const auto& [name, p] : panels) EXPECT_LT(mean_abs(p[1], p[2]), 1.2) << name;
+  EXPECT_GT(mean_abs(happy[2], surprise[2]), 5.0);
+  EXPECT_GT(mean_abs(happy[0], happy[2]), 0.5) << "the camera image has stickers and noise";
 }
 
 TEST(Cli, RbfFitAndEvalRoundTripThroughCsv) {

@@ -296,7 +296,7 @@ TEST(GltfExport, MalformedDofsCsvIsRejectedWithTheLine) {
   EXPECT_NE(CsvError("frame,time_s,jaw\n").find("no data rows"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,0.1\n1,0,0.2\n").find("bad.csv:3: time_s"),
             std::string::npos);
-  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,abc\n").find("bad.csv:2: column 3: 'abc'"),
+  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,abc\n").find("bad.csv:2: column 'jaw': 'abc'"),
             std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0\n").find("expected 3 fields"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,nan\n").find("finite"), std::string::npos);

@@ -12,6 +12,7 @@
 
 #include "muscle/deformer.h"
 #include "muscle/eyes.h"
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -220,88 +221,41 @@ Performance PerformanceFromScript(const Script& script, const FaceModel& face) {
 
 Performance ParseDofsCsv(const std::string& text, const std::string& source,
                          const FaceModel& face) {
-  std::istringstream in(text);
-  std::string line;
-  int line_no = 0;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::string field;
-    std::istringstream ss(s);
-    while (std::getline(ss, field, ',')) out.push_back(field);
-    if (!s.empty() && s.back() == ',') out.emplace_back();
-    return out;
-  };
+  const CsvTable table = ParseCsvTable(text, source);
+  const int time_col = table.Column("time_s");
+  if (time_col < 0) {
+    throw InputError(source + ": the header has no 'time_s' column (expected frame,time_s,<DOF names>)");
+  }
   std::vector<int> column_dof;  // per column: face DOF index, −1 ignored
-  int time_col = -1;
+  std::vector<std::string> unknown;
+  for (const std::string& name : table.columns) {
+    const bool other = name == "time_s" || name == "frame" || name == "ik_residual_mm";
+    const int d = other ? -1 : face.DofIndex(name);
+    if (!other && d < 0) unknown.push_back(name);
+    column_dof.push_back(d);
+  }
+  if (!unknown.empty()) {
+    std::string names;
+    for (const auto& u : unknown) names += (names.empty() ? "" : ", ") + u;
+    throw InputError(source + ": DOF column(s) " + names + " not in the face '" + face.name + "'");
+  }
+  if (table.rows.empty()) throw InputError(source + ": no data rows after the header");
   Performance p;
   p.source = source;
   p.interpolation = Interpolation::kLinear;
-  size_t columns = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    const std::vector<std::string> f = split(line);
-    const std::string at = source + ":" + std::to_string(line_no) + ": ";
-    if (time_col < 0) {
-      std::vector<std::string> unknown;
-      for (size_t c = 0; c < f.size(); ++c) {
-        if (f[c] == "time_s") {
-          time_col = static_cast<int>(c);
-          column_dof.push_back(-1);
-        } else if (f[c] == "frame" || f[c] == "ik_residual_mm") {
-          column_dof.push_back(-1);
-        } else {
-          const int d = face.DofIndex(f[c]);
-          if (d < 0) unknown.push_back(f[c]);
-          column_dof.push_back(d);
-        }
-      }
-      if (time_col < 0)
-        throw InputError(at +
-                         "the header has no 'time_s' column (expected frame,time_s,<DOF names>)");
-      if (!unknown.empty()) {
-        std::string names;
-        for (const auto& u : unknown) names += (names.empty() ? "" : ", ") + u;
-        throw InputError(at + "DOF column(s) " + names + " not in the face '" + face.name + "'");
-      }
-      columns = f.size();
-      continue;
-    }
-    if (f.size() != columns) {
-      throw InputError(at + "expected " + std::to_string(columns) + " fields, found " +
-                       std::to_string(f.size()));
-    }
+  for (size_t r = 0; r < table.rows.size(); ++r) {
     Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
-    double t = 0.0;
-    for (size_t c = 0; c < f.size(); ++c) {
-      if (static_cast<int>(c) != time_col && column_dof[c] < 0) continue;
-      double v = 0.0;
-      try {
-        size_t used = 0;
-        v = std::stod(f[c], &used);
-        if (used != f[c].size()) throw std::invalid_argument("trailing");
-      } catch (const std::exception&) {
-        throw InputError(at + "column " + std::to_string(c + 1) + ": '" + f[c] +
-                         "' is not a number");
-      }
-      if (!std::isfinite(v))
-        throw InputError(at + "column " + std::to_string(c + 1) + ": value must be finite");
-      if (static_cast<int>(c) == time_col)
-        t = v;
-      else
-        dofs[column_dof[c]] = v;
+    for (size_t c = 0; c < column_dof.size(); ++c) {
+      if (column_dof[c] >= 0) dofs[column_dof[c]] = table.Number(r, static_cast<int>(c));
     }
+    const double t = table.Number(r, time_col);
     if (!p.times.empty() && !(t > p.times.back())) {
-      throw InputError(at + "time_s " + f[static_cast<size_t>(time_col)] +
-                       " is not after the previous row's");
+      throw InputError(source + ":" + std::to_string(table.lines[r]) + ": time_s " +
+                       table.rows[r][static_cast<size_t>(time_col)] + " is not after the previous row's");
     }
     p.times.push_back(t);
     p.dofs.push_back(face.ClampDofs(dofs));
   }
-  if (time_col < 0)
-    throw InputError(source + ": empty file; expected a header frame,time_s,<DOF names>");
-  if (p.times.empty()) throw InputError(source + ": no data rows after the header");
   return p;
 }
 

@@ -84,6 +84,59 @@ NamedPoints ReadPointsCsv(const std::filesystem::path& path, bool allow_names) {
   return ParsePointsCsv(ReadTextFile(path), path.string(), allow_names);
 }
 
+int CsvTable::Column(const std::string& name) const {
+  for (size_t c = 0; c < columns.size(); ++c) {
+    if (columns[c] == name) return static_cast<int>(c);
+  }
+  return -1;
+}
+
+int CsvTable::RequireColumn(const std::string& name) const {
+  const int c = Column(name);
+  if (c < 0) throw InputError(source + ": no '" + name + "' column in the header");
+  return c;
+}
+
+double CsvTable::Number(std::size_t row, int column) const {
+  const std::string& field = rows.at(row).at(static_cast<size_t>(column));
+  double v = 0.0;
+  if (!ParseDouble(field, &v) || !std::isfinite(v)) {
+    throw InputError(source + ":" + std::to_string(lines[row]) + ": column '" +
+                     columns[static_cast<size_t>(column)] + "': '" + field + "' is not a finite number");
+  }
+  return v;
+}
+
+CsvTable ParseCsvTable(const std::string& text, const std::string& source) {
+  CsvTable table;
+  table.source = source;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  bool have_header = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (Trim(line).empty()) continue;
+    std::vector<std::string> f = SplitFields(line);
+    if (!have_header) {
+      table.columns = std::move(f);
+      have_header = true;
+      continue;
+    }
+    if (f.size() != table.columns.size()) {
+      throw InputError(source + ":" + std::to_string(line_no) + ": expected " +
+                       std::to_string(table.columns.size()) + " fields (as the header), found " +
+                       std::to_string(f.size()));
+    }
+    table.rows.push_back(std::move(f));
+    table.lines.push_back(line_no);
+  }
+  if (!have_header) throw InputError(source + ": empty file; expected a header line of column names");
+  return table;
+}
+
+CsvTable ReadCsvTable(const std::filesystem::path& path) { return ParseCsvTable(ReadTextFile(path), path.string()); }
+
 void WritePointsCsv(const Eigen::Matrix3Xd& points, const std::filesystem::path& path,
                     const std::vector<std::string>& header) {
   std::ostringstream out;

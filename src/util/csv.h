@@ -1,5 +1,7 @@
-// Point lists as CSV: three columns x,y,z per row, an optional header line (a first line whose
-// fields are not all numbers), optional leading name column for named points.
+// CSV files: point lists (three columns x,y,z per row, an optional header line — a first line
+// whose fields are not all numbers — and an optional leading name column for named points), and
+// tables with a header of column names (dofs.csv, expression.csv, …). facecap never quotes a
+// field, so neither reader takes quotes; fields are trimmed of spaces.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,5 +22,24 @@ NamedPoints ReadPointsCsv(const std::filesystem::path& path, bool allow_names = 
 NamedPoints ParsePointsCsv(const std::string& text, const std::string& source, bool allow_names);
 void WritePointsCsv(const Eigen::Matrix3Xd& points, const std::filesystem::path& path,
                     const std::vector<std::string>& header = {"x", "y", "z"});
+
+// A table: its first non-blank line names the columns, each later non-blank line is a row of as
+// many fields (an InputError "<source>:<line>: expected N fields, found M" otherwise).
+struct CsvTable {
+  std::string source;  // for messages (the path for ReadCsvTable)
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+  std::vector<int> lines;  // each row's 1-based line in the file
+
+  int Column(const std::string& name) const;  // −1 when absent
+  // Column(name), or an InputError naming the source and the column it lacks.
+  int RequireColumn(const std::string& name) const;
+  // rows[row][column] as a finite number; InputError "<source>:<line>: column '<name>': '<text>'
+  // is not a finite number" otherwise.
+  double Number(std::size_t row, int column) const;
+};
+// InputError for an empty text (no header) as for a bad row.
+CsvTable ParseCsvTable(const std::string& text, const std::string& source);
+CsvTable ReadCsvTable(const std::filesystem::path& path);
 
 }  // namespace facecap
