@@ -1,24 +1,32 @@
 #include "cli_commands.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <memory>
 #include <numbers>
+#include <optional>
+#include <sstream>
 
 #include <unistd.h>
 
+#include "capture/source_factory.h"
 #include "ik/ik_solver.h"
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/personalise.h"
 #include "muscle/script.h"
 #include "pipeline/offline.h"
+#include "pipeline/pipeline.h"
 #include "pipeline/soak.h"
 #include "rbf/rbf.h"
 #include "stream/osc_streamer.h"
+#include "tracking/blob_detector.h"
 #include "tracking/calibration.h"
+#include "tracking/marker_calibration.h"
 #include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -346,6 +354,140 @@ void AddCalibrateCommand(CLI::App& app) {
       std::cout << out.dump(2) << "\n";
     } else {
       std::cout << s.BriefReport() << "\nwrote " << a->out << "\n";
+    }
+  });
+}
+
+void AddCalibrateMarkersCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "calibrate-markers",
+      "The rig's pose between the cameras from the stickers of a take with head motion, without a board "
+      "(docs/method.md \"Calibration from the stickers\")");
+  struct Args {
+    std::string source, out, intrinsics, predicate, templ, face = "default", sticker, compare;
+    double focal_px = 0.0, baseline_mm = 0.0, seconds = 20.0;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("SOURCE", a->source, "A session folder, videos:LEFT,RIGHT or images:LEFT_DIR,RIGHT_DIR")->required();
+  cmd->add_option("--out", a->out, "Calibration file to write (OpenCV YAML, as `calibrate` writes)")->required();
+  auto* intr = cmd->add_option("--intrinsics", a->intrinsics,
+                               "A calibration file whose two cameras' intrinsics (K, distortion) are kept");
+  auto* focal = cmd->add_option("--focal-px", a->focal_px,
+                                "Or the focal length in pixels of both cameras (principal point at the image "
+                                "centre, no distortion)");
+  intr->excludes(focal);
+  auto* base = cmd->add_option("--baseline-mm", a->baseline_mm, "The scale: the distance between the lenses, mm");
+  auto* stick = cmd->add_option("--sticker-distance", a->sticker, "Or the distance between two stickers measured on "
+                                "the face: NAME,NAME,MM (e.g. left_outer_eye,right_outer_eye,95)");
+  base->excludes(stick);
+  cmd->add_option("--seconds", a->seconds, "Use the take's first seconds")->capture_default_str();
+  cmd->add_option("--predicate", a->predicate, "Colour predicate (JSON, from the GUI's brush); default blue");
+  cmd->add_option("--template", a->templ, "Marker template (names the stickers); default: the face's");
+  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--compare", a->compare, "A reference calibration (a chessboard's) to report the difference from");
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->callback([a]() {
+    if (a->intrinsics.empty() && !(a->focal_px > 0.0)) {
+      throw InputError("calibrate-markers: give the cameras' intrinsics with --intrinsics FILE (a chessboard "
+                       "calibration) or --focal-px F");
+    }
+    MarkerCalibrationOptions o;
+    o.baseline_mm = a->baseline_mm;
+    if (!a->sticker.empty()) {
+      const auto c1 = a->sticker.find(','), c2 = a->sticker.rfind(',');
+      try {
+        if (c1 == std::string::npos || c2 == c1) throw std::invalid_argument("fields");
+        o.sticker_a = a->sticker.substr(0, c1);
+        o.sticker_b = a->sticker.substr(c1 + 1, c2 - c1 - 1);
+        size_t used = 0;
+        o.sticker_distance_mm = std::stod(a->sticker.substr(c2 + 1), &used);
+        if (used != a->sticker.size() - c2 - 1) throw std::invalid_argument("trailing");
+      } catch (const std::exception&) {
+        throw InputError("--sticker-distance " + a->sticker + ": expected NAME,NAME,MM (e.g. left_outer_eye,"
+                         "right_outer_eye,95)");
+      }
+    }
+    if (!(a->seconds > 0.0)) throw InputError("--seconds must be > 0");
+    o.Validate();
+    const SourceSpec spec = SourceSpec::Parse(std::filesystem::is_directory(a->source) ? "session:" + a->source : a->source);
+    if (spec.kind == SourceSpec::Kind::kV4l2 || spec.kind == SourceSpec::Kind::kDc1394) {
+      throw InputError(a->source + ": record the take first (facecap-cli record " + a->source +
+                       " --out SESSION --seconds 20), then calibrate from the session");
+    }
+    const ColourPredicate predicate =
+        a->predicate.empty() ? ColourPredicate::DefaultBlue() : ColourPredicate::Load(a->predicate);
+    const MarkerTemplate templ =
+        a->templ.empty() ? TemplateForFace(LoadFace(a->face).face) : MarkerTemplate::Load(a->templ);
+    const BlobDetector detector(&predicate);
+    std::vector<StereoBlobs> frames;
+    int width = 0, height = 0;
+    {
+      std::unique_ptr<StereoSource> source = OpenStereoSource(spec);
+      source->Start();
+      const double fps = source->Info().fps > 0.0 ? source->Info().fps : 30.0;
+      const auto max_frames = static_cast<size_t>(std::ceil(a->seconds * fps));
+      while (!source->AtEnd() && frames.size() < max_frames) {
+        const std::optional<StereoFrame> f = source->Next(std::chrono::milliseconds(5000));
+        if (!f) continue;
+        width = f->left.image.width;
+        height = f->left.image.height;
+        StereoBlobs b;
+        for (const Blob& blob : detector.Detect(f->left.image)) b.left.emplace_back(blob.x, blob.y);
+        for (const Blob& blob : detector.Detect(f->right.image)) b.right.emplace_back(blob.x, blob.y);
+        frames.push_back(std::move(b));
+      }
+    }
+    if (frames.empty()) throw InputError(a->source + ": no frames to calibrate from");
+    CameraIntrinsics left, right;
+    if (!a->intrinsics.empty()) {
+      const StereoRig given = StereoRig::Load(a->intrinsics);
+      left = given.left;
+      right = given.right;
+      if (left.width != width || left.height != height) {
+        throw InputError(a->intrinsics + ": made for " + std::to_string(left.width) + "x" + std::to_string(left.height) +
+                         " images, but " + a->source + " has " + std::to_string(width) + "x" + std::to_string(height));
+      }
+    } else {
+      left.width = width;
+      left.height = height;
+      left.k << a->focal_px, 0, 0.5 * width - 0.5, 0, a->focal_px, 0.5 * height - 0.5, 0, 0, 1;  // OpenCV's pixel centres
+      right = left;
+    }
+    MarkerCalibrationSummary s;
+    const StereoRig rig = CalibrateRigFromMarkers(frames, left, right, templ, o, &s);
+    rig.Save(a->out);
+    Json out = {{"frames", s.frames},
+                {"frames_matched", s.frames_matched},
+                {"matches", s.correspondences},
+                {"inliers", s.inliers},
+                {"epipolar_rms_px", s.epipolar_rms_px},
+                {"epipolar_median_px", s.epipolar_median_px},
+                {"baseline_mm", s.baseline_mm},
+                {"scale_from", s.scale_from},
+                {"homography_fraction", s.homography_fraction}};
+    std::string compared;
+    if (!a->compare.empty()) {
+      const StereoRig ref = StereoRig::Load(a->compare);
+      const double rotation_deg =
+          Eigen::AngleAxisd(rig.r * ref.r.transpose()).angle() * 180.0 / std::numbers::pi;
+      const double direction_deg =
+          std::acos(std::clamp(rig.t.normalized().dot(ref.t.normalized()), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+      const double baseline_pct = 100.0 * (rig.baseline_mm() / ref.baseline_mm() - 1.0);
+      out["compared_with"] = {{"file", a->compare},
+                              {"rotation_deg", rotation_deg},
+                              {"baseline_direction_deg", direction_deg},
+                              {"baseline_error_percent", baseline_pct}};
+      std::ostringstream c;
+      c.precision(3);
+      c << "\nagainst " << a->compare << ": rotation " << rotation_deg << " deg, baseline direction "
+        << direction_deg << " deg, baseline " << (baseline_pct >= 0 ? "+" : "") << baseline_pct << " %";
+      compared = c.str();
+    }
+    if (a->json) {
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::cout << s.BriefReport() << compared << "\nwrote " << a->out << "\n";
     }
   });
 }

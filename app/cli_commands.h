@@ -16,6 +16,7 @@ void AddDemoCommand(CLI::App& app);
 void AddRbfCommands(CLI::App& app);
 void AddPersonaliseCommand(CLI::App& app);
 void AddCalibrateCommand(CLI::App& app);
+void AddCalibrateMarkersCommand(CLI::App& app);
 void AddProcessCommand(CLI::App& app);
 void AddSoakCommand(CLI::App& app);
 

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddRbfCommands(app);
   facecap::cli::AddPersonaliseCommand(app);
   facecap::cli::AddCalibrateCommand(app);
+  facecap::cli::AddCalibrateMarkersCommand(app);
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddProcessCommand(app);
   facecap::cli::AddRecordCommand(app);

@@ -25,3 +25,4 @@ facecap_fuzz_target(trc LIBS facecap_interchange
 facecap_fuzz_target(csv LIBS facecap_interchange
   SOURCES interchange/c3d.cpp interchange/trc.cpp interchange/wide_csv.cpp interchange/text_table.cpp
           interchange/marker_trajectories.cpp)
+facecap_fuzz_target(csv_table LIBS facecap_util)

@@ -22,6 +22,7 @@
 #include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "tracking/stereo_rig.h"
 #include "util/csv.h"
 #include "util/json_util.h"
 
@@ -456,6 +457,53 @@ TEST(Cli, ExportThenImportTrajectories) {
              " --out " + Quote((dir / "j").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown trajectory format"), std::string::npos) << r.err;
+}
+
+// The rig from the stickers of a take with head motion, with a typed focal length and the
+// measured distance between the eye corners, against the rig that rendered it.
+TEST(Cli, CalibrateMarkersRecoversTheRigOfASyntheticTake) {
+  const fs::path dir = TestTempDir();
+  const std::string session = Quote((dir / "s").string());
+  RunResult r = RunCli("synth --performance all --frames 450 --noise 2 --out " + session);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The distance a performer would measure with a ruler: the true one in the first frame.
+  const CsvTable truth = ReadCsvTable(dir / "s" / "ground_truth.csv");
+  const int name = truth.RequireColumn("name"), frame = truth.RequireColumn("frame");
+  std::map<std::string, Eigen::Vector3d> eye;
+  for (size_t i = 0; i < truth.rows.size() && truth.Number(i, frame) == 0; ++i) {
+    const std::string& n = truth.rows[i][static_cast<size_t>(name)];
+    eye[n] = Eigen::Vector3d(truth.Number(i, truth.RequireColumn("world_x")), truth.Number(i, truth.RequireColumn("world_y")),
+                             truth.Number(i, truth.RequireColumn("world_z")));
+  }
+  ASSERT_TRUE(eye.count("left_outer_eye") && eye.count("right_outer_eye"));
+  const double distance = (eye["left_outer_eye"] - eye["right_outer_eye"]).norm();
+  const fs::path out = dir / "rig.yml";
+  r = RunCli("calibrate-markers " + session + " --focal-px 770 --sticker-distance left_outer_eye,right_outer_eye," +
+             std::to_string(distance) + " --out " + Quote(out.string()) + " --compare " +
+             Quote((dir / "s" / "calib.yml").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json s = ParseJson(r.out, "stdout");
+  EXPECT_EQ(s["frames"].get<int>(), 450);
+  EXPECT_GT(s["matches"].get<int>(), 0.95 * 450 * 13);
+  EXPECT_LT(s["epipolar_rms_px"].get<double>(), 0.3);
+  EXPECT_LT(s["compared_with"]["rotation_deg"].get<double>(), 0.3);
+  EXPECT_LT(std::abs(s["compared_with"]["baseline_error_percent"].get<double>()), 2.0);
+  const StereoRig rig = StereoRig::Load(out);
+  const StereoRig reference = StereoRig::Load(dir / "s" / "calib.yml");
+  EXPECT_NEAR(rig.baseline_mm(), reference.baseline_mm(), 0.02 * reference.baseline_mm());
+  EXPECT_NEAR(rig.left.k(0, 0), 770.0, 1e-9) << "the typed focal length is kept";
+
+  // What it needs, said.
+  r = RunCli("calibrate-markers " + session + " --sticker-distance a,b,90 --out " + Quote(out.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--intrinsics FILE"), std::string::npos) << r.err;
+  r = RunCli("calibrate-markers " + session + " --focal-px 770 --out " + Quote(out.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("give the scale"), std::string::npos) << r.err;
+  r = RunCli("calibrate-markers " + session + " --focal-px 770 --sticker-distance left_outer_eye,95 --out " +
+             Quote(out.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("expected NAME,NAME,MM"), std::string::npos) << r.err;
 }
 
 // The performer from the command line: a random performer's session processed (the performer
