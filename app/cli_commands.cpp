@@ -498,7 +498,7 @@ void AddProcessCommand(CLI::App& app) {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
     bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false,
          no_pose_filter = false;
-    double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0;
+    double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0, osc_rate = 0.0;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
   };
@@ -560,9 +560,10 @@ void AddProcessCommand(CLI::App& app) {
                 "camera's instant from the frames' timestamps, for unsynchronised cameras)");
   cmd->add_flag("--no-head-pose-filter", a->no_pose_filter,
                 "Place the world markers by each frame's own head pose (default: by the filtered pose)");
-  cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs over OSC to HOST:PORT");
-  cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes");
+  cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs and head pose over OSC to HOST:PORT");
+  cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes, head and eye bones");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
+  cmd->add_option("--osc-rate", a->osc_rate, "With --osc: at most this many bundles per second (0: every frame)");
   cmd->callback([a]() {
     ProcessOptions o;
     o.pipeline.tracker.align_views = !a->no_align_views;
@@ -580,6 +581,7 @@ void AddProcessCommand(CLI::App& app) {
       OscStreamOptions so;
       so.to = ParseOscDestination(a->osc);
       so.vmc = a->vmc;
+      so.max_rate_hz = a->osc_rate;
       osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
       if (a->vmc) {
         osc_map = std::make_unique<BlendMap>(
@@ -587,9 +589,11 @@ void AddProcessCommand(CLI::App& app) {
                                             : std::filesystem::path(a->osc_mapping)));
       }
       osc = std::make_unique<OscStreamer>(&osc_face->face, so, osc_map.get());
-      o.on_dofs = [&osc](double t, const Eigen::VectorXd& dofs) { osc->SendFrame(t, dofs); };
-    } else if (a->vmc || !a->osc_mapping.empty()) {
-      throw InputError("process: --vmc and --osc-mapping need --osc HOST:PORT");
+      o.on_dofs = [&osc](double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head) {
+        osc->SendFrame(t, dofs, &world_from_head);
+      };
+    } else if (a->vmc || !a->osc_mapping.empty() || a->osc_rate != 0.0) {
+      throw InputError("process: --vmc, --osc-mapping and --osc-rate need --osc HOST:PORT");
     }
     if (!a->filter.empty()) {
       a->f.kind = ParseFilterKind(a->filter);

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "muscle/face_io.h"
 #include "muscle/script.h"
 #include "stream/osc_streamer.h"
+#include "util/csv.h"
 #include "util/error.h"
 
 namespace facecap::cli {
@@ -24,6 +26,7 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   options.to = ParseOscDestination(r.to);
   options.vmc = r.vmc;
   options.facecap_dofs = !r.no_dofs;
+  options.max_rate_hz = r.rate;
 
   std::unique_ptr<Script> script;
   if (!r.script.empty()) script = std::make_unique<Script>(LoadScript(r.script));
@@ -36,6 +39,8 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   // Frames: a script sampled at its (or the given) rate; a dofs.csv row by row.
   std::vector<double> times;
   std::vector<Eigen::VectorXd> frames;
+  std::vector<Eigen::Isometry3d> heads;  // empty: no head pose
+  std::string head_source;
   if (script) {
     const std::vector<int> mapping = MapScriptDofs(*script, face.DofNames());
     const double fps = r.fps > 0.0 ? r.fps : script->fps;
@@ -51,6 +56,30 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
     const Performance p = LoadDofsCsv(r.dofs_csv, face);
     times = p.times;
     frames = p.dofs;
+    // A process output's head pose, when it lies beside its DOFs: the same solved frames.
+    const std::filesystem::path head_csv = r.dofs_csv.parent_path() / "head_pose.csv";
+    if (std::filesystem::exists(head_csv)) {
+      const CsvTable t = ReadCsvTable(head_csv);
+      if (t.rows.size() != times.size()) {
+        throw InputError(head_csv.string() + ": " + std::to_string(t.rows.size()) + " poses for the " +
+                         std::to_string(times.size()) + " frames of " + r.dofs_csv.string() +
+                         " (from another take?); move it away to stream the DOFs alone");
+      }
+      const char* names[] = {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"};
+      std::vector<int> cols;
+      for (const char* n : names) cols.push_back(t.RequireColumn(n));
+      for (size_t i = 0; i < t.rows.size(); ++i) {
+        Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+        for (int k = 0; k < 9; ++k) pose.linear()(k / 3, k % 3) = t.Number(i, cols[static_cast<size_t>(k)]);
+        for (int k = 0; k < 3; ++k) pose.translation()[k] = t.Number(i, cols[static_cast<size_t>(9 + k)]);
+        const Eigen::Matrix3d& rot = pose.linear();
+        if (!(rot * rot.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || rot.determinant() < 0.0) {
+          throw InputError(head_csv.string() + ":" + std::to_string(t.lines[i]) + ": the rotation is not a rotation");
+        }
+        heads.push_back(pose);
+      }
+      head_source = head_csv.string();
+    }
   }
 
   std::unique_ptr<BlendMap> map;
@@ -66,7 +95,7 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
                                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                         std::chrono::duration<double>(times[i] - times.front())));
     }
-    streamer.SendFrame(times[i], frames[i]);
+    streamer.SendFrame(times[i], frames[i], heads.empty() ? nullptr : &heads[i]);
   }
   const OscStreamSummary& s = streamer.summary();
   if (r.json) {
@@ -76,6 +105,8 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
         {"frames", s.frames},
         {"messages", s.messages},
         {"failed_sends", s.failed_sends},
+        {"skipped", s.skipped},
+        {"head_pose", head_source.empty() ? "none" : head_source},
         {"blendshapes", streamer.blend_map() ? streamer.blend_map()->blendshapes().size() : 0},
         {"duration_s", times.back() - times.front()}};
     if (!s.last_error.empty()) j["last_error"] = s.last_error;
@@ -95,7 +126,8 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
 void AddStreamCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "stream",
-      "Send a performance's DOFs over OSC/UDP (/facecap/dof, optionally VMC blendshapes)");
+      "Send a performance's DOFs over OSC/UDP (/facecap/dof; /facecap/head from a head_pose.csv beside "
+      "--dofs; optionally VMC)");
   auto r = std::make_shared<StreamRequest>();
   cmd->add_option("--to", r->to, "Receiver HOST:PORT (e.g. 127.0.0.1:39539, VMC's usual port)")
       ->required();
@@ -103,11 +135,12 @@ void AddStreamCommand(CLI::App& app) {
   auto* script = cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to play");
   auto* dofs = cmd->add_option("--dofs", r->dofs_csv, "A process output's dofs.csv to play");
   script->excludes(dofs);
-  cmd->add_flag("--vmc", r->vmc, "Also send /VMC/Ext/Blend/Val + /VMC/Ext/Blend/Apply");
+  cmd->add_flag("--vmc", r->vmc, "Also send VMC: blendshapes, the head and eye bones, OK and the time");
   cmd->add_flag("--no-dofs", r->no_dofs, "Leave out the /facecap/dof messages");
   cmd->add_option("--mapping", r->mapping, "DOF -> blendshape map (facecap.blendmap JSON)");
   cmd->add_flag("--realtime", r->realtime, "Pace the frames by their times");
   cmd->add_option("--fps", r->fps, "Script sampling rate (default: the script's)");
+  cmd->add_option("--rate", r->rate, "At most this many bundles per second (0: every frame)")->capture_default_str();
   cmd->add_flag("--json", r->json, "Print the summary as JSON");
   cmd->callback([r]() {
     const int rc = RunStream(*r, std::cout);

@@ -18,6 +18,7 @@ struct StreamRequest {
   std::filesystem::path mapping;  // empty: assets/stream/blendmap.json
   bool realtime = false;          // pace frames by their times (else as fast as possible)
   double fps = 0.0;               // script sampling rate; 0: the script's fps
+  double rate = 0.0;              // at most this many bundles per second; 0: every frame
   bool json = false;
 };
 

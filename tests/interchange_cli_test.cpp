@@ -134,13 +134,38 @@ TEST(StreamCli, ProcessStreamsEverySolvedFrame) {
   for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) {
     const std::string text(b.begin(), b.end());
     EXPECT_NE(text.find("/facecap/dof"), std::string::npos);
+    EXPECT_NE(text.find("/facecap/head"), std::string::npos) << "each solved frame carries its head pose";
     EXPECT_NE(text.find("/VMC/Ext/Blend/Apply"), std::string::npos);
+    EXPECT_NE(text.find("/VMC/Ext/Root/Pos"), std::string::npos);
+    EXPECT_NE(text.find("/VMC/Ext/OK"), std::string::npos);
     ++bundles;
   }
   EXPECT_EQ(bundles, rows);
   r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R2").string()) + " --vmc");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("need --osc"), std::string::npos) << r.err;
+
+  // Replayed from the output folder: its head_pose.csv rides with its dofs.csv, at 10 bundles a
+  // second of the take's 30.
+  r = RunCli(dir, "stream --to 127.0.0.1:" + std::to_string(rx.port()) + " --rate 10 --json --dofs " +
+                      Quote((dir / "R" / "dofs.csv").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["head_pose"], (dir / "R" / "head_pose.csv").string());
+  EXPECT_EQ(j["frames"].get<int>() + j["skipped"].get<int>(), rows);
+  EXPECT_NEAR(j["frames"].get<int>(), rows / 3.0, 1.0);
+  bundles = 0;
+  for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) {
+    EXPECT_NE(std::string(b.begin(), b.end()).find("/facecap/head"), std::string::npos);
+    ++bundles;
+  }
+  EXPECT_EQ(bundles, j["frames"].get<int>());
+  // A head_pose.csv of another take is refused, naming both files.
+  std::ofstream(dir / "R" / "head_pose.csv") << "frame,time_s,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz\n"
+                                                "0,0,1,0,0,0,1,0,0,0,1,0,0,1000\n";
+  r = RunCli(dir, "stream --to 127.0.0.1:9 --dofs " + Quote((dir / "R" / "dofs.csv").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("head_pose.csv: 1 poses"), std::string::npos) << r.err;
 }
 
 TEST(StreamCli, BadDestinationAndMappingGiveClearMessages) {

@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include <arpa/inet.h>
+#include <Eigen/Geometry>
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -29,7 +31,9 @@ struct Message {
   std::string path;
   std::string types;
   std::string s;
-  float f = 0.0f;
+  float f = 0.0f;              // the first float
+  std::vector<float> floats;   // every float, in order
+  std::int32_t i = 0;          // the first int
 };
 
 struct Bundle {
@@ -66,11 +70,17 @@ Bundle Decode(std::vector<std::uint8_t> data) {
     if (msg) {
       m.types = lo_message_get_types(msg);
       lo_arg** argv = lo_message_get_argv(msg);
-      if (m.types == "sf") {
-        // OSC arguments are 4-byte aligned, lo_arg is an 8-byte union: read through bytes.
-        m.s = reinterpret_cast<const char*>(argv[0]);
-        std::memcpy(&m.f, argv[1], sizeof m.f);
+      // OSC arguments are 4-byte aligned, lo_arg is an 8-byte union: read through bytes.
+      for (size_t k = 0; k < m.types.size(); ++k) {
+        if (m.types[k] == 's' && m.s.empty()) m.s = reinterpret_cast<const char*>(argv[k]);
+        if (m.types[k] == 'f') {
+          float v;
+          std::memcpy(&v, argv[k], sizeof v);
+          m.floats.push_back(v);
+        }
+        if (m.types[k] == 'i' && k == m.types.find('i')) std::memcpy(&m.i, argv[k], sizeof m.i);
       }
+      if (!m.floats.empty()) m.f = m.floats[0];
       lo_message_free(msg);
     }
     b.messages.push_back(m);
@@ -106,7 +116,8 @@ TEST(OscStream, LoopbackReceiverDecodesEveryDofBlendshapeAndTimetag) {
     const Bundle b = Decode(rx.Receive());
     EXPECT_NEAR(b.tag.Seconds() - streamer.start_timetag().Seconds(), times[i] - times[0],
                 kTagTolS);
-    ASSERT_EQ(b.messages.size(), names.size() + bound.blendshapes().size() + 1) << "frame " << i;
+    // DOFs, blendshapes, Apply, the two eyes' bones, OK and T (no head pose was given).
+    ASSERT_EQ(b.messages.size(), names.size() + bound.blendshapes().size() + 5) << "frame " << i;
     for (size_t d = 0; d < names.size(); ++d) {
       const Message& m = b.messages[d];
       EXPECT_EQ(m.path, "/facecap/dof");
@@ -128,11 +139,119 @@ TEST(OscStream, LoopbackReceiverDecodesEveryDofBlendshapeAndTimetag) {
         EXPECT_GT(m.f, 0.0f);  // looking toward −x
       }
     }
-    EXPECT_EQ(b.messages.back().path, "/VMC/Ext/Blend/Apply");
-    EXPECT_EQ(b.messages.back().types, "");
+    const size_t apply = names.size() + bound.blendshapes().size();
+    EXPECT_EQ(b.messages[apply].path, "/VMC/Ext/Blend/Apply");
+    EXPECT_EQ(b.messages[apply].types, "");
+    EXPECT_EQ(b.messages[apply + 1].s, "LeftEye");
+    EXPECT_EQ(b.messages[apply + 2].s, "RightEye");
+    EXPECT_EQ(b.messages[apply + 3].path, "/VMC/Ext/OK");
+    EXPECT_EQ(b.messages[apply + 3].types, "i");
+    EXPECT_EQ(b.messages[apply + 3].i, 1);
+    EXPECT_EQ(b.messages[apply + 4].path, "/VMC/Ext/T");
+    EXPECT_EQ(b.messages[apply + 4].types, "f");
+    EXPECT_FLOAT_EQ(b.messages[apply + 4].f, static_cast<float>(times[i] - times[0]));
   }
   EXPECT_EQ(streamer.summary().frames, 3);
   EXPECT_EQ(streamer.summary().failed_sends, 0);
+}
+
+// The rotation a decoded quaternion (x, y, z, w floats from `at`) stands for.
+Eigen::Matrix3d RotationOf(const std::vector<float>& f, size_t at) {
+  return Eigen::Quaterniond(f[at + 3], f[at], f[at + 1], f[at + 2]).normalized().toRotationMatrix();
+}
+
+const Message& Find(const Bundle& b, const std::string& path, const std::string& name = "") {
+  for (const Message& m : b.messages) {
+    if (m.path == path && (name.empty() || m.s == name)) return m;
+  }
+  ADD_FAILURE() << "no " << path << " " << name;
+  static const Message kNone;
+  return kNone;
+}
+
+// The head pose as /facecap/head (absolute, in the rig) and as VMC's root and Head bone
+// (from the first pose, Unity's axes mirrored), the eyes from the gaze, decoded from the bytes.
+TEST(OscStream, HeadPoseAndEyesReachFacecapAndVmcReceivers) {
+  const LoadedFace loaded = LoadTestFace("default");
+  const FaceModel& face = loaded.face;
+  const BlendMap map = LoadBlendMap(DefaultBlendMapPath());
+  LoopbackReceiver rx;
+  OscStreamOptions o;
+  o.to = {"127.0.0.1", rx.port()};
+  o.vmc = true;
+  OscStreamer streamer(&face, o, &map);
+
+  Eigen::Isometry3d rest = Eigen::Isometry3d::Identity();
+  rest.linear() = Eigen::AngleAxisd(0.1, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  rest.translation() = Eigen::Vector3d(10.0, -20.0, 1000.0);
+  // The performer turns 0.4 rad about the camera's y (toward the image's left), and moves
+  // 5 mm to the image's right, 3 mm down and 20 mm toward the cameras.
+  Eigen::Isometry3d turned = rest;
+  turned.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()).toRotationMatrix() * rest.linear();
+  turned.translation() += Eigen::Vector3d(5.0, 3.0, -20.0);
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  dofs[face.GazeYawDof()] = 0.3;
+  ASSERT_TRUE(streamer.SendFrame(1.0, face.NeutralDofs(), &rest));
+  ASSERT_TRUE(streamer.SendFrame(1.5, dofs, &turned));
+
+  const Bundle first = Decode(rx.Receive());
+  const Message& head0 = Find(first, "/facecap/head");
+  EXPECT_EQ(head0.types, "fffffff");
+  ASSERT_EQ(head0.floats.size(), 7u);
+  EXPECT_NEAR(head0.floats[2], 1000.0f, 1e-3f);
+  EXPECT_TRUE(RotationOf(head0.floats, 3).isApprox(rest.linear(), 1e-6));
+  const Message& vmc_head0 = Find(first, "/VMC/Ext/Bone/Pos", "Head");
+  EXPECT_EQ(vmc_head0.types, "sfffffff");
+  EXPECT_TRUE(RotationOf(vmc_head0.floats, 3).isIdentity(1e-6)) << "the first pose is the rest";
+
+  const Bundle second = Decode(rx.Receive());
+  const Message& head = Find(second, "/facecap/head");
+  ASSERT_EQ(head.floats.size(), 7u);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(head.floats[static_cast<size_t>(k)], turned.translation()[k], 1e-3);
+  EXPECT_TRUE(RotationOf(head.floats, 3).isApprox(turned.linear(), 1e-6));
+  // Mirrored, as a webcam preview: the avatar turns toward its left (Unity −x), its forward
+  // (Unity +z) going to (−sin, 0, cos).
+  const Message& vmc_head = Find(second, "/VMC/Ext/Bone/Pos", "Head");
+  ASSERT_EQ(vmc_head.floats.size(), 7u);
+  EXPECT_EQ(vmc_head.floats[0], 0.0f);
+  const Eigen::Vector3d forward = RotationOf(vmc_head.floats, 3) * Eigen::Vector3d::UnitZ();
+  EXPECT_TRUE(forward.isApprox(Eigen::Vector3d(-std::sin(0.4), 0.0, std::cos(0.4)), 1e-6)) << forward.transpose();
+  const Message& root = Find(second, "/VMC/Ext/Root/Pos", "root");
+  ASSERT_EQ(root.floats.size(), 7u);
+  EXPECT_NEAR(root.floats[0], 0.005f, 1e-6f);   // right, in metres
+  EXPECT_NEAR(root.floats[1], -0.003f, 1e-6f);  // down is −y
+  EXPECT_NEAR(root.floats[2], 0.020f, 1e-6f);   // toward the camera is +z
+  // The eyes look toward the image's right (yaw > 0 looks toward +x).
+  for (const char* eye : {"LeftEye", "RightEye"}) {
+    const Message& m = Find(second, "/VMC/Ext/Bone/Pos", eye);
+    ASSERT_EQ(m.floats.size(), 7u) << eye;
+    const Eigen::Vector3d look = RotationOf(m.floats, 3) * Eigen::Vector3d::UnitZ();
+    EXPECT_TRUE(look.isApprox(Eigen::Vector3d(std::sin(0.3), 0.0, std::cos(0.3)), 1e-6)) << eye << " " << look.transpose();
+  }
+  EXPECT_FLOAT_EQ(Find(second, "/VMC/Ext/T").f, 0.5f);
+  EXPECT_EQ(Find(second, "/VMC/Ext/OK").i, 1);
+}
+
+TEST(OscStream, RateLeavesOutFramesSoonerThanItsPeriod) {
+  const LoadedFace loaded = LoadTestFace("geoface");
+  LoopbackReceiver rx;
+  OscStreamOptions o;
+  o.to = {"127.0.0.1", rx.port()};
+  o.max_rate_hz = 10.0;
+  OscStreamer streamer(&loaded.face, o);
+  std::vector<bool> sent;
+  for (int k = 0; k <= 6; ++k) sent.push_back(streamer.SendFrame(0.05 * k, loaded.face.NeutralDofs()));
+  EXPECT_EQ(sent, (std::vector<bool>{true, false, true, false, true, false, true}));
+  EXPECT_EQ(streamer.summary().frames, 4);
+  EXPECT_EQ(streamer.summary().skipped, 3);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(Decode(rx.Receive()).tag.Seconds() - streamer.start_timetag().Seconds(), 0.1 * k, kTagTolS);
+  o.max_rate_hz = -1.0;
+  EXPECT_THROW(OscStreamer(&loaded.face, o), InputError);
+  Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
+  bad.translation().x() = std::nan("");
+  o.max_rate_hz = 0.0;
+  OscStreamer plain(&loaded.face, o);
+  EXPECT_THROW(plain.SendFrame(0.0, loaded.face.NeutralDofs(), &bad), InputError);
 }
 
 TEST(OscStream, DofsOnlyWithoutVmc) {

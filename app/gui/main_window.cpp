@@ -705,6 +705,10 @@ void MainWindow::TakeResult() {
     pending_taken_ns_ = MonotonicNowNs();
     // The face first, painted now: the rest of this frame's display can wait for it.
     viewport_->SetDeformation(positions_, frame->eyes, /*paint_now=*/true);
+    if (osc_ && r.neutral_ready) {  // the solved face and its head pose, as the GUI shows them
+      const Eigen::Isometry3d world_from_head = r.head_from_world.inverse();
+      osc_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_, &world_from_head);
+    }
   }
   bool chart_redrawn = false;
   if (!r.expression.distances.empty()) {

@@ -189,13 +189,18 @@ Eigen::Isometry3d FaceDeformer::EyeFromNeutral(const Eigen::VectorXd& dofs_in, i
   if (!face.HasGaze()) return t;
   const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   const Eigen::Vector3d c = face.rig.eyes[eye].centre;
-  const Eigen::Matrix3d r =
-      (Eigen::AngleAxisd(dofs[face.GazeYawDof()], Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(-dofs[face.GazePitchDof()], Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d r = GazeRotation(face, dofs);
   t.linear() = r;
   t.translation() = c - r * c;
   return t;
+}
+
+Eigen::Matrix3d GazeRotation(const FaceModel& face, const Eigen::VectorXd& dofs_in) {
+  if (!face.HasGaze()) return Eigen::Matrix3d::Identity();
+  const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
+  return (Eigen::AngleAxisd(dofs[face.GazeYawDof()], Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(-dofs[face.GazePitchDof()], Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
 }
 
 void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in,

@@ -76,6 +76,10 @@ class FaceDeformer {
 // muscle through UnitDisplacement, no precomputation.
 void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs, Eigen::Matrix3Xd* positions);
 
+// The eyeballs' rotation (model axes) for the gaze in `dofs` (clamped): yaw about +y, then pitch
+// about −x, so that yaw > 0 looks toward +x and pitch > 0 up. Identity for a face without gaze.
+Eigen::Matrix3d GazeRotation(const FaceModel& face, const Eigen::VectorXd& dofs);
+
 // Area-weighted vertex normals (unit; zero for isolated vertices).
 void ComputeVertexNormals(const Eigen::Matrix3Xd& positions,
                           const std::vector<Eigen::Vector3i>& triangles, Eigen::Matrix3Xd* normals);

@@ -416,7 +416,7 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
     }
     writer.Add(f, r);
     if (r.neutral_ready) solved_dofs.push_back(r.dofs);
-    if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs);
+    if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs, r.head_from_world.inverse());
     if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) neutral_head.push_back(r.head_mm);
     if (s.has_truth && r.tracking) {
       const auto tw = truth.world.find(f);

@@ -23,7 +23,7 @@ struct ProcessOptions {
   PipelineOptions pipeline;
   std::function<void(std::size_t done, std::size_t total)> progress;
   // Called with each solved frame's time and full DOF vector (e.g. to stream it over OSC).
-  std::function<void(double time_s, const Eigen::VectorXd& dofs)> on_dofs;
+  std::function<void(double time_s, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head)> on_dofs;
   // The performer (ik/performer.h): a file from `calibrate-performer`, or else, with `calibrate`,
   // fitted from this session itself in a first pass over it (written to OUT/performer.json).
   std::filesystem::path performer_file;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "muscle/deformer.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -57,6 +58,8 @@ void OscStreamOptions::Check() const {
   if (to.host.empty() || to.port < 1 || to.port > 65535) {
     throw InputError("OSC stream: no destination; give HOST:PORT");
   }
+  if (!(max_rate_hz >= 0.0) || !std::isfinite(max_rate_hz))
+    throw InputError("OSC stream: the rate must be a finite number of bundles per second >= 0 (0: every frame)");
   if (!facecap_dofs && !vmc)
     throw InputError("OSC stream: nothing to send (neither facecap DOFs nor VMC)");
 }
@@ -64,6 +67,7 @@ void OscStreamOptions::Check() const {
 std::string OscStreamSummary::Report() const {
   std::ostringstream s;
   s << frames << " frames, " << messages << " messages, " << failed_sends << " failed sends";
+  if (skipped > 0) s << ", " << skipped << " left out by the rate";
   if (!last_error.empty()) s << " (last: " << last_error << ")";
   return s.str();
 }
@@ -88,12 +92,21 @@ OscStreamer::~OscStreamer() {
   if (address_) lo_address_free(static_cast<lo_address>(address_));
 }
 
-bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs) {
+bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Eigen::Isometry3d* world_from_head) {
   if (dofs.size() != static_cast<Eigen::Index>(dof_names_.size()) || !std::isfinite(time_s)) {
     throw InputError("OSC stream: frame with " + std::to_string(dofs.size()) +
                      " DOFs for a face with " + std::to_string(dof_names_.size()) +
                      " (or a non-finite time)");
   }
+  if (world_from_head != nullptr && !world_from_head->matrix().allFinite()) {
+    throw InputError("OSC stream: a head pose that is not finite");
+  }
+  if (options_.max_rate_hz > 0.0 && last_sent_s_ && time_s - *last_sent_s_ < 1.0 / options_.max_rate_hz - 1e-9) {
+    ++summary_.skipped;
+    return false;
+  }
+  last_sent_s_ = time_s;
+  if (world_from_head != nullptr && !rest_) rest_ = *world_from_head;
   if (!first_time_s_) {
     first_time_s_ = time_s;
     lo_timetag now;
@@ -118,10 +131,22 @@ bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs) {
     lo_bundle_add_message(bundle, path, m);  // the bundle takes a reference
     ++messages;
   };
+  // A name (or none) and floats, OSC 1.0 type tags s and f.
+  auto add_pose = [&](const char* path, const char* name, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    lo_message m = lo_message_new();
+    if (name) lo_message_add_string(m, name);
+    for (double v : {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()}) lo_message_add_float(m, static_cast<float>(v));
+    lo_bundle_add_message(bundle, path, m);
+    ++messages;
+  };
   if (options_.facecap_dofs) {
     for (size_t d = 0; d < dof_names_.size(); ++d) {
       const double v = dofs[static_cast<Eigen::Index>(d)];
       add("/facecap/dof", &dof_names_[d], &v);
+    }
+    if (world_from_head != nullptr) {
+      add_pose("/facecap/head", nullptr, world_from_head->translation(),
+               Eigen::Quaterniond(world_from_head->linear()).normalized());
     }
   }
   if (bound_) {
@@ -131,6 +156,29 @@ bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs) {
       add("/VMC/Ext/Blend/Val", &bound_->blendshapes()[s], &v);
     }
     add("/VMC/Ext/Blend/Apply", nullptr, nullptr);
+    // Unity's axes from the camera's (mirrored, see the header): y and z turned about x.
+    const Eigen::Matrix3d unity_from_camera = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+    if (world_from_head != nullptr) {
+      const Eigen::Vector3d moved =
+          unity_from_camera * (world_from_head->translation() - rest_->translation()) / 1000.0;
+      const Eigen::Matrix3d turned = world_from_head->linear() * rest_->linear().transpose();
+      add_pose("/VMC/Ext/Root/Pos", "root", moved, Eigen::Quaterniond::Identity());
+      add_pose("/VMC/Ext/Bone/Pos", "Head", Eigen::Vector3d::Zero(),
+               Eigen::Quaterniond(unity_from_camera * turned * unity_from_camera.transpose()).normalized());
+    }
+    if (face_->HasGaze()) {
+      // The face's model axes are Unity's mirrored ones already: x to the image right, y up, z out.
+      const Eigen::Quaterniond gaze(GazeRotation(*face_, dofs));
+      add_pose("/VMC/Ext/Bone/Pos", "LeftEye", Eigen::Vector3d::Zero(), gaze.normalized());
+      add_pose("/VMC/Ext/Bone/Pos", "RightEye", Eigen::Vector3d::Zero(), gaze.normalized());
+    }
+    lo_message ok = lo_message_new();
+    lo_message_add_int32(ok, 1);
+    lo_bundle_add_message(bundle, "/VMC/Ext/OK", ok);
+    lo_message time = lo_message_new();
+    lo_message_add_float(time, static_cast<float>(offset));
+    lo_bundle_add_message(bundle, "/VMC/Ext/T", time);
+    messages += 2;
   }
   const int rc = lo_send_bundle(static_cast<lo_address>(address_), bundle);
   lo_bundle_free_recursive(bundle);

@@ -1,13 +1,25 @@
-// Live DOF streaming over OSC (UDP) with liblo: one OSC bundle per frame, time-tagged, holding
-//   /facecap/dof ,sf NAME VALUE                 one per face DOF (facecap's own addresses), and
-//   /VMC/Ext/Blend/Val ,sf NAME WEIGHT           one per ARKit blendshape (BlendMap), then
-//   /VMC/Ext/Blend/Apply                         (the VMC protocol's blendshape messages),
-// so that avatar tools that speak VMC can be driven. Send-only: the streamer never reads from
-// or binds a listening socket (the kernel gives the UDP socket an ephemeral source port).
-// docs/formats.md, "OSC stream".
+// Live streaming over OSC (UDP) with liblo: one OSC bundle per frame, time-tagged, holding
+//   /facecap/dof ,sf NAME VALUE                 one per face DOF (facecap's own addresses),
+//   /facecap/head ,fffffff X Y Z QX QY QZ QW     the head frame in the rig (world_from_head: mm,
+//                                                the left camera's frame; a unit quaternion),
+// and with VMC (the Virtual Motion Capture protocol, for avatar tools):
+//   /VMC/Ext/Blend/Val ,sf NAME WEIGHT           one per ARKit blendshape (BlendMap),
+//   /VMC/Ext/Blend/Apply
+//   /VMC/Ext/Root/Pos ,sfffffff root P Q          the head's displacement from its rest pose
+//   /VMC/Ext/Bone/Pos ,sfffffff Head P Q          the head's rotation from its rest pose
+//   /VMC/Ext/Bone/Pos ,sfffffff LeftEye|RightEye P Q   the gaze (both eyes alike)
+//   /VMC/Ext/OK ,i 1                             the avatar is tracked
+//   /VMC/Ext/T ,f SECONDS                        time since the first frame
+// VMC poses are in Unity's axes and metres, and mirror the performer as a webcam preview does
+// (facecap's "left" is the image's left, and so is the avatar's): x = the camera's x, y up, z
+// toward the camera; bone positions are 0 (the avatar keeps its own bone offsets). The rest pose
+// is the first head pose streamed (the neutral capture's, for a pipeline). Send-only: the
+// streamer never reads from or binds a listening socket (the kernel gives the UDP socket an
+// ephemeral source port). docs/formats.md, "OSC stream".
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -36,7 +48,10 @@ struct OscTimetag {
 struct OscStreamOptions {
   OscDestination to;
   bool facecap_dofs = true;  // /facecap/dof messages
-  bool vmc = false;          // /VMC/Ext/Blend/Val + /Apply (needs a blend map)
+  bool vmc = false;          // the VMC messages (needs a blend map)
+  // At most this many bundles per second of the performance's time (0: every frame); a frame
+  // sooner than 1 / max_rate_hz after the last one sent is skipped.
+  double max_rate_hz = 0.0;
   void Check() const;        // throws InputError
 };
 
@@ -44,6 +59,7 @@ struct OscStreamSummary {
   long frames = 0;
   long messages = 0;
   long failed_sends = 0;
+  long skipped = 0;  // frames left out by max_rate_hz
   std::string last_error;
   std::string Report() const;
 };
@@ -57,11 +73,13 @@ class OscStreamer {
   OscStreamer(const OscStreamer&) = delete;
   OscStreamer& operator=(const OscStreamer&) = delete;
 
-  // Sends one bundle for the full face DOF vector `dofs` at performance time `time_s`. The time
-  // tag is the wall clock at the first frame plus (time_s − first time_s), so a receiver sees the
-  // performance's own timing. A failed send (no route, ICMP refusal) is counted, not thrown, so
-  // that a capture is never stopped by the network; returns whether it was sent.
-  bool SendFrame(double time_s, const Eigen::VectorXd& dofs);
+  // Sends one bundle for the full face DOF vector `dofs` at performance time `time_s`, with the
+  // head's pose when `world_from_head` is given (a pipeline's solved frame; null for a script or
+  // sliders). The time tag is the wall clock at the first frame plus (time_s − first time_s), so
+  // a receiver sees the performance's own timing. A failed send (no route, ICMP refusal) is
+  // counted, not thrown, so that a capture is never stopped by the network; returns whether it
+  // was sent (false too for a frame max_rate_hz leaves out).
+  bool SendFrame(double time_s, const Eigen::VectorXd& dofs, const Eigen::Isometry3d* world_from_head = nullptr);
 
   const OscStreamSummary& summary() const { return summary_; }
   const BoundBlendMap* blend_map() const { return bound_.get(); }
@@ -74,7 +92,8 @@ class OscStreamer {
   std::unique_ptr<BoundBlendMap> bound_;
   std::vector<std::string> dof_names_;
   void* address_ = nullptr;  // lo_address (liblo types stay out of this header)
-  std::optional<double> first_time_s_;
+  std::optional<double> first_time_s_, last_sent_s_;
+  std::optional<Eigen::Isometry3d> rest_;  // the first head pose
   OscTimetag start_;
   OscStreamSummary summary_;
 };
