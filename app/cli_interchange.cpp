@@ -10,10 +10,12 @@
 #include <vector>
 
 #include "interchange/c3d.h"
+#include "interchange/marker_trajectories.h"
 #include "interchange/trc.h"
 #include "interchange/wide_csv.h"
 #include "pipeline/import.h"
 #include "util/error.h"
+#include "util/json_util.h"
 
 namespace facecap::cli {
 
@@ -60,28 +62,42 @@ ImportOptions ParseImportOptions(const TrajectoryArgs& a) {
   return o;
 }
 
+void PrintNotices(const MarkerTrajectories& t) {
+  for (const std::string& n : t.notices) std::cerr << "facecap-cli: note: " << n << "\n";
+}
+
+// A file (.c3d, .trc, .csv) or a processed folder's markers, with the reading options.
+MarkerTrajectories ReadAny(const std::string& file, const std::string& units, double fps) {
+  TrajectoryReadOptions ro;
+  ro.units = units;
+  if (fps != 0.0) {
+    if (!(fps > 0.0)) throw InputError("--fps must be > 0");
+    ro.rate_hz = fps;
+  }
+  if (std::filesystem::is_directory(file)) {
+    MarkerTrajectories t = LoadProcessedMarkers(file);
+    if (fps > 0.0) t.rate_hz = fps;
+    return t;
+  }
+  MarkerTrajectories t = ReadTrajectories(file, ro);
+  PrintNotices(t);
+  return t;
+}
+
 // The trajectories and their marker map: a file with --markers, or a processed folder, whose
 // markers are the face's own (each plays itself).
 std::pair<MarkerTrajectories, MarkerMap> ReadInput(const TrajectoryArgs& a) {
-  TrajectoryReadOptions ro;
-  ro.units = a.units;
-  if (a.fps != 0.0) {
-    if (!(a.fps > 0.0)) throw InputError("--fps must be > 0");
-    ro.rate_hz = a.fps;
+  if (!std::filesystem::is_directory(a.file) && a.map.empty()) {
+    throw InputError(a.file + ": give --markers MAP.json saying which marker plays which facecap marker");
   }
-  if (std::filesystem::is_directory(a.file)) {
-    MarkerTrajectories t = LoadProcessedMarkers(a.file);
-    if (a.fps > 0.0) t.rate_hz = a.fps;
-    MarkerMap map;
-    if (!a.map.empty()) {
-      map = MarkerMap::Load(a.map);
-    } else {
-      for (const std::string& name : t.names) map.facecap_to_external.emplace_back(name, name);
-    }
-    return {std::move(t), std::move(map)};
+  MarkerTrajectories t = ReadAny(a.file, a.units, a.fps);
+  MarkerMap map;
+  if (!a.map.empty()) {
+    map = MarkerMap::Load(a.map);
+  } else {
+    for (const std::string& name : t.names) map.facecap_to_external.emplace_back(name, name);
   }
-  if (a.map.empty()) throw InputError(a.file + ": give --markers MAP.json saying which marker plays which facecap marker");
-  return {ReadTrajectories(a.file, ro), MarkerMap::Load(a.map)};
+  return {std::move(t), std::move(map)};
 }
 
 }  // namespace
@@ -178,6 +194,81 @@ std::vector<ExportTarget> ExportTargets() {
 }
 
 }  // namespace
+
+void AddMarkersCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("markers", "What a marker file holds: frames, markers, rate, units, valid samples, times");
+  struct Args {
+    std::string file, units;
+    double fps = 0.0;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("FILE", a->file, ".c3d, .trc or .csv, or a processed session folder")->required();
+  cmd->add_option("--units", a->units, "Units of the file's coordinates (default: the file's own; CSV: mm)")
+      ->check(CLI::IsMember({"mm", "cm", "m"}));
+  cmd->add_option("--fps", a->fps, "Frame rate (default: the file's)");
+  cmd->add_flag("--json", a->json, "Print it as JSON");
+  cmd->callback([a]() {
+    const MarkerTrajectories t = ReadAny(a->file, a->units, a->fps);
+    Json valid = Json::object();
+    long valid_samples = 0;
+    for (int j = 0; j < t.markers(); ++j) {
+      long n = 0;
+      for (const std::vector<bool>& v : t.valid) n += v[static_cast<size_t>(j)] ? 1 : 0;
+      valid[t.names[static_cast<size_t>(j)]] = n;
+      valid_samples += n;
+    }
+    const Json out = {{"file", a->file},
+                      {"frames", t.frames()},
+                      {"markers", t.markers()},
+                      {"names", t.names},
+                      {"rate_hz", t.rate_hz},
+                      {"source_units", t.source_units},
+                      {"samples", static_cast<long>(t.frames()) * t.markers()},
+                      {"valid_samples", valid_samples},
+                      {"valid_per_marker", valid},
+                      {"first_time_s", t.frames() > 0 ? t.time_s.front() : 0.0},
+                      {"last_time_s", t.frames() > 0 ? t.time_s.back() : 0.0},
+                      {"residuals", !t.residual_mm.empty()},
+                      {"notices", t.notices}};
+    if (a->json) {
+      std::cout << out.dump(2) << "\n";
+      return;
+    }
+    std::cout << a->file << ": " << t.frames() << " frames of " << t.markers() << " markers at " << t.rate_hz
+              << " Hz (" << t.source_units << "), " << (t.frames() > 0 ? t.time_s.front() : 0.0) << " to "
+              << (t.frames() > 0 ? t.time_s.back() : 0.0) << " s; " << valid_samples << " of "
+              << static_cast<long>(t.frames()) * t.markers() << " samples valid\n";
+    for (int j = 0; j < t.markers(); ++j) {
+      std::cout << "  " << t.names[static_cast<size_t>(j)] << ": " << valid[t.names[static_cast<size_t>(j)]].get<long>()
+                << " valid\n";
+    }
+  });
+}
+
+void AddConvertCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("convert", "Convert marker trajectories between C3D, TRC and CSV (written in mm)");
+  struct Args {
+    std::string in, out, units;
+    double fps = 0.0;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("IN", a->in, ".c3d, .trc or .csv, or a processed session folder")->required();
+  cmd->add_option("OUT", a->out, ".c3d, .trc or .csv (by its extension)")->required();
+  cmd->add_option("--units", a->units, "Units of IN's coordinates (default: the file's own; CSV: mm)")
+      ->check(CLI::IsMember({"mm", "cm", "m"}));
+  cmd->add_option("--fps", a->fps, "Frame rate (default: IN's)");
+  cmd->callback([a]() {
+    std::error_code ec;
+    if (std::filesystem::equivalent(a->in, a->out, ec)) {
+      throw InputError("convert: " + a->out + " is " + a->in + " itself; write to another file");
+    }
+    const MarkerTrajectories t = ReadAny(a->in, a->units, a->fps);
+    WriteTrajectories(t, a->out);
+    std::cout << "wrote " << a->out << ": " << t.frames() << " frames of " << t.markers() << " markers at "
+              << t.rate_hz << " Hz, in mm (from " << a->in << ", " << t.source_units << ")\n";
+  });
+}
 
 void AddExportCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("export", "Write the tracked markers of a processed session (gaps where lost)");

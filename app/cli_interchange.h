@@ -9,6 +9,8 @@ namespace facecap::cli {
 
 void AddImportCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
+void AddMarkersCommand(CLI::App& app);
+void AddConvertCommand(CLI::App& app);
 void AddCalibratePerformerCommand(CLI::App& app);
 
 }  // namespace facecap::cli

@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   facecap::cli::AddImportCommand(app);
   facecap::cli::AddCalibratePerformerCommand(app);
   facecap::cli::AddExportCommand(app);
+  facecap::cli::AddMarkersCommand(app);
+  facecap::cli::AddConvertCommand(app);
   facecap::cli::AddGltfCommand(app);
   facecap::cli::AddStreamCommand(app);
   try {

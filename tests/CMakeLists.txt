@@ -70,7 +70,7 @@ add_test(NAME GltfValidator.KhronosZeroErrors
           -P ${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.cmake)
 set_tests_properties(GltfValidator.KhronosZeroErrors PROPERTIES TIMEOUT 600)
 facecap_add_test(stream_test stream_test.cpp facecap_stream)
-facecap_add_test(interchange_cli_test interchange_cli_test.cpp facecap_gltf)
+facecap_add_test(interchange_cli_test interchange_cli_test.cpp facecap_gltf facecap_interchange)
 target_compile_definitions(interchange_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(interchange_cli_test facecap-cli)
 if(FACECAP_GUI)

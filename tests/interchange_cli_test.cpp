@@ -12,10 +12,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
 #include "gltf/gltf_export.h"
+#include "interchange/marker_trajectories.h"
 #include "loopback_udp.h"
 #include "test_faces.h"
 
@@ -88,6 +90,76 @@ TEST(GltfCli, BadInputsGiveClearMessages) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("not_a_dof"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "x.glb"));
+}
+
+// markers and convert: what a file holds, and the three formats into each other (in mm).
+TEST(MarkersCli, DescribesAFileAndConvertsBetweenTheFormats) {
+  const fs::path dir = TestTempDir();
+  MarkerTrajectories t;
+  t.names = {"chin", "nose"};
+  t.rate_hz = 50.0;
+  for (int f = 0; f < 20; ++f) {
+    Eigen::Matrix3Xd p(3, 2);
+    p << 1.0 * f, 10.0, 2.0, -3.5, 100.0 + f, 200.0;
+    t.AddFrame(0.5 + f / 50.0, p, {true, f % 4 != 0});  // the nose lost in every fourth frame
+  }
+  WriteTrajectories(t, dir / "a.c3d");
+  RunResult r = RunCli(dir, "markers " + Quote((dir / "a.c3d").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 20);
+  EXPECT_EQ(j["markers"], 2);
+  EXPECT_EQ(j["names"], (std::vector<std::string>{"chin", "nose"}));
+  EXPECT_DOUBLE_EQ(j["rate_hz"].get<double>(), 50.0);
+  EXPECT_EQ(j["source_units"], "mm");
+  EXPECT_EQ(j["valid_samples"], 35);
+  EXPECT_EQ(j["valid_per_marker"]["nose"], 15);
+  EXPECT_NEAR(j["first_time_s"].get<double>(), 0.5, 1e-9);
+  EXPECT_NEAR(j["last_time_s"].get<double>(), 0.88, 1e-9);
+
+  // C3D → TRC → CSV → C3D keeps names, times, gaps and positions.
+  for (const auto& [in, out] : std::vector<std::pair<std::string, std::string>>{
+           {"a.c3d", "b.trc"}, {"b.trc", "c.csv"}, {"c.csv", "d.c3d"}}) {
+    r = RunCli(dir, "convert " + Quote((dir / in).string()) + " " + Quote((dir / out).string()));
+    ASSERT_EQ(r.exit_code, 0) << in << " → " << out << ": " << r.err;
+    EXPECT_NE(r.out.find("20 frames of 2 markers"), std::string::npos) << r.out;
+  }
+  const MarkerTrajectories back = ReadTrajectories(dir / "d.c3d");
+  ASSERT_EQ(back.frames(), 20);
+  EXPECT_EQ(back.names, t.names);
+  for (int f = 0; f < 20; ++f) {
+    EXPECT_NEAR(back.time_s[static_cast<size_t>(f)], t.time_s[static_cast<size_t>(f)], 1e-6);
+    EXPECT_EQ(back.valid[static_cast<size_t>(f)], t.valid[static_cast<size_t>(f)]);
+    EXPECT_NEAR((back.positions_mm[static_cast<size_t>(f)].col(0) - t.positions_mm[static_cast<size_t>(f)].col(0)).norm(), 0.0, 1e-3);
+  }
+  // A CSV in metres, said so.
+  r = RunCli(dir, "convert " + Quote((dir / "c.csv").string()) + " " + Quote((dir / "m.trc").string()) + " --units m");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(ReadTrajectories(dir / "m.trc").positions_mm[3](0, 0), 3000.0, 1e-3);
+
+  // A C3D cut after 7 of its 20 frames is read as far as it goes, with a note.
+  const std::string bytes = [&] {
+    std::ifstream in(dir / "a.c3d", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  const int data_start = static_cast<unsigned char>(bytes[16]) | (static_cast<unsigned char>(bytes[17]) << 8);
+  std::ofstream(dir / "cut.c3d", std::ios::binary) << bytes.substr(0, static_cast<size_t>(data_start - 1) * 512 + 7 * 2 * 16 + 5);
+  r = RunCli(dir, "markers " + Quote((dir / "cut.c3d").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames"], 7);
+  EXPECT_NE(r.err.find("note: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("read those 7"), std::string::npos) << r.err;
+
+  // Refusals that name what was wrong.
+  r = RunCli(dir, "convert " + Quote((dir / "a.c3d").string()) + " " + Quote((dir / "a.c3d").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("itself"), std::string::npos) << r.err;
+  r = RunCli(dir, "convert " + Quote((dir / "a.c3d").string()) + " " + Quote((dir / "a.bvh").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("a.bvh"), std::string::npos) << r.err;
+  r = RunCli(dir, "markers " + Quote((dir / "none.trc").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("none.trc"), std::string::npos) << r.err;
 }
 
 // The bundles of a CLI run, received on loopback after it ends (the socket buffers them).

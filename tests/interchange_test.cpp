@@ -225,6 +225,11 @@ TEST(C3d, AnalogChannelsAreSkipped) {
   // ANALOG:USED that does not divide the header's count is refused.
   PutU16(&b, used + 2 + 4 + 2 + 2, 3);
   ExpectInputError([&] { ParseC3d(b, "analog.c3d"); }, "ANALOG:USED");
+  // A file of analog channels alone is refused, saying what it holds.
+  PutU16(&b, used + 2 + 4 + 2 + 2, 2);
+  PutU16(&b, 2, 0);
+  PutU16(&b, FindParameter(b, 1, "USED") + 2 + 4 + 2 + 2, 0);
+  ExpectInputError([&] { ParseC3d(b, "force.c3d"); }, "no 3-D points (POINT:USED is 0); it holds 2 analog channels");
 }
 
 TEST(C3d, MoreThan65535FramesGoThroughTheTrialFields) {
@@ -344,9 +349,9 @@ TEST(C3d, MalformedFilesAreRefusedWithAReason) {
   b = good;
   b[512 + 3] = 7;
   ExpectInputError([&] { ParseC3d(b, "cpu.c3d"); }, "processor byte");
-  // The data section cut in the middle of frame 12.
-  b = good.substr(0, static_cast<size_t>(data_start - 1) * 512 + 12 * 48 + 20);
-  ExpectInputError([&] { ParseC3d(b, "cut.c3d"); }, "holds 12 whole frames");
+  // The data section cut before its first frame is whole.
+  b = good.substr(0, static_cast<size_t>(data_start - 1) * 512 + 20);
+  ExpectInputError([&] { ParseC3d(b, "cut.c3d"); }, "holds 0 whole frames");
   // The header and POINT:USED disagree.
   b = good;
   PutU16(&b, 2, 5);
@@ -377,6 +382,34 @@ TEST(C3d, MalformedFilesAreRefusedWithAReason) {
   b = good;
   b[FindParameter(b, 1, "UNITS") + 2 + 5 + 2 + 3] = 'q';
   ExpectInputError([&] { ParseC3d(b, "units.c3d"); }, "units");
+}
+
+// As ezc3d reads them where the data is whole: a file cut after frame 12 of the 30 its header
+// promises gives those 12 frames and says so; a header whose data start is 0 takes
+// POINT:DATA_START's.
+TEST(C3d, ShortDataAndAZeroHeaderDataStartAreReadAsFarAsTheyGo) {
+  const MarkerTrajectories full = MakeTrajectories(30, 3);
+  const std::string good = EncodeC3d(full);
+  const int data_start = U16(good, 16);
+  const std::string cut = good.substr(0, static_cast<size_t>(data_start - 1) * 512 + 12 * 48 + 20);
+  const MarkerTrajectories t = ParseC3d(cut, "cut.c3d");
+  ASSERT_EQ(t.frames(), 12);
+  ASSERT_EQ(t.notices.size(), 1u);
+  EXPECT_NE(t.notices[0].find("cut.c3d: 30 frames"), std::string::npos) << t.notices[0];
+  EXPECT_NE(t.notices[0].find("read those 12"), std::string::npos) << t.notices[0];
+  for (int f = 0; f < 12; ++f) {
+    EXPECT_DOUBLE_EQ(t.time_s[static_cast<size_t>(f)], full.time_s[static_cast<size_t>(f)]);
+    for (int j = 0; j < 3; ++j) {
+      if (!full.valid[static_cast<size_t>(f)][static_cast<size_t>(j)]) continue;
+      EXPECT_TRUE(t.positions_mm[static_cast<size_t>(f)].col(j).isApprox(full.positions_mm[static_cast<size_t>(f)].col(j), 1e-5));
+    }
+  }
+  EXPECT_TRUE(ParseC3d(good, "whole.c3d").notices.empty());
+  std::string zero = good;
+  PutU16(&zero, 16, 0);
+  const MarkerTrajectories z = ParseC3d(zero, "zero.c3d");
+  EXPECT_EQ(z.frames(), 30);
+  EXPECT_TRUE(z.notices.empty());
 }
 
 TEST(C3d, AnyTruncationOrByteDamageGivesTrajectoriesOrAnInputError) {

@@ -276,7 +276,19 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
           std::to_string(static_cast<int>(used)));
   }
   const int n = static_cast<int>(used);
-  if (n == 0) r.Bad("no 3-D points (POINT:USED is 0)");
+  if (n == 0) {
+    // Say what the file holds instead: analog channels, rotations (ROTATION group).
+    std::string holds;
+    double analog_channels = 0, rotations = 0;
+    if (Count(info, "ANALOG:USED", &analog_channels, r) && analog_channels > 0) {
+      holds += std::to_string(static_cast<int>(analog_channels)) + " analog channels";
+    }
+    if (Count(info, "ROTATION:USED", &rotations, r) && rotations > 0) {
+      holds += (holds.empty() ? "" : " and ") + std::to_string(static_cast<int>(rotations)) + " rotations";
+    }
+    r.Bad("no 3-D points (POINT:USED is 0)" + (holds.empty() ? std::string() : "; it holds " + holds) +
+          ": facecap reads marker positions only");
+  }
   double scale = h_scale;
   if (const C3dParameter* p = Find(info, "POINT:SCALE")) {
     const std::vector<double> v = p->Numbers();
@@ -357,11 +369,17 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
   const std::size_t frame_bytes = (4 * static_cast<std::size_t>(n) + static_cast<std::size_t>(h_analog)) * value_bytes;
   const std::size_t data_at = (static_cast<std::size_t>(data_start) - 1) * kBlock;
   const std::size_t available = data_at <= bytes.size() ? (bytes.size() - data_at) / frame_bytes : 0;
+  // A header that promises more frames than the data holds (a recorder stopped early, a file
+  // cut in a copy) is read as far as its frames are whole, as ezc3d reads it, and said.
+  std::string short_note;
   if (frames > static_cast<double>(available)) {
-    throw InputError(source + ": truncated: " + std::to_string(static_cast<long long>(frames)) + " frames of " +
-                     std::to_string(frame_bytes) + " bytes from byte " + std::to_string(data_at) +
-                     " do not fit in the file's " + std::to_string(bytes.size()) + " bytes (it holds " +
-                     std::to_string(available) + " whole frames)");
+    const std::string what = std::to_string(static_cast<long long>(frames)) + " frames of " +
+                             std::to_string(frame_bytes) + " bytes from byte " + std::to_string(data_at) +
+                             " do not fit in the file's " + std::to_string(bytes.size()) + " bytes (it holds " +
+                             std::to_string(available) + " whole frames)";
+    if (available == 0) throw InputError(source + ": truncated: " + what);
+    short_note = source + ": " + what + "; read those " + std::to_string(available);
+    frames = static_cast<double>(available);
   }
   const int f_count = static_cast<int>(frames);
 
@@ -369,6 +387,7 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
   t.names = labels;
   t.rate_hz = rate;
   t.source_units = units;
+  if (!short_note.empty()) t.notices.push_back(short_note);
   const double abs_scale = std::abs(scale);
   Eigen::Matrix3Xd pos(3, n);
   Eigen::VectorXd res(n);

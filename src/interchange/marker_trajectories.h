@@ -20,6 +20,9 @@ struct MarkerTrajectories {
   // Optional: [frame](marker) reconstruction residual in mm (C3D); empty when the file has none.
   std::vector<Eigen::VectorXd> residual_mm;
   std::string source_units = "mm";  // the units the file was written in (for reports)
+  // What the reader forgave, for people (a C3D header promising more frames than the data
+  // holds); each names the file.
+  std::vector<std::string> notices;
 
   int frames() const { return static_cast<int>(time_s.size()); }
   int markers() const { return static_cast<int>(names.size()); }
