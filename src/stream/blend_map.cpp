@@ -52,6 +52,13 @@ BoundBlendMap::BoundBlendMap(const BlendMap& map, const FaceModel& face) {
     dof_min_.push_back(d.min);
     dof_max_.push_back(d.max);
   }
+  // A map onto ARKit's names sends all 52 in ARKit's order, those it does not drive as 0
+  // (receivers then see every channel every frame), then any names of its own.
+  bool arkit = false;
+  for (const auto& [name, list] : map.entries) {
+    for (const BlendMapEntry& e : list) arkit |= IsArkitBlendshape(e.blendshape);
+  }
+  if (arkit) names_ = ArkitBlendshapeNames();
   // Face DOF order, so the blendshape order is stable across map files listing DOFs differently.
   for (int d = 0; d < static_cast<int>(dofs.size()); ++d) {
     const auto it = map.entries.find(dofs[static_cast<size_t>(d)].name);
@@ -70,6 +77,29 @@ BoundBlendMap::BoundBlendMap(const BlendMap& map, const FaceModel& face) {
                      "' (its DOFs are e.g. '" + (dofs.empty() ? std::string() : dofs.front().name) +
                      "'); write a mapping for this face");
   }
+}
+
+const std::vector<std::string>& ArkitBlendshapeNames() {
+  // ARFaceAnchor.BlendShapeLocation's raw values, in the order Apple's documentation lists them
+  // by region (eyes, jaw, mouth, brows, cheeks, nose, tongue).
+  static const std::vector<std::string> kNames = {
+      "eyeBlinkLeft",     "eyeLookDownLeft",   "eyeLookInLeft",      "eyeLookOutLeft",      "eyeLookUpLeft",
+      "eyeSquintLeft",    "eyeWideLeft",       "eyeBlinkRight",      "eyeLookDownRight",    "eyeLookInRight",
+      "eyeLookOutRight",  "eyeLookUpRight",    "eyeSquintRight",     "eyeWideRight",        "jawForward",
+      "jawLeft",          "jawRight",          "jawOpen",            "mouthClose",          "mouthFunnel",
+      "mouthPucker",      "mouthLeft",         "mouthRight",         "mouthSmileLeft",      "mouthSmileRight",
+      "mouthFrownLeft",   "mouthFrownRight",   "mouthDimpleLeft",    "mouthDimpleRight",    "mouthStretchLeft",
+      "mouthStretchRight", "mouthRollLower",   "mouthRollUpper",     "mouthShrugLower",     "mouthShrugUpper",
+      "mouthPressLeft",   "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
+      "mouthUpperUpRight", "browDownLeft",     "browDownRight",      "browInnerUp",         "browOuterUpLeft",
+      "browOuterUpRight", "cheekPuff",         "cheekSquintLeft",    "cheekSquintRight",    "noseSneerLeft",
+      "noseSneerRight",   "tongueOut"};
+  return kNames;
+}
+
+bool IsArkitBlendshape(const std::string& name) {
+  const std::vector<std::string>& names = ArkitBlendshapeNames();
+  return std::find(names.begin(), names.end(), name) != names.end();
 }
 
 Eigen::VectorXd BoundBlendMap::Evaluate(const Eigen::VectorXd& dofs) const {

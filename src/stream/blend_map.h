@@ -33,13 +33,19 @@ BlendMap LoadBlendMap(const std::filesystem::path& path);
 // assets/stream/blendmap.json: the default head's and GeoFace's DOFs to ARKit names.
 std::filesystem::path DefaultBlendMapPath();
 
+// ARKit's 52 blendshape names (ARFaceAnchor.BlendShapeLocation), spelt as ARKit spells them.
+const std::vector<std::string>& ArkitBlendshapeNames();
+bool IsArkitBlendshape(const std::string& name);
+
 // A blend map resolved against one face's DOFs.
 class BoundBlendMap {
  public:
   // Throws InputError when no entry names a DOF of `face` (the map is for another face).
   BoundBlendMap(const BlendMap& map, const FaceModel& face);
 
-  // Blendshape names in a fixed order (first appearance in the map's DOF order).
+  // Blendshape names in a fixed order: for a map onto ARKit names all 52 of ArkitBlendshapeNames()
+  // (those no DOF drives always 0), then the map's other names in their first appearance in the
+  // face's DOF order.
   const std::vector<std::string>& blendshapes() const { return names_; }
   // DOF names of the map that the face lacks.
   const std::vector<std::string>& unmatched() const { return unmatched_; }
