@@ -23,6 +23,7 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/soak.h"
 #include "rbf/rbf.h"
+#include "stream/live_link_face.h"
 #include "stream/osc_streamer.h"
 #include "tracking/blob_detector.h"
 #include "tracking/calibration.h"
@@ -495,7 +496,7 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
 void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   struct Args {
-    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer;
+    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer, livelink;
     bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false,
          no_pose_filter = false;
     double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0, osc_rate = 0.0;
@@ -563,7 +564,9 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs and head pose over OSC to HOST:PORT");
   cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes, head and eye bones");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
-  cmd->add_option("--osc-rate", a->osc_rate, "With --osc: at most this many bundles per second (0: every frame)");
+  cmd->add_option("--osc-rate", a->osc_rate, "With --osc or --livelink: at most this many frames per second (0: every frame)");
+  cmd->add_option("--livelink", a->livelink,
+                  "Stream each solved frame to Unreal's Live Link Face source at HOST[:PORT] (port 11111 by default)");
   cmd->callback([a]() {
     ProcessOptions o;
     o.pipeline.tracker.align_views = !a->no_align_views;
@@ -589,11 +592,24 @@ void AddProcessCommand(CLI::App& app) {
                                             : std::filesystem::path(a->osc_mapping)));
       }
       osc = std::make_unique<OscStreamer>(&osc_face->face, so, osc_map.get());
-      o.on_dofs = [&osc](double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head) {
-        osc->SendFrame(t, dofs, &world_from_head);
+    } else if (a->vmc || (!a->osc_mapping.empty() && a->livelink.empty()) || (a->osc_rate != 0.0 && a->livelink.empty())) {
+      throw InputError("process: --vmc, --osc-mapping and --osc-rate need --osc HOST:PORT (or --livelink)");
+    }
+    std::unique_ptr<LiveLinkFaceSender> livelink;
+    if (!a->livelink.empty()) {
+      LiveLinkFaceOptions lo;
+      lo.to = ParseLiveLinkDestination(a->livelink);
+      lo.max_rate_hz = a->osc_rate;
+      if (!osc_face) osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
+      livelink = std::make_unique<LiveLinkFaceSender>(
+          &osc_face->face, lo,
+          LoadBlendMap(a->osc_mapping.empty() ? DefaultBlendMapPath() : std::filesystem::path(a->osc_mapping)));
+    }
+    if (osc || livelink) {
+      o.on_dofs = [&osc, &livelink](double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head) {
+        if (osc) osc->SendFrame(t, dofs, &world_from_head);
+        if (livelink) livelink->SendFrame(t, dofs, &world_from_head);
       };
-    } else if (a->vmc || !a->osc_mapping.empty() || a->osc_rate != 0.0) {
-      throw InputError("process: --vmc, --osc-mapping and --osc-rate need --osc HOST:PORT");
     }
     if (!a->filter.empty()) {
       a->f.kind = ParseFilterKind(a->filter);

@@ -1,5 +1,6 @@
 #include "cli_stream.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "gltf/gltf_export.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "stream/live_link_face.h"
 #include "stream/osc_streamer.h"
 #include "util/csv.h"
 #include "util/error.h"
@@ -22,8 +24,12 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
     throw InputError("stream: give exactly one of --script S and --dofs DOFS.csv");
   }
   if (r.fps < 0.0 || !std::isfinite(r.fps)) throw InputError("stream: --fps must be > 0");
+  if (r.to.empty() && r.livelink.empty()) {
+    throw InputError("stream: give --to HOST:PORT (OSC, VMC) and/or --livelink HOST[:PORT] (Unreal)");
+  }
+  if (r.to.empty() && (r.vmc || r.no_dofs)) throw InputError("stream: --vmc and --no-dofs need --to HOST:PORT");
   OscStreamOptions options;
-  options.to = ParseOscDestination(r.to);
+  if (!r.to.empty()) options.to = ParseOscDestination(r.to);
   options.vmc = r.vmc;
   options.facecap_dofs = !r.no_dofs;
   options.max_rate_hz = r.rate;
@@ -86,7 +92,25 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   if (r.vmc)
     map = std::make_unique<BlendMap>(
         LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
-  OscStreamer streamer(&face, options, map.get());
+  std::unique_ptr<OscStreamer> osc;
+  if (!r.to.empty()) osc = std::make_unique<OscStreamer>(&face, options, map.get());
+  std::unique_ptr<LiveLinkFaceSender> livelink;
+  if (!r.livelink.empty()) {
+    LiveLinkFaceOptions lo;
+    lo.to = ParseLiveLinkDestination(r.livelink);
+    lo.subject = r.subject;
+    lo.max_rate_hz = r.rate;
+    // Frame numbers at the script's rate, or at a dofs.csv's median frame interval.
+    lo.fps = r.fps > 0.0 ? r.fps : script ? script->fps : 30.0;
+    if (!script && times.size() > 1) {
+      std::vector<double> dt;
+      for (size_t i = 1; i < times.size(); ++i) dt.push_back(times[i] - times[i - 1]);
+      std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
+      if (dt[dt.size() / 2] > 0.0) lo.fps = std::clamp(std::round(1.0 / dt[dt.size() / 2]), 1.0, 1000.0);
+    }
+    livelink = std::make_unique<LiveLinkFaceSender>(
+        &face, lo, map ? *map : LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
+  }
 
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -95,29 +119,37 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
                                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                         std::chrono::duration<double>(times[i] - times.front())));
     }
-    streamer.SendFrame(times[i], frames[i], heads.empty() ? nullptr : &heads[i]);
+    if (osc) osc->SendFrame(times[i], frames[i], heads.empty() ? nullptr : &heads[i]);
+    if (livelink) livelink->SendFrame(times[i], frames[i], heads.empty() ? nullptr : &heads[i]);
   }
-  const OscStreamSummary& s = streamer.summary();
+  // One summary: the OSC stream's, else the Live Link sender's (both count alike).
+  const OscStreamSummary& s = osc ? osc->summary() : livelink->summary();
+  const long failed = (osc ? osc->summary().failed_sends : 0) + (livelink ? livelink->summary().failed_sends : 0);
+  const std::string last_error = osc && !osc->summary().last_error.empty() ? osc->summary().last_error
+                                 : livelink                               ? livelink->summary().last_error
+                                                                          : std::string();
   if (r.json) {
     nlohmann::json j = {
-        {"to", options.to.host + ":" + std::to_string(options.to.port)},
+        {"to", r.to.empty() ? std::string("none") : options.to.host + ":" + std::to_string(options.to.port)},
+        {"livelink", r.livelink.empty() ? std::string("none") : r.livelink},
         {"face", face.name},
         {"frames", s.frames},
         {"messages", s.messages},
-        {"failed_sends", s.failed_sends},
+        {"failed_sends", failed},
         {"skipped", s.skipped},
         {"head_pose", head_source.empty() ? "none" : head_source},
-        {"blendshapes", streamer.blend_map() ? streamer.blend_map()->blendshapes().size() : 0},
+        {"blendshapes", osc && osc->blend_map() ? osc->blend_map()->blendshapes().size() : livelink ? 52 : 0},
         {"duration_s", times.back() - times.front()}};
-    if (!s.last_error.empty()) j["last_error"] = s.last_error;
+    if (!last_error.empty()) j["last_error"] = last_error;
     out << j.dump(2) << "\n";
   } else {
-    out << "streamed to " << options.to.host << ":" << options.to.port << ": " << s.Report()
-        << "\n";
+    out << "streamed to " << (r.to.empty() ? std::string() : options.to.host + ":" + std::to_string(options.to.port))
+        << (r.to.empty() || r.livelink.empty() ? "" : " and ") << (r.livelink.empty() ? "" : "Live Link " + r.livelink)
+        << ": " << s.Report() << "\n";
   }
-  if (s.failed_sends > 0) {
-    std::cerr << "facecap-cli: error: " << s.failed_sends << " of " << s.frames
-              << " bundles could not be sent (" << s.last_error << ")\n";
+  if (failed > 0) {
+    std::cerr << "facecap-cli: error: " << failed << " of " << s.frames << " frames could not be sent ("
+              << last_error << ")\n";
     return 1;
   }
   return 0;
@@ -129,8 +161,10 @@ void AddStreamCommand(CLI::App& app) {
       "Send a performance's DOFs over OSC/UDP (/facecap/dof; /facecap/head from a head_pose.csv beside "
       "--dofs; optionally VMC)");
   auto r = std::make_shared<StreamRequest>();
-  cmd->add_option("--to", r->to, "Receiver HOST:PORT (e.g. 127.0.0.1:39539, VMC's usual port)")
-      ->required();
+  cmd->add_option("--to", r->to, "OSC receiver HOST:PORT (e.g. 127.0.0.1:39539, VMC's usual port)");
+  cmd->add_option("--livelink", r->livelink,
+                  "Unreal's Live Link Face source HOST[:PORT] (port 11111 by default): the iPhone app's packets");
+  cmd->add_option("--subject", r->subject, "With --livelink: the subject name Unreal lists")->capture_default_str();
   cmd->add_option("--face", r->face, "Face (default: the script's face, else 'default')");
   auto* script = cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to play");
   auto* dofs = cmd->add_option("--dofs", r->dofs_csv, "A process output's dofs.csv to play");

@@ -9,7 +9,9 @@
 namespace facecap::cli {
 
 struct StreamRequest {
-  std::string to;                // HOST:PORT
+  std::string to;                // HOST:PORT of an OSC receiver (and/or livelink)
+  std::string livelink;          // HOST[:PORT] of Unreal's Live Link Face source (port 11111)
+  std::string subject = "facecap";  // the Live Link subject name
   std::string face;              // empty: the script's face, else "default"
   std::filesystem::path script;  // exactly one of script and dofs_csv
   std::filesystem::path dofs_csv;

@@ -72,6 +72,30 @@ TEST(GuiInterchange, StreamsThePlayedBackDofsOverOsc) {
   EXPECT_EQ(window.osc_stream(), nullptr);
 }
 
+// --livelink: each face the window shows goes to Unreal as a Live Link Face packet (no waiting:
+// applying a preset sends at once).
+TEST(GuiInterchange, SendsTheShownFaceToUnrealsLiveLinkFaceSource) {
+  LoopbackReceiver rx;
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  EXPECT_FALSE(window.StartLiveLink("127.0.0.1:0"));
+  ASSERT_TRUE(window.StartLiveLink(QString("127.0.0.1:%1").arg(rx.port())));
+  window.ApplyPreset("happiness");
+  std::vector<std::vector<std::uint8_t>> packets;
+  for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) packets.push_back(b);
+  ASSERT_GE(packets.size(), 2u) << "the face at the start, then the preset";
+  const std::vector<std::uint8_t>& last = packets.back();
+  ASSERT_EQ(last.size(), 270u + 36u + 7u) << "a UUID and the subject 'facecap'";
+  EXPECT_EQ(last[0], 6);
+  // mouthSmileLeft is the 24th of the 61 big-endian floats that end the packet.
+  const size_t at = last.size() - 61 * 4 + 23 * 4;
+  const std::uint32_t bits = (std::uint32_t{last[at]} << 24) | (std::uint32_t{last[at + 1]} << 16) |
+                             (std::uint32_t{last[at + 2]} << 8) | last[at + 3];
+  float smile;
+  std::memcpy(&smile, &bits, sizeof smile);
+  EXPECT_GT(smile, 0.9f);
+}
+
 }  // namespace
 }  // namespace facecap
 

@@ -187,6 +187,36 @@ TEST(StreamCli, SendsEveryFrameOfAScriptToTheReceiver) {
   EXPECT_EQ(bundles, 21);
 }
 
+// Unreal's Live Link Face packets from the command line: one per frame of a script, each the
+// app's version 6 with 61 values under the subject given.
+TEST(StreamCli, SendsLiveLinkFacePacketsToUnreal) {
+  const fs::path dir = TestTempDir();
+  LoopbackReceiver rx;
+  RunResult r = RunCli(dir, "stream --livelink 127.0.0.1:" + std::to_string(rx.port()) + " --subject take-7 --script " +
+                                Quote(WriteScript(dir).string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 21);
+  EXPECT_EQ(j["to"], "none");
+  int packets = 0;
+  for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) {
+    ASSERT_GE(b.size(), 270u);
+    EXPECT_EQ(b[0], 6) << "the app's packet version";
+    const std::string text(b.begin(), b.end());
+    EXPECT_NE(text.find("take-7"), std::string::npos);
+    EXPECT_EQ(b.size(), 270u + 36u + 6u) << "a 36-character UUID and the subject's 6 bytes";
+    EXPECT_EQ(b[270u + 36u + 6u - 61u * 4u - 1u], 61) << "the value count before the 61 floats";
+    ++packets;
+  }
+  EXPECT_EQ(packets, 21);
+  r = RunCli(dir, "stream --script " + Quote(WriteScript(dir).string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--livelink HOST[:PORT]"), std::string::npos) << r.err;
+  r = RunCli(dir, "stream --livelink 127.0.0.1:0 --script " + Quote(WriteScript(dir).string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("Live Link destination"), std::string::npos) << r.err;
+}
+
 // Processing a recorded (synthetic) session streams every solved frame: one bundle per row of
 // the dofs.csv it writes.
 TEST(StreamCli, ProcessStreamsEverySolvedFrame) {
@@ -216,6 +246,16 @@ TEST(StreamCli, ProcessStreamsEverySolvedFrame) {
   r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R2").string()) + " --vmc");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("need --osc"), std::string::npos) << r.err;
+  // And to Unreal: a Live Link Face packet per solved frame.
+  r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R3").string()) + " --quiet --livelink 127.0.0.1:" +
+                      std::to_string(rx.port()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int packets = 0;
+  for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) {
+    EXPECT_EQ(b[0], 6);
+    ++packets;
+  }
+  EXPECT_EQ(packets, rows);
 
   // Replayed from the output folder: its head_pose.csv rides with its dofs.csv, at 10 bundles a
   // second of the take's 30.

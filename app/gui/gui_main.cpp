@@ -164,11 +164,13 @@ int main(int argc, char** argv) {
   QCommandLineOption find_opt("find-markers", "Find and label the markers in the tracking preview.");
   QCommandLineOption osc_opt("osc", "Stream the DOFs over OSC (UDP) to HOST:PORT.", "HOST:PORT");
   QCommandLineOption vmc_opt("vmc", "With --osc: also send VMC blendshapes (/VMC/Ext/Blend/*).");
-  QCommandLineOption map_opt("osc-mapping", "With --vmc: DOF -> blendshape map (JSON).", "FILE");
+  QCommandLineOption map_opt("osc-mapping", "With --vmc or --livelink: DOF -> blendshape map (JSON).", "FILE");
+  QCommandLineOption livelink_opt("livelink", "Stream to Unreal's Live Link Face source at HOST[:PORT] (port 11111).",
+                                  "HOST[:PORT]");
   parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, expression_opt, view_opt,
                      muscles_opt, wire_opt, detail_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
                      measure_opt, report_opt, trace_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
-                     find_opt, osc_opt, vmc_opt, map_opt});
+                     find_opt, osc_opt, vmc_opt, map_opt, livelink_opt});
   parser.process(app);
 
   const bool scripted = parser.isSet(shot_opt) || parser.isSet(measure_opt) || parser.isSet(no_settings_opt);
@@ -186,6 +188,7 @@ int main(int argc, char** argv) {
   if (parser.isSet(osc_opt)) {
     window.StartOscStream(parser.value(osc_opt), parser.isSet(vmc_opt), parser.value(map_opt));
   }
+  if (parser.isSet(livelink_opt)) window.StartLiveLink(parser.value(livelink_opt), parser.value(map_opt));
   const QString view = parser.value(view_opt);
   window.viewport()->SetView(view == "side"            ? facecap::FaceViewport::View::kSide
                              : view == "three-quarter" ? facecap::FaceViewport::View::kThreeQuarter

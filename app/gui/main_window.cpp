@@ -617,6 +617,24 @@ bool MainWindow::StartOscStream(const QString& to, bool vmc, const QString& mapp
   }
 }
 
+bool MainWindow::StartLiveLink(const QString& to, const QString& mapping) {
+  if (!loaded_) return false;
+  try {
+    LiveLinkFaceOptions options;
+    options.to = ParseLiveLinkDestination(to.toStdString());
+    livelink_ = std::make_unique<LiveLinkFaceSender>(
+        &loaded_->face, options,
+        LoadBlendMap(mapping.isEmpty() ? DefaultBlendMapPath() : std::filesystem::path(mapping.toStdString())));
+    if (!osc_clock_.isValid()) osc_clock_.start();
+    livelink_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_);
+    statusBar()->showMessage(tr("Streaming to Unreal's Live Link Face source at %1").arg(to), 8000);
+    return true;
+  } catch (const std::exception& e) {
+    ShowError(tr("Cannot stream to Live Link"), tr("%1").arg(e.what()));
+    return false;
+  }
+}
+
 void MainWindow::ChooseSource() {
   request_.face = face_spec_;
   SourceDialog dialog(request_, this);
@@ -705,9 +723,11 @@ void MainWindow::TakeResult() {
     pending_taken_ns_ = MonotonicNowNs();
     // The face first, painted now: the rest of this frame's display can wait for it.
     viewport_->SetDeformation(positions_, frame->eyes, /*paint_now=*/true);
-    if (osc_ && r.neutral_ready) {  // the solved face and its head pose, as the GUI shows them
+    if ((osc_ || livelink_) && r.neutral_ready) {  // the solved face and its head pose, as shown
       const Eigen::Isometry3d world_from_head = r.head_from_world.inverse();
-      osc_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_, &world_from_head);
+      const double t = osc_clock_.nsecsElapsed() * 1e-9;
+      if (osc_) osc_->SendFrame(t, dofs_, &world_from_head);
+      if (livelink_) livelink_->SendFrame(t, dofs_, &world_from_head);
     }
   }
   bool chart_redrawn = false;
@@ -990,6 +1010,7 @@ bool MainWindow::OpenScript(const QString& path) {
 void MainWindow::StopOscStream() {
   osc_.reset();
   osc_map_.reset();
+  livelink_.reset();
 }
 
 void MainWindow::SetDofs(const Eigen::VectorXd& dofs) {
@@ -1044,6 +1065,7 @@ void MainWindow::Redeform() {
   }
   viewport_->SetDeformation(positions_, eyes);
   if (osc_) osc_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_);
+  if (livelink_) livelink_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_);
 }
 
 void MainWindow::RestoreSettings() {

@@ -33,6 +33,7 @@
 #include "pipeline_worker.h"
 #include "render/face_viewport.h"
 #include "stereo_view.h"
+#include "stream/live_link_face.h"
 #include "stream/osc_streamer.h"
 
 namespace facecap {
@@ -111,6 +112,9 @@ class MainWindow : public QMainWindow {
   // the VMC blendshapes when `vmc` (blend map `mapping`, empty for the default). On bad input
   // shows the message and returns false. StopOscStream ends it.
   bool StartOscStream(const QString& to, bool vmc, const QString& mapping = {});
+  // Unreal's Live Link Face source at HOST[:PORT] (port 11111 by default), as an iPhone running
+  // the Live Link Face app would send; the ARKit names of `mapping` (default: the shipped map).
+  bool StartLiveLink(const QString& to, const QString& mapping = {});
   void StopOscStream();
   const OscStreamer* osc_stream() const { return osc_.get(); }
 
@@ -226,6 +230,7 @@ class MainWindow : public QMainWindow {
   double play_offset_s_ = 0.0;
   std::unique_ptr<BlendMap> osc_map_;
   std::unique_ptr<OscStreamer> osc_;
+  std::unique_ptr<LiveLinkFaceSender> livelink_;
   QElapsedTimer osc_clock_;
   QAction* follow_action_ = nullptr;
   QAction* record_action_ = nullptr;

@@ -12,25 +12,25 @@
 
 namespace facecap {
 
-OscDestination ParseOscDestination(const std::string& text) {
+OscDestination ParseOscDestination(const std::string& text, const std::string& what) {
   const std::string hint = "expected HOST:PORT, e.g. 127.0.0.1:39539";
   std::string host, port;
   if (!text.empty() && text.front() == '[') {
     const auto close = text.find(']');
     if (close == std::string::npos || close + 1 >= text.size() || text[close + 1] != ':') {
-      throw InputError("OSC destination '" + text + "': " + hint + " or [IPv6]:PORT");
+      throw InputError(what + " '" + text + "': " + hint + " or [IPv6]:PORT");
     }
     host = text.substr(1, close - 1);
     port = text.substr(close + 2);
   } else {
     const auto colon = text.rfind(':');
     if (colon == std::string::npos || text.find(':') != colon) {
-      throw InputError("OSC destination '" + text + "': " + hint);
+      throw InputError(what + " '" + text + "': " + hint);
     }
     host = text.substr(0, colon);
     port = text.substr(colon + 1);
   }
-  if (host.empty()) throw InputError("OSC destination '" + text + "': no host; " + hint);
+  if (host.empty()) throw InputError(what + " '" + text + "': no host; " + hint);
   int p = 0;
   size_t used = 0;
   try {
@@ -39,7 +39,7 @@ OscDestination ParseOscDestination(const std::string& text) {
     used = 0;
   }
   if (port.empty() || used != port.size() || p < 1 || p > 65535) {
-    throw InputError("OSC destination '" + text + "': port '" + port +
+    throw InputError(what + " '" + text + "': port '" + port +
                      "' must be a number in 1..65535");
   }
   addrinfo hints{};
@@ -47,7 +47,7 @@ OscDestination ParseOscDestination(const std::string& text) {
   addrinfo* res = nullptr;
   const int rc = getaddrinfo(host.c_str(), port.c_str(), &hints, &res);
   if (rc != 0) {
-    throw InputError("OSC destination '" + text + "': cannot resolve host '" + host + "' (" +
+    throw InputError(what + " '" + text + "': cannot resolve host '" + host + "' (" +
                      gai_strerror(rc) + ")");
   }
   freeaddrinfo(res);

@@ -36,7 +36,8 @@ struct OscDestination {
   std::string host;
   int port = 0;
 };
-OscDestination ParseOscDestination(const std::string& text);
+// `what` names the destination in messages ("OSC destination", "Live Link destination").
+OscDestination ParseOscDestination(const std::string& text, const std::string& what = "OSC destination");
 
 // An OSC/NTP time tag: seconds since 1900-01-01 and a 2^-32 fraction.
 struct OscTimetag {
