@@ -459,6 +459,26 @@ TEST(Cli, ExportThenImportTrajectories) {
   EXPECT_NE(r.err.find("unknown trajectory format"), std::string::npos) << r.err;
 }
 
+// A synthetic session's truth files damaged: process names the file and line rather than
+// failing inside a number conversion.
+TEST(Cli, ProcessNamesADamagedTruthFile) {
+  const fs::path dir = TestTempDir();
+  RunResult r = RunCli("synth --performance happiness --frames 40 --out " + Quote((dir / "s").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string text = Slurp(dir / "s" / "ground_truth.csv");
+  const size_t line3 = text.find('\n', text.find('\n') + 1) + 1;  // the second data row
+  const size_t comma = text.find(',', text.find(',', text.find(',', text.find(',', line3) + 1) + 1) + 1);
+  text.replace(comma + 1, 3, "x.y");  // world_x of that row
+  std::ofstream(dir / "s" / "ground_truth.csv") << text;
+  r = RunCli("process " + Quote((dir / "s").string()) + " --out " + Quote((dir / "r").string()) + " --quiet");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("ground_truth.csv:3: column 'world_x'"), std::string::npos) << r.err;
+  std::ofstream(dir / "s" / "ground_truth.csv") << "frame,time_s,marker\n0,0,0\n";
+  r = RunCli("process " + Quote((dir / "s").string()) + " --out " + Quote((dir / "r").string()) + " --quiet");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no 'world_x' column"), std::string::npos) << r.err;
+}
+
 // The rig from the stickers of a take with head motion, with a typed focal length and the
 // measured distance between the eye corners, against the rig that rendered it.
 TEST(Cli, CalibrateMarkersRecoversTheRigOfASyntheticTake) {

@@ -26,29 +26,10 @@
 #include <vector>
 
 #include "muscle/face_io.h"
+#include "muscle/performance.h"
 #include "muscle/script.h"
 
 namespace facecap {
-
-// A performance: times (seconds, strictly increasing) and one full face DOF vector per time.
-struct Performance {
-  std::vector<double> times;
-  std::vector<Eigen::VectorXd> dofs;
-  Interpolation interpolation = Interpolation::kLinear;  // kStep or kLinear
-  std::string source;                                    // for messages
-
-  // Throws InputError when counts disagree, times are not increasing or values not finite.
-  void Validate(int dof_count) const;
-};
-
-// The script's keys in face DOF order (unlisted DOFs are 0). Step and linear scripts keep their
-// keys; a cubic script is resampled at its fps (and at its last key) and exported as LINEAR.
-Performance PerformanceFromScript(const Script& script, const FaceModel& face);
-
-// A process output's dofs.csv (`frame,time_s,<dof names…>[,ik_residual_mm]`, src/pipeline/
-// offline.cpp). Columns the face lacks are an InputError naming them; missing face DOFs are 0.
-Performance LoadDofsCsv(const std::filesystem::path& path, const FaceModel& face);
-Performance ParseDofsCsv(const std::string& text, const std::string& source, const FaceModel& face);
 
 struct GltfOptions {
   bool morph_normals = true;  // NORMAL deltas in each morph target

@@ -14,21 +14,15 @@
 #include "capture/session_reader.h"
 #include "capture/source_factory.h"
 #include "pipeline/camera_offset.h"
+#include "muscle/performance.h"
 #include "pipeline/performance_writer.h"
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/stats.h"
 
 namespace facecap {
 namespace {
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) out.push_back(field);
-  return out;
-}
 
 // Ground truth of a synthetic session: per frame, the true world markers and DOFs.
 struct Truth {
@@ -46,75 +40,55 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
   const auto dofs_path = dir / "dofs_truth.csv";
   if (!std::filesystem::exists(markers_path) || !std::filesystem::exists(dofs_path)) return false;
   const int n = static_cast<int>(face.rig.markers.size());
-  std::ifstream m(markers_path);
-  std::string line;
-  std::getline(m, line);
-  const std::vector<std::string> header = SplitCsv(line);
-  auto column = [&](const std::vector<std::string>& h, const std::string& name, const std::filesystem::path& p) {
-    const auto it = std::find(h.begin(), h.end(), name);
-    if (it == h.end()) throw InputError(p.string() + ": no column '" + name + "'");
-    return static_cast<size_t>(it - h.begin());
-  };
-  const size_t c_frame = column(header, "frame", markers_path), c_marker = column(header, "marker", markers_path),
-               c_x = column(header, "world_x", markers_path);
-  const auto c_left = std::find(header.begin(), header.end(), "left_state");
-  const auto c_right = std::find(header.begin(), header.end(), "right_state");
-  const bool states = c_left != header.end() && c_right != header.end();
-  const auto c_head = std::find(header.begin(), header.end(), "head_x");
-  const size_t c_hx = static_cast<size_t>(c_head - header.begin());
-  const size_t c_ls = static_cast<size_t>(c_left - header.begin()), c_rs = static_cast<size_t>(c_right - header.begin());
-  while (std::getline(m, line)) {
-    const std::vector<std::string> f = SplitCsv(line);
-    if (f.size() < c_x + 3) continue;
-    const long frame = std::stol(f[c_frame]);
-    const int marker = std::stoi(f[c_marker]);
-    if (marker < 0 || marker >= n) throw InputError(markers_path.string() + ": marker index out of range");
+  const CsvTable m = ReadCsvTable(markers_path);
+  const int c_frame = m.RequireColumn("frame"), c_marker = m.RequireColumn("marker");
+  const int c_x = m.RequireColumn("world_x"), c_y = m.RequireColumn("world_y"), c_z = m.RequireColumn("world_z");
+  const int c_hx = m.Column("head_x"), c_hy = m.Column("head_y"), c_hz = m.Column("head_z");
+  const int c_ls = m.Column("left_state"), c_rs = m.Column("right_state");
+  const bool head = c_hx >= 0 && c_hy >= 0 && c_hz >= 0, states = c_ls >= 0 && c_rs >= 0;
+  for (size_t r = 0; r < m.rows.size(); ++r) {
+    const long frame = std::lround(m.Number(r, c_frame));
+    const double marker_number = m.Number(r, c_marker);
+    const int marker = static_cast<int>(marker_number);
+    if (marker != marker_number || marker < 0 || marker >= n) {
+      throw InputError(markers_path.string() + ":" + std::to_string(m.lines[r]) + ": marker " +
+                       m.rows[r][static_cast<size_t>(c_marker)] + " is not one of the face's " + std::to_string(n));
+    }
     auto& w = truth->world[frame];
     if (w.cols() != n) w = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
-    w.col(marker) = Eigen::Vector3d(std::stod(f[c_x]), std::stod(f[c_x + 1]), std::stod(f[c_x + 2]));
-    if (c_head != header.end() && f.size() >= c_hx + 3) {
+    w.col(marker) = Eigen::Vector3d(m.Number(r, c_x), m.Number(r, c_y), m.Number(r, c_z));
+    if (head) {
       auto& h = truth->head[frame];
       if (h.cols() != n) h = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
-      h.col(marker) = Eigen::Vector3d(std::stod(f[c_hx]), std::stod(f[c_hx + 1]), std::stod(f[c_hx + 2]));
+      h.col(marker) = Eigen::Vector3d(m.Number(r, c_hx), m.Number(r, c_hy), m.Number(r, c_hz));
     }
-    if (states && f.size() > std::max(c_ls, c_rs)) {
+    if (states) {
       auto& v = truth->findable[frame];
       v.resize(static_cast<size_t>(n), false);
       const auto seen = [](const std::string& state) { return state == "visible" || state == "partial"; };
-      v[static_cast<size_t>(marker)] = seen(f[c_ls]) && seen(f[c_rs]);
+      v[static_cast<size_t>(marker)] =
+          seen(m.rows[r][static_cast<size_t>(c_ls)]) && seen(m.rows[r][static_cast<size_t>(c_rs)]);
     }
   }
-  std::ifstream d(dofs_path);
-  std::getline(d, line);
-  const std::vector<std::string> dh = SplitCsv(line);
-  std::vector<int> map;
-  for (size_t i = 2; i < dh.size(); ++i) map.push_back(face.DofIndex(dh[i]));
-  while (std::getline(d, line)) {
-    const std::vector<std::string> f = SplitCsv(line);
-    if (f.size() < 2 + map.size()) continue;
-    Eigen::VectorXd v = face.NeutralDofs();
-    for (size_t i = 0; i < map.size(); ++i) {
-      if (map[i] >= 0) v[map[i]] = std::stod(f[2 + i]);
-    }
-    truth->dofs[std::stol(f[0])] = v;
-  }
+  const Performance d = LoadDofsCsv(dofs_path, face, /*ignore_unknown_dofs=*/true);
+  if (d.frames.size() != d.times.size()) throw InputError(dofs_path.string() + ": no 'frame' column");
+  for (size_t i = 0; i < d.frames.size(); ++i) truth->dofs[d.frames[i]] = d.dofs[i];
   const auto pose_path = dir / "head_pose_truth.csv";
-  std::ifstream pose(pose_path);
-  if (pose && std::getline(pose, line)) {
-    const std::vector<std::string> ph = SplitCsv(line);
-    const size_t c_r00 = column(ph, "r00", pose_path), c_tx = column(ph, "tx", pose_path);
-    while (std::getline(pose, line)) {
-      const std::vector<std::string> f = SplitCsv(line);
-      if (f.size() < std::max(c_r00 + 9, c_tx + 3)) continue;
+  if (std::filesystem::exists(pose_path)) {
+    const CsvTable p = ReadCsvTable(pose_path);
+    const int c_pf = p.RequireColumn("frame");
+    const char* names[] = {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"};
+    std::vector<int> cols;
+    for (const char* c : names) cols.push_back(p.RequireColumn(c));
+    for (size_t r = 0; r < p.rows.size(); ++r) {
       Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-      for (int k = 0; k < 9; ++k) t.linear()(k / 3, k % 3) = std::stod(f[c_r00 + static_cast<size_t>(k)]);
-      for (int k = 0; k < 3; ++k) t.translation()[k] = std::stod(f[c_tx + static_cast<size_t>(k)]);
-      truth->world_from_head[std::stol(f[0])] = t;
+      for (int k = 0; k < 9; ++k) t.linear()(k / 3, k % 3) = p.Number(r, cols[static_cast<size_t>(k)]);
+      for (int k = 0; k < 3; ++k) t.translation()[k] = p.Number(r, cols[static_cast<size_t>(9 + k)]);
+      truth->world_from_head[std::lround(p.Number(r, c_pf))] = t;
     }
   }
   return true;
 }
-
 
 // The frames of one offline take, read once per pass: a recorded session, or any source the
 // GUI opens (two videos, two image folders, …) re-opened for each pass.

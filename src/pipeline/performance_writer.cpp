@@ -1,5 +1,6 @@
 #include "pipeline/performance_writer.h"
 
+#include "muscle/performance.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -16,9 +17,7 @@ PerformanceWriter::PerformanceWriter(const FaceModel& face, const MarkerTemplate
   }
   markers_csv_ << "\n";
   const std::vector<std::string> dof_names = face.DofNames();
-  dofs_csv_ << "frame,time_s";
-  for (const std::string& d : dof_names) dofs_csv_ << "," << d;
-  dofs_csv_ << ",ik_residual_mm\n";
+  dofs_csv_ << DofsCsvHeader(dof_names, /*with_residual=*/true);
   // The layout of a synthetic session's head_pose_truth.csv: world_from_head, row-major.
   head_pose_csv_.precision(9);
   head_pose_csv_ << "frame,time_s,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz\n";
@@ -37,9 +36,7 @@ void PerformanceWriter::Add(long frame, const FrameRecord& r) {
   }
   markers_csv_ << "\n";
   if (!r.neutral_ready) return;
-  dofs_csv_ << frame << "," << r.time_s;
-  for (Eigen::Index k = 0; k < r.dofs.size(); ++k) dofs_csv_ << "," << r.dofs[k];
-  dofs_csv_ << "," << r.ik.residual_mm << "\n";
+  dofs_csv_ << DofsCsvRow(frame, r.time_s, r.dofs, r.ik.residual_mm);
   const Eigen::Isometry3d world_from_head = r.head_from_world.inverse();
   head_pose_csv_ << frame << "," << r.time_s;
   for (int row = 0; row < 3; ++row) {

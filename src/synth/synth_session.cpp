@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "muscle/performance.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/json_util.h"
@@ -194,9 +195,7 @@ SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer,
   truth.out() << "frame,time_s,marker,name,world_x,world_y,world_z,head_x,head_y,head_z,"
                  "left_u,left_v,right_u,right_v,left_disc_u,left_disc_v,right_disc_u,right_disc_v,"
                  "left_visible,right_visible,left_state,right_state,occluded\n";
-  dofs.out() << "frame,time_s";
-  for (const std::string& n : performer.face().DofNames()) dofs.out() << "," << n;
-  dofs.out() << "\n";
+  dofs.out() << DofsCsvHeader(performer.face().DofNames(), /*with_residual=*/false);
   poses.out() << "frame,time_s,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz\n";
 
   SynthSessionSummary summary;
@@ -235,13 +234,7 @@ SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer,
                     StickerVisibilityName(r.state), occluded ? 1 : 0);
       truth.out() << line;
     }
-    std::snprintf(line, sizeof line, "%lld,%.6f", static_cast<long long>(f), t.time_s);
-    dofs.out() << line;
-    for (Eigen::Index i = 0; i < t.dofs.size(); ++i) {
-      std::snprintf(line, sizeof line, ",%.9g", t.dofs[i]);
-      dofs.out() << line;
-    }
-    dofs.out() << "\n";
+    dofs.out() << DofsCsvRow(static_cast<long>(f), t.time_s, t.dofs);
     std::snprintf(line, sizeof line, "%lld,%.6f", static_cast<long long>(f), t.time_s);
     poses.out() << line;
     const Eigen::Matrix3d& rot = t.world_from_head.linear();
