@@ -24,20 +24,8 @@ target_compile_definitions(performer_test PRIVATE
   FACECAP_ANIMFACE_DEFAULT_DIR="${CMAKE_SOURCE_DIR}/../shared/data/animface")
 if(FACECAP_GUI)
   find_package(Qt6 REQUIRED COMPONENTS Test)
-  add_executable(gui_test gui_test.cpp)
-  target_link_libraries(gui_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
-  target_compile_definitions(gui_test PRIVATE
-    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
-  add_test(NAME gui_test COMMAND gui_test)
-  set_tests_properties(gui_test PROPERTIES
-    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
-  add_executable(gui_edit_test gui_edit_test.cpp)
-  target_link_libraries(gui_edit_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
-  target_compile_definitions(gui_edit_test PRIVATE
-    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
-  add_test(NAME gui_edit_test COMMAND gui_edit_test)
-  set_tests_properties(gui_edit_test PROPERTIES
-    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
+  facecap_add_gui_test(gui_test gui_test.cpp)
+  facecap_add_gui_test(gui_edit_test gui_edit_test.cpp)
 endif()
 facecap_add_test(tracking_test tracking_test.cpp facecap_tracking)
 facecap_add_test(assignment_test assignment_test.cpp facecap_tracking)
@@ -74,17 +62,11 @@ facecap_add_test(interchange_cli_test interchange_cli_test.cpp facecap_gltf face
 target_compile_definitions(interchange_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(interchange_cli_test facecap-cli)
 if(FACECAP_GUI)
-  add_executable(gui_interchange_test gui_interchange_test.cpp)
-  target_link_libraries(gui_interchange_test PRIVATE facecap_gui Qt6::Test GTest::gtest)
-  target_compile_definitions(gui_interchange_test PRIVATE
-    FACECAP_GEOFACE_DEFAULT_DIR="${FACECAP_GEOFACE_DEFAULT_DIR}")
+  facecap_add_gui_test(gui_interchange_test gui_interchange_test.cpp TEST GuiInterchange)
   add_test(NAME GuiMeasure.ReportSplitsTheLatencyAndTheGuiThread
     COMMAND ${CMAKE_COMMAND} -D FACECAP_GUI_EXE=$<TARGET_FILE:facecap>
             -D OUT_DIR=${CMAKE_BINARY_DIR}/test_tmp/gui_measure -P ${CMAKE_CURRENT_SOURCE_DIR}/gui/measure.cmake)
   set_tests_properties(GuiMeasure.ReportSplitsTheLatencyAndTheGuiThread PROPERTIES TIMEOUT 180)
-  add_test(NAME GuiInterchange COMMAND gui_interchange_test)
-  set_tests_properties(GuiInterchange PROPERTIES
-    ENVIRONMENT "FACECAP_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test_tmp" TIMEOUT 300)
 endif()
 facecap_add_test(synth_source_test synth_source_test.cpp facecap_synth)
 # The fuzz targets' seeds and crashes replayed in every CI run (fuzz/targets.cmake lists them).

@@ -25,6 +25,7 @@
 #include "tracking/stereo_rig.h"
 #include "util/csv.h"
 #include "util/json_util.h"
+#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -34,35 +35,6 @@ namespace fs = std::filesystem;
 constexpr int kGeoFaceVertices = 478;
 constexpr int kGeoFaceTriangles = 876;
 constexpr double kMovedTol = 1e-4;  // a vertex counts as moved beyond this (model units)
-
-fs::path GeoFaceTestDir() {
-  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
-  return FACECAP_GEOFACE_DEFAULT_DIR;
-}
-
-testing::AssertionResult HaveGeoFaceData() {
-  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
-    if (!fs::exists(GeoFaceTestDir() / file)) {
-      return testing::AssertionFailure()
-             << "GeoFace data not found: " << (GeoFaceTestDir() / file).string()
-             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, "
-                "index.dat and muscle.dat.";
-    }
-  }
-  return testing::AssertionSuccess();
-}
-
-fs::path TestTempDir() {
-  fs::path base = fs::temp_directory_path();
-  if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) base = env;
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir =
-      base / (std::string("cli_test_") + info->test_suite_name() + "_" + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  facecap::test_tmp::Register(dir);
-  return dir;
-}
 
 std::string Slurp(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -26,6 +26,7 @@
 #include "muscle/face_io.h"
 #include "muscle/geoface.h"
 #include "util/error.h"
+#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -43,24 +44,6 @@ constexpr double kPi = std::numbers::pi;
 
 // ---------------------------------------------------------------------------------------------
 // Faces.
-
-fs::path GeoFaceTestDir() {
-  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
-  return FACECAP_GEOFACE_DEFAULT_DIR;
-}
-
-testing::AssertionResult HaveGeoFaceData() {
-  const fs::path dir = GeoFaceTestDir();
-  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
-    if (!fs::exists(dir / file)) {
-      return testing::AssertionFailure()
-             << "GeoFace data not found: " << (dir / file).string()
-             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, "
-                "index.dat and muscle.dat.";
-    }
-  }
-  return testing::AssertionSuccess();
-}
 
 struct CachedFace {
   std::unique_ptr<LoadedFace> loaded;

@@ -18,6 +18,7 @@
 #include "muscle/presets.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -27,23 +28,6 @@ namespace fs = std::filesystem;
 constexpr double kTol = 1e-12;          // values through degrees/radians and normalisation
 constexpr double kPositionTol = 1e-6;   // positions through OBJ text
 constexpr double kPi = std::numbers::pi;
-
-fs::path GeoFaceTestDir() {
-  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
-  return FACECAP_GEOFACE_DEFAULT_DIR;
-}
-
-testing::AssertionResult HaveGeoFaceData() {
-  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
-    if (!fs::exists(GeoFaceTestDir() / file)) {
-      return testing::AssertionFailure()
-             << "GeoFace data not found: " << (GeoFaceTestDir() / file).string()
-             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, "
-                "index.dat and muscle.dat.";
-    }
-  }
-  return testing::AssertionSuccess();
-}
 
 // A fresh folder for this test under FACECAP_TEST_TMPDIR (or the system's temporary folder).
 fs::path TestTempDir(const std::string& suffix = "") {

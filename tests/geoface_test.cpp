@@ -26,6 +26,7 @@
 #include "muscle/face_io.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -38,36 +39,6 @@ constexpr int kVertices = 478;
 constexpr int kTriangles = 876;
 constexpr int kHalfNodes = 256;
 constexpr int kMidLineNodes = 34;
-
-fs::path GeoFaceTestDir() {
-  if (const char* env = std::getenv("FACECAP_GEOFACE_DIR"); env && *env) return env;
-  return FACECAP_GEOFACE_DEFAULT_DIR;
-}
-
-testing::AssertionResult HaveGeoFaceData(const fs::path& dir) {
-  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
-    if (!fs::exists(dir / file)) {
-      return testing::AssertionFailure()
-             << "GeoFace data not found: " << (dir / file).string()
-             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, "
-                "index.dat and muscle.dat (see ../shared/geoface/README.md).";
-    }
-  }
-  return testing::AssertionSuccess();
-}
-
-// A fresh folder for this test under FACECAP_TEST_TMPDIR (or the system's temporary folder).
-fs::path TestTempDir() {
-  fs::path base = fs::temp_directory_path();
-  if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) base = env;
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = base / (std::string("geoface_test_") + info->test_suite_name() + "_" +
-                               info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  facecap::test_tmp::Register(dir);
-  return dir;
-}
 
 std::vector<std::string> ReadLines(const fs::path& path) {
   std::ifstream in(path);

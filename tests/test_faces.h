@@ -18,6 +18,19 @@ inline std::filesystem::path GeoFaceTestDir() {
   return FACECAP_GEOFACE_DEFAULT_DIR;
 }
 
+// Whether GeoFace's three files are in `dir`, with a message naming the missing one and
+// FACECAP_GEOFACE_DIR (for ASSERT_TRUE, so that a test fails rather than skips).
+inline ::testing::AssertionResult HaveGeoFaceData(const std::filesystem::path& dir = GeoFaceTestDir()) {
+  for (const char* file : {"faceline.dat", "index.dat", "muscle.dat"}) {
+    if (!std::filesystem::exists(dir / file)) {
+      return ::testing::AssertionFailure()
+             << "GeoFace data not found: " << (dir / file).string()
+             << " is missing. Set FACECAP_GEOFACE_DIR to the folder holding faceline.dat, index.dat and muscle.dat.";
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
 // Fails the calling test (not skips) with a message naming FACECAP_GEOFACE_DIR when absent.
 inline void RequireGeoFace() {
   const auto dir = GeoFaceTestDir();
