@@ -17,8 +17,8 @@
 #include <thread>
 #include <vector>
 
-#include "capture/bounded_queue.h"
-#include "capture/capture_event.h"
+#include "capture/internal/bounded_queue.h"
+#include "capture/internal/capture_event.h"
 #include "capture/session_writer.h"
 #include "capture/stereo_source.h"
 

@@ -1,4 +1,4 @@
-#include "capture/dc1394_ops.h"
+#include "capture/internal/dc1394_ops.h"
 
 namespace facecap {
 namespace {

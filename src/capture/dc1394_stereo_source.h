@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "capture/dc1394_ops.h"
-#include "capture/paired_stereo_source.h"
+#include "capture/internal/dc1394_ops.h"
+#include "capture/internal/paired_stereo_source.h"
 
 namespace facecap {
 

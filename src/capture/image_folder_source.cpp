@@ -4,7 +4,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
-#include "capture/opencv_image.h"
+#include "capture/internal/opencv_image.h"
 #include "util/error.h"
 
 namespace facecap {

@@ -1,4 +1,4 @@
-#include "capture/opencv_image.h"
+#include "capture/internal/opencv_image.h"
 
 #include <cstring>
 #include <opencv2/imgproc.hpp>

@@ -1,4 +1,4 @@
-#include "capture/paired_stereo_source.h"
+#include "capture/internal/paired_stereo_source.h"
 
 #include <sstream>
 

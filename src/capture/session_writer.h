@@ -18,7 +18,7 @@
 
 #include "capture/frame.h"
 #include "capture/session_metadata.h"
-#include "capture/session_writer_ops.h"
+#include "capture/internal/session_writer_ops.h"
 
 namespace facecap {
 

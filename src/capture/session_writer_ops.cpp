@@ -1,4 +1,4 @@
-#include "capture/session_writer_ops.h"
+#include "capture/internal/session_writer_ops.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "capture/camera_stream.h"
-#include "capture/v4l2_device_ops.h"
+#include "capture/internal/v4l2_device_ops.h"
 
 namespace facecap {
 

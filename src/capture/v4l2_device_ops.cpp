@@ -1,4 +1,4 @@
-#include "capture/v4l2_device_ops.h"
+#include "capture/internal/v4l2_device_ops.h"
 
 #include <fcntl.h>
 #include <sys/ioctl.h>

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "capture/v4l2_device_ops.h"
+#include "capture/internal/v4l2_device_ops.h"
 
 namespace facecap {
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "capture/paired_stereo_source.h"
+#include "capture/internal/paired_stereo_source.h"
 #include "capture/v4l2_camera.h"
 
 namespace facecap {

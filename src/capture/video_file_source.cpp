@@ -4,7 +4,7 @@
 #include <opencv2/videoio.hpp>
 #include <utility>
 
-#include "capture/opencv_image.h"
+#include "capture/internal/opencv_image.h"
 #include "util/error.h"
 
 namespace facecap {

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "capture/dc1394_ops.h"
+#include "capture/internal/dc1394_ops.h"
 
 namespace facecap {
 
