@@ -13,6 +13,7 @@
 
 #include <unistd.h>
 
+#include "capture/session_metadata.h"
 #include "capture/source_factory.h"
 #include "ik/ik_solver.h"
 #include "muscle/deformer.h"
@@ -600,6 +601,12 @@ void AddProcessCommand(CLI::App& app) {
       LiveLinkFaceOptions lo;
       lo.to = ParseLiveLinkDestination(a->livelink);
       lo.max_rate_hz = a->osc_rate;
+      // Frame numbers at the take's own rate: a session's, or the source's.
+      const SourceSpec spec =
+          SourceSpec::Parse(std::filesystem::is_directory(a->dir) ? "session:" + a->dir : a->dir);
+      const double fps = spec.kind == SourceSpec::Kind::kSession ? ReadSessionMetadata(spec.left).fps
+                                                                  : OpenStereoSource(spec)->Info().fps;
+      if (fps >= 1.0 && fps <= 1000.0) lo.fps = fps;
       if (!osc_face) osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
       livelink = std::make_unique<LiveLinkFaceSender>(
           &osc_face->face, lo,
@@ -647,6 +654,7 @@ void AddProcessCommand(CLI::App& app) {
     const ProcessSummary s = ProcessSource(a->dir, a->out, o, &notices);
     for (const std::string& n : notices) std::cerr << "process: " << n << "\n";
     if (osc) std::cerr << "OSC stream to " << a->osc << ": " << osc->summary().Report() << "\n";
+    if (livelink) std::cerr << "Live Link to " << a->livelink << ": " << livelink->summary().Report() << "\n";
     if (a->json) {
       std::cout << s.ToJson().dump(2) << "\n";
     } else {

@@ -179,7 +179,7 @@ void WriteExpressionPlot(const CsvTable& table, const std::vector<PerformedExpre
   for (size_t r = 0; r < table.rows.size(); ++r) {
     for (int c : cols) d_max = std::max(d_max, table.Number(r, c));
   }
-  const double y_step = NiceStep(std::max(d_max, 0.1), 5), y_max = y_step * std::ceil(d_max / y_step);
+  const double y_step = NiceStep(std::max(d_max, 0.1), 5), y_max = std::max(y_step, y_step * std::ceil(d_max / y_step));
   const double x_step = NiceStep(std::max(t1 - t0, 0.1), 10);
 
   const int W = 1100, H = 520, left = 70, right = 150, top = 45, plot_h = 400;

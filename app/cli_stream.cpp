@@ -148,8 +148,14 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
         << ": " << s.Report() << "\n";
   }
   if (failed > 0) {
-    std::cerr << "facecap-cli: error: " << failed << " of " << s.frames << " frames could not be sent ("
-              << last_error << ")\n";
+    if (osc && osc->summary().failed_sends > 0) {
+      std::cerr << "facecap-cli: error: " << osc->summary().failed_sends << " of " << osc->summary().frames
+                << " OSC bundles could not be sent (" << osc->summary().last_error << ")\n";
+    }
+    if (livelink && livelink->summary().failed_sends > 0) {
+      std::cerr << "facecap-cli: error: " << livelink->summary().failed_sends << " of " << livelink->summary().frames
+                << " Live Link packets could not be sent (" << livelink->summary().last_error << ")\n";
+    }
     return 1;
   }
   return 0;

@@ -480,7 +480,7 @@ TEST(LiveLinkFace, UnrealsPacketCarriesTheBlendshapesHeadAndEyes) {
   EXPECT_EQ(first.device_id.size(), 36u);
   EXPECT_EQ(first.device_id[8], '-');
   EXPECT_EQ(first.device_id[14], '4') << "a version-4 UUID";
-  EXPECT_EQ(first.frame, 60);
+  EXPECT_EQ(first.frame, 0) << "frames count from the first";
   EXPECT_EQ(first.numerator, 30);
   EXPECT_EQ(first.denominator, 1);
   ASSERT_EQ(first.count, 61);
@@ -488,7 +488,7 @@ TEST(LiveLinkFace, UnrealsPacketCarriesTheBlendshapesHeadAndEyes) {
 
   const LiveLinkPacket second = DecodeLiveLink(rx.Receive());
   ASSERT_EQ(second.values.size(), 61u);
-  EXPECT_EQ(second.frame, 75);  // 2.51 s at 30 frames/s: frame 75 and three tenths
+  EXPECT_EQ(second.frame, 15);  // 0.51 s later at 30 frames/s: frame 15 and three tenths
   EXPECT_NEAR(second.sub_frame, 0.3f, 1e-4f);
   const std::vector<std::string>& names = ArkitBlendshapeNames();
   auto value = [&](const std::string& name) {
@@ -540,6 +540,12 @@ TEST(LiveLinkFace, RefusesWhatUnrealCouldNotTake) {
   EXPECT_EQ(EncodeLiveLinkFace(f).size(), 774u) << "the largest packet Unreal takes";
   LiveLinkFaceSender sender(&loaded.face, o, arkit);
   EXPECT_THROW(sender.SendFrame(0.0, Eigen::VectorXd::Zero(3)), InputError);
+  // A camera clock that counts from 1970 (IEEE-1394): frames still count from the first.
+  LiveLinkFaceSender epoch(&loaded.face, o, arkit);
+  EXPECT_EQ(epoch.Frame(1.7e9, loaded.face.NeutralDofs(), nullptr).frame, 0);
+  const LiveLinkFaceFrame later = epoch.Frame(1.7e9 + 100.5, loaded.face.NeutralDofs(), nullptr);
+  EXPECT_EQ(later.frame, 3015);
+  EXPECT_NEAR(later.sub_frame, 0.0f, 1e-3f);
 }
 
 TEST(BlendMap, NormalisesByTheDofBoundsAndClampsTheSum) {

@@ -607,8 +607,8 @@ bool MainWindow::StartOscStream(const QString& to, bool vmc, const QString& mapp
     auto streamer = std::make_unique<OscStreamer>(&loaded_->face, options, map.get());
     osc_map_ = std::move(map);
     osc_ = std::move(streamer);
-    osc_clock_.start();
-    osc_->SendFrame(0.0, dofs_);
+    if (!osc_clock_.isValid()) osc_clock_.start();  // a Live Link stream may run on it already
+    osc_->SendFrame(osc_clock_.nsecsElapsed() * 1e-9, dofs_);
     statusBar()->showMessage(tr("Streaming DOFs over OSC to %1").arg(to), 8000);
     return true;
   } catch (const std::exception& e) {

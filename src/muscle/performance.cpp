@@ -120,12 +120,12 @@ std::string DofsCsvHeader(const std::vector<std::string>& dof_names, bool with_r
   return out + (with_residual ? ",ik_residual_mm\n" : "\n");
 }
 
-std::string DofsCsvRow(long frame, double time_s, const Eigen::VectorXd& dofs, double residual_mm) {
+std::string DofsCsvRow(long frame, double time_s, const Eigen::VectorXd& dofs, const double* residual_mm) {
   std::ostringstream out;
   out.precision(9);
   out << frame << "," << time_s;
   for (Eigen::Index k = 0; k < dofs.size(); ++k) out << "," << dofs[k];
-  if (!std::isnan(residual_mm)) out << "," << residual_mm;
+  if (residual_mm != nullptr) out << "," << *residual_mm;
   out << "\n";
   return out.str();
 }

@@ -5,7 +5,6 @@
 
 #include <Eigen/Core>
 #include <filesystem>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -38,10 +37,9 @@ Performance LoadDofsCsv(const std::filesystem::path& path, const FaceModel& face
 Performance ParseDofsCsv(const std::string& text, const std::string& source, const FaceModel& face,
                          bool ignore_unknown_dofs = false);
 
-// Writing one: the header, and a row (9 significant digits; the residual column only when the
-// header has it, `residual_mm` NaN otherwise).
+// Writing one: the header, and a row (9 significant digits) with the residual column when
+// `residual_mm` is given, as the header must say.
 std::string DofsCsvHeader(const std::vector<std::string>& dof_names, bool with_residual);
-std::string DofsCsvRow(long frame, double time_s, const Eigen::VectorXd& dofs,
-                       double residual_mm = std::numeric_limits<double>::quiet_NaN());
+std::string DofsCsvRow(long frame, double time_s, const Eigen::VectorXd& dofs, const double* residual_mm = nullptr);
 
 }  // namespace facecap

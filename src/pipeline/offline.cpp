@@ -49,11 +49,11 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
   for (size_t r = 0; r < m.rows.size(); ++r) {
     const long frame = std::lround(m.Number(r, c_frame));
     const double marker_number = m.Number(r, c_marker);
-    const int marker = static_cast<int>(marker_number);
-    if (marker != marker_number || marker < 0 || marker >= n) {
+    if (!(marker_number >= 0 && marker_number < n && marker_number == std::floor(marker_number))) {
       throw InputError(markers_path.string() + ":" + std::to_string(m.lines[r]) + ": marker " +
                        m.rows[r][static_cast<size_t>(c_marker)] + " is not one of the face's " + std::to_string(n));
     }
+    const int marker = static_cast<int>(marker_number);
     auto& w = truth->world[frame];
     if (w.cols() != n) w = Eigen::Matrix3Xd::Constant(3, n, std::nan(""));
     w.col(marker) = Eigen::Vector3d(m.Number(r, c_x), m.Number(r, c_y), m.Number(r, c_z));

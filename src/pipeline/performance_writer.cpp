@@ -36,7 +36,7 @@ void PerformanceWriter::Add(long frame, const FrameRecord& r) {
   }
   markers_csv_ << "\n";
   if (!r.neutral_ready) return;
-  dofs_csv_ << DofsCsvRow(frame, r.time_s, r.dofs, r.ik.residual_mm);
+  dofs_csv_ << DofsCsvRow(frame, r.time_s, r.dofs, &r.ik.residual_mm);
   const Eigen::Isometry3d world_from_head = r.head_from_world.inverse();
   head_pose_csv_ << frame << "," << r.time_s;
   for (int row = 0; row < 3; ++row) {

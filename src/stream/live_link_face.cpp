@@ -141,9 +141,13 @@ LiveLinkFaceFrame LiveLinkFaceSender::Frame(double time_s, const Eigen::VectorXd
   f.subject = options_.subject;
   f.rate_numerator = static_cast<std::int32_t>(std::lround(options_.fps));
   f.rate_denominator = 1;
-  const double frames = time_s * f.rate_numerator;
-  f.frame = static_cast<std::int32_t>(std::floor(frames));
-  f.sub_frame = static_cast<float>(frames - std::floor(frames));
+  // Frames counted from the first frame's time (a camera's clock may count from 1970), kept
+  // in an int32 by wrapping as a timecode would.
+  if (!first_time_s_) first_time_s_ = time_s;
+  const double frames = (time_s - *first_time_s_) * f.rate_numerator;
+  const double whole = std::floor(frames);
+  f.frame = static_cast<std::int32_t>(static_cast<std::int64_t>(std::fmod(whole, 2147483648.0)));
+  f.sub_frame = static_cast<float>(frames - whole);
   const Eigen::VectorXd w = bound_.Evaluate(dofs);
   for (size_t i = 0; i < arkit_index_.size(); ++i) {
     f.values[i] = arkit_index_[i] < 0 ? 0.0f : static_cast<float>(w[arkit_index_[i]]);

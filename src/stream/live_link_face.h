@@ -46,7 +46,7 @@ std::vector<std::uint8_t> EncodeLiveLinkFace(const LiveLinkFaceFrame& frame);
 struct LiveLinkFaceOptions {
   OscDestination to;            // HOST:PORT (ParseOscDestination; the app's port is 11111)
   std::string subject = "facecap";
-  double fps = 30.0;            // the frame rate the frame numbers count (rounded to a whole number)
+  double fps = 30.0;            // the frame rate the frame numbers count, from the first frame (rounded to a whole number)
   double max_rate_hz = 0.0;     // as OscStreamOptions::max_rate_hz
   void Check() const;           // InputError naming the option
 };
@@ -79,7 +79,7 @@ class LiveLinkFaceSender {
   std::string device_id_;
   int socket_ = -1;
   std::optional<Eigen::Isometry3d> rest_;
-  std::optional<double> last_sent_s_;
+  std::optional<double> last_sent_s_, first_time_s_;
   OscStreamSummary summary_;
 };
 

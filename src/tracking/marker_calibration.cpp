@@ -381,8 +381,8 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     const StereoRig rig = WithPose(left, right, r, t, kNominalBaseline);
     for (size_t f = 0; f < frames.size(); ++f) {
       const StereoBlobs& b = frames[f];
-      if (b.left.empty() || b.right.empty() || b.left.size() > 3 * static_cast<size_t>(templ.size()) ||
-          b.right.size() > 3 * static_cast<size_t>(templ.size())) {
+      if (static_cast<int>(b.left.size()) < options.min_blobs || static_cast<int>(b.right.size()) < options.min_blobs ||
+          b.left.size() > 3 * static_cast<size_t>(templ.size()) || b.right.size() > 3 * static_cast<size_t>(templ.size())) {
         continue;
       }
       const std::vector<int> by_shift = MatchBlobsByShift(b.left, b.right, options.match_tolerance_px);
