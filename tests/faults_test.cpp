@@ -135,7 +135,7 @@ TEST(Faults, CorruptFrameInASessionIsCountedAndTheRestProcessed) {
 // truth: it must be nearer its own sticker than any other (no swap) and within 3/4 of the closest
 // spacing of two stickers (13 mm on the default head). The bound is not tighter because the
 // tracking error of obliquely seen stickers alone reaches ~7 mm with head motion, hand or not
-// (README, "Measured on synthetic sessions").
+// (docs/accuracy.md, "The self performer: synthetic sessions of the solver's own face").
 struct HandRun {
   int frames_checked = 0;
   int marker_frames_lost = 0;

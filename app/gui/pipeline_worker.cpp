@@ -123,7 +123,7 @@ void PipelineWorker::Open(const SourceRequest& request) {
       o.keep_bgr = false;
       o.background_noise_frames = 16;  // the camera should not take the CPU the app needs
       // Nor hold up the viewport's threads: they run at the camera's next yield point, not the
-      // scheduler's next tick (RenderOptions::yield_point; README, "Frame-to-face latency").
+      // scheduler's next tick (RenderOptions::yield_point; docs/performance.md, "Frame-to-face latency").
       o.render.yield_point = [] { sched_yield(); };
       auto performer = std::make_unique<SyntheticPerformer>(
           &face_->face, PerformanceByName(*face_, request.performance.toStdString()), o);
