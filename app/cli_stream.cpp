@@ -65,25 +65,13 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
     // A process output's head pose, when it lies beside its DOFs: the same solved frames.
     const std::filesystem::path head_csv = r.dofs_csv.parent_path() / "head_pose.csv";
     if (std::filesystem::exists(head_csv)) {
-      const CsvTable t = ReadCsvTable(head_csv);
-      if (t.rows.size() != times.size()) {
-        throw InputError(head_csv.string() + ": " + std::to_string(t.rows.size()) + " poses for the " +
+      const PoseTable t = ReadPoseTable(head_csv);
+      if (t.poses.size() != times.size()) {
+        throw InputError(head_csv.string() + ": " + std::to_string(t.poses.size()) + " poses for the " +
                          std::to_string(times.size()) + " frames of " + r.dofs_csv.string() +
                          " (from another take?); move it away to stream the DOFs alone");
       }
-      const char* names[] = {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"};
-      std::vector<int> cols;
-      for (const char* n : names) cols.push_back(t.RequireColumn(n));
-      for (size_t i = 0; i < t.rows.size(); ++i) {
-        Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-        for (int k = 0; k < 9; ++k) pose.linear()(k / 3, k % 3) = t.Number(i, cols[static_cast<size_t>(k)]);
-        for (int k = 0; k < 3; ++k) pose.translation()[k] = t.Number(i, cols[static_cast<size_t>(9 + k)]);
-        const Eigen::Matrix3d& rot = pose.linear();
-        if (!(rot * rot.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || rot.determinant() < 0.0) {
-          throw InputError(head_csv.string() + ":" + std::to_string(t.lines[i]) + ": the rotation is not a rotation");
-        }
-        heads.push_back(pose);
-      }
+      heads = t.poses;
       head_source = head_csv.string();
     }
   }

@@ -75,17 +75,8 @@ bool LoadTruth(const std::filesystem::path& dir, const FaceModel& face, Truth* t
   for (size_t i = 0; i < d.frames.size(); ++i) truth->dofs[d.frames[i]] = d.dofs[i];
   const auto pose_path = dir / "head_pose_truth.csv";
   if (std::filesystem::exists(pose_path)) {
-    const CsvTable p = ReadCsvTable(pose_path);
-    const int c_pf = p.RequireColumn("frame");
-    const char* names[] = {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"};
-    std::vector<int> cols;
-    for (const char* c : names) cols.push_back(p.RequireColumn(c));
-    for (size_t r = 0; r < p.rows.size(); ++r) {
-      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-      for (int k = 0; k < 9; ++k) t.linear()(k / 3, k % 3) = p.Number(r, cols[static_cast<size_t>(k)]);
-      for (int k = 0; k < 3; ++k) t.translation()[k] = p.Number(r, cols[static_cast<size_t>(9 + k)]);
-      truth->world_from_head[std::lround(p.Number(r, c_pf))] = t;
-    }
+    const PoseTable p = ReadPoseTable(pose_path);
+    for (size_t r = 0; r < p.poses.size(); ++r) truth->world_from_head[p.frames[r]] = p.poses[r];
   }
   return true;
 }

@@ -137,6 +137,29 @@ CsvTable ParseCsvTable(const std::string& text, const std::string& source) {
 
 CsvTable ReadCsvTable(const std::filesystem::path& path) { return ParseCsvTable(ReadTextFile(path), path.string()); }
 
+PoseTable ReadPoseTable(const std::filesystem::path& path) {
+  const CsvTable t = ReadCsvTable(path);
+  const int c_frame = t.RequireColumn("frame"), c_time = t.RequireColumn("time_s");
+  std::vector<int> cols;
+  for (const char* n : {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"}) {
+    cols.push_back(t.RequireColumn(n));
+  }
+  PoseTable out;
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    for (int k = 0; k < 9; ++k) pose.linear()(k / 3, k % 3) = t.Number(r, cols[static_cast<size_t>(k)]);
+    for (int k = 0; k < 3; ++k) pose.translation()[k] = t.Number(r, cols[static_cast<size_t>(9 + k)]);
+    const Eigen::Matrix3d& rot = pose.linear();
+    if (!(rot * rot.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || rot.determinant() < 0.0) {
+      throw InputError(t.source + ":" + std::to_string(t.lines[r]) + ": r00…r22 are not a rotation");
+    }
+    out.frames.push_back(std::lround(t.Number(r, c_frame)));
+    out.times.push_back(t.Number(r, c_time));
+    out.poses.push_back(pose);
+  }
+  return out;
+}
+
 void WritePointsCsv(const Eigen::Matrix3Xd& points, const std::filesystem::path& path,
                     const std::vector<std::string>& header) {
   std::ostringstream out;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -41,5 +42,15 @@ struct CsvTable {
 // InputError for an empty text (no header) as for a bad row.
 CsvTable ParseCsvTable(const std::string& text, const std::string& source);
 CsvTable ReadCsvTable(const std::filesystem::path& path);
+
+// A pose per row: `frame,time_s,r00,…,r22,tx,ty,tz` (a rotation row-major and a translation;
+// head_pose.csv, head_pose_truth.csv). InputError naming the line for a matrix that is not a
+// rotation.
+struct PoseTable {
+  std::vector<long> frames;
+  std::vector<double> times;
+  std::vector<Eigen::Isometry3d> poses;
+};
+PoseTable ReadPoseTable(const std::filesystem::path& path);
 
 }  // namespace facecap
