@@ -93,7 +93,7 @@ void LiveLinkFaceOptions::Check() const {
 
 LiveLinkFaceSender::LiveLinkFaceSender(const FaceModel* face, const LiveLinkFaceOptions& options,
                                        const BlendMap& blend_map)
-    : face_(face), options_(options), bound_(blend_map, *face), device_id_(RandomUuid()) {
+    : face_(face), options_(options), bound_(blend_map, *face), device_id_(RandomUuid()), pacing_(options.max_rate_hz) {
   options_.Check();
   const std::vector<std::string>& arkit = ArkitBlendshapeNames();
   const std::vector<std::string>& names = bound_.blendshapes();
@@ -153,13 +153,12 @@ LiveLinkFaceFrame LiveLinkFaceSender::Frame(double time_s, const Eigen::VectorXd
     f.values[i] = arkit_index_[i] < 0 ? 0.0f : static_cast<float>(w[arkit_index_[i]]);
   }
   if (world_from_head != nullptr) {
-    if (!rest_) rest_ = *world_from_head;
-    // The turn from the rest pose in the VMC stream's mirrored axes (camera (x, y, z) → (x, −y,
-    // −z): y up, z toward the camera), as R = Ry(yaw) · Rx(−pitch) · Rz(roll): yaw > 0 turns
-    // the face toward the image's right, pitch > 0 up, roll > 0 tips the top of the head toward
-    // the image's left.
-    const Eigen::Matrix3d m = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
-    const Eigen::Matrix3d r = m * (world_from_head->linear() * rest_->linear().transpose()) * m;
+    // The turn from the rest pose in the VMC stream's mirrored axes (y up, z toward the
+    // camera), as R = Ry(yaw) · Rx(−pitch) · Rz(roll): yaw > 0 turns the face toward the
+    // image's right, pitch > 0 up, roll > 0 tips the top of the head toward the image's left.
+    Eigen::Matrix3d r;
+    Eigen::Vector3d moved;
+    pacing_.FromRest(*world_from_head, &r, &moved);
     f.values[52] = static_cast<float>(std::atan2(r(0, 2), r(2, 2)));
     f.values[53] = static_cast<float>(std::asin(std::clamp(r(1, 2), -1.0, 1.0)));
     f.values[54] = static_cast<float>(std::atan2(r(1, 0), r(1, 1)));
@@ -175,12 +174,11 @@ LiveLinkFaceFrame LiveLinkFaceSender::Frame(double time_s, const Eigen::VectorXd
 }
 
 bool LiveLinkFaceSender::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Eigen::Isometry3d* world_from_head) {
-  if (options_.max_rate_hz > 0.0 && last_sent_s_ && time_s - *last_sent_s_ < 1.0 / options_.max_rate_hz - 1e-9) {
+  if (!pacing_.Admit(time_s)) {
     ++summary_.skipped;
     return false;
   }
   const std::vector<std::uint8_t> bytes = EncodeLiveLinkFace(Frame(time_s, dofs, world_from_head));
-  last_sent_s_ = time_s;
   ++summary_.frames;
   if (::send(socket_, bytes.data(), bytes.size(), 0) != static_cast<ssize_t>(bytes.size())) {
     ++summary_.failed_sends;

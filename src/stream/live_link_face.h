@@ -78,8 +78,8 @@ class LiveLinkFaceSender {
   std::vector<int> arkit_index_;  // per ARKit name, its index among bound_.blendshapes()
   std::string device_id_;
   int socket_ = -1;
-  std::optional<Eigen::Isometry3d> rest_;
-  std::optional<double> last_sent_s_, first_time_s_;
+  StreamPacing pacing_;
+  std::optional<double> first_time_s_;
   OscStreamSummary summary_;
 };
 

@@ -72,9 +72,22 @@ std::string OscStreamSummary::Report() const {
   return s.str();
 }
 
+bool StreamPacing::Admit(double time_s) {
+  if (max_rate_hz_ > 0.0 && last_s_ && time_s - *last_s_ < 1.0 / max_rate_hz_ - 1e-9) return false;
+  last_s_ = time_s;
+  return true;
+}
+
+void StreamPacing::FromRest(const Eigen::Isometry3d& world_from_head, Eigen::Matrix3d* turn, Eigen::Vector3d* moved_m) {
+  if (!rest_) rest_ = world_from_head;
+  const Eigen::Matrix3d unity_from_camera = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  *turn = unity_from_camera * (world_from_head.linear() * rest_->linear().transpose()) * unity_from_camera.transpose();
+  *moved_m = unity_from_camera * (world_from_head.translation() - rest_->translation()) / 1000.0;
+}
+
 OscStreamer::OscStreamer(const FaceModel* face, const OscStreamOptions& options,
                          const BlendMap* blend_map)
-    : face_(face), options_(options), dof_names_(face->DofNames()) {
+    : face_(face), options_(options), dof_names_(face->DofNames()), pacing_(options.max_rate_hz) {
   options_.Check();
   if (options_.vmc) {
     if (!blend_map)
@@ -101,12 +114,10 @@ bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Ei
   if (world_from_head != nullptr && !world_from_head->matrix().allFinite()) {
     throw InputError("OSC stream: a head pose that is not finite");
   }
-  if (options_.max_rate_hz > 0.0 && last_sent_s_ && time_s - *last_sent_s_ < 1.0 / options_.max_rate_hz - 1e-9) {
+  if (!pacing_.Admit(time_s)) {
     ++summary_.skipped;
     return false;
   }
-  last_sent_s_ = time_s;
-  if (world_from_head != nullptr && !rest_) rest_ = *world_from_head;
   if (!first_time_s_) {
     first_time_s_ = time_s;
     lo_timetag now;
@@ -156,15 +167,12 @@ bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Ei
       add("/VMC/Ext/Blend/Val", &bound_->blendshapes()[s], &v);
     }
     add("/VMC/Ext/Blend/Apply", nullptr, nullptr);
-    // Unity's axes from the camera's (mirrored, see the header): y and z turned about x.
-    const Eigen::Matrix3d unity_from_camera = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
     if (world_from_head != nullptr) {
-      const Eigen::Vector3d moved =
-          unity_from_camera * (world_from_head->translation() - rest_->translation()) / 1000.0;
-      const Eigen::Matrix3d turned = world_from_head->linear() * rest_->linear().transpose();
+      Eigen::Matrix3d turn;
+      Eigen::Vector3d moved;
+      pacing_.FromRest(*world_from_head, &turn, &moved);
       add_pose("/VMC/Ext/Root/Pos", "root", moved, Eigen::Quaterniond::Identity());
-      add_pose("/VMC/Ext/Bone/Pos", "Head", Eigen::Vector3d::Zero(),
-               Eigen::Quaterniond(unity_from_camera * turned * unity_from_camera.transpose()).normalized());
+      add_pose("/VMC/Ext/Bone/Pos", "Head", Eigen::Vector3d::Zero(), Eigen::Quaterniond(turn).normalized());
     }
     if (face_->HasGaze()) {
       // The face's model axes are Unity's mirrored ones already: x to the image right, y up, z out.

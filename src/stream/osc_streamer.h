@@ -65,6 +65,23 @@ struct OscStreamSummary {
   std::string Report() const;
 };
 
+// What the OSC and the Live Link streams share per frame: the rate's choice of frames, and the
+// head's motion from its rest pose (the first pose seen) in the mirrored Unity axes of the
+// header's comment (camera (x, y, z) → (x, −y, −z)).
+class StreamPacing {
+ public:
+  explicit StreamPacing(double max_rate_hz = 0.0) : max_rate_hz_(max_rate_hz) {}
+  // False for a frame sooner than 1 / max_rate_hz after the last one let through (0: none).
+  bool Admit(double time_s);
+  // The turn (rotation) and the displacement (m) of `world_from_head` from the rest pose.
+  void FromRest(const Eigen::Isometry3d& world_from_head, Eigen::Matrix3d* turn, Eigen::Vector3d* moved_m);
+
+ private:
+  double max_rate_hz_;
+  std::optional<double> last_s_;
+  std::optional<Eigen::Isometry3d> rest_;
+};
+
 class OscStreamer {
  public:
   // `face` must outlive the streamer (not owned). `blend_map` is required when options.vmc.
@@ -93,8 +110,8 @@ class OscStreamer {
   std::unique_ptr<BoundBlendMap> bound_;
   std::vector<std::string> dof_names_;
   void* address_ = nullptr;  // lo_address (liblo types stay out of this header)
-  std::optional<double> first_time_s_, last_sent_s_;
-  std::optional<Eigen::Isometry3d> rest_;  // the first head pose
+  std::optional<double> first_time_s_;
+  StreamPacing pacing_;
   OscTimetag start_;
   OscStreamSummary summary_;
 };
