@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <unsupported/Eigen/NonLinearOptimization>
 #include <unsupported/Eigen/NumericalDiff>
@@ -246,8 +247,9 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     return m;
   };
 
-  // 1. Matches by each frame's common shift, pooled.
+  // 1. Matches by each frame's common shift, pooled; the shift is kept for the second matching.
   std::vector<Match> matches;
+  std::vector<std::optional<Eigen::Vector2d>> frame_shift(frames.size());
   for (size_t f = 0; f < frames.size(); ++f) {
     const StereoBlobs& b = frames[f];
     if (static_cast<int>(b.left.size()) < options.min_blobs || static_cast<int>(b.right.size()) < options.min_blobs) {
@@ -260,9 +262,14 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
       continue;
     }
     const std::vector<int> j = MatchBlobsByShift(b.left, b.right, options.match_tolerance_px);
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    int n = 0;
     for (size_t i = 0; i < j.size(); ++i) {
-      if (j[i] >= 0) matches.push_back(make_match(static_cast<int>(f), b.left[i], b.right[static_cast<size_t>(j[i])]));
+      if (j[i] < 0) continue;
+      matches.push_back(make_match(static_cast<int>(f), b.left[i], b.right[static_cast<size_t>(j[i])]));
+      sum += b.right[static_cast<size_t>(j[i])] - b.left[i], ++n;
     }
+    if (n > 0) frame_shift[f] = sum / n;
   }
   if (static_cast<int>(matches.size()) < options.min_correspondences) {
     throw InputError("calibration from the stickers: only " + std::to_string(matches.size()) +
@@ -380,19 +387,9 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
   {
     const StereoRig rig = WithPose(left, right, r, t, kNominalBaseline);
     for (size_t f = 0; f < frames.size(); ++f) {
+      if (!frame_shift[f]) continue;  // skipped or unmatched in the first pass
       const StereoBlobs& b = frames[f];
-      if (static_cast<int>(b.left.size()) < options.min_blobs || static_cast<int>(b.right.size()) < options.min_blobs ||
-          b.left.size() > 3 * static_cast<size_t>(templ.size()) || b.right.size() > 3 * static_cast<size_t>(templ.size())) {
-        continue;
-      }
-      const std::vector<int> by_shift = MatchBlobsByShift(b.left, b.right, options.match_tolerance_px);
-      Eigen::Vector2d shift = Eigen::Vector2d::Zero();
-      int n = 0;
-      for (size_t i = 0; i < by_shift.size(); ++i) {
-        if (by_shift[i] >= 0) shift += b.right[static_cast<size_t>(by_shift[i])] - b.left[i], ++n;
-      }
-      if (n == 0) continue;
-      shift /= n;
+      const Eigen::Vector2d shift = *frame_shift[f];
       // Inside the band the shift still decides between stickers on one epipolar line (with
       // the cameras one above the other: the midline's stickers).
       Eigen::MatrixXd cost(static_cast<Eigen::Index>(b.left.size()), static_cast<Eigen::Index>(b.right.size()));
