@@ -56,11 +56,14 @@ set(FACECAP_ASSETS_DIR "${CMAKE_SOURCE_DIR}/assets")
 
 include(cmake/facecap_helpers.cmake)
 
+# Before any subdirectory that registers tests (tools/ checks the default head's generator).
+if(FACECAP_TESTS)
+  enable_testing()
+endif()
 add_subdirectory(src)
 add_subdirectory(app)
 add_subdirectory(tools)
 if(FACECAP_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(FACECAP_BENCH)
