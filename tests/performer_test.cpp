@@ -185,6 +185,56 @@ TEST_F(PerformerTest, FitTakesMotionTheModelLacksOutOfTheMuscles) {
   EXPECT_LT(CountPinned(face_.face, fitted.dofs).fraction, 0.01);
 }
 
+// A performer whose mouth corners come 3 mm closer each as the jaw opens to its widest (skin
+// pulled by the bone), with a smile that half follows the jaw: the jaw's own term takes the
+// corners' motion, and the smile muscle that happens to move with it does not.
+TEST_F(PerformerTest, MotionThatFollowsTheJawIsTheJaws) {
+  const FaceModel& face = face_.face;
+  const int jaw = face.JawDof();
+  const int zyg_l = face.DofIndex("zygomatic_major_L"), zyg_r = face.DofIndex("zygomatic_major_R");
+  const double jaw_max = face.Dofs()[jaw].max;
+  const int corner_l = MarkerIndex(solver_.bindings(), "left_mouth_corner");
+  const int corner_r = MarkerIndex(solver_.bindings(), "right_mouth_corner");
+  TakeGoals take;
+  std::vector<double> smile_truth;
+  for (int f = 0; f < 600; ++f) {
+    const double t = f / 60.0;
+    Eigen::VectorXd d = face.NeutralDofs();
+    const double open = 0.8 * std::pow(std::sin(0.4 * M_PI * t), 2);
+    d[jaw] = jaw_max * open;
+    const double smile = 5.0 * open + 3.0 * std::pow(std::max(0.0, std::sin(0.23 * M_PI * t + 0.5)), 2);
+    d[zyg_l] = smile;
+    d[zyg_r] = smile;
+    Eigen::Matrix3Xd goals = solver_.MarkerPositions(d);
+    goals.col(corner_l) += open * Eigen::Vector3d(3.0, 0, 0) / face.mm_per_unit;
+    goals.col(corner_r) += open * Eigen::Vector3d(-3.0, 0, 0) / face.mm_per_unit;
+    take.goals.push_back(goals);
+    take.valid.emplace_back(solver_.bindings().size(), true);
+    smile_truth.push_back(smile);
+  }
+  IkOptions ik;
+  ik.lambda_temporal = 0.02;
+  ik.lambda_regularise = 1e-4;
+  PerformerFitOptions fit;
+  fit.presets = &face_.presets;
+  const PerformerModel model = FitPerformer(solver_, take, ik, fit, "jaw coupling take");
+  ASSERT_FALSE(model.explained_by_face);
+  const double mm = face.mm_per_unit;
+  // Per full range, in mm, along x (towards the middle for the left corner).
+  const double jaw_term = model.correction(3 * corner_l, jaw) * jaw_max * mm;
+  const double smile_term = model.correction(3 * corner_l, zyg_l) * face.Dofs()[zyg_l].max * mm;
+  EXPECT_GT(jaw_term, 2.5) << "the jaw's term at the left corner: " << jaw_term << " mm";
+  EXPECT_LT(std::abs(smile_term), 0.5) << "the smile's term at the left corner: " << smile_term << " mm";
+  IkOptions with = ik;
+  with.muscle_prior_mm2 = model.muscle_prior_mm2;
+  with.prior = std::make_shared<const DofPrior>(PresetPrior(face, face_.presets, model.muscle_prior_mm2));
+  const TakeSolve fitted = SolveTake(solver_, take, with, &model);
+  std::vector<double> smile_solved;
+  for (const Eigen::VectorXd& d : fitted.dofs) smile_solved.push_back(d[zyg_l]);
+  EXPECT_GT(Correlation(smile_truth, smile_solved), 0.95);
+  EXPECT_LT(model.residual_mm_median_after, 0.3);
+}
+
 TEST_F(PerformerTest, PresetPriorIsCheapAlongAPresetAndDearOffEvery) {
   const double cost = 16.0;
   const DofPrior prior = PresetPrior(face_.face, face_.presets, cost);

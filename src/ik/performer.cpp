@@ -37,6 +37,34 @@ TakeSolve SolveWith(const IkSolver& solver, const TakeGoals& take, const IkOptio
   return out;
 }
 
+// The ridge regression of one marker's unexplained motion on its local DOFs (normal equations
+// `ztz` p × p with the ridge, `zty` p × 3): the jaw first, alone, then the muscles on what it
+// leaves. Motion that follows the jaw is skin pulled by the bone (a real upper lip that rises as
+// the mouth opens, mouth corners that come closer); a muscle that the solve happens to move with
+// the jaw would otherwise share it, and would then drive the avatar's muscle with every opening.
+Eigen::MatrixXd LocalTerms(const Eigen::MatrixXd& ztz, const Eigen::MatrixXd& zty, const std::vector<int>& ks,
+                           int jaw_dof) {
+  const auto p = static_cast<Eigen::Index>(ks.size());
+  const auto jaw_at = std::find(ks.begin(), ks.end(), jaw_dof);
+  if (jaw_at == ks.end() || p == 1) return ztz.ldlt().solve(zty);
+  const Eigen::Index jq = jaw_at - ks.begin();
+  Eigen::MatrixXd coef(p, 3);
+  coef.row(jq) = zty.row(jq) / ztz(jq, jq);
+  std::vector<Eigen::Index> muscles;
+  for (Eigen::Index q = 0; q < p; ++q) {
+    if (q != jq) muscles.push_back(q);
+  }
+  const auto o = static_cast<Eigen::Index>(muscles.size());
+  Eigen::MatrixXd a(o, o), b(o, 3);
+  for (Eigen::Index r = 0; r < o; ++r) {
+    for (Eigen::Index c = 0; c < o; ++c) a(r, c) = ztz(muscles[r], muscles[c]);
+    b.row(r) = zty.row(muscles[r]) - ztz(muscles[r], jq) * coef.row(jq);
+  }
+  const Eigen::MatrixXd rest = a.ldlt().solve(b);
+  for (Eigen::Index r = 0; r < o; ++r) coef.row(muscles[r]) = rest.row(r);
+  return coef;
+}
+
 }  // namespace
 
 void PerformerFitOptions::Validate() const {
@@ -209,7 +237,7 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
         zty.noalias() += z * y.transpose();
       }
       ztz.diagonal().array() += options.ridge_frames;
-      const Eigen::MatrixXd coef = ztz.ldlt().solve(zty);  // p × 3, per unit of range
+      const Eigen::MatrixXd coef = LocalTerms(ztz, zty, ks, face.JawDof());  // p × 3, per unit of range
       local_terms.middleRows(3 * j, 3).setZero();
       for (Eigen::Index q = 0; q < p; ++q) {
         local_terms.block(3 * j, ks[q], 3, 1) = coef.row(q).transpose() / range[ks[q]];
