@@ -1011,13 +1011,13 @@ int main(int argc, char** argv) {
   addPair("frontalis_secondary", skinPoint(-33, 100, 5), skinPoint(-33, 32, 2), 22, 62, 82, 6);
   ells.push_back({"orbicularis_oculi_L", "orbicularis_oculi_R", eyeC[0] + V3(0, 0, 8), V3(23, 17, 16), 0.55, 3.5});
   ells.push_back({"orbicularis_oculi_R", "orbicularis_oculi_L", eyeC[1] + V3(0, 0, 8), V3(23, 17, 16), 0.55, 3.5});
-  ells.push_back({"orbicularis_oris", "", V3(0, chL.y() - 1.0, chL.z() + 6.0), V3(31, 21, 20), 0.5, 5});
+  ells.push_back({"orbicularis_oris", "", V3(0, chL.y() - 1.0, chL.z() + 6.0), V3(38, 21, 20), 0.7, 5});
   addPair("frontalis_outer", skinPoint(-42, 96, 5), skinPoint(-43, 23, 2), 20, 66, 86, 6);
   addPair("frontalis_inner", skinPoint(-10, 104, 5), skinPoint(-12, 23, 2), 20, 74, 94, 7);
   addPair("lateral_corrugator", skinPoint(-6, 12, 4), skinPoint(-24, 22, 2), 32, 18, 32, 5);
   addPair("inner_labii_nasi", skinPoint(-11, 6, 4), skinPoint(-13, -47, 2), 18, 46, 62, 7);
-  addPair("labii_nasi", skinPoint(-25, -8, 4), skinPoint(-15, -56, 2), 18, 44, 60, 7);
-  addPair("angular_depressor", skinPoint(-36, -104, 4), chL + V3(-1, -1, -3.0), 24, 38, 54, 7);
+  addPair("labii_nasi", skinPoint(-25, -8, 4), skinPoint(-15, -56, 2), 22, 48, 70, 7);
+  addPair("angular_depressor", skinPoint(-36, -104, 4), chL + V3(-1, -1, -3.0), 24, 46, 66, 7);
   // paper order (Table 1)
   const char* order[] = {"zygomatic_major_L", "zygomatic_major_R", "frontalis_major_L", "frontalis_major_R",
                          "frontalis_secondary_L", "frontalis_secondary_R", "orbicularis_oculi_L", "orbicularis_oculi_R",
