@@ -575,7 +575,8 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   const QString folder = QString::fromStdString(dir.string());
   QMetaObject::invokeMethod(window.worker(), [&] { window.worker()->StartRecording(folder); },
                             Qt::BlockingQueuedConnection);
-  Pump(1000);
+  // A given number of frames, however fast the machine delivers them.
+  ASSERT_TRUE(WaitFor([&] { return window.worker()->recorded_frames() >= 12; }, 60.0));
   QMetaObject::invokeMethod(window.worker(), [&] { window.worker()->StopRecording(); },
                             Qt::BlockingQueuedConnection);
   ASSERT_TRUE(std::filesystem::exists(dir / "session.json"));
@@ -591,7 +592,7 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   const std::uint64_t before = window.measurement().frames_shown;
   ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > before + 2; }, 20.0));
   const auto frame = window.stereo_view()->frame();
-  EXPECT_GT(frame->length, 10);  // about 60 frames in a second, fewer on a loaded machine
+  EXPECT_GE(frame->length, 12);
   // A recording's frame stamps are its own: no frame→face latency is shown for it.
   EXPECT_FALSE(frame->live);
   const auto* latency = window.findChild<QLabel*>("status_latency");

@@ -238,6 +238,7 @@ void PipelineWorker::Step() {
   if (writer_) {
     try {
       writer_->Append(*frame);
+      recorded_frames_ = static_cast<long>(writer_->summary().frames);
     } catch (const std::exception& e) {
       const auto summary = writer_->Close();
       writer_.reset();
@@ -379,6 +380,7 @@ void PipelineWorker::StartRecording(const QString& folder) {
     meta.calibration = "calib.yml";
     const std::filesystem::path dir = folder.toStdString();
     writer_ = std::make_unique<SessionWriter>(dir, meta);
+    recorded_frames_ = 0;
     rig_.Save(dir / "calib.yml");
     ResetScript();
     keep_all_ = true;  // the script of a recording is kept whole until another source opens

@@ -89,6 +89,8 @@ class PipelineWorker : public QObject {
   // Seekable sources (synthetic, sessions): any thread.
   void Seek(std::int64_t frame);
   void SetPaused(bool paused);
+  // Pairs written to the recording under way (0 when none); safe from any thread.
+  long recorded_frames() const { return recorded_frames_; }
 
  public slots:  // called through queued connections; they run on the worker thread
   void Open(const facecap::SourceRequest& request);
@@ -136,6 +138,7 @@ class PipelineWorker : public QObject {
   std::int64_t script_origin_ns_ = -1;
   bool keep_all_ = false;
 
+  std::atomic<long> recorded_frames_{0};
   std::atomic<bool> mask_wanted_{false};
   std::atomic<bool> raw_wanted_{false};
   std::atomic<int> decimation_{1};
