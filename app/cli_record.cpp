@@ -12,6 +12,7 @@
 #include "capture/capture_error.h"
 #include "capture/session_writer.h"
 #include "capture/source_factory.h"
+#include "stream/remote_control.h"
 #include "tracking/stereo_rig.h"
 #include "util/error.h"
 
@@ -28,7 +29,107 @@ struct RecordArgs {
   int width = 640, height = 480;
   double fps = 30.0;
   bool quiet = false;
+  std::string remote;  // --remote-control [HOST:]PORT
 };
+
+SessionMetadata MetadataFor(const SourceInfo& info, const StereoFrame& first, double fps, bool calibrated) {
+  SessionMetadata meta;
+  meta.source = info.description;
+  if (info.cameras.size() == 2) meta.cameras = {{"left", info.cameras[0]}, {"right", info.cameras[1]}};
+  meta.width = first.left.image.width;
+  meta.height = first.left.image.height;
+  meta.pixel_format = first.left.image.format;
+  meta.fps = info.fps > 0.0 ? info.fps : fps;
+  if (calibrated) meta.calibration = "calib.yml";
+  return meta;
+}
+
+// Takes started and stopped by a Live Link Face controller (stream/remote_control.h): each is a
+// session of its own in OUT/SLATE_TAKE; frames between takes are not kept. A take ends at
+// /RecordStop, at --frames or --seconds, at a new /RecordStart, or when the source ends or
+// Ctrl-C stops the run; what a take wrote stays a readable session whatever ends it.
+void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::optional<StereoRig>& rig,
+                       std::optional<StereoFrame> frame) {
+  RemoteControl remote(ParseRemoteControl(a.remote));
+  const std::filesystem::path root = a.out;
+  std::filesystem::create_directories(root);
+  const SessionMetadata meta = MetadataFor(source->Info(), *frame, a.fps, rig.has_value());
+  std::cerr << "record: listening for /RecordStart and /RecordStop (OSC, as the Live Link Face app) on "
+            << remote.Describe() << "; each take goes to " << root.string() << "/SLATE_TAKE; Ctrl-C ends\n";
+  std::unique_ptr<SessionWriter> writer;
+  std::chrono::steady_clock::time_point take_start;
+  std::string take_error;
+  int takes = 0;
+  auto stop_take = [&](const std::string& why) {
+    if (!writer) return;
+    const SessionWriter::Summary s = writer->Close();
+    const std::string folder = writer->folder().string();
+    writer.reset();
+    remote.ConfirmRecordStop(folder);
+    std::cout << "take " << folder << ": " << s.frames << " frames (" << why << ")"
+              << (s.failed ? "; stopped by an error: " + s.error : take_error.empty() ? "" : "; " + take_error) << "\n"
+              << std::flush;
+    take_error.clear();
+  };
+  auto start_take = [&](const RemoteCommand& c) {
+    stop_take("a new take started");
+    std::filesystem::path dir = root / TakeFolderName(c.slate, c.take);
+    for (int n = 2; std::filesystem::exists(dir); ++n) {  // never over a take already recorded
+      dir = root / (TakeFolderName(c.slate, c.take) + "_" + std::to_string(n));
+    }
+    try {
+      writer = std::make_unique<SessionWriter>(dir, meta);
+      if (rig) rig->Save(dir / "calib.yml");
+      take_start = std::chrono::steady_clock::now();
+      ++takes;
+      remote.ConfirmRecordStart();
+      std::cout << "take " << dir.string() << ": recording\n" << std::flush;
+    } catch (const std::exception& e) {
+      writer.reset();
+      std::cerr << "record: cannot start the take in " << dir.string() << ": " << e.what() << "\n";
+    }
+  };
+  auto* previous = std::signal(SIGINT, OnInterrupt);
+  std::string ended = "the source ended";
+  while (true) {
+    for (const RemoteCommand& c : remote.Take()) {
+      if (c.kind == RemoteCommand::Kind::kRecordStart) start_take(c);
+      if (c.kind == RemoteCommand::Kind::kRecordStop) stop_take("/RecordStop");
+    }
+    for (const std::string& n : remote.Notices()) std::cerr << "record: " << n << "\n";
+    if (frame && writer) {
+      try {
+        writer->Append(*frame);
+      } catch (const std::exception& e) {  // a full disk: the take so far stays readable
+        take_error = e.what();
+        stop_take("a write failed");
+      }
+    }
+    frame.reset();
+    if (writer) {
+      const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - take_start).count();
+      if (a.frames > 0 && static_cast<long>(writer->summary().frames) >= a.frames) stop_take("--frames reached");
+      if (writer && a.seconds > 0.0 && took >= a.seconds) stop_take("--seconds reached");
+    }
+    if (g_interrupted) {
+      ended = "interrupted";
+      break;
+    }
+    if (source->AtEnd()) break;
+    try {
+      frame = source->Next(std::chrono::milliseconds(50));
+    } catch (const std::exception& e) {  // a camera unplugged
+      ended = e.what();
+      break;
+    }
+    for (const std::string& n : source->TakeNotices()) std::cerr << "record: " << n << "\n";
+  }
+  stop_take(ended);
+  std::signal(SIGINT, previous);
+  g_interrupted = false;
+  source->Stop();
+  std::cout << takes << (takes == 1 ? " take" : " takes") << " recorded in " << root.string() << " (" << ended << ")\n";
+}
 
 void Record(const RecordArgs& a) {
   if (a.seconds < 0.0 || a.frames < 0) throw InputError("record: --seconds and --frames must be >= 0");
@@ -36,6 +137,8 @@ void Record(const RecordArgs& a) {
   spec.width = a.width;
   spec.height = a.height;
   spec.fps = a.fps;
+  // Under remote control a recorded source plays as the cameras would, in its own time.
+  spec.realtime = !a.remote.empty();
   std::optional<StereoRig> rig;
   if (!a.calib.empty()) rig = StereoRig::Load(a.calib);
   std::unique_ptr<StereoSource> source = OpenStereoSource(spec);
@@ -60,14 +163,11 @@ void Record(const RecordArgs& a) {
                      std::to_string(rig->left.height) + " images but the source delivers " +
                      std::to_string(first->left.image.width) + "x" + std::to_string(first->left.image.height));
   }
-  SessionMetadata meta;
-  meta.source = info.description;
-  if (info.cameras.size() == 2) meta.cameras = {{"left", info.cameras[0]}, {"right", info.cameras[1]}};
-  meta.width = first->left.image.width;
-  meta.height = first->left.image.height;
-  meta.pixel_format = first->left.image.format;
-  meta.fps = info.fps > 0.0 ? info.fps : a.fps;
-  if (rig) meta.calibration = "calib.yml";
+  if (!a.remote.empty()) {
+    RecordRemoteTakes(a, source.get(), rig, std::move(first));
+    return;
+  }
+  const SessionMetadata meta = MetadataFor(info, *first, a.fps, rig.has_value());
   const std::filesystem::path dir = a.out;
   SessionWriter writer(dir, meta);
   if (rig) rig->Save(dir / "calib.yml");
@@ -141,6 +241,10 @@ void AddRecordCommand(CLI::App& app) {
   cmd->add_option("--height", a->height, "Live cameras: image height")->capture_default_str();
   cmd->add_option("--fps", a->fps, "Live cameras and image folders: frame rate")->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress line");
+  cmd->add_option("--remote-control", a->remote,
+                  "Record takes when told, as the Live Link Face app: listen for OSC /RecordStart SLATE TAKE and "
+                  "/RecordStop on [ADDRESS:]PORT (loopback unless an address is given; the app's port is 8000); "
+                  "each take is a session in --out/SLATE_TAKE, --frames/--seconds cap each");
   cmd->callback([a]() { Record(*a); });
 }
 

@@ -26,3 +26,4 @@ facecap_fuzz_target(csv LIBS facecap_interchange
   SOURCES interchange/c3d.cpp interchange/trc.cpp interchange/wide_csv.cpp interchange/text_table.cpp
           interchange/marker_trajectories.cpp)
 facecap_fuzz_target(csv_table LIBS facecap_util)
+facecap_fuzz_target(remote_control LIBS facecap_stream)

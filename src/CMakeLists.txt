@@ -21,10 +21,11 @@ facecap_add_library(interchange
 facecap_add_library(ik SOURCES ik/ik_solver.cpp ik/expression.cpp ik/performer.cpp DEPS facecap_muscle)
 # Interchange: glTF export (uses muscle only).
 facecap_add_library(gltf SOURCES gltf/gltf_export.cpp DEPS facecap_muscle nlohmann_json::nlohmann_json)
-# Live streaming, send-only: OSC/VMC over UDP (liblo) and Unreal's Live Link Face packets.
+# Live streaming over UDP: OSC/VMC (liblo) and Unreal's Live Link Face packets, sent; and the
+# Live Link Face app's recording remote control, received (bound to loopback unless told otherwise).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
-facecap_add_library(stream SOURCES stream/blend_map.cpp stream/osc_streamer.cpp stream/live_link_face.cpp DEPS facecap_muscle PkgConfig::LIBLO)
+facecap_add_library(stream SOURCES stream/blend_map.cpp stream/osc_streamer.cpp stream/live_link_face.cpp stream/remote_control.cpp DEPS facecap_muscle PkgConfig::LIBLO)
 add_subdirectory(synth)
 facecap_add_library(pipeline SOURCES pipeline/pipeline.cpp pipeline/offline.cpp pipeline/performance_writer.cpp
   pipeline/import.cpp pipeline/camera_offset.cpp DEPS facecap_ik facecap_tracking facecap_capture facecap_interchange)

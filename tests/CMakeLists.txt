@@ -14,7 +14,7 @@ facecap_add_test(face_io_test face_io_test.cpp facecap_muscle)
 facecap_add_test(geoface_test geoface_test.cpp facecap_muscle)
 facecap_add_test(script_test script_test.cpp facecap_muscle)
 facecap_add_test(csv_test csv_test.cpp facecap_muscle)  # muscle: tests/test_faces.h
-facecap_add_test(cli_test cli_test.cpp facecap_muscle facecap_tracking)  # tracking: OpenCV reads the demo's PNGs
+facecap_add_test(cli_test cli_test.cpp facecap_muscle facecap_tracking facecap_stream)  # tracking: OpenCV reads the demo's PNGs; stream: liblo writes the remote control's OSC
 target_compile_definitions(cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(cli_test facecap-cli)
 facecap_add_test(ik_test ik_test.cpp facecap_ik)
@@ -59,6 +59,7 @@ add_test(NAME GltfValidator.KhronosZeroErrors
           -P ${CMAKE_CURRENT_SOURCE_DIR}/gltf/validate.cmake)
 set_tests_properties(GltfValidator.KhronosZeroErrors PROPERTIES TIMEOUT 600)
 facecap_add_test(stream_test stream_test.cpp facecap_stream)
+facecap_add_test(remote_control_test remote_control_test.cpp facecap_stream)
 facecap_add_test(interchange_cli_test interchange_cli_test.cpp facecap_gltf facecap_interchange)
 target_compile_definitions(interchange_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap-cli>")
 add_dependencies(interchange_cli_test facecap-cli)

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
@@ -25,6 +26,8 @@
 #include "tracking/stereo_rig.h"
 #include "util/csv.h"
 #include "util/json_util.h"
+#include "loopback_udp.h"
+#include "osc_message.h"
 #include "test_faces.h"
 
 namespace facecap {
@@ -579,6 +582,59 @@ TEST(Cli, RecordWritesASessionThatProcessReads) {
   r = RunCli("record " + Quote(images) + " --out " + Quote(session.string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("already holds a session"), std::string::npos) << r.err;
+}
+
+
+TEST(Cli, RecordUnderRemoteControlWritesATakePerRecordStart) {
+  // A 5 s session replayed as cameras would deliver it; a controller speaking the Live Link Face
+  // app's OSC starts a take, stops it, starts another, and the source's end closes the second.
+  const fs::path dir = TestTempDir();
+  const fs::path synth = dir / "synth";
+  RunResult r = RunCli("synth --performance surprise --frames 150 --out " + Quote(synth.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int port = 0;
+  {
+    LoopbackReceiver probe;  // a free port, let go for the recorder
+    port = probe.port();
+  }
+  const fs::path takes = dir / "takes";
+  RunResult run;
+  std::thread recorder([&] {
+    run = RunCli("record session:" + Quote(synth.string()) + " --remote-control 127.0.0.1:" + std::to_string(port) +
+                 " --calib " + Quote((synth / "calib.yml").string()) + " --out " + Quote(takes.string()));
+  });
+  LoopbackReceiver controller;
+  // The recorder listens once its source delivered a frame: ask until it confirms.
+  OscReply reply;
+  for (int attempt = 0; attempt < 100 && reply.path != "/RecordStartConfirm"; ++attempt) {
+    controller.SendTo(port, EncodeOsc("/RecordStart", "si", {"Stage A"}, {1}));
+    reply = DecodeOsc(controller.Receive());  // 2 s timeout
+  }
+  EXPECT_EQ(reply.path, "/RecordStartConfirm");
+  controller.SendTo(port, EncodeOsc("/RecordStop"));
+  reply = DecodeOsc(controller.Receive());
+  EXPECT_EQ(reply.path, "/RecordStopConfirm");
+  ASSERT_EQ(reply.strings.size(), 3u);
+  EXPECT_EQ(fs::path(reply.strings[1]).filename(), "Stage A_001");
+  controller.SendTo(port, EncodeOsc("/RecordStart", "si", {"Stage A"}, {2}));
+  EXPECT_EQ(DecodeOsc(controller.Receive()).path, "/RecordStartConfirm");
+  recorder.join();
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("2 takes recorded"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("(the source ended)"), std::string::npos) << run.out;
+  for (const char* take : {"Stage A_001", "Stage A_002"}) {
+    EXPECT_TRUE(fs::exists(takes / take / "session.json")) << take;
+    EXPECT_TRUE(fs::exists(takes / take / "calib.yml")) << take << ": the session's calibration goes with it";
+  }
+  // A recorder already on the port is named.
+  LoopbackReceiver busy;
+  r = RunCli("record session:" + Quote(synth.string()) + " --remote-control 127.0.0.1:" + std::to_string(busy.port()) +
+             " --out " + Quote((dir / "busy").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("another port"), std::string::npos) << r.err;
+  r = RunCli("record session:" + Quote(synth.string()) + " --remote-control stage:8000 --out " + Quote((dir / "x").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("IPv4"), std::string::npos) << r.err;
 }
 
 }  // namespace

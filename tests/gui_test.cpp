@@ -23,6 +23,8 @@
 #include "main_window.h"
 #include "performer_calibration.h"
 #include "tracking_panel.h"
+#include "loopback_udp.h"
+#include "osc_message.h"
 #include "rbf/rbf.h"
 #include "test_faces.h"
 #include "tracking/marker_template.h"
@@ -613,6 +615,46 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 9; }, 10.0));
   Pump(200);
   EXPECT_EQ(window.stereo_view()->frame()->position, 9);
+}
+
+TEST(Gui, RemoteControlRecordsATakeBetweenRecordStartAndRecordStop) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  window.StartDemo();
+  ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > 3; }, 30.0));
+  const auto takes = TestTempDir() / "gui_takes";
+  std::filesystem::remove_all(takes);
+  ASSERT_TRUE(window.StartRemoteControl("127.0.0.1:0", QString::fromStdString(takes.string())));
+  ASSERT_NE(window.remote_control(), nullptr);
+  const int port = window.remote_control()->port();
+  auto* record = window.findChild<QAction*>("record_action");
+  ASSERT_NE(record, nullptr);
+  LoopbackReceiver controller;
+  controller.SendTo(port, EncodeOsc("/RecordStart", "si", {"Demo"}, {3}));
+  ASSERT_TRUE(WaitFor([&] { return record->isChecked() && window.worker()->recorded_frames() >= 5; }, 60.0));
+  EXPECT_EQ(DecodeOsc(controller.Receive()).path, "/RecordStartConfirm");
+  controller.SendTo(port, EncodeOsc("/RecordStop"));
+  ASSERT_TRUE(WaitFor([&] { return !record->isChecked(); }, 30.0));
+  Pump(50);  // the confirmation is sent from the same handler
+  EXPECT_EQ(DecodeOsc(controller.Receive()).path, "/RecordStopConfirm");
+  EXPECT_TRUE(std::filesystem::exists(takes / "Demo_003" / "session.json"));
+  EXPECT_TRUE(std::filesystem::exists(takes / "Demo_003" / "calib.yml"));
+  // The same slate and take again: a new folder beside it, never over it.
+  controller.SendTo(port, EncodeOsc("/RecordStart", "si", {"Demo"}, {3}));
+  ASSERT_TRUE(WaitFor([&] { return record->isChecked(); }, 30.0));
+  controller.SendTo(port, EncodeOsc("/RecordStop"));
+  ASSERT_TRUE(WaitFor([&] { return !record->isChecked(); }, 30.0));
+  EXPECT_TRUE(std::filesystem::exists(takes / "Demo_003_2" / "session.json"));
+  // A port in use is refused with the message shown; the listener already running stays.
+  LoopbackReceiver busy;
+  EXPECT_FALSE(window.StartRemoteControl("127.0.0.1:" + QString::number(busy.port()), {}));
+  Pump(50);
+  auto* box = window.findChild<QMessageBox*>("error_message");
+  ASSERT_NE(box, nullptr);
+  EXPECT_TRUE(box->text().contains("another port")) << box->text().toStdString();
+  box->close();
+  EXPECT_EQ(window.remote_control()->port(), port);
 }
 
 TEST(Gui, StereoViewBrushesPixelsAndSelectsMarkers) {

@@ -1,6 +1,6 @@
 // A UDP socket bound to 127.0.0.1 on a free port, for tests that receive what facecap sends over
-// OSC; a receive timeout means a test never hangs, and a large buffer holds a whole run's
-// datagrams when the sender runs first.
+// OSC (and send it commands, whose replies come back here); a receive timeout means a test never
+// hangs, and a large buffer holds a whole run's datagrams when the sender runs first.
 #pragma once
 
 #include <arpa/inet.h>
@@ -37,6 +37,15 @@ class LoopbackReceiver {
   LoopbackReceiver& operator=(const LoopbackReceiver&) = delete;
 
   int port() const { return port_; }
+  // Sends one datagram to 127.0.0.1:`port` from this socket.
+  void SendTo(int port, const std::vector<std::uint8_t>& data) {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    EXPECT_EQ(sendto(fd_, data.data(), data.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a),
+              static_cast<ssize_t>(data.size()));
+  }
   // The next datagram; empty after the 2 s timeout.
   std::vector<std::uint8_t> Receive() {
     std::vector<std::uint8_t> buf(65536);

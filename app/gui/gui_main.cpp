@@ -167,10 +167,17 @@ int main(int argc, char** argv) {
   QCommandLineOption map_opt("osc-mapping", "With --vmc or --livelink: DOF -> blendshape map (JSON).", "FILE");
   QCommandLineOption livelink_opt("livelink", "Stream to Unreal's Live Link Face source at HOST[:PORT] (port 11111).",
                                   "HOST[:PORT]");
+  QCommandLineOption remote_opt("remote-control",
+                                "Record takes when told, as the Live Link Face app: OSC /RecordStart SLATE TAKE and "
+                                "/RecordStop on [ADDRESS:]PORT (loopback unless an address is given; the app's port "
+                                "is 8000).",
+                                "[ADDRESS:]PORT");
+  QCommandLineOption takes_opt("takes", "With --remote-control: the folder of the takes (each a session).", "DIR",
+                               "facecap-takes");
   parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, expression_opt, view_opt,
                      muscles_opt, wire_opt, detail_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
                      measure_opt, report_opt, trace_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
-                     find_opt, osc_opt, vmc_opt, map_opt, livelink_opt});
+                     find_opt, osc_opt, vmc_opt, map_opt, livelink_opt, remote_opt, takes_opt});
   parser.process(app);
 
   const bool scripted = parser.isSet(shot_opt) || parser.isSet(measure_opt) || parser.isSet(no_settings_opt);
@@ -189,6 +196,7 @@ int main(int argc, char** argv) {
     window.StartOscStream(parser.value(osc_opt), parser.isSet(vmc_opt), parser.value(map_opt));
   }
   if (parser.isSet(livelink_opt)) window.StartLiveLink(parser.value(livelink_opt), parser.value(map_opt));
+  if (parser.isSet(remote_opt)) window.StartRemoteControl(parser.value(remote_opt), parser.value(takes_opt));
   const QString view = parser.value(view_opt);
   window.viewport()->SetView(view == "side"            ? facecap::FaceViewport::View::kSide
                              : view == "three-quarter" ? facecap::FaceViewport::View::kThreeQuarter

@@ -67,6 +67,17 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     const QSignalBlocker block(record_action_);
     record_action_->setChecked(recording);
     statusBar()->showMessage(message, 10000);
+    // A take the remote controller asked for is confirmed once it records, and when it ends.
+    if (remote_ && recording && !remote_next_.isEmpty()) {
+      remote_take_ = remote_next_;
+      remote_next_.clear();
+      remote_->ConfirmRecordStart();
+    } else if (remote_ && !recording && !remote_take_.isEmpty()) {
+      remote_->ConfirmRecordStop(remote_take_.toStdString());
+      remote_take_.clear();
+    } else if (!recording && message.startsWith(tr("Cannot"))) {
+      remote_next_.clear();  // the asked-for take could not start; the controller hears nothing
+    }
     if (!recording && message.startsWith(tr("Cannot"))) ShowError(tr("Recording"), message);
   });
 
@@ -633,6 +644,44 @@ bool MainWindow::StartLiveLink(const QString& to, const QString& mapping) {
     ShowError(tr("Cannot stream to Live Link"), tr("%1").arg(e.what()));
     return false;
   }
+}
+
+bool MainWindow::StartRemoteControl(const QString& listen, const QString& takes) {
+  try {
+    auto remote = std::make_unique<RemoteControl>(ParseRemoteControl(listen.toStdString()));
+    remote_ = std::move(remote);  // a listener already running stays when another cannot start
+    remote_takes_ = takes.isEmpty() ? QStringLiteral("facecap-takes") : takes;
+    remote_timer_.setInterval(20);
+    connect(&remote_timer_, &QTimer::timeout, this, &MainWindow::PollRemoteControl, Qt::UniqueConnection);
+    remote_timer_.start();
+    statusBar()->showMessage(tr("Remote control: takes on /RecordStart and /RecordStop at %1, recorded to %2")
+                                 .arg(QString::fromStdString(remote_->Describe()), remote_takes_),
+                             10000);
+    return true;
+  } catch (const std::exception& e) {
+    ShowError(tr("Cannot listen for remote control"), tr("%1").arg(e.what()));
+    return false;
+  }
+}
+
+void MainWindow::PollRemoteControl() {
+  if (!remote_) return;
+  for (const RemoteCommand& c : remote_->Take()) {
+    // A /RecordStop, or a new take: the recording under way ends first (StopRecording does
+    // nothing when there is none).
+    QMetaObject::invokeMethod(worker_, &PipelineWorker::StopRecording, Qt::QueuedConnection);
+    if (c.kind != RemoteCommand::Kind::kRecordStart) continue;
+    QDir root(remote_takes_);
+    const QString name = QString::fromStdString(TakeFolderName(c.slate, c.take));
+    QString folder = root.absoluteFilePath(name);
+    for (int n = 2; QFileInfo::exists(folder) || folder == remote_take_; ++n) {
+      folder = root.absoluteFilePath(name + "_" + QString::number(n));  // never over a take recorded
+    }
+    remote_next_ = folder;
+    // The worker records once the stop above has run: the queue keeps their order.
+    QMetaObject::invokeMethod(worker_, [w = worker_, folder] { w->StartRecording(folder); }, Qt::QueuedConnection);
+  }
+  for (const std::string& n : remote_->Notices()) statusBar()->showMessage(QString::fromStdString(n), 6000);
 }
 
 void MainWindow::ChooseSource() {

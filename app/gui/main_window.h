@@ -35,6 +35,7 @@
 #include "stereo_view.h"
 #include "stream/live_link_face.h"
 #include "stream/osc_streamer.h"
+#include "stream/remote_control.h"
 
 namespace facecap {
 
@@ -115,6 +116,12 @@ class MainWindow : public QMainWindow {
   // Unreal's Live Link Face source at HOST[:PORT] (port 11111 by default), as an iPhone running
   // the Live Link Face app would send; the ARKit names of `mapping` (default: the shipped map).
   bool StartLiveLink(const QString& to, const QString& mapping = {});
+  // Takes started and stopped by a controller speaking the Live Link Face app's OSC (/RecordStart
+  // SLATE TAKE, /RecordStop; stream/remote_control.h), listening on [ADDRESS:]PORT (loopback
+  // unless an address is given); each take is recorded as a session in `takes`/SLATE_TAKE. On
+  // bad input shows the message and returns false.
+  bool StartRemoteControl(const QString& listen, const QString& takes);
+  const RemoteControl* remote_control() const { return remote_.get(); }
   void StopOscStream();
   const OscStreamer* osc_stream() const { return osc_.get(); }
 
@@ -231,6 +238,12 @@ class MainWindow : public QMainWindow {
   std::unique_ptr<BlendMap> osc_map_;
   std::unique_ptr<OscStreamer> osc_;
   std::unique_ptr<LiveLinkFaceSender> livelink_;
+  void PollRemoteControl();
+  std::unique_ptr<RemoteControl> remote_;
+  QTimer remote_timer_;
+  QString remote_takes_;
+  QString remote_take_;  // the take under way, once the worker records it
+  QString remote_next_;  // a take asked for, until the worker records it (or cannot)
   QElapsedTimer osc_clock_;
   QAction* follow_action_ = nullptr;
   QAction* record_action_ = nullptr;
