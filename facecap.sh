@@ -126,8 +126,8 @@ run_tests() {
 # The tests that run threads (the capture worker and its queue, the session writer it feeds,
 # the recorder killed mid-write) under ThreadSanitizer. Only their executables are built, so this
 # stage adds a few minutes (ctest names the unbuilt ones *_NOT_BUILT; the filter skips them).
-tsan_targets=(capture_worker_test session_recovery_test)
-tsan_filter='^(BoundedQueue|CaptureWorker|Kinds/CaptureWorkerErrors|SessionRecovery)\.'
+tsan_targets=(capture_worker_test session_recovery_test remote_control_test)
+tsan_filter='^(BoundedQueue|CaptureWorker|Kinds/CaptureWorkerErrors|SessionRecovery|RemoteControl)\.'
 run_tsan_tests() {
   echo "facecap: ThreadSanitizer build and the threading tests (${tsan_targets[*]})"
   mkdir -p "$build_dir"
