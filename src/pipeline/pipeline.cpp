@@ -38,6 +38,12 @@ void PipelineOptions::Validate() const {
   ik.Validate();
   if (!(neutral_seconds > 0.0)) throw InputError("pipeline: neutral_seconds must be > 0");
   if (!(neutral_max_spread_mm > 0.0)) throw InputError("pipeline: neutral_max_spread_mm must be > 0");
+  if (!(neutral_noise_factor >= 1.0) || !std::isfinite(neutral_noise_factor)) {
+    throw InputError("pipeline: neutral_noise_factor must be >= 1");
+  }
+  if (!(anchor_reference_s > 0.0) || !std::isfinite(anchor_reference_s)) {
+    throw InputError("pipeline: anchor_reference_s must be > 0 (seconds)");
+  }
   if (!(fps > 0.0)) throw InputError("pipeline: fps must be > 0");
   if (!(head_pose_process_noise > 0.0) || !std::isfinite(head_pose_process_noise)) {
     throw InputError("pipeline: head_pose_process_noise must be > 0 (mm²/s³)");
@@ -232,9 +238,9 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
   if (!fit.valid) return false;
   *head_from_world = fit.target_from_source;
   if (seen >= 4) {
-    // A running mean over ~0.1 s: the noise of one frame would otherwise stay in the reference
-    // for as long as an anchor is lost, while an expression moves an anchor over ~0.5 s.
-    const double a = std::clamp(dt / (0.1 + dt), 0.0, 1.0);
+    // A running mean over anchor_reference_s: the noise of one frame would otherwise stay in the
+    // reference for as long as an anchor is lost, while an expression moves an anchor over ~0.5 s.
+    const double a = std::clamp(dt / (options_.anchor_reference_s + dt), 0.0, 1.0);
     for (int i : anchors_) {
       if (!found[i]) continue;
       const Eigen::Vector3d now = *head_from_world * world.col(i);
@@ -349,7 +355,7 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
     r->status = problem;
     return;
   }
-  if (worst_drift > options_.neutral_max_spread_mm || worst_spread > 4.0 * options_.neutral_max_spread_mm) {
+  if (worst_drift > options_.neutral_max_spread_mm || worst_spread > options_.neutral_noise_factor * options_.neutral_max_spread_mm) {
     std::ostringstream msg;
     msg << "neutral rejected: marker '" << templ.markers[worst_marker].name << "' moved "
         << std::max(worst_drift, worst_spread) << " mm (limit " << options_.neutral_max_spread_mm

@@ -34,6 +34,13 @@ struct PipelineOptions {
   HeadFrameMode head_frame = HeadFrameMode::kRigidFit;
   double neutral_seconds = 1.0;
   double neutral_max_spread_mm = 3.0;  // drift between the halves of the capture
+  // A marker's RMS spread over the capture may be this many times neutral_max_spread_mm (a
+  // sticker's noise, larger along depth, is not the performer moving).
+  double neutral_noise_factor = 4.0;
+  // With three anchors seen the head frame fits them to where each sat over the last
+  // `anchor_reference_s` with four seen (a running mean, s): longer than one frame's noise,
+  // shorter than the ~0.5 s in which an expression moves an anchor.
+  double anchor_reference_s = 0.1;
   // kRigidFit: an anchor this far (mm) from where the others put it is left out of the head
   // frame for the frame (FitRigidRobust); 0 keeps every anchor.
   double anchor_outlier_mm = 1.5;

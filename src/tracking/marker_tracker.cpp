@@ -41,6 +41,13 @@ void TrackerOptions::Validate() const {
     throw InputError("tracker: initialisation depth range must be increasing and > 0");
   }
   if (reinitialise_after_frames < 1) throw InputError("tracker: reinitialise_after_frames must be >= 1");
+  if (!(poor_found_fraction > 0.0 && poor_found_fraction <= 1.0)) {
+    throw InputError("tracker: poor_found_fraction must lie in (0, 1]");
+  }
+  if (recover_every_frames < 1) throw InputError("tracker: recover_every_frames must be >= 1");
+  if (!(recover_max_rms_mm > 0.0) || !std::isfinite(recover_max_rms_mm)) {
+    throw InputError("tracker: recover_max_rms_mm must be > 0");
+  }
 }
 
 MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predicate,
@@ -403,21 +410,22 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     }
   }
   all_lost_frames_ = found == 0 ? all_lost_frames_ + 1 : 0;
-  // Poor: a quarter of the markers lost, or (with a neutral reference) fewer than three anchors —
-  // then nothing checks the labels, and after a jump of the head the search regions can hold
-  // the wrong stickers (measured after a jump: 10 of 13 "tracked" for a second with the head
-  // model lost; once it came back, its gate rejected all but 3 of them).
+  // Poor: a quarter of the markers lost (poor_found_fraction), or (with a neutral reference)
+  // fewer than three anchors — then nothing checks the labels, and after a jump of the head the
+  // search regions can hold the wrong stickers (measured after a jump: 10 of 13 "tracked" for a
+  // second with the head model lost; once it came back, its gate rejected all but 3 of them).
+  constexpr int kFrameAnchors = 3;  // a rigid frame's fewest points
   int anchors_found = 0;
   for (int a : template_.AnchorIndices()) anchors_found += !template_.markers[a].lost;
-  const bool poor = found < n - n / 4 || (template_.neutral.valid && anchors_found < 3);
+  const bool poor = found < options_.poor_found_fraction * n || (template_.neutral.valid && anchors_found < kFrameAnchors);
   poor_frames_ = poor ? poor_frames_ + 1 : 0;
   if (all_lost_frames_ >= options_.reinitialise_after_frames) {
     Reset();
     result->status = "every marker lost: re-initialising";
-  } else if (poor_frames_ >= options_.reinitialise_after_frames && poor_frames_ % 10 == 0) {
+  } else if (poor_frames_ >= options_.reinitialise_after_frames && poor_frames_ % options_.recover_every_frames == 0) {
     // A loss that does not heal (the whole head jumped, a cut in the video, labels confused by a
-    // fast movement: the regions of interest then search where the markers are not). Every 10
-    // frames a fresh initialisation is tried on a copy; it replaces the tracks only when every
+    // fast movement: the regions of interest then search where the markers are not). Every
+    // recover_every_frames a fresh initialisation is tried on a copy; it replaces the tracks only when every
     // marker is found and, with a neutral reference, the new labels fit it rigidly (so a hand
     // still over the face or blue clutter cannot relabel the markers).
     MarkerTracker fresh(*this);
@@ -440,7 +448,7 @@ bool MarkerTracker::ConsistentWithNeutral() const {
   std::vector<bool> use(static_cast<size_t>(n), false);
   for (int a : template_.AnchorIndices()) use[a] = true;
   const RigidFit fit = FitRigidRobust(template_.neutral.in_head, world_, use, options_.anchor_outlier_mm);
-  if (!fit.valid || fit.rms > 5.0) return false;
+  if (!fit.valid || fit.rms > options_.recover_max_rms_mm) return false;
   for (int m = 0; m < n; ++m) {
     const Eigen::Vector3d expected = fit.target_from_source * Eigen::Vector3d(template_.neutral.in_head.col(m));
     if ((world_.col(m) - expected).norm() > options_.max_neutral_deviation_mm) return false;

@@ -38,6 +38,13 @@ struct TrackerOptions {
   double init_max_depth_mm = 3000.0;
   double init_max_layout_rms_mm = 20.0;  // labelling fit must be at least this good
   int reinitialise_after_frames = 30;    // every marker lost this long → start over
+  // Tracking is poor while fewer than this fraction of the markers are found (or, with a neutral
+  // reference, fewer than three anchors: a rigid frame needs three). Poor for
+  // `reinitialise_after_frames`, a fresh initialisation is tried every `recover_every_frames`
+  // and kept only when its labels fit the neutral's anchors within `recover_max_rms_mm` (RMS).
+  double poor_found_fraction = 0.75;
+  int recover_every_frames = 10;
+  double recover_max_rms_mm = 5.0;
   bool full_frame = false;  // detect over the whole images every frame (as the paper), not in ROIs
   // Triangulate each marker at the left camera's instant: the right view's position is moved
   // along its image velocity (from its previous frame) by the two frames' timestamp difference.
