@@ -6,7 +6,7 @@ add_subdirectory(tracking)
 facecap_add_library(rbf SOURCES rbf/rbf.cpp DEPS facecap_util Eigen3::Eigen)
 facecap_add_library(muscle
   SOURCES muscle/muscle.cpp muscle/face_model.cpp muscle/face_io.cpp muscle/geoface.cpp
-          muscle/deformer.cpp muscle/eyes.cpp muscle/script.cpp muscle/performance.cpp muscle/presets.cpp muscle/personalise.cpp
+          muscle/deformer.cpp muscle/eyes.cpp muscle/mesh_edit.cpp muscle/script.cpp muscle/performance.cpp muscle/presets.cpp muscle/personalise.cpp
           muscle/simplify.cpp
   DEPS facecap_util facecap_rbf Eigen3::Eigen OpenMeshCore OpenMeshTools nlohmann_json::nlohmann_json)
 # Only face_io.cpp needs the checkout's path (an absolute path in every command line would defeat

@@ -40,22 +40,10 @@
 #include "muscle/deformer.h"
 #include "muscle/eyes.h"
 #include "muscle/face_model.h"
+#include "muscle/mesh_edit.h"
 #include "muscle/simplify.h"
 
 namespace facecap {
-
-// A muscle's handles: linear — 0 origin, 1 insertion; ellipsoid — 0 centre, 1..3 the tips of its
-// u, v, w semi-axes.
-std::vector<Eigen::Vector3d> MuscleHandles(const Muscle& muscle);
-// Moves handle `handle` of `muscle` to `position`: origin, insertion and centre move; an axis tip
-// sets that semi-axis to the tip's distance along its axis (at least 1 % of the others' mean).
-void MoveMuscleHandle(Muscle* muscle, int handle, const Eigen::Vector3d& position);
-
-// Nearest intersection of the ray origin + t·direction (t > 0) with the mesh (positions 3 × V);
-// false when it misses. `vertex` is the hit triangle's corner nearest the hit point.
-bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
-                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                   Eigen::Vector3d* hit, int* vertex);
 
 class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   Q_OBJECT
