@@ -192,11 +192,6 @@ int main(int argc, char** argv) {
     window.OpenFace("default");
   }
   if (parser.isSet(expression_opt)) window.ApplyPreset(parser.value(expression_opt));
-  if (parser.isSet(osc_opt)) {
-    window.StartOscStream(parser.value(osc_opt), parser.isSet(vmc_opt), parser.value(map_opt));
-  }
-  if (parser.isSet(livelink_opt)) window.StartLiveLink(parser.value(livelink_opt), parser.value(map_opt));
-  if (parser.isSet(remote_opt)) window.StartRemoteControl(parser.value(remote_opt), parser.value(takes_opt));
   const QString view = parser.value(view_opt);
   window.viewport()->SetView(view == "side"            ? facecap::FaceViewport::View::kSide
                              : view == "three-quarter" ? facecap::FaceViewport::View::kThreeQuarter
@@ -224,6 +219,13 @@ int main(int argc, char** argv) {
   }
   if (parser.isSet(select_opt)) window.stereo_view()->SetSelectedMarker(parser.value(select_opt).toInt());
   window.show();
+  // After show(): their status-bar messages then hide the bar's source label as they should
+  // (shown before the window, the label came back over them).
+  if (parser.isSet(osc_opt)) {
+    window.StartOscStream(parser.value(osc_opt), parser.isSet(vmc_opt), parser.value(map_opt));
+  }
+  if (parser.isSet(livelink_opt)) window.StartLiveLink(parser.value(livelink_opt), parser.value(map_opt));
+  if (parser.isSet(remote_opt)) window.StartRemoteControl(parser.value(remote_opt), parser.value(takes_opt));
   if (parser.isSet(source_opt)) {
     facecap::SourceRequest r;
     r.kind = facecap::SourceRequest::Kind::kSpec;
