@@ -91,6 +91,7 @@ void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::opt
   };
   auto* previous = std::signal(SIGINT, OnInterrupt);
   std::string ended = "the source ended";
+  std::string failure;  // a camera that failed ends the run with an error, its takes kept
   while (true) {
     for (const RemoteCommand& c : remote.Take()) {
       if (c.kind == RemoteCommand::Kind::kRecordStart) start_take(c);
@@ -119,7 +120,8 @@ void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::opt
     try {
       frame = source->Next(std::chrono::milliseconds(50));
     } catch (const std::exception& e) {  // a camera unplugged
-      ended = e.what();
+      failure = e.what();
+      ended = "the source failed";
       break;
     }
     for (const std::string& n : source->TakeNotices()) std::cerr << "record: " << n << "\n";
@@ -129,6 +131,9 @@ void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::opt
   g_interrupted = false;
   source->Stop();
   std::cout << takes << (takes == 1 ? " take" : " takes") << " recorded in " << root.string() << " (" << ended << ")\n";
+  if (!failure.empty()) {
+    throw InputError("record: the source failed (the takes recorded are kept in " + root.string() + "): " + failure);
+  }
 }
 
 void Record(const RecordArgs& a) {
