@@ -73,10 +73,7 @@ void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::opt
   };
   auto start_take = [&](const RemoteCommand& c) {
     stop_take("a new take started");
-    std::filesystem::path dir = root / TakeFolderName(c.slate, c.take);
-    for (int n = 2; std::filesystem::exists(dir); ++n) {  // never over a take already recorded
-      dir = root / (TakeFolderName(c.slate, c.take) + "_" + std::to_string(n));
-    }
+    const std::filesystem::path dir = NewTakeFolder(root, c.slate, c.take);
     try {
       writer = std::make_unique<SessionWriter>(dir, meta);
       if (rig) rig->Save(dir / "calib.yml");

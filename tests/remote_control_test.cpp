@@ -7,12 +7,14 @@
 #include <gtest/gtest.h>
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "loopback_udp.h"
 #include "osc_message.h"
+#include "test_faces.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -48,6 +50,17 @@ TEST(RemoteControl, TakeFoldersAreNamedBySlateAndTake) {
   EXPECT_EQ(TakeFolderName("a/b:c", 12), "a_b_c_012");
   EXPECT_EQ(TakeFolderName("", 7), "take_007");
   EXPECT_EQ(TakeFolderName("..", 1), "__001");
+}
+
+TEST(RemoteControl, ANewTakeNeverGoesOverAnother) {
+  const std::filesystem::path root = TestTempDir() / "takes";
+  std::filesystem::remove_all(root);
+  EXPECT_EQ(NewTakeFolder(root, "Scene", 1), root / "Scene_001");
+  std::filesystem::create_directories(root / "Scene_001");
+  EXPECT_EQ(NewTakeFolder(root, "Scene", 1), root / "Scene_001_2");
+  // One asked for and not yet on disk counts as taken too.
+  EXPECT_EQ(NewTakeFolder(root, "Scene", 1, {root / "Scene_001_2"}), root / "Scene_001_3");
+  EXPECT_EQ(NewTakeFolder(root, "", 4), root / "take_004");
 }
 
 TEST(RemoteControl, DecodesEachArgumentAsTextOrANumber) {

@@ -671,12 +671,11 @@ void MainWindow::PollRemoteControl() {
     // nothing when there is none).
     QMetaObject::invokeMethod(worker_, &PipelineWorker::StopRecording, Qt::QueuedConnection);
     if (c.kind != RemoteCommand::Kind::kRecordStart) continue;
-    QDir root(remote_takes_);
-    const QString name = QString::fromStdString(TakeFolderName(c.slate, c.take));
-    QString folder = root.absoluteFilePath(name);
-    for (int n = 2; QFileInfo::exists(folder) || folder == remote_take_; ++n) {
-      folder = root.absoluteFilePath(name + "_" + QString::number(n));  // never over a take recorded
-    }
+    // Not over a take on disk, nor over the ones under way or asked for (not yet on disk).
+    const QString folder = QString::fromStdString(
+        NewTakeFolder(std::filesystem::absolute(remote_takes_.toStdString()), c.slate, c.take,
+                      {remote_take_.toStdString(), remote_next_.toStdString()})
+            .string());
     remote_next_ = folder;
     // The worker records once the stop above has run: the queue keeps their order.
     QMetaObject::invokeMethod(worker_, [w = worker_, folder] { w->StartRecording(folder); }, Qt::QueuedConnection);

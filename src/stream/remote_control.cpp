@@ -109,6 +109,17 @@ std::string TakeFolderName(const std::string& slate, int take) {
   return out + "_" + number;
 }
 
+std::filesystem::path NewTakeFolder(const std::filesystem::path& root, const std::string& slate, int take,
+                                    const std::vector<std::filesystem::path>& taken) {
+  const std::string name = TakeFolderName(slate, take);
+  auto used = [&](const std::filesystem::path& p) {
+    return std::filesystem::exists(p) || std::find(taken.begin(), taken.end(), p) != taken.end();
+  };
+  std::filesystem::path dir = root / name;
+  for (int n = 2; used(dir); ++n) dir = root / (name + "_" + std::to_string(n));
+  return dir;
+}
+
 RemoteControl::RemoteControl(const RemoteControlOptions& options) : options_(options) {
   const std::string where = Describe();
   sockaddr_in addr{};

@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -54,6 +55,10 @@ std::optional<RemoteMessage> DecodeRemoteMessage(const std::vector<unsigned char
 // A take's folder name from its slate and number: "SLATE_TAKE" with the characters a file name
 // cannot hold replaced by '_', or "take_TAKE" without a slate (the number zero-padded to 3).
 std::string TakeFolderName(const std::string& slate, int take);
+// The folder for a new take under `root`: root/TakeFolderName, or with "_2", "_3"… when that
+// exists or is one of `taken` (takes asked for and not yet on disk): a take never overwrites another.
+std::filesystem::path NewTakeFolder(const std::filesystem::path& root, const std::string& slate, int take,
+                                    const std::vector<std::filesystem::path>& taken = {});
 
 class RemoteControl {
  public:
