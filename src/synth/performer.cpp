@@ -488,8 +488,10 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     if (noisy_backgrounds_.empty()) {
       Image& bgr = out->bgr[v];
       QuantiseWithNoise(seen, options_.noise_sigma, options_.seed, stream, &bgr);
-      if (webcam_image) {
-        ApplyWebcamImage(v, t_view, &bgr);
+      if (webcam_image) ApplyWebcamImage(v, t_view, &bgr);
+      // Motion-JPEG arrives decoded, as BGR; a camera's own exposure and white balance act before
+      // it sends YUYV.
+      if (webcam.jpeg_quality > 0) {
         cf.image = bgr;
       } else {
         BgrToYuyv(bgr, &cf.image, options_.yuv_range);
@@ -521,7 +523,11 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
       if (webcam_image) {
         YuyvToBgr(cf.image, &region_bgr_, options_.yuv_range);
         ApplyWebcamImage(v, t_view, &region_bgr_);
-        cf.image = region_bgr_;
+        if (webcam.jpeg_quality > 0) {
+          cf.image = region_bgr_;
+        } else {
+          BgrToYuyv(region_bgr_, &cf.image, options_.yuv_range);
+        }
       }
       out->bgr[v] = Image();
     }

@@ -129,7 +129,7 @@ struct FrameTruth {
 };
 
 struct SynthFrame {
-  // YUYV (BGR with the webcam's Motion-JPEG or automatic controls), each camera stamped with its
+  // YUYV (BGR, decoded, with the webcam's Motion-JPEG), each camera stamped with its
   // capture time (frame/fps for the left), sequence = frame index.
   StereoFrame stereo;
   std::array<Image, 2> bgr;    // left, right (when keep_bgr)
