@@ -498,7 +498,7 @@ void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer, livelink;
-    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false,
+    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false, chroma_pairs = false,
          no_pose_filter = false;
     double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0, osc_rate = 0.0;
     FilterOptions f;
@@ -560,6 +560,9 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_flag("--no-align-views", a->no_align_views,
                 "Triangulate the two images of a pair as they are (default: bring the right view to the left "
                 "camera's instant from the frames' timestamps, for unsynchronised cameras)");
+  cmd->add_flag("--decoded-chroma-pairs", a->chroma_pairs,
+                "Frames decoded from JPEG or video (BGR): place the stickers by each pixel pair's chroma as for "
+                "a YUYV camera (default: by luma inside the chroma's footprint, as their chroma is 4:2:0)");
   cmd->add_flag("--no-head-pose-filter", a->no_pose_filter,
                 "Place the world markers by each frame's own head pose (default: by the filtered pose)");
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs and head pose over OSC to HOST:PORT");
@@ -573,6 +576,7 @@ void AddProcessCommand(CLI::App& app) {
     o.pipeline.tracker.align_views = !a->no_align_views;
     o.pipeline.filter_head_pose = !a->no_pose_filter;
     o.pipeline.tracker.readout_ms = a->readout_ms;
+    if (a->chroma_pairs) o.pipeline.tracker.decoded_chroma = ChromaSampling::kHalfHorizontal;
     if (a->estimate_offset && a->offset_ms != 0.0) throw InputError("--offset-ms and --estimate-offset: give one");
     o.right_offset_ms = a->offset_ms;
     o.estimate_offset = a->estimate_offset;

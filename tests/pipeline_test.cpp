@@ -98,19 +98,19 @@ TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {
   const MarkerTemplate older = MarkerTemplate::FromJson(doc.dump(), "t.json");
   EXPECT_TRUE(older.neutral.valid);
   EXPECT_EQ(older.neutral.axis_spread_mm.size(), 0);
-  // The filter takes its noise from the template's neutral: told the markers are 30× noisier,
-  // it smooths the still stretch harder.
-  MarkerTemplate noisier = saved;
-  noisier.neutral.axis_spread_mm *= 30.0;
-  noisier.Save(tmp / "noisier.json");
+  // The filter takes its noise from the template's neutral: told the markers are 30× quieter
+  // than captured, it follows each measurement and the still face jitters more.
+  MarkerTemplate quieter = saved;
+  quieter.neutral.axis_spread_mm /= 30.0;
+  quieter.Save(tmp / "quieter.json");
   saved.Save(tmp / "as_captured.json");
   ProcessOptions with_template;
   with_template.marker_template = tmp / "as_captured.json";
   const ProcessSummary captured = ProcessSession(session, tmp / "as_captured", with_template);
-  with_template.marker_template = tmp / "noisier.json";
-  const ProcessSummary smoothed = ProcessSession(session, tmp / "noisier", with_template);
+  with_template.marker_template = tmp / "quieter.json";
+  const ProcessSummary followed = ProcessSession(session, tmp / "quieter", with_template);
   EXPECT_GT(captured.static_jitter_mm, 0.0);
-  EXPECT_LT(smoothed.static_jitter_mm, 0.8 * captured.static_jitter_mm);
+  EXPECT_GT(followed.static_jitter_mm, 1.25 * captured.static_jitter_mm);
   // Smiling moves the zygomatic major: the solved contraction at the apex is clearly > 0.
   const LoadedFace face = LoadFace("default");
   const int zyg = face.face.DofIndex("zygomatic_major_L");

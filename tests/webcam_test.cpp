@@ -147,7 +147,8 @@ TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
 // The surprise (the jaw opens 20 mm) with head motion, as a session of `frames`.
 ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name,
                        double k1 = 0.0, const std::string& calib = "", double readout_ms = 0.0,
-                       double compensate_readout_ms = 0.0) {
+                       double compensate_readout_ms = 0.0, int jpeg_quality = 0,
+                       ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth) {
   SynthOptions o;
   o.noise_sigma = 1.0;
   o.head_motion.enabled = true;
@@ -155,6 +156,7 @@ ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, con
   o.rig.distortion[0] = k1;
   o.webcam.readout_ms = readout_ms;
   o.webcam.right_offset_ms = offset_ms;
+  o.webcam.jpeg_quality = jpeg_quality;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
   SynthSessionOptions so;
   so.frames = 100;
@@ -164,6 +166,7 @@ ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, con
   ProcessOptions po;
   po.pipeline.tracker.align_views = align;
   po.pipeline.tracker.readout_ms = compensate_readout_ms;
+  po.pipeline.tracker.decoded_chroma = decoded_chroma;
   if (!calib.empty()) {
     // The same rig without its distortion: a calibration that left the lens out.
     StereoRig rig = StereoRig::Load(tmp / name / "calib.yml");
@@ -188,6 +191,22 @@ TEST(Webcam, UnsynchronisedCamerasAreTriangulatedAtOneInstant) {
     EXPECT_LE(aligned.marker_rmse_mm, 1.2 * sync.marker_rmse_mm) << offset;
     EXPECT_GT(raw.marker_rmse_mm, 1.5 * aligned.marker_rmse_mm) << "the offset must matter: " << offset;
   }
+}
+
+// Motion-JPEG at quality 75 (4:2:0 chroma): the stickers stay tracked, and placed by luma inside
+// the chroma's footprint they are measured better than by each pixel pair's chroma, as for a
+// YUYV camera (docs/method.md "Motion-JPEG").
+TEST(Webcam, MotionJpegStickersArePlacedByTheirLuma) {
+  const LoadedFace face = LoadFace("default");
+  const ProcessSummary luma = Process(face, 0.0, true, "jpeg_luma", 0.0, "", 0.0, 0.0, 75);
+  const ProcessSummary pairs =
+      Process(face, 0.0, true, "jpeg_pairs", 0.0, "", 0.0, 0.0, 75, ChromaSampling::kHalfHorizontal);
+  std::cout << "Motion-JPEG 75: tracked " << luma.tracked_fraction << ", marker RMSE " << luma.marker_rmse_mm
+            << " mm, static jitter " << luma.static_jitter_mm << " mm (by pair chroma: tracked "
+            << pairs.tracked_fraction << ", " << pairs.marker_rmse_mm << " mm, jitter " << pairs.static_jitter_mm
+            << " mm)\n";
+  EXPECT_GE(luma.tracked_fraction, 0.95);
+  EXPECT_LT(luma.marker_rmse_mm, 0.8 * pairs.marker_rmse_mm);
 }
 
 TEST(Webcam, AWideLensIsUndistortedFromTheCalibration) {

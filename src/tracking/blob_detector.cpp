@@ -151,7 +151,7 @@ double ByteMedian(const std::vector<RingSample>& ring, int k) {
 }
 
 Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask,
-              const PixelRect& mask_rect, bool weighted) {
+              const PixelRect& mask_rect, bool weighted, ChromaSampling sampling) {
   Blob b;
   b.area = s.area;
   b.bbox = s.box;
@@ -185,6 +185,8 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   const int ow = outer.width(), oh = outer.height();
   thread_local std::vector<std::uint8_t> dist, win, horizontal;
   thread_local std::vector<RingSample> ring;
+  thread_local std::vector<std::uint8_t> mask_luma;
+  mask_luma.clear();
   thread_local std::vector<char> use;
   // The detector's mask over `outer` (0 outside its rect), read many times below.
   win.assign(static_cast<size_t>(ow) * oh, 0);
@@ -245,6 +247,7 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
       const YuvSample p = PixelYuv(image, row, x);
       // Scalar stores: a temporary Eigen::Vector3d here was written and re-read through the
       // stack with a store-forwarding stall (10 % of the centroid's time).
+      if (here) mask_luma.push_back(p.y);
       if (core) {
         sticker[0] += p.y;
         sticker[1] += p.u;
@@ -315,6 +318,44 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     const double a = (c - back).dot(axis) / axis.squaredNorm();
     return (c - back - a * axis).norm() > kOffLine ? 0.0 : a;
   };
+  if (packed && sampling == ChromaSampling::kHalfBoth) {
+    // Decoded JPEG or video: the chroma of a sticker a few pixels wide is blurred over twice its
+    // size and shaped by the 8×8 blocks, while the luma keeps its edge. Luma places the sticker,
+    // where the chroma says one is near (a fifth of the way from the background's chroma to the
+    // sticker's). The sticker's luma is that of the mask's darkest quarter (the blurred chroma's
+    // mask reaches over the skin around it, so its mean is too light). A pixel much darker than
+    // the sticker is something else beside it (the lip line, the mouth, a shadow's edge) and
+    // counts nothing.
+    constexpr double kFootprint = 0.2, kDarker = 1.5;
+    const auto quarter = static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, mask_luma.size() / 4));
+    std::partial_sort(mask_luma.begin(), mask_luma.begin() + quarter, mask_luma.end());
+    double dark = 0.0;
+    for (std::ptrdiff_t i = 0; i < quarter; ++i) dark += mask_luma[static_cast<std::size_t>(i)];
+    dark /= static_cast<double>(quarter);
+    const Eigen::Vector3d back = bg.At(cx, cy);
+    const Eigen::Vector2d chroma_axis = sticker.tail<2>() - back.tail<2>();
+    if (chroma_axis.squaredNorm() >= 100.0 && back.x() - dark >= 15.0) {
+      for (int y = support.y0; y < support.y1; ++y) {
+        const std::uint8_t* row = image.row(y);
+        for (int x = support.x0; x < support.x1; ++x) {
+          if (dist_at(x, y) > 2) continue;
+          const YuvSample p = PixelYuv(image, row, x);
+          const Eigen::Vector3d b_here = bg.At(x + 0.5, y + 0.5);
+          const double a_c =
+              (Eigen::Vector2d(p.u, p.v) - b_here.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
+          if (a_c < kFootprint) continue;
+          const double a_y = (p.y - b_here.x()) / (dark - b_here.x());
+          if (a_y <= kDarker) add(x, y, a_y);
+        }
+      }
+      if (sw > 0.0) {
+        b.x = sx / sw;
+        b.y = sy / sw;
+        b.weight = sw;
+        return b;
+      }
+    }
+  }
   for (int y = support.y0; y < support.y1; ++y) {
     const std::uint8_t* row = image.row(y);
     if (!packed) {
@@ -403,12 +444,13 @@ BlobDetector::BlobDetector(const ColourPredicate* predicate, const BlobDetectorO
   options_.Validate();
 }
 
-std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<PixelRect>& rois) const {
+std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<PixelRect>& rois,
+                                       ChromaSampling sampling) const {
   if (image.empty()) throw InputError("blob detector: empty image");
   chroma_box_ = predicate_->ChromaBounds();  // the predicate may have been retrained
   std::vector<Blob> blobs;
   if (rois.empty()) {
-    DetectInRect(image, {0, 0, image.width, image.height}, &blobs);
+    DetectInRect(image, {0, 0, image.width, image.height}, sampling, &blobs);
   } else {
     // Overlapping regions (neighbouring markers) are merged into their bounding boxes first, so
     // each sticker is labelled and measured once and none is cut by another region's edge.
@@ -434,7 +476,7 @@ std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<Pix
     }
     for (const PixelRect& r : merged) {
       std::vector<Blob> found;
-      DetectInRect(image, r, &found);
+      DetectInRect(image, r, sampling, &found);
       for (const Blob& b : found) {
         const bool duplicate = std::any_of(blobs.begin(), blobs.end(), [&](const Blob& o) {
           return std::hypot(o.x - b.x, o.y - b.y) < 0.5;
@@ -446,7 +488,7 @@ std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<Pix
   return MergeAndFilter(std::move(blobs), options_);
 }
 
-void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
+void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, ChromaSampling sampling,
                                 std::vector<Blob>* out) const {
   const int w = rect.width(), h = rect.height();
   const ColourPredicate& pred = *predicate_;
@@ -623,7 +665,7 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect,
   }
   for (const Stats& s : stats) {
     if (s.area > options_.max_area * 4) continue;  // far too big even after merging (a wall)
-    out->push_back(Centroid(image, s, mask, rect, options_.weighted_centroid));
+    out->push_back(Centroid(image, s, mask, rect, options_.weighted_centroid, sampling));
   }
   // Back to all zero for the next call: only the spans were written.
   for (int y = 0; y < h; ++y) {

@@ -47,6 +47,18 @@ struct BlobDetectorOptions {
   void Validate() const;
 };
 
+// How an image's chroma was sampled, which decides where the weighted centroid takes each
+// pixel's sticker coverage from (blob_detector.cpp, Centroid).
+enum class ChromaSampling {
+  // 4:2:2, as a camera sends YUYV: the chroma is shared by each horizontal pixel pair and is
+  // otherwise sharp. Coverage per pair from its chroma, the split between the two from luma.
+  kHalfHorizontal,
+  // 4:2:0 and coarsely quantised, as in every frame decoded from JPEG or a video: the chroma of
+  // a 6-px sticker is a blur of half the resolution both ways whose shape follows the 8×8
+  // blocks. Coverage per pixel from luma, inside the chroma's footprint.
+  kHalfBoth,
+};
+
 class BlobDetector {
  public:
   // `predicate` is not owned and must outlive the detector.
@@ -54,12 +66,13 @@ class BlobDetector {
 
   // Whole image, or only inside `rois` (clipped; overlapping ROIs are searched once each and
   // duplicate blobs dropped). YUYV and UYVY are read natively; BGR and grey are converted.
-  std::vector<Blob> Detect(const Image& image, const std::vector<PixelRect>& rois = {}) const;
+  std::vector<Blob> Detect(const Image& image, const std::vector<PixelRect>& rois = {},
+                           ChromaSampling sampling = ChromaSampling::kHalfHorizontal) const;
 
   const BlobDetectorOptions& options() const { return options_; }
 
  private:
-  void DetectInRect(const Image& image, const PixelRect& rect, std::vector<Blob>* out) const;
+  void DetectInRect(const Image& image, const PixelRect& rect, ChromaSampling sampling, std::vector<Blob>* out) const;
 
   const ColourPredicate* predicate_;
   BlobDetectorOptions options_;

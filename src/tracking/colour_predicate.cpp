@@ -50,7 +50,10 @@ ColourPredicate ColourPredicate::DefaultBlue() {
       diff = std::remainder(diff, 2.0 * std::numbers::pi);
       // Weak chroma is accepted when its hue is clearly blue: a sticker seen obliquely (mouth
       // corners, the side of the nose) blends with the skin and loses saturation.
-      const bool accept = chroma >= 16.0 && std::abs(diff) <= 40.0 * std::numbers::pi / 180.0;
+      // Weaker still when the hue is close to blue: a Motion-JPEG webcam's 4:2:0 chroma blurs a
+      // small sticker into the skin around it.
+      const bool accept = (chroma >= 16.0 && std::abs(diff) <= 40.0 * std::numbers::pi / 180.0) ||
+                          (chroma >= 8.0 && std::abs(diff) <= 30.0 * std::numbers::pi / 180.0);
       p.table_[(cu << kBits) | cv] = accept ? 1 : 0;
     }
   }

@@ -31,6 +31,9 @@ void TrackerOptions::Validate() const {
     throw InputError("tracker: search radii must be > 0 and max >= initial");
   }
   if (!(readout_ms >= 0.0 && readout_ms <= 1000.0)) throw InputError("tracker: readout_ms must lie in [0, 1000]");
+  if (!(partial_area_fraction >= 0.0 && partial_area_fraction < 1.0)) {
+    throw InputError("tracker: partial_area_fraction must lie in [0, 1)");
+  }
   if (!(max_epipolar_px > 0 && max_reprojection_px > 0 && max_neutral_deviation_mm > 0)) {
     throw InputError("tracker: thresholds must be > 0");
   }
@@ -62,6 +65,7 @@ MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predic
   template_.Validate();
   world_ = Eigen::Matrix3Xd::Zero(3, template_.size());
   reprojection_.assign(static_cast<size_t>(template_.size()), 0.0);
+  typical_area_.assign(static_cast<size_t>(template_.size()), {0.0, 0.0});
 }
 
 void MarkerTracker::Reset() {
@@ -70,6 +74,7 @@ void MarkerTracker::Reset() {
   poor_frames_ = 0;
   excluded_anchor_ = -1;
   last_stamp_ns_[0] = last_stamp_ns_[1] = 0;
+  typical_area_.assign(static_cast<size_t>(template_.size()), {0.0, 0.0});
   for (TemplateMarker& m : template_.markers) {
     m.lost = true;
     m.lost_frames = 0;
@@ -88,11 +93,9 @@ TrackingResult MarkerTracker::Track(const StereoFrame& frame_in) {
   if (frame_in.left.image.empty() || frame_in.right.image.empty()) {
     throw InputError("tracker: a stereo frame lacks an image");
   }
-  // BGR images (image folders, videos, Motion-JPEG webcams) are tracked as the YUYV a camera
-  // sends: the blob centroid takes a pixel pair's coverage from its shared chroma and the split
-  // from luma (blob_detector.cpp), which places stickers better than per-pixel colour does on
-  // images whose chroma was subsampled and compressed — at JPEG quality 90 the worst centroid bias
-  // fell from 0.61 to 0.25 px, and on lossless BGR the RMS error from 0.15 to 0.07 px.
+  // BGR images (image folders, videos, Motion-JPEG webcams) are converted to YUYV once and taken
+  // to be decoded, with 4:2:0 chroma: the blob centroid then places each sticker by its luma
+  // inside its chroma's footprint (ChromaSampling::kHalfBoth, docs/method.md §5.2).
   const StereoFrame* use = &frame_in;
   const bool convert = (frame_in.left.image.format == PixelFormat::kBgr || frame_in.right.image.format == PixelFormat::kBgr) &&
                        frame_in.left.image.width % 2 == 0 && frame_in.right.image.width % 2 == 0;
@@ -111,6 +114,11 @@ TrackingResult MarkerTracker::Track(const StereoFrame& frame_in) {
       }
     }
     use = &converted_;
+  }
+  // A BGR frame was decoded (JPEG, a video) or drawn: its chroma is taken to be 4:2:0.
+  for (int v = 0; v < 2; ++v) {
+    const bool decoded = (v == 0 ? frame_in.left : frame_in.right).image.format == PixelFormat::kBgr;
+    sampling_[v] = decoded ? options_.decoded_chroma : ChromaSampling::kHalfHorizontal;
   }
   const StereoFrame& frame = *use;
   TrackingResult result;
@@ -150,8 +158,8 @@ void MarkerTracker::Fill(TrackingResult* r) const {
 
 bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result) {
   const int n = template_.size();
-  result->left_candidates = detector_.Detect(frame.left.image);
-  result->right_candidates = detector_.Detect(frame.right.image);
+  result->left_candidates = detector_.Detect(frame.left.image, {}, sampling_[0]);
+  result->right_candidates = detector_.Detect(frame.right.image, {}, sampling_[1]);
   const auto& lb = result->left_candidates;
   const auto& rb = result->right_candidates;
   std::ostringstream status;
@@ -337,7 +345,7 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   // Candidates in the regions; one-to-one assignment per view.
   std::array<std::vector<int>, 2> assigned;
   for (int v = 0; v < 2; ++v) {
-    std::vector<Blob> blobs = options_.full_frame ? detector_.Detect(*images[v]) : detector_.Detect(*images[v], rois[v]);
+    std::vector<Blob> blobs = detector_.Detect(*images[v], options_.full_frame ? std::vector<PixelRect>{} : rois[v], sampling_[v]);
     Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(blobs.size()), kForbidden);
     for (int m = 0; m < n; ++m) {
       for (size_t b = 0; b < blobs.size(); ++b) {
@@ -382,6 +390,12 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       l_at_left = l - (l - tm.position[0]) * (delay(0, l.y()) / step_s[0]);
       r_at_left = r - (r - tm.position[1]) * (delay(1, r.y()) / step_s[1]);
     }
+    // A sticker that suddenly shows a fraction of its usual area is partly hidden (a hand, the
+    // lip rolling over it): the visible piece's centroid is not the sticker's centre.
+    if (ok && typical_area_[m][0] > 0.0) {
+      ok = result->left_candidates[assigned[0][m]].area >= options_.partial_area_fraction * typical_area_[m][0] &&
+           result->right_candidates[assigned[1][m]].area >= options_.partial_area_fraction * typical_area_[m][1];
+    }
     if (ok) ok = rig_.EpipolarDistance(l_at_left, r_at_left) <= options_.max_epipolar_px;
     if (ok) {
       t = Triangulate(rig_, l_at_left, r_at_left, true);
@@ -396,6 +410,11 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
         const Eigen::Vector2d p = v == 0 ? l : r;
         tm.velocity[v] = tm.lost ? Eigen::Vector2d::Zero() : Eigen::Vector2d(p - tm.position[v]);
         tm.position[v] = p;
+      }
+      for (int v = 0; v < 2; ++v) {
+        const double area = (v == 0 ? result->left_candidates[assigned[0][m]] : result->right_candidates[assigned[1][m]]).area;
+        double& typical = typical_area_[m][v];
+        typical = typical > 0.0 ? typical + 0.1 * (area - typical) : area;
       }
       tm.lost = false;
       tm.lost_frames = 0;

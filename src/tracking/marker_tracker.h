@@ -13,6 +13,7 @@
 // Loss: a marker with no acceptable candidate keeps its previous position and is flagged lost.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,12 @@ struct TrackerOptions {
   // + readout · y / height; with align_views every marker is brought to the left camera's stamp
   // (its first row) from the row it was seen on. 0: a global shutter.
   double readout_ms = 0.0;
+  // The chroma of BGR frames (image folders, videos, Motion-JPEG webcams: decoded, so 4:2:0 and
+  // quantised), which decides where the blob centroid takes a pixel's sticker coverage from.
+  ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth;
+  // A marker whose blob in either view has less than this fraction of its usual area (a running
+  // mean over the frames it was found in) is taken as partly hidden and flagged lost.
+  double partial_area_fraction = 0.35;
   void Validate() const;
 };
 
@@ -102,6 +109,8 @@ class MarkerTracker {
   int excluded_anchor_ = -1;  // the anchor the head model left out last frame (hysteresis)
   std::int64_t last_stamp_ns_[2] = {0, 0};  // the previous frame's left and right timestamps
   StereoFrame converted_;  // BGR frames as YUYV (Track)
+  std::vector<std::array<double, 2>> typical_area_;  // per marker and view, pixels (0: none yet)
+  std::array<ChromaSampling, 2> sampling_{ChromaSampling::kHalfHorizontal, ChromaSampling::kHalfHorizontal};
   Eigen::Matrix3Xd world_;
   std::vector<double> reprojection_;
 };
