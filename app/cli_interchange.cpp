@@ -151,7 +151,8 @@ void AddCalibratePerformerCommand(CLI::App& app) {
     m.Save(a->out, LoadFace(o.face).face.mm_per_unit);
     std::cout << "fitted the performer of " << a->in.file << " from " << m.frames << " frames: IK residual median "
               << m.residual_mm_median_before << " -> " << m.residual_mm_median_after << " mm, p95 "
-              << m.residual_mm_p95_before << " -> " << m.residual_mm_p95_after << " mm\n"
+              << m.residual_mm_p95_before << " -> " << m.residual_mm_p95_after << " mm, frames pinned at a bound "
+              << 100.0 * m.pinned_fraction_before << " -> " << 100.0 * m.pinned_fraction_after << " %\n"
               << s.ToJson()["performer"].dump() << "\nwrote " << a->out << "\n";
   });
 }

@@ -168,6 +168,8 @@ TEST_F(PerformerTest, FitTakesMotionTheModelLacksOutOfTheMuscles) {
   EXPECT_LT(sneer(fitted), 0.1);
   EXPECT_LT(model.residual_mm_median_after, 0.3);
   EXPECT_LT(model.residual_mm_median_after, 0.5 * model.residual_mm_median_before);
+  EXPECT_GT(model.pinned_fraction_before, 0.1) << "the sneer pressed the labii nasi against its bound";
+  EXPECT_LT(model.pinned_fraction_after, model.pinned_fraction_before);
   std::vector<double> jt, js, st, ss;
   for (size_t f = 0; f < truth.size(); ++f) {
     jt.push_back(truth[f][jaw]);
@@ -287,6 +289,8 @@ TEST_F(PerformerTest, FileRoundTripsAndRefusesAnotherFaceOrTemplate) {
   EXPECT_DOUBLE_EQ(back.muscle_prior_mm2, model.muscle_prior_mm2);
   EXPECT_EQ(back.preset_prior, model.preset_prior);
   EXPECT_EQ(back.explained_by_face, model.explained_by_face);
+  EXPECT_DOUBLE_EQ(back.pinned_fraction_before, model.pinned_fraction_before);
+  EXPECT_DOUBLE_EQ(back.pinned_fraction_after, model.pinned_fraction_after);
   EXPECT_NO_THROW(back.CheckFor(face_.face, solver_.bindings(), path.string()));
 
   const LoadedFace geoface = LoadTestFace("geoface");

@@ -172,6 +172,7 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     model.preset_prior = false;
     model.residual_mm_median_after = model.residual_mm_median_before;
     model.residual_mm_p95_after = model.residual_mm_p95_before;
+    model.pinned_fraction_before = model.pinned_fraction_after = pinned_before;
     SetTakeRange(before.dofs, &model);
     model.explained_by_face = true;
     return model;
@@ -269,6 +270,8 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   // A model that neither explains clearly more of the motion nor frees the bounds has fitted
   // the noise of a take the face already explains.
   const double pinned_after = CountPinned(face, solve.dofs).fraction;
+  model.pinned_fraction_before = pinned_before;
+  model.pinned_fraction_after = pinned_after;
   const double keep = 1.0 - options.min_improvement;
   const bool explains_more = model.residual_mm_median_after <= keep * model.residual_mm_median_before ||
                              model.residual_mm_p95_after <= keep * model.residual_mm_p95_before;
@@ -386,6 +389,7 @@ Json PerformerModel::ToJson(double mm_per_unit) const {
           {"residual_mm",
            {{"before", {{"median", residual_mm_median_before}, {"p95", residual_mm_p95_before}}},
             {"after", {{"median", residual_mm_median_after}, {"p95", residual_mm_p95_after}}}}},
+          {"pinned_fraction", {{"before", pinned_fraction_before}, {"after", pinned_fraction_after}}},
           {"dofs", dofs},
           {"correction", columns}};
 }
@@ -473,6 +477,11 @@ PerformerModel PerformerModel::FromJson(const std::string& text, const std::stri
       m.residual_mm_median_after = GetNumberOr(r["after"], "median", 0.0, src + ": residual_mm.after");
       m.residual_mm_p95_after = GetNumberOr(r["after"], "p95", 0.0, src + ": residual_mm.after");
     }
+  }
+  if (HasField(doc, "pinned_fraction")) {
+    const Json& p = Field(doc, "pinned_fraction", src);
+    m.pinned_fraction_before = GetNumberOr(p, "before", 0.0, src + ": pinned_fraction");
+    m.pinned_fraction_after = GetNumberOr(p, "after", 0.0, src + ": pinned_fraction");
   }
   return m;
 }

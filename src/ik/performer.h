@@ -53,6 +53,9 @@ struct PerformerModel {
   int frames = 0;
   double residual_mm_median_before = 0.0, residual_mm_p95_before = 0.0;
   double residual_mm_median_after = 0.0, residual_mm_p95_after = 0.0;
+  // Frames of the take with a DOF pinned at a bound (CountPinned), without and with the model: a
+  // model is kept when it explains more of the motion or when it frees the bounds.
+  double pinned_fraction_before = 0.0, pinned_fraction_after = 0.0;
 
   bool empty() const { return correction.size() == 0; }
   // Throws InputError when the model was made for another face or other markers, naming which.
