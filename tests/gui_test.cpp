@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <opencv2/imgcodecs.hpp>
 
 #include "calibration_wizard.h"
 #include "expression_chart.h"
@@ -26,6 +27,8 @@
 #include "loopback_udp.h"
 #include "osc_message.h"
 #include "rbf/rbf.h"
+#include "synth/performer.h"
+#include "synth/stereo_rig.h"
 #include "test_faces.h"
 #include "tracking/marker_template.h"
 
@@ -620,6 +623,62 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 9; }, 10.0));
   Pump(200);
   EXPECT_EQ(window.stereo_view()->frame()->position, 9);
+}
+
+// Two image folders from another recorder replay as a session does: the timeline scrubs them and
+// no latency is shown for them.
+TEST(Gui, ImageFoldersReplayWithATimeline) {
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.keep_bgr = true;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
+  const auto dir = TestTempDir() / "gui_images";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "left");
+  std::filesystem::create_directories(dir / "right");
+  SynthFrame f;
+  for (int k = 0; k < 20; ++k) {
+    performer.Render(k, &f);
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d.png", k);
+    for (int v = 0; v < 2; ++v) {
+      const Image& bgr = f.bgr[v];
+      const cv::Mat mat(bgr.height, bgr.width, CV_8UC3, const_cast<std::uint8_t*>(bgr.data.data()), bgr.stride);
+      ASSERT_TRUE(cv::imwrite((dir / (v == 0 ? "left" : "right") / name).string(), mat));
+    }
+  }
+  CalibrationOf(performer.rig()).Save(dir / "calib.yml");
+
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  SourceRequest r;
+  r.kind = SourceRequest::Kind::kSpec;
+  r.spec = QString::fromStdString("images:" + (dir / "left").string() + "," + (dir / "right").string());
+  r.calibration = QString::fromStdString((dir / "calib.yml").string());
+  QSignalSpy status(&window, &MainWindow::SourceStatusChanged);
+  window.OpenSource(r);
+  ASSERT_TRUE(WaitFor([&] { return !status.isEmpty(); }, 20.0));
+  ASSERT_TRUE(status.first().at(0).toBool()) << status.first().at(1).toString().toStdString();
+  ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > 2; }, 20.0));
+  const auto frame = window.stereo_view()->frame();
+  EXPECT_EQ(frame->length, 20);
+  EXPECT_FALSE(frame->live);
+  const auto* timeline = window.findChild<QSlider*>("timeline");
+  ASSERT_NE(timeline, nullptr);
+  EXPECT_TRUE(WaitFor([&] { return timeline->isEnabled() && timeline->maximum() == 19; }, 10.0));
+  const auto* latency = window.findChild<QLabel*>("status_latency");
+  ASSERT_NE(latency, nullptr);
+  EXPECT_TRUE(WaitFor([&] { return latency->text() == "recording: no latency"; }, 10.0))
+      << latency->text().toStdString();
+  window.worker()->SetPaused(true);
+  window.worker()->Seek(12);
+  EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 12; }, 10.0));
+  EXPECT_TRUE(WaitFor([&] { return timeline->value() == 12; }, 10.0));
+  if (const char* shots = std::getenv("FACECAP_SCREENSHOT_DIR"); shots && *shots) {
+    Pump(300);
+    window.Screenshot().save(QString(shots) + "/gui_image_folders.png");
+  }
 }
 
 TEST(Gui, RemoteControlRecordsATakeBetweenRecordStartAndRecordStop) {

@@ -259,6 +259,71 @@ TEST(FileSources, VideoFilesPairFrameByFrame) {
   EXPECT_THROW(missing.Start(), InputError);
 }
 
+// Recordings replay through a seekable source (the GUI's timeline): any pair on request, the
+// pairs after it in order, over again after the last; an unreadable image is skipped, naming it.
+TEST(FileSources, RecordingsReplaySeekablyFromAnyPair) {
+  const auto dir = FreshTempDir("seekable");
+  std::filesystem::create_directories(dir / "left");
+  std::filesystem::create_directories(dir / "right");
+  for (int k = 0; k < 5; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%03d.png", k);
+    cv::imwrite((dir / "left" / name).string(), cv::Mat(24, 32, CV_8UC3, cv::Scalar(k * 10, 50, 100)));
+    cv::imwrite((dir / "right" / name).string(), cv::Mat(24, 32, CV_8UC3, cv::Scalar(k * 10 + 1, 50, 100)));
+  }
+  auto next = [](IndexedStereoSource& s) {
+    for (int tries = 0; tries < 100; ++tries) {
+      if (auto f = s.Next(100ms)) return *f;
+    }
+    ADD_FAILURE() << "no frame";
+    return StereoFrame{};
+  };
+  const SourceSpec images = SourceSpec::Parse("images:" + (dir / "left").string() + "," + (dir / "right").string());
+  auto source = OpenSeekableRecording(images);
+  ASSERT_NE(source, nullptr);
+  source->Start();
+  EXPECT_EQ(source->length(), 5);
+  EXPECT_FALSE(source->Info().live);
+  source->Seek(3);
+  StereoFrame f = next(*source);
+  EXPECT_EQ(source->position(), 3);
+  EXPECT_EQ(f.left.image.row(0)[0], 30);
+  EXPECT_EQ(f.right.image.row(0)[0], 31);
+  EXPECT_EQ(f.left.sequence, 3u);
+  f = next(*source);
+  EXPECT_EQ(f.left.image.row(0)[0], 40);
+  f = next(*source);
+  EXPECT_EQ(f.left.image.row(0)[0], 0) << "after the last pair the recording starts over";
+  // A damaged image: the pair is skipped and the notice names the file.
+  std::ofstream(dir / "left" / "002.png") << "not a png";
+  source->Seek(2);
+  EXPECT_FALSE(source->Next(100ms).has_value());
+  const std::vector<std::string> notices = source->TakeNotices();
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("002.png"), std::string::npos) << notices[0];
+  EXPECT_EQ(next(*source).left.image.row(0)[0], 30) << "the next pair follows";
+
+  // Two videos: a seek repositions both files; decoding then runs on.
+  for (const char* name : {"left.avi", "right.avi"}) {
+    cv::VideoWriter w((dir / name).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(64, 48));
+    ASSERT_TRUE(w.isOpened()) << "this OpenCV cannot write MJPG AVI";
+    for (int k = 0; k < 6; ++k) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(k * 40, 0, 0)));
+  }
+  auto videos = OpenSeekableRecording(
+      SourceSpec::Parse("videos:" + (dir / "left.avi").string() + "," + (dir / "right.avi").string()));
+  ASSERT_NE(videos, nullptr);
+  videos->Start();
+  EXPECT_EQ(videos->length(), 6);
+  EXPECT_NEAR(videos->fps(), 25.0, 1e-9);
+  videos->Seek(4);
+  EXPECT_NEAR(next(*videos).left.image.row(10)[0], 160, 6);
+  videos->Seek(1);
+  EXPECT_NEAR(next(*videos).left.image.row(10)[0], 40, 6);
+  EXPECT_NEAR(next(*videos).left.image.row(10)[0], 80, 6);
+  // Live cameras are not recordings.
+  EXPECT_EQ(OpenSeekableRecording(SourceSpec::Parse("v4l2:/dev/video0,/dev/video1")), nullptr);
+}
+
 TEST(SourceSpec, ParsesAndRejectsWithTheAcceptedForms) {
   EXPECT_EQ(SourceSpec::Parse("v4l2:/dev/video0,/dev/video2").right, "/dev/video2");
   EXPECT_EQ(SourceSpec::Parse("dc1394").kind, SourceSpec::Kind::kDc1394);

@@ -141,30 +141,15 @@ void PipelineWorker::Open(const SourceRequest& request) {
     } else {
       const SourceSpec spec = SourceSpec::Parse(request.spec.toStdString());
       std::filesystem::path calibration = request.calibration.toStdString();
-      if (spec.kind == SourceSpec::Kind::kSession) {
-        // Sessions are replayed through a seekable source so the timeline can scrub them.
-        auto reader = std::make_shared<SessionReader>(spec.left);
-        const SessionMetadata& meta = reader->metadata();
-        if (calibration.empty() && !meta.calibration.empty()) {
-          calibration = std::filesystem::path(spec.left) / meta.calibration;
-        }
-        SourceInfo info;
-        info.kind = "session";
-        info.description = "session " + spec.left;
-        info.width = meta.width;
-        info.height = meta.height;
-        info.format = meta.pixel_format;
-        IndexedStereoSource::Options pacing;
-        pacing.fps = meta.fps;
-        pacing.loop = true;
-        auto indexed = std::make_unique<IndexedStereoSource>(
-            static_cast<std::int64_t>(reader->size()),
-            [reader](std::int64_t i, StereoFrame* f) {
-              return reader->ReadInto(static_cast<std::size_t>(i), *f);
-            },
-            info, pacing);
-        seekable = indexed.get();
-        source = std::move(indexed);
+      if (spec.kind == SourceSpec::Kind::kSession && calibration.empty()) {
+        const SessionMetadata meta = ReadSessionMetadata(spec.left);
+        if (!meta.calibration.empty()) calibration = std::filesystem::path(spec.left) / meta.calibration;
+      }
+      // Recordings (sessions, image folders, videos) are replayed through a seekable source, so
+      // the timeline can scrub them; live cameras as they come.
+      if (auto recording = OpenSeekableRecording(spec)) {
+        seekable = recording.get();
+        source = std::move(recording);
       } else {
         source = OpenStereoSource(spec);
       }

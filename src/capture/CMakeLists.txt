@@ -24,7 +24,7 @@ facecap_add_library(capture
     dc1394_ops.cpp dc1394_stereo_source.cpp
     opencv_image.cpp image_folder_source.cpp video_file_source.cpp
     session_metadata.cpp session_record.cpp session_writer_ops.cpp session_writer.cpp
-    session_reader.cpp session_source.cpp
+    session_reader.cpp session_source.cpp indexed_source.cpp
     capture_worker.cpp source_factory.cpp
   DEPS facecap_util Threads::Threads ${OpenCV_LIBS} ${FACECAP_DC1394_LIB})
 target_include_directories(facecap_capture PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -48,7 +48,18 @@ std::optional<StereoFrame> ImageFolderSource::Next(std::chrono::milliseconds) {
     if (!options_.loop) return std::nullopt;
     next_ = 0;
   }
-  const std::size_t k = next_++;
+  StereoFrame frame = Read(next_++);
+  const auto t = static_cast<std::int64_t>(std::llround(static_cast<double>(delivered_) * 1e9 / options_.fps));
+  frame.left.timestamp_ns = frame.right.timestamp_ns = t;
+  frame.sequence = delivered_++;
+  stats_.frames = delivered_;
+  return frame;
+}
+
+StereoFrame ImageFolderSource::Read(std::size_t k) {
+  if (k >= left_.size()) {
+    throw InputError("images: pair " + std::to_string(k) + " asked of " + std::to_string(left_.size()));
+  }
   auto read = [&](const std::filesystem::path& file) {
     const cv::Mat mat = cv::imread(file.string(), cv::IMREAD_COLOR);
     if (mat.empty()) throw InputError(file.string() + ": cannot read the image (missing, or not an image OpenCV reads)");
@@ -65,11 +76,10 @@ std::optional<StereoFrame> ImageFolderSource::Next(std::chrono::milliseconds) {
   StereoFrame frame;
   frame.left.image = read(left_[k]);
   frame.right.image = read(right_[k]);
-  const auto t = static_cast<std::int64_t>(std::llround(static_cast<double>(delivered_) * 1e9 / options_.fps));
-  frame.left.timestamp_ns = frame.right.timestamp_ns = t;
+  frame.left.timestamp_ns = frame.right.timestamp_ns =
+      static_cast<std::int64_t>(std::llround(static_cast<double>(k) * 1e9 / options_.fps));
   frame.left.sequence = frame.right.sequence = k;
-  frame.sequence = delivered_++;
-  stats_.frames = delivered_;
+  frame.sequence = k;
   return frame;
 }
 

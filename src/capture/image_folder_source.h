@@ -33,6 +33,11 @@ class ImageFolderSource final : public StereoSource {
   SourceInfo Info() const override;
   SourceStats Stats() const override { return stats_; }
 
+  // Random access: pair k (0 ≤ k < size()), stamped k / fps. Throws InputError naming the file
+  // when an image cannot be read or its size differs from the first one read.
+  StereoFrame Read(std::size_t k);
+  std::size_t size() const { return left_.size(); }
+
   // Image files of a folder (png, jpg, jpeg, bmp, tif, tiff, pgm, ppm), sorted by name.
   static std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir);
 

@@ -1,7 +1,11 @@
 #include "capture/source_factory.h"
 
+#include <chrono>
+#include <optional>
+
 #include "capture/dc1394_stereo_source.h"
 #include "capture/image_folder_source.h"
+#include "capture/session_reader.h"
 #include "capture/session_source.h"
 #include "capture/v4l2_stereo_source.h"
 #include "capture/video_file_source.h"
@@ -108,6 +112,82 @@ std::unique_ptr<StereoSource> OpenStereoSource(const SourceSpec& spec) {
       return std::make_unique<VideoFileSource>(spec.left, spec.right, spec.right_offset_ms);
   }
   throw InputError("OpenStereoSource: unknown source kind");
+}
+
+}  // namespace facecap
+
+namespace facecap {
+
+std::unique_ptr<IndexedStereoSource> OpenSeekableRecording(const SourceSpec& spec, bool loop) {
+  IndexedStereoSource::Options pacing;
+  pacing.loop = loop;
+  SourceInfo info;
+  switch (spec.kind) {
+    case SourceSpec::Kind::kSession: {
+      auto reader = std::make_shared<SessionReader>(spec.left);
+      const SessionMetadata& meta = reader->metadata();
+      info.kind = "session";
+      info.description = "session " + spec.left;
+      info.width = meta.width;
+      info.height = meta.height;
+      info.format = meta.pixel_format;
+      pacing.fps = meta.fps > 0.0 ? meta.fps : 30.0;
+      return std::make_unique<IndexedStereoSource>(
+          static_cast<std::int64_t>(reader->size()),
+          [reader](std::int64_t i, StereoFrame* f) {
+            std::string problem;
+            if (!reader->ReadInto(static_cast<std::size_t>(i), *f, &problem)) throw InputError(problem);
+            return true;
+          },
+          info, pacing);
+    }
+    case SourceSpec::Kind::kImages: {
+      ImageFolderSource::Options o;
+      o.fps = spec.fps;
+      auto folders = std::make_shared<ImageFolderSource>(spec.left, spec.right, o);
+      info = folders->Info();
+      pacing.fps = spec.fps;
+      return std::make_unique<IndexedStereoSource>(
+          static_cast<std::int64_t>(folders->size()),
+          [folders](std::int64_t i, StereoFrame* f) {
+            *f = folders->Read(static_cast<std::size_t>(i));
+            return true;
+          },
+          info, pacing);
+    }
+    case SourceSpec::Kind::kVideos: {
+      auto videos = std::make_shared<VideoFileSource>(spec.left, spec.right, spec.right_offset_ms);
+      videos->Start();
+      info = videos->Info();
+      if (info.frame_count <= 0) return nullptr;
+      pacing.fps = info.fps;
+      // Decoding runs on: only a jump (a seek, or the start over after the last pair) repositions
+      // the files.
+      auto next = std::make_shared<std::int64_t>(0);
+      return std::make_unique<IndexedStereoSource>(
+          info.frame_count,
+          [videos, next](std::int64_t i, StereoFrame* f) {
+            if (i != *next && !videos->SeekPair(i)) {
+              throw InputError("the videos cannot be positioned at pair " + std::to_string(i));
+            }
+            *next = i + 1;
+            std::optional<StereoFrame> frame = videos->Next(std::chrono::milliseconds(0));
+            if (!frame) {
+              std::string why = "a video ended";
+              for (const std::string& n : videos->TakeNotices()) why = n;
+              *next = -1;  // reposition on the next call
+              throw InputError(why);
+            }
+            *f = std::move(*frame);
+            return true;
+          },
+          info, pacing);
+    }
+    case SourceSpec::Kind::kV4l2:
+    case SourceSpec::Kind::kDc1394:
+      return nullptr;
+  }
+  return nullptr;
 }
 
 }  // namespace facecap

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "capture/indexed_source.h"
 #include "capture/stereo_source.h"
 
 namespace facecap {
@@ -36,5 +37,11 @@ struct SourceSpec {
 // Nothing is opened for live sources until Start(); file sources check their files now
 // (InputError naming the file).
 std::unique_ptr<StereoSource> OpenStereoSource(const SourceSpec& spec);
+
+// A recording (a session, two image folders, two videos) as a paced, seekable source, at the
+// recording's own rate, starting over after its last frame when `loop` (the GUI's replay with a
+// timeline). Null for live cameras, and for videos whose length the container does not give.
+// Throws InputError as OpenStereoSource does.
+std::unique_ptr<IndexedStereoSource> OpenSeekableRecording(const SourceSpec& spec, bool loop = true);
 
 }  // namespace facecap

@@ -1,6 +1,7 @@
 #include "capture/video_file_source.h"
 
 #include <cmath>
+#include <limits>
 #include <opencv2/videoio.hpp>
 #include <utility>
 
@@ -45,11 +46,25 @@ void VideoFileSource::Start() {
     }
     ++read_[earlier];
   }
+  skipped_[0] = read_[0];
+  skipped_[1] = read_[1];
   const auto n0 = static_cast<std::int64_t>(captures_[0]->get(cv::CAP_PROP_FRAME_COUNT)) - read_[0];
   const auto n1 = static_cast<std::int64_t>(captures_[1]->get(cv::CAP_PROP_FRAME_COUNT)) - read_[1];
   frame_count_ = (n0 > 0 && n1 > 0) ? std::min(n0, n1) : -1;
   at_end_ = false;
   delivered_ = 0;
+}
+
+bool VideoFileSource::SeekPair(std::int64_t k) {
+  if (!captures_[0] || k < 0) return false;
+  for (int v = 0; v < 2; ++v) {
+    const std::int64_t target = k + skipped_[v];
+    if (!captures_[v]->set(cv::CAP_PROP_POS_FRAMES, static_cast<double>(target))) return false;
+    read_[v] = target;
+    last_ns_[v] = std::numeric_limits<std::int64_t>::min();  // times may go back after a seek
+  }
+  at_end_ = false;
+  return true;
 }
 
 void VideoFileSource::Stop() {

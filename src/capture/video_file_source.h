@@ -36,6 +36,10 @@ class VideoFileSource final : public StereoSource {
   SourceStats Stats() const override { return stats_; }
   std::vector<std::string> TakeNotices() override { return std::exchange(notices_, {}); }
 
+  // Random access (after Start()): the next Next() delivers pair k, counted from the first pair
+  // (the offset's skipped frames excluded). False when a video's backend cannot seek there.
+  bool SeekPair(std::int64_t k);
+
  private:
   std::filesystem::path files_[2];
   std::unique_ptr<cv::VideoCapture> captures_[2];
@@ -48,6 +52,7 @@ class VideoFileSource final : public StereoSource {
   std::int64_t last_ns_[2] = {0, 0};
   double right_offset_ms_ = 0.0;
   std::int64_t read_[2] = {0, 0};  // frames decoded from each file (the skipped ones too)
+  std::int64_t skipped_[2] = {0, 0};  // each file's first frames the offset leaves unpaired
   SourceStats stats_;
   std::vector<std::string> notices_;
 };
