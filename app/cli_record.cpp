@@ -32,18 +32,6 @@ struct RecordArgs {
   std::string remote;  // --remote-control [HOST:]PORT
 };
 
-SessionMetadata MetadataFor(const SourceInfo& info, const StereoFrame& first, double fps, bool calibrated) {
-  SessionMetadata meta;
-  meta.source = info.description;
-  if (info.cameras.size() == 2) meta.cameras = {{"left", info.cameras[0]}, {"right", info.cameras[1]}};
-  meta.width = first.left.image.width;
-  meta.height = first.left.image.height;
-  meta.pixel_format = first.left.image.format;
-  meta.fps = info.fps > 0.0 ? info.fps : fps;
-  if (calibrated) meta.calibration = "calib.yml";
-  return meta;
-}
-
 // Takes started and stopped by a Live Link Face controller (stream/remote_control.h): each is a
 // session of its own in OUT/SLATE_TAKE; frames between takes are not kept. A take ends at
 // /RecordStop, at --frames or --seconds, at a new /RecordStart, or when the source ends or
@@ -53,7 +41,7 @@ void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::opt
   RemoteControl remote(ParseRemoteControl(a.remote));
   const std::filesystem::path root = a.out;
   std::filesystem::create_directories(root);
-  const SessionMetadata meta = MetadataFor(source->Info(), *frame, a.fps, rig.has_value());
+  const SessionMetadata meta = MetadataForRecording(source->Info(), &frame->left.image, a.fps, rig.has_value());
   std::cerr << "record: listening for /RecordStart and /RecordStop (OSC, as the Live Link Face app) on "
             << remote.Describe() << "; each take goes to " << root.string() << "/SLATE_TAKE; Ctrl-C ends\n";
   std::unique_ptr<SessionWriter> writer;
@@ -169,7 +157,7 @@ void Record(const RecordArgs& a) {
     RecordRemoteTakes(a, source.get(), rig, std::move(first));
     return;
   }
-  const SessionMetadata meta = MetadataFor(info, *first, a.fps, rig.has_value());
+  const SessionMetadata meta = MetadataForRecording(info, &first->left.image, a.fps, rig.has_value());
   const std::filesystem::path dir = a.out;
   SessionWriter writer(dir, meta);
   if (rig) rig->Save(dir / "calib.yml");

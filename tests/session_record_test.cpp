@@ -324,6 +324,32 @@ TEST(FileSources, RecordingsReplaySeekablyFromAnyPair) {
   EXPECT_EQ(OpenSeekableRecording(SourceSpec::Parse("v4l2:/dev/video0,/dev/video1")), nullptr);
 }
 
+// One place says what a recording is: the CLI's record (from the first frame) and the GUI's
+// (from the source) write the same metadata for the same source.
+TEST(Session, MetadataForARecordingDescribesItsSource) {
+  SourceInfo info;
+  info.description = "videos a.avi + b.avi";
+  info.cameras = {"a.avi", "b.avi"};
+  info.width = 0;  // not known before the first frame
+  info.format = PixelFormat::kBgr;
+  const Image first(320, 240, PixelFormat::kBgr);
+  SessionMetadata m = MetadataForRecording(info, &first, 25.0, true);
+  EXPECT_EQ(m.source, info.description);
+  EXPECT_EQ(m.cameras[1].device, "b.avi");
+  EXPECT_EQ(m.width, 320);
+  EXPECT_EQ(m.height, 240);
+  EXPECT_EQ(m.pixel_format, PixelFormat::kBgr);
+  EXPECT_DOUBLE_EQ(m.fps, 25.0) << "the source gives no rate";
+  EXPECT_EQ(m.calibration, "calib.yml");
+  info.fps = 60.0;
+  info.width = 640;
+  info.height = 480;
+  m = MetadataForRecording(info, nullptr, 25.0, false);
+  EXPECT_EQ(m.width, 640);
+  EXPECT_DOUBLE_EQ(m.fps, 60.0);
+  EXPECT_TRUE(m.calibration.empty());
+}
+
 TEST(SourceSpec, ParsesAndRejectsWithTheAcceptedForms) {
   EXPECT_EQ(SourceSpec::Parse("v4l2:/dev/video0,/dev/video2").right, "/dev/video2");
   EXPECT_EQ(SourceSpec::Parse("dc1394").kind, SourceSpec::Kind::kDc1394);

@@ -354,15 +354,7 @@ void PipelineWorker::StartRecording(const QString& folder) {
     return;
   }
   try {
-    const SourceInfo info = source_->Info();
-    SessionMetadata meta;
-    meta.source = info.description;
-    if (info.cameras.size() == 2) meta.cameras = {{"left", info.cameras[0]}, {"right", info.cameras[1]}};
-    meta.width = info.width;
-    meta.height = info.height;
-    meta.pixel_format = info.format;
-    meta.fps = info.fps;
-    meta.calibration = "calib.yml";
+    const SessionMetadata meta = MetadataForRecording(source_->Info(), nullptr, 30.0, true);
     const std::filesystem::path dir = folder.toStdString();
     writer_ = std::make_unique<SessionWriter>(dir, meta);
     recorded_frames_ = 0;

@@ -85,6 +85,19 @@ SessionMetadata SessionMetadata::FromJson(const Json& doc, const std::string& so
   return m;
 }
 
+SessionMetadata MetadataForRecording(const SourceInfo& info, const Image* first_left, double fps_if_unknown,
+                                     bool calibrated) {
+  SessionMetadata meta;
+  meta.source = info.description;
+  if (info.cameras.size() == 2) meta.cameras = {{"left", info.cameras[0]}, {"right", info.cameras[1]}};
+  meta.width = first_left ? first_left->width : info.width;
+  meta.height = first_left ? first_left->height : info.height;
+  meta.pixel_format = first_left ? first_left->format : info.format;
+  meta.fps = info.fps > 0.0 ? info.fps : fps_if_unknown;
+  if (calibrated) meta.calibration = "calib.yml";
+  return meta;
+}
+
 SessionMetadata ReadSessionMetadata(const std::filesystem::path& folder) {
   const std::filesystem::path path = folder / SessionFiles::kMetadata;
   std::error_code ec;

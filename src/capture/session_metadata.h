@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "capture/frame.h"
+#include "capture/stereo_source.h"
 #include "util/json_util.h"
 
 namespace facecap {
@@ -58,6 +59,12 @@ struct SessionMetadata {
 };
 
 SessionMetadata ReadSessionMetadata(const std::filesystem::path& session_folder);
+// What a recording of `info` says about itself: the source's description and cameras, the image
+// size and format of `first_left` (the first frame's left image, when at hand; else the source's
+// own), its frame rate (`fps_if_unknown` when the source gives none), and "calib.yml" as its
+// calibration when `calibrated`.
+SessionMetadata MetadataForRecording(const SourceInfo& info, const Image* first_left, double fps_if_unknown,
+                                     bool calibrated);
 // Atomic (util WriteFileAtomic).
 void WriteSessionMetadata(const std::filesystem::path& session_folder, const SessionMetadata& m);
 

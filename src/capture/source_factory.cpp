@@ -145,6 +145,7 @@ std::unique_ptr<IndexedStereoSource> OpenSeekableRecording(const SourceSpec& spe
       ImageFolderSource::Options o;
       o.fps = spec.fps;
       auto folders = std::make_shared<ImageFolderSource>(spec.left, spec.right, o);
+      folders->Read(0);  // the image size, for the recording's description
       info = folders->Info();
       pacing.fps = spec.fps;
       return std::make_unique<IndexedStereoSource>(
