@@ -35,6 +35,7 @@ inline std::vector<std::uint8_t> EncodeOsc(const std::string& path, const std::s
 
 struct OscReply {
   std::string path, types;  // both empty for no datagram
+  bool valid = false;       // liblo decoded the message
   std::vector<std::string> strings;
   std::vector<float> floats;
   std::vector<std::int32_t> ints;
@@ -47,6 +48,7 @@ inline OscReply DecodeOsc(std::vector<std::uint8_t> data) {
   int result = 0;
   lo_message m = lo_message_deserialise(data.data(), data.size(), &result);
   if (m == nullptr) return r;
+  r.valid = true;
   r.types = lo_message_get_types(m);
   lo_arg** argv = lo_message_get_argv(m);
   // OSC arguments are 4-byte aligned, lo_arg is an 8-byte union: numbers are read as bytes.

@@ -5,7 +5,6 @@
 #include "stream/live_link_face.h"
 
 #include <gtest/gtest.h>
-#include <lo/lo.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/time.h>
@@ -22,6 +21,7 @@
 #include <vector>
 
 #include "loopback_udp.h"
+#include "osc_message.h"
 #include "test_faces.h"
 #include "util/error.h"
 
@@ -52,7 +52,7 @@ std::uint32_t BigEndian32(const std::uint8_t* p) {
 }
 
 // Splits an OSC bundle by hand (the format is 8 bytes "#bundle\0", an 8-byte time tag, then
-// size-prefixed elements) and decodes each element with lo_message_deserialise.
+// size-prefixed elements) and decodes each element as a message (osc_message.h).
 Bundle Decode(std::vector<std::uint8_t> data) {
   Bundle b;
   EXPECT_GE(data.size(), 16u);
@@ -66,27 +66,16 @@ Bundle Decode(std::vector<std::uint8_t> data) {
     at += 4;
     EXPECT_LE(at + size, data.size());
     if (at + size > data.size()) break;
+    const OscReply r = DecodeOsc(std::vector<std::uint8_t>(data.begin() + static_cast<std::ptrdiff_t>(at),
+                                                           data.begin() + static_cast<std::ptrdiff_t>(at + size)));
+    EXPECT_TRUE(r.valid) << "liblo cannot decode the element at byte " << at;
     Message m;
-    m.path = lo_get_path(data.data() + at, size);
-    int result = 0;
-    lo_message msg = lo_message_deserialise(data.data() + at, size, &result);
-    EXPECT_NE(msg, nullptr) << "liblo error " << result;
-    if (msg) {
-      m.types = lo_message_get_types(msg);
-      lo_arg** argv = lo_message_get_argv(msg);
-      // OSC arguments are 4-byte aligned, lo_arg is an 8-byte union: read through bytes.
-      for (size_t k = 0; k < m.types.size(); ++k) {
-        if (m.types[k] == 's' && m.s.empty()) m.s = reinterpret_cast<const char*>(argv[k]);
-        if (m.types[k] == 'f') {
-          float v;
-          std::memcpy(&v, argv[k], sizeof v);
-          m.floats.push_back(v);
-        }
-        if (m.types[k] == 'i' && k == m.types.find('i')) std::memcpy(&m.i, argv[k], sizeof m.i);
-      }
-      if (!m.floats.empty()) m.f = m.floats[0];
-      lo_message_free(msg);
-    }
+    m.path = r.path;
+    m.types = r.types;
+    if (!r.strings.empty()) m.s = r.strings.front();
+    m.floats = r.floats;
+    if (!m.floats.empty()) m.f = m.floats.front();
+    if (!r.ints.empty()) m.i = r.ints.front();
     b.messages.push_back(m);
     at += size;
   }
