@@ -1,18 +1,15 @@
-// Small text helpers shared by the TRC and wide-CSV readers: lines, fields and strict numbers,
-// with messages that name the file, line and column.
+// Number and sample helpers shared by the TRC and wide-CSV readers, with messages that name the
+// file, line and column (lines, fields and trimming: util/csv.h).
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "interchange/marker_trajectories.h"
+#include "util/csv.h"
 
 namespace facecap::interchange_detail {
 
-// Lines without their '\n' / "\r\n".
-std::vector<std::string> SplitLines(const std::string& text);
-std::vector<std::string> SplitFields(const std::string& line, char delimiter);
-std::string TrimSpaces(const std::string& s);
 bool IsBlank(const std::string& s);
 // A sample value: false for an empty field or NaN (a missing sample); throws InputError
 // "<source>:<line>: column <c>: '<text>' is not a number" for anything else that is not a number.

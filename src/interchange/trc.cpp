@@ -13,7 +13,7 @@ using namespace interchange_detail;
 
 MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, const TrajectoryReadOptions& options) {
   const std::vector<std::string> lines = SplitLines(text);
-  if (lines.empty() || TrimSpaces(lines[0]).rfind("PathFileType", 0) != 0) {
+  if (lines.empty() || Trim(lines[0]).rfind("PathFileType", 0) != 0) {
     throw InputError(source + ": not a TRC file (the first line must start with PathFileType)");
   }
   if (lines.size() < 5) {
@@ -23,8 +23,8 @@ MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, 
   const std::vector<std::string> values = SplitFields(lines[2], '\t');
   std::map<std::string, std::string> header;
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    const std::string k = TrimSpaces(keys[i]);
-    if (!k.empty()) header[k] = i < values.size() ? TrimSpaces(values[i]) : std::string();
+    const std::string k = Trim(keys[i]);
+    if (!k.empty()) header[k] = i < values.size() ? Trim(values[i]) : std::string();
   }
   auto need = [&](const char* key) -> const std::string& {
     const auto it = header.find(key);
@@ -55,7 +55,7 @@ MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, 
   t.source_units = units;
   for (int j = 0; j < n; ++j) {
     const std::size_t c = 2 + 3 * static_cast<std::size_t>(j);
-    const std::string name = c < name_fields.size() ? TrimSpaces(name_fields[c]) : std::string();
+    const std::string name = c < name_fields.size() ? Trim(name_fields[c]) : std::string();
     if (name.empty()) {
       throw InputError(source + ":4: NumMarkers is " + std::to_string(n) + " but the marker-name line has no name for marker " +
                        std::to_string(j + 1) + " (column " + std::to_string(c + 1) + ")");

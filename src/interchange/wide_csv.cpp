@@ -27,7 +27,7 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
   std::vector<std::string> order;
   std::map<std::string, Columns> cols;
   for (std::size_t i = 0; i < header.size(); ++i) {
-    const std::string h = TrimSpaces(header[i]);
+    const std::string h = Trim(header[i]);
     const int col = static_cast<int>(i);
     if (h == "time" || h == "time_s") {
       if (time_col >= 0) throw InputError(source + ":" + std::to_string(first + 1) + ": two time columns");
@@ -78,7 +78,7 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
     }
     const double time = ParseNumber(f[static_cast<std::size_t>(time_col)], source, line, "time");
     if (!t.time_s.empty() && !(time > t.time_s.back())) {
-      throw InputError(source + ":" + std::to_string(line) + ": time " + TrimSpaces(f[static_cast<std::size_t>(time_col)]) +
+      throw InputError(source + ":" + std::to_string(line) + ": time " + Trim(f[static_cast<std::size_t>(time_col)]) +
                        " does not come after the previous row's");
     }
     for (int j = 0; j < n; ++j) {

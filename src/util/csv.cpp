@@ -8,7 +8,32 @@
 #include "util/file_util.h"
 
 namespace facecap {
-namespace {
+
+std::vector<std::string> SplitLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(start, end - start);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(std::move(line));
+    start = end + 1;
+  }
+  return lines;
+}
+
+std::vector<std::string> SplitFields(const std::string& line, char delimiter) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = line.find(delimiter, start);
+    out.push_back(line.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return out;
+}
 
 std::string Trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
@@ -25,12 +50,12 @@ bool ParseDouble(const std::string& text, double* out) {
   return ec == std::errc() && ptr == t.data() + t.size();
 }
 
-std::vector<std::string> SplitFields(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
-  if (!line.empty() && line.back() == ',') fields.push_back("");
+namespace {
+
+// A comma-separated line's fields, each trimmed.
+std::vector<std::string> TrimmedFields(const std::string& line) {
+  std::vector<std::string> fields = SplitFields(line, ',');
+  for (std::string& f : fields) f = Trim(f);
   return fields;
 }
 
@@ -47,7 +72,7 @@ NamedPoints ParsePointsCsv(const std::string& text, const std::string& source, b
     ++line_no;
     const std::string trimmed = Trim(line);
     if (trimmed.empty() || trimmed[0] == '#') continue;
-    const std::vector<std::string> f = SplitFields(trimmed);
+    const std::vector<std::string> f = TrimmedFields(trimmed);
     const bool named = allow_names && f.size() == 4;
     const size_t offset = named ? 1 : 0;
     double v[3];
@@ -117,7 +142,7 @@ CsvTable ParseCsvTable(const std::string& text, const std::string& source) {
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;
-    std::vector<std::string> f = SplitFields(line);
+    std::vector<std::string> f = TrimmedFields(line);
     if (!have_header) {
       table.columns = std::move(f);
       have_header = true;

@@ -24,6 +24,16 @@ NamedPoints ParsePointsCsv(const std::string& text, const std::string& source, b
 void WritePointsCsv(const Eigen::Matrix3Xd& points, const std::filesystem::path& path,
                     const std::vector<std::string>& header = {"x", "y", "z"});
 
+// Text helpers of every CSV-like reader (here and interchange/'s TRC and wide CSV).
+// Lines without their '\n' / "\r\n".
+std::vector<std::string> SplitLines(const std::string& text);
+// The fields between delimiters, as they are ("a,,b," gives "a", "", "b", "").
+std::vector<std::string> SplitFields(const std::string& line, char delimiter);
+std::string Trim(const std::string& s);  // spaces, tabs and '\r' at both ends
+// The whole text (trimmed) is a number (std::from_chars, a leading '+' allowed; "nan" and "inf"
+// read as such).
+bool ParseDouble(const std::string& text, double* value);
+
 // A table: its first non-blank line names the columns, each later non-blank line is a row of as
 // many fields (an InputError "<source>:<line>: expected N fields, found M" otherwise).
 struct CsvTable {
