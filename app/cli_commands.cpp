@@ -423,6 +423,7 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
         a->templ.empty() ? TemplateForFace(LoadFace(a->face).face) : MarkerTemplate::Load(a->templ);
     const BlobDetector detector(&predicate);
     std::vector<StereoBlobs> frames;
+    Image scratch;
     int width = 0, height = 0;
     {
       std::unique_ptr<StereoSource> source = OpenStereoSource(spec);
@@ -435,8 +436,15 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
         width = f->left.image.width;
         height = f->left.image.height;
         StereoBlobs b;
-        for (const Blob& blob : detector.Detect(f->left.image)) b.left.emplace_back(blob.x, blob.y);
-        for (const Blob& blob : detector.Detect(f->right.image)) b.right.emplace_back(blob.x, blob.y);
+        // Decoded frames by each pixel pair's chroma, not by luma as the tracker: over a take the
+        // noise averages out, while luma's bias on the lip and chin stickers (the dark lines
+        // beside them) would turn the rig (docs/method.md "Calibration from the stickers").
+        for (const Blob& blob : DetectAsTracked(detector, f->left.image, &scratch, ChromaSampling::kHalfHorizontal)) {
+          b.left.emplace_back(blob.x, blob.y);
+        }
+        for (const Blob& blob : DetectAsTracked(detector, f->right.image, &scratch, ChromaSampling::kHalfHorizontal)) {
+          b.right.emplace_back(blob.x, blob.y);
+        }
         frames.push_back(std::move(b));
       }
     }

@@ -456,6 +456,28 @@ TEST(Cli, ProcessNamesADamagedTruthFile) {
 
 // The rig from the stickers of a take with head motion, with a typed focal length and the
 // measured distance between the eye corners, against the rig that rendered it.
+// Through Motion-JPEG (4:2:0 chroma) the calibration reads each sticker as a pixel pair's
+// chroma, noisier than luma but without the bias dark lines beside the lip and chin stickers
+// give luma, which the weakly seen turn would take up (docs/method.md "Calibration from the
+// stickers"; by luma the pose of this take comes out 0.65° off).
+TEST(Cli, CalibrateMarkersHoldsThroughMotionJpeg) {
+  const fs::path dir = TestTempDir();
+  const std::string session = Quote((dir / "s").string());
+  RunResult r = RunCli("synth --performance all --frames 450 --noise 2 --jpeg-quality 90 --out " + session);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path out = dir / "rig.yml";
+  r = RunCli("calibrate-markers " + session + " --intrinsics " + Quote((dir / "s" / "calib.yml").string()) +
+             " --baseline-mm 150 --out " + Quote(out.string()) + " --compare " +
+             Quote((dir / "s" / "calib.yml").string()) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json s = ParseJson(r.out, "stdout");
+  std::cout << "Motion-JPEG 90: rotation " << s["compared_with"]["rotation_deg"].get<double>() << " deg, epipolar RMS "
+            << s["epipolar_rms_px"].get<double>() << " px\n";
+  EXPECT_LT(s["epipolar_rms_px"].get<double>(), 0.3);
+  EXPECT_LT(s["compared_with"]["rotation_deg"].get<double>(), 0.2);
+  EXPECT_LT(s["compared_with"]["baseline_direction_deg"].get<double>(), 0.3);
+}
+
 TEST(Cli, CalibrateMarkersRecoversTheRigOfASyntheticTake) {
   const fs::path dir = TestTempDir();
   const std::string session = Quote((dir / "s").string());

@@ -52,6 +52,7 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
   const BlobDetector detector(&predicate);
   std::vector<double> d[2][2];  // [view][x, y]: per frame, NaN where it cannot be measured
   std::vector<Eigen::Vector2d> previous[2];
+  Image scratch;
   double fps = 30.0;
   {
     std::unique_ptr<StereoSource> source = OpenStereoSource(videos);
@@ -62,7 +63,9 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
       if (!f) continue;
       for (int v = 0; v < 2; ++v) {
         std::vector<Eigen::Vector2d> now;
-        for (const Blob& b : detector.Detect(v == 0 ? f->left.image : f->right.image)) now.emplace_back(b.x, b.y);
+        for (const Blob& b : DetectAsTracked(detector, v == 0 ? f->left.image : f->right.image, &scratch)) {
+          now.emplace_back(b.x, b.y);
+        }
         std::vector<double> dx, dy;
         for (const Eigen::Vector2d& p : now) {
           double best = 15.0 * 15.0;  // px: farther is another sticker, or a new one

@@ -12,6 +12,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "capture/yuv.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -486,6 +487,13 @@ std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<Pix
     }
   }
   return MergeAndFilter(std::move(blobs), options_);
+}
+
+std::vector<Blob> DetectAsTracked(const BlobDetector& detector, const Image& image, Image* scratch,
+                                  ChromaSampling decoded) {
+  if (image.format != PixelFormat::kBgr || image.width % 2 != 0) return detector.Detect(image);
+  BgrToYuyv(image, scratch);
+  return detector.Detect(*scratch, {}, decoded);
 }
 
 void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, ChromaSampling sampling,

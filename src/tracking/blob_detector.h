@@ -86,6 +86,14 @@ class BlobDetector {
   mutable std::vector<Run> runs_;
 };
 
+// The blobs of one camera image as the tracker finds them (MarkerTracker::Track): a BGR image,
+// decoded from JPEG or a video, is first converted to the YUYV a camera sends (into `scratch`)
+// and its stickers placed with `decoded` (its chroma taken to be 4:2:0 by default). Offline
+// passes over whole takes (calibration from the stickers, the offset between two videos) use it
+// so that they see the centroids the tracker sees.
+std::vector<Blob> DetectAsTracked(const BlobDetector& detector, const Image& image, Image* scratch,
+                                  ChromaSampling decoded = ChromaSampling::kHalfBoth);
+
 // Same steps with OpenCV (cvtColor, per-pixel predicate via LUT/inRange, medianBlur,
 // connectedComponentsWithStats): the baseline for benchmarks.
 std::vector<Blob> DetectBlobsOpenCv(const Image& image, const ColourPredicate& predicate,
