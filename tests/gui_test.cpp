@@ -23,6 +23,7 @@
 #include "expression_chart.h"
 #include "main_window.h"
 #include "performer_calibration.h"
+#include "sticker_calibration.h"
 #include "tracking_panel.h"
 #include "loopback_udp.h"
 #include "osc_message.h"
@@ -623,6 +624,41 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   EXPECT_TRUE(WaitFor([&] { return window.stereo_view()->frame()->position == 9; }, 10.0));
   Pump(200);
   EXPECT_EQ(window.stereo_view()->frame()->position, 9);
+}
+
+// Tools ▸ Calibrate from the stickers: the performer's head motion over a take (counted in
+// frames shown) gives the pose between the cameras; fitted, reported against the calibration in
+// use, saved.
+TEST(Gui, CalibrationFromTheStickersFitsTheRigAndSavesIt) {
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  window.StartDemo();
+  ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown > 3; }, 30.0));
+  StickerCalibration* dialog = window.OpenStickerCalibration();
+  dialog->show();
+  dialog->SetSeconds(8.0);
+  dialog->SetBaseline(150.0);
+  QSignalSpy done(dialog, &StickerCalibration::Calibrated);
+  dialog->Start();
+  EXPECT_TRUE(dialog->collecting());
+  ASSERT_TRUE(WaitFor([&] { return !done.isEmpty(); }, 240.0)) << dialog->collected() << " frames collected";
+  ASSERT_TRUE(done.first().at(0).toBool()) << dialog->report().toStdString();
+  ASSERT_TRUE(dialog->calibration().has_value());
+  const StereoRig truth = window.stereo_view()->frame()->rig;
+  const StereoRig& rig = *dialog->calibration();
+  const double turn_deg = Eigen::AngleAxisd(rig.r * truth.r.transpose()).angle() * 180.0 / 3.14159265358979;
+  EXPECT_LT(turn_deg, 0.5) << dialog->report().toStdString();
+  EXPECT_NEAR(rig.baseline_mm(), 150.0, 1e-6);
+  EXPECT_TRUE(dialog->report().contains("Against the calibration in use")) << dialog->report().toStdString();
+  if (const char* shots = std::getenv("FACECAP_SCREENSHOT_DIR"); shots && *shots) {
+    dialog->grab().save(QString(shots) + "/gui_sticker_calibration.png");
+  }
+  const auto path = TestTempDir() / "stickers.yml";
+  EXPECT_EQ(dialog->SaveTo(QString::fromStdString(path.string())), QString());
+  EXPECT_NEAR(StereoRig::Load(path).baseline_mm(), 150.0, 1e-6);
+  EXPECT_FALSE(dialog->SaveTo(QString::fromStdString((TestTempDir() / "no" / "such" / "x.yml").string())).isEmpty());
 }
 
 // Two image folders from another recorder replay as a session does: the timeline scrubs them and

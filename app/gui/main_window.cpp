@@ -25,6 +25,7 @@
 #include <cstring>
 
 #include "calibration_wizard.h"
+#include "sticker_calibration.h"
 #include "performer_calibration.h"
 #include "capture/camera_stream.h"
 #include "gltf/gltf_export.h"
@@ -381,6 +382,7 @@ void MainWindow::BuildMenus() {
     connect(this, &MainWindow::FrameShown, wizard, &CalibrationWizard::SetFrame);
     wizard->show();
   });
+  tools->addAction(tr("Calibrate from the &stickers…"), this, [this] { OpenStickerCalibration()->show(); });
 
   view_menu_ = menuBar()->addMenu(tr("&View"));
   auto overlay = [this](const QString& label, bool StereoView::Overlays::*field, const char* name) {
@@ -407,7 +409,7 @@ void MainWindow::BuildMenus() {
   brush->setObjectName("brush_cameras");
   connect(brush, &QAction::toggled, this, [this](bool on) {
     stereo_view_->SetBrushMode(on);
-    worker_->SetRawWanted(on);
+    worker_->SetRawWanted(on || (sticker_calibration_ != nullptr && sticker_calibration_->collecting()));
     if (on) {
       tracking_panel_->raise();
       statusBar()->showMessage(tr("Brush on a camera view: left-drag over a sticker, right-drag over "
@@ -970,6 +972,20 @@ QString MainWindow::SaveTemplate(const QString& path) {
   const QString error = OnWorker([&] { return worker_->SaveTemplate(path); });
   if (error.isEmpty()) performer_path_ = QFileInfo(path).dir().filePath("performer.json");
   return error;
+}
+
+StickerCalibration* MainWindow::OpenStickerCalibration() {
+  if (sticker_calibration_ == nullptr) {
+    sticker_calibration_ =
+        new StickerCalibration(TemplateForFace(loaded_->face), tracking_panel_->predicate(), this);
+    connect(this, &MainWindow::FrameShown, sticker_calibration_, &StickerCalibration::SetFrame);
+    // The dialog reads the frames as captured while it collects (as brushing does).
+    connect(sticker_calibration_, &StickerCalibration::CollectingChanged, this, [this](bool on) {
+      const QAction* brush = findChild<QAction*>("brush_cameras");
+      worker_->SetRawWanted(on || (brush != nullptr && brush->isChecked()));
+    });
+  }
+  return sticker_calibration_;
 }
 
 PerformerCalibration* MainWindow::OpenPerformerCalibration() {

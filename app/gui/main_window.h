@@ -41,6 +41,7 @@ namespace facecap {
 
 class MuscleEditor;
 class PerformerCalibration;
+class StickerCalibration;
 class TrackingPanel;
 // Frame-to-face figures since the source was opened (or since ResetMeasurement()).
 struct LiveMeasurement {
@@ -147,6 +148,8 @@ class MainWindow : public QMainWindow {
   // fitted performer is saved to performer_path(): performer.json beside the marker template last
   // saved or loaded, or where the user says when there is none.
   PerformerCalibration* OpenPerformerCalibration();
+  // Tools ▸ Calibrate from the stickers (created on first use, fed the frames shown).
+  StickerCalibration* OpenStickerCalibration();
   void SetPerformerPath(const QString& path) { performer_path_ = path; }
   // Solves with a performer file from now on (File ▸ Load performer…); "" or the error.
   QString LoadPerformer(const QString& path);
@@ -190,6 +193,7 @@ class MainWindow : public QMainWindow {
   QThread worker_thread_;
   PipelineWorker* worker_ = nullptr;
   PerformerCalibration* performer_calibration_ = nullptr;
+  StickerCalibration* sticker_calibration_ = nullptr;
   QString performer_path_;
   SourceRequest request_;
   bool capturing_ = false;
