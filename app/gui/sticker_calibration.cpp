@@ -11,6 +11,19 @@
 #include <numbers>
 
 namespace facecap {
+namespace {
+
+// Widgets side by side on one form row, left-aligned.
+QWidget* Row(std::initializer_list<QWidget*> widgets) {
+  auto* row = new QWidget;
+  auto* h = new QHBoxLayout(row);
+  h->setContentsMargins(0, 0, 0, 0);
+  for (QWidget* w : widgets) h->addWidget(w);
+  h->addStretch(1);
+  return row;
+}
+
+}  // namespace
 
 StickerCalibration::StickerCalibration(MarkerTemplate templ, ColourPredicate predicate, QWidget* parent)
     : QDialog(parent), template_(std::move(templ)), predicate_(std::move(predicate)) {
@@ -38,17 +51,10 @@ StickerCalibration::StickerCalibration(MarkerTemplate templ, ColourPredicate pre
   focal_->setRange(50.0, 10000.0);
   focal_->setValue(770.0);
   focal_->setSuffix(" px");
-  auto* intrinsics = new QWidget;
-  auto* ih = new QHBoxLayout(intrinsics);
-  ih->setContentsMargins(0, 0, 0, 0);
-  ih->addWidget(current_intrinsics_);
-  ih->addWidget(typed_focal_);
-  ih->addWidget(focal_);
-  ih->addStretch(1);
   auto* intrinsics_group = new QButtonGroup(this);
   intrinsics_group->addButton(current_intrinsics_);
   intrinsics_group->addButton(typed_focal_);
-  form->addRow(tr("Intrinsics"), intrinsics);
+  form->addRow(tr("Intrinsics"), Row({current_intrinsics_, typed_focal_, focal_}));
 
   by_stickers_ = new QRadioButton(tr("between"));
   by_baseline_ = new QRadioButton(tr("or the lenses"));
@@ -69,21 +75,11 @@ StickerCalibration::StickerCalibration(MarkerTemplate templ, ColourPredicate pre
   baseline_->setRange(10.0, 2000.0);
   baseline_->setValue(150.0);
   baseline_->setSuffix(" mm apart");
-  auto* scale = new QWidget;
-  auto* sh = new QHBoxLayout(scale);
-  sh->setContentsMargins(0, 0, 0, 0);
-  sh->addWidget(by_stickers_);
-  sh->addWidget(sticker_a_);
-  sh->addWidget(new QLabel(tr("and")));
-  sh->addWidget(sticker_b_);
-  sh->addWidget(sticker_mm_);
-  sh->addWidget(by_baseline_);
-  sh->addWidget(baseline_);
-  sh->addStretch(1);
   auto* scale_group = new QButtonGroup(this);
   scale_group->addButton(by_stickers_);
   scale_group->addButton(by_baseline_);
-  form->addRow(tr("Scale: measured"), scale);
+  form->addRow(tr("Scale: measured"),
+               Row({by_stickers_, sticker_a_, new QLabel(tr("and")), sticker_b_, sticker_mm_, by_baseline_, baseline_}));
   layout->addLayout(form);
 
   progress_ = new QProgressBar;
