@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <fstream>
 #include <limits>
 #include <random>
@@ -63,6 +64,33 @@ TEST(ColourPredicate, DefaultBlueAcceptsStickersNotSkinOrGrey) {
   EXPECT_FALSE(p.Test(skin.y, skin.u, skin.v));
   EXPECT_FALSE(p.Test(grey.y, grey.u, grey.v));
   EXPECT_FALSE(p.Test(5, blue.u, blue.v)) << "too dark: outside the luminance window";
+}
+
+// A sticker that compressed chroma has blurred into the skin (measured at Motion-JPEG 75: chroma
+// 7 within 25° of blue, beside skin of chroma 18 at 140°) is not blue enough for the default
+// predicate but is bluer than the skin; shadowed skin (its chroma scaled down) and grey wall are
+// not.
+TEST(ColourPredicate, RelativeToTheSkinAcceptsAFadedStickerNotAShadow) {
+  const ColourPredicate p = ColourPredicate::DefaultBlue();
+  const double blue = std::atan2(-21.0, 127.0);
+  EXPECT_NEAR(p.MeanHue(), blue, 0.1) << "within a few degrees (the table ends at the chroma range)";
+  EXPECT_TRUE(std::isnan(ColourPredicate().MeanHue())) << "accepting nothing, it has no hue";
+  auto at = [&](double chroma, double from_blue_deg) {
+    const double a = blue + from_blue_deg * std::numbers::pi / 180.0;
+    return std::pair<std::uint8_t, std::uint8_t>(static_cast<std::uint8_t>(std::lround(128 + chroma * std::cos(a))),
+                                                 static_cast<std::uint8_t>(std::lround(128 + chroma * std::sin(a))));
+  };
+  const auto [su, sv] = at(18.0, 140.0);  // skin
+  const auto [fu, fv] = at(7.0, 25.0);    // the faded sticker
+  const auto [hu, hv] = at(9.0, 140.0);   // the skin in a shadow: half its chroma
+  EXPECT_FALSE(p.Test(60, fu, fv)) << "too faint for the default predicate";
+  const ColourPredicate relative = p.RelativeTo(su, sv, p.MeanHue(), 12.0, 30.0 * std::numbers::pi / 180.0);
+  EXPECT_TRUE(relative.Test(60, fu, fv));
+  EXPECT_FALSE(relative.Test(60, hu, hv)) << "a shadow only scales the skin's chroma";
+  EXPECT_FALSE(relative.Test(100, su, sv)) << "the skin itself";
+  const YuvSample grey = BgrToYuv(194, 204, 199);  // the synthetic wall
+  EXPECT_FALSE(relative.Test(grey.y, grey.u, grey.v));
+  EXPECT_FALSE(relative.Test(5, fu, fv)) << "the luma window stays";
 }
 
 TEST(ColourPredicate, TrainingLearnsAColourAndExcludesNegatives) {

@@ -489,6 +489,33 @@ std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<Pix
   return MergeAndFilter(std::move(blobs), options_);
 }
 
+bool MedianChroma(const Image& image, const PixelRect& rect_in, std::uint8_t* u, std::uint8_t* v) {
+  const PixelRect rect = rect_in.Clipped(image.width, image.height);
+  if (rect.empty()) return false;
+  std::array<int, 256> cu{}, cv{};
+  int n = 0;
+  for (int y = rect.y0; y < rect.y1; ++y) {
+    const std::uint8_t* row = image.row(y);
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      const YuvSample p = PixelYuv(image, row, x);
+      ++cu[p.u];
+      ++cv[p.v];
+      ++n;
+    }
+  }
+  auto median = [n](const std::array<int, 256>& c) {
+    int seen = 0;
+    for (int b = 0; b < 256; ++b) {
+      seen += c[b];
+      if (2 * seen > n) return static_cast<std::uint8_t>(b);
+    }
+    return static_cast<std::uint8_t>(255);
+  };
+  *u = median(cu);
+  *v = median(cv);
+  return true;
+}
+
 std::vector<Blob> DetectAsTracked(const BlobDetector& detector, const Image& image, Image* scratch,
                                   ChromaSampling decoded) {
   if (image.format != PixelFormat::kBgr || image.width % 2 != 0) return detector.Detect(image);

@@ -86,6 +86,10 @@ class BlobDetector {
   mutable std::vector<Run> runs_;
 };
 
+// The median U and V over a region of a YUYV/UYVY/BGR image (the background of a search region:
+// a sticker covers a small part of it). False for an empty region.
+bool MedianChroma(const Image& image, const PixelRect& rect, std::uint8_t* u, std::uint8_t* v);
+
 // The blobs of one camera image as the tracker finds them (MarkerTracker::Track): a BGR image,
 // decoded from JPEG or a video, is first converted to the YUYV a camera sends (into `scratch`)
 // and its stickers placed with `decoded` (its chroma taken to be 4:2:0 by default). Offline

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "capture/yuv.h"
@@ -123,6 +124,38 @@ ColourPredicate::ChromaBox ColourPredicate::ChromaBounds() const {
     }
   }
   return b;
+}
+
+double ColourPredicate::MeanHue() const {
+  double su = 0.0, sv = 0.0;
+  for (int cu = 0; cu < kCells; ++cu) {
+    for (int cv = 0; cv < kCells; ++cv) {
+      if (!table_[(cu << kBits) | cv]) continue;
+      const double du = (cu + 0.5) * (256.0 / kCells) - 128.0, dv = (cv + 0.5) * (256.0 / kCells) - 128.0;
+      const double r = std::hypot(du, dv);
+      if (r < 4.0) continue;  // grey: no direction
+      su += du / r;
+      sv += dv / r;
+    }
+  }
+  if (su == 0.0 && sv == 0.0) return std::numeric_limits<double>::quiet_NaN();
+  return std::atan2(sv, su);
+}
+
+ColourPredicate ColourPredicate::RelativeTo(std::uint8_t u_background, std::uint8_t v_background, double hue,
+                                            double min_contrast, double max_angle) const {
+  ColourPredicate p;
+  p.y_min_ = y_min_;
+  p.y_max_ = y_max_;
+  for (int cu = 0; cu < kCells; ++cu) {
+    for (int cv = 0; cv < kCells; ++cv) {
+      const double du = (cu + 0.5) * (256.0 / kCells) - u_background;
+      const double dv = (cv + 0.5) * (256.0 / kCells) - v_background;
+      const double diff = std::remainder(std::atan2(dv, du) - hue, 2.0 * std::numbers::pi);
+      p.table_[(cu << kBits) | cv] = std::hypot(du, dv) >= min_contrast && std::abs(diff) <= max_angle ? 1 : 0;
+    }
+  }
+  return p;
 }
 
 std::string ColourPredicate::ToJson() const {

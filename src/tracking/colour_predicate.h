@@ -62,6 +62,15 @@ class ColourPredicate {
     std::uint8_t u_min = 255, u_max = 0, v_min = 255, v_max = 0;
   };
   ChromaBox ChromaBounds() const;
+  // The predicate's hue: the mean direction about grey (U = V = 128) of its accepted cells,
+  // radians (atan2(V − 128, U − 128)); NaN when it accepts no coloured cell.
+  double MeanHue() const;
+  // Colours that differ from a background's chroma (U, V) toward `hue` (radians) by at least
+  // `min_contrast` levels, within `max_angle` (radians) of it; this predicate's luma window. A
+  // sticker whose colour a webcam's compressed chroma has blurred into the skin around it is
+  // still bluer than that skin, while a shadow on skin only scales the skin's own chroma.
+  ColourPredicate RelativeTo(std::uint8_t u_background, std::uint8_t v_background, double hue, double min_contrast,
+                             double max_angle) const;
 
   // Serialisation ("format": "facecap.predicate", version 1).
   std::string ToJson() const;

@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "capture/yuv.h"
@@ -33,6 +35,9 @@ void TrackerOptions::Validate() const {
   if (!(readout_ms >= 0.0 && readout_ms <= 1000.0)) throw InputError("tracker: readout_ms must lie in [0, 1000]");
   if (!(partial_area_fraction >= 0.0 && partial_area_fraction < 1.0)) {
     throw InputError("tracker: partial_area_fraction must lie in [0, 1)");
+  }
+  if (!(rescue_contrast >= 0.0 && rescue_angle_deg > 0.0 && rescue_angle_deg <= 180.0)) {
+    throw InputError("tracker: rescue_contrast must be >= 0 (0: off) and rescue_angle_deg in (0, 180]");
   }
   if (!(max_epipolar_px > 0 && max_reprojection_px > 0 && max_neutral_deviation_mm > 0)) {
     throw InputError("tracker: thresholds must be > 0");
@@ -354,6 +359,42 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       }
     }
     assigned[v] = SolveAssignment(cost, kForbidden);
+    // A marker with no blob in its region may still be there, too faint for the predicate: a
+    // webcam's compressed chroma blurs a small, obliquely seen sticker into the skin around it.
+    // It is looked for again as a colour that differs from the region's own background toward
+    // the predicate's hue (ColourPredicate::RelativeTo; a shadow only scales the skin's chroma).
+    if (options_.rescue_contrast > 0.0) {
+      double hue = std::numeric_limits<double>::quiet_NaN();
+      for (int m = 0; m < n; ++m) {
+        // Only a track that goes on (found in the previous frame), near where it was going: the
+        // rescue follows a sticker that faded, it does not search for a lost one.
+        if (assigned[v][m] >= 0 || template_.markers[m].lost) continue;
+        if (std::isnan(hue)) hue = predicate_.MeanHue();
+        if (std::isnan(hue)) break;
+        const PixelRect r = Around(predicted[m][v], options_.search_radius_px);
+        std::uint8_t u_bg = 128, v_bg = 128;
+        if (!MedianChroma(*images[v], r, &u_bg, &v_bg)) continue;
+        const ColourPredicate relative = predicate_.RelativeTo(
+            u_bg, v_bg, hue, options_.rescue_contrast, options_.rescue_angle_deg * std::numbers::pi / 180.0);
+        const BlobDetector rescue(&relative, options_.blobs);
+        int best = -1;
+        double best_d = options_.search_radius_px;
+        const std::vector<Blob> found = rescue.Detect(*images[v], {r}, sampling_[v]);
+        for (size_t b = 0; b < found.size(); ++b) {
+          const double d = (Eigen::Vector2d(found[b].x, found[b].y) - predicted[m][v]).norm();
+          // Not another sticker's blob (or its rim).
+          const bool taken = std::any_of(blobs.begin(), blobs.end(), [&](const Blob& o) {
+            return found[b].x >= o.bbox.x0 - 2 && found[b].x <= o.bbox.x1 + 2 && found[b].y >= o.bbox.y0 - 2 &&
+                   found[b].y <= o.bbox.y1 + 2;
+          });
+          if (d <= best_d && !taken) best = static_cast<int>(b), best_d = d;
+        }
+        if (best >= 0) {
+          blobs.push_back(found[static_cast<size_t>(best)]);
+          assigned[v][m] = static_cast<int>(blobs.size()) - 1;
+        }
+      }
+    }
     (v == 0 ? result->left_candidates : result->right_candidates) = std::move(blobs);
   }
 

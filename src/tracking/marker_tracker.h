@@ -61,7 +61,12 @@ struct TrackerOptions {
   ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth;
   // A marker whose blob in either view has less than this fraction of its usual area (a running
   // mean over the frames it was found in) is taken as partly hidden and flagged lost.
-  double partial_area_fraction = 0.35;
+  double partial_area_fraction = 0.25;
+  // A marker with no blob in its search region is looked for again as a colour that differs from
+  // the region's median chroma by at least `rescue_contrast` levels within `rescue_angle_deg` of
+  // the predicate's hue (ColourPredicate::RelativeTo); 0 turns this off.
+  double rescue_contrast = 12.0;
+  double rescue_angle_deg = 30.0;
   void Validate() const;
 };
 
