@@ -323,10 +323,10 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     // Decoded JPEG or video: the chroma of a sticker a few pixels wide is blurred over twice its
     // size and shaped by the 8×8 blocks, while the luma keeps its edge. Luma places the sticker,
     // where the chroma says one is near (a fifth of the way from the background's chroma to the
-    // sticker's). The sticker's luma is that of the mask's darkest quarter (the blurred chroma's
-    // mask reaches over the skin around it, so its mean is too light). A pixel much darker than
-    // the sticker is something else beside it (the lip line, the mouth, a shadow's edge) and
-    // counts nothing.
+    // sticker's). The sticker's luma is that of the darkest quarter of the blob's interior (the
+    // blurred chroma's mask reaches over the skin around it, so its mean is too light). A pixel
+    // much darker than the sticker is something else beside it (the lip line, the mouth, a
+    // shadow's edge) and counts nothing.
     constexpr double kFootprint = 0.2, kDarker = 1.5;
     const auto quarter = static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, mask_luma.size() / 4));
     std::partial_sort(mask_luma.begin(), mask_luma.begin() + quarter, mask_luma.end());
