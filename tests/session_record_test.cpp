@@ -239,7 +239,7 @@ TEST(FileSources, VideoFilesPairFrameByFrame) {
   for (const char* name : {"left.avi", "right.avi"}) {
     cv::VideoWriter w((dir / name).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25,
                       cv::Size(64, 48));
-    if (!w.isOpened()) GTEST_SKIP() << "this OpenCV cannot write MJPG AVI";
+    ASSERT_TRUE(w.isOpened()) << "this OpenCV cannot write MJPG AVI";
     for (int k = 0; k < 6; ++k) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(k * 30, 0, 0)));
   }
   VideoFileSource source(dir / "left.avi", dir / "right.avi");

@@ -114,10 +114,6 @@ std::unique_ptr<StereoSource> OpenStereoSource(const SourceSpec& spec) {
   throw InputError("OpenStereoSource: unknown source kind");
 }
 
-}  // namespace facecap
-
-namespace facecap {
-
 std::unique_ptr<IndexedStereoSource> OpenSeekableRecording(const SourceSpec& spec, bool loop) {
   IndexedStereoSource::Options pacing;
   pacing.loop = loop;

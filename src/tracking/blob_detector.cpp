@@ -186,8 +186,11 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   const int ow = outer.width(), oh = outer.height();
   thread_local std::vector<std::uint8_t> dist, win, horizontal;
   thread_local std::vector<RingSample> ring;
-  thread_local std::vector<std::uint8_t> mask_luma;
-  mask_luma.clear();
+  // The interior's luma, for the coverage of decoded frames (ChromaSampling::kHalfBoth) only.
+  thread_local std::vector<std::uint8_t> interior_luma;
+  interior_luma.clear();
+  const bool packed = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy;
+  const bool by_luma = packed && sampling == ChromaSampling::kHalfBoth;
   thread_local std::vector<char> use;
   // The detector's mask over `outer` (0 outside its rect), read many times below.
   win.assign(static_cast<size_t>(ow) * oh, 0);
@@ -248,8 +251,8 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
       const YuvSample p = PixelYuv(image, row, x);
       // Scalar stores: a temporary Eigen::Vector3d here was written and re-read through the
       // stack with a store-forwarding stall (10 % of the centroid's time).
-      if (here) mask_luma.push_back(p.y);
       if (core) {
+        if (by_luma) interior_luma.push_back(p.y);
         sticker[0] += p.y;
         sticker[1] += p.u;
         sticker[2] += p.v;
@@ -302,7 +305,6 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
   }
   if ((sticker - bg.At(cx, cy)).squaredNorm() <= 400.0) return binary();  // colours < 20 levels apart
 
-  const bool packed = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy;
   const PixelRect support = grown(2);
   double sw = 0.0, sx = 0.0, sy = 0.0;
   auto add = [&](int x, int y, double w) {
@@ -319,7 +321,7 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     const double a = (c - back).dot(axis) / axis.squaredNorm();
     return (c - back - a * axis).norm() > kOffLine ? 0.0 : a;
   };
-  if (packed && sampling == ChromaSampling::kHalfBoth) {
+  if (by_luma) {
     // Decoded JPEG or video: the chroma of a sticker a few pixels wide is blurred over twice its
     // size and shaped by the 8×8 blocks, while the luma keeps its edge. Luma places the sticker,
     // where the chroma says one is near (a fifth of the way from the background's chroma to the
@@ -328,10 +330,10 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     // much darker than the sticker is something else beside it (the lip line, the mouth, a
     // shadow's edge) and counts nothing.
     constexpr double kFootprint = 0.2, kDarker = 1.5;
-    const auto quarter = static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, mask_luma.size() / 4));
-    std::partial_sort(mask_luma.begin(), mask_luma.begin() + quarter, mask_luma.end());
+    const auto quarter = static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, interior_luma.size() / 4));
+    std::partial_sort(interior_luma.begin(), interior_luma.begin() + quarter, interior_luma.end());
     double dark = 0.0;
-    for (std::ptrdiff_t i = 0; i < quarter; ++i) dark += mask_luma[static_cast<std::size_t>(i)];
+    for (std::ptrdiff_t i = 0; i < quarter; ++i) dark += interior_luma[static_cast<std::size_t>(i)];
     dark /= static_cast<double>(quarter);
     const Eigen::Vector3d back = bg.At(cx, cy);
     const Eigen::Vector2d chroma_axis = sticker.tail<2>() - back.tail<2>();
@@ -516,11 +518,21 @@ bool MedianChroma(const Image& image, const PixelRect& rect_in, std::uint8_t* u,
   return true;
 }
 
+const Image& AsTracked(const Image& image, Image* scratch, ChromaSampling decoded, ChromaSampling* sampling) {
+  if (image.format != PixelFormat::kBgr || image.width % 2 != 0) {
+    *sampling = ChromaSampling::kHalfHorizontal;
+    return image;
+  }
+  BgrToYuyv(image, scratch);
+  *sampling = decoded;
+  return *scratch;
+}
+
 std::vector<Blob> DetectAsTracked(const BlobDetector& detector, const Image& image, Image* scratch,
                                   ChromaSampling decoded) {
-  if (image.format != PixelFormat::kBgr || image.width % 2 != 0) return detector.Detect(image);
-  BgrToYuyv(image, scratch);
-  return detector.Detect(*scratch, {}, decoded);
+  ChromaSampling sampling = ChromaSampling::kHalfHorizontal;
+  const Image& tracked = AsTracked(image, scratch, decoded, &sampling);
+  return detector.Detect(tracked, {}, sampling);
 }
 
 void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, ChromaSampling sampling,

@@ -90,11 +90,15 @@ class BlobDetector {
 // a sticker covers a small part of it). False for an empty region.
 bool MedianChroma(const Image& image, const PixelRect& rect, std::uint8_t* u, std::uint8_t* v);
 
-// The blobs of one camera image as the tracker finds them (MarkerTracker::Track): a BGR image,
-// decoded from JPEG or a video, is first converted to the YUYV a camera sends (into `scratch`)
-// and its stickers placed with `decoded` (its chroma taken to be 4:2:0 by default). Offline
-// passes over whole takes (calibration from the stickers, the offset between two videos) use it
-// so that they see the centroids the tracker sees.
+// A camera image as the tracker reads it (MarkerTracker::Track): a BGR image of even width,
+// decoded from JPEG or a video, is converted to the YUYV a camera sends (into `scratch`, which is
+// returned) and its stickers are to be placed with `decoded` (its chroma taken to be 4:2:0 by
+// default); any other image is returned as it is, with its own sampling. `sampling` says which.
+const Image& AsTracked(const Image& image, Image* scratch, ChromaSampling decoded, ChromaSampling* sampling);
+
+// The blobs of one camera image as the tracker finds them (AsTracked). Offline passes over whole
+// takes (calibration from the stickers, the offset between two videos) use it so that they see
+// the centroids the tracker sees.
 std::vector<Blob> DetectAsTracked(const BlobDetector& detector, const Image& image, Image* scratch,
                                   ChromaSampling decoded = ChromaSampling::kHalfBoth);
 

@@ -102,28 +102,20 @@ TrackingResult MarkerTracker::Track(const StereoFrame& frame_in) {
   // to be decoded, with 4:2:0 chroma: the blob centroid then places each sticker by its luma
   // inside its chroma's footprint (ChromaSampling::kHalfBoth, docs/method.md §5.2).
   const StereoFrame* use = &frame_in;
-  const bool convert = (frame_in.left.image.format == PixelFormat::kBgr || frame_in.right.image.format == PixelFormat::kBgr) &&
-                       frame_in.left.image.width % 2 == 0 && frame_in.right.image.width % 2 == 0;
-  if (convert) {
-    converted_.left.timestamp_ns = frame_in.left.timestamp_ns;
-    converted_.right.timestamp_ns = frame_in.right.timestamp_ns;
-    converted_.left.sequence = frame_in.left.sequence;
-    converted_.right.sequence = frame_in.right.sequence;
-    converted_.sequence = frame_in.sequence;
-    for (const auto& [from, to] : {std::pair{&frame_in.left.image, &converted_.left.image},
-                                   std::pair{&frame_in.right.image, &converted_.right.image}}) {
-      if (from->format == PixelFormat::kBgr) {
-        BgrToYuyv(*from, to);
-      } else {
-        *to = *from;
-      }
-    }
-    use = &converted_;
-  }
-  // A BGR frame was decoded (JPEG, a video) or drawn: its chroma is taken to be 4:2:0.
+  const CameraFrame* in[2] = {&frame_in.left, &frame_in.right};
+  CameraFrame* out[2] = {&converted_.left, &converted_.right};
+  bool converted[2];
   for (int v = 0; v < 2; ++v) {
-    const bool decoded = (v == 0 ? frame_in.left : frame_in.right).image.format == PixelFormat::kBgr;
-    sampling_[v] = decoded ? options_.decoded_chroma : ChromaSampling::kHalfHorizontal;
+    converted[v] = &AsTracked(in[v]->image, &out[v]->image, options_.decoded_chroma, &sampling_[v]) != &in[v]->image;
+  }
+  if (converted[0] || converted[1]) {
+    for (int v = 0; v < 2; ++v) {
+      if (!converted[v]) out[v]->image = in[v]->image;  // a mixed pair: the other view as it came
+      out[v]->timestamp_ns = in[v]->timestamp_ns;
+      out[v]->sequence = in[v]->sequence;
+    }
+    converted_.sequence = frame_in.sequence;
+    use = &converted_;
   }
   const StereoFrame& frame = *use;
   TrackingResult result;
