@@ -45,6 +45,7 @@ struct SynthArgs {
   std::string performer = "self";
   std::uint64_t performer_seed = 0;
   WebcamOptions webcam;
+  std::vector<double> defocus;
   std::vector<double> distortion;
 };
 
@@ -127,7 +128,15 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--white-balance-wander", a->webcam.white_balance_wander,
                   "Automatic white balance: relative size of the blue and red gains' drift and jumps (e.g. 0.1)")
       ->capture_default_str();
+  cmd->add_option("--exposure-ms", a->webcam.exposure_ms,
+                  "Motion blur: the shutter stays open this long, centred on each frame's capture time (0: an instant)")
+      ->capture_default_str();
+  cmd->add_option("--defocus-px", a->defocus,
+                  "Defocus: the radius of the disc each point spreads over, pixels, LEFT[,RIGHT] (one value: both)")
+      ->delimiter(',')
+      ->expected(1, 2);
   cmd->callback([a]() {
+    if (!a->defocus.empty()) a->webcam.defocus_px = {a->defocus.front(), a->defocus.back()};
     const LoadedFace loaded = LoadFace(a->face);
     std::shared_ptr<const PerformerVariation> variation;
     if (a->performer == "random") {

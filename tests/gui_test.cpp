@@ -23,6 +23,7 @@
 #include "expression_chart.h"
 #include "main_window.h"
 #include "performer_calibration.h"
+#include "source_dialog.h"
 #include "sticker_calibration.h"
 #include "tracking_panel.h"
 #include "loopback_udp.h"
@@ -32,6 +33,7 @@
 #include "synth/stereo_rig.h"
 #include "test_faces.h"
 #include "tracking/marker_template.h"
+#include "util/error.h"
 
 namespace facecap {
 namespace {
@@ -364,6 +366,50 @@ TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
   EXPECT_EQ(window.expression_chart()->series_count(), 6);
   EXPECT_TRUE(window.expression_chart()->estimate_text().startsWith("Estimate: "));
   EXPECT_FALSE(window.expression_chart()->estimate_text().contains(QChar(0x2014)));
+}
+
+// Capture ▸ Source… offers the synthetic webcams' effects, and the synthetic performer seen
+// through them (Motion-JPEG 75, the right camera 16 ms ahead, a 20 ms rolling shutter, the
+// automatic controls wandering) is tracked and solved: its frames arrive as the decoded JPEG's
+// BGR, each camera stamped by its own clock.
+TEST(Gui, TheSyntheticPerformerIsSeenThroughWebcams) {
+  SourceRequest current;
+  current.fps = 30.0;
+  current.webcam.right_offset_ms = 16.0;
+  current.webcam.jpeg_quality = 75;
+  current.webcam.readout_ms = 20.0;
+  current.webcam.exposure_wander = 0.15;
+  current.webcam.white_balance_wander = 0.1;
+  SourceDialog dialog(current);
+  const SourceRequest r = dialog.request();
+  EXPECT_EQ(r.kind, SourceRequest::Kind::kSynthetic);
+  EXPECT_EQ(r.webcam.jpeg_quality, 75);
+  EXPECT_DOUBLE_EQ(r.webcam.right_offset_ms, 16.0);
+  EXPECT_DOUBLE_EQ(r.webcam.readout_ms, 20.0);
+  EXPECT_NEAR(r.webcam.exposure_wander, 0.15, 1e-9);
+  EXPECT_NEAR(r.webcam.white_balance_wander, 0.1, 1e-9);
+  EXPECT_EQ(r.webcam.exposure_ms, 0.0);
+  EXPECT_EQ(r.webcam.defocus_px[1], 0.0);
+  EXPECT_THROW(WebcamOptions::Parse("jpeg_quality=75,shutter=3"), InputError) << "an unknown key is named";
+  EXPECT_THROW(WebcamOptions::Parse("readout_ms=fast"), InputError);
+  EXPECT_EQ(WebcamOptions::Parse("jpeg_quality=75, defocus_right_px=1.5").defocus_px[1], 1.5);
+
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  window.worker()->SetRawWanted(true);
+  window.OpenSource(r);
+  ASSERT_TRUE(WaitForSolvedFrames(window, 180.0));
+  const auto frame = window.stereo_view()->frame();
+  ASSERT_TRUE(frame && frame->raw);
+  EXPECT_EQ(frame->raw->left.image.format, PixelFormat::kBgr);
+  EXPECT_NEAR(1e-6 * static_cast<double>(frame->raw->right.timestamp_ns - frame->raw->left.timestamp_ns), 16.0, 0.1);
+  const TrackingResult& t = frame->record.tracking_result;
+  int found = 0;
+  for (bool lost : t.lost) found += !lost;
+  EXPECT_GE(found, static_cast<int>(t.lost.size()) - 1) << "Motion-JPEG 75 loses at most a sticker now and then";
+  EXPECT_TRUE(window.last_source_error().isEmpty()) << window.last_source_error().toStdString();
 }
 
 TEST(Gui, PerformerCalibrationPromptsEachPoseFitsAndSavesThePerformer) {

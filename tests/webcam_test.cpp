@@ -148,7 +148,8 @@ TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
 ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name,
                        double k1 = 0.0, const std::string& calib = "", double readout_ms = 0.0,
                        double compensate_readout_ms = 0.0, int jpeg_quality = 0,
-                       ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth) {
+                       ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth, double exposure_ms = 0.0,
+                       double right_defocus_px = 0.0) {
   SynthOptions o;
   o.noise_sigma = 1.0;
   o.head_motion.enabled = true;
@@ -157,6 +158,8 @@ ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, con
   o.webcam.readout_ms = readout_ms;
   o.webcam.right_offset_ms = offset_ms;
   o.webcam.jpeg_quality = jpeg_quality;
+  o.webcam.exposure_ms = exposure_ms;
+  o.webcam.defocus_px[1] = right_defocus_px;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
   SynthSessionOptions so;
   so.frames = 100;
@@ -261,6 +264,120 @@ TEST(Webcam, ARollingShutterReadsRowsOutInTurnAndTheTrackerUndoesIt) {
   EXPECT_GE(undone.tracked_fraction, 0.995);
   EXPECT_LE(undone.marker_rmse_mm, 1.2 * sync.marker_rmse_mm);
   EXPECT_LT(undone.marker_rmse_mm, raw.marker_rmse_mm);
+}
+
+// The detected left-view centroid nearest each sticker's truth: the worst distance (px).
+double WorstCentroidError(const SynthFrame& f, int view) {
+  const ColourPredicate predicate = ColourPredicate::DefaultBlue();
+  const BlobDetector detector(&predicate);
+  const std::vector<Blob> blobs = detector.Detect(view == 0 ? f.stereo.left.image : f.stereo.right.image);
+  double worst = 0.0;
+  for (const MarkerTruth& m : f.truth.markers) {
+    double best = 1e9;
+    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - m.views[view].uv_disc).norm());
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+TEST(Webcam, MotionBlurSmearsAboutTheCaptureTimeAndDefocusSpreadsOneCamera) {
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.head_motion.enabled = true;
+  o.noise_sigma = 0.0;
+  SyntheticPerformer sharp(&face.face, PerformanceByName(face, "surprise"), o);
+  SynthOptions blurred_options = o;
+  blurred_options.webcam.exposure_ms = 33.0;  // a 30 frames/s webcam in a dim room
+  EXPECT_EQ(blurred_options.webcam.ExposureSamples(), 19);
+  SyntheticPerformer blurred(&face.face, PerformanceByName(face, "surprise"), blurred_options);
+  SynthOptions defocus_options = o;
+  defocus_options.webcam.defocus_px = {0.0, 2.0};
+  SyntheticPerformer defocused(&face.face, PerformanceByName(face, "surprise"), defocus_options);
+
+  const std::int64_t frame = 45;  // the jaw opening, the head moving
+  SynthFrame a, b, c;
+  sharp.Render(frame, &a);
+  blurred.Render(frame, &b);
+  defocused.Render(frame, &c);
+  // The truth is the capture time's, whatever the shutter and the lens do.
+  for (size_t k = 0; k < a.truth.markers.size(); ++k) {
+    for (int v = 0; v < 2; ++v) {
+      EXPECT_LT((a.truth.markers[k].views[v].uv - b.truth.markers[k].views[v].uv).norm(), 1e-9);
+      EXPECT_LT((a.truth.markers[k].views[v].uv - c.truth.markers[k].views[v].uv).norm(), 1e-9);
+    }
+  }
+  // The shutter's time smears the moving face: the frames differ, and each sticker's smear is
+  // centred on where it is at the capture time.
+  EXPECT_NE(a.stereo.left.image.data, b.stereo.left.image.data);
+  const double sharp_error = WorstCentroidError(a, 0), blur_error = WorstCentroidError(b, 0);
+  std::cout << "33 ms exposure: centroids within " << blur_error << " px of the truth (instant: " << sharp_error
+            << ")\n";
+  EXPECT_LT(blur_error, 0.25);
+  SynthFrame opened, closing;
+  const double t = sharp.FrameTime(frame);
+  sharp.RenderPose(frame, sharp.DofsAt(t - 0.0165), sharp.WorldFromHeadAt(t - 0.0165), &opened);
+  sharp.RenderPose(frame, sharp.DofsAt(t + 0.0165), sharp.WorldFromHeadAt(t + 0.0165), &closing);
+  double smear = 0.0;
+  for (size_t k = 0; k < a.truth.markers.size(); ++k) {
+    smear = std::max(smear, (opened.truth.markers[k].views[0].uv - closing.truth.markers[k].views[0].uv).norm());
+  }
+  EXPECT_GT(smear, 0.5) << "the face must move during the exposure for this test to mean anything";
+  // The defocus is the right camera's only: the left view is the sharp one, byte for byte; the
+  // right view's stickers spread and stay found. A disc is symmetric, but beside the open mouth
+  // the blur mixes the dark lip line into the lower lip's sticker: measured 0.36 px off at a
+  // 2 px radius (0.10 px sharp), the other stickers within 0.16 px.
+  EXPECT_EQ(a.stereo.left.image.data, c.stereo.left.image.data);
+  EXPECT_NE(a.stereo.right.image.data, c.stereo.right.image.data);
+  std::cout << "right camera defocused by 2 px: centroids within " << WorstCentroidError(c, 1)
+            << " px of the truth (sharp: " << WorstCentroidError(a, 1) << ")\n";
+  EXPECT_LT(WorstCentroidError(c, 1), 0.5);
+
+  // The disc itself: an impulse spreads over radius r (plus the pixel it partly covers) and its
+  // sum is kept.
+  std::vector<float> impulse(3 * 21 * 21, 0.0f);
+  impulse[3 * (10 * 21 + 10) + 0] = 100.0f;
+  DefocusDisc(3.0, 21, 21, &impulse);
+  double sum = 0.0, beyond = 0.0;
+  for (int y = 0; y < 21; ++y) {
+    for (int x = 0; x < 21; ++x) {
+      const float value = impulse[3 * (y * 21 + x)];
+      sum += value;
+      if (std::hypot(x - 10, y - 10) > 3.0 + 0.75) beyond += value;
+    }
+  }
+  EXPECT_NEAR(sum, 100.0, 1e-3);
+  EXPECT_EQ(beyond, 0.0);
+  EXPECT_GT(impulse[3 * (10 * 21 + 13)], 0.0f) << "the disc reaches its radius";
+
+  // Bad options are refused naming what: too long an exposure, a negative radius, and either
+  // with the live demo's cycled noise.
+  WebcamOptions bad;
+  bad.exposure_ms = 200.0;
+  EXPECT_THROW(bad.Check(), InputError);
+  bad = WebcamOptions();
+  bad.defocus_px[1] = -1.0;
+  EXPECT_THROW(bad.Check(), InputError);
+  SynthOptions live = blurred_options;
+  live.keep_bgr = false;
+  live.background_noise_frames = 16;
+  EXPECT_THROW(live.Check(), InputError);
+}
+
+// Through the pipeline: a 33 ms exposure keeps every marker tracked and measured as well as an
+// instant's shutter does; a right camera out of focus by 1.5 px keeps them tracked but measured
+// worse (the lip stickers beside the open mouth, above; no compensation is made for it).
+TEST(Webcam, BlurredCamerasAreTrackedAsWellAsSharpOnes) {
+  const LoadedFace face = LoadFace("default");
+  const ProcessSummary sharp = Process(face, 0.0, true, "sharp");
+  const ProcessSummary blur = Process(face, 0.0, true, "blur", 0.0, "", 0.0, 0.0, 0, ChromaSampling::kHalfBoth, 33.0);
+  const ProcessSummary defocus =
+      Process(face, 0.0, true, "defocus", 0.0, "", 0.0, 0.0, 0, ChromaSampling::kHalfBoth, 0.0, 1.5);
+  std::cout << "marker RMSE: sharp " << sharp.marker_rmse_mm << ", 33 ms exposure " << blur.marker_rmse_mm
+            << ", right camera defocused by 1.5 px " << defocus.marker_rmse_mm << " mm\n";
+  EXPECT_GE(blur.tracked_fraction, 0.995);
+  EXPECT_LE(blur.marker_rmse_mm, 1.1 * sharp.marker_rmse_mm);
+  EXPECT_GE(defocus.tracked_fraction, 0.995);
+  EXPECT_LE(defocus.marker_rmse_mm, 1.6 * sharp.marker_rmse_mm);
 }
 
 }  // namespace

@@ -129,6 +129,11 @@ int main(int argc, char** argv) {
                                 "SPEC");
   QCommandLineOption calib_opt("calib", "Stereo calibration (OpenCV YAML) for --source.", "FILE");
   QCommandLineOption fps_opt("fps", "Rate of the synthetic performer in --demo.", "FPS", "60");
+  QCommandLineOption webcam_opt("webcam-effects",
+                                "With --demo: what the synthetic performer's webcams do, KEY=VALUE,… (right_offset_ms, "
+                                "jpeg_quality, exposure_wander, white_balance_wander, readout_ms, exposure_ms, "
+                                "defocus_right_px, …; docs/method.md \"Synthetic webcams\").",
+                                "LIST");
   QCommandLineOption expression_opt("expression", "Show this expression preset.", "NAME");
   QCommandLineOption view_opt("view", "Camera: front, three-quarter or side.", "VIEW", "front");
   QCommandLineOption muscles_opt("muscles", "Draw the muscles.");
@@ -174,7 +179,7 @@ int main(int argc, char** argv) {
                                 "[ADDRESS:]PORT");
   QCommandLineOption takes_opt("takes", "With --remote-control: the folder of the takes (each a session).", "DIR",
                                "facecap-takes");
-  parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, expression_opt, view_opt,
+  parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, webcam_opt, expression_opt, view_opt,
                      muscles_opt, wire_opt, detail_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
                      measure_opt, report_opt, trace_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
                      find_opt, osc_opt, vmc_opt, map_opt, livelink_opt, remote_opt, takes_opt});
@@ -241,6 +246,12 @@ int main(int argc, char** argv) {
   } else if (parser.isSet(demo_opt) || parser.isSet(measure_opt)) {
     facecap::SourceRequest r;
     r.fps = parser.value(fps_opt).toDouble();
+    try {
+      r.webcam = facecap::WebcamOptions::Parse(parser.value(webcam_opt).toStdString());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "facecap: --webcam-effects: %s\n", e.what());
+      return 2;
+    }
     r.face = parser.value(face_opt);
     window.OpenSource(r);
   }
@@ -249,7 +260,7 @@ int main(int argc, char** argv) {
   facecap::SourceDialog* source_dialog = nullptr;
   facecap::CalibrationWizard* wizard = nullptr;
   if (panel == "source") {
-    source_dialog = new facecap::SourceDialog(facecap::SourceRequest{}, &window);
+    source_dialog = new facecap::SourceDialog(window.source_request(), &window);
     source_dialog->show();
   } else if (panel == "calibration") {
     wizard = new facecap::CalibrationWizard(&window);

@@ -127,6 +127,7 @@ class MainWindow : public QMainWindow {
   const OscStreamer* osc_stream() const { return osc_.get(); }
 
   bool capturing() const { return capturing_; }
+  const SourceRequest& source_request() const { return request_; }  // the source last opened
   bool follow_capture() const { return follow_capture_; }
   const LiveMeasurement& measurement() const { return measurement_; }
   void ResetMeasurement();

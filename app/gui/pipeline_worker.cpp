@@ -121,7 +121,10 @@ void PipelineWorker::Open(const SourceRequest& request) {
       o.fps = request.fps;
       o.noise_sigma = request.noise;
       o.keep_bgr = false;
-      o.background_noise_frames = 16;  // the camera should not take the CPU the app needs
+      o.webcam = request.webcam;
+      // The camera should not take the CPU the app needs: noise cycled over 16 frames, unless an
+      // effect renders the whole image every frame.
+      o.background_noise_frames = o.webcam.NeedsFreshNoise() ? 0 : 16;
       // Nor hold up the viewport's threads: they run at the camera's next yield point, not the
       // scheduler's next tick (RenderOptions::yield_point; docs/performance.md, "Frame-to-face latency").
       o.render.yield_point = [] { sched_yield(); };
@@ -166,6 +169,9 @@ void PipelineWorker::Open(const SourceRequest& request) {
     for (const std::string& w : info.warnings) warnings << QString::fromStdString(w);
     PipelineOptions po;
     if (info.fps > 0.0) po.fps = info.fps;
+    // The synthetic webcams' rolling shutter is known: the tracker brings each row back to the
+    // frame's instant (docs/method.md "Unsynchronised cameras").
+    if (request.kind == SourceRequest::Kind::kSynthetic) po.tracker.readout_ms = request.webcam.readout_ms;
     pipeline_ = std::make_unique<Pipeline>(face_.get(), rig_, ColourPredicate::DefaultBlue(),
                                            TemplateForFace(face_->face), po);
     {

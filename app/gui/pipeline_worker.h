@@ -32,6 +32,7 @@ struct SourceRequest {
   double fps = 60.0;
   double noise = 2.0;
   QString performance = "all";
+  WebcamOptions webcam;  // what the synthetic performer's two webcams do (synth/webcam.h)
   // kSpec: a source_factory.h spec (v4l2:…, dc1394, session:DIR, videos:L,R, images:L,R)
   QString spec;
   QString calibration;  // OpenCV YAML; "" = the session's own, else the paper's rig

@@ -1,5 +1,8 @@
 #include "source_dialog.h"
 
+#include <algorithm>
+#include <initializer_list>
+
 #include <QDialogButtonBox>
 #include <QFileDialog>
 #include <QFormLayout>
@@ -72,6 +75,43 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   synth_form->addRow(tr("Rate"), synth_fps_);
   synth_form->addRow(tr("Sensor noise"), synth_noise_);
   synth_form->addRow(tr("Performance"), performance_);
+  // What two USB webcams do (docs/method.md "Synthetic webcams"), each off at 0.
+  auto spin = [](const char* name, double lo, double hi, double value, const QString& suffix, int decimals) {
+    auto* box = new QDoubleSpinBox;
+    box->setObjectName(name);
+    box->setRange(lo, hi);
+    box->setDecimals(decimals);
+    box->setValue(value);
+    box->setSuffix(suffix);
+    box->setSpecialValueText(QObject::tr("off"));
+    return box;
+  };
+  const WebcamOptions& w = current.webcam;
+  camera_offset_ = spin("camera_offset", -50.0, 50.0, w.right_offset_ms, tr(" ms"), 1);
+  camera_offset_->setSpecialValueText({});
+  camera_offset_->setToolTip(tr("The right camera's clock ahead of the left's (unsynchronised webcams: up to "
+                                "half a frame)"));
+  jpeg_quality_ = new QSpinBox;
+  jpeg_quality_->setObjectName("jpeg_quality");
+  jpeg_quality_->setRange(0, 100);
+  jpeg_quality_->setValue(w.jpeg_quality);
+  jpeg_quality_->setSpecialValueText(tr("off (YUYV)"));
+  jpeg_quality_->setToolTip(tr("Motion-JPEG at this quality, 4:2:0 chroma, as most webcams send"));
+  auto_controls_ = spin("auto_controls", 0.0, 0.5, std::max(w.exposure_wander, w.white_balance_wander), {}, 2);
+  auto_controls_->setSingleStep(0.05);
+  auto_controls_->setToolTip(tr("Automatic exposure and white balance: the relative size of their drift and jumps"));
+  readout_ = spin("readout", 0.0, 50.0, w.readout_ms, tr(" ms"), 1);
+  readout_->setToolTip(tr("Rolling shutter: first to last row (renders slower)"));
+  exposure_ = spin("exposure", 0.0, 50.0, w.exposure_ms, tr(" ms"), 1);
+  exposure_->setToolTip(tr("Motion blur: how long the shutter stays open (renders slower)"));
+  defocus_ = spin("defocus", 0.0, 5.0, w.defocus_px[1], tr(" px"), 1);
+  defocus_->setToolTip(tr("The right camera focused elsewhere: the radius each point spreads over"));
+  synth_form->addRow(tr("Webcams: clock offset"), camera_offset_);
+  synth_form->addRow(tr("Motion-JPEG quality"), jpeg_quality_);
+  synth_form->addRow(tr("Auto exposure / white balance"), auto_controls_);
+  synth_form->addRow(tr("Rolling shutter"), readout_);
+  synth_form->addRow(tr("Exposure (motion blur)"), exposure_);
+  synth_form->addRow(tr("Right camera defocus"), defocus_);
   add_kind(kSynthetic, tr("Synthetic performer"), synth);
   auto* board_note = new QLabel(tr("a 9×6 chessboard in 12 poses, for the calibration wizard"));
   add_kind(kChessboard, tr("Synthetic chessboard"), board_note);
@@ -179,6 +219,10 @@ void SourceDialog::UpdateEnabled() {
   synth_fps_->setEnabled(id == kSynthetic);
   synth_noise_->setEnabled(id == kSynthetic);
   performance_->setEnabled(id == kSynthetic);
+  for (QWidget* w : std::initializer_list<QWidget*>{camera_offset_, jpeg_quality_, auto_controls_, readout_, exposure_,
+                                                     defocus_}) {
+    w->setEnabled(id == kSynthetic);
+  }
   v4l2_left_->setEnabled(id == kV4l2);
   v4l2_right_->setEnabled(id == kV4l2);
   dc1394_->setEnabled(id == kDc1394);
@@ -201,6 +245,13 @@ SourceRequest SourceDialog::request() const {
       r.fps = synth_fps_->value();
       r.noise = synth_noise_->value();
       r.performance = performance_->currentData().toString();
+      r.webcam.right_offset_ms = camera_offset_->value();
+      r.webcam.jpeg_quality = jpeg_quality_->value();
+      r.webcam.exposure_wander = auto_controls_->value();
+      r.webcam.white_balance_wander = 2.0 / 3.0 * auto_controls_->value();  // the balance moves less
+      r.webcam.readout_ms = readout_->value();
+      r.webcam.exposure_ms = exposure_->value();
+      r.webcam.defocus_px = {0.0, defocus_->value()};
       break;
     case kChessboard:
       r.kind = SourceRequest::Kind::kChessboard;

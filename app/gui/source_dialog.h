@@ -9,6 +9,7 @@
 #include <QDoubleSpinBox>
 #include <QLabel>
 #include <QLineEdit>
+#include <QSpinBox>
 
 #include "pipeline_worker.h"
 
@@ -31,6 +32,13 @@ class SourceDialog : public QDialog {
   QDoubleSpinBox* synth_fps_ = nullptr;
   QDoubleSpinBox* synth_noise_ = nullptr;
   QComboBox* performance_ = nullptr;
+  // The synthetic performer's webcams (synth/webcam.h).
+  QDoubleSpinBox* camera_offset_ = nullptr;
+  QSpinBox* jpeg_quality_ = nullptr;
+  QDoubleSpinBox* auto_controls_ = nullptr;
+  QDoubleSpinBox* readout_ = nullptr;
+  QDoubleSpinBox* exposure_ = nullptr;
+  QDoubleSpinBox* defocus_ = nullptr;
   QComboBox* v4l2_left_ = nullptr;
   QComboBox* v4l2_right_ = nullptr;
   QComboBox* dc1394_ = nullptr;

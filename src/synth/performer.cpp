@@ -178,8 +178,10 @@ void SynthOptions::Check() const {
   head_motion.Check();
   render.Check();
   webcam.Check();
-  if (webcam.readout_ms > 0.0 && background_noise_frames > 0) {
-    throw InputError("synth: a rolling shutter needs fresh noise on every frame (background_noise_frames = 0)");
+  if (webcam.NeedsFreshNoise() && background_noise_frames > 0) {
+    throw InputError(
+        "synth: a rolling shutter, motion blur and defocus need fresh noise on every frame "
+        "(background_noise_frames = 0)");
   }
   for (double d : rig.distortion) {
     if (d != 0.0 && background_noise_frames > 0) {
@@ -354,11 +356,11 @@ bool SyntheticPerformer::HandAt(double t_s, Ellipsoid* hand) const {
 void SyntheticPerformer::Render(std::int64_t frame, SynthFrame* out) {
   const double t = FrameTime(frame);
   const double t_right = options_.webcam.CaptureTime(1, t);
-  if (t_right == t && options_.webcam.readout_ms <= 0.0) {
+  const bool timed = options_.webcam.readout_ms > 0.0 || options_.webcam.exposure_ms > 0.0;
+  if (t_right == t && !timed) {
     RenderPose(frame, DofsAt(t), WorldFromHeadAt(t), out);
   } else {
-    RenderViews(frame, {DofsAt(t), DofsAt(t_right)}, {WorldFromHeadAt(t), WorldFromHeadAt(t_right)}, out,
-                options_.webcam.readout_ms > 0.0);
+    RenderViews(frame, {DofsAt(t), DofsAt(t_right)}, {WorldFromHeadAt(t), WorldFromHeadAt(t_right)}, out, timed);
   }
 }
 
@@ -424,7 +426,7 @@ void SyntheticPerformer::BuildScene(double t, const Eigen::VectorXd& dofs, const
 
 void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen::VectorXd, 2>& dofs_in,
                                      const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out,
-                                     bool rolling) {
+                                     bool timed) {
   const FaceModel& face = *face_;
   const double t = FrameTime(frame);
   const double s = face.mm_per_unit;
@@ -447,8 +449,8 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     const double t_view = webcam.CaptureTime(v, t);
     bool hand_active = false;
     // v = 0 always (the truth is its instant); the right view only when it sees another pose and is
-    // not read out band by band (RenderRollingShutter builds its own scenes).
-    if (v == 0 || (!same_pose && !rolling)) BuildScene(t_view, dofs[v], world_from_head[v], &scene, &hand_active);
+    // not rendered over time (RenderTimedView builds its own scenes).
+    if (v == 0 || (!same_pose && !timed)) BuildScene(t_view, dofs[v], world_from_head[v], &scene, &hand_active);
     if (v == 0) {
       truth.hand_active = hand_active;
       for (size_t k = 0; k < truth.markers.size(); ++k) {
@@ -462,15 +464,15 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
     const std::function<void()>& yield = options_.render.yield_point;
     if (yield) yield();
-    if (!rolling) {
+    if (!timed) {
       RestoreBackground(backgrounds_[v], &views_[v]);
       RenderForeground(cam, scene, options_.render, &views_[v], &sticker_views);
       for (size_t k = 0; k < truth.markers.size(); ++k) truth.markers[k].views[v] = sticker_views[k];
     } else {
-      RenderRollingShutter(v, t_view, &truth);
+      RenderTimedView(v, t_view, &truth);
     }
     if (yield) yield();
-    const ViewBuffers& pinhole = rolling ? rolling_views_[v] : views_[v];
+    const ViewBuffers& pinhole = timed ? timed_views_[v] : views_[v];
     // The lens: the pinhole image warped by the camera's distortion, and the truth with it.
     const bool lens = !lens_maps_[v].x.empty();
     if (lens) {
@@ -480,14 +482,21 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
         mt.views[v].uv_disc = cam.Distort(mt.views[v].uv_disc);
       }
     }
-    const ViewBuffers& seen = lens ? lens_views_[v] : pinhole;
+    const ViewBuffers* seen = lens ? &lens_views_[v] : &pinhole;
+    if (webcam.defocus_px[v] > 0.0) {
+      ViewBuffers& d = defocus_views_[v];
+      d = *seen;
+      d.drawn = PixelRegion{0, 0, d.width, d.height};
+      DefocusDisc(webcam.defocus_px[v], d.width, d.height, &d.bgr);
+      seen = &d;
+    }
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
     const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;
     const bool webcam_image = webcam.jpeg_quality > 0 || webcam.exposure_wander > 0.0 ||
                               webcam.white_balance_wander > 0.0;
     if (noisy_backgrounds_.empty()) {
       Image& bgr = out->bgr[v];
-      QuantiseWithNoise(seen, options_.noise_sigma, options_.seed, stream, &bgr);
+      QuantiseWithNoise(*seen, options_.noise_sigma, options_.seed, stream, &bgr);
       if (webcam_image) ApplyWebcamImage(v, t_view, &bgr);
       // Motion-JPEG arrives decoded, as BGR; a camera's own exposure and white balance act before
       // it sends YUYV.
@@ -537,41 +546,46 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
   out->stereo.sequence = static_cast<std::uint64_t>(frame);
 }
 
-void SyntheticPerformer::RenderRollingShutter(int v, double t_view, FrameTruth* truth) {
+void SyntheticPerformer::RenderTimedView(int v, double t_view, FrameTruth* truth) {
   const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
   const WebcamOptions& webcam = options_.webcam;
-  const int bands = std::min(webcam.readout_bands, cam.height);
-  ViewBuffers& composed = rolling_views_[v];
+  const int bands = webcam.readout_ms > 0.0 ? std::min(webcam.readout_bands, cam.height) : 1;
+  const int samples = webcam.ExposureSamples();
+  ViewBuffers& composed = timed_views_[v];
   Scene scene;
   std::vector<StickerView> stickers;
-  std::vector<int> chosen(truth->markers.size(), -1);
   std::vector<double> nearest(truth->markers.size(), std::numeric_limits<double>::infinity());
   for (int b = 0; b < bands; ++b) {
     const int y0 = b * cam.height / bands, y1 = (b + 1) * cam.height / bands;
     const double t_band = t_view + 1e-3 * webcam.readout_ms * (0.5 * (y0 + y1)) / cam.height;
-    bool hand_active = false;
-    BuildScene(t_band, face_->ClampDofs(DofsAt(t_band)), WorldFromHeadAt(t_band), &scene, &hand_active);
-    RestoreBackground(backgrounds_[v], &views_[v]);
-    RenderForeground(cam, scene, options_.render, &views_[v], &stickers);
-    if (b == 0) {
-      composed.width = views_[v].width;
-      composed.height = views_[v].height;
-      composed.bgr.resize(views_[v].bgr.size());
-      composed.inv_z.clear();
-      composed.drawn = PixelRegion{0, 0, composed.width, composed.height};
-    }
-    const auto row = static_cast<size_t>(3 * composed.width);
-    std::copy(views_[v].bgr.begin() + static_cast<std::ptrdiff_t>(row * y0),
-              views_[v].bgr.begin() + static_cast<std::ptrdiff_t>(row * y1),
-              composed.bgr.begin() + static_cast<std::ptrdiff_t>(row * y0));
-    // A sticker's truth is the band that read out the row its image centre lies on (pixel y
-    // covers [y − ½, y + ½)).
-    for (size_t k = 0; k < stickers.size(); ++k) {
-      const double y = stickers[k].uv.y();
-      const double off = y < y0 - 0.5 ? (y0 - 0.5) - y : (y >= y1 - 0.5 ? y - (y1 - 0.5) : 0.0);
-      if (off < nearest[k]) {
-        nearest[k] = off;
-        truth->markers[k].views[v] = stickers[k];
+    const auto row = static_cast<size_t>(3 * cam.width);
+    const auto begin = static_cast<std::ptrdiff_t>(row * y0), end = static_cast<std::ptrdiff_t>(row * y1);
+    for (int s = 0; s < samples; ++s) {
+      // Spread evenly over the exposure, centred on the band's capture time.
+      const double t_s = t_band + 1e-3 * webcam.exposure_ms * ((s + 0.5) / samples - 0.5);
+      bool hand_active = false;
+      BuildScene(t_s, face_->ClampDofs(DofsAt(t_s)), WorldFromHeadAt(t_s), &scene, &hand_active);
+      RestoreBackground(backgrounds_[v], &views_[v]);
+      RenderForeground(cam, scene, options_.render, &views_[v], &stickers);
+      if (b == 0 && s == 0) {
+        composed.width = views_[v].width;
+        composed.height = views_[v].height;
+        composed.bgr.assign(views_[v].bgr.size(), 0.0f);
+        composed.inv_z.clear();
+        composed.drawn = PixelRegion{0, 0, composed.width, composed.height};
+      }
+      const float w = 1.0f / static_cast<float>(samples);
+      for (std::ptrdiff_t i = begin; i < end; ++i) composed.bgr[i] += w * views_[v].bgr[i];
+      if (2 * s + 1 != samples) continue;  // the truth is the middle render's: the band's own time
+      // A sticker's truth is the band that read out the row its image centre lies on (pixel y
+      // covers [y − ½, y + ½)).
+      for (size_t k = 0; k < stickers.size(); ++k) {
+        const double y = stickers[k].uv.y();
+        const double off = y < y0 - 0.5 ? (y0 - 0.5) - y : (y >= y1 - 0.5 ? y - (y1 - 0.5) : 0.0);
+        if (off < nearest[k]) {
+          nearest[k] = off;
+          truth->markers[k].views[v] = stickers[k];
+        }
       }
     }
   }

@@ -173,12 +173,14 @@ class SyntheticPerformer {
 
  private:
   // Each view at its own pose (the pose at its camera's capture time).
-  // With `rolling` (Render only: the times are known), each view through the rolling shutter.
+  // With `timed` (Render only: the times are known), each view through the rolling shutter and
+  // the exposure.
   void RenderViews(std::int64_t frame, const std::array<Eigen::VectorXd, 2>& dofs,
-                   const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out, bool rolling = false);
-  // View `v` read out row band by row band from `t_view` on into rolling_views_[v], with each
-  // sticker's truth from the band that read it.
-  void RenderRollingShutter(int v, double t_view, FrameTruth* truth);
+                   const std::array<Eigen::Isometry3d, 2>& world_from_head, SynthFrame* out, bool timed = false);
+  // View `v` read out row band by row band from `t_view` on (one band with a global shutter),
+  // each band the mean of the renders over its exposure, into timed_views_[v]; each sticker's
+  // truth from the band that read it, at that band's capture time.
+  void RenderTimedView(int v, double t_view, FrameTruth* truth);
   // The deformed face, eyes, stickers and hand at time t (fills the position workspaces).
   void BuildScene(double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head, Scene* scene,
                   bool* hand_active);
@@ -205,7 +207,8 @@ class SyntheticPerformer {
   std::vector<std::array<Image, 2>> noisy_backgrounds_;  // YUYV, background_noise_frames of them
   std::array<LensWarp, 2> lens_maps_;   // empty for an undistorted camera
   std::array<ViewBuffers, 2> lens_views_;  // the views through the lens
-  std::array<ViewBuffers, 2> rolling_views_;  // the views read out by a rolling shutter
+  std::array<ViewBuffers, 2> timed_views_;  // the views read out by a rolling shutter or exposed
+  std::array<ViewBuffers, 2> defocus_views_;  // the views through a lens focused elsewhere
   Image region_bgr_, region_yuyv_;
 };
 

@@ -108,7 +108,9 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
   opt["webcam"] = {{"right_offset_ms", w.right_offset_ms},     {"right_drift_ppm", w.right_drift_ppm},
                    {"jpeg_quality", w.jpeg_quality},           {"exposure_wander", w.exposure_wander},
                    {"white_balance_wander", w.white_balance_wander}, {"jump_interval_s", w.jump_interval_s},
-                   {"readout_ms", w.readout_ms},               {"readout_bands", w.readout_bands}};
+                   {"readout_ms", w.readout_ms},               {"readout_bands", w.readout_bands},
+                   {"exposure_ms", w.exposure_ms},             {"exposure_samples", w.ExposureSamples()},
+                   {"defocus_px", {w.defocus_px[0], w.defocus_px[1]}}};
   j["options"] = opt;
   return j;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <thread>
 
 #include <opencv2/imgproc.hpp>
@@ -24,7 +25,19 @@ std::unique_ptr<IndexedStereoSource> MakeSynthStereoSource(
   info.cameras = {"synthetic left", "synthetic right"};
   info.width = performer->options().rig.width;
   info.height = performer->options().rig.height;
-  info.format = PixelFormat::kYuyv;
+  // Motion-JPEG arrives decoded, as BGR (synth/webcam.h).
+  info.format = performer->options().webcam.jpeg_quality > 0 ? PixelFormat::kBgr : PixelFormat::kYuyv;
+  const WebcamOptions& w = performer->options().webcam;
+  std::string effects;
+  auto add = [&effects](const std::string& e) { effects += (effects.empty() ? "" : ", ") + e; };
+  auto ms = [](double v) { return std::to_string(static_cast<int>(std::lround(v))) + " ms"; };
+  if (w.right_offset_ms != 0.0) add("right camera " + ms(w.right_offset_ms) + " ahead");
+  if (w.jpeg_quality > 0) add("Motion-JPEG " + std::to_string(w.jpeg_quality));
+  if (w.exposure_wander > 0.0 || w.white_balance_wander > 0.0) add("automatic exposure and white balance");
+  if (w.readout_ms > 0.0) add("rolling shutter " + ms(w.readout_ms));
+  if (w.exposure_ms > 0.0) add("exposure " + ms(w.exposure_ms));
+  if (w.defocus_px[0] > 0.0 || w.defocus_px[1] > 0.0) add("defocus");
+  if (!effects.empty()) info.description += " through webcams: " + effects;
   info.live = true;
   IndexedStereoSource::Options pacing = options.pacing;
   pacing.fps = performer->options().fps;

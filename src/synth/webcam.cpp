@@ -4,9 +4,11 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
 
+#include "util/csv.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -52,9 +54,54 @@ void WebcamOptions::Check() const {
   }
   if (!(readout_ms >= 0.0 && readout_ms <= 100.0)) throw InputError("synth: rolling-shutter readout must be in [0, 100] ms");
   if (readout_bands < 1 || readout_bands > 480) throw InputError("synth: rolling-shutter bands must be in 1–480");
+  if (!(exposure_ms >= 0.0 && exposure_ms <= 100.0)) throw InputError("synth: exposure time must be in [0, 100] ms");
+  for (double r : defocus_px) {
+    if (!(r >= 0.0 && r <= 10.0)) throw InputError("synth: defocus radius must be in [0, 10] px");
+  }
   if (!(jump_interval_s >= 0.5 && std::isfinite(jump_interval_s))) {
     throw InputError("synth: the automatic controls' jump interval must be >= 0.5 s");
   }
+}
+
+WebcamOptions WebcamOptions::Parse(const std::string& text) {
+  WebcamOptions o;
+  for (const std::string& field : SplitFields(text, ',')) {
+    const std::string item = Trim(field);
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    const std::string key = Trim(item.substr(0, eq));
+    double value = 0.0;
+    if (eq == std::string::npos || !ParseDouble(Trim(item.substr(eq + 1)), &value)) {
+      throw InputError("webcam effects: '" + item + "' is not KEY=NUMBER");
+    }
+    if (key == "right_offset_ms") o.right_offset_ms = value;
+    else if (key == "right_drift_ppm") o.right_drift_ppm = value;
+    else if (key == "jpeg_quality") o.jpeg_quality = static_cast<int>(std::lround(value));
+    else if (key == "exposure_wander") o.exposure_wander = value;
+    else if (key == "white_balance_wander") o.white_balance_wander = value;
+    else if (key == "jump_interval_s") o.jump_interval_s = value;
+    else if (key == "readout_ms") o.readout_ms = value;
+    else if (key == "exposure_ms") o.exposure_ms = value;
+    else if (key == "defocus_px") o.defocus_px = {value, value};
+    else if (key == "defocus_left_px") o.defocus_px[0] = value;
+    else if (key == "defocus_right_px") o.defocus_px[1] = value;
+    else {
+      throw InputError("webcam effects: unknown key '" + key +
+                       "' (right_offset_ms, right_drift_ppm, jpeg_quality, exposure_wander, white_balance_wander, "
+                       "jump_interval_s, readout_ms, exposure_ms, defocus_px, defocus_left_px, defocus_right_px)");
+    }
+  }
+  o.Check();
+  return o;
+}
+
+bool WebcamOptions::NeedsFreshNoise() const {
+  return readout_ms > 0.0 || exposure_ms > 0.0 || defocus_px[0] > 0.0 || defocus_px[1] > 0.0;
+}
+
+int WebcamOptions::ExposureSamples() const {
+  if (exposure_ms <= 0.0) return 1;
+  return 2 * static_cast<int>(std::ceil(exposure_ms / 4.0)) + 1;
 }
 
 ChannelGains AutoGains(const WebcamOptions& o, std::uint64_t seed, int view, double t_s) {
@@ -87,6 +134,32 @@ void ApplyGains(const ChannelGains& gains, Image* bgr) {
       p[2] = lut[2][p[2]];
     }
   }
+}
+
+void DefocusDisc(double radius_px, int width, int height, std::vector<float>* bgr) {
+  if (radius_px <= 0.0) return;
+  if (bgr->size() != static_cast<size_t>(3 * width * height)) throw InputError("DefocusDisc: the image's size");
+  // The kernel: each tap the area of its pixel inside the disc, by 8 × 8 sub-samples.
+  const int h = static_cast<int>(std::ceil(radius_px - 0.5)) + 1;
+  cv::Mat kernel(2 * h + 1, 2 * h + 1, CV_32F, cv::Scalar(0));
+  const int sub = 8;
+  for (int y = -h; y <= h; ++y) {
+    for (int x = -h; x <= h; ++x) {
+      int inside = 0;
+      for (int j = 0; j < sub; ++j) {
+        for (int i = 0; i < sub; ++i) {
+          const double px = x - 0.5 + (i + 0.5) / sub, py = y - 0.5 + (j + 0.5) / sub;
+          inside += px * px + py * py <= radius_px * radius_px ? 1 : 0;
+        }
+      }
+      kernel.at<float>(y + h, x + h) = static_cast<float>(inside);
+    }
+  }
+  kernel /= cv::sum(kernel)[0];
+  cv::Mat image(height, width, CV_32FC3, bgr->data());
+  cv::Mat blurred;
+  cv::filter2D(image, blurred, -1, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  blurred.copyTo(image);
 }
 
 void MotionJpegRoundTrip(int quality, Image* bgr) {

@@ -13,13 +13,24 @@
 //  - Rolling shutter: the rows of an image are read out one after another over `readout_ms`,
 //    row y at t_view + readout · y / height; rendered in `readout_bands` bands of rows, each at
 //    its band's middle time.
+//  - Motion blur: the shutter stays open `exposure_ms`, centred on the capture time; the image is
+//    the mean of `ExposureSamples()` renders spread evenly over it (an odd count: the middle one is
+//    at the capture time itself, where the truth is taken). With a rolling shutter, each band of
+//    rows is exposed so around its own read-out time.
+//  - Defocus: a lens focused off the face spreads each point over a disc, its circle of
+//    confusion, of radius `defocus_px[view]` (pixels), per camera (one of two webcams is often
+//    focused elsewhere).
 //  - Motion-JPEG: each image is encoded at `jpeg_quality` with 4:2:0 chroma (what a webcam sends)
 //    and decoded to BGR, as the V4L2 source decodes it (capture/v4l2_camera.h): the frames are
 //    then BGR, not YUYV.
 // Truth stays exact: every view's sticker truth is taken at that camera's own capture time.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <string>
+
+#include <vector>
 
 #include "capture/frame.h"
 
@@ -34,6 +45,21 @@ struct WebcamOptions {
   double jump_interval_s = 3.0;  // the automatic controls jump about this often
   double readout_ms = 0.0;       // rolling shutter: first to last row (0: a global shutter)
   int readout_bands = 16;        // bands of rows the rolling shutter is rendered in
+  double exposure_ms = 0.0;      // motion blur: how long the shutter stays open (0: an instant)
+  std::array<double, 2> defocus_px = {0.0, 0.0};  // defocus disc radius per camera (left, right)
+
+  // Effects rendered over the whole image every frame (rolling shutter, motion blur, defocus):
+  // they cannot take the live demo's cycled background noise (SynthOptions::background_noise_frames).
+  bool NeedsFreshNoise() const;
+  // Renders averaged per exposure: odd, about one per 2 ms of shutter time (1 without blur).
+  int ExposureSamples() const;
+
+  // Reads "key=value,…" with the keys of synth.json's options.webcam (docs/formats.md):
+  // right_offset_ms, right_drift_ppm, jpeg_quality, exposure_wander, white_balance_wander,
+  // jump_interval_s, readout_ms, exposure_ms, defocus_px (both cameras), defocus_left_px,
+  // defocus_right_px. Throws InputError naming an unknown key or a value that is not a number
+  // or out of range.
+  static WebcamOptions Parse(const std::string& text);
 
   // The capture time of `view` (0 left, 1 right) for the left camera's time `t_s`.
   double CaptureTime(int view, double t_s) const;
@@ -48,6 +74,11 @@ ChannelGains AutoGains(const WebcamOptions& options, std::uint64_t seed, int vie
 
 // Multiplies an 8-bit BGR image by `gains` (saturating).
 void ApplyGains(const ChannelGains& gains, Image* bgr);
+
+// Convolves a float BGR image (3 × width × height, interleaved) with the disc of `radius_px`
+// (each tap weighted by the part of its pixel the disc covers), the image's edge repeated:
+// OpenCV's filter2D. Nothing for a radius ≤ 0.
+void DefocusDisc(double radius_px, int width, int height, std::vector<float>* bgr);
 
 // Encodes an 8-bit BGR image as JPEG at `quality` (4:2:0 chroma) through OpenCV and decodes it
 // back into `bgr`. Throws InputError when OpenCV cannot.
