@@ -370,7 +370,8 @@ TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
 
 // Capture ▸ Source… offers the synthetic webcams' effects, and the synthetic performer seen
 // through them (Motion-JPEG 75, the right camera 16 ms ahead, a 20 ms rolling shutter, the
-// automatic controls wandering) is tracked and solved: its frames arrive as the decoded JPEG's
+// automatic controls wandering, a wide lens undistorted from the rig's calibration) is tracked
+// and solved: its frames arrive as the decoded JPEG's
 // BGR, each camera stamped by its own clock.
 TEST(Gui, TheSyntheticPerformerIsSeenThroughWebcams) {
   SourceRequest current;
@@ -380,6 +381,7 @@ TEST(Gui, TheSyntheticPerformerIsSeenThroughWebcams) {
   current.webcam.readout_ms = 20.0;
   current.webcam.exposure_wander = 0.15;
   current.webcam.white_balance_wander = 0.1;
+  current.lens_k1 = -0.2;
   SourceDialog dialog(current);
   const SourceRequest r = dialog.request();
   EXPECT_EQ(r.kind, SourceRequest::Kind::kSynthetic);
@@ -390,6 +392,7 @@ TEST(Gui, TheSyntheticPerformerIsSeenThroughWebcams) {
   EXPECT_NEAR(r.webcam.white_balance_wander, 0.1, 1e-9);
   EXPECT_EQ(r.webcam.exposure_ms, 0.0);
   EXPECT_EQ(r.webcam.defocus_px[1], 0.0);
+  EXPECT_DOUBLE_EQ(r.lens_k1, -0.2);
   EXPECT_THROW(WebcamOptions::Parse("jpeg_quality=75,shutter=3"), InputError) << "an unknown key is named";
   EXPECT_THROW(WebcamOptions::Parse("readout_ms=fast"), InputError);
   EXPECT_EQ(WebcamOptions::Parse("jpeg_quality=75, defocus_right_px=1.5").defocus_px[1], 1.5);

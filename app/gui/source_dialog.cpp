@@ -106,12 +106,18 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   exposure_->setToolTip(tr("Motion blur: how long the shutter stays open (renders slower)"));
   defocus_ = spin("defocus", 0.0, 5.0, w.defocus_px[1], tr(" px"), 1);
   defocus_->setToolTip(tr("The right camera focused elsewhere: the radius each point spreads over"));
+  lens_k1_ = spin("lens_k1", -0.5, 0.5, current.lens_k1, {}, 2);
+  lens_k1_->setSingleStep(0.05);
+  lens_k1_->setSpecialValueText({});
+  lens_k1_->setToolTip(tr("Radial lens distortion k1 (OpenCV's model; a webcam's wide lens: -0.2), in the rig's "
+                          "calibration too"));
   synth_form->addRow(tr("Webcams: clock offset"), camera_offset_);
   synth_form->addRow(tr("Motion-JPEG quality"), jpeg_quality_);
   synth_form->addRow(tr("Auto exposure / white balance"), auto_controls_);
   synth_form->addRow(tr("Rolling shutter"), readout_);
   synth_form->addRow(tr("Exposure (motion blur)"), exposure_);
   synth_form->addRow(tr("Right camera defocus"), defocus_);
+  synth_form->addRow(tr("Lens distortion k1"), lens_k1_);
   add_kind(kSynthetic, tr("Synthetic performer"), synth);
   auto* board_note = new QLabel(tr("a 9×6 chessboard in 12 poses, for the calibration wizard"));
   add_kind(kChessboard, tr("Synthetic chessboard"), board_note);
@@ -220,7 +226,7 @@ void SourceDialog::UpdateEnabled() {
   synth_noise_->setEnabled(id == kSynthetic);
   performance_->setEnabled(id == kSynthetic);
   for (QWidget* w : std::initializer_list<QWidget*>{camera_offset_, jpeg_quality_, auto_controls_, readout_, exposure_,
-                                                     defocus_}) {
+                                                     defocus_, lens_k1_}) {
     w->setEnabled(id == kSynthetic);
   }
   v4l2_left_->setEnabled(id == kV4l2);
@@ -252,6 +258,7 @@ SourceRequest SourceDialog::request() const {
       r.webcam.readout_ms = readout_->value();
       r.webcam.exposure_ms = exposure_->value();
       r.webcam.defocus_px = {0.0, defocus_->value()};
+      r.lens_k1 = lens_k1_->value();
       break;
     case kChessboard:
       r.kind = SourceRequest::Kind::kChessboard;

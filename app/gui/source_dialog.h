@@ -39,6 +39,7 @@ class SourceDialog : public QDialog {
   QDoubleSpinBox* readout_ = nullptr;
   QDoubleSpinBox* exposure_ = nullptr;
   QDoubleSpinBox* defocus_ = nullptr;
+  QDoubleSpinBox* lens_k1_ = nullptr;
   QComboBox* v4l2_left_ = nullptr;
   QComboBox* v4l2_right_ = nullptr;
   QComboBox* dc1394_ = nullptr;
