@@ -112,9 +112,9 @@ run_tests() {
   echo "facecap: Release tests"
   (cd "$build_dir/release" && with_xvfb ctest --output-on-failure -j "$jobs")
   echo "facecap: ASan+UBSan build and tests (core and CLI)"
-  # Debug keeps the assertions; -O1 is what ASan's authors advise (at -O0 the slowest test took
-  # 98 s, now 7 s; the stage's tests 5 minutes in all) and -g1 keeps the line tables its reports
-  # need: full -g made this tree 4.7 GB, now 1.4 GB.
+  # Debug keeps the assertions; -O1 is what ASan's authors advise (-O0 makes the slowest tests
+  # an order of magnitude slower) and -g1 keeps the line tables its reports need at a third of
+  # full -g's disk.
   configure_and_build "$build_dir/asan" -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" \
     -DFACECAP_GUI=OFF -DFACECAP_BENCH=OFF -DFACECAP_SANITIZE=address,undefined
   (cd "$build_dir/asan" &&

@@ -219,8 +219,16 @@ TEST(Gui, TheExpressionChartScrollsThinnedPointsUnderFixedAxes) {
   chart.show();
   ASSERT_TRUE(QTest::qWaitForWindowExposed(&chart));
   chart.SetPresets({"neutral", "happiness", "sadness"});
+  // The redraw rate is the chart's own clock's, here the test's: no wait below depends on how
+  // busy the machine is.
+  qint64 now_ms = 0;
+  chart.SetClock([&now_ms] { return now_ms; });
+  auto wait = [&now_ms](qint64 ms) {
+    now_ms += ms;
+    QApplication::processEvents();
+  };
   ASSERT_EQ(chart.series_count(), 2);
-  // 25 s of a 60 Hz source; the chart redraws at most every 100 ms of wall time, so each
+  // 25 s of a 60 Hz source; the chart redraws at most every 100 ms of its clock, so each
   // simulated second ends with a pause.
   double peak = 0.0;
   std::vector<double> plotted_before;  // times of the last redraw's points (not its newest)
@@ -232,7 +240,7 @@ TEST(Gui, TheExpressionChartScrollsThinnedPointsUnderFixedAxes) {
       // A frame that has other repaints to make does not redraw the chart.
       chart.AddSample(t, {0.0, d, 1.0}, 1, 0.5, /*may_redraw=*/false);
     }
-    QTest::qWait(110);
+    wait(110);
     const double last = second + 59 / 60.0;
     const int redraws = chart.redraw_count();
     chart.AddSample(last + 1e-3, {0.0, 3.0 + 2.0 * std::sin(0.4 * last), 1.0}, 1, 0.5);
@@ -269,16 +277,16 @@ TEST(Gui, TheExpressionChartScrollsThinnedPointsUnderFixedAxes) {
   EXPECT_LE(chart.points_in(0), 900 / 4 + 2);
   EXPECT_GE(chart.points_in(0), 60);
   // Held back for longer than 300 ms, the chart redraws anyway.
-  QTest::qWait(110);
+  wait(110);
   chart.AddSample(25.05, {0.0, 1.0, 1.0}, 1, 0.5);  // a redraw (more than 100 ms since the last)
   const int redraws = chart.redraw_count();
   chart.AddSample(25.1, {0.0, 1.0, 1.0}, 1, 0.5, /*may_redraw=*/false);
   EXPECT_EQ(chart.redraw_count(), redraws);
-  QTest::qWait(320);
+  wait(320);
   chart.AddSample(25.5, {0.0, 1.0, 1.0}, 1, 0.5, /*may_redraw=*/false);
   EXPECT_EQ(chart.redraw_count(), redraws + 1);
   // A redraw held back by the caller and followed by no sample is made shortly after.
-  QTest::qWait(110);
+  wait(110);
   chart.AddSample(25.6, {0.0, 2.0, 1.0}, 2, 0.25, /*may_redraw=*/false);
   EXPECT_EQ(chart.redraw_count(), redraws + 1);
   EXPECT_TRUE(WaitFor([&] { return chart.redraw_count() == redraws + 2; }, 2.0));
@@ -345,15 +353,14 @@ TEST(Gui, DemoModeProcessesFramesAndDrawsTheSolvedFace) {
   const WorkerStats w = window.worker()->stats();
   EXPECT_GT(w.frames, 5u);
   EXPECT_LE(w.mailbox_depth_max, 1);
-  // Each live frame is drawn once: over two seconds of capture the viewport draws no more often
-  // than frames are shown (a stray update() drew every live frame twice, halving the frame rate
-  // the software rasteriser could keep), give or take an expose.
+  // Each live frame is drawn once: over the next 20 frames shown the viewport draws no more
+  // often than frames are shown (a stray update() drew every live frame twice, halving the frame
+  // rate the software rasteriser could keep), give or take an expose.
   const int drawn_before = window.viewport()->frames_drawn();
   const std::uint64_t shown_before = window.measurement().frames_shown;
-  QTest::qWait(2000);
+  ASSERT_TRUE(WaitFor([&] { return window.measurement().frames_shown >= shown_before + 20; }, 120.0));
   const int drawn = window.viewport()->frames_drawn() - drawn_before;
   const auto shown = static_cast<int>(window.measurement().frames_shown - shown_before);
-  EXPECT_GT(shown, 10);
   EXPECT_LE(drawn, shown + 3) << drawn << " draws for " << shown << " frames shown";
   // The status bar shows the latency of the last 10 s, and its tooltip that of the whole run.
   const auto* latency = window.findChild<QLabel*>("status_latency");

@@ -292,7 +292,8 @@ TEST(Import, ProcessMarkersRefusesMismatchedSizes) {
   EXPECT_THROW(p.ProcessMarkers(Eigen::Matrix3Xd::Zero(3, 13), std::vector<bool>(12, true), 0.0), InputError);
   const FrameRecord r = p.ProcessMarkers(Eigen::Matrix3Xd::Zero(3, 13), std::vector<bool>(13, false), 0.0);
   EXPECT_FALSE(r.neutral_ready);
-  EXPECT_NE(r.status.find("3 anchors"), std::string::npos) << r.status;
+  EXPECT_EQ(r.outcome, FrameOutcome::kNeutralCapture);
+  EXPECT_NE(r.status.find("3 anchors"), std::string::npos) << "the message names what is missing: " << r.status;
 }
 
 TEST(Export, ProcessedMarkersBecomeC3dWithLostSamplesAsGaps) {

@@ -57,7 +57,8 @@ ExpressionChart::ExpressionChart(QWidget* parent) : QWidget(parent) {
   view_->setRenderHint(QPainter::Antialiasing);
   view_->setMinimumHeight(160);
   layout->addWidget(view_, 1);
-  since_redraw_.start();
+  wall_clock_.start();
+  now_ms_ = [this] { return wall_clock_.elapsed(); };
   held_redraw_.setSingleShot(true);
   connect(&held_redraw_, &QTimer::timeout, this, &ExpressionChart::RedrawNow);
 }
@@ -106,7 +107,7 @@ void ExpressionChart::AddSample(double time_s, const std::vector<double>& distan
   while (!samples_.empty() && samples_.front().time_s < time_s - window_s_) samples_.pop_front();
   nearest_ = nearest;
   margin_ = margin;
-  const qint64 since = since_redraw_.elapsed();
+  const qint64 since = now_ms_() - last_redraw_ms_;
   if ((may_redraw && since >= 100) || since >= 300) {
     RedrawNow();
   } else if (since >= 100 && !held_redraw_.isActive()) {
@@ -123,7 +124,12 @@ void ExpressionChart::RedrawNow() {
   }
   Redraw();
   ++redraws_;
-  since_redraw_.restart();
+  last_redraw_ms_ = now_ms_();
+}
+
+void ExpressionChart::SetClock(std::function<qint64()> now_ms) {
+  now_ms_ = std::move(now_ms);
+  last_redraw_ms_ = now_ms_();
 }
 
 void ExpressionChart::SetWindowSeconds(double seconds) {

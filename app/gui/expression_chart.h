@@ -6,6 +6,7 @@
 
 #include <QChartView>
 #include <QElapsedTimer>
+#include <functional>
 #include <QLabel>
 #include <QLineSeries>
 #include <QTimer>
@@ -33,6 +34,9 @@ class ExpressionChart : public QWidget {
   // followed by no sample (a pause, the end of a scrub) is made 150 ms later.
   void AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin,
                  bool may_redraw = true);
+  // The clock the redraw rate is measured on (milliseconds, steady): by default the wall clock;
+  // a test drives its own, so that what it checks does not depend on how busy the machine is.
+  void SetClock(std::function<qint64()> now_ms);
   // The span of time shown (seconds, finite and > 0; other values are ignored).
   void SetWindowSeconds(double seconds);
   int redraw_count() const { return redraws_; }
@@ -71,7 +75,9 @@ class ExpressionChart : public QWidget {
   double window_s_ = 10.0;
   double origin_s_ = -1.0;
   double y_top_ = 1.0;  // the distance axis' top, as last set
-  QElapsedTimer since_redraw_;
+  QElapsedTimer wall_clock_;
+  std::function<qint64()> now_ms_;
+  qint64 last_redraw_ms_ = 0;
   QTimer held_redraw_;  // a redraw held back by may_redraw = false, made if no sample follows
   int redraws_ = 0;
   int nearest_ = -1;

@@ -1,4 +1,4 @@
-// The pipeline on a worker thread (style.md "threads at the edge"): a PipelineWorker lives on
+// The pipeline on a worker thread (docs/style.md "Threads at the edge"): a PipelineWorker lives on
 // its own QThread, owns the StereoSource and the Pipeline, and hands the GUI only the latest
 // result through a one-slot mailbox: a new result replaces one the GUI has not taken yet (counted
 // as dropped), and at most one notification signal is in flight, so nothing queues up between

@@ -21,7 +21,7 @@ enum class CaptureErrorKind {
 };
 std::string_view CaptureErrorKindName(CaptureErrorKind kind);
 
-// An InputError (bad or missing input in the style.md sense) with a kind.
+// An InputError (bad or missing input, docs/style.md "Errors") with a kind.
 class CaptureError : public InputError {
  public:
   CaptureError(CaptureErrorKind kind, const std::string& message)

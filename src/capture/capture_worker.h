@@ -1,4 +1,4 @@
-// Runs a StereoSource on its own thread (style.md: threads at the edge) and hands frames to the
+// Runs a StereoSource on its own thread (docs/style.md "Threads at the edge") and hands frames to the
 // rest of the program through a bounded drop-oldest queue. Optionally records every captured
 // frame into a session on a second thread, through its own bounded queue, so a slow disk never
 // stalls capture (frames the recorder could not keep up with are counted and reported).

@@ -37,6 +37,9 @@ void PipelineOptions::Validate() const {
   rbf.Validate();
   ik.Validate();
   if (!(neutral_seconds > 0.0)) throw InputError("pipeline: neutral_seconds must be > 0");
+  if (!(neutral_min_seen_fraction > 0.0 && neutral_min_seen_fraction <= 1.0)) {
+    throw InputError("pipeline: neutral_min_seen_fraction must lie in (0, 1]");
+  }
   if (!(neutral_max_spread_mm > 0.0)) throw InputError("pipeline: neutral_max_spread_mm must be > 0");
   if (!(neutral_noise_factor >= 1.0) || !std::isfinite(neutral_noise_factor)) {
     throw InputError("pipeline: neutral_noise_factor must be >= 1");
@@ -224,8 +227,8 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
   if (anchor_reference_.cols() != world.cols()) anchor_reference_ = neutral_anchor_frame_;
   if (seen == 3) {
     // Three anchors fix the frame but cannot show which of them has moved: fit them to where
-    // they were last seen (before, a lost eye corner left the raised forehead in the fit and
-    // tilted the frame, moving the chin 5.6 mm and the expression from sadness to anger).
+    // they were last seen, not to the neutral (a forehead raised by the brows would tilt the
+    // frame and move the chin by millimetres).
     excluded_anchor_ = -1;
     const RigidFit fit = FitRigid(world, anchor_reference_, use);
     if (!fit.valid) return false;
@@ -253,7 +256,9 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
 void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
                               FrameRecord* r) {
   const int n = static_cast<int>(found.size());
-  const int needed = std::max(2, static_cast<int>(std::lround(options_.neutral_seconds * options_.fps)));
+  constexpr int kMinNeutralFrames = 2;  // a spread, and two halves to compare, need two
+  const int needed =
+      std::max(kMinNeutralFrames, static_cast<int>(std::lround(options_.neutral_seconds * options_.fps)));
   const MarkerTemplate& templ = tracker_.marker_template();
   Eigen::Isometry3d head_from_world;
   if (neutral_samples_.empty()) {
@@ -330,7 +335,7 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
       (k < half ? first : second) += p;
       ++(k < half ? c1 : c2);
     }
-    if (count < needed / 2 || c1 == 0 || c2 == 0) {
+    if (count < static_cast<int>(options_.neutral_min_seen_fraction * needed) || c1 == 0 || c2 == 0) {
       problem = "neutral capture: marker '" + templ.markers[i].name + "' was seen in only " +
                 std::to_string(count) + " of " + std::to_string(needed) +
                 " frames; make sure every sticker is visible to both cameras";

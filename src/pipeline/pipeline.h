@@ -32,7 +32,9 @@ struct PipelineOptions {
   TrackerOptions tracker;
   FilterOptions filter;
   HeadFrameMode head_frame = HeadFrameMode::kRigidFit;
-  double neutral_seconds = 1.0;
+  double neutral_seconds = 1.0;  // (at least two frames)
+  // Every marker must be seen in this fraction of the capture's frames, and in both halves.
+  double neutral_min_seen_fraction = 0.5;
   double neutral_max_spread_mm = 3.0;  // drift between the halves of the capture
   // A marker's RMS spread over the capture may be this many times neutral_max_spread_mm (a
   // sticker's noise, larger along depth, is not the performer moving).

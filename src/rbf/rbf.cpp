@@ -92,8 +92,8 @@ RbfMap RbfMap::Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& value
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (centres.col(i) - centres.col(j)).norm();
     // φ(r) = r is conditionally *negative* definite, so the smoothing term of the penalised fit
-    // enters as Φ − λI (method.md writes +λI, the form for positive definite kernels; with +λI
-    // the fit gets rougher, not smoother — tests/rbf_test.cpp measures both).
+    // enters as Φ − λI (docs/method.md §7; the +λI of positive definite kernels would make the
+    // fit rougher, not smoother — tests/rbf_test.cpp measures both).
     a(i, i) -= options.lambda;
     a(i, n) = 1.0;
     a(n, i) = 1.0;

@@ -45,6 +45,13 @@ void TrackerOptions::Validate() const {
   if (!(anchor_outlier_mm >= 0.0) || !std::isfinite(anchor_outlier_mm)) {
     throw InputError("tracker: anchor_outlier_mm must be >= 0 (0 keeps every anchor)");
   }
+  if (!(init_depth_cost_px_per_mm >= 0.0 && init_face_ball_factor > 0.0 && init_label_iterations >= 1)) {
+    throw InputError(
+        "tracker: init_depth_cost_px_per_mm must be >= 0, init_face_ball_factor > 0 and init_label_iterations >= 1");
+  }
+  if (rescue_rim_px < 0 || !(typical_area_rate > 0.0 && typical_area_rate <= 1.0)) {
+    throw InputError("tracker: rescue_rim_px must be >= 0 and typical_area_rate in (0, 1]");
+  }
   if (!(init_min_depth_mm > 0 && init_max_depth_mm > init_min_depth_mm)) {
     throw InputError("tracker: initialisation depth range must be increasing and > 0");
   }
@@ -194,7 +201,9 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
   Eigen::MatrixXd cost2 = cost;
   for (Eigen::Index i = 0; i < cost.rows(); ++i) {
     for (Eigen::Index j = 0; j < cost.cols(); ++j) {
-      if (cost(i, j) < kForbidden) cost2(i, j) += std::abs(depth(i, j) - z_median) / 10.0;
+      if (cost(i, j) < kForbidden) {
+        cost2(i, j) += options_.init_depth_cost_px_per_mm * std::abs(depth(i, j) - z_median);
+      }
     }
   }
   pairs = SolveAssignment(cost2, kForbidden);
@@ -211,11 +220,12 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
   Eigen::Matrix3Xd layout(3, n);
   for (int m = 0; m < n; ++m) layout.col(m) = template_.markers[m].layout;
   const Eigen::Vector3d cl = layout.rowwise().mean();
-  // Keep the face: the largest set of points within a ball of the layout's size (1.5 × its
-  // radius) — blue things elsewhere in the scene (a poster on the wall, a mug) pair up and
-  // triangulate too, but far from the head.
+  // Keep the face: the largest set of points within a ball of the layout's size — blue things
+  // elsewhere in the scene (a poster on the wall, a mug) pair up and triangulate too, but far
+  // from the head. (A layout of coincident markers is given a radius of 1 mm.)
   {
-    const double radius = 1.5 * std::max(1.0, (layout.colwise() - cl).colwise().norm().maxCoeff());
+    const double radius =
+        options_.init_face_ball_factor * std::max(1.0, (layout.colwise() - cl).colwise().norm().maxCoeff());
     std::vector<Eigen::Vector3d> all;
     for (const auto& [li, ri] : stereo) all.push_back(tri[li][ri].point_in_world);
     auto near = [&](const Eigen::Vector3d& centre) {
@@ -256,7 +266,7 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
   similarity.topRightCorner<3, 1>() = cp - similarity.topLeftCorner<3, 3>() * cl;
   std::vector<int> label;
   double rms = 1e9;
-  for (int it = 0; it < 8; ++it) {
+  for (int it = 0; it < options_.init_label_iterations; ++it) {
     const Eigen::Matrix3Xd placed =
         (similarity.topLeftCorner<3, 3>() * layout).colwise() + similarity.topRightCorner<3, 1>();
     Eigen::MatrixXd c(n, points.cols());
@@ -376,8 +386,9 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
           const double d = (Eigen::Vector2d(found[b].x, found[b].y) - predicted[m][v]).norm();
           // Not another sticker's blob (or its rim).
           const bool taken = std::any_of(blobs.begin(), blobs.end(), [&](const Blob& o) {
-            return found[b].x >= o.bbox.x0 - 2 && found[b].x <= o.bbox.x1 + 2 && found[b].y >= o.bbox.y0 - 2 &&
-                   found[b].y <= o.bbox.y1 + 2;
+            const int rim = options_.rescue_rim_px;
+            return found[b].x >= o.bbox.x0 - rim && found[b].x <= o.bbox.x1 + rim && found[b].y >= o.bbox.y0 - rim &&
+                   found[b].y <= o.bbox.y1 + rim;
           });
           if (d <= best_d && !taken) best = static_cast<int>(b), best_d = d;
         }
@@ -447,7 +458,7 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       for (int v = 0; v < 2; ++v) {
         const double area = (v == 0 ? result->left_candidates[assigned[0][m]] : result->right_candidates[assigned[1][m]]).area;
         double& typical = typical_area_[m][v];
-        typical = typical > 0.0 ? typical + 0.1 * (area - typical) : area;
+        typical = typical > 0.0 ? typical + options_.typical_area_rate * (area - typical) : area;
       }
       tm.lost = false;
       tm.lost_frames = 0;

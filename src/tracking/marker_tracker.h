@@ -38,6 +38,15 @@ struct TrackerOptions {
   double init_min_depth_mm = 300.0;
   double init_max_depth_mm = 3000.0;
   double init_max_layout_rms_mm = 20.0;  // labelling fit must be at least this good
+  // Initialisation pairs the views' blobs by epipolar cost (px) plus this much per mm that the
+  // pair's depth lies off the pairs' median depth (the face is one surface, a mirror image of
+  // the rig's geometry is not).
+  double init_depth_cost_px_per_mm = 0.1;
+  // It keeps the largest set of triangulated points within a ball of this many times the
+  // template layout's radius (blue things elsewhere pair up and triangulate too, far from the
+  // head), and labels them by this many rounds of similarity fit and assignment.
+  double init_face_ball_factor = 1.5;
+  int init_label_iterations = 8;
   int reinitialise_after_frames = 30;    // every marker lost this long → start over
   // Tracking is poor while fewer than this fraction of the markers are found (or, with a neutral
   // reference, fewer than three anchors: a rigid frame needs three). Poor for
@@ -67,6 +76,9 @@ struct TrackerOptions {
   // the predicate's hue (ColourPredicate::RelativeTo); 0 turns this off.
   double rescue_contrast = 12.0;
   double rescue_angle_deg = 30.0;
+  int rescue_rim_px = 2;  // a rescued blob this close to another sticker's box is that sticker's rim
+  // The rate of the running mean of each marker's blob area (per frame found).
+  double typical_area_rate = 0.1;
   void Validate() const;
 };
 

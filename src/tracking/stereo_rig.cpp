@@ -27,7 +27,7 @@ Eigen::Vector2d CameraIntrinsics::Normalise(const Eigen::Vector2d& pixel) const 
   const double yd = (pixel.y() - 0.5 - k(1, 2)) / k(1, 1);
   const double xd = (pixel.x() - 0.5 - k(0, 2) - k(0, 1) * yd) / k(0, 0);
   if (distortion.isZero()) return {xd, yd};
-  // Fixed-point inversion of the distortion (as cv::undistortPoints), then Newton polish.
+  // Fixed-point inversion of the distortion, 20 steps (as cv::undistortPoints).
   double x = xd, y = yd;
   const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3],
                k3 = distortion[4];

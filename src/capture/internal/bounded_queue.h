@@ -1,4 +1,4 @@
-// A bounded multi-producer / multi-consumer queue for frames between threads (style.md: frames
+// A bounded multi-producer / multi-consumer queue for frames between threads (docs/style.md: frames
 // pass through a bounded queue). When full, Push drops the OLDEST element and counts it: a live
 // view wants the newest frame, never a growing backlog. Close() wakes every waiter; after it Pop
 // drains what is left and then returns nothing.
