@@ -8,6 +8,7 @@
 #   ./facecap.sh fuzz [SECONDS [TARGET...]]  build the libFuzzer parser targets (clang, build/fuzz) and run
 #                        each for SECONDS (default 600), one at a time, niced (docs/robustness.md)
 #   ./facecap.sh build   install and build Release only
+#   ./facecap.sh format  rewrite the C++ sources as .clang-format lays them out (test checks it)
 #   ./facecap.sh deps    install the Debian packages only
 #   ./facecap.sh bench   build Release, run every benchmark, write docs/performance.md
 #   ./facecap.sh soak [MINUTES]  the synthetic performer live at 60 frames/s through the pipeline for
@@ -26,7 +27,7 @@ packages=(
   libopencv-dev libdc1394-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev libgl-dev libegl-dev
   libgl1-mesa-dri libglx-mesa0 mesa-utils xvfb xauth x11-utils imagemagick
-  liblo-dev python3
+  liblo-dev python3 clang-format
 )
 # The glTF validator test runs the npm package gltf-validator under Node.js; Debian's nodejs and
 # npm only where no node is installed already (a node from elsewhere would conflict).
@@ -106,8 +107,34 @@ check_disk() {
   fi
 }
 
+# The repository's own C++ sources, which .clang-format lays out.
+cxx_sources() {
+  if git -C "$root" rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+    git -C "$root" ls-files -- '*.cpp' '*.h'
+  else
+    (cd "$root" && find app src tests bench fuzz tools \( -name '*.cpp' -o -name '*.h' \) -print)
+  fi
+}
+
+check_format() {
+  local differ
+  differ=$(cd "$root" && cxx_sources | xargs clang-format --dry-run -Werror 2>&1 |
+    sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: error: code should be clang-formatted.*/\1/p' | sort -u)
+  if [ -n "$differ" ]; then
+    echo "facecap: these files differ from .clang-format:" $differ >&2
+    echo "facecap: ./facecap.sh format rewrites them" >&2
+    exit 1
+  fi
+  echo "facecap: every C++ source as .clang-format lays it out"
+}
+
+format_sources() {
+  (cd "$root" && cxx_sources | xargs clang-format -i)
+}
+
 run_tests() {
   check_disk "$tests_need_gib"
+  check_format
   build_release
   echo "facecap: Release tests"
   (cd "$build_dir/release" && with_xvfb ctest --output-on-failure -j "$jobs")
@@ -233,11 +260,12 @@ case "${1:-}" in
   test) install_deps && run_tests ;;
   build) install_deps && build_release ;;
   deps) install_deps ;;
+  format) install_deps && format_sources ;;
   bench) install_deps && run_bench ;;
   soak) install_deps && run_soak "${2:-30}" ;;
   fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" "${@:3}" ;;
   *)
-    sed -n '2,15p' "$0"
+    sed -n '2,16p' "$0"
     exit 2
     ;;
 esac
