@@ -38,8 +38,7 @@ namespace facecap::cli {
 namespace {
 
 // Applies NAME=VALUE settings (jaw and gaze in radians, or with a 'deg' suffix) onto `dofs`.
-void ApplySettings(const FaceModel& face, const std::vector<std::string>& settings,
-                   Eigen::VectorXd* dofs) {
+void ApplySettings(const FaceModel& face, const std::vector<std::string>& settings, Eigen::VectorXd* dofs) {
   const std::vector<Dof> list = face.Dofs();
   for (const std::string& s : settings) {
     const auto eq = s.find('=');
@@ -52,8 +51,7 @@ void ApplySettings(const FaceModel& face, const std::vector<std::string>& settin
     if (index < 0) {
       std::string known;
       for (const Dof& d : list) known += (known.empty() ? "" : ", ") + d.name;
-      throw InputError("--set " + s + ": face '" + face.name + "' has no DOF '" + name +
-                       "' (it has: " + known + ")");
+      throw InputError("--set " + s + ": face '" + face.name + "' has no DOF '" + name + "' (it has: " + known + ")");
     }
     double scale = 1.0;
     if (value.size() > 3 && value.substr(value.size() - 3) == "deg") {
@@ -73,8 +71,8 @@ void ApplySettings(const FaceModel& face, const std::vector<std::string>& settin
     x *= scale;
     const Dof& d = list[index];
     if (x < d.min - 1e-12 || x > d.max + 1e-12) {
-      throw InputError("--set " + s + ": " + std::to_string(x) + " is outside the bounds [" +
-                       std::to_string(d.min) + ", " + std::to_string(d.max) + "] of " + name);
+      throw InputError("--set " + s + ": " + std::to_string(x) + " is outside the bounds [" + std::to_string(d.min) +
+                       ", " + std::to_string(d.max) + "] of " + name);
     }
     (*dofs)[index] = x;
   }
@@ -143,12 +141,11 @@ void AddInfoCommand(CLI::App& app) {
       return;
     }
     std::cout << "face " << face.name << " (" << face.units << ", " << face.mm_per_unit
-              << " mm/unit): " << face.VertexCount() << " vertices, " << face.TriangleCount()
-              << " triangles, " << face.rig.eyes.size() << " eyes\n";
+              << " mm/unit): " << face.VertexCount() << " vertices, " << face.TriangleCount() << " triangles, "
+              << face.rig.eyes.size() << " eyes\n";
     std::cout << face.DofCount() << " DOFs:\n";
     for (const Dof& d : face.Dofs()) {
-      std::cout << "  " << d.name << " (" << DofTypeName(d.type) << ") [" << d.min << ", "
-                << d.max << "]\n";
+      std::cout << "  " << d.name << " (" << DofTypeName(d.type) << ") [" << d.min << ", " << d.max << "]\n";
     }
     std::cout << face.rig.markers.size() << " markers:";
     for (const MarkerSpec& m : face.rig.markers) std::cout << ' ' << m.name;
@@ -163,7 +160,8 @@ void AddInfoCommand(CLI::App& app) {
         for (const Json& n : observability["unobserved"]) std::cout << ' ' << n.get<std::string>();
       }
       std::cout << "\n";
-      if (!observability["alike"].empty()) std::cout << "the markers can hardly tell apart (cosine of their motions):\n";
+      if (!observability["alike"].empty())
+        std::cout << "the markers can hardly tell apart (cosine of their motions):\n";
       for (const Json& p : observability["alike"]) {
         std::cout << "  " << p["dofs"][0].get<std::string>() << " ~ " << p["dofs"][1].get<std::string>() << " ("
                   << p["cosine"].get<double>() << ")\n";
@@ -173,8 +171,7 @@ void AddInfoCommand(CLI::App& app) {
 }
 
 void AddDeformCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "deform", "Write the face deformed by DOF settings, an expression or a script as OBJ");
+  auto* cmd = app.add_subcommand("deform", "Write the face deformed by DOF settings, an expression or a script as OBJ");
   struct Args {
     std::string face = "default";
     std::vector<std::string> set;
@@ -271,8 +268,7 @@ void AddRbfCommands(CLI::App& app) {
 }
 
 void AddPersonaliseCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "personalise", "Map a face onto a subject's 3-D landmarks (CSV name,x,y,z in mm)");
+  auto* cmd = app.add_subcommand("personalise", "Map a face onto a subject's 3-D landmarks (CSV name,x,y,z in mm)");
   struct Args {
     std::string face = "default", landmarks, out;
     double lambda = 0.0;
@@ -346,8 +342,10 @@ void AddCalibrateCommand(CLI::App& app) {
     const StereoRig rig = CalibrateStereo(MatchCalibrationImages(a->left, a->right), o, &s);
     rig.Save(a->out);
     if (a->json) {
-      Json out = {{"pairs_used", s.pairs_used}, {"rms_px", s.rms_px},
-                  {"epipolar_error_px", s.epipolar_error_px}, {"baseline_mm", s.baseline_mm}};
+      Json out = {{"pairs_used", s.pairs_used},
+                  {"rms_px", s.rms_px},
+                  {"epipolar_error_px", s.epipolar_error_px},
+                  {"baseline_mm", s.baseline_mm}};
       Json rejected = Json::array();
       for (const CalibrationView& v : s.views) {
         if (!v.used) rejected.push_back({{"left", v.left_name}, {"right", v.right_name}, {"why", v.note}});
@@ -380,7 +378,8 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
                                 "centre, no distortion)");
   intr->excludes(focal);
   auto* base = cmd->add_option("--baseline-mm", a->baseline_mm, "The scale: the distance between the lenses, mm");
-  auto* stick = cmd->add_option("--sticker-distance", a->sticker, "Or the distance between two stickers measured on "
+  auto* stick = cmd->add_option("--sticker-distance", a->sticker,
+                                "Or the distance between two stickers measured on "
                                 "the face: NAME,NAME,MM (e.g. left_outer_eye,right_outer_eye,95)");
   base->excludes(stick);
   cmd->add_option("--seconds", a->seconds, "Use the take's first seconds")->capture_default_str();
@@ -391,8 +390,9 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->callback([a]() {
     if (a->intrinsics.empty() && !(a->focal_px > 0.0)) {
-      throw InputError("calibrate-markers: give the cameras' intrinsics with --intrinsics FILE (a chessboard "
-                       "calibration) or --focal-px F");
+      throw InputError(
+          "calibrate-markers: give the cameras' intrinsics with --intrinsics FILE (a chessboard "
+          "calibration) or --focal-px F");
     }
     MarkerCalibrationOptions o;
     o.baseline_mm = a->baseline_mm;
@@ -406,13 +406,15 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
         o.sticker_distance_mm = std::stod(a->sticker.substr(c2 + 1), &used);
         if (used != a->sticker.size() - c2 - 1) throw std::invalid_argument("trailing");
       } catch (const std::exception&) {
-        throw InputError("--sticker-distance " + a->sticker + ": expected NAME,NAME,MM (e.g. left_outer_eye,"
+        throw InputError("--sticker-distance " + a->sticker +
+                         ": expected NAME,NAME,MM (e.g. left_outer_eye,"
                          "right_outer_eye,95)");
       }
     }
     if (!(a->seconds > 0.0)) throw InputError("--seconds must be > 0");
     o.Validate();
-    const SourceSpec spec = SourceSpec::Parse(std::filesystem::is_directory(a->source) ? "session:" + a->source : a->source);
+    const SourceSpec spec =
+        SourceSpec::Parse(std::filesystem::is_directory(a->source) ? "session:" + a->source : a->source);
     if (spec.kind == SourceSpec::Kind::kV4l2 || spec.kind == SourceSpec::Kind::kDc1394) {
       throw InputError(a->source + ": record the take first (facecap-cli record " + a->source +
                        " --out SESSION --seconds 20), then calibrate from the session");
@@ -455,13 +457,15 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
       left = given.left;
       right = given.right;
       if (left.width != width || left.height != height) {
-        throw InputError(a->intrinsics + ": made for " + std::to_string(left.width) + "x" + std::to_string(left.height) +
-                         " images, but " + a->source + " has " + std::to_string(width) + "x" + std::to_string(height));
+        throw InputError(a->intrinsics + ": made for " + std::to_string(left.width) + "x" +
+                         std::to_string(left.height) + " images, but " + a->source + " has " + std::to_string(width) +
+                         "x" + std::to_string(height));
       }
     } else {
       left.width = width;
       left.height = height;
-      left.k << a->focal_px, 0, 0.5 * width - 0.5, 0, a->focal_px, 0.5 * height - 0.5, 0, 0, 1;  // OpenCV's pixel centres
+      left.k << a->focal_px, 0, 0.5 * width - 0.5, 0, a->focal_px, 0.5 * height - 0.5, 0, 0,
+          1;  // OpenCV's pixel centres
       right = left;
     }
     MarkerCalibrationSummary s;
@@ -479,8 +483,7 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
     std::string compared;
     if (!a->compare.empty()) {
       const StereoRig ref = StereoRig::Load(a->compare);
-      const double rotation_deg =
-          Eigen::AngleAxisd(rig.r * ref.r.transpose()).angle() * 180.0 / std::numbers::pi;
+      const double rotation_deg = Eigen::AngleAxisd(rig.r * ref.r.transpose()).angle() * 180.0 / std::numbers::pi;
       const double direction_deg =
           std::acos(std::clamp(rig.t.normalized().dot(ref.t.normalized()), -1.0, 1.0)) * 180.0 / std::numbers::pi;
       const double baseline_pct = 100.0 * (rig.baseline_mm() / ref.baseline_mm() - 1.0);
@@ -490,8 +493,8 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
                               {"baseline_error_percent", baseline_pct}};
       std::ostringstream c;
       c.precision(3);
-      c << "\nagainst " << a->compare << ": rotation " << rotation_deg << " deg, baseline direction "
-        << direction_deg << " deg, baseline " << (baseline_pct >= 0 ? "+" : "") << baseline_pct << " %";
+      c << "\nagainst " << a->compare << ": rotation " << rotation_deg << " deg, baseline direction " << direction_deg
+        << " deg, baseline " << (baseline_pct >= 0 ? "+" : "") << baseline_pct << " %";
       compared = c.str();
     }
     if (a->json) {
@@ -503,11 +506,12 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
 }
 
 void AddProcessCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
+  auto* cmd =
+      app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   struct Args {
     std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer, livelink;
-    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false, chroma_pairs = false,
-         no_pose_filter = false;
+    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false,
+         estimate_offset = false, chroma_pairs = false, no_pose_filter = false;
     double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0, osc_rate = 0.0;
     FilterOptions f;
     double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
@@ -527,14 +531,14 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
-  cmd->add_option("--filter", a->filter,
-                  "Temporal filter of the 3-D markers: imm (still/moving Kalman), one-euro, mean (the paper's), none; default " +
-                      std::string(FilterKindName(FilterOptions{}.kind)))
+  cmd->add_option(
+         "--filter", a->filter,
+         "Temporal filter of the 3-D markers: imm (still/moving Kalman), one-euro, mean (the paper's), none; default " +
+             std::string(FilterKindName(FilterOptions{}.kind)))
       ->check(CLI::IsMember({"imm", "one-euro", "mean", "none"}));
   cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
   cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
-  cmd->add_option("--filter-speed-cutoff", a->f.derivative_cutoff_hz,
-                  "One-Euro cutoff of the speed estimate, Hz")
+  cmd->add_option("--filter-speed-cutoff", a->f.derivative_cutoff_hz, "One-Euro cutoff of the speed estimate, Hz")
       ->capture_default_str();
   cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
   cmd->add_option("--filter-process-noise", a->f.process_noise,
@@ -576,7 +580,8 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs and head pose over OSC to HOST:PORT");
   cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes, head and eye bones");
   cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
-  cmd->add_option("--osc-rate", a->osc_rate, "With --osc or --livelink: at most this many frames per second (0: every frame)");
+  cmd->add_option("--osc-rate", a->osc_rate,
+                  "With --osc or --livelink: at most this many frames per second (0: every frame)");
   cmd->add_option("--livelink", a->livelink,
                   "Stream each solved frame to Unreal's Live Link Face source at HOST[:PORT] (port 11111 by default)");
   cmd->callback([a]() {
@@ -601,11 +606,11 @@ void AddProcessCommand(CLI::App& app) {
       osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
       if (a->vmc) {
         osc_map = std::make_unique<BlendMap>(
-            LoadBlendMap(a->osc_mapping.empty() ? DefaultBlendMapPath()
-                                            : std::filesystem::path(a->osc_mapping)));
+            LoadBlendMap(a->osc_mapping.empty() ? DefaultBlendMapPath() : std::filesystem::path(a->osc_mapping)));
       }
       osc = std::make_unique<OscStreamer>(&osc_face->face, so, osc_map.get());
-    } else if (a->vmc || (!a->osc_mapping.empty() && a->livelink.empty()) || (a->osc_rate != 0.0 && a->livelink.empty())) {
+    } else if (a->vmc || (!a->osc_mapping.empty() && a->livelink.empty()) ||
+               (a->osc_rate != 0.0 && a->livelink.empty())) {
       throw InputError("process: --vmc, --osc-mapping and --osc-rate need --osc HOST:PORT (or --livelink)");
     }
     std::unique_ptr<LiveLinkFaceSender> livelink;
@@ -614,10 +619,9 @@ void AddProcessCommand(CLI::App& app) {
       lo.to = ParseLiveLinkDestination(a->livelink);
       lo.max_rate_hz = a->osc_rate;
       // Frame numbers at the take's own rate: a session's, or the source's.
-      const SourceSpec spec =
-          SourceSpec::Parse(std::filesystem::is_directory(a->dir) ? "session:" + a->dir : a->dir);
+      const SourceSpec spec = SourceSpec::Parse(std::filesystem::is_directory(a->dir) ? "session:" + a->dir : a->dir);
       const double fps = spec.kind == SourceSpec::Kind::kSession ? ReadSessionMetadata(spec.left).fps
-                                                                  : OpenStereoSource(spec)->Info().fps;
+                                                                 : OpenStereoSource(spec)->Info().fps;
       if (fps >= 1.0 && fps <= 1000.0) lo.fps = fps;
       if (!osc_face) osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
       livelink = std::make_unique<LiveLinkFaceSender>(
@@ -658,8 +662,8 @@ void AddProcessCommand(CLI::App& app) {
         if (done % 10 != 0 && done != total) return;
         const int width = 40;
         const int filled = total ? static_cast<int>(width * done / total) : width;
-        std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done
-                  << "/" << total << (done == total ? "\n" : "") << std::flush;
+        std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done << "/"
+                  << total << (done == total ? "\n" : "") << std::flush;
       };
     }
     std::vector<std::string> notices;
@@ -676,10 +680,10 @@ void AddProcessCommand(CLI::App& app) {
 }
 
 void AddSoakCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "soak",
-      "Run the synthetic performer live (default 60 frames/s) through the whole pipeline for a long "
-      "time; report frames processed and dropped, latency and memory per interval and overall");
+  auto* cmd =
+      app.add_subcommand("soak",
+                         "Run the synthetic performer live (default 60 frames/s) through the whole pipeline for a long "
+                         "time; report frames processed and dropped, latency and memory per interval and overall");
   struct Args {
     SoakOptions o;
     double minutes = 30.0;
@@ -712,8 +716,7 @@ void AddSoakCommand(CLI::App& app) {
     const SoakReport r = RunSoak(a->o, [](const SoakSample& s) {
       std::cerr << "soak: t = " << std::lround(s.t_s) << " s: " << s.processed << " processed, " << s.dropped
                 << " dropped, tracked " << s.tracked_fraction << ", latency p50 " << s.latency_ms_p50 << " / p99 "
-                << s.latency_ms_p99 << " ms, RSS "
-                << s.rss_kb / 1024 << " MiB\n";
+                << s.latency_ms_p99 << " ms, RSS " << s.rss_kb / 1024 << " MiB\n";
     });
     const std::string text = r.ToJson().dump(2) + "\n";
     if (!a->out.empty()) WriteFileAtomic(a->out, text);

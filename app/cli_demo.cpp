@@ -189,8 +189,7 @@ void WriteExpressionPlot(const CsvTable& table, const std::vector<PerformedExpre
   auto Y = [&](double d) { return top + plot_h - static_cast<int>(std::lround(d / y_max * plot_h)); };
   for (double t = std::ceil(t0 / x_step) * x_step; t <= t1 + 1e-9; t += x_step) {
     cv::line(img, {X(t), top}, {X(t), top + plot_h}, kGrid, 1);
-    cv::putText(img, Fixed(t, x_step < 1 ? 1 : 0), {X(t) - 8, band_y + band_h + 20}, kFont, 0.45, kInk, 1,
-                cv::LINE_AA);
+    cv::putText(img, Fixed(t, x_step < 1 ? 1 : 0), {X(t) - 8, band_y + band_h + 20}, kFont, 0.45, kInk, 1, cv::LINE_AA);
   }
   for (double d = 0.0; d <= y_max + 1e-9; d += y_step) {
     cv::line(img, {left, Y(d)}, {left + plot_w, Y(d)}, kGrid, 1);
@@ -212,12 +211,14 @@ void WriteExpressionPlot(const CsvTable& table, const std::vector<PerformedExpre
     const auto it = std::find(names.begin(), names.end(), e.name);
     if (it == names.end()) continue;
     const cv::Scalar colour = PresetColour(static_cast<size_t>(it - names.begin()));
-    cv::rectangle(img, cv::Rect(X(std::max(e.begin_s, t0)), band_y, X(std::min(e.end_s, t1)) - X(std::max(e.begin_s, t0)), band_h),
-                  colour, cv::FILLED);
+    cv::rectangle(
+        img,
+        cv::Rect(X(std::max(e.begin_s, t0)), band_y, X(std::min(e.end_s, t1)) - X(std::max(e.begin_s, t0)), band_h),
+        colour, cv::FILLED);
   }
   cv::putText(img, "performed:", {left - 66, band_y + 11}, kFont, 0.35, kInk, 1, cv::LINE_AA);
-  cv::putText(img, "Distance of the solved face to each expression preset (lower is nearer)", {left, 28}, kFont,
-              0.6, kInk, 1, cv::LINE_AA);
+  cv::putText(img, "Distance of the solved face to each expression preset (lower is nearer)", {left, 28}, kFont, 0.6,
+              kInk, 1, cv::LINE_AA);
   cv::putText(img, "time (s)", {left + plot_w / 2 - 30, band_y + band_h + 42}, kFont, 0.5, kInk, 1, cv::LINE_AA);
   cv::Mat label(22, plot_h, CV_8UC3, kPaper);
   cv::putText(label, "RMS marker distance (mm)", {plot_h / 2 - 110, 16}, kFont, 0.5, kInk, 1, cv::LINE_AA);
@@ -279,8 +280,7 @@ void AddDemoCommand(CLI::App& app) {
     SyntheticPerformer face_renderer(&loaded.face, performance, clean);
     const Performance solved = LoadDofsCsv(dir / "results" / "dofs.csv", loaded.face);
     const CsvTable expression = ReadCsvTable(dir / "results" / "expression.csv");
-    const std::vector<PerformedExpression> performed =
-        PerformedExpressions(performance, loaded.presets, loaded.face);
+    const std::vector<PerformedExpression> performed = PerformedExpressions(performance, loaded.presets, loaded.face);
     SynthFrame camera, face;
     std::vector<std::string> written, unsolved;
     for (const PerformedExpression& e : performed) {

@@ -19,8 +19,7 @@ int RunGltf(const GltfRequest& r, std::ostream& out) {
   const LoadedFace loaded = LoadFace(r.face);
   std::unique_ptr<Performance> performance;
   if (!r.script.empty()) {
-    performance =
-        std::make_unique<Performance>(PerformanceFromScript(LoadScript(r.script), loaded.face));
+    performance = std::make_unique<Performance>(PerformanceFromScript(LoadScript(r.script), loaded.face));
   } else if (!r.dofs_csv.empty()) {
     performance = std::make_unique<Performance>(LoadDofsCsv(r.dofs_csv, loaded.face));
   } else if (r.demo) {
@@ -49,10 +48,8 @@ void AddGltfCommand(CLI::App& app) {
                                  "eyes) and a performance as glTF 2.0 (.glb)");
   auto r = std::make_shared<GltfRequest>();
   auto no_normals = std::make_shared<bool>(false);
-  cmd->add_option("--face", r->face, "default | geoface | geoface:DIR | face.json | mesh")
-      ->capture_default_str();
-  auto* script =
-      cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to animate");
+  cmd->add_option("--face", r->face, "default | geoface | geoface:DIR | face.json | mesh")->capture_default_str();
+  auto* script = cmd->add_option("--script", r->script, "Muscle-parameter script (.fcs) to animate");
   auto* dofs = cmd->add_option("--dofs", r->dofs_csv, "A process output's dofs.csv to animate");
   auto* demo = cmd->add_flag("--demo", r->demo, "Animate the six expressions in turn");
   script->excludes(dofs)->excludes(demo);

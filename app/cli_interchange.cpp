@@ -133,9 +133,9 @@ void AddImportCommand(CLI::App& app) {
 }
 
 void AddCalibratePerformerCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "calibrate-performer",
-      "Fit a performer's own marker model (gains, cross terms, ranges) from a range-of-motion take");
+  auto* cmd =
+      app.add_subcommand("calibrate-performer",
+                         "Fit a performer's own marker model (gains, cross terms, ranges) from a range-of-motion take");
   struct Args {
     TrajectoryArgs in;
     std::string out;
@@ -197,7 +197,8 @@ std::vector<ExportTarget> ExportTargets() {
 }  // namespace
 
 void AddMarkersCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("markers", "What a marker file holds: frames, markers, rate, units, valid samples, times");
+  auto* cmd =
+      app.add_subcommand("markers", "What a marker file holds: frames, markers, rate, units, valid samples, times");
   struct Args {
     std::string file, units;
     double fps = 0.0;
@@ -236,8 +237,8 @@ void AddMarkersCommand(CLI::App& app) {
       std::cout << out.dump(2) << "\n";
       return;
     }
-    std::cout << a->file << ": " << t.frames() << " frames of " << t.markers() << " markers at " << t.rate_hz
-              << " Hz (" << t.source_units << "), " << (t.frames() > 0 ? t.time_s.front() : 0.0) << " to "
+    std::cout << a->file << ": " << t.frames() << " frames of " << t.markers() << " markers at " << t.rate_hz << " Hz ("
+              << t.source_units << "), " << (t.frames() > 0 ? t.time_s.front() : 0.0) << " to "
               << (t.frames() > 0 ? t.time_s.back() : 0.0) << " s; " << valid_samples << " of "
               << static_cast<long>(t.frames()) * t.markers() << " samples valid\n";
     for (int j = 0; j < t.markers(); ++j) {
@@ -266,8 +267,8 @@ void AddConvertCommand(CLI::App& app) {
     }
     const MarkerTrajectories t = ReadAny(a->in, a->units, a->fps);
     WriteTrajectories(t, a->out);
-    std::cout << "wrote " << a->out << ": " << t.frames() << " frames of " << t.markers() << " markers at "
-              << t.rate_hz << " Hz, in mm (from " << a->in << ", " << t.source_units << ")\n";
+    std::cout << "wrote " << a->out << ": " << t.frames() << " frames of " << t.markers() << " markers at " << t.rate_hz
+              << " Hz, in mm (from " << a->in << ", " << t.source_units << ")\n";
   });
 }
 

@@ -5,9 +5,9 @@
 #include <iostream>
 
 #include "cli_commands.h"
+#include "cli_gltf.h"
 #include "cli_interchange.h"
 #include "cli_record.h"
-#include "cli_gltf.h"
 #include "cli_stream.h"
 #include "cli_synth.h"
 #include "util/error.h"

@@ -55,7 +55,10 @@ void RecordRemoteTakes(const RecordArgs& a, StereoSource* source, const std::opt
     writer.reset();
     remote.ConfirmRecordStop(folder);
     std::cout << "take " << folder << ": " << s.frames << " frames (" << why << ")"
-              << (s.failed ? "; stopped by an error: " + s.error : take_error.empty() ? "" : "; " + take_error) << "\n"
+              << (s.failed             ? "; stopped by an error: " + s.error
+                  : take_error.empty() ? ""
+                                       : "; " + take_error)
+              << "\n"
               << std::flush;
     take_error.clear();
   };
@@ -218,7 +221,8 @@ void Record(const RecordArgs& a) {
 }  // namespace
 
 void AddRecordCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("record", "Record any source (two webcams, IEEE-1394 cameras, videos, images) as a session");
+  auto* cmd =
+      app.add_subcommand("record", "Record any source (two webcams, IEEE-1394 cameras, videos, images) as a session");
   auto a = std::make_shared<RecordArgs>();
   cmd->add_option("SOURCE", a->source,
                   "v4l2:/dev/video0,/dev/video2 | dc1394[:GUID,GUID] | videos:L,R | images:L_DIR,R_DIR | session:DIR")

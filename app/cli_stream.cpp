@@ -36,9 +36,7 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
 
   std::unique_ptr<Script> script;
   if (!r.script.empty()) script = std::make_unique<Script>(LoadScript(r.script));
-  const std::string face_spec = !r.face.empty()                   ? r.face
-                                : script && !script->face.empty() ? script->face
-                                                                  : "default";
+  const std::string face_spec = !r.face.empty() ? r.face : script && !script->face.empty() ? script->face : "default";
   const LoadedFace loaded = LoadFace(face_spec);
   const FaceModel& face = loaded.face;
 
@@ -77,9 +75,7 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   }
 
   std::unique_ptr<BlendMap> map;
-  if (r.vmc)
-    map = std::make_unique<BlendMap>(
-        LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
+  if (r.vmc) map = std::make_unique<BlendMap>(LoadBlendMap(r.mapping.empty() ? DefaultBlendMapPath() : r.mapping));
   std::unique_ptr<OscStreamer> osc;
   if (!r.to.empty()) osc = std::make_unique<OscStreamer>(&face, options, map.get());
   std::unique_ptr<LiveLinkFaceSender> livelink;
@@ -103,9 +99,8 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < frames.size(); ++i) {
     if (r.realtime) {
-      std::this_thread::sleep_until(start +
-                                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                        std::chrono::duration<double>(times[i] - times.front())));
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(times[i] - times.front())));
     }
     if (osc) osc->SendFrame(times[i], frames[i], heads.empty() ? nullptr : &heads[i]);
     if (livelink) livelink->SendFrame(times[i], frames[i], heads.empty() ? nullptr : &heads[i]);
@@ -114,8 +109,8 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
   const OscStreamSummary& s = osc ? osc->summary() : livelink->summary();
   const long failed = (osc ? osc->summary().failed_sends : 0) + (livelink ? livelink->summary().failed_sends : 0);
   const std::string last_error = osc && !osc->summary().last_error.empty() ? osc->summary().last_error
-                                 : livelink                               ? livelink->summary().last_error
-                                                                          : std::string();
+                                 : livelink                                ? livelink->summary().last_error
+                                                                           : std::string();
   if (r.json) {
     nlohmann::json j = {
         {"to", r.to.empty() ? std::string("none") : options.to.host + ":" + std::to_string(options.to.port)},
@@ -126,7 +121,9 @@ int RunStream(const StreamRequest& r, std::ostream& out) {
         {"failed_sends", failed},
         {"skipped", s.skipped},
         {"head_pose", head_source.empty() ? "none" : head_source},
-        {"blendshapes", osc && osc->blend_map() ? osc->blend_map()->blendshapes().size() : livelink ? 52 : 0},
+        {"blendshapes", osc && osc->blend_map() ? osc->blend_map()->blendshapes().size()
+                        : livelink              ? 52
+                                                : 0},
         {"duration_s", times.back() - times.front()}};
     if (!last_error.empty()) j["last_error"] = last_error;
     out << j.dump(2) << "\n";

@@ -9,11 +9,11 @@
 namespace facecap::cli {
 
 struct StreamRequest {
-  std::string to;                // HOST:PORT of an OSC receiver (and/or livelink)
-  std::string livelink;          // HOST[:PORT] of Unreal's Live Link Face source (port 11111)
+  std::string to;                   // HOST:PORT of an OSC receiver (and/or livelink)
+  std::string livelink;             // HOST[:PORT] of Unreal's Live Link Face source (port 11111)
   std::string subject = "facecap";  // the Live Link subject name
-  std::string face;              // empty: the script's face, else "default"
-  std::filesystem::path script;  // exactly one of script and dofs_csv
+  std::string face;                 // empty: the script's face, else "default"
+  std::filesystem::path script;     // exactly one of script and dofs_csv
   std::filesystem::path dofs_csv;
   bool vmc = false;
   bool no_dofs = false;           // leave out /facecap/dof

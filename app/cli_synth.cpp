@@ -52,9 +52,9 @@ struct SynthArgs {
 }  // namespace
 
 void AddSynthCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "synth", "Render a synthetic performer (face with blue marker stickers) in a virtual stereo "
-               "rig, with ground truth");
+  auto* cmd = app.add_subcommand("synth",
+                                 "Render a synthetic performer (face with blue marker stickers) in a virtual stereo "
+                                 "rig, with ground truth");
   auto a = std::make_shared<SynthArgs>();
   cmd->add_option("--face", a->face, "default | geoface | path to face.json")->capture_default_str();
   cmd->add_option("--performance", a->performance,
@@ -76,8 +76,7 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--wall", a->wall, "gradient | plain")
       ->check(CLI::IsMember({"gradient", "plain"}))
       ->capture_default_str();
-  cmd->add_option("--skin-tone", a->skin_tone, "Skin colour scale (0.5 darker … 1.2 lighter)")
-      ->capture_default_str();
+  cmd->add_option("--skin-tone", a->skin_tone, "Skin colour scale (0.5 darker … 1.2 lighter)")->capture_default_str();
   cmd->add_option("--lighting-change", a->lighting_change,
                   "Time (s) at which the light dims and turns (0.5 s ramp); < 0: never")
       ->capture_default_str();

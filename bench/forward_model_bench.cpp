@@ -52,8 +52,7 @@ const BenchFace& GetFace(const std::string& name) {
       if (dofs[i].type == DofType::kLinear || dofs[i].type == DofType::kEllipsoid) {
         lo = dofs[i].min + 0.1 * (dofs[i].max - dofs[i].min);
       }
-      f.dofs[static_cast<Eigen::Index>(i)] =
-          std::uniform_real_distribution<double>(lo, dofs[i].max)(rng);
+      f.dofs[static_cast<Eigen::Index>(i)] = std::uniform_real_distribution<double>(lo, dofs[i].max)(rng);
     }
   } catch (const InputError& e) {
     f.error = "cannot load face '" + name + "': " + e.what();
@@ -117,11 +116,9 @@ const bool kRegistered = [] {
   for (const std::string face : {"geoface", "default", "default-x4"}) {
     benchmark::RegisterBenchmark(("BM_ForwardModel/" + face).c_str(), ForwardModel, face)
         ->Unit(benchmark::kMicrosecond);
-    benchmark::RegisterBenchmark(("BM_ForwardModel_Baseline/" + face).c_str(),
-                                 ForwardModelBaseline, face)
+    benchmark::RegisterBenchmark(("BM_ForwardModel_Baseline/" + face).c_str(), ForwardModelBaseline, face)
         ->Unit(benchmark::kMicrosecond);
-    benchmark::RegisterBenchmark(("BM_ForwardModelNormals/" + face).c_str(), ForwardModelNormals,
-                                 face)
+    benchmark::RegisterBenchmark(("BM_ForwardModelNormals/" + face).c_str(), ForwardModelNormals, face)
         ->Unit(benchmark::kMicrosecond);
   }
   return true;

@@ -58,9 +58,7 @@ void RunSequence(benchmark::State& state, const std::string& face, const IkOptio
   state.counters["residual_mm"] = residual / static_cast<double>(state.iterations());
 }
 
-void BM_IkSolve(benchmark::State& state, const std::string& face) {
-  RunSequence(state, face, IkOptions{});
-}
+void BM_IkSolve(benchmark::State& state, const std::string& face) { RunSequence(state, face, IkOptions{}); }
 void BM_IkSolve_Baseline(benchmark::State& state, const std::string& face) {
   IkOptions o;
   o.method = IkMethod::kJacobianTranspose;
@@ -179,7 +177,7 @@ void BM_PerformerFit(benchmark::State& state) {
   IkFixture& f = Fixture("default");
   const TakeGoals take = ThirtySecondTake(f);
   PerformerFitOptions options;
-  options.explained_mm = 0.0;  // every pass runs, whatever the take's residual
+  options.explained_mm = 0.0;           // every pass runs, whatever the take's residual
   options.presets = &f.loaded.presets;  // the prior import and process use
   for (auto _ : state) benchmark::DoNotOptimize(FitPerformer(*f.solver, take, IkOptions{}, options, "bench"));
 }

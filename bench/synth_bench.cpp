@@ -65,9 +65,7 @@ void RunRender(benchmark::State& state, RasterMode mode, double noise, int backg
 }
 
 void BM_SynthRender(benchmark::State& state) { RunRender(state, RasterMode::kFast, 0.0); }
-void BM_SynthRender_Baseline(benchmark::State& state) {
-  RunRender(state, RasterMode::kReference, 0.0);
-}
+void BM_SynthRender_Baseline(benchmark::State& state) { RunRender(state, RasterMode::kReference, 0.0); }
 void BM_SynthRender_Noise(benchmark::State& state) { RunRender(state, RasterMode::kFast, 2.0); }
 void BM_SynthLive(benchmark::State& state) { RunRender(state, RasterMode::kFast, 2.0, 16, false); }
 void BM_SynthLive_Baseline(benchmark::State& state) { RunRender(state, RasterMode::kFast, 2.0, 0, false); }

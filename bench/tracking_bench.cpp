@@ -143,8 +143,8 @@ void BM_DetectRoi_Baseline(benchmark::State& state) {
         crop.data.resize(static_cast<std::size_t>(image.stride) * h);
         // The crop keeps the source's stride so each row is one contiguous copy.
         for (int y = 0; y < h; ++y) {
-          std::memcpy(crop.data.data() + static_cast<std::size_t>(y) * image.stride,
-                      image.row(r.y0 + y) + 2 * x0, static_cast<std::size_t>(2 * w));
+          std::memcpy(crop.data.data() + static_cast<std::size_t>(y) * image.stride, image.row(r.y0 + y) + 2 * x0,
+                      static_cast<std::size_t>(2 * w));
         }
         blobs += DetectBlobsOpenCv(crop, Predicate()).size();
       }
@@ -170,8 +170,8 @@ void RunPipeline(benchmark::State& state, const PipelineOptions& options) {
     }
   }
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
-  state.counters["us/frame"] = benchmark::Counter(static_cast<double>(frames),
-                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["us/frame"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["markers/frame"] = tracked / static_cast<double>(frames);
 }
 
@@ -240,7 +240,6 @@ void BM_Triangulate_Baseline(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(l.size()));
 }
 BENCHMARK(BM_Triangulate_Baseline)->Unit(benchmark::kMicrosecond);
-
 
 // The head frame: the least-squares rigid fit of the 4 anchors (neutral → this frame).
 std::pair<Eigen::Matrix3Xd, Eigen::Matrix3Xd> AnchorPairs() {

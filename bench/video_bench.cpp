@@ -40,8 +40,10 @@ const Videos& Data() {
     o.head_motion.enabled = true;
     SyntheticPerformer performer(&face.face, PerformanceByName(face, "all"), o);
     CalibrationOf(performer.rig()).Save(v->dir / "calib.yml");
-    cv::VideoWriter left((v->dir / "left.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(640, 480));
-    cv::VideoWriter right((v->dir / "right.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(640, 480));
+    cv::VideoWriter left((v->dir / "left.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30,
+                         cv::Size(640, 480));
+    cv::VideoWriter right((v->dir / "right.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30,
+                          cv::Size(640, 480));
     SynthFrame f;
     auto mat = [](const Image& bgr) {
       return cv::Mat(bgr.height, bgr.width, CV_8UC3, const_cast<std::uint8_t*>(bgr.data.data()),

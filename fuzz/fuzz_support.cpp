@@ -14,9 +14,7 @@ std::map<std::string, TargetFunction>& Targets() {
   return targets;
 }
 
-Registration::Registration(const char* name, TargetFunction function) {
-  Targets()[name] = function;
-}
+Registration::Registration(const char* name, TargetFunction function) { Targets()[name] = function; }
 
 void Fail(const std::string& what) {
   std::fprintf(stderr, "facecap fuzz: %s\n", what.c_str());

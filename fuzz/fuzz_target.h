@@ -61,17 +61,16 @@ bool facecap::fuzz::ParsesOrRejects(const std::string& source, F&& parse) {
 }
 
 #ifdef FACECAP_LIBFUZZER
-#define FACECAP_FUZZ_TARGET(name)                                                             \
-  static void FacecapFuzz_##name(std::string_view data);                                      \
-  extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* bytes, std::size_t size) {        \
-    FacecapFuzz_##name(std::string_view(reinterpret_cast<const char*>(bytes), size));         \
-    return 0;                                                                                  \
-  }                                                                                            \
+#define FACECAP_FUZZ_TARGET(name)                                                      \
+  static void FacecapFuzz_##name(std::string_view data);                               \
+  extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* bytes, std::size_t size) { \
+    FacecapFuzz_##name(std::string_view(reinterpret_cast<const char*>(bytes), size));  \
+    return 0;                                                                          \
+  }                                                                                    \
   static void FacecapFuzz_##name(std::string_view data)
 #else
-#define FACECAP_FUZZ_TARGET(name)                                                             \
-  static void FacecapFuzz_##name(std::string_view data);                                      \
-  static const ::facecap::fuzz::Registration kFacecapFuzzRegistration_##name(#name,          \
-                                                                             &FacecapFuzz_##name); \
+#define FACECAP_FUZZ_TARGET(name)                                                                         \
+  static void FacecapFuzz_##name(std::string_view data);                                                  \
+  static const ::facecap::fuzz::Registration kFacecapFuzzRegistration_##name(#name, &FacecapFuzz_##name); \
   static void FacecapFuzz_##name(std::string_view data)
 #endif

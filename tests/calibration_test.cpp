@@ -3,8 +3,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -34,7 +34,8 @@ cv::Mat RenderBoard(const CameraIntrinsics& camera, const Eigen::Isometry3d& cam
       for (int sy = 0; sy < 3; ++sy) {
         for (int sx = 0; sx < 3; ++sx) {
           // Pixel in OpenCV convention → ray → intersection with the board plane.
-          const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x - 0.5 + (sx + 0.5) / 3.0, y - 0.5 + (sy + 0.5) / 3.0, 1.0);
+          const Eigen::Vector3d ray =
+              kinv * Eigen::Vector3d(x - 0.5 + (sx + 0.5) / 3.0, y - 0.5 + (sy + 0.5) / 3.0, 1.0);
           const double s = n.dot(t) / n.dot(ray);
           const Eigen::Vector3d b = r.transpose() * (s * ray - t);
           const int cx = static_cast<int>(std::floor(b.x() / kSquare)) + 1;
@@ -59,10 +60,10 @@ std::vector<CalibrationImagePair> RenderViews(const StereoRig& rig, int count, c
   std::vector<CalibrationImagePair> pairs;
   for (int i = 0; i < count; ++i) {
     Eigen::Isometry3d left_from_board = Eigen::Isometry3d::Identity();
-    left_from_board.linear() =
-        (Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitX()) *
-         Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(0.2 * u(rng), Eigen::Vector3d::UnitZ())).toRotationMatrix();
+    left_from_board.linear() = (Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitX()) *
+                                Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(0.2 * u(rng), Eigen::Vector3d::UnitZ()))
+                                   .toRotationMatrix();
     // Board centre on the axis between the cameras, 600–800 mm away.
     const Eigen::Vector3d centre(40.0 * u(rng), 75.0 + 40.0 * u(rng), 700.0 + 100.0 * u(rng));
     left_from_board.translation() = centre - left_from_board.linear() * Eigen::Vector3d(100.0, 62.5, 0.0);

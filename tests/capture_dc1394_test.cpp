@@ -78,8 +78,7 @@ TEST(Dc1394, EnumerationErrorIsReportedWithTheLibraryText) {
   auto source = MakeDc1394StereoSource({}, {}, fake);
   const CaptureError e = StartError(*source);
   EXPECT_EQ(e.kind(), CaptureErrorKind::kNoDevice);
-  EXPECT_NE(std::string(e.what()).find(Dc1394ErrorText(DC1394_IOCTL_FAILURE)), std::string::npos)
-      << e.what();
+  EXPECT_NE(std::string(e.what()).find(Dc1394ErrorText(DC1394_IOCTL_FAILURE)), std::string::npos) << e.what();
   source.reset();
   EXPECT_EQ(fake.contexts_open(), 0);
 }

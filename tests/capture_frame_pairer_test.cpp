@@ -102,8 +102,7 @@ TEST(FramePairer, DropsOnBothSidesLeaveOnlyTruePairs) {
       arrivals.push_back({last, stream == &s.left ? CameraSide::kLeft : CameraSide::kRight, &f});
     }
   }
-  std::stable_sort(arrivals.begin(), arrivals.end(),
-                   [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
+  std::stable_sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
   std::vector<StereoFrame> pairs;
   for (const auto& a : arrivals) {
     p.Push(a.side, *a.frame);

@@ -178,8 +178,7 @@ TEST_P(CaptureWorkerErrors, BecomeEvents) {
   ASSERT_TRUE(worker.WaitUntilStopped(5s));
   std::string message;
   const auto events = worker.TakeEvents();
-  EXPECT_TRUE(HasEvent(events, CaptureEvent::Type::kError, c.kind, &message))
-      << c.name << ": events " << events.size();
+  EXPECT_TRUE(HasEvent(events, CaptureEvent::Type::kError, c.kind, &message)) << c.name << ": events " << events.size();
   EXPECT_NE(message.find(c.right_path), std::string::npos) << message;
   EXPECT_TRUE(HasEvent(events, CaptureEvent::Type::kStopped));
   EXPECT_TRUE(worker.frames().closed());

@@ -21,14 +21,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/testing/test_tmp.h"
+#include "loopback_udp.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "osc_message.h"
+#include "test_faces.h"
 #include "tracking/stereo_rig.h"
 #include "util/csv.h"
 #include "util/json_util.h"
-#include "loopback_udp.h"
-#include "osc_message.h"
-#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -67,9 +67,8 @@ RunResult RunCli(const std::string& args) {
   dir /= std::string("cli_test_run_") + info->test_suite_name() + "_" + info->name();
   fs::create_directories(dir);
   facecap::test_tmp::Register(dir);
-  const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " +
-                              Quote(FACECAP_CLI) + " " + args + " >" +
-                              Quote((dir / "stdout").string()) + " 2>" +
+  const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " + Quote(FACECAP_CLI) +
+                              " " + args + " >" + Quote((dir / "stdout").string()) + " 2>" +
                               Quote((dir / "stderr").string());
   const int status = std::system(command.c_str());
   RunResult r;
@@ -184,8 +183,7 @@ TEST(Cli, DeformSetMovesTheNamedDof) {
   const fs::path dir = TestTempDir();
   const fs::path obj = dir / "jaw.obj";
   const RunResult r =
-      RunCli("deform --face geoface --set jaw=15deg --set Orbicularis_Oris=0.3 --out " +
-             Quote(obj.string()));
+      RunCli("deform --face geoface --set jaw=15deg --set Orbicularis_Oris=0.3 --out " + Quote(obj.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const LoadedFace geo = LoadFace("geoface:" + GeoFaceTestDir().string());
   EXPECT_GT(CountMoved(ReadObjVertices(obj), geo.face.neutral), 20);
@@ -197,14 +195,13 @@ TEST(Cli, DeformRejectsBadSettingsOnStderr) {
   struct Case {
     std::string args, expected;
   };
-  for (const Case& c : std::vector<Case>{
-           {"--set BAD=1", "no DOF 'BAD'"},
-           {"--set jaw=abc", "not a number"},
-           {"--set jaw=3", "outside the bounds"},
-           {"--set jaw", "NAME=VALUE"},
-           {"--expression grumpy", "no such preset"},
-           {"--time 1.0", "--time needs --script"},
-           {"--script " + Quote((TestTempDir() / "none.fcs").string()), "none.fcs"}}) {
+  for (const Case& c : std::vector<Case>{{"--set BAD=1", "no DOF 'BAD'"},
+                                         {"--set jaw=abc", "not a number"},
+                                         {"--set jaw=3", "outside the bounds"},
+                                         {"--set jaw", "NAME=VALUE"},
+                                         {"--expression grumpy", "no such preset"},
+                                         {"--time 1.0", "--time needs --script"},
+                                         {"--script " + Quote((TestTempDir() / "none.fcs").string()), "none.fcs"}}) {
     SCOPED_TRACE(c.args);
     const RunResult r = RunCli("deform --face geoface " + c.args + " --out " + Quote(obj.string()));
     EXPECT_NE(r.exit_code, 0);
@@ -261,8 +258,8 @@ TEST(Cli, HelpWorksForEveryVerb) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> verbs = ListedVerbs(r.out);
   for (const char* verb : {"info", "deform", "demo"}) {
-    EXPECT_NE(std::find(verbs.begin(), verbs.end(), verb), verbs.end())
-        << "top-level help lacks " << verb << ":\n" << r.out;
+    EXPECT_NE(std::find(verbs.begin(), verbs.end(), verb), verbs.end()) << "top-level help lacks " << verb << ":\n"
+                                                                        << r.out;
   }
   for (const std::string& verb : verbs) {
     SCOPED_TRACE(verb);
@@ -410,7 +407,10 @@ TEST(Cli, ExportThenImportTrajectories) {
 
   Json markers = Json::object();
   for (const MarkerSpec& m : LoadFace("default").face.rig.markers) markers[m.name] = m.name;
-  std::ofstream(dir / "map.json") << Json{{"format", "facecap.marker_map"}, {"version", 1}, {"markers", markers}}.dump();
+  std::ofstream(dir / "map.json") << Json{
+      {"format", "facecap.marker_map"},
+      {"version", 1},
+      {"markers", markers}}.dump();
   for (const char* ext : {"c3d", "trc", "csv"}) {
     SCOPED_TRACE(ext);
     r = RunCli("import " + Quote((dir / (std::string("m.") + ext)).string()) + " --markers " +
@@ -489,7 +489,8 @@ TEST(Cli, CalibrateMarkersRecoversTheRigOfASyntheticTake) {
   std::map<std::string, Eigen::Vector3d> eye;
   for (size_t i = 0; i < truth.rows.size() && truth.Number(i, frame) == 0; ++i) {
     const std::string& n = truth.rows[i][static_cast<size_t>(name)];
-    eye[n] = Eigen::Vector3d(truth.Number(i, truth.RequireColumn("world_x")), truth.Number(i, truth.RequireColumn("world_y")),
+    eye[n] = Eigen::Vector3d(truth.Number(i, truth.RequireColumn("world_x")),
+                             truth.Number(i, truth.RequireColumn("world_y")),
                              truth.Number(i, truth.RequireColumn("world_z")));
   }
   ASSERT_TRUE(eye.count("left_outer_eye") && eye.count("right_outer_eye"));
@@ -529,8 +530,10 @@ TEST(Cli, CalibrateMarkersRecoversTheRigOfASyntheticTake) {
 TEST(Cli, CalibratePerformerThenProcessWithIt) {
   const fs::path dir = TestTempDir();
   const std::string session = Quote((dir / "s").string());
-  RunResult r = RunCli("synth --face default --performance happiness --frames 150 --noise 2 --performer random "
-                       "--performer-seed 2 --out " + session);
+  RunResult r = RunCli(
+      "synth --face default --performance happiness --frames 150 --noise 2 --performer random "
+      "--performer-seed 2 --out " +
+      session);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "s" / "synth_performer.json"));
   r = RunCli("process " + session + " --out " + Quote((dir / "fitted").string()) + " --quiet --json");
@@ -590,7 +593,8 @@ TEST(Cli, RecordWritesASessionThatProcessReads) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("recorded 30 frames"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(session / "calib.yml"));
-  r = RunCli("process " + Quote(session.string()) + " --no-calibrate --quiet --json --out " + Quote((dir / "out").string()));
+  r = RunCli("process " + Quote(session.string()) + " --no-calibrate --quiet --json --out " +
+             Quote((dir / "out").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json s = ParseJson(r.out, "stdout");
   EXPECT_EQ(s["frames"].get<int>(), 30);
@@ -605,7 +609,6 @@ TEST(Cli, RecordWritesASessionThatProcessReads) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("already holds a session"), std::string::npos) << r.err;
 }
-
 
 TEST(Cli, RecordUnderRemoteControlWritesATakePerRecordStart) {
   // A 5 s session replayed as cameras would deliver it; a controller speaking the Live Link Face
@@ -654,7 +657,8 @@ TEST(Cli, RecordUnderRemoteControlWritesATakePerRecordStart) {
              " --out " + Quote((dir / "busy").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("another port"), std::string::npos) << r.err;
-  r = RunCli("record session:" + Quote(synth.string()) + " --remote-control stage:8000 --out " + Quote((dir / "x").string()));
+  r = RunCli("record session:" + Quote(synth.string()) + " --remote-control stage:8000 --out " +
+             Quote((dir / "x").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("IPv4"), std::string::npos) << r.err;
 }

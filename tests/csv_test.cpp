@@ -66,8 +66,7 @@ TEST(PointsCsv, RoundTripsAndSkipsAHeaderButNotABadRow) {
   EXPECT_EQ(ReadPointsCsv(dir / "p.csv").points, p);
   const NamedPoints named = ParsePointsCsv("name,x,y,z\nchin,1,2,3\n", "n.csv", true);
   EXPECT_EQ(named.names, (std::vector<std::string>{"chin"}));
-  EXPECT_NE(ErrorOf([] { ParsePointsCsv("x,y,z\n1,2,3\n1,2\n", "q.csv", false); }).find("q.csv:3"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePointsCsv("x,y,z\n1,2,3\n1,2\n", "q.csv", false); }).find("q.csv:3"), std::string::npos);
   EXPECT_NE(ErrorOf([] { ParsePointsCsv("1,nan,3\n", "r.csv", false); }).find("NaN"), std::string::npos);
   EXPECT_NE(ErrorOf([] { ParsePointsCsv("x,y,z\n", "s.csv", false); }).find("no points"), std::string::npos);
 }

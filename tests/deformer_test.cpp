@@ -25,21 +25,21 @@
 
 #include "muscle/face_io.h"
 #include "muscle/geoface.h"
-#include "util/error.h"
 #include "test_faces.h"
+#include "util/error.h"
 
 namespace facecap {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kTol = 1e-12;          // fast path vs reference; exact identities
-constexpr double kMirrorTol = 1e-9;     // mirrored deformation (jaw weights via graph distances)
-constexpr double kFdStep = 1e-6;        // central finite-difference step
-constexpr double kFdTol = 1e-6;         // relative agreement of Jacobian and finite differences
-constexpr double kKinkTol = 1e-3;       // one-sided differences further apart: a zone boundary
+constexpr double kTol = 1e-12;       // fast path vs reference; exact identities
+constexpr double kMirrorTol = 1e-9;  // mirrored deformation (jaw weights via graph distances)
+constexpr double kFdStep = 1e-6;     // central finite-difference step
+constexpr double kFdTol = 1e-6;      // relative agreement of Jacobian and finite differences
+constexpr double kKinkTol = 1e-3;    // one-sided differences further apart: a zone boundary
 constexpr double kMaxKinkFraction = 0.01;
-constexpr float kFloatRelTol = 1e-5f;   // GeoFace's float arithmetic
+constexpr float kFloatRelTol = 1e-5f;  // GeoFace's float arithmetic
 constexpr double kPi = std::numbers::pi;
 
 // ---------------------------------------------------------------------------------------------
@@ -104,9 +104,8 @@ double MaxColumnDiff(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
 }
 
 // A small face built in the test: OpenMesh topology, given jaw weights and rig.
-FaceModel MakeFace(const std::vector<Eigen::Vector3d>& points,
-                   const std::vector<Eigen::Vector3i>& triangles, const std::vector<double>& weights,
-                   const MuscleRig& rig) {
+FaceModel MakeFace(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3i>& triangles,
+                   const std::vector<double>& weights, const MuscleRig& rig) {
   FaceMesh mesh;
   std::vector<FaceMesh::VertexHandle> handles;
   for (const Eigen::Vector3d& p : points) {
@@ -124,9 +123,8 @@ FaceModel MakeFace(const std::vector<Eigen::Vector3d>& points,
   return face;
 }
 
-Muscle LinearMuscle(const std::string& name, const Eigen::Vector3d& origin,
-                    const Eigen::Vector3d& insertion, double zone_deg, double rs, double rf,
-                    MuscleProfile profile = MuscleProfile::kPaper) {
+Muscle LinearMuscle(const std::string& name, const Eigen::Vector3d& origin, const Eigen::Vector3d& insertion,
+                    double zone_deg, double rs, double rf, MuscleProfile profile = MuscleProfile::kPaper) {
   Muscle m;
   m.name = name;
   m.type = MuscleType::kLinear;
@@ -173,8 +171,7 @@ class FaceDeformerTest : public testing::TestWithParam<std::string> {
 
 TEST_P(FaceDeformerTest, DeformEqualsNaive) {
   std::mt19937 rng(1);
-  std::vector<Eigen::VectorXd> samples = {face().NeutralDofs(), BoundDofs(face(), true),
-                                          BoundDofs(face(), false)};
+  std::vector<Eigen::VectorXd> samples = {face().NeutralDofs(), BoundDofs(face(), true), BoundDofs(face(), false)};
   for (int i = 0; i < 20; ++i) samples.push_back(RandomDofs(face(), rng));
   Eigen::Matrix3Xd fast, naive;
   for (const Eigen::VectorXd& dofs : samples) {
@@ -283,13 +280,11 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
             continue;
           }
           EXPECT_LE((col - central).norm(), kFdTol * scale)
-              << "jaw column at vertex " << v << ": " << col.transpose() << " vs "
-              << central.transpose();
+              << "jaw column at vertex " << v << ": " << col.transpose() << " vs " << central.transpose();
         } else {
           // Contractions enter linearly: the column is δ_m(p_θ) exactly.
           EXPECT_LE((col - UnitDisplacement(f.rig.muscles[d], pt)).norm(), kTol);
-          EXPECT_LE((col - central).norm(), kFdTol * scale)
-              << dof_list[d].name << " at vertex " << v;
+          EXPECT_LE((col - central).norm(), kFdTol * scale) << dof_list[d].name << " at vertex " << v;
           ++muscle_checked;
         }
       }
@@ -490,8 +485,7 @@ TEST(Jaw, RotationMatchesHandValues) {
   rig.jaw.max_rad = kPi / 2;
   const Eigen::Vector3d p0(0, 0, 1);
   const FaceModel face =
-      MakeFace({p0, p0, p0, Eigen::Vector3d(1, 0, 1)}, {{0, 3, 1}, {1, 3, 2}}, {1.0, 0.5, 0.0, 0.0},
-               rig);
+      MakeFace({p0, p0, p0, Eigen::Vector3d(1, 0, 1)}, {{0, 3, 1}, {1, 3, 2}}, {1.0, 0.5, 0.0, 0.0}, rig);
   const FaceDeformer deformer(&face);
   Eigen::VectorXd dofs = face.NeutralDofs();
   dofs[face.JawDof()] = kPi / 2;
@@ -506,10 +500,9 @@ TEST(Jaw, RotationMatchesHandValues) {
   // The paper's jaw column w · a × (p_θ − r): at vertex 0, x × (0, −1, −1) = (0, 1, −1).
   dofs[face.JawDof()] = kPi / 4;
   const Eigen::Vector3d pt = deformer.JawRotated(0, kPi / 4);
-  EXPECT_LE((deformer.VertexJacobian(dofs, 0).col(face.JawDof()) -
-             Eigen::Vector3d::UnitX().cross(pt - rig.jaw.pivot))
-                .norm(),
-            kTol);
+  EXPECT_LE(
+      (deformer.VertexJacobian(dofs, 0).col(face.JawDof()) - Eigen::Vector3d::UnitX().cross(pt - rig.jaw.pivot)).norm(),
+      kTol);
 }
 
 TEST(Jaw, EvaluatedBeforeMuscles) {
@@ -554,8 +547,7 @@ TEST(Jaw, EvaluatedBeforeMuscles) {
       deformer.Deform(dofs, &p);
     }
     EXPECT_LE((p.col(0) - a_theta).norm(), kTol) << p.col(0).transpose();
-    EXPECT_LE((p.col(1) - (on_axis + kK * Eigen::Vector3d(0, 0, -r))).norm(), kTol)
-        << p.col(1).transpose();
+    EXPECT_LE((p.col(1) - (on_axis + kK * Eigen::Vector3d(0, 0, -r))).norm(), kTol) << p.col(1).transpose();
     EXPECT_EQ(p.col(2), c0);
   }
   // With the jaw closed it is the other way round.
@@ -574,8 +566,7 @@ TEST(Degenerate, VertexAtOriginAndCentreAndZeroAreaTriangle) {
   // 6–8 a triangle with two coincident corners.
   MuscleRig rig;
   rig.muscles.push_back(LinearMuscle("paper", {0, 0, 0}, {0, 0, 1}, 60.0, 0.5, 3.0));
-  rig.muscles.push_back(
-      LinearMuscle("waters", {1, 0, 0}, {1, 0, 1}, 60.0, 0.5, 3.0, MuscleProfile::kWaters));
+  rig.muscles.push_back(LinearMuscle("waters", {1, 0, 0}, {1, 0, 1}, 60.0, 0.5, 3.0, MuscleProfile::kWaters));
   Muscle ell;
   ell.name = "ring";
   ell.type = MuscleType::kEllipsoid;
@@ -586,11 +577,11 @@ TEST(Degenerate, VertexAtOriginAndCentreAndZeroAreaTriangle) {
   rig.jaw.pivot = Eigen::Vector3d(0, 3, -1);
   rig.jaw.min_rad = 0.0;
   rig.jaw.max_rad = 0.3;
-  const std::vector<Eigen::Vector3d> points = {
-      {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.5, 0.5, 0.5}, {0.6, 0.6, 0.6}, {0.7, 0.7, 0.7},
-      {0.2, 0.1, 0.3}, {0.2, 0.1, 0.3}, {0.3, 0.4, 0.2}};
-  const FaceModel face = MakeFace(points, {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}},
-                                  {0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0}, rig);
+  const std::vector<Eigen::Vector3d> points = {{0, 0, 0},       {1, 0, 0},       {0, 1, 0},
+                                               {0.5, 0.5, 0.5}, {0.6, 0.6, 0.6}, {0.7, 0.7, 0.7},
+                                               {0.2, 0.1, 0.3}, {0.2, 0.1, 0.3}, {0.3, 0.4, 0.2}};
+  const FaceModel face =
+      MakeFace(points, {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}}, {0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0}, rig);
   const FaceDeformer deformer(&face);
 
   Eigen::Matrix3Xd neutral_normals;
@@ -627,8 +618,7 @@ TEST(Degenerate, VertexAtOriginAndCentreAndZeroAreaTriangle) {
 
 TEST(Degenerate, FaceWithoutMusclesOrEyes) {
   MuscleRig rig;
-  const FaceModel face =
-      MakeFace({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}, {0.0, 0.0, 0.0}, rig);
+  const FaceModel face = MakeFace({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}, {0.0, 0.0, 0.0}, rig);
   const FaceDeformer deformer(&face);
   EXPECT_EQ(face.DofCount(), 1);
   Eigen::VectorXd dofs = face.NeutralDofs();
@@ -643,8 +633,7 @@ TEST(Degenerate, FaceWithoutMusclesOrEyes) {
 TEST(Degenerate, RebuildAfterEditingTheRig) {
   MuscleRig rig;
   rig.muscles.push_back(LinearMuscle("m", {0, 0, -1}, {0, 0, 0}, 40.0, 0.5, 1.5));
-  FaceModel face =
-      MakeFace({{0, 0, 0}, {5, 0, 0}, {0, 5, 0}}, {{0, 1, 2}}, {0.0, 0.0, 0.0}, rig);
+  FaceModel face = MakeFace({{0, 0, 0}, {5, 0, 0}, {0, 5, 0}}, {{0, 1, 2}}, {0.0, 0.0, 0.0}, rig);
   FaceDeformer deformer(&face);
   EXPECT_EQ(deformer.MuscleCandidates(0), std::vector<int>{0});
   face.rig.muscles[0].origin = Eigen::Vector3d(5, 0, -1);
@@ -684,8 +673,7 @@ TEST(Degenerate, RebuildingEditedMusclesOnlyEqualsAFullRebuild) {
   face.rig.muscles.push_back(face.rig.muscles[0]);
   face.rig.muscles.back().name = "extra";
   deformer.RebuildMuscles({0});
-  EXPECT_EQ(deformer.MuscleCandidates(static_cast<int>(face.rig.muscles.size()) - 1),
-            deformer.MuscleCandidates(0));
+  EXPECT_EQ(deformer.MuscleCandidates(static_cast<int>(face.rig.muscles.size()) - 1), deformer.MuscleCandidates(0));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -770,8 +758,8 @@ std::vector<FloatWatersMuscle> ReadMuscleDatAsFloat(const fs::path& path) {
   in >> count;
   std::vector<FloatWatersMuscle> out(count);
   for (FloatWatersMuscle& m : out) {
-    in >> m.name >> m.head[0] >> m.head[1] >> m.head[2] >> m.tail[0] >> m.tail[1] >> m.tail[2] >>
-        m.rs >> m.rf >> m.zone_deg >> m.clamp;
+    in >> m.name >> m.head[0] >> m.head[1] >> m.head[2] >> m.tail[0] >> m.tail[1] >> m.tail[2] >> m.rs >> m.rf >>
+        m.zone_deg >> m.clamp;
   }
   EXPECT_TRUE(static_cast<bool>(in)) << path;
   return out;
@@ -800,8 +788,7 @@ void FloatWaters(const FloatWatersMuscle& m, float k, float p[3]) {
 
 TEST_F(GeoFaceDeformerTest, SingleWatersMuscleMatchesFloatReimplementation) {
   const FaceModel& f = face();
-  const std::vector<FloatWatersMuscle> muscles =
-      ReadMuscleDatAsFloat(GeoFaceTestDir() / "muscle.dat");
+  const std::vector<FloatWatersMuscle> muscles = ReadMuscleDatAsFloat(GeoFaceTestDir() / "muscle.dat");
   ASSERT_EQ(muscles.size(), 18u);
   const FaceDeformer deformer(&f);
   for (const FloatWatersMuscle& fm : muscles) {
@@ -837,8 +824,7 @@ struct Cube {
   Cube() {
     for (int i = 0; i < 8; ++i) positions.col(i) = Eigen::Vector3d(i & 1, (i >> 1) & 1, (i >> 2) & 1);
     // Six quads, each wound counter-clockwise seen from outside.
-    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
     for (const auto& q : quads) {
       triangles.emplace_back(q[0], q[1], q[2]);
       triangles.emplace_back(q[0], q[2], q[3]);

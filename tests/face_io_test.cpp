@@ -16,17 +16,17 @@
 #include "capture/testing/test_tmp.h"
 #include "muscle/geoface.h"
 #include "muscle/presets.h"
+#include "test_faces.h"
 #include "util/error.h"
 #include "util/file_util.h"
-#include "test_faces.h"
 
 namespace facecap {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kTol = 1e-12;          // values through degrees/radians and normalisation
-constexpr double kPositionTol = 1e-6;   // positions through OBJ text
+constexpr double kTol = 1e-12;         // values through degrees/radians and normalisation
+constexpr double kPositionTol = 1e-6;  // positions through OBJ text
 constexpr double kPi = std::numbers::pi;
 
 // A fresh folder for this test under FACECAP_TEST_TMPDIR (or the system's temporary folder).
@@ -34,8 +34,7 @@ fs::path TestTempDir(const std::string& suffix = "") {
   fs::path base = fs::temp_directory_path();
   if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) base = env;
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = base / (std::string("face_io_test_") + info->test_suite_name() + "_" +
-                               info->name() + suffix);
+  const fs::path dir = base / (std::string("face_io_test_") + info->test_suite_name() + "_" + info->name() + suffix);
   fs::remove_all(dir);
   fs::create_directories(dir);
   facecap::test_tmp::Register(dir);
@@ -208,12 +207,10 @@ TEST(MuscleRigIo, MusclesFileReplacesGeoFaceMuscleOfTheSameName) {
   const fs::path dir = TestTempDir();
   const fs::path asset = AssetsDir() / "faces/geoface";
   std::string face = ReadTextFile(asset / "face.json");
-  face = Replace(face, R"("muscles": "muscles.json")", R"("muscles": ")" +
-                                                          (dir / "muscles.json").string() + '"');
-  face = Replace(face, R"("presets": "presets.json")", R"("presets": ")" +
-                                                          (asset / "presets.json").string() + '"');
-  face = Replace(face, R"({"geoface_dir": ")", R"({"geoface_dir": ")" + GeoFaceTestDir().string() +
-                                                  R"(", "unused": ")");
+  face = Replace(face, R"("muscles": "muscles.json")", R"("muscles": ")" + (dir / "muscles.json").string() + '"');
+  face = Replace(face, R"("presets": "presets.json")", R"("presets": ")" + (asset / "presets.json").string() + '"');
+  face =
+      Replace(face, R"({"geoface_dir": ")", R"({"geoface_dir": ")" + GeoFaceTestDir().string() + R"(", "unused": ")");
   WriteFileAtomic(dir / "face.json", face);
   std::string muscles = ReadTextFile(asset / "muscles.json");
   muscles = Replace(muscles, R"("muscles": [)", R"("muscles": [
@@ -382,9 +379,9 @@ TEST(FaceAssetIo, TinyAssetLoads) {
 
 struct MalformedCase {
   const char* name;
-  const char* file;  // which of the three files carries the defect (and is named)
-  const char* from;  // text in the valid template …
-  const char* to;    // … replaced by this
+  const char* file;                   // which of the three files carries the defect (and is named)
+  const char* from;                   // text in the valid template …
+  const char* to;                     // … replaced by this
   std::vector<std::string> expected;  // parts of the message besides the file's name
 };
 
@@ -409,85 +406,102 @@ TEST_P(MalformedAssetTest, InputErrorNamesFileAndField) {
 
 const MalformedCase kMalformedCases[] = {
     // face.json
-    {"FaceInvalidJson", "face.json", R"("version": 1,)", R"("version": 1, oops)",
-     {"invalid JSON", "line 2"}},
+    {"FaceInvalidJson", "face.json", R"("version": 1,)", R"("version": 1, oops)", {"invalid JSON", "line 2"}},
     {"FaceWrongFormat", "face.json", "facecap.face", "facecap.muscles", {"\"format\""}},
     {"FaceNewerVersion", "face.json", R"("version": 1)", R"("version": 2)", {"version 2"}},
     {"FaceVersionNotInteger", "face.json", R"("version": 1)", R"("version": "one")", {"version"}},
     {"FaceMissingMesh", "face.json", R"("mesh": "mesh.obj",)", "", {"missing field \"mesh\""}},
     {"FaceMeshWrongType", "face.json", R"("mesh": "mesh.obj")", R"("mesh": 42)", {".mesh"}},
-    {"FaceUnitsWrongType", "face.json", R"("mm_per_unit": 1.0)", R"("mm_per_unit": "one")",
+    {"FaceUnitsWrongType",
+     "face.json",
+     R"("mm_per_unit": 1.0)",
+     R"("mm_per_unit": "one")",
      {".mm_per_unit", "expected a number"}},
     {"FaceNameWrongType", "face.json", R"("name": "tiny")", R"("name": 7)", {".name"}},
-    {"FaceJawWeightsCount", "face.json", "[0.0, 0.0, 1.0, 1.0]", "[0.0, 0.0, 1.0]",
+    {"FaceJawWeightsCount",
+     "face.json",
+     "[0.0, 0.0, 1.0, 1.0]",
+     "[0.0, 0.0, 1.0]",
      {".jaw_weights", "3 weights", "4 vertices"}},
-    {"FaceJawWeightNotANumber", "face.json", "[0.0, 0.0, 1.0, 1.0]", R"([0.0, "x", 1.0, 1.0])",
-     {"jaw_weights[1]"}},
-    {"FaceJawWeightOutOfRange", "face.json", "[0.0, 0.0, 1.0, 1.0]", "[0.0, 0.0, 1.5, 1.0]",
+    {"FaceJawWeightNotANumber", "face.json", "[0.0, 0.0, 1.0, 1.0]", R"([0.0, "x", 1.0, 1.0])", {"jaw_weights[1]"}},
+    {"FaceJawWeightOutOfRange",
+     "face.json",
+     "[0.0, 0.0, 1.0, 1.0]",
+     "[0.0, 0.0, 1.5, 1.0]",
      {"jaw weight of vertex 2"}},
-    {"FaceJawRuleUnknown", "face.json", "[0.0, 0.0, 1.0, 1.0]", R"({"rule": "above"})",
-     {"jaw_weights.rule"}},
-    {"FaceLandmarkNotInteger", "face.json", R"("nasion": 0)", R"("nasion": "zero")",
-     {"landmarks.nasion"}},
-    {"FaceLandmarkOutsideMesh", "face.json", R"("nasion": 0)", R"("nasion": 9)",
-     {"landmark 'nasion'", "9"}},
+    {"FaceJawRuleUnknown", "face.json", "[0.0, 0.0, 1.0, 1.0]", R"({"rule": "above"})", {"jaw_weights.rule"}},
+    {"FaceLandmarkNotInteger", "face.json", R"("nasion": 0)", R"("nasion": "zero")", {"landmarks.nasion"}},
+    {"FaceLandmarkOutsideMesh", "face.json", R"("nasion": 0)", R"("nasion": 9)", {"landmark 'nasion'", "9"}},
     // muscles.json
-    {"MusclesInvalidJson", "muscles.json", R"("muscles": [)", R"("muscles": [,)",
-     {"invalid JSON", "line 3"}},
+    {"MusclesInvalidJson", "muscles.json", R"("muscles": [)", R"("muscles": [,)", {"invalid JSON", "line 3"}},
     {"MusclesWrongFormat", "muscles.json", "facecap.muscles", "facecap.face", {"\"format\""}},
     {"MusclesNewerVersion", "muscles.json", R"("version": 1)", R"("version": 3)", {"version 3"}},
-    {"MusclesNotAnArray", "muscles.json", R"("muscles": [)", R"("muscles": {"a": 1}, "x": [)",
+    {"MusclesNotAnArray",
+     "muscles.json",
+     R"("muscles": [)",
+     R"("muscles": {"a": 1}, "x": [)",
      {"\"muscles\" must be an array"}},
     {"MuscleMissingField", "muscles.json", R"("rs": 5, )", "", {"muscles[0]", "\"rs\""}},
     {"MuscleMissingName", "muscles.json", R"({"name": "e1", )", "{", {"muscles[1]", "\"name\""}},
-    {"MuscleWrongType", "muscles.json", R"("rs": 5)", R"("rs": "five")",
-     {"muscles[0].rs", "expected a number"}},
-    {"MuscleVectorWrongShape", "muscles.json", R"("origin": [5, 5, -10])", R"("origin": [5, 5])",
+    {"MuscleWrongType", "muscles.json", R"("rs": 5)", R"("rs": "five")", {"muscles[0].rs", "expected a number"}},
+    {"MuscleVectorWrongShape",
+     "muscles.json",
+     R"("origin": [5, 5, -10])",
+     R"("origin": [5, 5])",
      {"muscles[0].origin"}},
-    {"MuscleUnknownType", "muscles.json", R"("type": "linear")", R"("type": "spiral")",
-     {"muscles[0].type", "spiral"}},
-    {"MuscleUnknownProfile", "muscles.json", R"("profile": "paper")", R"("profile": "bogus")",
+    {"MuscleUnknownType", "muscles.json", R"("type": "linear")", R"("type": "spiral")", {"muscles[0].type", "spiral"}},
+    {"MuscleUnknownProfile",
+     "muscles.json",
+     R"("profile": "paper")",
+     R"("profile": "bogus")",
      {"muscles[0].profile", "bogus"}},
-    {"MuscleBadParameter", "muscles.json", R"("rs": 5, "rf": 20)", R"("rs": 25, "rf": 20)",
+    {"MuscleBadParameter",
+     "muscles.json",
+     R"("rs": 5, "rf": 20)",
+     R"("rs": 25, "rf": 20)",
      {"muscles[0]", "muscle 'm1'", "rs"}},
-    {"MuscleBadAxes", "muscles.json", R"("semi_axes": [5, 5, 5],)",
-     R"("semi_axes": [5, 5, 5], "axes": [[1, 0, 0], [0, 1, 0]],)", {"muscles[1].axes"}},
-    {"MuscleMirrorUnknown", "muscles.json", R"("max": 2})", R"("max": 2, "mirror": "m9"})",
+    {"MuscleBadAxes",
+     "muscles.json",
+     R"("semi_axes": [5, 5, 5],)",
+     R"("semi_axes": [5, 5, 5], "axes": [[1, 0, 0], [0, 1, 0]],)",
+     {"muscles[1].axes"}},
+    {"MuscleMirrorUnknown",
+     "muscles.json",
+     R"("max": 2})",
+     R"("max": 2, "mirror": "m9"})",
      {"muscle 'm1'", "mirror 'm9'"}},
-    {"MusclesDuplicateName", "muscles.json", R"("name": "e1")", R"("name": "m1")",
-     {"duplicate muscle name 'm1'"}},
-    {"MusclesReservedName", "muscles.json", R"("name": "e1")", R"("name": "jaw")",
-     {"'jaw'", "reserved"}},
-    {"MarkerVertexOutsideMesh", "muscles.json", R"("vertex": 1)", R"("vertex": 99)",
-     {"marker 'mk'", "99"}},
-    {"MarkerVertexWrongType", "muscles.json", R"("vertex": 1)", R"("vertex": 1.5)",
-     {"markers[0].vertex"}},
-    {"MarkerDuplicateName", "muscles.json", R"("role": "expression"})",
-     R"("role": "expression"}, {"name": "mk", "vertex": 2})", {"duplicate marker name 'mk'"}},
-    {"MarkerUnknownRole", "muscles.json", R"("role": "expression")", R"("role": "boss")",
-     {"markers[0].role", "boss"}},
+    {"MusclesDuplicateName", "muscles.json", R"("name": "e1")", R"("name": "m1")", {"duplicate muscle name 'm1'"}},
+    {"MusclesReservedName", "muscles.json", R"("name": "e1")", R"("name": "jaw")", {"'jaw'", "reserved"}},
+    {"MarkerVertexOutsideMesh", "muscles.json", R"("vertex": 1)", R"("vertex": 99)", {"marker 'mk'", "99"}},
+    {"MarkerVertexWrongType", "muscles.json", R"("vertex": 1)", R"("vertex": 1.5)", {"markers[0].vertex"}},
+    {"MarkerDuplicateName",
+     "muscles.json",
+     R"("role": "expression"})",
+     R"("role": "expression"}, {"name": "mk", "vertex": 2})",
+     {"duplicate marker name 'mk'"}},
+    {"MarkerUnknownRole", "muscles.json", R"("role": "expression")", R"("role": "boss")", {"markers[0].role", "boss"}},
     {"JawMissingAxis", "muscles.json", R"("axis": [1, 0, 0], )", "", {".jaw", "\"axis\""}},
     {"JawZeroAxis", "muscles.json", R"("axis": [1, 0, 0])", R"("axis": [0, 0, 0])", {".jaw.axis"}},
     {"JawRangeWithoutZero", "muscles.json", R"("min_deg": -2)", R"("min_deg": 5)", {"jaw"}},
-    {"EyeMissingRadius", "muscles.json", R"("markers": [)",
-     R"("eyes": [{"name": "l", "centre": [0, 0, 0]}], "markers": [)", {"eyes[0]", "\"radius\""}},
+    {"EyeMissingRadius",
+     "muscles.json",
+     R"("markers": [)",
+     R"("eyes": [{"name": "l", "centre": [0, 0, 0]}], "markers": [)",
+     {"eyes[0]", "\"radius\""}},
     // presets.json
-    {"PresetsInvalidJson", "presets.json", R"("version": 1,)", R"("version": 1,,)",
-     {"invalid JSON", "line 2"}},
+    {"PresetsInvalidJson", "presets.json", R"("version": 1,)", R"("version": 1,,)", {"invalid JSON", "line 2"}},
     {"PresetsWrongFormat", "presets.json", "facecap.presets", "facecap.face", {"\"format\""}},
     {"PresetsNewerVersion", "presets.json", R"("version": 1)", R"("version": 2)", {"version 2"}},
-    {"PresetsMissingList", "presets.json", R"("presets")", R"("presetz")",
-     {"missing field \"presets\""}},
-    {"PresetUnknownDof", "presets.json", R"("m1": 1.0)", R"("nope": 1.0)",
-     {"presets.happiness", "unknown DOF 'nope'"}},
-    {"PresetOutOfBounds", "presets.json", R"("m1": 1.0)", R"("m1": 5.0)",
-     {"presets.happiness.m1", "outside"}},
-    {"PresetJawOutOfBounds", "presets.json", R"("jaw": 0.1)", R"("jaw": 1.0)",
-     {"presets.happiness.jaw", "outside"}},
-    {"PresetValueWrongType", "presets.json", R"("m1": 1.0)", R"("m1": "lots")",
+    {"PresetsMissingList", "presets.json", R"("presets")", R"("presetz")", {"missing field \"presets\""}},
+    {"PresetUnknownDof", "presets.json", R"("m1": 1.0)", R"("nope": 1.0)", {"presets.happiness", "unknown DOF 'nope'"}},
+    {"PresetOutOfBounds", "presets.json", R"("m1": 1.0)", R"("m1": 5.0)", {"presets.happiness.m1", "outside"}},
+    {"PresetJawOutOfBounds", "presets.json", R"("jaw": 0.1)", R"("jaw": 1.0)", {"presets.happiness.jaw", "outside"}},
+    {"PresetValueWrongType",
+     "presets.json",
+     R"("m1": 1.0)",
+     R"("m1": "lots")",
      {"presets.happiness.m1", "expected a finite number"}},
-    {"PresetNotAnObject", "presets.json", R"({"m1": 1.0, "jaw": 0.1})", "[1, 2]",
-     {"presets.happiness"}},
+    {"PresetNotAnObject", "presets.json", R"({"m1": 1.0, "jaw": 0.1})", "[1, 2]", {"presets.happiness"}},
 };
 
 INSTANTIATE_TEST_SUITE_P(EveryDefect, MalformedAssetTest, testing::ValuesIn(kMalformedCases),
@@ -497,10 +511,10 @@ INSTANTIATE_TEST_SUITE_P(EveryDefect, MalformedAssetTest, testing::ValuesIn(kMal
 
 TEST(FaceAssetIo, MissingReferencedFilesAreNamed) {
   const fs::path dir = TestTempDir();
-  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
-           {R"("mesh.obj")", R"("none.obj")"},
-           {R"("muscles.json")", R"("gone.json")"},
-           {R"("presets.json")", R"("lost.json")"}}) {
+  for (const auto& [from, to] :
+       std::vector<std::pair<std::string, std::string>>{{R"("mesh.obj")", R"("none.obj")"},
+                                                        {R"("muscles.json")", R"("gone.json")"},
+                                                        {R"("presets.json")", R"("lost.json")"}}) {
     WriteTinyAsset(dir, Replace(kFace, from, to), kMuscles, kPresets);
     const std::string missing = (dir / to.substr(1, to.size() - 2)).string();
     try {

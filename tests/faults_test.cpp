@@ -39,8 +39,8 @@ TEST(Faults, TemplateFromAnotherFaceWithTheSameMarkerNamesIsRefused) {
   for (TemplateMarker& m : t.markers) {
     if (m.name == "below_nose") m.name = "nasion";
   }
-  const std::string message = MessageOf(
-      [&] { Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), t); });
+  const std::string message =
+      MessageOf([&] { Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), t); });
   EXPECT_NE(message.find("binds 'forehead' to vertex " + std::to_string(geo.face.rig.markers[0].vertex)),
             std::string::npos)
       << message;
@@ -48,14 +48,14 @@ TEST(Faults, TemplateFromAnotherFaceWithTheSameMarkerNamesIsRefused) {
   // A marker bound to a vertex the face does not have.
   MarkerTemplate own = TemplateForFace(face.face);
   own.markers[5].vertex = face.face.VertexCount() + 1000;
-  const std::string beyond = MessageOf(
-      [&] { Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), own); });
+  const std::string beyond =
+      MessageOf([&] { Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), own); });
   EXPECT_NE(beyond.find("'" + own.markers[5].name + "' to vertex " + std::to_string(own.markers[5].vertex)),
             std::string::npos)
       << beyond;
   // The face's own template is accepted.
-  EXPECT_NO_THROW(Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(),
-                           TemplateForFace(face.face)));
+  EXPECT_NO_THROW(
+      Pipeline(&face, StereoRig::PaperDefault(), ColourPredicate::DefaultBlue(), TemplateForFace(face.face)));
 }
 
 SynthOptions QuietOptions() {
@@ -76,8 +76,7 @@ TEST(Faults, FramesOfAnotherSizeThanTheCalibrationAreRefused) {
   other.left.height = other.right.height = 720;
   Pipeline pipeline(&face, other, ColourPredicate::DefaultBlue(), TemplateForFace(face.face));
   const std::string message = MessageOf([&] { pipeline.Process(frame.stereo); });
-  EXPECT_NE(message.find("left camera delivers 640x480 images but the calibration is for 1280x720"),
-            std::string::npos)
+  EXPECT_NE(message.find("left camera delivers 640x480 images but the calibration is for 1280x720"), std::string::npos)
       << message;
   EXPECT_NE(message.find("another rig"), std::string::npos) << message;
   // The matching calibration processes the same frame.
@@ -156,8 +155,7 @@ HandRun RunHandPass(const std::string& performance, double hand_height_mm, bool 
   o.hand.duration_s = 1.2;
   o.hand.from_mm.y() = o.hand.to_mm.y() = hand_height_mm;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, performance), o);
-  Pipeline pipeline(&face, CalibrationOf(performer.rig()), ColourPredicate::DefaultBlue(),
-                    TemplateForFace(face.face));
+  Pipeline pipeline(&face, CalibrationOf(performer.rig()), ColourPredicate::DefaultBlue(), TemplateForFace(face.face));
   HandRun run;
   const std::int64_t frames = 120;  // 4 s: neutral, the hand from 1.5 s to 2.7 s, then clear
   SynthFrame frame;
@@ -169,8 +167,9 @@ HandRun RunHandPass(const std::string& performance, double hand_height_mm, bool 
     if (i == 0) {
       for (std::size_t a = 0; a < frame.truth.markers.size(); ++a) {
         for (std::size_t b = a + 1; b < frame.truth.markers.size(); ++b) {
-          run.min_spacing_mm = std::min(run.min_spacing_mm, (frame.truth.markers[a].point_in_world -
-                                                             frame.truth.markers[b].point_in_world).norm());
+          run.min_spacing_mm =
+              std::min(run.min_spacing_mm,
+                       (frame.truth.markers[a].point_in_world - frame.truth.markers[b].point_in_world).norm());
         }
       }
     }
@@ -210,9 +209,10 @@ void ExpectCleanPass(const HandRun& run) {
   EXPECT_EQ(run.swaps, 0);
   EXPECT_EQ(run.lost_at_end, 0) << "every marker is recovered after the hand has passed";
   EXPECT_GT(run.min_spacing_mm, 10.0);
-  std::printf("  hand pass: %d frames tracked, %d marker-frames flagged lost, worst error %.2f mm "
-              "(stickers >= %.1f mm apart), %d swaps\n",
-              run.frames_checked, run.marker_frames_lost, run.worst_error_mm, run.min_spacing_mm, run.swaps);
+  std::printf(
+      "  hand pass: %d frames tracked, %d marker-frames flagged lost, worst error %.2f mm "
+      "(stickers >= %.1f mm apart), %d swaps\n",
+      run.frames_checked, run.marker_frames_lost, run.worst_error_mm, run.min_spacing_mm, run.swaps);
 }
 
 TEST(Faults, HandPassingAtEyeLevelNeverSwapsLabels) {

@@ -12,8 +12,8 @@
 #include "tracking/colour_predicate.h"
 #include "tracking/marker_template.h"
 #include "tracking/stereo_rig.h"
-#include "util/file_util.h"
 #include "util/error.h"
+#include "util/file_util.h"
 
 namespace facecap {
 namespace {
@@ -40,8 +40,8 @@ std::filesystem::path AsFile(const std::string& target, const std::string& crash
 
 TEST(FuzzRegression, CalibrationWithBytesOutsideAsciiIsRefusedBeforeOpenCvReadsIt) {
   // A key with 0xFF bytes made OpenCV 4.6's YAML parser throw std::length_error (a 51 GB string).
-  for (const char* crash : {"crash-18cd1760333979e94167ff6343d139a5d8e5a19e",
-                            "timeout-f4dcff28088a84a0709433f2cc5f182d3819d113"}) {
+  for (const char* crash :
+       {"crash-18cd1760333979e94167ff6343d139a5d8e5a19e", "timeout-f4dcff28088a84a0709433f2cc5f182d3819d113"}) {
     const auto path = AsFile("calibration_yaml", crash, "calib.yml");
     const std::string message = MessageOf([&] { StereoRig::Load(path); });
     EXPECT_NE(message.find(path.string() + ": not an OpenCV YAML/XML calibration (byte 0xFF at offset 21"),
@@ -52,8 +52,8 @@ TEST(FuzzRegression, CalibrationWithBytesOutsideAsciiIsRefusedBeforeOpenCvReadsI
 
 TEST(FuzzRegression, CalibrationMatrixOfCorruptSizeIsRefusedBeforeOpenCvAllocatesIt) {
   // "rows: opencv-matrix" / "cols: AAAA…3": OpenCV asked for 51 GB before reading the data.
-  for (const char* crash : {"crash-831d0245ee7837fbfb4c9444df57c874cdfb4cb0",
-                            "crash-56e1e40cacf349829c11a36853b882764a1a699e"}) {
+  for (const char* crash :
+       {"crash-831d0245ee7837fbfb4c9444df57c874cdfb4cb0", "crash-56e1e40cacf349829c11a36853b882764a1a699e"}) {
     const auto path = AsFile("calibration_yaml", crash, "calib.yml");
     const std::string message = MessageOf([&] { StereoRig::Load(path); });
     EXPECT_NE(message.find(path.string() + ": K1 must be 3x3 (its rows and cols are not small integers)"),
@@ -90,8 +90,7 @@ TEST(FuzzRegression, PredicateLuminanceWindowErrorNamesTheFile) {
 TEST(FuzzRegression, TemplateColourOutOfRangeIsRefused) {
   const auto path = kCrashes / "marker_template" / "byhand-template-colour-overflow.json";
   const std::string message = MessageOf([&] { MarkerTemplate::FromJson(ReadTextFile(path), "t.json"); });
-  EXPECT_NE(message.find("t.json.markers[0].colour_yuv: expected Y, U, V in 0..255"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find("t.json.markers[0].colour_yuv: expected Y, U, V in 0..255"), std::string::npos) << message;
 }
 
 }  // namespace

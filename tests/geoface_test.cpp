@@ -12,10 +12,10 @@
 #include <algorithm>
 #include <array>
 #include <cstdlib>
-#include <numbers>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <string>
@@ -24,9 +24,9 @@
 
 #include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
+#include "test_faces.h"
 #include "util/error.h"
 #include "util/file_util.h"
-#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -119,12 +119,11 @@ TEST_F(GeoFaceTest, LoadsVerticesAndTriangles) {
 
 TEST_F(GeoFaceTest, ReadsTheEighteenWatersMusclesWithNames) {
   const std::vector<std::string> expected = {
-      "L_Zygomatic_Major",        "R_Zygomatic_Major",         "L_Angular_Depressor",
-      "R_Angular_Depressor",      "Left_Frontalis_Inner",      "Right_Frontalis_Inner",
-      "Left_Frontalis_Major",     "Right_Frontalis_Major",     "Left_Frontalis_Outer",
-      "Right_Frontalis_Outer",    "Left_Labi_Nasi",            "Right_Labi_Nasi",
-      "Left_Inner_Labi_Nasi",     "Right_Inner_Labi_Nasi",     "Left_Lateral_Corigator",
-      "Right_Lateral_Corigator",  "Left_Secondary_Frontalis",  "Right_Secondary_Frontalis"};
+      "L_Zygomatic_Major",        "R_Zygomatic_Major",        "L_Angular_Depressor",    "R_Angular_Depressor",
+      "Left_Frontalis_Inner",     "Right_Frontalis_Inner",    "Left_Frontalis_Major",   "Right_Frontalis_Major",
+      "Left_Frontalis_Outer",     "Right_Frontalis_Outer",    "Left_Labi_Nasi",         "Right_Labi_Nasi",
+      "Left_Inner_Labi_Nasi",     "Right_Inner_Labi_Nasi",    "Left_Lateral_Corigator", "Right_Lateral_Corigator",
+      "Left_Secondary_Frontalis", "Right_Secondary_Frontalis"};
   ASSERT_EQ(data().muscles.size(), expected.size());
   for (size_t i = 0; i < expected.size(); ++i) {
     const Muscle& m = data().muscles[i];
@@ -152,8 +151,7 @@ TEST_F(GeoFaceTest, TrianglesFaceTheViewer) {
   int toward = 0;
   for (const auto& t : data().triangles) {
     const Eigen::Vector3d a = data().vertices.col(t[0]);
-    const Eigen::Vector3d n =
-        (data().vertices.col(t[1]) - a).cross(data().vertices.col(t[2]) - a);
+    const Eigen::Vector3d n = (data().vertices.col(t[1]) - a).cross(data().vertices.col(t[2]) - a);
     sum += n;
     if (n.z() > 0.0) ++toward;
   }
@@ -263,8 +261,7 @@ TEST_F(GeoFaceAssetTest, AddsThreeEllipsoidMusclesJawEyesAndMarkers) {
     EXPECT_EQ(face().rig.muscles[i].name, data().muscles[i].name);
     EXPECT_EQ(face().rig.muscles[i].profile, MuscleProfile::kWaters);
   }
-  const std::vector<std::string> added = {"Left_Orbicularis_Oculi", "Right_Orbicularis_Oculi",
-                                          "Orbicularis_Oris"};
+  const std::vector<std::string> added = {"Left_Orbicularis_Oculi", "Right_Orbicularis_Oculi", "Orbicularis_Oris"};
   for (size_t i = 0; i < added.size(); ++i) {
     EXPECT_EQ(face().rig.muscles[18 + i].name, added[i]);
     EXPECT_EQ(face().rig.muscles[18 + i].type, MuscleType::kEllipsoid);
@@ -275,10 +272,9 @@ TEST_F(GeoFaceAssetTest, AddsThreeEllipsoidMusclesJawEyesAndMarkers) {
   // 21 muscles, jaw, gaze yaw and pitch.
   EXPECT_EQ(face().DofCount(), 24);
   const std::vector<std::string> markers = {
-      "forehead",     "left_outer_eye",    "below_nose",         "right_outer_eye",
-      "left_mid_brow", "right_mid_brow",   "left_cheek",         "right_cheek",
-      "left_mouth_corner", "right_mouth_corner", "upper_lip",    "lower_lip",
-      "chin"};
+      "forehead",       "left_outer_eye", "below_nose",  "right_outer_eye",   "left_mid_brow",
+      "right_mid_brow", "left_cheek",     "right_cheek", "left_mouth_corner", "right_mouth_corner",
+      "upper_lip",      "lower_lip",      "chin"};
   ASSERT_EQ(face().rig.markers.size(), markers.size());
   for (size_t i = 0; i < markers.size(); ++i) {
     EXPECT_EQ(face().rig.markers[i].name, markers[i]);
@@ -304,19 +300,17 @@ TEST_F(GeoFaceAssetTest, JawWeightsFollowTheMouth) {
 
 TEST_F(GeoFaceAssetTest, MarkersAndEyesAreMirrored) {
   const auto& mirror = data().mirror_of;
-  for (const auto& [l, r] : std::vector<std::pair<std::string, std::string>>{
-           {"left_outer_eye", "right_outer_eye"},
-           {"left_mid_brow", "right_mid_brow"},
-           {"left_cheek", "right_cheek"},
-           {"left_mouth_corner", "right_mouth_corner"}}) {
+  for (const auto& [l, r] :
+       std::vector<std::pair<std::string, std::string>>{{"left_outer_eye", "right_outer_eye"},
+                                                        {"left_mid_brow", "right_mid_brow"},
+                                                        {"left_cheek", "right_cheek"},
+                                                        {"left_mouth_corner", "right_mouth_corner"}}) {
     EXPECT_EQ(mirror[Marker(l)], Marker(r)) << l;
     EXPECT_LT(face().neutral(0, Marker(l)), 0.0) << l << " is on the −x side";
   }
   const auto& eyes = face().rig.eyes;
   ASSERT_EQ(eyes.size(), 2u);
-  EXPECT_LE((eyes[1].centre - Eigen::Vector3d(-eyes[0].centre.x(), eyes[0].centre.y(),
-                                               eyes[0].centre.z()))
-                .norm(),
+  EXPECT_LE((eyes[1].centre - Eigen::Vector3d(-eyes[0].centre.x(), eyes[0].centre.y(), eyes[0].centre.z())).norm(),
             kTol);
 }
 
@@ -360,8 +354,7 @@ TEST(GeoFaceErrors, NonNumberNamesFileLineAndToken) {
   ExpectHas(message, "'abc'");
 
   // The same in muscle.dat (line 6 holds the first muscle's Rs Rf zone clamp).
-  fs::copy_file(GeoFaceTestDir() / "faceline.dat", dir / "faceline.dat",
-                fs::copy_options::overwrite_existing);
+  fs::copy_file(GeoFaceTestDir() / "faceline.dat", dir / "faceline.dat", fs::copy_options::overwrite_existing);
   lines = ReadLines(dir / "muscle.dat");
   ASSERT_EQ(lines[2], "L_Zygomatic_Major");
   lines[5] = " 0.1      4.8x    45.0    1.0";

@@ -62,8 +62,7 @@ struct Exported {
 
 Exported ExportWithDemo(const std::string& face_name) {
   Exported e{LoadTestFace(face_name), {}, {}};
-  e.performance =
-      PerformanceFromScript(ExpressionPerformance(e.loaded.face, e.loaded.presets), e.loaded.face);
+  e.performance = PerformanceFromScript(ExpressionPerformance(e.loaded.face, e.loaded.presets), e.loaded.face);
   const auto path = TestTempDir() / (face_name + ".glb");
   const GltfSummary s = ExportGltf(e.loaded, &e.performance, path);
   EXPECT_EQ(s.bytes, std::filesystem::file_size(path));
@@ -96,8 +95,7 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   ASSERT_EQ(static_cast<int>(prim["targets"].size()), muscles);
   ASSERT_EQ(static_cast<int>(j["meshes"][0]["extras"]["targetNames"].size()), muscles);
   for (int m = 0; m < muscles; ++m) {
-    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m],
-              face.rig.muscles[static_cast<size_t>(m)].name);
+    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m], face.rig.muscles[static_cast<size_t>(m)].name);
     EXPECT_EQ(count(prim["targets"][m]["POSITION"]), face.VertexCount());
   }
 
@@ -121,8 +119,7 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   }
   const Json& weights_channel = anim["channels"][0];
   EXPECT_EQ(weights_channel["target"]["path"], "weights");
-  EXPECT_EQ(count(anim["samplers"][weights_channel["sampler"].get<int>()]["output"]),
-            keys * muscles);
+  EXPECT_EQ(count(anim["samplers"][weights_channel["sampler"].get<int>()]["output"]), keys * muscles);
 }
 
 // The morph targets and skin weights as stored, evaluated like a viewer does, reproduce the
@@ -132,11 +129,9 @@ TEST_P(GltfFaces, MorphTargetsFromTheFileReproduceTheDeformerAtNeutralJaw) {
   const FaceModel& face = e.loaded.face;
   const double to_units = 1000.0 / face.mm_per_unit;
   const Json& prim = e.glb.json["meshes"][0]["primitives"][0];
-  const Eigen::Matrix3Xd base =
-      ToMatrix(ReadFloatAccessor(e.glb, prim["attributes"]["POSITION"]), to_units);
+  const Eigen::Matrix3Xd base = ToMatrix(ReadFloatAccessor(e.glb, prim["attributes"]["POSITION"]), to_units);
   std::vector<Eigen::Matrix3Xd> targets;
-  for (const Json& t : prim["targets"])
-    targets.push_back(ToMatrix(ReadFloatAccessor(e.glb, t["POSITION"]), to_units));
+  for (const Json& t : prim["targets"]) targets.push_back(ToMatrix(ReadFloatAccessor(e.glb, t["POSITION"]), to_units));
 
   FaceDeformer deformer(&face);
   Eigen::Matrix3Xd truth;
@@ -170,14 +165,13 @@ TEST_P(GltfFaces, JawKeysAreThePerformanceJawAngles) {
   const Json& anim = e.glb.json["animations"][0];
   const Json& jaw_channel = anim["channels"][1];
   ASSERT_EQ(jaw_channel["target"]["node"], 1);
-  const std::vector<float> q =
-      ReadFloatAccessor(e.glb, anim["samplers"][jaw_channel["sampler"].get<int>()]["output"]);
+  const std::vector<float> q = ReadFloatAccessor(e.glb, anim["samplers"][jaw_channel["sampler"].get<int>()]["output"]);
   ASSERT_EQ(q.size(), 4 * e.performance.times.size());
   double max_theta = 0.0;
   for (size_t i = 0; i < e.performance.times.size(); ++i) {
     const double theta = e.performance.dofs[i][face.JawDof()];
-    const double half = std::atan2(
-        Eigen::Vector3d(q[4 * i], q[4 * i + 1], q[4 * i + 2]).dot(face.rig.jaw.axis), q[4 * i + 3]);
+    const double half =
+        std::atan2(Eigen::Vector3d(q[4 * i], q[4 * i + 1], q[4 * i + 2]).dot(face.rig.jaw.axis), q[4 * i + 3]);
     EXPECT_NEAR(2.0 * half, theta, 1e-6) << "key " << i;
     max_theta = std::max(max_theta, theta);
   }
@@ -187,8 +181,8 @@ TEST_P(GltfFaces, JawKeysAreThePerformanceJawAngles) {
 TEST_P(GltfFaces, LinearisationErrorOverThePresetsIsWithinTheStatedBound) {
   const LoadedFace loaded = LoadTestFace(GetParam());
   const LinearisationError e = MeasureGltfLinearisation(loaded);
-  std::cout << GetParam() << ": glTF linearisation max " << e.max_mm << " mm (" << e.worst_preset
-            << "), rms " << e.rms_mm << " mm, jaw alone " << e.jaw_only_max_mm << " mm\n";
+  std::cout << GetParam() << ": glTF linearisation max " << e.max_mm << " mm (" << e.worst_preset << "), rms "
+            << e.rms_mm << " mm, jaw alone " << e.jaw_only_max_mm << " mm\n";
   EXPECT_LT(e.max_mm, GetParam() == "default" ? kDefaultHeadBoundMm : kGeoFaceBoundMm);
   EXPECT_LE(e.jaw_only_max_mm, e.max_mm);
   // Not zero: the presets open the jaw, where the viewer's morph-then-skin differs.
@@ -273,8 +267,7 @@ TEST(GltfExport, DofsCsvRoundTrip) {
   }
   // Times are shifted to start at 0 in the file.
   const Glb glb = ParseGlb(BuildGlb(face, &p, {}), "mem");
-  const std::vector<float> t =
-      ReadFloatAccessor(glb, glb.json["animations"][0]["samplers"][0]["input"]);
+  const std::vector<float> t = ReadFloatAccessor(glb, glb.json["animations"][0]["samplers"][0]["input"]);
   EXPECT_FLOAT_EQ(t.front(), 0.0f);
   EXPECT_NEAR(t.back(), 0.1, kTimeTol);
 }
@@ -294,10 +287,8 @@ TEST(GltfExport, MalformedDofsCsvIsRejectedWithTheLine) {
   EXPECT_NE(CsvError("frame,jaw\n0,0.1\n").find("no 'time_s' column"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,nose_wiggle\n").find("nose_wiggle"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n").find("no data rows"), std::string::npos);
-  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,0.1\n1,0,0.2\n").find("bad.csv:3: time_s"),
-            std::string::npos);
-  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,abc\n").find("bad.csv:2: column 'jaw': 'abc'"),
-            std::string::npos);
+  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,0.1\n1,0,0.2\n").find("bad.csv:3: time_s"), std::string::npos);
+  EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,abc\n").find("bad.csv:2: column 'jaw': 'abc'"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0\n").find("expected 3 fields"), std::string::npos);
   EXPECT_NE(CsvError("frame,time_s,jaw\n0,0,nan\n").find("finite"), std::string::npos);
 }

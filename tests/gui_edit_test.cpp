@@ -6,6 +6,7 @@
 
 #include "gui_test_main.h"
 
+#include <Eigen/Geometry>
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QMouseEvent>
@@ -13,7 +14,6 @@
 #include <QSurfaceFormat>
 #include <QTest>
 #include <cstdlib>
-#include <Eigen/Geometry>
 #include <fstream>
 
 #include "main_window.h"
@@ -33,8 +33,7 @@ void Pump(int ms) {
 
 // On a widget or a window (the 3-D viewport is a native OpenGL window).
 template <typename Target>
-void Mouse(Target* w, QEvent::Type type, const QPointF& at, Qt::MouseButton button,
-           Qt::MouseButtons buttons) {
+void Mouse(Target* w, QEvent::Type type, const QPointF& at, Qt::MouseButton button, Qt::MouseButtons buttons) {
   QMouseEvent e(type, at, w->mapToGlobal(at), button, buttons, Qt::NoModifier);
   QApplication::sendEvent(w, &e);
 }
@@ -44,15 +43,12 @@ template <typename Target>
 void Drag(Target* w, const QPointF& from, const QPointF& to, int steps = 6) {
   Mouse(w, QEvent::MouseButtonPress, from, Qt::LeftButton, Qt::LeftButton);
   for (int i = 1; i <= steps; ++i) {
-    Mouse(w, QEvent::MouseMove, from + (to - from) * (static_cast<double>(i) / steps), Qt::NoButton,
-          Qt::LeftButton);
+    Mouse(w, QEvent::MouseMove, from + (to - from) * (static_cast<double>(i) / steps), Qt::NoButton, Qt::LeftButton);
   }
   Mouse(w, QEvent::MouseButtonRelease, to, Qt::LeftButton, Qt::NoButton);
 }
 
-double MaxDiff(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
-  return (a - b).colwise().norm().maxCoeff();
-}
+double MaxDiff(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) { return (a - b).colwise().norm().maxCoeff(); }
 
 struct Window {
   MainWindow window;
@@ -98,8 +94,9 @@ TEST(GuiEdit, DraggingAMuscleHandleChangesTheMuscleAndTheMeshAndUndoRestoresBoth
   EXPECT_LT(QLineF(viewport->Project(after.insertion), handle + QPointF(-30.0, 25.0)).length(), 3.0);
   // Mirrored onto the twin through x = 0.
   const Muscle& twin_after = w.face().rig.muscles[twin];
-  EXPECT_LT((twin_after.insertion - Eigen::Vector3d(-after.insertion.x(), after.insertion.y(),
-                                                    after.insertion.z())).norm(), 1e-9);
+  EXPECT_LT(
+      (twin_after.insertion - Eigen::Vector3d(-after.insertion.x(), after.insertion.y(), after.insertion.z())).norm(),
+      1e-9);
   EXPECT_EQ(twin_after.name, "zygomatic_major_R");
   const double moved = MaxDiff(w.window.positions(), mesh_before);
   EXPECT_GT(moved, 0.5) << "the contracted muscle's new insertion moves the skin";
@@ -281,7 +278,8 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   }
   const Eigen::Vector2d cheek = truth.truth.markers[0].views[0].uv;
   for (int dy = -3; dy <= 3; ++dy) {
-    for (int dx = 12; dx <= 18; ++dx) background.push_back(QPoint(std::lround(cheek.x()) + dx, std::lround(cheek.y()) + dy));
+    for (int dx = 12; dx <= 18; ++dx)
+      background.push_back(QPoint(std::lround(cheek.x()) + dx, std::lround(cheek.y()) + dy));
   }
   for (int y = 10; y < 40; ++y) {
     for (int x = 10; x < 40; ++x) background.push_back(QPoint(x, y));
@@ -310,7 +308,8 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
     for (int y = static_cast<int>(box.min().y()); y <= box.max().y(); y += 2) {
       for (int x = static_cast<int>(box.min().x()); x <= box.max().x(); x += 2) {
         bool near = false;
-        for (const MarkerTruth& mk : truth.truth.markers) near |= (mk.views[view].uv - Eigen::Vector2d(x, y)).norm() < 7.0;
+        for (const MarkerTruth& mk : truth.truth.markers)
+          near |= (mk.views[view].uv - Eigen::Vector2d(x, y)).norm() < 7.0;
         if (!near) skin.push_back(QPoint(x, y));
       }
     }
@@ -337,7 +336,8 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   const auto pixels = spy.at(0).at(1).value<QVector<QPoint>>();
   EXPECT_FALSE(pixels.isEmpty());
   EXPECT_TRUE(spy.at(0).at(2).toBool());
-  for (const QPoint& p : pixels) EXPECT_LE((p - QPoint(std::lround(cheek.x()), std::lround(cheek.y()))).manhattanLength(), 8);
+  for (const QPoint& p : pixels)
+    EXPECT_LE((p - QPoint(std::lround(cheek.x()), std::lround(cheek.y()))).manhattanLength(), 8);
 }
 
 TEST(GuiEdit, NeutralCaptureThenTemplateAndRbfFilesRoundTrip) {
@@ -425,8 +425,7 @@ TEST(GuiEdit, MarkersAreNamedAnchoredAndBoundByClickingTheFace) {
   EXPECT_TRUE(panel->message().contains("anchor")) << panel->message().toStdString();
 
   // Bind marker 4 by clicking the forehead beside marker 0: the vertex under the cursor.
-  const QPointF at = viewport->Project(w.window.positions().col(w.face().rig.markers[0].vertex)) +
-                     QPointF(14.0, 9.0);
+  const QPointF at = viewport->Project(w.window.positions().col(w.face().rig.markers[0].vertex)) + QPointF(14.0, 9.0);
   const int picked = viewport->PickVertex(at);
   ASSERT_GE(picked, 0);
   EXPECT_LT(QLineF(viewport->Project(w.window.positions().col(picked)), at).length(), 4.0);
@@ -444,6 +443,4 @@ TEST(GuiEdit, MarkersAreNamedAnchoredAndBoundByClickingTheFace) {
 }  // namespace
 }  // namespace facecap
 
-int main(int argc, char** argv) {
-  return facecap::testing::RunGuiTests(argc, argv, "gui_edit_test");
-}
+int main(int argc, char** argv) { return facecap::testing::RunGuiTests(argc, argv, "gui_edit_test"); }

@@ -2,11 +2,11 @@
 // (./facecap.sh test starts a private Xvfb; the OpenGL viewport needs a display).
 #include <gtest/gtest.h>
 
-#include "gui_test_main.h"
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/time.h>
 #include <unistd.h>
+#include "gui_test_main.h"
 
 #include <arpa/inet.h>
 #include <QApplication>
@@ -31,8 +31,7 @@ TEST(GuiInterchange, ExportsTheFaceAndItsPerformanceAsGlb) {
   const auto path = TestTempDir() / "gui.glb";
   ASSERT_TRUE(window.ExportGltf(QString::fromStdString(path.string())));
   const Glb glb = ReadGlb(path);
-  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(),
-            window.face()->face.rig.muscles.size());
+  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(), window.face()->face.rig.muscles.size());
   ASSERT_EQ(glb.json["animations"].size(), 1u);
   // An unwritable path is a message, not a crash, and nothing is written.
   EXPECT_FALSE(window.ExportGltf("/nonexistent-dir/x.glb"));
@@ -99,6 +98,4 @@ TEST(GuiInterchange, SendsTheShownFaceToUnrealsLiveLinkFaceSource) {
 }  // namespace
 }  // namespace facecap
 
-int main(int argc, char** argv) {
-  return facecap::testing::RunGuiTests(argc, argv, "gui_interchange_test");
-}
+int main(int argc, char** argv) { return facecap::testing::RunGuiTests(argc, argv, "gui_interchange_test"); }

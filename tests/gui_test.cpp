@@ -21,18 +21,18 @@
 
 #include "calibration_wizard.h"
 #include "expression_chart.h"
+#include "loopback_udp.h"
 #include "main_window.h"
+#include "osc_message.h"
 #include "performer_calibration.h"
+#include "rbf/rbf.h"
 #include "source_dialog.h"
 #include "sticker_calibration.h"
-#include "tracking_panel.h"
-#include "loopback_udp.h"
-#include "osc_message.h"
-#include "rbf/rbf.h"
 #include "synth/performer.h"
 #include "synth/stereo_rig.h"
 #include "test_faces.h"
 #include "tracking/marker_template.h"
+#include "tracking_panel.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -64,9 +64,9 @@ bool WaitFor(const std::function<bool()>& done, double seconds) {
       seconds);
   if (ok) return ::testing::AssertionSuccess();
   const auto& f = window.stereo_view()->frame();
-  return ::testing::AssertionFailure()
-         << "no solved frame reached the viewport; source error \"" << window.last_source_error().toStdString()
-         << "\", pipeline status \"" << (f ? f->record.status : std::string("no frame")) << "\"";
+  return ::testing::AssertionFailure() << "no solved frame reached the viewport; source error \""
+                                       << window.last_source_error().toStdString() << "\", pipeline status \""
+                                       << (f ? f->record.status : std::string("no frame")) << "\"";
 }
 
 TEST(Gui, StartsOnTheDefaultHeadAndDrawsIt) {
@@ -118,8 +118,8 @@ TEST(Gui, MovingADofSliderChangesTheMesh) {
 }
 
 TEST(Gui, SoftwareRenderersAreRecognisedByName) {
-  for (const char* name : {"llvmpipe (LLVM 15.0.6, 256 bits)", "softpipe", "Software Rasterizer",
-                           "Google SwiftShader", "Microsoft Basic Render Driver", "GDI Generic"}) {
+  for (const char* name : {"llvmpipe (LLVM 15.0.6, 256 bits)", "softpipe", "Software Rasterizer", "Google SwiftShader",
+                           "Microsoft Basic Render Driver", "GDI Generic"}) {
     EXPECT_TRUE(FaceViewport::IsSoftwareRenderer(name)) << name;
   }
   for (const char* name : {"NVIDIA GeForce RTX 3060/PCIe/SSE2", "Mesa Intel(R) UHD Graphics 620 (KBL GT2)",
@@ -640,12 +640,12 @@ TEST(Gui, RecordedSessionReopensWithATimeline) {
   const auto dir = TestTempDir() / "gui_session";
   std::filesystem::remove_all(dir);
   const QString folder = QString::fromStdString(dir.string());
-  QMetaObject::invokeMethod(window.worker(), [&] { window.worker()->StartRecording(folder); },
-                            Qt::BlockingQueuedConnection);
+  QMetaObject::invokeMethod(
+      window.worker(), [&] { window.worker()->StartRecording(folder); }, Qt::BlockingQueuedConnection);
   // A given number of frames, however fast the machine delivers them.
   ASSERT_TRUE(WaitFor([&] { return window.worker()->recorded_frames() >= 12; }, 60.0));
-  QMetaObject::invokeMethod(window.worker(), [&] { window.worker()->StopRecording(); },
-                            Qt::BlockingQueuedConnection);
+  QMetaObject::invokeMethod(
+      window.worker(), [&] { window.worker()->StopRecording(); }, Qt::BlockingQueuedConnection);
   ASSERT_TRUE(std::filesystem::exists(dir / "session.json"));
   ASSERT_TRUE(std::filesystem::exists(dir / "calib.yml"));
   SourceRequest r;
@@ -845,7 +845,8 @@ TEST(Gui, StereoViewBrushesPixelsAndSelectsMarkers) {
   const QPointF from = view->ImageToWidget(1, QPointF(300, 240));
   const QPointF to = view->ImageToWidget(1, QPointF(310, 240));
   QTest::mousePress(view, Qt::RightButton, Qt::NoModifier, from.toPoint());
-  QMouseEvent move(QEvent::MouseMove, QPointF(to.toPoint()), view->mapToGlobal(QPointF(to.toPoint())), Qt::NoButton, Qt::RightButton, Qt::NoModifier);
+  QMouseEvent move(QEvent::MouseMove, QPointF(to.toPoint()), view->mapToGlobal(QPointF(to.toPoint())), Qt::NoButton,
+                   Qt::RightButton, Qt::NoModifier);
   QApplication::sendEvent(view, &move);
   QTest::mouseRelease(view, Qt::RightButton, Qt::NoModifier, to.toPoint());
   ASSERT_EQ(brushed.count(), 1);
@@ -955,6 +956,4 @@ TEST(Gui, CalibrationWizardCalibratesTheSyntheticChessboard) {
 }  // namespace
 }  // namespace facecap
 
-int main(int argc, char** argv) {
-  return facecap::testing::RunGuiTests(argc, argv, "gui_test");
-}
+int main(int argc, char** argv) { return facecap::testing::RunGuiTests(argc, argv, "gui_test"); }

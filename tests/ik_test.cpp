@@ -23,8 +23,7 @@ constexpr double kFdStep = 1e-6;
 constexpr double kFdTol = 1e-5;
 constexpr double kTemporalWeight = 0.02;
 
-Eigen::VectorXd RandomDofs(const FaceModel& face, std::mt19937* rng, double lo = 0.1,
-                           double hi = 0.6) {
+Eigen::VectorXd RandomDofs(const FaceModel& face, std::mt19937* rng, double lo = 0.1, double hi = 0.6) {
   std::uniform_real_distribution<double> u(lo, hi);
   const std::vector<Dof> info = face.Dofs();
   Eigen::VectorXd d = face.NeutralDofs();
@@ -37,8 +36,7 @@ class IkOnFace : public ::testing::TestWithParam<std::string> {
   void SetUp() override {
     loaded_ = std::make_unique<LoadedFace>(LoadTestFace(GetParam()));
     deformer_ = std::make_unique<FaceDeformer>(&loaded_->face);
-    solver_ = std::make_unique<IkSolver>(deformer_.get(),
-                                         BindMarkers(*deformer_, loaded_->face.rig.markers));
+    solver_ = std::make_unique<IkSolver>(deformer_.get(), BindMarkers(*deformer_, loaded_->face.rig.markers));
   }
   const FaceModel& face() const { return loaded_->face; }
   std::unique_ptr<LoadedFace> loaded_;
@@ -84,9 +82,9 @@ TEST_P(IkOnFace, DampedLeastSquaresReachesExactTargetsAndBeatsTranspose) {
     // Every DOF the markers observe (not unobserved, not ambiguous) is recovered.
     const Observability obs = solver_->Analyse(truth);
     for (int k = 0; k < face().DofCount(); ++k) {
-      const bool unobservable =
-          std::count(obs.unobserved.begin(), obs.unobserved.end(), k) +
-              std::count(obs.ambiguous.begin(), obs.ambiguous.end(), k) > 0;
+      const bool unobservable = std::count(obs.unobserved.begin(), obs.unobserved.end(), k) +
+                                    std::count(obs.ambiguous.begin(), obs.ambiguous.end(), k) >
+                                0;
       if (!unobservable) {
         EXPECT_NEAR(solved[k], truth[k], 1e-5) << face().Dofs()[k].name;
       }
@@ -108,8 +106,7 @@ TEST_P(IkOnFace, ObservabilityNamesWhatThirteenMarkersCannotSee) {
   const Observability obs = solver_->Analyse(RandomDofs(face(), &rng));
   // Gaze never moves the skin.
   if (face().HasGaze()) {
-    EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), face().GazeYawDof()),
-              obs.unobserved.end());
+    EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), face().GazeYawDof()), obs.unobserved.end());
   }
   EXPECT_LE(obs.rank, 3 * static_cast<int>(face().rig.markers.size()));
   EXPECT_GT(obs.rank, 10);
@@ -126,14 +123,14 @@ TEST_P(IkOnFace, AlikeDofsAreThePairsWhoseMarkerMotionsAreParallel) {
   size_t expected = 0;
   for (int a = 0; a < face().DofCount(); ++a) {
     for (int b = a + 1; b < face().DofCount(); ++b) {
-      const Eigen::VectorXd ca = jac.col(a) * (info[a].max - info[a].min), cb = jac.col(b) * (info[b].max - info[b].min);
+      const Eigen::VectorXd ca = jac.col(a) * (info[a].max - info[a].min),
+                            cb = jac.col(b) * (info[b].max - info[b].min);
       if (ca.norm() == 0.0 || cb.norm() == 0.0) continue;
       const double cosine = ca.dot(cb) / (ca.norm() * cb.norm());
       if (std::abs(cosine) < 0.95) continue;
       ++expected;
-      const auto it = std::find_if(obs.alike.begin(), obs.alike.end(), [&](const Observability::AlikePair& p) {
-        return p.a == a && p.b == b;
-      });
+      const auto it = std::find_if(obs.alike.begin(), obs.alike.end(),
+                                   [&](const Observability::AlikePair& p) { return p.a == a && p.b == b; });
       ASSERT_NE(it, obs.alike.end()) << info[a].name << " ~ " << info[b].name;
       EXPECT_NEAR(it->cosine, cosine, 1e-12);
     }
@@ -340,8 +337,7 @@ TEST(Expression, ApexFramesClassifyUnderSubjectVariation) {
         Eigen::VectorXd solved;
         solver.Solve(goals, {}, face.NeutralDofs(), o, &solved);
         const ExpressionEstimate e = estimator.Estimate(solved);
-        EXPECT_EQ(loaded.presets.names[e.nearest], loaded.presets.names[p])
-            << name << " subject " << subject;
+        EXPECT_EQ(loaded.presets.names[e.nearest], loaded.presets.names[p]) << name << " subject " << subject;
         EXPECT_GE(e.margin, 0.0);
       }
     }

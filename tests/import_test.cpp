@@ -25,9 +25,9 @@
 namespace facecap {
 namespace {
 
-constexpr int kFrames = 150;  // 5 s at 30 fps: a neutral second, then a smile and back
-constexpr int kGapMarker = 6;   // left_cheek: missing for frames 60–79
-constexpr int kGapAnchor = 1;   // left_outer_eye: missing for frames 90–99
+constexpr int kFrames = 150;   // 5 s at 30 fps: a neutral second, then a smile and back
+constexpr int kGapMarker = 6;  // left_cheek: missing for frames 60–79
+constexpr int kGapAnchor = 1;  // left_outer_eye: missing for frames 90–99
 
 std::vector<std::vector<std::string>> ReadCsv(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -166,8 +166,8 @@ TEST(Import, C3dOfTheTrueMarkersRecoversDofsAtLeastAsWellAsTheCameras) {
     EXPECT_LE(m.median_mm, m.p95_mm) << m.marker;
     EXPECT_LT(m.p95_mm, 1.5) << m.marker << ": the true markers are the face's own";
   }
-  for (const char* f : {"markers.csv", "dofs.csv", "script.fcs", "expression.csv", "template.json", "rbf.json",
-                        "summary.json"}) {
+  for (const char* f :
+       {"markers.csv", "dofs.csv", "script.fcs", "expression.csv", "template.json", "rbf.json", "summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(tmp / "import" / f)) << f;
   }
 
@@ -188,9 +188,9 @@ TEST(Import, C3dOfTheTrueMarkersRecoversDofsAtLeastAsWellAsTheCameras) {
   // The same markers in another system's world frame (Z up, metres, elsewhere) through TRC give
   // the same DOFs: the head frame is fitted to the anchors, whatever the world.
   MarkerTrajectories moved = truth;
-  const Eigen::Isometry3d other_from_camera =
-      Eigen::Translation3d(250.0, -1800.0, 900.0) * Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()) *
-      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY());
+  const Eigen::Isometry3d other_from_camera = Eigen::Translation3d(250.0, -1800.0, 900.0) *
+                                              Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()) *
+                                              Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY());
   for (Eigen::Matrix3Xd& p : moved.positions_mm) p = (other_from_camera * p) / 1000.0;
   WriteTrajectories(moved, tmp / "moved.trc");  // numbers in metres, labelled mm…
   TrajectoryReadOptions metres;
@@ -276,11 +276,13 @@ TEST(Import, BadMarkerMapsAreRefusedWithAReason) {
   expect({{{"forehead", "A"}, {"nasion", "B"}, {"left_outer_eye", "C"}}}, "no still neutral");
 
   EXPECT_THROW(MarkerMap::FromJson("{\"format\": \"facecap.marker_map\", \"version\": 1}", "m.json"), InputError);
-  EXPECT_THROW(MarkerMap::FromJson("{\"format\": \"facecap.marker_map\", \"version\": 1, \"markers\": {\"a\": 3}}", "m.json"),
-               InputError);
-  EXPECT_THROW(MarkerMap::FromJson(
-                   "{\"format\": \"facecap.marker_map\", \"version\": 1, \"markers\": {\"a\": \"X\", \"b\": \"X\"}}", "m.json"),
-               InputError);
+  EXPECT_THROW(
+      MarkerMap::FromJson("{\"format\": \"facecap.marker_map\", \"version\": 1, \"markers\": {\"a\": 3}}", "m.json"),
+      InputError);
+  EXPECT_THROW(
+      MarkerMap::FromJson(
+          "{\"format\": \"facecap.marker_map\", \"version\": 1, \"markers\": {\"a\": \"X\", \"b\": \"X\"}}", "m.json"),
+      InputError);
   const MarkerMap m = ExtMap(face.face);
   EXPECT_EQ(MarkerMap::FromJson(m.ToJson(), "m.json").facecap_to_external.size(), m.facecap_to_external.size());
 }

@@ -45,9 +45,9 @@ struct RunResult {
 };
 
 RunResult RunCli(const fs::path& dir, const std::string& args) {
-  const std::string command =
-      "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " + Quote(FACECAP_CLI) + " " +
-      args + " >" + Quote((dir / "stdout").string()) + " 2>" + Quote((dir / "stderr").string());
+  const std::string command = "FACECAP_GEOFACE_DIR=" + Quote(GeoFaceTestDir().string()) + " " + Quote(FACECAP_CLI) +
+                              " " + args + " >" + Quote((dir / "stdout").string()) + " 2>" +
+                              Quote((dir / "stderr").string());
   const int status = std::system(command.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -66,9 +66,8 @@ fs::path WriteScript(const fs::path& dir) {
 
 TEST(GltfCli, ExportsAScriptAsAnAnimatedGlb) {
   const fs::path dir = TestTempDir();
-  const RunResult r =
-      RunCli(dir, "gltf --face geoface --script " + Quote(WriteScript(dir).string()) + " --out " +
-                      Quote((dir / "g.glb").string()) + " --json");
+  const RunResult r = RunCli(dir, "gltf --face geoface --script " + Quote(WriteScript(dir).string()) + " --out " +
+                                      Quote((dir / "g.glb").string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["morph_targets"], 21);
@@ -80,8 +79,8 @@ TEST(GltfCli, ExportsAScriptAsAnAnimatedGlb) {
 
 TEST(GltfCli, BadInputsGiveClearMessages) {
   const fs::path dir = TestTempDir();
-  RunResult r = RunCli(dir, "gltf --face default --dofs /nonexistent/dofs.csv --out " +
-                                Quote((dir / "x.glb").string()));
+  RunResult r =
+      RunCli(dir, "gltf --face default --dofs /nonexistent/dofs.csv --out " + Quote((dir / "x.glb").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("/nonexistent/dofs.csv"), std::string::npos) << r.err;
   std::ofstream(dir / "bad.csv") << "frame,time_s,not_a_dof\n0,0,1\n";
@@ -118,8 +117,8 @@ TEST(MarkersCli, DescribesAFileAndConvertsBetweenTheFormats) {
   EXPECT_NEAR(j["last_time_s"].get<double>(), 0.88, 1e-9);
 
   // C3D → TRC → CSV → C3D keeps names, times, gaps and positions.
-  for (const auto& [in, out] : std::vector<std::pair<std::string, std::string>>{
-           {"a.c3d", "b.trc"}, {"b.trc", "c.csv"}, {"c.csv", "d.c3d"}}) {
+  for (const auto& [in, out] :
+       std::vector<std::pair<std::string, std::string>>{{"a.c3d", "b.trc"}, {"b.trc", "c.csv"}, {"c.csv", "d.c3d"}}) {
     r = RunCli(dir, "convert " + Quote((dir / in).string()) + " " + Quote((dir / out).string()));
     ASSERT_EQ(r.exit_code, 0) << in << " → " << out << ": " << r.err;
     EXPECT_NE(r.out.find("20 frames of 2 markers"), std::string::npos) << r.out;
@@ -130,7 +129,9 @@ TEST(MarkersCli, DescribesAFileAndConvertsBetweenTheFormats) {
   for (int f = 0; f < 20; ++f) {
     EXPECT_NEAR(back.time_s[static_cast<size_t>(f)], t.time_s[static_cast<size_t>(f)], 1e-6);
     EXPECT_EQ(back.valid[static_cast<size_t>(f)], t.valid[static_cast<size_t>(f)]);
-    EXPECT_NEAR((back.positions_mm[static_cast<size_t>(f)].col(0) - t.positions_mm[static_cast<size_t>(f)].col(0)).norm(), 0.0, 1e-3);
+    EXPECT_NEAR(
+        (back.positions_mm[static_cast<size_t>(f)].col(0) - t.positions_mm[static_cast<size_t>(f)].col(0)).norm(), 0.0,
+        1e-3);
   }
   // A CSV in metres, said so.
   r = RunCli(dir, "convert " + Quote((dir / "c.csv").string()) + " " + Quote((dir / "m.trc").string()) + " --units m");
@@ -143,7 +144,8 @@ TEST(MarkersCli, DescribesAFileAndConvertsBetweenTheFormats) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   const int data_start = static_cast<unsigned char>(bytes[16]) | (static_cast<unsigned char>(bytes[17]) << 8);
-  std::ofstream(dir / "cut.c3d", std::ios::binary) << bytes.substr(0, static_cast<size_t>(data_start - 1) * 512 + 7 * 2 * 16 + 5);
+  std::ofstream(dir / "cut.c3d", std::ios::binary)
+      << bytes.substr(0, static_cast<size_t>(data_start - 1) * 512 + 7 * 2 * 16 + 5);
   r = RunCli(dir, "markers " + Quote((dir / "cut.c3d").string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames"], 7);
@@ -167,8 +169,8 @@ TEST(StreamCli, SendsEveryFrameOfAScriptToTheReceiver) {
   const fs::path dir = TestTempDir();
   LoopbackReceiver rx;
   const std::string to = "127.0.0.1:" + std::to_string(rx.port());
-  const RunResult r = RunCli(
-      dir, "stream --to " + to + " --vmc --script " + Quote(WriteScript(dir).string()) + " --json");
+  const RunResult r =
+      RunCli(dir, "stream --to " + to + " --vmc --script " + Quote(WriteScript(dir).string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["frames"], 21);  // 0 … 2 s at 10 fps
@@ -247,8 +249,8 @@ TEST(StreamCli, ProcessStreamsEverySolvedFrame) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("need --osc"), std::string::npos) << r.err;
   // And to Unreal: a Live Link Face packet per solved frame.
-  r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R3").string()) + " --quiet --livelink 127.0.0.1:" +
-                      std::to_string(rx.port()));
+  r = RunCli(dir, "process " + session + " --out " + Quote((dir / "R3").string()) +
+                      " --quiet --livelink 127.0.0.1:" + std::to_string(rx.port()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   int packets = 0;
   for (std::vector<std::uint8_t> b = rx.Receive(); !b.empty(); b = rx.Receive()) {
@@ -288,8 +290,8 @@ TEST(StreamCli, BadDestinationAndMappingGiveClearMessages) {
   EXPECT_NE(r.err.find("1..65535"), std::string::npos) << r.err;
   std::ofstream(dir / "map.json")
       << R"({"format": "facecap.blendmap", "version": 1, "entries": {"jaw": [{"weight": 1}]}})";
-  r = RunCli(dir, "stream --to 127.0.0.1:9 --vmc --mapping " + Quote((dir / "map.json").string()) +
-                      " --script " + script);
+  r = RunCli(dir,
+             "stream --to 127.0.0.1:9 --vmc --mapping " + Quote((dir / "map.json").string()) + " --script " + script);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("map.json: entries.jaw[0]"), std::string::npos) << r.err;
   r = RunCli(dir, "stream --to 127.0.0.1:9");

@@ -20,8 +20,8 @@
 namespace facecap {
 namespace {
 
-constexpr double kTextTol = 1e-9;     // text keeps every digit
-constexpr double kFloatTol = 1e-3;    // float32 at ~1000 mm
+constexpr double kTextTol = 1e-9;   // text keeps every digit
+constexpr double kFloatTol = 1e-3;  // float32 at ~1000 mm
 constexpr double kRate = 60.0;
 
 // Markers moving on smooth paths around a head 1 m away, with gaps: marker 1 missing for frames
@@ -34,8 +34,8 @@ MarkerTrajectories MakeTrajectories(int frames = 40, int markers = 4, bool resid
     Eigen::Matrix3Xd p(3, markers);
     std::vector<bool> v(static_cast<size_t>(markers), true);
     for (int j = 0; j < markers; ++j) {
-      p.col(j) = Eigen::Vector3d(30.0 * j - 45.0 + 5.0 * std::sin(0.1 * f + j), -20.0 + 3.0 * std::cos(0.07 * f * (j + 1)),
-                                 1000.0 + 2.0 * j + 0.37 * f);
+      p.col(j) = Eigen::Vector3d(30.0 * j - 45.0 + 5.0 * std::sin(0.1 * f + j),
+                                 -20.0 + 3.0 * std::cos(0.07 * f * (j + 1)), 1000.0 + 2.0 * j + 0.37 * f);
     }
     if (markers > 1 && f >= 5 && f < 15) v[1] = false;
     if (markers > 2 && f == 0) v[2] = false;
@@ -265,7 +265,8 @@ std::string ToProcessor(const std::string& intel, int processor, bool float_stor
     const float v = F32(intel, at) * 4.0f;
     std::uint32_t u = std::bit_cast<std::uint32_t>(v);
     if (F32(intel, at) == 0.0f) u = 0;
-    const char c[4] = {static_cast<char>(u >> 16), static_cast<char>(u >> 24), static_cast<char>(u), static_cast<char>(u >> 8)};
+    const char c[4] = {static_cast<char>(u >> 16), static_cast<char>(u >> 24), static_cast<char>(u),
+                       static_cast<char>(u >> 8)};
     std::memcpy(&b[at], c, 4);
   };
   for (size_t at = 2; at < 512; at += 2) {
@@ -401,7 +402,8 @@ TEST(C3d, ShortDataAndAZeroHeaderDataStartAreReadAsFarAsTheyGo) {
     EXPECT_DOUBLE_EQ(t.time_s[static_cast<size_t>(f)], full.time_s[static_cast<size_t>(f)]);
     for (int j = 0; j < 3; ++j) {
       if (!full.valid[static_cast<size_t>(f)][static_cast<size_t>(j)]) continue;
-      EXPECT_TRUE(t.positions_mm[static_cast<size_t>(f)].col(j).isApprox(full.positions_mm[static_cast<size_t>(f)].col(j), 1e-5));
+      EXPECT_TRUE(t.positions_mm[static_cast<size_t>(f)].col(j).isApprox(
+          full.positions_mm[static_cast<size_t>(f)].col(j), 1e-5));
     }
   }
   EXPECT_TRUE(ParseC3d(good, "whole.c3d").notices.empty());
@@ -427,7 +429,8 @@ TEST(C3d, AnyTruncationOrByteDamageGivesTrajectoriesOrAnInputError) {
   for (int trial = 0; trial < 3000; ++trial) {
     std::string b = good;
     const int edits = 1 + trial % 8;
-    for (int e = 0; e < edits; ++e) b[trial % 3 == 0 ? 512 + where(rng) % 1024 : where(rng)] = static_cast<char>(byte(rng));
+    for (int e = 0; e < edits; ++e)
+      b[trial % 3 == 0 ? 512 + where(rng) % 1024 : where(rng)] = static_cast<char>(byte(rng));
     try {
       const MarkerTrajectories t = ParseC3d(b, "damaged.c3d");
       EXPECT_GT(t.markers(), 0);
@@ -445,8 +448,8 @@ TEST(C3d, RepeatedAndEmptyLabelsBecomeUnique) {
   t.names = {"AAAA", "AAAB", "AAAC", "AAAD"};
   std::string b = EncodeC3d(t);
   const size_t labels = FindParameter(b, 1, "LABELS") + 2 + 6 + 2 + 4;  // name, pointer, type, dims
-  b.replace(labels + 4, 4, "AAAA");  // the second label repeats the first
-  b.replace(labels + 8, 4, "    ");  // the third is blank
+  b.replace(labels + 4, 4, "AAAA");                                     // the second label repeats the first
+  b.replace(labels + 8, 4, "    ");                                     // the third is blank
   const MarkerTrajectories back = ParseC3d(b, "labels.c3d");
   EXPECT_EQ(back.names, (std::vector<std::string>{"AAAA", "AAAA_2", "point_3", "AAAD"}));
 }

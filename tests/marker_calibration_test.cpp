@@ -28,7 +28,8 @@ StereoRig WebcamRig() {
   rig.left.k << 800, 0, 319.5, 0, 800, 239.5, 0, 0, 1;
   rig.right.k << 760, 0, 325.0, 0, 762, 236.0, 0, 0, 1;
   rig.right.distortion << -0.05, 0.01, 0, 0, 0;
-  rig.r = (Eigen::AngleAxisd(-6.0 * kDeg, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(1.0 * kDeg, Eigen::Vector3d::UnitX()))
+  rig.r = (Eigen::AngleAxisd(-6.0 * kDeg, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(1.0 * kDeg, Eigen::Vector3d::UnitX()))
               .toRotationMatrix();
   rig.t = rig.r * Eigen::Vector3d(-120.0, 2.0, 1.0);  // right camera centre 120 mm to +x
   return rig;
@@ -50,10 +51,11 @@ Take MakeTake(const StereoRig& rig, int count, double motion, double noise_px, s
   for (const TemplateMarker& m : take.templ.markers) centre += m.layout / take.templ.size();
   for (int f = 0; f < count; ++f) {
     const double t = f / 30.0;
-    const Eigen::Matrix3d turn = (Eigen::AngleAxisd(motion * 20.0 * kDeg * std::sin(0.9 * t), Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd(motion * 12.0 * kDeg * std::sin(1.7 * t + 1.0), Eigen::Vector3d::UnitX()) *
-                                  Eigen::AngleAxisd(motion * 8.0 * kDeg * std::sin(0.6 * t), Eigen::Vector3d::UnitZ()))
-                                     .toRotationMatrix();
+    const Eigen::Matrix3d turn =
+        (Eigen::AngleAxisd(motion * 20.0 * kDeg * std::sin(0.9 * t), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(motion * 12.0 * kDeg * std::sin(1.7 * t + 1.0), Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(motion * 8.0 * kDeg * std::sin(0.6 * t), Eigen::Vector3d::UnitZ()))
+            .toRotationMatrix();
     const Eigen::Vector3d place(-60.0 + motion * 40.0 * std::sin(0.5 * t), motion * 30.0 * std::sin(0.8 * t),
                                 1000.0 + motion * 80.0 * std::sin(0.35 * t));
     StereoBlobs b;
@@ -104,7 +106,8 @@ TEST(MarkerCalibration, RecoversTheRigFromTwentySecondsOfHeadMotion) {
   MarkerCalibrationOptions o;
   o.sticker_a = "left_outer_eye";
   o.sticker_b = "right_outer_eye";
-  o.sticker_distance_mm = (take.templ.markers[static_cast<size_t>(a)].layout - take.templ.markers[static_cast<size_t>(b)].layout).norm();
+  o.sticker_distance_mm =
+      (take.templ.markers[static_cast<size_t>(a)].layout - take.templ.markers[static_cast<size_t>(b)].layout).norm();
   MarkerCalibrationSummary s;
   const StereoRig rig = CalibrateRigFromMarkers(take.frames, truth.left, truth.right, take.templ, o, &s);
   EXPECT_LT(RotationErrorDeg(rig, truth), 0.05);

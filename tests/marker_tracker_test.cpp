@@ -41,8 +41,8 @@ struct Scene {
     }
     return x;
   }
-  // Both views: grey wall, a disc of 3 px radius (an 8 mm sticker at a metre) per marker not in `hidden`, and optional extra
-  // blue discs (left view pixels, and the same in the right one shifted by `extra_shift`).
+  // Both views: grey wall, a disc of 3 px radius (an 8 mm sticker at a metre) per marker not in `hidden`, and optional
+  // extra blue discs (left view pixels, and the same in the right one shifted by `extra_shift`).
   StereoFrame Render(const Eigen::Matrix3Xd& markers, std::uint64_t sequence, const std::set<int>& hidden = {},
                      const std::vector<cv::Point2d>& extra = {}) const {
     StereoFrame f;
@@ -50,7 +50,8 @@ struct Scene {
       cv::Mat bgr(rig.left.height, rig.left.width, CV_8UC3, cv::Scalar(150, 155, 160));
       auto disc = [&](const Eigen::Vector2d& px) {
         // facecap pixels (centres at +0.5) to OpenCV's, with 4 bits of sub-pixel position.
-        const cv::Point c(static_cast<int>(std::lround((px.x() - 0.5) * 16)), static_cast<int>(std::lround((px.y() - 0.5) * 16)));
+        const cv::Point c(static_cast<int>(std::lround((px.x() - 0.5) * 16)),
+                          static_cast<int>(std::lround((px.y() - 0.5) * 16)));
         cv::circle(bgr, c, 3 * 16, cv::Scalar(200, 60, 30), cv::FILLED, cv::LINE_AA, 4);
       };
       for (int k = 0; k < markers.cols(); ++k) {

@@ -52,7 +52,7 @@ TEST(MeshEdit, MissesParallelRaysAndRaysPointingAway) {
   Cube(&p, &t);
   Eigen::Vector3d hit(7, 7, 7);
   int vertex = 42;
-  EXPECT_FALSE(IntersectMesh(p, t, Eigen::Vector3d(2, 2, 3), Eigen::Vector3d(0, 0, -1), &hit, &vertex));  // beside
+  EXPECT_FALSE(IntersectMesh(p, t, Eigen::Vector3d(2, 2, 3), Eigen::Vector3d(0, 0, -1), &hit, &vertex));     // beside
   EXPECT_FALSE(IntersectMesh(p, t, Eigen::Vector3d(0.5, 0.5, 3), Eigen::Vector3d(0, 0, 1), &hit, &vertex));  // away
   EXPECT_FALSE(IntersectMesh(p, t, Eigen::Vector3d(0.5, 0.5, 1.5), Eigen::Vector3d(1, 0, 0), &hit, &vertex));
   EXPECT_EQ(hit, Eigen::Vector3d(7, 7, 7)) << "a miss leaves the outputs as they were";
@@ -61,7 +61,8 @@ TEST(MeshEdit, MissesParallelRaysAndRaysPointingAway) {
   ASSERT_TRUE(IntersectMesh(p, t, Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0, 0, 1), &hit, nullptr));
   EXPECT_NEAR(hit.z(), 1.0, 1e-12);
   // An empty mesh is missed.
-  EXPECT_FALSE(IntersectMesh(Eigen::Matrix3Xd(3, 0), {}, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1), &hit, nullptr));
+  EXPECT_FALSE(
+      IntersectMesh(Eigen::Matrix3Xd(3, 0), {}, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1), &hit, nullptr));
 }
 
 TEST(MeshEdit, ARayFromTheFrontFindsTheDefaultHeadsNoseTip) {

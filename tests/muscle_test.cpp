@@ -18,11 +18,11 @@
 namespace facecap {
 namespace {
 
-constexpr double kTol = 1e-12;          // hand values: only rounding separates them
-constexpr double kEdgeTol = 1e-12;      // |δ| at a zone edge, where the factor is cos(π/2) ≈ 6e-17
-constexpr double kFdStep = 1e-6;        // central finite-difference step
-constexpr double kFdTol = 1e-6;         // relative agreement of analytic and numeric derivatives
-constexpr double kContinuityEps = 1e-9; // half-width of the gap straddling Rs, Rf, s and 1
+constexpr double kTol = 1e-12;           // hand values: only rounding separates them
+constexpr double kEdgeTol = 1e-12;       // |δ| at a zone edge, where the factor is cos(π/2) ≈ 6e-17
+constexpr double kFdStep = 1e-6;         // central finite-difference step
+constexpr double kFdTol = 1e-6;          // relative agreement of analytic and numeric derivatives
+constexpr double kContinuityEps = 1e-9;  // half-width of the gap straddling Rs, Rf, s and 1
 constexpr double kPi = std::numbers::pi;
 const double kSqrt2 = std::sqrt(2.0);
 const double kSqrt3 = std::sqrt(3.0);
@@ -73,15 +73,13 @@ Eigen::Vector3d AtAngle(double d, double alpha_rad) {
 TEST(PaperLinearMuscle, OnAxisInsideRs) {
   // p = (0, 0, 0.5): D = 0.5 < Rs, cos α = 1 → A = 1; R = cos(π/2 · (1 − 0.5)) = cos(π/4) = √2/2.
   const Muscle m = AxisMuscle(MuscleProfile::kPaper);
-  ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 0.5)),
-                Eigen::Vector3d(0, 0, -kSqrt2 / 2), kTol);
+  ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 0.5)), Eigen::Vector3d(0, 0, -kSqrt2 / 2), kTol);
 }
 
 TEST(PaperLinearMuscle, OnAxisBetweenRsAndRf) {
   // D = 7/3: R = cos(π/2 · (4/3)/2) = cos(π/3) = 1/2, A = 1 → δ = (0, 0, −1/2).
   const Muscle m = AxisMuscle(MuscleProfile::kPaper);
-  ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 7.0 / 3.0)), Eigen::Vector3d(0, 0, -0.5),
-                kTol);
+  ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 7.0 / 3.0)), Eigen::Vector3d(0, 0, -0.5), kTol);
   // D = Rs = 1: R = cos(0) = 1 → δ = (0, 0, −1): k is the displacement on the axis at full R.
   ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 1.0)), Eigen::Vector3d(0, 0, -1.0), kTol);
 }
@@ -94,8 +92,7 @@ TEST(PaperLinearMuscle, OffAxisInsideZone) {
   ExpectVecNear(UnitDisplacement(m, AtAngle(1.0, Deg(45.0))), Eigen::Vector3d(-c, 0, -c), kTol);
   // α = 30°, D = 2: A = (√3/2 − 1/2)/(1/2) = √3 − 1, R = cos(π/4) = √2/2, n = (1/2, 0, √3/2).
   const double s = (kSqrt3 - 1.0) * kSqrt2 / 2.0;
-  ExpectVecNear(UnitDisplacement(m, AtAngle(2.0, Deg(30.0))),
-                -s * Eigen::Vector3d(0.5, 0, kSqrt3 / 2.0), kTol);
+  ExpectVecNear(UnitDisplacement(m, AtAngle(2.0, Deg(30.0))), -s * Eigen::Vector3d(0.5, 0, kSqrt3 / 2.0), kTol);
 }
 
 TEST(PaperLinearMuscle, ZeroAtZoneEdgeAndOutside) {
@@ -140,8 +137,7 @@ TEST(WatersLinearMuscle, OnAxisInsideRs) {
 TEST(WatersLinearMuscle, OnAxisBetweenRsAndRf) {
   // D = 7/3: A_w = −1, R_w = cos(π/3) = 1/2 → δ = −(1/2)(0, 0, 7/3) = (0, 0, −7/6).
   const Muscle m = AxisMuscle(MuscleProfile::kWaters);
-  ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 7.0 / 3.0)),
-                Eigen::Vector3d(0, 0, -7.0 / 6.0), kTol);
+  ExpectVecNear(UnitDisplacement(m, Eigen::Vector3d(0, 0, 7.0 / 3.0)), Eigen::Vector3d(0, 0, -7.0 / 6.0), kTol);
 }
 
 TEST(WatersLinearMuscle, OffAxisInsideZone) {
@@ -183,21 +179,18 @@ TEST(WatersLinearMuscle, PullsTowardOriginForPositiveContraction) {
 TEST(EllipsoidMuscle, InsideFalloffStart) {
   // d = (0.5, 0, 0): ρ = 0.5/2 = 1/4 < s; R = cos(π/2 · (1 − 1/2)) = √2/2; direction −x.
   const Muscle m = BoxEllipsoid();
-  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(0.5, 0, 0)),
-                Eigen::Vector3d(-kSqrt2 / 2.0, 0, 0), kTol);
+  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(0.5, 0, 0)), Eigen::Vector3d(-kSqrt2 / 2.0, 0, 0), kTol);
 }
 
 TEST(EllipsoidMuscle, BeyondFalloffStart) {
   const Muscle m = BoxEllipsoid();
   // d = (0, 0, 3): ρ = 3/4; R = cos(π/2 · (1/4)/(1/2)) = √2/2; direction −z.
-  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(0, 0, 3.0)),
-                Eigen::Vector3d(0, 0, -kSqrt2 / 2.0), kTol);
+  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(0, 0, 3.0)), Eigen::Vector3d(0, 0, -kSqrt2 / 2.0), kTol);
   // d = (0, 2/3, 0): ρ = 2/3; R = cos(π/2 · (1/6)/(1/2)) = cos(π/6) = √3/2; direction −y.
-  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(0, 2.0 / 3.0, 0)),
-                Eigen::Vector3d(0, -kSqrt3 / 2.0, 0), kTol);
+  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(0, 2.0 / 3.0, 0)), Eigen::Vector3d(0, -kSqrt3 / 2.0, 0),
+                kTol);
   // d = (1, 0, 0): ρ = s → R = 1.
-  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(1.0, 0, 0)),
-                Eigen::Vector3d(-1.0, 0, 0), kTol);
+  ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(1.0, 0, 0)), Eigen::Vector3d(-1.0, 0, 0), kTol);
   // d = (1, 1/2, 0): scaled (1/2, 1/2, 0), ρ = √2/2; R = cos(π (ρ − 1/2)); direction −(2, 1, 0)/√5.
   const double rho = kSqrt2 / 2.0;
   ExpectVecNear(UnitDisplacement(m, m.centre + Eigen::Vector3d(1.0, 0.5, 0)),
@@ -255,17 +248,17 @@ TEST(EllipsoidMuscle, PullsTowardCentre) {
 
 TEST(RadialFactor, PaperHandValuesAndContinuity) {
   constexpr double rs = 1.0, rf = 3.0;
-  EXPECT_NEAR(PaperRadialFactor(0.0, rs, rf), 0.0, kTol);       // cos(π/2)
+  EXPECT_NEAR(PaperRadialFactor(0.0, rs, rf), 0.0, kTol);         // cos(π/2)
   EXPECT_NEAR(PaperRadialFactor(0.5, rs, rf), kSqrt2 / 2, kTol);  // cos(π/4)
   EXPECT_NEAR(PaperRadialFactor(rs, rs, rf), 1.0, kTol);
   EXPECT_NEAR(PaperRadialFactor(2.0, rs, rf), kSqrt2 / 2, kTol);
   EXPECT_NEAR(PaperRadialFactor(rf, rs, rf), 0.0, kTol);
   EXPECT_EQ(PaperRadialFactor(rf + 1e-9, rs, rf), 0.0);
   // Continuity: values straddling Rs and Rf agree to the gap's order.
-  EXPECT_NEAR(PaperRadialFactor(rs - kContinuityEps, rs, rf),
-              PaperRadialFactor(rs + kContinuityEps, rs, rf), 10 * kContinuityEps);
-  EXPECT_NEAR(PaperRadialFactor(rf - kContinuityEps, rs, rf),
-              PaperRadialFactor(rf + kContinuityEps, rs, rf), 10 * kContinuityEps);
+  EXPECT_NEAR(PaperRadialFactor(rs - kContinuityEps, rs, rf), PaperRadialFactor(rs + kContinuityEps, rs, rf),
+              10 * kContinuityEps);
+  EXPECT_NEAR(PaperRadialFactor(rf - kContinuityEps, rs, rf), PaperRadialFactor(rf + kContinuityEps, rs, rf),
+              10 * kContinuityEps);
 }
 
 TEST(RadialFactor, WatersHandValuesAndContinuity) {
@@ -276,10 +269,10 @@ TEST(RadialFactor, WatersHandValuesAndContinuity) {
   EXPECT_NEAR(WatersRadialFactor(7.0 / 3.0, rs, rf), 0.5, kTol);
   EXPECT_NEAR(WatersRadialFactor(rf, rs, rf), 0.0, kTol);
   EXPECT_EQ(WatersRadialFactor(rf + 1e-9, rs, rf), 0.0);
-  EXPECT_NEAR(WatersRadialFactor(rs - kContinuityEps, rs, rf),
-              WatersRadialFactor(rs + kContinuityEps, rs, rf), 10 * kContinuityEps);
-  EXPECT_NEAR(WatersRadialFactor(rf - kContinuityEps, rs, rf),
-              WatersRadialFactor(rf + kContinuityEps, rs, rf), 10 * kContinuityEps);
+  EXPECT_NEAR(WatersRadialFactor(rs - kContinuityEps, rs, rf), WatersRadialFactor(rs + kContinuityEps, rs, rf),
+              10 * kContinuityEps);
+  EXPECT_NEAR(WatersRadialFactor(rf - kContinuityEps, rs, rf), WatersRadialFactor(rf + kContinuityEps, rs, rf),
+              10 * kContinuityEps);
 }
 
 TEST(RadialFactor, EllipsoidHandValuesAndContinuity) {
@@ -292,15 +285,15 @@ TEST(RadialFactor, EllipsoidHandValuesAndContinuity) {
   EXPECT_EQ(EllipsoidRadialFactor(1.0 + 1e-9, s), 0.0);
   EXPECT_NEAR(EllipsoidRadialFactor(s - kContinuityEps, s), EllipsoidRadialFactor(s + kContinuityEps, s),
               10 * kContinuityEps);
-  EXPECT_NEAR(EllipsoidRadialFactor(1.0 - kContinuityEps, s),
-              EllipsoidRadialFactor(1.0 + kContinuityEps, s), 10 * kContinuityEps);
+  EXPECT_NEAR(EllipsoidRadialFactor(1.0 - kContinuityEps, s), EllipsoidRadialFactor(1.0 + kContinuityEps, s),
+              10 * kContinuityEps);
 }
 
 TEST(RadialFactor, StaysInUnitInterval) {
   for (int i = 0; i <= 1000; ++i) {
     const double t = 4.0 * i / 1000.0;
-    for (double r : {PaperRadialFactor(t, 1.0, 3.0), WatersRadialFactor(t, 1.0, 3.0),
-                     EllipsoidRadialFactor(t / 3.0, 0.5)}) {
+    for (double r :
+         {PaperRadialFactor(t, 1.0, 3.0), WatersRadialFactor(t, 1.0, 3.0), EllipsoidRadialFactor(t / 3.0, 0.5)}) {
       EXPECT_GE(r, -kTol) << "at " << t;
       EXPECT_LE(r, 1.0 + kTol) << "at " << t;
     }
@@ -314,10 +307,14 @@ enum class Variant { kPaper, kWaters, kEllipsoid, kRotatedEllipsoid };
 
 std::string VariantName(const testing::TestParamInfo<Variant>& info) {
   switch (info.param) {
-    case Variant::kPaper: return "LinearPaper";
-    case Variant::kWaters: return "LinearWaters";
-    case Variant::kEllipsoid: return "Ellipsoid";
-    case Variant::kRotatedEllipsoid: return "RotatedEllipsoid";
+    case Variant::kPaper:
+      return "LinearPaper";
+    case Variant::kWaters:
+      return "LinearWaters";
+    case Variant::kEllipsoid:
+      return "Ellipsoid";
+    case Variant::kRotatedEllipsoid:
+      return "RotatedEllipsoid";
   }
   return "Unknown";
 }
@@ -349,8 +346,7 @@ Muscle RandomMuscle(Variant variant, std::mt19937& rng) {
     m.semi_axes = Eigen::Vector3d(0.5 + 2 * u(rng), 0.5 + 2 * u(rng), 0.5 + 2 * u(rng));
     m.falloff_start = 0.2 + 0.6 * u(rng);
     if (variant == Variant::kRotatedEllipsoid) {
-      const Eigen::Matrix3d r =
-          Eigen::AngleAxisd(2 * kPi * u(rng), RandomUnit(rng)).toRotationMatrix();
+      const Eigen::Matrix3d r = Eigen::AngleAxisd(2 * kPi * u(rng), RandomUnit(rng)).toRotationMatrix();
       m.axes = r.transpose();  // rows: the rotated basis u, v, w
     }
   }
@@ -402,7 +398,9 @@ TEST_P(MuscleVariantTest, JacobianMatchesCentralDifferences) {
         numeric.col(k) = (UnitDisplacement(m, p + h) - UnitDisplacement(m, p - h)) / (2 * kFdStep);
       }
       EXPECT_LE((jac - numeric).norm(), kFdTol * std::max(1.0, jac.norm()))
-          << "at p = " << p.transpose() << "\nanalytic\n" << jac << "\nnumeric\n" << numeric;
+          << "at p = " << p.transpose() << "\nanalytic\n"
+          << jac << "\nnumeric\n"
+          << numeric;
       ++checked;
     }
   }
@@ -448,9 +446,9 @@ TEST_P(MuscleVariantTest, MirroredMuscleMirrorsDisplacement) {
     EXPECT_EQ(mirrored.mirror, "zygo_L");
     EXPECT_NO_THROW(mirrored.Validate());
     for (int i = 0; i < 50; ++i) {
-      const Eigen::Vector3d p = i % 2 ? RandomInteriorPoint(m, rng)
-                                      : m.AnchorPoint() + 1.2 * m.InfluenceRadius() *
-                                                              Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const Eigen::Vector3d p =
+          i % 2 ? RandomInteriorPoint(m, rng)
+                : m.AnchorPoint() + 1.2 * m.InfluenceRadius() * Eigen::Vector3d(u(rng), u(rng), u(rng));
       Eigen::Matrix3d jac, jac_m;
       const Eigen::Vector3d d = UnitDisplacement(m, p, &jac);
       const Eigen::Vector3d d_m = UnitDisplacement(mirrored, s * p, &jac_m);
@@ -520,8 +518,7 @@ TEST(MuscleValidate, RejectsEachBadParameterNamingTheMuscle) {
     edit(m);
     return m;
   };
-  cases.push_back({"coincident origin/insertion", linear([](Muscle& m) { m.insertion = m.origin; }),
-                   "coincide"});
+  cases.push_back({"coincident origin/insertion", linear([](Muscle& m) { m.insertion = m.origin; }), "coincide"});
   cases.push_back({"zone 90°", linear([](Muscle& m) { m.zone_rad = kPi / 2; }), "zone"});
   cases.push_back({"zone 120°", linear([](Muscle& m) { m.zone_rad = Deg(120); }), "zone"});
   cases.push_back({"zone 0", linear([](Muscle& m) { m.zone_rad = 0.0; }), "zone"});
@@ -534,28 +531,24 @@ TEST(MuscleValidate, RejectsEachBadParameterNamingTheMuscle) {
   cases.push_back({"rf infinite", linear([](Muscle& m) { m.rf = kInf; }), "rf"});
   cases.push_back({"origin NaN", linear([](Muscle& m) { m.origin.x() = kNaN; }), "origin"});
   cases.push_back({"insertion NaN", linear([](Muscle& m) { m.insertion.z() = kNaN; }), "insertion"});
-  cases.push_back({"min > max", linear([](Muscle& m) { m.min = 2.0; m.max = 1.0; }), "min"});
+  cases.push_back({"min > max", linear([](Muscle& m) {
+                     m.min = 2.0;
+                     m.max = 1.0;
+                   }),
+                   "min"});
   cases.push_back({"min NaN", linear([](Muscle& m) { m.min = kNaN; }), "min"});
   cases.push_back({"max NaN", ellipsoid([](Muscle& m) { m.max = kNaN; }), "max"});
-  cases.push_back({"non-orthonormal axes (scaled)",
-                   ellipsoid([](Muscle& m) { m.axes(0, 0) = 2.0; }), "orthonormal"});
+  cases.push_back({"non-orthonormal axes (scaled)", ellipsoid([](Muscle& m) { m.axes(0, 0) = 2.0; }), "orthonormal"});
   cases.push_back({"non-orthonormal axes (skewed)",
-                   ellipsoid([](Muscle& m) { m.axes.row(1) = Eigen::RowVector3d(1, 1, 0) / kSqrt2; }),
-                   "orthonormal"});
+                   ellipsoid([](Muscle& m) { m.axes.row(1) = Eigen::RowVector3d(1, 1, 0) / kSqrt2; }), "orthonormal"});
   cases.push_back({"axes NaN", ellipsoid([](Muscle& m) { m.axes(2, 2) = kNaN; }), "orthonormal"});
-  cases.push_back({"falloff_start 0", ellipsoid([](Muscle& m) { m.falloff_start = 0.0; }),
-                   "falloff_start"});
-  cases.push_back({"falloff_start 1", ellipsoid([](Muscle& m) { m.falloff_start = 1.0; }),
-                   "falloff_start"});
-  cases.push_back({"falloff_start 1.5", ellipsoid([](Muscle& m) { m.falloff_start = 1.5; }),
-                   "falloff_start"});
-  cases.push_back({"falloff_start -0.1", ellipsoid([](Muscle& m) { m.falloff_start = -0.1; }),
-                   "falloff_start"});
-  cases.push_back({"falloff_start NaN", ellipsoid([](Muscle& m) { m.falloff_start = kNaN; }),
-                   "falloff_start"});
+  cases.push_back({"falloff_start 0", ellipsoid([](Muscle& m) { m.falloff_start = 0.0; }), "falloff_start"});
+  cases.push_back({"falloff_start 1", ellipsoid([](Muscle& m) { m.falloff_start = 1.0; }), "falloff_start"});
+  cases.push_back({"falloff_start 1.5", ellipsoid([](Muscle& m) { m.falloff_start = 1.5; }), "falloff_start"});
+  cases.push_back({"falloff_start -0.1", ellipsoid([](Muscle& m) { m.falloff_start = -0.1; }), "falloff_start"});
+  cases.push_back({"falloff_start NaN", ellipsoid([](Muscle& m) { m.falloff_start = kNaN; }), "falloff_start"});
   cases.push_back({"semi-axis 0", ellipsoid([](Muscle& m) { m.semi_axes.y() = 0.0; }), "semi-axes"});
-  cases.push_back({"semi-axis NaN", ellipsoid([](Muscle& m) { m.semi_axes.z() = kNaN; }),
-                   "semi-axes"});
+  cases.push_back({"semi-axis NaN", ellipsoid([](Muscle& m) { m.semi_axes.z() = kNaN; }), "semi-axes"});
   cases.push_back({"centre NaN", ellipsoid([](Muscle& m) { m.centre.y() = kNaN; }), "centre"});
 
   for (const Case& c : cases) {

@@ -117,7 +117,8 @@ TakeGoals LipCouplingTake(const IkSolver& solver, const FaceModel& face, std::ve
   const int zyg_l = face.DofIndex("zygomatic_major_L"), zyg_r = face.DofIndex("zygomatic_major_R");
   const double jaw_max = face.Dofs()[jaw].max;
   const int lip = MarkerIndex(solver.bindings(), "upper_lip");
-  const int cheek_l = MarkerIndex(solver.bindings(), "left_cheek"), cheek_r = MarkerIndex(solver.bindings(), "right_cheek");
+  const int cheek_l = MarkerIndex(solver.bindings(), "left_cheek"),
+            cheek_r = MarkerIndex(solver.bindings(), "right_cheek");
   IkSolver plain = solver;
   plain.SetCorrection(Eigen::MatrixXd());
   TakeGoals take;

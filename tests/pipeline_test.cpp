@@ -5,9 +5,9 @@
 
 #include <algorithm>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
-#include <nlohmann/json.hpp>
 
 #include "capture/session_reader.h"
 #include "muscle/script.h"
@@ -22,8 +22,8 @@ namespace facecap {
 namespace {
 
 std::filesystem::path MakeSession(const std::filesystem::path& base, const std::string& performance,
-                                  std::int64_t frames, double noise, bool head_motion,
-                                  const std::string& name, double marker_mm = 8.0) {
+                                  std::int64_t frames, double noise, bool head_motion, const std::string& name,
+                                  double marker_mm = 8.0) {
   const LoadedFace face = LoadFace("default");
   SynthOptions o;
   o.noise_sigma = noise;
@@ -236,7 +236,9 @@ TEST(Pipeline, AJumpOfTheWholeHeadIsRecoveredByReinitialising) {
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "all"), o);
   Pipeline pipeline(&face, CalibrationOf(performer.rig()), ColourPredicate::DefaultBlue(), TemplateForFace(face.face));
   SynthFrame frame;
-  auto lost_count = [](const FrameRecord& r) { return static_cast<int>(std::count(r.lost.begin(), r.lost.end(), true)); };
+  auto lost_count = [](const FrameRecord& r) {
+    return static_cast<int>(std::count(r.lost.begin(), r.lost.end(), true));
+  };
   FrameRecord r;
   std::int64_t t = 0;
   auto process = [&](std::int64_t k) {
@@ -432,9 +434,7 @@ TEST(Pipeline, AnAnchorLostWhileTheExpressionMovesAnotherKeepsTheHeadFrame) {
   std::vector<bool> found(static_cast<size_t>(t.size()), true);
   FrameRecord r;
   int frame = 0;
-  auto step = [&](const Eigen::Matrix3Xd& world) {
-    r = pipeline.ProcessMarkers(world, found, frame++ / 30.0);
-  };
+  auto step = [&](const Eigen::Matrix3Xd& world) { r = pipeline.ProcessMarkers(world, found, frame++ / 30.0); };
   for (int k = 0; k < 40; ++k) step(at_neutral);
   ASSERT_TRUE(r.neutral_ready) << r.status;
   for (int k = 0; k <= 10; ++k) step(markers_at(neutral + (sad - neutral) * (k / 10.0)));

@@ -178,7 +178,8 @@ TEST(ProcessSource, TheOffsetBetweenTwoVideosIsEstimatedFromTheMarkersMotion) {
   WriteSynthSession(statue, sso, tmp / "still");
   WriteVideo(tmp / "still" / "left", 0, 60, tmp / "still_left.avi");
   WriteVideo(tmp / "still" / "right", 0, 60, tmp / "still_right.avi");
-  const std::string still_videos = "videos:" + (tmp / "still_left.avi").string() + "," + (tmp / "still_right.avi").string();
+  const std::string still_videos =
+      "videos:" + (tmp / "still_left.avi").string() + "," + (tmp / "still_right.avi").string();
   const std::string why = ExpectInputError([&] {
     EstimateCameraOffset(SourceSpec::Parse(still_videos), rig, ColourPredicate::DefaultBlue(),
                          TemplateForFace(face.face), 1.0);

@@ -41,17 +41,15 @@ Script MakeScript(Interpolation interpolation, const std::vector<double>& times,
                   const std::vector<std::vector<double>>& rows) {
   Script script;
   script.interpolation = interpolation;
-  for (size_t i = 0; i < rows.front().size(); ++i)
-    script.dof_names.push_back("d" + std::to_string(i));
+  for (size_t i = 0; i < rows.front().size(); ++i) script.dof_names.push_back("d" + std::to_string(i));
   for (size_t k = 0; k < times.size(); ++k) {
-    script.AddKey(times[k], Eigen::Map<const Eigen::VectorXd>(
-                                rows[k].data(), static_cast<Eigen::Index>(rows[k].size())));
+    script.AddKey(times[k],
+                  Eigen::Map<const Eigen::VectorXd>(rows[k].data(), static_cast<Eigen::Index>(rows[k].size())));
   }
   return script;
 }
 
-const Interpolation kAllInterpolations[] = {Interpolation::kStep, Interpolation::kLinear,
-                                            Interpolation::kCubic};
+const Interpolation kAllInterpolations[] = {Interpolation::kStep, Interpolation::kLinear, Interpolation::kCubic};
 
 constexpr char kGoodHeader[] =
     "facecap-script 1\n"
@@ -73,8 +71,7 @@ TEST(Script, ReadsExampleFromFormatsDoc) {
   EXPECT_EQ(script.fps, 30.0);
   EXPECT_EQ(script.face, "default");
   EXPECT_EQ(script.interpolation, Interpolation::kLinear);
-  EXPECT_EQ(script.dof_names,
-            (std::vector<std::string>{"zygomatic_major_L", "zygomatic_major_R", "jaw"}));
+  EXPECT_EQ(script.dof_names, (std::vector<std::string>{"zygomatic_major_L", "zygomatic_major_R", "jaw"}));
   ASSERT_EQ(script.times.size(), 2u);
   EXPECT_EQ(script.times[1], 0.5);
   EXPECT_EQ(script.values[1], Eigen::Vector3d(6.0, 6.0, 0.1));
@@ -126,8 +123,7 @@ TEST(Script, RoundTripIsBitExact) {
     ASSERT_EQ(back.values[k].size(), kDofs);
     for (int i = 0; i < kDofs; ++i) {
       EXPECT_TRUE(SameBits(back.values[k][i], script.values[k][i]))
-          << "key " << k << " dof " << i << ": " << script.values[k][i] << " read back as "
-          << back.values[k][i];
+          << "key " << k << " dof " << i << ": " << script.values[k][i] << " read back as " << back.values[k][i];
     }
   }
   EXPECT_EQ(FormatScript(back), text);
@@ -144,14 +140,12 @@ TEST(Script, FormatOmitsEmptyFaceAndReadsBack) {
 
 TEST(Script, SaveAndLoadThroughTempDir) {
   const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() /
-      ("facecap_script_test_" + std::to_string(std::random_device{}()));
+      std::filesystem::temp_directory_path() / ("facecap_script_test_" + std::to_string(std::random_device{}()));
   std::filesystem::create_directories(dir);
   facecap::test_tmp::Register(dir);
   const std::filesystem::path path = dir / "performance.fcs";
 
-  Script script =
-      MakeScript(Interpolation::kCubic, {0.0, 0.25, 0.5}, {{0.0, 1.5}, {2.0, -1e-7}, {3.0, 4.0}});
+  Script script = MakeScript(Interpolation::kCubic, {0.0, 0.25, 0.5}, {{0.0, 1.5}, {2.0, -1e-7}, {3.0, 4.0}});
   script.face = "default";
   script.fps = 60.0;
   SaveScript(script, path);
@@ -167,9 +161,7 @@ TEST(Script, SaveAndLoadThroughTempDir) {
   script.AddKey(1.0, Eigen::Vector2d(5.0, 6.0));
   SaveScript(script, path);
   EXPECT_EQ(LoadScript(path).times.size(), 4u);
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir),
-                          std::filesystem::directory_iterator()),
-            1);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 1);
 
   try {
     LoadScript(dir / "missing.fcs");
@@ -182,20 +174,17 @@ TEST(Script, SaveAndLoadThroughTempDir) {
 
 TEST(Script, SampleAtKeysReturnsKeysExactly) {
   const std::vector<double> times = {0.0, 0.1, 0.35, 0.4, 1.0 / 3.0 + 1.0};
-  const std::vector<std::vector<double>> rows = {
-      {0.1, -3.0}, {0.7, 1e-9}, {0.3, 1e6}, {1.0 / 7.0, 2.0}, {5.0, -5.0}};
+  const std::vector<std::vector<double>> rows = {{0.1, -3.0}, {0.7, 1e-9}, {0.3, 1e6}, {1.0 / 7.0, 2.0}, {5.0, -5.0}};
   for (const Interpolation interpolation : kAllInterpolations) {
     const Script script = MakeScript(interpolation, times, rows);
     for (size_t k = 0; k < times.size(); ++k) {
-      EXPECT_EQ(script.Sample(times[k]), script.values[k])
-          << InterpolationName(interpolation) << " key " << k;
+      EXPECT_EQ(script.Sample(times[k]), script.values[k]) << InterpolationName(interpolation) << " key " << k;
     }
   }
 }
 
 TEST(Script, LinearMidpointIsAverage) {
-  const Script script =
-      MakeScript(Interpolation::kLinear, {1.0, 2.0, 4.0}, {{0.0, 10.0}, {6.0, -2.0}, {8.0, 0.0}});
+  const Script script = MakeScript(Interpolation::kLinear, {1.0, 2.0, 4.0}, {{0.0, 10.0}, {6.0, -2.0}, {8.0, 0.0}});
   EXPECT_NEAR(script.Sample(1.5)[0], 3.0, kTol);
   EXPECT_NEAR(script.Sample(1.5)[1], 4.0, kTol);
   EXPECT_NEAR(script.Sample(3.0)[0], 7.0, kTol);
@@ -213,8 +202,7 @@ TEST(Script, StepHoldsPreviousKey) {
 
 TEST(Script, CubicReproducesQuadraticInside) {
   // Catmull–Rom is exact for quadratics on interior segments of uniform keys: t² at t = 1.5.
-  const Script script =
-      MakeScript(Interpolation::kCubic, {0.0, 1.0, 2.0, 3.0}, {{0.0}, {1.0}, {4.0}, {9.0}});
+  const Script script = MakeScript(Interpolation::kCubic, {0.0, 1.0, 2.0, 3.0}, {{0.0}, {1.0}, {4.0}, {9.0}});
   EXPECT_NEAR(script.Sample(1.5)[0], 2.25, kTol);
   EXPECT_NEAR(script.Sample(1.25)[0], 1.5625, kTol);
   // End segment uses the one-sided tangent (1 - 0) / 1 at t = 0 and (4 - 0) / 2 at t = 1:
@@ -233,9 +221,9 @@ TEST(Script, CubicNeverOvershootsMonotoneData) {
   for (int j = 1; j <= kSamples; ++j) {
     const double t = times.front() + (times.back() - times.front()) * j / kSamples;
     const Eigen::VectorXd v = script.Sample(t);
-    const size_t seg = static_cast<size_t>(
-        std::min<std::ptrdiff_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin(),
-                                 static_cast<std::ptrdiff_t>(times.size() - 1)));
+    const size_t seg =
+        static_cast<size_t>(std::min<std::ptrdiff_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin(),
+                                                     static_cast<std::ptrdiff_t>(times.size() - 1)));
     for (int d = 0; d < 2; ++d) {
       const double a = rows[seg - 1][static_cast<size_t>(d)];
       const double b = rows[seg][static_cast<size_t>(d)];
@@ -324,26 +312,14 @@ TEST(Script, RejectsMalformedInputWithSourceLineAndReason) {
   const std::vector<MalformedCase> cases = {
       {"empty file", "", 1, {"not a facecap script"}},
       {"only comments", "# nothing\n\n", 2, {"not a facecap script"}},
-      {"wrong magic",
-       "# hi\nhello 1\n",
-       2,
-       {"not a facecap script", "expected 'facecap-script 1'"}},
+      {"wrong magic", "# hi\nhello 1\n", 2, {"not a facecap script", "expected 'facecap-script 1'"}},
       {"data first", "0 1 2 3\n", 1, {"not a facecap script"}},
       {"newer version", "\nfacecap-script 2\nfps 30\n", 2, {"script version 2", "newer", "(1)"}},
       {"bad version", "facecap-script one\n", 1, {"expected 'facecap-script 1'"}},
       {"version 0", "facecap-script 0\n", 1, {"version 0"}},
-      {"unknown key",
-       "facecap-script 1\nfps 30\nspeed 2\ndofs a\n0 1\n",
-       3,
-       {"unknown header key 'speed'"}},
-      {"duplicate fps",
-       "facecap-script 1\nfps 30\ndofs a\nfps 25\n0 1\n",
-       4,
-       {"duplicate", "'fps'", "line 2"}},
-      {"duplicate dofs",
-       "facecap-script 1\nfps 30\ndofs a\ndofs a\n0 1\n",
-       4,
-       {"duplicate", "'dofs'"}},
+      {"unknown key", "facecap-script 1\nfps 30\nspeed 2\ndofs a\n0 1\n", 3, {"unknown header key 'speed'"}},
+      {"duplicate fps", "facecap-script 1\nfps 30\ndofs a\nfps 25\n0 1\n", 4, {"duplicate", "'fps'", "line 2"}},
+      {"duplicate dofs", "facecap-script 1\nfps 30\ndofs a\ndofs a\n0 1\n", 4, {"duplicate", "'dofs'"}},
       {"missing fps", "facecap-script 1\ndofs a b\n# c\n0 1 2\n", 4, {"missing 'fps'"}},
       {"missing dofs", "facecap-script 1\nfps 30\n0 1 2\n", 3, {"missing 'dofs'"}},
       {"missing fps no rows", "facecap-script 1\ndofs a\n\n", 3, {"missing 'fps'"}},
@@ -366,33 +342,18 @@ TEST(Script, RejectsMalformedInputWithSourceLineAndReason) {
       {"nan time", h + "nan 1 2 3\n", 6, {"NaN/Inf not allowed", "time"}},
       {"out of range", h + "0 1e999 2 3\n", 6, {"'1e999'", "out of range"}},
       {"too few values", h + "0 1 2\n", 6, {"expected 3 values after the time, found 2"}},
-      {"too many values",
-       h + "0 1 2 3\n1 1 2 3 4\n",
-       7,
-       {"expected 3 values after the time, found 4"}},
-      {"truncated last line",
-       h + "0 1 2 3\n0.5 1 2",
-       7,
-       {"expected 3 values after the time, found 2"}},
-      {"time goes back",
-       h + "0.5 1 2 3\n# x\n0.4 1 2 3\n",
-       8,
-       {"time 0.4 is not after the previous row's 0.5"}},
+      {"too many values", h + "0 1 2 3\n1 1 2 3 4\n", 7, {"expected 3 values after the time, found 4"}},
+      {"truncated last line", h + "0 1 2 3\n0.5 1 2", 7, {"expected 3 values after the time, found 2"}},
+      {"time goes back", h + "0.5 1 2 3\n# x\n0.4 1 2 3\n", 8, {"time 0.4 is not after the previous row's 0.5"}},
       {"time repeats", h + "0.5 1 2 3\n0.5 1 2 3\n", 7, {"time 0.5 is not after"}},
-      {"duplicate dof names",
-       "facecap-script 1\nfps 30\ndofs a b a\n0 1 2 3\n",
-       3,
-       {"duplicate DOF name 'a'"}},
+      {"duplicate dof names", "facecap-script 1\nfps 30\ndofs a b a\n0 1 2 3\n", 3, {"duplicate DOF name 'a'"}},
       {"empty dofs", "facecap-script 1\nfps 30\ndofs # none\n0\n", 3, {"no DOF names"}},
       {"fps zero", "facecap-script 1\nfps 0\ndofs a\n0 1\n", 2, {"fps must be > 0"}},
       {"fps negative", "facecap-script 1\nfps -30\ndofs a\n0 1\n", 2, {"fps must be > 0"}},
       {"fps nan", "facecap-script 1\nfps nan\ndofs a\n0 1\n", 2, {"NaN/Inf not allowed"}},
       {"fps two values", "facecap-script 1\nfps 30 60\ndofs a\n0 1\n", 2, {"'fps' expects one"}},
       {"fps abc", "facecap-script 1\nfps abc\ndofs a\n0 1\n", 2, {"bad number 'abc'", "fps"}},
-      {"face two names",
-       "facecap-script 1\nfps 30\nface a b\ndofs a\n0 1\n",
-       3,
-       {"'face' expects one name"}},
+      {"face two names", "facecap-script 1\nfps 30\nface a b\ndofs a\n0 1\n", 3, {"'face' expects one name"}},
       {"unknown interpolation",
        "facecap-script 1\nfps 30\ninterpolation spline\ndofs a\n0 1\n",
        3,
@@ -405,8 +366,7 @@ TEST(Script, RejectsMalformedInputWithSourceLineAndReason) {
     EXPECT_EQ(message.rfind(location, 0), 0u)
         << c.what << ": expected to start with '" << location << "', got: " << message;
     for (const std::string& keyword : c.keywords) {
-      EXPECT_NE(message.find(keyword), std::string::npos)
-          << c.what << ": missing '" << keyword << "' in: " << message;
+      EXPECT_NE(message.find(keyword), std::string::npos) << c.what << ": missing '" << keyword << "' in: " << message;
     }
   }
 }
@@ -468,8 +428,7 @@ TEST(Script, AddKeyRejectsBadKeys) {
   EXPECT_THROW(script.AddKey(0.4, Eigen::Vector2d(1.0, 1.0)), InputError);
   EXPECT_THROW(script.AddKey(1.0, Eigen::Vector3d(1.0, 1.0, 1.0)), InputError);
   EXPECT_THROW(script.AddKey(std::nan(""), Eigen::Vector2d(1.0, 1.0)), InputError);
-  EXPECT_THROW(script.AddKey(1.0, Eigen::Vector2d(1.0, std::numeric_limits<double>::infinity())),
-               InputError);
+  EXPECT_THROW(script.AddKey(1.0, Eigen::Vector2d(1.0, std::numeric_limits<double>::infinity())), InputError);
   EXPECT_EQ(script.times.size(), 2u);
   script.AddKey(0.75, Eigen::Vector2d(1.0, 1.0));
   EXPECT_EQ(script.times.size(), 3u);

@@ -142,8 +142,7 @@ TEST(Session, RefusesToOverwriteAndRejectsBadFrames) {
   SessionWriter writer(dir2, SessionMetadata{});
   StereoFrame empty;
   EXPECT_THROW(writer.Append(empty), InputError);
-  EXPECT_THROW(SessionWriter(FreshTempDir("badopt") / "s", SessionMetadata{},
-                             SessionWriter::Options{2.0}),
+  EXPECT_THROW(SessionWriter(FreshTempDir("badopt") / "s", SessionMetadata{}, SessionWriter::Options{2.0}),
                InputError);  // would lose more than a second
 }
 
@@ -215,7 +214,8 @@ TEST(FileSources, ImageFoldersPairBySortedName) {
     cv::imwrite((dir / "left" / name).string(), img);
     cv::imwrite((dir / "right" / name).string(), img + cv::Scalar(1, 1, 1));
   }
-  auto source = OpenStereoSource(SourceSpec::Parse("images:" + (dir / "left").string() + "," + (dir / "right").string()));
+  auto source =
+      OpenStereoSource(SourceSpec::Parse("images:" + (dir / "left").string() + "," + (dir / "right").string()));
   source->Start();
   std::vector<StereoFrame> frames;
   while (auto f = source->Next(10ms)) frames.push_back(std::move(*f));
@@ -237,8 +237,7 @@ TEST(FileSources, ImageFoldersPairBySortedName) {
 TEST(FileSources, VideoFilesPairFrameByFrame) {
   const auto dir = FreshTempDir("videos");
   for (const char* name : {"left.avi", "right.avi"}) {
-    cv::VideoWriter w((dir / name).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25,
-                      cv::Size(64, 48));
+    cv::VideoWriter w((dir / name).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(64, 48));
     ASSERT_TRUE(w.isOpened()) << "this OpenCV cannot write MJPG AVI";
     for (int k = 0; k < 6; ++k) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(k * 30, 0, 0)));
   }

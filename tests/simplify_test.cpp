@@ -43,7 +43,8 @@ double DistanceToMesh(const Eigen::Vector3d& p, const Eigen::Matrix3Xd& position
                       const std::vector<Eigen::Vector3i>& triangles) {
   double best = 1e300;
   for (const Eigen::Vector3i& t : triangles) {
-    best = std::min(best, (p - ClosestOnTriangle(p, positions.col(t[0]), positions.col(t[1]), positions.col(t[2]))).norm());
+    best = std::min(best,
+                    (p - ClosestOnTriangle(p, positions.col(t[0]), positions.col(t[1]), positions.col(t[2]))).norm());
   }
   return best;
 }
@@ -99,8 +100,10 @@ TEST(Simplify, TheDefaultHeadKeepsItsVerticesItsShapeAndStaysClosed) {
   ASSERT_GT(count, 1000);
   RecordProperty("max_deviation_mm", std::to_string(worst));
   RecordProperty("mean_deviation_mm", std::to_string(sum / count));
-  std::printf("reduced to %zu triangles, %d vertices in %.0f ms; removed vertices off the surface: mean %.3f mm, "
-              "max %.3f mm\n", reduced.triangles.size(), n, ms, sum / count, worst);
+  std::printf(
+      "reduced to %zu triangles, %d vertices in %.0f ms; removed vertices off the surface: mean %.3f mm, "
+      "max %.3f mm\n",
+      reduced.triangles.size(), n, ms, sum / count, worst);
   EXPECT_LT(sum / count, 0.12);
   EXPECT_LT(worst, 0.8);
 }

@@ -1,8 +1,8 @@
 // OSC streaming (src/stream): a loopback UDP receiver in the test decodes every bundle the
 // streamer sends (time tag, addresses, type tags, values) with liblo's deserialiser, plus the
 // blend map's arithmetic, the default map's coverage and malformed maps and destinations.
-#include "stream/osc_streamer.h"
 #include "stream/live_link_face.h"
+#include "stream/osc_streamer.h"
 
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -11,8 +11,8 @@
 #include <unistd.h>
 
 #include <arpa/inet.h>
-#include <algorithm>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -35,9 +35,9 @@ struct Message {
   std::string path;
   std::string types;
   std::string s;
-  float f = 0.0f;              // the first float
-  std::vector<float> floats;   // every float, in order
-  std::int32_t i = 0;          // the first int
+  float f = 0.0f;             // the first float
+  std::vector<float> floats;  // every float, in order
+  std::int32_t i = 0;         // the first int
 };
 
 struct Bundle {
@@ -107,8 +107,7 @@ TEST(OscStream, LoopbackReceiverDecodesEveryDofBlendshapeAndTimetag) {
   const std::vector<std::string> names = face.DofNames();
   for (size_t i = 0; i < times.size(); ++i) {
     const Bundle b = Decode(rx.Receive());
-    EXPECT_NEAR(b.tag.Seconds() - streamer.start_timetag().Seconds(), times[i] - times[0],
-                kTagTolS);
+    EXPECT_NEAR(b.tag.Seconds() - streamer.start_timetag().Seconds(), times[i] - times[0], kTagTolS);
     // DOFs, blendshapes, Apply, the two eyes' bones, OK and T (no head pose was given).
     ASSERT_EQ(b.messages.size(), names.size() + bound.blendshapes().size() + 5) << "frame " << i;
     for (size_t d = 0; d < names.size(); ++d) {
@@ -219,7 +218,8 @@ TEST(OscStream, HeadPoseAndEyesReachFacecapAndVmcReceivers) {
     const Message& m = Find(second, "/VMC/Ext/Bone/Pos", eye);
     ASSERT_EQ(m.floats.size(), 7u) << eye;
     const Eigen::Vector3d look = RotationOf(m.floats, 3) * Eigen::Vector3d::UnitZ();
-    EXPECT_TRUE(look.isApprox(Eigen::Vector3d(std::sin(0.3), 0.0, std::cos(0.3)), 1e-6)) << eye << " " << look.transpose();
+    EXPECT_TRUE(look.isApprox(Eigen::Vector3d(std::sin(0.3), 0.0, std::cos(0.3)), 1e-6))
+        << eye << " " << look.transpose();
   }
   EXPECT_FLOAT_EQ(Find(second, "/VMC/Ext/T").f, 0.5f);
   EXPECT_EQ(Find(second, "/VMC/Ext/OK").i, 1);
@@ -237,7 +237,8 @@ TEST(OscStream, RateLeavesOutFramesSoonerThanItsPeriod) {
   EXPECT_EQ(sent, (std::vector<bool>{true, false, true, false, true, false, true}));
   EXPECT_EQ(streamer.summary().frames, 4);
   EXPECT_EQ(streamer.summary().skipped, 3);
-  for (int k = 0; k < 4; ++k) EXPECT_NEAR(Decode(rx.Receive()).tag.Seconds() - streamer.start_timetag().Seconds(), 0.1 * k, kTagTolS);
+  for (int k = 0; k < 4; ++k)
+    EXPECT_NEAR(Decode(rx.Receive()).tag.Seconds() - streamer.start_timetag().Seconds(), 0.1 * k, kTagTolS);
   o.max_rate_hz = -1.0;
   EXPECT_THROW(OscStreamer(&loaded.face, o), InputError);
   Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
@@ -272,33 +273,58 @@ struct ArkitCase {
 
 const std::vector<ArkitCase>& ArkitCases() {
   using K = ArkitCase;
-  static const std::vector<ArkitCase> kCases = {
-      {"eyeBlinkLeft", K::kPose, "orbicularis_oculi_L", 1, 0.3},   {"eyeLookDownLeft", K::kPose, "gaze_pitch", -1, 1},
-      {"eyeLookInLeft", K::kPose, "gaze_yaw", 1, 1},                {"eyeLookOutLeft", K::kPose, "gaze_yaw", -1, 1},
-      {"eyeLookUpLeft", K::kPose, "gaze_pitch", 1, 1},              {"eyeSquintLeft", K::kPreset, "anger", 1, 0.4},
-      {"eyeWideLeft", K::kNone},                                    {"eyeBlinkRight", K::kPose, "orbicularis_oculi_R", 1, 0.3},
-      {"eyeLookDownRight", K::kPose, "gaze_pitch", -1, 1},          {"eyeLookInRight", K::kPose, "gaze_yaw", -1, 1},
-      {"eyeLookOutRight", K::kPose, "gaze_yaw", 1, 1},              {"eyeLookUpRight", K::kPose, "gaze_pitch", 1, 1},
-      {"eyeSquintRight", K::kPreset, "anger", 1, 0.4},              {"eyeWideRight", K::kNone},
-      {"jawForward", K::kNone},                                     {"jawLeft", K::kNone},
-      {"jawRight", K::kNone},                                       {"jawOpen", K::kPreset, "surprise", 1, 0.4},
-      {"mouthClose", K::kNone},                                     {"mouthFunnel", K::kPose, "orbicularis_oris", 1, 0.4},
-      {"mouthPucker", K::kPreset, "anger", 1, 0.45},                {"mouthLeft", K::kNone},
-      {"mouthRight", K::kNone},                                     {"mouthSmileLeft", K::kPreset, "happiness", 1, 0.9},
-      {"mouthSmileRight", K::kPreset, "happiness", 1, 0.9},         {"mouthFrownLeft", K::kPreset, "sadness", 1, 0.6},
-      {"mouthFrownRight", K::kPreset, "sadness", 1, 0.6},           {"mouthDimpleLeft", K::kNone},
-      {"mouthDimpleRight", K::kNone},                               {"mouthStretchLeft", K::kNone},
-      {"mouthStretchRight", K::kNone},                              {"mouthRollLower", K::kNone},
-      {"mouthRollUpper", K::kNone},                                 {"mouthShrugLower", K::kNone},
-      {"mouthShrugUpper", K::kNone},                                {"mouthPressLeft", K::kNone},
-      {"mouthPressRight", K::kNone},                                {"mouthLowerDownLeft", K::kNone},
-      {"mouthLowerDownRight", K::kNone},                            {"mouthUpperUpLeft", K::kPreset, "disgust", 1, 0.9},
-      {"mouthUpperUpRight", K::kPreset, "disgust", 1, 0.9},         {"browDownLeft", K::kPreset, "anger", 1, 0.85},
-      {"browDownRight", K::kPreset, "anger", 1, 0.85},              {"browInnerUp", K::kPreset, "surprise", 1, 0.99},
-      {"browOuterUpLeft", K::kPreset, "surprise", 1, 0.99},         {"browOuterUpRight", K::kPreset, "surprise", 1, 0.99},
-      {"cheekPuff", K::kNone},                                      {"cheekSquintLeft", K::kPreset, "happiness", 1, 0.35},
-      {"cheekSquintRight", K::kPreset, "happiness", 1, 0.35},       {"noseSneerLeft", K::kPreset, "disgust", 1, 0.75},
-      {"noseSneerRight", K::kPreset, "disgust", 1, 0.75},           {"tongueOut", K::kNone}};
+  static const std::vector<ArkitCase> kCases = {{"eyeBlinkLeft", K::kPose, "orbicularis_oculi_L", 1, 0.3},
+                                                {"eyeLookDownLeft", K::kPose, "gaze_pitch", -1, 1},
+                                                {"eyeLookInLeft", K::kPose, "gaze_yaw", 1, 1},
+                                                {"eyeLookOutLeft", K::kPose, "gaze_yaw", -1, 1},
+                                                {"eyeLookUpLeft", K::kPose, "gaze_pitch", 1, 1},
+                                                {"eyeSquintLeft", K::kPreset, "anger", 1, 0.4},
+                                                {"eyeWideLeft", K::kNone},
+                                                {"eyeBlinkRight", K::kPose, "orbicularis_oculi_R", 1, 0.3},
+                                                {"eyeLookDownRight", K::kPose, "gaze_pitch", -1, 1},
+                                                {"eyeLookInRight", K::kPose, "gaze_yaw", -1, 1},
+                                                {"eyeLookOutRight", K::kPose, "gaze_yaw", 1, 1},
+                                                {"eyeLookUpRight", K::kPose, "gaze_pitch", 1, 1},
+                                                {"eyeSquintRight", K::kPreset, "anger", 1, 0.4},
+                                                {"eyeWideRight", K::kNone},
+                                                {"jawForward", K::kNone},
+                                                {"jawLeft", K::kNone},
+                                                {"jawRight", K::kNone},
+                                                {"jawOpen", K::kPreset, "surprise", 1, 0.4},
+                                                {"mouthClose", K::kNone},
+                                                {"mouthFunnel", K::kPose, "orbicularis_oris", 1, 0.4},
+                                                {"mouthPucker", K::kPreset, "anger", 1, 0.45},
+                                                {"mouthLeft", K::kNone},
+                                                {"mouthRight", K::kNone},
+                                                {"mouthSmileLeft", K::kPreset, "happiness", 1, 0.9},
+                                                {"mouthSmileRight", K::kPreset, "happiness", 1, 0.9},
+                                                {"mouthFrownLeft", K::kPreset, "sadness", 1, 0.6},
+                                                {"mouthFrownRight", K::kPreset, "sadness", 1, 0.6},
+                                                {"mouthDimpleLeft", K::kNone},
+                                                {"mouthDimpleRight", K::kNone},
+                                                {"mouthStretchLeft", K::kNone},
+                                                {"mouthStretchRight", K::kNone},
+                                                {"mouthRollLower", K::kNone},
+                                                {"mouthRollUpper", K::kNone},
+                                                {"mouthShrugLower", K::kNone},
+                                                {"mouthShrugUpper", K::kNone},
+                                                {"mouthPressLeft", K::kNone},
+                                                {"mouthPressRight", K::kNone},
+                                                {"mouthLowerDownLeft", K::kNone},
+                                                {"mouthLowerDownRight", K::kNone},
+                                                {"mouthUpperUpLeft", K::kPreset, "disgust", 1, 0.9},
+                                                {"mouthUpperUpRight", K::kPreset, "disgust", 1, 0.9},
+                                                {"browDownLeft", K::kPreset, "anger", 1, 0.85},
+                                                {"browDownRight", K::kPreset, "anger", 1, 0.85},
+                                                {"browInnerUp", K::kPreset, "surprise", 1, 0.99},
+                                                {"browOuterUpLeft", K::kPreset, "surprise", 1, 0.99},
+                                                {"browOuterUpRight", K::kPreset, "surprise", 1, 0.99},
+                                                {"cheekPuff", K::kNone},
+                                                {"cheekSquintLeft", K::kPreset, "happiness", 1, 0.35},
+                                                {"cheekSquintRight", K::kPreset, "happiness", 1, 0.35},
+                                                {"noseSneerLeft", K::kPreset, "disgust", 1, 0.75},
+                                                {"noseSneerRight", K::kPreset, "disgust", 1, 0.75},
+                                                {"tongueOut", K::kNone}};
   return kCases;
 }
 
@@ -316,8 +342,10 @@ TEST_P(ArkitChannel, IsDrivenByItsPoseOrPresetOrIsZero) {
   const auto k = static_cast<Eigen::Index>(at - names.begin());
   // The other side's channel (Left ↔ Right), for one-sided poses.
   std::string other = c.blendshape;
-  if (other.find("Left") != std::string::npos) other.replace(other.find("Left"), 4, "Right");
-  else if (other.find("Right") != std::string::npos) other.replace(other.find("Right"), 5, "Left");
+  if (other.find("Left") != std::string::npos)
+    other.replace(other.find("Left"), 4, "Right");
+  else if (other.find("Right") != std::string::npos)
+    other.replace(other.find("Right"), 5, "Left");
   const auto other_k = static_cast<Eigen::Index>(std::find(names.begin(), names.end(), other) - names.begin());
 
   EXPECT_EQ(bound.Evaluate(face.NeutralDofs())[k], 0.0) << "the neutral face drives nothing";
@@ -355,7 +383,8 @@ TEST_P(ArkitChannel, IsDrivenByItsPoseOrPresetOrIsZero) {
   for (int trial = 0; trial < 50; ++trial) {
     Eigen::VectorXd x(face.DofCount());
     const std::vector<Dof> dofs = face.Dofs();
-    for (Eigen::Index d = 0; d < x.size(); ++d) x[d] = u(rng) * std::max(std::abs(dofs[static_cast<size_t>(d)].max), 1.0);
+    for (Eigen::Index d = 0; d < x.size(); ++d)
+      x[d] = u(rng) * std::max(std::abs(dofs[static_cast<size_t>(d)].max), 1.0);
     const double w = bound.Evaluate(x)[k];
     EXPECT_GE(w, 0.0);
     EXPECT_LE(w, 1.0);
@@ -398,8 +427,8 @@ LiveLinkPacket DecodeLiveLink(const std::vector<std::uint8_t>& b) {
   auto u32 = [&]() -> std::uint32_t {
     EXPECT_LE(at + 4, b.size());
     if (at + 4 > b.size()) return 0;
-    const std::uint32_t v = (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) |
-                            (std::uint32_t{b[at + 2]} << 8) | b[at + 3];
+    const std::uint32_t v =
+        (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) | (std::uint32_t{b[at + 2]} << 8) | b[at + 3];
     at += 4;
     return v;
   };
@@ -486,7 +515,8 @@ TEST(LiveLinkFace, UnrealsPacketCarriesTheBlendshapesHeadAndEyes) {
   EXPECT_FLOAT_EQ(value("mouthSmileLeft"), 0.25f);
   EXPECT_FLOAT_EQ(value("mouthSmileRight"), 0.0f);
   EXPECT_FLOAT_EQ(value("jawOpen"), 1.0f);
-  EXPECT_FLOAT_EQ(value("eyeLookInLeft"), static_cast<float>(0.2 / face.Dofs()[static_cast<size_t>(face.GazeYawDof())].max));
+  EXPECT_FLOAT_EQ(value("eyeLookInLeft"),
+                  static_cast<float>(0.2 / face.Dofs()[static_cast<size_t>(face.GazeYawDof())].max));
   EXPECT_NEAR(second.values[52], 0.3f, 1e-6f) << "head yaw toward the image's right";
   EXPECT_NEAR(second.values[53], 0.0f, 1e-6f);
   EXPECT_NEAR(second.values[54], 0.0f, 1e-6f);
@@ -548,8 +578,7 @@ TEST(BlendMap, NormalisesByTheDofBoundsAndClampsTheSum) {
     return it == n.end() ? -1.0 : w[it - n.begin()];
   };
   Eigen::VectorXd d = face.NeutralDofs();
-  EXPECT_EQ(bound.Evaluate(d),
-            Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bound.blendshapes().size())));
+  EXPECT_EQ(bound.Evaluate(d), Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bound.blendshapes().size())));
   d[face.DofIndex("zygomatic_major_L")] = 5.0;  // max 10
   d[face.DofIndex("frontalis_inner_L")] = 7.0;  // all at max: 0.5 + 0.5 + 0.3 + 0.3 > 1
   d[face.DofIndex("frontalis_inner_R")] = 7.0;
@@ -589,33 +618,24 @@ std::string MapError(const std::string& text) {
 
 TEST(BlendMap, MalformedMapsAreRejectedWithTheField) {
   EXPECT_NE(MapError("{").find("map.json"), std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.presets","version":1,"entries":{}})").find("format"),
+  EXPECT_NE(MapError(R"({"format":"facecap.presets","version":1,"entries":{}})").find("format"), std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":9,"entries":{}})").find("version"), std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1})").find("entries"), std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":[]})").find("expected an object"),
             std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":9,"entries":{}})").find("version"),
-            std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1})").find("entries"),
-            std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":[]})")
-                .find("expected an object"),
-            std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{}})").find("no DOF"),
-            std::string::npos);
-  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":3}})")
-                .find("entries.jaw"),
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{}})").find("no DOF"), std::string::npos);
+  EXPECT_NE(MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":3}})").find("entries.jaw"),
             std::string::npos);
   EXPECT_NE(
-      MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"weight":1}]}})")
-          .find("blendshape"),
+      MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"weight":1}]}})").find("blendshape"),
       std::string::npos);
   EXPECT_NE(
-      MapError(
-          R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"blendshape":"jawOpen","weight":"x"}]}})")
+      MapError(R"({"format":"facecap.blendmap","version":1,"entries":{"jaw":[{"blendshape":"jawOpen","weight":"x"}]}})")
           .find("weight"),
       std::string::npos);
   const LoadedFace loaded = LoadTestFace("default");
   const BlendMap other = ParseBlendMap(
-      R"({"format":"facecap.blendmap","version":1,"entries":{"nose":[{"blendshape":"a"}]}})",
-      "other.json");
+      R"({"format":"facecap.blendmap","version":1,"entries":{"nose":[{"blendshape":"a"}]}})", "other.json");
   try {
     BoundBlendMap bound(other, loaded.face);
     ADD_FAILURE() << "a map naming none of the face's DOFs was accepted";
@@ -642,8 +662,7 @@ TEST(OscStream, BadDestinationsAreRejected) {
   EXPECT_NE(DestinationError("127.0.0.1:0").find("1..65535"), std::string::npos);
   EXPECT_NE(DestinationError("127.0.0.1:70000").find("1..65535"), std::string::npos);
   EXPECT_NE(DestinationError("127.0.0.1:abc").find("1..65535"), std::string::npos);
-  EXPECT_NE(DestinationError("no-such-host.invalid:9000").find("cannot resolve"),
-            std::string::npos);
+  EXPECT_NE(DestinationError("no-such-host.invalid:9000").find("cannot resolve"), std::string::npos);
 }
 
 TEST(OscStream, BadStreamerUseIsRejected) {

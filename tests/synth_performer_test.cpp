@@ -31,8 +31,9 @@ TEST(SynthPerformer, RandomIsDeterministicAndRoundTrips) {
   const auto path = TestTempDir() / "synth_performer.json";
   a.Save(path);
   EXPECT_EQ(PerformerVariation::Load(path).ToJson(), a.ToJson());
-  EXPECT_THROW(PerformerVariation::FromJson(R"({"format": "facecap.synth_performer", "version": 1, "scale": [3, 1, 1]})", "x"),
-               InputError);
+  EXPECT_THROW(
+      PerformerVariation::FromJson(R"({"format": "facecap.synth_performer", "version": 1, "scale": [3, 1, 1]})", "x"),
+      InputError);
   PerformerVariation unknown = a;
   unknown.muscles[0].name = "no_such_muscle";
   EXPECT_THROW(unknown.Apply(face.face), InputError);
@@ -45,7 +46,8 @@ TEST(SynthPerformer, ItsFaceIsNotTheSolversAndItsSkinMovesWithTheExpression) {
   // Other proportions: the neutral markers sit millimetres from the solver's.
   double worst = 0.0;
   for (const MarkerSpec& m : face.face.rig.markers) {
-    worst = std::max(worst, (own.neutral.col(m.vertex) - face.face.neutral.col(m.vertex)).norm() * face.face.mm_per_unit);
+    worst =
+        std::max(worst, (own.neutral.col(m.vertex) - face.face.neutral.col(m.vertex)).norm() * face.face.mm_per_unit);
   }
   EXPECT_GT(worst, 1.0);
   // The strengths scale the intended DOFs; the skin bumps are still at rest and move at an apex.

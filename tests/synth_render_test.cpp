@@ -6,10 +6,10 @@
 #include <cstdio>
 #include <numbers>
 
+#include "capture/yuv.h"
 #include "muscle/presets.h"
 #include "synth/performer.h"
 #include "synth/synth_session.h"
-#include "capture/yuv.h"
 #include "synth_test_util.h"
 
 namespace facecap {
@@ -62,8 +62,7 @@ bool Isolated(const SyntheticPerformer& p, const SynthFrame& frame, const Marker
 // The renderer's own coverage centroid: each pixel is cov · sticker + (1 − cov) · plate, where the
 // plate is the same frame rendered without stickers, so cov = (β − β_plate) / (β_sticker −
 // β_plate) exactly (β = b − r; β_sticker = the blob's peak, its fully covered interior).
-Eigen::Vector2d PlateCentroid(const Image& with, const Image& plate, const Eigen::Vector2d& guess,
-                              double radius_px) {
+Eigen::Vector2d PlateCentroid(const Image& with, const Image& plate, const Eigen::Vector2d& guess, double radius_px) {
   const int r = static_cast<int>(std::ceil(radius_px)) + 2;
   auto beta = [](const Image& im, int x, int y) {
     const std::uint8_t* p = im.row(y) + 3 * x;
@@ -109,13 +108,12 @@ void CheckCentroids(SyntheticPerformer& p, const SynthFrame& frame, CentroidStat
         ++stats->touching;
         continue;
       }
-      const Eigen::Vector2d pc =
-          PlateCentroid(frame.bgr[v], plate_frame.bgr[v], sv.uv_disc, StickerRadiusPx(p, m, v));
+      const Eigen::Vector2d pc = PlateCentroid(frame.bgr[v], plate_frame.bgr[v], sv.uv_disc, StickerRadiusPx(p, m, v));
       stats->max_plate = std::max(stats->max_plate, (pc - sv.uv_disc).norm());
-      const auto c = MeasureBlueCentroid(frame.bgr[v], sv.uv_disc, StickerRadiusPx(p, m, v),
-                                         SkinNullingRedWeight(p.face()));
-      const auto cy = MeasureBlueCentroid(from_yuyv[v], sv.uv_disc, StickerRadiusPx(p, m, v),
-                                          SkinNullingRedWeight(p.face()));
+      const auto c =
+          MeasureBlueCentroid(frame.bgr[v], sv.uv_disc, StickerRadiusPx(p, m, v), SkinNullingRedWeight(p.face()));
+      const auto cy =
+          MeasureBlueCentroid(from_yuyv[v], sv.uv_disc, StickerRadiusPx(p, m, v), SkinNullingRedWeight(p.face()));
       if (cy.found) stats->max_yuyv = std::max(stats->max_yuyv, (cy.uv - sv.uv_disc).norm());
       ASSERT_TRUE(c.found) << m.name << " view " << v << " frame " << frame.truth.frame;
       const double to_disc = (c.uv - sv.uv_disc).norm();
@@ -141,12 +139,12 @@ TEST(SynthRender, StickerCentroidsMatchTruthAcrossPerformance) {
     p.Render(f, &frame);
     CheckCentroids(p, frame, &stats);
   }
-  std::printf("skipped %d touching stickers; from YUYV (4:2:2) max %.4f px\n", stats.touching,
-              stats.max_yuyv);
-  std::printf("centroid vs disc truth: n=%d mean %.4f max %.4f px; vs centre projection max %.4f "
-              "px; perspective bias max %.4f px; plate-difference max %.4f px\n",
-              stats.count, stats.sum_to_disc / std::max(1, stats.count), stats.max_to_disc,
-              stats.max_to_centre, stats.max_bias, stats.max_plate);
+  std::printf("skipped %d touching stickers; from YUYV (4:2:2) max %.4f px\n", stats.touching, stats.max_yuyv);
+  std::printf(
+      "centroid vs disc truth: n=%d mean %.4f max %.4f px; vs centre projection max %.4f "
+      "px; perspective bias max %.4f px; plate-difference max %.4f px\n",
+      stats.count, stats.sum_to_disc / std::max(1, stats.count), stats.max_to_disc, stats.max_to_centre, stats.max_bias,
+      stats.max_plate);
   EXPECT_GT(stats.count, 11 * 2 * 9);
 }
 
@@ -159,8 +157,8 @@ TEST(SynthRender, StickerCentroidsAtExtremePoses) {
   SynthFrame frame;
   const double deg = std::numbers::pi / 180.0;
   for (const Eigen::Vector3d& angles :
-       {Eigen::Vector3d(10, 0, 0), Eigen::Vector3d(-10, 0, 0), Eigen::Vector3d(0, 10, 0),
-        Eigen::Vector3d(0, -10, 0), Eigen::Vector3d(0, 0, 10), Eigen::Vector3d(8, -8, 5)}) {
+       {Eigen::Vector3d(10, 0, 0), Eigen::Vector3d(-10, 0, 0), Eigen::Vector3d(0, 10, 0), Eigen::Vector3d(0, -10, 0),
+        Eigen::Vector3d(0, 0, 10), Eigen::Vector3d(8, -8, 5)}) {
     const Eigen::Matrix3d r = (Eigen::AngleAxisd(angles.z() * deg, Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(angles.y() * deg, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(angles.x() * deg, Eigen::Vector3d::UnitX()))
@@ -170,8 +168,7 @@ TEST(SynthRender, StickerCentroidsAtExtremePoses) {
     p.RenderPose(0, p.DofsAt(3.0), pose, &frame);
     CheckCentroids(p, frame, &stats);
   }
-  std::printf("extreme poses: n=%d max %.4f px (plate %.4f)\n", stats.count, stats.max_to_disc,
-              stats.max_plate);
+  std::printf("extreme poses: n=%d max %.4f px (plate %.4f)\n", stats.count, stats.max_to_disc, stats.max_plate);
   EXPECT_GT(stats.count, 6 * 2 * 9);
 }
 

@@ -69,7 +69,7 @@ TEST(SynthSource, SeekShowsTheFrameEvenWhenPausedAndPauseHoldsIt) {
   ASSERT_TRUE(f);
   EXPECT_EQ(f->left.image.data[0], 7);
   EXPECT_FALSE(source.Next(std::chrono::milliseconds(1)));  // still paused
-  source.Seek(42);  // clamped to the last frame
+  source.Seek(42);                                          // clamped to the last frame
   const auto g = source.Next(std::chrono::milliseconds(1));
   ASSERT_TRUE(g);
   EXPECT_EQ(g->left.image.data[0], 9);

@@ -7,15 +7,15 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "capture/session_reader.h"
+#include "capture/yuv.h"
 #include "muscle/eyes.h"
 #include "synth/head_motion.h"
 #include "synth/performer.h"
 #include "synth/stereo_rig.h"
 #include "synth/synth_session.h"
-#include "capture/session_reader.h"
-#include "capture/yuv.h"
-#include "tracking/stereo_rig.h"
 #include "synth_test_util.h"
+#include "tracking/stereo_rig.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/json_util.h"
@@ -141,8 +141,9 @@ TEST(SynthRig, ConvergedCamerasLookAtTheMidline) {
   const VirtualStereoRig rig = MakeStereoRig(o);
   // The point on the midline at the convergence distance projects near both principal points.
   const Eigen::Vector3d mid = rig.Midpoint();
-  const Eigen::Vector3d axis = (rig.left.cam_from_world.linear().row(2).transpose() +
-                                rig.right.cam_from_world.linear().row(2).transpose()).normalized();
+  const Eigen::Vector3d axis =
+      (rig.left.cam_from_world.linear().row(2).transpose() + rig.right.cam_from_world.linear().row(2).transpose())
+          .normalized();
   const Eigen::Vector3d target = mid + 1000.0 * axis;
   EXPECT_NEAR((rig.left.Project(target) - Eigen::Vector2d(319.5, 239.5)).norm(), 0.0, 1e-6);
   EXPECT_NEAR((rig.right.Project(target) - Eigen::Vector2d(319.5, 239.5)).norm(), 0.0, 1e-6);
@@ -386,8 +387,7 @@ TEST(SynthPerformer, HeadFrameIsModelTimesMmPerUnit) {
   SynthFrame frame;
   p.Render(0, &frame);
   for (const MarkerTruth& m : frame.truth.markers) {
-    EXPECT_LT((m.point_in_head - face.face.mm_per_unit * face.face.neutral.col(m.vertex)).norm(),
-              kGeomTol);
+    EXPECT_LT((m.point_in_head - face.face.mm_per_unit * face.face.neutral.col(m.vertex)).norm(), kGeomTol);
   }
   // The markers' centroid is 1000 mm in front of the rig's midpoint.
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -484,8 +484,7 @@ TEST(SynthPerformer, AppearanceChangesMidSequence) {
     return px[0] + px[1] + px[2];
   };
   // A skin pixel between the forehead and the brow markers.
-  const Eigen::Vector2d skin =
-      0.5 * (before.truth.markers[0].views[0].uv + before.truth.markers[4].views[0].uv);
+  const Eigen::Vector2d skin = 0.5 * (before.truth.markers[0].views[0].uv + before.truth.markers[4].views[0].uv);
   EXPECT_LT(brightness(after, skin), 0.7 * brightness(before, skin));
 }
 
@@ -501,8 +500,8 @@ TEST(SynthPerformer, DistractorsAreBlueAndOnTheWall) {
   for (const WallDisc& d : p.distractors()) {
     const Eigen::Vector2d uv = p.rig().left.Project(Eigen::Vector3d(d.centre.x(), d.centre.y(), o.wall.distance_mm));
     if (!p.rig().left.InImage(uv)) continue;
-    const std::uint8_t* px = frame.bgr[0].row(static_cast<int>(std::lround(uv.y()))) +
-                             3 * static_cast<int>(std::lround(uv.x()));
+    const std::uint8_t* px =
+        frame.bgr[0].row(static_cast<int>(std::lround(uv.y()))) + 3 * static_cast<int>(std::lround(uv.x()));
     EXPECT_GT(static_cast<int>(px[0]) - px[2], 100);
   }
 }

@@ -44,8 +44,8 @@ struct BlobCentroid {
   bool found = false;
 };
 
-inline BlobCentroid MeasureBlueCentroid(const Image& bgr, const Eigen::Vector2d& guess,
-                                        double radius_px, double red_weight = 1.0) {
+inline BlobCentroid MeasureBlueCentroid(const Image& bgr, const Eigen::Vector2d& guess, double radius_px,
+                                        double red_weight = 1.0) {
   BlobCentroid out;
   const int half = static_cast<int>(std::ceil(radius_px)) + 6;
   const int cx = static_cast<int>(std::lround(guess.x())), cy = static_cast<int>(std::lround(guess.y()));
@@ -94,9 +94,7 @@ inline BlobCentroid MeasureBlueCentroid(const Image& bgr, const Eigen::Vector2d&
     if (n < 8) break;
     plane = ata.ldlt().solve(atb);
   }
-  auto background = [&](double x, double y) {
-    return plane.dot(Eigen::Vector3d(1.0, x - guess.x(), y - guess.y()));
-  };
+  auto background = [&](double x, double y) { return plane.dot(Eigen::Vector3d(1.0, x - guess.x(), y - guess.y())); };
   bg = plane[0];
   thr = bg + 0.5 * (peak - bg);
   // The mask's connected component (8-neighbour) nearest the guess, then dilated by one pixel.

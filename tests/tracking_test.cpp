@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "test_faces.h"
@@ -129,8 +129,8 @@ TEST(ColourPredicate, SaveLoadRoundTripAndBadFiles) {
 }
 
 TEST(BlobDetector, FindsEveryDiscWithSubPixelCentroids) {
-  const std::vector<Eigen::Vector3d> discs = {{100.3, 80.7, 4.1}, {300.55, 200.2, 5.0},
-                                              {500.9, 400.45, 3.6}, {320.0, 240.0, 4.5}};
+  const std::vector<Eigen::Vector3d> discs = {
+      {100.3, 80.7, 4.1}, {300.55, 200.2, 5.0}, {500.9, 400.45, 3.6}, {320.0, 240.0, 4.5}};
   const Image img = DrawDiscs(640, 480, discs);
   const ColourPredicate p = ColourPredicate::DefaultBlue();
   const BlobDetector detector(&p);
@@ -325,8 +325,8 @@ TEST(HeadFrame, RigidFitRecoversMotionFromAnyThreeAnchors) {
   neutral << 0, -45, 0, 45, 60, 20, -20, 20, 10, -5, 15, -5;
   for (int trial = 0; trial < 10; ++trial) {
     Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
-    motion.linear() = Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
-                          .toRotationMatrix();
+    motion.linear() =
+        Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
     motion.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 50.0;
     const Eigen::Matrix3Xd current = motion * neutral;
     for (int drop = -1; drop < 4; ++drop) {

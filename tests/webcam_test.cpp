@@ -8,13 +8,13 @@
 #include <cstdlib>
 
 #include "pipeline/offline.h"
+#include "synth/performer.h"
 #include "synth/stereo_rig.h"
+#include "synth/synth_session.h"
+#include "test_faces.h"
 #include "tracking/blob_detector.h"
 #include "tracking/colour_predicate.h"
 #include "tracking/stereo_rig.h"
-#include "synth/performer.h"
-#include "synth/synth_session.h"
-#include "test_faces.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -145,11 +145,10 @@ TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
 }
 
 // The surprise (the jaw opens 20 mm) with head motion, as a session of `frames`.
-ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name,
-                       double k1 = 0.0, const std::string& calib = "", double readout_ms = 0.0,
-                       double compensate_readout_ms = 0.0, int jpeg_quality = 0,
-                       ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth, double exposure_ms = 0.0,
-                       double right_defocus_px = 0.0) {
+ProcessSummary Process(const LoadedFace& face, double offset_ms, bool align, const std::string& name, double k1 = 0.0,
+                       const std::string& calib = "", double readout_ms = 0.0, double compensate_readout_ms = 0.0,
+                       int jpeg_quality = 0, ChromaSampling decoded_chroma = ChromaSampling::kHalfBoth,
+                       double exposure_ms = 0.0, double right_defocus_px = 0.0) {
   SynthOptions o;
   o.noise_sigma = 1.0;
   o.head_motion.enabled = true;
@@ -274,7 +273,8 @@ double WorstCentroidError(const SynthFrame& f, int view) {
   double worst = 0.0;
   for (const MarkerTruth& m : f.truth.markers) {
     double best = 1e9;
-    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - m.views[view].uv_disc).norm());
+    for (const Blob& b : blobs)
+      best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - m.views[view].uv_disc).norm());
     worst = std::max(worst, best);
   }
   return worst;

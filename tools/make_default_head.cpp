@@ -83,31 +83,31 @@ struct HeadShape {
       double rr = std::pow(std::pow(h, n) + std::pow(std::fabs(q.y()), n), 1.0 / n);
       f = (rr - 1.0) * 82;
     }
-    f = smin(f, sdEllipsoid(p, V3(0, -10, 16), V3(61, 44, 66)), 30);               // mid-face
-    f = smin(f, sdEllipsoid(p, V3(0, -70, 12), V3(48, 40, 67)), 24);               // jaw mass
-    f = smin(f, sdEllipsoid(p, V3(0, -57, 40), V3(33, 23, 44)), 14);               // dental arch, lips
-    f = smin(f, sdEllipsoid(p, V3(0, -102, 59), V3(19, 12, 22)), 10);               // chin
-    for (int s = -1; s <= 1; s += 2) {                                             // mandible
+    f = smin(f, sdEllipsoid(p, V3(0, -10, 16), V3(61, 44, 66)), 30);   // mid-face
+    f = smin(f, sdEllipsoid(p, V3(0, -70, 12), V3(48, 40, 67)), 24);   // jaw mass
+    f = smin(f, sdEllipsoid(p, V3(0, -57, 40), V3(33, 23, 44)), 14);   // dental arch, lips
+    f = smin(f, sdEllipsoid(p, V3(0, -102, 59), V3(19, 12, 22)), 10);  // chin
+    for (int s = -1; s <= 1; s += 2) {                                 // mandible
       f = smin(f, sdTaperCapsule(p, V3(s * 16, -105, 56), V3(s * 44, -86, 2), 8, 8), 16);
       f = smin(f, sdTaperCapsule(p, V3(s * 44, -86, 2), V3(s * 50, -38, 2), 8, 8), 16);
     }
-    {                                                                              // neck
+    {  // neck
       double rr = std::sqrt((p.x() / 53) * (p.x() / 53) + ((p.z() + 20) / 52) * ((p.z() + 20) / 52));
       double dside = (rr - 1.0) * 52;
       double dbot = -172.0 - p.y();
       const double fr = 20;  // rounded bottom rim
       double a = dside + fr, b = dbot + fr;
-      double neck = std::sqrt(std::pow(std::max(a, 0.0), 2) + std::pow(std::max(b, 0.0), 2)) + std::min(std::max(a, b), 0.0) - fr;
+      double neck =
+          std::sqrt(std::pow(std::max(a, 0.0), 2) + std::pow(std::max(b, 0.0), 2)) + std::min(std::max(a, b), 0.0) - fr;
       neck = std::max(neck, p.y() + 20);
       f = smin(f, neck, 16);
     }
     // Nose: dorsum from the nasion to the tip, the tip, the alae.
     double nose = sdTaperCapsule(p, V3(0, 10, 76), V3(0, -31, 93), 5.0, 6.5);
     nose = smin(nose, sdEllipsoid(p, V3(0, -35.5, 92.5), V3(7.8, 7.8, 8.5)), 7);
-    for (int s = -1; s <= 1; s += 2)
-      nose = smin(nose, sdEllipsoid(p, V3(s * 10.5, -40.5, 81), V3(6.0, 5.8, 8.0)), 6);
+    for (int s = -1; s <= 1; s += 2) nose = smin(nose, sdEllipsoid(p, V3(s * 10.5, -40.5, 81), V3(6.0, 5.8, 8.0)), 6);
     f = smin(f, nose, 6);
-    for (int s = -1; s <= 1; s += 2)                                               // nostrils
+    for (int s = -1; s <= 1; s += 2)  // nostrils
       f = smax(f, -sdEllipsoid(p, V3(s * 6.2, -46.0, 86.5), V3(3.2, 3.6, 6.0)), 2.5);
     return f;
   }
@@ -174,15 +174,16 @@ static std::vector<double> sampleAxis(const std::vector<std::pair<double, double
   return out;
 }
 
-static V3 dirOf(double a, double b) {
-  return V3(-std::cos(a), std::sin(a) * std::sin(b), std::sin(a) * std::cos(b));
-}
+static V3 dirOf(double a, double b) { return V3(-std::cos(a), std::sin(a) * std::sin(b), std::sin(a) * std::cos(b)); }
 
 // ---------------------------------------------------------------------------------------------
 struct Mesh {
   std::vector<V3> v;
   std::vector<std::array<int, 3>> f;
-  int add(const V3& p) { v.push_back(p); return (int)v.size() - 1; }
+  int add(const V3& p) {
+    v.push_back(p);
+    return (int)v.size() - 1;
+  }
   void tri(int a, int b, int c) {
     if (a == b || b == c || a == c) return;
     f.push_back({a, b, c});
@@ -191,18 +192,22 @@ struct Mesh {
 
 struct Slit {
   std::string name;
-  int j = 0, i0 = 0, i1 = 0;            // grid row; corner columns (i0 < i1)
-  double hUp = 0, hDn = 0;              // opening, radians of beta, at the middle
-  double pUp = 0.75, pDn = 0.9;         // opening profile exponents
-  double L = deg(15);                   // rows affected by the opening
-  double Ls = deg(18);                  // rows affected by the shape warp
-  std::vector<double> shape;            // per column: beta shift of the slit row
-  std::vector<int> up, dn;              // per column in [i0, i1]: vertex ids (corners shared)
+  int j = 0, i0 = 0, i1 = 0;     // grid row; corner columns (i0 < i1)
+  double hUp = 0, hDn = 0;       // opening, radians of beta, at the middle
+  double pUp = 0.75, pDn = 0.9;  // opening profile exponents
+  double L = deg(15);            // rows affected by the opening
+  double Ls = deg(18);           // rows affected by the shape warp
+  std::vector<double> shape;     // per column: beta shift of the slit row
+  std::vector<int> up, dn;       // per column in [i0, i1]: vertex ids (corners shared)
 };
 
 static double openProfile(double t, double p) { return std::pow(std::max(0.0, 1 - t * t), p); }
 // 1 at s = 0, 0 at s >= 1, flat at both ends.
-static double fall(double s) { s = std::fabs(s); if (s >= 1) return 0; return (1 - s) * (1 - s) * (1 + 2 * s); }
+static double fall(double s) {
+  s = std::fabs(s);
+  if (s >= 1) return 0;
+  return (1 - s) * (1 - s) * (1 + 2 * s);
+}
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -223,15 +228,29 @@ int main(int argc, char** argv) {
   const int NA = (int)A.size();
   const int iMid = NA / 2;
   const double betaMouth = deg(-35.6), betaEye = deg(2.6);
-  std::vector<double> B = sampleAxis({{-180, 6}, {-125, 5}, {-115, 2.4}, {-72, 2.4}, {-62, 2.2}, {-48, 1.25}, {-35.6, 1.1},
-                                      {-31, 0.8}, {-24, 0.8}, {-18, 1.2}, {-10, 1.6}, {2.6, 1.6}, {30, 1.6}, {55, 3.5},
-                                      {100, 5.5}, {180, 6}});
+  std::vector<double> B = sampleAxis({{-180, 6},
+                                      {-125, 5},
+                                      {-115, 2.4},
+                                      {-72, 2.4},
+                                      {-62, 2.2},
+                                      {-48, 1.25},
+                                      {-35.6, 1.1},
+                                      {-31, 0.8},
+                                      {-24, 0.8},
+                                      {-18, 1.2},
+                                      {-10, 1.6},
+                                      {2.6, 1.6},
+                                      {30, 1.6},
+                                      {55, 3.5},
+                                      {100, 5.5},
+                                      {180, 6}});
   B.pop_back();  // periodic: 180 == -180
   const int NB = (int)B.size();
   for (double& b : B) b = deg(b);
   auto rowOf = [&](double beta) {
     int best = 0;
-    for (int j = 0; j < NB; ++j) if (std::fabs(B[j] - beta) < std::fabs(B[best] - beta)) best = j;
+    for (int j = 0; j < NB; ++j)
+      if (std::fabs(B[j] - beta) < std::fabs(B[best] - beta)) best = j;
     return best;
   };
   auto colOfX = [&](double x, double beta) {  // column whose base point has this x
@@ -241,25 +260,39 @@ int main(int argc, char** argv) {
       V3 d = dirOf(A[i], beta);
       double r = shape.radius(d);
       double e = std::fabs(r * d.x() - x);
-      if (e < be) { be = e; best = i; }
+      if (e < be) {
+        be = e;
+        best = i;
+      }
     }
     return best;
   };
 
   // ---- slits --------------------------------------------------------------------------------
-  Slit mouth; mouth.name = "mouth";
+  Slit mouth;
+  mouth.name = "mouth";
   mouth.j = rowOf(betaMouth);
   mouth.i0 = colOfX(-23.0, betaMouth);
   mouth.i1 = NA - 1 - mouth.i0;
-  mouth.hUp = deg(0.28); mouth.hDn = deg(0.28); mouth.pUp = 0.6; mouth.pDn = 0.6;
-  mouth.L = deg(5); mouth.Ls = deg(20);
-  Slit eyeL; eyeL.name = "eye_L";
+  mouth.hUp = deg(0.28);
+  mouth.hDn = deg(0.28);
+  mouth.pUp = 0.6;
+  mouth.pDn = 0.6;
+  mouth.L = deg(5);
+  mouth.Ls = deg(20);
+  Slit eyeL;
+  eyeL.name = "eye_L";
   eyeL.j = rowOf(betaEye);
   eyeL.i0 = colOfX(-45.5, betaEye);
   eyeL.i1 = colOfX(-17.0, betaEye);
-  eyeL.hUp = deg(5.8); eyeL.hDn = deg(4.2); eyeL.L = deg(14); eyeL.Ls = deg(14);
-  Slit eyeR = eyeL; eyeR.name = "eye_R";
-  eyeR.i0 = NA - 1 - eyeL.i1; eyeR.i1 = NA - 1 - eyeL.i0;
+  eyeL.hUp = deg(5.8);
+  eyeL.hDn = deg(4.2);
+  eyeL.L = deg(14);
+  eyeL.Ls = deg(14);
+  Slit eyeR = eyeL;
+  eyeR.name = "eye_R";
+  eyeR.i0 = NA - 1 - eyeL.i1;
+  eyeR.i1 = NA - 1 - eyeL.i0;
 
   // Shape warps: the slit row follows a target height y(x) (solved on the implicit surface);
   // beyond the corners the shift fades out.
@@ -286,7 +319,8 @@ int main(int argc, char** argv) {
       s.shape[i] = s.shape[ic] * std::exp(-std::pow(da / deg(9), 2));
     }
   };
-  solveShape(mouth, [](double x) { return -64.0 + 0.9 * std::pow(std::min(1.0, std::fabs(x) / 25.5), 2); }, false);
+  solveShape(
+      mouth, [](double x) { return -64.0 + 0.9 * std::pow(std::min(1.0, std::fabs(x) / 25.5), 2); }, false);
   auto eyeY = [](double x) {  // medial canthus at y 2, lateral canthus at y 5
     double t = std::clamp((std::fabs(x) - 17.0) / 28.5, 0.0, 1.0);
     return 2.0 + 3.0 * t;
@@ -325,7 +359,9 @@ int main(int argc, char** argv) {
     V3 p = r * d;
     p = (r + relief(p)) * d;
     int k = mesh.add(p);
-    vi.push_back(i); vj.push_back(j); vside.push_back(side);
+    vi.push_back(i);
+    vj.push_back(j);
+    vside.push_back(side);
     return k;
   };
   int poleL = makeSkin(0, 0, 0), poleR = -1;
@@ -341,7 +377,10 @@ int main(int argc, char** argv) {
     s->dn = s->up;
     for (int i = s->i0; i <= s->i1; ++i) {
       int k = i - s->i0;
-      if (i == s->i0 || i == s->i1) { s->up[k] = s->dn[k] = id[i][s->j]; continue; }
+      if (i == s->i0 || i == s->i1) {
+        s->up[k] = s->dn[k] = id[i][s->j];
+        continue;
+      }
       // recompute the upper copy with side +1, make the lower with side -1
       int u = id[i][s->j];
       {
@@ -353,7 +392,8 @@ int main(int argc, char** argv) {
         vside[u] = 1;
       }
       int l = makeSkin(i, s->j, -1);
-      s->up[k] = u; s->dn[k] = l;
+      s->up[k] = u;
+      s->dn[k] = l;
       lowerCopy[{i, s->j}] = l;
     }
   }
@@ -371,8 +411,13 @@ int main(int argc, char** argv) {
       int jn = (j + 1) % NB;
       int v00 = gid(i, j, true), v10 = gid(i + 1, j, true);
       int v01 = gid(i, jn, false), v11 = gid(i + 1, jn, false);
-      if (i < iMid) { mesh.tri(v00, v10, v11); mesh.tri(v00, v11, v01); }
-      else { mesh.tri(v00, v10, v01); mesh.tri(v10, v11, v01); }
+      if (i < iMid) {
+        mesh.tri(v00, v10, v11);
+        mesh.tri(v00, v11, v01);
+      } else {
+        mesh.tri(v00, v10, v01);
+        mesh.tri(v10, v11, v01);
+      }
     }
   const int nSkinTris = (int)mesh.f.size();
 
@@ -390,7 +435,10 @@ int main(int argc, char** argv) {
       V3 ab = pl[k + 1] - pl[k];
       double t = std::clamp((p - pl[k]).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
       double d = (p - (pl[k] + t * ab)).norm();
-      if (d < best) { best = d; bestS = acc + t * ab.norm(); }
+      if (d < best) {
+        best = d;
+        bestS = acc + t * ab.norm();
+      }
       acc += ab.norm();
     }
     if (tpar) *tpar = total > 0 ? bestS / total : 0.5;
@@ -459,8 +507,14 @@ int main(int argc, char** argv) {
   };
   buildHalfedges();
   // Rings from a boundary loop; ring(k, m) gives the position of ring k (1..K) for loop vertex m.
-  struct PocketInfo { int firstVertex, lastVertex; std::vector<int> loop; std::vector<std::vector<int>> rings; int tip; };
-  auto makePocket = [&](const std::vector<int>& loop, int K, const std::function<V3(int, int)>& ringPos, const V3& tipPos) {
+  struct PocketInfo {
+    int firstVertex, lastVertex;
+    std::vector<int> loop;
+    std::vector<std::vector<int>> rings;
+    int tip;
+  };
+  auto makePocket = [&](const std::vector<int>& loop, int K, const std::function<V3(int, int)>& ringPos,
+                        const V3& tipPos) {
     PocketInfo P;
     P.loop = loop;
     P.firstVertex = (int)mesh.v.size();
@@ -508,12 +562,15 @@ int main(int argc, char** argv) {
     const double sx[] = {1, 0.96, 0.92, 0.86, 0.78, 0.64, 0.45};
     std::vector<int> sideOf(loop.size());
     for (size_t m = 0; m < loop.size(); ++m) sideOf[m] = (m == 0 || (int)m == nup - 1) ? 0 : ((int)m < nup ? 1 : -1);
-    mouthPocket = makePocket(loop, 6, [&](int k, int m) {
-      V3 b = mesh.v[loop[m]];
-      double t = std::clamp(b.x() / xh, -1.0, 1.0);
-      double o = openv[k] * std::sqrt(std::max(0.0, 1 - t * t)) * sideOf[m];
-      return V3(cm.x() + (b.x() - cm.x()) * sx[k], b.y() + o + (cm.y() - b.y()) * 0.3 * k / 6.0, b.z() - depth[k]);
-    }, V3(cm.x(), cm.y(), cm.z() - 28));
+    mouthPocket = makePocket(
+        loop, 6,
+        [&](int k, int m) {
+          V3 b = mesh.v[loop[m]];
+          double t = std::clamp(b.x() / xh, -1.0, 1.0);
+          double o = openv[k] * std::sqrt(std::max(0.0, 1 - t * t)) * sideOf[m];
+          return V3(cm.x() + (b.x() - cm.x()) * sx[k], b.y() + o + (cm.y() - b.y()) * 0.3 * k / 6.0, b.z() - depth[k]);
+        },
+        V3(cm.x(), cm.y(), cm.z() - 28));
     for (int v = mouthPocket.firstVertex; v <= mouthPocket.lastVertex; ++v) pocketWeight.push_back(-1);  // set later
   }
   // eye socket linings
@@ -522,17 +579,20 @@ int main(int argc, char** argv) {
     std::vector<int> loop = loopOf(*eyeS[e]);
     const V3 c = eyeC[e];
     const int K = 5;
-    eyePocket[e] = makePocket(loop, K, [&](int k, int m) {
-      V3 b = mesh.v[loop[m]];
-      V3 u0 = (b - c).normalized();
-      double s = 0.85 * k / K;
-      V3 u = (u0 * (1 - s) + V3(0, 0, -1) * s);
-      if (u.norm() < 1e-6) u = V3(0, 1, 0);
-      u.normalize();
-      double r0 = (b - c).norm();
-      double R = std::max(eyeR_mm + 0.3, r0 + (eyeR_mm + 1.0 - r0) * std::min(1.0, 1.6 * k / K));
-      return V3(c + R * u);
-    }, c + V3(0, 0, -(eyeR_mm + 1.0)));
+    eyePocket[e] = makePocket(
+        loop, K,
+        [&](int k, int m) {
+          V3 b = mesh.v[loop[m]];
+          V3 u0 = (b - c).normalized();
+          double s = 0.85 * k / K;
+          V3 u = (u0 * (1 - s) + V3(0, 0, -1) * s);
+          if (u.norm() < 1e-6) u = V3(0, 1, 0);
+          u.normalize();
+          double r0 = (b - c).norm();
+          double R = std::max(eyeR_mm + 0.3, r0 + (eyeR_mm + 1.0 - r0) * std::min(1.0, 1.6 * k / K));
+          return V3(c + R * u);
+        },
+        c + V3(0, 0, -(eyeR_mm + 1.0)));
     for (int v = eyePocket[e].firstVertex; v <= eyePocket[e].lastVertex; ++v) pocketWeight.push_back(0);
   }
   const int nBeforeEars = (int)mesh.v.size();
@@ -551,23 +611,25 @@ int main(int argc, char** argv) {
       // th = 0 forward, pi/2 up
       double cu = std::cos(th), sv = std::sin(th);
       double au = 16.5, av = 31.0;
-      if (sv < 0) au *= 0.78 + 0.22 * (1 + sv);        // narrower lobe
-      if (cu > 0) au *= 0.88;                           // flatter front
-      u = au * cu - 2.0 * (sv > 0 ? sv : 0);            // top leans back
+      if (sv < 0) au *= 0.78 + 0.22 * (1 + sv);  // narrower lobe
+      if (cu > 0) au *= 0.88;                    // flatter front
+      u = au * cu - 2.0 * (sv > 0 ? sv : 0);     // top leans back
       v = av * sv;
     };
     auto lateral = [&](double rho, double th, double u, double v) {
       double cu = std::cos(th), sv = std::sin(th);
       double taper = std::sqrt(std::max(0.0, 1 - std::pow(rho, 8)));
       // helix runs from the front-top over the top and down the back, not over the lobe
-      double helixOn = smoothstep(-0.55, -0.15, sv) * (1 - smoothstep(0.55, 0.95, cu) * smoothstep(-0.2, 0.4, -sv + 0.3));
+      double helixOn =
+          smoothstep(-0.55, -0.15, sv) * (1 - smoothstep(0.55, 0.95, cu) * smoothstep(-0.2, 0.4, -sv + 0.3));
       double h = 2.2;
       h += 2.8 * helixOn * std::exp(-std::pow((rho - 0.86) / 0.10, 2));
-      h += 2.0 * smoothstep(-0.3, 0.2, sv) * (1 - smoothstep(0.2, 0.7, cu)) * std::exp(-std::pow((rho - 0.58) / 0.09, 2));
-      h -= 3.4 * gauss2(u - 2.5, 6.5, v + 4.0, 7.5);                         // concha
-      h -= 1.2 * gauss2(u - 1.0, 4.0, v - 10.0, 4.0);                        // fossa
-      h += 2.6 * gauss2(u - 10.5, 2.4, v + 5.0, 3.2);                        // tragus
-      h += 1.0 * gauss2(u + 1, 6, v + 24, 5);                                // lobe fullness
+      h += 2.0 * smoothstep(-0.3, 0.2, sv) * (1 - smoothstep(0.2, 0.7, cu)) *
+           std::exp(-std::pow((rho - 0.58) / 0.09, 2));
+      h -= 3.4 * gauss2(u - 2.5, 6.5, v + 4.0, 7.5);   // concha
+      h -= 1.2 * gauss2(u - 1.0, 4.0, v - 10.0, 4.0);  // fossa
+      h += 2.6 * gauss2(u - 10.5, 2.4, v + 5.0, 3.2);  // tragus
+      h += 1.0 * gauss2(u + 1, 6, v + 24, 5);          // lobe fullness
       return std::max(0.6, h) * taper;
     };
     double earCy = -17.0, earCz = -9.0;
@@ -588,7 +650,9 @@ int main(int argc, char** argv) {
     V3 U = V3(-std::sin(flare), 0, std::cos(flare));
     V3 N = V3(std::cos(flare), 0, std::sin(flare));
     V3 Vv = V3(0, 1, 0);
-    U = Rt * U; Vv = Rt * Vv; N = Rt * N;
+    U = Rt * U;
+    Vv = Rt * Vv;
+    N = Rt * N;
     V3 C(hx - 1.0 + 6.0 * std::sin(flare), earCy, earCz);
     auto place = [&](double u, double v, double n) {
       V3 p = C + u * U + v * Vv + n * N;
@@ -642,9 +706,18 @@ int main(int argc, char** argv) {
     for (int v = cLat; v < (int)mesh.v.size(); ++v) {
       V3 p = mesh.v[v];
       V3 tr = place(10.5, -5.0, 4.0);
-      if ((p - tr).norm() < bestT) { bestT = (p - tr).norm(); earTragus[e] = v; }
-      if (p.y() > bestTop) { bestTop = p.y(); earTop[e] = v; }
-      if (p.y() < bestLobe) { bestLobe = p.y(); earLobe[e] = v; }
+      if ((p - tr).norm() < bestT) {
+        bestT = (p - tr).norm();
+        earTragus[e] = v;
+      }
+      if (p.y() > bestTop) {
+        bestTop = p.y();
+        earTop[e] = v;
+      }
+      if (p.y() < bestLobe) {
+        bestLobe = p.y();
+        earLobe[e] = v;
+      }
     }
   }
   const int earLast = (int)mesh.v.size() - 1;
@@ -693,7 +766,10 @@ int main(int argc, char** argv) {
     for (int k = 0; k < nSkinGrid; ++k) {
       if (!ok(k)) continue;
       double d = (mesh.v[k] - target).squaredNorm();
-      if (d < bd) { bd = d; best = k; }
+      if (d < bd) {
+        bd = d;
+        best = k;
+      }
     }
     return best;
   };
@@ -703,7 +779,10 @@ int main(int argc, char** argv) {
     for (int k = 0; k < nSkinGrid; ++k) {
       if (!ok(k)) continue;
       double s = score(mesh.v[k]);
-      if (s > bs) { bs = s; best = k; }
+      if (s > bs) {
+        bs = s;
+        best = k;
+      }
     }
     return best;
   };
@@ -719,10 +798,12 @@ int main(int argc, char** argv) {
   int sn = argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() < prnP.y() - 3 && mesh.v[k].y() > -55; },
                    [](const V3& p) { return -p.z(); });
   int stoU = mouth.up[iMid - mouth.i0], stoL = mouth.dn[iMid - mouth.i0];
-  int ls = argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() > mesh.v[stoU].y() && mesh.v[k].y() < -48; },
-                   [](const V3& p) { return p.z(); });
-  int li = argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() < mesh.v[stoL].y() && mesh.v[k].y() > -80; },
-                   [](const V3& p) { return p.z(); });
+  int ls =
+      argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() > mesh.v[stoU].y() && mesh.v[k].y() < -48; },
+              [](const V3& p) { return p.z(); });
+  int li =
+      argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() < mesh.v[stoL].y() && mesh.v[k].y() > -80; },
+              [](const V3& p) { return p.z(); });
   int pg = argBest([&](int k) { return onMid(k) && front(k) && mesh.v[k].y() < -85 && mesh.v[k].y() > -108; },
                    [](const V3& p) { return p.z(); });
   int gn = argBest([&](int k) { return onMid(k) && mesh.v[k].z() > 40 && mesh.v[k].y() < -85 && mesh.v[k].y() > -125; },
@@ -768,16 +849,28 @@ int main(int argc, char** argv) {
     double sx = e == 0 ? -1 : 1;
     int ch = e == 0 ? mouth.up.front() : mouth.up.back();
     LM.push_back({std::string(sideName[e]) + "_cheilion", ch});
-    int zy = argBest([&](int k) { const V3& p = mesh.v[k]; return p.x() * sx > 0 && p.y() > -20 && p.y() < 0 && p.z() > 10 && p.z() < 60; },
-                     [&](const V3& p) { return p.x() * sx; });
+    int zy = argBest(
+        [&](int k) {
+          const V3& p = mesh.v[k];
+          return p.x() * sx > 0 && p.y() > -20 && p.y() < 0 && p.z() > 10 && p.z() < 60;
+        },
+        [&](const V3& p) { return p.x() * sx; });
     LM.push_back({std::string(sideName[e]) + "_zygion", zy});
-    int al = argBest([&](int k) { const V3& p = mesh.v[k]; return p.x() * sx > 0 && p.y() > -46 && p.y() < -34 && p.z() > 76 && std::fabs(p.x()) < 20; },
-                     [&](const V3& p) { return p.x() * sx; });
+    int al = argBest(
+        [&](int k) {
+          const V3& p = mesh.v[k];
+          return p.x() * sx > 0 && p.y() > -46 && p.y() < -34 && p.z() > 76 && std::fabs(p.x()) < 20;
+        },
+        [&](const V3& p) { return p.x() * sx; });
     LM.push_back({std::string(sideName[e]) + "_alare", al});
     int go = nearestSkin(V3(sx * 52, -84, -2), [&](int k) { return mesh.v[k].x() * sx > 0; });
     LM.push_back({std::string(sideName[e]) + "_gonion", go});
-    int eu = argBest([&](int k) { const V3& p = mesh.v[k]; return p.x() * sx > 0 && p.y() > 15; },
-                     [&](const V3& p) { return p.x() * sx; });
+    int eu = argBest(
+        [&](int k) {
+          const V3& p = mesh.v[k];
+          return p.x() * sx > 0 && p.y() > 15;
+        },
+        [&](const V3& p) { return p.x() * sx; });
     LM.push_back({std::string(sideName[e]) + "_euryon", eu});
     LM.push_back({std::string(sideName[e]) + "_tragion", earTragus[e]});
     LM.push_back({std::string(sideName[e]) + "_superaurale", earTop[e]});
@@ -787,11 +880,16 @@ int main(int argc, char** argv) {
   }
 
   // ---- markers -------------------------------------------------------------------------------
-  struct Marker { std::string name; int v; std::string role; };
+  struct Marker {
+    std::string name;
+    int v;
+    std::string role;
+  };
   std::vector<Marker> markers;
   auto mk = [&](const std::string& nm, int v, const char* role) { markers.push_back({nm, v, role}); };
   auto lmId = [&](const std::string& nm) {
-    for (auto& l : LM) if (l.first == nm) return l.second;
+    for (auto& l : LM)
+      if (l.first == nm) return l.second;
     return -1;
   };
   int fh = nearestSkin(V3(0, 48, 90), [&](int k) { return onMid(k) && front(k); });
@@ -835,14 +933,18 @@ int main(int argc, char** argv) {
   // ---- validation ------------------------------------------------------------------------------
   int fails = 0;
   auto check = [&](bool ok, const std::string& what) {
-    if (!ok) { std::fprintf(stderr, "CHECK FAILED: %s\n", what.c_str()); ++fails; }
+    if (!ok) {
+      std::fprintf(stderr, "CHECK FAILED: %s\n", what.c_str());
+      ++fails;
+    }
   };
   const int NV = (int)mesh.v.size(), NF = (int)mesh.f.size();
   check(NV >= 1500 && NV <= 20000, "vertex count in [1500, 20000]: " + std::to_string(NV));
   int badIdx = 0, degen = 0;
   double minArea = 1e18;
   for (auto& t : mesh.f) {
-    for (int e = 0; e < 3; ++e) if (t[e] < 0 || t[e] >= NV) ++badIdx;
+    for (int e = 0; e < 3; ++e)
+      if (t[e] < 0 || t[e] >= NV) ++badIdx;
     if (badIdx) continue;
     double a = 0.5 * (mesh.v[t[1]] - mesh.v[t[0]]).cross(mesh.v[t[2]] - mesh.v[t[0]]).norm();
     minArea = std::min(minArea, a);
@@ -868,7 +970,9 @@ int main(int argc, char** argv) {
   // every vertex used
   {
     std::vector<int> used(NV, 0);
-    for (auto& t : mesh.f) for (int e = 0; e < 3; ++e) if (t[e] >= 0 && t[e] < NV) used[t[e]] = 1;
+    for (auto& t : mesh.f)
+      for (int e = 0; e < 3; ++e)
+        if (t[e] >= 0 && t[e] < NV) used[t[e]] = 1;
     int unused = 0;
     for (int u : used) unused += !u;
     check(unused == 0, "every vertex used by a triangle (" + std::to_string(unused) + " unused)");
@@ -876,14 +980,20 @@ int main(int argc, char** argv) {
   // duplicates: coincident vertices only on the mouth slit
   {
     std::set<int> slitDup;
-    for (size_t k = 1; k + 1 < mouth.up.size(); ++k) { slitDup.insert(mouth.up[k]); slitDup.insert(mouth.dn[k]); }
+    for (size_t k = 1; k + 1 < mouth.up.size(); ++k) {
+      slitDup.insert(mouth.up[k]);
+      slitDup.insert(mouth.dn[k]);
+    }
     std::map<std::array<long long, 3>, int> seen;
     int dups = 0;
     for (int k = 0; k < NV; ++k) {
-      std::array<long long, 3> key = {std::llround(mesh.v[k].x() * 1e4), std::llround(mesh.v[k].y() * 1e4), std::llround(mesh.v[k].z() * 1e4)};
+      std::array<long long, 3> key = {std::llround(mesh.v[k].x() * 1e4), std::llround(mesh.v[k].y() * 1e4),
+                                      std::llround(mesh.v[k].z() * 1e4)};
       auto it = seen.find(key);
-      if (it != seen.end() && !(slitDup.count(k) && slitDup.count(it->second))) ++dups;
-      else seen[key] = k;
+      if (it != seen.end() && !(slitDup.count(k) && slitDup.count(it->second)))
+        ++dups;
+      else
+        seen[key] = k;
     }
     check(dups == 0, "no duplicate vertices outside the mouth slit (" + std::to_string(dups) + ")");
   }
@@ -948,7 +1058,10 @@ int main(int argc, char** argv) {
   auto writeFile = [&](const std::string& name, const std::string& text) {
     std::string path = outdir + "/" + name;
     FILE* fp = std::fopen(path.c_str(), "wb");
-    if (!fp) { std::fprintf(stderr, "cannot write %s\n", path.c_str()); std::exit(1); }
+    if (!fp) {
+      std::fprintf(stderr, "cannot write %s\n", path.c_str());
+      std::exit(1);
+    }
     std::fwrite(text.data(), 1, text.size(), fp);
     std::fclose(fp);
   };
@@ -980,7 +1093,8 @@ int main(int argc, char** argv) {
       V3 c = (mesh.v[t[1]] - mesh.v[t[0]]).cross(mesh.v[t[2]] - mesh.v[t[0]]);
       for (int e = 0; e < 3; ++e) nn[t[e]] += c;
     }
-    for (auto& x : nn) if (x.norm() > 0) x.normalize();
+    for (auto& x : nn)
+      if (x.norm() > 0) x.normalize();
     return nn;
   }();
   auto skinPoint = [&](double x, double y, double depth) {  // point below the front skin at (x, y)
@@ -990,12 +1104,23 @@ int main(int argc, char** argv) {
     for (int q = 0; q < nSkinGrid; ++q) {
       if (!front(q) || vnormal[q].z() < 0.2) continue;
       double d = std::pow(mesh.v[q].x() - x, 2) + std::pow(mesh.v[q].y() - y, 2);
-      if (d < bd) { bd = d; k = q; }
+      if (d < bd) {
+        bd = d;
+        k = q;
+      }
     }
     return V3(mesh.v[k] - depth * vnormal[k]);
   };
-  struct Lin { std::string name, mirror; V3 o, i; double zone, rs, rf, mx; };
-  struct Ell { std::string name, mirror; V3 c, s; double fs, mx; };
+  struct Lin {
+    std::string name, mirror;
+    V3 o, i;
+    double zone, rs, rf, mx;
+  };
+  struct Ell {
+    std::string name, mirror;
+    V3 c, s;
+    double fs, mx;
+  };
   std::vector<Lin> lins;
   std::vector<Ell> ells;
   auto addPair = [&](const std::string& base, V3 o, V3 i, double zone, double rs, double rf, double mx) {
@@ -1019,11 +1144,13 @@ int main(int argc, char** argv) {
   addPair("labii_nasi", skinPoint(-25, -8, 4), skinPoint(-15, -56, 2), 22, 48, 70, 7);
   addPair("angular_depressor", skinPoint(-36, -104, 4), chL + V3(-1, -1, -3.0), 24, 46, 66, 7);
   // paper order (Table 1)
-  const char* order[] = {"zygomatic_major_L", "zygomatic_major_R", "frontalis_major_L", "frontalis_major_R",
-                         "frontalis_secondary_L", "frontalis_secondary_R", "orbicularis_oculi_L", "orbicularis_oculi_R",
-                         "orbicularis_oris", "frontalis_outer_L", "frontalis_outer_R", "frontalis_inner_L",
-                         "frontalis_inner_R", "lateral_corrugator_L", "lateral_corrugator_R", "inner_labii_nasi_L",
-                         "inner_labii_nasi_R", "labii_nasi_L", "labii_nasi_R", "angular_depressor_L", "angular_depressor_R"};
+  const char* order[] = {"zygomatic_major_L",   "zygomatic_major_R",     "frontalis_major_L",
+                         "frontalis_major_R",   "frontalis_secondary_L", "frontalis_secondary_R",
+                         "orbicularis_oculi_L", "orbicularis_oculi_R",   "orbicularis_oris",
+                         "frontalis_outer_L",   "frontalis_outer_R",     "frontalis_inner_L",
+                         "frontalis_inner_R",   "lateral_corrugator_L",  "lateral_corrugator_R",
+                         "inner_labii_nasi_L",  "inner_labii_nasi_R",    "labii_nasi_L",
+                         "labii_nasi_R",        "angular_depressor_L",   "angular_depressor_R"};
   std::string ms;
   ms += "{\n  \"format\": \"facecap.muscles\", \"version\": 1,\n  \"muscles\": [\n";
   for (size_t q = 0; q < std::size(order); ++q) {
@@ -1031,15 +1158,21 @@ int main(int argc, char** argv) {
     std::string line;
     for (auto& l : lins)
       if (l.name == nm)
-        line = "    {\"name\": \"" + l.name + "\", \"type\": \"linear\", \"profile\": \"paper\", \"origin\": " + vec(l.o) +
+        line = "    {\"name\": \"" + l.name +
+               "\", \"type\": \"linear\", \"profile\": \"paper\", \"origin\": " + vec(l.o) +
                ", \"insertion\": " + vec(l.i) + ", \"zone_deg\": " + num(l.zone) + ", \"rs\": " + num(l.rs) +
                ", \"rf\": " + num(l.rf) + ", \"min\": 0, \"max\": " + num(l.mx) + ", \"mirror\": \"" + l.mirror + "\"}";
     for (auto& e : ells)
       if (e.name == nm)
-        line = "    {\"name\": \"" + e.name + "\", \"type\": \"ellipsoid\", \"centre\": " + vec(e.c) + ", \"semi_axes\": " +
-               vec(e.s) + ", \"axes\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], \"falloff_start\": " + num(e.fs) +
-               ", \"min\": 0, \"max\": " + num(e.mx) + (e.mirror.empty() ? "" : ", \"mirror\": \"" + e.mirror + "\"") + "}";
-    if (line.empty()) { std::fprintf(stderr, "missing muscle %s\n", nm.c_str()); return 1; }
+        line = "    {\"name\": \"" + e.name + "\", \"type\": \"ellipsoid\", \"centre\": " + vec(e.c) +
+               ", \"semi_axes\": " + vec(e.s) +
+               ", \"axes\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], \"falloff_start\": " + num(e.fs) +
+               ", \"min\": 0, \"max\": " + num(e.mx) + (e.mirror.empty() ? "" : ", \"mirror\": \"" + e.mirror + "\"") +
+               "}";
+    if (line.empty()) {
+      std::fprintf(stderr, "missing muscle %s\n", nm.c_str());
+      return 1;
+    }
     ms += line + (q + 1 < std::size(order) ? ",\n" : "\n");
   }
   ms += "  ],\n";
@@ -1072,19 +1205,22 @@ int main(int argc, char** argv) {
       "\"frontalis_major_R\": 3.5, \"lateral_corrugator_L\": 2.5, \"lateral_corrugator_R\": 2.5, "
       "\"angular_depressor_L\": 3.5, \"angular_depressor_R\": 3.5, \"jaw\": 0.1},\n"
       "    \"disgust\": {\"inner_labii_nasi_L\": 5.5, \"inner_labii_nasi_R\": 5.5, \"labii_nasi_L\": 5, "
-      "\"labii_nasi_R\": 5, \"lateral_corrugator_L\": 2.5, \"lateral_corrugator_R\": 2.5, \"orbicularis_oculi_L\": 1.0, "
+      "\"labii_nasi_R\": 5, \"lateral_corrugator_L\": 2.5, \"lateral_corrugator_R\": 2.5, \"orbicularis_oculi_L\": "
+      "1.0, "
       "\"orbicularis_oculi_R\": 1.0},\n"
       "    \"anger\": {\"lateral_corrugator_L\": 4.5, \"lateral_corrugator_R\": 4.5, \"frontalis_secondary_L\": 0, "
-      "\"orbicularis_oculi_L\": 1.5, \"orbicularis_oculi_R\": 1.5, \"orbicularis_oris\": 3, \"angular_depressor_L\": 2, "
+      "\"orbicularis_oculi_L\": 1.5, \"orbicularis_oculi_R\": 1.5, \"orbicularis_oris\": 3, \"angular_depressor_L\": "
+      "2, "
       "\"angular_depressor_R\": 2}\n"
       "  }\n}\n";
   writeFile("presets.json", ps);
 
   // ---- face.json ---------------------------------------------------------------------------------------
   {
-    std::string s = "{\n  \"format\": \"facecap.face\", \"version\": 1,\n  \"name\": \"default\",\n"
-                     "  \"units\": \"mm\", \"mm_per_unit\": 1.0,\n  \"mesh\": \"head.obj\",\n"
-                     "  \"skin_colour\": [0.87, 0.69, 0.58],\n  \"landmarks\": {\n";
+    std::string s =
+        "{\n  \"format\": \"facecap.face\", \"version\": 1,\n  \"name\": \"default\",\n"
+        "  \"units\": \"mm\", \"mm_per_unit\": 1.0,\n  \"mesh\": \"head.obj\",\n"
+        "  \"skin_colour\": [0.87, 0.69, 0.58],\n  \"landmarks\": {\n";
     for (size_t q = 0; q < LM.size(); ++q)
       s += "    \"" + LM[q].first + "\": " + std::to_string(LM[q].second) + (q + 1 < LM.size() ? ",\n" : "\n");
     s += "  },\n  \"muscles\": \"muscles.json\",\n  \"presets\": \"presets.json\",\n  \"jaw_weights\": [";
@@ -1099,20 +1235,31 @@ int main(int argc, char** argv) {
 
   // ---- report --------------------------------------------------------------------------------------
   V3 lo = mesh.v[0], hi = mesh.v[0];
-  for (int k = 0; k < nSkinGrid; ++k) { lo = lo.cwiseMin(mesh.v[k]); hi = hi.cwiseMax(mesh.v[k]); }
+  for (int k = 0; k < nSkinGrid; ++k) {
+    lo = lo.cwiseMin(mesh.v[k]);
+    hi = hi.cwiseMax(mesh.v[k]);
+  }
   auto P = [&](const std::string& nm) { return mesh.v[lmId(nm)]; };
-  std::fprintf(stderr, "head.obj: %d vertices, %d triangles, %d boundary edges, min triangle area %.4f mm^2\n", NV, NF, boundary, minArea);
-  std::fprintf(stderr, "grid %d x %d; pockets/ears start at vertex %d (cavity vertices %d..%d, %d..%d, %d..%d)\n", NA, NB, nSkinGrid,
-               mouthPocket.firstVertex, mouthPocket.lastVertex, eyePocket[0].firstVertex, eyePocket[0].lastVertex,
-               eyePocket[1].firstVertex, eyePocket[1].lastVertex);
-  std::fprintf(stderr, "skin bbox x [%.1f, %.1f] y [%.1f, %.1f] z [%.1f, %.1f]\n", lo.x(), hi.x(), lo.y(), hi.y(), lo.z(), hi.z());
-  std::fprintf(stderr, "eu-eu %.1f  n-gn %.1f  ex-ex %.1f  en-en %.1f  ch-ch %.1f  al-al %.1f  n-sn %.1f  sn-sto %.1f  sto-gn %.1f  prn z %.1f  zy-zy %.1f\n",
+  std::fprintf(stderr, "head.obj: %d vertices, %d triangles, %d boundary edges, min triangle area %.4f mm^2\n", NV, NF,
+               boundary, minArea);
+  std::fprintf(stderr, "grid %d x %d; pockets/ears start at vertex %d (cavity vertices %d..%d, %d..%d, %d..%d)\n", NA,
+               NB, nSkinGrid, mouthPocket.firstVertex, mouthPocket.lastVertex, eyePocket[0].firstVertex,
+               eyePocket[0].lastVertex, eyePocket[1].firstVertex, eyePocket[1].lastVertex);
+  std::fprintf(stderr, "skin bbox x [%.1f, %.1f] y [%.1f, %.1f] z [%.1f, %.1f]\n", lo.x(), hi.x(), lo.y(), hi.y(),
+               lo.z(), hi.z());
+  std::fprintf(stderr,
+               "eu-eu %.1f  n-gn %.1f  ex-ex %.1f  en-en %.1f  ch-ch %.1f  al-al %.1f  n-sn %.1f  sn-sto %.1f  sto-gn "
+               "%.1f  prn z %.1f  zy-zy %.1f\n",
                (P("right_euryon") - P("left_euryon")).norm(), (P("nasion") - P("gnathion")).norm(),
-               (P("right_exocanthion") - P("left_exocanthion")).norm(), (P("right_endocanthion") - P("left_endocanthion")).norm(),
+               (P("right_exocanthion") - P("left_exocanthion")).norm(),
+               (P("right_endocanthion") - P("left_endocanthion")).norm(),
                (P("right_cheilion") - P("left_cheilion")).norm(), (P("right_alare") - P("left_alare")).norm(),
                (P("nasion") - P("subnasale")).norm(), (P("subnasale") - P("stomion_upper")).norm(),
-               (P("stomion_lower") - P("gnathion")).norm(), P("pronasale").z(), (P("right_zygion") - P("left_zygion")).norm());
-  for (auto& m : markers) std::fprintf(stderr, "marker %-20s %5d  w %.2f  (%.1f %.1f %.1f)\n", m.name.c_str(), m.v, W[m.v], mesh.v[m.v].x(), mesh.v[m.v].y(), mesh.v[m.v].z());
+               (P("stomion_lower") - P("gnathion")).norm(), P("pronasale").z(),
+               (P("right_zygion") - P("left_zygion")).norm());
+  for (auto& m : markers)
+    std::fprintf(stderr, "marker %-20s %5d  w %.2f  (%.1f %.1f %.1f)\n", m.name.c_str(), m.v, W[m.v], mesh.v[m.v].x(),
+                 mesh.v[m.v].y(), mesh.v[m.v].z());
   std::fprintf(stderr, "cavity_start %d\n", nBeforeEars < earFirst ? mouthPocket.firstVertex : mouthPocket.firstVertex);
   return 0;
 }

@@ -16,10 +16,10 @@ CalibrationWizard::CalibrationWizard(QWidget* parent) : QDialog(parent) {
   setWindowTitle(tr("Calibration wizard"));
   setObjectName("calibration_wizard");
   auto* layout = new QVBoxLayout(this);
-  auto* intro = new QLabel(
-      tr("1. Hold a printed chessboard in front of both cameras; corners found are drawn in "
-         "colour.  2. Capture views that together cover the images (the green cells).  "
-         "3. Calibrate, check the errors, save."));
+  auto* intro =
+      new QLabel(tr("1. Hold a printed chessboard in front of both cameras; corners found are drawn in "
+                    "colour.  2. Capture views that together cover the images (the green cells).  "
+                    "3. Calibrate, check the errors, save."));
   intro->setWordWrap(true);
   layout->addWidget(intro);
 
@@ -91,8 +91,8 @@ CalibrationWizard::CalibrationWizard(QWidget* parent) : QDialog(parent) {
   connect(calibrate_, &QPushButton::clicked, this, &CalibrationWizard::Calibrate);
   connect(save_, &QPushButton::clicked, this, [this] {
     if (!rig_) return;
-    const QString path = QFileDialog::getSaveFileName(this, tr("Save calibration"), "calib.yml",
-                                                      tr("OpenCV YAML (*.yml *.yaml)"));
+    const QString path =
+        QFileDialog::getSaveFileName(this, tr("Save calibration"), "calib.yml", tr("OpenCV YAML (*.yml *.yaml)"));
     if (path.isEmpty()) return;
     try {
       rig_->Save(path.toStdString());
@@ -104,7 +104,8 @@ CalibrationWizard::CalibrationWizard(QWidget* parent) : QDialog(parent) {
   detect_timer_.setInterval(250);
   connect(&detect_timer_, &QTimer::timeout, this, &CalibrationWizard::Detect);
   detect_timer_.start();
-  if (!dir_.isValid()) report_->setPlainText(tr("Cannot create a temporary folder for the views: %1").arg(dir_.errorString()));
+  if (!dir_.isValid())
+    report_->setPlainText(tr("Cannot create a temporary folder for the views: %1").arg(dir_.errorString()));
 }
 
 CalibrationOptions CalibrationWizard::options() const {
@@ -115,9 +116,7 @@ CalibrationOptions CalibrationWizard::options() const {
   return o;
 }
 
-void CalibrationWizard::SetFrame(std::shared_ptr<const LiveFrame> frame) {
-  frame_ = std::move(frame);
-}
+void CalibrationWizard::SetFrame(std::shared_ptr<const LiveFrame> frame) { frame_ = std::move(frame); }
 
 bool CalibrationWizard::Find(const QImage& image, std::vector<QPointF>* corners) const {
   corners->clear();
@@ -128,9 +127,9 @@ bool CalibrationWizard::Find(const QImage& image, std::vector<QPointF>* corners)
   cv::Mat grey;
   cv::cvtColor(mat, grey, cv::COLOR_RGB2GRAY);
   std::vector<cv::Point2f> found;
-  const bool ok = cv::findChessboardCorners(
-      grey, cv::Size(columns_->value(), rows_->value()), found,
-      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+  const bool ok =
+      cv::findChessboardCorners(grey, cv::Size(columns_->value(), rows_->value()), found,
+                                cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
   if (!ok) return false;
   for (const cv::Point2f& p : found) corners->push_back(QPointF(p.x, p.y));
   return true;
@@ -177,8 +176,8 @@ void CalibrationWizard::Redraw() {
       p.drawEllipse(corners_[v][i] / d * 1.0, 3, 3);
     }
     p.end();
-    image_labels_[v]->setPixmap(QPixmap::fromImage(shown).scaled(image_labels_[v]->size(), Qt::KeepAspectRatio,
-                                                                 Qt::SmoothTransformation));
+    image_labels_[v]->setPixmap(
+        QPixmap::fromImage(shown).scaled(image_labels_[v]->size(), Qt::KeepAspectRatio, Qt::SmoothTransformation));
   }
 }
 

@@ -5,10 +5,10 @@
 #pragma once
 
 #include <QDialog>
+#include <QDoubleSpinBox>
 #include <QLabel>
 #include <QPushButton>
 #include <QSpinBox>
-#include <QDoubleSpinBox>
 #include <QTemporaryDir>
 #include <QTextEdit>
 #include <QTimer>

@@ -93,8 +93,8 @@ void ExpressionChart::SetPresets(const std::vector<std::string>& names) {
   y_axis_->setTickInterval(0.25);
 }
 
-void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest,
-                                double margin, bool may_redraw) {
+void ExpressionChart::AddSample(double time_s, const std::vector<double>& distances, int nearest, double margin,
+                                bool may_redraw) {
   if (distances.size() != names_.size()) return;
   // Seconds since the first sample of this source (frame times are steady-clock seconds).
   if (origin_s_ < 0.0 || time_s < origin_s_) {
@@ -149,9 +149,7 @@ void ExpressionChart::Restart() {
   estimate_->setText(tr("Estimate: —"));
 }
 
-int ExpressionChart::points_in(int series) const {
-  return static_cast<int>(series_.at(series)->count());
-}
+int ExpressionChart::points_in(int series) const { return static_cast<int>(series_.at(series)->count()); }
 
 double ExpressionChart::NiceCeiling(double value) {
   if (!(value > 0.0) || !std::isfinite(value)) return 1.0;
@@ -177,8 +175,10 @@ void ExpressionChart::Redraw() {
   const double span = samples_.back().time_s - samples_.front().time_s;
   const double expected = span > 0.0 ? static_cast<double>(n - 1) / span * window_s_ : static_cast<double>(n);
   const double per_curve = thin_step_ > 0 ? expected / static_cast<double>(thin_step_) : 0.0;
-  if (thin_step_ <= 0 || per_curve > 1.25 * static_cast<double>(wanted) || per_curve < 0.75 * static_cast<double>(wanted)) {
-    thin_step_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(expected / static_cast<double>(wanted))));
+  if (thin_step_ <= 0 || per_curve > 1.25 * static_cast<double>(wanted) ||
+      per_curve < 0.75 * static_cast<double>(wanted)) {
+    thin_step_ =
+        std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(expected / static_cast<double>(wanted))));
   }
   const std::int64_t step = thin_step_;
   const double now = samples_.back().time_s;

@@ -6,7 +6,6 @@
 
 #include <QChartView>
 #include <QElapsedTimer>
-#include <functional>
 #include <QLabel>
 #include <QLineSeries>
 #include <QTimer>
@@ -14,6 +13,7 @@
 #include <QWidget>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <string>
 #include <vector>
 

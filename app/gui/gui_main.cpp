@@ -2,8 +2,8 @@
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QDockWidget>
-#include <QFile>
 #include <QElapsedTimer>
+#include <QFile>
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -24,8 +24,8 @@
 #include "calibration_wizard.h"
 #include "main_window.h"
 #include "muscle_editor.h"
-#include "tracking_panel.h"
 #include "source_dialog.h"
+#include "tracking_panel.h"
 #include "util/process_stats.h"
 
 namespace {
@@ -118,8 +118,7 @@ int main(int argc, char** argv) {
   parser.setApplicationDescription("Live stereo marker capture and muscle-driven face animation.");
   parser.addHelpOption();
   parser.addVersionOption();
-  QCommandLineOption face_opt("face", "Face: default, geoface, geoface:DIR or a face path.", "FACE",
-                              "default");
+  QCommandLineOption face_opt("face", "Face: default, geoface, geoface:DIR or a face path.", "FACE", "default");
   QCommandLineOption demo_opt("demo",
                               "Start on the built-in default: the default head and the synthetic "
                               "performer running the six expressions at 60 frames/s.");
@@ -142,8 +141,7 @@ int main(int argc, char** argv) {
                                 "Face mesh detail: auto (a reduced mesh when OpenGL runs in software), "
                                 "full or reduced.",
                                 "DETAIL");
-  QCommandLineOption shot_opt("screenshot", "Save the whole window (or --panel) to FILE before quitting.",
-                              "FILE");
+  QCommandLineOption shot_opt("screenshot", "Save the whole window (or --panel) to FILE before quitting.", "FILE");
   QCommandLineOption panel_opt("panel",
                                "What --screenshot saves: window, cameras, expressions, muscles, "
                                "source (the source dialog) or calibration (the wizard).",
@@ -179,10 +177,11 @@ int main(int argc, char** argv) {
                                 "[ADDRESS:]PORT");
   QCommandLineOption takes_opt("takes", "With --remote-control: the folder of the takes (each a session).", "DIR",
                                "facecap-takes");
-  parser.addOptions({face_opt, demo_opt, source_opt, calib_opt, fps_opt, webcam_opt, expression_opt, view_opt,
-                     muscles_opt, wire_opt, detail_opt, shot_opt, panel_opt, overlays_opt, select_opt, quit_opt,
-                     measure_opt, report_opt, trace_opt, size_opt, no_settings_opt, dock_opt, edit_opt, motion_opt,
-                     find_opt, osc_opt, vmc_opt, map_opt, livelink_opt, remote_opt, takes_opt});
+  parser.addOptions({face_opt,     demo_opt,    source_opt,  calib_opt,  fps_opt,   webcam_opt, expression_opt,
+                     view_opt,     muscles_opt, wire_opt,    detail_opt, shot_opt,  panel_opt,  overlays_opt,
+                     select_opt,   quit_opt,    measure_opt, report_opt, trace_opt, size_opt,   no_settings_opt,
+                     dock_opt,     edit_opt,    motion_opt,  find_opt,   osc_opt,   vmc_opt,    map_opt,
+                     livelink_opt, remote_opt,  takes_opt});
   parser.process(app);
 
   const bool scripted = parser.isSet(shot_opt) || parser.isSet(measure_opt) || parser.isSet(no_settings_opt);
@@ -295,50 +294,50 @@ int main(int argc, char** argv) {
       app.ResetProfile();
       *rss_start = facecap::ResidentSetKb();
     });
-    QTimer::singleShot(static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, &app, rss_start, seconds, report] {
-      window.StopFrameTrace();  // its lines end with the frames the report counts
-      const facecap::LiveMeasurement& m = window.measurement();
-      const facecap::WorkerStats w = window.worker()->stats();
-      QJsonObject o;
-      o["seconds"] = seconds;
-      o["source"] = "synthetic performer, default head, six expressions";
-      o["frames_processed"] = static_cast<double>(w.frames);
-      o["frames_shown"] = static_cast<double>(m.frames_shown);
-      o["frames_painted"] = static_cast<double>(m.frames_painted);
-      o["viewport_draws_total"] = static_cast<double>(window.viewport()->frames_drawn());  // since start
-      o["results_dropped"] = static_cast<double>(w.dropped_results);
-      o["source_frames_skipped"] = static_cast<double>(w.source_overrun);
-      o["queue_depth_max"] = w.mailbox_depth_max;
-      o["queue_depth_final"] = w.mailbox_depth;
-      o["capture_fps"] = w.capture_fps;
-      o["latency_ms_p50"] = m.latency.Percentile(0.5);
-      o["latency_ms_p99"] = m.latency.Percentile(0.99);
-      o["latency_ms_max"] = m.latency.max_ms();
-      o["latency_samples"] = static_cast<double>(m.latency.count());
-      const std::pair<const char*, const facecap::LatencyHistogram*> stages[] = {
-          {"process", &m.process}, {"deliver", &m.deliver}, {"wait_paint", &m.wait_paint},
-          {"draw", &m.draw}};
-      QJsonObject breakdown;
-      for (const auto& [name, h] : stages) {
-        breakdown[name] = QJsonObject{{"p50", h->Percentile(0.5)}, {"p99", h->Percentile(0.99)}};
-      }
-      o["latency_stages_ms"] = breakdown;
-      o["gui_thread_events"] = app.ProfileJson(seconds);
-      o["rss_kb_start"] = static_cast<double>(*rss_start);
-      o["rss_kb_end"] = static_cast<double>(facecap::ResidentSetKb());
-      o["window_size"] = QString("%1x%2").arg(window.width()).arg(window.height());
-      o["viewport_size"] = QString("%1x%2").arg(window.viewport()->width()).arg(window.viewport()->height());
-      o["gl_renderer"] = window.viewport()->renderer();
-      o["skin_triangles_drawn"] = window.viewport()->skin_triangles_drawn();
-      QFile file(report);
-      if (!file.open(QIODevice::WriteOnly) || file.write(QJsonDocument(o).toJson()) < 0) {
-        std::fprintf(stderr, "facecap: cannot write the report %s\n", qPrintable(report));
-        QApplication::exit(1);
-        return;
-      }
-      std::printf("%s", QJsonDocument(o).toJson().constData());
-      QApplication::quit();
-    });
+    QTimer::singleShot(
+        static_cast<int>((3.0 + seconds) * 1000.0), &window, [&window, &app, rss_start, seconds, report] {
+          window.StopFrameTrace();  // its lines end with the frames the report counts
+          const facecap::LiveMeasurement& m = window.measurement();
+          const facecap::WorkerStats w = window.worker()->stats();
+          QJsonObject o;
+          o["seconds"] = seconds;
+          o["source"] = "synthetic performer, default head, six expressions";
+          o["frames_processed"] = static_cast<double>(w.frames);
+          o["frames_shown"] = static_cast<double>(m.frames_shown);
+          o["frames_painted"] = static_cast<double>(m.frames_painted);
+          o["viewport_draws_total"] = static_cast<double>(window.viewport()->frames_drawn());  // since start
+          o["results_dropped"] = static_cast<double>(w.dropped_results);
+          o["source_frames_skipped"] = static_cast<double>(w.source_overrun);
+          o["queue_depth_max"] = w.mailbox_depth_max;
+          o["queue_depth_final"] = w.mailbox_depth;
+          o["capture_fps"] = w.capture_fps;
+          o["latency_ms_p50"] = m.latency.Percentile(0.5);
+          o["latency_ms_p99"] = m.latency.Percentile(0.99);
+          o["latency_ms_max"] = m.latency.max_ms();
+          o["latency_samples"] = static_cast<double>(m.latency.count());
+          const std::pair<const char*, const facecap::LatencyHistogram*> stages[] = {
+              {"process", &m.process}, {"deliver", &m.deliver}, {"wait_paint", &m.wait_paint}, {"draw", &m.draw}};
+          QJsonObject breakdown;
+          for (const auto& [name, h] : stages) {
+            breakdown[name] = QJsonObject{{"p50", h->Percentile(0.5)}, {"p99", h->Percentile(0.99)}};
+          }
+          o["latency_stages_ms"] = breakdown;
+          o["gui_thread_events"] = app.ProfileJson(seconds);
+          o["rss_kb_start"] = static_cast<double>(*rss_start);
+          o["rss_kb_end"] = static_cast<double>(facecap::ResidentSetKb());
+          o["window_size"] = QString("%1x%2").arg(window.width()).arg(window.height());
+          o["viewport_size"] = QString("%1x%2").arg(window.viewport()->width()).arg(window.viewport()->height());
+          o["gl_renderer"] = window.viewport()->renderer();
+          o["skin_triangles_drawn"] = window.viewport()->skin_triangles_drawn();
+          QFile file(report);
+          if (!file.open(QIODevice::WriteOnly) || file.write(QJsonDocument(o).toJson()) < 0) {
+            std::fprintf(stderr, "facecap: cannot write the report %s\n", qPrintable(report));
+            QApplication::exit(1);
+            return;
+          }
+          std::printf("%s", QJsonDocument(o).toJson().constData());
+          QApplication::quit();
+        });
   }
 
   if (parser.isSet(quit_opt)) {

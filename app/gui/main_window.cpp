@@ -18,20 +18,20 @@
 #include <QStyle>
 #include <QToolBar>
 #include <QVBoxLayout>
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 
 #include "calibration_wizard.h"
-#include "sticker_calibration.h"
-#include "performer_calibration.h"
 #include "capture/camera_stream.h"
 #include "gltf/gltf_export.h"
 #include "muscle/presets.h"
 #include "muscle_editor.h"
+#include "performer_calibration.h"
 #include "source_dialog.h"
+#include "sticker_calibration.h"
 #include "tracking_panel.h"
 #include "util/error.h"
 
@@ -59,7 +59,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     last_source_error_ = message;
     status_source_->setText(tr("no capture"));
     ShowError(tr("Capture source"), tr("%1\n\nThe application keeps running; pick another source with "
-                                       "Capture ▸ Source…").arg(message));
+                                       "Capture ▸ Source…")
+                                        .arg(message));
     emit SourceStatusChanged(false, message);
   });
   connect(worker_, &PipelineWorker::Notice, this,
@@ -152,8 +153,7 @@ void MainWindow::BuildUi() {
   connect(front, &QAction::triggered, this, [this] { viewport_->SetView(FaceViewport::View::kFront); });
   auto* three_quarter = tools->addAction(tr("¾"));
   three_quarter->setToolTip(tr("Three-quarter view"));
-  connect(three_quarter, &QAction::triggered, this,
-          [this] { viewport_->SetView(FaceViewport::View::kThreeQuarter); });
+  connect(three_quarter, &QAction::triggered, this, [this] { viewport_->SetView(FaceViewport::View::kThreeQuarter); });
   auto* side = tools->addAction(tr("Side"));
   connect(side, &QAction::triggered, this, [this] { viewport_->SetView(FaceViewport::View::kSide); });
   tools->addSeparator();
@@ -183,8 +183,9 @@ void MainWindow::BuildUi() {
   follow_action_->setCheckable(true);
   follow_action_->setChecked(true);
   follow_action_->setObjectName("follow_action");
-  follow_action_->setToolTip(tr("Show the solved face of the live capture (moving a slider poses "
-                                "the face by hand and turns this off)"));
+  follow_action_->setToolTip(
+      tr("Show the solved face of the live capture (moving a slider poses "
+         "the face by hand and turns this off)"));
   connect(follow_action_, &QAction::toggled, this, &MainWindow::SetFollowCapture);
 
   // Right: presets above the DOF sliders.
@@ -310,8 +311,8 @@ void MainWindow::BuildMenus() {
     if (!path.isEmpty() && OpenScript(path)) SetPlaying(true);
   });
   file->addAction(tr("&Export script…"), this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, tr("Export muscle script"), "performance.fcs",
-                                                      tr("Muscle scripts (*.fcs)"));
+    const QString path =
+        QFileDialog::getSaveFileName(this, tr("Export muscle script"), "performance.fcs", tr("Muscle scripts (*.fcs)"));
     if (path.isEmpty()) return;
     const QString error = ExportScript(path);
     if (error.isEmpty()) {
@@ -323,15 +324,15 @@ void MainWindow::BuildMenus() {
   file->addAction(record_action_);
   file->addSeparator();
   file->addAction(tr("Save marker &template…"), this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, tr("Save marker template"), "template.json",
-                                                      tr("Templates (*.json)"));
+    const QString path =
+        QFileDialog::getSaveFileName(this, tr("Save marker template"), "template.json", tr("Templates (*.json)"));
     if (path.isEmpty()) return;
     const QString error = SaveTemplate(path);
     if (!error.isEmpty()) ShowError(tr("Save template"), error);
   });
   file->addAction(tr("Load marker template…"), this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, tr("Load marker template"), QString(),
-                                                      tr("Templates (*.json)"));
+    const QString path =
+        QFileDialog::getOpenFileName(this, tr("Load marker template"), QString(), tr("Templates (*.json)"));
     if (path.isEmpty()) return;
     const QString error = LoadTemplate(path);
     if (!error.isEmpty()) ShowError(tr("Load template"), error);
@@ -355,8 +356,7 @@ void MainWindow::BuildMenus() {
   });
   file->addAction(tr("Save &presets…"), this, [this] {
     if (!loaded_) return;
-    const QString path = QFileDialog::getSaveFileName(this, tr("Save presets"), "presets.json",
-                                                      tr("Presets (*.json)"));
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save presets"), "presets.json", tr("Presets (*.json)"));
     if (path.isEmpty()) return;
     try {
       SavePresets(loaded_->presets, loaded_->face, path.toStdString());
@@ -413,7 +413,8 @@ void MainWindow::BuildMenus() {
     if (on) {
       tracking_panel_->raise();
       statusBar()->showMessage(tr("Brush on a camera view: left-drag over a sticker, right-drag over "
-                                  "background; the tracking dock retrains its colour predicate."), 8000);
+                                  "background; the tracking dock retrains its colour predicate."),
+                               8000);
     }
   });
   connect(stereo_view_, &StereoView::brushed, this, [this](int view, const QVector<QPoint>& pixels, bool positive) {
@@ -446,14 +447,15 @@ void MainWindow::BuildMenus() {
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About facecap"), this, [this] {
-    QMessageBox::about(this, tr("About facecap"),
-                       tr("<b>facecap %1</b><p>Live stereo marker capture and muscle-driven face "
-                          "animation, after Woodward et al. 2017.</p><p>Capture ▸ Source… picks "
-                          "the cameras; the synthetic performer runs without any.</p>"
-                          "<p>OpenGL: %2; the face is drawn with %3 triangles.</p>")
-                           .arg(QApplication::applicationVersion(),
-                                viewport_->renderer().isEmpty() ? tr("not started") : viewport_->renderer().toHtmlEscaped())
-                           .arg(viewport_->skin_triangles_drawn()));
+    QMessageBox::about(
+        this, tr("About facecap"),
+        tr("<b>facecap %1</b><p>Live stereo marker capture and muscle-driven face "
+           "animation, after Woodward et al. 2017.</p><p>Capture ▸ Source… picks "
+           "the cameras; the synthetic performer runs without any.</p>"
+           "<p>OpenGL: %2; the face is drawn with %3 triangles.</p>")
+            .arg(QApplication::applicationVersion(),
+                 viewport_->renderer().isEmpty() ? tr("not started") : viewport_->renderer().toHtmlEscaped())
+            .arg(viewport_->skin_triangles_drawn()));
   });
 }
 
@@ -469,8 +471,7 @@ bool MainWindow::OpenFace(const QString& spec) {
     loaded = std::make_unique<LoadedFace>(LoadFace(spec.toStdString()));
   } catch (const std::exception& e) {
     ShowError(tr("Cannot open face"),
-              tr("The face \"%1\" could not be opened:\n\n%2\n\nThe current face stays open.")
-                  .arg(spec, e.what()));
+              tr("The face \"%1\" could not be opened:\n\n%2\n\nThe current face stays open.").arg(spec, e.what()));
     return false;
   }
   SetPlaying(false);
@@ -533,8 +534,7 @@ void MainWindow::AddEditDocks(QDockWidget* beside) {
   tracking_panel_ = new TrackingPanel(this);
   // Both panels are taller than a laptop screen leaves them: they scroll, so the window still
   // fits the screen (unscrolled, they made its minimum height 1139 px).
-  for (QDockWidget* dock : {static_cast<QDockWidget*>(muscle_editor_),
-                            static_cast<QDockWidget*>(tracking_panel_)}) {
+  for (QDockWidget* dock : {static_cast<QDockWidget*>(muscle_editor_), static_cast<QDockWidget*>(tracking_panel_)}) {
     QWidget* body = dock->widget();
     auto* scroll = new QScrollArea;
     scroll->setWidgetResizable(true);
@@ -582,14 +582,13 @@ void MainWindow::ShowError(const QString& title, const QString& text) {
 }
 
 void MainWindow::ChooseFaceFile() {
-  const QString path = QFileDialog::getOpenFileName(
-      this, tr("Open face"), QString(), tr("Faces (face.json *.obj *.ply *.off);;All files (*)"));
+  const QString path = QFileDialog::getOpenFileName(this, tr("Open face"), QString(),
+                                                    tr("Faces (face.json *.obj *.ply *.off);;All files (*)"));
   if (!path.isEmpty()) OpenFace(path);
 }
 
 void MainWindow::ChooseGltfFile() {
-  const QString path = QFileDialog::getSaveFileName(this, tr("Export glTF"), QString(),
-                                                    tr("Binary glTF (*.glb)"));
+  const QString path = QFileDialog::getSaveFileName(this, tr("Export glTF"), QString(), tr("Binary glTF (*.glb)"));
   if (!path.isEmpty()) ExportGltf(path.endsWith(".glb") ? path : path + ".glb");
 }
 
@@ -674,13 +673,14 @@ void MainWindow::PollRemoteControl() {
     QMetaObject::invokeMethod(worker_, &PipelineWorker::StopRecording, Qt::QueuedConnection);
     if (c.kind != RemoteCommand::Kind::kRecordStart) continue;
     // Not over a take on disk, nor over the ones under way or asked for (not yet on disk).
-    const QString folder = QString::fromStdString(
-        NewTakeFolder(std::filesystem::absolute(remote_takes_.toStdString()), c.slate, c.take,
-                      {remote_take_.toStdString(), remote_next_.toStdString()})
-            .string());
+    const QString folder =
+        QString::fromStdString(NewTakeFolder(std::filesystem::absolute(remote_takes_.toStdString()), c.slate, c.take,
+                                             {remote_take_.toStdString(), remote_next_.toStdString()})
+                                   .string());
     remote_next_ = folder;
     // The worker records once the stop above has run: the queue keeps their order.
-    QMetaObject::invokeMethod(worker_, [w = worker_, folder] { w->StartRecording(folder); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        worker_, [w = worker_, folder] { w->StartRecording(folder); }, Qt::QueuedConnection);
   }
   for (const std::string& n : remote_->Notices()) statusBar()->showMessage(QString::fromStdString(n), 6000);
 }
@@ -700,14 +700,15 @@ void MainWindow::OpenSource(const SourceRequest& request) {
   take_clock_.invalidate();
   last_frame_.reset();
   chart_->Restart();
-  status_source_->setText(tr("opening %1…").arg(request.kind == SourceRequest::Kind::kSynthetic
-                                                   ? tr("the synthetic performer")
-                                                   : request.spec));
+  status_source_->setText(
+      tr("opening %1…")
+          .arg(request.kind == SourceRequest::Kind::kSynthetic ? tr("the synthetic performer") : request.spec));
   if (pause_action_->isChecked()) pause_action_->setChecked(false);
   SetFollowCapture(true);
   SetPlaying(false);
   const SourceRequest copy = request_;
-  QMetaObject::invokeMethod(worker_, [w = worker_, copy] { w->Open(copy); }, Qt::QueuedConnection);
+  QMetaObject::invokeMethod(
+      worker_, [w = worker_, copy] { w->Open(copy); }, Qt::QueuedConnection);
 }
 
 void MainWindow::StopSource() {
@@ -828,7 +829,8 @@ void MainWindow::ShowFrameDetails() {
     const QSignalBlocker block(timeline_);
     timeline_->setValue(static_cast<int>(frame->position));
     const double fps = frame->fps > 0 ? frame->fps : 30.0;
-    timeline_label_->setText(tr("  %1 / %2 s  ").arg(frame->position / fps, 0, 'f', 1).arg(frame->length / fps, 0, 'f', 1));
+    timeline_label_->setText(
+        tr("  %1 / %2 s  ").arg(frame->position / fps, 0, 'f', 1).arg(frame->length / fps, 0, 'f', 1));
   } else if (frame->length == 0) {
     timeline_->setEnabled(false);
     timeline_label_->setText(tr("  live  "));
@@ -915,21 +917,19 @@ void MainWindow::UpdateStatus() {
                                  .arg(recent_latency_.Quantile(0.5), 0, 'f', 1)
                                  .arg(recent_latency_.Quantile(0.99), 0, 'f', 1));
   }
-  status_latency_->setToolTip(
-      tr("From the end of a camera frame to its face on the screen, over the last 10 s.\n"
-         "Since the source opened: p50 %1 / p99 %2 / max %3 ms over %4 frames.")
-          .arg(measurement_.latency.Percentile(0.5), 0, 'f', 1)
-          .arg(measurement_.latency.Percentile(0.99), 0, 'f', 1)
-          .arg(measurement_.latency.max_ms(), 0, 'f', 1)
-          .arg(measurement_.latency.count()));
+  status_latency_->setToolTip(tr("From the end of a camera frame to its face on the screen, over the last 10 s.\n"
+                                 "Since the source opened: p50 %1 / p99 %2 / max %3 ms over %4 frames.")
+                                  .arg(measurement_.latency.Percentile(0.5), 0, 'f', 1)
+                                  .arg(measurement_.latency.Percentile(0.99), 0, 'f', 1)
+                                  .arg(measurement_.latency.max_ms(), 0, 'f', 1)
+                                  .arg(measurement_.latency.count()));
   if (last_frame_) {
     const FrameRecord& r = last_frame_->record;
     const int total = static_cast<int>(r.lost.size());
     int tracked = 0;
     for (bool lost : r.lost) tracked += !lost;
     status_markers_->setText(tr("markers %1/%2").arg(tracked).arg(total));
-    status_ik_->setText(r.neutral_ready ? tr("IK %1 mm").arg(r.ik.residual_mm, 0, 'f', 2)
-                                        : tr("capturing neutral…"));
+    status_ik_->setText(r.neutral_ready ? tr("IK %1 mm").arg(r.ik.residual_mm, 0, 'f', 2) : tr("capturing neutral…"));
   }
 }
 
@@ -944,14 +944,15 @@ void MainWindow::ToggleRecording(bool on) {
     record_action_->setChecked(false);
     return;
   }
-  QMetaObject::invokeMethod(worker_, [w = worker_, dir] { w->StartRecording(dir); }, Qt::QueuedConnection);
+  QMetaObject::invokeMethod(
+      worker_, [w = worker_, dir] { w->StartRecording(dir); }, Qt::QueuedConnection);
 }
 
 void MainWindow::StorePreset() {
   if (!loaded_) return;
   bool ok = false;
-  const QString name = QInputDialog::getText(this, tr("Store preset"), tr("Name of the preset:"),
-                                             QLineEdit::Normal, tr("my_expression"), &ok)
+  const QString name = QInputDialog::getText(this, tr("Store preset"), tr("Name of the preset:"), QLineEdit::Normal,
+                                             tr("my_expression"), &ok)
                            .trimmed();
   if (!ok || name.isEmpty()) return;
   if (name.contains(' ')) {
@@ -959,12 +960,14 @@ void MainWindow::StorePreset() {
     return;
   }
   loaded_->presets.Set(name.toStdString(), dofs_);
-  statusBar()->showMessage(tr("Stored the current DOFs as preset \"%1\" (File ▸ Save presets… writes them)").arg(name), 8000);
+  statusBar()->showMessage(tr("Stored the current DOFs as preset \"%1\" (File ▸ Save presets… writes them)").arg(name),
+                           8000);
 }
 
 QString MainWindow::OnWorker(const std::function<QString()>& call) {
   QString result;
-  QMetaObject::invokeMethod(worker_, [&] { result = call(); }, Qt::BlockingQueuedConnection);
+  QMetaObject::invokeMethod(
+      worker_, [&] { result = call(); }, Qt::BlockingQueuedConnection);
   return result;
 }
 
@@ -976,8 +979,7 @@ QString MainWindow::SaveTemplate(const QString& path) {
 
 StickerCalibration* MainWindow::OpenStickerCalibration() {
   if (sticker_calibration_ == nullptr) {
-    sticker_calibration_ =
-        new StickerCalibration(TemplateForFace(loaded_->face), tracking_panel_->predicate(), this);
+    sticker_calibration_ = new StickerCalibration(TemplateForFace(loaded_->face), tracking_panel_->predicate(), this);
     connect(this, &MainWindow::FrameShown, sticker_calibration_, &StickerCalibration::SetFrame);
     // The dialog reads the frames as captured while it collects (as brushing does).
     connect(sticker_calibration_, &StickerCalibration::CollectingChanged, this, [this](bool on) {
@@ -1039,10 +1041,11 @@ QString MainWindow::LoadTemplate(const QString& path) {
   performer_path_ = QFileInfo(path).dir().filePath("performer.json");
   if (QFileInfo::exists(performer_path_)) {
     const QString performer_error = LoadPerformer(performer_path_);
-    statusBar()->showMessage(performer_error.isEmpty()
-                                 ? tr("Loaded the template and the performer beside it (%1)").arg(performer_path_)
-                                 : tr("Loaded the template; the performer beside it was not used: %1").arg(performer_error),
-                             10000);
+    statusBar()->showMessage(
+        performer_error.isEmpty()
+            ? tr("Loaded the template and the performer beside it (%1)").arg(performer_path_)
+            : tr("Loaded the template; the performer beside it was not used: %1").arg(performer_error),
+        10000);
   }
   return {};
 }

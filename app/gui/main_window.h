@@ -25,8 +25,6 @@
 
 #include "dof_panel.h"
 #include "expression_chart.h"
-#include "util/latency_histogram.h"
-#include "util/recent_values.h"
 #include "muscle/deformer.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
@@ -36,6 +34,8 @@
 #include "stream/live_link_face.h"
 #include "stream/osc_streamer.h"
 #include "stream/remote_control.h"
+#include "util/latency_histogram.h"
+#include "util/recent_values.h"
 
 namespace facecap {
 
@@ -45,7 +45,7 @@ class StickerCalibration;
 class TrackingPanel;
 // Frame-to-face figures since the source was opened (or since ResetMeasurement()).
 struct LiveMeasurement {
-  std::uint64_t frames_shown = 0;   // results taken from the worker and handed to the viewport
+  std::uint64_t frames_shown = 0;    // results taken from the worker and handed to the viewport
   std::uint64_t frames_painted = 0;  // of those, painted (a newer one may replace one unpainted)
   LatencyHistogram latency;          // painted − captured, ms
   // Where it goes, ms: capture → result published by the worker → taken by the GUI thread →

@@ -21,7 +21,10 @@ class MuscleEditCommand : public QUndoCommand {
  public:
   MuscleEditCommand(MuscleEditor* editor, std::vector<std::pair<int, Muscle>> before,
                     std::vector<std::pair<int, Muscle>> after, int merge_key, const QString& text)
-      : QUndoCommand(text), editor_(editor), before_(std::move(before)), after_(std::move(after)),
+      : QUndoCommand(text),
+        editor_(editor),
+        before_(std::move(before)),
+        after_(std::move(after)),
         merge_key_(merge_key) {}
 
   void undo() override { editor_->SetMuscles(before_); }
@@ -127,8 +130,9 @@ MuscleEditor::MuscleEditor(QWidget* parent) : QDockWidget(tr("Muscle editor"), p
   preview_ = new QSlider(Qt::Horizontal);
   preview_->setObjectName("preview_slider");
   preview_->setRange(0, 100);
-  preview_->setToolTip(tr("Contract the selected muscle (percent of its maximum) to see its "
-                          "effect while editing"));
+  preview_->setToolTip(
+      tr("Contract the selected muscle (percent of its maximum) to see its "
+         "effect while editing"));
   preview_value_ = new QLabel;
   preview_value_->setMinimumWidth(48);
   connect(preview_, &QSlider::valueChanged, this, &MuscleEditor::EmitPreview);
@@ -199,13 +203,12 @@ void MuscleEditor::SetFace(FaceModel* face, FaceViewport* viewport) {
         SelectMuscle(m);
         ++drag_serial_;
       });
-      connect(viewport_, &FaceViewport::HandleDragged, this,
-              [this](int m, int h, const Eigen::Vector3d& p) {
-                if (!face_ || m < 0 || m >= static_cast<int>(face_->rig.muscles.size())) return;
-                Muscle edited = face_->rig.muscles[m];
-                MoveMuscleHandle(&edited, h, p);
-                ApplyEdit(m, edited, drag_serial_);
-              });
+      connect(viewport_, &FaceViewport::HandleDragged, this, [this](int m, int h, const Eigen::Vector3d& p) {
+        if (!face_ || m < 0 || m >= static_cast<int>(face_->rig.muscles.size())) return;
+        Muscle edited = face_->rig.muscles[m];
+        MoveMuscleHandle(&edited, h, p);
+        ApplyEdit(m, edited, drag_serial_);
+      });
     }
   }
   face_ = face;
@@ -249,8 +252,10 @@ int MuscleEditor::TwinOf(int muscle) const {
     std::string other = m.name;
     char& side = other[other.size() - 1];
     if (other[other.size() - 2] == '_') {
-      if (side == 'L' || side == 'l') side = side == 'L' ? 'R' : 'r';
-      else if (side == 'R' || side == 'r') side = side == 'R' ? 'L' : 'l';
+      if (side == 'L' || side == 'l')
+        side = side == 'L' ? 'R' : 'r';
+      else if (side == 'R' || side == 'r')
+        side = side == 'R' ? 'L' : 'l';
       if (other != m.name) twin = face_->rig.MuscleIndex(other);
     }
   }
@@ -280,10 +285,10 @@ bool MuscleEditor::ApplyEdit(int muscle, const Muscle& edited, int merge_key) {
   const QString text = twin >= 0 ? tr("edit %1 and its twin").arg(QString::fromStdString(edited.name))
                                  : tr("edit %1").arg(QString::fromStdString(edited.name));
   undo_.push(new MuscleEditCommand(this, std::move(before), std::move(after), merge_key, text));
-  ShowMessage(twin >= 0 ? tr("Edited %1 and, mirrored, %2.")
-                              .arg(QString::fromStdString(edited.name),
-                                   QString::fromStdString(face_->rig.muscles[twin].name))
-                        : tr("Edited %1.").arg(QString::fromStdString(edited.name)),
+  ShowMessage(twin >= 0
+                  ? tr("Edited %1 and, mirrored, %2.")
+                        .arg(QString::fromStdString(edited.name), QString::fromStdString(face_->rig.muscles[twin].name))
+                  : tr("Edited %1.").arg(QString::fromStdString(edited.name)),
               false);
   return true;
 }
@@ -316,13 +321,13 @@ void MuscleEditor::RefreshFields() {
   const Muscle& m = face_->rig.muscles[selected_];
   const bool linear = m.type == MuscleType::kLinear;
   const int twin = TwinOf(selected_);
-  kind_->setText(QStringLiteral("%1 — %2").arg(QString::fromStdString(m.name),
-                                                linear ? tr("linear") : tr("ellipsoid")));
+  kind_->setText(
+      QStringLiteral("%1 — %2").arg(QString::fromStdString(m.name), linear ? tr("linear") : tr("ellipsoid")));
   const QString twin_text =
       twin >= 0 ? tr("Twin: %1").arg(QString::fromStdString(face_->rig.muscles[twin].name)) : tr("No twin");
-  where_->setText(linear ? tr("Origin %1 (red), insertion %2 (yellow). %3")
-                               .arg(Vec(m.origin), Vec(m.insertion), twin_text)
-                         : tr("Centre %1 (red), axis tips yellow. %2").arg(Vec(m.centre), twin_text));
+  where_->setText(linear
+                      ? tr("Origin %1 (red), insertion %2 (yellow). %3").arg(Vec(m.origin), Vec(m.insertion), twin_text)
+                      : tr("Centre %1 (red), axis tips yellow. %2").arg(Vec(m.centre), twin_text));
   linear_box_->setVisible(linear);
   ellipsoid_box_->setVisible(!linear);
   const double scale = linear ? m.rf : m.semi_axes.mean();
@@ -344,20 +349,38 @@ void MuscleEditor::FieldEdited(int field) {
   Muscle m = face_->rig.muscles[selected_];
   const double v = fields_[field]->value();
   switch (field) {
-    case kZone: m.zone_rad = v / kRadToDeg; break;
-    case kRs: m.rs = v; break;
-    case kRf: m.rf = v; break;
-    case kLx: m.semi_axes.x() = v; break;
-    case kLy: m.semi_axes.y() = v; break;
-    case kLz: m.semi_axes.z() = v; break;
-    case kFalloff: m.falloff_start = v; break;
-    case kMin: m.min = v; break;
-    case kMax: m.max = v; break;
-    default: return;
+    case kZone:
+      m.zone_rad = v / kRadToDeg;
+      break;
+    case kRs:
+      m.rs = v;
+      break;
+    case kRf:
+      m.rf = v;
+      break;
+    case kLx:
+      m.semi_axes.x() = v;
+      break;
+    case kLy:
+      m.semi_axes.y() = v;
+      break;
+    case kLz:
+      m.semi_axes.z() = v;
+      break;
+    case kFalloff:
+      m.falloff_start = v;
+      break;
+    case kMin:
+      m.min = v;
+      break;
+    case kMax:
+      m.max = v;
+      break;
+    default:
+      return;
   }
   if (m.min > m.max) {
-    ShowMessage(tr("The contraction minimum (%1) must not exceed the maximum (%2).").arg(m.min).arg(m.max),
-                true);
+    ShowMessage(tr("The contraction minimum (%1) must not exceed the maximum (%2).").arg(m.min).arg(m.max), true);
     RefreshFields();
     return;
   }
@@ -402,8 +425,7 @@ bool MuscleEditor::LoadMuscles(const QString& path) {
     MuscleRig rig = LoadMuscleRig(path.toStdString(), face_->VertexCount());
     face_->rig = std::move(rig);
   } catch (const std::exception& e) {
-    ShowMessage(tr("Cannot load the muscles (the current ones stay): %1").arg(QString::fromUtf8(e.what())),
-                true);
+    ShowMessage(tr("Cannot load the muscles (the current ones stay): %1").arg(QString::fromUtf8(e.what())), true);
     return false;
   }
   const int keep = selected_;
@@ -416,15 +438,16 @@ bool MuscleEditor::LoadMuscles(const QString& path) {
 
 void MuscleEditor::Save() {
   QString start;
-  if (face_ && !face_->source_dir.empty()) start = QString::fromStdString((face_->source_dir / "muscles.json").string());
-  const QString path = QFileDialog::getSaveFileName(this, tr("Save muscles"), start,
-                                                    tr("Muscles (*.json);;All files (*)"));
+  if (face_ && !face_->source_dir.empty())
+    start = QString::fromStdString((face_->source_dir / "muscles.json").string());
+  const QString path =
+      QFileDialog::getSaveFileName(this, tr("Save muscles"), start, tr("Muscles (*.json);;All files (*)"));
   if (!path.isEmpty()) SaveMuscles(path);
 }
 
 void MuscleEditor::Load() {
-  const QString path = QFileDialog::getOpenFileName(this, tr("Load muscles"), QString(),
-                                                    tr("Muscles (*.json);;All files (*)"));
+  const QString path =
+      QFileDialog::getOpenFileName(this, tr("Load muscles"), QString(), tr("Muscles (*.json);;All files (*)"));
   if (!path.isEmpty()) LoadMuscles(path);
 }
 

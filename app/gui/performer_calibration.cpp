@@ -29,9 +29,10 @@ PerformerCalibration::PerformerCalibration(QWidget* parent, double ready_s, doub
     : QDialog(parent), ready_s_(ready_s), hold_s_(hold_s) {
   setWindowTitle(tr("Calibrate performer"));
   auto* layout = new QVBoxLayout(this);
-  auto* intro = new QLabel(tr("A short range-of-motion take: hold each pose while its time runs out. "
-                              "facecap then fits how this performer's face moves (gains and skin motion the "
-                              "face model lacks) and solves with it from then on."));
+  auto* intro =
+      new QLabel(tr("A short range-of-motion take: hold each pose while its time runs out. "
+                    "facecap then fits how this performer's face moves (gains and skin motion the "
+                    "face model lacks) and solves with it from then on."));
   intro->setWordWrap(true);
   layout->addWidget(intro);
   prompt_ = new QLabel(tr("Capture the neutral face first, then press Start."));

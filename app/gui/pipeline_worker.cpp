@@ -26,8 +26,7 @@ QImage ToDisplay(const Image& image, int d) {
     case PixelFormat::kUyvy: {
       const cv::Mat src(image.height, image.width, CV_8UC2, const_cast<std::uint8_t*>(image.data.data()),
                         static_cast<size_t>(image.stride));
-      cv::cvtColor(src, bgra, image.format == PixelFormat::kYuyv ? cv::COLOR_YUV2BGRA_YUYV
-                                                                 : cv::COLOR_YUV2BGRA_UYVY);
+      cv::cvtColor(src, bgra, image.format == PixelFormat::kYuyv ? cv::COLOR_YUV2BGRA_YUYV : cv::COLOR_YUV2BGRA_UYVY);
       break;
     }
     case PixelFormat::kBgr: {
@@ -159,8 +158,9 @@ void PipelineWorker::Open(const SourceRequest& request) {
       }
       if (calibration.empty()) {
         rig_ = StereoRig::PaperDefault();
-        warnings << tr("No calibration given: using the paper's rig (640×480, f = 770 px, 150 mm "
-                       "vertical baseline). Calibrate with Tools ▸ Calibration wizard.");
+        warnings << tr(
+            "No calibration given: using the paper's rig (640×480, f = 770 px, 150 mm "
+            "vertical baseline). Calibrate with Tools ▸ Calibration wizard.");
       } else {
         rig_ = StereoRig::Load(calibration);
       }
@@ -173,8 +173,8 @@ void PipelineWorker::Open(const SourceRequest& request) {
     // The synthetic webcams' rolling shutter is known: the tracker brings each row back to the
     // frame's instant (docs/method.md "Unsynchronised cameras").
     if (request.kind == SourceRequest::Kind::kSynthetic) po.tracker.readout_ms = request.webcam.readout_ms;
-    pipeline_ = std::make_unique<Pipeline>(face_.get(), rig_, ColourPredicate::DefaultBlue(),
-                                           TemplateForFace(face_->face), po);
+    pipeline_ =
+        std::make_unique<Pipeline>(face_.get(), rig_, ColourPredicate::DefaultBlue(), TemplateForFace(face_->face), po);
     {
       const std::lock_guard lock(mutex_);
       source_ = std::move(source);
@@ -234,9 +234,8 @@ void PipelineWorker::Step() {
     } catch (const std::exception& e) {
       const auto summary = writer_->Close();
       writer_.reset();
-      emit RecordingChanged(false, tr("Recording stopped: %1 (%2 frames kept)")
-                                       .arg(QString::fromUtf8(e.what()))
-                                       .arg(summary.frames));
+      emit RecordingChanged(
+          false, tr("Recording stopped: %1 (%2 frames kept)").arg(QString::fromUtf8(e.what())).arg(summary.frames));
     }
   }
   FrameRecord record;
@@ -304,8 +303,8 @@ void PipelineWorker::Publish(const StereoFrame& frame, FrameRecord record) {
     stats_.skew_ms = static_cast<double>(s.last_skew_ns) / 1e6;
     stats_.dropped_camera = s.dropped_left + s.dropped_right + s.unpaired_left + s.unpaired_right;
     if (now - fps_window_start_ns_ >= 1'000'000'000) {
-      stats_.capture_fps = static_cast<double>(fps_window_frames_) * 1e9 /
-                           static_cast<double>(now - fps_window_start_ns_);
+      stats_.capture_fps =
+          static_cast<double>(fps_window_frames_) * 1e9 / static_cast<double>(now - fps_window_start_ns_);
       fps_window_start_ns_ = now;
       fps_window_frames_ = 0;
     }
@@ -341,8 +340,9 @@ void PipelineWorker::ResetScript() {
 
 QString PipelineWorker::ExportScript(const QString& path) {
   if (solved_.times.empty()) {
-    return tr("No solved DOFs yet: capture a performer (the DOFs are solved once the neutral "
-              "reference has been captured).");
+    return tr(
+        "No solved DOFs yet: capture a performer (the DOFs are solved once the neutral "
+        "reference has been captured).");
   }
   try {
     Script out = solved_;
@@ -381,8 +381,7 @@ void PipelineWorker::StopRecording() {
   const QString folder = QString::fromStdString(writer_->folder().string());
   writer_.reset();
   emit RecordingChanged(false, summary.failed
-                                   ? tr("Recording ended with an error: %1")
-                                         .arg(QString::fromStdString(summary.error))
+                                   ? tr("Recording ended with an error: %1").arg(QString::fromStdString(summary.error))
                                    : tr("Recorded %1 frames to %2").arg(summary.frames).arg(folder));
 }
 
@@ -448,8 +447,9 @@ QString PipelineWorker::LoadPerformer(const QString& path) {
 QString PipelineWorker::SaveRbf(const QString& path) {
   if (!pipeline_) return tr("No pipeline is running: open a capture source first.");
   if (pipeline_->marker_map().empty()) {
-    return tr("No RBF map yet: the neutral reference is captured during the first second of "
-              "tracking; wait until the status bar says the DOFs are solved.");
+    return tr(
+        "No RBF map yet: the neutral reference is captured during the first second of "
+        "tracking; wait until the status bar says the DOFs are solved.");
   }
   try {
     RbfFile file{pipeline_->marker_map(), face_->face.name, {}};

@@ -41,21 +41,21 @@ struct SourceRequest {
 
 // One processed frame as the GUI shows it.
 struct LiveFrame {
-  std::int64_t capture_ns = 0;   // steady clock (MonotonicNowNs) when the frame was captured
+  std::int64_t capture_ns = 0;  // steady clock (MonotonicNowNs) when the frame was captured
   std::int64_t published_ns = 0;
-  std::int64_t position = -1;    // frame index in a seekable source, else −1
-  std::int64_t length = 0;       // frames in a seekable source, else 0
-  double fps = 0.0;              // the source's nominal rate (for the timeline)
+  std::int64_t position = -1;  // frame index in a seekable source, else −1
+  std::int64_t length = 0;     // frames in a seekable source, else 0
+  double fps = 0.0;            // the source's nominal rate (for the timeline)
   // A live source (cameras, the synthetic performer): its frames are stamped on the steady clock
   // when captured, so frame→face is a latency. A recording's stamps are its own: no latency.
   bool live = false;
-  QImage left, right;            // RGB32 for display, `decimation` × smaller than the frames
+  QImage left, right;  // RGB32 for display, `decimation` × smaller than the frames
   int decimation = 1;
-  QImage left_mask, right_mask;  // the colour predicate (when asked for), same size
+  QImage left_mask, right_mask;            // the colour predicate (when asked for), same size
   std::shared_ptr<const StereoFrame> raw;  // the frame as captured (when asked for: brushing)
   FrameRecord record;
-  StereoRig rig;                 // the calibration the frame was processed with
-  Eigen::Matrix3Xd positions;    // the solved face, deformed
+  StereoRig rig;               // the calibration the frame was processed with
+  Eigen::Matrix3Xd positions;  // the solved face, deformed
   std::vector<Eigen::Isometry3d> eyes;
 };
 
@@ -66,10 +66,10 @@ struct WorkerStats {
   std::uint64_t source_overrun = 0;   // frames the source skipped because the worker was late
   int mailbox_depth = 0;              // results waiting for the GUI (0 or 1 by construction)
   int mailbox_depth_max = 0;
-  double capture_fps = 0.0;           // measured over the last second
-  double process_ms = 0.0;            // pipeline time of the last frame
+  double capture_fps = 0.0;  // measured over the last second
+  double process_ms = 0.0;   // pipeline time of the last frame
   double skew_ms = 0.0;
-  std::uint64_t dropped_camera = 0;   // dropped / unpaired by the cameras
+  std::uint64_t dropped_camera = 0;  // dropped / unpaired by the cameras
 };
 
 class PipelineWorker : public QObject {
@@ -136,7 +136,7 @@ class PipelineWorker : public QObject {
   std::unique_ptr<Pipeline> pipeline_;
   StereoRig rig_;
   std::unique_ptr<SessionWriter> writer_;
-  Script solved_;                 // solved DOFs, for ExportScript
+  Script solved_;  // solved DOFs, for ExportScript
   std::int64_t script_origin_ns_ = -1;
   bool keep_all_ = false;
 

@@ -21,8 +21,7 @@ namespace {
 enum Kind { kSynthetic, kChessboard, kV4l2, kDc1394, kSession, kVideos };
 }
 
-QLineEdit* SourceDialog::PathEdit(const QString& object_name, bool folder, const QString& filter,
-                                  QWidget** row) {
+QLineEdit* SourceDialog::PathEdit(const QString& object_name, bool folder, const QString& filter, QWidget** row) {
   *row = new QWidget;
   auto* h = new QHBoxLayout(*row);
   h->setContentsMargins(0, 0, 0, 0);
@@ -39,8 +38,7 @@ QLineEdit* SourceDialog::PathEdit(const QString& object_name, bool folder, const
   return edit;
 }
 
-SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
-    : QDialog(parent), face_(current.face) {
+SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent) : QDialog(parent), face_(current.face) {
   setWindowTitle(tr("Capture source"));
   setObjectName("source_dialog");
   auto* layout = new QVBoxLayout(this);
@@ -89,8 +87,9 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   const WebcamOptions& w = current.webcam;
   camera_offset_ = spin("camera_offset", -50.0, 50.0, w.right_offset_ms, tr(" ms"), 1);
   camera_offset_->setSpecialValueText({});
-  camera_offset_->setToolTip(tr("The right camera's clock ahead of the left's (unsynchronised webcams: up to "
-                                "half a frame)"));
+  camera_offset_->setToolTip(
+      tr("The right camera's clock ahead of the left's (unsynchronised webcams: up to "
+         "half a frame)"));
   jpeg_quality_ = new QSpinBox;
   jpeg_quality_->setObjectName("jpeg_quality");
   jpeg_quality_->setRange(0, 100);
@@ -109,8 +108,9 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   lens_k1_ = spin("lens_k1", -0.5, 0.5, current.lens_k1, {}, 2);
   lens_k1_->setSingleStep(0.05);
   lens_k1_->setSpecialValueText({});
-  lens_k1_->setToolTip(tr("Radial lens distortion k1 (OpenCV's model; a webcam's wide lens: -0.2), in the rig's "
-                          "calibration too"));
+  lens_k1_->setToolTip(
+      tr("Radial lens distortion k1 (OpenCV's model; a webcam's wide lens: -0.2), in the rig's "
+         "calibration too"));
   synth_form->addRow(tr("Webcams: clock offset"), camera_offset_);
   synth_form->addRow(tr("Motion-JPEG quality"), jpeg_quality_);
   synth_form->addRow(tr("Auto exposure / white balance"), auto_controls_);
@@ -180,7 +180,10 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent)
   int kind = current.kind == SourceRequest::Kind::kChessboard ? kChessboard : kSynthetic;
   if (current.kind == SourceRequest::Kind::kSpec) {
     const QString& s = current.spec;
-    kind = s.startsWith("v4l2") ? kV4l2 : s.startsWith("dc1394") ? kDc1394 : s.startsWith("session:") ? kSession : kVideos;
+    kind = s.startsWith("v4l2")       ? kV4l2
+           : s.startsWith("dc1394")   ? kDc1394
+           : s.startsWith("session:") ? kSession
+                                      : kVideos;
     if (kind == kSession) session_->setText(s.mid(8));
   }
   kinds_->button(kind)->setChecked(true);
@@ -226,7 +229,7 @@ void SourceDialog::UpdateEnabled() {
   synth_noise_->setEnabled(id == kSynthetic);
   performance_->setEnabled(id == kSynthetic);
   for (QWidget* w : std::initializer_list<QWidget*>{camera_offset_, jpeg_quality_, auto_controls_, readout_, exposure_,
-                                                     defocus_, lens_k1_}) {
+                                                    defocus_, lens_k1_}) {
     w->setEnabled(id == kSynthetic);
   }
   v4l2_left_->setEnabled(id == kV4l2);

@@ -25,8 +25,7 @@ class SourceDialog : public QDialog {
  private:
   void ListDevices();
   void UpdateEnabled();
-  QLineEdit* PathEdit(const QString& object_name, bool folder, const QString& filter,
-                      QWidget** row);
+  QLineEdit* PathEdit(const QString& object_name, bool folder, const QString& filter, QWidget** row);
 
   QButtonGroup* kinds_ = nullptr;
   QDoubleSpinBox* synth_fps_ = nullptr;

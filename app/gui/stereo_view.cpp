@@ -12,9 +12,7 @@ namespace {
 
 constexpr double kGap = 4.0;
 
-QSizeF FullSize(const LiveFrame& f) {
-  return QSizeF(f.left.width() * f.decimation, f.left.height() * f.decimation);
-}
+QSizeF FullSize(const LiveFrame& f) { return QSizeF(f.left.width() * f.decimation, f.left.height() * f.decimation); }
 
 }  // namespace
 
@@ -42,7 +40,10 @@ void StereoView::SetFrame(std::shared_ptr<const LiveFrame> frame) {
       double w = box.width() * 1.9, h = box.height() * 1.6;
       const QSizeF full = FullSize(*frame_);
       const double aspect = full.width() / full.height();
-      if (w / h < aspect) w = h * aspect; else h = w / aspect;
+      if (w / h < aspect)
+        w = h * aspect;
+      else
+        h = w / aspect;
       QRectF target(c.x() - w / 2, c.y() - h / 2, w, h);
       QRectF& r = face_rect_[v];
       // Smoothed so head motion does not shake the crop.
@@ -51,8 +52,7 @@ void StereoView::SetFrame(std::shared_ptr<const LiveFrame> frame) {
       } else {
         const double a = 0.15;
         r = QRectF(r.x() + a * (target.x() - r.x()), r.y() + a * (target.y() - r.y()),
-                   r.width() + a * (target.width() - r.width()),
-                   r.height() + a * (target.height() - r.height()));
+                   r.width() + a * (target.width() - r.width()), r.height() + a * (target.height() - r.height()));
       }
     }
   }
@@ -147,8 +147,8 @@ void StereoView::PaintView(QPainter& p, int view) {
     font.setPointSizeF(std::round(2.0 * std::clamp(scale * 2.0, 6.5, 8.5)) / 2.0);
     p.setFont(font);
     std::vector<Label>& labels = labels_[view];  // per view: the two crops may differ in scale
-    if (overlays_.labels && (font.pointSizeF() != labels_point_size_[view] ||
-                             static_cast<int>(labels.size()) != template_.size())) {
+    if (overlays_.labels &&
+        (font.pointSizeF() != labels_point_size_[view] || static_cast<int>(labels.size()) != template_.size())) {
       labels.clear();
       for (const auto& m : template_.markers) {
         QString name = QString::fromStdString(m.name);
@@ -187,10 +187,9 @@ void StereoView::PaintView(QPainter& p, int view) {
         const Label& label = labels[i];
         const QSizeF size = label.size;
         // Right, left, above, below the marker: the first place free of other labels.
-        const QPointF candidates[] = {c + QPointF(r + 2, -size.height() / 2),
-                                      c + QPointF(-r - 2 - size.width(), -size.height() / 2),
-                                      c + QPointF(-size.width() / 2, -r - 1 - size.height()),
-                                      c + QPointF(-size.width() / 2, r + 1)};
+        const QPointF candidates[] = {
+            c + QPointF(r + 2, -size.height() / 2), c + QPointF(-r - 2 - size.width(), -size.height() / 2),
+            c + QPointF(-size.width() / 2, -r - 1 - size.height()), c + QPointF(-size.width() / 2, r + 1)};
         QRectF box;
         double least = 1e18;
         for (const QPointF& at : candidates) {

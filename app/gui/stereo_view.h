@@ -8,8 +8,8 @@
 #pragma once
 
 #include <QImage>
-#include <QVector>
 #include <QStaticText>
+#include <QVector>
 #include <QWidget>
 #include <memory>
 
@@ -39,12 +39,24 @@ class StereoView : public QWidget {
     for (auto& l : labels_) l.clear();
     update();
   }
-  void SetOverlays(const Overlays& overlays) { overlays_ = overlays; update(); }
+  void SetOverlays(const Overlays& overlays) {
+    overlays_ = overlays;
+    update();
+  }
   const Overlays& overlays() const { return overlays_; }
-  void SetZoomToFace(bool on) { zoom_to_face_ = on; update(); }
-  void SetSelectedMarker(int marker) { selected_ = marker; update(); }
+  void SetZoomToFace(bool on) {
+    zoom_to_face_ = on;
+    update();
+  }
+  void SetSelectedMarker(int marker) {
+    selected_ = marker;
+    update();
+  }
   int selected_marker() const { return selected_; }
-  void SetBrushMode(bool on) { brush_mode_ = on; setCursor(on ? Qt::CrossCursor : Qt::ArrowCursor); }
+  void SetBrushMode(bool on) {
+    brush_mode_ = on;
+    setCursor(on ? Qt::CrossCursor : Qt::ArrowCursor);
+  }
   bool brush_mode() const { return brush_mode_; }
   void SetBrushRadius(int image_px) { brush_radius_ = image_px < 0 ? 0 : image_px; }
   const std::shared_ptr<const LiveFrame>& frame() const { return frame_; }
@@ -68,7 +80,7 @@ class StereoView : public QWidget {
   void mouseReleaseEvent(QMouseEvent* event) override;
 
  private:
-  QRectF ViewRect(int view) const;  // where view `view` is drawn in the widget
+  QRectF ViewRect(int view) const;    // where view `view` is drawn in the widget
   QRectF SourceRect(int view) const;  // the image region shown (full-resolution pixels)
   void PaintView(QPainter& p, int view);
   void AddBrush(int view, const QPointF& widget_pos);

@@ -1,12 +1,12 @@
 #include "sticker_calibration.h"
 
+#include <Eigen/Geometry>
 #include <QButtonGroup>
 #include <QFileDialog>
 #include <QFormLayout>
 #include <QHBoxLayout>
 #include <QThread>
 #include <QVBoxLayout>
-#include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
 
@@ -30,10 +30,10 @@ StickerCalibration::StickerCalibration(MarkerTemplate templ, ColourPredicate pre
   setWindowTitle(tr("Calibrate from the stickers"));
   setObjectName("sticker_calibration");
   auto* layout = new QVBoxLayout(this);
-  auto* intro = new QLabel(
-      tr("No chessboard needed: with the stickers on, sit where you will perform and, once started, "
-         "turn and nod your head slowly (left and right, up and down) until the bar is full. The "
-         "pose between the cameras is fitted from the stickers both cameras see."));
+  auto* intro =
+      new QLabel(tr("No chessboard needed: with the stickers on, sit where you will perform and, once started, "
+                    "turn and nod your head slowly (left and right, up and down) until the bar is full. The "
+                    "pose between the cameras is fitted from the stickers both cameras see."));
   intro->setWordWrap(true);
   layout->addWidget(intro);
 
@@ -78,8 +78,8 @@ StickerCalibration::StickerCalibration(MarkerTemplate templ, ColourPredicate pre
   auto* scale_group = new QButtonGroup(this);
   scale_group->addButton(by_stickers_);
   scale_group->addButton(by_baseline_);
-  form->addRow(tr("Scale: measured"),
-               Row({by_stickers_, sticker_a_, new QLabel(tr("and")), sticker_b_, sticker_mm_, by_baseline_, baseline_}));
+  form->addRow(tr("Scale: measured"), Row({by_stickers_, sticker_a_, new QLabel(tr("and")), sticker_b_, sticker_mm_,
+                                           by_baseline_, baseline_}));
   layout->addLayout(form);
 
   progress_ = new QProgressBar;
@@ -106,8 +106,8 @@ StickerCalibration::StickerCalibration(MarkerTemplate templ, ColourPredicate pre
   connect(start_, &QPushButton::clicked, this, &StickerCalibration::Start);
   connect(close, &QPushButton::clicked, this, &QDialog::close);
   connect(save_, &QPushButton::clicked, this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, tr("Save calibration"), "calib.yml",
-                                                      tr("OpenCV YAML (*.yml *.yaml)"));
+    const QString path =
+        QFileDialog::getSaveFileName(this, tr("Save calibration"), "calib.yml", tr("OpenCV YAML (*.yml *.yaml)"));
     if (path.isEmpty()) return;
     const QString error = SaveTo(path);
     report_->setText(error.isEmpty() ? report_->text() + tr("\nSaved to %1").arg(path) : error);
@@ -157,10 +157,12 @@ void StickerCalibration::SetFrame(std::shared_ptr<const LiveFrame> frame) {
   const BlobDetector detector(&predicate_);
   Image scratch;
   StereoBlobs b;
-  for (const Blob& blob : DetectAsTracked(detector, frame->raw->left.image, &scratch, ChromaSampling::kHalfHorizontal)) {
+  for (const Blob& blob :
+       DetectAsTracked(detector, frame->raw->left.image, &scratch, ChromaSampling::kHalfHorizontal)) {
     b.left.emplace_back(blob.x, blob.y);
   }
-  for (const Blob& blob : DetectAsTracked(detector, frame->raw->right.image, &scratch, ChromaSampling::kHalfHorizontal)) {
+  for (const Blob& blob :
+       DetectAsTracked(detector, frame->raw->right.image, &scratch, ChromaSampling::kHalfHorizontal)) {
     b.right.emplace_back(blob.x, blob.y);
   }
   frames_.push_back(std::move(b));

@@ -210,7 +210,8 @@ void BrushView::mouseReleaseEvent(QMouseEvent* event) {
 // ---------------------------------------------------------------------------------------------
 
 TrackingPanel::TrackingPanel(QWidget* parent)
-    : QDockWidget(tr("Tracking set-up"), parent), predicate_(ColourPredicate::DefaultBlue()),
+    : QDockWidget(tr("Tracking set-up"), parent),
+      predicate_(ColourPredicate::DefaultBlue()),
       rig_(StereoRig::PaperDefault()) {
   setObjectName("tracking_panel");
   setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
@@ -258,8 +259,9 @@ void TrackingPanel::BuildUi() {
   brush_->setObjectName("brush_view");
   connect(brush_, &BrushView::brushed, this, &TrackingPanel::AddBrushSamples);
   pl->addWidget(brush_, 1);
-  auto* help = new QLabel(tr("Left-drag: sticker colour · right-drag: exclude · wheel: zoom. "
-                             "Accepted pixels are magenta."));
+  auto* help =
+      new QLabel(tr("Left-drag: sticker colour · right-drag: exclude · wheel: zoom. "
+                    "Accepted pixels are magenta."));
   help->setWordWrap(true);
   pl->addWidget(help);
   predicate_status_ = new QLabel;
@@ -279,14 +281,14 @@ void TrackingPanel::BuildUi() {
   });
   auto* psave = new QPushButton(tr("Save…"));
   connect(psave, &QPushButton::clicked, this, [this] {
-    const QString p = QFileDialog::getSaveFileName(this, tr("Save colour predicate"), "predicate.json",
-                                                   tr("Predicate (*.json)"));
+    const QString p =
+        QFileDialog::getSaveFileName(this, tr("Save colour predicate"), "predicate.json", tr("Predicate (*.json)"));
     if (!p.isEmpty()) SavePredicate(p);
   });
   auto* pload = new QPushButton(tr("Load…"));
   connect(pload, &QPushButton::clicked, this, [this] {
-    const QString p = QFileDialog::getOpenFileName(this, tr("Load colour predicate"), QString(),
-                                                   tr("Predicate (*.json)"));
+    const QString p =
+        QFileDialog::getOpenFileName(this, tr("Load colour predicate"), QString(), tr("Predicate (*.json)"));
     if (!p.isEmpty()) LoadPredicate(p);
   });
   prow->addWidget(reset);
@@ -308,8 +310,9 @@ void TrackingPanel::BuildUi() {
   bind_button_ = new QPushButton(tr("Bind: click the face"));
   bind_button_->setCheckable(true);
   bind_button_->setObjectName("bind_button");
-  bind_button_->setToolTip(tr("Then click a vertex on the face in the 3-D view to bind the selected "
-                              "marker to it"));
+  bind_button_->setToolTip(
+      tr("Then click a vertex on the face in the 3-D view to bind the selected "
+         "marker to it"));
   trow->addWidget(init);
   trow->addWidget(find);
   trow->addWidget(bind_button_);
@@ -339,14 +342,14 @@ void TrackingPanel::BuildUi() {
   auto* tsave_row = new QHBoxLayout;
   auto* tsave = new QPushButton(tr("Save template…"));
   connect(tsave, &QPushButton::clicked, this, [this] {
-    const QString p = QFileDialog::getSaveFileName(this, tr("Save marker template"), "template.json",
-                                                   tr("Template (*.json)"));
+    const QString p =
+        QFileDialog::getSaveFileName(this, tr("Save marker template"), "template.json", tr("Template (*.json)"));
     if (!p.isEmpty()) SaveTemplate(p);
   });
   auto* tload = new QPushButton(tr("Load template…"));
   connect(tload, &QPushButton::clicked, this, [this] {
-    const QString p = QFileDialog::getOpenFileName(this, tr("Load marker template"), QString(),
-                                                   tr("Template (*.json)"));
+    const QString p =
+        QFileDialog::getOpenFileName(this, tr("Load marker template"), QString(), tr("Template (*.json)"));
     if (!p.isEmpty()) LoadTemplate(p);
   });
   tsave_row->addStretch(1);
@@ -365,10 +368,10 @@ void TrackingPanel::BuildUi() {
   countdown_->setPrefix(tr("countdown "));
   countdown_->setSuffix(tr(" s"));
   capture_button_ = new QPushButton(tr("Capture neutral"));
-  capture_button_->setToolTip(tr("After the countdown, hold a neutral face still; captures with "
-                                 "too much marker motion are rejected and restarted"));
-  connect(capture_button_, &QPushButton::clicked, this,
-          [this] { StartNeutralCapture(countdown_->value()); });
+  capture_button_->setToolTip(
+      tr("After the countdown, hold a neutral face still; captures with "
+         "too much marker motion are rejected and restarted"));
+  connect(capture_button_, &QPushButton::clicked, this, [this] { StartNeutralCapture(countdown_->value()); });
   nrow->addWidget(countdown_);
   nrow->addWidget(capture_button_, 1);
   nl->addLayout(nrow);
@@ -379,14 +382,14 @@ void TrackingPanel::BuildUi() {
   auto* rrow = new QHBoxLayout;
   auto* rsave = new QPushButton(tr("Save RBF…"));
   connect(rsave, &QPushButton::clicked, this, [this] {
-    const QString p = QFileDialog::getSaveFileName(this, tr("Save RBF coefficients"), "rbf.json",
-                                                   tr("RBF coefficients (*.json)"));
+    const QString p =
+        QFileDialog::getSaveFileName(this, tr("Save RBF coefficients"), "rbf.json", tr("RBF coefficients (*.json)"));
     if (!p.isEmpty()) SaveRbfFile(p);
   });
   auto* rload = new QPushButton(tr("Load RBF…"));
   connect(rload, &QPushButton::clicked, this, [this] {
-    const QString p = QFileDialog::getOpenFileName(this, tr("Load RBF coefficients"), QString(),
-                                                   tr("RBF coefficients (*.json)"));
+    const QString p =
+        QFileDialog::getOpenFileName(this, tr("Load RBF coefficients"), QString(), tr("RBF coefficients (*.json)"));
     if (!p.isEmpty()) LoadRbfFile(p);
   });
   rrow->addStretch(1);
@@ -454,9 +457,9 @@ void TrackingPanel::SetFace(LoadedFace* face, FaceViewport* viewport) {
           box = box.isNull() ? QRectF(uv, QSizeF(1, 1)) : box.united(QRectF(uv, QSizeF(1, 1)));
         }
         const double side = 1.4 * std::max(box.width(), box.height());
-        crops_[v] = box.isNull() ? QRectF()
-                                 : QRectF(box.center().x() - 0.65 * side, box.center().y() - 0.5 * side,
-                                          1.3 * side, side);
+        crops_[v] = box.isNull()
+                        ? QRectF()
+                        : QRectF(box.center().x() - 0.65 * side, box.center().y() - 0.5 * side, 1.3 * side, side);
       }
     } catch (const std::exception& e) {
       ShowMessage(tr("No synthetic preview: %1").arg(Error(e)), true);
@@ -615,9 +618,9 @@ void TrackingPanel::TemplateChanged(const QString& what) {
   RefreshTable();
   if (viewport_) viewport_->RigChanged();
   emit MarkersEdited();
-  ShowMessage(had ? tr("%1; capture the neutral again (the old one was made for the old template).").arg(what)
-                  : what + ".",
-              false);
+  ShowMessage(
+      had ? tr("%1; capture the neutral again (the old one was made for the old template).").arg(what) : what + ".",
+      false);
   if (had) neutral_status_->setText(tr("No neutral reference yet"));
 }
 
@@ -653,8 +656,9 @@ bool TrackingPanel::SetAnchor(int marker, bool anchor) {
   }
   template_.markers[marker].anchor = anchor;
   face_->face.rig.markers[marker].role = anchor ? MarkerRole::kAnchor : MarkerRole::kExpression;
-  TemplateChanged(tr("'%1' is %2").arg(QString::fromStdString(template_.markers[marker].name),
-                                         anchor ? tr("an anchor") : tr("an expression marker")));
+  TemplateChanged(tr("'%1' is %2")
+                      .arg(QString::fromStdString(template_.markers[marker].name),
+                           anchor ? tr("an anchor") : tr("an expression marker")));
   return true;
 }
 
@@ -688,9 +692,8 @@ int TrackingPanel::FindMarkers() {
   }
   RefreshPreview();
   const int found = last_found_.initialised ? last_found_.found : 0;
-  ShowMessage(last_found_.initialised
-                  ? tr("Found and labelled %1 of %2 markers.").arg(found).arg(template_.size())
-                  : tr("Template not found: %1").arg(QString::fromStdString(last_found_.status)),
+  ShowMessage(last_found_.initialised ? tr("Found and labelled %1 of %2 markers.").arg(found).arg(template_.size())
+                                      : tr("Template not found: %1").arg(QString::fromStdString(last_found_.status)),
               !last_found_.initialised);
   return found;
 }
@@ -832,8 +835,8 @@ bool TrackingPanel::LoadTemplate(const QString& path) {
                        "; load a template made for this face");
     }
     if (!loaded.face.empty() && loaded.face != f.name) {
-      throw InputError(path.toStdString() + ": the template was made for face '" + loaded.face + "', not '" +
-                       f.name + "'");
+      throw InputError(path.toStdString() + ": the template was made for face '" + loaded.face + "', not '" + f.name +
+                       "'");
     }
     for (const TemplateMarker& m : loaded.markers) {
       if (m.vertex < 0 || m.vertex >= f.VertexCount()) {
@@ -875,9 +878,9 @@ bool TrackingPanel::LoadTemplate(const QString& path) {
   if (rbf_error.isEmpty()) {
     ShowMessage(tr("Loaded the template (%1 markers) from %2.").arg(template_.size()).arg(path), false);
   } else {
-    ShowMessage(tr("Loaded the template from %1, but its neutral cannot make an RBF map (dropped): %2")
-                    .arg(path, rbf_error),
-                true);
+    ShowMessage(
+        tr("Loaded the template from %1, but its neutral cannot make an RBF map (dropped): %2").arg(path, rbf_error),
+        true);
   }
   return true;
 }

@@ -1,7 +1,7 @@
 // C3D marker trajectories: parse; what parses must validate, encode and parse back to the same
 // names and frame count.
-#include "fuzz_target.h"
 #include "interchange/c3d.h"
+#include "fuzz_target.h"
 
 FACECAP_FUZZ_TARGET(c3d) {
   using namespace facecap;

@@ -6,11 +6,9 @@
 
 namespace {
 
-constexpr const char* kNodes =
-    "6\n0 0 0\n-1 0 0\n-1 1 0\n0 1 0\n0 2 0\n-1 2 0.5\n";
+constexpr const char* kNodes = "6\n0 0 0\n-1 0 0\n-1 1 0\n0 1 0\n0 2 0\n-1 2 0.5\n";
 constexpr const char* kPolygons = "3\n1 2 3 4\n4 3 6 5\n1000 1 2 3\n";
-constexpr const char* kMuscles =
-    "1\nL_Zygomatic_Major\n-0.5 0.5 0.2\n-1 1.5 0\n0.3 1.2 20 1.0\n";
+constexpr const char* kMuscles = "1\nL_Zygomatic_Major\n-0.5 0.5 0.2\n-1 1.5 0\n0.3 1.2 20 1.0\n";
 
 void Load(std::string_view faceline, std::string_view index, std::string_view muscle) {
   using namespace facecap::fuzz;

@@ -1,16 +1,15 @@
 // Marker templates (facecap.template) and colour predicates (facecap.predicate): both JSON
 // documents of the tracking module, parsed from the same input, each with a round trip.
+#include "tracking/marker_template.h"
 #include "fuzz_target.h"
 #include "tracking/colour_predicate.h"
-#include "tracking/marker_template.h"
 
 FACECAP_FUZZ_TARGET(marker_template) {
   using namespace facecap;
   using namespace facecap::fuzz;
   const std::string text(data);
   MarkerTemplate markers;
-  if (ParsesOrRejects("fuzz.template.json",
-                      [&] { markers = MarkerTemplate::FromJson(text, "fuzz.template.json"); })) {
+  if (ParsesOrRejects("fuzz.template.json", [&] { markers = MarkerTemplate::FromJson(text, "fuzz.template.json"); })) {
     const std::string again = markers.ToJson();
     MarkerTemplate round;
     if (!ParsesOrRejects("round trip", [&] { round = MarkerTemplate::FromJson(again, "round trip"); })) {

@@ -8,8 +8,7 @@ namespace {
 
 // A two-triangle mesh the fuzzed face.json can name as "mesh.obj" (the real heads are ~1 MB,
 // too slow to load on every input).
-constexpr const char* kTinyMesh =
-    "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 10 10 0\nv 5 5 5\nf 1 2 3\nf 2 4 3\nf 1 5 2\n";
+constexpr const char* kTinyMesh = "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 10 10 0\nv 5 5 5\nf 1 2 3\nf 2 4 3\nf 1 5 2\n";
 
 const facecap::FaceModel& DefaultFace() {
   static const facecap::LoadedFace face = facecap::LoadFace("default");

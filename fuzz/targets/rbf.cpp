@@ -1,6 +1,6 @@
 // RBF coefficient files (facecap.rbf): parse, evaluate at the centres and the origin, round trip.
-#include "fuzz_target.h"
 #include "rbf/rbf.h"
+#include "fuzz_target.h"
 
 FACECAP_FUZZ_TARGET(rbf) {
   using namespace facecap;

@@ -1,8 +1,8 @@
 // The remote control's datagrams (stream/remote_control.h): any bytes a network peer sends are
 // decoded into one OSC message or refused, and a decoded message's arguments are each text, a
 // number or neither.
-#include "fuzz_target.h"
 #include "stream/remote_control.h"
+#include "fuzz_target.h"
 
 FACECAP_FUZZ_TARGET(remote_control) {
   using namespace facecap;

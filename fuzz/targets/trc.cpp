@@ -1,7 +1,7 @@
 // TRC marker trajectories: parse; what parses must validate, encode and parse back to the same
 // names and frame count.
-#include "fuzz_target.h"
 #include "interchange/trc.h"
+#include "fuzz_target.h"
 
 FACECAP_FUZZ_TARGET(trc) {
   using namespace facecap;

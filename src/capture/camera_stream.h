@@ -15,15 +15,15 @@ namespace facecap {
 
 // What a camera is and what it ended up delivering after negotiation.
 struct CameraInfo {
-  std::string device;        // "/dev/video0", "1394:0x0814436100a3b2c1"
-  std::string name;          // card / vendor + model
-  std::string driver;        // "uvcvideo", "libdc1394"
-  std::string bus;           // bus_info / unit
+  std::string device;  // "/dev/video0", "1394:0x0814436100a3b2c1"
+  std::string name;    // card / vendor + model
+  std::string driver;  // "uvcvideo", "libdc1394"
+  std::string bus;     // bus_info / unit
   int width = 0;
   int height = 0;
   PixelFormat format = PixelFormat::kYuyv;  // what Dequeue returns
   std::string native_format;                // the device's own format ("YUYV", "MJPG", "YUV422")
-  double fps = 0.0;                          // the rate the device settled on
+  double fps = 0.0;                         // the rate the device settled on
   std::vector<std::string> warnings;        // settings that could not be made, with reasons
 };
 

@@ -24,8 +24,7 @@ std::string_view CaptureErrorKindName(CaptureErrorKind kind);
 // An InputError (bad or missing input, docs/style.md "Errors") with a kind.
 class CaptureError : public InputError {
  public:
-  CaptureError(CaptureErrorKind kind, const std::string& message)
-      : InputError(message), kind_(kind) {}
+  CaptureError(CaptureErrorKind kind, const std::string& message) : InputError(message), kind_(kind) {}
   CaptureErrorKind kind() const { return kind_; }
 
  private:

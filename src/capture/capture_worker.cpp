@@ -6,14 +6,22 @@ namespace facecap {
 
 std::string_view CaptureEventTypeName(CaptureEvent::Type type) {
   switch (type) {
-    case CaptureEvent::Type::kStarted: return "started";
-    case CaptureEvent::Type::kStopped: return "stopped";
-    case CaptureEvent::Type::kEndOfStream: return "end of stream";
-    case CaptureEvent::Type::kError: return "error";
-    case CaptureEvent::Type::kNotice: return "notice";
-    case CaptureEvent::Type::kRecordingStarted: return "recording started";
-    case CaptureEvent::Type::kRecordingStopped: return "recording stopped";
-    case CaptureEvent::Type::kRecordingFailed: return "recording failed";
+    case CaptureEvent::Type::kStarted:
+      return "started";
+    case CaptureEvent::Type::kStopped:
+      return "stopped";
+    case CaptureEvent::Type::kEndOfStream:
+      return "end of stream";
+    case CaptureEvent::Type::kError:
+      return "error";
+    case CaptureEvent::Type::kNotice:
+      return "notice";
+    case CaptureEvent::Type::kRecordingStarted:
+      return "recording started";
+    case CaptureEvent::Type::kRecordingStopped:
+      return "recording stopped";
+    case CaptureEvent::Type::kRecordingFailed:
+      return "recording failed";
   }
   return "unknown";
 }
@@ -36,8 +44,7 @@ std::string CaptureWorker::Stats::OneLine() const {
   return s.str();
 }
 
-CaptureWorker::CaptureWorker(std::unique_ptr<StereoSource> source, Options options,
-                             EventCallback callback)
+CaptureWorker::CaptureWorker(std::unique_ptr<StereoSource> source, Options options, EventCallback callback)
     : source_(std::move(source)),
       options_(options),
       callback_(std::move(callback)),
@@ -214,8 +221,7 @@ SessionWriter::Summary CaptureWorker::StopRecording() {
               " frames were not recorded because the disk could not keep up"});
   }
   const SessionWriter::Summary summary = writer->Close();
-  Emit({CaptureEvent::Type::kRecordingStopped, std::nullopt,
-        writer->folder().string() + ": " + summary.OneLine()});
+  Emit({CaptureEvent::Type::kRecordingStopped, std::nullopt, writer->folder().string() + ": " + summary.OneLine()});
   return summary;
 }
 

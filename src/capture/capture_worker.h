@@ -27,10 +27,10 @@ namespace facecap {
 class CaptureWorker {
  public:
   struct Options {
-    std::size_t queue_capacity = 4;          // frames for the consumer (drop-oldest)
-    std::size_t record_queue_capacity = 64;  // frames waiting for the disk (~2 s at 30 fps)
+    std::size_t queue_capacity = 4;               // frames for the consumer (drop-oldest)
+    std::size_t record_queue_capacity = 64;       // frames waiting for the disk (~2 s at 30 fps)
     std::chrono::milliseconds poll_timeout{100};  // bounds the latency of Stop()
-    void Check() const;  // throws InputError naming the field
+    void Check() const;                           // throws InputError naming the field
   };
   struct Stats {
     std::uint64_t captured = 0;        // frames taken from the source
@@ -44,8 +44,7 @@ class CaptureWorker {
 
   // Takes ownership of the source; nothing starts before Start().
   CaptureWorker(std::unique_ptr<StereoSource> source, Options options, EventCallback callback = {});
-  explicit CaptureWorker(std::unique_ptr<StereoSource> source)
-      : CaptureWorker(std::move(source), Options{}) {}
+  explicit CaptureWorker(std::unique_ptr<StereoSource> source) : CaptureWorker(std::move(source), Options{}) {}
   ~CaptureWorker();  // Stop() and StopRecording()
   CaptureWorker(const CaptureWorker&) = delete;
   CaptureWorker& operator=(const CaptureWorker&) = delete;

@@ -34,7 +34,7 @@ const Tables& GetTables() {
 
 #if defined(FACECAP_HAVE_SSE42_PATH)
 __attribute__((target("sse4.2"))) std::uint32_t Crc32cSse42(const std::uint8_t* p, std::size_t size,
-                                                             std::uint32_t crc) {
+                                                            std::uint32_t crc) {
   std::uint64_t c = ~crc;
   while (size >= 8) {
     std::uint64_t v;
@@ -70,8 +70,8 @@ std::uint32_t Crc32cPortable(const void* data, std::size_t size, std::uint32_t c
       hi = __builtin_bswap32(hi);
     }
     lo ^= crc;
-    crc = t[7][lo & 0xFFU] ^ t[6][(lo >> 8) & 0xFFU] ^ t[5][(lo >> 16) & 0xFFU] ^ t[4][lo >> 24] ^
-          t[3][hi & 0xFFU] ^ t[2][(hi >> 8) & 0xFFU] ^ t[1][(hi >> 16) & 0xFFU] ^ t[0][hi >> 24];
+    crc = t[7][lo & 0xFFU] ^ t[6][(lo >> 8) & 0xFFU] ^ t[5][(lo >> 16) & 0xFFU] ^ t[4][lo >> 24] ^ t[3][hi & 0xFFU] ^
+          t[2][(hi >> 8) & 0xFFU] ^ t[1][(hi >> 16) & 0xFFU] ^ t[0][hi >> 24];
     p += 8;
     size -= 8;
   }

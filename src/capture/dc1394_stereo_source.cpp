@@ -47,9 +47,9 @@ class Dc1394Bus {
     const dc1394error_t err = ops_.CameraEnumerate(context, &list);
     if (err != DC1394_SUCCESS) {
       ops_.Free(context);
-      throw CaptureError(CaptureErrorKind::kNoDevice,
-                         "IEEE-1394: cannot list the cameras on the bus (" + Dc1394ErrorText(err) +
-                             "); check the cables and that the cameras are powered");
+      throw CaptureError(CaptureErrorKind::kNoDevice, "IEEE-1394: cannot list the cameras on the bus (" +
+                                                          Dc1394ErrorText(err) +
+                                                          "); check the cables and that the cameras are powered");
     }
     guids_.clear();
     for (std::uint32_t i = 0; list && i < list->num; ++i) guids_.push_back(list->ids[i].guid);
@@ -111,18 +111,17 @@ class Dc1394Camera final : public CameraStream {
     if (camera_) return;
     Dc1394Ops& ops = bus_->ops();
     dc1394_t* context = bus_->Open();
-    const std::uint64_t guid =
-        left_ ? bus_->Pick(options_.left_guid, options_.right_guid, "left")
-              : bus_->Pick(options_.right_guid, left_guid_->load(), "right");
+    const std::uint64_t guid = left_ ? bus_->Pick(options_.left_guid, options_.right_guid, "left")
+                                     : bus_->Pick(options_.right_guid, left_guid_->load(), "right");
     if (left_) left_guid_->store(guid);
     info_ = CameraInfo{};
     info_.device = "1394:" + GuidText(guid);
     info_.driver = "libdc1394";
     camera_ = ops.CameraNew(context, guid);
     if (!camera_) {
-      throw CaptureError(CaptureErrorKind::kNoDevice,
-                         info_.device + ": cannot open the camera (it may have been unplugged "
-                                        "or be in use by another program)");
+      throw CaptureError(CaptureErrorKind::kNoDevice, info_.device +
+                                                          ": cannot open the camera (it may have been unplugged "
+                                                          "or be in use by another program)");
     }
     try {
       Configure();
@@ -153,8 +152,7 @@ class Dc1394Camera final : public CameraStream {
       const dc1394error_t err = ops.CaptureDequeue(camera_, DC1394_CAPTURE_POLICY_POLL, &frame);
       if (err != DC1394_SUCCESS) {
         throw CaptureError(CaptureErrorKind::kUnplugged,
-                           info_.device + " (" + info_.name + "): capture failed (" +
-                               Dc1394ErrorText(err) +
+                           info_.device + " (" + info_.name + "): capture failed (" + Dc1394ErrorText(err) +
                                "); the camera was unplugged or the bus was reset — reconnect "
                                "it and restart capture");
       }
@@ -166,9 +164,8 @@ class Dc1394Camera final : public CameraStream {
     const int w = options_width_;
     const int h = options_height_;
     const std::size_t stride = frame->stride ? frame->stride : static_cast<std::size_t>(w) * 2;
-    if (frame->size[0] == static_cast<std::uint32_t>(w) &&
-        frame->size[1] == static_cast<std::uint32_t>(h) && frame->image &&
-        frame->image_bytes >= stride * (h - 1) + static_cast<std::size_t>(w) * 2) {
+    if (frame->size[0] == static_cast<std::uint32_t>(w) && frame->size[1] == static_cast<std::uint32_t>(h) &&
+        frame->image && frame->image_bytes >= stride * (h - 1) + static_cast<std::size_t>(w) * 2) {
       CameraFrame f;
       f.image = Image(w, h, PixelFormat::kUyvy);
       for (int y = 0; y < h; ++y) {
@@ -203,14 +200,12 @@ class Dc1394Camera final : public CameraStream {
  private:
   [[noreturn]] void Fail(const std::string& what, dc1394error_t err,
                          CaptureErrorKind kind = CaptureErrorKind::kDriverError) {
-    throw CaptureError(kind, info_.device + " (" + info_.name + "): " + what + " (" +
-                                 Dc1394ErrorText(err) + ")");
+    throw CaptureError(kind, info_.device + " (" + info_.name + "): " + what + " (" + Dc1394ErrorText(err) + ")");
   }
 
   void Configure() {
     Dc1394Ops& ops = bus_->ops();
-    info_.name = std::string(camera_->vendor ? camera_->vendor : "") + " " +
-                 (camera_->model ? camera_->model : "");
+    info_.name = std::string(camera_->vendor ? camera_->vendor : "") + " " + (camera_->model ? camera_->model : "");
     info_.bus = "unit " + std::to_string(camera_->unit);
     info_.width = options_width_;
     info_.height = options_height_;
@@ -242,39 +237,41 @@ class Dc1394Camera final : public CameraStream {
     for (std::uint32_t i = 0; i < rates.num; ++i) has_rate |= rates.framerates[i] == *rate;
     if (!has_rate) {
       throw CaptureError(CaptureErrorKind::kUnsupportedFormat,
-                         info_.device + " (" + info_.name + "): 640x480 YUV422 at " +
-                             std::to_string(options_.fps) +
+                         info_.device + " (" + info_.name + "): 640x480 YUV422 at " + std::to_string(options_.fps) +
                              " fps is not offered by the camera; choose another IIDC rate");
     }
     if (options_.iso_speed_mbps > 400) {
-      if (auto err = ops.VideoSetOperationMode(camera_, DC1394_OPERATION_MODE_1394B);
-          err != DC1394_SUCCESS) {
+      if (auto err = ops.VideoSetOperationMode(camera_, DC1394_OPERATION_MODE_1394B); err != DC1394_SUCCESS) {
         Fail("cannot switch to 1394b operation for 800 Mb/s (use iso_speed_mbps 400)", err);
       }
     }
     dc1394speed_t speed = DC1394_ISO_SPEED_400;
     switch (options_.iso_speed_mbps) {
-      case 100: speed = DC1394_ISO_SPEED_100; break;
-      case 200: speed = DC1394_ISO_SPEED_200; break;
-      case 800: speed = DC1394_ISO_SPEED_800; break;
-      default: break;
+      case 100:
+        speed = DC1394_ISO_SPEED_100;
+        break;
+      case 200:
+        speed = DC1394_ISO_SPEED_200;
+        break;
+      case 800:
+        speed = DC1394_ISO_SPEED_800;
+        break;
+      default:
+        break;
     }
     if (auto err = ops.VideoSetIsoSpeed(camera_, speed); err != DC1394_SUCCESS) {
       Fail("cannot set ISO speed " + std::to_string(options_.iso_speed_mbps) + " Mb/s", err);
     }
-    if (auto err = ops.VideoSetMode(camera_, DC1394_VIDEO_MODE_640x480_YUV422);
-        err != DC1394_SUCCESS) {
+    if (auto err = ops.VideoSetMode(camera_, DC1394_VIDEO_MODE_640x480_YUV422); err != DC1394_SUCCESS) {
       Fail("cannot set 640x480 YUV422", err, CaptureErrorKind::kUnsupportedFormat);
     }
     if (auto err = ops.VideoSetFramerate(camera_, *rate); err != DC1394_SUCCESS) {
-      Fail("cannot set " + std::to_string(options_.fps) + " fps", err,
-           CaptureErrorKind::kUnsupportedFormat);
+      Fail("cannot set " + std::to_string(options_.fps) + " fps", err, CaptureErrorKind::kUnsupportedFormat);
     }
     auto manual = [&](dc1394feature_t feature, const char* name) {
-      if (auto err = ops.FeatureSetMode(camera_, feature, DC1394_FEATURE_MODE_MANUAL);
-          err != DC1394_SUCCESS) {
-        info_.warnings.push_back(std::string(name) + ": could not be set to manual (" +
-                                 Dc1394ErrorText(err) + "); it stays automatic");
+      if (auto err = ops.FeatureSetMode(camera_, feature, DC1394_FEATURE_MODE_MANUAL); err != DC1394_SUCCESS) {
+        info_.warnings.push_back(std::string(name) + ": could not be set to manual (" + Dc1394ErrorText(err) +
+                                 "); it stays automatic");
       }
     };
     if (options_.manual_exposure) manual(DC1394_FEATURE_EXPOSURE, "exposure");
@@ -283,9 +280,10 @@ class Dc1394Camera final : public CameraStream {
     if (auto err = ops.CaptureSetup(camera_, options_.dma_buffers, DC1394_CAPTURE_FLAGS_DEFAULT);
         err != DC1394_SUCCESS) {
       if (err == DC1394_NO_BANDWIDTH) {
-        Fail("not enough isochronous bandwidth on the bus for this camera; lower the frame "
-             "rate, use 800 Mb/s, or put the cameras on separate 1394 cards",
-             err, CaptureErrorKind::kUnsupportedFormat);
+        Fail(
+            "not enough isochronous bandwidth on the bus for this camera; lower the frame "
+            "rate, use 800 Mb/s, or put the cameras on separate 1394 cards",
+            err, CaptureErrorKind::kUnsupportedFormat);
       }
       Fail("cannot set up DMA capture", err);
     }
@@ -322,8 +320,7 @@ void Dc1394Options::Check() const {
     throw InputError("Dc1394Options.fps: " + std::to_string(fps) +
                      " is not an IIDC rate (1.875, 3.75, 7.5, 15, 30, 60, 120, 240)");
   }
-  if (iso_speed_mbps != 100 && iso_speed_mbps != 200 && iso_speed_mbps != 400 &&
-      iso_speed_mbps != 800) {
+  if (iso_speed_mbps != 100 && iso_speed_mbps != 200 && iso_speed_mbps != 400 && iso_speed_mbps != 800) {
     throw InputError("Dc1394Options.iso_speed_mbps: must be 100, 200, 400 or 800");
   }
   if (dma_buffers < 2 || dma_buffers > 64) {
@@ -358,16 +355,15 @@ std::vector<Dc1394CameraId> EnumerateDc1394Cameras(Dc1394Ops& ops) {
 }
 
 std::unique_ptr<StereoSource> MakeDc1394StereoSource(const Dc1394Options& options,
-                                                     const PairedStereoSource::Options& pairing,
-                                                     Dc1394Ops& ops) {
+                                                     const PairedStereoSource::Options& pairing, Dc1394Ops& ops) {
   options.Check();
   auto bus = std::make_shared<Dc1394Bus>(ops);
   auto left_guid = std::make_shared<std::atomic<std::uint64_t>>(options.left_guid);
   PairedStereoSource::Options paired = pairing;
   paired.pairing.period_ns = static_cast<std::int64_t>(1e9 / options.fps);
-  return std::make_unique<PairedStereoSource>(
-      std::make_unique<Dc1394Camera>(bus, options, true, left_guid),
-      std::make_unique<Dc1394Camera>(bus, options, false, left_guid), paired, "dc1394");
+  return std::make_unique<PairedStereoSource>(std::make_unique<Dc1394Camera>(bus, options, true, left_guid),
+                                              std::make_unique<Dc1394Camera>(bus, options, false, left_guid), paired,
+                                              "dc1394");
 }
 
 }  // namespace facecap

@@ -42,8 +42,8 @@ struct Dc1394Options {
 };
 
 // Nothing is opened until Start(). `ops` must outlive the source.
-std::unique_ptr<StereoSource> MakeDc1394StereoSource(
-    const Dc1394Options& options = {}, const PairedStereoSource::Options& pairing_options = {},
-    Dc1394Ops& ops = SystemDc1394Ops());
+std::unique_ptr<StereoSource> MakeDc1394StereoSource(const Dc1394Options& options = {},
+                                                     const PairedStereoSource::Options& pairing_options = {},
+                                                     Dc1394Ops& ops = SystemDc1394Ops());
 
 }  // namespace facecap

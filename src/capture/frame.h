@@ -20,7 +20,7 @@ struct Image {
   int width = 0;
   int height = 0;
   PixelFormat format = PixelFormat::kYuyv;
-  int stride = 0;                 // bytes per row (≥ width × BytesPerPixel)
+  int stride = 0;                  // bytes per row (≥ width × BytesPerPixel)
   std::vector<std::uint8_t> data;  // stride × height bytes
 
   Image() = default;

@@ -19,9 +19,9 @@ void FramePairer::Options::Check() const {
 
 std::string FramePairer::Stats::OneLine() const {
   std::ostringstream s;
-  s << pairs << " pairs, unpaired left " << unpaired_left << " right " << unpaired_right
-    << ", skew mean " << mean_skew_ns / 1e6 << " ms (|mean| " << mean_abs_skew_ns / 1e6
-    << " ms, max " << static_cast<double>(max_abs_skew_ns) / 1e6 << " ms)";
+  s << pairs << " pairs, unpaired left " << unpaired_left << " right " << unpaired_right << ", skew mean "
+    << mean_skew_ns / 1e6 << " ms (|mean| " << mean_abs_skew_ns / 1e6 << " ms, max "
+    << static_cast<double>(max_abs_skew_ns) / 1e6 << " ms)";
   return s.str();
 }
 
@@ -29,8 +29,8 @@ FramePairer::FramePairer() : FramePairer(Options{}) {}
 
 FramePairer::FramePairer(Options options) : options_(options) {
   options_.Check();
-  tolerance_ns_ = static_cast<std::int64_t>(
-      std::llround(options_.tolerance_periods * static_cast<double>(options_.period_ns)));
+  tolerance_ns_ =
+      static_cast<std::int64_t>(std::llround(options_.tolerance_periods * static_cast<double>(options_.period_ns)));
 }
 
 void FramePairer::Push(CameraSide side, CameraFrame frame) {

@@ -32,11 +32,11 @@ class FramePairer {
 
   struct Stats {
     std::uint64_t pairs = 0;
-    std::uint64_t unpaired_left = 0;   // left frames whose right partner never came
+    std::uint64_t unpaired_left = 0;  // left frames whose right partner never came
     std::uint64_t unpaired_right = 0;
-    std::int64_t last_skew_ns = 0;     // t_right - t_left of the latest pair
+    std::int64_t last_skew_ns = 0;  // t_right - t_left of the latest pair
     std::int64_t max_abs_skew_ns = 0;
-    double mean_skew_ns = 0.0;         // signed mean of t_right - t_left
+    double mean_skew_ns = 0.0;  // signed mean of t_right - t_left
     double mean_abs_skew_ns = 0.0;
     std::string OneLine() const;
   };

@@ -26,8 +26,7 @@ std::vector<std::filesystem::path> ImageFolderSource::ListImages(const std::file
   return files;
 }
 
-ImageFolderSource::ImageFolderSource(std::filesystem::path left_dir, std::filesystem::path right_dir,
-                                     Options options)
+ImageFolderSource::ImageFolderSource(std::filesystem::path left_dir, std::filesystem::path right_dir, Options options)
     : left_dir_(std::move(left_dir)), right_dir_(std::move(right_dir)), options_(options) {
   if (!(options_.fps > 0.0)) throw InputError("ImageFolderSource::Options.fps: must be > 0");
   left_ = ListImages(left_dir_);
@@ -62,14 +61,14 @@ StereoFrame ImageFolderSource::Read(std::size_t k) {
   }
   auto read = [&](const std::filesystem::path& file) {
     const cv::Mat mat = cv::imread(file.string(), cv::IMREAD_COLOR);
-    if (mat.empty()) throw InputError(file.string() + ": cannot read the image (missing, or not an image OpenCV reads)");
+    if (mat.empty())
+      throw InputError(file.string() + ": cannot read the image (missing, or not an image OpenCV reads)");
     if (width_ == 0) {
       width_ = mat.cols;
       height_ = mat.rows;
     } else if (mat.cols != width_ || mat.rows != height_) {
-      throw InputError(file.string() + ": image is " + std::to_string(mat.cols) + "x" +
-                       std::to_string(mat.rows) + ", the sequence started at " +
-                       std::to_string(width_) + "x" + std::to_string(height_));
+      throw InputError(file.string() + ": image is " + std::to_string(mat.cols) + "x" + std::to_string(mat.rows) +
+                       ", the sequence started at " + std::to_string(width_) + "x" + std::to_string(height_));
     }
     return ImageFromMat(mat);
   };
@@ -92,8 +91,8 @@ SourceInfo ImageFolderSource::Info() const {
   info.format = PixelFormat::kBgr;
   info.fps = options_.fps;
   info.frame_count = static_cast<std::int64_t>(left_.size());
-  info.description = "images " + left_dir_.string() + " + " + right_dir_.string() + " (" +
-                     std::to_string(left_.size()) + " pairs)";
+  info.description =
+      "images " + left_dir_.string() + " + " + right_dir_.string() + " (" + std::to_string(left_.size()) + " pairs)";
   return info;
 }
 

@@ -20,8 +20,7 @@ class ImageFolderSource final : public StereoSource {
 
   // Lists both folders now; throws InputError naming the folder when one is missing, holds no
   // images, or the counts differ.
-  ImageFolderSource(std::filesystem::path left_dir, std::filesystem::path right_dir,
-                    Options options);
+  ImageFolderSource(std::filesystem::path left_dir, std::filesystem::path right_dir, Options options);
   ImageFolderSource(std::filesystem::path left_dir, std::filesystem::path right_dir)
       : ImageFolderSource(std::move(left_dir), std::move(right_dir), Options{}) {}
 

@@ -16,8 +16,7 @@ void IndexedStereoSource::Options::Check() const {
   }
 }
 
-IndexedStereoSource::IndexedStereoSource(std::int64_t count, Fetch fetch, SourceInfo info,
-                                         Options options)
+IndexedStereoSource::IndexedStereoSource(std::int64_t count, Fetch fetch, SourceInfo info, Options options)
     : count_(count), fetch_(std::move(fetch)), info_(std::move(info)), options_(options) {
   options_.Check();
   if (count_ <= 0) throw InputError(info_.description + ": the source has no frames");
@@ -35,9 +34,7 @@ void IndexedStereoSource::Start() {
 
 bool IndexedStereoSource::AtEnd() const { return !options_.loop && next_ >= count_; }
 
-void IndexedStereoSource::Seek(std::int64_t frame) {
-  seek_to_ = std::clamp<std::int64_t>(frame, 0, count_ - 1);
-}
+void IndexedStereoSource::Seek(std::int64_t frame) { seek_to_ = std::clamp<std::int64_t>(frame, 0, count_ - 1); }
 
 void IndexedStereoSource::SetPaused(bool paused) { paused_ = paused; }
 
@@ -72,12 +69,12 @@ std::optional<StereoFrame> IndexedStereoSource::Next(std::chrono::milliseconds t
   was_running_ = !paused;
   if (!options_.loop && next_ >= count_) return std::nullopt;
   if (options_.realtime && !show_now) {
-    const auto due_ns = origin_ns_ + static_cast<std::int64_t>(std::llround(
-                                         static_cast<double>(next_ - origin_frame_) * period_ns));
+    const auto due_ns =
+        origin_ns_ + static_cast<std::int64_t>(std::llround(static_cast<double>(next_ - origin_frame_) * period_ns));
     std::int64_t now = MonotonicNowNs();
     if (now < due_ns) {
-      const std::int64_t wait_ns = std::min<std::int64_t>(
-          due_ns - now, std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
+      const std::int64_t wait_ns =
+          std::min<std::int64_t>(due_ns - now, std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
       std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));
       now = MonotonicNowNs();
       if (now < due_ns) return std::nullopt;

@@ -63,9 +63,9 @@ class IndexedStereoSource final : public StereoSource {
   bool was_running_ = false;
   std::int64_t origin_frame_ = 0;  // frame index due at origin_ns_
   std::int64_t origin_ns_ = 0;
-  std::int64_t next_ = 0;          // unwrapped index of the next frame to deliver
+  std::int64_t next_ = 0;  // unwrapped index of the next frame to deliver
   std::int64_t sequence_ = 0;
-  mutable std::mutex mutex_;       // stats_ and notices_
+  mutable std::mutex mutex_;  // stats_ and notices_
   SourceStats stats_;
   std::vector<std::string> notices_;
 };

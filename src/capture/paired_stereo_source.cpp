@@ -12,9 +12,8 @@ void PairedStereoSource::Options::Check() const {
   }
 }
 
-PairedStereoSource::PairedStereoSource(std::unique_ptr<CameraStream> left,
-                                       std::unique_ptr<CameraStream> right, Options options,
-                                       std::string kind)
+PairedStereoSource::PairedStereoSource(std::unique_ptr<CameraStream> left, std::unique_ptr<CameraStream> right,
+                                       Options options, std::string kind)
     : options_(options), kind_(std::move(kind)), pairer_(options.pairing) {
   options_.Check();
   if (!left || !right) throw InputError("PairedStereoSource: both cameras are required");
@@ -119,8 +118,8 @@ SourceInfo PairedStereoSource::Info() const {
   info.fps = l.fps;
   info.live = true;
   std::ostringstream d;
-  d << kind_ << " " << l.device << " (" << l.name << ") + " << r.device << " (" << r.name << "), "
-    << l.width << "x" << l.height << " " << l.native_format << " @ " << l.fps << " fps";
+  d << kind_ << " " << l.device << " (" << l.name << ") + " << r.device << " (" << r.name << "), " << l.width << "x"
+    << l.height << " " << l.native_format << " @ " << l.fps << " fps";
   info.description = d.str();
   for (const auto& w : l.warnings) info.warnings.push_back(l.device + ": " + w);
   for (const auto& w : r.warnings) info.warnings.push_back(r.device + ": " + w);

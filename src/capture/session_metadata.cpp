@@ -18,26 +18,25 @@ Json SessionMetadata::ToJson() const {
   Json recording = {{"complete", complete}};
   if (frame_count) recording["frames"] = *frame_count;
   if (!end_reason.empty()) recording["end_reason"] = end_reason;
-  return Json{{"format", "facecap.session"},
-              {"version", kVersion},
-              {"software_version", software_version},
-              {"created_utc", created_utc},
-              {"source", source},
-              {"cameras", cams},
-              {"image",
-               {{"width", width}, {"height", height},
-                {"pixel_format", std::string(PixelFormatName(pixel_format))}}},
-              {"fps", fps},
-              {"calibration", calibration},
-              {"template", marker_template},
-              {"files",
-               {{"frames", SessionFiles::kFrames},
-                {"index", SessionFiles::kIndex},
-                {"markers", SessionFiles::kMarkers},
-                {"dofs", SessionFiles::kDofs},
-                {"script", SessionFiles::kScript}}},
-              {"recording", recording},
-              {"extra", extra}};
+  return Json{
+      {"format", "facecap.session"},
+      {"version", kVersion},
+      {"software_version", software_version},
+      {"created_utc", created_utc},
+      {"source", source},
+      {"cameras", cams},
+      {"image", {{"width", width}, {"height", height}, {"pixel_format", std::string(PixelFormatName(pixel_format))}}},
+      {"fps", fps},
+      {"calibration", calibration},
+      {"template", marker_template},
+      {"files",
+       {{"frames", SessionFiles::kFrames},
+        {"index", SessionFiles::kIndex},
+        {"markers", SessionFiles::kMarkers},
+        {"dofs", SessionFiles::kDofs},
+        {"script", SessionFiles::kScript}}},
+      {"recording", recording},
+      {"extra", extra}};
 }
 
 SessionMetadata SessionMetadata::FromJson(const Json& doc, const std::string& source) {

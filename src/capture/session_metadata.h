@@ -50,7 +50,7 @@ struct SessionMetadata {
   // Written at close; absent (nullopt / false) in a session whose recorder was killed.
   bool complete = false;
   std::optional<std::uint64_t> frame_count;
-  std::string end_reason;  // "" or the error that ended the recording
+  std::string end_reason;       // "" or the error that ended the recording
   Json extra = Json::object();  // free-form: capture statistics, notes
 
   Json ToJson() const;

@@ -27,18 +27,15 @@ std::string SessionReader::Report::OneLine() const {
   return s.str();
 }
 
-SessionReader::SessionReader(std::filesystem::path folder)
-    : SessionReader(std::move(folder), Options{}) {}
+SessionReader::SessionReader(std::filesystem::path folder) : SessionReader(std::move(folder), Options{}) {}
 
-SessionReader::SessionReader(std::filesystem::path folder, Options options)
-    : folder_(std::move(folder)) {
+SessionReader::SessionReader(std::filesystem::path folder, Options options) : folder_(std::move(folder)) {
   metadata_ = ReadSessionMetadata(folder_);
   report_.complete = metadata_.complete;
   const std::filesystem::path data_path = folder_ / SessionFiles::kFrames;
   fd_ = ::open(data_path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) {
-    throw InputError(data_path.string() + ": cannot open the session's frames (" +
-                     std::strerror(errno) + ")");
+    throw InputError(data_path.string() + ": cannot open the session's frames (" + std::strerror(errno) + ")");
   }
   struct stat st {};
   ::fstat(fd_, &st);
@@ -46,12 +43,11 @@ SessionReader::SessionReader(std::filesystem::path folder, Options options)
   const std::string data_name = data_path.string();
   if (file_size < SessionRecord::kFileHeaderBytes) {
     report_.truncated_bytes = file_size;
-    report_.problems.push_back(data_name + ": shorter than its 16-byte header (" +
-                               std::to_string(file_size) + " bytes); the session holds no frames");
+    report_.problems.push_back(data_name + ": shorter than its 16-byte header (" + std::to_string(file_size) +
+                               " bytes); the session holds no frames");
   } else {
     std::uint8_t head[SessionRecord::kFileHeaderBytes];
-    if (!ReadAt(0, head, sizeof head) ||
-        std::memcmp(head, SessionRecord::kDataFileHeader.data(), 8) != 0) {
+    if (!ReadAt(0, head, sizeof head) || std::memcmp(head, SessionRecord::kDataFileHeader.data(), 8) != 0) {
       ::close(fd_);
       fd_ = -1;
       throw InputError(data_name + ": not a facecap frames file (bad header)");
@@ -70,8 +66,7 @@ SessionReader::SessionReader(std::filesystem::path folder, Options options)
   std::error_code ec;
   if (!std::filesystem::exists(index_path, ec)) {
     report_.index_missing = true;
-    report_.problems.push_back(index_path.string() + ": missing; frames found by scanning " +
-                               SessionFiles::kFrames);
+    report_.problems.push_back(index_path.string() + ": missing; frames found by scanning " + SessionFiles::kFrames);
   } else if (file_size >= SessionRecord::kFileHeaderBytes) {
     const std::string index = ReadTextFile(index_path);
     const auto* p = reinterpret_cast<const std::uint8_t*>(index.data());
@@ -87,8 +82,7 @@ SessionReader::SessionReader(std::filesystem::path folder, Options options)
       std::uint8_t rh[SessionRecord::kHeaderBytes];
       if (!ReadAt(pos, rh, sizeof rh)) break;
       const auto header = SessionRecord::Decode(rh);
-      if (!header || header->sequence != entry->sequence ||
-          header->RecordBytes() != entry->record_bytes) {
+      if (!header || header->sequence != entry->sequence || header->RecordBytes() != entry->record_bytes) {
         break;
       }
       frames_.push_back({pos, header->RecordBytes(), header->sequence, entry->timestamp_ns});
@@ -100,16 +94,17 @@ SessionReader::SessionReader(std::filesystem::path folder, Options options)
   report_.frames = frames_.size();
   if (report_.recovered_by_scan > 0 && !report_.index_missing) {
     report_.index_incomplete = true;
-    report_.problems.push_back(index_path.string() + ": covered " +
-                               std::to_string(report_.from_index) + " of " +
+    report_.problems.push_back(index_path.string() + ": covered " + std::to_string(report_.from_index) + " of " +
                                std::to_string(report_.frames) +
                                " frames (the recorder stopped before updating it); the rest were "
-                               "found by scanning " + SessionFiles::kFrames);
+                               "found by scanning " +
+                               SessionFiles::kFrames);
   }
   if (!metadata_.complete) {
     report_.problems.insert(report_.problems.begin(),
-                            folder_.string() + ": the recording did not finish cleanly (the "
-                            "recorder was killed, crashed, lost power or ran out of disk); " +
+                            folder_.string() +
+                                ": the recording did not finish cleanly (the "
+                                "recorder was killed, crashed, lost power or ran out of disk); " +
                                 std::to_string(report_.frames) + " frames recovered" +
                                 (metadata_.end_reason.empty() ? "" : " — " + metadata_.end_reason));
   }
@@ -142,9 +137,8 @@ void SessionReader::Scan(std::uint64_t pos, std::uint64_t file_size) {
   while (pos < file_size) {
     if (file_size - pos < SessionRecord::kHeaderBytes) {
       report_.truncated_bytes = file_size - pos;
-      report_.problems.push_back(name + ": incomplete last record at offset " + std::to_string(pos) +
-                                 " (" + std::to_string(file_size - pos) +
-                                 " bytes, an interrupted write); ignored");
+      report_.problems.push_back(name + ": incomplete last record at offset " + std::to_string(pos) + " (" +
+                                 std::to_string(file_size - pos) + " bytes, an interrupted write); ignored");
       return;
     }
     std::optional<SessionRecord::Header> header;
@@ -153,9 +147,8 @@ void SessionReader::Scan(std::uint64_t pos, std::uint64_t file_size) {
       if (pos + header->RecordBytes() > file_size) {
         report_.truncated_bytes = file_size - pos;
         report_.problems.push_back(name + ": incomplete last record (frame sequence " +
-                                   std::to_string(header->sequence) + ") at offset " +
-                                   std::to_string(pos) + ": " + std::to_string(file_size - pos) +
-                                   " of " + std::to_string(header->RecordBytes()) +
+                                   std::to_string(header->sequence) + ") at offset " + std::to_string(pos) + ": " +
+                                   std::to_string(file_size - pos) + " of " + std::to_string(header->RecordBytes()) +
                                    " bytes (an interrupted write); ignored");
         return;
       }
@@ -189,10 +182,8 @@ void SessionReader::Scan(std::uint64_t pos, std::uint64_t file_size) {
     ++report_.damaged_headers;
     report_.skipped_bytes += next - bad;
     report_.problems.push_back(name + ": damaged record at offset " + std::to_string(bad) +
-                               (found ? "; skipped " + std::to_string(next - bad) +
-                                            " bytes to the next valid record"
-                                      : "; nothing readable after it (" +
-                                            std::to_string(next - bad) + " bytes lost)"));
+                               (found ? "; skipped " + std::to_string(next - bad) + " bytes to the next valid record"
+                                      : "; nothing readable after it (" + std::to_string(next - bad) + " bytes lost)"));
     pos = next;
   }
 }
@@ -205,9 +196,8 @@ bool SessionReader::ReadInto(std::size_t i, StereoFrame& frame, std::string* pro
   const FrameRef& ref = frames_[i];
   auto fail = [&](const std::string& why) {
     if (problem) {
-      *problem = (folder_ / SessionFiles::kFrames).string() + ": frame " + std::to_string(i) +
-                 " (sequence " + std::to_string(ref.sequence) + ", offset " +
-                 std::to_string(ref.offset) + "): " + why + "; skipped";
+      *problem = (folder_ / SessionFiles::kFrames).string() + ": frame " + std::to_string(i) + " (sequence " +
+                 std::to_string(ref.sequence) + ", offset " + std::to_string(ref.offset) + "): " + why + "; skipped";
     }
     return false;
   };

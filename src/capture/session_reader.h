@@ -37,7 +37,7 @@ class SessionReader {
     std::uint64_t skipped_bytes = 0;    // bytes of frames.bin skipped over damage
     std::uint64_t truncated_bytes = 0;  // bytes of an incomplete last record
     bool index_missing = false;
-    bool index_incomplete = false;      // it stopped short of frames.bin or disagreed with it
+    bool index_incomplete = false;  // it stopped short of frames.bin or disagreed with it
     bool index_repaired = false;
     bool complete = false;              // session.json says the recording closed cleanly
     std::vector<std::string> problems;  // one line each, naming file, offset, frame

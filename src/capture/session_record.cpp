@@ -57,9 +57,8 @@ SessionRecord::Header SessionRecord::HeaderFor(const StereoFrame& frame) {
     c.format = im.format;
     c.bytes = static_cast<std::uint32_t>(im.data.size());
     if (!ValidCamera(c)) {
-      throw InputError("session record: the " + std::string(k == 0 ? "left" : "right") +
-                       " image of frame " + std::to_string(frame.sequence) +
-                       " is empty or inconsistent (width, height, stride, data size)");
+      throw InputError("session record: the " + std::string(k == 0 ? "left" : "right") + " image of frame " +
+                       std::to_string(frame.sequence) + " is empty or inconsistent (width, height, stride, data size)");
     }
     crc = Crc32c(im.data.data(), im.data.size(), crc);
   }

@@ -50,9 +50,7 @@ struct SessionRecord {
     std::uint64_t sequence = 0;
     Camera cameras[2];
     std::uint32_t payload_crc = 0;
-    std::uint64_t RecordBytes() const {
-      return kHeaderBytes + std::uint64_t{cameras[0].bytes} + cameras[1].bytes;
-    }
+    std::uint64_t RecordBytes() const { return kHeaderBytes + std::uint64_t{cameras[0].bytes} + cameras[1].bytes; }
   };
   struct IndexEntry {
     std::uint64_t offset = 0;

@@ -27,8 +27,10 @@ std::string UtcNow() {
 
 void SessionWriter::Options::Check() const {
   if (!(sync_interval_s > 0.0) || sync_interval_s > 1.0) {
-    throw InputError("SessionWriter::Options.sync_interval_s: must be in (0, 1] seconds so that "
-                     "at most one second is lost, got " + std::to_string(sync_interval_s));
+    throw InputError(
+        "SessionWriter::Options.sync_interval_s: must be in (0, 1] seconds so that "
+        "at most one second is lost, got " +
+        std::to_string(sync_interval_s));
   }
 }
 
@@ -39,8 +41,8 @@ std::string SessionWriter::Summary::OneLine() const {
   return s.str();
 }
 
-SessionWriter::SessionWriter(std::filesystem::path folder, SessionMetadata metadata,
-                             Options options, SessionWriterOps& ops)
+SessionWriter::SessionWriter(std::filesystem::path folder, SessionMetadata metadata, Options options,
+                             SessionWriterOps& ops)
     : folder_(std::move(folder)), metadata_(std::move(metadata)), options_(options), ops_(ops) {
   options_.Check();
   std::error_code ec;
@@ -117,10 +119,9 @@ void SessionWriter::FailWrite(const std::string& file, int err) {
   std::string advice = "check the disk";
   if (err == ENOSPC || err == EDQUOT) advice = "free disk space or record to another disk";
   if (err == EACCES || err == EROFS) advice = "record to a writable folder";
-  const std::string message =
-      (folder_ / file).string() + ": write failed (" + std::strerror(err) + ") after " +
-      std::to_string(summary_.frames) + " frames; the " + std::to_string(summary_.frames) +
-      " frames already written are kept and replay; " + advice;
+  const std::string message = (folder_ / file).string() + ": write failed (" + std::strerror(err) + ") after " +
+                              std::to_string(summary_.frames) + " frames; the " + std::to_string(summary_.frames) +
+                              " frames already written are kept and replay; " + advice;
   summary_.failed = true;
   summary_.error = message;
   // Drop a partial record so the data file ends on a record boundary; keep what is whole.

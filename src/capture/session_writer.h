@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "capture/frame.h"
-#include "capture/session_metadata.h"
 #include "capture/internal/session_writer_ops.h"
+#include "capture/session_metadata.h"
 
 namespace facecap {
 
@@ -72,7 +72,7 @@ class SessionWriter {
   SessionWriterOps& ops_;
   int data_fd_ = -1;
   int index_fd_ = -1;
-  std::uint64_t data_size_ = 0;   // bytes of whole records (plus the file header)
+  std::uint64_t data_size_ = 0;  // bytes of whole records (plus the file header)
   std::uint64_t index_size_ = 0;
   std::chrono::steady_clock::time_point last_sync_;
   bool closed_ = false;

@@ -87,8 +87,8 @@ std::unique_ptr<StereoSource> OpenStereoSource(const SourceSpec& spec) {
     }
     case SourceSpec::Kind::kDc1394: {
       if (spec.width != 640 || spec.height != 480) {
-        throw InputError("dc1394 source: only 640x480 is supported, asked for " +
-                         std::to_string(spec.width) + "x" + std::to_string(spec.height));
+        throw InputError("dc1394 source: only 640x480 is supported, asked for " + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height));
       }
       Dc1394Options o;
       o.fps = spec.fps;

@@ -19,13 +19,13 @@ namespace facecap {
 struct SourceSpec {
   enum class Kind { kV4l2, kDc1394, kSession, kImages, kVideos };
   Kind kind = Kind::kSession;
-  std::string left;   // device / GUID / folder / file; the session folder for kSession
+  std::string left;  // device / GUID / folder / file; the session folder for kSession
   std::string right;
   int width = 640;  // live cameras
   int height = 480;
-  double fps = 30.0;       // live cameras and image folders
-  bool realtime = false;   // sessions: pace by recorded time
-  bool loop = false;       // file sources
+  double fps = 30.0;      // live cameras and image folders
+  bool realtime = false;  // sessions: pace by recorded time
+  bool loop = false;      // file sources
   // videos: the right video started this many ms after the left (VideoFileSource); not part of
   // the text form (the CLI's --offset-ms).
   double right_offset_ms = 0.0;

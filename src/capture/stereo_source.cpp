@@ -10,12 +10,11 @@ namespace facecap {
 
 std::string SourceStats::OneLine() const {
   std::ostringstream s;
-  s << frames << " pairs; dropped L " << dropped_left << " R " << dropped_right << "; unpaired L "
-    << unpaired_left << " R " << unpaired_right << "; overrun " << overrun;
+  s << frames << " pairs; dropped L " << dropped_left << " R " << dropped_right << "; unpaired L " << unpaired_left
+    << " R " << unpaired_right << "; overrun " << overrun;
   if (skipped_corrupt > 0) s << "; corrupt skipped " << skipped_corrupt;
-  s << "; skew last " << static_cast<double>(last_skew_ns) / 1e6 << " ms, |mean| "
-    << mean_abs_skew_ns / 1e6 << " ms, max " << static_cast<double>(max_abs_skew_ns) / 1e6
-    << " ms";
+  s << "; skew last " << static_cast<double>(last_skew_ns) / 1e6 << " ms, |mean| " << mean_abs_skew_ns / 1e6
+    << " ms, max " << static_cast<double>(max_abs_skew_ns) / 1e6 << " ms";
   return s.str();
 }
 

@@ -15,25 +15,25 @@
 namespace facecap {
 
 struct SourceInfo {
-  std::string kind;         // "v4l2", "dc1394", "session", "images", "videos", "synthetic"
-  std::string description;  // one line for a status bar ("V4L2 /dev/video0 + /dev/video2 …")
+  std::string kind;                  // "v4l2", "dc1394", "session", "images", "videos", "synthetic"
+  std::string description;           // one line for a status bar ("V4L2 /dev/video0 + /dev/video2 …")
   std::vector<std::string> cameras;  // device / file per camera, left then right
   int width = 0;
   int height = 0;
   PixelFormat format = PixelFormat::kYuyv;
   double fps = 0.0;
-  bool live = false;             // a live device (frames are lost if not taken in time)
-  std::int64_t frame_count = -1;  // known length of a file source, -1 for live sources
+  bool live = false;                  // a live device (frames are lost if not taken in time)
+  std::int64_t frame_count = -1;      // known length of a file source, -1 for live sources
   std::vector<std::string> warnings;  // e.g. controls that could not be set
 };
 
 struct SourceStats {
-  std::uint64_t frames = 0;          // pairs delivered by Next()
-  std::uint64_t dropped_left = 0;    // lost by the left camera / driver
+  std::uint64_t frames = 0;        // pairs delivered by Next()
+  std::uint64_t dropped_left = 0;  // lost by the left camera / driver
   std::uint64_t dropped_right = 0;
-  std::uint64_t unpaired_left = 0;   // arrived but found no partner
+  std::uint64_t unpaired_left = 0;  // arrived but found no partner
   std::uint64_t unpaired_right = 0;
-  std::uint64_t overrun = 0;         // pairs discarded because Next() was not called in time
+  std::uint64_t overrun = 0;          // pairs discarded because Next() was not called in time
   std::uint64_t skipped_corrupt = 0;  // file sources: unreadable frames skipped
   std::int64_t last_skew_ns = 0;
   double mean_abs_skew_ns = 0.0;

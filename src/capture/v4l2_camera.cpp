@@ -60,13 +60,14 @@ void V4l2Camera::Fail(const std::string& what, int err) const {
                              "); check that the camera is plugged in and pick one of the "
                              "devices listed by `v4l2-ctl --list-devices` or `ls /dev/video*`");
     case EBUSY:
-      throw CaptureError(CaptureErrorKind::kDeviceBusy,
-                         who + ": " + what + ": device busy; close the other program using the "
-                             "camera (a browser, another facecap) and try again");
+      throw CaptureError(CaptureErrorKind::kDeviceBusy, who + ": " + what +
+                                                            ": device busy; close the other program using the "
+                                                            "camera (a browser, another facecap) and try again");
     case EACCES:
     case EPERM:
       throw CaptureError(CaptureErrorKind::kPermissionDenied,
-                         who + ": permission denied; add your user to the 'video' group "
+                         who +
+                             ": permission denied; add your user to the 'video' group "
                              "(sudo usermod -aG video $USER) and log in again");
     case ENODEV:
       throw CaptureError(CaptureErrorKind::kUnplugged,
@@ -99,8 +100,7 @@ void V4l2Camera::Start() {
     info_.name = reinterpret_cast<const char*>(cap.card);
     info_.driver = reinterpret_cast<const char*>(cap.driver);
     info_.bus = reinterpret_cast<const char*>(cap.bus_info);
-    const std::uint32_t caps =
-        (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+    const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE) || !(caps & V4L2_CAP_STREAMING)) {
       throw CaptureError(CaptureErrorKind::kUnsupportedFormat,
                          device_ + " (" + info_.name +
@@ -124,14 +124,13 @@ void V4l2Camera::Negotiate() {
   const std::vector<V4l2FormatInfo> offered = QueryV4l2Formats(ops_, fd_);
   std::vector<std::string> offered_names;
   for (const auto& f : offered) offered_names.push_back(f.name);
-  const std::string want =
-      std::to_string(options_.width) + "x" + std::to_string(options_.height);
+  const std::string want = std::to_string(options_.width) + "x" + std::to_string(options_.height);
 
   std::vector<std::string> tried;
   for (const std::string& name : options_.formats) {
     const std::uint32_t fourcc = FourccFromName(name);
-    const auto it = std::find_if(offered.begin(), offered.end(),
-                                 [&](const V4l2FormatInfo& f) { return f.fourcc == fourcc; });
+    const auto it =
+        std::find_if(offered.begin(), offered.end(), [&](const V4l2FormatInfo& f) { return f.fourcc == fourcc; });
     if (it == offered.end() || !it->Offers(options_.width, options_.height)) continue;
     tried.push_back(name);
     v4l2_format fmt{};
@@ -145,8 +144,7 @@ void V4l2Camera::Negotiate() {
       Fail("VIDIOC_S_FMT " + name + " " + want, errno);
     }
     // Drivers adjust silently: accept only exactly what was asked.
-    if (fmt.fmt.pix.pixelformat != fourcc ||
-        fmt.fmt.pix.width != static_cast<std::uint32_t>(options_.width) ||
+    if (fmt.fmt.pix.pixelformat != fourcc || fmt.fmt.pix.width != static_cast<std::uint32_t>(options_.width) ||
         fmt.fmt.pix.height != static_cast<std::uint32_t>(options_.height)) {
       continue;
     }
@@ -155,11 +153,16 @@ void V4l2Camera::Negotiate() {
     info_.native_format = name;
     info_.width = options_.width;
     info_.height = options_.height;
-    if (fourcc == V4L2_PIX_FMT_YUYV) info_.format = PixelFormat::kYuyv;
-    else if (fourcc == V4L2_PIX_FMT_UYVY) info_.format = PixelFormat::kUyvy;
-    else if (fourcc == V4L2_PIX_FMT_GREY) info_.format = PixelFormat::kGrey;
-    else if (fourcc == V4L2_PIX_FMT_MJPEG) info_.format = PixelFormat::kBgr;
-    else continue;  // a format this code cannot convert
+    if (fourcc == V4L2_PIX_FMT_YUYV)
+      info_.format = PixelFormat::kYuyv;
+    else if (fourcc == V4L2_PIX_FMT_UYVY)
+      info_.format = PixelFormat::kUyvy;
+    else if (fourcc == V4L2_PIX_FMT_GREY)
+      info_.format = PixelFormat::kGrey;
+    else if (fourcc == V4L2_PIX_FMT_MJPEG)
+      info_.format = PixelFormat::kBgr;
+    else
+      continue;  // a format this code cannot convert
     const int min_line = options_.width * (fourcc == V4L2_PIX_FMT_GREY ? 1 : 2);
     if (fourcc != V4L2_PIX_FMT_MJPEG && bytes_per_line_ < min_line) bytes_per_line_ = min_line;
     return;
@@ -177,20 +180,19 @@ void V4l2Camera::SetRate() {
   const double fps = options_.fps;
   const bool integral = std::fabs(fps - std::round(fps)) < 1e-9;
   parm.parm.capture.timeperframe.numerator = integral ? 1U : 1000U;
-  parm.parm.capture.timeperframe.denominator =
-      static_cast<std::uint32_t>(std::lround(integral ? fps : fps * 1000.0));
+  parm.parm.capture.timeperframe.denominator = static_cast<std::uint32_t>(std::lround(integral ? fps : fps * 1000.0));
   info_.fps = fps;
   if (ops_.Ioctl(fd_, VIDIOC_S_PARM, &parm) != 0) {
-    info_.warnings.push_back(std::string("frame rate: VIDIOC_S_PARM failed (") +
-                             std::strerror(errno) + "); the driver's default rate is used");
+    info_.warnings.push_back(std::string("frame rate: VIDIOC_S_PARM failed (") + std::strerror(errno) +
+                             "); the driver's default rate is used");
     return;
   }
   const auto& tpf = parm.parm.capture.timeperframe;
   if (tpf.numerator > 0 && tpf.denominator > 0) {
     info_.fps = static_cast<double>(tpf.denominator) / tpf.numerator;
     if (std::fabs(info_.fps - fps) > 0.01 * fps) {
-      info_.warnings.push_back("frame rate: asked for " + std::to_string(fps) +
-                               " fps, the driver set " + std::to_string(info_.fps) + " fps");
+      info_.warnings.push_back("frame rate: asked for " + std::to_string(fps) + " fps, the driver set " +
+                               std::to_string(info_.fps) + " fps");
     }
   }
 }
@@ -201,8 +203,7 @@ void V4l2Camera::SetControls() {
     ctrl.id = id;
     ctrl.value = value;
     if (ops_.Ioctl(fd_, VIDIOC_S_CTRL, &ctrl) != 0) {
-      const std::string msg = std::string(name) + ": could not be set (" + std::strerror(errno) +
-                              "); " + effect;
+      const std::string msg = std::string(name) + ": could not be set (" + std::strerror(errno) + "); " + effect;
       unset_controls_.push_back(msg);
       info_.warnings.push_back(msg);
     }
@@ -230,9 +231,8 @@ void V4l2Camera::MapBuffers() {
     Fail("VIDIOC_REQBUFS", errno);
   }
   if (req.count < 2) {
-    throw CaptureError(CaptureErrorKind::kDriverError,
-                       device_ + ": the driver granted " + std::to_string(req.count) +
-                           " capture buffers, at least 2 are needed");
+    throw CaptureError(CaptureErrorKind::kDriverError, device_ + ": the driver granted " + std::to_string(req.count) +
+                                                           " capture buffers, at least 2 are needed");
   }
   buffers_.resize(req.count);
   for (std::uint32_t i = 0; i < req.count; ++i) {
@@ -289,8 +289,8 @@ bool V4l2Camera::Convert(const std::uint8_t* data, std::size_t bytes, Image& out
     return true;
   }
   out = Image(options_.width, options_.height, info_.format);
-  const std::size_t need = static_cast<std::size_t>(bytes_per_line_) * (options_.height - 1) +
-                           static_cast<std::size_t>(out.stride);
+  const std::size_t need =
+      static_cast<std::size_t>(bytes_per_line_) * (options_.height - 1) + static_cast<std::size_t>(out.stride);
   if (bytes < need) return false;  // short frame
   for (int y = 0; y < options_.height; ++y) {
     std::memcpy(out.row(y), data + static_cast<std::size_t>(y) * bytes_per_line_, out.stride);
@@ -323,9 +323,9 @@ std::optional<CameraFrame> V4l2Camera::Dequeue(std::chrono::milliseconds timeout
   }
   const std::int64_t arrival_ns = MonotonicNowNs();
   if (buf.index >= buffers_.size()) {
-    throw CaptureError(CaptureErrorKind::kDriverError,
-                       device_ + ": VIDIOC_DQBUF returned buffer " + std::to_string(buf.index) +
-                           " of " + std::to_string(buffers_.size()));
+    throw CaptureError(CaptureErrorKind::kDriverError, device_ + ": VIDIOC_DQBUF returned buffer " +
+                                                           std::to_string(buf.index) + " of " +
+                                                           std::to_string(buffers_.size()));
   }
   if (last_sequence_ && buf.sequence > *last_sequence_ + 1) {
     dropped_ += buf.sequence - *last_sequence_ - 1;
@@ -337,8 +337,7 @@ std::optional<CameraFrame> V4l2Camera::Dequeue(std::chrono::milliseconds timeout
   const std::size_t bytes = std::min<std::size_t>(buf.bytesused, buffers_[buf.index].length);
   if ((buf.flags & V4L2_BUF_FLAG_ERROR) == 0 &&
       Convert(static_cast<const std::uint8_t*>(buffers_[buf.index].start), bytes, f.image)) {
-    const bool has_time = (buf.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
-                              V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN &&
+    const bool has_time = (buf.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN &&
                           (buf.timestamp.tv_sec != 0 || buf.timestamp.tv_usec != 0);
     f.timestamp_ns = has_time ? static_cast<std::int64_t>(buf.timestamp.tv_sec) * 1'000'000'000LL +
                                     static_cast<std::int64_t>(buf.timestamp.tv_usec) * 1000LL

@@ -27,9 +27,7 @@ class SystemOps final : public V4l2DeviceOps {
     return ::mmap(nullptr, length, prot, flags, fd, offset);
   }
   int Munmap(void* address, std::size_t length) override { return ::munmap(address, length); }
-  int Poll(pollfd* fds, nfds_t count, int timeout_ms) override {
-    return ::poll(fds, count, timeout_ms);
-  }
+  int Poll(pollfd* fds, nfds_t count, int timeout_ms) override { return ::poll(fds, count, timeout_ms); }
   std::vector<std::string> ListDevices() override {
     std::vector<std::pair<int, std::string>> found;
     std::error_code ec;

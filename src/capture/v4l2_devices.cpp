@@ -10,8 +10,7 @@ namespace facecap {
 
 bool V4l2FormatInfo::Offers(int width, int height) const {
   if (stepwise && sizes.size() == 2) {
-    return width >= sizes[0].width && width <= sizes[1].width && height >= sizes[0].height &&
-           height <= sizes[1].height;
+    return width >= sizes[0].width && width <= sizes[1].width && height >= sizes[0].height && height <= sizes[1].height;
   }
   if (sizes.empty()) return true;  // not enumerable: let VIDIOC_S_FMT decide
   for (const auto& s : sizes) {
@@ -74,10 +73,8 @@ std::vector<V4l2FormatInfo> QueryV4l2Formats(V4l2DeviceOps& ops, int fd) {
         f.sizes.push_back({w, h, QueryRates(ops, fd, desc.pixelformat, w, h)});
       } else {
         f.stepwise = true;
-        f.sizes = {{static_cast<int>(fs.stepwise.min_width),
-                    static_cast<int>(fs.stepwise.min_height), {}},
-                   {static_cast<int>(fs.stepwise.max_width),
-                    static_cast<int>(fs.stepwise.max_height), {}}};
+        f.sizes = {{static_cast<int>(fs.stepwise.min_width), static_cast<int>(fs.stepwise.min_height), {}},
+                   {static_cast<int>(fs.stepwise.max_width), static_cast<int>(fs.stepwise.max_height), {}}};
         break;
       }
     }
@@ -102,8 +99,7 @@ std::vector<V4l2DeviceInfo> EnumerateV4l2Devices(V4l2DeviceOps& ops) {
       info.card = reinterpret_cast<const char*>(cap.card);
       info.driver = reinterpret_cast<const char*>(cap.driver);
       info.bus = reinterpret_cast<const char*>(cap.bus_info);
-      const std::uint32_t caps =
-          (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+      const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
       info.can_capture = (caps & V4L2_CAP_VIDEO_CAPTURE) && (caps & V4L2_CAP_STREAMING);
       if (info.can_capture) info.formats = QueryV4l2Formats(ops, fd);
     } else {

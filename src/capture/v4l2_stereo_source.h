@@ -11,10 +11,9 @@
 namespace facecap {
 
 // Nothing is opened until Start(). `ops` must outlive the source.
-std::unique_ptr<StereoSource> MakeV4l2StereoSource(
-    const std::string& left_device, const std::string& right_device,
-    const V4l2Camera::Options& camera_options = {},
-    const PairedStereoSource::Options& pairing_options = {},
-    V4l2DeviceOps& ops = SystemV4l2Ops());
+std::unique_ptr<StereoSource> MakeV4l2StereoSource(const std::string& left_device, const std::string& right_device,
+                                                   const V4l2Camera::Options& camera_options = {},
+                                                   const PairedStereoSource::Options& pairing_options = {},
+                                                   V4l2DeviceOps& ops = SystemV4l2Ops());
 
 }  // namespace facecap

@@ -27,8 +27,7 @@ void VideoFileSource::Start() {
     }
     captures_[k] = std::make_unique<cv::VideoCapture>(files_[k].string());
     if (!captures_[k]->isOpened()) {
-      throw InputError(files_[k].string() +
-                       ": cannot open the video (not a format this OpenCV build decodes)");
+      throw InputError(files_[k].string() + ": cannot open the video (not a format this OpenCV build decodes)");
     }
   }
   fps_ = captures_[0]->get(cv::CAP_PROP_FPS);
@@ -98,9 +97,9 @@ std::optional<StereoFrame> VideoFileSource::Next(std::chrono::milliseconds) {
   if (!got[0] || !got[1]) {
     at_end_ = true;
     if (got[0] != got[1]) {
-      notices_.push_back(files_[got[0] ? 1 : 0].string() + " ended after " +
-                         std::to_string(delivered_) + " frames, before " +
-                         files_[got[0] ? 0 : 1].string() + "; the rest of the longer video is ignored");
+      notices_.push_back(files_[got[0] ? 1 : 0].string() + " ended after " + std::to_string(delivered_) +
+                         " frames, before " + files_[got[0] ? 0 : 1].string() +
+                         "; the rest of the longer video is ignored");
     }
     return std::nullopt;
   }

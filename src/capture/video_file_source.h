@@ -51,7 +51,7 @@ class VideoFileSource final : public StereoSource {
   std::uint64_t delivered_ = 0;
   std::int64_t last_ns_[2] = {0, 0};
   double right_offset_ms_ = 0.0;
-  std::int64_t read_[2] = {0, 0};  // frames decoded from each file (the skipped ones too)
+  std::int64_t read_[2] = {0, 0};     // frames decoded from each file (the skipped ones too)
   std::int64_t skipped_[2] = {0, 0};  // each file's first frames the offset leaves unpaired
   SourceStats stats_;
   std::vector<std::string> notices_;

@@ -22,9 +22,7 @@ RangeScale ScaleOf(YuvRange range) {
   return {0.0, 1.0, 1.0};
 }
 
-std::uint8_t ToByte(double x) {
-  return static_cast<std::uint8_t>(std::clamp(std::lround(x), 0L, 255L));
-}
+std::uint8_t ToByte(double x) { return static_cast<std::uint8_t>(std::clamp(std::lround(x), 0L, 255L)); }
 
 }  // namespace
 
@@ -50,11 +48,9 @@ void YuvToRgb(const YuvColour& yuv, double* r, double* g, double* b, YuvRange ra
 
 void BgrToYuyv(const Image& bgr, Image* yuyv, YuvRange range) {
   if (bgr.format != PixelFormat::kBgr) {
-    throw InputError("BgrToYuyv: expected a BGR image, got " +
-                     std::string(PixelFormatName(bgr.format)));
+    throw InputError("BgrToYuyv: expected a BGR image, got " + std::string(PixelFormatName(bgr.format)));
   }
-  if (yuyv->format != PixelFormat::kYuyv || yuyv->width != bgr.width ||
-      yuyv->height != bgr.height) {
+  if (yuyv->format != PixelFormat::kYuyv || yuyv->width != bgr.width || yuyv->height != bgr.height) {
     *yuyv = Image(bgr.width, bgr.height, PixelFormat::kYuyv);
   }
   const RangeScale s = ScaleOf(range);
@@ -69,9 +65,7 @@ void BgrToYuyv(const Image& bgr, Image* yuyv, YuvRange range) {
   const std::int32_t vr = fix(kv * (1.0 - kKr)), vg = fix(-kv * kKg), vb = fix(-kv * kKb);
   const std::int32_t y_base = fix(s.y_offset) + (1 << 15);
   const std::int32_t c_base = fix(128.0) + (1 << 15);
-  const auto clamp_byte = [](std::int32_t x) {
-    return static_cast<std::uint8_t>(std::clamp(x >> 16, 0, 255));
-  };
+  const auto clamp_byte = [](std::int32_t x) { return static_cast<std::uint8_t>(std::clamp(x >> 16, 0, 255)); };
   for (int y = 0; y < bgr.height; ++y) {
     const std::uint8_t* in = bgr.row(y);
     std::uint8_t* out = yuyv->row(y);
@@ -88,11 +82,9 @@ void BgrToYuyv(const Image& bgr, Image* yuyv, YuvRange range) {
 
 void YuyvToBgr(const Image& yuyv, Image* bgr, YuvRange range) {
   if (yuyv.format != PixelFormat::kYuyv && yuyv.format != PixelFormat::kUyvy) {
-    throw InputError("YuyvToBgr: expected a YUYV or UYVY image, got " +
-                     std::string(PixelFormatName(yuyv.format)));
+    throw InputError("YuyvToBgr: expected a YUYV or UYVY image, got " + std::string(PixelFormatName(yuyv.format)));
   }
-  if (bgr->format != PixelFormat::kBgr || bgr->width != yuyv.width ||
-      bgr->height != yuyv.height) {
+  if (bgr->format != PixelFormat::kBgr || bgr->width != yuyv.width || bgr->height != yuyv.height) {
     *bgr = Image(yuyv.width, yuyv.height, PixelFormat::kBgr);
   }
   const bool uyvy = yuyv.format == PixelFormat::kUyvy;

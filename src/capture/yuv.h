@@ -26,8 +26,7 @@ struct YuvColour {
 // One colour, 8-bit scale in and out, unrounded and unclamped (for documentation and look-up
 // tables): e.g. RGB (30, 60, 200) → studio Y ≈ 73.5, U ≈ 193.9, V ≈ 104.8 (clearly blue).
 YuvColour RgbToYuv(double r, double g, double b, YuvRange range = YuvRange::kStudio);
-void YuvToRgb(const YuvColour& yuv, double* r, double* g, double* b,
-              YuvRange range = YuvRange::kStudio);
+void YuvToRgb(const YuvColour& yuv, double* r, double* g, double* b, YuvRange range = YuvRange::kStudio);
 
 // `bgr` must be PixelFormat::kBgr with an even width; `yuyv` is (re)allocated as kYuyv of the same
 // size unless it already is. Throws InputError on a wrong format or odd width.

@@ -50,10 +50,7 @@ class GltfBuilder {
   int AddFloats(const std::vector<float>& data, int components, bool bounds, int target) {
     const int count = static_cast<int>(data.size()) / components;
     const int view = AddView(data.data(), data.size() * sizeof(float), target);
-    Json a = {{"bufferView", view},
-              {"componentType", kFloat},
-              {"count", count},
-              {"type", TypeName(components)}};
+    Json a = {{"bufferView", view}, {"componentType", kFloat}, {"count", count}, {"type", TypeName(components)}};
     if (bounds) {
       Json lo = Json::array(), hi = Json::array();
       for (int c = 0; c < components; ++c) {
@@ -74,35 +71,27 @@ class GltfBuilder {
 
   int AddIndices(const std::vector<std::uint32_t>& data) {
     const int view = AddView(data.data(), data.size() * sizeof(std::uint32_t), kElementArrayBuffer);
-    doc["accessors"].push_back({{"bufferView", view},
-                                {"componentType", kUnsignedInt},
-                                {"count", data.size()},
-                                {"type", "SCALAR"}});
+    doc["accessors"].push_back(
+        {{"bufferView", view}, {"componentType", kUnsignedInt}, {"count", data.size()}, {"type", "SCALAR"}});
     return static_cast<int>(doc["accessors"].size()) - 1;
   }
 
   int AddJoints(const std::vector<std::uint8_t>& data) {
     const int view = AddView(data.data(), data.size(), kArrayBuffer);
-    doc["accessors"].push_back({{"bufferView", view},
-                                {"componentType", kUnsignedByte},
-                                {"count", data.size() / 4},
-                                {"type", "VEC4"}});
+    doc["accessors"].push_back(
+        {{"bufferView", view}, {"componentType", kUnsignedByte}, {"count", data.size() / 4}, {"type", "VEC4"}});
     return static_cast<int>(doc["accessors"].size()) - 1;
   }
 
   int AddMat4s(const std::vector<float>& data) {
     const int view = AddView(data.data(), data.size() * sizeof(float), -1);
-    doc["accessors"].push_back({{"bufferView", view},
-                                {"componentType", kFloat},
-                                {"count", data.size() / 16},
-                                {"type", "MAT4"}});
+    doc["accessors"].push_back(
+        {{"bufferView", view}, {"componentType", kFloat}, {"count", data.size() / 16}, {"type", "MAT4"}});
     return static_cast<int>(doc["accessors"].size()) - 1;
   }
 
  private:
-  static const char* TypeName(int components) {
-    return components == 1 ? "SCALAR" : components == 3 ? "VEC3" : "VEC4";
-  }
+  static const char* TypeName(int components) { return components == 1 ? "SCALAR" : components == 3 ? "VEC3" : "VEC4"; }
 
   int AddView(const void* data, size_t bytes, int target) {
     while (bin.size() % 4 != 0) bin.push_back(0);
@@ -118,15 +107,13 @@ class GltfBuilder {
 
 std::vector<float> ToFloats(const Eigen::Matrix3Xd& m, double scale) {
   std::vector<float> out(static_cast<size_t>(m.size()));
-  for (Eigen::Index i = 0; i < m.size(); ++i)
-    out[static_cast<size_t>(i)] = static_cast<float>(m.data()[i] * scale);
+  for (Eigen::Index i = 0; i < m.size(); ++i) out[static_cast<size_t>(i)] = static_cast<float>(m.data()[i] * scale);
   return out;
 }
 
 // Unit normals; an isolated vertex (zero normal) gets +z so that every NORMAL is unit length, as
 // glTF requires.
-Eigen::Matrix3Xd UnitNormals(const Eigen::Matrix3Xd& positions,
-                             const std::vector<Eigen::Vector3i>& tris) {
+Eigen::Matrix3Xd UnitNormals(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& tris) {
   Eigen::Matrix3Xd n;
   ComputeVertexNormals(positions, tris, &n);
   for (Eigen::Index v = 0; v < n.cols(); ++v) {
@@ -150,8 +137,8 @@ Eigen::Quaterniond EyeRotation(double yaw, double pitch) {
 
 void PushQuat(const Eigen::Quaterniond& q_in, std::vector<float>* out) {
   const Eigen::Quaterniond q = q_in.normalized();
-  out->insert(out->end(), {static_cast<float>(q.x()), static_cast<float>(q.y()),
-                           static_cast<float>(q.z()), static_cast<float>(q.w())});
+  out->insert(out->end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()),
+                           static_cast<float>(q.w())});
 }
 
 std::uint32_t ReadU32(const std::vector<std::uint8_t>& b, size_t at) {
@@ -167,7 +154,6 @@ void AppendU32(std::vector<std::uint8_t>* b, std::uint32_t v) {
 
 }  // namespace
 
-
 void GltfOptions::Check() const {
   if (eye_rings < 3 || eye_rings > 256 || eye_segments < 3 || eye_segments > 256) {
     throw InputError("glTF options: eye_rings and eye_segments must be in [3, 256]");
@@ -176,14 +162,13 @@ void GltfOptions::Check() const {
 
 std::string GltfSummary::Report() const {
   std::ostringstream s;
-  s << vertices << " vertices, " << triangles << " triangles, " << morph_targets
-    << " morph targets, " << joints << " joints, " << eyes << " eyes, " << keyframes
-    << " keyframes over " << duration_s << " s, " << bytes << " bytes";
+  s << vertices << " vertices, " << triangles << " triangles, " << morph_targets << " morph targets, " << joints
+    << " joints, " << eyes << " eyes, " << keyframes << " keyframes over " << duration_s << " s, " << bytes << " bytes";
   return s.str();
 }
 
-std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance,
-                                   const GltfOptions& options, GltfSummary* summary) {
+std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance, const GltfOptions& options,
+                                   GltfSummary* summary) {
   options.Check();
   if (face.VertexCount() == 0 || face.TriangleCount() == 0) {
     throw InputError("face '" + face.name + "': no mesh to export");
@@ -194,8 +179,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   const int muscles = static_cast<int>(face.rig.muscles.size());
   for (const Muscle& m : face.rig.muscles) {
     if (FullContraction(m) == 0.0) {
-      throw InputError("muscle '" + m.name + "': its range [" + std::to_string(m.min) + ", " +
-                       std::to_string(m.max) + "] has no non-zero end to export as a morph target");
+      throw InputError("muscle '" + m.name + "': its range [" + std::to_string(m.min) + ", " + std::to_string(m.max) +
+                       "] has no non-zero end to export as a morph target");
     }
   }
   GltfBuilder b;
@@ -207,11 +192,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   doc["materials"] = Json::array(
       {{{"name", "skin"},
         {"pbrMetallicRoughness",
-         {{"baseColorFactor", {sc.x(), sc.y(), sc.z(), 1.0}},
-          {"metallicFactor", 0.0},
-          {"roughnessFactor", 0.6}}}},
-       {{"name", "eye"},
-        {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.2}}}}});
+         {{"baseColorFactor", {sc.x(), sc.y(), sc.z(), 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}},
+       {{"name", "eye"}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.2}}}}});
 
   // Face mesh.
   const Eigen::Matrix3Xd normals = UnitNormals(face.neutral, face.triangles);
@@ -246,16 +228,13 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     Json t;
     t["POSITION"] = b.AddFloats(ToFloats(moved - face.neutral, scale), 3, true, kArrayBuffer);
     if (options.morph_normals) {
-      t["NORMAL"] = b.AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3,
-                                false, kArrayBuffer);
+      t["NORMAL"] = b.AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
     }
     targets.push_back(t);
     target_names.push_back(face.rig.muscles[static_cast<size_t>(m)].name);
   }
-  Json primitive = {
-      {"attributes", attributes}, {"indices", b.AddIndices(indices)}, {"material", 0}, {"mode", 4}};
-  Json face_mesh = {{"name", face.name.empty() ? "face" : face.name},
-                    {"primitives", Json::array({primitive})}};
+  Json primitive = {{"attributes", attributes}, {"indices", b.AddIndices(indices)}, {"material", 0}, {"mode", 4}};
+  Json face_mesh = {{"name", face.name.empty() ? "face" : face.name}, {"primitives", Json::array({primitive})}};
   if (muscles > 0) {
     face_mesh["primitives"][0]["targets"] = targets;
     face_mesh["weights"] = std::vector<double>(static_cast<size_t>(muscles), 0.0);
@@ -292,11 +271,10 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
       ea["POSITION"] = b.AddFloats(ToFloats(local, scale), 3, true, kArrayBuffer);
       ea["NORMAL"] = b.AddFloats(ToFloats(en, 1.0), 3, false, kArrayBuffer);
       ea["COLOR_0"] = b.AddFloats(colours, 3, false, kArrayBuffer);
-      doc["meshes"].push_back({{"name", e.name},
-                               {"primitives", Json::array({{{"attributes", ea},
-                                                            {"indices", b.AddIndices(eye_idx)},
-                                                            {"material", 1},
-                                                            {"mode", 4}}})}});
+      doc["meshes"].push_back(
+          {{"name", e.name},
+           {"primitives",
+            Json::array({{{"attributes", ea}, {"indices", b.AddIndices(eye_idx)}, {"material", 1}, {"mode", 4}}})}});
       eye_nodes.push_back(static_cast<int>(nodes.size()));
       nodes.push_back({{"name", e.name},
                        {"mesh", static_cast<int>(doc["meshes"].size()) - 1},
@@ -314,10 +292,8 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     for (int k = 0; k < 4; ++k) ibm[static_cast<size_t>(j * 16 + k * 5)] = 1.0f;
   }
   for (int k = 0; k < 3; ++k) ibm[static_cast<size_t>(16 + 12 + k)] = static_cast<float>(-pivot[k]);
-  doc["skins"] = Json::array({{{"name", "facecap_rig"},
-                               {"joints", {0, 1}},
-                               {"skeleton", 0},
-                               {"inverseBindMatrices", b.AddMat4s(ibm)}}});
+  doc["skins"] = Json::array(
+      {{{"name", "facecap_rig"}, {"joints", {0, 1}}, {"skeleton", 0}, {"inverseBindMatrices", b.AddMat4s(ibm)}}});
 
   int keyframes = 0;
   double duration = 0.0;
@@ -338,25 +314,22 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     const char* interp = p.interpolation == Interpolation::kStep ? "STEP" : "LINEAR";
     Json samplers = Json::array(), channels = Json::array();
     auto add = [&](int node, const char* path, const std::vector<float>& values, int components) {
-      samplers.push_back({{"input", input},
-                          {"output", b.AddFloats(values, components, false, -1)},
-                          {"interpolation", interp}});
-      channels.push_back({{"sampler", static_cast<int>(samplers.size()) - 1},
-                          {"target", {{"node", node}, {"path", path}}}});
+      samplers.push_back(
+          {{"input", input}, {"output", b.AddFloats(values, components, false, -1)}, {"interpolation", interp}});
+      channels.push_back(
+          {{"sampler", static_cast<int>(samplers.size()) - 1}, {"target", {{"node", node}, {"path", path}}}});
     };
     if (muscles > 0) {
       std::vector<float> w;
       for (size_t i : keys) {
         for (int m = 0; m < muscles; ++m) {
-          w.push_back(static_cast<float>(
-              p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
+          w.push_back(static_cast<float>(p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
         }
       }
       add(2, "weights", w, 1);
     }
     std::vector<float> jaw;
-    for (size_t i : keys)
-      PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
+    for (size_t i : keys) PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
     add(1, "rotation", jaw, 4);
     if (eyes) {
       std::vector<float> eye;
@@ -366,8 +339,7 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
       }
       for (int node : eye_nodes) add(node, "rotation", eye, 4);
     }
-    doc["animations"] =
-        Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
+    doc["animations"] = Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
   }
 
   while (b.bin.size() % 4 != 0) b.bin.push_back(0);
@@ -400,26 +372,21 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   return out;
 }
 
-GltfSummary ExportGltf(const LoadedFace& loaded, const Performance* performance,
-                       const std::filesystem::path& out_glb, const GltfOptions& options) {
+GltfSummary ExportGltf(const LoadedFace& loaded, const Performance* performance, const std::filesystem::path& out_glb,
+                       const GltfOptions& options) {
   GltfSummary summary;
   const std::vector<std::uint8_t> bytes = BuildGlb(loaded.face, performance, options, &summary);
-  WriteFileAtomic(out_glb,
-                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(out_glb, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   return summary;
 }
 
 Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source) {
   if (bytes.size() < 20)
-    throw InputError(source + ": too short for a GLB file (" + std::to_string(bytes.size()) +
-                     " bytes)");
-  if (ReadU32(bytes, 0) != kGlbMagic)
-    throw InputError(source + ": not a GLB file (no 'glTF' magic)");
+    throw InputError(source + ": too short for a GLB file (" + std::to_string(bytes.size()) + " bytes)");
+  if (ReadU32(bytes, 0) != kGlbMagic) throw InputError(source + ": not a GLB file (no 'glTF' magic)");
   if (ReadU32(bytes, 4) != 2)
-    throw InputError(source + ": GLB version " + std::to_string(ReadU32(bytes, 4)) +
-                     ", expected 2");
-  if (ReadU32(bytes, 8) != bytes.size())
-    throw InputError(source + ": header length disagrees with the file size");
+    throw InputError(source + ": GLB version " + std::to_string(ReadU32(bytes, 4)) + ", expected 2");
+  if (ReadU32(bytes, 8) != bytes.size()) throw InputError(source + ": header length disagrees with the file size");
   Glb glb;
   size_t at = 12;
   bool have_json = false;
@@ -448,8 +415,7 @@ Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source) 
 Glb ReadGlb(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return ParseGlb(bytes, path.string());
 }
 
@@ -469,8 +435,7 @@ void GltfPoseModel::Pose(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* posit
   const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   Eigen::Matrix3Xd morphed = face.neutral;
   for (size_t m = 0; m < targets_.size(); ++m) {
-    morphed +=
-        (dofs[static_cast<Eigen::Index>(m)] / FullContraction(face.rig.muscles[m])) * targets_[m];
+    morphed += (dofs[static_cast<Eigen::Index>(m)] / FullContraction(face.rig.muscles[m])) * targets_[m];
   }
   const Eigen::Matrix3d r = JawRotation(face, dofs[face.JawDof()]).toRotationMatrix();
   const Eigen::Vector3d& c = face.rig.jaw.pivot;
@@ -506,8 +471,7 @@ LinearisationError MeasureGltfLinearisation(const LoadedFace& loaded) {
     jaw_only[face.JawDof()] = loaded.presets.dofs[i][face.JawDof()];
     deformer.Deform(jaw_only, &truth);
     pose.Pose(jaw_only, &gltf);
-    e.jaw_only_max_mm =
-        std::max(e.jaw_only_max_mm, (truth - gltf).colwise().norm().maxCoeff() * face.mm_per_unit);
+    e.jaw_only_max_mm = std::max(e.jaw_only_max_mm, (truth - gltf).colwise().norm().maxCoeff() * face.mm_per_unit);
   }
   e.rms_mm = count > 0 ? std::sqrt(se / static_cast<double>(count)) : 0.0;
   return e;

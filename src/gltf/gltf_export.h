@@ -53,12 +53,12 @@ struct GltfSummary {
 
 // Writes `out_glb` atomically. `performance` may be null (no animation). Throws InputError on a
 // face without a mesh, a performance that does not fit the face, or an unwritable path.
-GltfSummary ExportGltf(const LoadedFace& loaded, const Performance* performance,
-                       const std::filesystem::path& out_glb, const GltfOptions& options = {});
+GltfSummary ExportGltf(const LoadedFace& loaded, const Performance* performance, const std::filesystem::path& out_glb,
+                       const GltfOptions& options = {});
 
 // The GLB as bytes (what ExportGltf writes).
-std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance,
-                                   const GltfOptions& options, GltfSummary* summary = nullptr);
+std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance, const GltfOptions& options,
+                                   GltfSummary* summary = nullptr);
 
 // A parsed GLB container: the JSON chunk and the BIN chunk. Throws InputError on a malformed
 // header, chunk or JSON (used by the tests and to read facecap's own files back).

@@ -9,8 +9,7 @@
 
 namespace facecap {
 
-ExpressionEstimator::ExpressionEstimator(const FaceDeformer* deformer,
-                                         const ExpressionPresets& presets,
+ExpressionEstimator::ExpressionEstimator(const FaceDeformer* deformer, const ExpressionPresets& presets,
                                          const ExpressionOptions& options)
     : deformer_(deformer), options_(options), names_(presets.names), presets_(presets.dofs) {
   const FaceModel& face = deformer_->face();
@@ -26,15 +25,13 @@ ExpressionEstimator::ExpressionEstimator(const FaceDeformer* deformer,
   }
   for (const Eigen::VectorXd& p : presets_) {
     if (p.size() != weights_.size()) {
-      throw InputError("expression presets do not match the face's " +
-                       std::to_string(weights_.size()) + " DOFs");
+      throw InputError("expression presets do not match the face's " + std::to_string(weights_.size()) + " DOFs");
     }
   }
   if (presets_.size() < 2) throw InputError("expression estimation needs at least two presets");
   if (options_.space == ExpressionSpace::kMarkers) {
     if (face.rig.markers.empty()) {
-      throw InputError("expression estimation in marker space needs markers on face '" +
-                       face.name + "'");
+      throw InputError("expression estimation in marker space needs markers on face '" + face.name + "'");
     }
     for (const Eigen::VectorXd& p : presets_) preset_markers_.push_back(Markers(p));
   }
@@ -85,8 +82,8 @@ ExpressionEstimate ExpressionEstimator::Nearest(std::vector<double> distances) c
 
 ExpressionEstimate ExpressionEstimator::Estimate(const Eigen::VectorXd& dofs) const {
   if (dofs.size() != weights_.size()) {
-    throw InputError("expression estimate: DOF vector of size " + std::to_string(dofs.size()) +
-                     " for a face of " + std::to_string(weights_.size()));
+    throw InputError("expression estimate: DOF vector of size " + std::to_string(dofs.size()) + " for a face of " +
+                     std::to_string(weights_.size()));
   }
   std::vector<double> d;
   if (options_.space == ExpressionSpace::kMarkers) {
@@ -120,8 +117,7 @@ void WriteExpressionCurves(const std::filesystem::path& path, const std::vector<
     }
     out << frames[f] << ',' << times[f];
     for (double d : estimates[f].distances) out << ',' << d;
-    out << ',' << (estimates[f].nearest >= 0 ? names[estimates[f].nearest] : "") << ','
-        << estimates[f].margin << '\n';
+    out << ',' << (estimates[f].nearest >= 0 ? names[estimates[f].nearest] : "") << ',' << estimates[f].margin << '\n';
   }
   WriteFileAtomic(path, out.str());
 }

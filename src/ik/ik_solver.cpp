@@ -22,13 +22,11 @@ std::string_view IkMethodName(IkMethod method) {
   return method == IkMethod::kJacobianTranspose ? "jacobian-transpose" : "damped-least-squares";
 }
 
-std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer,
-                                       const std::vector<MarkerSpec>& markers) {
+std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer, const std::vector<MarkerSpec>& markers) {
   std::vector<MarkerBinding> out;
   for (const MarkerSpec& m : markers) {
     if (m.vertex < 0 || m.vertex >= deformer.face().VertexCount()) {
-      throw InputError("marker '" + m.name + "': vertex " + std::to_string(m.vertex) +
-                       " is not on the face");
+      throw InputError("marker '" + m.name + "': vertex " + std::to_string(m.vertex) + " is not on the face");
     }
     out.push_back({m.name, m.vertex, m.role, deformer.VertexDofs(m.vertex)});
   }
@@ -53,23 +51,31 @@ void IkOptions::Validate() const {
 
 const char* IkTerminationMessage(IkTermination termination) {
   switch (termination) {
-    case IkTermination::kNotRun: return "not run";
-    case IkTermination::kNoUsableMarker: return "no usable marker (all lost or NaN); DOFs kept";
-    case IkTermination::kNoDofMoves: return "no DOF moves the used markers";
-    case IkTermination::kResidualTolerance: return "residual below tolerance";
-    case IkTermination::kProjectedGradient: return "projected gradient zero (optimal within bounds)";
-    case IkTermination::kNoDecrease: return "no further decrease (converged to numerical precision)";
-    case IkTermination::kStepTolerance: return "step below tolerance";
-    case IkTermination::kIterationCap: return "iteration cap";
+    case IkTermination::kNotRun:
+      return "not run";
+    case IkTermination::kNoUsableMarker:
+      return "no usable marker (all lost or NaN); DOFs kept";
+    case IkTermination::kNoDofMoves:
+      return "no DOF moves the used markers";
+    case IkTermination::kResidualTolerance:
+      return "residual below tolerance";
+    case IkTermination::kProjectedGradient:
+      return "projected gradient zero (optimal within bounds)";
+    case IkTermination::kNoDecrease:
+      return "no further decrease (converged to numerical precision)";
+    case IkTermination::kStepTolerance:
+      return "step below tolerance";
+    case IkTermination::kIterationCap:
+      return "iteration cap";
   }
   return "unknown";
 }
 
 std::string IkSummary::BriefReport() const {
   std::ostringstream out;
-  out << IkMethodName(method) << ": " << iterations << " iterations, " << markers_used
-      << " markers, RMS residual " << initial_residual << " -> " << residual << " (" << residual_mm
-      << " mm), max " << max_marker_residual << ", " << IkTerminationMessage(termination) << ", " << time_us << " us";
+  out << IkMethodName(method) << ": " << iterations << " iterations, " << markers_used << " markers, RMS residual "
+      << initial_residual << " -> " << residual << " (" << residual_mm << " mm), max " << max_marker_residual << ", "
+      << IkTerminationMessage(termination) << ", " << time_us << " us";
   return out.str();
 }
 
@@ -93,8 +99,8 @@ void IkSolver::SetCorrection(const Eigen::MatrixXd& correction) {
   const auto rows = static_cast<Eigen::Index>(3 * bindings_.size());
   if (correction.rows() != rows || correction.cols() != neutral_.size()) {
     throw InputError("IK: a marker correction of " + std::to_string(correction.rows()) + " × " +
-                     std::to_string(correction.cols()) + " for " + std::to_string(bindings_.size()) +
-                     " markers and " + std::to_string(neutral_.size()) + " DOFs");
+                     std::to_string(correction.cols()) + " for " + std::to_string(bindings_.size()) + " markers and " +
+                     std::to_string(neutral_.size()) + " DOFs");
   }
   if (!correction.allFinite()) throw InputError("IK: the marker correction holds a value that is not finite");
   // A zero correction (a performer the face explains) is none: the solve skips its products.
@@ -119,8 +125,8 @@ Eigen::Matrix3Xd IkSolver::MarkerPositions(const Eigen::VectorXd& dofs) const {
   return out;
 }
 
-double IkSolver::Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
-                          const Eigen::VectorXd& dofs, double* max_residual) const {
+double IkSolver::Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used, const Eigen::VectorXd& dofs,
+                          double* max_residual) const {
   double sum = 0.0, worst = 0.0;
   for (int j : used) {
     const double r = (Marker(dofs, j) - goals.col(j)).norm();
@@ -132,21 +138,19 @@ double IkSolver::Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>&
 }
 
 IkSummary IkSolver::Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid,
-                          const Eigen::VectorXd& previous, const IkOptions& options,
-                          Eigen::VectorXd* dofs) const {
+                          const Eigen::VectorXd& previous, const IkOptions& options, Eigen::VectorXd* dofs) const {
   options.Validate();
   const auto start = std::chrono::steady_clock::now();
   const FaceModel& face = deformer_->face();
   if (goals.cols() != static_cast<Eigen::Index>(bindings_.size())) {
-    throw InputError("IK: " + std::to_string(goals.cols()) + " goals for " +
-                     std::to_string(bindings_.size()) + " markers");
+    throw InputError("IK: " + std::to_string(goals.cols()) + " goals for " + std::to_string(bindings_.size()) +
+                     " markers");
   }
   if (!valid.empty() && valid.size() != bindings_.size()) {
     throw InputError("IK: the valid flags do not match the markers");
   }
   if (previous.size() != face.DofCount() || !previous.allFinite()) {
-    throw InputError("IK: the previous DOF vector must have " + std::to_string(face.DofCount()) +
-                     " finite values");
+    throw InputError("IK: the previous DOF vector must have " + std::to_string(face.DofCount()) + " finite values");
   }
   std::vector<int> used;
   for (int j = 0; j < static_cast<int>(bindings_.size()); ++j) {
@@ -165,8 +169,7 @@ IkSummary IkSolver::Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>
   summary.markers_used = static_cast<int>(used.size());
   summary.residual = Residual(goals, used, *dofs, &summary.max_marker_residual);
   summary.residual_mm = summary.residual * face.mm_per_unit;
-  summary.time_us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+  summary.time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 
@@ -217,10 +220,8 @@ IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vec
   return s;
 }
 
-IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
-                                            const std::vector<int>& used,
-                                            const Eigen::VectorXd& previous,
-                                            const IkOptions& options,
+IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
+                                            const Eigen::VectorXd& previous, const IkOptions& options,
                                             Eigen::VectorXd* dofs) const {
   IkSummary s;
   s.method = IkMethod::kDampedLeastSquares;
@@ -293,7 +294,8 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals,
       double q = 0.0;
       for (int a = 0; a < n; ++a) {
         const double da = phi[active[a]] - prior->mean[active[a]];
-        for (int b = 0; b < n; ++b) q += da * prior->precision(active[a], active[b]) * (phi[active[b]] - prior->mean[active[b]]);
+        for (int b = 0; b < n; ++b)
+          q += da * prior->precision(active[a], active[b]) * (phi[active[b]] - prior->mean[active[b]]);
       }
       cost += q;
     }
@@ -437,9 +439,10 @@ Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tol
       if (std::abs(cosine) >= alike_cosine) out.alike.push_back({observed[c1], observed[c2], cosine});
     }
   }
-  std::sort(out.alike.begin(), out.alike.end(), [](const Observability::AlikePair& x, const Observability::AlikePair& y) {
-    return std::abs(x.cosine) > std::abs(y.cosine);
-  });
+  std::sort(out.alike.begin(), out.alike.end(),
+            [](const Observability::AlikePair& x, const Observability::AlikePair& y) {
+              return std::abs(x.cosine) > std::abs(y.cosine);
+            });
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeFullV);
   out.singular_values = svd.singularValues();
   const double cutoff = relative_tolerance * out.singular_values[0];

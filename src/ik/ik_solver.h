@@ -30,8 +30,7 @@ struct MarkerBinding {
 
 // Binds each marker to its vertex and finds its DOF set (muscles whose zone can hold the
 // vertex, and the jaw where the jaw weight is > 0). Throws InputError for a bad vertex.
-std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer,
-                                       const std::vector<MarkerSpec>& markers);
+std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer, const std::vector<MarkerSpec>& markers);
 
 // A Gaussian prior on the DOFs, (φ − mean)ᵀ P (φ − mean) added to the cost in model units²
 // (damped least squares only): which combinations of DOFs a face plausibly makes
@@ -46,19 +45,19 @@ std::string_view IkMethodName(IkMethod method);
 
 struct IkOptions {
   IkMethod method = IkMethod::kDampedLeastSquares;
-  int max_iterations = 30;      // the transpose method is usually given 200
-  double tolerance = 1e-9;      // stop when the RMS marker residual (model units) is below
-  double step_tolerance = 1e-13;  // stop when a step changes φ by less (relative to bounds)
-  double beta = 0.0;            // transpose gain; ≤ 0 picks 1/Σ|J_k|² per marker
-  double lambda_temporal = 0.0; // λ_t, weight of |φ − φ_prev|²
+  int max_iterations = 30;         // the transpose method is usually given 200
+  double tolerance = 1e-9;         // stop when the RMS marker residual (model units) is below
+  double step_tolerance = 1e-13;   // stop when a step changes φ by less (relative to bounds)
+  double beta = 0.0;               // transpose gain; ≤ 0 picks 1/Σ|J_k|² per marker
+  double lambda_temporal = 0.0;    // λ_t, weight of |φ − φ_prev|²
   double lambda_regularise = 0.0;  // λ_r, weight of |φ|²
   // Cost of each muscle at its full range, in mm² of marker residual: Σ_m λ_m (φ_m / range_m)²
   // (damped least squares only). 0: none.
   double muscle_prior_mm2 = 0.0;
   // A prior over DOF combinations (replaces muscle_prior_mm2 where given); null: none.
   std::shared_ptr<const DofPrior> prior;
-  double initial_damping = 1e-6;   // Levenberg–Marquardt μ, relative to diag(JᵀJ)
-  void Validate() const;           // throws InputError
+  double initial_damping = 1e-6;  // Levenberg–Marquardt μ, relative to diag(JᵀJ)
+  void Validate() const;          // throws InputError
 };
 
 // Why a solve stopped.
@@ -117,9 +116,8 @@ class IkSolver {
   // goals: 3 × markers (model units). `valid[j]` false (a lost marker) or a NaN goal skips
   // marker j. `previous` is the warm start and the temporal term's φ_prev. DOFs no used marker
   // can move keep their previous value. With no usable marker `dofs` = previous.
-  IkSummary Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid,
-                  const Eigen::VectorXd& previous, const IkOptions& options,
-                  Eigen::VectorXd* dofs) const;
+  IkSummary Solve(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid, const Eigen::VectorXd& previous,
+                  const IkOptions& options, Eigen::VectorXd* dofs) const;
 
   // Marker positions (3 × markers) of the forward model at `dofs`, with the correction.
   Eigen::Matrix3Xd MarkerPositions(const Eigen::VectorXd& dofs) const;
@@ -137,13 +135,13 @@ class IkSolver {
                         double alike_cosine = 0.95) const;
 
  private:
-  IkSummary SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
-                           const IkOptions& options, Eigen::VectorXd* dofs) const;
+  IkSummary SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vector<int>& used, const IkOptions& options,
+                           Eigen::VectorXd* dofs) const;
   IkSummary SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
                                     const Eigen::VectorXd& previous, const IkOptions& options,
                                     Eigen::VectorXd* dofs) const;
-  double Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
-                  const Eigen::VectorXd& dofs, double* max_residual = nullptr) const;
+  double Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used, const Eigen::VectorXd& dofs,
+                  double* max_residual = nullptr) const;
 
   // Marker j's model position: the forward model at its vertex plus the correction.
   Eigen::Vector3d Marker(const Eigen::VectorXd& dofs, int j) const;

@@ -7,8 +7,8 @@
 #include <tuple>
 
 #include "util/error.h"
-#include "util/stats.h"
 #include "util/file_util.h"
+#include "util/stats.h"
 
 namespace facecap {
 namespace {
@@ -107,8 +107,9 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   if (take.valid.size() != take.goals.size()) throw InputError(source + ": the valid flags do not match the frames");
   constexpr int kMinFrames = 30;
   if (frames < kMinFrames) {
-    throw InputError(source + ": " + std::to_string(frames) + " solved frames; calibrating a performer needs at least " +
-                     std::to_string(kMinFrames) + " (a take of the performer's range of motion)");
+    throw InputError(source + ": " + std::to_string(frames) +
+                     " solved frames; calibrating a performer needs at least " + std::to_string(kMinFrames) +
+                     " (a take of the performer's range of motion)");
   }
   for (int j = 0; j < markers; ++j) {
     bool seen = false;
@@ -228,8 +229,8 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
         const Eigen::Vector3d goal = take.goals[f].col(j);
         if (!goal.allFinite()) continue;
         const Eigen::VectorXd d = solve.dofs[f] - neutral;
-        Eigen::Vector3d model_pos = plain.deformer().DeformVertex(solve.dofs[f], bindings[j].vertex) +
-                                    c.middleRows(3 * j, 3) * d;
+        Eigen::Vector3d model_pos =
+            plain.deformer().DeformVertex(solve.dofs[f], bindings[j].vertex) + c.middleRows(3 * j, 3) * d;
         const Eigen::VectorXd active = model.gain.cwiseProduct(d);  // the performer's activations
         Eigen::Vector3d y = goal - model_pos + local_terms.middleRows(3 * j, 3) * active;
         Eigen::VectorXd z(p);
@@ -258,7 +259,8 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
         need = std::max(need, (neutral[k] - lo) / (options.gain_fill * (neutral[k] - info[k].min)));
       }
       // A DOF at its bound shows only that it needs more: grow by a quarter at a time.
-      if (need > 1.0) model.gain[k] = std::min(options.max_gain, model.gain[k] * std::min(need * 1.15, options.gain_step));
+      if (need > 1.0)
+        model.gain[k] = std::min(options.max_gain, model.gain[k] * std::min(need * 1.15, options.gain_step));
     }
   }
   model.correction = correction();
@@ -275,7 +277,8 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   const double keep = 1.0 - options.min_improvement;
   const bool explains_more = model.residual_mm_median_after <= keep * model.residual_mm_median_before ||
                              model.residual_mm_p95_after <= keep * model.residual_mm_p95_before;
-  const bool frees_bounds = pinned_after <= pinned_before - options.min_pinned_drop && pinned_after <= 0.5 * pinned_before;
+  const bool frees_bounds =
+      pinned_after <= pinned_before - options.min_pinned_drop && pinned_after <= 0.5 * pinned_before;
   if (!explains_more && !frees_bounds) {
     return as_the_face();
   }
@@ -299,8 +302,8 @@ DofPrior PresetPrior(const FaceModel& face, const ExpressionPresets& presets, do
     const Eigen::VectorXd u = z.normalized();
     cov += along * u * u.transpose();
   }
-  const Eigen::MatrixXd precision_z = cov.ldlt().solve(Eigen::MatrixXd::Identity(m, m)) *
-                                      (cost_mm2 / (face.mm_per_unit * face.mm_per_unit));
+  const Eigen::MatrixXd precision_z =
+      cov.ldlt().solve(Eigen::MatrixXd::Identity(m, m)) * (cost_mm2 / (face.mm_per_unit * face.mm_per_unit));
   DofPrior prior;
   prior.mean = Eigen::VectorXd::Zero(n);
   prior.precision = Eigen::MatrixXd::Zero(n, n);
@@ -440,7 +443,8 @@ PerformerModel PerformerModel::FromJson(const std::string& text, const std::stri
   if (!cross.is_object()) throw InputError(src + ": correction: expected {\"marker\": {\"DOF\": [x, y, z]}}");
   for (auto it = cross.begin(); it != cross.end(); ++it) {
     const auto mj = std::find(m.marker_names.begin(), m.marker_names.end(), it.key());
-    if (mj == m.marker_names.end()) throw InputError(src + ": correction." + it.key() + ": not one of the file's markers");
+    if (mj == m.marker_names.end())
+      throw InputError(src + ": correction." + it.key() + ": not one of the file's markers");
     if (!it.value().is_object()) throw InputError(src + ": correction." + it.key() + ": expected {\"DOF\": [x, y, z]}");
     for (auto d = it.value().begin(); d != it.value().end(); ++d) {
       const auto dk = std::find(order.begin(), order.end(), d.key());
@@ -454,7 +458,8 @@ PerformerModel PerformerModel::FromJson(const std::string& text, const std::stri
   if (prior != "presets" && prior != "muscles") throw InputError(src + ": prior: expected \"presets\" or \"muscles\"");
   m.preset_prior = prior == "presets";
   m.prior_along = GetNumberOr(doc, "prior_along", 10.0, src);
-  if (!(m.prior_along >= 0.0 && std::isfinite(m.prior_along))) throw InputError(src + ": prior_along: expected a number >= 0");
+  if (!(m.prior_along >= 0.0 && std::isfinite(m.prior_along)))
+    throw InputError(src + ": prior_along: expected a number >= 0");
   if (HasField(doc, "explained_by_face")) {
     if (!doc["explained_by_face"].is_boolean()) throw InputError(src + ": explained_by_face: expected true or false");
     m.explained_by_face = doc["explained_by_face"].get<bool>();
@@ -514,7 +519,8 @@ Json PerformerModel::SummaryJson(const std::string& from) const {
   std::sort(terms.rbegin(), terms.rend());
   Json largest = Json::array();
   for (std::size_t i = 0; i < std::min<std::size_t>(terms.size(), 5); ++i) {
-    largest.push_back({{"marker", std::get<1>(terms[i])}, {"dof", std::get<2>(terms[i])}, {"mm", std::get<0>(terms[i])}});
+    largest.push_back(
+        {{"marker", std::get<1>(terms[i])}, {"dof", std::get<2>(terms[i])}, {"mm", std::get<0>(terms[i])}});
   }
   out["gains"] = gains;
   out["largest_corrections"] = largest;

@@ -59,8 +59,7 @@ struct PerformerModel {
 
   bool empty() const { return correction.size() == 0; }
   // Throws InputError when the model was made for another face or other markers, naming which.
-  void CheckFor(const FaceModel& face, const std::vector<MarkerBinding>& bindings,
-                const std::string& where) const;
+  void CheckFor(const FaceModel& face, const std::vector<MarkerBinding>& bindings, const std::string& where) const;
 
   // A summary's account of the model: where it came from (`from`), the gains it fitted, its five
   // largest corrections (mm over the take) and the residual without it.

@@ -79,9 +79,7 @@ class Reader {
     Need(at, n, "a string");
     return b_.substr(at, n);
   }
-  [[noreturn]] void Bad(const std::string& what) const {
-    throw InputError(source_ + ": bad C3D file: " + what);
-  }
+  [[noreturn]] void Bad(const std::string& what) const { throw InputError(source_ + ": bad C3D file: " + what); }
 
  private:
   const std::uint8_t* Ptr(std::size_t at) const { return reinterpret_cast<const std::uint8_t*>(b_.data()) + at; }
@@ -91,7 +89,8 @@ class Reader {
 };
 
 std::string Trim(std::string s) {
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\0' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n')) {
+  while (!s.empty() &&
+         (s.back() == ' ' || s.back() == '\0' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n')) {
     s.pop_back();
   }
   std::size_t i = 0;
@@ -106,10 +105,14 @@ std::string Upper(std::string s) {
 
 double UnpackNumber(const std::vector<std::uint8_t>& d, int type, std::size_t i, int processor) {
   switch (type) {
-    case 1: return static_cast<double>(d[i]);
-    case 2: return static_cast<double>(static_cast<std::int16_t>(DecodeU16(&d[2 * i], processor)));
-    case 4: return static_cast<double>(DecodeF32(&d[4 * i], processor));
-    default: return 0.0;
+    case 1:
+      return static_cast<double>(d[i]);
+    case 2:
+      return static_cast<double>(static_cast<std::int16_t>(DecodeU16(&d[2 * i], processor)));
+    case 4:
+      return static_cast<double>(DecodeF32(&d[4 * i], processor));
+    default:
+      return 0.0;
   }
 }
 
@@ -139,14 +142,14 @@ void ParseParameters(Reader& r, std::size_t start, C3dInfo* info) {
     if (name_len == 0 || id == 0) break;  // zero padding after the last item
     const std::size_t n = static_cast<std::size_t>(std::abs(name_len));
     const std::size_t ptr_at = pos + 2 + n;
-    if (ptr_at + 2 > end) r.Bad("the parameter item at byte " + std::to_string(pos) + " runs past the parameter section");
+    if (ptr_at + 2 > end)
+      r.Bad("the parameter item at byte " + std::to_string(pos) + " runs past the parameter section");
     const std::string name = Upper(Trim(r.Str(pos + 2, n)));
     const std::uint16_t offset = r.U16(ptr_at);
     const std::size_t next = offset == 0 ? end : ptr_at + offset;
     if (offset != 0 && (offset < 2 || next > end)) {
-      r.Bad("parameter item '" + name + "' at byte " + std::to_string(pos) + " points to byte " +
-            std::to_string(next) + ", outside the parameter section (bytes " + std::to_string(start) + "–" +
-            std::to_string(end) + ")");
+      r.Bad("parameter item '" + name + "' at byte " + std::to_string(pos) + " points to byte " + std::to_string(next) +
+            ", outside the parameter section (bytes " + std::to_string(start) + "–" + std::to_string(end) + ")");
     }
     std::size_t p = ptr_at + 2;
     if (id < 0) {
@@ -244,8 +247,8 @@ std::vector<std::string> C3dParameter::Strings() const {
   return out;
 }
 
-MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
-                            const TrajectoryReadOptions& options, C3dInfo* info_out) {
+MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source, const TrajectoryReadOptions& options,
+                            C3dInfo* info_out) {
   Reader r(bytes, source);
   if (bytes.size() < kBlock) {
     throw InputError(source + ": truncated: " + std::to_string(bytes.size()) +
@@ -255,7 +258,8 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
     throw InputError(source + ": not a C3D file (byte 2 is " + std::to_string(r.U8(1)) + ", a C3D file has 80 there)");
   }
   const int param_block = r.U8(0);
-  if (param_block < 2) r.Bad("the header's parameter pointer is block " + std::to_string(param_block) + " (must be ≥ 2)");
+  if (param_block < 2)
+    r.Bad("the header's parameter pointer is block " + std::to_string(param_block) + " (must be ≥ 2)");
   C3dInfo info;
   ParseParameters(r, static_cast<std::size_t>(param_block - 1) * kBlock, &info);
   bool point_group = false;
@@ -303,10 +307,12 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
     rate = v[0];
   }
   if (options.rate_hz > 0.0) rate = options.rate_hz;
-  if (!std::isfinite(rate) || !(rate > 0.0)) r.Bad("POINT:RATE is " + std::to_string(rate) + " (must be > 0; give one with --fps)");
+  if (!std::isfinite(rate) || !(rate > 0.0))
+    r.Bad("POINT:RATE is " + std::to_string(rate) + " (must be > 0; give one with --fps)");
   double data_start = h_data_start;
   Count(info, "POINT:DATA_START", &data_start, r);
-  if (data_start < 2) r.Bad("the data section starts at block " + std::to_string(static_cast<int>(data_start)) + " (must be ≥ 2)");
+  if (data_start < 2)
+    r.Bad("the data section starts at block " + std::to_string(static_cast<int>(data_start)) + " (must be ≥ 2)");
 
   // Frame count: POINT:FRAMES, or TRIAL's 32-bit start/end fields when it is saturated or absent,
   // or the header's first/last frame.
@@ -549,9 +555,11 @@ std::string EncodeC3d(const MarkerTrajectories& t, const C3dWriteOptions& option
   t.Validate(where);
   const double mm = MmPerUnit(options.units, where);
   const int n = t.markers();
-  if (n > 255) throw InputError(where + ": " + std::to_string(n) + " markers; facecap writes at most 255 to a C3D file");
+  if (n > 255)
+    throw InputError(where + ": " + std::to_string(n) + " markers; facecap writes at most 255 to a C3D file");
   for (const std::string& name : t.names) {
-    if (name.size() > 255) throw InputError(where + ": marker name '" + name.substr(0, 40) + "…' is longer than 255 characters");
+    if (name.size() > 255)
+      throw InputError(where + ": marker name '" + name.substr(0, 40) + "…' is longer than 255 characters");
   }
   const long long frames = t.frames();
   const long long first = frames > 0 ? std::max(1LL, std::llround(t.time_s[0] * t.rate_hz) + 1) : 1;
@@ -561,7 +569,8 @@ std::string EncodeC3d(const MarkerTrajectories& t, const C3dWriteOptions& option
     for (int j = 0; j < n; ++j) {
       if (!t.valid[f][j]) continue;
       max_abs = std::max(max_abs, t.positions_mm[f].col(j).cwiseAbs().maxCoeff() / mm);
-      if (!t.residual_mm.empty() && std::isfinite(t.residual_mm[f][j])) max_res = std::max(max_res, t.residual_mm[f][j] / mm);
+      if (!t.residual_mm.empty() && std::isfinite(t.residual_mm[f][j]))
+        max_res = std::max(max_res, t.residual_mm[f][j] / mm);
     }
   }
   // Float storage: |SCALE| only scales the residual byte. Integer storage: SCALE maps ±32000
@@ -602,8 +611,9 @@ std::string EncodeC3d(const MarkerTrajectories& t, const C3dWriteOptions& option
     const long long last = first + frames - 1;
     w.Ints(3, "ACTUAL_START_FIELD", {static_cast<int>(first & 0xffff), static_cast<int>(first >> 16)}, true,
            "First frame (low, high word)", false);
-    w.Ints(3, "ACTUAL_END_FIELD", {static_cast<int>(std::max(last, 0LL) & 0xffff), static_cast<int>(std::max(last, 0LL) >> 16)},
-           true, "Last frame (low, high word)", false);
+    w.Ints(3, "ACTUAL_END_FIELD",
+           {static_cast<int>(std::max(last, 0LL) & 0xffff), static_cast<int>(std::max(last, 0LL) >> 16)}, true,
+           "Last frame (low, high word)", false);
     w.Floats(3, "CAMERA_RATE", {frate}, false, "Camera rate, Hz");
     w.Group(4, "FORCE_PLATFORM", "Force platforms");
     w.Ints(4, "USED", {0}, false, "Number of force platforms");
@@ -649,7 +659,8 @@ std::string EncodeC3d(const MarkerTrajectories& t, const C3dWriteOptions& option
       int word = -1;
       if (ok) {
         const double r = t.residual_mm.empty() ? 0.0 : t.residual_mm[f][j] / mm;
-        const int rb = std::isfinite(r) ? static_cast<int>(std::clamp<long long>(std::llround(r / abs_scale), 0, 255)) : 0;
+        const int rb =
+            std::isfinite(r) ? static_cast<int>(std::clamp<long long>(std::llround(r / abs_scale), 0, 255)) : 0;
         word = (kCameras << 8) | rb;
       }
       const Eigen::Vector3d p = ok ? Eigen::Vector3d(t.positions_mm[f].col(j) / mm) : Eigen::Vector3d::Zero();
@@ -657,7 +668,8 @@ std::string EncodeC3d(const MarkerTrajectories& t, const C3dWriteOptions& option
         for (int c = 0; c < 3; ++c) AppendF32(&out, static_cast<float>(p[c]));
         AppendF32(&out, static_cast<float>(word));
       } else {
-        for (int c = 0; c < 3; ++c) AppendI16(&out, static_cast<int>(std::clamp<long long>(std::llround(p[c] / scale), -32767, 32767)));
+        for (int c = 0; c < 3; ++c)
+          AppendI16(&out, static_cast<int>(std::clamp<long long>(std::llround(p[c] / scale), -32767, 32767)));
         AppendI16(&out, word);
       }
     }

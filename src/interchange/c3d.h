@@ -44,11 +44,11 @@ struct C3dParameter {
 
 // What a C3D file holds beyond the trajectories (for inspection and tests).
 struct C3dInfo {
-  int processor = 0;             // 84 Intel, 85 DEC, 86 MIPS
+  int processor = 0;  // 84 Intel, 85 DEC, 86 MIPS
   C3dStorage storage = C3dStorage::kFloat;
-  double scale = 0.0;            // POINT:SCALE
+  double scale = 0.0;  // POINT:SCALE
   int first_frame = 1;
-  int analog_per_frame = 0;      // analog values per 3-D frame (all channels)
+  int analog_per_frame = 0;  // analog values per 3-D frame (all channels)
   int data_start_block = 0;
   std::map<std::string, C3dParameter> parameters;  // "GROUP:NAME"
   std::vector<std::vector<int>> camera_mask;       // [frame][marker], bits 0–6

@@ -63,7 +63,8 @@ void MarkerTrajectories::Validate(const std::string& source) const {
 double MmPerUnit(const std::string& units, const std::string& source) {
   std::string u;
   for (char c : units) {
-    if (!std::isspace(static_cast<unsigned char>(c)) && c != '\0') u += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (!std::isspace(static_cast<unsigned char>(c)) && c != '\0')
+      u += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   }
   if (u == "mm") return 1.0;
   if (u == "cm") return 10.0;

@@ -12,11 +12,11 @@
 namespace facecap {
 
 struct MarkerTrajectories {
-  std::vector<std::string> names;             // one per marker, unique, non-empty
-  double rate_hz = 0.0;                       // nominal sample rate (> 0)
-  std::vector<double> time_s;                 // one per frame, strictly increasing
+  std::vector<std::string> names;              // one per marker, unique, non-empty
+  double rate_hz = 0.0;                        // nominal sample rate (> 0)
+  std::vector<double> time_s;                  // one per frame, strictly increasing
   std::vector<Eigen::Matrix3Xd> positions_mm;  // one 3 × markers matrix per frame
-  std::vector<std::vector<bool>> valid;       // [frame][marker]
+  std::vector<std::vector<bool>> valid;        // [frame][marker]
   // Optional: [frame](marker) reconstruction residual in mm (C3D); empty when the file has none.
   std::vector<Eigen::VectorXd> residual_mm;
   std::string source_units = "mm";  // the units the file was written in (for reports)
@@ -39,15 +39,14 @@ struct MarkerTrajectories {
 double MmPerUnit(const std::string& units, const std::string& source);
 
 struct TrajectoryReadOptions {
-  std::string units;      // overrides the file's units ("" = the file's own; CSV files are mm)
-  double rate_hz = 0.0;   // overrides the file's rate (> 0); needed for a one-row CSV
+  std::string units;     // overrides the file's units ("" = the file's own; CSV files are mm)
+  double rate_hz = 0.0;  // overrides the file's rate (> 0); needed for a one-row CSV
 };
 
 // Reads a .c3d, .trc or .csv file (chosen by extension, case-insensitive). Every problem —
 // unknown extension, truncated file, wrong counts, bad parameter section — is an InputError that
 // names the file and what is wrong; no input makes it crash.
-MarkerTrajectories ReadTrajectories(const std::filesystem::path& path,
-                                    const TrajectoryReadOptions& options = {});
+MarkerTrajectories ReadTrajectories(const std::filesystem::path& path, const TrajectoryReadOptions& options = {});
 // Writes by extension (.c3d float storage, .trc, .csv), atomically.
 void WriteTrajectories(const MarkerTrajectories& trajectories, const std::filesystem::path& path);
 

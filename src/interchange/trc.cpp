@@ -17,7 +17,8 @@ MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, 
     throw InputError(source + ": not a TRC file (the first line must start with PathFileType)");
   }
   if (lines.size() < 5) {
-    throw InputError(source + ": truncated: a TRC file has 5 header lines, this one has " + std::to_string(lines.size()));
+    throw InputError(source + ": truncated: a TRC file has 5 header lines, this one has " +
+                     std::to_string(lines.size()));
   }
   const std::vector<std::string> keys = SplitFields(lines[1], '\t');
   const std::vector<std::string> values = SplitFields(lines[2], '\t');
@@ -29,7 +30,8 @@ MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, 
   auto need = [&](const char* key) -> const std::string& {
     const auto it = header.find(key);
     if (it == header.end() || it->second.empty()) {
-      throw InputError(source + ":2: the header has no " + std::string(key) + " (line 2 names the fields, line 3 their values)");
+      throw InputError(source + ":2: the header has no " + std::string(key) +
+                       " (line 2 names the fields, line 3 their values)");
     }
     return it->second;
   };
@@ -57,8 +59,9 @@ MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, 
     const std::size_t c = 2 + 3 * static_cast<std::size_t>(j);
     const std::string name = c < name_fields.size() ? Trim(name_fields[c]) : std::string();
     if (name.empty()) {
-      throw InputError(source + ":4: NumMarkers is " + std::to_string(n) + " but the marker-name line has no name for marker " +
-                       std::to_string(j + 1) + " (column " + std::to_string(c + 1) + ")");
+      throw InputError(source + ":4: NumMarkers is " + std::to_string(n) +
+                       " but the marker-name line has no name for marker " + std::to_string(j + 1) + " (column " +
+                       std::to_string(c + 1) + ")");
     }
     t.names.push_back(name);
   }
@@ -85,10 +88,12 @@ MarkerTrajectories ParseTrc(const std::string& text, const std::string& source, 
         ok = ParseSample(f[static_cast<std::size_t>(col)], source, line, col + 1, &xyz[c]) && ok;
       }
       valid[j] = ok;
-      pos.col(j) = ok ? Eigen::Vector3d(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) * mm) : Eigen::Vector3d::Constant(std::nan(""));
+      pos.col(j) =
+          ok ? Eigen::Vector3d(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) * mm) : Eigen::Vector3d::Constant(std::nan(""));
     }
     if (!t.time_s.empty() && !(time > t.time_s.back())) {
-      throw InputError(source + ":" + std::to_string(line) + ": Time " + f[1] + " does not come after the previous row's");
+      throw InputError(source + ":" + std::to_string(line) + ": Time " + f[1] +
+                       " does not come after the previous row's");
     }
     t.AddFrame(time, pos, valid);
   }

@@ -17,7 +17,8 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
   const std::vector<std::string> lines = SplitLines(text);
   std::size_t first = 0;
   while (first < lines.size() && IsBlank(lines[first])) ++first;
-  if (first == lines.size()) throw InputError(source + ": empty file (expected a header `time,NAME_x,NAME_y,NAME_z,…`)");
+  if (first == lines.size())
+    throw InputError(source + ": empty file (expected a header `time,NAME_x,NAME_y,NAME_z,…`)");
   const std::vector<std::string> header = SplitFields(lines[first], ',');
   int time_col = -1;
   struct Columns {
@@ -48,12 +49,14 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
     if (*slot >= 0) throw InputError(source + ":" + std::to_string(first + 1) + ": column '" + h + "' appears twice");
     *slot = col;
   }
-  if (time_col < 0) throw InputError(source + ":" + std::to_string(first + 1) + ": no time column (expected `time` or `time_s`)");
+  if (time_col < 0)
+    throw InputError(source + ":" + std::to_string(first + 1) + ": no time column (expected `time` or `time_s`)");
   if (order.empty()) throw InputError(source + ": no marker columns (expected NAME_x, NAME_y, NAME_z)");
   for (const std::string& name : order) {
     for (int k = 0; k < 3; ++k) {
       if (cols[name].c[k] < 0) {
-        throw InputError(source + ": marker '" + name + "' has no " + name + "_" + static_cast<char>('x' + k) + " column");
+        throw InputError(source + ": marker '" + name + "' has no " + name + "_" + static_cast<char>('x' + k) +
+                         " column");
       }
     }
   }
@@ -73,8 +76,8 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
     if (IsBlank(lines[li])) continue;
     const std::vector<std::string> f = SplitFields(lines[li], ',');
     if (f.size() != header.size()) {
-      throw InputError(source + ":" + std::to_string(line) + ": " + std::to_string(f.size()) + " fields, the header has " +
-                       std::to_string(header.size()));
+      throw InputError(source + ":" + std::to_string(line) + ": " + std::to_string(f.size()) +
+                       " fields, the header has " + std::to_string(header.size()));
     }
     const double time = ParseNumber(f[static_cast<std::size_t>(time_col)], source, line, "time");
     if (!t.time_s.empty() && !(time > t.time_s.back())) {
@@ -87,12 +90,15 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
       bool ok = true;
       if (c.lost >= 0) {
         double lost = 0.0;
-        if (ParseSample(f[static_cast<std::size_t>(c.lost)], source, line, c.lost + 1, &lost) && lost != 0.0) ok = false;
+        if (ParseSample(f[static_cast<std::size_t>(c.lost)], source, line, c.lost + 1, &lost) && lost != 0.0)
+          ok = false;
       }
       // A sample flagged lost is not read: its numbers are whatever the tracker last predicted.
-      for (int k = 0; k < 3 && ok; ++k) ok = ParseSample(f[static_cast<std::size_t>(c.c[k])], source, line, c.c[k] + 1, &xyz[k]);
+      for (int k = 0; k < 3 && ok; ++k)
+        ok = ParseSample(f[static_cast<std::size_t>(c.c[k])], source, line, c.c[k] + 1, &xyz[k]);
       valid[j] = ok;
-      pos.col(j) = ok ? Eigen::Vector3d(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) * mm) : Eigen::Vector3d::Constant(std::nan(""));
+      pos.col(j) =
+          ok ? Eigen::Vector3d(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) * mm) : Eigen::Vector3d::Constant(std::nan(""));
     }
     t.AddFrame(time, pos, valid);
   }
@@ -108,7 +114,8 @@ MarkerTrajectories ParseWideCsv(const std::string& text, const std::string& sour
     const double whole = std::round(t.rate_hz);
     if (whole > 0.0 && std::abs(t.rate_hz - whole) < 1e-4 * whole) t.rate_hz = whole;
   } else {
-    throw InputError(source + ": " + std::to_string(t.frames()) + " data rows: the frame rate cannot be measured; give it with --fps");
+    throw InputError(source + ": " + std::to_string(t.frames()) +
+                     " data rows: the frame rate cannot be measured; give it with --fps");
   }
   t.Validate(source);
   return t;

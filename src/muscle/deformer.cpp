@@ -203,8 +203,7 @@ Eigen::Matrix3d GazeRotation(const FaceModel& face, const Eigen::VectorXd& dofs_
       .toRotationMatrix();
 }
 
-void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in,
-                 Eigen::Matrix3Xd* positions) {
+void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* positions) {
   const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   const double theta = dofs[face.JawDof()];
   const Jaw& jaw = face.rig.jaw;
@@ -212,8 +211,7 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in,
   positions->resize(3, n);
   for (int v = 0; v < n; ++v) {
     const Eigen::Vector3d p0 = face.neutral.col(v);
-    const Eigen::Vector3d pt =
-        jaw.pivot + Rotate(jaw.axis, face.jaw_weights[v] * theta, p0 - jaw.pivot);
+    const Eigen::Vector3d pt = jaw.pivot + Rotate(jaw.axis, face.jaw_weights[v] * theta, p0 - jaw.pivot);
     Eigen::Vector3d p = pt;
     for (size_t mi = 0; mi < face.rig.muscles.size(); ++mi) {
       p += dofs[static_cast<Eigen::Index>(mi)] * UnitDisplacement(face.rig.muscles[mi], pt);
@@ -222,8 +220,7 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in,
   }
 }
 
-void ComputeVertexNormals(const Eigen::Matrix3Xd& positions,
-                          const std::vector<Eigen::Vector3i>& triangles,
+void ComputeVertexNormals(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
                           Eigen::Matrix3Xd* normals) {
   normals->setZero(3, positions.cols());
   for (const Eigen::Vector3i& t : triangles) {
@@ -254,9 +251,9 @@ VertexTriangles BuildVertexTriangles(int vertex_count, const std::vector<Eigen::
   return out;
 }
 
-void ComputeVertexNormalsAt(const Eigen::Matrix3Xd& positions,
-                            const std::vector<Eigen::Vector3i>& triangles, const VertexTriangles& around,
-                            const std::vector<int>& vertices, Eigen::Matrix3Xd* normals) {
+void ComputeVertexNormalsAt(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                            const VertexTriangles& around, const std::vector<int>& vertices,
+                            Eigen::Matrix3Xd* normals) {
   if (normals->cols() != positions.cols()) normals->setZero(3, positions.cols());
   for (const int v : vertices) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();

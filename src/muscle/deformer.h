@@ -45,8 +45,8 @@ class FaceDeformer {
   // The IK's hot path: positions (3 × n) of `vertices` and, when `jacobian` is given, their
   // exact Jacobian (3n × DofCount, rows 3i..3i+2 for vertices[i]). `dofs` must already lie
   // within the bounds (not clamped here); no allocation once the outputs have their size.
-  void EvaluateVertices(const Eigen::VectorXd& dofs, const std::vector<int>& vertices,
-                        Eigen::Matrix3Xd* positions, Eigen::MatrixXd* jacobian) const;
+  void EvaluateVertices(const Eigen::VectorXd& dofs, const std::vector<int>& vertices, Eigen::Matrix3Xd* positions,
+                        Eigen::MatrixXd* jacobian) const;
 
   // Jaw-rotated neutral position of vertex v for angle θ (radians).
   Eigen::Vector3d JawRotated(int v, double theta) const;
@@ -61,12 +61,12 @@ class FaceDeformer {
 
  private:
   std::vector<int> ReachableVertices(int muscle) const;  // sorted
-  void IndexVertexMuscles();  // the per-vertex muscle lists from candidates_
+  void IndexVertexMuscles();                             // the per-vertex muscle lists from candidates_
 
   const FaceModel* face_;
   std::vector<PreparedMuscle> prepared_;
   std::vector<std::vector<int>> candidates_;
-  std::vector<int> jaw_vertices_;       // vertices with jaw weight > 0
+  std::vector<int> jaw_vertices_;         // vertices with jaw weight > 0
   std::vector<int> vertex_muscle_start_;  // CSR: muscles that can reach each vertex
   std::vector<int> vertex_muscles_;
   mutable Eigen::Matrix3Xd jaw_rotated_;  // workspace
@@ -81,8 +81,8 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs, Eigen::Matr
 Eigen::Matrix3d GazeRotation(const FaceModel& face, const Eigen::VectorXd& dofs);
 
 // Area-weighted vertex normals (unit; zero for isolated vertices).
-void ComputeVertexNormals(const Eigen::Matrix3Xd& positions,
-                          const std::vector<Eigen::Vector3i>& triangles, Eigen::Matrix3Xd* normals);
+void ComputeVertexNormals(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                          Eigen::Matrix3Xd* normals);
 
 // The triangles around each vertex: those of vertex v are triangles[start[v] .. start[v + 1]).
 struct VertexTriangles {
@@ -92,8 +92,7 @@ struct VertexTriangles {
 VertexTriangles BuildVertexTriangles(int vertex_count, const std::vector<Eigen::Vector3i>& triangles);
 // ComputeVertexNormals at the listed vertices only (the few a drawing needs): their columns of
 // `normals` are set, the others kept (the matrix is zeroed first when it is not 3 × V).
-void ComputeVertexNormalsAt(const Eigen::Matrix3Xd& positions,
-                            const std::vector<Eigen::Vector3i>& triangles, const VertexTriangles& around,
-                            const std::vector<int>& vertices, Eigen::Matrix3Xd* normals);
+void ComputeVertexNormalsAt(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                            const VertexTriangles& around, const std::vector<int>& vertices, Eigen::Matrix3Xd* normals);
 
 }  // namespace facecap

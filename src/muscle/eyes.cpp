@@ -24,8 +24,8 @@ EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings, int segments) {
     return sclera;
   };
   auto put = [&](int i, double polar, double azimuth) {
-    const Eigen::Vector3d dir(std::sin(polar) * std::cos(azimuth),
-                              std::sin(polar) * std::sin(azimuth), std::cos(polar));
+    const Eigen::Vector3d dir(std::sin(polar) * std::cos(azimuth), std::sin(polar) * std::sin(azimuth),
+                              std::cos(polar));
     mesh.positions.col(i) = eye.centre + eye.radius * dir;
     mesh.normals.col(i) = dir;
     mesh.colours.col(i) = colour_at(polar);

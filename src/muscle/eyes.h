@@ -13,7 +13,7 @@ namespace facecap {
 struct EyeMesh {
   Eigen::Matrix3Xd positions;  // model space, neutral gaze
   Eigen::Matrix3Xd normals;
-  Eigen::Matrix3Xf colours;    // linear RGB in [0, 1]
+  Eigen::Matrix3Xf colours;  // linear RGB in [0, 1]
   std::vector<Eigen::Vector3i> triangles;
 };
 

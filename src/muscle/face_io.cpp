@@ -9,8 +9,8 @@
 #include <iomanip>
 #include <limits>
 #include <map>
-#include <queue>
 #include <numbers>
+#include <queue>
 #include <sstream>
 
 #include "muscle/deformer.h"
@@ -113,8 +113,8 @@ void MergeRig(const Json& doc, const std::string& source, MuscleRig* rig) {
       // Replacing is for muscles of an earlier source (GeoFace's muscle.dat); a name twice in
       // one file is a mistake, not an edit.
       if (const auto [it, fresh] = in_this_file.emplace(m.name, i); !fresh) {
-        throw InputError(Indexed(source, "muscles", i) + ": duplicate muscle name '" + m.name +
-                         "' (also muscles[" + std::to_string(it->second) + "])");
+        throw InputError(Indexed(source, "muscles", i) + ": duplicate muscle name '" + m.name + "' (also muscles[" +
+                         std::to_string(it->second) + "])");
       }
       const int existing = rig->MuscleIndex(m.name);
       if (existing >= 0) {
@@ -190,21 +190,18 @@ void ValidateRig(const MuscleRig& rig, const std::string& source, int vertex_cou
   }
 }
 
-FaceMesh MeshFromArrays(const Eigen::Matrix3Xd& vertices,
-                        const std::vector<Eigen::Vector3i>& triangles) {
+FaceMesh MeshFromArrays(const Eigen::Matrix3Xd& vertices, const std::vector<Eigen::Vector3i>& triangles) {
   FaceMesh mesh;
   std::vector<FaceMesh::VertexHandle> handles;
   handles.reserve(vertices.cols());
   for (Eigen::Index i = 0; i < vertices.cols(); ++i) {
-    handles.push_back(
-        mesh.add_vertex(FaceMesh::Point(vertices(0, i), vertices(1, i), vertices(2, i))));
+    handles.push_back(mesh.add_vertex(FaceMesh::Point(vertices(0, i), vertices(1, i), vertices(2, i))));
   }
   for (const auto& t : triangles) {
     const auto fh = mesh.add_face(handles[t[0]], handles[t[1]], handles[t[2]]);
     if (!fh.is_valid()) {
-      throw InputError("face mesh: triangle (" + std::to_string(t[0]) + ", " +
-                       std::to_string(t[1]) + ", " + std::to_string(t[2]) +
-                       ") makes the surface non-manifold");
+      throw InputError("face mesh: triangle (" + std::to_string(t[0]) + ", " + std::to_string(t[1]) + ", " +
+                       std::to_string(t[2]) + ") makes the surface non-manifold");
     }
   }
   return mesh;
@@ -248,8 +245,7 @@ double SmoothStep(double t) {
   return t * t * (3.0 - 2.0 * t);
 }
 
-std::vector<int> GetVertexList(const Json& obj, const char* key, int vertex_count,
-                               const std::string& where) {
+std::vector<int> GetVertexList(const Json& obj, const char* key, int vertex_count, const std::string& where) {
   const Json& list = Field(obj, key, where);
   if (!list.is_array() || list.empty()) throw InputError(where + "." + key + ": expected vertex indices");
   std::vector<int> out;
@@ -266,8 +262,7 @@ std::vector<int> GetVertexList(const Json& obj, const char* key, int vertex_coun
 // between, only in front of `z_min`. Where the lips lie at one height (GeoFace), `upper_lip` and
 // `lower_lip` vertex lists split them: the weight also fades from the lower lip's side of the
 // mouth slit to the upper lip's over the graph-distance `band`.
-std::vector<double> JawWeightsFromRule(const Json& rule, const FaceModel& face,
-                                       const std::string& where) {
+std::vector<double> JawWeightsFromRule(const Json& rule, const FaceModel& face, const std::string& where) {
   const std::string kind = GetString(rule, "rule", where);
   if (kind != "below") throw InputError(where + ".rule: only \"below\" is known");
   const double y_full = GetNumber(rule, "y_full", where);
@@ -301,8 +296,7 @@ std::filesystem::path ResolveFaceJson(const std::filesystem::path& p) {
   return p;
 }
 
-LoadedFace LoadFaceJson(const std::filesystem::path& path,
-                        const std::filesystem::path& geoface_override) {
+LoadedFace LoadFaceJson(const std::filesystem::path& path, const std::filesystem::path& geoface_override) {
   const std::string source = path.string();
   const Json doc = ParseJson(ReadTextFile(path), source);
   CheckFormat(doc, "facecap.face", 1, source);
@@ -334,9 +328,8 @@ LoadedFace LoadFaceJson(const std::filesystem::path& path,
     const Json& jw = doc["jaw_weights"];
     if (jw.is_array()) {
       if (static_cast<int>(jw.size()) != face.VertexCount()) {
-        throw InputError(source + ".jaw_weights: " + std::to_string(jw.size()) +
-                         " weights for a mesh of " + std::to_string(face.VertexCount()) +
-                         " vertices");
+        throw InputError(source + ".jaw_weights: " + std::to_string(jw.size()) + " weights for a mesh of " +
+                         std::to_string(face.VertexCount()) + " vertices");
       }
       for (size_t i = 0; i < jw.size(); ++i) {
         if (!jw[i].is_number()) throw InputError(Indexed(source, "jaw_weights", i) + ": not a number");
@@ -404,8 +397,7 @@ void SaveMesh(const FaceMesh& mesh, const std::filesystem::path& path) {
   }
 }
 
-void SaveDeformedObj(const FaceModel& face, const Eigen::Matrix3Xd& positions,
-                     const std::filesystem::path& path) {
+void SaveDeformedObj(const FaceModel& face, const Eigen::Matrix3Xd& positions, const std::filesystem::path& path) {
   if (positions.cols() != face.VertexCount()) {
     throw InputError(path.string() + ": positions do not match the face's vertex count");
   }
@@ -421,8 +413,8 @@ void SaveDeformedObj(const FaceModel& face, const Eigen::Matrix3Xd& positions,
     out << "vn " << normals(0, i) << ' ' << normals(1, i) << ' ' << normals(2, i) << '\n';
   }
   for (const auto& t : face.triangles) {
-    out << "f " << t[0] + 1 << "//" << t[0] + 1 << ' ' << t[1] + 1 << "//" << t[1] + 1 << ' '
-        << t[2] + 1 << "//" << t[2] + 1 << '\n';
+    out << "f " << t[0] + 1 << "//" << t[0] + 1 << ' ' << t[1] + 1 << "//" << t[1] + 1 << ' ' << t[2] + 1 << "//"
+        << t[2] + 1 << '\n';
   }
   WriteFileAtomic(path, out.str());
 }
@@ -465,9 +457,8 @@ std::string FormatMuscleRig(const MuscleRig& rig) {
   }
   doc["markers"] = Json::array();
   for (const MarkerSpec& mk : rig.markers) {
-    doc["markers"].push_back({{"name", mk.name},
-                              {"vertex", mk.vertex},
-                              {"role", mk.role == MarkerRole::kAnchor ? "anchor" : "expression"}});
+    doc["markers"].push_back(
+        {{"name", mk.name}, {"vertex", mk.vertex}, {"role", mk.role == MarkerRole::kAnchor ? "anchor" : "expression"}});
   }
   return doc.dump(2) + "\n";
 }
@@ -476,8 +467,7 @@ void SaveMuscleRig(const MuscleRig& rig, const std::filesystem::path& path) {
   WriteFileAtomic(path, FormatMuscleRig(rig));
 }
 
-void SaveFaceAsset(const FaceModel& face, const ExpressionPresets& presets,
-                   const std::filesystem::path& dir) {
+void SaveFaceAsset(const FaceModel& face, const ExpressionPresets& presets, const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError(dir.string() + ": cannot create folder (" + ec.message() + ")");
@@ -510,8 +500,9 @@ LoadedFace LoadFace(const std::string& spec) {
   }
   const std::filesystem::path p = spec;
   if (!std::filesystem::exists(p)) {
-    throw InputError(spec + ": no such face (use default, geoface, geoface:DIR, a face.json, a "
-                            "folder holding one, or an .obj/.ply/.off mesh)");
+    throw InputError(spec +
+                     ": no such face (use default, geoface, geoface:DIR, a face.json, a "
+                     "folder holding one, or an .obj/.ply/.off mesh)");
   }
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });

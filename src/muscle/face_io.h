@@ -33,8 +33,7 @@ std::filesystem::path AssetsDir();
 FaceMesh LoadMesh(const std::filesystem::path& path);
 void SaveMesh(const FaceMesh& mesh, const std::filesystem::path& path);
 // Writes the deformed positions in the face's vertex order as OBJ (with normals).
-void SaveDeformedObj(const FaceModel& face, const Eigen::Matrix3Xd& positions,
-                     const std::filesystem::path& path);
+void SaveDeformedObj(const FaceModel& face, const Eigen::Matrix3Xd& positions, const std::filesystem::path& path);
 
 MuscleRig LoadMuscleRig(const std::filesystem::path& path, int vertex_count);
 // Parses a muscles document; `source` names it in messages.
@@ -44,7 +43,6 @@ void SaveMuscleRig(const MuscleRig& rig, const std::filesystem::path& path);
 
 // Writes a complete face asset folder (mesh, face.json, muscles.json, presets.json) that
 // LoadFace reads back; used by `personalise` and by "save as" in the GUI.
-void SaveFaceAsset(const FaceModel& face, const ExpressionPresets& presets,
-                   const std::filesystem::path& dir);
+void SaveFaceAsset(const FaceModel& face, const ExpressionPresets& presets, const std::filesystem::path& dir);
 
 }  // namespace facecap

@@ -13,10 +13,14 @@ namespace facecap {
 
 std::string_view DofTypeName(DofType type) {
   switch (type) {
-    case DofType::kLinear: return "linear";
-    case DofType::kEllipsoid: return "ellipsoid";
-    case DofType::kJaw: return "jaw";
-    case DofType::kGaze: return "gaze";
+    case DofType::kLinear:
+      return "linear";
+    case DofType::kEllipsoid:
+      return "ellipsoid";
+    case DofType::kJaw:
+      return "jaw";
+    case DofType::kGaze:
+      return "gaze";
   }
   return "unknown";
 }
@@ -41,13 +45,12 @@ void MuscleRig::Validate(int vertex_count) const {
   if (!(jaw.min_rad <= 0.0 && jaw.max_rad >= 0.0 && jaw.max_rad < 1.6)) {
     throw InputError("jaw: range must contain 0 and stay below 90 degrees");
   }
-  if (!(gaze.yaw_min_rad <= 0 && gaze.yaw_max_rad >= 0 && gaze.pitch_min_rad <= 0 &&
-        gaze.pitch_max_rad >= 0)) {
+  if (!(gaze.yaw_min_rad <= 0 && gaze.yaw_max_rad >= 0 && gaze.pitch_min_rad <= 0 && gaze.pitch_max_rad >= 0)) {
     throw InputError("gaze: each range must contain 0");
   }
   for (const EyeSpec& e : eyes) {
-    if (!(e.centre.allFinite() && e.radius > 0 && e.iris_radius > e.pupil_radius &&
-          e.pupil_radius > 0 && e.iris_radius < e.radius)) {
+    if (!(e.centre.allFinite() && e.radius > 0 && e.iris_radius > e.pupil_radius && e.pupil_radius > 0 &&
+          e.iris_radius < e.radius)) {
       throw InputError("eye '" + e.name + "': need radius > iris_radius > pupil_radius > 0");
     }
   }
@@ -57,8 +60,8 @@ void MuscleRig::Validate(int vertex_count) const {
       throw InputError("duplicate marker name '" + mk.name + "'");
     }
     if (mk.vertex < 0 || mk.vertex >= vertex_count) {
-      throw InputError("marker '" + mk.name + "': vertex " + std::to_string(mk.vertex) +
-                       " is outside the mesh (" + std::to_string(vertex_count) + " vertices)");
+      throw InputError("marker '" + mk.name + "': vertex " + std::to_string(mk.vertex) + " is outside the mesh (" +
+                       std::to_string(vertex_count) + " vertices)");
     }
   }
 }
@@ -87,8 +90,7 @@ void FaceModel::SetMesh(const FaceMesh& new_mesh) {
       if (k < 3) tri[k] = vh.idx();
       ++k;
     }
-    if (k != 3) throw InputError("face mesh: polygon with " + std::to_string(k) +
-                                 " corners after triangulation");
+    if (k != 3) throw InputError("face mesh: polygon with " + std::to_string(k) + " corners after triangulation");
     triangles.push_back(tri);
   }
   if (static_cast<int>(jaw_weights.size()) != n) jaw_weights.assign(n, 0.0);
@@ -99,8 +101,7 @@ int FaceModel::DofCount() const { return JawDof() + 1 + (HasGaze() ? 2 : 0); }
 std::vector<Dof> FaceModel::Dofs() const {
   std::vector<Dof> dofs;
   for (const Muscle& m : rig.muscles) {
-    dofs.push_back({m.name, m.type == MuscleType::kLinear ? DofType::kLinear : DofType::kEllipsoid,
-                    m.min, m.max});
+    dofs.push_back({m.name, m.type == MuscleType::kLinear ? DofType::kLinear : DofType::kEllipsoid, m.min, m.max});
   }
   dofs.push_back({"jaw", DofType::kJaw, rig.jaw.min_rad, rig.jaw.max_rad});
   if (HasGaze()) {
@@ -138,28 +139,24 @@ Eigen::VectorXd FaceModel::ClampDofs(const Eigen::VectorXd& dofs) const {
   return out;
 }
 
-Eigen::VectorXd FaceModel::NeutralDofs() const {
-  return ClampDofs(Eigen::VectorXd::Zero(DofCount()));
-}
+Eigen::VectorXd FaceModel::NeutralDofs() const { return ClampDofs(Eigen::VectorXd::Zero(DofCount())); }
 
 void FaceModel::Validate() const {
   const int n = VertexCount();
   if (n == 0) throw InputError("face '" + name + "': the mesh has no vertices");
   if (!neutral.allFinite()) throw InputError("face '" + name + "': vertex positions not finite");
   if (static_cast<int>(jaw_weights.size()) != n) {
-    throw InputError("face '" + name + "': " + std::to_string(jaw_weights.size()) +
-                     " jaw weights for " + std::to_string(n) + " vertices");
+    throw InputError("face '" + name + "': " + std::to_string(jaw_weights.size()) + " jaw weights for " +
+                     std::to_string(n) + " vertices");
   }
   for (size_t i = 0; i < jaw_weights.size(); ++i) {
     if (!(jaw_weights[i] >= 0.0 && jaw_weights[i] <= 1.0)) {
-      throw InputError("face '" + name + "': jaw weight of vertex " + std::to_string(i) +
-                       " is outside [0, 1]");
+      throw InputError("face '" + name + "': jaw weight of vertex " + std::to_string(i) + " is outside [0, 1]");
     }
   }
   for (const auto& [lm, v] : landmarks) {
     if (v < 0 || v >= n) {
-      throw InputError("face '" + name + "': landmark '" + lm + "' vertex " + std::to_string(v) +
-                       " outside the mesh");
+      throw InputError("face '" + name + "': landmark '" + lm + "' vertex " + std::to_string(v) + " outside the mesh");
     }
   }
   if (!(mm_per_unit > 0.0 && std::isfinite(mm_per_unit))) {

@@ -185,8 +185,7 @@ GeoFaceData LoadGeoFace(const std::filesystem::path& dir) {
     const bool triangle = idx[0] == 1000;
     for (int k = triangle ? 1 : 0; k < 4; ++k) {
       if (idx[k] < 1 || idx[k] > n) {
-        throw InputError(where + "node index " + std::to_string(idx[k]) + " outside 1.." +
-                         std::to_string(n));
+        throw InputError(where + "node index " + std::to_string(idx[k]) + " outside 1.." + std::to_string(n));
       }
       --idx[k];
     }

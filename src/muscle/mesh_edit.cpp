@@ -27,16 +27,14 @@ void MoveMuscleHandle(Muscle* muscle, int handle, const Eigen::Vector3d& positio
   }
   const int a = std::clamp(handle - 1, 0, 2);
   const double floor = 0.01 * muscle->semi_axes.mean();
-  muscle->semi_axes[a] =
-      std::max(floor, std::abs((position - muscle->centre).dot(muscle->axes.row(a).transpose())));
+  muscle->semi_axes[a] = std::max(floor, std::abs((position - muscle->centre).dot(muscle->axes.row(a).transpose())));
 }
 
 // Möller–Trumbore against every triangle: a brute-force loop (≈28 k triangles for the default
 // head, well under a millisecond) keeps the picking exact on the deformed mesh without a BVH
 // that would need rebuilding every frame.
 bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
-                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                   Eigen::Vector3d* hit, int* vertex) {
+                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, Eigen::Vector3d* hit, int* vertex) {
   double best = std::numeric_limits<double>::infinity();
   int best_triangle = -1;
   for (size_t t = 0; t < triangles.size(); ++t) {

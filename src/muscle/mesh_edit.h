@@ -20,7 +20,6 @@ void MoveMuscleHandle(Muscle* muscle, int handle, const Eigen::Vector3d& positio
 // Nearest intersection of the ray origin + t·direction (t > 0) with the mesh (positions 3 × V);
 // false when it misses. `vertex` is the hit triangle's corner nearest the hit point.
 bool IntersectMesh(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
-                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                   Eigen::Vector3d* hit, int* vertex);
+                   const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, Eigen::Vector3d* hit, int* vertex);
 
 }  // namespace facecap

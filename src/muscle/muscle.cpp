@@ -52,8 +52,8 @@ void Muscle::Validate() const {
   const std::string where = "muscle '" + name + "': ";
   if (name.empty()) throw InputError("a muscle has no name");
   if (!(std::isfinite(min) && std::isfinite(max) && min <= max)) {
-    throw InputError(where + "bounds must be finite with min <= max (min " + std::to_string(min) +
-                     ", max " + std::to_string(max) + ")");
+    throw InputError(where + "bounds must be finite with min <= max (min " + std::to_string(min) + ", max " +
+                     std::to_string(max) + ")");
   }
   if (type == MuscleType::kLinear) {
     if (!Finite(origin) || !Finite(insertion)) throw InputError(where + "origin/insertion not finite");
@@ -65,28 +65,24 @@ void Muscle::Validate() const {
                        std::to_string(zone_rad * 180.0 / std::numbers::pi));
     }
     if (!(rs > 0.0 && rf > rs && std::isfinite(rf))) {
-      throw InputError(where + "radii must satisfy 0 < rs < rf (rs " + std::to_string(rs) +
-                       ", rf " + std::to_string(rf) + ")");
+      throw InputError(where + "radii must satisfy 0 < rs < rf (rs " + std::to_string(rs) + ", rf " +
+                       std::to_string(rf) + ")");
     }
   } else {
     if (!Finite(centre)) throw InputError(where + "centre not finite");
     if (!(semi_axes.allFinite() && semi_axes.minCoeff() > 0.0)) {
       throw InputError(where + "semi-axes must be finite and > 0");
     }
-    if (!axes.allFinite() ||
-        !(axes * axes.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6)) {
+    if (!axes.allFinite() || !(axes * axes.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6)) {
       throw InputError(where + "axes must be an orthonormal basis (rows u, v, w)");
     }
     if (!(falloff_start > 0.0 && falloff_start < 1.0)) {
-      throw InputError(where + "falloff_start must be in (0, 1), got " +
-                       std::to_string(falloff_start));
+      throw InputError(where + "falloff_start must be in (0, 1), got " + std::to_string(falloff_start));
     }
   }
 }
 
-double Muscle::InfluenceRadius() const {
-  return type == MuscleType::kLinear ? rf : semi_axes.maxCoeff();
-}
+double Muscle::InfluenceRadius() const { return type == MuscleType::kLinear ? rf : semi_axes.maxCoeff(); }
 
 PreparedMuscle::PreparedMuscle(const Muscle& m) : type_(m.type), profile_(m.profile) {
   if (m.type == MuscleType::kLinear) {
@@ -165,8 +161,7 @@ Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p)
   return PreparedMuscle(muscle).Displacement(p);
 }
 
-Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p,
-                                 Eigen::Matrix3d* d_displacement_d_p) {
+Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p, Eigen::Matrix3d* d_displacement_d_p) {
   return PreparedMuscle(muscle).Displacement(p, d_displacement_d_p);
 }
 

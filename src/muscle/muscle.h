@@ -65,8 +65,8 @@ class PreparedMuscle {
 
   MuscleType type_;
   MuscleProfile profile_;
-  Eigen::Vector3d anchor_;       // origin (linear) or centre (ellipsoid)
-  Eigen::Vector3d axis_;         // unit muscle direction
+  Eigen::Vector3d anchor_;  // origin (linear) or centre (ellipsoid)
+  Eigen::Vector3d axis_;    // unit muscle direction
   double cos_zone_ = 1.0, inv_one_minus_cos_ = 0.0, inv_cos_ = 1.0;
   double rs_ = 0.0, rf_ = 0.0, rf2_ = 0.0;
   Eigen::Matrix3d axes_scaled_;  // rows u/lx, v/ly, w/lz
@@ -78,8 +78,7 @@ Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p)
 
 // The same, together with its exact derivative with respect to p (3×3, d δ / d p). Used by the
 // jaw column of the Jacobian: the muscles are evaluated at the jaw-rotated position.
-Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p,
-                                 Eigen::Matrix3d* d_displacement_d_p);
+Eigen::Vector3d UnitDisplacement(const Muscle& muscle, const Eigen::Vector3d& p, Eigen::Matrix3d* d_displacement_d_p);
 
 // Whether `p` is inside the muscle's zone of influence (method.md §1–2).
 bool InZone(const Muscle& muscle, const Eigen::Vector3d& p);

@@ -14,22 +14,19 @@ void Performance::Validate(int dof_count) const {
   const std::string where = source.empty() ? "performance" : source;
   if (times.empty()) throw InputError(where + ": no keyframes; a performance needs at least one");
   if (times.size() != dofs.size()) {
-    throw InputError(where + ": " + std::to_string(times.size()) + " times for " +
-                     std::to_string(dofs.size()) + " DOF vectors");
+    throw InputError(where + ": " + std::to_string(times.size()) + " times for " + std::to_string(dofs.size()) +
+                     " DOF vectors");
   }
   if (interpolation == Interpolation::kCubic) {
-    throw InputError(where +
-                     ": cubic interpolation must be resampled first (PerformanceFromScript)");
+    throw InputError(where + ": cubic interpolation must be resampled first (PerformanceFromScript)");
   }
   for (size_t i = 0; i < times.size(); ++i) {
     if (!std::isfinite(times[i]) || (i > 0 && !(times[i] > times[i - 1]))) {
-      throw InputError(where + ": keyframe " + std::to_string(i) +
-                       ": times must be finite and strictly increasing");
+      throw InputError(where + ": keyframe " + std::to_string(i) + ": times must be finite and strictly increasing");
     }
     if (dofs[i].size() != dof_count || !dofs[i].allFinite()) {
-      throw InputError(where + ": keyframe " + std::to_string(i) + ": expected " +
-                       std::to_string(dof_count) + " finite DOF values, got " +
-                       std::to_string(dofs[i].size()));
+      throw InputError(where + ": keyframe " + std::to_string(i) + ": expected " + std::to_string(dof_count) +
+                       " finite DOF values, got " + std::to_string(dofs[i].size()));
     }
   }
 }

@@ -22,8 +22,7 @@ Eigen::Vector3d Map(const RbfMap& map, const Eigen::Vector3d& x) { return map.Ev
 
 std::string PersonaliseSummary::BriefReport() const {
   std::ostringstream out;
-  out << "personalised from " << landmarks << " landmarks, mean scale " << mean_scale << "; "
-      << fit.BriefReport();
+  out << "personalised from " << landmarks << " landmarks, mean scale " << mean_scale << "; " << fit.BriefReport();
   return out.str();
 }
 
@@ -42,8 +41,8 @@ std::vector<int> ResolveLandmarkNames(const FaceModel& face, const std::vector<s
       std::string known;
       for (const auto& [n, v] : face.landmarks) known += (known.empty() ? "" : ", ") + n;
       for (const MarkerSpec& m : face.rig.markers) known += ", " + m.name;
-      throw InputError("landmark '" + name + "' is neither a landmark nor a marker of face '" +
-                       face.name + "' (known: " + known + ")");
+      throw InputError("landmark '" + name + "' is neither a landmark nor a marker of face '" + face.name +
+                       "' (known: " + known + ")");
     }
     out.push_back(found);
   }
@@ -51,9 +50,8 @@ std::vector<int> ResolveLandmarkNames(const FaceModel& face, const std::vector<s
 }
 
 FaceModel PersonaliseFace(const FaceModel& generic, const std::vector<int>& landmark_vertices,
-                          const Eigen::Matrix3Xd& subject_landmarks, const std::string& units,
-                          double mm_per_unit, const RbfOptions& options,
-                          PersonaliseSummary* summary) {
+                          const Eigen::Matrix3Xd& subject_landmarks, const std::string& units, double mm_per_unit,
+                          const RbfOptions& options, PersonaliseSummary* summary) {
   const int n = static_cast<int>(landmark_vertices.size());
   if (n != subject_landmarks.cols()) {
     throw InputError("personalise: " + std::to_string(n) + " landmark vertices but " +
@@ -127,8 +125,8 @@ FaceModel PersonaliseFace(const FaceModel& generic, const std::vector<int>& land
   if (summary) {
     summary->fit = fit;
     summary->landmarks = n;
-    summary->mean_scale = out.rig.muscles.empty() ? LocalScale(map, centres.rowwise().mean())
-                                                  : scale_sum / out.rig.muscles.size();
+    summary->mean_scale =
+        out.rig.muscles.empty() ? LocalScale(map, centres.rowwise().mean()) : scale_sum / out.rig.muscles.size();
   }
   return out;
 }

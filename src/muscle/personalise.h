@@ -25,9 +25,8 @@ struct PersonaliseSummary {
 // sizes (muscle zones, ellipsoid axes, eye radii, jaw axis) follow the map's local Jacobian.
 // Throws InputError for fewer than 4 landmarks, bad indices, or a degenerate landmark set.
 FaceModel PersonaliseFace(const FaceModel& generic, const std::vector<int>& landmark_vertices,
-                          const Eigen::Matrix3Xd& subject_landmarks, const std::string& units,
-                          double mm_per_unit, const RbfOptions& options = {},
-                          PersonaliseSummary* summary = nullptr);
+                          const Eigen::Matrix3Xd& subject_landmarks, const std::string& units, double mm_per_unit,
+                          const RbfOptions& options = {}, PersonaliseSummary* summary = nullptr);
 
 // Resolves names (face landmarks or marker names) to vertices; throws naming an unknown one.
 std::vector<int> ResolveLandmarkNames(const FaceModel& face, const std::vector<std::string>& names);

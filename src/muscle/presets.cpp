@@ -49,8 +49,8 @@ ExpressionPresets LoadPresets(const std::filesystem::path& path, const FaceModel
       const double x = value.get<double>();
       const Dof& d = dofs[index];
       if (x < d.min - 1e-9 || x > d.max + 1e-9) {
-        throw InputError(where + "." + dof + ": " + std::to_string(x) + " is outside [" +
-                         std::to_string(d.min) + ", " + std::to_string(d.max) + "]");
+        throw InputError(where + "." + dof + ": " + std::to_string(x) + " is outside [" + std::to_string(d.min) + ", " +
+                         std::to_string(d.max) + "]");
       }
       v[index] = x;
     }
@@ -68,8 +68,7 @@ ExpressionPresets LoadPresets(const std::filesystem::path& path, const FaceModel
   return ordered;
 }
 
-void SavePresets(const ExpressionPresets& presets, const FaceModel& face,
-                 const std::filesystem::path& path) {
+void SavePresets(const ExpressionPresets& presets, const FaceModel& face, const std::filesystem::path& path) {
   const std::vector<std::string> dof_names = face.DofNames();
   Json doc;
   doc["format"] = "facecap.presets";
@@ -91,8 +90,7 @@ void SavePresets(const ExpressionPresets& presets, const FaceModel& face,
 namespace facecap {
 
 Script ExpressionPerformance(const FaceModel& face, const ExpressionPresets& presets,
-                             const std::vector<std::string>& names, double ramp_s,
-                             double hold_s) {
+                             const std::vector<std::string>& names, double ramp_s, double hold_s) {
   std::vector<std::string> order = names;
   if (order.empty()) {
     for (const std::string& n : presets.names) {

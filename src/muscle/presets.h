@@ -29,8 +29,7 @@ struct ExpressionPresets {
 // Reads presets for `face`; DOFs not named are 0; an unknown DOF name or a value outside the
 // DOF's bounds is an InputError naming the file, preset and DOF.
 ExpressionPresets LoadPresets(const std::filesystem::path& path, const FaceModel& face);
-void SavePresets(const ExpressionPresets& presets, const FaceModel& face,
-                 const std::filesystem::path& path);
+void SavePresets(const ExpressionPresets& presets, const FaceModel& face, const std::filesystem::path& path);
 
 }  // namespace facecap
 
@@ -42,7 +41,6 @@ namespace facecap {
 // neutral → apex over `ramp_s`, hold `hold_s`, back to neutral over `ramp_s`, after a first
 // neutral second. Linear interpolation between keys.
 Script ExpressionPerformance(const FaceModel& face, const ExpressionPresets& presets,
-                             const std::vector<std::string>& names = {}, double ramp_s = 1.0,
-                             double hold_s = 1.0);
+                             const std::vector<std::string>& names = {}, double ramp_s = 1.0, double hold_s = 1.0);
 
 }  // namespace facecap

@@ -31,8 +31,8 @@ bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' ||
 // A name is written as one whitespace-separated token, so it must not contain whitespace or the
 // comment character.
 bool IsValidName(std::string_view name) {
-  return !name.empty() && std::none_of(name.begin(), name.end(),
-                                       [](char c) { return IsSpace(c) || c == '\n' || c == '#'; });
+  return !name.empty() &&
+         std::none_of(name.begin(), name.end(), [](char c) { return IsSpace(c) || c == '\n' || c == '#'; });
 }
 
 // Splits a line into whitespace-separated tokens after dropping any `#` comment; '\r' counts as
@@ -87,8 +87,7 @@ std::string SourcePrefix(const Script& script) {
 // Reads one script line by line; every failure names the source and the current line.
 class ScriptParser {
  public:
-  ScriptParser(std::istream& in, const std::string& source_name)
-      : in_(in), source_name_(source_name) {}
+  ScriptParser(std::istream& in, const std::string& source_name) : in_(in), source_name_(source_name) {}
 
   Script Parse() {
     script_.source_name = source_name_;
@@ -131,8 +130,7 @@ class ScriptParser {
       digits.remove_prefix(1);
     }
     double value = 0.0;
-    const std::from_chars_result result =
-        std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    const std::from_chars_result result = std::from_chars(digits.data(), digits.data() + digits.size(), value);
     if (result.ec == std::errc::result_out_of_range) {
       Fail("number " + Quote(token) + " for " + what + " is out of range");
     }
@@ -160,8 +158,8 @@ class ScriptParser {
            std::to_string(kFormatVersion) + ")");
     }
     if (version < kFormatVersion) {
-      Fail("script version " + std::to_string(version) + " is not valid (expected " +
-           std::to_string(kFormatVersion) + ")");
+      Fail("script version " + std::to_string(version) + " is not valid (expected " + std::to_string(kFormatVersion) +
+           ")");
     }
     seen_version_ = true;
   }
@@ -173,8 +171,7 @@ class ScriptParser {
            std::to_string(first_row_line_) + ")");
     }
     if (key_line != 0) {
-      Fail("duplicate header " + Quote(key) + " (first given on line " + std::to_string(key_line) +
-           ")");
+      Fail("duplicate header " + Quote(key) + " (first given on line " + std::to_string(key_line) + ")");
     }
     key_line = line_;
   }
@@ -195,8 +192,7 @@ class ScriptParser {
     } else if (key == "interpolation") {
       MarkHeader(key, interpolation_line_);
       if (arg_count != 1) {
-        Fail("'interpolation' expects one of step, linear or cubic, found " +
-             std::to_string(arg_count) + " words");
+        Fail("'interpolation' expects one of step, linear or cubic, found " + std::to_string(arg_count) + " words");
       }
       const std::optional<Interpolation> interpolation = ParseInterpolation(tokens[1]);
       if (!interpolation) {
@@ -239,14 +235,13 @@ class ScriptParser {
     }
     const double t = ParseNumber(tokens[0], "the time");
     if (!script_.times.empty() && !(t > script_.times.back())) {
-      Fail("time " + FormatDouble(t) + " is not after the previous row's " +
-           FormatDouble(script_.times.back()) + " (times must strictly increase)");
+      Fail("time " + FormatDouble(t) + " is not after the previous row's " + FormatDouble(script_.times.back()) +
+           " (times must strictly increase)");
     }
     Eigen::VectorXd v(static_cast<Eigen::Index>(dof_count));
     for (size_t i = 0; i < dof_count; ++i) {
       v[static_cast<Eigen::Index>(i)] =
-          ParseNumber(tokens[i + 1], "value " + std::to_string(i + 1) + " (DOF " +
-                                         Quote(script_.dof_names[i]) + ")");
+          ParseNumber(tokens[i + 1], "value " + std::to_string(i + 1) + " (DOF " + Quote(script_.dof_names[i]) + ")");
     }
     script_.times.push_back(t);
     script_.values.push_back(std::move(v));
@@ -280,8 +275,7 @@ std::string_view InterpolationName(Interpolation interpolation) {
 }
 
 std::optional<Interpolation> ParseInterpolation(std::string_view name) {
-  for (const Interpolation i :
-       {Interpolation::kStep, Interpolation::kLinear, Interpolation::kCubic}) {
+  for (const Interpolation i : {Interpolation::kStep, Interpolation::kLinear, Interpolation::kCubic}) {
     if (name == InterpolationName(i)) return i;
   }
   return std::nullopt;
@@ -298,8 +292,7 @@ Eigen::VectorXd Script::Sample(double t) const {
   if (t >= times.back()) return values.back();
 
   // times[i0] <= t < times[i1].
-  const size_t i1 =
-      static_cast<size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin());
+  const size_t i1 = static_cast<size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin());
   const size_t i0 = i1 - 1;
   const Eigen::VectorXd& v0 = values[i0];
   const Eigen::VectorXd& v1 = values[i1];
@@ -326,8 +319,7 @@ Eigen::VectorXd Script::Sample(double t) const {
   const double h10 = s3 - 2.0 * s2 + s;
   const double h01 = -2.0 * s3 + 3.0 * s2;
   const double h11 = s3 - s2;
-  Eigen::ArrayXd cubic =
-      h00 * v0.array() + (h10 * h) * tangent(i0) + h01 * v1.array() + (h11 * h) * tangent(i1);
+  Eigen::ArrayXd cubic = h00 * v0.array() + (h10 * h) * tangent(i0) + h01 * v1.array() + (h11 * h) * tangent(i1);
   cubic = cubic.max(lo).min(hi);
   // Differences of huge values can overflow to Inf/NaN; fall back to the linear blend there.
   for (Eigen::Index k = 0; k < cubic.size(); ++k) {
@@ -339,8 +331,7 @@ Eigen::VectorXd Script::Sample(double t) const {
 void Script::Validate() const {
   const std::string prefix = SourcePrefix(*this) + ": ";
   auto fail = [&](const std::string& what) { throw InputError(prefix + what); };
-  if (!std::isfinite(fps) || !(fps > 0.0))
-    fail("fps must be finite and > 0, found " + FormatDouble(fps));
+  if (!std::isfinite(fps) || !(fps > 0.0)) fail("fps must be finite and > 0, found " + FormatDouble(fps));
   if (!face.empty() && !IsValidName(face)) {
     fail("face name " + Quote(face) + " must not contain whitespace or '#'");
   }
@@ -354,16 +345,14 @@ void Script::Validate() const {
     if (!seen.insert(name).second) fail("duplicate DOF name " + Quote(name));
   }
   if (times.size() != values.size()) {
-    fail(std::to_string(times.size()) + " key times but " + std::to_string(values.size()) +
-         " value vectors");
+    fail(std::to_string(times.size()) + " key times but " + std::to_string(values.size()) + " value vectors");
   }
   if (times.empty()) fail("no keyframes");
   for (size_t i = 0; i < times.size(); ++i) {
     const std::string key = "key " + std::to_string(i);
     if (!std::isfinite(times[i])) fail(key + ": time must be finite (NaN/Inf not allowed)");
     if (i > 0 && !(times[i] > times[i - 1])) {
-      fail(key + ": time " + FormatDouble(times[i]) + " is not after the previous key's " +
-           FormatDouble(times[i - 1]));
+      fail(key + ": time " + FormatDouble(times[i]) + " is not after the previous key's " + FormatDouble(times[i - 1]));
     }
     if (values[i].size() != static_cast<Eigen::Index>(dof_names.size())) {
       fail(key + ": expected " + std::to_string(dof_names.size()) + " values, found " +
@@ -389,9 +378,7 @@ void Script::AddKey(double t, const Eigen::VectorXd& v) {
   values.push_back(v);
 }
 
-Script ReadScript(std::istream& in, const std::string& source_name) {
-  return ScriptParser(in, source_name).Parse();
-}
+Script ReadScript(std::istream& in, const std::string& source_name) { return ScriptParser(in, source_name).Parse(); }
 
 Script LoadScript(const std::filesystem::path& path) {
   std::istringstream in(ReadTextFile(path));
@@ -423,8 +410,7 @@ void SaveScript(const Script& script, const std::filesystem::path& path) {
   WriteFileAtomic(path, FormatScript(script));
 }
 
-std::vector<int> MapScriptDofs(const Script& script,
-                               const std::vector<std::string>& face_dof_names) {
+std::vector<int> MapScriptDofs(const Script& script, const std::vector<std::string>& face_dof_names) {
   std::unordered_map<std::string_view, int> face_index;
   for (size_t i = 0; i < face_dof_names.size(); ++i) {
     face_index.emplace(face_dof_names[i], static_cast<int>(i));
@@ -437,17 +423,15 @@ std::vector<int> MapScriptDofs(const Script& script,
       std::string where = SourcePrefix(script);
       if (script.dofs_line > 0) where += ":" + std::to_string(script.dofs_line);
       const std::string face = script.face.empty() ? "the face" : "the face " + Quote(script.face);
-      throw InputError(
-          where + ": unknown DOF " + Quote(name) + "; " + face +
-          (face_dof_names.empty() ? " has no DOFs" : " has: " + JoinNames(face_dof_names)));
+      throw InputError(where + ": unknown DOF " + Quote(name) + "; " + face +
+                       (face_dof_names.empty() ? " has no DOFs" : " has: " + JoinNames(face_dof_names)));
     }
     mapping.push_back(it->second);
   }
   return mapping;
 }
 
-Eigen::VectorXd SampleFaceDofs(const Script& script, const std::vector<int>& mapping,
-                               int face_dof_count, double t) {
+Eigen::VectorXd SampleFaceDofs(const Script& script, const std::vector<int>& mapping, int face_dof_count, double t) {
   const std::string prefix = SourcePrefix(script) + ": SampleFaceDofs: ";
   if (mapping.size() != script.dof_names.size()) {
     throw InputError(prefix + "mapping has " + std::to_string(mapping.size()) + " entries for " +
@@ -462,9 +446,8 @@ Eigen::VectorXd SampleFaceDofs(const Script& script, const std::vector<int>& map
   Eigen::VectorXd face = Eigen::VectorXd::Zero(face_dof_count);
   for (size_t i = 0; i < mapping.size(); ++i) {
     if (mapping[i] < 0 || mapping[i] >= face_dof_count) {
-      throw InputError(prefix + "mapping[" + std::to_string(i) +
-                       "] = " + std::to_string(mapping[i]) + " is outside the face's " +
-                       std::to_string(face_dof_count) + " DOFs");
+      throw InputError(prefix + "mapping[" + std::to_string(i) + "] = " + std::to_string(mapping[i]) +
+                       " is outside the face's " + std::to_string(face_dof_count) + " DOFs");
     }
     face[mapping[i]] = sample[static_cast<Eigen::Index>(i)];
   }

@@ -71,12 +71,10 @@ void SaveScript(const Script& script, const std::filesystem::path& path);
 
 // For each script DOF, its index in `face_dof_names`. Throws InputError
 // "<source>:<dofs line>: unknown DOF 'x'; the face 'F' has: a, b, c" for a name the face lacks.
-std::vector<int> MapScriptDofs(const Script& script,
-                               const std::vector<std::string>& face_dof_names);
+std::vector<int> MapScriptDofs(const Script& script, const std::vector<std::string>& face_dof_names);
 
 // Samples the script at `t` into a full face DOF vector of size `face_dof_count`, placing each
 // script DOF at mapping[i] (from MapScriptDofs); DOFs the script does not list are 0.
-Eigen::VectorXd SampleFaceDofs(const Script& script, const std::vector<int>& mapping,
-                               int face_dof_count, double t);
+Eigen::VectorXd SampleFaceDofs(const Script& script, const std::vector<int>& mapping, int face_dof_count, double t);
 
 }  // namespace facecap

@@ -22,18 +22,15 @@ using SimplifyMesh = OpenMesh::TriMesh_ArrayKernelT<SimplifyTraits>;
 
 }  // namespace
 
-DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
-                               const std::vector<Eigen::Vector3i>& triangles, int target_triangles,
-                               const std::vector<int>& keep, double max_normal_deviation_deg) {
+DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                               int target_triangles, const std::vector<int>& keep, double max_normal_deviation_deg) {
   if (target_triangles < 4) {
-    throw InputError("SimplifyForDisplay: the target of " + std::to_string(target_triangles) +
-                     " triangles is below 4");
+    throw InputError("SimplifyForDisplay: the target of " + std::to_string(target_triangles) + " triangles is below 4");
   }
   const int n = static_cast<int>(positions.cols());
   for (const Eigen::Vector3i& t : triangles) {
     if (t.minCoeff() < 0 || t.maxCoeff() >= n) {
-      throw InputError("SimplifyForDisplay: a triangle corner lies outside the " + std::to_string(n) +
-                       " vertices");
+      throw InputError("SimplifyForDisplay: a triangle corner lies outside the " + std::to_string(n) + " vertices");
     }
   }
   for (const int v : keep) {
@@ -70,7 +67,7 @@ DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
 
   mesh.request_vertex_status();
   for (const int v : keep) mesh.status(handles[v]).set_locked(true);  // the decimater collapses no locked vertex
-  mesh.request_face_normals();  // for ModNormalFlippingT
+  mesh.request_face_normals();                                        // for ModNormalFlippingT
   mesh.update_face_normals();
   OpenMesh::Decimater::DecimaterT<SimplifyMesh> decimater(mesh);
   OpenMesh::Decimater::ModQuadricT<SimplifyMesh>::Handle quadric;

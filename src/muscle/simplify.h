@@ -27,8 +27,8 @@ struct DisplayMesh {
 // OpenMesh cannot hold (a non-manifold edge).
 // Vertices listed in `keep` (e.g. those the markers sit on) are never removed, so what is drawn
 // on them lies on the reduced surface too; entries outside the mesh throw.
-DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions,
-                               const std::vector<Eigen::Vector3i>& triangles, int target_triangles,
-                               const std::vector<int>& keep = {}, double max_normal_deviation_deg = 25.0);
+DisplayMesh SimplifyForDisplay(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Vector3i>& triangles,
+                               int target_triangles, const std::vector<int>& keep = {},
+                               double max_normal_deviation_deg = 25.0);
 
 }  // namespace facecap

@@ -33,8 +33,8 @@ std::string CameraOffsetEstimate::Report() const {
   std::ostringstream s;
   s.precision(4);
   s << "right video starts " << offset_ms << " ms after the left (motion correlation " << correlation << " at "
-    << coarse_ms << " ms; epipolar RMS " << epipolar_px_before << " -> " << epipolar_px_after << " px over "
-    << samples << " marker samples)";
+    << coarse_ms << " ms; epipolar RMS " << epipolar_px_before << " -> " << epipolar_px_after << " px over " << samples
+    << " marker samples)";
   return s.str();
 }
 
@@ -98,7 +98,8 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
       if (std::isfinite(d[v][0][i])) step.push_back(std::hypot(d[v][0][i], d[v][1][i]));
     }
     if (Quantile(step, 0.9) < 0.3) {
-      throw InputError("offset between the videos: the stickers hardly move in the " + std::string(v == 0 ? "left" : "right") +
+      throw InputError("offset between the videos: the stickers hardly move in the " +
+                       std::string(v == 0 ? "left" : "right") +
                        " video; the performer must move the head during the take (or give --offset-ms)");
     }
   }
@@ -205,7 +206,8 @@ CameraOffsetEstimate EstimateCameraOffset(const SourceSpec& videos_in, const Ste
       std::vector<double> abs_res;
       for (const Sample& s : samples) abs_res.push_back(std::abs(s.d0 + s.g * delta + bias));
       const double limit = 3.0 * 1.4826 * Quantile(abs_res, 0.5);
-      for (size_t i = 0; i < samples.size(); ++i) use[i] = std::abs(samples[i].d0 + samples[i].g * delta + bias) <= limit;
+      for (size_t i = 0; i < samples.size(); ++i)
+        use[i] = std::abs(samples[i].d0 + samples[i].g * delta + bias) <= limit;
     }
     return delta;
   };

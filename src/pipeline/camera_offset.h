@@ -21,10 +21,10 @@
 namespace facecap {
 
 struct CameraOffsetEstimate {
-  double offset_ms = 0.0;     // the right video's start after the left's, on the left's clock
-  double coarse_ms = 0.0;     // from the motion's cross-correlation alone
-  double correlation = 0.0;   // its normalised peak (1: the two views move alike)
-  int samples = 0;            // marker samples of the fine stage
+  double offset_ms = 0.0;           // the right video's start after the left's, on the left's clock
+  double coarse_ms = 0.0;           // from the motion's cross-correlation alone
+  double correlation = 0.0;         // its normalised peak (1: the two views move alike)
+  int samples = 0;                  // marker samples of the fine stage
   double epipolar_px_before = 0.0;  // RMS signed epipolar distance at the coarse offset
   double epipolar_px_after = 0.0;   // and at the estimate
   std::string Report() const;

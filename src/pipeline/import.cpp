@@ -86,11 +86,11 @@ namespace {
 
 // A file checked against the map and the face, with its neutral reference found.
 struct PreparedImport {
-  LoadedFace face;           // the face with only the markers the map drives
+  LoadedFace face;            // the face with only the markers the map drives
   std::vector<int> external;  // per driven marker: its column in the file
   PipelineOptions pipeline;
   NeutralReference neutral;
-  ImportSummary summary;     // frames, markers, rate and neutral filled in
+  ImportSummary summary;  // frames, markers, rate and neutral filled in
 };
 
 PreparedImport Prepare(const MarkerTrajectories& t, const std::string& source, const MarkerMap& map,
@@ -112,7 +112,8 @@ PreparedImport Prepare(const MarkerTrajectories& t, const std::string& source, c
                        Join(face_names) + ")");
     }
     if (t.Index(e) < 0) {
-      throw InputError("marker map: " + source + " has no marker '" + e + "' (for '" + f + "'); it has " + Join(t.names));
+      throw InputError("marker map: " + source + " has no marker '" + e + "' (for '" + f + "'); it has " +
+                       Join(t.names));
     }
   }
   for (const MarkerSpec& m : all) {
@@ -153,8 +154,9 @@ PreparedImport Prepare(const MarkerTrajectories& t, const std::string& source, c
     first = options.neutral_first;
     last = options.neutral_last;
     if (first < 0 || last < first || last >= t.frames()) {
-      throw InputError("neutral frames " + std::to_string(options.neutral_first) + "–" + std::to_string(options.neutral_last) +
-                       ": expected FIRST-LAST with 0 ≤ FIRST ≤ LAST < " + std::to_string(t.frames()) + " (the file's frames)");
+      throw InputError("neutral frames " + std::to_string(options.neutral_first) + "–" +
+                       std::to_string(options.neutral_last) + ": expected FIRST-LAST with 0 ≤ FIRST ≤ LAST < " +
+                       std::to_string(t.frames()) + " (the file's frames)");
     }
     if (last == first) throw InputError("neutral frames: give at least 2 frames");
     po.neutral_seconds = (last - first + 1) / t.rate_hz;
@@ -296,7 +298,8 @@ ImportSummary ImportTrajectories(const MarkerTrajectories& t, const std::string&
 
 MarkerTrajectories LoadProcessedMarkers(const std::filesystem::path& dir) {
   const std::filesystem::path csv = dir / "markers.csv";
-  if (!std::filesystem::is_directory(dir)) throw InputError(dir.string() + ": not a folder (expected a process output or session folder)");
+  if (!std::filesystem::is_directory(dir))
+    throw InputError(dir.string() + ": not a folder (expected a process output or session folder)");
   if (!std::filesystem::exists(csv)) {
     throw InputError(dir.string() + ": no markers.csv; process the session first (facecap-cli process " + dir.string() +
                      " --out OUT) and export OUT");

@@ -43,13 +43,13 @@ struct ImportOptions {
 };
 
 struct ImportSummary {
-  int frames = 0;          // frames solved (every frame of the file)
-  int markers_used = 0;    // facecap markers driven by the file
+  int frames = 0;        // frames solved (every frame of the file)
+  int markers_used = 0;  // facecap markers driven by the file
   double rate_hz = 0.0;
   int neutral_first = 0, neutral_last = 0;  // frames the neutral came from
   double ik_residual_mm_median = 0.0;
   double ik_residual_mm_p95 = 0.0;
-  long gaps_filled = 0;    // marker samples missing from the file, held at their last position
+  long gaps_filled = 0;     // marker samples missing from the file, held at their last position
   int head_frame_lost = 0;  // frames with fewer than 3 anchors: DOFs held
   // Where the performer model came from: "fitted from the take", the file, or "none".
   std::string performer = "none";
@@ -67,9 +67,9 @@ struct ImportSummary {
 };
 
 // Solves `trajectories` and writes markers.csv, dofs.csv, script.fcs, expression.csv,
-// template.json, rbf.json, summary.json and (when fitted here) performer.json into `out_dir`. Throws InputError for a map that
-// names markers the face or the file lacks, fewer than 3 anchors mapped, a marker the file never
-// measures, a neutral range outside the file, or a range (or a file) with no still neutral face.
+// template.json, rbf.json, summary.json and (when fitted here) performer.json into `out_dir`. Throws InputError for a
+// map that names markers the face or the file lacks, fewer than 3 anchors mapped, a marker the file never measures, a
+// neutral range outside the file, or a range (or a file) with no still neutral face.
 ImportSummary ImportTrajectories(const MarkerTrajectories& trajectories, const std::string& source,
                                  const MarkerMap& map, const std::filesystem::path& out_dir,
                                  const ImportOptions& options);

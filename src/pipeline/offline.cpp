@@ -13,8 +13,8 @@
 
 #include "capture/session_reader.h"
 #include "capture/source_factory.h"
-#include "pipeline/camera_offset.h"
 #include "muscle/performance.h"
+#include "pipeline/camera_offset.h"
 #include "pipeline/performance_writer.h"
 #include "util/csv.h"
 #include "util/error.h"
@@ -168,7 +168,7 @@ class SourceFeed final : public FrameFeed {
 
 // What ProcessFrames needs to know of the take besides its frames.
 struct TakeInfo {
-  std::string name;                 // for messages
+  std::string name;                   // for messages
   std::filesystem::path calibration;  // resolved
   int width = 0, height = 0;
   double fps = 30.0;
@@ -258,10 +258,10 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
                      std::to_string(take.width) + "x" + std::to_string(take.height) +
                      " (a calibration from another rig?)");
   }
-  const MarkerTemplate templ = options.marker_template.empty() ? TemplateForFace(face)
-                                                               : MarkerTemplate::Load(options.marker_template);
-  const ColourPredicate predicate = options.predicate.empty() ? ColourPredicate::DefaultBlue()
-                                                              : ColourPredicate::Load(options.predicate);
+  const MarkerTemplate templ =
+      options.marker_template.empty() ? TemplateForFace(face) : MarkerTemplate::Load(options.marker_template);
+  const ColourPredicate predicate =
+      options.predicate.empty() ? ColourPredicate::DefaultBlue() : ColourPredicate::Load(options.predicate);
   PipelineOptions po = options.pipeline;
   po.fps = take.fps;
   Pipeline pipeline(&loaded, rig, predicate, templ, po);
@@ -493,7 +493,8 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
     s.neutral_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
   }
   writer.Write(out_dir, pipeline);
-  if (!performer.empty() && options.performer_file.empty()) performer.Save(out_dir / "performer.json", face.mm_per_unit);
+  if (!performer.empty() && options.performer_file.empty())
+    performer.Save(out_dir / "performer.json", face.mm_per_unit);
   WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
   return s;
 }
@@ -547,9 +548,12 @@ ProcessSummary ProcessSource(const std::string& source, const std::filesystem::p
         options.marker_template.empty() ? TemplateForFace(loaded.face) : MarkerTemplate::Load(options.marker_template),
         options.max_offset_s);
     opened.right_offset_ms = e.offset_ms;
-    offset_json = {{"offset_ms", e.offset_ms},         {"coarse_ms", e.coarse_ms},
-                   {"correlation", e.correlation},     {"samples", e.samples},
-                   {"epipolar_px_before", e.epipolar_px_before}, {"epipolar_px_after", e.epipolar_px_after}};
+    offset_json = {{"offset_ms", e.offset_ms},
+                   {"coarse_ms", e.coarse_ms},
+                   {"correlation", e.correlation},
+                   {"samples", e.samples},
+                   {"epipolar_px_before", e.epipolar_px_before},
+                   {"epipolar_px_after", e.epipolar_px_after}};
     if (notices != nullptr) notices->push_back(e.Report());
   }
   SourceFeed feed(opened);

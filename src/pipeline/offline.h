@@ -48,7 +48,7 @@ struct ProcessSummary {
   // sticker seen in both views: a hand over it, or the head turned away, hides the others);
   // −1 when the session's truth has no visibility columns.
   double findable_tracked_fraction = -1.0;
-  double marker_rmse_mm = 0.0;    // tracked 3-D markers against the true ones (world)
+  double marker_rmse_mm = 0.0;      // tracked 3-D markers against the true ones (world)
   double raw_marker_rmse_mm = 0.0;  // the same before the temporal filter (triangulated)
   // Per marker (template order): name, filtered and raw RMS error (mm), fraction of frames found.
   struct MarkerError {
@@ -59,10 +59,10 @@ struct ProcessSummary {
   // RMS deviation of the filtered head-frame markers from their mean over every still stretch
   // of the truth (DOFs unchanged ≥ 0.5 s after the neutral: rests and held apexes), from 0.25 s
   // into each stretch.
-  double static_jitter_mm = -1.0;  // −1 when the take has no still stretch (JSON: "none")
-  double neutral_jitter_mm = 0.0;  // the same over the neutral capture, before any filter
-  double dof_rmse = 0.0;          // solved against true DOFs (muscles and jaw, after neutral)
-  double mesh_rmse_mm = 0.0;      // every vertex of the solved face against the true face
+  double static_jitter_mm = -1.0;    // −1 when the take has no still stretch (JSON: "none")
+  double neutral_jitter_mm = 0.0;    // the same over the neutral capture, before any filter
+  double dof_rmse = 0.0;             // solved against true DOFs (muscles and jaw, after neutral)
+  double mesh_rmse_mm = 0.0;         // every vertex of the solved face against the true face
   double expression_accuracy = 0.0;  // apex frames classified as their preset
   int apex_frames = 0;
   // Marker-frames where a tracked marker lies on another marker's true position (within 5 mm
@@ -94,8 +94,8 @@ struct ProcessSummary {
 void HeadPoseError(const std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>>& solved_true,
                    double* rotation_deg, double* position_mm);
 
-ProcessSummary ProcessSession(const std::filesystem::path& session_dir,
-                              const std::filesystem::path& out_dir, const ProcessOptions& options);
+ProcessSummary ProcessSession(const std::filesystem::path& session_dir, const std::filesystem::path& out_dir,
+                              const ProcessOptions& options);
 
 // Any source the GUI opens that ends (capture/source_factory.h): `videos:L,R`, `images:L,R`,
 // `session:DIR` or a session folder. Sources other than sessions need `options.calibration`; a

@@ -59,8 +59,7 @@ void PerformanceWriter::Write(const std::filesystem::path& out_dir, const Pipeli
   WriteFileAtomic(out_dir / "dofs.csv", dofs_csv_.str());
   WriteFileAtomic(out_dir / "head_pose.csv", head_pose_csv_.str());
   if (!script_.times.empty()) SaveScript(script_, out_dir / "script.fcs");
-  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), frames_, times_,
-                        curves_);
+  WriteExpressionCurves(out_dir / "expression.csv", pipeline.expression_estimator().names(), frames_, times_, curves_);
   pipeline.marker_template().Save(out_dir / "template.json");
   if (!pipeline.marker_map().empty()) {
     RbfFile rbf;

@@ -12,9 +12,7 @@ namespace facecap {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Us(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::micro>(b - a).count();
-}
+double Us(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::micro>(b - a).count(); }
 
 // The tracker's head model leaves out the same moved anchor as the pipeline's head frame.
 TrackerOptions TrackerOptionsFor(const PipelineOptions& options) {
@@ -102,9 +100,8 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
   options_.Validate();
   const MarkerTemplate& t = tracker_.marker_template();
   if (t.size() != static_cast<int>(face->face.rig.markers.size())) {
-    throw InputError("the marker template has " + std::to_string(t.size()) + " markers but face '" +
-                     face->face.name + "' has " + std::to_string(face->face.rig.markers.size()) +
-                     "; use a template made for this face");
+    throw InputError("the marker template has " + std::to_string(t.size()) + " markers but face '" + face->face.name +
+                     "' has " + std::to_string(face->face.rig.markers.size()) + "; use a template made for this face");
   }
   for (int i = 0; i < t.size(); ++i) {
     if (t.markers[i].name != face->face.rig.markers[i].name) {
@@ -122,9 +119,9 @@ Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPre
     const int vertex = t.markers[i].vertex;
     const int expected = face->face.rig.markers[i].vertex;
     if (vertex >= 0 && vertex != expected) {
-      throw InputError("the marker template binds '" + t.markers[i].name + "' to vertex " +
-                       std::to_string(vertex) + " but face '" + face->face.name + "' has it on vertex " +
-                       std::to_string(expected) + " (of " + std::to_string(face->face.VertexCount()) +
+      throw InputError("the marker template binds '" + t.markers[i].name + "' to vertex " + std::to_string(vertex) +
+                       " but face '" + face->face.name + "' has it on vertex " + std::to_string(expected) + " (of " +
+                       std::to_string(face->face.VertexCount()) +
                        "); the template was made for another face: make a new one for this face");
     }
   }
@@ -173,8 +170,8 @@ void Pipeline::SetPerformer(const PerformerModel& performer) {
   expression_->SetCorrection(performer.correction);
   options_.ik.muscle_prior_mm2 = std::max(base_muscle_prior_mm2_, performer.muscle_prior_mm2);
   options_.ik.prior = performer.preset_prior
-                          ? std::make_shared<const DofPrior>(PresetPrior(face_->face, face_->presets,
-                                                                         options_.ik.muscle_prior_mm2, performer.prior_along))
+                          ? std::make_shared<const DofPrior>(PresetPrior(
+                                face_->face, face_->presets, options_.ik.muscle_prior_mm2, performer.prior_along))
                           : base_prior_;
 }
 
@@ -213,9 +210,9 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
     for (int i = 0; i < 4; ++i) {
       if (!found[anchors_[i]]) return false;
     }
-    *head_from_world = PaperHeadFrame(world.col(anchors_[0]), world.col(anchors_[1]),
-                                      world.col(anchors_[2]), world.col(anchors_[3]))
-                           .inverse();
+    *head_from_world =
+        PaperHeadFrame(world.col(anchors_[0]), world.col(anchors_[1]), world.col(anchors_[2]), world.col(anchors_[3]))
+            .inverse();
     return true;
   }
   std::vector<bool> use(found.size(), false);
@@ -235,8 +232,7 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
     *head_from_world = fit.target_from_source;
     return true;
   }
-  const RigidFit fit = FitRigidRobust(world, neutral_anchor_frame_, use, options_.anchor_outlier_mm,
-                                      excluded_anchor_);
+  const RigidFit fit = FitRigidRobust(world, neutral_anchor_frame_, use, options_.anchor_outlier_mm, excluded_anchor_);
   excluded_anchor_ = fit.valid ? fit.excluded : -1;
   if (!fit.valid) return false;
   *head_from_world = fit.target_from_source;
@@ -247,14 +243,14 @@ bool Pipeline::HeadFromWorld(const Eigen::Matrix3Xd& world, const std::vector<bo
     for (int i : anchors_) {
       if (!found[i]) continue;
       const Eigen::Vector3d now = *head_from_world * world.col(i);
-      anchor_reference_.col(i) = anchor_reference_.col(i).allFinite() ? (1.0 - a) * anchor_reference_.col(i) + a * now : now;
+      anchor_reference_.col(i) =
+          anchor_reference_.col(i).allFinite() ? (1.0 - a) * anchor_reference_.col(i) + a * now : now;
     }
   }
   return true;
 }
 
-void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found,
-                              FrameRecord* r) {
+void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found, FrameRecord* r) {
   const int n = static_cast<int>(found.size());
   constexpr int kMinNeutralFrames = 2;  // a spread, and two halves to compare, need two
   const int needed =
@@ -273,9 +269,9 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
     bool all4 = anchors_.size() >= 4;
     for (size_t i = 0; i < 4 && all4; ++i) all4 = found[anchors_[i]];
     if (all4) {
-      head_from_world = PaperHeadFrame(world.col(anchors_[0]), world.col(anchors_[1]),
-                                       world.col(anchors_[2]), world.col(anchors_[3]))
-                            .inverse();
+      head_from_world =
+          PaperHeadFrame(world.col(anchors_[0]), world.col(anchors_[1]), world.col(anchors_[2]), world.col(anchors_[3]))
+              .inverse();
     } else {
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       for (int a : anchors_) {
@@ -336,9 +332,8 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
       ++(k < half ? c1 : c2);
     }
     if (count < static_cast<int>(options_.neutral_min_seen_fraction * needed) || c1 == 0 || c2 == 0) {
-      problem = "neutral capture: marker '" + templ.markers[i].name + "' was seen in only " +
-                std::to_string(count) + " of " + std::to_string(needed) +
-                " frames; make sure every sticker is visible to both cameras";
+      problem = "neutral capture: marker '" + templ.markers[i].name + "' was seen in only " + std::to_string(count) +
+                " of " + std::to_string(needed) + " frames; make sure every sticker is visible to both cameras";
       break;
     }
     neutral.in_head.col(i) = sum / count;
@@ -360,7 +355,8 @@ void Pipeline::CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<b
     r->status = problem;
     return;
   }
-  if (worst_drift > options_.neutral_max_spread_mm || worst_spread > options_.neutral_noise_factor * options_.neutral_max_spread_mm) {
+  if (worst_drift > options_.neutral_max_spread_mm ||
+      worst_spread > options_.neutral_noise_factor * options_.neutral_max_spread_mm) {
     std::ostringstream msg;
     msg << "neutral rejected: marker '" << templ.markers[worst_marker].name << "' moved "
         << std::max(worst_drift, worst_spread) << " mm (limit " << options_.neutral_max_spread_mm
@@ -421,8 +417,7 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
   return r;
 }
 
-FrameRecord Pipeline::ProcessMarkers(const Eigen::Matrix3Xd& world_mm, const std::vector<bool>& found,
-                                     double time_s) {
+FrameRecord Pipeline::ProcessMarkers(const Eigen::Matrix3Xd& world_mm, const std::vector<bool>& found, double time_s) {
   const auto t0 = Clock::now();
   const int n = tracker_.marker_template().size();
   if (world_mm.cols() != n || static_cast<int>(found.size()) != n) {

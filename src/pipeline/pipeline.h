@@ -87,19 +87,19 @@ struct FrameRecord {
   bool neutral_ready = false;  // the neutral reference exists (DOFs are solved)
   FrameOutcome outcome = FrameOutcome::kNotTracking;
   std::string status;
-  Eigen::Matrix3Xd world_mm;   // 3 × markers (filtered once the neutral exists)
-  Eigen::Matrix3Xd head_mm;    // in the head frame, filtered
+  Eigen::Matrix3Xd world_mm;  // 3 × markers (filtered once the neutral exists)
+  Eigen::Matrix3Xd head_mm;   // in the head frame, filtered
   // The head pose (world → head frame): filtered once the neutral exists, each frame's own during
   // the capture, the last one held while the head frame is lost; identity before any.
   Eigen::Isometry3d head_from_world = Eigen::Isometry3d::Identity();
   std::vector<bool> lost;
   std::vector<double> reprojection_px;
-  Eigen::Matrix3Xd goals;      // the IK's goals (model units); empty where no DOFs were solved
+  Eigen::Matrix3Xd goals;  // the IK's goals (model units); empty where no DOFs were solved
   Eigen::VectorXd dofs;
   IkSummary ik;
   ExpressionEstimate expression;
   StageTimes times;
-  TrackingResult tracking_result;  // candidates and 2-D positions, for overlays
+  TrackingResult tracking_result;   // candidates and 2-D positions, for overlays
   std::vector<bool> Found() const;  // per marker: measured in this frame (not lost)
 };
 
@@ -162,7 +162,7 @@ class Pipeline {
 
   NeutralReference neutral_;
   Eigen::Matrix3Xd neutral_anchor_frame_;  // anchors of the first neutral frame, in the head frame
-  int excluded_anchor_ = -1;  // the anchor the last head frame left out (FitRigidRobust), or −1
+  int excluded_anchor_ = -1;               // the anchor the last head frame left out (FitRigidRobust), or −1
   // Where each anchor sat in the head frame over the last frames that saw four or more of them
   // (a short running mean, columns of the template), to fit the frame to when only three are
   // seen: an anchor the expression has moved (the forehead in sadness) is then fitted where it

@@ -124,7 +124,8 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(const So
     sample.dropped = (drop_count(s) - drop_count(base)) - last.dropped;
     sample.latency_ms_p50 = interval_latency.Percentile(0.5);
     sample.latency_ms_p99 = interval_latency.Percentile(0.99);
-    sample.tracked_fraction = interval_markers ? static_cast<double>(interval_found) / static_cast<double>(interval_markers) : 0.0;
+    sample.tracked_fraction =
+        interval_markers ? static_cast<double>(interval_found) / static_cast<double>(interval_markers) : 0.0;
     interval_markers = interval_found = 0;
     sample.rss_kb = ResidentSetKb();
     report.rss_kb_max = std::max(report.rss_kb_max, sample.rss_kb);
@@ -191,7 +192,8 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(const So
   report.source_overrun = s.source.overrun - base.source.overrun;
   report.queue_dropped = s.queue_dropped - base.queue_dropped;
   report.frames_dropped = report.source_overrun + report.queue_dropped;
-  report.tracked_fraction = solved_markers ? static_cast<double>(solved_found) / static_cast<double>(solved_markers) : 0.0;
+  report.tracked_fraction =
+      solved_markers ? static_cast<double>(solved_found) / static_cast<double>(solved_markers) : 0.0;
   report.latency_ms_p50 = latency.Percentile(0.5);
   report.latency_ms_p99 = latency.Percentile(0.99);
   report.latency_ms_max = latency.max_ms();

@@ -17,11 +17,11 @@
 namespace facecap {
 
 struct SoakOptions {
-  double seconds = 1800.0;        // measured time, after the warm-up
-  double warmup_s = 5.0;          // start-up, neutral capture: not counted
-  double fps = 60.0;              // the performer's frame rate (wall-clock paced)
-  double sample_every_s = 60.0;   // one SoakSample per interval
-  std::string face = "default";   // LoadFace spec
+  double seconds = 1800.0;       // measured time, after the warm-up
+  double warmup_s = 5.0;         // start-up, neutral capture: not counted
+  double fps = 60.0;             // the performer's frame rate (wall-clock paced)
+  double sample_every_s = 60.0;  // one SoakSample per interval
+  std::string face = "default";  // LoadFace spec
   std::string performance = "all";
   double noise_sigma = 2.0;
   std::uint64_t seed = 1;

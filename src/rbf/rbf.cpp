@@ -23,40 +23,33 @@ void RbfOptions::Validate() const {
 
 std::string RbfFitSummary::BriefReport() const {
   std::ostringstream out;
-  out << "RBF fit: " << centres << " centres, " << dimensions << " outputs, lambda " << lambda
-      << ", condition ~" << condition_estimate << ", max centre residual " << max_centre_residual;
+  out << "RBF fit: " << centres << " centres, " << dimensions << " outputs, lambda " << lambda << ", condition ~"
+      << condition_estimate << ", max centre residual " << max_centre_residual;
   return out.str();
 }
 
-RbfMap::RbfMap(Eigen::Matrix3Xd centres, Eigen::MatrixXd weights, Eigen::MatrixXd polynomial,
-               double lambda)
-    : centres_(std::move(centres)),
-      weights_(std::move(weights)),
-      polynomial_(std::move(polynomial)),
-      lambda_(lambda) {
-  if (weights_.rows() != centres_.cols() || polynomial_.rows() != 4 ||
-      polynomial_.cols() != weights_.cols()) {
-    throw InputError("RBF: coefficient shapes do not match (" + std::to_string(centres_.cols()) +
-                     " centres, weights " + std::to_string(weights_.rows()) + "x" +
-                     std::to_string(weights_.cols()) + ", polynomial " +
-                     std::to_string(polynomial_.rows()) + "x" + std::to_string(polynomial_.cols()) +
-                     ")");
+RbfMap::RbfMap(Eigen::Matrix3Xd centres, Eigen::MatrixXd weights, Eigen::MatrixXd polynomial, double lambda)
+    : centres_(std::move(centres)), weights_(std::move(weights)), polynomial_(std::move(polynomial)), lambda_(lambda) {
+  if (weights_.rows() != centres_.cols() || polynomial_.rows() != 4 || polynomial_.cols() != weights_.cols()) {
+    throw InputError("RBF: coefficient shapes do not match (" + std::to_string(centres_.cols()) + " centres, weights " +
+                     std::to_string(weights_.rows()) + "x" + std::to_string(weights_.cols()) + ", polynomial " +
+                     std::to_string(polynomial_.rows()) + "x" + std::to_string(polynomial_.cols()) + ")");
   }
   if (!centres_.allFinite() || !weights_.allFinite() || !polynomial_.allFinite()) {
     throw InputError("RBF: coefficients contain NaN or Inf");
   }
 }
 
-RbfMap RbfMap::Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& values,
-                   const RbfOptions& options, RbfFitSummary* summary) {
+RbfMap RbfMap::Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& values, const RbfOptions& options,
+                   RbfFitSummary* summary) {
   options.Validate();
   const Eigen::Index n = centres.cols();
   if (n < 4) {
     throw InputError("RBF: needs at least 4 centres (non-coplanar), got " + std::to_string(n));
   }
   if (values.cols() != n) {
-    throw InputError("RBF: " + std::to_string(n) + " centres but " +
-                     std::to_string(values.cols()) + " values; give one value per centre");
+    throw InputError("RBF: " + std::to_string(n) + " centres but " + std::to_string(values.cols()) +
+                     " values; give one value per centre");
   }
   if (values.rows() < 1) throw InputError("RBF: values have no dimensions");
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -119,8 +112,7 @@ RbfMap RbfMap::Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& value
 }
 
 Eigen::VectorXd RbfMap::Evaluate(const Eigen::Vector3d& x) const {
-  Eigen::VectorXd out = polynomial_.row(0).transpose() +
-                        polynomial_.bottomRows(3).transpose() * x;
+  Eigen::VectorXd out = polynomial_.row(0).transpose() + polynomial_.bottomRows(3).transpose() * x;
   for (Eigen::Index i = 0; i < centres_.cols(); ++i) {
     out += weights_.row(i).transpose() * (x - centres_.col(i)).norm();
   }
@@ -156,8 +148,8 @@ double RbfMap::Roughness(int samples) const {
     for (int k = 0; k < 3; ++k) p[k] = lo[k] + (hi[k] - lo[k]) * u(rng);
     for (int k = 0; k < 3; ++k) dir[k] = u(rng) - 0.5;
     dir.normalize();
-    const Eigen::VectorXd second = Evaluate(Eigen::Vector3d(p + h * dir)) - 2.0 * Evaluate(p) +
-                                   Evaluate(Eigen::Vector3d(p - h * dir));
+    const Eigen::VectorXd second =
+        Evaluate(Eigen::Vector3d(p + h * dir)) - 2.0 * Evaluate(p) + Evaluate(Eigen::Vector3d(p - h * dir));
     sum += second.squaredNorm() / (h * h * h * h);
   }
   return sum / samples;
@@ -203,8 +195,8 @@ RbfFile ParseRbf(const std::string& text, const std::string& source) {
   }
   const size_t n = centres.size();
   if (weights.size() != n) {
-    throw InputError(source + ": " + std::to_string(n) + " centres but " +
-                     std::to_string(weights.size()) + " weight rows");
+    throw InputError(source + ": " + std::to_string(n) + " centres but " + std::to_string(weights.size()) +
+                     " weight rows");
   }
   if (poly.size() != 4) throw InputError(source + ".polynomial: expected 4 rows");
   if (n < 4) throw InputError(source + ": needs at least 4 centres");
@@ -249,12 +241,8 @@ RbfFile ParseRbf(const std::string& text, const std::string& source) {
   return file;
 }
 
-void SaveRbf(const RbfFile& file, const std::filesystem::path& path) {
-  WriteFileAtomic(path, FormatRbf(file));
-}
+void SaveRbf(const RbfFile& file, const std::filesystem::path& path) { WriteFileAtomic(path, FormatRbf(file)); }
 
-RbfFile LoadRbf(const std::filesystem::path& path) {
-  return ParseRbf(ReadTextFile(path), path.string());
-}
+RbfFile LoadRbf(const std::filesystem::path& path) { return ParseRbf(ReadTextFile(path), path.string()); }
 
 }  // namespace facecap

@@ -32,8 +32,8 @@ struct RbfFitSummary {
   int centres = 0;
   int dimensions = 0;
   double lambda = 0.0;
-  double condition_estimate = 0.0;        // 1-norm condition of the system (LU estimate)
-  double max_centre_residual = 0.0;       // max |s(xᵢ) − fᵢ| after the fit
+  double condition_estimate = 0.0;   // 1-norm condition of the system (LU estimate)
+  double max_centre_residual = 0.0;  // max |s(xᵢ) − fᵢ| after the fit
   std::string BriefReport() const;
 };
 
@@ -43,12 +43,11 @@ class RbfMap {
 
   // centres: 3 × N; values: D × N. Throws InputError for fewer than 4 centres, coplanar or
   // coincident centres, NaN/Inf, or mismatched counts.
-  static RbfMap Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& values,
-                    const RbfOptions& options = {}, RbfFitSummary* summary = nullptr);
+  static RbfMap Fit(const Eigen::Matrix3Xd& centres, const Eigen::MatrixXd& values, const RbfOptions& options = {},
+                    RbfFitSummary* summary = nullptr);
 
   // Builds a map from stored coefficients (after loading): weights N × D, polynomial 4 × D.
-  RbfMap(Eigen::Matrix3Xd centres, Eigen::MatrixXd weights, Eigen::MatrixXd polynomial,
-         double lambda);
+  RbfMap(Eigen::Matrix3Xd centres, Eigen::MatrixXd weights, Eigen::MatrixXd polynomial, double lambda);
 
   int dimensions() const { return static_cast<int>(polynomial_.cols()); }
   int centre_count() const { return static_cast<int>(centres_.cols()); }

@@ -1,6 +1,7 @@
 #include "render/face_viewport.h"
 
 #include <QCoreApplication>
+#include <QLineF>
 #include <QMouseEvent>
 #include <QOpenGLFramebufferObject>
 #include <QThreadPool>
@@ -8,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <QLineF>
 
 #include "muscle/deformer.h"
 #include "muscle/simplify.h"
@@ -158,14 +158,12 @@ Eigen::Vector3f ZoneColour(const Eigen::Vector3f& skin, double t) {
 }
 
 // A unit sphere (latitude/longitude), for handles.
-void SphereMesh(int stacks, int slices, std::vector<Eigen::Vector3d>* points,
-                std::vector<Eigen::Vector3i>* triangles) {
+void SphereMesh(int stacks, int slices, std::vector<Eigen::Vector3d>* points, std::vector<Eigen::Vector3i>* triangles) {
   for (int i = 0; i <= stacks; ++i) {
     const double theta = M_PI * i / stacks;
     for (int j = 0; j <= slices; ++j) {
       const double phi = 2.0 * M_PI * j / slices;
-      points->emplace_back(std::sin(theta) * std::cos(phi), std::cos(theta),
-                           std::sin(theta) * std::sin(phi));
+      points->emplace_back(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
     }
   }
   for (int i = 0; i < stacks; ++i) {
@@ -180,7 +178,6 @@ void SphereMesh(int stacks, int slices, std::vector<Eigen::Vector3d>* points,
 Eigen::Vector3d ToEigen(const QVector3D& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
 
 }  // namespace
-
 
 FaceViewport::FaceViewport(QWindow* parent) : QOpenGLWindow(NoPartialUpdate, parent) {
   reduced_poll_.setInterval(100);
@@ -216,8 +213,7 @@ void FaceViewport::SetFace(const FaceModel* face) {
     const Eigen::Vector3d lo = face->neutral.rowwise().minCoeff();
     const Eigen::Vector3d hi = face->neutral.rowwise().maxCoeff();
     const Eigen::Vector3d c = 0.5 * (lo + hi);
-    target_ = QVector3D(static_cast<float>(c.x()), static_cast<float>(c.y()),
-                        static_cast<float>(c.z()));
+    target_ = QVector3D(static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z()));
     radius_ = static_cast<float>(0.5 * (hi - lo).norm());
   }
   cull_skin_ = face && IsClosedOutward(face->neutral, face->triangles);
@@ -230,8 +226,8 @@ void FaceViewport::SetFace(const FaceModel* face) {
   update();
 }
 
-void FaceViewport::SetDeformation(const Eigen::Matrix3Xd& positions,
-                                  const std::vector<Eigen::Isometry3d>& eye_poses, bool paint_now) {
+void FaceViewport::SetDeformation(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Isometry3d>& eye_poses,
+                                  bool paint_now) {
   positions_ = positions;
   if (eye_poses.size() == eye_meshes_.size()) eye_poses_ = eye_poses;
   skin_dirty_ = eyes_dirty_ = overlays_dirty_ = true;
@@ -250,9 +246,16 @@ void FaceViewport::SetDeformation(const Eigen::Matrix3Xd& positions,
 void FaceViewport::SetView(View view) {
   pitch_ = 0.0f;
   switch (view) {
-    case View::kFront: yaw_ = 0.0f; break;
-    case View::kThreeQuarter: yaw_ = -35.0f; pitch_ = 5.0f; break;
-    case View::kSide: yaw_ = -90.0f; break;
+    case View::kFront:
+      yaw_ = 0.0f;
+      break;
+    case View::kThreeQuarter:
+      yaw_ = -35.0f;
+      pitch_ = 5.0f;
+      break;
+    case View::kSide:
+      yaw_ = -90.0f;
+      break;
   }
   distance_ = radius_ * 3.3f;
   update();
@@ -272,13 +275,16 @@ void FaceViewport::SetMeshDetail(MeshDetail detail) {
 
 bool FaceViewport::IsSoftwareRenderer(const QString& renderer) {
   const QString r = renderer.toLower();
-  for (const char* name : {"llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader",
-                           "basic render driver", "gdi generic"}) {
+  for (const char* name :
+       {"llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader", "basic render driver", "gdi generic"}) {
     if (r.contains(QLatin1String(name))) return true;
   }
   return false;
 }
-void FaceViewport::SetShowMarkers(bool on) { show_markers_ = on; update(); }
+void FaceViewport::SetShowMarkers(bool on) {
+  show_markers_ = on;
+  update();
+}
 void FaceViewport::SetShowMuscles(bool on) {
   show_muscles_ = on;
   overlays_dirty_ = true;
@@ -312,13 +318,12 @@ void FaceViewport::RigChanged() {
 
 QPointF FaceViewport::Project(const Eigen::Vector3d& point) const {
   const QMatrix4x4 mvp = ProjectionMatrix() * ViewMatrix();
-  const QVector3D ndc = mvp.map(QVector3D(static_cast<float>(point.x()), static_cast<float>(point.y()),
-                                          static_cast<float>(point.z())));
+  const QVector3D ndc =
+      mvp.map(QVector3D(static_cast<float>(point.x()), static_cast<float>(point.y()), static_cast<float>(point.z())));
   return QPointF((ndc.x() + 1.0) * 0.5 * width(), (1.0 - ndc.y()) * 0.5 * height());
 }
 
-void FaceViewport::Ray(const QPointF& pixel, Eigen::Vector3d* origin,
-                       Eigen::Vector3d* direction) const {
+void FaceViewport::Ray(const QPointF& pixel, Eigen::Vector3d* origin, Eigen::Vector3d* direction) const {
   const QMatrix4x4 inverse = (ProjectionMatrix() * ViewMatrix()).inverted();
   const float x = static_cast<float>(2.0 * pixel.x() / std::max(1, width()) - 1.0);
   const float y = static_cast<float>(1.0 - 2.0 * pixel.y() / std::max(1, height()));
@@ -393,14 +398,11 @@ void FaceViewport::Upload(DrawBuffer* buffer, const std::vector<Vertex>& vertice
   buffer->vbo.setUsagePattern(QOpenGLBuffer::DynamicDraw);
   buffer->vbo.allocate(vertices.data(), static_cast<int>(vertices.size() * sizeof(Vertex)));
   glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex),
-                        reinterpret_cast<void*>(offsetof(Vertex, position)));
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, position)));
   glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex),
-                        reinterpret_cast<void*>(offsetof(Vertex, normal)));
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, normal)));
   glEnableVertexAttribArray(2);
-  glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex),
-                        reinterpret_cast<void*>(offsetof(Vertex, colour)));
+  glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, colour)));
   buffer->ibo.bind();
   buffer->ibo.allocate(indices.data(), static_cast<int>(indices.size() * sizeof(unsigned)));
   buffer->vao.release();
@@ -446,8 +448,7 @@ void FaceViewport::UploadSkin() {
     const int v = shown ? shown->vertices[i] : i;
     Put(vertices[i].position, Eigen::Vector3d(positions_.col(v)));
     Put(vertices[i].normal, Eigen::Vector3d(normals_.col(v)));
-    Put(vertices[i].colour, zone.empty() ? face_->skin_colour
-                                         : ZoneColour(face_->skin_colour, std::sqrt(zone[v])));
+    Put(vertices[i].colour, zone.empty() ? face_->skin_colour : ZoneColour(face_->skin_colour, std::sqrt(zone[v])));
   }
   const std::vector<Eigen::Vector3i>& triangles = shown ? shown->triangles : face_->triangles;
   const int index_count = static_cast<int>(3 * triangles.size());
@@ -472,8 +473,8 @@ void FaceViewport::UploadSkin() {
 
 bool FaceViewport::UseReducedSkin() {
   if (!face_ || wireframe_) return false;
-  const bool want = mesh_detail_ == MeshDetail::kReduced ||
-                    (mesh_detail_ == MeshDetail::kAutomatic && software_renderer_);
+  const bool want =
+      mesh_detail_ == MeshDetail::kReduced || (mesh_detail_ == MeshDetail::kAutomatic && software_renderer_);
   if (!want || face_->TriangleCount() <= kReducedSkinTriangles) return false;
   // The marker vertices stay in the reduced mesh, so the markers lie on the surface drawn; a
   // marker bound to another vertex (the tracking dock) asks for a new one.
@@ -486,19 +487,18 @@ bool FaceViewport::UseReducedSkin() {
     auto build = std::make_shared<ReducedBuild>();
     build->markers = markers;
     reduced_build_ = build;
-    QThreadPool::globalInstance()->start(
-        [build, neutral = face_->neutral, triangles = face_->triangles] {
-          // Nobody waits for a build the viewport has dropped (another face, other markers).
-          if (build.use_count() > 1) {
-            try {
-              build->mesh = SimplifyForDisplay(neutral, triangles, kReducedSkinTriangles, build->markers);
-              build->closed = IsClosedOutward(neutral(Eigen::all, build->mesh.vertices), build->mesh.triangles);
-            } catch (...) {
-              build->mesh = {};  // a mesh the decimater cannot hold is drawn whole
-            }
-          }
-          build->done.store(true, std::memory_order_release);
-        });
+    QThreadPool::globalInstance()->start([build, neutral = face_->neutral, triangles = face_->triangles] {
+      // Nobody waits for a build the viewport has dropped (another face, other markers).
+      if (build.use_count() > 1) {
+        try {
+          build->mesh = SimplifyForDisplay(neutral, triangles, kReducedSkinTriangles, build->markers);
+          build->closed = IsClosedOutward(neutral(Eigen::all, build->mesh.vertices), build->mesh.triangles);
+        } catch (...) {
+          build->mesh = {};  // a mesh the decimater cannot hold is drawn whole
+        }
+      }
+      build->done.store(true, std::memory_order_release);
+    });
     reduced_poll_.start();
   }
   return reduced_build_->done.load(std::memory_order_acquire) && !reduced_build_->mesh.triangles.empty();
@@ -556,11 +556,11 @@ void FaceViewport::UploadOverlays() {
   const double lift = 0.004 * radius_;
   for (const MarkerSpec& mk : face_->rig.markers) {
     Vertex vx{};
-    Eigen::Vector3d n = normals_.cols() == positions_.cols() ? Eigen::Vector3d(normals_.col(mk.vertex))
-                                                             : Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d n =
+        normals_.cols() == positions_.cols() ? Eigen::Vector3d(normals_.col(mk.vertex)) : Eigen::Vector3d::UnitZ();
     Put(vx.position, Eigen::Vector3d(positions_.col(mk.vertex) + lift * n));
-    Put(vx.colour, mk.role == MarkerRole::kAnchor ? Eigen::Vector3f(0.05f, 0.75f, 0.95f)
-                                                  : Eigen::Vector3f(0.10f, 0.25f, 0.95f));
+    Put(vx.colour,
+        mk.role == MarkerRole::kAnchor ? Eigen::Vector3f(0.05f, 0.75f, 0.95f) : Eigen::Vector3f(0.10f, 0.25f, 0.95f));
     point_idx.push_back(static_cast<unsigned>(points.size()));
     points.push_back(vx);
   }
@@ -603,10 +603,8 @@ void FaceViewport::UploadOverlays() {
   };
   std::vector<Vertex> surface_lines;
   std::vector<unsigned> surface_idx;
-  auto surface_segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                             const Eigen::Vector3f& ca, const Eigen::Vector3f& cb) {
-    add_segment(&surface_lines, &surface_idx, a, b, ca, cb);
-  };
+  auto surface_segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& ca,
+                             const Eigen::Vector3f& cb) { add_segment(&surface_lines, &surface_idx, a, b, ca, cb); };
   if (show_motion_) {
     const Eigen::VectorXd length = (positions_ - face_->neutral).colwise().norm();
     const double peak = length.maxCoeff();
@@ -686,8 +684,7 @@ void FaceViewport::UploadOverlays() {
     const std::vector<Eigen::Vector3d> handles = MuscleHandles(face_->rig.muscles[m]);
     for (int h = 0; h < static_cast<int>(handles.size()); ++h) {
       const double r = (selected ? 0.022 : 0.012) * radius_;
-      Eigen::Vector3f colour = h == 0 ? Eigen::Vector3f(0.90f, 0.20f, 0.15f)
-                                      : Eigen::Vector3f(1.00f, 0.80f, 0.10f);
+      Eigen::Vector3f colour = h == 0 ? Eigen::Vector3f(0.90f, 0.20f, 0.15f) : Eigen::Vector3f(1.00f, 0.80f, 0.10f);
       if (!selected) colour *= 0.7f;
       if (m == drag_.muscle && h == drag_.handle) colour = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
       const auto base = static_cast<unsigned>(sphere_vertices.size());
@@ -718,8 +715,7 @@ QMatrix4x4 FaceViewport::ViewMatrix() const {
 QMatrix4x4 FaceViewport::ProjectionMatrix() const {
   QMatrix4x4 proj;
   const float aspect = height() > 0 ? static_cast<float>(width()) / height() : 1.0f;
-  proj.perspective(30.0f, aspect, std::max(0.01f, distance_ - 3.0f * radius_),
-                   distance_ + 3.0f * radius_);
+  proj.perspective(30.0f, aspect, std::max(0.01f, distance_ - 3.0f * radius_), distance_ + 3.0f * radius_);
   return proj;
 }
 
@@ -758,8 +754,7 @@ void FaceViewport::Draw() {
   const QMatrix4x4 mvp = ProjectionMatrix() * model_view;
 
   if (skin_.index_count > 0) {
-    QOpenGLShaderProgram* program = face_->VertexCount() >= kDenseSkinVertices ? skin_program_.get()
-                                                                               : lit_.get();
+    QOpenGLShaderProgram* program = face_->VertexCount() >= kDenseSkinVertices ? skin_program_.get() : lit_.get();
     program->bind();
     program->setUniformValue("u_mvp", mvp);
     program->setUniformValue("u_model_view", model_view);

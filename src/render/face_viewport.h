@@ -23,16 +23,16 @@
 // the face's muscles or markers in place, call RigChanged().
 #pragma once
 
+#include <Eigen/Geometry>
+#include <QImage>
 #include <QMatrix4x4>
 #include <QOpenGLBuffer>
+#include <QOpenGLExtraFunctions>
 #include <QOpenGLShaderProgram>
 #include <QOpenGLVertexArrayObject>
 #include <QOpenGLWindow>
-#include <QImage>
 #include <QTimer>
-#include <QOpenGLExtraFunctions>
 #include <QVector3D>
-#include <Eigen/Geometry>
 #include <atomic>
 #include <memory>
 #include <vector>
@@ -68,8 +68,8 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   // New deformed skin positions (3 × V) and eye poses (one per eye); repaints. `paint_now`:
   // inside this call rather than in an UpdateRequest queued behind whatever the event loop holds
   // (a repaint of the camera views or the chart), for a live frame.
-  void SetDeformation(const Eigen::Matrix3Xd& positions,
-                      const std::vector<Eigen::Isometry3d>& eye_poses, bool paint_now = false);
+  void SetDeformation(const Eigen::Matrix3Xd& positions, const std::vector<Eigen::Isometry3d>& eye_poses,
+                      bool paint_now = false);
   void SetView(View view);
 
   void SetWireframe(bool on);
@@ -156,8 +156,7 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   void OverlayNormals();  // the full mesh's normals where the overlays need them
   void UploadEyes();
   void UploadOverlays();
-  void Upload(DrawBuffer* buffer, const std::vector<Vertex>& vertices,
-              const std::vector<unsigned>& indices);
+  void Upload(DrawBuffer* buffer, const std::vector<Vertex>& vertices, const std::vector<unsigned>& indices);
   QMatrix4x4 ViewMatrix() const;
   QMatrix4x4 ProjectionMatrix() const;
 
@@ -185,8 +184,8 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
     bool closed = false;  // IsClosedOutward, so back faces may be culled
   };
   std::shared_ptr<ReducedBuild> reduced_build_;
-  QTimer reduced_poll_;  // while a build runs: redraw with it once done
-  bool skin_reduced_ = false;   // the skin buffers hold the reduced mesh
+  QTimer reduced_poll_;        // while a build runs: redraw with it once done
+  bool skin_reduced_ = false;  // the skin buffers hold the reduced mesh
   // normals_ holds every vertex's normal for positions_ (else only those of the reduced skin and
   // the overlays).
   bool full_normals_ = false;

@@ -14,20 +14,17 @@ BlendMap ParseBlendMap(const std::string& text, const std::string& source) {
   const Json doc = ParseJson(text, source);
   CheckFormat(doc, "facecap.blendmap", 1, source);
   const Json& entries = Field(doc, "entries", source);
-  if (!entries.is_object())
-    throw InputError(source + ": entries: expected an object DOF name → list");
+  if (!entries.is_object()) throw InputError(source + ": entries: expected an object DOF name → list");
   BlendMap map;
   map.source = source;
   for (const auto& [dof, list] : entries.items()) {
     const std::string where = source + ": entries." + dof;
     if (dof.empty()) throw InputError(source + ": entries: empty DOF name");
-    if (!list.is_array())
-      throw InputError(where + ": expected a list of {\"blendshape\", \"weight\"}");
+    if (!list.is_array()) throw InputError(where + ": expected a list of {\"blendshape\", \"weight\"}");
     std::vector<BlendMapEntry>& out = map.entries[dof];
     for (size_t i = 0; i < list.size(); ++i) {
       const std::string at = where + "[" + std::to_string(i) + "]";
-      if (!list[i].is_object())
-        throw InputError(at + ": expected {\"blendshape\": NAME, \"weight\": W}");
+      if (!list[i].is_object()) throw InputError(at + ": expected {\"blendshape\": NAME, \"weight\": W}");
       BlendMapEntry e;
       e.blendshape = GetString(list[i], "blendshape", at);
       if (e.blendshape.empty()) throw InputError(at + ".blendshape: must not be empty");
@@ -40,9 +37,7 @@ BlendMap ParseBlendMap(const std::string& text, const std::string& source) {
   return map;
 }
 
-BlendMap LoadBlendMap(const std::filesystem::path& path) {
-  return ParseBlendMap(ReadTextFile(path), path.string());
-}
+BlendMap LoadBlendMap(const std::filesystem::path& path) { return ParseBlendMap(ReadTextFile(path), path.string()); }
 
 std::filesystem::path DefaultBlendMapPath() { return AssetsDir() / "stream" / "blendmap.json"; }
 
@@ -73,27 +68,32 @@ BoundBlendMap::BoundBlendMap(const BlendMap& map, const FaceModel& face) {
     if (face.DofIndex(name) < 0) unmatched_.push_back(name);
   }
   if (terms_.empty()) {
-    throw InputError(map.source + ": no entry names a DOF of the face '" + face.name +
-                     "' (its DOFs are e.g. '" + (dofs.empty() ? std::string() : dofs.front().name) +
-                     "'); write a mapping for this face");
+    throw InputError(map.source + ": no entry names a DOF of the face '" + face.name + "' (its DOFs are e.g. '" +
+                     (dofs.empty() ? std::string() : dofs.front().name) + "'); write a mapping for this face");
   }
 }
 
 const std::vector<std::string>& ArkitBlendshapeNames() {
   // ARFaceAnchor.BlendShapeLocation's raw values, in the order Apple's documentation lists them
   // by region (eyes, jaw, mouth, brows, cheeks, nose, tongue).
-  static const std::vector<std::string> kNames = {
-      "eyeBlinkLeft",     "eyeLookDownLeft",   "eyeLookInLeft",      "eyeLookOutLeft",      "eyeLookUpLeft",
-      "eyeSquintLeft",    "eyeWideLeft",       "eyeBlinkRight",      "eyeLookDownRight",    "eyeLookInRight",
-      "eyeLookOutRight",  "eyeLookUpRight",    "eyeSquintRight",     "eyeWideRight",        "jawForward",
-      "jawLeft",          "jawRight",          "jawOpen",            "mouthClose",          "mouthFunnel",
-      "mouthPucker",      "mouthLeft",         "mouthRight",         "mouthSmileLeft",      "mouthSmileRight",
-      "mouthFrownLeft",   "mouthFrownRight",   "mouthDimpleLeft",    "mouthDimpleRight",    "mouthStretchLeft",
-      "mouthStretchRight", "mouthRollLower",   "mouthRollUpper",     "mouthShrugLower",     "mouthShrugUpper",
-      "mouthPressLeft",   "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
-      "mouthUpperUpRight", "browDownLeft",     "browDownRight",      "browInnerUp",         "browOuterUpLeft",
-      "browOuterUpRight", "cheekPuff",         "cheekSquintLeft",    "cheekSquintRight",    "noseSneerLeft",
-      "noseSneerRight",   "tongueOut"};
+  static const std::vector<std::string> kNames = {"eyeBlinkLeft",      "eyeLookDownLeft",    "eyeLookInLeft",
+                                                  "eyeLookOutLeft",    "eyeLookUpLeft",      "eyeSquintLeft",
+                                                  "eyeWideLeft",       "eyeBlinkRight",      "eyeLookDownRight",
+                                                  "eyeLookInRight",    "eyeLookOutRight",    "eyeLookUpRight",
+                                                  "eyeSquintRight",    "eyeWideRight",       "jawForward",
+                                                  "jawLeft",           "jawRight",           "jawOpen",
+                                                  "mouthClose",        "mouthFunnel",        "mouthPucker",
+                                                  "mouthLeft",         "mouthRight",         "mouthSmileLeft",
+                                                  "mouthSmileRight",   "mouthFrownLeft",     "mouthFrownRight",
+                                                  "mouthDimpleLeft",   "mouthDimpleRight",   "mouthStretchLeft",
+                                                  "mouthStretchRight", "mouthRollLower",     "mouthRollUpper",
+                                                  "mouthShrugLower",   "mouthShrugUpper",    "mouthPressLeft",
+                                                  "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight",
+                                                  "mouthUpperUpLeft",  "mouthUpperUpRight",  "browDownLeft",
+                                                  "browDownRight",     "browInnerUp",        "browOuterUpLeft",
+                                                  "browOuterUpRight",  "cheekPuff",          "cheekSquintLeft",
+                                                  "cheekSquintRight",  "noseSneerLeft",      "noseSneerRight",
+                                                  "tongueOut"};
   return kNames;
 }
 

@@ -173,7 +173,8 @@ LiveLinkFaceFrame LiveLinkFaceSender::Frame(double time_s, const Eigen::VectorXd
   return f;
 }
 
-bool LiveLinkFaceSender::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Eigen::Isometry3d* world_from_head) {
+bool LiveLinkFaceSender::SendFrame(double time_s, const Eigen::VectorXd& dofs,
+                                   const Eigen::Isometry3d* world_from_head) {
   if (!pacing_.Admit(time_s)) {
     ++summary_.skipped;
     return false;

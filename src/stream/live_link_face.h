@@ -44,11 +44,11 @@ OscDestination ParseLiveLinkDestination(const std::string& text);
 std::vector<std::uint8_t> EncodeLiveLinkFace(const LiveLinkFaceFrame& frame);
 
 struct LiveLinkFaceOptions {
-  OscDestination to;            // HOST:PORT (ParseOscDestination; the app's port is 11111)
+  OscDestination to;  // HOST:PORT (ParseOscDestination; the app's port is 11111)
   std::string subject = "facecap";
-  double fps = 30.0;            // the frame rate the frame numbers count, from the first frame (rounded to a whole number)
-  double max_rate_hz = 0.0;     // as OscStreamOptions::max_rate_hz
-  void Check() const;           // InputError naming the option
+  double fps = 30.0;         // the frame rate the frame numbers count, from the first frame (rounded to a whole number)
+  double max_rate_hz = 0.0;  // as OscStreamOptions::max_rate_hz
+  void Check() const;        // InputError naming the option
 };
 
 class LiveLinkFaceSender {

@@ -39,16 +39,14 @@ OscDestination ParseOscDestination(const std::string& text, const std::string& w
     used = 0;
   }
   if (port.empty() || used != port.size() || p < 1 || p > 65535) {
-    throw InputError(what + " '" + text + "': port '" + port +
-                     "' must be a number in 1..65535");
+    throw InputError(what + " '" + text + "': port '" + port + "' must be a number in 1..65535");
   }
   addrinfo hints{};
   hints.ai_socktype = SOCK_DGRAM;
   addrinfo* res = nullptr;
   const int rc = getaddrinfo(host.c_str(), port.c_str(), &hints, &res);
   if (rc != 0) {
-    throw InputError(what + " '" + text + "': cannot resolve host '" + host + "' (" +
-                     gai_strerror(rc) + ")");
+    throw InputError(what + " '" + text + "': cannot resolve host '" + host + "' (" + gai_strerror(rc) + ")");
   }
   freeaddrinfo(res);
   return {host, p};
@@ -60,8 +58,7 @@ void OscStreamOptions::Check() const {
   }
   if (!(max_rate_hz >= 0.0) || !std::isfinite(max_rate_hz))
     throw InputError("OSC stream: the rate must be a finite number of bundles per second >= 0 (0: every frame)");
-  if (!facecap_dofs && !vmc)
-    throw InputError("OSC stream: nothing to send (neither facecap DOFs nor VMC)");
+  if (!facecap_dofs && !vmc) throw InputError("OSC stream: nothing to send (neither facecap DOFs nor VMC)");
 }
 
 std::string OscStreamSummary::Report() const {
@@ -85,13 +82,11 @@ void StreamPacing::FromRest(const Eigen::Isometry3d& world_from_head, Eigen::Mat
   *moved_m = unity_from_camera * (world_from_head.translation() - rest_->translation()) / 1000.0;
 }
 
-OscStreamer::OscStreamer(const FaceModel* face, const OscStreamOptions& options,
-                         const BlendMap* blend_map)
+OscStreamer::OscStreamer(const FaceModel* face, const OscStreamOptions& options, const BlendMap* blend_map)
     : face_(face), options_(options), dof_names_(face->DofNames()), pacing_(options.max_rate_hz) {
   options_.Check();
   if (options_.vmc) {
-    if (!blend_map)
-      throw InputError("OSC stream: VMC needs a blend map (--mapping, or the default)");
+    if (!blend_map) throw InputError("OSC stream: VMC needs a blend map (--mapping, or the default)");
     bound_ = std::make_unique<BoundBlendMap>(*blend_map, *face);
   }
   const std::string port = std::to_string(options_.to.port);
@@ -107,9 +102,8 @@ OscStreamer::~OscStreamer() {
 
 bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Eigen::Isometry3d* world_from_head) {
   if (dofs.size() != static_cast<Eigen::Index>(dof_names_.size()) || !std::isfinite(time_s)) {
-    throw InputError("OSC stream: frame with " + std::to_string(dofs.size()) +
-                     " DOFs for a face with " + std::to_string(dof_names_.size()) +
-                     " (or a non-finite time)");
+    throw InputError("OSC stream: frame with " + std::to_string(dofs.size()) + " DOFs for a face with " +
+                     std::to_string(dof_names_.size()) + " (or a non-finite time)");
   }
   if (world_from_head != nullptr && !world_from_head->matrix().allFinite()) {
     throw InputError("OSC stream: a head pose that is not finite");
@@ -127,8 +121,7 @@ bool OscStreamer::SendFrame(double time_s, const Eigen::VectorXd& dofs, const Ei
   // The frame's time tag: start + (time_s − first), carried in 64-bit fixed point.
   const double offset = time_s - *first_time_s_;
   const auto start_fixed = (static_cast<std::uint64_t>(start_.sec) << 32) | start_.frac;
-  const auto tag_fixed =
-      start_fixed + static_cast<std::int64_t>(std::llround(offset * 4294967296.0));
+  const auto tag_fixed = start_fixed + static_cast<std::int64_t>(std::llround(offset * 4294967296.0));
   lo_timetag tag;
   tag.sec = static_cast<std::uint32_t>(tag_fixed >> 32);
   tag.frac = static_cast<std::uint32_t>(tag_fixed & 0xffffffffu);

@@ -53,7 +53,7 @@ struct OscStreamOptions {
   // At most this many bundles per second of the performance's time (0: every frame); a frame
   // sooner than 1 / max_rate_hz after the last one sent is skipped.
   double max_rate_hz = 0.0;
-  void Check() const;        // throws InputError
+  void Check() const;  // throws InputError
 };
 
 struct OscStreamSummary {
@@ -85,8 +85,7 @@ class StreamPacing {
 class OscStreamer {
  public:
   // `face` must outlive the streamer (not owned). `blend_map` is required when options.vmc.
-  OscStreamer(const FaceModel* face, const OscStreamOptions& options,
-              const BlendMap* blend_map = nullptr);
+  OscStreamer(const FaceModel* face, const OscStreamOptions& options, const BlendMap* blend_map = nullptr);
   ~OscStreamer();
   OscStreamer(const OscStreamer&) = delete;
   OscStreamer& operator=(const OscStreamer&) = delete;

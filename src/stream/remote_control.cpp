@@ -22,7 +22,7 @@ namespace facecap {
 
 std::optional<RemoteMessage> DecodeRemoteMessage(const std::vector<unsigned char>& datagram) {
   if (datagram.size() < 4 || datagram[0] != '/') return std::nullopt;  // a bundle starts with '#'
-  std::vector<unsigned char> bytes = datagram;  // liblo reads in place
+  std::vector<unsigned char> bytes = datagram;                         // liblo reads in place
   int result = 0;
   lo_message m = lo_message_deserialise(bytes.data(), bytes.size(), &result);
   if (m == nullptr) return std::nullopt;
@@ -135,8 +135,9 @@ RemoteControl::RemoteControl(const RemoteControlOptions& options) : options_(opt
     ::close(fd_);
     fd_ = -1;
     throw InputError("remote control: cannot listen on " + where + ": " + std::strerror(e) +
-                     (e == EADDRINUSE ? " (another program, or another facecap, listens there: give another port)"
-                                      : e == EADDRNOTAVAIL ? " (not an address of this machine)" : ""));
+                     (e == EADDRINUSE      ? " (another program, or another facecap, listens there: give another port)"
+                      : e == EADDRNOTAVAIL ? " (not an address of this machine)"
+                                           : ""));
   }
   sockaddr_in bound{};
   socklen_t len = sizeof bound;
@@ -237,8 +238,9 @@ void RemoteControl::Handle(const std::vector<unsigned char>& packet, const Targe
     a.i = 0;  // nominal
     Reply("/Thermals", {a});
   } else if (path == "/Transport") {
-    notice(path, "remote control: /Transport ignored: facecap sends no files; the take is the session folder that "
-                 "/RecordStopConfirm names");
+    notice(path,
+           "remote control: /Transport ignored: facecap sends no files; the take is the session folder that "
+           "/RecordStopConfirm names");
   } else {
     notice(path, "remote control: " + path +
                      " ignored (facecap acts on /RecordStart, /RecordStop, /Slate, /Take, /OSCSetSendTarget, "
@@ -281,7 +283,8 @@ std::vector<std::string> RemoteControl::Notices() {
 }
 
 std::string RemoteControl::Timecode() const {
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - started_).count();
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - started_).count();
   char text[32];
   std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld.%03lld", static_cast<long long>(ms / 3600000),
                 static_cast<long long>(ms / 60000 % 60), static_cast<long long>(ms / 1000 % 60),

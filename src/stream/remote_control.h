@@ -109,7 +109,7 @@ class RemoteControl {
   std::vector<RemoteCommand> pending_;
   std::vector<std::string> notices_;
   std::vector<std::string> noticed_paths_;
-  std::optional<Target> target_;   // /OSCSetSendTarget
+  std::optional<Target> target_;  // /OSCSetSendTarget
   std::optional<Target> last_from_;
   std::string slate_;
   int take_ = 1;

@@ -28,8 +28,7 @@ HeadMotion::HeadMotion(const HeadMotionOptions& options, std::uint64_t seed) : o
     double total = 0.0;
     for (Wave& w : component) {
       w.weight = 0.2 + unit(rng);
-      const double period =
-          options_.min_period_s + (options_.max_period_s - options_.min_period_s) * unit(rng);
+      const double period = options_.min_period_s + (options_.max_period_s - options_.min_period_s) * unit(rng);
       w.omega = 2.0 * std::numbers::pi / period;
       w.phase = 2.0 * std::numbers::pi * unit(rng);
       total += w.weight;
@@ -53,8 +52,7 @@ std::array<double, 6> HeadMotion::ComponentsAt(double t_s) const {
 Eigen::Isometry3d HeadMotion::MotionAt(double t_s) const {
   const std::array<double, 6> c = ComponentsAt(t_s);
   Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
-  m.linear() = (Eigen::AngleAxisd(c[2], Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(c[1], Eigen::Vector3d::UnitY()) *
+  m.linear() = (Eigen::AngleAxisd(c[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(c[1], Eigen::Vector3d::UnitY()) *
                 Eigen::AngleAxisd(c[0], Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   m.translation() = Eigen::Vector3d(c[3], c[4], c[5]);

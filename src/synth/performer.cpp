@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <numbers>
-#include <filesystem>
 #include <random>
 
 #include <opencv2/calib3d.hpp>
@@ -118,8 +118,7 @@ void ApplyLens(const LensWarp& w, const ViewBuffers& pinhole, ViewBuffers* out) 
 
 }  // namespace
 
-void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed,
-                       std::uint64_t stream, Image* bgr) {
+void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed, std::uint64_t stream, Image* bgr) {
   QuantiseWithNoise(view, PixelRegion{0, 0, view.width, view.height}, sigma, seed, stream, bgr);
 }
 
@@ -203,8 +202,9 @@ void SynthOptions::Check() const {
     throw InputError("synth: background noise frames must be in [0, 256]");
   }
   if (background_noise_frames > 0 && keep_bgr) {
-    throw InputError("synth: cycled background noise (background_noise_frames > 0) returns no BGR images; "
-                     "set keep_bgr = false");
+    throw InputError(
+        "synth: cycled background noise (background_noise_frames > 0) returns no BGR images; "
+        "set keep_bgr = false");
   }
   if (blue_distractors < 0 || blue_distractors > 100) {
     throw InputError("synth: blue distractors must be in [0, 100]");
@@ -213,8 +213,7 @@ void SynthOptions::Check() const {
     if (!(a->skin_tone > 0.0 && a->skin_tone <= 2.0)) {
       throw InputError("synth: skin tone must be in (0, 2]");
     }
-    if (!(a->lighting.ambient >= 0.0 && a->lighting.diffuse >= 0.0) ||
-        !(a->lighting.to_light.norm() > 0.0)) {
+    if (!(a->lighting.ambient >= 0.0 && a->lighting.diffuse >= 0.0) || !(a->lighting.to_light.norm() > 0.0)) {
       throw InputError("synth: lighting needs ambient, diffuse >= 0 and a light direction");
     }
   }
@@ -227,8 +226,7 @@ void SynthOptions::Check() const {
   }
 }
 
-SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance,
-                                       const SynthOptions& options)
+SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance, const SynthOptions& options)
     : own_face_(options.performer ? std::make_shared<const FaceModel>(options.performer->Apply(*face)) : nullptr),
       face_(own_face_ ? own_face_.get() : face),
       script_(std::move(performance)),
@@ -247,8 +245,8 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
     centre_in_head_ = 0.5 * s * (face->neutral.rowwise().minCoeff() + face->neutral.rowwise().maxCoeff());
   }
   const Eigen::Vector3d axis =
-      (rig_.left.cam_from_world.linear().row(2).transpose() +
-       rig_.right.cam_from_world.linear().row(2).transpose()).normalized();
+      (rig_.left.cam_from_world.linear().row(2).transpose() + rig_.right.cam_from_world.linear().row(2).transpose())
+          .normalized();
   face_centre_world_ = rig_.Midpoint() + options_.face_distance_mm * axis;
   for (int v = 0; v < 2; ++v) {
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
@@ -275,8 +273,9 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
   const double wall_z = options_.wall.distance_mm;
   const double half_w = 0.5 * rig_.left.width / rig_.left.fx * wall_z * 0.9;
   const double half_h = 0.5 * rig_.left.height / rig_.left.fy * wall_z * 0.9;
-  const double head_half_w = 0.5 * (face->neutral.row(0).maxCoeff() - face->neutral.row(0).minCoeff()) *
-                             s * wall_z / options_.face_distance_mm + 80.0;
+  const double head_half_w = 0.5 * (face->neutral.row(0).maxCoeff() - face->neutral.row(0).minCoeff()) * s * wall_z /
+                                 options_.face_distance_mm +
+                             80.0;
   for (int i = 0, tries = 0; i < options_.blue_distractors && tries < 10000; ++tries) {
     WallDisc d;
     d.centre = Eigen::Vector3d(face_centre_world_.x() + (2.0 * unit(rng) - 1.0) * half_w,
@@ -319,7 +318,8 @@ Eigen::Isometry3d SyntheticPerformer::WorldFromHeadAt(double t_s) const {
   // Seen from below by θ: the face turns about the rig's x axis, chin (world +y) toward the rig.
   const Eigen::AngleAxisd elevation(-options_.view_elevation_deg * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX());
   return Eigen::Translation3d(face_centre_world_ + motion.translation()) *
-         Eigen::Isometry3d(motion.linear() * elevation.toRotationMatrix()) * flip * Eigen::Translation3d(-centre_in_head_);
+         Eigen::Isometry3d(motion.linear() * elevation.toRotationMatrix()) * flip *
+         Eigen::Translation3d(-centre_in_head_);
 }
 
 Appearance SyntheticPerformer::AppearanceAt(double t_s) const {
@@ -432,8 +432,7 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
   const double s = face.mm_per_unit;
   const WebcamOptions& webcam = options_.webcam;
   const std::array<Eigen::VectorXd, 2> dofs = {face.ClampDofs(dofs_in[0]), face.ClampDofs(dofs_in[1])};
-  const bool same_pose =
-      dofs[0] == dofs[1] && world_from_head[0].matrix() == world_from_head[1].matrix();
+  const bool same_pose = dofs[0] == dofs[1] && world_from_head[0].matrix() == world_from_head[1].matrix();
 
   // The truth is the left camera's instant (the world frame's camera); each view's sticker truth
   // is its own camera's.
@@ -492,8 +491,8 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
     }
     CameraFrame& cf = v == 0 ? out->stereo.left : out->stereo.right;
     const std::uint64_t stream = 2 * static_cast<std::uint64_t>(frame) + v;
-    const bool webcam_image = webcam.jpeg_quality > 0 || webcam.exposure_wander > 0.0 ||
-                              webcam.white_balance_wander > 0.0;
+    const bool webcam_image =
+        webcam.jpeg_quality > 0 || webcam.exposure_wander > 0.0 || webcam.white_balance_wander > 0.0;
     if (noisy_backgrounds_.empty()) {
       Image& bgr = out->bgr[v];
       QuantiseWithNoise(*seen, options_.noise_sigma, options_.seed, stream, &bgr);
@@ -606,8 +605,8 @@ Script PerformanceByName(const LoadedFace& loaded, const std::string& name_or_pa
   if (std::filesystem::exists(path)) return LoadScript(path);
   std::string known;
   for (const std::string& n : loaded.presets.names) known += n + ", ";
-  throw InputError("performance '" + name_or_path + "': not a preset of face '" +
-                   loaded.face.name + "' (" + known + "or all) and no such script file");
+  throw InputError("performance '" + name_or_path + "': not a preset of face '" + loaded.face.name + "' (" + known +
+                   "or all) and no such script file");
 }
 
 }  // namespace facecap

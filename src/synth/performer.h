@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "capture/frame.h"
+#include "capture/yuv.h"
 #include "muscle/deformer.h"
 #include "muscle/eyes.h"
 #include "muscle/face_io.h"
@@ -44,7 +45,6 @@
 #include "synth/renderer.h"
 #include "synth/stereo_rig.h"
 #include "synth/webcam.h"
-#include "capture/yuv.h"
 
 namespace facecap {
 
@@ -81,7 +81,7 @@ struct SynthOptions {
   bool draw_eyes = true;
 
   Appearance appearance;
-  Appearance appearance_after;       // used from appearance_change_s on
+  Appearance appearance_after;        // used from appearance_change_s on
   double appearance_change_s = -1.0;  // < 0: never change
   double appearance_ramp_s = 0.0;     // 0: a step change; else a linear blend over this time
 
@@ -132,7 +132,7 @@ struct SynthFrame {
   // YUYV (BGR, decoded, with the webcam's Motion-JPEG), each camera stamped with its
   // capture time (frame/fps for the left), sequence = frame index.
   StereoFrame stereo;
-  std::array<Image, 2> bgr;    // left, right (when keep_bgr)
+  std::array<Image, 2> bgr;  // left, right (when keep_bgr)
   FrameTruth truth;
 };
 
@@ -168,8 +168,8 @@ class SyntheticPerformer {
   void Render(std::int64_t frame, SynthFrame* out);
   // As Render, with the DOFs and head pose given instead of taken from the script and motion
   // (both cameras see that pose; their clocks still stamp the frames).
-  void RenderPose(std::int64_t frame, const Eigen::VectorXd& dofs,
-                  const Eigen::Isometry3d& world_from_head, SynthFrame* out);
+  void RenderPose(std::int64_t frame, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head,
+                  SynthFrame* out);
 
  private:
   // Each view at its own pose (the pose at its camera's capture time).
@@ -205,10 +205,10 @@ class SyntheticPerformer {
   std::vector<Eigen::Matrix3Xd> eye_positions_, eye_normals_;
   std::array<ViewBuffers, 2> views_;
   std::vector<std::array<Image, 2>> noisy_backgrounds_;  // YUYV, background_noise_frames of them
-  std::array<LensWarp, 2> lens_maps_;   // empty for an undistorted camera
-  std::array<ViewBuffers, 2> lens_views_;  // the views through the lens
-  std::array<ViewBuffers, 2> timed_views_;  // the views read out by a rolling shutter or exposed
-  std::array<ViewBuffers, 2> defocus_views_;  // the views through a lens focused elsewhere
+  std::array<LensWarp, 2> lens_maps_;                    // empty for an undistorted camera
+  std::array<ViewBuffers, 2> lens_views_;                // the views through the lens
+  std::array<ViewBuffers, 2> timed_views_;               // the views read out by a rolling shutter or exposed
+  std::array<ViewBuffers, 2> defocus_views_;             // the views through a lens focused elsewhere
   Image region_bgr_, region_yuyv_;
 };
 
@@ -219,8 +219,7 @@ Script PerformanceByName(const LoadedFace& face, const std::string& name_or_path
 
 // Adds Gaussian noise (σ grey levels, seeded) to a float BGR buffer and rounds it into an 8-bit
 // BGR image. The same (seed, stream) gives the same bytes.
-void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed,
-                       std::uint64_t stream, Image* bgr);
+void QuantiseWithNoise(const ViewBuffers& view, double sigma, std::uint64_t seed, std::uint64_t stream, Image* bgr);
 // The same over `region` of the buffer only, into an image of the region's size (the whole
 // buffer gives the bytes of the function above).
 void QuantiseWithNoise(const ViewBuffers& view, const PixelRegion& region, double sigma, std::uint64_t seed,

@@ -82,8 +82,8 @@ FaceModel PerformerVariation::Apply(const FaceModel& face) const {
   out.rig.jaw.min_rad = face.rig.jaw.min_rad * std::max(1.0, jaw_strength);
   for (EyeSpec& e : out.rig.eyes) e.centre = Morph(*this, centre, s, e.centre);
   for (const MuscleChange& c : muscles) {
-    const auto it = std::find_if(out.rig.muscles.begin(), out.rig.muscles.end(),
-                                 [&](const Muscle& m) { return m.name == c.name; });
+    const auto it =
+        std::find_if(out.rig.muscles.begin(), out.rig.muscles.end(), [&](const Muscle& m) { return m.name == c.name; });
     if (it == out.rig.muscles.end()) {
       throw InputError("synthetic performer: face '" + face.name + "' has no muscle '" + c.name + "'");
     }
@@ -95,7 +95,8 @@ FaceModel PerformerVariation::Apply(const FaceModel& face) const {
     it->min *= std::max(1.0, c.strength);
   }
   for (const SkinBump& b : skin) {
-    if (out.DofIndex(b.dof) < 0) throw InputError("synthetic performer: face '" + face.name + "' has no DOF '" + b.dof + "'");
+    if (out.DofIndex(b.dof) < 0)
+      throw InputError("synthetic performer: face '" + face.name + "' has no DOF '" + b.dof + "'");
   }
   return out;
 }
@@ -158,19 +159,23 @@ PerformerVariation PerformerVariation::FromJson(const std::string& text, const s
   PerformerVariation v;
   v.seed = static_cast<std::uint64_t>(GetNumberOr(doc, "seed", 0.0, source));
   v.scale = HasField(doc, "scale") ? GetVec3(doc, "scale", source) : Eigen::Vector3d::Ones();
-  if (!(v.scale.minCoeff() > 0.5 && v.scale.maxCoeff() < 2.0)) throw InputError(source + ": scale: expected factors in (0.5, 2)");
+  if (!(v.scale.minCoeff() > 0.5 && v.scale.maxCoeff() < 2.0))
+    throw InputError(source + ": scale: expected factors in (0.5, 2)");
   v.asymmetry = GetNumberOr(doc, "asymmetry", 0.0, source);
   if (!(std::abs(v.asymmetry) < 0.5)) throw InputError(source + ": asymmetry: expected a number in (−0.5, 0.5)");
   v.jaw_strength = GetNumberOr(doc, "jaw_strength", 1.0, source);
-  if (!(v.jaw_strength > 0.0 && v.jaw_strength < 3.0)) throw InputError(source + ": jaw_strength: expected a number in (0, 3)");
+  if (!(v.jaw_strength > 0.0 && v.jaw_strength < 3.0))
+    throw InputError(source + ": jaw_strength: expected a number in (0, 3)");
   if (HasField(doc, "muscles")) {
     const Json& m = Field(doc, "muscles", source);
-    if (!m.is_object()) throw InputError(source + ": muscles: expected {\"muscle\": {\"offset_mm\": [x, y, z], \"strength\": s}}");
+    if (!m.is_object())
+      throw InputError(source + ": muscles: expected {\"muscle\": {\"offset_mm\": [x, y, z], \"strength\": s}}");
     for (auto it = m.begin(); it != m.end(); ++it) {
       const std::string where = source + ": muscles." + it.key();
       MuscleChange c;
       c.name = it.key();
-      c.offset_mm = HasField(it.value(), "offset_mm") ? GetVec3(it.value(), "offset_mm", where) : Eigen::Vector3d::Zero();
+      c.offset_mm =
+          HasField(it.value(), "offset_mm") ? GetVec3(it.value(), "offset_mm", where) : Eigen::Vector3d::Zero();
       c.strength = GetNumberOr(it.value(), "strength", 1.0, where);
       if (!(c.strength > 0.0 && c.strength < 3.0)) throw InputError(where + ".strength: expected a number in (0, 3)");
       v.muscles.push_back(c);

@@ -37,8 +37,8 @@ struct PerformerVariation {
   std::vector<MuscleChange> muscles;  // one per muscle of the face, by name
   double jaw_strength = 1.0;
   struct SkinBump {
-    Eigen::Vector3d centre_mm = Eigen::Vector3d::Zero();  // on the performer's neutral face (head frame)
-    double radius_mm = 20.0;                              // Gaussian σ
+    Eigen::Vector3d centre_mm = Eigen::Vector3d::Zero();     // on the performer's neutral face (head frame)
+    double radius_mm = 20.0;                                 // Gaussian σ
     Eigen::Vector3d amplitude_mm = Eigen::Vector3d::Zero();  // at full activation of `dof`
     std::string dof;
   };
@@ -54,8 +54,7 @@ struct PerformerVariation {
   Eigen::VectorXd DrivenDofs(const FaceModel& face, const Eigen::VectorXd& dofs) const;
   // Adds the skin bumps for the intended `dofs` to `positions` (3 × V, model units) of
   // `performer_face` (the face Apply made).
-  void AddSkinMotion(const FaceModel& performer_face, const Eigen::VectorXd& dofs,
-                     Eigen::Matrix3Xd* positions) const;
+  void AddSkinMotion(const FaceModel& performer_face, const Eigen::VectorXd& dofs, Eigen::Matrix3Xd* positions) const;
 
   // docs/formats.md "Synthetic performer": {"format": "facecap.synth_performer", "version": 1, …}
   Json ToJson() const;

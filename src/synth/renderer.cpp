@@ -11,9 +11,9 @@
 namespace facecap {
 namespace {
 
-constexpr double kNearMm = 10.0;        // geometry closer to a camera than this is not drawn
-constexpr int kRimSamples = 32;         // points on a disc's rim for its image bounding box
-constexpr int kDistractorSamples = 4;   // S×S sub-pixels for the wall discs
+constexpr double kNearMm = 10.0;       // geometry closer to a camera than this is not drawn
+constexpr int kRimSamples = 32;        // points on a disc's rim for its image bounding box
+constexpr int kDistractorSamples = 4;  // S×S sub-pixels for the wall discs
 constexpr double kVisibleFraction = 0.99;
 constexpr double kHiddenFraction = 0.01;
 
@@ -24,14 +24,12 @@ struct ProjectedVertex {
 };
 
 float Shade(const Lighting& light, const Eigen::Vector3d& normal) {
-  return static_cast<float>(light.ambient +
-                            light.diffuse * std::max(0.0, normal.dot(light.to_light)));
+  return static_cast<float>(light.ambient + light.diffuse * std::max(0.0, normal.dot(light.to_light)));
 }
 
 // Two unit vectors spanning the plane orthogonal to unit `n`.
 void PlaneBasis(const Eigen::Vector3d& n, Eigen::Vector3d* a, Eigen::Vector3d* b) {
-  const Eigen::Vector3d helper =
-      std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d helper = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   *a = n.cross(helper).normalized();
   *b = n.cross(*a);
 }
@@ -43,8 +41,8 @@ struct PixelBox {
 
 // Pixels whose footprint may touch the image of the disc (centre, normal, radius) in the camera
 // frame; `unclipped` is not limited to the image. Returns false when part lies behind the camera.
-bool DiscBox(const PinholeCamera& cam, const Eigen::Vector3d& c, const Eigen::Vector3d& n,
-             double radius, PixelBox* unclipped, PixelBox* clipped) {
+bool DiscBox(const PinholeCamera& cam, const Eigen::Vector3d& c, const Eigen::Vector3d& n, double radius,
+             PixelBox* unclipped, PixelBox* clipped) {
   Eigen::Vector3d a, b;
   PlaneBasis(n, &a, &b);
   double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
@@ -139,8 +137,7 @@ bool Overlap(const PixelBox& a, const PixelBox& b) {
 
 class ViewRasteriser {
  public:
-  ViewRasteriser(const PinholeCamera& cam, const Scene& scene, const RenderOptions& options,
-                 ViewBuffers* buffers)
+  ViewRasteriser(const PinholeCamera& cam, const Scene& scene, const RenderOptions& options, ViewBuffers* buffers)
       : cam_(cam), scene_(scene), options_(options), buf_(*buffers) {
     const size_t pixels = static_cast<size_t>(cam.width) * cam.height;
     if (buf_.width == cam.width && buf_.height == cam.height && buf_.inv_z.size() == pixels) {
@@ -184,10 +181,8 @@ class ViewRasteriser {
   }
   float& InvZ(int x, int y) { return buf_.inv_z[static_cast<size_t>(y) * buf_.width + x]; }
   Eigen::Vector3f WallRgb(const Eigen::Vector3d& point_in_world) const;
-  void FillTriangleFast(const ProjectedVertex& a, const ProjectedVertex& b,
-                        const ProjectedVertex& c);
-  void FillTriangleReference(const ProjectedVertex& a, const ProjectedVertex& b,
-                             const ProjectedVertex& c);
+  void FillTriangleFast(const ProjectedVertex& a, const ProjectedVertex& b, const ProjectedVertex& c);
+  void FillTriangleReference(const ProjectedVertex& a, const ProjectedVertex& b, const ProjectedVertex& c);
 
   const PinholeCamera& cam_;
   const Scene& scene_;
@@ -302,8 +297,7 @@ void ViewRasteriser::DrawMesh(const SceneMesh& mesh) {
 // Pixel centres inside the triangle (edge functions ≥ 0), nearest 1/z wins. Model triangles are
 // counter-clockwise seen from outside in a y-up frame, so front faces have negative signed area
 // in the y-down image.
-void ViewRasteriser::FillTriangleFast(const ProjectedVertex& a, const ProjectedVertex& b0,
-                                      const ProjectedVertex& c0) {
+void ViewRasteriser::FillTriangleFast(const ProjectedVertex& a, const ProjectedVertex& b0, const ProjectedVertex& c0) {
   double area = (b0.u - a.u) * (c0.v - a.v) - (c0.u - a.u) * (b0.v - a.v);
   if (area == 0.0) return;
   if (options_.cull_back_faces && area > 0.0) return;
@@ -489,7 +483,7 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
     }
     if (conform && cover_w > 0.0) view.uv_disc = Eigen::Vector2d(cover_u / cover_w, cover_v / cover_w);
     view.visible_fraction = total > 0 ? std::min(1.0, static_cast<double>(drawn) / total) : 0.0;
-    view.state = view.visible_fraction >= kVisibleFraction  ? StickerVisibility::kVisible
+    view.state = view.visible_fraction >= kVisibleFraction ? StickerVisibility::kVisible
                  : view.visible_fraction < kHiddenFraction ? StickerVisibility::kHidden
                                                            : StickerVisibility::kPartial;
   }
@@ -573,10 +567,14 @@ void ViewRasteriser::Blur(double sigma) {
 
 const char* StickerVisibilityName(StickerVisibility v) {
   switch (v) {
-    case StickerVisibility::kVisible: return "visible";
-    case StickerVisibility::kPartial: return "partial";
-    case StickerVisibility::kHidden: return "hidden";
-    case StickerVisibility::kOutside: return "outside";
+    case StickerVisibility::kVisible:
+      return "visible";
+    case StickerVisibility::kPartial:
+      return "partial";
+    case StickerVisibility::kHidden:
+      return "hidden";
+    case StickerVisibility::kOutside:
+      return "outside";
   }
   return "unknown";
 }
@@ -644,8 +642,8 @@ void RenderForeground(const PinholeCamera& camera, const Scene& scene, const Ren
   options.Check();
   if (buffers->width != camera.width || buffers->height != camera.height ||
       buffers->bgr.size() != 3 * static_cast<size_t>(camera.width) * camera.height) {
-    throw InputError("RenderForeground: the buffers do not hold a " + std::to_string(camera.width) +
-                     "x" + std::to_string(camera.height) + " background");
+    throw InputError("RenderForeground: the buffers do not hold a " + std::to_string(camera.width) + "x" +
+                     std::to_string(camera.height) + " background");
   }
   ViewRasteriser r(camera, scene, options, buffers);
   for (const SceneMesh& mesh : scene.meshes) r.DrawMesh(mesh);
@@ -654,8 +652,8 @@ void RenderForeground(const PinholeCamera& camera, const Scene& scene, const Ren
   if (options.blur_sigma_px > 0.0) r.Blur(options.blur_sigma_px);
 }
 
-void RenderView(const PinholeCamera& camera, const Scene& scene, const RenderOptions& options,
-                ViewBuffers* buffers, std::vector<StickerView>* stickers) {
+void RenderView(const PinholeCamera& camera, const Scene& scene, const RenderOptions& options, ViewBuffers* buffers,
+                std::vector<StickerView>* stickers) {
   RenderBackground(camera, scene, buffers);
   RenderForeground(camera, scene, options, buffers, stickers);
 }

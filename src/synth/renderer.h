@@ -75,7 +75,7 @@ struct SceneMesh {
 };
 
 struct Sticker {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // world, mm
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();   // world, mm
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // world, unit, out of the skin
   double radius_mm = 4.0;
 };
@@ -91,19 +91,19 @@ struct Scene {
 };
 
 enum class StickerVisibility : std::uint8_t {
-  kVisible,   // ≥ 99 % of the disc's image drawn
-  kPartial,   // partly hidden (by the skin, an occluder or the image border)
-  kHidden,    // < 1 % drawn, or seen from behind
-  kOutside,   // centre outside the image or behind the camera
+  kVisible,  // ≥ 99 % of the disc's image drawn
+  kPartial,  // partly hidden (by the skin, an occluder or the image border)
+  kHidden,   // < 1 % drawn, or seen from behind
+  kOutside,  // centre outside the image or behind the camera
 };
 const char* StickerVisibilityName(StickerVisibility v);
 
 struct StickerView {
-  Eigen::Vector2d uv = Eigen::Vector2d::Zero();       // projection of the disc centre
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // projection of the disc centre
   // Area centroid of its image (flat disc: the image ellipse's centre; conforming sticker: the
   // centroid of its footprint on the visible skin, the hand ignored).
   Eigen::Vector2d uv_disc = Eigen::Vector2d::Zero();
-  double visible_fraction = 0.0;                      // drawn / unoccluded coverage
+  double visible_fraction = 0.0;  // drawn / unoccluded coverage
   StickerVisibility state = StickerVisibility::kOutside;
 };
 
@@ -113,7 +113,7 @@ enum class RasterMode : std::uint8_t {
 };
 
 struct RenderOptions {
-  int sticker_supersampling = 8;         // S: S×S sub-pixels per sticker pixel
+  int sticker_supersampling = 8;            // S: S×S sub-pixels per sticker pixel
   double sticker_depth_tolerance_mm = 3.0;  // flat stickers show through skin this close behind it
   // Stickers follow the skin (a real paper sticker bends to the face): the skin point seen at a
   // sub-pixel is covered when its projection along the sticker's normal lies inside the disc.
@@ -124,9 +124,9 @@ struct RenderOptions {
   // 1.3 px from the projection of its centre vertex, differently in each view — so flat stays the
   // default.
   bool conform_stickers = false;
-  bool cull_back_faces = true;           // needs outward (counter-clockwise) winding
-  bool draw_stickers = true;             // false: a clean plate (sticker truth still computed)
-  double blur_sigma_px = 0.0;            // Gaussian blur of the finished view (0 = none)
+  bool cull_back_faces = true;  // needs outward (counter-clockwise) winding
+  bool draw_stickers = true;    // false: a clean plate (sticker truth still computed)
+  double blur_sigma_px = 0.0;   // Gaussian blur of the finished view (0 = none)
   RasterMode mode = RasterMode::kFast;
   // Called between chunks of a view's rendering: after every kTrianglesPerYield triangles of
   // each mesh (culled ones count), before each sticker but the first, and (by
@@ -166,8 +166,8 @@ void RestoreBackground(const ViewBuffers& background, ViewBuffers* view);
 
 // Renders `scene` as seen by `camera` into `buffers` (resized as needed) and writes one
 // StickerView per scene sticker into `stickers` (resized).
-void RenderView(const PinholeCamera& camera, const Scene& scene, const RenderOptions& options,
-                ViewBuffers* buffers, std::vector<StickerView>* stickers);
+void RenderView(const PinholeCamera& camera, const Scene& scene, const RenderOptions& options, ViewBuffers* buffers,
+                std::vector<StickerView>* stickers);
 
 // The two halves of RenderView, so a static background (wall and distractors, which are unlit
 // and never move) can be drawn once and copied: RenderBackground draws it (resizing `buffers`);

@@ -22,8 +22,8 @@ Eigen::Matrix<double, 3, 4> PinholeCamera::ProjectionMatrix() const {
 
 void StereoRigOptions::Check() const {
   if (width <= 0 || height <= 0 || width % 2 != 0) {
-    throw InputError("stereo rig: image size " + std::to_string(width) + "x" +
-                     std::to_string(height) + " must be positive with an even width (YUYV)");
+    throw InputError("stereo rig: image size " + std::to_string(width) + "x" + std::to_string(height) +
+                     " must be positive with an even width (YUYV)");
   }
   if (!(focal_px > 0.0) || !std::isfinite(focal_px)) {
     throw InputError("stereo rig: focal length must be > 0 px");
@@ -58,8 +58,7 @@ VirtualStereoRig MakeStereoRig(const StereoRigOptions& options) {
   if (options.converge_mm > 0.0) {
     // Each camera turns by half the vergence angle about the axis perpendicular to the baseline.
     const double half = std::atan2(0.5 * options.baseline_mm, options.converge_mm);
-    const Eigen::Vector3d axis = options.vertical ? Eigen::Vector3d::UnitX()
-                                                  : Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d axis = options.vertical ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
     // Rx(a) turns +z toward −y and Ry(a) turns +z toward +x: the top (left) camera of a vertical
     // rig looks down (+y) with −half, the left camera of a horizontal rig looks right with +half.
     const double sign = options.vertical ? -1.0 : 1.0;

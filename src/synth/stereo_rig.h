@@ -35,18 +35,16 @@ struct PinholeCamera {
   Eigen::Vector3d CentreInWorld() const { return cam_from_world.inverse().translation(); }
   // Pixel of a point in the camera frame (z > 0 expected; no check).
   Eigen::Vector2d ProjectFromCamera(const Eigen::Vector3d& point_in_cam) const {
-    return {fx * point_in_cam.x() / point_in_cam.z() + cx,
-            fy * point_in_cam.y() / point_in_cam.z() + cy};
+    return {fx * point_in_cam.x() / point_in_cam.z() + cx, fy * point_in_cam.y() / point_in_cam.z() + cy};
   }
   Eigen::Vector2d Project(const Eigen::Vector3d& point_in_world) const {
     return ProjectFromCamera(cam_from_world * point_in_world);
   }
   // Direction (z = 1) in the camera frame of the ray through pixel (u, v).
-  Eigen::Vector3d RayInCamera(double u, double v) const {
-    return {(u - cx) / fx, (v - cy) / fy, 1.0};
-  }
+  Eigen::Vector3d RayInCamera(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
   bool distorted() const {
-    for (double d : distortion) if (d != 0.0) return true;
+    for (double d : distortion)
+      if (d != 0.0) return true;
     return false;
   }
   // The pixel at which the lens shows what the pinhole puts at `uv` (OpenCV's model).
@@ -81,13 +79,9 @@ struct VirtualStereoRig {
   // Distance between the camera centres (mm).
   double Baseline() const { return (right.CentreInWorld() - left.CentreInWorld()).norm(); }
   // Mid-point of the camera centres (world).
-  Eigen::Vector3d Midpoint() const {
-    return 0.5 * (left.CentreInWorld() + right.CentreInWorld());
-  }
+  Eigen::Vector3d Midpoint() const { return 0.5 * (left.CentreInWorld() + right.CentreInWorld()); }
   // right_from_left = right.cam_from_world (world = left camera).
-  Eigen::Isometry3d RightFromLeft() const {
-    return right.cam_from_world * left.cam_from_world.inverse();
-  }
+  Eigen::Isometry3d RightFromLeft() const { return right.cam_from_world * left.cam_from_world.inverse(); }
 };
 
 VirtualStereoRig MakeStereoRig(const StereoRigOptions& options = {});

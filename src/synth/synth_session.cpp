@@ -63,7 +63,8 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
               {"baseline_mm", rig.Baseline()},
               {"vertical", so.rig.vertical},
               {"cameras", {CameraJson("left", rig.left), CameraJson("right", rig.right)}}};
-  j["yuv"] = {{"layout", "YUYV (Y0 U Y1 V)"}, {"standard", "BT.601"},
+  j["yuv"] = {{"layout", "YUYV (Y0 U Y1 V)"},
+              {"standard", "BT.601"},
               {"range", so.yuv_range == YuvRange::kStudio ? "studio" : "full"}};
   j["frames_file"] = "frames.bin";
   j["calibration"] = "calib.yml";
@@ -73,8 +74,9 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
   j["head_pose"] = "head_pose_truth.csv";
   j["sticker"] = {{"diameter_mm", so.marker_diameter_mm},
                   {"rgb", FromVec3((255.0 * so.marker_rgb.cast<double>()).eval())},
-                  {"ground_truth_2d", "uv: projection of the sticker centre; disc_uv: centre "
-                                      "(area centroid) of the projected disc"}};
+                  {"ground_truth_2d",
+                   "uv: projection of the sticker centre; disc_uv: centre "
+                   "(area centroid) of the projected disc"}};
   Json markers = Json::array();
   for (const MarkerSpec& m : p.face().rig.markers) markers.push_back(m.name);
   j["markers"] = markers;
@@ -100,16 +102,23 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
   }
   opt["blue_distractors"] = discs;
   if (so.hand.enabled) {
-    opt["hand"] = {{"start_s", so.hand.start_s}, {"duration_s", so.hand.duration_s},
-                   {"from_mm", FromVec3(so.hand.from_mm)}, {"to_mm", FromVec3(so.hand.to_mm)},
+    opt["hand"] = {{"start_s", so.hand.start_s},
+                   {"duration_s", so.hand.duration_s},
+                   {"from_mm", FromVec3(so.hand.from_mm)},
+                   {"to_mm", FromVec3(so.hand.to_mm)},
                    {"semi_axes_mm", FromVec3(so.hand.semi_axes_mm)}};
   }
   const WebcamOptions& w = so.webcam;
-  opt["webcam"] = {{"right_offset_ms", w.right_offset_ms},     {"right_drift_ppm", w.right_drift_ppm},
-                   {"jpeg_quality", w.jpeg_quality},           {"exposure_wander", w.exposure_wander},
-                   {"white_balance_wander", w.white_balance_wander}, {"jump_interval_s", w.jump_interval_s},
-                   {"readout_ms", w.readout_ms},               {"readout_bands", w.readout_bands},
-                   {"exposure_ms", w.exposure_ms},             {"exposure_samples", w.ExposureSamples()},
+  opt["webcam"] = {{"right_offset_ms", w.right_offset_ms},
+                   {"right_drift_ppm", w.right_drift_ppm},
+                   {"jpeg_quality", w.jpeg_quality},
+                   {"exposure_wander", w.exposure_wander},
+                   {"white_balance_wander", w.white_balance_wander},
+                   {"jump_interval_s", w.jump_interval_s},
+                   {"readout_ms", w.readout_ms},
+                   {"readout_bands", w.readout_bands},
+                   {"exposure_ms", w.exposure_ms},
+                   {"exposure_samples", w.ExposureSamples()},
                    {"defocus_px", {w.defocus_px[0], w.defocus_px[1]}}};
   j["options"] = opt;
   return j;
@@ -159,8 +168,7 @@ std::string SynthSessionSummary::Report() const {
   return s.str();
 }
 
-SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer,
-                                      const SynthSessionOptions& options,
+SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer, const SynthSessionOptions& options,
                                       const std::filesystem::path& dir) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -223,15 +231,13 @@ SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer,
       const MarkerTruth& m = t.markers[k];
       const StickerView& l = m.views[0];
       const StickerView& r = m.views[1];
-      const bool occluded =
-          l.state != StickerVisibility::kVisible || r.state != StickerVisibility::kVisible;
+      const bool occluded = l.state != StickerVisibility::kVisible || r.state != StickerVisibility::kVisible;
       std::snprintf(line, sizeof line,
                     "%lld,%.6f,%zu,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
                     "%.6f,%.6f,%.4f,%.4f,%s,%s,%d\n",
-                    static_cast<long long>(f), t.time_s, k, m.name.c_str(), m.point_in_world.x(),
-                    m.point_in_world.y(), m.point_in_world.z(), m.point_in_head.x(),
-                    m.point_in_head.y(), m.point_in_head.z(), l.uv.x(), l.uv.y(), r.uv.x(),
-                    r.uv.y(), l.uv_disc.x(), l.uv_disc.y(), r.uv_disc.x(), r.uv_disc.y(),
+                    static_cast<long long>(f), t.time_s, k, m.name.c_str(), m.point_in_world.x(), m.point_in_world.y(),
+                    m.point_in_world.z(), m.point_in_head.x(), m.point_in_head.y(), m.point_in_head.z(), l.uv.x(),
+                    l.uv.y(), r.uv.x(), r.uv.y(), l.uv_disc.x(), l.uv_disc.y(), r.uv_disc.x(), r.uv_disc.y(),
                     l.visible_fraction, r.visible_fraction, StickerVisibilityName(l.state),
                     StickerVisibilityName(r.state), occluded ? 1 : 0);
       truth.out() << line;

@@ -27,9 +27,9 @@
 namespace facecap {
 
 struct SynthSessionOptions {
-  std::int64_t frames = -1;     // < 0: the performance's natural frame count
-  bool png_previews = false;    // also write left/ and right/ PNGs of every frame
-  std::string face_spec;        // recorded in synth.json
+  std::int64_t frames = -1;      // < 0: the performance's natural frame count
+  bool png_previews = false;     // also write left/ and right/ PNGs of every frame
+  std::string face_spec;         // recorded in synth.json
   std::string performance_name;  // recorded in synth.json
 };
 
@@ -42,8 +42,7 @@ struct SynthSessionSummary {
 
 // Creates `dir` (and its subfolders) and writes the session; throws InputError naming the file
 // that could not be written.
-SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer,
-                                      const SynthSessionOptions& options,
+SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer, const SynthSessionOptions& options,
                                       const std::filesystem::path& dir);
 
 // Writes an 8-bit BGR image as PNG through OpenCV (InputError on failure).

@@ -13,8 +13,8 @@
 
 namespace facecap {
 
-std::unique_ptr<IndexedStereoSource> MakeSynthStereoSource(
-    std::unique_ptr<SyntheticPerformer> performer, const SynthSourceOptions& options) {
+std::unique_ptr<IndexedStereoSource> MakeSynthStereoSource(std::unique_ptr<SyntheticPerformer> performer,
+                                                           const SynthSourceOptions& options) {
   if (!performer) throw InputError("synthetic source: no performer given");
   const std::int64_t count = options.frames >= 0 ? options.frames : performer->NaturalFrameCount();
   SourceInfo info;
@@ -88,8 +88,8 @@ std::unique_ptr<IndexedStereoSource> MakeChessboardSource(const ChessboardSource
   // Texture pixel → board plane (mm), board centred on its origin.
   const double mm_per_px = options.square_mm / kSquarePx;
   Eigen::Matrix3d board_from_texture;
-  board_from_texture << mm_per_px, 0, -0.5 * texture->cols * mm_per_px, 0, mm_per_px,
-      -0.5 * texture->rows * mm_per_px, 0, 0, 1;
+  board_from_texture << mm_per_px, 0, -0.5 * texture->cols * mm_per_px, 0, mm_per_px, -0.5 * texture->rows * mm_per_px,
+      0, 0, 1;
   const Eigen::Vector3d centre = rig.Midpoint();
   const int poses = options.poses;
   auto fetch = [rig, texture, board_from_texture, centre, poses](std::int64_t i, StereoFrame* frame) {
@@ -130,8 +130,8 @@ std::unique_ptr<IndexedStereoSource> MakeChessboardSource(const ChessboardSource
   };
   SourceInfo info;
   info.kind = "synthetic";
-  info.description = "synthetic chessboard (" + std::to_string(options.columns) + "x" +
-                     std::to_string(options.rows) + " corners, " + std::to_string(options.poses) + " poses)";
+  info.description = "synthetic chessboard (" + std::to_string(options.columns) + "x" + std::to_string(options.rows) +
+                     " corners, " + std::to_string(options.poses) + " poses)";
   info.cameras = {"synthetic left", "synthetic right"};
   info.width = options.rig.width;
   info.height = options.rig.height;

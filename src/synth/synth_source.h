@@ -19,8 +19,8 @@ struct SynthSourceOptions {
 };
 
 // The synthetic performer as a live source. Takes ownership of the performer.
-std::unique_ptr<IndexedStereoSource> MakeSynthStereoSource(
-    std::unique_ptr<SyntheticPerformer> performer, const SynthSourceOptions& options = {});
+std::unique_ptr<IndexedStereoSource> MakeSynthStereoSource(std::unique_ptr<SyntheticPerformer> performer,
+                                                           const SynthSourceOptions& options = {});
 
 }  // namespace facecap
 

@@ -48,11 +48,13 @@ void WebcamOptions::Check() const {
   if (!(std::abs(right_offset_ms) <= 100.0)) throw InputError("synth: camera offset must be in [-100, 100] ms");
   if (!(std::abs(right_drift_ppm) <= 1000.0)) throw InputError("synth: camera drift must be in [-1000, 1000] ppm");
   if (jpeg_quality < 0 || jpeg_quality > 100) throw InputError("synth: JPEG quality must be in 1–100 (0: no JPEG)");
-  if (!(exposure_wander >= 0.0 && exposure_wander <= 0.5)) throw InputError("synth: exposure wander must be in [0, 0.5]");
+  if (!(exposure_wander >= 0.0 && exposure_wander <= 0.5))
+    throw InputError("synth: exposure wander must be in [0, 0.5]");
   if (!(white_balance_wander >= 0.0 && white_balance_wander <= 0.5)) {
     throw InputError("synth: white-balance wander must be in [0, 0.5]");
   }
-  if (!(readout_ms >= 0.0 && readout_ms <= 100.0)) throw InputError("synth: rolling-shutter readout must be in [0, 100] ms");
+  if (!(readout_ms >= 0.0 && readout_ms <= 100.0))
+    throw InputError("synth: rolling-shutter readout must be in [0, 100] ms");
   if (readout_bands < 1 || readout_bands > 480) throw InputError("synth: rolling-shutter bands must be in 1–480");
   if (!(exposure_ms >= 0.0 && exposure_ms <= 100.0)) throw InputError("synth: exposure time must be in [0, 100] ms");
   for (double r : defocus_px) {
@@ -74,17 +76,28 @@ WebcamOptions WebcamOptions::Parse(const std::string& text) {
     if (eq == std::string::npos || !ParseDouble(Trim(item.substr(eq + 1)), &value)) {
       throw InputError("webcam effects: '" + item + "' is not KEY=NUMBER");
     }
-    if (key == "right_offset_ms") o.right_offset_ms = value;
-    else if (key == "right_drift_ppm") o.right_drift_ppm = value;
-    else if (key == "jpeg_quality") o.jpeg_quality = static_cast<int>(std::lround(value));
-    else if (key == "exposure_wander") o.exposure_wander = value;
-    else if (key == "white_balance_wander") o.white_balance_wander = value;
-    else if (key == "jump_interval_s") o.jump_interval_s = value;
-    else if (key == "readout_ms") o.readout_ms = value;
-    else if (key == "exposure_ms") o.exposure_ms = value;
-    else if (key == "defocus_px") o.defocus_px = {value, value};
-    else if (key == "defocus_left_px") o.defocus_px[0] = value;
-    else if (key == "defocus_right_px") o.defocus_px[1] = value;
+    if (key == "right_offset_ms")
+      o.right_offset_ms = value;
+    else if (key == "right_drift_ppm")
+      o.right_drift_ppm = value;
+    else if (key == "jpeg_quality")
+      o.jpeg_quality = static_cast<int>(std::lround(value));
+    else if (key == "exposure_wander")
+      o.exposure_wander = value;
+    else if (key == "white_balance_wander")
+      o.white_balance_wander = value;
+    else if (key == "jump_interval_s")
+      o.jump_interval_s = value;
+    else if (key == "readout_ms")
+      o.readout_ms = value;
+    else if (key == "exposure_ms")
+      o.exposure_ms = value;
+    else if (key == "defocus_px")
+      o.defocus_px = {value, value};
+    else if (key == "defocus_left_px")
+      o.defocus_px[0] = value;
+    else if (key == "defocus_right_px")
+      o.defocus_px[1] = value;
     else {
       throw InputError("webcam effects: unknown key '" + key +
                        "' (right_offset_ms, right_drift_ppm, jpeg_quality, exposure_wander, white_balance_wander, "

@@ -37,15 +37,15 @@
 namespace facecap {
 
 struct WebcamOptions {
-  double right_offset_ms = 0.0;  // the right camera's clock ahead of the left's (−100 … 100 ms)
-  double right_drift_ppm = 0.0;  // and how fast it runs ahead (parts per million, |·| ≤ 1000)
-  int jpeg_quality = 0;          // 1–100: Motion-JPEG at that quality; 0: raw YUYV frames
-  double exposure_wander = 0.0;  // relative size of the exposure gain's wander and jumps (0 … 0.5)
-  double white_balance_wander = 0.0;  // the same for each colour channel's gain (0 … 0.5)
-  double jump_interval_s = 3.0;  // the automatic controls jump about this often
-  double readout_ms = 0.0;       // rolling shutter: first to last row (0: a global shutter)
-  int readout_bands = 16;        // bands of rows the rolling shutter is rendered in
-  double exposure_ms = 0.0;      // motion blur: how long the shutter stays open (0: an instant)
+  double right_offset_ms = 0.0;                   // the right camera's clock ahead of the left's (−100 … 100 ms)
+  double right_drift_ppm = 0.0;                   // and how fast it runs ahead (parts per million, |·| ≤ 1000)
+  int jpeg_quality = 0;                           // 1–100: Motion-JPEG at that quality; 0: raw YUYV frames
+  double exposure_wander = 0.0;                   // relative size of the exposure gain's wander and jumps (0 … 0.5)
+  double white_balance_wander = 0.0;              // the same for each colour channel's gain (0 … 0.5)
+  double jump_interval_s = 3.0;                   // the automatic controls jump about this often
+  double readout_ms = 0.0;                        // rolling shutter: first to last row (0: a global shutter)
+  int readout_bands = 16;                         // bands of rows the rolling shutter is rendered in
+  double exposure_ms = 0.0;                       // motion blur: how long the shutter stays open (0: an instant)
   std::array<double, 2> defocus_px = {0.0, 0.0};  // defocus disc radius per camera (left, right)
 
   // Effects rendered over the whole image every frame (rolling shutter, motion blur, defocus):

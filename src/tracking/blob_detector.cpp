@@ -151,8 +151,8 @@ double ByteMedian(const std::vector<RingSample>& ring, int k) {
   return 255;
 }
 
-Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask,
-              const PixelRect& mask_rect, bool weighted, ChromaSampling sampling) {
+Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask, const PixelRect& mask_rect,
+              bool weighted, ChromaSampling sampling) {
   Blob b;
   b.area = s.area;
   b.bbox = s.box;
@@ -388,8 +388,7 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
           (Eigen::Vector3d(0.5 * (p0.y + p1.y), p0.u, p0.v) - bm).norm() > kOffLine) {
         continue;
       }
-      const double a_c =
-          (Eigen::Vector2d(p0.u, p0.v) - bm.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
+      const double a_c = (Eigen::Vector2d(p0.u, p0.v) - bm.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
       const double half_split = 0.5 * ((p0.y - b0.x()) / luma0 - (p1.y - b1.x()) / luma1);
       add(x, y, a_c + half_split);
       add(x + 1, y, a_c - half_split);
@@ -417,8 +416,8 @@ std::vector<Blob> MergeAndFilter(std::vector<Blob> blobs, const BlobDetectorOpti
         a.y = (a.y * wa + b.y * wb) / (wa + wb);
         a.weight += b.weight;
         a.area += b.area;
-        a.bbox = {std::min(a.bbox.x0, b.bbox.x0), std::min(a.bbox.y0, b.bbox.y0),
-                  std::max(a.bbox.x1, b.bbox.x1), std::max(a.bbox.y1, b.bbox.y1)};
+        a.bbox = {std::min(a.bbox.x0, b.bbox.x0), std::min(a.bbox.y0, b.bbox.y0), std::max(a.bbox.x1, b.bbox.x1),
+                  std::max(a.bbox.y1, b.bbox.y1)};
         blobs.erase(blobs.begin() + static_cast<std::ptrdiff_t>(j));
         merged = true;
       }
@@ -481,9 +480,8 @@ std::vector<Blob> BlobDetector::Detect(const Image& image, const std::vector<Pix
       std::vector<Blob> found;
       DetectInRect(image, r, sampling, &found);
       for (const Blob& b : found) {
-        const bool duplicate = std::any_of(blobs.begin(), blobs.end(), [&](const Blob& o) {
-          return std::hypot(o.x - b.x, o.y - b.y) < 0.5;
-        });
+        const bool duplicate = std::any_of(blobs.begin(), blobs.end(),
+                                           [&](const Blob& o) { return std::hypot(o.x - b.x, o.y - b.y) < 0.5; });
         if (!duplicate) blobs.push_back(b);
       }
     }
@@ -587,8 +585,8 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, Chrom
         const __m128i ones = _mm_set1_epi32(-1);
         for (; j + 4 <= j_end; j += 4) {
           const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + 4 * j));
-          const __m128i in = _mm_and_si128(_mm_cmpeq_epi8(_mm_max_epu8(px, lo_v), px),
-                                           _mm_cmpeq_epi8(_mm_min_epu8(px, hi_v), px));
+          const __m128i in =
+              _mm_and_si128(_mm_cmpeq_epi8(_mm_max_epu8(px, lo_v), px), _mm_cmpeq_epi8(_mm_min_epu8(px, hi_v), px));
           int bits = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(in, ones)));
           while (bits) {
             const int k = __builtin_ctz(static_cast<unsigned>(bits));

@@ -38,7 +38,7 @@ struct BlobDetectorOptions {
   // (noise 2, head motion): tracked 0.996–1.000 → 1.000 every one; with distractors, a hand and
   // a light change 0.979 → 0.989, every marker-frame the hand does not hide.
   bool median = false;
-  int min_area = 4;             // pixels
+  int min_area = 4;  // pixels
   int max_area = 2500;
   double merge_distance = 4.0;  // px between centroids: pieces of one sticker are merged
   // Centroid weighted by the predicate's soft weight over the component's box grown by 1 px

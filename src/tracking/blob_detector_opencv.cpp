@@ -12,8 +12,7 @@ std::vector<Blob> DetectBlobsOpenCv(const Image& image, const ColourPredicate& p
   if (image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy) {
     const cv::Mat packed(image.height, image.width, CV_8UC2, const_cast<std::uint8_t*>(image.data.data()),
                          static_cast<size_t>(image.stride));
-    cv::cvtColor(packed, bgr, image.format == PixelFormat::kYuyv ? cv::COLOR_YUV2BGR_YUYV
-                                                                 : cv::COLOR_YUV2BGR_UYVY);
+    cv::cvtColor(packed, bgr, image.format == PixelFormat::kYuyv ? cv::COLOR_YUV2BGR_YUYV : cv::COLOR_YUV2BGR_UYVY);
   } else if (image.format == PixelFormat::kBgr) {
     bgr = cv::Mat(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.data.data()),
                   static_cast<size_t>(image.stride));

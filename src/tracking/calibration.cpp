@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <map>
 #include <sstream>
 
 #include "util/error.h"
@@ -30,8 +30,7 @@ std::vector<std::string> Glob(const std::string& pattern) {
 bool Detect(const cv::Mat& grey, const CalibrationOptions& o, std::vector<cv::Point2f>* points) {
   const cv::Size size(o.columns, o.rows);
   if (o.pattern == CalibrationPattern::kChessboard) {
-    if (!cv::findChessboardCorners(grey, size, *points,
-                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+    if (!cv::findChessboardCorners(grey, size, *points, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
       return false;
     }
     cv::cornerSubPix(grey, *points, cv::Size(5, 5), cv::Size(-1, -1),
@@ -41,8 +40,8 @@ bool Detect(const cv::Mat& grey, const CalibrationOptions& o, std::vector<cv::Po
   return cv::findCirclesGrid(grey, size, *points, cv::CALIB_CB_SYMMETRIC_GRID);
 }
 
-double ViewError(const std::vector<cv::Point3f>& board, const std::vector<cv::Point2f>& seen,
-                 const cv::Mat& k, const cv::Mat& d, const cv::Mat& rvec, const cv::Mat& tvec) {
+double ViewError(const std::vector<cv::Point3f>& board, const std::vector<cv::Point2f>& seen, const cv::Mat& k,
+                 const cv::Mat& d, const cv::Mat& rvec, const cv::Mat& tvec) {
   std::vector<cv::Point2f> projected;
   cv::projectPoints(board, rvec, tvec, k, d, projected);
   double sum = 0.0;
@@ -64,33 +63,32 @@ void CalibrationOptions::Validate() const {
 
 std::string CalibrationSummary::BriefReport() const {
   std::ostringstream s;
-  s << pairs_used << " pairs used, RMS " << rms_px << " px, epipolar " << epipolar_error_px
-    << " px, baseline " << baseline_mm << " mm";
+  s << pairs_used << " pairs used, RMS " << rms_px << " px, epipolar " << epipolar_error_px << " px, baseline "
+    << baseline_mm << " mm";
   for (const CalibrationView& v : views) {
     if (!v.used) s << "\n  rejected " << v.left_name << " / " << v.right_name << ": " << v.note;
   }
   return s.str();
 }
 
-std::vector<CalibrationImagePair> MatchCalibrationImages(const std::string& left_glob,
-                                                         const std::string& right_glob) {
+std::vector<CalibrationImagePair> MatchCalibrationImages(const std::string& left_glob, const std::string& right_glob) {
   const std::vector<std::string> l = Glob(left_glob), r = Glob(right_glob);
   if (l.empty()) throw InputError("calibrate: no files match --left " + left_glob);
   if (r.empty()) throw InputError("calibrate: no files match --right " + right_glob);
   if (l.size() != r.size()) {
-    throw InputError("calibrate: " + std::to_string(l.size()) + " left images but " +
-                     std::to_string(r.size()) + " right images; give matching pairs");
+    throw InputError("calibrate: " + std::to_string(l.size()) + " left images but " + std::to_string(r.size()) +
+                     " right images; give matching pairs");
   }
   std::vector<CalibrationImagePair> out;
   for (size_t i = 0; i < l.size(); ++i) {
-    out.push_back({std::filesystem::path(l[i]).filename().string(),
-                   std::filesystem::path(r[i]).filename().string(), l[i], r[i]});
+    out.push_back(
+        {std::filesystem::path(l[i]).filename().string(), std::filesystem::path(r[i]).filename().string(), l[i], r[i]});
   }
   return out;
 }
 
-StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs,
-                          const CalibrationOptions& options, CalibrationSummary* summary) {
+StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const CalibrationOptions& options,
+                          CalibrationSummary* summary) {
   options.Validate();
   CalibrationSummary local;
   CalibrationSummary& s = summary ? *summary : local;
@@ -191,8 +189,8 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs,
   }
   auto fail = [&](const std::string& why) {
     std::ostringstream m;
-    m << "calibrate: " << why << " (" << left_pts.size() << " pairs with the pattern, need "
-      << options.min_pairs << ")";
+    m << "calibrate: " << why << " (" << left_pts.size() << " pairs with the pattern, need " << options.min_pairs
+      << ")";
     for (const CalibrationView& v : s.views) {
       if (!v.found) m << "\n  " << v.left_name << " / " << v.right_name << ": " << v.note;
     }
@@ -239,9 +237,9 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs,
     if (static_cast<int>(left_pts.size()) < options.min_pairs) fail("too few pairs after rejecting outliers");
   }
   std::vector<std::vector<cv::Point3f>> objects(left_pts.size(), board);
-  s.rms_px = cv::stereoCalibrate(objects, left_pts, right_pts, k1, d1, k2, d2, left_size, r, t, e, f,
-                                 cv::CALIB_FIX_INTRINSIC,
-                                 cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7));
+  s.rms_px =
+      cv::stereoCalibrate(objects, left_pts, right_pts, k1, d1, k2, d2, left_size, r, t, e, f, cv::CALIB_FIX_INTRINSIC,
+                          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7));
   for (size_t i : view_of) s.views[i].used = true;
   s.pairs_used = static_cast<int>(left_pts.size());
 

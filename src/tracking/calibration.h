@@ -16,9 +16,9 @@ enum class CalibrationPattern { kChessboard, kCircleGrid };
 
 struct CalibrationOptions {
   CalibrationPattern pattern = CalibrationPattern::kChessboard;
-  int columns = 9;            // inner corners (chessboard) or circles per row
+  int columns = 9;  // inner corners (chessboard) or circles per row
   int rows = 6;
-  double square_mm = 25.0;    // corner or circle spacing
+  double square_mm = 25.0;  // corner or circle spacing
   int min_pairs = 5;
   double reject_factor = 3.0;  // drop a view whose error exceeds factor × the median (and 1 px)
   void Validate() const;
@@ -26,10 +26,10 @@ struct CalibrationOptions {
 
 struct CalibrationView {
   std::string left_name, right_name;
-  bool found = false;      // pattern detected in both images
-  bool used = false;       // kept for the final calibration
-  double error_px = 0.0;   // RMS reprojection error of this pair
-  std::string note;        // why it was not used
+  bool found = false;     // pattern detected in both images
+  bool used = false;      // kept for the final calibration
+  double error_px = 0.0;  // RMS reprojection error of this pair
+  std::string note;       // why it was not used
 };
 
 struct CalibrationSummary {
@@ -47,11 +47,10 @@ struct CalibrationImagePair {
 };
 
 // Pairs of files from two globs (sorted; counts must match). Throws InputError otherwise.
-std::vector<CalibrationImagePair> MatchCalibrationImages(const std::string& left_glob,
-                                                         const std::string& right_glob);
+std::vector<CalibrationImagePair> MatchCalibrationImages(const std::string& left_glob, const std::string& right_glob);
 
 // Throws InputError when fewer than min_pairs usable pairs remain (naming the rejected views).
-StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs,
-                          const CalibrationOptions& options, CalibrationSummary* summary);
+StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const CalibrationOptions& options,
+                          CalibrationSummary* summary);
 
 }  // namespace facecap

@@ -107,9 +107,7 @@ void ColourPredicate::SetLumaWindow(int y_min, int y_max) {
   y_max_ = y_max;
 }
 
-int ColourPredicate::AcceptedCells() const {
-  return static_cast<int>(std::count(table_.begin(), table_.end(), 1));
-}
+int ColourPredicate::AcceptedCells() const { return static_cast<int>(std::count(table_.begin(), table_.end(), 1)); }
 
 ColourPredicate::ChromaBox ColourPredicate::ChromaBounds() const {
   ChromaBox b;
@@ -194,8 +192,8 @@ ColourPredicate ColourPredicate::FromJson(const std::string& text, const std::st
   }
   for (int cu = 0; cu < kCells; ++cu) {
     if (!rows[cu].is_string() || rows[cu].get<std::string>().size() != kCells) {
-      throw InputError(source + ".table[" + std::to_string(cu) + "]: expected " +
-                       std::to_string(kCells) + " characters of 0/1");
+      throw InputError(source + ".table[" + std::to_string(cu) + "]: expected " + std::to_string(kCells) +
+                       " characters of 0/1");
     }
     const std::string row = rows[cu].get<std::string>();
     for (int cv = 0; cv < kCells; ++cv) {

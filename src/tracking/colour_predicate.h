@@ -26,15 +26,15 @@ YuvSample BgrToYuv(std::uint8_t b, std::uint8_t g, std::uint8_t r);
 void YuvToBgr(const YuvSample& yuv, std::uint8_t* b, std::uint8_t* g, std::uint8_t* r);
 
 struct PredicateTrainingOptions {
-  int min_count = 2;           // positive samples a cell needs
-  double negative_ratio = 1.0; // a cell is rejected if negatives > ratio × positives
-  int dilate_cells = 1;        // grow the accepted region by this many cells (generalisation)
+  int min_count = 2;            // positive samples a cell needs
+  double negative_ratio = 1.0;  // a cell is rejected if negatives > ratio × positives
+  int dilate_cells = 1;         // grow the accepted region by this many cells (generalisation)
   void Validate() const;
 };
 
 class ColourPredicate {
  public:
-  static constexpr int kBits = 6;            // 64 × 64 (U, V) cells of 4 levels each
+  static constexpr int kBits = 6;  // 64 × 64 (U, V) cells of 4 levels each
   static constexpr int kCells = 1 << kBits;
 
   ColourPredicate();  // accepts nothing

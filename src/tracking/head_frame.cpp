@@ -6,8 +6,8 @@
 
 namespace facecap {
 
-Eigen::Isometry3d PaperHeadFrame(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2,
-                                 const Eigen::Vector3d& a3, const Eigen::Vector3d& a4) {
+Eigen::Isometry3d PaperHeadFrame(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2, const Eigen::Vector3d& a3,
+                                 const Eigen::Vector3d& a4) {
   const Eigen::Vector3d r1 = (a2 - a4).normalized();
   const Eigen::Vector3d r3 = r1.cross(a3 - a1).normalized();
   const Eigen::Vector3d r2 = r3.cross(r1);
@@ -19,13 +19,11 @@ Eigen::Isometry3d PaperHeadFrame(const Eigen::Vector3d& a1, const Eigen::Vector3
   return world_from_head;
 }
 
-RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                  const std::vector<bool>& use) {
+RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<bool>& use) {
   RigidFit fit;
   std::vector<int> idx;
   for (Eigen::Index i = 0; i < source.cols() && i < target.cols(); ++i) {
-    if ((use.empty() || use[static_cast<size_t>(i)]) && source.col(i).allFinite() &&
-        target.col(i).allFinite()) {
+    if ((use.empty() || use[static_cast<size_t>(i)]) && source.col(i).allFinite() && target.col(i).allFinite()) {
       idx.push_back(static_cast<int>(i));
     }
   }
@@ -79,8 +77,8 @@ double MaxResidual(const RigidFit& fit, const Eigen::Matrix3Xd& source, const Ei
 
 }  // namespace
 
-RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                        const std::vector<bool>& use, double outlier, int keep_out) {
+RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<bool>& use,
+                        double outlier, int keep_out) {
   const RigidFit all = FitRigid(source, target, use);
   if (!all.valid || all.used < 4 || !(outlier > 0.0)) return all;
   std::vector<bool> in(static_cast<size_t>(std::min(source.cols(), target.cols())), false);

@@ -14,12 +14,12 @@
 namespace facecap {
 
 // world_from_head of the paper's frame.
-Eigen::Isometry3d PaperHeadFrame(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2,
-                                 const Eigen::Vector3d& a3, const Eigen::Vector3d& a4);
+Eigen::Isometry3d PaperHeadFrame(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2, const Eigen::Vector3d& a3,
+                                 const Eigen::Vector3d& a4);
 
 struct RigidFit {
   Eigen::Isometry3d target_from_source = Eigen::Isometry3d::Identity();
-  double rms = 0.0;   // residual after the fit (units of the points)
+  double rms = 0.0;  // residual after the fit (units of the points)
   int used = 0;
   bool valid = false;  // false with fewer than 3 usable points or (nearly) collinear ones
   int excluded = -1;   // FitRigidRobust: the column left out, or −1
@@ -27,8 +27,7 @@ struct RigidFit {
 
 // Best rigid motion taking source columns onto target columns, over the columns with use[i]
 // (all when `use` is empty) and finite values.
-RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                  const std::vector<bool>& use = {});
+RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<bool>& use = {});
 
 // FitRigid that leaves out one point moving against the others. Anchors sit on skin, and an
 // expression can move one: the default head's forehead sticker rises 7.8 mm in surprise, which
@@ -39,7 +38,7 @@ RigidFit FitRigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
 // plain fit. `outlier` ≤ 0 disables it. `keep_out`, the point left out of the last frame's fit,
 // stays out while it is off by more than outlier / 2 (hysteresis: a point near the threshold
 // would otherwise switch the frame between two fits from one frame to the next).
-RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                        const std::vector<bool>& use, double outlier, int keep_out = -1);
+RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<bool>& use,
+                        double outlier, int keep_out = -1);
 
 }  // namespace facecap

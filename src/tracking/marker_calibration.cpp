@@ -160,18 +160,22 @@ void MarkerCalibrationOptions::Validate() const {
     throw InputError("calibration from the stickers: max_homography_fraction must lie in (0, 1]");
   }
   if (max_correspondences < 50 || min_correspondences < 8 || min_blobs < 5) {
-    throw InputError("calibration from the stickers: too few matches allowed (at least 50 pooled, 8 needed, "
-                     "5 blobs a frame)");
+    throw InputError(
+        "calibration from the stickers: too few matches allowed (at least 50 pooled, 8 needed, "
+        "5 blobs a frame)");
   }
   const bool by_baseline = baseline_mm > 0.0;
   const bool by_stickers = sticker_distance_mm > 0.0 || !sticker_a.empty() || !sticker_b.empty();
   if (by_baseline == by_stickers) {
-    throw InputError("calibration from the stickers: give the scale either as the baseline (mm between the two "
-                     "cameras' lenses) or as the measured distance between two named stickers, not both");
+    throw InputError(
+        "calibration from the stickers: give the scale either as the baseline (mm between the two "
+        "cameras' lenses) or as the measured distance between two named stickers, not both");
   }
-  if (by_stickers && (sticker_a.empty() || sticker_b.empty() || sticker_a == sticker_b || !(sticker_distance_mm > 0.0))) {
-    throw InputError("calibration from the stickers: a sticker distance needs two different sticker names and a "
-                     "distance > 0 mm (e.g. left_outer_eye,right_outer_eye,95)");
+  if (by_stickers &&
+      (sticker_a.empty() || sticker_b.empty() || sticker_a == sticker_b || !(sticker_distance_mm > 0.0))) {
+    throw InputError(
+        "calibration from the stickers: a sticker distance needs two different sticker names and a "
+        "distance > 0 mm (e.g. left_outer_eye,right_outer_eye,95)");
   }
   if (!std::isfinite(baseline_mm) || !std::isfinite(sticker_distance_mm)) {
     throw InputError("calibration from the stickers: the scale must be a finite number of mm");
@@ -184,12 +188,13 @@ std::string MarkerCalibrationSummary::BriefReport() const {
   s << "calibration from the stickers: " << correspondences << " matches in " << frames_matched << " of " << frames
     << " frames (" << inliers << " within the RANSAC distance); epipolar error RMS " << epipolar_rms_px
     << " px, median " << epipolar_median_px << " px; baseline " << baseline_mm << " mm (" << scale_from
-    << "); one homography explains " << 100.0 * homography_fraction << " % of the matches (" << labelled_frames << " frames' stickers named)";
+    << "); one homography explains " << 100.0 * homography_fraction << " % of the matches (" << labelled_frames
+    << " frames' stickers named)";
   return s.str();
 }
 
-std::vector<int> MatchBlobsByShift(const std::vector<Eigen::Vector2d>& left,
-                                   const std::vector<Eigen::Vector2d>& right, double tolerance_px) {
+std::vector<int> MatchBlobsByShift(const std::vector<Eigen::Vector2d>& left, const std::vector<Eigen::Vector2d>& right,
+                                   double tolerance_px) {
   std::vector<int> out(left.size(), -1);
   if (left.empty() || right.empty()) return out;
   // The shift that carries most left blobs onto right ones: each pair's difference is a
@@ -257,7 +262,8 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     }
     // A view with many more blobs than stickers shows blue things besides the face: its shift
     // would be a vote among them (and the vote costs the fourth power of the blobs).
-    if (b.left.size() > 3 * static_cast<size_t>(templ.size()) || b.right.size() > 3 * static_cast<size_t>(templ.size())) {
+    if (b.left.size() > 3 * static_cast<size_t>(templ.size()) ||
+        b.right.size() > 3 * static_cast<size_t>(templ.size())) {
       ++s.cluttered_frames;
       continue;
     }
@@ -277,9 +283,10 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
                      std::to_string(options.min_correspondences) +
                      " needed): record a take in which both cameras see the stickers (the colour predicate may "
                      "not fit them: brush it first)" +
-                     (s.cluttered_frames > 0 ? "; " + std::to_string(s.cluttered_frames) +
-                                                   " frames showed more than three blobs a sticker (blue things in view?)"
-                                             : std::string()));
+                     (s.cluttered_frames > 0
+                          ? "; " + std::to_string(s.cluttered_frames) +
+                                " frames showed more than three blobs a sticker (blue things in view?)"
+                          : std::string()));
   }
   auto subsample = [&](const std::vector<const Match*>& all) {
     if (static_cast<int>(all.size()) <= options.max_correspondences) return all;
@@ -299,11 +306,12 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     pr.emplace_back(m->right_n.x(), m->right_n.y());
   }
   cv::Mat mask;
-  const cv::Mat e_cv =
-      cv::findEssentialMat(pl, pr, 1.0, cv::Point2d(0, 0), cv::RANSAC, 0.9999, options.ransac_threshold_px / focal, mask);
+  const cv::Mat e_cv = cv::findEssentialMat(pl, pr, 1.0, cv::Point2d(0, 0), cv::RANSAC, 0.9999,
+                                            options.ransac_threshold_px / focal, mask);
   if (e_cv.rows < 3) {
-    throw InputError("calibration from the stickers: no essential matrix fits the matches; record a take with head "
-                     "motion (turn and nod the head) in front of both cameras");
+    throw InputError(
+        "calibration from the stickers: no essential matrix fits the matches; record a take with head "
+        "motion (turn and nod the head) in front of both cameras");
   }
   // A take that one homography explains — a flat picture, a head that neither turns nor moves
   // towards the cameras, cameras that only rotate — leaves the pose ambiguous (an essential
@@ -374,9 +382,10 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     consider();
   }
   if (!std::isfinite(best_cost)) {
-    throw InputError("calibration from the stickers: no pose between the cameras fits the matches with both cameras "
-                     "facing the stickers; record a take with head motion (turn and nod the head) in front of both "
-                     "cameras");
+    throw InputError(
+        "calibration from the stickers: no pose between the cameras fits the matches with both cameras "
+        "facing the stickers; record a take with head motion (turn and nod the head) in front of both "
+        "cameras");
   }
   r = best_r, t = best_t;
 

@@ -38,7 +38,7 @@ struct MarkerCalibrationOptions {
   double epipolar_gate_px = 2.5;     // the second matching's band about the epipolar line
   int max_correspondences = 6000;    // pooled matches used by the RANSAC and the refinement
   int min_correspondences = 300;
-  int min_blobs = 5;                 // a frame with fewer blobs in a view is skipped
+  int min_blobs = 5;  // a frame with fewer blobs in a view is skipped
   // A take of which one homography explains more is refused (see homography_fraction).
   double max_homography_fraction = 0.8;
   // The scale: the baseline (mm) when > 0; else the distance (mm) between the stickers named
@@ -50,19 +50,19 @@ struct MarkerCalibrationOptions {
 };
 
 struct MarkerCalibrationSummary {
-  int frames = 0;          // frames given
-  int frames_matched = 0;  // frames with matches in the final pass
+  int frames = 0;            // frames given
+  int frames_matched = 0;    // frames with matches in the final pass
   int cluttered_frames = 0;  // skipped: a view with more than three blobs per template sticker
-  int correspondences = 0;  // matches in the final pass
-  int inliers = 0;          // of those, within the RANSAC distance of their epipolar line
+  int correspondences = 0;   // matches in the final pass
+  int inliers = 0;           // of those, within the RANSAC distance of their epipolar line
   double epipolar_rms_px = 0.0, epipolar_median_px = 0.0;  // over the final matches
   // The fraction of the pooled matches that one homography maps within the RANSAC distance:
   // near 1 for a take that cannot fix the pose (flat, or still).
   double homography_fraction = 0.0;
   double baseline_mm = 0.0;
-  std::string scale_from;  // what set the scale, for people
+  std::string scale_from;   // what set the scale, for people
   int labelled_frames = 0;  // frames whose stickers the template's layout named
-  int scale_frames = 0;    // frames whose labelled stickers gave the scale (sticker distance)
+  int scale_frames = 0;     // frames whose labelled stickers gave the scale (sticker distance)
   std::string BriefReport() const;
 };
 
@@ -76,7 +76,7 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
 
 // Exposed for tests. The matches of one frame by the common shift: for each left blob the index
 // of its right blob or −1.
-std::vector<int> MatchBlobsByShift(const std::vector<Eigen::Vector2d>& left,
-                                   const std::vector<Eigen::Vector2d>& right, double tolerance_px);
+std::vector<int> MatchBlobsByShift(const std::vector<Eigen::Vector2d>& left, const std::vector<Eigen::Vector2d>& right,
+                                   double tolerance_px);
 
 }  // namespace facecap

@@ -62,7 +62,8 @@ std::string MarkerTemplate::ToJson() const {
     if (neutral.valid) {
       j["neutral_in_head"] = FromVec3(neutral.in_head.col(i));
       j["neutral_spread_mm"] = neutral.spread_mm[i];
-      if (neutral.axis_spread_mm.cols() == size()) j["neutral_axis_spread_mm"] = FromVec3(neutral.axis_spread_mm.col(i));
+      if (neutral.axis_spread_mm.cols() == size())
+        j["neutral_axis_spread_mm"] = FromVec3(neutral.axis_spread_mm.col(i));
     }
     doc["markers"].push_back(j);
   }

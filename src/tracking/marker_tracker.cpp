@@ -11,8 +11,8 @@
 #include "tracking/assignment.h"
 #include "tracking/head_frame.h"
 #include "tracking/triangulation.h"
-#include "util/stats.h"
 #include "util/error.h"
+#include "util/stats.h"
 
 namespace facecap {
 namespace {
@@ -23,7 +23,6 @@ PixelRect Around(const Eigen::Vector2d& p, double radius) {
   return {static_cast<int>(std::floor(p.x() - radius)), static_cast<int>(std::floor(p.y() - radius)),
           static_cast<int>(std::ceil(p.x() + radius)) + 1, static_cast<int>(std::ceil(p.y() + radius)) + 1};
 }
-
 
 }  // namespace
 
@@ -65,8 +64,8 @@ void TrackerOptions::Validate() const {
   }
 }
 
-MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predicate,
-                             MarkerTemplate templ, const TrackerOptions& options)
+MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predicate, MarkerTemplate templ,
+                             const TrackerOptions& options)
     : rig_(rig),
       predicate_(predicate),
       template_(std::move(templ)),
@@ -168,14 +167,14 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
   const auto& rb = result->right_candidates;
   std::ostringstream status;
   if (static_cast<int>(lb.size()) < n || static_cast<int>(rb.size()) < n) {
-    status << "waiting for " << n << " markers in both views (found " << lb.size() << " left, "
-           << rb.size() << " right)";
+    status << "waiting for " << n << " markers in both views (found " << lb.size() << " left, " << rb.size()
+           << " right)";
     result->status = status.str();
     return false;
   }
   // Stereo pairs: epipolar distance, then again with a depth-consistency term.
-  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(lb.size()),
-                                                   static_cast<Eigen::Index>(rb.size()), kForbidden);
+  Eigen::MatrixXd cost =
+      Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(lb.size()), static_cast<Eigen::Index>(rb.size()), kForbidden);
   Eigen::MatrixXd depth = Eigen::MatrixXd::Zero(cost.rows(), cost.cols());
   std::vector<std::vector<TriangulatedPoint>> tri(lb.size(), std::vector<TriangulatedPoint>(rb.size()));
   for (size_t i = 0; i < lb.size(); ++i) {
@@ -352,7 +351,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   // Candidates in the regions; one-to-one assignment per view.
   std::array<std::vector<int>, 2> assigned;
   for (int v = 0; v < 2; ++v) {
-    std::vector<Blob> blobs = detector_.Detect(*images[v], options_.full_frame ? std::vector<PixelRect>{} : rois[v], sampling_[v]);
+    std::vector<Blob> blobs =
+        detector_.Detect(*images[v], options_.full_frame ? std::vector<PixelRect>{} : rois[v], sampling_[v]);
     Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(blobs.size()), kForbidden);
     for (int m = 0; m < n; ++m) {
       for (size_t b = 0; b < blobs.size(); ++b) {
@@ -376,8 +376,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
         const PixelRect r = Around(predicted[m][v], options_.search_radius_px);
         std::uint8_t u_bg = 128, v_bg = 128;
         if (!MedianChroma(*images[v], r, &u_bg, &v_bg)) continue;
-        const ColourPredicate relative = predicate_.RelativeTo(
-            u_bg, v_bg, hue, options_.rescue_contrast, options_.rescue_angle_deg * std::numbers::pi / 180.0);
+        const ColourPredicate relative = predicate_.RelativeTo(u_bg, v_bg, hue, options_.rescue_contrast,
+                                                               options_.rescue_angle_deg * std::numbers::pi / 180.0);
         const BlobDetector rescue(&relative, options_.blobs);
         int best = -1;
         double best_d = options_.search_radius_px;
@@ -411,7 +411,9 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   const double heights[2] = {static_cast<double>(std::max(1, images[0]->height)),
                              static_cast<double>(std::max(1, images[1]->height))};
   // How long after the left's stamp view v saw a marker at image row y.
-  auto delay = [&](int v, double y) { return (v == 1 ? skew_s : 0.0) + readout_s * std::clamp(y / heights[v], 0.0, 1.0); };
+  auto delay = [&](int v, double y) {
+    return (v == 1 ? skew_s : 0.0) + readout_s * std::clamp(y / heights[v], 0.0, 1.0);
+  };
 
   // Accept a marker with both views, the epipolar constraint, a small reprojection error and
   // (with a head model) a plausible distance from its neutral position.
@@ -456,7 +458,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
         tm.position[v] = p;
       }
       for (int v = 0; v < 2; ++v) {
-        const double area = (v == 0 ? result->left_candidates[assigned[0][m]] : result->right_candidates[assigned[1][m]]).area;
+        const double area =
+            (v == 0 ? result->left_candidates[assigned[0][m]] : result->right_candidates[assigned[1][m]]).area;
         double& typical = typical_area_[m][v];
         typical = typical > 0.0 ? typical + options_.typical_area_rate * (area - typical) : area;
       }
@@ -480,7 +483,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
   constexpr int kFrameAnchors = 3;  // a rigid frame's fewest points
   int anchors_found = 0;
   for (int a : template_.AnchorIndices()) anchors_found += !template_.markers[a].lost;
-  const bool poor = found < options_.poor_found_fraction * n || (template_.neutral.valid && anchors_found < kFrameAnchors);
+  const bool poor =
+      found < options_.poor_found_fraction * n || (template_.neutral.valid && anchors_found < kFrameAnchors);
   poor_frames_ = poor ? poor_frames_ + 1 : 0;
   if (all_lost_frames_ >= options_.reinitialise_after_frames) {
     Reset();

@@ -8,9 +8,9 @@
 // Tracking: each marker is searched only in a region around its prediction (position +
 // velocity); candidates are assigned one-to-one (minimum total distance); a marker needs both
 // views, the epipolar constraint and a small reprojection error. Once a neutral reference is
-// known, a rigid fit of the anchors (leaving out one an expression moved) gates every marker against its neutral head-frame position
-// (catching label swaps) and predicts where lost markers will reappear.
-// Loss: a marker with no acceptable candidate keeps its previous position and is flagged lost.
+// known, a rigid fit of the anchors (leaving out one an expression moved) gates every marker against its neutral
+// head-frame position (catching label swaps) and predicts where lost markers will reappear. Loss: a marker with no
+// acceptable candidate keeps its previous position and is flagged lost.
 #pragma once
 
 #include <array>
@@ -26,7 +26,7 @@ namespace facecap {
 
 struct TrackerOptions {
   BlobDetectorOptions blobs;
-  double search_radius_px = 12.0;     // half-size of the search region around a prediction
+  double search_radius_px = 12.0;      // half-size of the search region around a prediction
   double lost_radius_growth_px = 2.0;  // per lost frame
   double max_search_radius_px = 40.0;
   double max_epipolar_px = 3.0;
@@ -47,7 +47,7 @@ struct TrackerOptions {
   // head), and labels them by this many rounds of similarity fit and assignment.
   double init_face_ball_factor = 1.5;
   int init_label_iterations = 8;
-  int reinitialise_after_frames = 30;    // every marker lost this long → start over
+  int reinitialise_after_frames = 30;  // every marker lost this long → start over
   // Tracking is poor while fewer than this fraction of the markers are found (or, with a neutral
   // reference, fewer than three anchors: a rigid frame needs three). Poor for
   // `reinitialise_after_frames`, a fresh initialisation is tried every `recover_every_frames`
@@ -84,8 +84,8 @@ struct TrackerOptions {
 
 struct TrackingResult {
   bool initialised = false;
-  std::string status;                // one line for the status bar
-  Eigen::Matrix3Xd world;            // 3 × markers, mm; lost markers keep their last position
+  std::string status;      // one line for the status bar
+  Eigen::Matrix3Xd world;  // 3 × markers, mm; lost markers keep their last position
   std::vector<bool> lost;
   std::vector<Eigen::Vector2d> left, right;  // per marker, pixels
   std::vector<double> reprojection_px;       // per marker (0 when lost)
@@ -122,10 +122,10 @@ class MarkerTracker {
   BlobDetector detector_;
   bool initialised_ = false;
   int all_lost_frames_ = 0;
-  int poor_frames_ = 0;  // consecutive frames with a quarter of the markers, or the head model, lost
-  int excluded_anchor_ = -1;  // the anchor the head model left out last frame (hysteresis)
+  int poor_frames_ = 0;                     // consecutive frames with a quarter of the markers, or the head model, lost
+  int excluded_anchor_ = -1;                // the anchor the head model left out last frame (hysteresis)
   std::int64_t last_stamp_ns_[2] = {0, 0};  // the previous frame's left and right timestamps
-  StereoFrame converted_;  // BGR frames as YUYV (Track)
+  StereoFrame converted_;                   // BGR frames as YUYV (Track)
   std::vector<std::array<double, 2>> typical_area_;  // per marker and view, pixels (0: none yet)
   std::array<ChromaSampling, 2> sampling_{ChromaSampling::kHalfHorizontal, ChromaSampling::kHalfHorizontal};
   Eigen::Matrix3Xd world_;

@@ -14,8 +14,7 @@ namespace facecap {
 
 Eigen::Vector2d CameraIntrinsics::Project(const Eigen::Vector3d& p) const {
   const double x = p.x() / p.z(), y = p.y() / p.z();
-  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3],
-               k3 = distortion[4];
+  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
   const double r2 = x * x + y * y;
   const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
   const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
@@ -29,8 +28,7 @@ Eigen::Vector2d CameraIntrinsics::Normalise(const Eigen::Vector2d& pixel) const 
   if (distortion.isZero()) return {xd, yd};
   // Fixed-point inversion of the distortion, 20 steps (as cv::undistortPoints).
   double x = xd, y = yd;
-  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3],
-               k3 = distortion[4];
+  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
   for (int it = 0; it < 20; ++it) {
     const double r2 = x * x + y * y;
     const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
@@ -80,8 +78,7 @@ void StereoRig::Validate() const {
     }
     if (c->width <= 0 || c->height <= 0) throw InputError("calibration: image size must be > 0");
   }
-  if (!r.allFinite() || !(r * r.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
-      r.determinant() < 0.0) {
+  if (!r.allFinite() || !(r * r.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || r.determinant() < 0.0) {
     throw InputError("calibration: R is not a rotation");
   }
   if (!t.allFinite() || t.norm() < 1e-6) {
@@ -97,7 +94,9 @@ void StereoRig::Save(const std::filesystem::path& path) const {
     cv::eigen2cv(eigen, m);
     fs << name << m;
   };
-  fs << "format" << "facecap.calibration" << "version" << 1;
+  fs << "format"
+     << "facecap.calibration"
+     << "version" << 1;
   fs << "image_width" << left.width << "image_height" << left.height;
   fs << "image_width_2" << right.width << "image_height_2" << right.height;
   // OpenCV's principal point convention (pixel centre at 0): facecap adds 0.5 when projecting.
@@ -148,17 +147,16 @@ StereoRig StereoRig::Load(const std::filesystem::path& path) {
         return n.isInt() && static_cast<int>(n) >= 1 && static_cast<int>(n) <= 16;
       };
       if (!small(node_rows) || !small(node_cols)) {
-        throw InputError(source + ": " + name + " must be " + std::to_string(rows) + "x" +
-                         std::to_string(cols) + " (its rows and cols are not small integers)");
+        throw InputError(source + ": " + name + " must be " + std::to_string(rows) + "x" + std::to_string(cols) +
+                         " (its rows and cols are not small integers)");
       }
     }
     cv::Mat m;
     node >> m;
     if (m.empty()) throw InputError(source + ": missing " + name);
     if (m.rows * m.cols != rows * cols) {
-      throw InputError(source + ": " + name + " must be " + std::to_string(rows) + "x" +
-                       std::to_string(cols) + ", found " + std::to_string(m.rows) + "x" +
-                       std::to_string(m.cols));
+      throw InputError(source + ": " + name + " must be " + std::to_string(rows) + "x" + std::to_string(cols) +
+                       ", found " + std::to_string(m.rows) + "x" + std::to_string(m.cols));
     }
     m = m.reshape(1, rows);
     m.convertTo(m, CV_64F);

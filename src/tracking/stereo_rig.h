@@ -33,9 +33,7 @@ struct StereoRig {
   static StereoRig PaperDefault();
 
   Eigen::Vector3d RightFromWorld(const Eigen::Vector3d& point_in_world) const { return r * point_in_world + t; }
-  Eigen::Vector2d ProjectLeft(const Eigen::Vector3d& point_in_world) const {
-    return left.Project(point_in_world);
-  }
+  Eigen::Vector2d ProjectLeft(const Eigen::Vector3d& point_in_world) const { return left.Project(point_in_world); }
   Eigen::Vector2d ProjectRight(const Eigen::Vector3d& point_in_world) const {
     return right.Project(RightFromWorld(point_in_world));
   }

@@ -21,10 +21,14 @@ double Alpha(double cutoff_hz, double dt) {
 
 const char* FilterKindName(FilterKind kind) {
   switch (kind) {
-    case FilterKind::kNone: return "none";
-    case FilterKind::kMovingAverage: return "mean";
-    case FilterKind::kOneEuro: return "one-euro";
-    case FilterKind::kImm: return "imm";
+    case FilterKind::kNone:
+      return "none";
+    case FilterKind::kMovingAverage:
+      return "mean";
+    case FilterKind::kOneEuro:
+      return "one-euro";
+    case FilterKind::kImm:
+      return "imm";
   }
   return "?";
 }
@@ -41,12 +45,10 @@ void FilterOptions::Validate() const {
   if (!(min_cutoff_hz > 0.0 && derivative_cutoff_hz > 0.0 && beta >= 0.0)) {
     throw InputError("filter: One-Euro cut-offs must be > 0 and beta >= 0");
   }
-  const std::pair<const char*, double> imm[] = {{"process noise", process_noise},
-                                                {"still noise", still_noise},
-                                                {"switch rate", switch_rate_hz},
-                                                {"measurement noise", measurement_noise_mm},
-                                                {"noise scale", noise_scale},
-                                                {"outlier gate", outlier_gate}};
+  const std::pair<const char*, double> imm[] = {
+      {"process noise", process_noise}, {"still noise", still_noise},
+      {"switch rate", switch_rate_hz},  {"measurement noise", measurement_noise_mm},
+      {"noise scale", noise_scale},     {"outlier gate", outlier_gate}};
   for (const auto& [name, v] : imm) {
     if (!(v > 0.0 && std::isfinite(v))) {
       throw InputError(std::string("filter: the IMM ") + name + " must be finite and > 0, not " + std::to_string(v));
@@ -55,7 +57,8 @@ void FilterOptions::Validate() const {
 }
 
 MarkerFilter::MarkerFilter(int markers, const FilterOptions& options)
-    : options_(options), states_(static_cast<size_t>(markers)),
+    : options_(options),
+      states_(static_cast<size_t>(markers)),
       noise_var_(Eigen::Matrix3Xd::Constant(3, markers, options.measurement_noise_mm * options.measurement_noise_mm)) {
   options_.Validate();
 }
@@ -128,8 +131,7 @@ Eigen::Matrix3Xd MarkerFilter::Filter(const Eigen::Matrix3Xd& positions, double 
   return out;
 }
 
-Eigen::Vector3d MarkerFilter::ImmStep(const Eigen::Vector3d& r, const Eigen::Vector3d& p, double dt,
-                                      State* s) const {
+Eigen::Vector3d MarkerFilter::ImmStep(const Eigen::Vector3d& r, const Eigen::Vector3d& p, double dt, State* s) const {
   // Hand-written: two 2-state Kalman filters per axis and their mixing (Bar-Shalom, Li &
   // Kirubarajan, "Estimation with Applications to Tracking and Navigation", §11.6.6); no library
   // we use has one.

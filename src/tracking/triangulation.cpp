@@ -14,8 +14,8 @@ double ReprojectionRms(const StereoRig& rig, const Eigen::Vector3d& x, const Eig
 
 }  // namespace
 
-TriangulatedPoint Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
-                              const Eigen::Vector2d& right_px, bool refine) {
+TriangulatedPoint Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px, const Eigen::Vector2d& right_px,
+                              bool refine) {
   TriangulatedPoint out;
   const Eigen::Vector2d a = rig.left.Normalise(left_px);
   const Eigen::Vector2d b = rig.right.Normalise(right_px);

@@ -126,8 +126,8 @@ double CsvTable::Number(std::size_t row, int column) const {
   const std::string& field = rows.at(row).at(static_cast<size_t>(column));
   double v = 0.0;
   if (!ParseDouble(field, &v) || !std::isfinite(v)) {
-    throw InputError(source + ":" + std::to_string(lines[row]) + ": column '" +
-                     columns[static_cast<size_t>(column)] + "': '" + field + "' is not a finite number");
+    throw InputError(source + ":" + std::to_string(lines[row]) + ": column '" + columns[static_cast<size_t>(column)] +
+                     "': '" + field + "' is not a finite number");
   }
   return v;
 }
@@ -149,9 +149,8 @@ CsvTable ParseCsvTable(const std::string& text, const std::string& source) {
       continue;
     }
     if (f.size() != table.columns.size()) {
-      throw InputError(source + ":" + std::to_string(line_no) + ": expected " +
-                       std::to_string(table.columns.size()) + " fields (as the header), found " +
-                       std::to_string(f.size()));
+      throw InputError(source + ":" + std::to_string(line_no) + ": expected " + std::to_string(table.columns.size()) +
+                       " fields (as the header), found " + std::to_string(f.size()));
     }
     table.rows.push_back(std::move(f));
     table.lines.push_back(line_no);

@@ -17,12 +17,10 @@ Json ParseJson(const std::string& text, const std::string& source) {
   }
 }
 
-void CheckFormat(const Json& doc, const std::string& format, int max_version,
-                 const std::string& source) {
+void CheckFormat(const Json& doc, const std::string& format, int max_version, const std::string& source) {
   if (!doc.is_object()) throw InputError(source + ": expected a JSON object");
   if (!doc.contains("format") || !doc["format"].is_string() || doc["format"] != format) {
-    throw InputError(source + ": not a " + format + " file (its \"format\" field must be \"" +
-                     format + "\")");
+    throw InputError(source + ": not a " + format + " file (its \"format\" field must be \"" + format + "\")");
   }
   if (!doc.contains("version") || !doc["version"].is_number_integer()) {
     throw InputError(source + ": \"version\" missing or not an integer");
@@ -30,8 +28,7 @@ void CheckFormat(const Json& doc, const std::string& format, int max_version,
   const int version = doc["version"].get<int>();
   if (version < 1 || version > max_version) {
     throw InputError(source + ": " + format + " version " + std::to_string(version) +
-                     " is not supported (this facecap reads up to version " +
-                     std::to_string(max_version) + ")");
+                     " is not supported (this facecap reads up to version " + std::to_string(max_version) + ")");
   }
 }
 
@@ -70,8 +67,7 @@ std::string GetString(const Json& obj, const char* key, const std::string& where
   return v.get<std::string>();
 }
 
-std::string GetStringOr(const Json& obj, const char* key, const std::string& fallback,
-                        const std::string& where) {
+std::string GetStringOr(const Json& obj, const char* key, const std::string& fallback, const std::string& where) {
   return HasField(obj, key) ? GetString(obj, key, where) : fallback;
 }
 

@@ -14,8 +14,7 @@ using Json = nlohmann::json;
 Json ParseJson(const std::string& text, const std::string& source);
 
 // Checks "format" and "version" (refusing a newer version than `max_version`).
-void CheckFormat(const Json& doc, const std::string& format, int max_version,
-                 const std::string& source);
+void CheckFormat(const Json& doc, const std::string& format, int max_version, const std::string& source);
 
 // Field access: `where` is the path of the enclosing object for messages ("muscles[2]").
 const Json& Field(const Json& obj, const char* key, const std::string& where);
@@ -24,8 +23,7 @@ double GetNumber(const Json& obj, const char* key, const std::string& where);
 double GetNumberOr(const Json& obj, const char* key, double fallback, const std::string& where);
 int GetInt(const Json& obj, const char* key, const std::string& where);
 std::string GetString(const Json& obj, const char* key, const std::string& where);
-std::string GetStringOr(const Json& obj, const char* key, const std::string& fallback,
-                        const std::string& where);
+std::string GetStringOr(const Json& obj, const char* key, const std::string& fallback, const std::string& where);
 Eigen::Vector3d GetVec3(const Json& obj, const char* key, const std::string& where);
 Eigen::Vector3d ToVec3(const Json& value, const std::string& where);
 Json FromVec3(const Eigen::Vector3d& v);

@@ -20,20 +20,15 @@ class Dc1394Ops {
   virtual void CameraFreeList(dc1394camera_list_t* list) = 0;
   virtual dc1394camera_t* CameraNew(dc1394_t* context, std::uint64_t guid) = 0;
   virtual void CameraFree(dc1394camera_t* camera) = 0;
-  virtual dc1394error_t VideoGetSupportedModes(dc1394camera_t* camera,
-                                               dc1394video_modes_t* modes) = 0;
-  virtual dc1394error_t VideoGetSupportedFramerates(dc1394camera_t* camera,
-                                                    dc1394video_mode_t mode,
+  virtual dc1394error_t VideoGetSupportedModes(dc1394camera_t* camera, dc1394video_modes_t* modes) = 0;
+  virtual dc1394error_t VideoGetSupportedFramerates(dc1394camera_t* camera, dc1394video_mode_t mode,
                                                     dc1394framerates_t* rates) = 0;
-  virtual dc1394error_t VideoSetOperationMode(dc1394camera_t* camera,
-                                              dc1394operation_mode_t mode) = 0;
+  virtual dc1394error_t VideoSetOperationMode(dc1394camera_t* camera, dc1394operation_mode_t mode) = 0;
   virtual dc1394error_t VideoSetIsoSpeed(dc1394camera_t* camera, dc1394speed_t speed) = 0;
   virtual dc1394error_t VideoSetMode(dc1394camera_t* camera, dc1394video_mode_t mode) = 0;
   virtual dc1394error_t VideoSetFramerate(dc1394camera_t* camera, dc1394framerate_t rate) = 0;
-  virtual dc1394error_t FeatureSetMode(dc1394camera_t* camera, dc1394feature_t feature,
-                                       dc1394feature_mode_t mode) = 0;
-  virtual dc1394error_t CaptureSetup(dc1394camera_t* camera, std::uint32_t buffers,
-                                     std::uint32_t flags) = 0;
+  virtual dc1394error_t FeatureSetMode(dc1394camera_t* camera, dc1394feature_t feature, dc1394feature_mode_t mode) = 0;
+  virtual dc1394error_t CaptureSetup(dc1394camera_t* camera, std::uint32_t buffers, std::uint32_t flags) = 0;
   virtual dc1394error_t CaptureStop(dc1394camera_t* camera) = 0;
   virtual dc1394error_t VideoSetTransmission(dc1394camera_t* camera, dc1394switch_t on) = 0;
   virtual dc1394error_t CaptureDequeue(dc1394camera_t* camera, dc1394capture_policy_t policy,

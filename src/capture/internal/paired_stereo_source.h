@@ -24,15 +24,15 @@ namespace facecap {
 class PairedStereoSource : public StereoSource {
  public:
   struct Options {
-    FramePairer::Options pairing;                       // period_ns from the requested fps
-    std::size_t max_ready = 4;                          // pairs buffered for Next()
-    std::chrono::milliseconds dequeue_timeout{100};     // per-camera wait (bounds Stop latency)
+    FramePairer::Options pairing;                    // period_ns from the requested fps
+    std::size_t max_ready = 4;                       // pairs buffered for Next()
+    std::chrono::milliseconds dequeue_timeout{100};  // per-camera wait (bounds Stop latency)
     void Check() const;
   };
 
   // Takes ownership of both cameras. `kind` names the backend in SourceInfo ("v4l2").
-  PairedStereoSource(std::unique_ptr<CameraStream> left, std::unique_ptr<CameraStream> right,
-                     Options options, std::string kind);
+  PairedStereoSource(std::unique_ptr<CameraStream> left, std::unique_ptr<CameraStream> right, Options options,
+                     std::string kind);
   ~PairedStereoSource() override;
 
   void Start() override;

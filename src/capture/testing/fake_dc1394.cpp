@@ -17,14 +17,22 @@ struct FakeDc1394Ops::Cam {
 
   double Fps() const {
     switch (state.rate) {
-      case DC1394_FRAMERATE_15: return 15;
-      case DC1394_FRAMERATE_30: return 30;
-      case DC1394_FRAMERATE_60: return 60;
-      case DC1394_FRAMERATE_120: return 120;
-      case DC1394_FRAMERATE_240: return 240;
-      case DC1394_FRAMERATE_7_5: return 7.5;
-      case DC1394_FRAMERATE_3_75: return 3.75;
-      default: return 1.875;
+      case DC1394_FRAMERATE_15:
+        return 15;
+      case DC1394_FRAMERATE_30:
+        return 30;
+      case DC1394_FRAMERATE_60:
+        return 60;
+      case DC1394_FRAMERATE_120:
+        return 120;
+      case DC1394_FRAMERATE_240:
+        return 240;
+      case DC1394_FRAMERATE_7_5:
+        return 7.5;
+      case DC1394_FRAMERATE_3_75:
+        return 3.75;
+      default:
+        return 1.875;
     }
   }
 };
@@ -290,8 +298,8 @@ dc1394error_t FakeDc1394Ops::CaptureDequeue(dc1394camera_t* camera, dc1394captur
   f.image_bytes = static_cast<std::uint32_t>(img.size());
   f.packet_size = 3840;
   f.packets_per_frame = 160;
-  f.timestamp = bus_.base_us + static_cast<std::uint64_t>(c->config.offset_us) +
-                static_cast<std::uint64_t>(k * period_s * 1e6);
+  f.timestamp =
+      bus_.base_us + static_cast<std::uint64_t>(c->config.offset_us) + static_cast<std::uint64_t>(k * period_s * 1e6);
   f.camera = camera;
   f.id = static_cast<std::uint32_t>(slot);
   f.allocated_image_bytes = img.size();

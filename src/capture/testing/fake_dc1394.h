@@ -26,21 +26,20 @@ struct FakeDc1394Camera {
   std::uint64_t guid = 0x0814436100000001ULL;
   std::string vendor = "Fake Imaging";
   std::string model = "IIDC-640";
-  std::vector<dc1394video_mode_t> modes = {DC1394_VIDEO_MODE_640x480_YUV422,
-                                           DC1394_VIDEO_MODE_640x480_MONO8};
+  std::vector<dc1394video_mode_t> modes = {DC1394_VIDEO_MODE_640x480_YUV422, DC1394_VIDEO_MODE_640x480_MONO8};
   std::vector<dc1394framerate_t> rates = {DC1394_FRAMERATE_15, DC1394_FRAMERATE_30};
-  bool cannot_open = false;                       // CameraNew returns nullptr
-  dc1394error_t feature_error = DC1394_SUCCESS;   // FeatureSetMode result
-  dc1394error_t setup_error = DC1394_SUCCESS;     // CaptureSetup result (e.g. NO_BANDWIDTH)
-  int fail_after_frames = -1;                     // CaptureDequeue fails after this many
+  bool cannot_open = false;                      // CameraNew returns nullptr
+  dc1394error_t feature_error = DC1394_SUCCESS;  // FeatureSetMode result
+  dc1394error_t setup_error = DC1394_SUCCESS;    // CaptureSetup result (e.g. NO_BANDWIDTH)
+  int fail_after_frames = -1;                    // CaptureDequeue fails after this many
   dc1394error_t fail_error = DC1394_FAILURE;
-  std::set<int> dropped_frames;                   // frame numbers the bus loses
-  std::int64_t offset_us = 0;                     // constant timestamp offset (skew)
-  bool realtime = true;                           // frames ready at the frame rate
+  std::set<int> dropped_frames;  // frame numbers the bus loses
+  std::int64_t offset_us = 0;    // constant timestamp offset (skew)
+  bool realtime = true;          // frames ready at the frame rate
 };
 
 struct FakeDc1394Bus {
-  bool no_subsystem = false;                      // New() returns nullptr
+  bool no_subsystem = false;  // New() returns nullptr
   dc1394error_t enumerate_error = DC1394_SUCCESS;
   std::uint64_t base_us = 1'700'000'000'000'000ULL;  // time of frame 0
   std::vector<FakeDc1394Camera> cameras;
@@ -67,9 +66,9 @@ class FakeDc1394Ops final : public Dc1394Ops {
     int delivered = 0;
   };
   State state(std::uint64_t guid) const;
-  int contexts_open() const;   // New() minus Free()
-  int lists_open() const;      // CameraEnumerate minus CameraFreeList
-  int cameras_open() const;    // CameraNew minus CameraFree
+  int contexts_open() const;  // New() minus Free()
+  int lists_open() const;     // CameraEnumerate minus CameraFreeList
+  int cameras_open() const;   // CameraNew minus CameraFree
   std::uint64_t TimestampUs(std::uint64_t guid, int frame) const;
 
   dc1394_t* New() override;
@@ -85,8 +84,7 @@ class FakeDc1394Ops final : public Dc1394Ops {
   dc1394error_t VideoSetIsoSpeed(dc1394camera_t* camera, dc1394speed_t speed) override;
   dc1394error_t VideoSetMode(dc1394camera_t* camera, dc1394video_mode_t mode) override;
   dc1394error_t VideoSetFramerate(dc1394camera_t* camera, dc1394framerate_t rate) override;
-  dc1394error_t FeatureSetMode(dc1394camera_t* camera, dc1394feature_t feature,
-                               dc1394feature_mode_t mode) override;
+  dc1394error_t FeatureSetMode(dc1394camera_t* camera, dc1394feature_t feature, dc1394feature_mode_t mode) override;
   dc1394error_t CaptureSetup(dc1394camera_t* camera, std::uint32_t buffers, std::uint32_t flags) override;
   dc1394error_t CaptureStop(dc1394camera_t* camera) override;
   dc1394error_t VideoSetTransmission(dc1394camera_t* camera, dc1394switch_t on) override;

@@ -3,8 +3,8 @@
 #include <sys/mman.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <deque>
 #include <thread>
@@ -26,9 +26,7 @@ struct FakeV4l2Ops::Device {
   int dqbuf_calls = 0;
   std::chrono::steady_clock::time_point stream_start;
 
-  std::int64_t PeriodNs() const {
-    return static_cast<std::int64_t>(1e9 / (state.fps > 0 ? state.fps : 30.0));
-  }
+  std::int64_t PeriodNs() const { return static_cast<std::int64_t>(1e9 / (state.fps > 0 ? state.fps : 30.0)); }
   std::int64_t Timestamp(std::uint32_t s) const {
     std::int64_t t = config.start_ns + config.offset_ns + static_cast<std::int64_t>(s) * PeriodNs();
     if (config.jitter_ns > 0) {
@@ -291,8 +289,7 @@ int FakeV4l2Ops::Ioctl(int fd, unsigned long request, void* arg) {
         if (!f) f = &cfg.formats.front();
         std::pair<int, int> size = f->sizes.front();
         for (const auto& s : f->sizes) {
-          if (s.first == static_cast<int>(fmt->fmt.pix.width) &&
-              s.second == static_cast<int>(fmt->fmt.pix.height)) {
+          if (s.first == static_cast<int>(fmt->fmt.pix.width) && s.second == static_cast<int>(fmt->fmt.pix.height)) {
             size = s;
           }
         }

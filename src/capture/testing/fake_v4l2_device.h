@@ -34,21 +34,21 @@ struct FakeV4l2DeviceConfig {
   std::string driver = "fakecam";
   std::string bus = "fake-0";
   std::vector<FakeV4l2Format> formats = {FakeV4l2Format{}};
-  bool capture_capable = true;            // false: a metadata node
-  int open_errno = 0;                     // e.g. EBUSY, EACCES: open fails with it
+  bool capture_capable = true;                   // false: a metadata node
+  int open_errno = 0;                            // e.g. EBUSY, EACCES: open fails with it
   std::set<std::uint32_t> unsupported_controls;  // VIDIOC_S_CTRL fails with EINVAL
-  bool rate_settable = true;              // false: VIDIOC_S_PARM fails with ENOTTY
-  std::int64_t start_ns = 1'000'000'000;  // timestamp of sequence 0
-  std::int64_t offset_ns = 0;             // constant added to every timestamp (camera skew)
-  std::int64_t jitter_ns = 0;             // uniform in [-jitter, +jitter], deterministic
+  bool rate_settable = true;                     // false: VIDIOC_S_PARM fails with ENOTTY
+  std::int64_t start_ns = 1'000'000'000;         // timestamp of sequence 0
+  std::int64_t offset_ns = 0;                    // constant added to every timestamp (camera skew)
+  std::int64_t jitter_ns = 0;                    // uniform in [-jitter, +jitter], deterministic
   std::uint32_t seed = 1;
   std::set<std::uint32_t> dropped_sequences;  // sequence numbers the sensor never delivers
   std::set<std::uint32_t> error_sequences;    // delivered with V4L2_BUF_FLAG_ERROR
-  int unplug_after = -1;   // ENODEV once this many frames were delivered
-  int eagain_every = 0;    // every n-th VIDIOC_DQBUF fails with EAGAIN (0: never)
-  bool realtime = false;   // frames become ready at the frame rate in wall time
-  bool driver_timestamps = true;  // false: V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN and a zero time
-  std::vector<std::uint8_t> mjpeg_frame;  // the payload delivered for V4L2_PIX_FMT_MJPEG
+  int unplug_after = -1;                      // ENODEV once this many frames were delivered
+  int eagain_every = 0;                       // every n-th VIDIOC_DQBUF fails with EAGAIN (0: never)
+  bool realtime = false;                      // frames become ready at the frame rate in wall time
+  bool driver_timestamps = true;              // false: V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN and a zero time
+  std::vector<std::uint8_t> mjpeg_frame;      // the payload delivered for V4L2_PIX_FMT_MJPEG
 };
 
 // Byte `i` of row `y` of the frame with `sequence` for uncompressed fake formats.

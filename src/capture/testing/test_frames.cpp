@@ -8,8 +8,7 @@
 
 namespace facecap::testing {
 
-StereoFrame MakeTestFrame(std::uint64_t sequence, PixelFormat format, int width, int height,
-                          std::uint32_t seed) {
+StereoFrame MakeTestFrame(std::uint64_t sequence, PixelFormat format, int width, int height, std::uint32_t seed) {
   StereoFrame f;
   f.sequence = sequence;
   CameraFrame* cams[2] = {&f.left, &f.right};
@@ -20,8 +19,8 @@ StereoFrame MakeTestFrame(std::uint64_t sequence, PixelFormat format, int width,
       state = state * 6364136223846793005ULL + 1442695040888963407ULL;
       b = static_cast<std::uint8_t>(state >> 56);
     }
-    cams[k]->timestamp_ns = 5'000'000'000LL + static_cast<std::int64_t>(sequence) * 33'333'333LL +
-                            (k == 1 ? 1'234'567 : 0);
+    cams[k]->timestamp_ns =
+        5'000'000'000LL + static_cast<std::int64_t>(sequence) * 33'333'333LL + (k == 1 ? 1'234'567 : 0);
     cams[k]->sequence = 100 + sequence * 2 + static_cast<std::uint64_t>(k);
   }
   return f;
@@ -32,7 +31,8 @@ bool SameFrame(const StereoFrame& a, const StereoFrame& b, std::string* why) {
     if (why) *why = s;
     return false;
   };
-  if (a.sequence != b.sequence) return say("pair sequence " + std::to_string(a.sequence) + " vs " + std::to_string(b.sequence));
+  if (a.sequence != b.sequence)
+    return say("pair sequence " + std::to_string(a.sequence) + " vs " + std::to_string(b.sequence));
   const CameraFrame* ca[2] = {&a.left, &a.right};
   const CameraFrame* cb[2] = {&b.left, &b.right};
   for (int k = 0; k < 2; ++k) {

@@ -11,8 +11,8 @@
 namespace facecap::testing {
 
 // A pair whose pixels, timestamps and camera sequences are a pure function of the arguments.
-StereoFrame MakeTestFrame(std::uint64_t sequence, PixelFormat format = PixelFormat::kYuyv,
-                          int width = 64, int height = 48, std::uint32_t seed = 1);
+StereoFrame MakeTestFrame(std::uint64_t sequence, PixelFormat format = PixelFormat::kYuyv, int width = 64,
+                          int height = 48, std::uint32_t seed = 1);
 
 // True when images (size, format, stride, bytes), timestamps and sequences are identical;
 // otherwise `why` says the first difference.
