@@ -58,14 +58,8 @@ void ApplySettings(const FaceModel& face, const std::vector<std::string>& settin
       scale = std::numbers::pi / 180.0;
       value.resize(value.size() - 3);
     }
-    size_t used = 0;
     double x = 0.0;
-    try {
-      x = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != value.size() || !std::isfinite(x)) {
+    if (ReadDouble(value, &x) != NumberText::kNumber) {
       throw InputError("--set " + s + ": '" + value + "' is not a number");
     }
     x *= scale;
@@ -329,11 +323,8 @@ void AddCalibrateCommand(CLI::App& app) {
   cmd->callback([a]() {
     CalibrationOptions o;
     const auto x = a->board.find('x');
-    try {
-      if (x == std::string::npos) throw std::invalid_argument("no x");
-      o.columns = std::stoi(a->board.substr(0, x));
-      o.rows = std::stoi(a->board.substr(x + 1));
-    } catch (const std::exception&) {
+    if (x == std::string::npos || !ParseInt(a->board.substr(0, x), &o.columns) ||
+        !ParseInt(a->board.substr(x + 1), &o.rows)) {
       throw InputError("--board " + a->board + ": expected COLSxROWS, e.g. 9x6");
     }
     o.square_mm = a->square;
@@ -398,18 +389,14 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
     o.baseline_mm = a->baseline_mm;
     if (!a->sticker.empty()) {
       const auto c1 = a->sticker.find(','), c2 = a->sticker.rfind(',');
-      try {
-        if (c1 == std::string::npos || c2 == c1) throw std::invalid_argument("fields");
-        o.sticker_a = a->sticker.substr(0, c1);
-        o.sticker_b = a->sticker.substr(c1 + 1, c2 - c1 - 1);
-        size_t used = 0;
-        o.sticker_distance_mm = std::stod(a->sticker.substr(c2 + 1), &used);
-        if (used != a->sticker.size() - c2 - 1) throw std::invalid_argument("trailing");
-      } catch (const std::exception&) {
+      if (c1 == std::string::npos || c2 == c1 ||
+          ReadDouble(a->sticker.substr(c2 + 1), &o.sticker_distance_mm) != NumberText::kNumber) {
         throw InputError("--sticker-distance " + a->sticker +
                          ": expected NAME,NAME,MM (e.g. left_outer_eye,"
                          "right_outer_eye,95)");
       }
+      o.sticker_a = a->sticker.substr(0, c1);
+      o.sticker_b = a->sticker.substr(c1 + 1, c2 - c1 - 1);
     }
     if (!(a->seconds > 0.0)) throw InputError("--seconds must be > 0");
     o.Validate();

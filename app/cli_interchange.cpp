@@ -14,6 +14,7 @@
 #include "interchange/trc.h"
 #include "interchange/wide_csv.h"
 #include "pipeline/import.h"
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/json_util.h"
 
@@ -47,15 +48,8 @@ ImportOptions ParseImportOptions(const TrajectoryArgs& a) {
   o.face = a.face;
   if (!a.neutral.empty()) {
     const auto dash = a.neutral.find('-');
-    try {
-      if (dash == std::string::npos) throw std::invalid_argument("no dash");
-      std::size_t used = 0;
-      o.neutral_first = std::stoi(a.neutral.substr(0, dash), &used);
-      if (used != dash) throw std::invalid_argument("junk");
-      const std::string tail = a.neutral.substr(dash + 1);
-      o.neutral_last = std::stoi(tail, &used);
-      if (used != tail.size()) throw std::invalid_argument("junk");
-    } catch (const std::exception&) {
+    if (dash == std::string::npos || !ParseInt(a.neutral.substr(0, dash), &o.neutral_first) ||
+        !ParseInt(a.neutral.substr(dash + 1), &o.neutral_last)) {
       throw InputError("--neutral-frames " + a.neutral + ": expected FIRST-LAST, e.g. 0-29");
     }
   }

@@ -71,5 +71,32 @@ TEST(PointsCsv, RoundTripsAndSkipsAHeaderButNotABadRow) {
   EXPECT_NE(ErrorOf([] { ParsePointsCsv("x,y,z\n", "s.csv", false); }).find("no points"), std::string::npos);
 }
 
+// facecap's one number reader: whole texts only, one '+' allowed, no hex, and what went wrong.
+TEST(NumberText, ReadsWholeNumbersAndSaysWhyOthersAreNot) {
+  double x = 0.0;
+  EXPECT_EQ(ReadDouble(" 1.5 ", &x), NumberText::kNumber);
+  EXPECT_EQ(x, 1.5);
+  EXPECT_EQ(ReadDouble("+2e3", &x), NumberText::kNumber);
+  EXPECT_EQ(x, 2000.0);
+  EXPECT_EQ(ReadDouble("-0.25", &x), NumberText::kNumber);
+  for (const char* bad : {"", "+", "+-1", "++1", "1.5x", "0x10", "1 2", "abc"}) {
+    EXPECT_EQ(ReadDouble(bad, &x), NumberText::kNotANumber) << bad;
+    EXPECT_FALSE(ParseDouble(bad, &x)) << bad;
+  }
+  EXPECT_EQ(ReadDouble("1e400", &x), NumberText::kOutOfRange);
+  for (const char* special : {"nan", "inf", "-Infinity"}) {
+    EXPECT_EQ(ReadDouble(special, &x), NumberText::kNotFinite) << special;
+    EXPECT_TRUE(ParseDouble(special, &x)) << "the caller decides about " << special;
+  }
+  int n = 0;
+  EXPECT_TRUE(ParseInt(" 42", &n));
+  EXPECT_EQ(n, 42);
+  EXPECT_TRUE(ParseInt("+7", &n));
+  EXPECT_EQ(n, 7);
+  EXPECT_TRUE(ParseInt("-3", &n));
+  EXPECT_EQ(n, -3);
+  for (const char* bad : {"", "1.5", "9x6", "+-1", "99999999999", "0x10"}) EXPECT_FALSE(ParseInt(bad, &n)) << bad;
+}
+
 }  // namespace
 }  // namespace facecap

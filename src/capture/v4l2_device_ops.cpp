@@ -9,6 +9,8 @@
 #include <cerrno>
 #include <filesystem>
 
+#include "util/csv.h"
+
 namespace facecap {
 namespace {
 
@@ -35,10 +37,12 @@ class SystemOps final : public V4l2DeviceOps {
       const std::string name = entry.path().filename().string();
       if (name.rfind("video", 0) != 0 || name.size() == 5) continue;
       const std::string digits = name.substr(5);
-      if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      int number = 0;
+      if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
+          !ParseInt(digits, &number)) {
         continue;
       }
-      found.emplace_back(std::stoi(digits), entry.path().string());
+      found.emplace_back(number, entry.path().string());
     }
     std::sort(found.begin(), found.end());
     std::vector<std::string> out;

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -40,9 +41,8 @@ class TokenReader {
   double Number(const char* what) {
     const std::string where = Where();
     const std::string tok = Word(what);
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (end != tok.c_str() + tok.size() || !std::isfinite(v)) {
+    double v = 0.0;
+    if (ReadDouble(tok, &v) != NumberText::kNumber) {
       throw InputError(where + "expected " + what + ", found '" + tok + "'");
     }
     return v;

@@ -9,6 +9,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -122,25 +123,21 @@ class ScriptParser {
     throw InputError(source_name_ + ":" + std::to_string(line_) + ": " + what);
   }
 
-  // Parses a whole token as a finite double; `what` names it in messages ("the time", "fps"…).
+  // Parses a whole token as a finite double (util/csv.h ReadDouble); `what` names it in messages
+  // ("the time", "fps"…).
   double ParseNumber(std::string_view token, const std::string& what) const {
-    std::string_view digits = token;
-    // std::from_chars rejects a leading '+'; accept one (but not "+-1" or "++1").
-    if (digits.size() > 1 && digits.front() == '+' && digits[1] != '+' && digits[1] != '-') {
-      digits.remove_prefix(1);
-    }
     double value = 0.0;
-    const std::from_chars_result result = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (result.ec == std::errc::result_out_of_range) {
-      Fail("number " + Quote(token) + " for " + what + " is out of range");
+    switch (ReadDouble(std::string(token), &value)) {
+      case NumberText::kNumber:
+        return value;
+      case NumberText::kOutOfRange:
+        Fail("number " + Quote(token) + " for " + what + " is out of range");
+      case NumberText::kNotFinite:
+        Fail("NaN/Inf not allowed (found " + Quote(token) + " for " + what + ")");
+      case NumberText::kNotANumber:
+        break;
     }
-    if (result.ec != std::errc() || result.ptr != digits.data() + digits.size()) {
-      Fail("bad number " + Quote(token) + " for " + what);
-    }
-    if (!std::isfinite(value)) {
-      Fail("NaN/Inf not allowed (found " + Quote(token) + " for " + what + ")");
-    }
-    return value;
+    Fail("bad number " + Quote(token) + " for " + what);
   }
 
   void ParseVersion(const std::vector<std::string_view>& tokens) {
@@ -148,9 +145,7 @@ class ScriptParser {
       Fail("not a facecap script (expected 'facecap-script 1')");
     }
     int version = 0;
-    const std::string_view v = tokens.size() == 2 ? tokens[1] : std::string_view();
-    const std::from_chars_result result = std::from_chars(v.data(), v.data() + v.size(), version);
-    if (tokens.size() != 2 || result.ec != std::errc() || result.ptr != v.data() + v.size()) {
+    if (tokens.size() != 2 || !ParseInt(std::string(tokens[1]), &version)) {
       Fail("malformed version line (expected 'facecap-script 1')");
     }
     if (version > kFormatVersion) {

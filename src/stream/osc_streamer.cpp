@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "muscle/deformer.h"
+#include "util/csv.h"
 #include "util/error.h"
 
 namespace facecap {
@@ -32,13 +33,7 @@ OscDestination ParseOscDestination(const std::string& text, const std::string& w
   }
   if (host.empty()) throw InputError(what + " '" + text + "': no host; " + hint);
   int p = 0;
-  size_t used = 0;
-  try {
-    p = std::stoi(port, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (port.empty() || used != port.size() || p < 1 || p > 65535) {
+  if (!ParseInt(port, &p) || p < 1 || p > 65535) {
     throw InputError(what + " '" + text + "': port '" + port + "' must be a number in 1..65535");
   }
   addrinfo hints{};

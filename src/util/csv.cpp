@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <sstream>
+#include <string_view>
 
 #include "util/error.h"
 #include "util/file_util.h"
@@ -42,12 +43,47 @@ std::string Trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-bool ParseDouble(const std::string& text, double* out) {
+namespace {
+
+// The digits of a trimmed number: without its one leading '+' (which std::from_chars refuses),
+// or empty when there is nothing after it or another sign follows it.
+std::string_view Digits(const std::string& t) {
+  std::string_view d = t;
+  if (!d.empty() && d.front() == '+') {
+    d.remove_prefix(1);
+    if (d.empty() || d.front() == '+' || d.front() == '-') return {};
+  }
+  return d;
+}
+
+}  // namespace
+
+NumberText ReadDouble(const std::string& text, double* out) {
   const std::string t = Trim(text);
-  if (t.empty()) return false;
-  const char* begin = t.data() + (t[0] == '+' ? 1 : 0);
-  const auto [ptr, ec] = std::from_chars(begin, t.data() + t.size(), *out);
-  return ec == std::errc() && ptr == t.data() + t.size();
+  const std::string_view d = Digits(t);
+  if (d.empty()) return NumberText::kNotANumber;
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(d.data(), d.data() + d.size(), value);
+  if (ec == std::errc::result_out_of_range) return NumberText::kOutOfRange;
+  if (ec != std::errc() || ptr != d.data() + d.size()) return NumberText::kNotANumber;
+  *out = value;
+  return std::isfinite(value) ? NumberText::kNumber : NumberText::kNotFinite;
+}
+
+bool ParseDouble(const std::string& text, double* out) {
+  const NumberText r = ReadDouble(text, out);
+  return r == NumberText::kNumber || r == NumberText::kNotFinite;
+}
+
+bool ParseInt(const std::string& text, int* out) {
+  const std::string t = Trim(text);
+  const std::string_view d = Digits(t);
+  if (d.empty()) return false;
+  int value = 0;
+  const auto [ptr, ec] = std::from_chars(d.data(), d.data() + d.size(), value);
+  if (ec != std::errc() || ptr != d.data() + d.size()) return false;
+  *out = value;
+  return true;
 }
 
 namespace {

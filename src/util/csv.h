@@ -30,9 +30,14 @@ std::vector<std::string> SplitLines(const std::string& text);
 // The fields between delimiters, as they are ("a,,b," gives "a", "", "b", "").
 std::vector<std::string> SplitFields(const std::string& line, char delimiter);
 std::string Trim(const std::string& s);  // spaces, tabs and '\r' at both ends
-// The whole text (trimmed) is a number (std::from_chars, a leading '+' allowed; "nan" and "inf"
-// read as such).
+// facecap's one reader of numbers in text (files and command-line values alike): the whole text,
+// trimmed, read by std::from_chars, with one leading '+' allowed (not "+-1" or "++1"), no hex.
+enum class NumberText { kNumber, kNotANumber, kOutOfRange, kNotFinite };
+NumberText ReadDouble(const std::string& text, double* value);  // kNotFinite: "nan", "inf" read
+// ReadDouble's kNumber or kNotFinite (the caller decides about NaN and infinities).
 bool ParseDouble(const std::string& text, double* value);
+// The whole text, trimmed, an integer within int's range (one leading '+' allowed).
+bool ParseInt(const std::string& text, int* value);
 
 // A table: its first non-blank line names the columns, each later non-blank line is a row of as
 // many fields (an InputError "<source>:<line>: expected N fields, found M" otherwise).
