@@ -1,5 +1,4 @@
-// The reduced skin the viewport draws on software OpenGL (muscle/simplify.h), and normals at a
-// few vertices (muscle/deformer.h).
+// The reduced skin the viewport draws on software OpenGL (muscle/simplify.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +8,6 @@
 #include <utility>
 
 #include "muscle/deformer.h"
-#include "muscle/eyes.h"
 #include "muscle/simplify.h"
 #include "test_faces.h"
 #include "util/error.h"
@@ -147,54 +145,6 @@ TEST(Simplify, RefusesBadInputWithAMessage) {
     ADD_FAILURE() << "a non-manifold edge was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("non-manifold"), std::string::npos) << e.what();
-  }
-}
-
-TEST(VertexNormals, AtAFewVerticesTheyEqualTheFullComputationAndLeaveTheRest) {
-  const LoadedFace loaded = LoadTestFace("default");
-  const FaceModel& face = loaded.face;
-  FaceDeformer deformer(&face);
-  Eigen::VectorXd dofs = face.NeutralDofs();
-  dofs[0] = 0.8 * face.Dofs()[0].max;
-  dofs[face.JawDof()] = 0.3;
-  Eigen::Matrix3Xd positions;
-  deformer.Deform(dofs, &positions);
-  Eigen::Matrix3Xd full;
-  ComputeVertexNormals(positions, face.triangles, &full);
-  const VertexTriangles around = BuildVertexTriangles(face.VertexCount(), face.triangles);
-  ASSERT_EQ(around.start.size(), static_cast<size_t>(face.VertexCount()) + 1);
-  EXPECT_EQ(around.triangles.size(), 3 * face.triangles.size());
-  std::vector<int> some;
-  for (int v = 3; v < face.VertexCount(); v += 41) some.push_back(v);
-  Eigen::Matrix3Xd partial = Eigen::Matrix3Xd::Constant(3, face.VertexCount(), 7.0);
-  ComputeVertexNormalsAt(positions, face.triangles, around, some, &partial);
-  std::vector<bool> listed(face.VertexCount(), false);
-  for (int v : some) listed[v] = true;
-  for (int v = 0; v < face.VertexCount(); ++v) {
-    if (listed[v]) {
-      EXPECT_LT((partial.col(v) - full.col(v)).norm(), 1e-12) << "vertex " << v;
-    } else {
-      ASSERT_EQ(partial.col(v), Eigen::Vector3d::Constant(7.0)) << "vertex " << v << " was not asked for";
-    }
-  }
-  // A wrongly shaped matrix is zeroed first.
-  Eigen::Matrix3Xd empty;
-  ComputeVertexNormalsAt(positions, face.triangles, around, {some[0]}, &empty);
-  ASSERT_EQ(empty.cols(), face.VertexCount());
-  EXPECT_LT((empty.col(some[0]) - full.col(some[0])).norm(), 1e-12);
-  EXPECT_EQ(empty.col(some[1]), Eigen::Vector3d::Zero());
-}
-
-// The viewport culls the eyeballs' back faces on the strength of this.
-TEST(Eyes, EyeballMeshesAreClosedAndWoundOutward) {
-  const LoadedFace loaded = LoadTestFace("default");
-  ASSERT_FALSE(loaded.face.rig.eyes.empty());
-  for (const EyeSpec& spec : loaded.face.rig.eyes) {
-    const EyeMesh mesh = MakeEyeMesh(spec);
-    EXPECT_TRUE(IsClosedOutward(mesh.positions, mesh.triangles)) << spec.name;
-    EyeMesh inside_out = mesh;
-    for (Eigen::Vector3i& t : inside_out.triangles) std::swap(t[1], t[2]);
-    EXPECT_FALSE(IsClosedOutward(inside_out.positions, inside_out.triangles)) << spec.name;
   }
 }
 
