@@ -167,44 +167,60 @@ std::string GltfSummary::Report() const {
   return s.str();
 }
 
-std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance, const GltfOptions& options,
-                                   GltfSummary* summary) {
+namespace {
+
+// Throws InputError on options out of range, a face without a mesh or with a muscle that has no
+// morph target to export, or a performance that does not fit the face.
+void CheckExportable(const FaceModel& face, const Performance* performance, const GltfOptions& options) {
   options.Check();
   if (face.VertexCount() == 0 || face.TriangleCount() == 0) {
     throw InputError("face '" + face.name + "': no mesh to export");
   }
   if (performance) performance->Validate(face.DofCount());
-  const double scale = face.mm_per_unit / 1000.0;  // model units → metres
-  const int n = face.VertexCount();
-  const int muscles = static_cast<int>(face.rig.muscles.size());
   for (const Muscle& m : face.rig.muscles) {
     if (FullContraction(m) == 0.0) {
       throw InputError("muscle '" + m.name + "': its range [" + std::to_string(m.min) + ", " + std::to_string(m.max) +
                        "] has no non-zero end to export as a morph target");
     }
   }
-  GltfBuilder b;
-  Json& doc = b.doc;
-  doc["asset"] = {{"version", "2.0"}, {"generator", std::string("facecap ") + FACECAP_VERSION}};
+}
 
-  // Materials: skin, and the eyes' vertex colours over white.
+// What the parts of the GLB are built from.
+struct GlbInput {
+  const FaceModel& face;
+  const GltfOptions& options;
+  double scale;  // model units → metres
+  bool eyes;     // eye meshes and gaze rotations
+};
+
+// Materials: skin, and the eyes' vertex colours over white.
+Json Materials(const FaceModel& face) {
   const Eigen::Vector3f& sc = face.skin_colour;
-  doc["materials"] = Json::array(
+  return Json::array(
       {{{"name", "skin"},
         {"pbrMetallicRoughness",
          {{"baseColorFactor", {sc.x(), sc.y(), sc.z(), 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}},
        {{"name", "eye"}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.2}}}}});
+}
 
-  // Face mesh.
-  const Eigen::Matrix3Xd normals = UnitNormals(face.neutral, face.triangles);
+// The triangles' vertex indices, three per triangle.
+std::vector<std::uint32_t> TriangleIndices(const std::vector<Eigen::Vector3i>& triangles) {
   std::vector<std::uint32_t> indices;
-  indices.reserve(face.triangles.size() * 3);
-  for (const Eigen::Vector3i& t : face.triangles) {
+  indices.reserve(triangles.size() * 3);
+  for (const Eigen::Vector3i& t : triangles) {
     for (int k = 0; k < 3; ++k) indices.push_back(static_cast<std::uint32_t>(t[k]));
   }
+  return indices;
+}
+
+// The face mesh's attributes: the neutral POSITION and NORMAL, and the jaw skin's JOINTS_0 and
+// WEIGHTS_0.
+Json FacePrimitiveAttributes(const GlbInput& in, const Eigen::Matrix3Xd& normals, GltfBuilder* b) {
+  const FaceModel& face = in.face;
+  const int n = face.VertexCount();
   Json attributes;
-  attributes["POSITION"] = b.AddFloats(ToFloats(face.neutral, scale), 3, true, kArrayBuffer);
-  attributes["NORMAL"] = b.AddFloats(ToFloats(normals, 1.0), 3, false, kArrayBuffer);
+  attributes["POSITION"] = b->AddFloats(ToFloats(face.neutral, in.scale), 3, true, kArrayBuffer);
+  attributes["NORMAL"] = b->AddFloats(ToFloats(normals, 1.0), 3, false, kArrayBuffer);
   std::vector<std::uint8_t> joints(static_cast<size_t>(n) * 4, 0);
   std::vector<float> weights(static_cast<size_t>(n) * 4, 0.0f);
   for (int v = 0; v < n; ++v) {
@@ -214,159 +230,222 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
     weights[static_cast<size_t>(v) * 4] = 1.0f - w;
     weights[static_cast<size_t>(v) * 4 + 1] = w;
   }
-  attributes["JOINTS_0"] = b.AddJoints(joints);
-  attributes["WEIGHTS_0"] = b.AddFloats(weights, 4, false, kArrayBuffer);
+  attributes["JOINTS_0"] = b->AddJoints(joints);
+  attributes["WEIGHTS_0"] = b->AddFloats(weights, 4, false, kArrayBuffer);
+  return attributes;
+}
 
-  FaceDeformer deformer(&face);
+// The morph targets, one per muscle (its displacement at full contraction), and their names.
+struct MorphTargets {
   Json targets = Json::array();
-  Json target_names = Json::array();
+  Json names = Json::array();
+};
+
+// The morph targets' displacements and, with options.morph_normals, their normals' changes.
+MorphTargets AddMorphTargets(const GlbInput& in, const Eigen::Matrix3Xd& normals, GltfBuilder* b) {
+  const FaceModel& face = in.face;
+  const int muscles = static_cast<int>(face.rig.muscles.size());
+  FaceDeformer deformer(&face);
+  MorphTargets morphs;
   for (int m = 0; m < muscles; ++m) {
     Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
     dofs[m] = FullContraction(face.rig.muscles[static_cast<size_t>(m)]);
     Eigen::Matrix3Xd moved;
     deformer.Deform(dofs, &moved);
     Json t;
-    t["POSITION"] = b.AddFloats(ToFloats(moved - face.neutral, scale), 3, true, kArrayBuffer);
-    if (options.morph_normals) {
-      t["NORMAL"] = b.AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
+    t["POSITION"] = b->AddFloats(ToFloats(moved - face.neutral, in.scale), 3, true, kArrayBuffer);
+    if (in.options.morph_normals) {
+      t["NORMAL"] = b->AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
     }
-    targets.push_back(t);
-    target_names.push_back(face.rig.muscles[static_cast<size_t>(m)].name);
+    morphs.targets.push_back(t);
+    morphs.names.push_back(face.rig.muscles[static_cast<size_t>(m)].name);
   }
-  Json primitive = {{"attributes", attributes}, {"indices", b.AddIndices(indices)}, {"material", 0}, {"mode", 4}};
+  return morphs;
+}
+
+// Face mesh: its attributes, morph targets (named for Blender) and indices, in the skin material.
+Json FacePrimitiveMesh(const GlbInput& in, GltfBuilder* b) {
+  const FaceModel& face = in.face;
+  const int muscles = static_cast<int>(face.rig.muscles.size());
+  const Eigen::Matrix3Xd normals = UnitNormals(face.neutral, face.triangles);
+  const std::vector<std::uint32_t> indices = TriangleIndices(face.triangles);
+  const Json attributes = FacePrimitiveAttributes(in, normals, b);
+  const MorphTargets morphs = AddMorphTargets(in, normals, b);
+  Json primitive = {{"attributes", attributes}, {"indices", b->AddIndices(indices)}, {"material", 0}, {"mode", 4}};
   Json face_mesh = {{"name", face.name.empty() ? "face" : face.name}, {"primitives", Json::array({primitive})}};
   if (muscles > 0) {
-    face_mesh["primitives"][0]["targets"] = targets;
+    face_mesh["primitives"][0]["targets"] = morphs.targets;
     face_mesh["weights"] = std::vector<double>(static_cast<size_t>(muscles), 0.0);
-    face_mesh["extras"] = {{"targetNames", target_names}};  // Blender's shape key names
+    face_mesh["extras"] = {{"targetNames", morphs.names}};  // Blender's shape key names
   }
-  doc["meshes"] = Json::array({face_mesh});
+  return face_mesh;
+}
 
-  // Nodes: 0 head (skeleton root), 1 jaw (child of head, at the pivot), 2 the skinned face,
-  // then one node per eye (children of head).
-  const Eigen::Vector3d pivot = face.rig.jaw.pivot * scale;
+// An eye's mesh about its centre, appended to the document's meshes; gives its index there.
+int AddEyeMesh(const GlbInput& in, const EyeSpec& e, GltfBuilder* b) {
+  EyeMesh em = MakeEyeMesh(e, in.options.eye_rings, in.options.eye_segments);
+  Eigen::Matrix3Xd local = em.positions.colwise() - e.centre;
+  std::vector<float> colours(static_cast<size_t>(em.colours.size()));
+  for (Eigen::Index i = 0; i < em.colours.size(); ++i)
+    colours[static_cast<size_t>(i)] = std::clamp(em.colours.data()[i], 0.0f, 1.0f);
+  const std::vector<std::uint32_t> eye_idx = TriangleIndices(em.triangles);
+  Eigen::Matrix3Xd en = em.normals;
+  for (Eigen::Index v = 0; v < en.cols(); ++v) {
+    const double len = en.col(v).norm();
+    en.col(v) = len > 1e-12 ? Eigen::Vector3d(en.col(v) / len) : Eigen::Vector3d::UnitZ();
+  }
+  Json ea;
+  ea["POSITION"] = b->AddFloats(ToFloats(local, in.scale), 3, true, kArrayBuffer);
+  ea["NORMAL"] = b->AddFloats(ToFloats(en, 1.0), 3, false, kArrayBuffer);
+  ea["COLOR_0"] = b->AddFloats(colours, 3, false, kArrayBuffer);
+  b->doc["meshes"].push_back(
+      {{"name", e.name},
+       {"primitives",
+        Json::array({{{"attributes", ea}, {"indices", b->AddIndices(eye_idx)}, {"material", 1}, {"mode", 4}}})}});
+  return static_cast<int>(b->doc["meshes"].size()) - 1;
+}
+
+// Nodes: 0 head (skeleton root), 1 jaw (child of head, at the pivot), 2 the skinned face,
+// then one node per eye (children of head). Adds the nodes and the scene; gives the eye nodes.
+std::vector<int> AddNodes(const GlbInput& in, GltfBuilder* b) {
+  const FaceModel& face = in.face;
+  const Eigen::Vector3d pivot = face.rig.jaw.pivot * in.scale;
   Json nodes = Json::array();
   nodes.push_back({{"name", "head"}, {"children", Json::array({1})}});
   nodes.push_back({{"name", "jaw"}, {"translation", Vec3Json(pivot)}});
   nodes.push_back({{"name", face.name.empty() ? "face" : face.name}, {"mesh", 0}, {"skin", 0}});
-  const bool eyes = options.include_eyes && face.HasGaze();
   std::vector<int> eye_nodes;
-  if (eyes) {
+  if (in.eyes) {
     for (const EyeSpec& e : face.rig.eyes) {
-      EyeMesh em = MakeEyeMesh(e, options.eye_rings, options.eye_segments);
-      Eigen::Matrix3Xd local = em.positions.colwise() - e.centre;
-      std::vector<float> colours(static_cast<size_t>(em.colours.size()));
-      for (Eigen::Index i = 0; i < em.colours.size(); ++i)
-        colours[static_cast<size_t>(i)] = std::clamp(em.colours.data()[i], 0.0f, 1.0f);
-      std::vector<std::uint32_t> eye_idx;
-      for (const Eigen::Vector3i& t : em.triangles) {
-        for (int k = 0; k < 3; ++k) eye_idx.push_back(static_cast<std::uint32_t>(t[k]));
-      }
-      Eigen::Matrix3Xd en = em.normals;
-      for (Eigen::Index v = 0; v < en.cols(); ++v) {
-        const double len = en.col(v).norm();
-        en.col(v) = len > 1e-12 ? Eigen::Vector3d(en.col(v) / len) : Eigen::Vector3d::UnitZ();
-      }
-      Json ea;
-      ea["POSITION"] = b.AddFloats(ToFloats(local, scale), 3, true, kArrayBuffer);
-      ea["NORMAL"] = b.AddFloats(ToFloats(en, 1.0), 3, false, kArrayBuffer);
-      ea["COLOR_0"] = b.AddFloats(colours, 3, false, kArrayBuffer);
-      doc["meshes"].push_back(
-          {{"name", e.name},
-           {"primitives",
-            Json::array({{{"attributes", ea}, {"indices", b.AddIndices(eye_idx)}, {"material", 1}, {"mode", 4}}})}});
+      const int mesh = AddEyeMesh(in, e, b);
       eye_nodes.push_back(static_cast<int>(nodes.size()));
-      nodes.push_back({{"name", e.name},
-                       {"mesh", static_cast<int>(doc["meshes"].size()) - 1},
-                       {"translation", Vec3Json(e.centre * scale)}});
+      nodes.push_back({{"name", e.name}, {"mesh", mesh}, {"translation", Vec3Json(e.centre * in.scale)}});
       nodes[0]["children"].push_back(eye_nodes.back());
     }
   }
-  doc["nodes"] = nodes;
-  doc["scenes"] = Json::array({{{"name", "facecap"}, {"nodes", Json::array({0, 2})}}});
-  doc["scene"] = 0;
+  b->doc["nodes"] = nodes;
+  b->doc["scenes"] = Json::array({{{"name", "facecap"}, {"nodes", Json::array({0, 2})}}});
+  b->doc["scene"] = 0;
+  return eye_nodes;
+}
 
-  // Skin: inverse bind matrices (column-major): identity for head, translate(−pivot) for jaw.
+// Skin: inverse bind matrices (column-major): identity for head, translate(−pivot) for jaw.
+void AddSkin(const GlbInput& in, GltfBuilder* b) {
+  const Eigen::Vector3d pivot = in.face.rig.jaw.pivot * in.scale;
   std::vector<float> ibm(32, 0.0f);
   for (int j = 0; j < 2; ++j) {
     for (int k = 0; k < 4; ++k) ibm[static_cast<size_t>(j * 16 + k * 5)] = 1.0f;
   }
   for (int k = 0; k < 3; ++k) ibm[static_cast<size_t>(16 + 12 + k)] = static_cast<float>(-pivot[k]);
-  doc["skins"] = Json::array(
-      {{{"name", "facecap_rig"}, {"joints", {0, 1}}, {"skeleton", 0}, {"inverseBindMatrices", b.AddMat4s(ibm)}}});
+  b->doc["skins"] = Json::array(
+      {{{"name", "facecap_rig"}, {"joints", {0, 1}}, {"skeleton", 0}, {"inverseBindMatrices", b->AddMat4s(ibm)}}});
+}
 
+// The animation's length: keyframes kept and the last one's time (s).
+struct AnimationSpan {
   int keyframes = 0;
   double duration = 0.0;
-  if (performance) {
-    const Performance& p = *performance;
-    const double t0 = p.times.front();
-    std::vector<float> times;
-    std::vector<size_t> keys;  // performance keys kept (float times must stay increasing)
-    for (size_t i = 0; i < p.times.size(); ++i) {
-      const float t = static_cast<float>(p.times[i] - t0);
-      if (!times.empty() && !(t > times.back())) continue;
-      times.push_back(t);
-      keys.push_back(i);
-    }
-    keyframes = static_cast<int>(keys.size());
-    duration = times.back();
-    const int input = b.AddFloats(times, 1, true, -1);
-    const char* interp = p.interpolation == Interpolation::kStep ? "STEP" : "LINEAR";
-    Json samplers = Json::array(), channels = Json::array();
-    auto add = [&](int node, const char* path, const std::vector<float>& values, int components) {
-      samplers.push_back(
-          {{"input", input}, {"output", b.AddFloats(values, components, false, -1)}, {"interpolation", interp}});
-      channels.push_back(
-          {{"sampler", static_cast<int>(samplers.size()) - 1}, {"target", {{"node", node}, {"path", path}}}});
-    };
-    if (muscles > 0) {
-      std::vector<float> w;
-      for (size_t i : keys) {
-        for (int m = 0; m < muscles; ++m) {
-          w.push_back(static_cast<float>(p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
-        }
-      }
-      add(2, "weights", w, 1);
-    }
-    std::vector<float> jaw;
-    for (size_t i : keys) PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
-    add(1, "rotation", jaw, 4);
-    if (eyes) {
-      std::vector<float> eye;
-      for (size_t i : keys) {
-        const Eigen::VectorXd d = face.ClampDofs(p.dofs[i]);
-        PushQuat(EyeRotation(d[face.GazeYawDof()], d[face.GazePitchDof()]), &eye);
-      }
-      for (int node : eye_nodes) add(node, "rotation", eye, 4);
-    }
-    doc["animations"] = Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
-  }
+};
 
-  while (b.bin.size() % 4 != 0) b.bin.push_back(0);
-  doc["buffers"] = Json::array({{{"byteLength", b.bin.size()}}});
+// The performance as one animation: morph weights, jaw rotation and eye rotations over time.
+AnimationSpan AddAnimation(const GlbInput& in, const Performance& p, const std::vector<int>& eye_nodes,
+                           GltfBuilder* b) {
+  const FaceModel& face = in.face;
+  const int muscles = static_cast<int>(face.rig.muscles.size());
+  const double t0 = p.times.front();
+  std::vector<float> times;
+  std::vector<size_t> keys;  // performance keys kept (float times must stay increasing)
+  for (size_t i = 0; i < p.times.size(); ++i) {
+    const float t = static_cast<float>(p.times[i] - t0);
+    if (!times.empty() && !(t > times.back())) continue;
+    times.push_back(t);
+    keys.push_back(i);
+  }
+  AnimationSpan span;
+  span.keyframes = static_cast<int>(keys.size());
+  span.duration = times.back();
+  const int input = b->AddFloats(times, 1, true, -1);
+  const char* interp = p.interpolation == Interpolation::kStep ? "STEP" : "LINEAR";
+  Json samplers = Json::array(), channels = Json::array();
+  auto add = [&](int node, const char* path, const std::vector<float>& values, int components) {
+    samplers.push_back(
+        {{"input", input}, {"output", b->AddFloats(values, components, false, -1)}, {"interpolation", interp}});
+    channels.push_back(
+        {{"sampler", static_cast<int>(samplers.size()) - 1}, {"target", {{"node", node}, {"path", path}}}});
+  };
+  if (muscles > 0) {
+    std::vector<float> w;
+    for (size_t i : keys) {
+      for (int m = 0; m < muscles; ++m) {
+        w.push_back(static_cast<float>(p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
+      }
+    }
+    add(2, "weights", w, 1);
+  }
+  std::vector<float> jaw;
+  for (size_t i : keys) PushQuat(JawRotation(face, face.ClampDofs(p.dofs[i])[face.JawDof()]), &jaw);
+  add(1, "rotation", jaw, 4);
+  if (in.eyes) {
+    std::vector<float> eye;
+    for (size_t i : keys) {
+      const Eigen::VectorXd d = face.ClampDofs(p.dofs[i]);
+      PushQuat(EyeRotation(d[face.GazeYawDof()], d[face.GazePitchDof()]), &eye);
+    }
+    for (int node : eye_nodes) add(node, "rotation", eye, 4);
+  }
+  b->doc["animations"] = Json::array({{{"name", "performance"}, {"samplers", samplers}, {"channels", channels}}});
+  return span;
+}
+
+// The GLB container: the 12-byte header, the JSON chunk (the document, given its one buffer) and
+// the BIN chunk, each padded to 4 bytes.
+std::vector<std::uint8_t> PackGlb(GltfBuilder* b) {
+  Json& doc = b->doc;
+  while (b->bin.size() % 4 != 0) b->bin.push_back(0);
+  doc["buffers"] = Json::array({{{"byteLength", b->bin.size()}}});
   std::string json = doc.dump();
   while (json.size() % 4 != 0) json.push_back(' ');
 
   std::vector<std::uint8_t> out;
-  const std::uint32_t total = static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + b.bin.size());
+  const std::uint32_t total = static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + b->bin.size());
   AppendU32(&out, kGlbMagic);
   AppendU32(&out, 2);
   AppendU32(&out, total);
   AppendU32(&out, static_cast<std::uint32_t>(json.size()));
   AppendU32(&out, kChunkJson);
   out.insert(out.end(), json.begin(), json.end());
-  AppendU32(&out, static_cast<std::uint32_t>(b.bin.size()));
+  AppendU32(&out, static_cast<std::uint32_t>(b->bin.size()));
   AppendU32(&out, kChunkBin);
-  out.insert(out.end(), b.bin.begin(), b.bin.end());
+  out.insert(out.end(), b->bin.begin(), b->bin.end());
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* performance, const GltfOptions& options,
+                                   GltfSummary* summary) {
+  CheckExportable(face, performance, options);
+  const GlbInput in{face, options, face.mm_per_unit / 1000.0, options.include_eyes && face.HasGaze()};
+  GltfBuilder b;
+  Json& doc = b.doc;
+  doc["asset"] = {{"version", "2.0"}, {"generator", std::string("facecap ") + FACECAP_VERSION}};
+  doc["materials"] = Materials(face);
+  const Json face_mesh = FacePrimitiveMesh(in, &b);
+  doc["meshes"] = Json::array({face_mesh});
+  const std::vector<int> eye_nodes = AddNodes(in, &b);
+  AddSkin(in, &b);
+  AnimationSpan span;
+  if (performance) span = AddAnimation(in, *performance, eye_nodes, &b);
+  std::vector<std::uint8_t> out = PackGlb(&b);
 
   if (summary) {
-    summary->vertices = n;
+    summary->vertices = face.VertexCount();
     summary->triangles = face.TriangleCount();
-    summary->morph_targets = muscles;
+    summary->morph_targets = static_cast<int>(face.rig.muscles.size());
     summary->joints = 2;
-    summary->eyes = eyes ? static_cast<int>(face.rig.eyes.size()) : 0;
-    summary->keyframes = keyframes;
-    summary->duration_s = duration;
+    summary->eyes = in.eyes ? static_cast<int>(face.rig.eyes.size()) : 0;
+    summary->keyframes = span.keyframes;
+    summary->duration_s = span.duration;
     summary->bytes = out.size();
   }
   return out;

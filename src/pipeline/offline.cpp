@@ -246,93 +246,124 @@ Json ProcessSummary::ToJson() const {
 
 namespace {
 
-ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::filesystem::path& out_dir,
-                             const ProcessOptions& options) {
-  const LoadedFace loaded = LoadFace(options.face);
-  const FaceModel& face = loaded.face;
+// The rig's calibration, refused when made for images of another size than the take's.
+StereoRig LoadRigFor(const TakeInfo& take) {
   const std::filesystem::path& calib = take.calibration;
-  const StereoRig rig = StereoRig::Load(calib);
+  StereoRig rig = StereoRig::Load(calib);
   if (rig.left.width != take.width || rig.left.height != take.height) {
     throw InputError(calib.string() + ": calibrated for " + std::to_string(rig.left.width) + "x" +
                      std::to_string(rig.left.height) + " images but " + take.name + " has " +
                      std::to_string(take.width) + "x" + std::to_string(take.height) +
                      " (a calibration from another rig?)");
   }
-  const MarkerTemplate templ =
-      options.marker_template.empty() ? TemplateForFace(face) : MarkerTemplate::Load(options.marker_template);
-  const ColourPredicate predicate =
-      options.predicate.empty() ? ColourPredicate::DefaultBlue() : ColourPredicate::Load(options.predicate);
-  PipelineOptions po = options.pipeline;
-  po.fps = take.fps;
-  Pipeline pipeline(&loaded, rig, predicate, templ, po);
+  return rig;
+}
 
-  // The performer: a file, or fitted from a first pass over the session (its tracked goals). A
-  // session that cannot calibrate (too short, a marker never found) is processed without one and
-  // the summary says why: the user's take is processed either way.
-  PerformerModel performer;
-  std::string performer_from = "none";
+// What a pipeline over the take is made of (each owned by ProcessFrames).
+struct Setup {
+  const LoadedFace& loaded;
+  const StereoRig& rig;
+  const ColourPredicate& predicate;
+  const MarkerTemplate& templ;
+  const PipelineOptions& po;
+};
+
+// The performer model the take is solved with, and where it came from (for the summary).
+struct ChosenPerformer {
+  PerformerModel model;
+  std::string from = "none";
+};
+
+// The first pass over the take: the goals of every frame `first` tracks, for fitting the performer.
+TakeGoals CollectGoals(FrameFeed& feed, Pipeline& first, const ProcessOptions& options) {
+  TakeGoals goals;
+  StereoFrame frame;
+  std::size_t skipped = 0, i = 0;
+  feed.Rewind();
+  while (feed.Next(&frame, &skipped)) {
+    ++i;
+    const FrameRecord r = first.Process(frame);
+    if (options.progress && feed.size() > 0) options.progress(std::min(i, feed.size()), 2 * feed.size());
+    if (r.goals.cols() == 0) continue;
+    goals.goals.push_back(r.goals);
+    goals.valid.push_back(r.Found());
+  }
+  return goals;
+}
+
+// The performer: a file, or fitted from a first pass over the session (its tracked goals). A
+// session that cannot calibrate (too short, a marker never found) is processed without one and
+// the summary says why: the user's take is processed either way.
+ChosenPerformer ChoosePerformer(FrameFeed& feed, const TakeInfo& take, const ProcessOptions& options,
+                                const Setup& setup, const Pipeline& pipeline) {
+  ChosenPerformer performer;
   if (!options.performer_file.empty()) {
-    performer = PerformerModel::Load(options.performer_file);
-    performer.CheckFor(face, pipeline.ik_solver().bindings(), options.performer_file.string());
-    performer_from = options.performer_file.string();
+    performer.model = PerformerModel::Load(options.performer_file);
+    performer.model.CheckFor(setup.loaded.face, pipeline.ik_solver().bindings(), options.performer_file.string());
+    performer.from = options.performer_file.string();
   } else if (options.calibrate) {
-    Pipeline first(&loaded, rig, predicate, templ, po);
-    TakeGoals goals;
-    StereoFrame frame;
-    std::size_t skipped = 0, i = 0;
-    feed.Rewind();
-    while (feed.Next(&frame, &skipped)) {
-      ++i;
-      const FrameRecord r = first.Process(frame);
-      if (options.progress && feed.size() > 0) options.progress(std::min(i, feed.size()), 2 * feed.size());
-      if (r.goals.cols() == 0) continue;
-      goals.goals.push_back(r.goals);
-      goals.valid.push_back(r.Found());
-    }
+    Pipeline first(&setup.loaded, setup.rig, setup.predicate, setup.templ, setup.po);
+    const TakeGoals goals = CollectGoals(feed, first, options);
     try {
       PerformerFitOptions fit = options.performer_fit;
-      if (fit.presets == nullptr) fit.presets = &loaded.presets;
-      performer = FitPerformer(first.ik_solver(), goals, po.ik, fit, take.name);
-      performer_from = "fitted from the session";
+      if (fit.presets == nullptr) fit.presets = &setup.loaded.presets;
+      performer.model = FitPerformer(first.ik_solver(), goals, setup.po.ik, fit, take.name);
+      performer.from = "fitted from the session";
     } catch (const InputError& e) {
-      performer_from = std::string("none (not calibrated: ") + e.what() + ")";
+      performer.from = std::string("none (not calibrated: ") + e.what() + ")";
     }
   }
-  pipeline.SetPerformer(performer);
-  const bool two_passes = options.performer_file.empty() && options.calibrate;
-  const std::size_t progress_done = two_passes ? feed.size() : 0, progress_total = (two_passes ? 2 : 1) * feed.size();
+  return performer;
+}
 
+void CreateOutputFolder(const std::filesystem::path& out_dir) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+}
 
-  const int n = templ.size();
-  PerformanceWriter writer(face, templ, po.fps);
+// The face's own markers (the forward model alone, not the performer's correction): the avatar.
+Eigen::Matrix3Xd FaceMarkers(const FaceModel& face, const FaceDeformer& deformer, const Eigen::VectorXd& dofs) {
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(face.rig.markers.size()));
+  for (std::size_t j = 0; j < face.rig.markers.size(); ++j) {
+    out.col(static_cast<Eigen::Index>(j)) = deformer.DeformVertex(dofs, face.rig.markers[j].vertex);
+  }
+  return out;
+}
 
-  Truth truth;
-  ProcessSummary s;
-  s.performer = performer.SummaryJson(performer_from);
+// What the frames of the take are scored with: the face, its pipeline, the truth (if any).
+struct ScoreContext {
+  const LoadedFace& loaded;
+  const Pipeline& pipeline;
+  const MarkerTemplate& templ;
+  const Truth& truth;
+  bool has_truth;
+  std::vector<Dof> dof_info;
+  Eigen::Matrix3Xd solver_neutral;  // FaceMarkers at the face's neutral DOFs
+  int n;                            // markers
+  double fps;
+};
+
+// The running counts and sums over the frames of the take that the summary is made of.
+struct Scores {
+  explicit Scores(int n)
+      : own_se(static_cast<size_t>(n), 0.0),
+        own_raw_se(static_cast<size_t>(n), 0.0),
+        own_n(static_cast<size_t>(n), 0),
+        own_found(static_cast<size_t>(n), 0) {}
+
+  std::size_t frames = 0;
   std::vector<Eigen::VectorXd> solved_dofs;
   double solved_se = 0.0;
   long solved_n = 0;
-  // The face's own markers (the forward model alone, not the performer's correction): the avatar.
-  auto face_markers = [&](const Eigen::VectorXd& dofs) {
-    Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(face.rig.markers.size()));
-    for (std::size_t j = 0; j < face.rig.markers.size(); ++j) {
-      out.col(static_cast<Eigen::Index>(j)) = pipeline.deformer().DeformVertex(dofs, face.rig.markers[j].vertex);
-    }
-    return out;
-  };
-  const Eigen::Matrix3Xd solver_neutral = face_markers(face.NeutralDofs());
-  s.has_truth = !take.truth_dir.empty() && LoadTruth(take.truth_dir, face, &truth);
   double marker_se = 0.0, raw_se = 0.0, dof_se = 0.0, mesh_se = 0.0;
   long marker_n = 0, dof_n = 0, mesh_n = 0, found_total = 0, findable_n = 0, findable_found = 0;
-  std::vector<double> own_se(static_cast<size_t>(n), 0.0), own_raw_se(static_cast<size_t>(n), 0.0);
-  std::vector<long> own_n(static_cast<size_t>(n), 0), own_found(static_cast<size_t>(n), 0);
+  std::vector<double> own_se, own_raw_se;
+  std::vector<long> own_n, own_found;
   std::vector<Eigen::Matrix3Xd> neutral_head;
-  const std::vector<Dof> dof_info = face.Dofs();
   Eigen::Matrix3Xd p_true, p_solved;
-  int apex_correct = 0;
+  int apex_frames = 0, apex_correct = 0;
+  long label_swaps = 0;
   std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> head_poses;  // solved, true
   // Still stretches (truth DOFs unchanged for ≥ 0.5 s after the neutral): the filtered
   // head-frame markers, from 0.25 s into the stretch on (the filter settles after a movement).
@@ -342,159 +373,246 @@ ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::f
   int still_age = 0;
   double still_se = 0.0;
   long still_n = 0;
-  auto close_stretch = [&]() {
-    if (static_cast<double>(still.size()) >= 0.25 * po.fps) {
-      for (int j = 0; j < n; ++j) {
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        int k = 0;
-        for (size_t t = 0; t < still.size(); ++t) {
-          if (still_found[t][j]) mean += still[t].col(j), ++k;
-        }
-        if (k < 2) continue;
-        mean /= k;
-        for (size_t t = 0; t < still.size(); ++t) {
-          if (still_found[t][j]) still_se += (still[t].col(j) - mean).squaredNorm(), ++still_n;
-        }
+};
+
+// Ends the current still stretch, adding its markers' spread to the static jitter when it is long enough.
+void CloseStretch(int n, double fps, Scores* sc) {
+  if (static_cast<double>(sc->still.size()) >= 0.25 * fps) {
+    for (int j = 0; j < n; ++j) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      int k = 0;
+      for (size_t t = 0; t < sc->still.size(); ++t) {
+        if (sc->still_found[t][j]) mean += sc->still[t].col(j), ++k;
+      }
+      if (k < 2) continue;
+      mean /= k;
+      for (size_t t = 0; t < sc->still.size(); ++t) {
+        if (sc->still_found[t][j]) sc->still_se += (sc->still[t].col(j) - mean).squaredNorm(), ++sc->still_n;
       }
     }
-    still.clear();
-    still_found.clear();
-  };
+  }
+  sc->still.clear();
+  sc->still_found.clear();
+}
 
-  const auto start = std::chrono::steady_clock::now();
+// Counts the frame's found markers: of all, and of those the truth says can be found.
+void CountFound(const FrameRecord& r, long f, const ScoreContext& ctx, Scores* sc) {
+  const auto fv = ctx.truth.findable.find(f);
+  for (int j = 0; j < ctx.n; ++j) {
+    const bool found = r.tracking && !r.lost[j];
+    sc->found_total += found;
+    sc->own_found[j] += found;
+    if (fv != ctx.truth.findable.end() && fv->second[static_cast<size_t>(j)]) {
+      ++sc->findable_n;
+      sc->findable_found += found;
+    }
+  }
+}
+
+// The frame's tracked markers (filtered and raw) against the true world markers.
+void ScoreMarkers(const FrameRecord& r, const Eigen::Matrix3Xd& true_world, int n, Scores* sc) {
+  for (int j = 0; j < n; ++j) {
+    if (r.lost[j] || !true_world.col(j).allFinite()) continue;
+    const double own = (r.world_mm.col(j) - true_world.col(j)).squaredNorm();
+    const double raw = (r.tracking_result.world.col(j) - true_world.col(j)).squaredNorm();
+    sc->marker_se += own;
+    sc->raw_se += raw;
+    ++sc->marker_n;
+    sc->own_se[j] += own;
+    sc->own_raw_se[j] += raw;
+    ++sc->own_n[j];
+    // A label swap: the marker reported as j sits on another marker's true position.
+    for (int k = 0; k < n; ++k) {
+      if (k != j && true_world.col(k).allFinite() &&
+          (r.world_mm.col(j) - true_world.col(k)).squaredNorm() < std::min(own, 25.0)) {
+        ++sc->label_swaps;
+        break;
+      }
+    }
+  }
+}
+
+// Extends the current still stretch with the frame when its true DOFs are the stretch's, else
+// closes it and starts the next.
+void TrackStillStretch(const FrameRecord& r, const Eigen::VectorXd& true_dofs, const ScoreContext& ctx, Scores* sc) {
+  if (sc->still_dofs.size() == true_dofs.size() && (true_dofs - sc->still_dofs).cwiseAbs().maxCoeff() < 1e-12) {
+    if (++sc->still_age > 0.25 * ctx.fps && r.head_mm.allFinite()) {
+      sc->still.push_back(r.head_mm);
+      std::vector<bool> found(static_cast<size_t>(ctx.n));
+      for (int j = 0; j < ctx.n; ++j) found[j] = !r.lost[j];
+      sc->still_found.push_back(found);
+    }
+  } else {
+    CloseStretch(ctx.n, ctx.fps, sc);
+    sc->still_dofs = true_dofs;
+    sc->still_age = 0;
+  }
+}
+
+// A solved frame against its true DOFs: the still stretches, the DOF, solved-marker and mesh
+// errors, and the apex frames' expressions.
+void ScoreSolved(const FrameRecord& r, long f, const Eigen::VectorXd& true_dofs, const ScoreContext& ctx, Scores* sc) {
+  const FaceModel& face = ctx.loaded.face;
+  const ExpressionPresets& presets = ctx.loaded.presets;
+  TrackStillStretch(r, true_dofs, ctx, sc);
+  for (int k = 0; k <= face.JawDof(); ++k) {
+    sc->dof_se += std::pow((r.dofs[k] - true_dofs[k]) / std::max(ctx.dof_info[k].max - ctx.dof_info[k].min, 1e-12), 2);
+    ++sc->dof_n;
+  }
+  // The solved face's marker motion against the performer's true marker motion.
+  const auto th = ctx.truth.head.find(f), th0 = ctx.truth.head.begin();
+  if (th != ctx.truth.head.end()) {
+    const Eigen::Matrix3Xd solved = FaceMarkers(face, ctx.pipeline.deformer(), r.dofs);
+    for (int j = 0; j < ctx.n; ++j) {
+      const Eigen::Vector3d performed = th->second.col(j) - th0->second.col(j);
+      const Eigen::Vector3d made = (solved.col(j) - ctx.solver_neutral.col(j)) * face.mm_per_unit;
+      if (performed.allFinite()) sc->solved_se += (made - performed).squaredNorm(), ++sc->solved_n;
+    }
+  }
+  ctx.pipeline.deformer().Deform(true_dofs, &sc->p_true);
+  ctx.pipeline.deformer().Deform(r.dofs, &sc->p_solved);
+  sc->mesh_se += (sc->p_true - sc->p_solved).colwise().squaredNorm().sum();
+  sc->mesh_n += sc->p_true.cols();
+  // Apex frames: the truth sits exactly on a preset other than neutral.
+  for (size_t p = 0; p < presets.names.size(); ++p) {
+    if (presets.names[p] == "neutral") continue;
+    if ((true_dofs - presets.dofs[p]).cwiseAbs().maxCoeff() < 1e-9) {
+      ++sc->apex_frames;
+      sc->apex_correct += r.expression.nearest == static_cast<int>(p);
+    }
+  }
+}
+
+// A tracked frame against the truth: its markers, its head pose and, once solved, its DOFs.
+void ScoreAgainstTruth(const FrameRecord& r, long f, const ScoreContext& ctx, Scores* sc) {
+  const auto tw = ctx.truth.world.find(f);
+  if (tw != ctx.truth.world.end()) ScoreMarkers(r, tw->second, ctx.n, sc);
+  const auto tp = ctx.truth.world_from_head.find(f);
+  if (r.neutral_ready && tp != ctx.truth.world_from_head.end()) {
+    sc->head_poses.emplace_back(r.head_from_world.inverse(), tp->second);
+  }
+  const auto td = ctx.truth.dofs.find(f);
+  if (r.neutral_ready && td != ctx.truth.dofs.end()) ScoreSolved(r, f, td->second, ctx, sc);
+}
+
+// The pass that makes the outputs: every frame of the feed through `pipeline`, into `writer` and
+// the scores. Gives the number of unreadable frames skipped.
+std::size_t RunPass(FrameFeed& feed, Pipeline& pipeline, const ProcessOptions& options, const ScoreContext& ctx,
+                    PerformanceWriter* writer, Scores* sc) {
+  // After a first pass (the performer fitted from the take), the progress goes on from its end.
+  const bool two_passes = options.performer_file.empty() && options.calibrate;
+  const std::size_t progress_done = two_passes ? feed.size() : 0, progress_total = (two_passes ? 2 : 1) * feed.size();
   StereoFrame frame;
   std::size_t skipped = 0, i = 0;
   feed.Rewind();
   while (feed.Next(&frame, &skipped)) {
     const FrameRecord r = pipeline.Process(frame);
-    ++s.frames;
+    ++sc->frames;
     const long f = static_cast<long>(frame.sequence);
-    const auto fv = truth.findable.find(f);
-    for (int j = 0; j < n; ++j) {
-      const bool found = r.tracking && !r.lost[j];
-      found_total += found;
-      own_found[j] += found;
-      if (fv != truth.findable.end() && fv->second[static_cast<size_t>(j)]) {
-        ++findable_n;
-        findable_found += found;
-      }
-    }
-    writer.Add(f, r);
-    if (r.neutral_ready) solved_dofs.push_back(r.dofs);
+    CountFound(r, f, ctx, sc);
+    writer->Add(f, r);
+    if (r.neutral_ready) sc->solved_dofs.push_back(r.dofs);
     if (r.neutral_ready && options.on_dofs) options.on_dofs(r.time_s, r.dofs, r.head_from_world.inverse());
-    if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) neutral_head.push_back(r.head_mm);
-    if (s.has_truth && r.tracking) {
-      const auto tw = truth.world.find(f);
-      if (tw != truth.world.end()) {
-        for (int j = 0; j < n; ++j) {
-          if (r.lost[j] || !tw->second.col(j).allFinite()) continue;
-          const double own = (r.world_mm.col(j) - tw->second.col(j)).squaredNorm();
-          const double raw = (r.tracking_result.world.col(j) - tw->second.col(j)).squaredNorm();
-          marker_se += own;
-          raw_se += raw;
-          ++marker_n;
-          own_se[j] += own;
-          own_raw_se[j] += raw;
-          ++own_n[j];
-          // A label swap: the marker reported as j sits on another marker's true position.
-          for (int k = 0; k < n; ++k) {
-            if (k != j && tw->second.col(k).allFinite() &&
-                (r.world_mm.col(j) - tw->second.col(k)).squaredNorm() < std::min(own, 25.0)) {
-              ++s.label_swaps;
-              break;
-            }
-          }
-        }
-      }
-      const auto tp = truth.world_from_head.find(f);
-      if (r.neutral_ready && tp != truth.world_from_head.end()) {
-        head_poses.emplace_back(r.head_from_world.inverse(), tp->second);
-      }
-      const auto td = truth.dofs.find(f);
-      if (r.neutral_ready && td != truth.dofs.end()) {
-        if (still_dofs.size() == td->second.size() && (td->second - still_dofs).cwiseAbs().maxCoeff() < 1e-12) {
-          if (++still_age > 0.25 * po.fps && r.head_mm.allFinite()) {
-            still.push_back(r.head_mm);
-            std::vector<bool> found(static_cast<size_t>(n));
-            for (int j = 0; j < n; ++j) found[j] = !r.lost[j];
-            still_found.push_back(found);
-          }
-        } else {
-          close_stretch();
-          still_dofs = td->second;
-          still_age = 0;
-        }
-        for (int k = 0; k <= face.JawDof(); ++k) {
-          dof_se += std::pow((r.dofs[k] - td->second[k]) / std::max(dof_info[k].max - dof_info[k].min, 1e-12), 2);
-          ++dof_n;
-        }
-        // The solved face's marker motion against the performer's true marker motion.
-        const auto th = truth.head.find(f), th0 = truth.head.begin();
-        if (th != truth.head.end()) {
-          const Eigen::Matrix3Xd solved = face_markers(r.dofs);
-          for (int j = 0; j < n; ++j) {
-            const Eigen::Vector3d performed = th->second.col(j) - th0->second.col(j);
-            const Eigen::Vector3d made = (solved.col(j) - solver_neutral.col(j)) * face.mm_per_unit;
-            if (performed.allFinite()) solved_se += (made - performed).squaredNorm(), ++solved_n;
-          }
-        }
-        pipeline.deformer().Deform(td->second, &p_true);
-        pipeline.deformer().Deform(r.dofs, &p_solved);
-        mesh_se += (p_true - p_solved).colwise().squaredNorm().sum();
-        mesh_n += p_true.cols();
-        // Apex frames: the truth sits exactly on a preset other than neutral.
-        for (size_t p = 0; p < loaded.presets.names.size(); ++p) {
-          if (loaded.presets.names[p] == "neutral") continue;
-          if ((td->second - loaded.presets.dofs[p]).cwiseAbs().maxCoeff() < 1e-9) {
-            ++s.apex_frames;
-            apex_correct += r.expression.nearest == static_cast<int>(p);
-          }
-        }
-      }
-    }
+    if (!r.neutral_ready && r.tracking && r.head_mm.allFinite()) sc->neutral_head.push_back(r.head_mm);
+    if (ctx.has_truth && r.tracking) ScoreAgainstTruth(r, f, ctx, sc);
     ++i;
     if (options.progress && feed.size() > 0) options.progress(progress_done + std::min(i, feed.size()), progress_total);
   }
-  s.corrupt_frames = skipped;
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  s.fps = seconds > 0.0 ? s.frames / seconds : 0.0;
-  s.tracked_fraction = s.frames ? static_cast<double>(found_total) / (static_cast<double>(s.frames) * n) : 0.0;
-  s.ik_residual_mm_median = Quantile(writer.ik_residuals_mm(), 0.5);
-  s.pinned = CountPinned(face, solved_dofs);
-  s.solved_marker_rmse_mm = solved_n ? std::sqrt(solved_se / solved_n) : 0.0;
-  if (s.has_truth) {
-    s.findable_tracked_fraction =
-        findable_n ? static_cast<double>(findable_found) / static_cast<double>(findable_n) : -1.0;
-    s.marker_rmse_mm = marker_n ? std::sqrt(marker_se / marker_n) : 0.0;
-    s.raw_marker_rmse_mm = marker_n ? std::sqrt(raw_se / marker_n) : 0.0;
-    for (int j = 0; j < n; ++j) {
-      ProcessSummary::MarkerError m;
-      m.name = templ.markers[j].name;
-      m.rmse_mm = own_n[j] ? std::sqrt(own_se[j] / own_n[j]) : 0.0;
-      m.raw_rmse_mm = own_n[j] ? std::sqrt(own_raw_se[j] / own_n[j]) : 0.0;
-      m.found = s.frames ? static_cast<double>(own_found[j]) / static_cast<double>(s.frames) : 0.0;
-      s.markers.push_back(m);
-    }
-    s.dof_rmse = dof_n ? std::sqrt(dof_se / dof_n) : 0.0;
-    s.mesh_rmse_mm = mesh_n ? std::sqrt(mesh_se / mesh_n) * face.mm_per_unit : 0.0;
-    s.expression_accuracy = s.apex_frames ? static_cast<double>(apex_correct) / s.apex_frames : 0.0;
-    HeadPoseError(head_poses, &s.head_rotation_deg, &s.head_position_mm);
+  return skipped;
+}
+
+// The summary's errors against the truth, from the scores.
+void SummariseTruth(const Scores& sc, const ScoreContext& ctx, ProcessSummary* s) {
+  s->findable_tracked_fraction =
+      sc.findable_n ? static_cast<double>(sc.findable_found) / static_cast<double>(sc.findable_n) : -1.0;
+  s->marker_rmse_mm = sc.marker_n ? std::sqrt(sc.marker_se / sc.marker_n) : 0.0;
+  s->raw_marker_rmse_mm = sc.marker_n ? std::sqrt(sc.raw_se / sc.marker_n) : 0.0;
+  for (int j = 0; j < ctx.n; ++j) {
+    ProcessSummary::MarkerError m;
+    m.name = ctx.templ.markers[j].name;
+    m.rmse_mm = sc.own_n[j] ? std::sqrt(sc.own_se[j] / sc.own_n[j]) : 0.0;
+    m.raw_rmse_mm = sc.own_n[j] ? std::sqrt(sc.own_raw_se[j] / sc.own_n[j]) : 0.0;
+    m.found = s->frames ? static_cast<double>(sc.own_found[j]) / static_cast<double>(s->frames) : 0.0;
+    s->markers.push_back(m);
   }
-  close_stretch();
-  if (s.has_truth && still_n > 0) s.static_jitter_mm = std::sqrt(still_se / still_n);
+  s->dof_rmse = sc.dof_n ? std::sqrt(sc.dof_se / sc.dof_n) : 0.0;
+  s->mesh_rmse_mm = sc.mesh_n ? std::sqrt(sc.mesh_se / sc.mesh_n) * ctx.loaded.face.mm_per_unit : 0.0;
+  s->expression_accuracy = s->apex_frames ? static_cast<double>(sc.apex_correct) / s->apex_frames : 0.0;
+  HeadPoseError(sc.head_poses, &s->head_rotation_deg, &s->head_position_mm);
+}
+
+// The summary's figures from the scores of a pass that took `seconds` (its last still stretch
+// closed).
+void Summarise(const Scores& sc, const ScoreContext& ctx, const std::vector<double>& ik_residuals_mm, double seconds,
+               ProcessSummary* s) {
+  const int n = ctx.n;
+  s->frames = sc.frames;
+  s->apex_frames = sc.apex_frames;
+  s->label_swaps = sc.label_swaps;
+  s->fps = seconds > 0.0 ? s->frames / seconds : 0.0;
+  s->tracked_fraction = s->frames ? static_cast<double>(sc.found_total) / (static_cast<double>(s->frames) * n) : 0.0;
+  s->ik_residual_mm_median = Quantile(ik_residuals_mm, 0.5);
+  s->pinned = CountPinned(ctx.loaded.face, sc.solved_dofs);
+  s->solved_marker_rmse_mm = sc.solved_n ? std::sqrt(sc.solved_se / sc.solved_n) : 0.0;
+  if (s->has_truth) SummariseTruth(sc, ctx, s);
+  if (s->has_truth && sc.still_n > 0) s->static_jitter_mm = std::sqrt(sc.still_se / sc.still_n);
   // Raw jitter: RMS deviation of the (unfiltered) head-frame markers from their mean over the
   // neutral capture.
-  if (neutral_head.size() > 2) {
+  if (sc.neutral_head.size() > 2) {
     Eigen::Matrix3Xd mean = Eigen::Matrix3Xd::Zero(3, n);
-    for (const auto& m : neutral_head) mean += m;
-    mean /= static_cast<double>(neutral_head.size());
+    for (const auto& m : sc.neutral_head) mean += m;
+    mean /= static_cast<double>(sc.neutral_head.size());
     double se = 0.0;
-    for (const auto& m : neutral_head) se += (m - mean).colwise().squaredNorm().sum();
-    s.neutral_jitter_mm = std::sqrt(se / (static_cast<double>(neutral_head.size()) * n));
+    for (const auto& m : sc.neutral_head) se += (m - mean).colwise().squaredNorm().sum();
+    s->neutral_jitter_mm = std::sqrt(se / (static_cast<double>(sc.neutral_head.size()) * n));
   }
+}
+
+ProcessSummary ProcessFrames(FrameFeed& feed, const TakeInfo& take, const std::filesystem::path& out_dir,
+                             const ProcessOptions& options) {
+  const LoadedFace loaded = LoadFace(options.face);
+  const FaceModel& face = loaded.face;
+  const StereoRig rig = LoadRigFor(take);
+  const MarkerTemplate templ =
+      options.marker_template.empty() ? TemplateForFace(face) : MarkerTemplate::Load(options.marker_template);
+  const ColourPredicate predicate =
+      options.predicate.empty() ? ColourPredicate::DefaultBlue() : ColourPredicate::Load(options.predicate);
+  PipelineOptions po = options.pipeline;
+  po.fps = take.fps;
+  Pipeline pipeline(&loaded, rig, predicate, templ, po);
+  const ChosenPerformer performer =
+      ChoosePerformer(feed, take, options, Setup{loaded, rig, predicate, templ, po}, pipeline);
+  pipeline.SetPerformer(performer.model);
+
+  CreateOutputFolder(out_dir);
+
+  const int n = templ.size();
+  PerformanceWriter writer(face, templ, po.fps);
+
+  Truth truth;
+  ProcessSummary s;
+  s.performer = performer.model.SummaryJson(performer.from);
+  s.has_truth = !take.truth_dir.empty() && LoadTruth(take.truth_dir, face, &truth);
+  const ScoreContext ctx{loaded,
+                         pipeline,
+                         templ,
+                         truth,
+                         s.has_truth,
+                         face.Dofs(),
+                         FaceMarkers(face, pipeline.deformer(), face.NeutralDofs()),
+                         n,
+                         po.fps};
+  Scores scores(n);
+
+  const auto start = std::chrono::steady_clock::now();
+  s.corrupt_frames = RunPass(feed, pipeline, options, ctx, &writer, &scores);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  CloseStretch(n, po.fps, &scores);  // the take's last still stretch
+  Summarise(scores, ctx, writer.ik_residuals_mm(), seconds, &s);
+
   writer.Write(out_dir, pipeline);
-  if (!performer.empty() && options.performer_file.empty())
-    performer.Save(out_dir / "performer.json", face.mm_per_unit);
+  if (!performer.model.empty() && options.performer_file.empty())
+    performer.model.Save(out_dir / "performer.json", face.mm_per_unit);
   WriteFileAtomic(out_dir / "summary.json", s.ToJson().dump(2) + "\n");
   return s;
 }

@@ -151,73 +151,67 @@ double ByteMedian(const std::vector<RingSample>& ring, int k) {
   return 255;
 }
 
-Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask, const PixelRect& mask_rect,
-              bool weighted, ChromaSampling sampling) {
-  Blob b;
-  b.area = s.area;
-  b.bbox = s.box;
-  auto in_mask = [&](int x, int y) {
-    return x >= mask_rect.x0 && x < mask_rect.x1 && y >= mask_rect.y0 && y < mask_rect.y1 &&
-           (*mask)[static_cast<size_t>(y - mask_rect.y0) * mask_rect.width() + (x - mask_rect.x0)] != 0;
-  };
-  auto grown = [&](int g) {
-    return PixelRect{s.box.x0 - g, s.box.y0 - g, s.box.x1 + g, s.box.y1 + g}.Clipped(image.width, image.height);
-  };
-  auto binary = [&]() {
-    double n = 0.0, sx = 0.0, sy = 0.0;
-    for (int y = s.box.y0; y < s.box.y1; ++y) {
-      for (int x = s.box.x0; x < s.box.x1; ++x) {
-        if (!in_mask(x, y)) continue;
-        n += 1.0;
-        sx += x + 0.5;
-        sy += y + 0.5;
-      }
+// The centroid of the component's mask pixels alone (the box's centre for an empty mask).
+Blob BinaryCentroid(const Stats& s, const std::vector<std::uint8_t>* mask, const PixelRect& mask_rect, Blob b) {
+  double n = 0.0, sx = 0.0, sy = 0.0;
+  for (int y = std::max(s.box.y0, mask_rect.y0); y < std::min(s.box.y1, mask_rect.y1); ++y) {
+    for (int x = std::max(s.box.x0, mask_rect.x0); x < std::min(s.box.x1, mask_rect.x1); ++x) {
+      if ((*mask)[static_cast<size_t>(y - mask_rect.y0) * mask_rect.width() + (x - mask_rect.x0)] == 0) continue;
+      n += 1.0;
+      sx += x + 0.5;
+      sy += y + 0.5;
     }
-    b.x = n > 0.0 ? sx / n : 0.5 * (s.box.x0 + s.box.x1);
-    b.y = n > 0.0 ? sy / n : 0.5 * (s.box.y0 + s.box.y1);
-    b.weight = n;
-    return b;
-  };
-  if (!weighted) return binary();
+  }
+  b.x = n > 0.0 ? sx / n : 0.5 * (s.box.x0 + s.box.x1);
+  b.y = n > 0.0 ? sy / n : 0.5 * (s.box.y0 + s.box.y1);
+  b.weight = n;
+  return b;
+}
 
-  // Chebyshev distance from the component's mask over the box grown by 5 px, capped at 3 (the
-  // ring is everything 3 px or more away).
-  const PixelRect outer = grown(5);
-  const int ow = outer.width(), oh = outer.height();
+// The window the weighted centroid works in: the component's box grown by 5 px, with the
+// detector's mask over it (0 outside the mask's rect) and each pixel's Chebyshev distance from
+// the component's mask pixels, capped at 3 (the background ring is everything 3 px or more
+// away). Its arrays are thread-local buffers, valid until the thread's next MakeWindow.
+struct CentroidWindow {
+  PixelRect outer;
+  int ow = 0, oh = 0;
+  const std::uint8_t* win = nullptr;
+  const std::uint8_t* dist = nullptr;
+  bool InMask(int x, int y) const {
+    return x >= outer.x0 && x < outer.x1 && y >= outer.y0 && y < outer.y1 &&
+           win[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)] != 0;
+  }
+  int Dist(int x, int y) const { return dist[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)]; }
+};
+
+CentroidWindow MakeWindow(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask,
+                          const PixelRect& mask_rect) {
+  CentroidWindow w;
+  w.outer = PixelRect{s.box.x0 - 5, s.box.y0 - 5, s.box.x1 + 5, s.box.y1 + 5}.Clipped(image.width, image.height);
+  const PixelRect& outer = w.outer;
+  const int ow = w.ow = outer.width(), oh = w.oh = outer.height();
   thread_local std::vector<std::uint8_t> dist, win, horizontal;
-  thread_local std::vector<RingSample> ring;
-  // The interior's luma, for the coverage of decoded frames (ChromaSampling::kHalfBoth) only.
-  thread_local std::vector<std::uint8_t> interior_luma;
-  interior_luma.clear();
-  const bool packed = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy;
-  const bool by_luma = packed && sampling == ChromaSampling::kHalfBoth;
-  thread_local std::vector<char> use;
-  // The detector's mask over `outer` (0 outside its rect), read many times below.
   win.assign(static_cast<size_t>(ow) * oh, 0);
   // Raw pointers into the thread-local buffers, so the loops below index plain arrays rather than
   // reload each vector (byte stores may alias its internals) through the thread-local address.
   std::uint8_t* const winp = win.data();
   for (int y = std::max(outer.y0, mask_rect.y0); y < std::min(outer.y1, mask_rect.y1); ++y) {
     const std::uint8_t* m = mask->data() + static_cast<size_t>(y - mask_rect.y0) * mask_rect.width();
-    std::uint8_t* w = winp + static_cast<size_t>(y - outer.y0) * ow;
+    std::uint8_t* row = winp + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = std::max(outer.x0, mask_rect.x0); x < std::min(outer.x1, mask_rect.x1); ++x) {
-      w[x - outer.x0] = m[x - mask_rect.x0] != 0;
+      row[x - outer.x0] = m[x - mask_rect.x0] != 0;
     }
   }
-  auto win_at = [&](int x, int y) {
-    return x >= outer.x0 && x < outer.x1 && y >= outer.y0 && y < outer.y1 &&
-           winp[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)] != 0;
-  };
   // Separable Chebyshev distance from the mask pixels inside the component's box: per row the
   // horizontal distance to the nearest seed (|dx| ≤ 2, else 3), then d = min over |dy| ≤ 2 of
   // max(|dy|, horizontal).
   horizontal.assign(static_cast<size_t>(ow) * oh, 3);
   std::uint8_t* const horizontalp = horizontal.data();
   for (int y = s.box.y0; y < s.box.y1; ++y) {
-    const std::uint8_t* w = winp + static_cast<size_t>(y - outer.y0) * ow;
+    const std::uint8_t* row = winp + static_cast<size_t>(y - outer.y0) * ow;
     std::uint8_t* h = horizontalp + static_cast<size_t>(y - outer.y0) * ow;
     for (int x = s.box.x0; x < s.box.x1; ++x) {
-      if (!w[x - outer.x0]) continue;
+      if (!row[x - outer.x0]) continue;
       for (int xx = std::max(outer.x0, x - 2); xx < std::min(outer.x1, x + 3); ++xx) {
         std::uint8_t& d = h[xx - outer.x0];
         d = std::min<std::uint8_t>(d, static_cast<std::uint8_t>(std::abs(xx - x)));
@@ -234,31 +228,38 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
       for (int i = 0; i < ow; ++i) d[i] = std::min(d[i], std::max(dy, h[i]));
     }
   }
-  auto dist_at = [&](int x, int y) { return distp[static_cast<size_t>(y - outer.y0) * ow + (x - outer.x0)]; };
+  w.win = winp;
+  w.dist = distp;
+  return w;
+}
 
-  // The sticker's colour: the interior (mask pixels whose 4-neighbours are all in the mask).
-  Eigen::Vector3d sticker = Eigen::Vector3d::Zero();
+// The sticker's mean colour over the interior (mask pixels whose 4-neighbours are all in the
+// mask) into `sticker`, returning how many pixels it has; the background ring's pixels into
+// `ring`; the interior's lumas into `interior_luma` when it is given.
+int GatherInteriorAndRing(const Image& image, const CentroidWindow& w, Eigen::Vector3d* sticker,
+                          std::vector<RingSample>* ring, std::vector<std::uint8_t>* interior_luma) {
+  *sticker = Eigen::Vector3d::Zero();
   int n_sticker = 0;
-  ring.clear();
-  for (int y = outer.y0; y < outer.y1; ++y) {
+  ring->clear();
+  for (int y = w.outer.y0; y < w.outer.y1; ++y) {
     const std::uint8_t* row = image.row(y);
-    const std::uint8_t* w = winp + static_cast<size_t>(y - outer.y0) * ow;
-    for (int x = outer.x0; x < outer.x1; ++x) {
-      const int d = dist_at(x, y);
-      const bool here = w[x - outer.x0] != 0;
-      const bool core = d == 0 && win_at(x - 1, y) && win_at(x + 1, y) && win_at(x, y - 1) && win_at(x, y + 1);
+    const std::uint8_t* m = w.win + static_cast<size_t>(y - w.outer.y0) * w.ow;
+    for (int x = w.outer.x0; x < w.outer.x1; ++x) {
+      const int d = w.Dist(x, y);
+      const bool here = m[x - w.outer.x0] != 0;
+      const bool core = d == 0 && w.InMask(x - 1, y) && w.InMask(x + 1, y) && w.InMask(x, y - 1) && w.InMask(x, y + 1);
       if (!core && (d < 3 || here)) continue;  // neither interior nor background ring
       const YuvSample p = PixelYuv(image, row, x);
       // Scalar stores: a temporary Eigen::Vector3d here was written and re-read through the
       // stack with a store-forwarding stall (10 % of the centroid's time).
       if (core) {
-        if (by_luma) interior_luma.push_back(p.y);
-        sticker[0] += p.y;
-        sticker[1] += p.u;
-        sticker[2] += p.v;
+        if (interior_luma) interior_luma->push_back(p.y);
+        (*sticker)[0] += p.y;
+        (*sticker)[1] += p.u;
+        (*sticker)[2] += p.v;
         ++n_sticker;
       } else {
-        RingSample& r = ring.emplace_back();
+        RingSample& r = ring->emplace_back();
         r.x = static_cast<float>(x + 0.5);
         r.y = static_cast<float>(y + 0.5);
         r.c[0] = p.y;
@@ -267,12 +268,15 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
       }
     }
   }
-  if (n_sticker == 0 || ring.size() < 4) return binary();
-  sticker /= n_sticker;
-  const double cx = 0.5 * (s.box.x0 + s.box.x1), cy = 0.5 * (s.box.y0 + s.box.y1);
-  // Start from the ring pixels of the ring's dominant colour (a chroma within 10 levels and a
-  // luma within 40 of the medians: skin, not lip or the dark mouth), then refit once without
-  // outliers of the plane.
+  if (n_sticker > 0) *sticker /= n_sticker;
+  return n_sticker;
+}
+
+// The background plane under the blob, fitted to the ring: from the ring pixels of the ring's
+// dominant colour (a chroma within 10 levels and a luma within 40 of the medians: skin, not lip
+// or the dark mouth), then refitted once without outliers of the plane.
+PlaneFit FitBackground(const std::vector<RingSample>& ring, double cx, double cy) {
+  thread_local std::vector<char> use;
   use.assign(ring.size(), 1);
   {
     const double ml = ByteMedian(ring, 0), mu = ByteMedian(ring, 1), mv = ByteMedian(ring, 2);
@@ -285,93 +289,96 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
     if (kept < 4) use.assign(ring.size(), 1);
   }
   PlaneFit bg = FitPlane(ring, use, cx, cy);
-  {
-    // Each used sample's residual (largest channel), computed once for the median and the refit.
-    thread_local std::vector<double> residual, r;
-    residual.assign(ring.size(), 0.0);
-    r.clear();
-    for (size_t i = 0; i < ring.size(); ++i) {
-      if (!use[i]) continue;
-      residual[i] = (ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff();
-      r.push_back(residual[i]);
-    }
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    const double limit = std::max(6.0, 3.0 * 1.4826 * r[r.size() / 2]);
-    thread_local std::vector<char> refit;
-    refit.assign(ring.size(), 0);
-    int kept = 0;
-    for (size_t i = 0; i < ring.size(); ++i) kept += refit[i] = use[i] && residual[i] <= limit;
-    if (kept >= 4) bg = FitPlane(ring, refit, cx, cy);
+  // Each used sample's residual (largest channel), computed once for the median and the refit.
+  thread_local std::vector<double> residual, r;
+  residual.assign(ring.size(), 0.0);
+  r.clear();
+  for (size_t i = 0; i < ring.size(); ++i) {
+    if (!use[i]) continue;
+    residual[i] = (ring[i].c - bg.At(ring[i].x, ring[i].y)).cwiseAbs().maxCoeff();
+    r.push_back(residual[i]);
   }
-  if ((sticker - bg.At(cx, cy)).squaredNorm() <= 400.0) return binary();  // colours < 20 levels apart
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  const double limit = std::max(6.0, 3.0 * 1.4826 * r[r.size() / 2]);
+  thread_local std::vector<char> refit;
+  refit.assign(ring.size(), 0);
+  int kept = 0;
+  for (size_t i = 0; i < ring.size(); ++i) kept += refit[i] = use[i] && residual[i] <= limit;
+  if (kept >= 4) bg = FitPlane(ring, refit, cx, cy);
+  return bg;
+}
 
-  const PixelRect support = grown(2);
+// The coverage-weighted sums of the pixels near the blob.
+struct CoverageSum {
   double sw = 0.0, sx = 0.0, sy = 0.0;
-  auto add = [&](int x, int y, double w) {
+  void Add(int x, int y, double w) {
     w = std::clamp(w, 0.0, 1.0);
     sw += w;
     sx += w * (x + 0.5);
     sy += w * (y + 0.5);
-  };
-  // Coverage of a colour on the background→sticker line; 0 for a colour far off that line (the
-  // dark mouth, a lip edge, an eyelid: not a mix of this background and this sticker).
-  constexpr double kOffLine = 20.0;  // grey levels
-  auto full_alpha = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& back) {
-    const Eigen::Vector3d axis = sticker - back;
-    const double a = (c - back).dot(axis) / axis.squaredNorm();
-    return (c - back - a * axis).norm() > kOffLine ? 0.0 : a;
-  };
-  if (by_luma) {
-    // Decoded JPEG or video: the chroma of a sticker a few pixels wide is blurred over twice its
-    // size and shaped by the 8×8 blocks, while the luma keeps its edge. Luma places the sticker,
-    // where the chroma says one is near (a fifth of the way from the background's chroma to the
-    // sticker's). The sticker's luma is that of the darkest quarter of the blob's interior (the
-    // blurred chroma's mask reaches over the skin around it, so its mean is too light). A pixel
-    // much darker than the sticker is something else beside it (the lip line, the mouth, a
-    // shadow's edge) and counts nothing.
-    constexpr double kFootprint = 0.2, kDarker = 1.5;
-    const auto quarter = static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, interior_luma.size() / 4));
-    std::partial_sort(interior_luma.begin(), interior_luma.begin() + quarter, interior_luma.end());
-    double dark = 0.0;
-    for (std::ptrdiff_t i = 0; i < quarter; ++i) dark += interior_luma[static_cast<std::size_t>(i)];
-    dark /= static_cast<double>(quarter);
-    const Eigen::Vector3d back = bg.At(cx, cy);
-    const Eigen::Vector2d chroma_axis = sticker.tail<2>() - back.tail<2>();
-    if (chroma_axis.squaredNorm() >= 100.0 && back.x() - dark >= 15.0) {
-      for (int y = support.y0; y < support.y1; ++y) {
-        const std::uint8_t* row = image.row(y);
-        for (int x = support.x0; x < support.x1; ++x) {
-          if (dist_at(x, y) > 2) continue;
-          const YuvSample p = PixelYuv(image, row, x);
-          const Eigen::Vector3d b_here = bg.At(x + 0.5, y + 0.5);
-          const double a_c =
-              (Eigen::Vector2d(p.u, p.v) - b_here.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
-          if (a_c < kFootprint) continue;
-          const double a_y = (p.y - b_here.x()) / (dark - b_here.x());
-          if (a_y <= kDarker) add(x, y, a_y);
-        }
-      }
-      if (sw > 0.0) {
-        b.x = sx / sw;
-        b.y = sy / sw;
-        b.weight = sw;
-        return b;
-      }
+  }
+};
+
+// Coverage of a colour on the background→sticker line; 0 for a colour far off that line (the
+// dark mouth, a lip edge, an eyelid: not a mix of this background and this sticker).
+constexpr double kOffLine = 20.0;  // grey levels
+double FullAlpha(const Eigen::Vector3d& sticker, const Eigen::Vector3d& c, const Eigen::Vector3d& back) {
+  const Eigen::Vector3d axis = sticker - back;
+  const double a = (c - back).dot(axis) / axis.squaredNorm();
+  return (c - back - a * axis).norm() > kOffLine ? 0.0 : a;
+}
+
+// Decoded JPEG or video: the chroma of a sticker a few pixels wide is blurred over twice its
+// size and shaped by the 8×8 blocks, while the luma keeps its edge. Luma places the sticker,
+// where the chroma says one is near (a fifth of the way from the background's chroma to the
+// sticker's). The sticker's luma is that of the darkest quarter of the blob's interior (the
+// blurred chroma's mask reaches over the skin around it, so its mean is too light). A pixel
+// much darker than the sticker is something else beside it (the lip line, the mouth, a
+// shadow's edge) and counts nothing. Adds nothing when the sticker differs too little from
+// the background in chroma or luma for this.
+void AddLumaCoverage(const Image& image, const CentroidWindow& w, const PixelRect& support,
+                     const Eigen::Vector3d& sticker, const PlaneFit& bg, double cx, double cy,
+                     std::vector<std::uint8_t>* interior_luma, CoverageSum* sum) {
+  constexpr double kFootprint = 0.2, kDarker = 1.5;
+  const auto quarter = static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, interior_luma->size() / 4));
+  std::partial_sort(interior_luma->begin(), interior_luma->begin() + quarter, interior_luma->end());
+  double dark = 0.0;
+  for (std::ptrdiff_t i = 0; i < quarter; ++i) dark += (*interior_luma)[static_cast<std::size_t>(i)];
+  dark /= static_cast<double>(quarter);
+  const Eigen::Vector3d back = bg.At(cx, cy);
+  const Eigen::Vector2d chroma_axis = sticker.tail<2>() - back.tail<2>();
+  if (chroma_axis.squaredNorm() < 100.0 || back.x() - dark < 15.0) return;
+  for (int y = support.y0; y < support.y1; ++y) {
+    const std::uint8_t* row = image.row(y);
+    for (int x = support.x0; x < support.x1; ++x) {
+      if (w.Dist(x, y) > 2) continue;
+      const YuvSample p = PixelYuv(image, row, x);
+      const Eigen::Vector3d b_here = bg.At(x + 0.5, y + 0.5);
+      const double a_c = (Eigen::Vector2d(p.u, p.v) - b_here.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
+      if (a_c < kFootprint) continue;
+      const double a_y = (p.y - b_here.x()) / (dark - b_here.x());
+      if (a_y <= kDarker) sum->Add(x, y, a_y);
     }
   }
+}
+
+// Each pixel's coverage by linear unmixing. Packed 4:2:2 frames: the pair's coverage from its
+// shared chroma, the split between its two pixels from their luma (the comment above PlaneFit).
+void AddColourCoverage(const Image& image, const CentroidWindow& w, const PixelRect& support,
+                       const Eigen::Vector3d& sticker, const PlaneFit& bg, bool packed, CoverageSum* sum) {
   for (int y = support.y0; y < support.y1; ++y) {
     const std::uint8_t* row = image.row(y);
     if (!packed) {
       for (int x = support.x0; x < support.x1; ++x) {
-        if (dist_at(x, y) > 2) continue;
+        if (w.Dist(x, y) > 2) continue;
         const YuvSample p = PixelYuv(image, row, x);
-        add(x, y, full_alpha(Eigen::Vector3d(p.y, p.u, p.v), bg.At(x + 0.5, y + 0.5)));
+        sum->Add(x, y, FullAlpha(sticker, Eigen::Vector3d(p.y, p.u, p.v), bg.At(x + 0.5, y + 0.5)));
       }
       continue;
     }
     for (int x = support.x0 & ~1; x < support.x1; x += 2) {
-      const bool near0 = x >= outer.x0 && dist_at(x, y) <= 2;
-      const bool near1 = x + 1 < outer.x1 && dist_at(x + 1, y) <= 2;
+      const bool near0 = x >= w.outer.x0 && w.Dist(x, y) <= 2;
+      const bool near1 = x + 1 < w.outer.x1 && w.Dist(x + 1, y) <= 2;
       if ((!near0 && !near1) || x + 1 >= image.width) continue;
       const YuvSample p0 = PixelYuv(image, row, x), p1 = PixelYuv(image, row, x + 1);
       const Eigen::Vector3d b0 = bg.At(x + 0.5, y + 0.5), b1 = bg.At(x + 1.5, y + 0.5);
@@ -379,25 +386,56 @@ Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t
       const Eigen::Vector2d chroma_axis = sticker.tail<2>() - bm.tail<2>();
       const double luma0 = sticker.x() - b0.x(), luma1 = sticker.x() - b1.x();
       if (chroma_axis.squaredNorm() < 100.0 || std::abs(luma0) < 15.0 || std::abs(luma1) < 15.0) {
-        add(x, y, full_alpha(Eigen::Vector3d(p0.y, p0.u, p0.v), b0));
-        add(x + 1, y, full_alpha(Eigen::Vector3d(p1.y, p1.u, p1.v), b1));
+        sum->Add(x, y, FullAlpha(sticker, Eigen::Vector3d(p0.y, p0.u, p0.v), b0));
+        sum->Add(x + 1, y, FullAlpha(sticker, Eigen::Vector3d(p1.y, p1.u, p1.v), b1));
         continue;
       }
       // The pair's mean colour must be a mix of background and sticker (its chroma is the mean).
-      if (full_alpha(Eigen::Vector3d(0.5 * (p0.y + p1.y), p0.u, p0.v), bm) == 0.0 &&
+      if (FullAlpha(sticker, Eigen::Vector3d(0.5 * (p0.y + p1.y), p0.u, p0.v), bm) == 0.0 &&
           (Eigen::Vector3d(0.5 * (p0.y + p1.y), p0.u, p0.v) - bm).norm() > kOffLine) {
         continue;
       }
       const double a_c = (Eigen::Vector2d(p0.u, p0.v) - bm.tail<2>()).dot(chroma_axis) / chroma_axis.squaredNorm();
       const double half_split = 0.5 * ((p0.y - b0.x()) / luma0 - (p1.y - b1.x()) / luma1);
-      add(x, y, a_c + half_split);
-      add(x + 1, y, a_c - half_split);
+      sum->Add(x, y, a_c + half_split);
+      sum->Add(x + 1, y, a_c - half_split);
     }
   }
-  if (!(sw > 0.0)) return binary();
-  b.x = sx / sw;
-  b.y = sy / sw;
-  b.weight = sw;
+}
+
+Blob Centroid(const Image& image, const Stats& s, const std::vector<std::uint8_t>* mask, const PixelRect& mask_rect,
+              bool weighted, ChromaSampling sampling) {
+  Blob b;
+  b.area = s.area;
+  b.bbox = s.box;
+  if (!weighted) return BinaryCentroid(s, mask, mask_rect, b);
+  const CentroidWindow w = MakeWindow(image, s, mask, mask_rect);
+  const bool packed = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy;
+  // The interior's luma, for the coverage of decoded frames (ChromaSampling::kHalfBoth) only.
+  const bool by_luma = packed && sampling == ChromaSampling::kHalfBoth;
+  thread_local std::vector<RingSample> ring;
+  thread_local std::vector<std::uint8_t> interior_luma;
+  interior_luma.clear();
+  Eigen::Vector3d sticker;
+  const int n_sticker = GatherInteriorAndRing(image, w, &sticker, &ring, by_luma ? &interior_luma : nullptr);
+  if (n_sticker == 0 || ring.size() < 4) return BinaryCentroid(s, mask, mask_rect, b);
+  const double cx = 0.5 * (s.box.x0 + s.box.x1), cy = 0.5 * (s.box.y0 + s.box.y1);
+  const PlaneFit bg = FitBackground(ring, cx, cy);
+  if ((sticker - bg.At(cx, cy)).squaredNorm() <= 400.0) {
+    return BinaryCentroid(s, mask, mask_rect, b);  // colours < 20 levels apart
+  }
+  const PixelRect support =
+      PixelRect{s.box.x0 - 2, s.box.y0 - 2, s.box.x1 + 2, s.box.y1 + 2}.Clipped(image.width, image.height);
+  CoverageSum sum;
+  if (by_luma) AddLumaCoverage(image, w, support, sticker, bg, cx, cy, &interior_luma, &sum);
+  if (!(sum.sw > 0.0)) {
+    sum = CoverageSum{};
+    AddColourCoverage(image, w, support, sticker, bg, packed, &sum);
+  }
+  if (!(sum.sw > 0.0)) return BinaryCentroid(s, mask, mask_rect, b);
+  b.x = sum.sx / sum.sw;
+  b.y = sum.sy / sum.sw;
+  b.weight = sum.sw;
   return b;
 }
 
