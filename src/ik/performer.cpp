@@ -94,15 +94,12 @@ TakeSolve SolveTake(const IkSolver& solver, const TakeGoals& take, const IkOptio
   return SolveWith(s, take, ik);
 }
 
-PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
-                            const PerformerFitOptions& options_in, const std::string& source) {
-  options_in.Validate();
-  PerformerFitOptions options = options_in;
-  ik.Validate();
-  const FaceModel& face = solver.deformer().face();
-  const std::vector<MarkerBinding>& bindings = solver.bindings();
+namespace {
+
+// The take must be long enough and show every marker somewhere.
+void CheckCalibrationTake(const std::vector<MarkerBinding>& bindings, const TakeGoals& take,
+                          const std::string& source) {
   const int markers = static_cast<int>(bindings.size());
-  const int n = face.DofCount();
   const int frames = static_cast<int>(take.goals.size());
   if (take.valid.size() != take.goals.size()) throw InputError(source + ": the valid flags do not match the frames");
   constexpr int kMinFrames = 30;
@@ -119,13 +116,18 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
                        "' is lost throughout the take; calibrating needs every marker (check its sticker)");
     }
   }
+}
 
-  // Which DOFs may take a term at which marker: skin DOFs (muscles and the jaw) whose reach (the
-  // vertices they move) passes within `reach_mm` of it: skin carries a muscle's pull a little
-  // beyond the model's zone, not across the face.
+// Which DOFs may take a term at which marker: skin DOFs (muscles and the jaw) whose reach (the
+// vertices they move) passes within `reach_mm` of it: skin carries a muscle's pull a little
+// beyond the model's zone, not across the face.
+std::vector<std::vector<int>> LocalDofs(const IkSolver& solver, double reach_mm) {
+  const FaceModel& face = solver.deformer().face();
+  const std::vector<MarkerBinding>& bindings = solver.bindings();
+  const int markers = static_cast<int>(bindings.size());
   const int skin_dofs = face.JawDof() + 1;
   const FaceDeformer& deformer = solver.deformer();
-  const double reach = options.reach_mm / face.mm_per_unit;
+  const double reach = reach_mm / face.mm_per_unit;
   std::vector<std::vector<int>> local(static_cast<std::size_t>(markers));
   for (int k = 0; k < skin_dofs; ++k) {
     std::vector<int> moved;
@@ -143,55 +145,200 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
       if (near) local[j].push_back(k);
     }
   }
-  const std::vector<Dof> info = face.Dofs();
-  const Eigen::VectorXd neutral = face.NeutralDofs();
-  Eigen::VectorXd range(n);
-  for (int k = 0; k < n; ++k) range[k] = std::max(info[k].max - info[k].min, 1e-12);
+  return local;
+}
 
+// FitPerformer's state, shared by its passes.
+struct PerformerFitState {
+  PerformerFitState(const IkSolver& solver_in, const TakeGoals& take_in, const IkOptions& ik_in,
+                    const PerformerFitOptions& options_in)
+      : take(take_in),
+        ik(ik_in),
+        options(options_in),
+        face(solver_in.deformer().face()),
+        bindings(solver_in.bindings()),
+        markers(static_cast<int>(bindings.size())),
+        n(face.DofCount()),
+        frames(static_cast<int>(take_in.goals.size())),
+        skin_dofs(face.JawDof() + 1) {}
+
+  const TakeGoals& take;
+  const IkOptions& ik;
+  const PerformerFitOptions& options;
+  const FaceModel& face;
+  const std::vector<MarkerBinding>& bindings;
+  const int markers, n, frames;
+  const int skin_dofs;                  // the muscles and the jaw
+  std::vector<std::vector<int>> local;  // per marker, the skin DOFs that may take a term at it
+  std::vector<Dof> info;
+  Eigen::VectorXd neutral, range;
   PerformerModel model;
+  Eigen::MatrixXd local_terms, mean_jacobian;
+  TakeSolve before;  // the solve without a correction
+  double pinned_before = 0.0;
+};
+
+// The fit's verdict that the take is the face's own: no correction, the model's own motion.
+PerformerModel AsTheFace(PerformerFitState* st) {
+  PerformerModel& model = st->model;
+  model.correction = Eigen::MatrixXd::Zero(3 * st->markers, st->n);
+  model.gain = Eigen::VectorXd::Ones(st->n);
+  model.muscle_prior_mm2 = st->ik.muscle_prior_mm2;
+  model.preset_prior = false;
+  model.residual_mm_median_after = model.residual_mm_median_before;
+  model.residual_mm_p95_after = model.residual_mm_p95_before;
+  model.pinned_fraction_before = model.pinned_fraction_after = st->pinned_before;
+  SetTakeRange(st->before.dofs, &model);
+  model.explained_by_face = true;
+  return model;
+}
+
+// A gain scales the DOF's whole marker motion, the model's and its local terms alike: the local
+// terms are per unit of the performer's own activation g_k φ_k.
+Eigen::MatrixXd Correction(const PerformerFitState& st) {
+  Eigen::MatrixXd c(3 * st.markers, st.n);
+  for (int k = 0; k < st.n; ++k) {
+    c.col(k) = st.model.gain[k] * st.local_terms.col(k) + (st.model.gain[k] - 1.0) * st.mean_jacobian.col(k);
+  }
+  return c;
+}
+
+// The mean of `plain`'s marker Jacobian over (a sample of) the take's solved frames.
+void AverageJacobian(const IkSolver& plain, const TakeSolve& solve, PerformerFitState* st) {
+  st->mean_jacobian.setZero();
+  const int stride = std::max(1, st->frames / 200);
+  int sampled = 0;
+  for (int f = 0; f < st->frames; f += stride, ++sampled) st->mean_jacobian += plain.MarkerJacobian(solve.dofs[f]);
+  st->mean_jacobian /= std::max(sampled, 1);
+}
+
+// Each marker's motion that the face's model leaves unexplained, regressed (ridge) on the
+// skin DOFs near it, in units of their ranges: local_terms refitted from zero each pass.
+void RefitLocalTerms(const IkSolver& plain, const TakeSolve& solve, PerformerFitState* st) {
+  const TakeGoals& take = st->take;
+  const Eigen::MatrixXd c = Correction(*st);
+  for (int j = 0; j < st->markers; ++j) {
+    const std::vector<int>& ks = st->local[j];
+    if (ks.empty()) continue;
+    const auto p = static_cast<Eigen::Index>(ks.size());
+    Eigen::MatrixXd ztz = Eigen::MatrixXd::Zero(p, p);
+    Eigen::MatrixXd zty = Eigen::MatrixXd::Zero(p, 3);
+    for (int f = 0; f < st->frames; ++f) {
+      if (!take.valid[f].empty() && !take.valid[f][j]) continue;
+      const Eigen::Vector3d goal = take.goals[f].col(j);
+      if (!goal.allFinite()) continue;
+      const Eigen::VectorXd d = solve.dofs[f] - st->neutral;
+      Eigen::Vector3d model_pos =
+          plain.deformer().DeformVertex(solve.dofs[f], st->bindings[j].vertex) + c.middleRows(3 * j, 3) * d;
+      const Eigen::VectorXd active = st->model.gain.cwiseProduct(d);  // the performer's activations
+      Eigen::Vector3d y = goal - model_pos + st->local_terms.middleRows(3 * j, 3) * active;
+      Eigen::VectorXd z(p);
+      for (Eigen::Index q = 0; q < p; ++q) z[q] = active[ks[q]] / st->range[ks[q]];
+      ztz.noalias() += z * z.transpose();
+      zty.noalias() += z * y.transpose();
+    }
+    ztz.diagonal().array() += st->options.ridge_frames;
+    const Eigen::MatrixXd coef = LocalTerms(ztz, zty, ks, st->face.JawDof());  // p × 3, per unit of range
+    st->local_terms.middleRows(3 * j, 3).setZero();
+    for (Eigen::Index q = 0; q < p; ++q) {
+      st->local_terms.block(3 * j, ks[q], 3, 1) = coef.row(q).transpose() / st->range[ks[q]];
+    }
+  }
+}
+
+// Gains: a DOF that the take drives against a bound other than its rest value.
+void GrowGains(const TakeSolve& solve, PerformerFitState* st) {
+  const PerformerFitOptions& options = st->options;
+  const std::vector<Dof>& info = st->info;
+  const Eigen::VectorXd& neutral = st->neutral;
+  for (int k = 0; k < st->skin_dofs; ++k) {
+    std::vector<double> v;
+    v.reserve(solve.dofs.size());
+    for (const Eigen::VectorXd& d : solve.dofs) v.push_back(d[k]);
+    const double hi = Quantile(v, options.gain_quantile), lo = Quantile(v, 1.0 - options.gain_quantile);
+    double need = 1.0;
+    if (info[k].max > neutral[k]) {
+      need = std::max(need, (hi - neutral[k]) / (options.gain_fill * (info[k].max - neutral[k])));
+    }
+    if (info[k].min < neutral[k]) {
+      need = std::max(need, (neutral[k] - lo) / (options.gain_fill * (neutral[k] - info[k].min)));
+    }
+    // A DOF at its bound shows only that it needs more: grow by a quarter at a time.
+    if (need > 1.0)
+      st->model.gain[k] = std::min(options.max_gain, st->model.gain[k] * std::min(need * 1.15, options.gain_step));
+  }
+}
+
+// The last solve, with the fitted correction, and its report; the take's own face when the
+// correction does not earn its keep.
+PerformerModel FinalSolve(PerformerFitState* st, IkSolver* s, IkOptions later) {
+  PerformerModel& model = st->model;
+  const PerformerFitOptions& options = st->options;
+  model.correction = Correction(*st);
+  s->SetCorrection(model.correction);
+  later.muscle_prior_mm2 = model.muscle_prior_mm2;
+  const TakeSolve solve = SolveWith(*s, st->take, later);
+  model.residual_mm_median_after = Quantile(solve.residual_mm, 0.5);
+  model.residual_mm_p95_after = Quantile(solve.residual_mm, 0.95);
+  // A model that neither explains clearly more of the motion nor frees the bounds has fitted
+  // the noise of a take the face already explains.
+  const double pinned_before = st->pinned_before;
+  const double pinned_after = CountPinned(st->face, solve.dofs).fraction;
+  model.pinned_fraction_before = pinned_before;
+  model.pinned_fraction_after = pinned_after;
+  const double keep = 1.0 - options.min_improvement;
+  const bool explains_more = model.residual_mm_median_after <= keep * model.residual_mm_median_before ||
+                             model.residual_mm_p95_after <= keep * model.residual_mm_p95_before;
+  const bool frees_bounds =
+      pinned_after <= pinned_before - options.min_pinned_drop && pinned_after <= 0.5 * pinned_before;
+  if (!explains_more && !frees_bounds) {
+    return AsTheFace(st);
+  }
+  SetTakeRange(solve.dofs, &model);
+  return model;
+}
+
+}  // namespace
+
+PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const IkOptions& ik,
+                            const PerformerFitOptions& options_in, const std::string& source) {
+  options_in.Validate();
+  PerformerFitOptions options = options_in;
+  ik.Validate();
+  CheckCalibrationTake(solver.bindings(), take, source);
+
+  PerformerFitState st(solver, take, ik, options);
+  const FaceModel& face = st.face;
+  const int n = st.n;
+  st.local = LocalDofs(solver, options.reach_mm);
+  st.info = face.Dofs();
+  st.neutral = face.NeutralDofs();
+  st.range.resize(n);
+  for (int k = 0; k < n; ++k) st.range[k] = std::max(st.info[k].max - st.info[k].min, 1e-12);
+
+  PerformerModel& model = st.model;
   model.face = face.name;
   model.source = source;
-  model.frames = frames;
-  for (const MarkerBinding& b : bindings) model.marker_names.push_back(b.name);
+  model.frames = st.frames;
+  for (const MarkerBinding& b : st.bindings) model.marker_names.push_back(b.name);
   model.dof_names = face.DofNames();
   model.gain = Eigen::VectorXd::Ones(n);
-  Eigen::MatrixXd local_terms = Eigen::MatrixXd::Zero(3 * markers, n);
-  Eigen::MatrixXd mean_jacobian = Eigen::MatrixXd::Zero(3 * markers, n);
+  st.local_terms = Eigen::MatrixXd::Zero(3 * st.markers, n);
+  st.mean_jacobian = Eigen::MatrixXd::Zero(3 * st.markers, n);
 
   IkSolver s = solver;
   s.SetCorrection(Eigen::MatrixXd());
-  const TakeSolve before = SolveWith(s, take, ik);
-  model.residual_mm_median_before = Quantile(before.residual_mm, 0.5);
-  model.residual_mm_p95_before = Quantile(before.residual_mm, 0.95);
+  st.before = SolveWith(s, take, ik);
+  model.residual_mm_median_before = Quantile(st.before.residual_mm, 0.5);
+  model.residual_mm_p95_before = Quantile(st.before.residual_mm, 0.95);
   // A performer the face model already explains (little residual, nothing against a bound) is
   // the face: correcting it would only fit its noise.
-  const double pinned_before = CountPinned(face, before.dofs).fraction;
-  auto as_the_face = [&]() {
-    model.correction = Eigen::MatrixXd::Zero(3 * markers, n);
-    model.gain = Eigen::VectorXd::Ones(n);
-    model.muscle_prior_mm2 = ik.muscle_prior_mm2;
-    model.preset_prior = false;
-    model.residual_mm_median_after = model.residual_mm_median_before;
-    model.residual_mm_p95_after = model.residual_mm_p95_before;
-    model.pinned_fraction_before = model.pinned_fraction_after = pinned_before;
-    SetTakeRange(before.dofs, &model);
-    model.explained_by_face = true;
-    return model;
-  };
+  st.pinned_before = CountPinned(face, st.before.dofs).fraction;
   if (model.residual_mm_median_before <= options.explained_mm &&
       model.residual_mm_p95_before <= options.explained_p95_mm) {
-    return as_the_face();
+    return AsTheFace(&st);
   }
 
-  // A gain scales the DOF's whole marker motion, the model's and its local terms alike: the local
-  // terms are per unit of the performer's own activation g_k φ_k.
-  auto correction = [&]() {
-    Eigen::MatrixXd c(3 * markers, n);
-    for (int k = 0; k < n; ++k) {
-      c.col(k) = model.gain[k] * local_terms.col(k) + (model.gain[k] - 1.0) * mean_jacobian.col(k);
-    }
-    return c;
-  };
   IkOptions first = ik, later = ik;
   first.muscle_prior_mm2 = std::max(ik.muscle_prior_mm2, options.first_pass_muscle_prior_mm2);
   later.muscle_prior_mm2 = std::max(ik.muscle_prior_mm2, options.muscle_prior_mm2);
@@ -202,88 +349,17 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
     model.preset_prior = true;
     model.prior_along = options.prior_along;
   }
-  TakeSolve solve;
   for (int it = 0; it < options.iterations; ++it) {
-    s.SetCorrection(correction());
-    solve = SolveWith(s, take, it == 0 ? first : later);
+    s.SetCorrection(Correction(st));
+    const TakeSolve solve = SolveWith(s, take, it == 0 ? first : later);
     // The model's own Jacobian over the take (the gains scale it), without the correction.
     IkSolver plain = solver;
     plain.SetCorrection(Eigen::MatrixXd());
-    mean_jacobian.setZero();
-    const int stride = std::max(1, frames / 200);
-    int sampled = 0;
-    for (int f = 0; f < frames; f += stride, ++sampled) mean_jacobian += plain.MarkerJacobian(solve.dofs[f]);
-    mean_jacobian /= std::max(sampled, 1);
-
-    // Each marker's motion that the face's model leaves unexplained, regressed (ridge) on the
-    // skin DOFs near it, in units of their ranges: local_terms refitted from zero each pass.
-    const Eigen::MatrixXd c = correction();
-    for (int j = 0; j < markers; ++j) {
-      const std::vector<int>& ks = local[j];
-      if (ks.empty()) continue;
-      const auto p = static_cast<Eigen::Index>(ks.size());
-      Eigen::MatrixXd ztz = Eigen::MatrixXd::Zero(p, p);
-      Eigen::MatrixXd zty = Eigen::MatrixXd::Zero(p, 3);
-      for (int f = 0; f < frames; ++f) {
-        if (!take.valid[f].empty() && !take.valid[f][j]) continue;
-        const Eigen::Vector3d goal = take.goals[f].col(j);
-        if (!goal.allFinite()) continue;
-        const Eigen::VectorXd d = solve.dofs[f] - neutral;
-        Eigen::Vector3d model_pos =
-            plain.deformer().DeformVertex(solve.dofs[f], bindings[j].vertex) + c.middleRows(3 * j, 3) * d;
-        const Eigen::VectorXd active = model.gain.cwiseProduct(d);  // the performer's activations
-        Eigen::Vector3d y = goal - model_pos + local_terms.middleRows(3 * j, 3) * active;
-        Eigen::VectorXd z(p);
-        for (Eigen::Index q = 0; q < p; ++q) z[q] = active[ks[q]] / range[ks[q]];
-        ztz.noalias() += z * z.transpose();
-        zty.noalias() += z * y.transpose();
-      }
-      ztz.diagonal().array() += options.ridge_frames;
-      const Eigen::MatrixXd coef = LocalTerms(ztz, zty, ks, face.JawDof());  // p × 3, per unit of range
-      local_terms.middleRows(3 * j, 3).setZero();
-      for (Eigen::Index q = 0; q < p; ++q) {
-        local_terms.block(3 * j, ks[q], 3, 1) = coef.row(q).transpose() / range[ks[q]];
-      }
-    }
-    // Gains: a DOF that the take drives against a bound other than its rest value.
-    for (int k = 0; k < skin_dofs; ++k) {
-      std::vector<double> v;
-      v.reserve(solve.dofs.size());
-      for (const Eigen::VectorXd& d : solve.dofs) v.push_back(d[k]);
-      const double hi = Quantile(v, options.gain_quantile), lo = Quantile(v, 1.0 - options.gain_quantile);
-      double need = 1.0;
-      if (info[k].max > neutral[k]) {
-        need = std::max(need, (hi - neutral[k]) / (options.gain_fill * (info[k].max - neutral[k])));
-      }
-      if (info[k].min < neutral[k]) {
-        need = std::max(need, (neutral[k] - lo) / (options.gain_fill * (neutral[k] - info[k].min)));
-      }
-      // A DOF at its bound shows only that it needs more: grow by a quarter at a time.
-      if (need > 1.0)
-        model.gain[k] = std::min(options.max_gain, model.gain[k] * std::min(need * 1.15, options.gain_step));
-    }
+    AverageJacobian(plain, solve, &st);
+    RefitLocalTerms(plain, solve, &st);
+    GrowGains(solve, &st);
   }
-  model.correction = correction();
-  s.SetCorrection(model.correction);
-  later.muscle_prior_mm2 = model.muscle_prior_mm2;
-  solve = SolveWith(s, take, later);
-  model.residual_mm_median_after = Quantile(solve.residual_mm, 0.5);
-  model.residual_mm_p95_after = Quantile(solve.residual_mm, 0.95);
-  // A model that neither explains clearly more of the motion nor frees the bounds has fitted
-  // the noise of a take the face already explains.
-  const double pinned_after = CountPinned(face, solve.dofs).fraction;
-  model.pinned_fraction_before = pinned_before;
-  model.pinned_fraction_after = pinned_after;
-  const double keep = 1.0 - options.min_improvement;
-  const bool explains_more = model.residual_mm_median_after <= keep * model.residual_mm_median_before ||
-                             model.residual_mm_p95_after <= keep * model.residual_mm_p95_before;
-  const bool frees_bounds =
-      pinned_after <= pinned_before - options.min_pinned_drop && pinned_after <= 0.5 * pinned_before;
-  if (!explains_more && !frees_bounds) {
-    return as_the_face();
-  }
-  SetTakeRange(solve.dofs, &model);
-  return model;
+  return FinalSolve(&st, &s, later);
 }
 
 DofPrior PresetPrior(const FaceModel& face, const ExpressionPresets& presets, double cost_mm2, double along) {

@@ -247,11 +247,13 @@ std::vector<std::string> C3dParameter::Strings() const {
   return out;
 }
 
-MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source, const TrajectoryReadOptions& options,
-                            C3dInfo* info_out) {
-  Reader r(bytes, source);
-  if (bytes.size() < kBlock) {
-    throw InputError(source + ": truncated: " + std::to_string(bytes.size()) +
+namespace {
+
+// Checks the header's key and parameter pointer, then parses the parameter section (which must
+// hold POINT parameters).
+C3dInfo ReadParameterSection(Reader& r, const std::string& source) {
+  if (r.size() < kBlock) {
+    throw InputError(source + ": truncated: " + std::to_string(r.size()) +
                      " bytes, but a C3D file starts with a 512-byte header");
   }
   if (r.U8(1) != kPointKey) {
@@ -265,7 +267,49 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
   bool point_group = false;
   for (const auto& [key, p] : info.parameters) point_group |= key.rfind("POINT:", 0) == 0;
   if (!point_group) r.Bad("the parameter section has no POINT parameters");
+  return info;
+}
 
+// The 3-D data as the header and the POINT, TRIAL and ANALOG parameters describe it (checked).
+struct PointLayout {
+  int n = 0;                    // points per frame (POINT:USED)
+  int h_analog = 0;             // analog values per frame (header)
+  double scale = 0.0;           // POINT:SCALE; negative: float storage
+  double rate = 0.0;            // Hz
+  double data_start = 0.0;      // block
+  int first = 0;                // number of the first frame
+  double frames = -1;           // how many
+  std::size_t frame_bytes = 0;  // set by LocateFrames, as are the two below
+  std::size_t data_at = 0;      // byte of the first frame
+  int f_count = 0;              // frames read
+};
+
+// Frame count: POINT:FRAMES, or TRIAL's 32-bit start/end fields when it is saturated or absent,
+// or the header's first/last frame.
+void CountFrames(const Reader& r, const C3dInfo& info, int h_first, int h_last, PointLayout* l) {
+  l->first = h_first;
+  l->frames = -1;
+  const bool has_frames = Count(info, "POINT:FRAMES", &l->frames, r);
+  const C3dParameter* ts = Find(info, "TRIAL:ACTUAL_START_FIELD");
+  const C3dParameter* te = Find(info, "TRIAL:ACTUAL_END_FIELD");
+  if ((!has_frames || l->frames >= 65535) && ts && te && ts->type == 2 && te->type == 2 && ts->data.size() >= 4 &&
+      te->data.size() >= 4) {
+    auto field = [](const C3dParameter* p) {  // two unsigned 16-bit words, low first
+      const std::vector<double> w = p->Numbers();
+      auto u = [](double x) { return x < 0 ? x + 65536.0 : x; };
+      return u(w[0]) + 65536.0 * u(w[1]);
+    };
+    const double s = field(ts), e = field(te);
+    if (e < s) r.Bad("TRIAL:ACTUAL_END_FIELD is before ACTUAL_START_FIELD");
+    l->frames = e - s + 1;
+    l->first = static_cast<int>(std::min(s, 2e9));
+  } else if (!has_frames) {
+    l->frames = h_last >= h_first ? h_last - h_first + 1 : 0;
+  }
+}
+
+// Points, scale, rate, data start and frames: the header's words unless the parameters (or --fps) say otherwise.
+PointLayout ReadPointLayout(const Reader& r, const C3dInfo& info, const TrajectoryReadOptions& options) {
   const int h_points = r.U16(2);
   const int h_analog = r.U16(4);
   const int h_first = r.U16(6);
@@ -274,13 +318,15 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
   const int h_data_start = r.U16(16);
   const double h_rate = r.F32(20);
 
+  PointLayout l;
+  l.h_analog = h_analog;
   double used = h_points;
   if (Count(info, "POINT:USED", &used, r) && static_cast<int>(used) != h_points) {
     r.Bad("the header says " + std::to_string(h_points) + " points but POINT:USED says " +
           std::to_string(static_cast<int>(used)));
   }
-  const int n = static_cast<int>(used);
-  if (n == 0) {
+  l.n = static_cast<int>(used);
+  if (l.n == 0) {
     // Say what the file holds instead: analog channels, rotations (ROTATION group).
     std::string holds;
     double analog_channels = 0, rotations = 0;
@@ -293,50 +339,34 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
     r.Bad("no 3-D points (POINT:USED is 0)" + (holds.empty() ? std::string() : "; it holds " + holds) +
           ": facecap reads marker positions only");
   }
-  double scale = h_scale;
+  l.scale = h_scale;
   if (const C3dParameter* p = Find(info, "POINT:SCALE")) {
     const std::vector<double> v = p->Numbers();
     if (v.empty()) r.Bad("POINT:SCALE is not a number");
-    scale = v[0];
+    l.scale = v[0];
   }
-  if (!std::isfinite(scale) || scale == 0.0) r.Bad("POINT:SCALE is " + std::to_string(scale) + " (must be non-zero)");
-  double rate = h_rate;
+  if (!std::isfinite(l.scale) || l.scale == 0.0)
+    r.Bad("POINT:SCALE is " + std::to_string(l.scale) + " (must be non-zero)");
+  l.rate = h_rate;
   if (const C3dParameter* p = Find(info, "POINT:RATE")) {
     const std::vector<double> v = p->Numbers();
     if (v.empty()) r.Bad("POINT:RATE is not a number");
-    rate = v[0];
+    l.rate = v[0];
   }
-  if (options.rate_hz > 0.0) rate = options.rate_hz;
-  if (!std::isfinite(rate) || !(rate > 0.0))
-    r.Bad("POINT:RATE is " + std::to_string(rate) + " (must be > 0; give one with --fps)");
-  double data_start = h_data_start;
-  Count(info, "POINT:DATA_START", &data_start, r);
-  if (data_start < 2)
-    r.Bad("the data section starts at block " + std::to_string(static_cast<int>(data_start)) + " (must be ≥ 2)");
+  if (options.rate_hz > 0.0) l.rate = options.rate_hz;
+  if (!std::isfinite(l.rate) || !(l.rate > 0.0))
+    r.Bad("POINT:RATE is " + std::to_string(l.rate) + " (must be > 0; give one with --fps)");
+  l.data_start = h_data_start;
+  Count(info, "POINT:DATA_START", &l.data_start, r);
+  if (l.data_start < 2)
+    r.Bad("the data section starts at block " + std::to_string(static_cast<int>(l.data_start)) + " (must be ≥ 2)");
 
-  // Frame count: POINT:FRAMES, or TRIAL's 32-bit start/end fields when it is saturated or absent,
-  // or the header's first/last frame.
-  int first = h_first;
-  double frames = -1;
-  const bool has_frames = Count(info, "POINT:FRAMES", &frames, r);
-  const C3dParameter* ts = Find(info, "TRIAL:ACTUAL_START_FIELD");
-  const C3dParameter* te = Find(info, "TRIAL:ACTUAL_END_FIELD");
-  if ((!has_frames || frames >= 65535) && ts && te && ts->type == 2 && te->type == 2 && ts->data.size() >= 4 &&
-      te->data.size() >= 4) {
-    auto field = [](const C3dParameter* p) {  // two unsigned 16-bit words, low first
-      const std::vector<double> w = p->Numbers();
-      auto u = [](double x) { return x < 0 ? x + 65536.0 : x; };
-      return u(w[0]) + 65536.0 * u(w[1]);
-    };
-    const double s = field(ts), e = field(te);
-    if (e < s) r.Bad("TRIAL:ACTUAL_END_FIELD is before ACTUAL_START_FIELD");
-    frames = e - s + 1;
-    first = static_cast<int>(std::min(s, 2e9));
-  } else if (!has_frames) {
-    frames = h_last >= h_first ? h_last - h_first + 1 : 0;
-  }
-  info.first_frame = first;
+  CountFrames(r, info, h_first, h_last, &l);
+  return l;
+}
 
+// POINT:LABELS (+ LABELS2), one unique non-empty name for each of the n points.
+std::vector<std::string> ReadLabels(const Reader& r, const C3dInfo& info, int n) {
   std::vector<std::string> labels;
   for (const char* key : {"POINT:LABELS", "POINT:LABELS2"}) {
     if (const C3dParameter* p = Find(info, key)) {
@@ -354,57 +384,57 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
     if (labels[j].empty()) labels[j] = "point_" + std::to_string(j + 1);
     while (!taken.insert(labels[j]).second) labels[j] += "_" + std::to_string(j + 1);
   }
-  std::string units = "mm";
-  if (const C3dParameter* p = Find(info, "POINT:UNITS")) {
-    const std::vector<std::string> u = p->Strings();
-    if (!u.empty() && !u[0].empty()) units = u[0];
-  }
-  if (!options.units.empty()) units = options.units;
-  const double mm = MmPerUnit(units, source + ": POINT:UNITS");
+  return labels;
+}
 
-  info.scale = scale;
-  info.storage = scale < 0 ? C3dStorage::kFloat : C3dStorage::kInt16;
-  info.analog_per_frame = h_analog;
-  info.data_start_block = static_cast<int>(data_start);
+// Records the storage in `info` and places the frames in the data section (l->frame_bytes,
+// data_at, f_count); returns the notice for a file shorter than its header says, or "".
+std::string LocateFrames(const Reader& r, const std::string& source, PointLayout* l, C3dInfo* info) {
+  info->scale = l->scale;
+  info->storage = l->scale < 0 ? C3dStorage::kFloat : C3dStorage::kInt16;
+  info->analog_per_frame = l->h_analog;
+  info->data_start_block = static_cast<int>(l->data_start);
   double analog_used = 0;
-  if (Count(info, "ANALOG:USED", &analog_used, r) && analog_used > 0 && h_analog % static_cast<int>(analog_used) != 0) {
-    r.Bad("the header's " + std::to_string(h_analog) + " analog values per frame are not a multiple of ANALOG:USED = " +
+  if (Count(*info, "ANALOG:USED", &analog_used, r) && analog_used > 0 &&
+      l->h_analog % static_cast<int>(analog_used) != 0) {
+    r.Bad("the header's " + std::to_string(l->h_analog) +
+          " analog values per frame are not a multiple of ANALOG:USED = " +
           std::to_string(static_cast<int>(analog_used)));
   }
-  const std::size_t value_bytes = info.storage == C3dStorage::kFloat ? 4 : 2;
-  const std::size_t frame_bytes = (4 * static_cast<std::size_t>(n) + static_cast<std::size_t>(h_analog)) * value_bytes;
-  const std::size_t data_at = (static_cast<std::size_t>(data_start) - 1) * kBlock;
-  const std::size_t available = data_at <= bytes.size() ? (bytes.size() - data_at) / frame_bytes : 0;
+  const std::size_t value_bytes = info->storage == C3dStorage::kFloat ? 4 : 2;
+  l->frame_bytes = (4 * static_cast<std::size_t>(l->n) + static_cast<std::size_t>(l->h_analog)) * value_bytes;
+  l->data_at = (static_cast<std::size_t>(l->data_start) - 1) * kBlock;
+  const std::size_t available = l->data_at <= r.size() ? (r.size() - l->data_at) / l->frame_bytes : 0;
   // A header that promises more frames than the data holds (a recorder stopped early, a file
   // cut in a copy) is read as far as its frames are whole, as ezc3d reads it, and said.
   std::string short_note;
-  if (frames > static_cast<double>(available)) {
-    const std::string what = std::to_string(static_cast<long long>(frames)) + " frames of " +
-                             std::to_string(frame_bytes) + " bytes from byte " + std::to_string(data_at) +
-                             " do not fit in the file's " + std::to_string(bytes.size()) + " bytes (it holds " +
+  if (l->frames > static_cast<double>(available)) {
+    const std::string what = std::to_string(static_cast<long long>(l->frames)) + " frames of " +
+                             std::to_string(l->frame_bytes) + " bytes from byte " + std::to_string(l->data_at) +
+                             " do not fit in the file's " + std::to_string(r.size()) + " bytes (it holds " +
                              std::to_string(available) + " whole frames)";
     if (available == 0) throw InputError(source + ": truncated: " + what);
     short_note = source + ": " + what + "; read those " + std::to_string(available);
-    frames = static_cast<double>(available);
+    l->frames = static_cast<double>(available);
   }
-  const int f_count = static_cast<int>(frames);
+  l->f_count = static_cast<int>(l->frames);
+  return short_note;
+}
 
-  MarkerTrajectories t;
-  t.names = labels;
-  t.rate_hz = rate;
-  t.source_units = units;
-  if (!short_note.empty()) t.notices.push_back(short_note);
-  const double abs_scale = std::abs(scale);
+// Decodes the frames into `t` (positions, validity, residuals) and info->camera_mask.
+void ReadFrames(const Reader& r, const PointLayout& l, double mm, MarkerTrajectories* t, C3dInfo* info) {
+  const int n = l.n;
+  const double abs_scale = std::abs(l.scale);
   Eigen::Matrix3Xd pos(3, n);
   Eigen::VectorXd res(n);
   std::vector<bool> valid(static_cast<std::size_t>(n));
   std::vector<int> mask(static_cast<std::size_t>(n));
-  for (int f = 0; f < f_count; ++f) {
-    std::size_t at = data_at + static_cast<std::size_t>(f) * frame_bytes;
+  for (int f = 0; f < l.f_count; ++f) {
+    std::size_t at = l.data_at + static_cast<std::size_t>(f) * l.frame_bytes;
     for (int j = 0; j < n; ++j) {
       double xyz[3];
       int word;
-      if (info.storage == C3dStorage::kFloat) {
+      if (info->storage == C3dStorage::kFloat) {
         for (double& c : xyz) {
           c = r.F32(at);
           at += 4;
@@ -414,7 +444,7 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
         word = std::isfinite(w) ? static_cast<int>(std::clamp(w, -32768.0f, 32767.0f)) : -1;
       } else {
         for (double& c : xyz) {
-          c = r.I16(at) * scale;
+          c = r.I16(at) * l.scale;
           at += 2;
         }
         word = r.I16(at);
@@ -426,10 +456,36 @@ MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source,
       res[j] = valid[j] ? (word & 0xff) * abs_scale * mm : std::nan("");
       mask[j] = valid[j] ? (word >> 8) & 0x7f : 0;
     }
-    t.AddFrame((static_cast<double>(first) - 1.0 + f) / rate, pos, valid);
-    t.residual_mm.push_back(res);
-    info.camera_mask.push_back(mask);
+    t->AddFrame((static_cast<double>(l.first) - 1.0 + f) / l.rate, pos, valid);
+    t->residual_mm.push_back(res);
+    info->camera_mask.push_back(mask);
   }
+}
+
+}  // namespace
+
+MarkerTrajectories ParseC3d(const std::string& bytes, const std::string& source, const TrajectoryReadOptions& options,
+                            C3dInfo* info_out) {
+  Reader r(bytes, source);
+  C3dInfo info = ReadParameterSection(r, source);
+  PointLayout layout = ReadPointLayout(r, info, options);
+  info.first_frame = layout.first;
+  const std::vector<std::string> labels = ReadLabels(r, info, layout.n);
+  std::string units = "mm";
+  if (const C3dParameter* p = Find(info, "POINT:UNITS")) {
+    const std::vector<std::string> u = p->Strings();
+    if (!u.empty() && !u[0].empty()) units = u[0];
+  }
+  if (!options.units.empty()) units = options.units;
+  const double mm = MmPerUnit(units, source + ": POINT:UNITS");
+  const std::string short_note = LocateFrames(r, source, &layout, &info);
+
+  MarkerTrajectories t;
+  t.names = labels;
+  t.rate_hz = layout.rate;
+  t.source_units = units;
+  if (!short_note.empty()) t.notices.push_back(short_note);
+  ReadFrames(r, layout, mm, &t, &info);
   t.Validate(source);
   if (info_out) *info_out = std::move(info);
   return t;

@@ -574,6 +574,34 @@ std::vector<Blob> DetectAsTracked(const BlobDetector& detector, const Image& ima
 void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, ChromaSampling sampling,
                                 std::vector<Blob>* out) const {
   const int w = rect.width(), h = rect.height();
+  ThresholdIntoMask(image, rect);
+  const std::vector<std::uint8_t>* mask = FilterMask(w, h);
+  LabelRuns(mask, w, h);
+  // 4. Statistics per component.
+  std::vector<int> slot(parent_.size(), -1);
+  std::vector<Stats> stats;
+  for (const Run& run : runs_) {
+    const int root = Find(parent_, run.label);
+    if (slot[root] < 0) {
+      slot[root] = static_cast<int>(stats.size());
+      stats.emplace_back();
+    }
+    stats[slot[root]].Add(rect.x0 + run.x0, rect.x0 + run.x1, rect.y0 + run.y);
+  }
+  for (const Stats& s : stats) {
+    if (s.area > options_.max_area * 4) continue;  // far too big even after merging (a wall)
+    out->push_back(Centroid(image, s, mask, rect, options_.weighted_centroid, sampling));
+  }
+  // Back to all zero for the next call: only the spans were written.
+  for (int y = 0; y < h; ++y) {
+    const auto row = static_cast<std::ptrdiff_t>(y) * w;
+    if (row_hi_[y] >= 0) std::fill(raw_.begin() + row + row_lo_[y], raw_.begin() + row + row_hi_[y] + 1, 0);
+    if (span_hi_[y] >= 0) std::fill(mask_.begin() + row + span_lo_[y], mask_.begin() + row + span_hi_[y] + 1, 0);
+  }
+}
+
+void BlobDetector::ThresholdIntoMask(const Image& image, const PixelRect& rect) const {
+  const int w = rect.width(), h = rect.height();
   const ColourPredicate& pred = *predicate_;
   // 1. Predicate straight into the mask (one pass over the pixels). `raw_` and `mask_` are all
   // zero between calls (what this call sets is cleared at its end, within the spans below), so
@@ -647,6 +675,9 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, Chrom
     row_lo_[y] = lo;
     row_hi_[y] = hi;
   }
+}
+
+const std::vector<std::uint8_t>* BlobDetector::FilterMask(int w, int h) const {
   // 2. 3×3 median of a binary mask = at least 5 of the 9 set (borders: of those present), only
   // within a pixel of the set spans of the row and its neighbours.
   const std::vector<std::uint8_t>* mask = &raw_;
@@ -706,6 +737,10 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, Chrom
     span_lo_ = row_lo_;
     span_hi_ = row_hi_;
   }
+  return mask;
+}
+
+void BlobDetector::LabelRuns(const std::vector<std::uint8_t>* mask, int w, int h) const {
   // 3. Runs, 8-connected union-find between consecutive rows.
   runs_.clear();
   parent_.clear();
@@ -734,27 +769,6 @@ void BlobDetector::DetectInRect(const Image& image, const PixelRect& rect, Chrom
     }
     prev_begin = row_begin;
     prev_end = runs_.size();
-  }
-  // 4. Statistics per component.
-  std::vector<int> slot(parent_.size(), -1);
-  std::vector<Stats> stats;
-  for (const Run& run : runs_) {
-    const int root = Find(parent_, run.label);
-    if (slot[root] < 0) {
-      slot[root] = static_cast<int>(stats.size());
-      stats.emplace_back();
-    }
-    stats[slot[root]].Add(rect.x0 + run.x0, rect.x0 + run.x1, rect.y0 + run.y);
-  }
-  for (const Stats& s : stats) {
-    if (s.area > options_.max_area * 4) continue;  // far too big even after merging (a wall)
-    out->push_back(Centroid(image, s, mask, rect, options_.weighted_centroid, sampling));
-  }
-  // Back to all zero for the next call: only the spans were written.
-  for (int y = 0; y < h; ++y) {
-    const auto row = static_cast<std::ptrdiff_t>(y) * w;
-    if (row_hi_[y] >= 0) std::fill(raw_.begin() + row + row_lo_[y], raw_.begin() + row + row_hi_[y] + 1, 0);
-    if (span_hi_[y] >= 0) std::fill(mask_.begin() + row + span_lo_[y], mask_.begin() + row + span_hi_[y] + 1, 0);
   }
 }
 

@@ -73,6 +73,12 @@ class BlobDetector {
 
  private:
   void DetectInRect(const Image& image, const PixelRect& rect, ChromaSampling sampling, std::vector<Blob>* out) const;
+  // DetectInRect's steps: the predicate into raw_ (with each row's set span); the 3×3 median into
+  // mask_ (or raw_ itself without it; the spans to visit in span_lo_/span_hi_), returned; the
+  // mask's runs joined into 8-connected components (runs_, parent_).
+  void ThresholdIntoMask(const Image& image, const PixelRect& rect) const;
+  const std::vector<std::uint8_t>* FilterMask(int w, int h) const;
+  void LabelRuns(const std::vector<std::uint8_t>* mask, int w, int h) const;
 
   const ColourPredicate* predicate_;
   BlobDetectorOptions options_;

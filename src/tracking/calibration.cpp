@@ -87,66 +87,95 @@ std::vector<CalibrationImagePair> MatchCalibrationImages(const std::string& left
   return out;
 }
 
-StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const CalibrationOptions& options,
-                          CalibrationSummary* summary) {
-  options.Validate();
-  CalibrationSummary local;
-  CalibrationSummary& s = summary ? *summary : local;
-  s = CalibrationSummary{};
+namespace {
+
+// The board's points (mm) in its own plane, row by row.
+std::vector<cv::Point3f> BoardPoints(const CalibrationOptions& options) {
   std::vector<cv::Point3f> board;
   for (int r = 0; r < options.rows; ++r) {
     for (int c = 0; c < options.columns; ++c) {
       board.emplace_back(static_cast<float>(c * options.square_mm), static_cast<float>(r * options.square_mm), 0.0f);
     }
   }
-  std::vector<std::vector<cv::Point2f>> left_pts, right_pts;
-  std::vector<size_t> view_of;
-  // Every pair read first: the set's image size is the one most pairs have (an odd image at the
-  // head of the list must not decide it), and a blurred image is named against the set's median
-  // sharpness (the variance of its Laplacian).
-  struct Loaded {
-    cv::Mat left, right;
-    double left_sharpness = 0.0, right_sharpness = 0.0;
-  };
-  auto sharpness = [](const cv::Mat& grey) {
-    cv::Mat lap;
-    cv::Laplacian(grey, lap, CV_64F);
-    cv::Scalar mean, sd;
-    cv::meanStdDev(lap, mean, sd);
-    return sd[0] * sd[0];
-  };
-  std::vector<Loaded> loaded(pairs.size());
+  return board;
+}
+
+// One pair's images (empty when unreadable) and their sharpness.
+struct LoadedPair {
+  cv::Mat left, right;
+  double left_sharpness = 0.0, right_sharpness = 0.0;
+};
+
+// The variance of the image's Laplacian.
+double Sharpness(const cv::Mat& grey) {
+  cv::Mat lap;
+  cv::Laplacian(grey, lap, CV_64F);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(lap, mean, sd);
+  return sd[0] * sd[0];
+}
+
+// Every pair read, and what the set's images share.
+struct PairImages {
+  std::vector<LoadedPair> loaded;
+  cv::Size left_size, right_size;  // the size most pairs have
+  int most = 0;                    // the pairs of that size
+  double median_sharpness = 0.0;
+};
+
+// Every pair read first: the set's image size is the one most pairs have (an odd image at the
+// head of the list must not decide it), and a blurred image is named against the set's median
+// sharpness (the variance of its Laplacian).
+PairImages ReadPairs(const std::vector<CalibrationImagePair>& pairs) {
+  PairImages images;
+  images.loaded.resize(pairs.size());
   std::map<std::pair<std::pair<int, int>, std::pair<int, int>>, int> size_count;
   std::vector<double> all_sharpness;
   for (size_t i = 0; i < pairs.size(); ++i) {
-    Loaded& d = loaded[i];
+    LoadedPair& d = images.loaded[i];
     d.left = cv::imread(pairs[i].left_path.string(), cv::IMREAD_GRAYSCALE);
     d.right = cv::imread(pairs[i].right_path.string(), cv::IMREAD_GRAYSCALE);
     if (d.left.empty() || d.right.empty()) continue;
     ++size_count[{{d.left.cols, d.left.rows}, {d.right.cols, d.right.rows}}];
-    d.left_sharpness = sharpness(d.left);
-    d.right_sharpness = sharpness(d.right);
+    d.left_sharpness = Sharpness(d.left);
+    d.right_sharpness = Sharpness(d.right);
     all_sharpness.push_back(d.left_sharpness);
     all_sharpness.push_back(d.right_sharpness);
   }
-  cv::Size left_size, right_size;
-  int most = 0;
   for (const auto& [sizes, count] : size_count) {
-    if (count > most) {
-      most = count;
-      left_size = cv::Size(sizes.first.first, sizes.first.second);
-      right_size = cv::Size(sizes.second.first, sizes.second.second);
+    if (count > images.most) {
+      images.most = count;
+      images.left_size = cv::Size(sizes.first.first, sizes.first.second);
+      images.right_size = cv::Size(sizes.second.first, sizes.second.second);
     }
   }
-  double median_sharpness = 0.0;
   if (!all_sharpness.empty()) {
     std::nth_element(all_sharpness.begin(), all_sharpness.begin() + all_sharpness.size() / 2, all_sharpness.end());
-    median_sharpness = all_sharpness[all_sharpness.size() / 2];
+    images.median_sharpness = all_sharpness[all_sharpness.size() / 2];
   }
-  auto size_text = [](const cv::Size& z) { return std::to_string(z.width) + "x" + std::to_string(z.height); };
+  return images;
+}
+
+// The pairs whose pattern both images show: their corners, and each one's view in the summary.
+struct StereoCorners {
+  std::vector<std::vector<cv::Point2f>> left, right;
+  std::vector<size_t> view_of;
+};
+
+std::string SizeText(const cv::Size& z) { return std::to_string(z.width) + "x" + std::to_string(z.height); }
+
+// The pattern detected in every pair of the set's size; a view in the summary for each pair,
+// with why it is not used (unreadable, another size, no pattern, blurred). Frees the pixels of
+// the pairs it uses.
+StereoCorners DetectPatterns(const std::vector<CalibrationImagePair>& pairs, const CalibrationOptions& options,
+                             PairImages* images, CalibrationSummary* s) {
+  StereoCorners corners;
+  const cv::Size& left_size = images->left_size;
+  const cv::Size& right_size = images->right_size;
+  const double median_sharpness = images->median_sharpness;
   for (size_t i = 0; i < pairs.size(); ++i) {
     const CalibrationImagePair& p = pairs[i];
-    Loaded& d = loaded[i];
+    LoadedPair& d = images->loaded[i];
     CalibrationView v;
     v.left_name = p.left_name;
     v.right_name = p.right_name;
@@ -154,14 +183,14 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const 
     const cv::Mat& r = d.right;
     if (l.empty() || r.empty()) {
       v.note = std::string("cannot read the ") + (l.empty() ? "left" : "right") + " image";
-      s.views.push_back(v);
+      s->views.push_back(v);
       continue;
     }
     if (l.size() != left_size || r.size() != right_size) {
-      v.note = "image size " + size_text(l.size()) + " / " + size_text(r.size()) + " differs from the set's " +
-               size_text(left_size) + " / " + size_text(right_size) + " (" + std::to_string(most) + " of " +
+      v.note = "image size " + SizeText(l.size()) + " / " + SizeText(r.size()) + " differs from the set's " +
+               SizeText(left_size) + " / " + SizeText(right_size) + " (" + std::to_string(images->most) + " of " +
                std::to_string(pairs.size()) + " pairs)";
-      s.views.push_back(v);
+      s->views.push_back(v);
       continue;
     }
     std::vector<cv::Point2f> lp, rp;
@@ -177,41 +206,57 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const 
         m << " (blurred: sharpness " << sharp / median_sharpness << " of the set's median)";
         v.note += m.str();
       }
-      s.views.push_back(v);
+      s->views.push_back(v);
       continue;
     }
-    d = Loaded{};  // the pixels are no longer needed
+    d = LoadedPair{};  // the pixels are no longer needed
     v.found = true;
-    left_pts.push_back(lp);
-    right_pts.push_back(rp);
-    view_of.push_back(s.views.size());
-    s.views.push_back(v);
+    corners.left.push_back(lp);
+    corners.right.push_back(rp);
+    corners.view_of.push_back(s->views.size());
+    s->views.push_back(v);
   }
-  auto fail = [&](const std::string& why) {
-    std::ostringstream m;
-    m << "calibrate: " << why << " (" << left_pts.size() << " pairs with the pattern, need " << options.min_pairs
-      << ")";
-    for (const CalibrationView& v : s.views) {
-      if (!v.found) m << "\n  " << v.left_name << " / " << v.right_name << ": " << v.note;
-    }
-    throw InputError(m.str());
-  };
-  if (static_cast<int>(left_pts.size()) < options.min_pairs) fail("too few usable pairs");
+  return corners;
+}
 
-  cv::Mat k1, d1, k2, d2, r, t, e, f;
+// InputError saying why, with the number of pairs and the views without the pattern.
+[[noreturn]] void FailCalibration(const std::string& why, const StereoCorners& corners,
+                                  const CalibrationOptions& options, const CalibrationSummary& s) {
+  std::ostringstream m;
+  m << "calibrate: " << why << " (" << corners.left.size() << " pairs with the pattern, need " << options.min_pairs
+    << ")";
+  for (const CalibrationView& v : s.views) {
+    if (!v.found) m << "\n  " << v.left_name << " / " << v.right_name << ": " << v.note;
+  }
+  throw InputError(m.str());
+}
+
+// Each camera's intrinsics and distortion.
+struct CameraFits {
+  cv::Mat k1, d1, k2, d2;
+};
+
+// Each camera calibrated on its own, the views far above the median error dropped (noted in
+// the summary) and the cameras calibrated again; InputError when too few pairs remain.
+CameraFits CalibrateCameras(const std::vector<cv::Point3f>& board, const PairImages& images,
+                            const CalibrationOptions& options, StereoCorners* corners, CalibrationSummary* s) {
+  CameraFits fits;
+  std::vector<std::vector<cv::Point2f>>& left_pts = corners->left;
+  std::vector<std::vector<cv::Point2f>>& right_pts = corners->right;
+  std::vector<size_t>& view_of = corners->view_of;
   for (int round = 0; round < 2; ++round) {
     std::vector<std::vector<cv::Point3f>> objects(left_pts.size(), board);
     std::vector<cv::Mat> rv1, tv1, rv2, tv2;
-    k1 = cv::Mat();
-    k2 = cv::Mat();
-    cv::calibrateCamera(objects, left_pts, left_size, k1, d1, rv1, tv1);
-    cv::calibrateCamera(objects, right_pts, right_size, k2, d2, rv2, tv2);
+    fits.k1 = cv::Mat();
+    fits.k2 = cv::Mat();
+    cv::calibrateCamera(objects, left_pts, images.left_size, fits.k1, fits.d1, rv1, tv1);
+    cv::calibrateCamera(objects, right_pts, images.right_size, fits.k2, fits.d2, rv2, tv2);
     // Per-view errors; reject outliers once, then recalibrate.
     std::vector<double> errors(left_pts.size());
     for (size_t i = 0; i < left_pts.size(); ++i) {
-      errors[i] = std::max(ViewError(board, left_pts[i], k1, d1, rv1[i], tv1[i]),
-                           ViewError(board, right_pts[i], k2, d2, rv2[i], tv2[i]));
-      s.views[view_of[i]].error_px = errors[i];
+      errors[i] = std::max(ViewError(board, left_pts[i], fits.k1, fits.d1, rv1[i], tv1[i]),
+                           ViewError(board, right_pts[i], fits.k2, fits.d2, rv2[i], tv2[i]));
+      s->views[view_of[i]].error_px = errors[i];
     }
     if (round == 1) break;
     std::vector<double> sorted = errors;
@@ -227,21 +272,37 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const 
       } else {
         std::ostringstream note;
         note << "reprojection error " << errors[i] << " px, over " << limit << " px";
-        s.views[view_of[i]].note = note.str();
+        s->views[view_of[i]].note = note.str();
       }
     }
     if (kl.size() == left_pts.size()) break;
     left_pts = kl;
     right_pts = kr;
     view_of = kv;
-    if (static_cast<int>(left_pts.size()) < options.min_pairs) fail("too few pairs after rejecting outliers");
+    if (static_cast<int>(left_pts.size()) < options.min_pairs) {
+      FailCalibration("too few pairs after rejecting outliers", *corners, options, *s);
+    }
   }
-  std::vector<std::vector<cv::Point3f>> objects(left_pts.size(), board);
-  s.rms_px =
-      cv::stereoCalibrate(objects, left_pts, right_pts, k1, d1, k2, d2, left_size, r, t, e, f, cv::CALIB_FIX_INTRINSIC,
-                          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7));
-  for (size_t i : view_of) s.views[i].used = true;
-  s.pairs_used = static_cast<int>(left_pts.size());
+  return fits;
+}
+
+// The pair calibrated with each camera's intrinsics fixed (its RMS error into the summary, the
+// views it used marked), as a rig.
+StereoRig CalibratePair(const std::vector<cv::Point3f>& board, const PairImages& images, const StereoCorners& corners,
+                        CameraFits* fits, CalibrationSummary* s) {
+  const cv::Size& left_size = images.left_size;
+  const cv::Size& right_size = images.right_size;
+  cv::Mat& k1 = fits->k1;
+  cv::Mat& d1 = fits->d1;
+  cv::Mat& k2 = fits->k2;
+  cv::Mat& d2 = fits->d2;
+  cv::Mat r, t, e, f;
+  std::vector<std::vector<cv::Point3f>> objects(corners.left.size(), board);
+  s->rms_px = cv::stereoCalibrate(objects, corners.left, corners.right, k1, d1, k2, d2, left_size, r, t, e, f,
+                                  cv::CALIB_FIX_INTRINSIC,
+                                  cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7));
+  for (size_t i : corners.view_of) s->views[i].used = true;
+  s->pairs_used = static_cast<int>(corners.left.size());
 
   StereoRig rig;
   cv::cv2eigen(k1, rig.left.k);
@@ -257,8 +318,14 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const 
   cv::cv2eigen(r, rig.r);
   cv::cv2eigen(t, rig.t);
   rig.Validate();
-  // Epipolar error over the used views: distance of each right corner from its epipolar line
-  // (pixels converted to facecap's convention, centre at +0.5).
+  return rig;
+}
+
+// Epipolar error over the used views: distance of each right corner from its epipolar line
+// (pixels converted to facecap's convention, centre at +0.5).
+double MeanEpipolarError(const StereoRig& rig, const StereoCorners& corners) {
+  const std::vector<std::vector<cv::Point2f>>& left_pts = corners.left;
+  const std::vector<std::vector<cv::Point2f>>& right_pts = corners.right;
   double sum = 0.0;
   int count = 0;
   for (size_t i = 0; i < left_pts.size(); ++i) {
@@ -268,7 +335,26 @@ StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const 
       ++count;
     }
   }
-  s.epipolar_error_px = count ? sum / count : 0.0;
+  return count ? sum / count : 0.0;
+}
+
+}  // namespace
+
+StereoRig CalibrateStereo(const std::vector<CalibrationImagePair>& pairs, const CalibrationOptions& options,
+                          CalibrationSummary* summary) {
+  options.Validate();
+  CalibrationSummary local;
+  CalibrationSummary& s = summary ? *summary : local;
+  s = CalibrationSummary{};
+  const std::vector<cv::Point3f> board = BoardPoints(options);
+  PairImages images = ReadPairs(pairs);
+  StereoCorners corners = DetectPatterns(pairs, options, &images, &s);
+  if (static_cast<int>(corners.left.size()) < options.min_pairs) {
+    FailCalibration("too few usable pairs", corners, options, s);
+  }
+  CameraFits fits = CalibrateCameras(board, images, options, &corners, &s);
+  StereoRig rig = CalibratePair(board, images, corners, &fits, &s);
+  s.epipolar_error_px = MeanEpipolarError(rig, corners);
   s.baseline_mm = rig.baseline_mm();
   return rig;
 }

@@ -235,26 +235,68 @@ std::vector<int> MatchBlobsByShift(const std::vector<Eigen::Vector2d>& left, con
   return SolveAssignment(cost, tolerance_px);
 }
 
-StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const CameraIntrinsics& left,
-                                  const CameraIntrinsics& right, const MarkerTemplate& templ,
-                                  const MarkerCalibrationOptions& options, MarkerCalibrationSummary* summary) {
-  options.Validate();
-  MarkerCalibrationSummary s;
-  s.frames = static_cast<int>(frames.size());
-  const double focal = 0.25 * (left.k(0, 0) + left.k(1, 1) + right.k(0, 0) + right.k(1, 1));
-  auto make_match = [&](int f, const Eigen::Vector2d& l, const Eigen::Vector2d& r) {
-    Match m;
-    m.frame = f;
-    m.left_px = l;
-    m.right_px = r;
-    m.left_n = left.Normalise(l).homogeneous();
-    m.right_n = right.Normalise(r).homogeneous();
-    return m;
-  };
+namespace {
 
-  // 1. Matches by each frame's common shift, pooled; the shift is kept for the second matching.
+// What the steps of CalibrateRigFromMarkers share: the take, the cameras, the template and the
+// options.
+struct StickerInput {
+  const std::vector<StereoBlobs>& frames;
+  const CameraIntrinsics& left;
+  const CameraIntrinsics& right;
+  const MarkerTemplate& templ;
+  const MarkerCalibrationOptions& options;
+  double focal;  // px: the mean of the cameras' focal lengths, for distances in pixels
+};
+
+// The pose between the cameras as it is found and refined: the rotation and the baseline's
+// direction.
+struct RigPose {
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::UnitX();
+};
+
+Match MakeMatch(const StickerInput& in, int f, const Eigen::Vector2d& l, const Eigen::Vector2d& r) {
+  Match m;
+  m.frame = f;
+  m.left_px = l;
+  m.right_px = r;
+  m.left_n = in.left.Normalise(l).homogeneous();
+  m.right_n = in.right.Normalise(r).homogeneous();
+  return m;
+}
+
+// At most `max_count` of the matches, evenly spread over them.
+std::vector<const Match*> Subsample(const std::vector<const Match*>& all, int max_count) {
+  if (static_cast<int>(all.size()) <= max_count) return all;
+  std::vector<const Match*> out;
+  const double step = static_cast<double>(all.size()) / max_count;
+  for (int k = 0; k < max_count; ++k) out.push_back(all[static_cast<size_t>(k * step)]);
+  return out;
+}
+
+// The matches of `set` whose Sampson distance under the pose is within `gate_px`.
+std::vector<const Match*> InliersOf(const StickerInput& in, const RigPose& pose, const std::vector<const Match*>& set,
+                                    double gate_px) {
+  const Eigen::Matrix3d e = Skew(pose.t.normalized()) * pose.r;
+  std::vector<const Match*> out;
+  for (const Match* m : set) {
+    if (std::abs(in.focal * Sampson(e, *m)) < gate_px) out.push_back(m);
+  }
+  return out;
+}
+
+// The first matching's pooled matches, and each matched frame's mean shift.
+struct ShiftMatches {
   std::vector<Match> matches;
-  std::vector<std::optional<Eigen::Vector2d>> frame_shift(frames.size());
+  std::vector<std::optional<Eigen::Vector2d>> frame_shift;
+};
+
+// Step 1: the matches by each frame's common shift; InputError when too few.
+ShiftMatches MatchFramesByShift(const StickerInput& in, MarkerCalibrationSummary* s) {
+  const std::vector<StereoBlobs>& frames = in.frames;
+  const MarkerCalibrationOptions& options = in.options;
+  ShiftMatches out;
+  out.frame_shift.resize(frames.size());
   for (size_t f = 0; f < frames.size(); ++f) {
     const StereoBlobs& b = frames[f];
     if (static_cast<int>(b.left.size()) < options.min_blobs || static_cast<int>(b.right.size()) < options.min_blobs) {
@@ -262,9 +304,9 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     }
     // A view with many more blobs than stickers shows blue things besides the face: its shift
     // would be a vote among them (and the vote costs the fourth power of the blobs).
-    if (b.left.size() > 3 * static_cast<size_t>(templ.size()) ||
-        b.right.size() > 3 * static_cast<size_t>(templ.size())) {
-      ++s.cluttered_frames;
+    if (b.left.size() > 3 * static_cast<size_t>(in.templ.size()) ||
+        b.right.size() > 3 * static_cast<size_t>(in.templ.size())) {
+      ++s->cluttered_frames;
       continue;
     }
     const std::vector<int> j = MatchBlobsByShift(b.left, b.right, options.match_tolerance_px);
@@ -272,90 +314,66 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
     int n = 0;
     for (size_t i = 0; i < j.size(); ++i) {
       if (j[i] < 0) continue;
-      matches.push_back(make_match(static_cast<int>(f), b.left[i], b.right[static_cast<size_t>(j[i])]));
+      out.matches.push_back(MakeMatch(in, static_cast<int>(f), b.left[i], b.right[static_cast<size_t>(j[i])]));
       sum += b.right[static_cast<size_t>(j[i])] - b.left[i], ++n;
     }
-    if (n > 0) frame_shift[f] = sum / n;
+    if (n > 0) out.frame_shift[f] = sum / n;
   }
-  if (static_cast<int>(matches.size()) < options.min_correspondences) {
-    throw InputError("calibration from the stickers: only " + std::to_string(matches.size()) +
+  if (static_cast<int>(out.matches.size()) < options.min_correspondences) {
+    throw InputError("calibration from the stickers: only " + std::to_string(out.matches.size()) +
                      " sticker matches between the views in " + std::to_string(frames.size()) + " frames (at least " +
                      std::to_string(options.min_correspondences) +
                      " needed): record a take in which both cameras see the stickers (the colour predicate may "
                      "not fit them: brush it first)" +
-                     (s.cluttered_frames > 0
-                          ? "; " + std::to_string(s.cluttered_frames) +
+                     (s->cluttered_frames > 0
+                          ? "; " + std::to_string(s->cluttered_frames) +
                                 " frames showed more than three blobs a sticker (blue things in view?)"
                           : std::string()));
   }
-  auto subsample = [&](const std::vector<const Match*>& all) {
-    if (static_cast<int>(all.size()) <= options.max_correspondences) return all;
-    std::vector<const Match*> out;
-    const double step = static_cast<double>(all.size()) / options.max_correspondences;
-    for (int k = 0; k < options.max_correspondences; ++k) out.push_back(all[static_cast<size_t>(k * step)]);
-    return out;
-  };
-  std::vector<const Match*> all;
-  for (const Match& m : matches) all.push_back(&m);
-  const std::vector<const Match*> pooled = subsample(all);
+  return out;
+}
 
-  // 2. The essential matrix by RANSAC on normalised points, and the pose it holds.
-  std::vector<cv::Point2d> pl, pr;
-  for (const Match* m : pooled) {
-    pl.emplace_back(m->left_n.x(), m->left_n.y());
-    pr.emplace_back(m->right_n.x(), m->right_n.y());
+// A take that one homography explains — a flat picture, a head that neither turns nor moves
+// towards the cameras, cameras that only rotate — leaves the pose ambiguous (an essential
+// matrix fits it as well, and a wrong one fits it too). Records the fraction it explains;
+// InputError when that is over the options' maximum.
+void RejectFlatTake(const StickerInput& in, const std::vector<cv::Point2d>& pl, const std::vector<cv::Point2d>& pr,
+                    MarkerCalibrationSummary* s) {
+  const MarkerCalibrationOptions& options = in.options;
+  cv::Mat h_mask;
+  const cv::Mat h = cv::findHomography(pl, pr, cv::RANSAC, options.ransac_threshold_px / in.focal, h_mask, 2000, 0.999);
+  s->homography_fraction = h.empty() ? 0.0 : cv::countNonZero(h_mask) / static_cast<double>(pl.size());
+  if (s->homography_fraction > options.max_homography_fraction) {
+    throw InputError("calibration from the stickers: one homography explains " +
+                     std::to_string(static_cast<int>(std::lround(100.0 * s->homography_fraction))) +
+                     " % of the sticker matches, so the take is too flat or still to fix the cameras' pose: "
+                     "record a take in which the performer turns and nods the head and leans towards the cameras");
   }
-  cv::Mat mask;
-  const cv::Mat e_cv = cv::findEssentialMat(pl, pr, 1.0, cv::Point2d(0, 0), cv::RANSAC, 0.9999,
-                                            options.ransac_threshold_px / focal, mask);
-  if (e_cv.rows < 3) {
-    throw InputError(
-        "calibration from the stickers: no essential matrix fits the matches; record a take with head "
-        "motion (turn and nod the head) in front of both cameras");
-  }
-  // A take that one homography explains — a flat picture, a head that neither turns nor moves
-  // towards the cameras, cameras that only rotate — leaves the pose ambiguous (an essential
-  // matrix fits it as well, and a wrong one fits it too).
-  {
-    cv::Mat h_mask;
-    const cv::Mat h = cv::findHomography(pl, pr, cv::RANSAC, options.ransac_threshold_px / focal, h_mask, 2000, 0.999);
-    s.homography_fraction = h.empty() ? 0.0 : cv::countNonZero(h_mask) / static_cast<double>(pl.size());
-    if (s.homography_fraction > options.max_homography_fraction) {
-      throw InputError("calibration from the stickers: one homography explains " +
-                       std::to_string(static_cast<int>(std::lround(100.0 * s.homography_fraction))) +
-                       " % of the sticker matches, so the take is too flat or still to fix the cameras' pose: "
-                       "record a take in which the performer turns and nods the head and leans towards the cameras");
-    }
-  }
-  // Each essential matrix of the RANSAC's best sample (the five-point solver gives up to ten)
-  // with the one of its four poses that puts the stickers in front of both cameras, refined
-  // (step 3's first half); the cameras of a rig that sees one face look the same way within
-  // kMaxRigTurnDeg, which rules out the twisted pair and poses that fit the matches by folding
-  // the face; of the rest, the one with the least median Sampson distance.
+}
+
+// Each essential matrix of the RANSAC's best sample (the five-point solver gives up to ten)
+// with the one of its four poses that puts the stickers in front of both cameras, refined
+// (step 3's first half); the cameras of a rig that sees one face look the same way within
+// kMaxRigTurnDeg, which rules out the twisted pair and poses that fit the matches by folding
+// the face; of the rest, the one with the least median Sampson distance.
+RigPose ChoosePose(const StickerInput& in, const std::vector<const Match*>& pooled, const std::vector<cv::Point2d>& pl,
+                   const std::vector<cv::Point2d>& pr, const cv::Mat& e_cv, const cv::Mat& mask) {
   constexpr double kMaxRigTurnDeg = 60.0;
-  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d t = Eigen::Vector3d::UnitX();
-  auto inliers_of = [&](const std::vector<const Match*>& set, double gate_px) {
-    const Eigen::Matrix3d e = Skew(t.normalized()) * r;
-    std::vector<const Match*> out;
-    for (const Match* m : set) {
-      if (std::abs(focal * Sampson(e, *m)) < gate_px) out.push_back(m);
-    }
-    return out;
-  };
+  const MarkerCalibrationOptions& options = in.options;
+  const double focal = in.focal;
+  RigPose pose;
   double best_cost = std::numeric_limits<double>::infinity();
-  Eigen::Matrix3d best_r = r;
-  Eigen::Vector3d best_t = t;
+  RigPose best = pose;
   auto consider = [&]() {
-    if (Eigen::AngleAxisd(r).angle() > kMaxRigTurnDeg * std::numbers::pi / 180.0) return;
-    RefinePose(inliers_of(pooled, options.ransac_threshold_px), focal, &r, &t);
-    RefinePose(inliers_of(pooled, options.ransac_threshold_px), focal, &r, &t);
+    if (Eigen::AngleAxisd(pose.r).angle() > kMaxRigTurnDeg * std::numbers::pi / 180.0) return;
+    RefinePose(InliersOf(in, pose, pooled, options.ransac_threshold_px), focal, &pose.r, &pose.t);
+    RefinePose(InliersOf(in, pose, pooled, options.ransac_threshold_px), focal, &pose.r, &pose.t);
     std::vector<double> d;
-    const Eigen::Matrix3d e = Skew(t.normalized()) * r;
+    const Eigen::Matrix3d e = Skew(pose.t.normalized()) * pose.r;
     for (const Match* m : pooled) d.push_back(std::abs(focal * Sampson(e, *m)));
     const double cost = Quantile(d, 0.5);
-    if (cost < best_cost && Eigen::AngleAxisd(r).angle() <= kMaxRigTurnDeg * std::numbers::pi / 180.0) {
-      best_cost = cost, best_r = r, best_t = t;
+    if (cost < best_cost && Eigen::AngleAxisd(pose.r).angle() <= kMaxRigTurnDeg * std::numbers::pi / 180.0) {
+      best_cost = cost, best = pose;
     }
   };
   for (int k = 0; k + 3 <= e_cv.rows; k += 3) {
@@ -364,8 +382,8 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
         cv::countNonZero(mask) / 2) {
       continue;
     }
-    cv::cv2eigen(r_cv, r);
-    cv::cv2eigen(t_cv, t);
+    cv::cv2eigen(r_cv, pose.r);
+    cv::cv2eigen(t_cv, pose.t);
     consider();
   }
   // And a start that knows how rigs are built: the cameras parallel, side by side along the
@@ -376,9 +394,9 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
   {
     Eigen::Vector2d shift = Eigen::Vector2d::Zero();
     for (const Match* m : pooled) shift += (m->right_n - m->left_n).head<2>();
-    r = Eigen::Matrix3d::Identity();
-    t = Eigen::Vector3d(shift.x(), shift.y(), 0.0).normalized();
-    RefinePose(pooled, focal, &r, &t);  // all matches: nothing is an inlier of the start yet
+    pose.r = Eigen::Matrix3d::Identity();
+    pose.t = Eigen::Vector3d(shift.x(), shift.y(), 0.0).normalized();
+    RefinePose(pooled, focal, &pose.r, &pose.t);  // all matches: nothing is an inlier of the start yet
     consider();
   }
   if (!std::isfinite(best_cost)) {
@@ -387,79 +405,120 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
         "facing the stickers; record a take with head motion (turn and nod the head) in front of both "
         "cameras");
   }
-  r = best_r, t = best_t;
+  return best;
+}
 
-  // 3. Refined (above) on the RANSAC's inliers, then on all matches of a second matching inside
-  // the epipolar band (the first one's shift may take a wrong neighbour where stickers crowd).
+// Step 2 (the pose from the pooled matches); InputError when no essential matrix fits them or the
+// take is too flat.
+RigPose EstimatePose(const StickerInput& in, const std::vector<const Match*>& pooled, MarkerCalibrationSummary* s) {
+  std::vector<cv::Point2d> pl, pr;
+  for (const Match* m : pooled) {
+    pl.emplace_back(m->left_n.x(), m->left_n.y());
+    pr.emplace_back(m->right_n.x(), m->right_n.y());
+  }
+  cv::Mat mask;
+  const cv::Mat e_cv = cv::findEssentialMat(pl, pr, 1.0, cv::Point2d(0, 0), cv::RANSAC, 0.9999,
+                                            in.options.ransac_threshold_px / in.focal, mask);
+  if (e_cv.rows < 3) {
+    throw InputError(
+        "calibration from the stickers: no essential matrix fits the matches; record a take with head "
+        "motion (turn and nod the head) in front of both cameras");
+  }
+  RejectFlatTake(in, pl, pr, s);
+  return ChoosePose(in, pooled, pl, pr, e_cv, mask);
+}
 
+// Step 3's second matching: each frame of the first matching matched again inside the pose's
+// epipolar band.
+std::vector<Match> MatchInEpipolarBand(const StickerInput& in, const RigPose& pose,
+                                       const std::vector<std::optional<Eigen::Vector2d>>& frame_shift) {
+  const MarkerCalibrationOptions& options = in.options;
   std::vector<Match> second;
-  {
-    const StereoRig rig = WithPose(left, right, r, t, kNominalBaseline);
-    for (size_t f = 0; f < frames.size(); ++f) {
-      if (!frame_shift[f]) continue;  // skipped or unmatched in the first pass
-      const StereoBlobs& b = frames[f];
-      const Eigen::Vector2d shift = *frame_shift[f];
-      // Inside the band the shift still decides between stickers on one epipolar line (with
-      // the cameras one above the other: the midline's stickers).
-      Eigen::MatrixXd cost(static_cast<Eigen::Index>(b.left.size()), static_cast<Eigen::Index>(b.right.size()));
-      for (size_t i = 0; i < b.left.size(); ++i) {
-        for (size_t j = 0; j < b.right.size(); ++j) {
-          const double epi = rig.EpipolarDistance(b.left[i], b.right[j]);
-          const double off = (b.right[j] - b.left[i] - shift).norm();
-          cost(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-              epi < options.epipolar_gate_px && off < 2.0 * options.match_tolerance_px ? off + epi : 1e9;
-        }
+  const StereoRig rig = WithPose(in.left, in.right, pose.r, pose.t, kNominalBaseline);
+  for (size_t f = 0; f < in.frames.size(); ++f) {
+    if (!frame_shift[f]) continue;  // skipped or unmatched in the first pass
+    const StereoBlobs& b = in.frames[f];
+    const Eigen::Vector2d shift = *frame_shift[f];
+    // Inside the band the shift still decides between stickers on one epipolar line (with
+    // the cameras one above the other: the midline's stickers).
+    Eigen::MatrixXd cost(static_cast<Eigen::Index>(b.left.size()), static_cast<Eigen::Index>(b.right.size()));
+    for (size_t i = 0; i < b.left.size(); ++i) {
+      for (size_t j = 0; j < b.right.size(); ++j) {
+        const double epi = rig.EpipolarDistance(b.left[i], b.right[j]);
+        const double off = (b.right[j] - b.left[i] - shift).norm();
+        cost(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+            epi < options.epipolar_gate_px && off < 2.0 * options.match_tolerance_px ? off + epi : 1e9;
       }
-      const std::vector<int> j = SolveAssignment(cost);
-      for (size_t i = 0; i < j.size(); ++i) {
-        if (j[i] >= 0) second.push_back(make_match(static_cast<int>(f), b.left[i], b.right[static_cast<size_t>(j[i])]));
+    }
+    const std::vector<int> j = SolveAssignment(cost);
+    for (size_t i = 0; i < j.size(); ++i) {
+      if (j[i] >= 0) {
+        second.push_back(MakeMatch(in, static_cast<int>(f), b.left[i], b.right[static_cast<size_t>(j[i])]));
       }
     }
   }
+  return second;
+}
+
+// Step 3's refinement on the second matching's inliers; InputError when too few matches lie in
+// the band.
+void RefineOnBandMatches(const StickerInput& in, const std::vector<Match>& second, RigPose* pose) {
   std::vector<const Match*> final_all;
   for (const Match& m : second) final_all.push_back(&m);
-  if (static_cast<int>(final_all.size()) < options.min_correspondences) {
+  if (static_cast<int>(final_all.size()) < in.options.min_correspondences) {
     throw InputError("calibration from the stickers: only " + std::to_string(final_all.size()) +
                      " matches lie near their epipolar lines; record a take with head motion (turn and nod the "
                      "head) in which both cameras see the stickers");
   }
-  RefinePose(inliers_of(subsample(final_all), options.epipolar_gate_px), focal, &r, &t);
+  RefinePose(InliersOf(in, *pose, Subsample(final_all, in.options.max_correspondences), in.options.epipolar_gate_px),
+             in.focal, &pose->r, &pose->t);
+}
 
-  // 4. Each frame's stickers named by the template's layout.
+// A match and the template marker its sticker was named as.
+struct NamedMatch {
+  int marker = -1;
+  const Match* match = nullptr;
+};
+
+// Step 4: each frame's stickers named by the template's layout (per labelled frame, its named
+// matches).
+std::vector<std::vector<NamedMatch>> NameStickers(const StickerInput& in, const RigPose& pose,
+                                                  const std::vector<Match>& second) {
+  const MarkerTemplate& templ = in.templ;
   Eigen::Matrix3Xd layout(3, templ.size());
   for (int k = 0; k < templ.size(); ++k) layout.col(k) = templ.markers[static_cast<size_t>(k)].layout;
-  struct Named {
-    int marker = -1;
-    const Match* match = nullptr;
-  };
-  std::vector<std::vector<Named>> named;  // per labelled frame
-  {
-    const StereoRig rig = WithPose(left, right, r, t, kNominalBaseline);
-    std::vector<std::vector<const Match*>> by_frame(frames.size());
-    for (const Match& m : second) by_frame[static_cast<size_t>(m.frame)].push_back(&m);
-    for (const std::vector<const Match*>& frame : by_frame) {
-      std::vector<Eigen::Vector3d> points;
-      std::vector<const Match*> kept;
-      for (const Match* m : frame) {
-        const TriangulatedPoint p = Triangulate(rig, m->left_px, m->right_px, false);
-        if (p.valid) points.push_back(p.point_in_world), kept.push_back(m);
-      }
-      const std::vector<int> label = LabelStickers(points, layout);
-      if (label.empty()) continue;
-      std::vector<Named> n;
-      for (size_t i = 0; i < label.size(); ++i) {
-        if (label[i] >= 0) n.push_back({label[i], kept[i]});
-      }
-      named.push_back(std::move(n));
+  std::vector<std::vector<NamedMatch>> named;  // per labelled frame
+  const StereoRig rig = WithPose(in.left, in.right, pose.r, pose.t, kNominalBaseline);
+  std::vector<std::vector<const Match*>> by_frame(in.frames.size());
+  for (const Match& m : second) by_frame[static_cast<size_t>(m.frame)].push_back(&m);
+  for (const std::vector<const Match*>& frame : by_frame) {
+    std::vector<Eigen::Vector3d> points;
+    std::vector<const Match*> kept;
+    for (const Match* m : frame) {
+      const TriangulatedPoint p = Triangulate(rig, m->left_px, m->right_px, false);
+      if (p.valid) points.push_back(p.point_in_world), kept.push_back(m);
     }
+    const std::vector<int> label = LabelStickers(points, layout);
+    if (label.empty()) continue;
+    std::vector<NamedMatch> n;
+    for (size_t i = 0; i < label.size(); ++i) {
+      if (label[i] >= 0) n.push_back({label[i], kept[i]});
+    }
+    named.push_back(std::move(n));
   }
-  s.labelled_frames = static_cast<int>(named.size());
+  return named;
+}
 
-  // 5. The scale.
-  StereoRig rig = WithPose(left, right, r, t, kNominalBaseline);
+// Step 5: the baseline (mm), typed or from the named stickers' measured distance; records what
+// set it.
+double ScaleBaseline(const StickerInput& in, const RigPose& pose, const std::vector<std::vector<NamedMatch>>& named,
+                     MarkerCalibrationSummary* s) {
+  const MarkerCalibrationOptions& options = in.options;
+  const MarkerTemplate& templ = in.templ;
+  const StereoRig rig = WithPose(in.left, in.right, pose.r, pose.t, kNominalBaseline);
   double baseline = options.baseline_mm;
   if (baseline > 0.0) {
-    s.scale_from = "the typed baseline";
+    s->scale_from = "the typed baseline";
   } else {
     const int a = templ.Index(options.sticker_a), b = templ.Index(options.sticker_b);
     if (a < 0 || b < 0) {
@@ -469,10 +528,10 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
                        (a < 0 ? options.sticker_a : options.sticker_b) + "' (it has: " + names + ")");
     }
     std::vector<double> distances;
-    for (const std::vector<Named>& frame : named) {
+    for (const std::vector<NamedMatch>& frame : named) {
       const Match* ma = nullptr;
       const Match* mb = nullptr;
-      for (const Named& n : frame) {
+      for (const NamedMatch& n : frame) {
         if (n.marker == a) ma = n.match;
         if (n.marker == b) mb = n.match;
       }
@@ -486,31 +545,71 @@ StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const 
                        options.sticker_b + "' were told apart in only " + std::to_string(distances.size()) +
                        " frames (at least 10 needed): are all the template's stickers on the face and in view?");
     }
-    s.scale_frames = static_cast<int>(distances.size());
+    s->scale_frames = static_cast<int>(distances.size());
     baseline = kNominalBaseline * options.sticker_distance_mm / Quantile(distances, 0.5);
     std::ostringstream from;
     from << options.sticker_a << " to " << options.sticker_b << " measured " << options.sticker_distance_mm
          << " mm, seen in " << distances.size() << " frames";
-    s.scale_from = from.str();
+    s->scale_from = from.str();
   }
-  rig = WithPose(left, right, r, t, baseline);
-  rig.Validate();
+  return baseline;
+}
 
-  // 6. What it achieved: the epipolar error of the final matches.
+// Step 6: the summary's counts and epipolar error over the final matches.
+void SummariseFit(const StickerInput& in, const StereoRig& rig, const std::vector<Match>& second,
+                  MarkerCalibrationSummary* s) {
   std::vector<double> epi;
-  std::vector<bool> frame_seen(frames.size(), false);
+  std::vector<bool> frame_seen(in.frames.size(), false);
   const Eigen::Matrix3d e = rig.Essential();
   for (const Match& m : second) {
     epi.push_back(rig.EpipolarDistance(m.left_px, m.right_px));
     frame_seen[static_cast<size_t>(m.frame)] = true;
-    if (std::abs(focal * Sampson(e, m)) < options.ransac_threshold_px) ++s.inliers;
+    if (std::abs(in.focal * Sampson(e, m)) < in.options.ransac_threshold_px) ++s->inliers;
   }
   double sq = 0.0;
   for (double d : epi) sq += d * d;
-  s.correspondences = static_cast<int>(second.size());
-  s.frames_matched = static_cast<int>(std::count(frame_seen.begin(), frame_seen.end(), true));
-  s.epipolar_rms_px = std::sqrt(sq / static_cast<double>(epi.size()));
-  s.epipolar_median_px = Quantile(epi, 0.5);
+  s->correspondences = static_cast<int>(second.size());
+  s->frames_matched = static_cast<int>(std::count(frame_seen.begin(), frame_seen.end(), true));
+  s->epipolar_rms_px = std::sqrt(sq / static_cast<double>(epi.size()));
+  s->epipolar_median_px = Quantile(epi, 0.5);
+}
+
+}  // namespace
+
+StereoRig CalibrateRigFromMarkers(const std::vector<StereoBlobs>& frames, const CameraIntrinsics& left,
+                                  const CameraIntrinsics& right, const MarkerTemplate& templ,
+                                  const MarkerCalibrationOptions& options, MarkerCalibrationSummary* summary) {
+  options.Validate();
+  MarkerCalibrationSummary s;
+  s.frames = static_cast<int>(frames.size());
+  const double focal = 0.25 * (left.k(0, 0) + left.k(1, 1) + right.k(0, 0) + right.k(1, 1));
+  const StickerInput in{frames, left, right, templ, options, focal};
+
+  // 1. Matches by each frame's common shift, pooled; the shift is kept for the second matching.
+  const ShiftMatches first = MatchFramesByShift(in, &s);
+  std::vector<const Match*> all;
+  for (const Match& m : first.matches) all.push_back(&m);
+  const std::vector<const Match*> pooled = Subsample(all, options.max_correspondences);
+
+  // 2. The essential matrix by RANSAC on normalised points, and the pose it holds.
+  RigPose pose = EstimatePose(in, pooled, &s);
+
+  // 3. Refined (above) on the RANSAC's inliers, then on all matches of a second matching inside
+  // the epipolar band (the first one's shift may take a wrong neighbour where stickers crowd).
+  const std::vector<Match> second = MatchInEpipolarBand(in, pose, first.frame_shift);
+  RefineOnBandMatches(in, second, &pose);
+
+  // 4. Each frame's stickers named by the template's layout.
+  const std::vector<std::vector<NamedMatch>> named = NameStickers(in, pose, second);
+  s.labelled_frames = static_cast<int>(named.size());
+
+  // 5. The scale.
+  const double baseline = ScaleBaseline(in, pose, named, &s);
+  StereoRig rig = WithPose(left, right, pose.r, pose.t, baseline);
+  rig.Validate();
+
+  // 6. What it achieved: the epipolar error of the final matches.
+  SummariseFit(in, rig, second, &s);
   s.baseline_mm = baseline;
   if (summary != nullptr) *summary = s;
   return rig;

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -22,6 +23,34 @@ constexpr double kForbidden = 1e9;
 PixelRect Around(const Eigen::Vector2d& p, double radius) {
   return {static_cast<int>(std::floor(p.x() - radius)), static_cast<int>(std::floor(p.y() - radius)),
           static_cast<int>(std::ceil(p.x() + radius)) + 1, static_cast<int>(std::ceil(p.y() + radius)) + 1};
+}
+
+// When each view saw a marker, relative to the left camera's stamp (TrackStep aligns the views by it).
+struct ViewTiming {
+  double skew_s = 0.0;            // the right's stamp after the left's
+  double step_s[2] = {0.0, 0.0};  // each view's time since its previous frame
+  double readout_s = 0.0;         // rolling shutter: the time a frame's rows take to read out
+  bool align = false;             // bring the views to the left's instant
+  double heights[2] = {1.0, 1.0};
+  // How long after the left's stamp view v saw a marker at image row y.
+  double Delay(int v, double y) const {
+    return (v == 1 ? skew_s : 0.0) + readout_s * std::clamp(y / heights[v], 0.0, 1.0);
+  }
+};
+
+// Each view brought to the left's instant (its stamp) by its velocity since its previous frame:
+// the right by the stamps' difference, and with a rolling shutter both by their rows' delay.
+ViewTiming TimingAtLeft(const StereoFrame& frame, const std::int64_t (&last_stamp_ns)[2],
+                        const TrackerOptions& options) {
+  ViewTiming t;
+  t.skew_s = 1e-9 * static_cast<double>(frame.right.timestamp_ns - frame.left.timestamp_ns);
+  t.step_s[0] = 1e-9 * static_cast<double>(frame.left.timestamp_ns - last_stamp_ns[0]);
+  t.step_s[1] = 1e-9 * static_cast<double>(frame.right.timestamp_ns - last_stamp_ns[1]);
+  t.readout_s = 1e-3 * options.readout_ms;
+  t.align = options.align_views && (t.skew_s != 0.0 || t.readout_s > 0.0) && t.step_s[0] > 0.0 && t.step_s[1] > 0.0;
+  t.heights[0] = static_cast<double>(std::max(1, frame.left.image.height));
+  t.heights[1] = static_cast<double>(std::max(1, frame.right.image.height));
+  return t;
 }
 
 }  // namespace
@@ -304,17 +333,33 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
   return true;
 }
 
-void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) {
-  const int n = template_.size();
-  const Image* images[2] = {&frame.left.image, &frame.right.image};
+// TrackStep's per-frame state, shared by its parts.
+struct MarkerTracker::StepState {
+  bool have_head = false;
+  Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
+  std::vector<std::array<Eigen::Vector2d, 2>> predicted;  // per marker and view
+  std::vector<double> radius;                             // per marker, the search region's half-size
+  std::array<std::vector<PixelRect>, 2> rois;
+  std::array<std::vector<int>, 2> assigned;  // per view and marker, its candidate (or −1)
+};
 
+void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) {
+  const Image* images[2] = {&frame.left.image, &frame.right.image};
+  StepState step;
+  FitHeadModel(&step);
+  PredictSearchRegions(&step);
+  for (int v = 0; v < 2; ++v) FindCandidates(*images[v], v, &step, result);
+  const int found = AcceptMarkers(frame, step, result);
+  UpdateLossAndRecover(frame, found, result);
+}
+
+void MarkerTracker::FitHeadModel(StepState* step) {
+  const int n = template_.size();
   // Head model: where each marker should be if the face were neutral (rigid fit of the tracked
   // anchors to their neutral head-frame positions). It is robust to one anchor an expression
   // moved: a plain fit tilts with a raised forehead sticker, and the error it puts on the
   // predictions and the neutral gate grows with the distance from the anchors — the chin of an
   // open-mouthed surprise was rejected and stayed lost for 1.4 s.
-  bool have_head = false;
-  Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
   if (template_.neutral.valid) {
     std::vector<bool> use(static_cast<size_t>(n), false);
     for (int a : template_.AnchorIndices()) use[a] = !template_.markers[a].lost;
@@ -322,99 +367,98 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
         FitRigidRobust(template_.neutral.in_head, world_, use, options_.anchor_outlier_mm, excluded_anchor_);
     excluded_anchor_ = fit.valid ? fit.excluded : -1;
     if (fit.valid) {
-      have_head = true;
-      world_from_head = fit.target_from_source;
+      step->have_head = true;
+      step->world_from_head = fit.target_from_source;
     }
   }
+}
 
+void MarkerTracker::PredictSearchRegions(StepState* step) const {
+  const int n = template_.size();
   // Predictions and search regions per view.
-  std::vector<std::array<Eigen::Vector2d, 2>> predicted(static_cast<size_t>(n));
-  std::vector<double> radius(static_cast<size_t>(n));
-  std::array<std::vector<PixelRect>, 2> rois;
+  step->predicted.resize(static_cast<size_t>(n));
+  step->radius.resize(static_cast<size_t>(n));
   for (int m = 0; m < n; ++m) {
     const TemplateMarker& tm = template_.markers[m];
-    radius[m] = std::min(options_.max_search_radius_px,
-                         options_.search_radius_px + options_.lost_radius_growth_px * tm.lost_frames);
+    step->radius[m] = std::min(options_.max_search_radius_px,
+                               options_.search_radius_px + options_.lost_radius_growth_px * tm.lost_frames);
     for (int v = 0; v < 2; ++v) {
+      Eigen::Vector2d& predicted = step->predicted[m][v];
       if (!tm.lost) {
-        predicted[m][v] = tm.position[v] + tm.velocity[v];
-      } else if (have_head) {
-        const Eigen::Vector3d x = world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
-        predicted[m][v] = v == 0 ? rig_.ProjectLeft(x) : rig_.ProjectRight(x);
+        predicted = tm.position[v] + tm.velocity[v];
+      } else if (step->have_head) {
+        const Eigen::Vector3d x = step->world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
+        predicted = v == 0 ? rig_.ProjectLeft(x) : rig_.ProjectRight(x);
       } else {
-        predicted[m][v] = tm.position[v];
+        predicted = tm.position[v];
       }
-      rois[v].push_back(Around(predicted[m][v], radius[m]));
+      step->rois[v].push_back(Around(predicted, step->radius[m]));
     }
   }
+}
 
+void MarkerTracker::FindCandidates(const Image& image, int v, StepState* step, TrackingResult* result) const {
+  const int n = template_.size();
   // Candidates in the regions; one-to-one assignment per view.
-  std::array<std::vector<int>, 2> assigned;
-  for (int v = 0; v < 2; ++v) {
-    std::vector<Blob> blobs =
-        detector_.Detect(*images[v], options_.full_frame ? std::vector<PixelRect>{} : rois[v], sampling_[v]);
-    Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(blobs.size()), kForbidden);
-    for (int m = 0; m < n; ++m) {
-      for (size_t b = 0; b < blobs.size(); ++b) {
-        const double d = (Eigen::Vector2d(blobs[b].x, blobs[b].y) - predicted[m][v]).norm();
-        if (d <= radius[m]) cost(m, static_cast<Eigen::Index>(b)) = d;
-      }
+  std::vector<Blob> blobs =
+      detector_.Detect(image, options_.full_frame ? std::vector<PixelRect>{} : step->rois[v], sampling_[v]);
+  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(blobs.size()), kForbidden);
+  for (int m = 0; m < n; ++m) {
+    for (size_t b = 0; b < blobs.size(); ++b) {
+      const double d = (Eigen::Vector2d(blobs[b].x, blobs[b].y) - step->predicted[m][v]).norm();
+      if (d <= step->radius[m]) cost(m, static_cast<Eigen::Index>(b)) = d;
     }
-    assigned[v] = SolveAssignment(cost, kForbidden);
-    // A marker with no blob in its region may still be there, too faint for the predicate: a
-    // webcam's compressed chroma blurs a small, obliquely seen sticker into the skin around it.
-    // It is looked for again as a colour that differs from the region's own background toward
-    // the predicate's hue (ColourPredicate::RelativeTo; a shadow only scales the skin's chroma).
-    if (options_.rescue_contrast > 0.0) {
-      double hue = std::numeric_limits<double>::quiet_NaN();
-      for (int m = 0; m < n; ++m) {
-        // Only a track that goes on (found in the previous frame), near where it was going: the
-        // rescue follows a sticker that faded, it does not search for a lost one.
-        if (assigned[v][m] >= 0 || template_.markers[m].lost) continue;
-        if (std::isnan(hue)) hue = predicate_.MeanHue();
-        if (std::isnan(hue)) break;
-        const PixelRect r = Around(predicted[m][v], options_.search_radius_px);
-        std::uint8_t u_bg = 128, v_bg = 128;
-        if (!MedianChroma(*images[v], r, &u_bg, &v_bg)) continue;
-        const ColourPredicate relative = predicate_.RelativeTo(u_bg, v_bg, hue, options_.rescue_contrast,
-                                                               options_.rescue_angle_deg * std::numbers::pi / 180.0);
-        const BlobDetector rescue(&relative, options_.blobs);
-        int best = -1;
-        double best_d = options_.search_radius_px;
-        const std::vector<Blob> found = rescue.Detect(*images[v], {r}, sampling_[v]);
-        for (size_t b = 0; b < found.size(); ++b) {
-          const double d = (Eigen::Vector2d(found[b].x, found[b].y) - predicted[m][v]).norm();
-          // Not another sticker's blob (or its rim).
-          const bool taken = std::any_of(blobs.begin(), blobs.end(), [&](const Blob& o) {
-            const int rim = options_.rescue_rim_px;
-            return found[b].x >= o.bbox.x0 - rim && found[b].x <= o.bbox.x1 + rim && found[b].y >= o.bbox.y0 - rim &&
-                   found[b].y <= o.bbox.y1 + rim;
-          });
-          if (d <= best_d && !taken) best = static_cast<int>(b), best_d = d;
-        }
-        if (best >= 0) {
-          blobs.push_back(found[static_cast<size_t>(best)]);
-          assigned[v][m] = static_cast<int>(blobs.size()) - 1;
-        }
-      }
-    }
-    (v == 0 ? result->left_candidates : result->right_candidates) = std::move(blobs);
   }
+  step->assigned[v] = SolveAssignment(cost, kForbidden);
+  if (options_.rescue_contrast > 0.0) RescueFaded(image, v, &blobs, step);
+  (v == 0 ? result->left_candidates : result->right_candidates) = std::move(blobs);
+}
 
-  // Each view brought to the left's instant (its stamp) by its velocity since its previous frame:
-  // the right by the stamps' difference, and with a rolling shutter both by their rows' delay.
-  const double skew_s = 1e-9 * static_cast<double>(frame.right.timestamp_ns - frame.left.timestamp_ns);
-  const double step_s[2] = {1e-9 * static_cast<double>(frame.left.timestamp_ns - last_stamp_ns_[0]),
-                            1e-9 * static_cast<double>(frame.right.timestamp_ns - last_stamp_ns_[1])};
-  const double readout_s = 1e-3 * options_.readout_ms;
-  const bool align = options_.align_views && (skew_s != 0.0 || readout_s > 0.0) && step_s[0] > 0.0 && step_s[1] > 0.0;
-  const double heights[2] = {static_cast<double>(std::max(1, images[0]->height)),
-                             static_cast<double>(std::max(1, images[1]->height))};
-  // How long after the left's stamp view v saw a marker at image row y.
-  auto delay = [&](int v, double y) {
-    return (v == 1 ? skew_s : 0.0) + readout_s * std::clamp(y / heights[v], 0.0, 1.0);
-  };
+void MarkerTracker::RescueFaded(const Image& image, int v, std::vector<Blob>* blobs, StepState* step) const {
+  const int n = template_.size();
+  std::vector<int>& assigned = step->assigned[v];
+  // A marker with no blob in its region may still be there, too faint for the predicate: a
+  // webcam's compressed chroma blurs a small, obliquely seen sticker into the skin around it.
+  // It is looked for again as a colour that differs from the region's own background toward
+  // the predicate's hue (ColourPredicate::RelativeTo; a shadow only scales the skin's chroma).
+  double hue = std::numeric_limits<double>::quiet_NaN();
+  for (int m = 0; m < n; ++m) {
+    // Only a track that goes on (found in the previous frame), near where it was going: the
+    // rescue follows a sticker that faded, it does not search for a lost one.
+    if (assigned[m] >= 0 || template_.markers[m].lost) continue;
+    if (std::isnan(hue)) hue = predicate_.MeanHue();
+    if (std::isnan(hue)) break;
+    const Eigen::Vector2d& predicted = step->predicted[m][v];
+    const PixelRect r = Around(predicted, options_.search_radius_px);
+    std::uint8_t u_bg = 128, v_bg = 128;
+    if (!MedianChroma(image, r, &u_bg, &v_bg)) continue;
+    const ColourPredicate relative = predicate_.RelativeTo(u_bg, v_bg, hue, options_.rescue_contrast,
+                                                           options_.rescue_angle_deg * std::numbers::pi / 180.0);
+    const BlobDetector rescue(&relative, options_.blobs);
+    int best = -1;
+    double best_d = options_.search_radius_px;
+    const std::vector<Blob> found = rescue.Detect(image, {r}, sampling_[v]);
+    for (size_t b = 0; b < found.size(); ++b) {
+      const double d = (Eigen::Vector2d(found[b].x, found[b].y) - predicted).norm();
+      // Not another sticker's blob (or its rim).
+      const bool taken = std::any_of(blobs->begin(), blobs->end(), [&](const Blob& o) {
+        const int rim = options_.rescue_rim_px;
+        return found[b].x >= o.bbox.x0 - rim && found[b].x <= o.bbox.x1 + rim && found[b].y >= o.bbox.y0 - rim &&
+               found[b].y <= o.bbox.y1 + rim;
+      });
+      if (d <= best_d && !taken) best = static_cast<int>(b), best_d = d;
+    }
+    if (best >= 0) {
+      blobs->push_back(found[static_cast<size_t>(best)]);
+      assigned[m] = static_cast<int>(blobs->size()) - 1;
+    }
+  }
+}
 
+int MarkerTracker::AcceptMarkers(const StereoFrame& frame, const StepState& step, TrackingResult* result) {
+  const int n = template_.size();
+  const std::array<std::vector<int>, 2>& assigned = step.assigned;
+  const ViewTiming timing = TimingAtLeft(frame, last_stamp_ns_, options_);
   // Accept a marker with both views, the epipolar constraint, a small reprojection error and
   // (with a head model) a plausible distance from its neutral position.
   int found = 0;
@@ -432,9 +476,9 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
     // Both views at the left's instant (a marker tracked in the previous frame has a velocity);
     // `l` and `r` stay the measured positions for the track itself.
     Eigen::Vector2d l_at_left = l, r_at_left = r;
-    if (ok && align && !tm.lost) {
-      l_at_left = l - (l - tm.position[0]) * (delay(0, l.y()) / step_s[0]);
-      r_at_left = r - (r - tm.position[1]) * (delay(1, r.y()) / step_s[1]);
+    if (ok && timing.align && !tm.lost) {
+      l_at_left = l - (l - tm.position[0]) * (timing.Delay(0, l.y()) / timing.step_s[0]);
+      r_at_left = r - (r - tm.position[1]) * (timing.Delay(1, r.y()) / timing.step_s[1]);
     }
     // A sticker that suddenly shows a fraction of its usual area is partly hidden (a hand, the
     // lip rolling over it): the visible piece's centroid is not the sticker's centre.
@@ -447,8 +491,8 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       t = Triangulate(rig_, l_at_left, r_at_left, true);
       ok = t.valid && t.reprojection_px <= options_.max_reprojection_px;
     }
-    if (ok && have_head) {
-      const Eigen::Vector3d expected = world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
+    if (ok && step.have_head) {
+      const Eigen::Vector3d expected = step.world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
       ok = (t.point_in_world - expected).norm() <= options_.max_neutral_deviation_mm;
     }
     if (ok) {
@@ -475,6 +519,11 @@ void MarkerTracker::TrackStep(const StereoFrame& frame, TrackingResult* result) 
       reprojection_[m] = 0.0;
     }
   }
+  return found;
+}
+
+void MarkerTracker::UpdateLossAndRecover(const StereoFrame& frame, int found, TrackingResult* result) {
+  const int n = template_.size();
   all_lost_frames_ = found == 0 ? all_lost_frames_ + 1 : 0;
   // Poor: a quarter of the markers lost (poor_found_fraction), or (with a neutral reference)
   // fewer than three anchors — then nothing checks the labels, and after a jump of the head the

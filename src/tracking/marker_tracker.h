@@ -110,6 +110,18 @@ class MarkerTracker {
  private:
   bool Initialise(const StereoFrame& frame, TrackingResult* result);
   void TrackStep(const StereoFrame& frame, TrackingResult* result);
+  // TrackStep's parts, in order, and the per-frame state they share (marker_tracker.cpp).
+  struct StepState;
+  void FitHeadModel(StepState* step);                // the rigid fit of the tracked anchors to the neutral (if any)
+  void PredictSearchRegions(StepState* step) const;  // each marker's predicted position and region per view
+  // View v's candidates in the regions, assigned one-to-one to the markers (with the rescue).
+  void FindCandidates(const Image& image, int v, StepState* step, TrackingResult* result) const;
+  // Looks again, relative to the region's background colour, for the tracked markers left without a blob.
+  void RescueFaded(const Image& image, int v, std::vector<Blob>* blobs, StepState* step) const;
+  // Gates and triangulates each marker, updating its track; returns how many were found.
+  int AcceptMarkers(const StereoFrame& frame, const StepState& step, TrackingResult* result);
+  // Counts lost and poor frames; re-initialises or tries a recovery when the loss lasts.
+  void UpdateLossAndRecover(const StereoFrame& frame, int found, TrackingResult* result);
   // The tracked markers sit where the neutral reference puts them, up to a rigid motion of the
   // anchors (true without a neutral).
   bool ConsistentWithNeutral() const;
