@@ -1,7 +1,8 @@
 // Tests of the forward model (muscle/deformer.h, method.md §3–4): the fast path against the naive
 // reference, per-vertex evaluation, candidate sets, the exact Jacobian against finite
 // differences, linearity, the jaw (hand values, order of evaluation), mirroring, degenerate
-// inputs, clamping, the eyes, and GeoFace's waters muscles against an independent float version.
+// inputs, clamping, the eyes, and GeoFace's waters muscles against an independent float version
+// (IsClosedOutward: is_closed_outward_test.cpp).
 //
 // Parameterised over the faces "geoface" (GeoFace data from FACECAP_GEOFACE_DIR or the build's
 // default folder; missing data fails) and "default" (assets/faces/default).
@@ -44,28 +45,6 @@ constexpr double kPi = std::numbers::pi;
 
 // ---------------------------------------------------------------------------------------------
 // Faces.
-
-struct CachedFace {
-  std::unique_ptr<LoadedFace> loaded;
-  std::string error;
-};
-
-// Faces are loaded once per test program; a failure is remembered and reported by every test.
-const CachedFace& GetFace(const std::string& name) {
-  static std::map<std::string, CachedFace> cache;
-  auto it = cache.find(name);
-  if (it != cache.end()) return it->second;
-  CachedFace& c = cache[name];
-  try {
-    const std::string spec = name == "geoface" ? "geoface:" + GeoFaceTestDir().string() : name;
-    c.loaded = std::make_unique<LoadedFace>(LoadFace(spec));
-  } catch (const InputError& e) {
-    c.error = std::string("cannot load face '") + name + "': " + e.what();
-    if (name == "default") c.error += " (the default head asset assets/faces/default is missing?)";
-    if (name == "geoface") c.error += " (set FACECAP_GEOFACE_DIR to the GeoFace data folder)";
-  }
-  return c;
-}
 
 Eigen::Vector3d Mirror(const Eigen::Vector3d& p) { return {-p.x(), p.y(), p.z()}; }
 
@@ -813,57 +792,6 @@ TEST_F(GeoFaceDeformerTest, SingleWatersMuscleMatchesFloatReimplementation) {
     }
     EXPECT_GT(moved, 0) << "the muscle moves nothing; the comparison would be empty";
   }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Back-face culling is safe only on closed, outward-wound meshes.
-
-struct Cube {
-  Eigen::Matrix3Xd positions{3, 8};
-  std::vector<Eigen::Vector3i> triangles;
-  Cube() {
-    for (int i = 0; i < 8; ++i) positions.col(i) = Eigen::Vector3d(i & 1, (i >> 1) & 1, (i >> 2) & 1);
-    // Six quads, each wound counter-clockwise seen from outside.
-    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-    for (const auto& q : quads) {
-      triangles.emplace_back(q[0], q[1], q[2]);
-      triangles.emplace_back(q[0], q[2], q[3]);
-    }
-  }
-};
-
-TEST(IsClosedOutward, AClosedOutwardCubeIsAndItsBrokenVariantsAreNot) {
-  const Cube cube;
-  EXPECT_TRUE(IsClosedOutward(cube.positions, cube.triangles));
-  // Moved off the origin it still encloses a positive volume.
-  const Eigen::Matrix3Xd moved = cube.positions.colwise() + Eigen::Vector3d(-5.0, 3.0, 2.0);
-  EXPECT_TRUE(IsClosedOutward(moved, cube.triangles));
-
-  std::vector<Eigen::Vector3i> inward = cube.triangles;
-  for (Eigen::Vector3i& t : inward) std::swap(t[1], t[2]);
-  EXPECT_FALSE(IsClosedOutward(cube.positions, inward)) << "wound inward";
-
-  std::vector<Eigen::Vector3i> open = cube.triangles;
-  open.pop_back();
-  open.pop_back();
-  EXPECT_FALSE(IsClosedOutward(cube.positions, open)) << "a missing side";
-
-  std::vector<Eigen::Vector3i> one_flipped = cube.triangles;
-  std::swap(one_flipped[3][1], one_flipped[3][2]);
-  EXPECT_FALSE(IsClosedOutward(cube.positions, one_flipped)) << "one triangle wound the other way";
-
-  EXPECT_FALSE(IsClosedOutward(cube.positions, {})) << "no triangles";
-  std::vector<Eigen::Vector3i> bad_index = cube.triangles;
-  bad_index[0][0] = 8;
-  EXPECT_FALSE(IsClosedOutward(cube.positions, bad_index)) << "an index past the vertices";
-}
-
-TEST(IsClosedOutward, TheDefaultHeadIsClosedAndOutward) {
-  const CachedFace& c = GetFace("default");
-  ASSERT_TRUE(c.loaded) << c.error;
-  EXPECT_TRUE(IsClosedOutward(c.loaded->face.neutral, c.loaded->face.triangles));
-  const FaceModel fine = SubdivideFace(c.loaded->face, 1);
-  EXPECT_TRUE(IsClosedOutward(fine.neutral, fine.triangles));
 }
 
 }  // namespace

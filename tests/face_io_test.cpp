@@ -1,6 +1,6 @@
-// Tests of face loading and saving (muscle/face_io.h, docs/formats.md): the muscles file and the
-// face asset round trip, every malformed face/muscles/presets file gives an InputError naming the
-// file and the field, bare meshes load as faces without muscles.
+// Tests of face asset loading and saving (muscle/face_io.h, docs/formats.md): the face asset round
+// trip, every malformed face/muscles/presets file gives an InputError naming the file and the field,
+// bare meshes load as faces without muscles (the muscles file: muscle_rig_io_test.cpp).
 #include "muscle/face_io.h"
 
 #include <gtest/gtest.h>
@@ -16,213 +16,13 @@
 #include "capture/testing/test_tmp.h"
 #include "muscle/geoface.h"
 #include "muscle/presets.h"
+#include "test_face_io.h"
 #include "test_faces.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
 namespace facecap {
 namespace {
-
-namespace fs = std::filesystem;
-
-constexpr double kTol = 1e-12;         // values through degrees/radians and normalisation
-constexpr double kPositionTol = 1e-6;  // positions through OBJ text
-constexpr double kPi = std::numbers::pi;
-
-// A fresh folder for this test under FACECAP_TEST_TMPDIR (or the system's temporary folder).
-fs::path TestTempDir(const std::string& suffix = "") {
-  fs::path base = fs::temp_directory_path();
-  if (const char* env = std::getenv("FACECAP_TEST_TMPDIR"); env && *env) base = env;
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = base / (std::string("face_io_test_") + info->test_suite_name() + "_" + info->name() + suffix);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  facecap::test_tmp::Register(dir);
-  return dir;
-}
-
-void ExpectHas(const std::string& message, const std::string& part) {
-  EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
-}
-
-std::string Replace(std::string text, const std::string& from, const std::string& to) {
-  const size_t pos = text.find(from);
-  EXPECT_NE(pos, std::string::npos) << "'" << from << "' not in the template";
-  if (pos != std::string::npos) text.replace(pos, from.size(), to);
-  return text;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Comparisons.
-
-void ExpectSameMuscle(const Muscle& a, const Muscle& b) {
-  SCOPED_TRACE(a.name);
-  EXPECT_EQ(a.name, b.name);
-  EXPECT_EQ(a.type, b.type);
-  EXPECT_EQ(a.mirror, b.mirror);
-  EXPECT_EQ(a.min, b.min);
-  EXPECT_EQ(a.max, b.max);
-  if (a.type == MuscleType::kLinear) {
-    EXPECT_EQ(a.profile, b.profile);
-    EXPECT_EQ(a.origin, b.origin);
-    EXPECT_EQ(a.insertion, b.insertion);
-    EXPECT_NEAR(a.zone_rad, b.zone_rad, kTol);  // stored in degrees
-    EXPECT_EQ(a.rs, b.rs);
-    EXPECT_EQ(a.rf, b.rf);
-  } else {
-    EXPECT_EQ(a.centre, b.centre);
-    EXPECT_EQ(a.semi_axes, b.semi_axes);
-    EXPECT_EQ(a.axes, b.axes);
-    EXPECT_EQ(a.falloff_start, b.falloff_start);
-  }
-}
-
-void ExpectSameRig(const MuscleRig& a, const MuscleRig& b) {
-  ASSERT_EQ(a.muscles.size(), b.muscles.size());
-  for (size_t i = 0; i < a.muscles.size(); ++i) ExpectSameMuscle(a.muscles[i], b.muscles[i]);
-  EXPECT_EQ(a.jaw.pivot, b.jaw.pivot);
-  EXPECT_LE((a.jaw.axis - b.jaw.axis).norm(), kTol);
-  EXPECT_NEAR(a.jaw.min_rad, b.jaw.min_rad, kTol);
-  EXPECT_NEAR(a.jaw.max_rad, b.jaw.max_rad, kTol);
-  EXPECT_NEAR(a.gaze.yaw_min_rad, b.gaze.yaw_min_rad, kTol);
-  EXPECT_NEAR(a.gaze.yaw_max_rad, b.gaze.yaw_max_rad, kTol);
-  EXPECT_NEAR(a.gaze.pitch_min_rad, b.gaze.pitch_min_rad, kTol);
-  EXPECT_NEAR(a.gaze.pitch_max_rad, b.gaze.pitch_max_rad, kTol);
-  ASSERT_EQ(a.eyes.size(), b.eyes.size());
-  for (size_t i = 0; i < a.eyes.size(); ++i) {
-    EXPECT_EQ(a.eyes[i].name, b.eyes[i].name);
-    EXPECT_EQ(a.eyes[i].centre, b.eyes[i].centre);
-    EXPECT_EQ(a.eyes[i].radius, b.eyes[i].radius);
-    EXPECT_EQ(a.eyes[i].iris_radius, b.eyes[i].iris_radius);
-    EXPECT_EQ(a.eyes[i].pupil_radius, b.eyes[i].pupil_radius);
-    EXPECT_EQ(a.eyes[i].iris_colour, b.eyes[i].iris_colour);
-  }
-  ASSERT_EQ(a.markers.size(), b.markers.size());
-  for (size_t i = 0; i < a.markers.size(); ++i) {
-    EXPECT_EQ(a.markers[i].name, b.markers[i].name);
-    EXPECT_EQ(a.markers[i].vertex, b.markers[i].vertex);
-    EXPECT_EQ(a.markers[i].role, b.markers[i].role);
-  }
-}
-
-// A rig exercising every field: both linear profiles, a rotated ellipsoid, twins, odd angles.
-MuscleRig HandRig() {
-  MuscleRig rig;
-  Muscle a;
-  a.name = "zygomatic_L";
-  a.profile = MuscleProfile::kPaper;
-  a.origin = Eigen::Vector3d(-60.1, 10.25, 20.0);
-  a.insertion = Eigen::Vector3d(-25.5, -30.0, 55.125);
-  a.zone_rad = 0.7123456789;
-  a.rs = 12.3;
-  a.rf = 45.6;
-  a.min = -1.0;
-  a.max = 8.5;
-  a.mirror = "zygomatic_R";
-  rig.muscles.push_back(a);
-  Muscle b = MirroredMuscle(a);
-  b.profile = MuscleProfile::kWaters;
-  rig.muscles.push_back(b);
-  Muscle c;
-  c.name = "orbicularis_oris";
-  c.type = MuscleType::kEllipsoid;
-  c.centre = Eigen::Vector3d(0.0, -40.0, 60.0);
-  c.semi_axes = Eigen::Vector3d(25.0, 12.5, 14.0);
-  c.axes = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
-  c.falloff_start = 0.37;
-  c.max = 4.0;
-  rig.muscles.push_back(c);
-  rig.jaw.pivot = Eigen::Vector3d(0.0, -10.0, -20.0);
-  rig.jaw.axis = Eigen::Vector3d(1.0, 0.0, 0.0);
-  rig.jaw.min_rad = -0.05;
-  rig.jaw.max_rad = 0.45;
-  rig.gaze = {-0.6, 0.61, -0.41, 0.4};
-  EyeSpec left;
-  left.name = "left";
-  left.centre = Eigen::Vector3d(-32.0, 30.0, 45.0);
-  left.radius = 12.0;
-  left.iris_radius = 5.9;
-  left.pupil_radius = 2.3;
-  left.iris_colour = Eigen::Vector3f(0.31f, 0.44f, 0.62f);
-  EyeSpec right = left;
-  right.name = "right";
-  right.centre.x() = 32.0;
-  rig.eyes = {left, right};
-  rig.markers = {{"forehead", 3, MarkerRole::kAnchor}, {"chin", 1, MarkerRole::kExpression}};
-  return rig;
-}
-
-TEST(MuscleRigIo, FormatParseRoundTrip) {
-  const MuscleRig rig = HandRig();
-  ASSERT_NO_THROW(rig.Validate(4));
-  const std::string text = FormatMuscleRig(rig);
-  const MuscleRig back = ParseMuscleRig(text, "rig.json", 4);
-  ExpectSameRig(rig, back);
-  // A second trip reproduces the text exactly.
-  EXPECT_EQ(FormatMuscleRig(back), text);
-}
-
-TEST(MuscleRigIo, SaveLoadRoundTripOfTheGeoFaceRig) {
-  ASSERT_TRUE(HaveGeoFaceData());
-  const LoadedFace geo = LoadFace("geoface:" + GeoFaceTestDir().string());
-  const fs::path path = TestTempDir() / "muscles.json";
-  SaveMuscleRig(geo.face.rig, path);
-  ExpectSameRig(geo.face.rig, LoadMuscleRig(path, geo.face.VertexCount()));
-}
-
-TEST(MuscleRigIo, OptionalFieldsTakeTheirDefaults) {
-  const std::string text = R"({"format": "facecap.muscles", "version": 1, "muscles": [
-    {"name": "m", "type": "linear", "origin": [0,0,0], "insertion": [0,0,1], "zone_deg": 30,
-     "rs": 1, "rf": 2},
-    {"name": "e", "type": "ellipsoid", "centre": [0,0,0], "semi_axes": [1,2,3]}]})";
-  const MuscleRig rig = ParseMuscleRig(text, "defaults.json", 1);
-  ASSERT_EQ(rig.muscles.size(), 2u);
-  EXPECT_EQ(rig.muscles[0].profile, MuscleProfile::kPaper);
-  EXPECT_EQ(rig.muscles[0].min, 0.0);
-  EXPECT_EQ(rig.muscles[0].max, 1.0);
-  EXPECT_TRUE(rig.muscles[0].mirror.empty());
-  EXPECT_EQ(rig.muscles[1].axes, Eigen::Matrix3d::Identity());
-  EXPECT_EQ(rig.muscles[1].falloff_start, 0.5);
-}
-
-TEST(MuscleRigIo, DuplicateNameInOneFileIsAnError) {
-  const std::string text = R"({"format": "facecap.muscles", "version": 1, "muscles": [
-    {"name": "m", "type": "linear", "origin": [0,0,0], "insertion": [0,0,1], "zone_deg": 30,
-     "rs": 1, "rf": 2},
-    {"name": "m", "type": "linear", "origin": [0,0,0], "insertion": [0,0,1], "zone_deg": 30,
-     "rs": 1, "rf": 3}]})";
-  try {
-    ParseMuscleRig(text, "twice.json", 1);
-    ADD_FAILURE() << "accepted a muscle name twice";
-  } catch (const InputError& e) {
-    ExpectHas(e.what(), "twice.json.muscles[1]");
-    ExpectHas(e.what(), "duplicate muscle name 'm'");
-  }
-}
-
-TEST(MuscleRigIo, MusclesFileReplacesGeoFaceMuscleOfTheSameName) {
-  // formats.md: with geoface_muscles the muscles file adds to muscle.dat's muscles, and an
-  // entry with the same name replaces one.
-  ASSERT_TRUE(HaveGeoFaceData());
-  const fs::path dir = TestTempDir();
-  const fs::path asset = AssetsDir() / "faces/geoface";
-  std::string face = ReadTextFile(asset / "face.json");
-  face = Replace(face, R"("muscles": "muscles.json")", R"("muscles": ")" + (dir / "muscles.json").string() + '"');
-  face = Replace(face, R"("presets": "presets.json")", R"("presets": ")" + (asset / "presets.json").string() + '"');
-  face =
-      Replace(face, R"({"geoface_dir": ")", R"({"geoface_dir": ")" + GeoFaceTestDir().string() + R"(", "unused": ")");
-  WriteFileAtomic(dir / "face.json", face);
-  std::string muscles = ReadTextFile(asset / "muscles.json");
-  muscles = Replace(muscles, R"("muscles": [)", R"("muscles": [
-    {"name": "L_Zygomatic_Major", "type": "linear", "profile": "waters",
-     "origin": [-3.805, 0.868, 6.6], "insertion": [-1.57, -2.221, 7.82], "zone_deg": 45.0,
-     "rs": 0.1, "rf": 5.5, "min": 0.0, "max": 1.0, "mirror": "R_Zygomatic_Major"},)");
-  WriteFileAtomic(dir / "muscles.json", muscles);
-  const LoadedFace loaded = LoadFace((dir / "face.json").string());
-  ASSERT_EQ(loaded.face.rig.muscles.size(), 21u);
-  EXPECT_EQ(loaded.face.rig.muscles[0].name, "L_Zygomatic_Major");
-  EXPECT_EQ(loaded.face.rig.muscles[0].rf, 5.5);
-}
 
 // ---------------------------------------------------------------------------------------------
 // Face assets.
@@ -315,48 +115,6 @@ TEST(FaceAssetIo, LoadFaceNamesWhatIsMissing) {
   ExpectHas(message, (dir / "face.json").string());
   WriteFileAtomic(dir / "broken.obj", "this is not a mesh\n");
   ExpectHas(error((dir / "broken.obj").string()), "broken.obj");
-}
-
-// ---------------------------------------------------------------------------------------------
-// Malformed files. A small valid asset (a square of two triangles) and, per case, one defect.
-
-constexpr const char* kMesh = "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\nf 1 2 3\nf 1 3 4\n";
-
-constexpr const char* kFace = R"({
-  "format": "facecap.face", "version": 1,
-  "name": "tiny", "units": "mm", "mm_per_unit": 1.0,
-  "mesh": "mesh.obj",
-  "jaw_weights": [0.0, 0.0, 1.0, 1.0],
-  "landmarks": {"nasion": 0},
-  "muscles": "muscles.json",
-  "presets": "presets.json"
-})";
-
-constexpr const char* kMuscles = R"({
-  "format": "facecap.muscles", "version": 1,
-  "muscles": [
-    {"name": "m1", "type": "linear", "profile": "paper", "origin": [5, 5, -10],
-     "insertion": [5, 5, 0], "zone_deg": 30, "rs": 5, "rf": 20, "min": 0, "max": 2},
-    {"name": "e1", "type": "ellipsoid", "centre": [5, 5, 0], "semi_axes": [5, 5, 5],
-     "falloff_start": 0.5, "min": 0, "max": 1}
-  ],
-  "jaw": {"pivot": [5, 20, -5], "axis": [1, 0, 0], "min_deg": -2, "max_deg": 20},
-  "markers": [{"name": "mk", "vertex": 1, "role": "expression"}]
-})";
-
-constexpr const char* kPresets = R"({
-  "format": "facecap.presets", "version": 1,
-  "presets": {"neutral": {}, "happiness": {"m1": 1.0, "jaw": 0.1}}
-})";
-
-fs::path WriteTinyAsset(const fs::path& dir, const std::string& face, const std::string& muscles,
-                        const std::string& presets) {
-  fs::create_directories(dir);
-  WriteFileAtomic(dir / "mesh.obj", kMesh);
-  WriteFileAtomic(dir / "face.json", face);
-  WriteFileAtomic(dir / "muscles.json", muscles);
-  WriteFileAtomic(dir / "presets.json", presets);
-  return dir;
 }
 
 TEST(FaceAssetIo, TinyAssetLoads) {
@@ -524,47 +282,6 @@ TEST(FaceAssetIo, MissingReferencedFilesAreNamed) {
       ExpectHas(e.what(), missing);
     }
   }
-}
-
-TEST(MuscleRigIo, ParseMessagesNameTheSource) {
-  auto error = [](const std::string& text) -> std::string {
-    try {
-      ParseMuscleRig(text, "tuned.json", 4);
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "";
-  };
-  std::string message = error("{\n  \"format\": \"facecap.muscles\",\n  \"version\": 1,\n  ]");
-  ExpectHas(message, "tuned.json");
-  ExpectHas(message, "invalid JSON");
-  ExpectHas(message, "line 4");
-  ExpectHas(error("[1, 2]"), "tuned.json: expected a JSON object");
-  ExpectHas(error(R"({"format": "facecap.muscles"})"), "\"version\"");
-  EXPECT_EQ(error(R"({"format": "facecap.muscles", "version": 1})"), "");  // an empty rig
-}
-
-TEST(PresetsIo, LoadPresetsMessagesAndRoundTrip) {
-  const fs::path dir = WriteTinyAsset(TestTempDir(), kFace, kMuscles, kPresets);
-  const LoadedFace loaded = LoadFace(dir.string());
-  // Round trip through SavePresets.
-  SavePresets(loaded.presets, loaded.face, dir / "saved.json");
-  const ExpressionPresets back = LoadPresets(dir / "saved.json", loaded.face);
-  EXPECT_EQ(back.names, loaded.presets.names);
-  for (size_t i = 0; i < back.dofs.size(); ++i) EXPECT_EQ(back.dofs[i], loaded.presets.dofs[i]);
-  // A missing file.
-  try {
-    LoadPresets(dir / "missing.json", loaded.face);
-    ADD_FAILURE() << "loaded a missing file";
-  } catch (const InputError& e) {
-    ExpectHas(e.what(), (dir / "missing.json").string());
-  }
-  // Neutral is added when a file lacks it; standard names come first.
-  WriteFileAtomic(dir / "few.json",
-                  R"({"format": "facecap.presets", "version": 1,
-                      "presets": {"wink": {"e1": 0.5}, "anger": {"m1": 2.0}}})");
-  const ExpressionPresets few = LoadPresets(dir / "few.json", loaded.face);
-  EXPECT_EQ(few.names, (std::vector<std::string>{"neutral", "anger", "wink"}));
 }
 
 }  // namespace

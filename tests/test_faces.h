@@ -5,10 +5,13 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <string>
 
 #include "capture/testing/test_tmp.h"
 #include "muscle/face_io.h"
+#include "util/error.h"
 
 namespace facecap {
 
@@ -66,6 +69,28 @@ inline std::filesystem::path TestTempDir() {
   std::filesystem::create_directories(dir);
   test_tmp::Register(dir);
   return dir;
+}
+
+struct CachedFace {
+  std::unique_ptr<LoadedFace> loaded;
+  std::string error;
+};
+
+// Faces are loaded once per test program; a failure is remembered and reported by every test.
+inline const CachedFace& GetFace(const std::string& name) {
+  static std::map<std::string, CachedFace> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  CachedFace& c = cache[name];
+  try {
+    const std::string spec = name == "geoface" ? "geoface:" + GeoFaceTestDir().string() : name;
+    c.loaded = std::make_unique<LoadedFace>(LoadFace(spec));
+  } catch (const InputError& e) {
+    c.error = std::string("cannot load face '") + name + "': " + e.what();
+    if (name == "default") c.error += " (the default head asset assets/faces/default is missing?)";
+    if (name == "geoface") c.error += " (set FACECAP_GEOFACE_DIR to the GeoFace data folder)";
+  }
+  return c;
 }
 
 }  // namespace facecap
