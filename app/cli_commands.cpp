@@ -72,6 +72,189 @@ void ApplySettings(const FaceModel& face, const std::vector<std::string>& settin
   }
 }
 
+// The arguments of `process`.
+struct ProcessArgs {
+  std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer, livelink;
+  bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false, estimate_offset = false,
+       chroma_pairs = false, no_pose_filter = false;
+  double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0, osc_rate = 0.0;
+  FilterOptions f;
+  double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
+};
+
+// The streams of a `process` run (off unless --osc / --livelink), with the face and map they send by.
+struct ProcessStreams {
+  std::unique_ptr<LoadedFace> osc_face;
+  std::unique_ptr<BlendMap> osc_map;
+  std::unique_ptr<OscStreamer> osc;
+  std::unique_ptr<LiveLinkFaceSender> livelink;
+};
+
+// Declares `process`'s options into `a`.
+void DeclareProcessOptions(CLI::App* cmd, ProcessArgs* a) {
+  cmd->add_option("SOURCE", a->dir,
+                  "A session folder (or session:DIR), or videos:LEFT,RIGHT | images:LEFT_DIR,RIGHT_DIR with --calib")
+      ->required();
+  cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--calib", a->calib, "Calibration (default: the session's; needed for videos and images)");
+  cmd->add_option("--template", a->templ, "Marker template (default: the face's markers)");
+  cmd->add_option("--performer", a->performer,
+                  "performer.json from calibrate-performer (default: fit the performer from this session)");
+  cmd->add_flag("--no-calibrate", a->no_calibrate,
+                "Solve with the face's own marker model (no performer fitted from the session)");
+  cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->add_option(
+         "--filter", a->filter,
+         "Temporal filter of the 3-D markers: imm (still/moving Kalman), one-euro, mean (the paper's), none; default " +
+             std::string(FilterKindName(FilterOptions{}.kind)))
+      ->check(CLI::IsMember({"imm", "one-euro", "mean", "none"}));
+  cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
+  cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
+  cmd->add_option("--filter-speed-cutoff", a->f.derivative_cutoff_hz, "One-Euro cutoff of the speed estimate, Hz")
+      ->capture_default_str();
+  cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
+  cmd->add_option("--filter-process-noise", a->f.process_noise,
+                  "IMM moving model's acceleration noise, mm²/s³ (higher follows faster, smooths less)")
+      ->capture_default_str();
+  cmd->add_option("--filter-noise-scale", a->f.noise_scale, "IMM: each marker's σ is its neutral spread times this")
+      ->capture_default_str();
+  cmd->add_option("--filter-outlier-gate", a->f.outlier_gate,
+                  "IMM: a sample this surprising (normalised innovation squared) or more counts for less")
+      ->capture_default_str();
+  cmd->add_option("--filter-still-noise", a->f.still_noise, "IMM still model's drift, mm²/s")->capture_default_str();
+  cmd->add_option("--filter-switch-rate", a->f.switch_rate_hz, "IMM changes between still and moving per second")
+      ->capture_default_str();
+  cmd->add_option("--filter-noise", a->f.measurement_noise_mm,
+                  "IMM per-axis marker noise, mm, where the neutral capture measured none")
+      ->capture_default_str();
+  cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
+                  "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
+      ->capture_default_str();
+  cmd->add_option("--offset-ms", a->offset_ms,
+                  "Two videos started at different moments: the right one started this many ms after the left")
+      ->capture_default_str();
+  cmd->add_flag("--estimate-offset", a->estimate_offset,
+                "Two videos: estimate the offset between them from the markers' motion (the performer must move "
+                "the head) and use it");
+  cmd->add_option("--max-offset-s", a->max_offset_s, "With --estimate-offset: search this far either way, s")
+      ->capture_default_str();
+  cmd->add_option("--rolling-shutter-ms", a->readout_ms,
+                  "The cameras' rolling shutter: rows read out over this time, first to last (0: global shutter)")
+      ->capture_default_str();
+  cmd->add_flag("--no-align-views", a->no_align_views,
+                "Triangulate the two images of a pair as they are (default: bring the right view to the left "
+                "camera's instant from the frames' timestamps, for unsynchronised cameras)");
+  cmd->add_flag("--decoded-chroma-pairs", a->chroma_pairs,
+                "Frames decoded from JPEG or video (BGR): place the stickers by each pixel pair's chroma as for "
+                "a YUYV camera (default: by luma inside the chroma's footprint, as their chroma is 4:2:0)");
+  cmd->add_flag("--no-head-pose-filter", a->no_pose_filter,
+                "Place the world markers by each frame's own head pose (default: by the filtered pose)");
+  cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs and head pose over OSC to HOST:PORT");
+  cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes, head and eye bones");
+  cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
+  cmd->add_option("--osc-rate", a->osc_rate,
+                  "With --osc or --livelink: at most this many frames per second (0: every frame)");
+  cmd->add_option("--livelink", a->livelink,
+                  "Stream each solved frame to Unreal's Live Link Face source at HOST[:PORT] (port 11111 by default)");
+}
+
+// The tracker's view alignment, rolling shutter and chroma, and the two videos' offset.
+void SetProcessTracking(const ProcessArgs& a, ProcessOptions* o) {
+  o->pipeline.tracker.align_views = !a.no_align_views;
+  o->pipeline.filter_head_pose = !a.no_pose_filter;
+  o->pipeline.tracker.readout_ms = a.readout_ms;
+  if (a.chroma_pairs) o->pipeline.tracker.decoded_chroma = ChromaSampling::kHalfHorizontal;
+  if (a.estimate_offset && a.offset_ms != 0.0) throw InputError("--offset-ms and --estimate-offset: give one");
+  o->right_offset_ms = a.offset_ms;
+  o->estimate_offset = a.estimate_offset;
+  o->max_offset_s = a.max_offset_s;
+}
+
+// Opens the OSC and Live Link streams asked for; throws InputError for a stream option without its stream.
+void OpenProcessStreams(const ProcessArgs& a, ProcessStreams* st) {
+  if (!a.osc.empty()) {
+    OscStreamOptions so;
+    so.to = ParseOscDestination(a.osc);
+    so.vmc = a.vmc;
+    so.max_rate_hz = a.osc_rate;
+    st->osc_face = std::make_unique<LoadedFace>(LoadFace(a.face));
+    if (a.vmc) {
+      st->osc_map = std::make_unique<BlendMap>(
+          LoadBlendMap(a.osc_mapping.empty() ? DefaultBlendMapPath() : std::filesystem::path(a.osc_mapping)));
+    }
+    st->osc = std::make_unique<OscStreamer>(&st->osc_face->face, so, st->osc_map.get());
+  } else if (a.vmc || (!a.osc_mapping.empty() && a.livelink.empty()) || (a.osc_rate != 0.0 && a.livelink.empty())) {
+    throw InputError("process: --vmc, --osc-mapping and --osc-rate need --osc HOST:PORT (or --livelink)");
+  }
+  if (!a.livelink.empty()) {
+    LiveLinkFaceOptions lo;
+    lo.to = ParseLiveLinkDestination(a.livelink);
+    lo.max_rate_hz = a.osc_rate;
+    // Frame numbers at the take's own rate: a session's, or the source's.
+    const SourceSpec spec = SourceSpec::Parse(std::filesystem::is_directory(a.dir) ? "session:" + a.dir : a.dir);
+    const double fps = spec.kind == SourceSpec::Kind::kSession ? ReadSessionMetadata(spec.left).fps
+                                                               : OpenStereoSource(spec)->Info().fps;
+    if (fps >= 1.0 && fps <= 1000.0) lo.fps = fps;
+    if (!st->osc_face) st->osc_face = std::make_unique<LoadedFace>(LoadFace(a.face));
+    st->livelink = std::make_unique<LiveLinkFaceSender>(
+        &st->osc_face->face, lo,
+        LoadBlendMap(a.osc_mapping.empty() ? DefaultBlendMapPath() : std::filesystem::path(a.osc_mapping)));
+  }
+}
+
+// The marker filter, the anchor outlier test, the input files, the performer and the progress bar.
+void SetProcessFilterAndInputs(ProcessArgs& a, ProcessOptions* o) {
+  if (!a.filter.empty()) {
+    a.f.kind = ParseFilterKind(a.filter);
+  }
+  o->pipeline.filter.kind = a.f.kind;
+  o->pipeline.filter.min_cutoff_hz = a.f.min_cutoff_hz;
+  o->pipeline.filter.beta = a.f.beta;
+  o->pipeline.filter.derivative_cutoff_hz = a.f.derivative_cutoff_hz;
+  o->pipeline.filter.window = a.f.window;
+  o->pipeline.filter.process_noise = a.f.process_noise;
+  o->pipeline.filter.still_noise = a.f.still_noise;
+  o->pipeline.filter.noise_scale = a.f.noise_scale;
+  o->pipeline.filter.outlier_gate = a.f.outlier_gate;
+  o->pipeline.filter.switch_rate_hz = a.f.switch_rate_hz;
+  o->pipeline.filter.measurement_noise_mm = a.f.measurement_noise_mm;
+  o->pipeline.anchor_outlier_mm = a.anchor_outlier_mm;
+  o->pipeline.filter.Validate();
+  o->face = a.face;
+  o->calibration = a.calib;
+  o->marker_template = a.templ;
+  o->predicate = a.predicate;
+  if (!a.performer.empty() && a.no_calibrate) throw InputError("--performer and --no-calibrate: give one");
+  o->performer_file = a.performer;
+  o->calibrate = !a.no_calibrate;
+  if (!a.quiet) {
+    o->progress = [](std::size_t done, std::size_t total) {
+      if (done % 10 != 0 && done != total) return;
+      const int width = 40;
+      const int filled = total ? static_cast<int>(width * done / total) : width;
+      std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done << "/" << total
+                << (done == total ? "\n" : "") << std::flush;
+    };
+  }
+}
+
+// Runs `process` and prints its notices, the streams' summaries and the summary.
+void RunProcess(const ProcessArgs& a, const ProcessOptions& o, const ProcessStreams& st) {
+  std::vector<std::string> notices;
+  const ProcessSummary s = ProcessSource(a.dir, a.out, o, &notices);
+  for (const std::string& n : notices) std::cerr << "process: " << n << "\n";
+  if (st.osc) std::cerr << "OSC stream to " << a.osc << ": " << st.osc->summary().Report() << "\n";
+  if (st.livelink) std::cerr << "Live Link to " << a.livelink << ": " << st.livelink->summary().Report() << "\n";
+  if (a.json) {
+    std::cout << s.ToJson().dump(2) << "\n";
+  } else {
+    std::cout << s.ToJson().dump() << "\nwrote " << a.out << "/{markers.csv,dofs.csv,script.fcs,expression.csv}\n";
+  }
+}
+
 }  // namespace
 
 void AddInfoCommand(CLI::App& app) {
@@ -495,174 +678,23 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
 void AddProcessCommand(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
-  struct Args {
-    std::string dir, out, face = "default", calib, templ, predicate, osc, osc_mapping, filter, performer, livelink;
-    bool json = false, quiet = false, vmc = false, no_calibrate = false, no_align_views = false,
-         estimate_offset = false, chroma_pairs = false, no_pose_filter = false;
-    double offset_ms = 0.0, max_offset_s = 5.0, readout_ms = 0.0, osc_rate = 0.0;
-    FilterOptions f;
-    double anchor_outlier_mm = PipelineOptions().anchor_outlier_mm;
-  };
-  auto a = std::make_shared<Args>();
-  cmd->add_option("SOURCE", a->dir,
-                  "A session folder (or session:DIR), or videos:LEFT,RIGHT | images:LEFT_DIR,RIGHT_DIR with --calib")
-      ->required();
-  cmd->add_option("--out", a->out, "Output folder")->required();
-  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
-  cmd->add_option("--calib", a->calib, "Calibration (default: the session's; needed for videos and images)");
-  cmd->add_option("--template", a->templ, "Marker template (default: the face's markers)");
-  cmd->add_option("--performer", a->performer,
-                  "performer.json from calibrate-performer (default: fit the performer from this session)");
-  cmd->add_flag("--no-calibrate", a->no_calibrate,
-                "Solve with the face's own marker model (no performer fitted from the session)");
-  cmd->add_option("--predicate", a->predicate, "Colour predicate (default: blue stickers)");
-  cmd->add_flag("--json", a->json, "Print the summary as JSON");
-  cmd->add_flag("--quiet", a->quiet, "No progress bar");
-  cmd->add_option(
-         "--filter", a->filter,
-         "Temporal filter of the 3-D markers: imm (still/moving Kalman), one-euro, mean (the paper's), none; default " +
-             std::string(FilterKindName(FilterOptions{}.kind)))
-      ->check(CLI::IsMember({"imm", "one-euro", "mean", "none"}));
-  cmd->add_option("--filter-min-cutoff", a->f.min_cutoff_hz, "One-Euro cutoff at rest, Hz")->capture_default_str();
-  cmd->add_option("--filter-beta", a->f.beta, "One-Euro cutoff growth with speed, Hz per mm/s")->capture_default_str();
-  cmd->add_option("--filter-speed-cutoff", a->f.derivative_cutoff_hz, "One-Euro cutoff of the speed estimate, Hz")
-      ->capture_default_str();
-  cmd->add_option("--filter-window", a->f.window, "Moving-average frames (--filter mean)")->capture_default_str();
-  cmd->add_option("--filter-process-noise", a->f.process_noise,
-                  "IMM moving model's acceleration noise, mm²/s³ (higher follows faster, smooths less)")
-      ->capture_default_str();
-  cmd->add_option("--filter-noise-scale", a->f.noise_scale, "IMM: each marker's σ is its neutral spread times this")
-      ->capture_default_str();
-  cmd->add_option("--filter-outlier-gate", a->f.outlier_gate,
-                  "IMM: a sample this surprising (normalised innovation squared) or more counts for less")
-      ->capture_default_str();
-  cmd->add_option("--filter-still-noise", a->f.still_noise, "IMM still model's drift, mm²/s")->capture_default_str();
-  cmd->add_option("--filter-switch-rate", a->f.switch_rate_hz, "IMM changes between still and moving per second")
-      ->capture_default_str();
-  cmd->add_option("--filter-noise", a->f.measurement_noise_mm,
-                  "IMM per-axis marker noise, mm, where the neutral capture measured none")
-      ->capture_default_str();
-  cmd->add_option("--anchor-outlier", a->anchor_outlier_mm,
-                  "Leave out of the head frame an anchor this far (mm) from where the others put it; 0 keeps all")
-      ->capture_default_str();
-  cmd->add_option("--offset-ms", a->offset_ms,
-                  "Two videos started at different moments: the right one started this many ms after the left")
-      ->capture_default_str();
-  cmd->add_flag("--estimate-offset", a->estimate_offset,
-                "Two videos: estimate the offset between them from the markers' motion (the performer must move "
-                "the head) and use it");
-  cmd->add_option("--max-offset-s", a->max_offset_s, "With --estimate-offset: search this far either way, s")
-      ->capture_default_str();
-  cmd->add_option("--rolling-shutter-ms", a->readout_ms,
-                  "The cameras' rolling shutter: rows read out over this time, first to last (0: global shutter)")
-      ->capture_default_str();
-  cmd->add_flag("--no-align-views", a->no_align_views,
-                "Triangulate the two images of a pair as they are (default: bring the right view to the left "
-                "camera's instant from the frames' timestamps, for unsynchronised cameras)");
-  cmd->add_flag("--decoded-chroma-pairs", a->chroma_pairs,
-                "Frames decoded from JPEG or video (BGR): place the stickers by each pixel pair's chroma as for "
-                "a YUYV camera (default: by luma inside the chroma's footprint, as their chroma is 4:2:0)");
-  cmd->add_flag("--no-head-pose-filter", a->no_pose_filter,
-                "Place the world markers by each frame's own head pose (default: by the filtered pose)");
-  cmd->add_option("--osc", a->osc, "Stream each solved frame's DOFs and head pose over OSC to HOST:PORT");
-  cmd->add_flag("--vmc", a->vmc, "With --osc: also send VMC blendshapes, head and eye bones");
-  cmd->add_option("--osc-mapping", a->osc_mapping, "With --vmc: DOF -> blendshape map (JSON)");
-  cmd->add_option("--osc-rate", a->osc_rate,
-                  "With --osc or --livelink: at most this many frames per second (0: every frame)");
-  cmd->add_option("--livelink", a->livelink,
-                  "Stream each solved frame to Unreal's Live Link Face source at HOST[:PORT] (port 11111 by default)");
+  auto a = std::make_shared<ProcessArgs>();
+  DeclareProcessOptions(cmd, a.get());
   cmd->callback([a]() {
     ProcessOptions o;
-    o.pipeline.tracker.align_views = !a->no_align_views;
-    o.pipeline.filter_head_pose = !a->no_pose_filter;
-    o.pipeline.tracker.readout_ms = a->readout_ms;
-    if (a->chroma_pairs) o.pipeline.tracker.decoded_chroma = ChromaSampling::kHalfHorizontal;
-    if (a->estimate_offset && a->offset_ms != 0.0) throw InputError("--offset-ms and --estimate-offset: give one");
-    o.right_offset_ms = a->offset_ms;
-    o.estimate_offset = a->estimate_offset;
-    o.max_offset_s = a->max_offset_s;
+    SetProcessTracking(*a, &o);
     // The stream (off unless --osc) checks its destination and map before any work is done.
-    std::unique_ptr<LoadedFace> osc_face;
-    std::unique_ptr<BlendMap> osc_map;
-    std::unique_ptr<OscStreamer> osc;
-    if (!a->osc.empty()) {
-      OscStreamOptions so;
-      so.to = ParseOscDestination(a->osc);
-      so.vmc = a->vmc;
-      so.max_rate_hz = a->osc_rate;
-      osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
-      if (a->vmc) {
-        osc_map = std::make_unique<BlendMap>(
-            LoadBlendMap(a->osc_mapping.empty() ? DefaultBlendMapPath() : std::filesystem::path(a->osc_mapping)));
-      }
-      osc = std::make_unique<OscStreamer>(&osc_face->face, so, osc_map.get());
-    } else if (a->vmc || (!a->osc_mapping.empty() && a->livelink.empty()) ||
-               (a->osc_rate != 0.0 && a->livelink.empty())) {
-      throw InputError("process: --vmc, --osc-mapping and --osc-rate need --osc HOST:PORT (or --livelink)");
-    }
-    std::unique_ptr<LiveLinkFaceSender> livelink;
-    if (!a->livelink.empty()) {
-      LiveLinkFaceOptions lo;
-      lo.to = ParseLiveLinkDestination(a->livelink);
-      lo.max_rate_hz = a->osc_rate;
-      // Frame numbers at the take's own rate: a session's, or the source's.
-      const SourceSpec spec = SourceSpec::Parse(std::filesystem::is_directory(a->dir) ? "session:" + a->dir : a->dir);
-      const double fps = spec.kind == SourceSpec::Kind::kSession ? ReadSessionMetadata(spec.left).fps
-                                                                 : OpenStereoSource(spec)->Info().fps;
-      if (fps >= 1.0 && fps <= 1000.0) lo.fps = fps;
-      if (!osc_face) osc_face = std::make_unique<LoadedFace>(LoadFace(a->face));
-      livelink = std::make_unique<LiveLinkFaceSender>(
-          &osc_face->face, lo,
-          LoadBlendMap(a->osc_mapping.empty() ? DefaultBlendMapPath() : std::filesystem::path(a->osc_mapping)));
-    }
-    if (osc || livelink) {
-      o.on_dofs = [&osc, &livelink](double t, const Eigen::VectorXd& dofs, const Eigen::Isometry3d& world_from_head) {
+    ProcessStreams streams;
+    OpenProcessStreams(*a, &streams);
+    if (streams.osc || streams.livelink) {
+      o.on_dofs = [&osc = streams.osc, &livelink = streams.livelink](double t, const Eigen::VectorXd& dofs,
+                                                                     const Eigen::Isometry3d& world_from_head) {
         if (osc) osc->SendFrame(t, dofs, &world_from_head);
         if (livelink) livelink->SendFrame(t, dofs, &world_from_head);
       };
     }
-    if (!a->filter.empty()) {
-      a->f.kind = ParseFilterKind(a->filter);
-    }
-    o.pipeline.filter.kind = a->f.kind;
-    o.pipeline.filter.min_cutoff_hz = a->f.min_cutoff_hz;
-    o.pipeline.filter.beta = a->f.beta;
-    o.pipeline.filter.derivative_cutoff_hz = a->f.derivative_cutoff_hz;
-    o.pipeline.filter.window = a->f.window;
-    o.pipeline.filter.process_noise = a->f.process_noise;
-    o.pipeline.filter.still_noise = a->f.still_noise;
-    o.pipeline.filter.noise_scale = a->f.noise_scale;
-    o.pipeline.filter.outlier_gate = a->f.outlier_gate;
-    o.pipeline.filter.switch_rate_hz = a->f.switch_rate_hz;
-    o.pipeline.filter.measurement_noise_mm = a->f.measurement_noise_mm;
-    o.pipeline.anchor_outlier_mm = a->anchor_outlier_mm;
-    o.pipeline.filter.Validate();
-    o.face = a->face;
-    o.calibration = a->calib;
-    o.marker_template = a->templ;
-    o.predicate = a->predicate;
-    if (!a->performer.empty() && a->no_calibrate) throw InputError("--performer and --no-calibrate: give one");
-    o.performer_file = a->performer;
-    o.calibrate = !a->no_calibrate;
-    if (!a->quiet) {
-      o.progress = [](std::size_t done, std::size_t total) {
-        if (done % 10 != 0 && done != total) return;
-        const int width = 40;
-        const int filled = total ? static_cast<int>(width * done / total) : width;
-        std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done << "/"
-                  << total << (done == total ? "\n" : "") << std::flush;
-      };
-    }
-    std::vector<std::string> notices;
-    const ProcessSummary s = ProcessSource(a->dir, a->out, o, &notices);
-    for (const std::string& n : notices) std::cerr << "process: " << n << "\n";
-    if (osc) std::cerr << "OSC stream to " << a->osc << ": " << osc->summary().Report() << "\n";
-    if (livelink) std::cerr << "Live Link to " << a->livelink << ": " << livelink->summary().Report() << "\n";
-    if (a->json) {
-      std::cout << s.ToJson().dump(2) << "\n";
-    } else {
-      std::cout << s.ToJson().dump() << "\nwrote " << a->out << "/{markers.csv,dofs.csv,script.fcs,expression.csv}\n";
-    }
+    SetProcessFilterAndInputs(*a, &o);
+    RunProcess(*a, o, streams);
   });
 }
 

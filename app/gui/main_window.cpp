@@ -294,6 +294,14 @@ void MainWindow::BuildTransport() {
 }
 
 void MainWindow::BuildMenus() {
+  BuildFileMenu();
+  BuildCaptureMenu();
+  BuildToolsMenu();
+  BuildViewMenu();
+  BuildHelpMenu();
+}
+
+void MainWindow::BuildFileMenu() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   file->addAction(tr("Open &face…"), this, &MainWindow::ChooseFaceFile);
   file->addAction(tr("Open &session…"), this, [this] {
@@ -366,7 +374,9 @@ void MainWindow::BuildMenus() {
   });
   file->addSeparator();
   file->addAction(tr("&Quit"), QKeySequence::Quit, this, &QWidget::close);
+}
 
+void MainWindow::BuildCaptureMenu() {
   QMenu* capture = menuBar()->addMenu(tr("&Capture"));
   capture->addAction(tr("&Source…"), this, &MainWindow::ChooseSource);
   capture->addAction(tr("Synthetic &demo"), this, &MainWindow::StartDemo);
@@ -374,7 +384,9 @@ void MainWindow::BuildMenus() {
   capture->addAction(tr("S&top"), this, &MainWindow::StopSource);
   capture->addSeparator();
   capture->addAction(tr("Calibrate &performer…"), this, [this] { OpenPerformerCalibration()->show(); });
+}
 
+void MainWindow::BuildToolsMenu() {
   QMenu* tools = menuBar()->addMenu(tr("&Tools"));
   tools->addAction(tr("&Calibration wizard…"), this, [this] {
     auto* wizard = new CalibrationWizard(this);
@@ -383,7 +395,9 @@ void MainWindow::BuildMenus() {
     wizard->show();
   });
   tools->addAction(tr("Calibrate from the &stickers…"), this, [this] { OpenStickerCalibration()->show(); });
+}
 
+void MainWindow::BuildViewMenu() {
   view_menu_ = menuBar()->addMenu(tr("&View"));
   auto overlay = [this](const QString& label, bool StereoView::Overlays::*field, const char* name) {
     QAction* a = view_menu_->addAction(label);
@@ -444,7 +458,9 @@ void MainWindow::BuildMenus() {
   }
   view_menu_->addSeparator();
   for (QDockWidget* d : {stereo_dock_, dof_dock_, chart_dock_}) view_menu_->addAction(d->toggleViewAction());
+}
 
+void MainWindow::BuildHelpMenu() {
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About facecap"), this, [this] {
     QMessageBox::about(

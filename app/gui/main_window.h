@@ -166,6 +166,11 @@ class MainWindow : public QMainWindow {
  private:
   void BuildUi();
   void BuildMenus();
+  void BuildFileMenu();     // open/export/save/load files, record, quit
+  void BuildCaptureMenu();  // source, demo, pause/stop, performer calibration
+  void BuildToolsMenu();    // calibration wizard, sticker calibration
+  void BuildViewMenu();     // camera overlays, brushing, zoom, mesh detail, dock toggles
+  void BuildHelpMenu();     // about
   void BuildTransport();
   void Redeform();
   void Tick();

@@ -235,7 +235,23 @@ TrackingPanel::~TrackingPanel() = default;
 void TrackingPanel::BuildUi() {
   auto* body = new QWidget;
   auto* layout = new QVBoxLayout(body);
+  layout->addWidget(BuildPredicateGroup(), 5);
+  layout->addWidget(BuildTemplateGroup(), 3);
+  layout->addWidget(BuildNeutralGroup());
 
+  message_ = new QLabel;
+  message_->setObjectName("tracking_message");
+  message_->setWordWrap(true);
+  for (QLabel* l : {message_, neutral_status_, predicate_status_}) {
+    l->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  }
+  layout->addWidget(message_);
+  setWidget(body);
+  setMinimumWidth(380);
+  RefreshPredicateStatus();
+}
+
+QGroupBox* TrackingPanel::BuildPredicateGroup() {
   auto* predicate_box = new QGroupBox(tr("Marker colour"));
   auto* pl = new QVBoxLayout(predicate_box);
   auto* view_row = new QHBoxLayout;
@@ -296,8 +312,10 @@ void TrackingPanel::BuildUi() {
   prow->addWidget(psave);
   prow->addWidget(pload);
   pl->addLayout(prow);
-  layout->addWidget(predicate_box, 5);
+  return predicate_box;
+}
 
+QGroupBox* TrackingPanel::BuildTemplateGroup() {
   auto* template_box = new QGroupBox(tr("Marker template"));
   auto* tl = new QVBoxLayout(template_box);
   auto* trow = new QHBoxLayout;
@@ -356,8 +374,10 @@ void TrackingPanel::BuildUi() {
   tsave_row->addWidget(tsave);
   tsave_row->addWidget(tload);
   tl->addLayout(tsave_row);
-  layout->addWidget(template_box, 3);
+  return template_box;
+}
 
+QGroupBox* TrackingPanel::BuildNeutralGroup() {
   auto* neutral_box = new QGroupBox(tr("Neutral reference"));
   auto* nl = new QVBoxLayout(neutral_box);
   auto* nrow = new QHBoxLayout;
@@ -396,18 +416,7 @@ void TrackingPanel::BuildUi() {
   rrow->addWidget(rsave);
   rrow->addWidget(rload);
   nl->addLayout(rrow);
-  layout->addWidget(neutral_box);
-
-  message_ = new QLabel;
-  message_->setObjectName("tracking_message");
-  message_->setWordWrap(true);
-  for (QLabel* l : {message_, neutral_status_, predicate_status_}) {
-    l->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
-  }
-  layout->addWidget(message_);
-  setWidget(body);
-  setMinimumWidth(380);
-  RefreshPredicateStatus();
+  return neutral_box;
 }
 
 void TrackingPanel::SetFace(LoadedFace* face, FaceViewport* viewport) {

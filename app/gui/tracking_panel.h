@@ -17,6 +17,7 @@
 #include <QComboBox>
 #include <QDockWidget>
 #include <QDoubleSpinBox>
+#include <QGroupBox>
 #include <QImage>
 #include <QLabel>
 #include <QPushButton>
@@ -143,6 +144,12 @@ class TrackingPanel : public QDockWidget {
 
  private:
   void BuildUi();
+  // Marker colour group: camera choice, brush view, predicate status, save/load.
+  QGroupBox* BuildPredicateGroup();
+  // Marker template group: initialise/find/bind buttons, the marker table, save/load.
+  QGroupBox* BuildTemplateGroup();
+  // Neutral reference group: countdown, capture button, neutral status, RBF save/load.
+  QGroupBox* BuildNeutralGroup();
   void RefreshTable();
   void RefreshPreview();
   void RefreshPredicateStatus();

@@ -16,6 +16,92 @@ bool GoalUsable(const Eigen::Matrix3Xd& goals, const std::vector<bool>& valid, i
   return (valid.empty() || valid[j]) && goals.col(j).allFinite();
 }
 
+// Scratch space of one damped least-squares solve, reused by every iteration (sized on first use).
+struct DlsWorkspace {
+  Eigen::MatrixXd h;        // the normal matrix JᵀJ with the priors' curvature
+  Eigen::VectorXd g;        // the gradient Jᵀr with the priors'
+  std::vector<bool> free;   // per active DOF: not held at a bound this step
+  Eigen::MatrixXd a;        // h damped, the held DOFs' rows and columns replaced by the identity's
+  Eigen::VectorXd rhs;      // −g, zero for the held DOFs
+  Eigen::VectorXd trial;    // the trial DOFs
+  Eigen::VectorXd saved_r;  // the residual before a trial's evaluation
+};
+
+// The normal equations at `dofs` over the active DOFs: h = JᵀJ and g = Jᵀr plus the temporal,
+// regularisation, muscle (lm) and DOF prior terms.
+void AssembleNormalEquations(const Eigen::MatrixXd& jac, const Eigen::VectorXd& r, const std::vector<int>& active,
+                             const Eigen::VectorXd& dofs, const Eigen::VectorXd& previous, const Eigen::VectorXd& lm,
+                             double lt, double lr, const DofPrior* prior, Eigen::MatrixXd* h, Eigen::VectorXd* g) {
+  const int n = static_cast<int>(active.size());
+  h->noalias() = jac.transpose() * jac;
+  g->noalias() = jac.transpose() * r;
+  for (int c = 0; c < n; ++c) {
+    const int k = active[c];
+    (*h)(c, c) += lt + lr + lm[k];
+    (*g)[c] += lt * (dofs[k] - previous[k]) + (lr + lm[k]) * dofs[k];
+  }
+  if (prior != nullptr) {
+    for (int a = 0; a < n; ++a) {
+      for (int b = 0; b < n; ++b) {
+        const double p = prior->precision(active[a], active[b]);
+        (*h)(a, b) += p;
+        (*g)[a] += p * (dofs[active[b]] - prior->mean[active[b]]);
+      }
+    }
+  }
+}
+
+// Projection: a DOF at a bound whose gradient pushes it outward is held fixed this step
+// (`free` false). Returns the largest free gradient component times its DOF's range.
+double HoldDofsAtBounds(const Eigen::VectorXd& dofs, const std::vector<int>& active, const Eigen::VectorXd& g,
+                        const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, const Eigen::VectorXd& range,
+                        std::vector<bool>* free) {
+  const int n = static_cast<int>(active.size());
+  free->assign(static_cast<size_t>(n), true);
+  for (int c = 0; c < n; ++c) {
+    const int k = active[c];
+    const double x = dofs[k];
+    if ((x <= lower[k] && g[c] > 0.0) || (x >= upper[k] && g[c] < 0.0)) (*free)[c] = false;
+  }
+  double projected_gradient = 0.0;
+  for (int c = 0; c < n; ++c) {
+    if ((*free)[c]) projected_gradient = std::max(projected_gradient, std::abs(g[c]) * range[c]);
+  }
+  return projected_gradient;
+}
+
+// The Levenberg–Marquardt step from `dofs` with damping `mu` on ws->h, ws->g, the held DOFs
+// fixed, clamped into the bounds: the trial DOFs in ws->trial.
+void DampedTrial(const std::vector<int>& active, const Eigen::VectorXd& dofs, double mu, const Eigen::VectorXd& lower,
+                 const Eigen::VectorXd& upper, DlsWorkspace* ws) {
+  const int n = static_cast<int>(active.size());
+  const Eigen::MatrixXd& h = ws->h;
+  const std::vector<bool>& free = ws->free;
+  Eigen::MatrixXd& a = ws->a;
+  a = h;
+  const double diag_scale = std::max(h.diagonal().maxCoeff(), 1e-30);
+  for (int c = 0; c < n; ++c) {
+    a(c, c) += mu * std::max(h(c, c), 1e-9 * diag_scale);
+    if (!free[c]) {
+      a.row(c).setZero();
+      a.col(c).setZero();
+      a(c, c) = 1.0;
+    }
+  }
+  Eigen::VectorXd& rhs = ws->rhs;
+  rhs = -ws->g;
+  for (int c = 0; c < n; ++c) {
+    if (!free[c]) rhs[c] = 0.0;
+  }
+  const Eigen::VectorXd delta = a.ldlt().solve(rhs);
+  Eigen::VectorXd& trial = ws->trial;
+  trial = dofs;
+  for (int c = 0; c < n; ++c) {
+    const int k = active[c];
+    trial[k] = std::clamp(trial[k] + delta[c], lower[k], upper[k]);
+  }
+}
+
 }  // namespace
 
 std::string_view IkMethodName(IkMethod method) {
@@ -220,44 +306,52 @@ IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vec
   return s;
 }
 
+std::vector<int> IkSolver::ActiveDofs(const std::vector<int>& used, Eigen::Index dof_count) const {
+  std::vector<int> active;
+  std::vector<bool> seen(static_cast<size_t>(dof_count), false);
+  for (int j : used) {
+    for (int k : bindings_[j].dofs) seen[k] = true;
+    if (correction_.size() != 0) {
+      for (Eigen::Index k = 0; k < correction_.cols(); ++k) {
+        if (correction_.block(3 * j, k, 3, 1).squaredNorm() > 0.0) seen[static_cast<size_t>(k)] = true;
+      }
+    }
+  }
+  for (int k = 0; k < static_cast<int>(seen.size()); ++k) {
+    if (seen[k]) active.push_back(k);
+  }
+  return active;
+}
+
+Eigen::VectorXd IkSolver::MusclePriorWeights(const IkOptions& options, Eigen::Index dof_count) const {
+  const FaceModel& face = deformer_->face();
+  Eigen::VectorXd lm = Eigen::VectorXd::Zero(dof_count);
+  if (options.muscle_prior_mm2 > 0.0 && options.prior == nullptr) {
+    for (int k = 0; k < face.JawDof(); ++k) {
+      const double range = std::max(upper_[k] - lower_[k], 1e-12);
+      lm[k] = options.muscle_prior_mm2 / (face.mm_per_unit * face.mm_per_unit * range * range);
+    }
+  }
+  return lm;
+}
+
 IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
                                             const Eigen::VectorXd& previous, const IkOptions& options,
                                             Eigen::VectorXd* dofs) const {
   IkSummary s;
   s.method = IkMethod::kDampedLeastSquares;
   // The DOFs the used markers can move; every other DOF keeps its previous value.
-  std::vector<int> active;
-  {
-    std::vector<bool> seen(static_cast<size_t>(dofs->size()), false);
-    for (int j : used) {
-      for (int k : bindings_[j].dofs) seen[k] = true;
-      if (correction_.size() != 0) {
-        for (Eigen::Index k = 0; k < correction_.cols(); ++k) {
-          if (correction_.block(3 * j, k, 3, 1).squaredNorm() > 0.0) seen[static_cast<size_t>(k)] = true;
-        }
-      }
-    }
-    for (int k = 0; k < static_cast<int>(seen.size()); ++k) {
-      if (seen[k]) active.push_back(k);
-    }
-  }
+  const std::vector<int> active = ActiveDofs(used, dofs->size());
   const int n = static_cast<int>(active.size());
   const int m = static_cast<int>(used.size());
   const double lt = options.lambda_temporal, lr = options.lambda_regularise;
-  // The muscle prior per DOF, in model units² per DOF unit² (0 for the jaw and the gaze).
-  const FaceModel& face = deformer_->face();
-  Eigen::VectorXd lm = Eigen::VectorXd::Zero(dofs->size());
   const DofPrior* prior = options.prior.get();
   if (prior != nullptr && prior->mean.size() != dofs->size()) {
     throw InputError("IK: the DOF prior has " + std::to_string(prior->mean.size()) + " DOFs, the face " +
                      std::to_string(dofs->size()));
   }
-  if (options.muscle_prior_mm2 > 0.0 && prior == nullptr) {
-    for (int k = 0; k < face.JawDof(); ++k) {
-      const double range = std::max(upper_[k] - lower_[k], 1e-12);
-      lm[k] = options.muscle_prior_mm2 / (face.mm_per_unit * face.mm_per_unit * range * range);
-    }
-  }
+  // The muscle prior per DOF, in model units² per DOF unit² (0 for the jaw and the gaze).
+  const Eigen::VectorXd lm = MusclePriorWeights(options, dofs->size());
   const bool corrected = correction_.size() != 0;
   Eigen::MatrixXd used_correction;
   if (corrected) {
@@ -313,6 +407,7 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const
   Eigen::VectorXd range(n);
   for (int c = 0; c < n; ++c) range[c] = std::max(upper_[active[c]] - lower_[active[c]], 1e-12);
 
+  DlsWorkspace ws;
   for (int it = 0; it < options.max_iterations; ++it) {
     s.iterations = it + 1;
     if (std::sqrt(r.squaredNorm() / m) <= options.tolerance && lt == 0.0 && lr == 0.0 &&
@@ -320,61 +415,17 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const
       s.termination = IkTermination::kResidualTolerance;
       break;
     }
-    Eigen::MatrixXd h = jac.transpose() * jac;
-    Eigen::VectorXd g = jac.transpose() * r;
-    for (int c = 0; c < n; ++c) {
-      const int k = active[c];
-      h(c, c) += lt + lr + lm[k];
-      g[c] += lt * ((*dofs)[k] - previous[k]) + (lr + lm[k]) * (*dofs)[k];
-    }
-    if (prior != nullptr) {
-      for (int a = 0; a < n; ++a) {
-        for (int b = 0; b < n; ++b) {
-          const double p = prior->precision(active[a], active[b]);
-          h(a, b) += p;
-          g[a] += p * ((*dofs)[active[b]] - prior->mean[active[b]]);
-        }
-      }
-    }
-    // Projection: a DOF at a bound whose gradient pushes it outward is held fixed this step.
-    std::vector<bool> free(n, true);
-    for (int c = 0; c < n; ++c) {
-      const int k = active[c];
-      const double x = (*dofs)[k];
-      if ((x <= lower_[k] && g[c] > 0.0) || (x >= upper_[k] && g[c] < 0.0)) free[c] = false;
-    }
-    double projected_gradient = 0.0;
-    for (int c = 0; c < n; ++c) {
-      if (free[c]) projected_gradient = std::max(projected_gradient, std::abs(g[c]) * range[c]);
-    }
-    if (projected_gradient <= 1e-30) {
+    AssembleNormalEquations(jac, r, active, *dofs, previous, lm, lt, lr, prior, &ws.h, &ws.g);
+    if (HoldDofsAtBounds(*dofs, active, ws.g, lower_, upper_, range, &ws.free) <= 1e-30) {
       s.termination = IkTermination::kProjectedGradient;
       break;
     }
     bool accepted = false;
     double step_size = 0.0;
     for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
-      Eigen::MatrixXd a = h;
-      const double diag_scale = std::max(h.diagonal().maxCoeff(), 1e-30);
-      for (int c = 0; c < n; ++c) {
-        a(c, c) += mu * std::max(h(c, c), 1e-9 * diag_scale);
-        if (!free[c]) {
-          a.row(c).setZero();
-          a.col(c).setZero();
-          a(c, c) = 1.0;
-        }
-      }
-      Eigen::VectorXd rhs = -g;
-      for (int c = 0; c < n; ++c) {
-        if (!free[c]) rhs[c] = 0.0;
-      }
-      const Eigen::VectorXd delta = a.ldlt().solve(rhs);
-      Eigen::VectorXd trial = *dofs;
-      for (int c = 0; c < n; ++c) {
-        const int k = active[c];
-        trial[k] = std::clamp(trial[k] + delta[c], lower_[k], upper_[k]);
-      }
-      const Eigen::VectorXd saved_r = r;
+      DampedTrial(active, *dofs, mu, lower_, upper_, &ws);
+      const Eigen::VectorXd& trial = ws.trial;
+      ws.saved_r = r;
       const double trial_cost = evaluate(trial, false);
       if (trial_cost < cost) {
         step_size = 0.0;
@@ -386,7 +437,7 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const
         mu = std::max(mu / 4.0, 1e-12);
         accepted = true;
       } else {
-        r = saved_r;
+        r = ws.saved_r;
         mu *= 8.0;
       }
     }

@@ -140,6 +140,10 @@ class IkSolver {
   IkSummary SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
                                     const Eigen::VectorXd& previous, const IkOptions& options,
                                     Eigen::VectorXd* dofs) const;
+  // The DOFs the used markers can move (through their DOF sets or the correction), ascending.
+  std::vector<int> ActiveDofs(const std::vector<int>& used, Eigen::Index dof_count) const;
+  // The muscle prior per DOF (0 for the jaw, the gaze, and all with a DOF prior), model units² per DOF unit².
+  Eigen::VectorXd MusclePriorWeights(const IkOptions& options, Eigen::Index dof_count) const;
   double Residual(const Eigen::Matrix3Xd& goals, const std::vector<int>& used, const Eigen::VectorXd& dofs,
                   double* max_residual = nullptr) const;
 

@@ -550,10 +550,18 @@ void FaceViewport::UploadOverlays() {
   overlays_dirty_ = false;
   if (!face_ || positions_.cols() != face_->VertexCount()) return;
   OverlayNormals();
+  const double lift = 0.004 * radius_;
+  const bool goals = goals_model_.cols() == static_cast<Eigen::Index>(face_->rig.markers.size());
+  UploadMarkerPoints(lift, goals);
+  UploadSurfaceLines(lift, goals);
+  UploadMuscleLines();
+  UploadMuscleHandles();
+}
+
+void FaceViewport::UploadMarkerPoints(double lift, bool goals) {
   // Markers: round blue dots lifted slightly off the skin along the normal.
   std::vector<Vertex> points;
   std::vector<unsigned> point_idx;
-  const double lift = 0.004 * radius_;
   for (const MarkerSpec& mk : face_->rig.markers) {
     Vertex vx{};
     Eigen::Vector3d n =
@@ -565,7 +573,6 @@ void FaceViewport::UploadOverlays() {
     points.push_back(vx);
   }
   // Marker goals (green) and the highlighted marker (yellow, drawn last so it is on top).
-  const bool goals = goals_model_.cols() == static_cast<Eigen::Index>(face_->rig.markers.size());
   if (goals) {
     for (Eigen::Index j = 0; j < goals_model_.cols(); ++j) {
       if (!goals_model_.col(j).allFinite()) continue;
@@ -585,26 +592,28 @@ void FaceViewport::UploadOverlays() {
     points.push_back(vx);
   }
   Upload(&markers_, points, point_idx);
+}
 
+void FaceViewport::AddSegment(std::vector<Vertex>* out, std::vector<unsigned>* idx, const Eigen::Vector3d& a,
+                              const Eigen::Vector3d& b, const Eigen::Vector3f& ca, const Eigen::Vector3f& cb) {
+  Vertex va{}, vb{};
+  Put(va.position, a);
+  Put(vb.position, b);
+  Put(va.colour, ca);
+  Put(vb.colour, cb);
+  for (const Vertex& v : {va, vb}) {
+    idx->push_back(static_cast<unsigned>(out->size()));
+    out->push_back(v);
+  }
+}
+
+void FaceViewport::UploadSurfaceLines(double lift, bool goals) {
   // Depth-tested lines: motion vectors from the neutral face (yellow → red with length, dark at the tail)
   // and goal → bound-vertex connectors.
-  // A line segment a → b coloured ca → cb, appended to a vertex and an index list.
-  auto add_segment = [](std::vector<Vertex>* out, std::vector<unsigned>* idx, const Eigen::Vector3d& a,
-                        const Eigen::Vector3d& b, const Eigen::Vector3f& ca, const Eigen::Vector3f& cb) {
-    Vertex va{}, vb{};
-    Put(va.position, a);
-    Put(vb.position, b);
-    Put(va.colour, ca);
-    Put(vb.colour, cb);
-    for (const Vertex& v : {va, vb}) {
-      idx->push_back(static_cast<unsigned>(out->size()));
-      out->push_back(v);
-    }
-  };
   std::vector<Vertex> surface_lines;
   std::vector<unsigned> surface_idx;
   auto surface_segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& ca,
-                             const Eigen::Vector3f& cb) { add_segment(&surface_lines, &surface_idx, a, b, ca, cb); };
+                             const Eigen::Vector3f& cb) { AddSegment(&surface_lines, &surface_idx, a, b, ca, cb); };
   if (show_motion_) {
     const Eigen::VectorXd length = (positions_ - face_->neutral).colwise().norm();
     const double peak = length.maxCoeff();
@@ -627,12 +636,14 @@ void FaceViewport::UploadOverlays() {
     }
   }
   Upload(&goals_, surface_lines, surface_idx);
+}
 
+void FaceViewport::UploadMuscleLines() {
   // Muscles: linear as origin → insertion with an arrow head; ellipsoids as three axis ellipses.
   std::vector<Vertex> lines;
   std::vector<unsigned> line_idx;
   auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& c) {
-    add_segment(&lines, &line_idx, a, b, c, c);
+    AddSegment(&lines, &line_idx, a, b, c, c);
   };
   if (show_muscles_ || selected_muscle_ >= 0) {
     for (size_t i = 0; i < face_->rig.muscles.size(); ++i) {
@@ -669,7 +680,9 @@ void FaceViewport::UploadOverlays() {
     }
   }
   Upload(&muscles_, lines, line_idx);
+}
 
+void FaceViewport::UploadMuscleHandles() {
   // Handles of the selected muscle (all muscles' when they are shown): small lit spheres,
   // the origin/centre red, the insertion/axis tips yellow, the one being dragged white.
   std::vector<Vertex> sphere_vertices;

@@ -156,6 +156,16 @@ class FaceViewport : public QOpenGLWindow, protected QOpenGLExtraFunctions {
   void OverlayNormals();  // the full mesh's normals where the overlays need them
   void UploadEyes();
   void UploadOverlays();
+  // The overlays' parts (UploadOverlays): marker dots with their goals and the highlighted marker,
+  // lifted `lift` off the skin; `goals`: goals_model_ has one column per marker.
+  void UploadMarkerPoints(double lift, bool goals);
+  // Depth-tested lines: motion vectors and goal → bound-vertex connectors.
+  void UploadSurfaceLines(double lift, bool goals);
+  void UploadMuscleLines();    // linear muscles as arrows, ellipsoids as three axis ellipses
+  void UploadMuscleHandles();  // the shown muscles' handles as small lit spheres
+  // A line segment a → b coloured ca → cb, appended to a vertex and an index list.
+  static void AddSegment(std::vector<Vertex>* out, std::vector<unsigned>* idx, const Eigen::Vector3d& a,
+                         const Eigen::Vector3d& b, const Eigen::Vector3f& ca, const Eigen::Vector3f& cb);
   void Upload(DrawBuffer* buffer, const std::vector<Vertex>& vertices, const std::vector<unsigned>& indices);
   QMatrix4x4 ViewMatrix() const;
   QMatrix4x4 ProjectionMatrix() const;
