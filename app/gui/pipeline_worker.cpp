@@ -124,7 +124,7 @@ void PipelineWorker::Open(const SourceRequest& request) {
       o.rig.distortion[0] = request.lens_k1;  // the rig's calibration below carries it
       // The camera should not take the CPU the app needs: noise cycled over 16 frames, unless an
       // effect renders the whole image every frame.
-      o.background_noise_frames = o.webcam.NeedsFreshNoise() || request.lens_k1 != 0.0 ? 0 : 16;
+      o.background_noise_frames = o.NeedsFreshNoise() ? 0 : 16;
       // Nor hold up the viewport's threads: they run at the camera's next yield point, not the
       // scheduler's next tick (RenderOptions::yield_point; docs/performance.md, "Frame-to-face latency").
       o.render.yield_point = [] { sched_yield(); };

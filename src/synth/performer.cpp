@@ -172,20 +172,21 @@ void QuantiseWithNoise(const ViewBuffers& view, const PixelRegion& region, doubl
   }
 }
 
+bool SynthOptions::NeedsFreshNoise() const {
+  const bool lens = std::any_of(rig.distortion.begin(), rig.distortion.end(), [](double d) { return d != 0.0; });
+  return lens || webcam.readout_ms > 0.0 || webcam.exposure_ms > 0.0 || webcam.defocus_px[0] > 0.0 ||
+         webcam.defocus_px[1] > 0.0;
+}
+
 void SynthOptions::Check() const {
   rig.Check();
   head_motion.Check();
   render.Check();
   webcam.Check();
-  if (webcam.NeedsFreshNoise() && background_noise_frames > 0) {
+  if (NeedsFreshNoise() && background_noise_frames > 0) {
     throw InputError(
-        "synth: a rolling shutter, motion blur and defocus need fresh noise on every frame "
+        "synth: a rolling shutter, motion blur, defocus and lens distortion need fresh noise on every frame "
         "(background_noise_frames = 0)");
-  }
-  for (double d : rig.distortion) {
-    if (d != 0.0 && background_noise_frames > 0) {
-      throw InputError("synth: lens distortion needs fresh noise on every frame (background_noise_frames = 0)");
-    }
   }
   if (!(fps > 0.0 && fps <= 10000.0)) throw InputError("synth: fps must be in (0, 10000]");
   if (!(std::abs(view_elevation_deg) <= 45.0)) throw InputError("synth: view elevation must be in [-45, 45] degrees");

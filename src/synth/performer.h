@@ -107,6 +107,10 @@ struct SynthOptions {
   // itself (the "self" performer).
   std::shared_ptr<const PerformerVariation> performer;
 
+  // Whether an effect is rendered over the whole image every frame (the webcams' rolling shutter,
+  // motion blur or defocus, the lens's distortion): such options cannot take cycled background
+  // noise (background_noise_frames must be 0).
+  bool NeedsFreshNoise() const;
   // Throws InputError naming the option at fault.
   void Check() const;
 };

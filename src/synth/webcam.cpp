@@ -108,10 +108,6 @@ WebcamOptions WebcamOptions::Parse(const std::string& text) {
   return o;
 }
 
-bool WebcamOptions::NeedsFreshNoise() const {
-  return readout_ms > 0.0 || exposure_ms > 0.0 || defocus_px[0] > 0.0 || defocus_px[1] > 0.0;
-}
-
 int WebcamOptions::ExposureSamples() const {
   if (exposure_ms <= 0.0) return 1;
   return 2 * static_cast<int>(std::ceil(exposure_ms / 4.0)) + 1;

@@ -48,9 +48,6 @@ struct WebcamOptions {
   double exposure_ms = 0.0;                       // motion blur: how long the shutter stays open (0: an instant)
   std::array<double, 2> defocus_px = {0.0, 0.0};  // defocus disc radius per camera (left, right)
 
-  // Effects rendered over the whole image every frame (rolling shutter, motion blur, defocus):
-  // they cannot take the live demo's cycled background noise (SynthOptions::background_noise_frames).
-  bool NeedsFreshNoise() const;
   // Renders averaged per exposure: odd, about one per 2 ms of shutter time (1 without blur).
   int ExposureSamples() const;
 
