@@ -23,6 +23,7 @@ struct SynthArgs {
   std::uint64_t seed = 1;
   double fps = 30.0;
   std::string head_motion = "on";
+  std::string gaze = "off";
   double blur = 0.0;
   bool hand = false;
   double hand_start = 1.0;
@@ -67,6 +68,11 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "Seed (head motion, distractors, noise)")->capture_default_str();
   cmd->add_option("--fps", a->fps, "Frame rate")->capture_default_str();
   cmd->add_option("--head-motion", a->head_motion, "on | off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--gaze", a->gaze,
+                  "Eye movements: saccades between fixations (±20° yaw, ±12° pitch) from 1.5 s on; truth in "
+                  "dofs_truth.csv")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   cmd->add_option("--blur", a->blur, "Gaussian blur sigma, pixels")->capture_default_str();
@@ -157,6 +163,7 @@ void AddSynthCommand(CLI::App& app) {
     o.face_distance_mm = a->distance;
     o.view_elevation_deg = a->elevation;
     o.head_motion.enabled = a->head_motion == "on";
+    o.gaze.enabled = a->gaze == "on";
     o.render.blur_sigma_px = a->blur;
     o.render.conform_stickers = a->conforming;
     o.noise_sigma = a->noise;

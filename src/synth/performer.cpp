@@ -181,6 +181,7 @@ bool SynthOptions::NeedsFreshNoise() const {
 void SynthOptions::Check() const {
   rig.Check();
   head_motion.Check();
+  gaze.Check();
   render.Check();
   webcam.Check();
   if (NeedsFreshNoise() && background_noise_frames > 0) {
@@ -234,6 +235,7 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
       options_(options),
       rig_(MakeStereoRig((options.Check(), options.rig))),
       motion_(options.head_motion, options.seed),
+      gaze_motion_(options.gaze, options.seed),
       deformer_(face_) {
   face = face_;  // from here on the performer's own face (the given one without a variation)
   script_.Validate();
@@ -309,7 +311,13 @@ std::int64_t SyntheticPerformer::NaturalFrameCount() const {
 }
 
 Eigen::VectorXd SyntheticPerformer::DofsAt(double t_s) const {
-  return face_->ClampDofs(SampleFaceDofs(script_, mapping_, face_->DofCount(), t_s));
+  Eigen::VectorXd dofs = SampleFaceDofs(script_, mapping_, face_->DofCount(), t_s);
+  if (options_.gaze.enabled && face_->HasGaze()) {
+    const Eigen::Vector2d gaze = gaze_motion_.YawPitchAt(t_s);  // radians, as the gaze DOFs
+    dofs[face_->GazeYawDof()] += gaze.x();
+    dofs[face_->GazePitchDof()] += gaze.y();
+  }
+  return face_->ClampDofs(dofs);
 }
 
 Eigen::Isometry3d SyntheticPerformer::WorldFromHeadAt(double t_s) const {

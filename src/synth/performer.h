@@ -1,8 +1,8 @@
 // The synthetic performer (architecture.md, `synth`): the face model, deformed by a performance
-// (a muscle-parameter script or an expression preset) and moved by smooth rigid head motion,
-// wearing round blue marker stickers, rendered on the CPU into a calibrated virtual stereo rig as
-// YUYV StereoFrames, with exact ground truth for every frame. Deterministic: the same options and
-// seed give the same bytes.
+// (a muscle-parameter script or an expression preset, with seeded eye movements when asked) and
+// moved by smooth rigid head motion, wearing round blue marker stickers, rendered on the CPU into
+// a calibrated virtual stereo rig as YUYV StereoFrames, with exact ground truth for every frame.
+// Deterministic: the same options and seed give the same bytes.
 //
 // Frames (method.md §0): world = the left camera's frame (OpenCV axes, mm). The head frame is the
 // face's model frame scaled to mm (x toward the image right, y up, z toward the viewer, origin the
@@ -40,6 +40,7 @@
 #include "muscle/eyes.h"
 #include "muscle/face_io.h"
 #include "muscle/script.h"
+#include "synth/gaze_motion.h"
 #include "synth/head_motion.h"
 #include "synth/performer_variation.h"
 #include "synth/renderer.h"
@@ -75,6 +76,8 @@ struct SynthOptions {
   // from a desk below a monitor; negative: from above). The head stays on the rig's axis.
   double view_elevation_deg = 0.0;
   HeadMotionOptions head_motion;
+  // Eye movements (synth/gaze_motion.h) over the script's gaze; off by default.
+  GazeMotionOptions gaze;
 
   double marker_diameter_mm = 8.0;
   Eigen::Vector3f marker_rgb = Eigen::Vector3f(30.f, 60.f, 200.f) / 255.f;
@@ -197,6 +200,7 @@ class SyntheticPerformer {
   SynthOptions options_;
   VirtualStereoRig rig_;
   HeadMotion motion_;
+  GazeMotion gaze_motion_;
   FaceDeformer deformer_;
   Eigen::Vector3d face_centre_world_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d centre_in_head_ = Eigen::Vector3d::Zero();

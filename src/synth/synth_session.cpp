@@ -86,6 +86,13 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
   opt["head_motion"] = {{"enabled", so.head_motion.enabled},
                         {"max_rotation_deg", so.head_motion.max_rotation_deg},
                         {"max_translation_mm", so.head_motion.max_translation_mm}};
+  opt["gaze"] = {{"enabled", so.gaze.enabled},
+                 {"start_s", so.gaze.start_s},
+                 {"max_yaw_deg", so.gaze.max_yaw_deg},
+                 {"max_pitch_deg", so.gaze.max_pitch_deg},
+                 {"min_fixation_s", so.gaze.min_fixation_s},
+                 {"max_fixation_s", so.gaze.max_fixation_s},
+                 {"saccade_speed_deg_s", so.gaze.saccade_speed_deg_s}};
   opt["noise_sigma"] = so.noise_sigma;
   opt["blur_sigma_px"] = so.render.blur_sigma_px;
   opt["sticker_supersampling"] = so.render.sticker_supersampling;
