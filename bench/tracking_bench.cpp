@@ -14,6 +14,11 @@
 //                              iterations of IK
 //   BM_Triangulate / _Baseline  13 markers, linear + reprojection refinement vs cv::triangulatePoints
 //   BM_HeadFrame / _Baseline    rigid fit of the 4 anchors vs Eigen::umeyama
+//   BM_EyeStage                EyeTracker::Measure per stereo frame: both pupils in both views
+//                              and the gaze (the pipeline's eye stage)
+//   BM_EyeStage_Baseline       the same search windows through OpenCV: the luma plane cut out,
+//                              cv::filter2D with the iris's disc-minus-ring kernel, minMaxLoc,
+//                              and the pupil's cv::moments below the iris level
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
@@ -28,6 +33,8 @@
 #include "tracking/triangulation.h"
 
 #include <Eigen/Geometry>
+#include <memory>
+#include <opencv2/imgproc.hpp>
 
 namespace facecap {
 namespace {
@@ -38,6 +45,8 @@ struct Fixture {
   std::vector<FrameTruth> truth;
   StereoRig rig;
   NeutralReference neutral;
+  std::unique_ptr<EyeTracker> eyes;           // as the pipeline calibrated them
+  std::vector<Eigen::Isometry3d> head_poses;  // world_from_head per frame (identity before one)
 };
 
 const Fixture& Data() {
@@ -58,8 +67,10 @@ const Fixture& Data() {
       f->truth.push_back(std::move(frame.truth));
     }
     Pipeline pipeline(&f->face, f->rig, ColourPredicate::DefaultBlue(), TemplateForFace(f->face.face));
-    for (const StereoFrame& frame : f->frames) pipeline.Process(frame);
+    for (const StereoFrame& frame : f->frames)
+      f->head_poses.push_back(pipeline.Process(frame).head_from_world.inverse());
     f->neutral = pipeline.neutral();
+    if (pipeline.eye_tracker()) f->eyes = std::make_unique<EyeTracker>(*pipeline.eye_tracker());
     if (!f->neutral.valid) throw std::runtime_error("benchmark fixture: no neutral reference captured");
     return f;
   }();
@@ -269,6 +280,79 @@ void BM_HeadFrame_Baseline(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_HeadFrame_Baseline)->Unit(benchmark::kMicrosecond);
+
+void BM_EyeStage(benchmark::State& state) {
+  const Fixture& d = Data();
+  if (!d.eyes) {
+    state.SkipWithError("the fixture's pipeline placed no eyes");
+    return;
+  }
+  std::int64_t frames = 0, found = 0;
+  for (auto _ : state) {
+    for (size_t k = 60; k < d.frames.size(); ++k) {
+      const GazeMeasurement g = d.eyes->Measure(d.frames[k], d.head_poses[k]);
+      found += g.valid;
+      ++frames;
+    }
+  }
+  state.counters["us/frame"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["measured"] = static_cast<double>(found) / static_cast<double>(frames);
+}
+BENCHMARK(BM_EyeStage)->Unit(benchmark::kMillisecond);
+
+void BM_EyeStage_Baseline(benchmark::State& state) {
+  const Fixture& d = Data();
+  if (!d.eyes) {
+    state.SkipWithError("the fixture's pipeline placed no eyes");
+    return;
+  }
+  const EyeTrackerOptions options;
+  std::int64_t frames = 0;
+  double sum = 0.0;
+  for (auto _ : state) {
+    for (size_t k = 60; k < d.frames.size(); ++k) {
+      const StereoFrame& f = d.frames[k];
+      for (const EyeGeometry& eye : d.eyes->eyes()) {
+        const Eigen::Vector3d pupil0 = d.head_poses[k] * (eye.centre_in_head + eye.radius_mm * eye.ForwardInHead());
+        for (int v = 0; v < 2; ++v) {
+          const CameraIntrinsics& cam = v == 0 ? d.rig.left : d.rig.right;
+          const Image& image = v == 0 ? f.left.image : f.right.image;
+          const Eigen::Vector3d in_cam = v == 0 ? pupil0 : d.rig.RightFromWorld(pupil0);
+          const double px_per_mm = cam.k(0, 0) / in_cam.z();
+          const Eigen::Vector2d e = cam.Project(in_cam);
+          const double iris = eye.iris_radius_mm * px_per_mm;
+          const int reach = static_cast<int>(std::ceil(options.search_radius_mm * px_per_mm + 1.6 * iris + 2.0));
+          const cv::Rect roi =
+              cv::Rect(static_cast<int>(e.x()) - reach, static_cast<int>(e.y()) - reach, 2 * reach + 1, 2 * reach + 1) &
+              cv::Rect(0, 0, image.width, image.height);
+          const cv::Mat yuyv(image.height, image.width, CV_8UC2, const_cast<std::uint8_t*>(image.data.data()),
+                             static_cast<size_t>(image.stride));
+          cv::Mat luma, response;
+          cv::extractChannel(yuyv(roi), luma, 0);
+          luma.convertTo(luma, CV_32F);
+          const int kr = static_cast<int>(std::ceil(1.6 * iris));
+          cv::Mat kernel(2 * kr + 1, 2 * kr + 1, CV_32F, cv::Scalar(0));
+          cv::circle(kernel, {kr, kr}, kr, cv::Scalar(1), cv::FILLED);
+          cv::circle(kernel, {kr, kr}, static_cast<int>(iris), cv::Scalar(-1), cv::FILLED);
+          cv::filter2D(luma, response, CV_32F, kernel);
+          cv::Point best;
+          double lo = 0.0, hi = 0.0;
+          cv::minMaxLoc(response, &lo, &hi, nullptr, &best);
+          cv::Mat pupil;
+          cv::threshold(luma, pupil, luma.at<float>(best) * 0.5, 255, cv::THRESH_BINARY_INV);
+          const cv::Moments m = cv::moments(pupil, true);
+          sum += m.m00 > 0 ? m.m10 / m.m00 : 0.0;
+        }
+      }
+      ++frames;
+    }
+  }
+  benchmark::DoNotOptimize(sum);
+  state.counters["us/frame"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_EyeStage_Baseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace facecap

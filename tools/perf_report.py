@@ -38,6 +38,9 @@ TARGETS = {
     "BM_ProcessVideos": ("`process videos:L,R`, two 640×480 Motion-JPEG videos, decoding included "
                          "(120 frames; vs decoding alone)", "≥ 200 frames/s",
                          lambda t, r, c: c.get("frames/s", 0) >= 200),
+    "BM_EyeStage": ("eye stage: both pupils in both views and the gaze, per stereo frame (180 frames; vs OpenCV "
+                    "filter2D, minMaxLoc and moments over the same windows)", "≤ 0.3 ms a frame",
+                    lambda t, r, c: c.get("us/frame", 1.0) <= 0.3e-3),
     "BM_Triangulate": ("triangulation of 13 markers, linear + refined (vs OpenCV, linear only)", None, None),
     "BM_HeadFrame": ("head frame: rigid fit of the 4 anchors (vs Eigen::umeyama)", None, None),
     "BM_RbfFit/13": ("RBF fit, 13 centres (vs dense LU)", None, None),

@@ -31,6 +31,7 @@ PipelineOptions::PipelineOptions() {
 
 void PipelineOptions::Validate() const {
   tracker.Validate();
+  eyes.Validate();
   filter.Validate();
   rbf.Validate();
   ik.Validate();
@@ -145,6 +146,7 @@ void Pipeline::Reset() {
   excluded_anchor_ = -1;
   anchor_reference_.resize(3, 0);
   map_ = RbfMap();
+  eye_tracker_.reset();
   dofs_ = face_->face.NeutralDofs();
   last_time_s_ = -1.0;
   marker_frames_ = 0;
@@ -413,8 +415,86 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
     r.times.total_us = Us(t0, Clock::now());
     return r;
   }
+  const size_t samples_before = neutral_samples_.size();
+  const bool neutral_before = neutral_.valid;
   SolveMarkers(found, dt, t0, t1, &r);
+  TrackGaze(frame, samples_before, neutral_before, &r);
   return r;
+}
+
+std::vector<EyeGeometry> Pipeline::EyesInHead(const Eigen::Matrix3Xd& head_mm, const std::vector<bool>& found) const {
+  const FaceModel& face = face_->face;
+  // Least squares head = A · model + b over the markers seen (a face's proportions differ from
+  // the performer's; an affine map takes them up, and any three of the 13 markers fix it).
+  std::vector<int> use;
+  for (size_t j = 0; j < face.rig.markers.size() && j < found.size(); ++j) {
+    if (found[j] && head_mm.col(static_cast<Eigen::Index>(j)).allFinite()) use.push_back(static_cast<int>(j));
+  }
+  std::vector<EyeGeometry> eyes;
+  if (use.size() < 4) return eyes;
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(use.size()), 4);
+  Eigen::MatrixXd h(static_cast<Eigen::Index>(use.size()), 3);
+  for (size_t k = 0; k < use.size(); ++k) {
+    const auto row = static_cast<Eigen::Index>(k);
+    m.row(row) << face.neutral.col(face.rig.markers[static_cast<size_t>(use[k])].vertex).transpose(), 1.0;
+    h.row(row) = head_mm.col(use[k]).transpose();
+  }
+  const Eigen::MatrixXd x = m.colPivHouseholderQr().solve(h);  // 4 × 3: [Aᵀ; bᵀ]
+  const Eigen::Matrix3d a = x.topRows<3>().transpose();
+  const Eigen::Vector3d b = x.row(3).transpose();
+  if (!a.allFinite() || std::abs(a.determinant()) < 1e-12) return eyes;
+  // The model's axes seen from the head frame: the rotation nearest A⁻¹ (its polar factor).
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(a.inverse(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d rotation = svd.matrixU() * svd.matrixV().transpose();
+  if (rotation.determinant() < 0.0) return eyes;  // a mirrored face: no gaze axes
+  const double s = face.mm_per_unit;
+  for (const EyeSpec& spec : face.rig.eyes) {
+    EyeGeometry eye;
+    eye.name = spec.name;
+    eye.centre_in_head = a * spec.centre + b;
+    eye.model_from_head = rotation;
+    eye.radius_mm = spec.radius * s;
+    eye.iris_radius_mm = spec.iris_radius * s;
+    eye.pupil_radius_mm = spec.pupil_radius * s;
+    eyes.push_back(eye);
+  }
+  return eyes;
+}
+
+void Pipeline::TrackGaze(const StereoFrame& frame, size_t samples_before, bool neutral_before, FrameRecord* r) {
+  const FaceModel& face = face_->face;
+  if (!options_.track_gaze || !face.HasGaze()) return;
+  const auto t0 = Clock::now();
+  const bool sampled = neutral_samples_.size() == samples_before + 1;
+  const bool finished = !neutral_before && neutral_.valid;
+  if ((sampled && samples_before == 0) || (finished && !eye_tracker_) || (neutral_.valid && !eye_tracker_)) {
+    // A capture starts (again), or a neutral came from a file: the eyes from the markers.
+    const bool from_frame = sampled || finished;
+    std::vector<bool> all(static_cast<size_t>(neutral_.in_head.cols()), true);
+    const std::vector<EyeGeometry> eyes =
+        from_frame ? EyesInHead(r->head_mm, r->Found()) : EyesInHead(neutral_.in_head, all);
+    eye_tracker_ = eyes.empty() ? nullptr : std::make_unique<EyeTracker>(rig_, eyes, options_.eyes);
+  }
+  if (!eye_tracker_) return;
+  const Eigen::Isometry3d world_from_head = r->head_from_world.inverse();
+  if (sampled || finished) eye_tracker_->AddNeutralFrame(frame, world_from_head);
+  if (finished) {
+    const std::string message = eye_tracker_->FinishNeutral();
+    if (!message.empty()) r->status += "; " + message;
+  }
+  if (neutral_.valid && r->outcome == FrameOutcome::kSolved) {
+    r->gaze = eye_tracker_->Measure(frame, world_from_head);
+    if (r->gaze.valid) {
+      // The gaze DOFs are the eyes' alone (the IK leaves them free): set, within the face's range.
+      dofs_[face.GazeYawDof()] = r->gaze.yaw;
+      dofs_[face.GazePitchDof()] = r->gaze.pitch;
+      dofs_ = face.ClampDofs(dofs_);
+      r->dofs[face.GazeYawDof()] = dofs_[face.GazeYawDof()];
+      r->dofs[face.GazePitchDof()] = dofs_[face.GazePitchDof()];
+    }
+  }
+  r->times.eyes_us = Us(t0, Clock::now());
+  r->times.total_us += r->times.eyes_us;
 }
 
 FrameRecord Pipeline::ProcessMarkers(const Eigen::Matrix3Xd& world_mm, const std::vector<bool>& found, double time_s) {

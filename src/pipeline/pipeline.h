@@ -21,6 +21,7 @@
 #include "ik/performer.h"
 #include "muscle/face_io.h"
 #include "rbf/rbf.h"
+#include "tracking/eye_tracker.h"
 #include "tracking/marker_tracker.h"
 #include "tracking/temporal_filter.h"
 
@@ -57,6 +58,11 @@ struct PipelineOptions {
   RbfOptions rbf;
   IkOptions ik;
   ExpressionOptions expression;
+  // Gaze from the images (tracking/eye_tracker.h) for a face with eyes: each eye's pupil found in
+  // both views, calibrated by the neutral capture (the performer looks straight ahead), sets the
+  // gaze DOFs; while no pupil is seen (a blink) the gaze is held.
+  bool track_gaze = true;
+  EyeTrackerOptions eyes;
   double fps = 30.0;  // used when frames carry no timestamps
   PipelineOptions();
   void Validate() const;
@@ -69,6 +75,7 @@ struct StageTimes {
   double rbf_us = 0.0;
   double ik_us = 0.0;
   double expression_us = 0.0;
+  double eyes_us = 0.0;
   double total_us = 0.0;
 };
 
@@ -98,6 +105,7 @@ struct FrameRecord {
   Eigen::VectorXd dofs;
   IkSummary ik;
   ExpressionEstimate expression;
+  GazeMeasurement gaze;  // the pupils and the gaze (empty before the neutral, or without eyes)
   StageTimes times;
   TrackingResult tracking_result;   // candidates and 2-D positions, for overlays
   std::vector<bool> Found() const;  // per marker: measured in this frame (not lost)
@@ -132,6 +140,9 @@ class Pipeline {
   // Throws InputError for a model made for another face or other markers.
   void SetPerformer(const PerformerModel& performer);
   const ExpressionEstimator& expression_estimator() const { return *expression_; }
+  // The eyes as placed in the head frame (null before a neutral, for a face without eyes, or with
+  // track_gaze off).
+  const EyeTracker* eye_tracker() const { return eye_tracker_.get(); }
   void Reset();  // forget tracks, neutral and DOFs
 
  private:
@@ -145,6 +156,11 @@ class Pipeline {
                     FrameRecord* r);
   void CollectNeutral(const Eigen::Matrix3Xd& world, const std::vector<bool>& found, FrameRecord* r);
   void FinishNeutral(const NeutralReference& neutral);
+  // The eye stage after the markers' (`samples_before`: neutral samples before this frame).
+  void TrackGaze(const StereoFrame& frame, size_t samples_before, bool neutral_before, FrameRecord* r);
+  // The face's eyes placed in the head frame by the affine map that best takes the face's marker
+  // vertices onto `head_mm` (the columns with `found`).
+  std::vector<EyeGeometry> EyesInHead(const Eigen::Matrix3Xd& head_mm, const std::vector<bool>& found) const;
 
   const LoadedFace* face_;
   StereoRig rig_;
@@ -156,6 +172,7 @@ class Pipeline {
   FaceDeformer deformer_;
   IkSolver ik_;
   std::unique_ptr<ExpressionEstimator> expression_;
+  std::unique_ptr<EyeTracker> eye_tracker_;
   std::vector<int> anchors_;
   double base_muscle_prior_mm2_ = 0.0;  // options.ik's, restored when the performer is removed
   std::shared_ptr<const DofPrior> base_prior_;

@@ -1,0 +1,112 @@
+// Gaze from the images (docs/method.md "Gaze from the images"). Stickers cannot go on the eyes,
+// but the cameras see them: each eye's pupil is found in each view near where the head frame puts
+// it, its ray is met with the eyeball (a sphere about the eye's centre of rotation), and the gaze
+// is the direction from that centre to the pupil, in the face model's axes.
+//
+//  - FindPupil (one view): the iris is the disc darker than its ring (a matched filter of the iris
+//    radius over the search region), and the pupil the black disc inside it, placed by its
+//    coverage centroid (each pixel's share of the pupil from its luma between the iris level and
+//    the pupil level, as the sticker centroids are). A lid over part of the iris moves neither.
+//    A pupil too little of which shows (a closing lid) is not found.
+//  - EyeTracker: the eyes' centres are calibrated from the neutral capture (the performer looks
+//    straight ahead): the pupil triangulated from both views, averaged, less the eyeball's radius
+//    along the face's forward direction at that eye. Each frame then intersects each view's pupil
+//    ray with the eyeball (both views averaged), so the stereo depth's noise does not enter.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "capture/frame.h"
+#include "tracking/stereo_rig.h"
+
+namespace facecap {
+
+struct EyeTrackerOptions {
+  // The pupil is searched within this distance (mm, on the eyeball) of where it sits at gaze 0:
+  // the face's gaze range (±35°: 7 mm on a 12 mm eyeball) and a margin for a misplaced eye.
+  double search_radius_mm = 9.0;
+  // The iris must be at least this much darker (grey levels) than the ring around it (sclera and
+  // lids), and the pupil than the iris. A pupil that does not stand out of its iris (a dark
+  // brown iris in daylight) leaves the iris to be placed by its own coverage, if it stands
+  // `min_dark_iris_contrast` out of its ring: shading between the lids alone does not.
+  double min_iris_contrast = 12.0;
+  double min_pupil_contrast = 12.0;
+  double min_dark_iris_contrast = 60.0;
+  // A pupil showing less than this fraction of its area is taken as covered (a closing lid).
+  double min_visible_fraction = 0.35;
+  void Validate() const;  // throws InputError
+};
+
+struct PupilObservation {
+  bool found = false;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // facecap's convention (centres at + 0.5)
+  double iris_contrast = 0.0;                       // grey levels, ring − iris
+  double pupil_contrast = 0.0;                      // grey levels, iris − pupil (0: placed by the iris)
+  double visible_fraction = 0.0;                    // of the pupil's (or iris's) expected area
+};
+
+// The pupil in one view near `expected_px` (all sizes in pixels at the eye's depth).
+PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_px, double search_radius_px,
+                           double iris_radius_px, double pupil_radius_px, const EyeTrackerOptions& options = {});
+
+// One eye of the face, placed in the performer's head frame (mm).
+struct EyeGeometry {
+  std::string name;
+  Eigen::Vector3d centre_in_head = Eigen::Vector3d::Zero();  // the centre of rotation
+  // The face model's axes at the eye, as seen from the head frame (model_from_head's linear part
+  // at the eye, normalised to a rotation): gaze 0 looks along its third row.
+  Eigen::Matrix3d model_from_head = Eigen::Matrix3d::Identity();
+  double radius_mm = 12.0;  // centre to pupil
+  double iris_radius_mm = 5.8;
+  double pupil_radius_mm = 2.4;
+  Eigen::Vector3d ForwardInHead() const { return model_from_head.row(2).transpose(); }
+};
+
+struct EyeMeasurement {
+  std::array<PupilObservation, 2> views;  // left, right
+  bool found = false;                     // the pupil seen in at least one view
+  Eigen::Vector3d pupil_in_world = Eigen::Vector3d::Zero();
+  double yaw = 0.0, pitch = 0.0;  // radians, the face's gaze convention (yaw > 0 toward model +x)
+};
+
+struct GazeMeasurement {
+  std::vector<EyeMeasurement> eyes;
+  bool valid = false;             // some eye was found
+  double yaw = 0.0, pitch = 0.0;  // radians, the mean over the eyes found
+};
+
+// The gaze angles of a direction given in the face model's axes: yaw about +y toward +x, then
+// pitch up (muscle/deformer.h GazeRotation's convention).
+Eigen::Vector2d GazeAnglesOf(const Eigen::Vector3d& direction_in_model);
+
+class EyeTracker {
+ public:
+  EyeTracker(const StereoRig& rig, std::vector<EyeGeometry> eyes, const EyeTrackerOptions& options = {});
+
+  const std::vector<EyeGeometry>& eyes() const { return eyes_; }
+
+  // Finds each eye's pupil in both views, with the head at `world_from_head`, and the gaze.
+  GazeMeasurement Measure(const StereoFrame& frame, const Eigen::Isometry3d& world_from_head) const;
+
+  // Neutral calibration: frames of the neutral capture (gaze straight ahead), then Finish, which
+  // moves each eye's centre to the eyeball's radius behind its mean triangulated pupil. An eye
+  // whose pupil both views saw in fewer than `min_frames` keeps its centre; the message says so.
+  void AddNeutralFrame(const StereoFrame& frame, const Eigen::Isometry3d& world_from_head);
+  std::string FinishNeutral(int min_frames = 2);
+
+ private:
+  EyeMeasurement MeasureEye(const StereoFrame& frame, const EyeGeometry& eye,
+                            const Eigen::Isometry3d& world_from_head) const;
+
+  StereoRig rig_;
+  std::vector<EyeGeometry> eyes_;
+  EyeTrackerOptions options_;
+  std::vector<Eigen::Vector3d> neutral_sum_;  // per eye, triangulated pupils in the head frame
+  std::vector<int> neutral_count_;
+};
+
+}  // namespace facecap

@@ -1,0 +1,190 @@
+// The pupil in one view (FindPupil) against drawn eyes with known centres, the gaze angles
+// against the face's own gaze rotation, and the eyeball geometry of EyeTracker on a rig.
+#include "tracking/eye_tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "muscle/deformer.h"
+#include "muscle/face_io.h"
+#include "util/error.h"
+
+namespace facecap {
+namespace {
+
+// An eye drawn into a grey image, each pixel the mean of 8×8 samples: skin, the sclera between
+// two lid arcs, the iris disc, the pupil disc. Lids cover the iris above `lid_top` and below
+// `lid_bottom` (pixels from the iris centre; the skin shows there).
+struct DrawnEye {
+  Eigen::Vector2d centre;  // iris and pupil centre, facecap pixels
+  double iris_r = 4.5, pupil_r = 1.85;
+  double lid_top = -3.0, lid_bottom = 3.5;
+  double skin = 175, sclera = 225, iris = 105, pupil = 12;
+  double noise = 0.0;
+  unsigned seed = 1;
+};
+
+Image Draw(const DrawnEye& e, int w = 64, int h = 48) {
+  Image image(w, h, PixelFormat::kGrey);
+  std::mt19937 rng(e.seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Vector2d eye_centre(w / 2.0, h / 2.0);  // the opening's centre: the iris may move
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      double sum = 0.0;
+      for (int sy = 0; sy < 8; ++sy) {
+        for (int sx = 0; sx < 8; ++sx) {
+          const double px = x + (sx + 0.5) / 8.0, py = y + (sy + 0.5) / 8.0;
+          const double ox = px - eye_centre.x();
+          // The opening: between two arcs meeting 12 px either side of its centre.
+          const double open = std::max(0.0, 1.0 - (ox / 12.0) * (ox / 12.0));
+          const double dy = py - e.centre.y();
+          const bool inside = std::abs(ox) < 12.0 && py > eye_centre.y() + e.lid_top * open - 0.0 &&
+                              py < eye_centre.y() + e.lid_bottom * open;
+          const bool under_lid = dy < e.lid_top || dy > e.lid_bottom;
+          double v = e.skin;
+          if (inside && !under_lid) {
+            const double d = std::hypot(px - e.centre.x(), py - e.centre.y());
+            v = d <= e.pupil_r ? e.pupil : d <= e.iris_r ? e.iris : e.sclera;
+          }
+          sum += v;
+        }
+      }
+      const double v = sum / 64.0 + e.noise * n(rng);
+      image.row(y)[x] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+    }
+  }
+  return image;
+}
+
+TEST(FindPupil, PlacesThePupilWithinAFewHundredthsOfAPixelWhereverItSits) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  // With 2 grey levels of noise the centroid's own scatter is about 0.03 px per axis.
+  double worst = 0.0, sum2 = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    DrawnEye e;
+    e.centre = Eigen::Vector2d(32.0 + u(rng), 24.0 + 0.25 * u(rng));  // the pupil clear of the lids
+    e.noise = 2.0;
+    e.seed = static_cast<unsigned>(k + 1);
+    const Image image = Draw(e);
+    const PupilObservation p = FindPupil(image, {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+    ASSERT_TRUE(p.found) << k;
+    EXPECT_GT(p.pupil_contrast, 60.0);
+    worst = std::max(worst, (p.pixel - e.centre).norm());
+    sum2 += (p.pixel - e.centre).squaredNorm();
+  }
+  EXPECT_LT(std::sqrt(sum2 / 40), 0.05);
+  EXPECT_LT(worst, 0.12);
+}
+
+TEST(FindPupil, ALidOverTheIrisDoesNotMoveThePupil) {
+  // The upper lid down to 1.5 px above the centre: a third of the iris hidden.
+  DrawnEye e;
+  e.centre = Eigen::Vector2d(33.3, 24.6);
+  e.lid_top = -2.2;
+  e.lid_bottom = 2.6;
+  const PupilObservation p = FindPupil(Draw(e), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+  ASSERT_TRUE(p.found);
+  EXPECT_LT((p.pixel - e.centre).norm(), 0.1);
+}
+
+TEST(FindPupil, APupilPartlyUnderTheLidIsPlacedByWhatShows) {
+  // Looking down under a lid that stays: the lid 1 px above the pupil's centre hides its top
+  // quarter. Its coverage centroid would sit 0.3 px low; the disc fitted clear of the lid does not.
+  for (const double x : {31.3, 32.0, 32.6}) {
+    DrawnEye e;
+    e.centre = Eigen::Vector2d(x, 24.3);
+    e.lid_top = -1.0;
+    e.lid_bottom = 4.5;
+    e.noise = 1.0;
+    const PupilObservation p = FindPupil(Draw(e), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+    ASSERT_TRUE(p.found) << x;
+    EXPECT_LT((p.pixel - e.centre).norm(), 0.12) << x << ": " << p.pixel.transpose();
+  }
+}
+
+TEST(FindPupil, APupilUnderTheLidIsNotFound) {
+  DrawnEye e;
+  e.centre = Eigen::Vector2d(32.5, 24.5);
+  e.lid_top = 1.2;  // closing: the lid below the pupil's top
+  e.lid_bottom = 1.6;
+  const PupilObservation p = FindPupil(Draw(e), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+  EXPECT_FALSE(p.found);
+  EXPECT_LT(p.visible_fraction, 0.35);
+}
+
+TEST(FindPupil, ADarkIrisIsPlacedByItsOwnDisc) {
+  DrawnEye e;
+  e.centre = Eigen::Vector2d(31.2, 23.7);
+  e.iris = 20;  // as dark as the pupil
+  e.lid_top = -4.5;
+  e.lid_bottom = 4.6;
+  const PupilObservation p = FindPupil(Draw(e), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+  ASSERT_TRUE(p.found);
+  EXPECT_EQ(p.pupil_contrast, 0.0);
+  EXPECT_LT((p.pixel - e.centre).norm(), 0.1);
+}
+
+TEST(FindPupil, SkinAloneHasNoPupil) {
+  Image image(64, 48, PixelFormat::kGrey);
+  std::fill(image.data.begin(), image.data.end(), std::uint8_t{170});
+  EXPECT_FALSE(FindPupil(image, {32.0, 24.0}, 7.0, 4.5, 1.85).found);
+  EXPECT_FALSE(FindPupil(Image(), {32.0, 24.0}, 7.0, 4.5, 1.85).found);
+  EXPECT_FALSE(FindPupil(image, {std::nan(""), 24.0}, 7.0, 4.5, 1.85).found);
+}
+
+TEST(FindPupil, ReadsEveryPixelFormatsLuma) {
+  DrawnEye e;
+  e.centre = Eigen::Vector2d(32.7, 24.2);
+  const Image grey = Draw(e);
+  Image bgr(grey.width, grey.height, PixelFormat::kBgr), yuyv(grey.width, grey.height, PixelFormat::kYuyv);
+  for (int y = 0; y < grey.height; ++y) {
+    for (int x = 0; x < grey.width; ++x) {
+      const std::uint8_t v = grey.row(y)[x];
+      for (int c = 0; c < 3; ++c) bgr.row(y)[3 * x + c] = v;
+      yuyv.row(y)[2 * x] = v;
+      yuyv.row(y)[2 * x + 1] = 128;
+    }
+  }
+  for (const Image* image : std::vector<const Image*>{&grey, &bgr, &yuyv}) {
+    const PupilObservation p = FindPupil(*image, {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+    ASSERT_TRUE(p.found);
+    EXPECT_LT((p.pixel - e.centre).norm(), 0.05);
+  }
+}
+
+TEST(GazeAnglesOf, InvertsTheFacesGazeRotation) {
+  const LoadedFace face = LoadFace("default");
+  const FaceModel& f = face.face;
+  ASSERT_TRUE(f.HasGaze());
+  for (double yaw : {-0.5, -0.1, 0.0, 0.2, 0.55}) {
+    for (double pitch : {-0.4, 0.0, 0.15, 0.4}) {
+      Eigen::VectorXd dofs = f.NeutralDofs();
+      dofs[f.GazeYawDof()] = yaw;
+      dofs[f.GazePitchDof()] = pitch;
+      const Eigen::Vector2d a = GazeAnglesOf(GazeRotation(f, dofs) * Eigen::Vector3d::UnitZ());
+      EXPECT_NEAR(a.x(), yaw, 1e-12);
+      EXPECT_NEAR(a.y(), pitch, 1e-12);
+    }
+  }
+}
+
+TEST(EyeTrackerOptions, RefusesNonsense) {
+  EyeTrackerOptions o;
+  o.search_radius_mm = 0.0;
+  EXPECT_THROW(o.Validate(), InputError);
+  o = {};
+  o.min_visible_fraction = 1.5;
+  EXPECT_THROW(o.Validate(), InputError);
+  o = {};
+  o.min_pupil_contrast = -1.0;
+  EXPECT_THROW(o.Validate(), InputError);
+}
+
+}  // namespace
+}  // namespace facecap

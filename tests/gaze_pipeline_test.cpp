@@ -1,0 +1,100 @@
+// Gaze from the images end to end: the synthetic performer looks about (saccades between
+// fixations) while it makes expressions and moves its head; the pipeline's gaze DOFs against the
+// gaze it rendered.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "pipeline/pipeline.h"
+#include "synth/performer.h"
+#include "synth/stereo_rig.h"
+
+namespace facecap {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+struct GazeRun {
+  std::vector<double> errors_deg;   // solved frames
+  double largest_solved_deg = 0.0;  // the largest gaze angle solved
+  double truth_range_deg = 0.0;     // the largest gaze angle rendered
+  int solved = 0, measured = 0;
+  double worst_centre_mm = 0.0;  // the calibrated eye centres against the rendered ones
+  std::string neutral_status;
+};
+
+// `pupils`: false renders the eyeballs white all over (no iris, no pupil to see).
+GazeRun RunGaze(bool pupils, std::int64_t frames) {
+  const LoadedFace face = LoadFace("default");
+  const FaceModel& f = face.face;
+  FaceModel rendered = f;
+  if (!pupils) {
+    for (EyeSpec& eye : rendered.rig.eyes) eye.iris_radius = eye.pupil_radius = 0.0;
+  }
+  SynthOptions o;
+  o.noise_sigma = 2.0;
+  o.gaze.enabled = true;
+  SyntheticPerformer performer(&rendered, PerformanceByName(face, "all"), o);
+  Pipeline pipeline(&face, CalibrationOf(performer.rig()), ColourPredicate::DefaultBlue(), TemplateForFace(f));
+  GazeRun run;
+  const Eigen::Index yd = std::max(0, f.GazeYawDof()), pd = std::max(0, f.GazePitchDof());
+  SynthFrame frame;
+  for (std::int64_t k = 0; k < frames; ++k) {
+    performer.Render(k, &frame);
+    const FrameRecord r = pipeline.Process(frame.stereo);
+    if (r.status.find("neutral captured") != std::string::npos) run.neutral_status = r.status;
+    if (r.outcome != FrameOutcome::kSolved) continue;
+    ++run.solved;
+    run.measured += r.gaze.valid;
+    const Eigen::VectorXd truth = frame.truth.dofs;
+    const double yaw = truth[yd], pitch = truth[pd];
+    run.truth_range_deg = std::max(run.truth_range_deg, std::hypot(yaw, pitch) * kDeg);
+    run.largest_solved_deg = std::max(run.largest_solved_deg, std::hypot(r.dofs[yd], r.dofs[pd]) * kDeg);
+    run.errors_deg.push_back(std::hypot(r.dofs[yd] - yaw, r.dofs[pd] - pitch) * kDeg);
+    if (const EyeTracker* eyes = pipeline.eye_tracker()) {
+      for (size_t e = 0; e < eyes->eyes().size(); ++e) {
+        const Eigen::Vector3d solved = r.head_from_world.inverse() * eyes->eyes()[e].centre_in_head;
+        const Eigen::Vector3d rendered = frame.truth.world_from_head * (f.rig.eyes[e].centre * f.mm_per_unit);
+        run.worst_centre_mm = std::max(run.worst_centre_mm, (solved - rendered).norm());
+      }
+    }
+  }
+  return run;
+}
+
+TEST(GazeFromImages, FollowsTheEyesThroughExpressionsAndHeadMotion) {
+  // 8 s: the neutral, then saccades across ±20° yaw and ±12° pitch through happiness and
+  // sadness, the head turning and swaying, 2 grey levels of sensor noise.
+  const GazeRun run = RunGaze(/*pupils=*/true, 240);
+  ASSERT_GT(run.solved, 200);
+  EXPECT_GT(run.truth_range_deg, 10.0) << "the performer must look about";
+  EXPECT_GE(run.measured, run.solved - 3) << "pupils lost in more than three frames";
+  EXPECT_LT(Percentile(run.errors_deg, 0.5), 2.0);
+  EXPECT_LT(Percentile(run.errors_deg, 0.95), 5.0);
+  // The neutral placed each eye's centre of rotation where the performer's is.
+  EXPECT_LT(run.worst_centre_mm, 1.5);
+  EXPECT_EQ(run.neutral_status, "neutral captured");
+}
+
+TEST(GazeFromImages, EyesWithoutPupilsLeaveTheGazeAtRestAndSaySo) {
+  // Eyeballs white all over: no pupil anywhere, the gaze held at its rest value, and the
+  // neutral's message names both eyes.
+  const GazeRun run = RunGaze(/*pupils=*/false, 60);
+  ASSERT_GT(run.solved, 20);
+  EXPECT_EQ(run.measured, 0);
+  EXPECT_EQ(run.largest_solved_deg, 0.0);
+  EXPECT_NE(run.neutral_status.find("left eye's pupil was seen by both cameras in 0 neutral frames"), std::string::npos)
+      << run.neutral_status;
+  EXPECT_NE(run.neutral_status.find("right eye"), std::string::npos) << run.neutral_status;
+}
+
+}  // namespace
+}  // namespace facecap
