@@ -8,9 +8,12 @@
 #include <numbers>
 #include <vector>
 
+#include "pipeline/offline.h"
 #include "pipeline/pipeline.h"
 #include "synth/performer.h"
 #include "synth/stereo_rig.h"
+#include "synth/synth_session.h"
+#include "test_faces.h"
 
 namespace facecap {
 namespace {
@@ -94,6 +97,27 @@ TEST(GazeFromImages, EyesWithoutPupilsLeaveTheGazeAtRestAndSaySo) {
   EXPECT_NE(run.neutral_status.find("left eye's pupil was seen by both cameras in 0 neutral frames"), std::string::npos)
       << run.neutral_status;
   EXPECT_NE(run.neutral_status.find("right eye"), std::string::npos) << run.neutral_status;
+}
+
+TEST(GazeFromImages, ProcessScoresTheGazeAgainstTheTruth) {
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.noise_sigma = 2.0;
+  o.gaze.enabled = true;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
+  SynthSessionOptions so;
+  so.frames = 120;
+  so.face_spec = "default";
+  const auto tmp = TestTempDir();
+  WriteSynthSession(performer, so, tmp / "session");
+  const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  EXPECT_GE(s.gaze_measured_fraction, 0.97);
+  EXPECT_GE(s.gaze_error_deg_median, 0.0);
+  EXPECT_LT(s.gaze_error_deg_median, 2.0);
+  EXPECT_LT(s.gaze_error_deg_p95, 5.0);
+  const auto json = s.ToJson();
+  ASSERT_TRUE(json.contains("gaze_error_deg")) << json.dump();
+  EXPECT_DOUBLE_EQ(json["gaze_error_deg"]["median"].get<double>(), s.gaze_error_deg_median);
 }
 
 }  // namespace

@@ -422,6 +422,40 @@ TEST(Gui, TheSyntheticPerformerIsSeenThroughWebcams) {
   EXPECT_TRUE(window.last_source_error().isEmpty()) << window.last_source_error().toStdString();
 }
 
+TEST(Gui, TheSyntheticPerformerLooksAboutAndTheGazeIsMeasured) {
+  SourceRequest current;
+  EXPECT_TRUE(current.eye_movements) << "the demo's performer moves its eyes by default";
+  current.eye_movements = false;
+  EXPECT_FALSE(SourceDialog(current).request().eye_movements);
+  current.eye_movements = true;
+  current.fps = 30.0;
+  const SourceRequest r = SourceDialog(current).request();
+  ASSERT_TRUE(r.eye_movements);
+
+  MainWindow window;
+  ASSERT_TRUE(window.OpenFace("default"));
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  window.OpenSource(r);
+  ASSERT_TRUE(WaitForSolvedFrames(window, 180.0));
+  // The eyes leave straight ahead 1.5 s in: wait for a frame whose measured gaze is off centre.
+  ASSERT_NE(window.face(), nullptr);
+  const FaceModel& face = window.face()->face;
+  std::shared_ptr<const LiveFrame> frame;
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        frame = window.stereo_view()->frame();
+        return frame && frame->record.gaze.valid &&
+               std::hypot(frame->record.gaze.yaw, frame->record.gaze.pitch) > 3.0 * M_PI / 180.0;
+      },
+      120.0));
+  for (const EyeMeasurement& eye : frame->record.gaze.eyes) {
+    EXPECT_TRUE(eye.views[0].found || eye.views[1].found);
+  }
+  EXPECT_NEAR(frame->record.dofs[face.GazeYawDof()], frame->record.gaze.yaw, 1e-12);
+  EXPECT_TRUE(window.last_source_error().isEmpty()) << window.last_source_error().toStdString();
+}
+
 TEST(Gui, PerformerCalibrationPromptsEachPoseFitsAndSavesThePerformer) {
   MainWindow window;
   ASSERT_TRUE(window.OpenFace("default"));

@@ -73,6 +73,12 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent) : QDia
   synth_form->addRow(tr("Rate"), synth_fps_);
   synth_form->addRow(tr("Sensor noise"), synth_noise_);
   synth_form->addRow(tr("Performance"), performance_);
+  eye_movements_ = new QCheckBox(tr("saccades between fixations (±20° yaw, ±12° pitch)"));
+  eye_movements_->setObjectName("eye_movements");
+  eye_movements_->setChecked(current.eye_movements);
+  eye_movements_->setToolTip(
+      tr("The performer looks about from 1.5 s on; the pipeline measures the gaze from the images"));
+  synth_form->addRow(tr("Eye movements"), eye_movements_);
   // What two USB webcams do (docs/method.md "Synthetic webcams"), each off at 0.
   auto spin = [](const char* name, double lo, double hi, double value, const QString& suffix, int decimals) {
     auto* box = new QDoubleSpinBox;
@@ -228,6 +234,7 @@ void SourceDialog::UpdateEnabled() {
   synth_fps_->setEnabled(id == kSynthetic);
   synth_noise_->setEnabled(id == kSynthetic);
   performance_->setEnabled(id == kSynthetic);
+  eye_movements_->setEnabled(id == kSynthetic);
   for (QWidget* w : std::initializer_list<QWidget*>{camera_offset_, jpeg_quality_, auto_controls_, readout_, exposure_,
                                                     defocus_, lens_k1_}) {
     w->setEnabled(id == kSynthetic);
@@ -254,6 +261,7 @@ SourceRequest SourceDialog::request() const {
       r.fps = synth_fps_->value();
       r.noise = synth_noise_->value();
       r.performance = performance_->currentData().toString();
+      r.eye_movements = eye_movements_->isChecked();
       r.webcam.right_offset_ms = camera_offset_->value();
       r.webcam.jpeg_quality = jpeg_quality_->value();
       r.webcam.exposure_wander = auto_controls_->value();

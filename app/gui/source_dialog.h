@@ -4,6 +4,7 @@
 #pragma once
 
 #include <QButtonGroup>
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDialog>
 #include <QDoubleSpinBox>
@@ -31,6 +32,7 @@ class SourceDialog : public QDialog {
   QDoubleSpinBox* synth_fps_ = nullptr;
   QDoubleSpinBox* synth_noise_ = nullptr;
   QComboBox* performance_ = nullptr;
+  QCheckBox* eye_movements_ = nullptr;
   // The synthetic performer's webcams (synth/webcam.h).
   QDoubleSpinBox* camera_offset_ = nullptr;
   QSpinBox* jpeg_quality_ = nullptr;

@@ -212,6 +212,17 @@ void StereoView::PaintView(QPainter& p, int view) {
       }
     }
   }
+  // The pupils the eye stage found (docs/method.md "Gaze from the images"): magenta crosses.
+  if (overlays_.markers) {
+    p.setPen(QPen(QColor(255, 70, 255), 1.5));
+    for (const EyeMeasurement& eye : f.record.gaze.eyes) {
+      const PupilObservation& pupil = eye.views[static_cast<size_t>(view)];
+      if (!pupil.found) continue;
+      const QPointF c = ImageToWidget(view, QPointF(pupil.pixel.x(), pupil.pixel.y()));
+      p.drawLine(c + QPointF(-4, 0), c + QPointF(4, 0));
+      p.drawLine(c + QPointF(0, -4), c + QPointF(0, 4));
+    }
+  }
   // Epipolar line of the selected marker, seen from the other view.
   if (overlays_.epipolar && selected_ >= 0 && selected_ < static_cast<int>(t.left.size()) &&
       selected_ < static_cast<int>(t.right.size())) {

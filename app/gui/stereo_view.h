@@ -1,9 +1,9 @@
 // The two camera images, live, stacked as the paper's vertical rig (left camera on top), with
 // overlays that can be toggled: the colour predicate's mask, candidate blobs, template markers
-// with labels (anchors as squares, lost markers as grey crosses at their predicted place), and
-// the epipolar lines of the selected marker in both views. "Zoom to face" crops both views to
-// the tracked markers. A brush mode lets another panel collect image pixels for training the
-// predicate: left drag brushes positive samples, right drag negative ones. The epipolar lines
+// with labels (anchors as squares, lost markers as grey crosses at their predicted place), the
+// pupils the eye stage found (magenta crosses), and the epipolar lines of the selected marker
+// in both views. "Zoom to face" crops both views to the tracked markers. A brush mode lets another panel collect image
+// pixels for training the predicate: left drag brushes positive samples, right drag negative ones. The epipolar lines
 // use the calibration each frame was processed with (LiveFrame::rig).
 #pragma once
 

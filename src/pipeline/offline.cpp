@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -13,6 +14,7 @@
 
 #include "capture/session_reader.h"
 #include "capture/source_factory.h"
+#include "muscle/deformer.h"
 #include "muscle/performance.h"
 #include "pipeline/camera_offset.h"
 #include "pipeline/performance_writer.h"
@@ -231,6 +233,11 @@ Json ProcessSummary::ToJson() const {
     j["apex_frames"] = apex_frames;
     j["label_swaps"] = label_swaps;
     j["solved_marker_rmse_mm"] = solved_marker_rmse_mm;
+    if (gaze_error_deg_median >= 0.0) {
+      j["gaze_error_deg"] = {{"median", gaze_error_deg_median},
+                             {"p95", gaze_error_deg_p95},
+                             {"measured_fraction", gaze_measured_fraction}};
+    }
     if (head_rotation_deg >= 0.0) {
       j["head_rotation_deg"] = head_rotation_deg;
       j["head_position_mm"] = head_position_mm;
@@ -363,6 +370,8 @@ struct Scores {
   std::vector<Eigen::Matrix3Xd> neutral_head;
   Eigen::Matrix3Xd p_true, p_solved;
   int apex_frames = 0, apex_correct = 0;
+  std::vector<double> gaze_errors_deg;  // solved frames of a face with eyes
+  long gaze_measured = 0;
   long label_swaps = 0;
   std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> head_poses;  // solved, true
   // Still stretches (truth DOFs unchanged for ≥ 0.5 s after the neutral): the filtered
@@ -459,6 +468,12 @@ void ScoreSolved(const FrameRecord& r, long f, const Eigen::VectorXd& true_dofs,
     sc->dof_se += std::pow((r.dofs[k] - true_dofs[k]) / std::max(ctx.dof_info[k].max - ctx.dof_info[k].min, 1e-12), 2);
     ++sc->dof_n;
   }
+  if (face.HasGaze()) {
+    const Eigen::Vector3d solved = GazeRotation(face, r.dofs) * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d truth = GazeRotation(face, true_dofs) * Eigen::Vector3d::UnitZ();
+    sc->gaze_errors_deg.push_back(std::acos(std::clamp(solved.dot(truth), -1.0, 1.0)) * 180.0 / std::numbers::pi);
+    sc->gaze_measured += r.gaze.valid;
+  }
   // The solved face's marker motion against the performer's true marker motion.
   const auto th = ctx.truth.head.find(f), th0 = ctx.truth.head.begin();
   if (th != ctx.truth.head.end()) {
@@ -539,6 +554,11 @@ void SummariseTruth(const Scores& sc, const ScoreContext& ctx, ProcessSummary* s
   s->mesh_rmse_mm = sc.mesh_n ? std::sqrt(sc.mesh_se / sc.mesh_n) * ctx.loaded.face.mm_per_unit : 0.0;
   s->expression_accuracy = s->apex_frames ? static_cast<double>(sc.apex_correct) / s->apex_frames : 0.0;
   HeadPoseError(sc.head_poses, &s->head_rotation_deg, &s->head_position_mm);
+  if (!sc.gaze_errors_deg.empty()) {
+    s->gaze_error_deg_median = Quantile(sc.gaze_errors_deg, 0.5);
+    s->gaze_error_deg_p95 = Quantile(sc.gaze_errors_deg, 0.95);
+    s->gaze_measured_fraction = static_cast<double>(sc.gaze_measured) / static_cast<double>(sc.gaze_errors_deg.size());
+  }
 }
 
 // The summary's figures from the scores of a pass that took `seconds` (its last still stretch

@@ -77,6 +77,10 @@ struct ProcessSummary {
   // between the two head frames (fitted over the take): RMS angle (degrees) and RMS distance of
   // the head frame's origin (mm); −1 without pose truth.
   double head_rotation_deg = -1.0, head_position_mm = -1.0;
+  // The solved gaze against the true one (the angle between them, degrees) over the solved
+  // frames, for a face with eyes: median, p95 and the fraction of frames whose pupils were
+  // measured (docs/method.md "Gaze from the images"); −1 without eyes or truth.
+  double gaze_error_deg_median = -1.0, gaze_error_deg_p95 = -1.0, gaze_measured_fraction = -1.0;
   PinnedReport pinned;  // frames with a DOF on a bound other than its rest value
   // The performer model: {"from": "fitted from the session" | FILE | "none", …} (as import's).
   Json performer;
