@@ -29,14 +29,14 @@ struct ArkitCase {
 
 const std::vector<ArkitCase>& ArkitCases() {
   using K = ArkitCase;
-  static const std::vector<ArkitCase> kCases = {{"eyeBlinkLeft", K::kPose, "orbicularis_oculi_L", 1, 0.3},
+  static const std::vector<ArkitCase> kCases = {{"eyeBlinkLeft", K::kPose, "blink_L", 1, 1},
                                                 {"eyeLookDownLeft", K::kPose, "gaze_pitch", -1, 1},
                                                 {"eyeLookInLeft", K::kPose, "gaze_yaw", 1, 1},
                                                 {"eyeLookOutLeft", K::kPose, "gaze_yaw", -1, 1},
                                                 {"eyeLookUpLeft", K::kPose, "gaze_pitch", 1, 1},
                                                 {"eyeSquintLeft", K::kPreset, "anger", 1, 0.4},
                                                 {"eyeWideLeft", K::kNone},
-                                                {"eyeBlinkRight", K::kPose, "orbicularis_oculi_R", 1, 0.3},
+                                                {"eyeBlinkRight", K::kPose, "blink_R", 1, 1},
                                                 {"eyeLookDownRight", K::kPose, "gaze_pitch", -1, 1},
                                                 {"eyeLookInRight", K::kPose, "gaze_yaw", -1, 1},
                                                 {"eyeLookOutRight", K::kPose, "gaze_yaw", 1, 1},
@@ -164,6 +164,28 @@ TEST(BlendMap, ArkitNamesAreTheFiftyTwoOfArkitSpeltAsArkitSpellsThem) {
   }
   EXPECT_FALSE(IsArkitBlendshape("mouthSmile"));
   EXPECT_FALSE(IsArkitBlendshape("EyeBlinkLeft"));
+}
+
+// A blink drives its own side's eyeBlink fully; the orbicularis oculi's squint adds to it
+// (0.3 at full contraction), clamped at 1.
+TEST(BlendMap, BlinksAndTheOrbicularisOculiSumIntoEyeBlink) {
+  const LoadedFace loaded = LoadTestFace("default");
+  const FaceModel& face = loaded.face;
+  const BoundBlendMap bound(LoadBlendMap(DefaultBlendMapPath()), face);
+  const std::vector<std::string>& n = bound.blendshapes();
+  const auto left = std::find(n.begin(), n.end(), "eyeBlinkLeft") - n.begin();
+  const auto right = std::find(n.begin(), n.end(), "eyeBlinkRight") - n.begin();
+  ASSERT_LT(left, static_cast<long>(n.size()));
+  ASSERT_LT(right, static_cast<long>(n.size()));
+  Eigen::VectorXd d = face.NeutralDofs();
+  d[face.DofIndex("blink_L")] = 0.5;
+  EXPECT_DOUBLE_EQ(bound.Evaluate(d)[left], 0.5);
+  EXPECT_DOUBLE_EQ(bound.Evaluate(d)[right], 0.0);
+  const int oculi = face.DofIndex("orbicularis_oculi_L");
+  d[oculi] = face.Dofs()[static_cast<size_t>(oculi)].max;
+  EXPECT_DOUBLE_EQ(bound.Evaluate(d)[left], 0.8);
+  d[face.DofIndex("blink_L")] = 1.0;
+  EXPECT_DOUBLE_EQ(bound.Evaluate(d)[left], 1.0);
 }
 
 TEST(BlendMap, NormalisesByTheDofBoundsAndClampsTheSum) {

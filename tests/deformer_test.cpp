@@ -1,8 +1,9 @@
 // Tests of the forward model (muscle/deformer.h, method.md §3–4): the fast path against the naive
 // reference, per-vertex evaluation, candidate sets, the exact Jacobian against finite
 // differences, linearity, the jaw (hand values, order of evaluation), mirroring, degenerate
-// inputs, clamping, the eyes, and GeoFace's waters muscles against an independent float version
-// (IsClosedOutward: is_closed_outward_test.cpp).
+// inputs, clamping, the eyes, the eyelids, and GeoFace's waters muscles against an independent
+// float version (IsClosedOutward: is_closed_outward_test.cpp; the DOF layout of the lids:
+// eyes_test.cpp).
 //
 // Parameterised over the faces "geoface" (GeoFace data from FACECAP_GEOFACE_DIR or the build's
 // default folder; missing data fails) and "default" (assets/faces/default).
@@ -55,7 +56,8 @@ Eigen::Vector3d HandJawRotated(const FaceModel& face, int v, double theta) {
   return jaw.pivot + Eigen::AngleAxisd(face.jaw_weights[v] * theta, jaw.axis) * (p0 - jaw.pivot);
 }
 
-// Uniform DOFs in their bounds shrunk by `margin` (a fraction of each range); the jaw open.
+// Uniform DOFs in their bounds shrunk by `margin` (a fraction of each range); the jaw open. The
+// blinks too: strictly inside (0, 1) whenever margin > 0.
 Eigen::VectorXd RandomDofs(const FaceModel& face, std::mt19937& rng, double margin = 0.0) {
   const std::vector<Dof> dofs = face.Dofs();
   Eigen::VectorXd out(dofs.size());
@@ -219,15 +221,28 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
   const FaceModel& f = face();
   const std::vector<Dof> dof_list = f.Dofs();
   std::mt19937 rng(4);
-  int jaw_checked = 0, jaw_kinks = 0, muscle_checked = 0;
+  int jaw_checked = 0, jaw_kinks = 0, muscle_checked = 0, lid_checked = 0;
+  // An even spread of the face and every vertex a lid moves.
+  std::vector<int> vertices = SampleVertices(600);
+  for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
+    const std::vector<int>& lid = deformer().LidVertices(e);
+    vertices.insert(vertices.end(), lid.begin(), lid.end());
+  }
   for (int sample = 0; sample < 3; ++sample) {
     const Eigen::VectorXd dofs = RandomDofs(f, rng, 0.1);
+    for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
+      if (f.LidDof(e) >= 0) {
+        ASSERT_TRUE(dofs[f.LidDof(e)] > 0.0 && dofs[f.LidDof(e)] < 1.0);
+      }
+    }
     const double theta = dofs[f.JawDof()];
-    for (int v : SampleVertices(600)) {
+    for (int v : vertices) {
       const Eigen::Matrix3Xd jac = deformer().VertexJacobian(dofs, v);
       ASSERT_EQ(jac.cols(), f.DofCount());
       ASSERT_TRUE(jac.allFinite()) << "vertex " << v;
       const std::vector<int> vertex_dofs = deformer().VertexDofs(v);
+      const bool lidded =
+          std::any_of(vertex_dofs.begin(), vertex_dofs.end(), [&](int d) { return dof_list[d].type == DofType::kLid; });
       const Eigen::Vector3d pt = deformer().JawRotated(v, theta);
       EXPECT_LE((pt - HandJawRotated(f, v, theta)).norm(), kTol);
       for (int d = 0; d < f.DofCount(); ++d) {
@@ -260,9 +275,16 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
           }
           EXPECT_LE((col - central).norm(), kFdTol * scale)
               << "jaw column at vertex " << v << ": " << col.transpose() << " vs " << central.transpose();
+        } else if (type == DofType::kLid) {
+          // A blink turns the vertex about its lid's hinge: smooth, no zone edges.
+          EXPECT_LE((col - central).norm(), kFdTol * scale) << dof_list[d].name << " at vertex " << v;
+          if (col != Eigen::Vector3d::Zero()) ++lid_checked;
         } else {
-          // Contractions enter linearly: the column is δ_m(p_θ) exactly.
-          EXPECT_LE((col - UnitDisplacement(f.rig.muscles[d], pt)).norm(), kTol);
+          // Contractions enter linearly: the column is δ_m(p_θ) exactly (turned by a lid's
+          // rotation where one moves the vertex, which the finite differences check).
+          if (!lidded) {
+            EXPECT_LE((col - UnitDisplacement(f.rig.muscles[d], pt)).norm(), kTol);
+          }
           EXPECT_LE((col - central).norm(), kFdTol * scale) << dof_list[d].name << " at vertex " << v;
           ++muscle_checked;
         }
@@ -271,6 +293,9 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
   }
   EXPECT_GT(muscle_checked, 0);
   EXPECT_GT(jaw_checked, 0);
+  if (f.HasLids()) {
+    EXPECT_GT(lid_checked, 0);
+  }
   EXPECT_LE(jaw_kinks, kMaxKinkFraction * jaw_checked) << jaw_kinks << " of " << jaw_checked;
 }
 
@@ -301,8 +326,10 @@ TEST_P(FaceDeformerTest, LinearInContractionsAtFixedJaw) {
     // Contractions in [min/2, max/2] so that 2k stays in bounds.
     Eigen::VectorXd k = RandomDofs(f, rng);
     for (size_t m = 0; m < f.rig.muscles.size(); ++m) k[m] *= 0.5;
-    Eigen::VectorXd jaw_only = f.NeutralDofs();
-    jaw_only[f.JawDof()] = k[f.JawDof()];
+    // The same jaw, gaze and blinks without the muscles: a lid turns the muscles' sum with the
+    // rest of the position, so the sum stays linear in k.
+    Eigen::VectorXd jaw_only = k;
+    for (size_t m = 0; m < f.rig.muscles.size(); ++m) jaw_only[m] = 0.0;
     deformer().Deform(jaw_only, &base);
     deformer().Deform(k, &at_k);
     for (double a : {0.0, 0.5, 2.0}) {
@@ -409,6 +436,47 @@ TEST_P(FaceDeformerTest, EyeGazeDirections) {
   }
 }
 
+// Every vertex a lid can move, with an even spread of the rest.
+std::vector<int> WithLidVertices(const FaceDeformer& deformer, std::vector<int> vertices) {
+  for (int e = 0; e < static_cast<int>(deformer.face().rig.eyes.size()); ++e) {
+    const std::vector<int>& lid = deformer.LidVertices(e);
+    vertices.insert(vertices.end(), lid.begin(), lid.end());
+  }
+  return vertices;
+}
+
+TEST_P(FaceDeformerTest, OpenLidsLeaveTheFaceExactlyAsWithoutLids) {
+  const FaceModel& f = face();
+  FaceModel bare = f;
+  for (EyeSpec& e : bare.rig.eyes) e.lid = EyeLidSpec{};
+  const FaceDeformer bare_deformer(&bare);
+  ASSERT_EQ(bare.DofCount(), f.DofCount() - f.LidCount());
+  std::mt19937 rng(12);
+  Eigen::Matrix3Xd with, without;
+  for (int sample = 0; sample < 4; ++sample) {
+    Eigen::VectorXd dofs = sample == 0 ? f.NeutralDofs() : RandomDofs(f, rng);
+    for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
+      if (f.LidDof(e) >= 0) dofs[f.LidDof(e)] = 0.0;
+    }
+    const Eigen::VectorXd bare_dofs = dofs.head(bare.DofCount());
+    deformer().Deform(dofs, &with);
+    bare_deformer.Deform(bare_dofs, &without);
+    ASSERT_EQ(with, without) << "sample " << sample;
+    if (sample == 0) {
+      EXPECT_EQ(with, f.neutral);
+    }
+    DeformNaive(f, dofs, &with);
+    DeformNaive(bare, bare_dofs, &without);
+    ASSERT_EQ(with, without) << "sample " << sample;
+    for (int v : WithLidVertices(deformer(), SampleVertices(300))) {
+      ASSERT_EQ(deformer().DeformVertex(dofs, v), bare_deformer.DeformVertex(bare_dofs, v)) << "vertex " << v;
+      const Eigen::Matrix3Xd jac = deformer().VertexJacobian(dofs, v);
+      const Eigen::Matrix3Xd skin = jac.leftCols(bare.DofCount());
+      ASSERT_EQ(skin, bare_deformer.VertexJacobian(bare_dofs, v)) << "vertex " << v;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Faces, FaceDeformerTest, testing::Values("geoface", "default"),
                          [](const testing::TestParamInfo<std::string>& info) { return info.param; });
 
@@ -448,6 +516,204 @@ TEST_P(FaceDeformerTest, SubdividedFaceMovesTheOriginalVerticesAlike) {
   }
   EXPECT_THROW(SubdivideFace(face(), 5), InputError);
   EXPECT_THROW(SubdivideFace(face(), -1), InputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Eyelids (method.md §3 "Eyelids").
+
+// A synthetic eye at the origin, radius 1 (mm), looking along +z: corners (∓1, 0, 1), so the
+// hinge axis is +x and t = (x + 1)/2; the margins at 1.2 from the centre, 53.13° (upper) and
+// 126.87° (lower) from +y toward +z in the y–z plane, so Δφ = +73.74° (about +x, upper → lower).
+// φ (positive toward the brow) is then 53.13° minus a vertex's angle from +y toward +z.
+FaceModel LidFace() {
+  auto at = [](double angle_deg, double r, double x = 0.0) {
+    const double a = angle_deg * kPi / 180.0;
+    return Eigen::Vector3d(x, r * std::cos(a), r * std::sin(a));
+  };
+  constexpr double kUpper = 53.13010235415598;                           // atan2(0.8, 0.6) in degrees
+  const std::vector<Eigen::Vector3d> points = {{-1, 0, 1},               // 0 inner corner
+                                               {1, 0, 1},                // 1 outer corner
+                                               at(kUpper, 1.2),          // 2 upper margin: w = 1
+                                               at(180.0 - kUpper, 1.2),  // 3 lower margin: w = 0
+                                               at(kUpper - 35.0, 1.2),  // 4 φ = 35°: f_up = 1 − S(35; 20, 50) = 1/2
+                                               at(kUpper + 4.0, 1.2),  // 5 φ = −4°: f_up = S(−4; −6, −2) = 1/2
+                                               at(kUpper, 8.0),        // 6 r = 8: f_depth = 1 − S(8; 5, 11) = 1/2
+                                               at(kUpper, 1.2, 0.8),   // 7 t = 0.9: f_side = S(0.1; 0, 0.3) = 7/27
+                                               at(kUpper, 1.2, 1.5),   // 8 t = 1.25: beyond the outer corner
+                                               {0.0, 1.0, -0.1},       // 9 behind the eye centre's plane
+                                               at(kUpper + 10.0, 1.2)};  // 10 φ = −10°: below the margin's ramp
+  MuscleRig rig;
+  EyeSpec eye;
+  eye.name = "left";
+  eye.centre = Eigen::Vector3d::Zero();
+  eye.radius = 1.0;
+  eye.iris_radius = 0.5;
+  eye.pupil_radius = 0.2;
+  eye.lid = {2, 3, 0, 1};
+  rig.eyes = {eye};
+  return MakeFace(points, {{0, 2, 1}, {0, 1, 3}}, std::vector<double>(points.size(), 0.0), rig);
+}
+
+TEST(Eyelid, WeightsAndClosingMatchHandValues) {
+  const FaceModel face = LidFace();
+  const FaceDeformer deformer(&face);
+  ASSERT_EQ(face.DofCount(), 4);  // jaw, gaze yaw and pitch, blink_L
+  const int blink = face.LidDof(0);
+  ASSERT_EQ(blink, 3);
+  const double delta_phi = 2.0 * std::atan2(0.6, 0.8);  // 2 × (90° − 53.13°) = 73.74°
+  const std::vector<int> expected_vertices = {2, 4, 5, 6, 7};
+  EXPECT_EQ(deformer.LidVertices(0), expected_vertices);
+  const std::vector<double> expected_weights = {1.0, 0.5, 0.5, 0.5, 7.0 / 27.0};
+  ASSERT_EQ(deformer.LidWeights(0).size(), expected_weights.size());
+  for (size_t i = 0; i < expected_weights.size(); ++i) {
+    EXPECT_NEAR(deformer.LidWeights(0)[i], expected_weights[i], 1e-12) << "vertex " << expected_vertices[i];
+  }
+  for (int v = 0; v < face.VertexCount(); ++v) {
+    const std::vector<int> dofs = deformer.VertexDofs(v);
+    const bool listed = std::find(dofs.begin(), dofs.end(), blink) != dofs.end();
+    EXPECT_EQ(listed, std::binary_search(expected_vertices.begin(), expected_vertices.end(), v)) << "vertex " << v;
+  }
+
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  for (double b : {1.0, 0.5}) {
+    dofs[blink] = b;
+    Eigen::Matrix3Xd p, naive;
+    deformer.Deform(dofs, &p);
+    DeformNaive(face, dofs, &naive);
+    EXPECT_LE(MaxColumnDiff(p, naive), kTol) << "blink " << b;
+    for (int i = 0; i < static_cast<int>(expected_vertices.size()); ++i) {
+      const int v = expected_vertices[static_cast<size_t>(i)];
+      const Eigen::Vector3d hand =
+          Eigen::AngleAxisd(b * delta_phi * expected_weights[static_cast<size_t>(i)], Eigen::Vector3d::UnitX()) *
+          face.neutral.col(v);
+      EXPECT_LE((p.col(v) - hand).norm(), kTol) << "vertex " << v << " at blink " << b;
+      EXPECT_LE((deformer.DeformVertex(dofs, v) - p.col(v)).norm(), kTol);
+      // ∂p/∂b = Δφ w a × (p − c).
+      const Eigen::Vector3d column =
+          delta_phi * expected_weights[static_cast<size_t>(i)] * Eigen::Vector3d::UnitX().cross(p.col(v));
+      EXPECT_LE((deformer.VertexJacobian(dofs, v).col(blink) - column).norm(), kTol) << "vertex " << v;
+    }
+    for (int v : {0, 1, 3, 8, 9, 10}) EXPECT_EQ(p.col(v), face.neutral.col(v)) << "vertex " << v;
+  }
+  // Shut, the upper margin lies on the lower; half shut, straight in front of the eye.
+  dofs[blink] = 1.0;
+  EXPECT_LE((deformer.DeformVertex(dofs, 2) - face.neutral.col(3)).norm(), kTol);
+  dofs[blink] = 0.5;
+  EXPECT_LE((deformer.DeformVertex(dofs, 2) - Eigen::Vector3d(0, 0, 1.2)).norm(), kTol);
+}
+
+TEST(Eyelid, DegenerateLidGeometryIsRefused) {
+  FaceModel face = LidFace();
+  face.rig.eyes[0].lid.outer = 0;  // both corners on one vertex
+  EXPECT_THROW(face.Validate(), InputError);
+  face.rig.eyes[0].lid = {2, 2, 0, 1};  // upper and lower in one direction
+  EXPECT_THROW(face.Validate(), InputError);
+  // The deformer leaves such a lid still rather than producing NaNs.
+  const FaceDeformer deformer(&face);
+  Eigen::VectorXd dofs = face.NeutralDofs();
+  dofs[face.LidDof(0)] = 1.0;
+  Eigen::Matrix3Xd p;
+  deformer.Deform(dofs, &p);
+  EXPECT_EQ(p, face.neutral);
+}
+
+// The default head's lids (assets/faces/default/muscles.json).
+class DefaultHeadLids : public testing::Test {
+ protected:
+  void SetUp() override {
+    const CachedFace& c = GetFace("default");
+    ASSERT_TRUE(c.loaded) << c.error;
+    face_ = &c.loaded->face;
+    deformer_ = std::make_unique<FaceDeformer>(face_);
+    ASSERT_EQ(face_->LidCount(), 2);
+  }
+  const FaceModel& face() const { return *face_; }
+  const FaceDeformer& deformer() const { return *deformer_; }
+
+ private:
+  const FaceModel* face_ = nullptr;
+  std::unique_ptr<FaceDeformer> deformer_;
+};
+
+TEST_F(DefaultHeadLids, ABlinkClosesTheUpperMarginOntoTheLower) {
+  const FaceModel& f = face();
+  for (int e = 0; e < 2; ++e) {
+    SCOPED_TRACE(f.rig.eyes[e].name);
+    const EyeLidSpec& lid = f.rig.eyes[e].lid;
+    const Eigen::Vector3d c = f.rig.eyes[e].centre;
+    Eigen::VectorXd dofs = f.NeutralDofs();
+    Eigen::Matrix3Xd p;
+    auto gap_mm = [&](double blink) {
+      dofs[f.LidDof(e)] = blink;
+      deformer().Deform(dofs, &p);
+      return (p.col(lid.upper) - p.col(lid.lower)).norm() * f.mm_per_unit;
+    };
+    const double open = gap_mm(0.0), half = gap_mm(0.5), shut = gap_mm(1.0);
+    EXPECT_GT(open, 5.0);
+    EXPECT_LT(half, open);
+    EXPECT_LT(shut, half);
+    EXPECT_LE(shut, 1.5);
+    // Only the upper lid moves: the lower margin and the other eye's lids stay.
+    EXPECT_EQ(p.col(lid.lower), f.neutral.col(lid.lower));
+    const EyeLidSpec& other = f.rig.eyes[1 - e].lid;
+    EXPECT_EQ(p.col(other.upper), f.neutral.col(other.upper));
+    const std::vector<int>& moved = deformer().LidVertices(e);
+    const auto upper = std::lower_bound(moved.begin(), moved.end(), lid.upper);
+    ASSERT_TRUE(upper != moved.end() && *upper == lid.upper);
+    EXPECT_EQ(deformer().LidWeights(e)[static_cast<size_t>(upper - moved.begin())], 1.0);
+    // A rotation about the eye centre: nothing comes nearer the eyeball.
+    for (int v : deformer().LidVertices(e)) {
+      EXPECT_NEAR((p.col(v) - c).norm(), (f.neutral.col(v) - c).norm(), 1e-9) << "vertex " << v;
+    }
+  }
+}
+
+TEST_F(DefaultHeadLids, NoMarkerMovesWithALid) {
+  const FaceModel& f = face();
+  ASSERT_FALSE(f.rig.markers.empty());
+  std::mt19937 rng(13);
+  for (const MarkerSpec& m : f.rig.markers) {
+    for (int e = 0; e < 2; ++e) {
+      const std::vector<int>& lid = deformer().LidVertices(e);
+      EXPECT_FALSE(std::binary_search(lid.begin(), lid.end(), m.vertex)) << m.name;
+    }
+    const std::vector<int> dofs = deformer().VertexDofs(m.vertex);
+    for (int e = 0; e < 2; ++e) EXPECT_EQ(std::count(dofs.begin(), dofs.end(), f.LidDof(e)), 0) << m.name;
+  }
+  for (int sample = 0; sample < 3; ++sample) {
+    Eigen::VectorXd open = RandomDofs(f, rng), shut = open;
+    for (int e = 0; e < 2; ++e) {
+      open[f.LidDof(e)] = 0.0;
+      shut[f.LidDof(e)] = 1.0;
+    }
+    Eigen::Matrix3Xd p_open, p_shut;
+    deformer().Deform(open, &p_open);
+    deformer().Deform(shut, &p_shut);
+    EXPECT_GT(MaxColumnDiff(p_open, p_shut), 3.0 / f.mm_per_unit);  // the lids did move
+    for (const MarkerSpec& m : f.rig.markers) {
+      EXPECT_EQ(p_open.col(m.vertex), p_shut.col(m.vertex)) << m.name;
+      const Eigen::Matrix3Xd jac = deformer().VertexJacobian(shut, m.vertex);
+      EXPECT_EQ(jac.col(f.LidDof(0)), Eigen::Vector3d::Zero()) << m.name;
+      EXPECT_EQ(jac.col(f.LidDof(1)), Eigen::Vector3d::Zero()) << m.name;
+    }
+  }
+}
+
+TEST_F(DefaultHeadLids, NaiveReferenceAgreesWithBlinks) {
+  const FaceModel& f = face();
+  std::mt19937 rng(14);
+  Eigen::Matrix3Xd fast, naive, still;
+  for (const double blink : {1.0, 0.37}) {
+    Eigen::VectorXd dofs = RandomDofs(f, rng);
+    dofs[f.LidDof(0)] = blink;
+    dofs[f.LidDof(1)] = 1.0 - 0.5 * blink;
+    deformer().Deform(dofs, &fast);
+    DeformNaive(f, dofs, &naive);
+    EXPECT_LE(MaxColumnDiff(fast, naive), kTol) << "blink " << blink;
+    dofs[f.LidDof(0)] = dofs[f.LidDof(1)] = 0.0;
+    deformer().Deform(dofs, &still);
+    EXPECT_GT(MaxColumnDiff(fast, still), 1.0 / f.mm_per_unit) << "the comparison is of moved lids";
+  }
 }
 
 TEST(Jaw, RotationMatchesHandValues) {

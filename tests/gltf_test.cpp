@@ -89,13 +89,17 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   EXPECT_EQ(count(prim["attributes"]["WEIGHTS_0"]), face.VertexCount());
   EXPECT_EQ(count(prim["indices"]), 3 * face.TriangleCount());
 
-  // One morph target per muscle DOF, named after it.
+  // One morph target per muscle DOF, then one per blink, named after the DOF.
   const int muscles = static_cast<int>(face.rig.muscles.size());
+  const int targets = muscles + face.LidCount();
   ASSERT_GT(muscles, 0);
-  ASSERT_EQ(static_cast<int>(prim["targets"].size()), muscles);
-  ASSERT_EQ(static_cast<int>(j["meshes"][0]["extras"]["targetNames"].size()), muscles);
-  for (int m = 0; m < muscles; ++m) {
-    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m], face.rig.muscles[static_cast<size_t>(m)].name);
+  ASSERT_EQ(static_cast<int>(prim["targets"].size()), targets);
+  ASSERT_EQ(static_cast<int>(j["meshes"][0]["extras"]["targetNames"].size()), targets);
+  ASSERT_EQ(j["meshes"][0]["weights"].size(), static_cast<size_t>(targets));
+  for (int m = 0; m < targets; ++m) {
+    const std::string name = m < muscles ? face.rig.muscles[static_cast<size_t>(m)].name
+                                         : face.DofNames()[static_cast<size_t>(face.GazePitchDof() + 1 + m - muscles)];
+    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m], name);
     EXPECT_EQ(count(prim["targets"][m]["POSITION"]), face.VertexCount());
   }
 
@@ -119,11 +123,12 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   }
   const Json& weights_channel = anim["channels"][0];
   EXPECT_EQ(weights_channel["target"]["path"], "weights");
-  EXPECT_EQ(count(anim["samplers"][weights_channel["sampler"].get<int>()]["output"]), keys * muscles);
+  EXPECT_EQ(count(anim["samplers"][weights_channel["sampler"].get<int>()]["output"]), keys * targets);
 }
 
 // The morph targets and skin weights as stored, evaluated like a viewer does, reproduce the
 // forward model exactly (to float rounding) at the neutral jaw: the model is linear in k there.
+// The blinks' targets (after the muscles') hold the lids shut with the muscles relaxed.
 TEST_P(GltfFaces, MorphTargetsFromTheFileReproduceTheDeformerAtNeutralJaw) {
   const Exported e = ExportWithDemo(GetParam());
   const FaceModel& face = e.loaded.face;
@@ -141,7 +146,7 @@ TEST_P(GltfFaces, MorphTargetsFromTheFileReproduceTheDeformerAtNeutralJaw) {
     dofs[face.JawDof()] = 0.0;
     deformer.Deform(dofs, &truth);
     Eigen::Matrix3Xd gltf = base;
-    for (size_t m = 0; m < targets.size(); ++m) {
+    for (size_t m = 0; m < face.rig.muscles.size(); ++m) {
       gltf += dofs[static_cast<Eigen::Index>(m)] / face.rig.muscles[m].max * targets[m];
     }
     const double worst_mm = (gltf - truth).colwise().norm().maxCoeff() * face.mm_per_unit;
@@ -149,6 +154,18 @@ TEST_P(GltfFaces, MorphTargetsFromTheFileReproduceTheDeformerAtNeutralJaw) {
     ++checked;
   }
   EXPECT_EQ(checked, 7);
+  ASSERT_EQ(targets.size(), face.rig.muscles.size() + static_cast<size_t>(face.LidCount()));
+  for (int e = 0, t = static_cast<int>(face.rig.muscles.size()); e < static_cast<int>(face.rig.eyes.size()); ++e) {
+    if (face.LidDof(e) < 0) continue;
+    Eigen::VectorXd shut = face.NeutralDofs();
+    shut[face.LidDof(e)] = 1.0;
+    deformer.Deform(shut, &truth);
+    const double worst_mm =
+        (base + targets[static_cast<size_t>(t)] - truth).colwise().norm().maxCoeff() * face.mm_per_unit;
+    EXPECT_LT(worst_mm, kFloatTolMm) << face.rig.eyes[e].name << " shut";
+    EXPECT_GT(targets[static_cast<size_t>(t)].colwise().norm().maxCoeff() * face.mm_per_unit, 3.0);
+    ++t;
+  }
 
   // Skin weights are the jaw weights.
   const std::vector<float> w = ReadFloatAccessor(e.glb, prim["attributes"]["WEIGHTS_0"]);
@@ -197,7 +214,7 @@ TEST(GltfExport, FaceWithoutAPerformanceHasNoAnimation) {
   const Glb glb = ParseGlb(BuildGlb(loaded.face, nullptr, {}, &s), "mem");
   EXPECT_FALSE(glb.json.contains("animations"));
   EXPECT_EQ(s.keyframes, 0);
-  EXPECT_EQ(s.morph_targets, 21);
+  EXPECT_EQ(s.morph_targets, 23);  // 21 muscles and the two blinks
 }
 
 TEST(GltfExport, StepScriptKeepsItsKeysAndStepSampler) {
@@ -216,10 +233,11 @@ TEST(GltfExport, StepScriptKeepsItsKeysAndStepSampler) {
   const std::vector<float> times = ReadFloatAccessor(glb, sampler["input"]);
   EXPECT_EQ(times, (std::vector<float>{0.0f, 0.5f, 2.0f}));
   const std::vector<float> w = ReadFloatAccessor(glb, sampler["output"]);
-  ASSERT_EQ(w.size(), 3u * 21u);
-  EXPECT_FLOAT_EQ(w[0], 0.5f);  // zygomatic_major_L 5 of max 10
-  EXPECT_FLOAT_EQ(w[21], 1.0f);
-  EXPECT_FLOAT_EQ(w[1], 0.0f);  // zygomatic_major_R not in the script
+  ASSERT_EQ(w.size(), 3u * 23u);  // per key: 21 muscles, then blink_L and blink_R
+  EXPECT_FLOAT_EQ(w[0], 0.5f);    // zygomatic_major_L 5 of max 10
+  EXPECT_FLOAT_EQ(w[23], 1.0f);
+  EXPECT_FLOAT_EQ(w[1], 0.0f);   // zygomatic_major_R not in the script
+  EXPECT_FLOAT_EQ(w[21], 0.0f);  // the lids open
 }
 
 TEST(GltfExport, CubicScriptIsResampledAtItsFps) {

@@ -44,10 +44,12 @@ class IkOnFace : public ::testing::TestWithParam<std::string> {
 };
 
 TEST_P(IkOnFace, BindingsHoldTheDofsThatMoveEachMarker) {
+  const std::vector<Dof> info = face().Dofs();
   for (const MarkerBinding& b : solver_->bindings()) {
     std::mt19937 rng(2);
     const Eigen::Matrix3Xd jac = deformer_->VertexJacobian(RandomDofs(face(), &rng), b.vertex);
     for (int k = 0; k < face().DofCount(); ++k) {
+      if (info[static_cast<size_t>(k)].type == DofType::kLid) continue;  // never bound (IkLids below)
       const bool listed = std::find(b.dofs.begin(), b.dofs.end(), k) != b.dofs.end();
       if (jac.col(k).norm() > 0.0) {
         EXPECT_TRUE(listed) << b.name << " dof " << k;
@@ -137,6 +139,65 @@ TEST_P(IkOnFace, AlikeDofsAreThePairsWhoseMarkerMotionsAreParallel) {
   EXPECT_EQ(obs.alike.size(), expected);
   for (size_t i = 1; i < obs.alike.size(); ++i) {
     EXPECT_GE(std::abs(obs.alike[i - 1].cosine), std::abs(obs.alike[i].cosine));
+  }
+}
+
+TEST_P(IkOnFace, BlinksAreNeverSolvedFromTheMarkers) {
+  const std::vector<Dof> info = face().Dofs();
+  for (const MarkerBinding& b : solver_->bindings()) {
+    for (int k : b.dofs) EXPECT_NE(info[static_cast<size_t>(k)].type, DofType::kLid) << b.name;
+  }
+  std::mt19937 rng(21);
+  const Eigen::VectorXd truth = RandomDofs(face(), &rng);
+  const Observability obs = solver_->Analyse(truth);
+  const Eigen::Matrix3Xd goals = solver_->MarkerPositions(truth);
+  Eigen::VectorXd previous = face().NeutralDofs();
+  for (int e = 0; e < static_cast<int>(face().rig.eyes.size()); ++e) {
+    if (face().LidDof(e) < 0) continue;
+    previous[face().LidDof(e)] = 0.25 + 0.5 * e;
+    EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), face().LidDof(e)), obs.unobserved.end());
+  }
+  for (IkMethod method : {IkMethod::kJacobianTranspose, IkMethod::kDampedLeastSquares}) {
+    IkOptions o;
+    o.method = method;
+    Eigen::VectorXd out;
+    solver_->Solve(goals, {}, previous, o, &out);
+    for (int e = 0; e < static_cast<int>(face().rig.eyes.size()); ++e) {
+      if (face().LidDof(e) >= 0) {
+        EXPECT_EQ(out[face().LidDof(e)], previous[face().LidDof(e)]);
+      }
+    }
+  }
+}
+
+// Even a sticker that a lid moves leaves the blink to the images: the IK holds it and the
+// marker's model position follows it.
+TEST(IkLids, AStickerOnALidDoesNotMakeTheBlinkSolved) {
+  LoadedFace loaded = LoadFace("default");
+  FaceModel& face = loaded.face;
+  ASSERT_TRUE(face.HasLids());
+  const int blink = face.LidDof(0);
+  face.rig.markers.push_back({"lid_sticker", face.rig.eyes[0].lid.upper, MarkerRole::kExpression});
+  const FaceDeformer deformer(&face);
+  const IkSolver solver(&deformer, BindMarkers(deformer, face.rig.markers));
+  const MarkerBinding& b = solver.bindings().back();
+  const std::vector<int> moving = deformer.VertexDofs(b.vertex);
+  EXPECT_EQ(std::count(moving.begin(), moving.end(), blink), 1);
+  EXPECT_EQ(std::count(b.dofs.begin(), b.dofs.end(), blink), 0);
+  Eigen::VectorXd truth = face.NeutralDofs();
+  truth[blink] = 0.6;
+  const Observability obs = solver.Analyse(truth);
+  EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), blink), obs.unobserved.end());
+  const Eigen::Matrix3Xd goals = solver.MarkerPositions(truth);
+  for (const double held : {0.6, 0.0}) {
+    Eigen::VectorXd previous = face.NeutralDofs();
+    previous[blink] = held;
+    Eigen::VectorXd out;
+    const IkSummary s = solver.Solve(goals, {}, previous, IkOptions{}, &out);
+    EXPECT_EQ(out[blink], held);
+    if (held == 0.6) {
+      EXPECT_LE(s.residual, kExactResidual) << s.BriefReport();
+    }
   }
 }
 

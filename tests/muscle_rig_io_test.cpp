@@ -1,5 +1,5 @@
 // Tests of the muscles file (muscle/face_io.h, docs/formats.md): round trips, defaults, duplicate names, GeoFace
-// muscles replaced by name, parse messages.
+// muscles replaced by name, eyelids, parse messages.
 #include "muscle/face_io.h"
 
 #include <gtest/gtest.h>
@@ -19,6 +19,7 @@
 #include "test_faces.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/json_util.h"
 
 namespace facecap {
 namespace {
@@ -65,6 +66,7 @@ MuscleRig HandRig() {
   EyeSpec right = left;
   right.name = "right";
   right.centre.x() = 32.0;
+  left.lid = {2, 1, 0, 3};  // the right eye has none
   rig.eyes = {left, right};
   rig.markers = {{"forehead", 3, MarkerRole::kAnchor}, {"chin", 1, MarkerRole::kExpression}};
   return rig;
@@ -78,6 +80,62 @@ TEST(MuscleRigIo, FormatParseRoundTrip) {
   ExpectSameRig(rig, back);
   // A second trip reproduces the text exactly.
   EXPECT_EQ(FormatMuscleRig(back), text);
+}
+
+TEST(MuscleRigIo, LidsRoundTripAndAnEyeWithoutOneWritesNone) {
+  const MuscleRig rig = HandRig();
+  const std::string text = FormatMuscleRig(rig);
+  const Json doc = Json::parse(text);
+  ASSERT_EQ(doc["eyes"].size(), 2u);
+  EXPECT_EQ(doc["eyes"][0]["lid"], Json({{"upper", 2}, {"lower", 1}, {"inner", 0}, {"outer", 3}}));
+  EXPECT_FALSE(doc["eyes"][1].contains("lid"));
+  const MuscleRig back = ParseMuscleRig(text, "rig.json", 4);
+  EXPECT_TRUE(back.eyes[0].lid.valid());
+  EXPECT_FALSE(back.eyes[1].lid.valid());
+  EXPECT_EQ(back.eyes[1].lid.upper, -1);
+}
+
+TEST(MuscleRigIo, SaveLoadRoundTripOfTheDefaultHeadsLids) {
+  const LoadedFace head = LoadFace("default");
+  ASSERT_EQ(head.face.rig.eyes.size(), 2u);
+  for (const EyeSpec& e : head.face.rig.eyes) EXPECT_TRUE(e.lid.valid()) << e.name;
+  EXPECT_EQ(head.face.rig.eyes[0].lid.upper, 3842);
+  EXPECT_EQ(head.face.rig.eyes[0].lid.lower, 11839);
+  EXPECT_EQ(head.face.rig.eyes[0].lid.inner, 4954);
+  EXPECT_EQ(head.face.rig.eyes[0].lid.outer, 3008);
+  EXPECT_EQ(head.face.rig.eyes[1].lid.upper, 8012);
+  EXPECT_EQ(head.face.rig.eyes[1].lid.lower, 11854);
+  EXPECT_EQ(head.face.rig.eyes[1].lid.inner, 6900);
+  EXPECT_EQ(head.face.rig.eyes[1].lid.outer, 8846);
+  const fs::path path = TestTempDir() / "muscles.json";
+  SaveMuscleRig(head.face.rig, path);
+  ExpectSameRig(head.face.rig, LoadMuscleRig(path, head.face.VertexCount()));
+}
+
+TEST(MuscleRigIo, ALidVertexOutsideTheMeshIsRefusedNamingTheEye) {
+  auto error = [](const std::string& lid) -> std::string {
+    const std::string text = R"({"format": "facecap.muscles", "version": 1, "eyes": [
+      {"name": "left", "centre": [0, 0, 0], "radius": 1},
+      {"name": "right", "centre": [3, 0, 0], "radius": 1, "lid": )" +
+                             lid + "}]}";
+    try {
+      ParseMuscleRig(text, "lids.json", 4);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error(R"({"upper": 0, "lower": 1, "inner": 2, "outer": 3})"), "");
+  std::string message = error(R"({"upper": 0, "lower": 4, "inner": 2, "outer": 3})");
+  ExpectHas(message, "lids.json");
+  ExpectHas(message, "eye 'right'");
+  ExpectHas(message, "lid.lower");
+  ExpectHas(message, "outside the mesh");
+  ExpectHas(error(R"({"upper": -1, "lower": 1, "inner": 2, "outer": 3})"), "lid.upper");
+  ExpectHas(error(R"({"upper": 0, "lower": 1, "inner": 2})"), "lids.json.eyes[1].lid");
+  ExpectHas(error(R"({"upper": 0, "lower": 1, "inner": 2})"), "outer");
+  ExpectHas(error("[0, 1, 2, 3]"), "lids.json.eyes[1].lid: expected");
+  ExpectHas(error(R"({"upper": 0.5, "lower": 1, "inner": 2, "outer": 3})"), "expected an integer");
 }
 
 TEST(MuscleRigIo, SaveLoadRoundTripOfTheGeoFaceRig) {

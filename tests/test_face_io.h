@@ -88,6 +88,10 @@ inline void ExpectSameRig(const MuscleRig& a, const MuscleRig& b) {
     EXPECT_EQ(a.eyes[i].iris_radius, b.eyes[i].iris_radius);
     EXPECT_EQ(a.eyes[i].pupil_radius, b.eyes[i].pupil_radius);
     EXPECT_EQ(a.eyes[i].iris_colour, b.eyes[i].iris_colour);
+    EXPECT_EQ(a.eyes[i].lid.upper, b.eyes[i].lid.upper);
+    EXPECT_EQ(a.eyes[i].lid.lower, b.eyes[i].lid.lower);
+    EXPECT_EQ(a.eyes[i].lid.inner, b.eyes[i].lid.inner);
+    EXPECT_EQ(a.eyes[i].lid.outer, b.eyes[i].lid.outer);
   }
   ASSERT_EQ(a.markers.size(), b.markers.size());
   for (size_t i = 0; i < a.markers.size(); ++i) {

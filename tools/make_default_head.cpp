@@ -828,6 +828,8 @@ int main(int argc, char** argv) {
   LM.push_back({"menton", me});
   LM.push_back({"opisthocranion", op});
   const char* sideName[2] = {"left", "right"};
+  // The lids (muscles.json eyes[].lid): upper and lower margin, inner and outer corner.
+  int lidUpper[2] = {-1, -1}, lidLower[2] = {-1, -1}, lidInner[2] = {-1, -1}, lidOuter[2] = {-1, -1};
   for (int e = 0; e < 2; ++e) {
     Slit* s = eyeS[e];
     int ex = e == 0 ? s->up.front() : s->up.back();
@@ -837,13 +839,24 @@ int main(int argc, char** argv) {
     int mid = (int)s->up.size() / 2;
     // the highest point of the upper lid margin and the lowest of the lower
     int ps = s->up[0], pi = s->dn[0];
+    size_t psColumn = 0;
     for (size_t k = 1; k + 1 < s->up.size(); ++k) {
-      if (mesh.v[s->up[k]].y() > mesh.v[ps].y()) ps = s->up[k];
+      if (mesh.v[s->up[k]].y() > mesh.v[ps].y()) {
+        ps = s->up[k];
+        psColumn = k;
+      }
       if (mesh.v[s->dn[k]].y() < mesh.v[pi].y()) pi = s->dn[k];
     }
     (void)mid;
     LM.push_back({std::string(sideName[e]) + "_palpebrale_superius", ps});
     LM.push_back({std::string(sideName[e]) + "_palpebrale_inferius", pi});
+    // The lid closes the upper margin's highest point onto the lower margin's vertex across the
+    // fissure from it (same column): the lowest point of the lower margin sits one column over,
+    // where the hinge would leave the closed upper margin 2.5 mm from it.
+    lidUpper[e] = ps;
+    lidLower[e] = s->dn[psColumn];
+    lidInner[e] = en;
+    lidOuter[e] = ex;
   }
   for (int e = 0; e < 2; ++e) {
     double sx = e == 0 ? -1 : 1;
@@ -1181,7 +1194,9 @@ int main(int argc, char** argv) {
   ms += "  \"eyes\": [\n";
   for (int e = 0; e < 2; ++e)
     ms += std::string("    {\"name\": \"") + sideName[e] + "\", \"centre\": " + vec(eyeC[e]) +
-          ", \"radius\": 12, \"iris_radius\": 5.8, \"pupil_radius\": 2.4, \"iris_colour\": [0.33, 0.47, 0.36]}" +
+          ", \"radius\": 12, \"iris_radius\": 5.8, \"pupil_radius\": 2.4, \"iris_colour\": [0.33, 0.47, 0.36]" +
+          ", \"lid\": {\"upper\": " + std::to_string(lidUpper[e]) + ", \"lower\": " + std::to_string(lidLower[e]) +
+          ", \"inner\": " + std::to_string(lidInner[e]) + ", \"outer\": " + std::to_string(lidOuter[e]) + "}}" +
           (e == 0 ? ",\n" : "\n");
   ms += "  ],\n  \"markers\": [\n";
   for (size_t q = 0; q < markers.size(); ++q)

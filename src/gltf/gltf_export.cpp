@@ -34,6 +34,22 @@ constexpr int kElementArrayBuffer = 34963;
 // at or below 0), so that a morph weight of 1 is full contraction.
 double FullContraction(const Muscle& m) { return m.max > 0.0 ? m.max : m.min; }
 
+// The DOFs with a morph target, in target order: every muscle in rig order, then each blink in
+// eye order (its target the lid's displacement at blink 1).
+std::vector<int> MorphDofs(const FaceModel& face) {
+  std::vector<int> dofs;
+  for (int m = 0; m < static_cast<int>(face.rig.muscles.size()); ++m) dofs.push_back(m);
+  for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+    if (face.LidDof(e) >= 0) dofs.push_back(face.LidDof(e));
+  }
+  return dofs;
+}
+
+// The DOF value a morph target holds (its weight 1): full contraction for a muscle, 1 for a blink.
+double MorphFull(const FaceModel& face, int dof) {
+  return dof < face.JawDof() ? FullContraction(face.rig.muscles[static_cast<size_t>(dof)]) : 1.0;
+}
+
 // Appends typed arrays to the BIN chunk and records their bufferViews and accessors.
 class GltfBuilder {
  public:
@@ -235,7 +251,8 @@ Json FacePrimitiveAttributes(const GlbInput& in, const Eigen::Matrix3Xd& normals
   return attributes;
 }
 
-// The morph targets, one per muscle (its displacement at full contraction), and their names.
+// The morph targets, one per muscle (its displacement at full contraction) and one per blink (at
+// blink 1), and their names.
 struct MorphTargets {
   Json targets = Json::array();
   Json names = Json::array();
@@ -244,12 +261,12 @@ struct MorphTargets {
 // The morph targets' displacements and, with options.morph_normals, their normals' changes.
 MorphTargets AddMorphTargets(const GlbInput& in, const Eigen::Matrix3Xd& normals, GltfBuilder* b) {
   const FaceModel& face = in.face;
-  const int muscles = static_cast<int>(face.rig.muscles.size());
+  const std::vector<Dof> info = face.Dofs();
   FaceDeformer deformer(&face);
   MorphTargets morphs;
-  for (int m = 0; m < muscles; ++m) {
+  for (const int m : MorphDofs(face)) {
     Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
-    dofs[m] = FullContraction(face.rig.muscles[static_cast<size_t>(m)]);
+    dofs[m] = MorphFull(face, m);
     Eigen::Matrix3Xd moved;
     deformer.Deform(dofs, &moved);
     Json t;
@@ -258,7 +275,7 @@ MorphTargets AddMorphTargets(const GlbInput& in, const Eigen::Matrix3Xd& normals
       t["NORMAL"] = b->AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
     }
     morphs.targets.push_back(t);
-    morphs.names.push_back(face.rig.muscles[static_cast<size_t>(m)].name);
+    morphs.names.push_back(info[static_cast<size_t>(m)].name);
   }
   return morphs;
 }
@@ -266,16 +283,16 @@ MorphTargets AddMorphTargets(const GlbInput& in, const Eigen::Matrix3Xd& normals
 // Face mesh: its attributes, morph targets (named for Blender) and indices, in the skin material.
 Json FacePrimitiveMesh(const GlbInput& in, GltfBuilder* b) {
   const FaceModel& face = in.face;
-  const int muscles = static_cast<int>(face.rig.muscles.size());
+  const auto targets = MorphDofs(face).size();
   const Eigen::Matrix3Xd normals = UnitNormals(face.neutral, face.triangles);
   const std::vector<std::uint32_t> indices = TriangleIndices(face.triangles);
   const Json attributes = FacePrimitiveAttributes(in, normals, b);
   const MorphTargets morphs = AddMorphTargets(in, normals, b);
   Json primitive = {{"attributes", attributes}, {"indices", b->AddIndices(indices)}, {"material", 0}, {"mode", 4}};
   Json face_mesh = {{"name", face.name.empty() ? "face" : face.name}, {"primitives", Json::array({primitive})}};
-  if (muscles > 0) {
+  if (targets > 0) {
     face_mesh["primitives"][0]["targets"] = morphs.targets;
-    face_mesh["weights"] = std::vector<double>(static_cast<size_t>(muscles), 0.0);
+    face_mesh["weights"] = std::vector<double>(targets, 0.0);
     face_mesh["extras"] = {{"targetNames", morphs.names}};  // Blender's shape key names
   }
   return face_mesh;
@@ -351,7 +368,7 @@ struct AnimationSpan {
 AnimationSpan AddAnimation(const GlbInput& in, const Performance& p, const std::vector<int>& eye_nodes,
                            GltfBuilder* b) {
   const FaceModel& face = in.face;
-  const int muscles = static_cast<int>(face.rig.muscles.size());
+  const std::vector<int> morph_dofs = MorphDofs(face);
   const double t0 = p.times.front();
   std::vector<float> times;
   std::vector<size_t> keys;  // performance keys kept (float times must stay increasing)
@@ -373,12 +390,10 @@ AnimationSpan AddAnimation(const GlbInput& in, const Performance& p, const std::
     channels.push_back(
         {{"sampler", static_cast<int>(samplers.size()) - 1}, {"target", {{"node", node}, {"path", path}}}});
   };
-  if (muscles > 0) {
+  if (!morph_dofs.empty()) {
     std::vector<float> w;
     for (size_t i : keys) {
-      for (int m = 0; m < muscles; ++m) {
-        w.push_back(static_cast<float>(p.dofs[i][m] / FullContraction(face.rig.muscles[static_cast<size_t>(m)])));
-      }
+      for (const int m : morph_dofs) w.push_back(static_cast<float>(p.dofs[i][m] / MorphFull(face, m)));
     }
     add(2, "weights", w, 1);
   }
@@ -441,7 +456,7 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   if (summary) {
     summary->vertices = face.VertexCount();
     summary->triangles = face.TriangleCount();
-    summary->morph_targets = static_cast<int>(face.rig.muscles.size());
+    summary->morph_targets = static_cast<int>(MorphDofs(face).size());
     summary->joints = 2;
     summary->eyes = in.eyes ? static_cast<int>(face.rig.eyes.size()) : 0;
     summary->keyframes = span.keyframes;
@@ -498,11 +513,11 @@ Glb ReadGlb(const std::filesystem::path& path) {
   return ParseGlb(bytes, path.string());
 }
 
-GltfPoseModel::GltfPoseModel(const FaceModel& face) : face_(&face) {
+GltfPoseModel::GltfPoseModel(const FaceModel& face) : face_(&face), target_dofs_(MorphDofs(face)) {
   FaceDeformer deformer(&face);
-  for (size_t m = 0; m < face.rig.muscles.size(); ++m) {
+  for (const int m : target_dofs_) {
     Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
-    dofs[static_cast<Eigen::Index>(m)] = FullContraction(face.rig.muscles[m]);
+    dofs[m] = MorphFull(face, m);
     Eigen::Matrix3Xd moved;
     deformer.Deform(dofs, &moved);
     targets_.push_back(moved - face.neutral);
@@ -513,8 +528,9 @@ void GltfPoseModel::Pose(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* posit
   const FaceModel& face = *face_;
   const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   Eigen::Matrix3Xd morphed = face.neutral;
-  for (size_t m = 0; m < targets_.size(); ++m) {
-    morphed += (dofs[static_cast<Eigen::Index>(m)] / FullContraction(face.rig.muscles[m])) * targets_[m];
+  for (size_t t = 0; t < targets_.size(); ++t) {
+    const int m = target_dofs_[t];
+    morphed += (dofs[m] / MorphFull(face, m)) * targets_[t];
   }
   const Eigen::Matrix3d r = JawRotation(face, dofs[face.JawDof()]).toRotationMatrix();
   const Eigen::Vector3d& c = face.rig.jaw.pivot;

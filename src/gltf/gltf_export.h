@@ -6,6 +6,9 @@
 //     neutral jaw, so the morph weight is k / max. The forward model (deformer.h) is exactly
 //     linear in the contractions at a fixed jaw angle, so at jaw 0 the glTF pose equals the
 //     deformer's up to float rounding;
+//   - one morph target per blink DOF after them: the lid's displacement at blink 1 (weight =
+//     blink). The lid turns about a hinge, so between 0 and 1 a viewer's straight-line blend
+//     cuts the arc's chord (exact at 0 and 1, with the muscles relaxed);
 //   - a two-joint skin: `head` (root, identity) and `jaw` (at the hinge pivot) with the face's
 //     jaw weights as WEIGHTS_0 = (1 − w, w). A viewer applies morphs first and then linear-blend
 //     skinning, while the deformer rotates each vertex by w·θ and evaluates the muscles at the
@@ -70,7 +73,7 @@ Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source);
 Glb ReadGlb(const std::filesystem::path& path);
 
 // What a glTF viewer shows for `dofs` given the exported rig, in model units: morph targets
-// (weights k/max) then linear-blend skinning of the jaw joint; skin vertices only.
+// (weights k/max, and the blinks) then linear-blend skinning of the jaw joint; skin vertices only.
 class GltfPoseModel {
  public:
   explicit GltfPoseModel(const FaceModel& face);
@@ -78,7 +81,8 @@ class GltfPoseModel {
 
  private:
   const FaceModel* face_;
-  std::vector<Eigen::Matrix3Xd> targets_;  // displacement at full contraction, per muscle
+  std::vector<int> target_dofs_;           // the DOF of each morph target: muscles, then blinks
+  std::vector<Eigen::Matrix3Xd> targets_;  // displacement at full contraction (blink 1), per target
 };
 
 // The worst distance (mm) between GltfPoseModel and FaceDeformer over the face's presets, and

@@ -17,7 +17,7 @@ ExpressionEstimator::ExpressionEstimator(const FaceDeformer* deformer, const Exp
   weights_ = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(dofs.size()));
   for (size_t i = 0; i < dofs.size(); ++i) {
     const double range = dofs[i].max - dofs[i].min;
-    if (dofs[i].type == DofType::kGaze) {
+    if (dofs[i].type == DofType::kGaze || dofs[i].type == DofType::kLid) {
       weights_[static_cast<Eigen::Index>(i)] = 0.0;
     } else if (options_.normalise_dofs && range > 0.0) {
       weights_[static_cast<Eigen::Index>(i)] = 1.0 / range;

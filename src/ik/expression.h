@@ -4,7 +4,7 @@
 // Two distance spaces:
 //  - kDofs (the paper's): d_i = |W (φ − b_i)|₂, W dividing each DOF by its range when
 //    `normalise_dofs` is set (so the jaw's radians and the muscles' units compare; W = I is the
-//    paper's own). Gaze is left out.
+//    paper's own). Gaze and the blinks are left out.
 //  - kMarkers (default, beyond the paper): d_i = RMS over markers of |e_j(φ) − e_j(b_i)| in mm,
 //    the distance the markers can actually see. Thirteen markers leave some DOF combinations
 //    unobservable (five muscles act on each brow), so two solutions that fit the markers equally

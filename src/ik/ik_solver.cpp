@@ -109,12 +109,17 @@ std::string_view IkMethodName(IkMethod method) {
 }
 
 std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer, const std::vector<MarkerSpec>& markers) {
+  const std::vector<Dof> info = deformer.face().Dofs();
   std::vector<MarkerBinding> out;
   for (const MarkerSpec& m : markers) {
     if (m.vertex < 0 || m.vertex >= deformer.face().VertexCount()) {
       throw InputError("marker '" + m.name + "': vertex " + std::to_string(m.vertex) + " is not on the face");
     }
-    out.push_back({m.name, m.vertex, m.role, deformer.VertexDofs(m.vertex)});
+    // The blinks come from the images, as the gaze does: the IK never solves them, even for a
+    // sticker a lid moves (its motion is then part of the model's marker position).
+    std::vector<int> dofs = deformer.VertexDofs(m.vertex);
+    std::erase_if(dofs, [&](int k) { return info[static_cast<size_t>(k)].type == DofType::kLid; });
+    out.push_back({m.name, m.vertex, m.role, std::move(dofs)});
   }
   return out;
 }
@@ -170,9 +175,11 @@ IkSolver::IkSolver(const FaceDeformer* deformer, std::vector<MarkerBinding> bind
   const std::vector<Dof> dofs = deformer_->face().Dofs();
   lower_.resize(static_cast<Eigen::Index>(dofs.size()));
   upper_.resize(static_cast<Eigen::Index>(dofs.size()));
+  from_images_.assign(dofs.size(), false);
   for (size_t i = 0; i < dofs.size(); ++i) {
     lower_[static_cast<Eigen::Index>(i)] = dofs[i].min;
     upper_[static_cast<Eigen::Index>(i)] = dofs[i].max;
+    from_images_[i] = dofs[i].type == DofType::kLid;
   }
   neutral_ = deformer_->face().NeutralDofs();
 }
@@ -318,7 +325,8 @@ std::vector<int> IkSolver::ActiveDofs(const std::vector<int>& used, Eigen::Index
     }
   }
   for (int k = 0; k < static_cast<int>(seen.size()); ++k) {
-    if (seen[k]) active.push_back(k);
+    const bool blink = static_cast<size_t>(k) < from_images_.size() && from_images_[static_cast<size_t>(k)];
+    if (seen[k] && !blink) active.push_back(k);
   }
   return active;
 }
@@ -467,10 +475,12 @@ Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tol
   const FaceModel& face = deformer_->face();
   const int n = face.DofCount();
   const Eigen::MatrixXd jac = MarkerJacobian(dofs);
+  const std::vector<Dof> info = face.Dofs();
   Observability out;
   std::vector<int> observed;
   for (int k = 0; k < n; ++k) {
-    if (jac.col(k).norm() == 0.0) {
+    // A blink is never solved from the markers (BindMarkers), whatever a lid does to a sticker.
+    if (jac.col(k).norm() == 0.0 || info[static_cast<size_t>(k)].type == DofType::kLid) {
       out.unobserved.push_back(k);
     } else {
       observed.push_back(k);
@@ -478,7 +488,6 @@ Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tol
   }
   if (observed.empty()) return out;
   // Columns scaled by each DOF's range, so the test compares motions over the full range.
-  const std::vector<Dof> info = face.Dofs();
   Eigen::MatrixXd scaled(jac.rows(), static_cast<Eigen::Index>(observed.size()));
   for (size_t c = 0; c < observed.size(); ++c) {
     const Dof& d = info[observed[c]];

@@ -29,7 +29,8 @@ struct MarkerBinding {
 };
 
 // Binds each marker to its vertex and finds its DOF set (muscles whose zone can hold the
-// vertex, and the jaw where the jaw weight is > 0). Throws InputError for a bad vertex.
+// vertex, and the jaw where the jaw weight is > 0; never a blink, which like the gaze comes from
+// the images). Throws InputError for a bad vertex.
 std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer, const std::vector<MarkerSpec>& markers);
 
 // A Gaussian prior on the DOFs, (φ − mean)ᵀ P (φ − mean) added to the cost in model units²
@@ -87,9 +88,10 @@ struct IkSummary {
   std::string BriefReport() const;
 };
 
-// Which DOFs the markers observe at a DOF state: a DOF no marker's vertex can feel is
-// unobserved; DOFs in the null space of the marker Jacobian (several muscles moving markers
-// alike, e.g. the five acting on each brow) are ambiguous: only combinations are recovered.
+// Which DOFs the markers observe at a DOF state: a DOF no marker's vertex can feel, and every
+// blink (never solved from the markers), is unobserved; DOFs in the null space of the marker
+// Jacobian (several muscles moving markers alike, e.g. the five acting on each brow) are
+// ambiguous: only combinations are recovered.
 struct Observability {
   int rank = 0;
   std::vector<int> unobserved;
@@ -140,7 +142,8 @@ class IkSolver {
   IkSummary SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const std::vector<int>& used,
                                     const Eigen::VectorXd& previous, const IkOptions& options,
                                     Eigen::VectorXd* dofs) const;
-  // The DOFs the used markers can move (through their DOF sets or the correction), ascending.
+  // The DOFs the used markers can move (through their DOF sets or the correction), ascending;
+  // never a blink.
   std::vector<int> ActiveDofs(const std::vector<int>& used, Eigen::Index dof_count) const;
   // The muscle prior per DOF (0 for the jaw, the gaze, and all with a DOF prior), model units² per DOF unit².
   Eigen::VectorXd MusclePriorWeights(const IkOptions& options, Eigen::Index dof_count) const;
@@ -153,7 +156,8 @@ class IkSolver {
   const FaceDeformer* deformer_;
   std::vector<MarkerBinding> bindings_;
   Eigen::VectorXd lower_, upper_, neutral_;
-  Eigen::MatrixXd correction_;  // empty, or (3 · markers) × DOFs
+  std::vector<bool> from_images_;  // per DOF: a blink, which the IK never solves
+  Eigen::MatrixXd correction_;     // empty, or (3 · markers) × DOFs
 };
 
 }  // namespace facecap

@@ -399,6 +399,7 @@ PinnedReport CountPinned(const FaceModel& face, const std::vector<Eigen::VectorX
   for (const Eigen::VectorXd& d : dofs) {
     bool pinned = false;
     for (std::size_t k = 0; k < info.size(); ++k) {
+      if (info[k].type == DofType::kLid) continue;  // a closed lid is a blink, not a solve held at a bound
       const auto kk = static_cast<Eigen::Index>(k);
       const double tol = tolerance * (info[k].max - info[k].min);
       const bool hi = info[k].max != rest[kk] && d[kk] >= info[k].max - tol;

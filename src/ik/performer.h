@@ -138,13 +138,14 @@ TakeSolve SolveTake(const IkSolver& solver, const TakeGoals& take, const IkOptio
 // û_i the unit direction of preset i's muscles. A muscle at its full range off every preset
 // costs cost_mm2 of marker residual; the same along a preset (a smile's two zygomatics) about
 // `along` + 1 times less, so an expression the presets know is barely shrunk while a combination
-// they never make (a sneer while the jaw opens) must be asked for by the markers. The jaw and
-// the gaze are free (zero rows and columns).
+// they never make (a sneer while the jaw opens) must be asked for by the markers. The jaw, the
+// gaze and the blinks are free (zero rows and columns).
 DofPrior PresetPrior(const FaceModel& face, const ExpressionPresets& presets, double cost_mm2, double along = 10.0);
 
 // Frames whose DOFs sit on a bound other than their rest value (a muscle relaxed at 0 is at rest,
 // not pinned): within `tolerance` of the DOF's range. The measure of a solve forced against the
-// face's limits (docs/accuracy.md).
+// face's limits (docs/accuracy.md). The blinks are not counted: the IK does not solve them, and a
+// closed lid is a blink.
 struct PinnedReport {
   double fraction = 0.0;                                // frames with any DOF pinned
   std::vector<std::pair<std::string, double>> per_dof;  // DOFs pinned in any frame: their fraction

@@ -2,16 +2,46 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace facecap {
 namespace {
 
 constexpr int kJawSamples = 32;  // candidate search over the jaw range
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// The lid weight's edges (method.md §3 "Eyelids"): along the corners (fractions of the corner
+// line), about the hinge from the upper margin (radians, positive toward the brow) and out from
+// the eye centre (mm beyond the eyeball's radius).
+constexpr double kLidSideRamp = 0.3;
+constexpr double kLidBelowZero = -6.0 * kDeg, kLidBelowFull = -2.0 * kDeg;
+constexpr double kLidAboveFull = 20.0 * kDeg, kLidAboveZero = 50.0 * kDeg;
+constexpr double kLidDepthFullMm = 4.0, kLidDepthZeroMm = 10.0;
 
 Eigen::Vector3d Rotate(const Eigen::Vector3d& axis, double angle, const Eigen::Vector3d& v) {
   const double c = std::cos(angle);
   const double s = std::sin(angle);
   return v * c + axis.cross(v) * s + axis * (axis.dot(v) * (1.0 - c));
+}
+
+// The matrix of Rotate(axis, angle, ·).
+Eigen::Matrix3d RotationMatrix(const Eigen::Vector3d& axis, double angle) {
+  const double c = std::cos(angle);
+  const double s = std::sin(angle);
+  Eigen::Matrix3d cross;
+  cross << 0.0, -axis.z(), axis.y(), axis.z(), 0.0, -axis.x(), -axis.y(), axis.x(), 0.0;
+  return c * Eigen::Matrix3d::Identity() + s * cross + (1.0 - c) * axis * axis.transpose();
+}
+
+// 0 at or below e0, 1 at or above e1, 3t² − 2t³ between.
+double Smoothstep(double x, double e0, double e1) {
+  const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+// The angle about unit `axis` from u to v (both taken orthogonal to the axis), in (−π, π].
+double SignedAngle(const Eigen::Vector3d& u, const Eigen::Vector3d& v, const Eigen::Vector3d& axis) {
+  return std::atan2(axis.dot(u.cross(v)), u.dot(v));
 }
 
 }  // namespace
@@ -33,6 +63,82 @@ void FaceDeformer::Rebuild() {
   candidates_.assign(muscles.size(), {});
   for (size_t mi = 0; mi < muscles.size(); ++mi) candidates_[mi] = ReachableVertices(static_cast<int>(mi));
   IndexVertexMuscles();
+  PrepareLids();
+}
+
+void FaceDeformer::PrepareLids() {
+  const FaceModel& face = *face_;
+  const int n = face.VertexCount();
+  const int eyes = static_cast<int>(face.rig.eyes.size());
+  lids_.assign(static_cast<size_t>(eyes), PreparedLid{});
+  for (int e = 0; e < eyes; ++e) {
+    const EyeSpec& eye = face.rig.eyes[e];
+    if (!eye.lid.valid()) continue;
+    PreparedLid& lid = lids_[e];
+    lid.dof = face.LidDof(e);
+    lid.centre = eye.centre;
+    const Eigen::Vector3d& c = eye.centre;
+    const Eigen::Vector3d inner = face.neutral.col(eye.lid.inner), outer = face.neutral.col(eye.lid.outer);
+    const Eigen::Vector3d corners = outer - inner;
+    if (!(corners.norm() > 0.0)) continue;  // degenerate (FaceModel::Validate refuses it): no motion
+    const Eigen::Vector3d a = corners.normalized();
+    auto across = [&](const Eigen::Vector3d& d) { return Eigen::Vector3d(d - a * a.dot(d)); };
+    const Eigen::Vector3d u = across(face.neutral.col(eye.lid.upper) - c);
+    const Eigen::Vector3d l = across(face.neutral.col(eye.lid.lower) - c);
+    if (!(u.norm() > 0.0 && l.norm() > 0.0)) continue;
+    const double delta_phi = SignedAngle(u, l, a);
+    if (delta_phi == 0.0 || !std::isfinite(delta_phi)) continue;
+    lid.axis = a;
+    lid.delta_phi = delta_phi;
+    // φ is measured from the upper margin, positive toward the brow (away from the lower margin).
+    const double toward_brow = delta_phi > 0.0 ? -1.0 : 1.0;
+    const double t_inner = a.dot(inner - c), t_outer = a.dot(outer - c);
+    const double r_full = eye.radius + kLidDepthFullMm / face.mm_per_unit;
+    const double r_zero = eye.radius + kLidDepthZeroMm / face.mm_per_unit;
+    for (int v = 0; v < n; ++v) {
+      const Eigen::Vector3d d = face.neutral.col(v) - c;
+      if (d.z() < 0.0) continue;  // behind the eye centre's plane (forward is +z)
+      const double t = (a.dot(d) - t_inner) / (t_outer - t_inner);
+      const double side = Smoothstep(t, 0.0, kLidSideRamp) * Smoothstep(1.0 - t, 0.0, kLidSideRamp);
+      if (side <= 0.0) continue;
+      const double phi = toward_brow * SignedAngle(u, across(d), a);
+      const double up =
+          Smoothstep(phi, kLidBelowZero, kLidBelowFull) * (1.0 - Smoothstep(phi, kLidAboveFull, kLidAboveZero));
+      const double depth = 1.0 - Smoothstep(d.norm(), r_full, r_zero);
+      const double w = side * up * depth;
+      if (w > 0.0) {
+        lid.vertices.push_back(v);
+        lid.weights.push_back(w);
+      }
+    }
+  }
+  // Per vertex, the lids that move it, in eye order (the order they are applied in).
+  vertex_lid_start_.assign(static_cast<size_t>(n) + 1, 0);
+  for (const PreparedLid& lid : lids_) {
+    for (int v : lid.vertices) ++vertex_lid_start_[v + 1];
+  }
+  for (int v = 0; v < n; ++v) vertex_lid_start_[v + 1] += vertex_lid_start_[v];
+  vertex_lids_.assign(static_cast<size_t>(vertex_lid_start_[n]), 0);
+  vertex_lid_weights_.assign(static_cast<size_t>(vertex_lid_start_[n]), 0.0);
+  std::vector<int> next(vertex_lid_start_.begin(), vertex_lid_start_.end() - 1);
+  for (int e = 0; e < eyes; ++e) {
+    const PreparedLid& lid = lids_[e];
+    for (size_t i = 0; i < lid.vertices.size(); ++i) {
+      const int slot = next[lid.vertices[i]]++;
+      vertex_lids_[slot] = e;
+      vertex_lid_weights_[slot] = lid.weights[i];
+    }
+  }
+}
+
+const std::vector<int>& FaceDeformer::LidVertices(int eye) const {
+  static const std::vector<int> kNone;
+  return eye >= 0 && eye < static_cast<int>(lids_.size()) ? lids_[eye].vertices : kNone;
+}
+
+const std::vector<double>& FaceDeformer::LidWeights(int eye) const {
+  static const std::vector<double> kNone;
+  return eye >= 0 && eye < static_cast<int>(lids_.size()) ? lids_[eye].weights : kNone;
 }
 
 void FaceDeformer::RebuildMuscles(const std::vector<int>& muscles) {
@@ -116,6 +222,17 @@ void FaceDeformer::Deform(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* posi
       positions->col(v) += k * pm.Displacement(jaw_rotated_.col(v));
     }
   }
+  // The lids last, about their hinges; a lid at 0 is skipped, which leaves the face bit-identical.
+  for (const PreparedLid& lid : lids_) {
+    if (lid.vertices.empty()) continue;
+    const double blink = dofs[lid.dof];
+    if (blink == 0.0) continue;
+    for (size_t i = 0; i < lid.vertices.size(); ++i) {
+      const int v = lid.vertices[i];
+      const Eigen::Vector3d d = positions->col(v) - lid.centre;
+      positions->col(v) = lid.centre + Rotate(lid.axis, blink * lid.delta_phi * lid.weights[i], d);
+    }
+  }
 }
 
 Eigen::Vector3d FaceDeformer::DeformVertex(const Eigen::VectorXd& dofs_in, int v) const {
@@ -127,6 +244,13 @@ Eigen::Vector3d FaceDeformer::DeformVertex(const Eigen::VectorXd& dofs_in, int v
     const int mi = vertex_muscles_[i];
     const double k = dofs[mi];
     if (k != 0.0) p += k * prepared_[mi].Displacement(pt);
+  }
+  for (int i = vertex_lid_start_[v]; i < vertex_lid_start_[v + 1]; ++i) {
+    const PreparedLid& lid = lids_[vertex_lids_[i]];
+    const double blink = dofs[lid.dof];
+    if (blink == 0.0) continue;
+    const Eigen::Vector3d d = p - lid.centre;
+    p = lid.centre + Rotate(lid.axis, blink * lid.delta_phi * vertex_lid_weights_[i], d);
   }
   return p;
 }
@@ -168,11 +292,36 @@ void FaceDeformer::EvaluateVertices(const Eigen::VectorXd& dofs, const std::vect
         p += k * prepared_[mi].Displacement(pt);
       }
     }
-    positions->col(i) = p;
     const double w = face.jaw_weights[v];
     if (jacobian && w > 0.0) {
       jacobian->block<3, 1>(3 * i, face.JawDof()) = chain * (w * jaw.axis.cross(pt - jaw.pivot));
     }
+    // The lids, in eye order: each rotates the position and every column before it, then adds its
+    // own column Δφ · w_l · a_l × (p − c).
+    for (int c = vertex_lid_start_[v]; c < vertex_lid_start_[v + 1]; ++c) {
+      const PreparedLid& lid = lids_[vertex_lids_[c]];
+      const double lid_weight = vertex_lid_weights_[c];
+      const double blink = dofs[lid.dof];
+      if (blink != 0.0) {
+        const double angle = blink * lid.delta_phi * lid_weight;
+        const Eigen::Vector3d d = p - lid.centre;
+        p = lid.centre + Rotate(lid.axis, angle, d);
+        if (jacobian) {
+          const Eigen::Matrix3d rot = RotationMatrix(lid.axis, angle);
+          auto carry = [&](int dof) {
+            const Eigen::Vector3d before = jacobian->block<3, 1>(3 * i, dof);
+            jacobian->block<3, 1>(3 * i, dof) = rot * before;
+          };
+          for (int m = vertex_muscle_start_[v]; m < vertex_muscle_start_[v + 1]; ++m) carry(vertex_muscles_[m]);
+          if (w > 0.0) carry(face.JawDof());
+          for (int earlier = vertex_lid_start_[v]; earlier < c; ++earlier) carry(lids_[vertex_lids_[earlier]].dof);
+        }
+      }
+      if (jacobian) {
+        jacobian->block<3, 1>(3 * i, lid.dof) = (lid.delta_phi * lid_weight) * lid.axis.cross(p - lid.centre);
+      }
+    }
+    positions->col(i) = p;
   }
 }
 
@@ -180,6 +329,7 @@ std::vector<int> FaceDeformer::VertexDofs(int v) const {
   std::vector<int> out(vertex_muscles_.begin() + vertex_muscle_start_[v],
                        vertex_muscles_.begin() + vertex_muscle_start_[v + 1]);
   if (face_->jaw_weights[v] > 0.0) out.push_back(face_->JawDof());
+  for (int i = vertex_lid_start_[v]; i < vertex_lid_start_[v + 1]; ++i) out.push_back(lids_[vertex_lids_[i]].dof);
   return out;
 }
 
@@ -208,6 +358,33 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
   const double theta = dofs[face.JawDof()];
   const Jaw& jaw = face.rig.jaw;
   const int n = face.VertexCount();
+  // Each closing lid's hinge, worked out here from the neutral positions (its weights per vertex
+  // below, for every vertex).
+  struct Hinge {
+    Eigen::Vector3d c, a, u;
+    double delta_phi, blink, t_inner, t_outer, radius;
+  };
+  std::vector<Hinge> hinges;
+  for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+    const EyeSpec& eye = face.rig.eyes[e];
+    if (!eye.lid.valid()) continue;
+    const double blink = dofs[face.LidDof(e)];
+    if (blink == 0.0) continue;
+    const Eigen::Vector3d c = eye.centre;
+    const Eigen::Vector3d inner = face.neutral.col(eye.lid.inner), outer = face.neutral.col(eye.lid.outer);
+    if ((outer - inner).norm() == 0.0) continue;
+    const Eigen::Vector3d a = (outer - inner) / (outer - inner).norm();
+    const Eigen::Vector3d du = face.neutral.col(eye.lid.upper) - c, dl = face.neutral.col(eye.lid.lower) - c;
+    const Eigen::Vector3d u = du - du.dot(a) * a, l = dl - dl.dot(a) * a;
+    if (u.norm() == 0.0 || l.norm() == 0.0) continue;
+    const double delta_phi = std::atan2(u.cross(l).dot(a), u.dot(l));
+    if (delta_phi == 0.0 || !std::isfinite(delta_phi)) continue;
+    hinges.push_back({c, a, u, delta_phi, blink, (inner - c).dot(a), (outer - c).dot(a), eye.radius});
+  }
+  auto step = [](double x, double e0, double e1) {
+    const double s = std::min(1.0, std::max(0.0, (x - e0) / (e1 - e0)));
+    return s * s * (3.0 - 2.0 * s);
+  };
   positions->resize(3, n);
   for (int v = 0; v < n; ++v) {
     const Eigen::Vector3d p0 = face.neutral.col(v);
@@ -215,6 +392,18 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
     Eigen::Vector3d p = pt;
     for (size_t mi = 0; mi < face.rig.muscles.size(); ++mi) {
       p += dofs[static_cast<Eigen::Index>(mi)] * UnitDisplacement(face.rig.muscles[mi], pt);
+    }
+    for (const Hinge& h : hinges) {
+      const Eigen::Vector3d d = p0 - h.c;
+      if (d.z() < 0.0) continue;
+      const double t = (d.dot(h.a) - h.t_inner) / (h.t_outer - h.t_inner);
+      const Eigen::Vector3d o = d - d.dot(h.a) * h.a;
+      double phi = std::atan2(h.u.cross(o).dot(h.a), h.u.dot(o));  // toward the lower margin when signed as Δφ
+      if (h.delta_phi > 0.0) phi = -phi;                           // now positive toward the brow
+      const double w = step(t, 0.0, 0.3) * step(1.0 - t, 0.0, 0.3) * step(phi, -6.0 * kDeg, -2.0 * kDeg) *
+                       (1.0 - step(phi, 20.0 * kDeg, 50.0 * kDeg)) *
+                       (1.0 - step(d.norm(), h.radius + 4.0 / face.mm_per_unit, h.radius + 10.0 / face.mm_per_unit));
+      if (w > 0.0) p = h.c + Eigen::AngleAxisd(h.blink * h.delta_phi * w, h.a) * (p - h.c);
     }
     positions->col(v) = p;
   }

@@ -1,15 +1,20 @@
 // The forward model of method.md §4: neutral positions → jaw hinge → sum of muscle displacements
-// evaluated at the jaw-rotated positions → deformed positions and normals; plus the exact
-// per-DOF Jacobian columns the inverse kinematics needs.
+// evaluated at the jaw-rotated positions → eyelids → deformed positions and normals; plus the
+// exact per-DOF Jacobian columns the inverse kinematics needs.
 //
-//   p = p_θ + Σ_m k_m · δ_m(p_θ),   p_θ = r + Rot(a, w·θ)(p₀ − r)
-//   ∂p/∂k_m = δ_m(p_θ)                                   (exact: linear in k)
-//   ∂p/∂θ   = (I + Σ_m k_m ∂δ_m/∂p |p_θ) · w · a × (p_θ − r)   (exact; method.md gives its
-//                                                             first term, the paper's Eq. 15)
+//   p_mj = p_θ + Σ_m k_m · δ_m(p_θ),   p_θ = r + Rot(a, w·θ)(p₀ − r)
+//   ∂p_mj/∂k_m = δ_m(p_θ)                                   (exact: linear in k)
+//   ∂p_mj/∂θ   = (I + Σ_m k_m ∂δ_m/∂p |p_θ) · w · a × (p_θ − r)   (exact; method.md gives its
+//                                                                first term, the paper's Eq. 15)
+// Eyelids last (method.md §3 "Eyelids"), per eye with a lid and blink b ∈ [0, 1]: a hinge on the
+// corner-to-corner direction a_l through the eye centre c, the vertex's lid weight w_l (from its
+// neutral position) and the angle Δφ that carries the upper margin onto the lower:
+//   p = c + Rot(a_l, b · Δφ · w_l)(p_mj − c)          (skipped when b = 0: bit-identical)
+//   ∂p/∂b = Δφ · w_l · a_l × (p − c),   every other column ∂p/∂x = Rot · ∂p_mj/∂x
 // Gaze moves only the eyeballs (EyeFromNeutral).
 //
-// Each muscle precomputes the vertices it can ever reach (over the whole jaw range), so a frame
-// costs the size of the muscles' zones, not vertices × muscles.
+// Each muscle precomputes the vertices it can ever reach (over the whole jaw range), and each lid
+// the vertices with w_l > 0, so a frame costs the size of the zones, not vertices × muscles.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,7 +44,8 @@ class FaceDeformer {
   // One vertex, for the IK (same result as Deform's column v).
   Eigen::Vector3d DeformVertex(const Eigen::VectorXd& dofs, int v) const;
 
-  // Exact ∂p_v/∂dofs (3 × DofCount) at `dofs` (clamped). Gaze columns are zero for the skin.
+  // Exact ∂p_v/∂dofs (3 × DofCount) at `dofs` (clamped). Gaze columns are zero for the skin, a
+  // blink's column is zero off its lid.
   Eigen::Matrix3Xd VertexJacobian(const Eigen::VectorXd& dofs, int v) const;
 
   // The IK's hot path: positions (3 × n) of `vertices` and, when `jacobian` is given, their
@@ -53,15 +59,32 @@ class FaceDeformer {
 
   // Vertices muscle m can move at some jaw angle in range (sorted).
   const std::vector<int>& MuscleCandidates(int m) const { return candidates_[m]; }
-  // DOFs that can move vertex v: muscles whose candidate set holds it, and the jaw if w > 0.
+  // DOFs that can move vertex v: muscles whose candidate set holds it, the jaw if w > 0 and the
+  // blink of each lid whose weight at v is > 0 (in that order, ascending).
   std::vector<int> VertexDofs(int v) const;
+
+  // The vertices lid `eye` moves (w_l > 0, ascending) and their weights; empty for an eye without
+  // a lid.
+  const std::vector<int>& LidVertices(int eye) const;
+  const std::vector<double>& LidWeights(int eye) const;
 
   // Rigid motion of eye `eye` for the gaze in `dofs`: yaw > 0 looks toward +x, pitch > 0 up.
   Eigen::Isometry3d EyeFromNeutral(const Eigen::VectorXd& dofs, int eye) const;
 
  private:
+  // An eye's lid hinge (method.md §3 "Eyelids"), from the neutral positions.
+  struct PreparedLid {
+    int dof = -1;                                      // its blink DOF
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // the eye centre c
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   // a_l, the corners' direction
+    double delta_phi = 0.0;                            // Δφ: upper margin → lower margin about a_l
+    std::vector<int> vertices;                         // w_l > 0, ascending
+    std::vector<double> weights;                       // w_l, alongside
+  };
+
   std::vector<int> ReachableVertices(int muscle) const;  // sorted
   void IndexVertexMuscles();                             // the per-vertex muscle lists from candidates_
+  void PrepareLids();                                    // lids_ and the per-vertex lid lists
 
   const FaceModel* face_;
   std::vector<PreparedMuscle> prepared_;
@@ -69,11 +92,15 @@ class FaceDeformer {
   std::vector<int> jaw_vertices_;         // vertices with jaw weight > 0
   std::vector<int> vertex_muscle_start_;  // CSR: muscles that can reach each vertex
   std::vector<int> vertex_muscles_;
+  std::vector<PreparedLid> lids_;      // one per eye (empty vertices: no lid)
+  std::vector<int> vertex_lid_start_;  // CSR: the lids that move each vertex, in eye order
+  std::vector<int> vertex_lids_;       // index into lids_
+  std::vector<double> vertex_lid_weights_;
   mutable Eigen::Matrix3Xd jaw_rotated_;  // workspace
 };
 
 // Reference implementation for tests and the benchmark baseline: every vertex against every
-// muscle through UnitDisplacement, no precomputation.
+// muscle through UnitDisplacement and every lid through its weight, no precomputation.
 void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs, Eigen::Matrix3Xd* positions);
 
 // The eyeballs' rotation (model axes) for the gaze in `dofs` (clamped): yaw about +y, then pitch

@@ -157,6 +157,17 @@ void MergeRig(const Json& doc, const std::string& source, MuscleRig* rig) {
       if (HasField(list[i], "iris_colour")) {
         e.iris_colour = GetVec3(list[i], "iris_colour", where).cast<float>();
       }
+      if (HasField(list[i], "lid")) {
+        const Json& lid = list[i]["lid"];
+        const std::string lid_where = where + ".lid";
+        if (!lid.is_object()) {
+          throw InputError(lid_where + ": expected {\"upper\": V, \"lower\": V, \"inner\": V, \"outer\": V}");
+        }
+        e.lid.upper = GetInt(lid, "upper", lid_where);
+        e.lid.lower = GetInt(lid, "lower", lid_where);
+        e.lid.inner = GetInt(lid, "inner", lid_where);
+        e.lid.outer = GetInt(lid, "outer", lid_where);
+      }
       rig->eyes.push_back(e);
     }
   }
@@ -448,12 +459,16 @@ std::string FormatMuscleRig(const MuscleRig& rig) {
                  {"pitch_max_deg", rig.gaze.pitch_max_rad * kRadToDeg}};
   doc["eyes"] = Json::array();
   for (const EyeSpec& e : rig.eyes) {
-    doc["eyes"].push_back({{"name", e.name},
-                           {"centre", FromVec3(e.centre)},
-                           {"radius", e.radius},
-                           {"iris_radius", e.iris_radius},
-                           {"pupil_radius", e.pupil_radius},
-                           {"iris_colour", FromVec3(e.iris_colour.cast<double>())}});
+    Json eye = {{"name", e.name},
+                {"centre", FromVec3(e.centre)},
+                {"radius", e.radius},
+                {"iris_radius", e.iris_radius},
+                {"pupil_radius", e.pupil_radius},
+                {"iris_colour", FromVec3(e.iris_colour.cast<double>())}};
+    if (e.lid.valid()) {
+      eye["lid"] = {{"upper", e.lid.upper}, {"lower", e.lid.lower}, {"inner", e.lid.inner}, {"outer", e.lid.outer}};
+    }
+    doc["eyes"].push_back(eye);
   }
   doc["markers"] = Json::array();
   for (const MarkerSpec& mk : rig.markers) {

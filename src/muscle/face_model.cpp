@@ -21,16 +21,30 @@ std::string_view DofTypeName(DofType type) {
       return "jaw";
     case DofType::kGaze:
       return "gaze";
+    case DofType::kLid:
+      return "lid";
   }
   return "unknown";
 }
 
+std::string LidDofName(const std::string& eye_name) {
+  if (eye_name == "left") return "blink_L";
+  if (eye_name == "right") return "blink_R";
+  return "blink_" + eye_name;
+}
+
 void MuscleRig::Validate(int vertex_count) const {
+  std::set<std::string> lid_dofs;
+  for (const EyeSpec& e : eyes) {
+    if (e.lid.valid() && !lid_dofs.insert(LidDofName(e.name)).second) {
+      throw InputError("eye '" + e.name + "': two eyes with lids give the same blink DOF '" + LidDofName(e.name) + "'");
+    }
+  }
   std::set<std::string> names;
   for (const Muscle& m : muscles) {
     m.Validate();
     if (!names.insert(m.name).second) throw InputError("duplicate muscle name '" + m.name + "'");
-    if (m.name == "jaw" || m.name == "gaze_yaw" || m.name == "gaze_pitch") {
+    if (m.name == "jaw" || m.name == "gaze_yaw" || m.name == "gaze_pitch" || lid_dofs.count(m.name)) {
       throw InputError("muscle name '" + m.name + "' is reserved for a DOF");
     }
   }
@@ -52,6 +66,16 @@ void MuscleRig::Validate(int vertex_count) const {
     if (!(e.centre.allFinite() && e.radius > 0 && e.iris_radius > e.pupil_radius && e.pupil_radius > 0 &&
           e.iris_radius < e.radius)) {
       throw InputError("eye '" + e.name + "': need radius > iris_radius > pupil_radius > 0");
+    }
+    const EyeLidSpec& lid = e.lid;
+    if (lid.upper == -1 && lid.lower == -1 && lid.inner == -1 && lid.outer == -1) continue;  // no lid
+    const std::pair<const char*, int> fields[] = {
+        {"upper", lid.upper}, {"lower", lid.lower}, {"inner", lid.inner}, {"outer", lid.outer}};
+    for (const auto& [field, vertex] : fields) {
+      if (vertex < 0 || vertex >= vertex_count) {
+        throw InputError("eye '" + e.name + "': lid." + field + " vertex " + std::to_string(vertex) +
+                         " is outside the mesh (" + std::to_string(vertex_count) + " vertices)");
+      }
     }
   }
   std::set<std::string> marker_names;
@@ -96,7 +120,20 @@ void FaceModel::SetMesh(const FaceMesh& new_mesh) {
   if (static_cast<int>(jaw_weights.size()) != n) jaw_weights.assign(n, 0.0);
 }
 
-int FaceModel::DofCount() const { return JawDof() + 1 + (HasGaze() ? 2 : 0); }
+int FaceModel::DofCount() const { return JawDof() + 1 + (HasGaze() ? 2 : 0) + LidCount(); }
+
+int FaceModel::LidCount() const {
+  int count = 0;
+  for (const EyeSpec& e : rig.eyes) count += e.lid.valid() ? 1 : 0;
+  return count;
+}
+
+int FaceModel::LidDof(int eye) const {
+  if (eye < 0 || eye >= static_cast<int>(rig.eyes.size()) || !rig.eyes[eye].lid.valid()) return -1;
+  int dof = JawDof() + 3;  // lids come after the gaze, which a face with eyes has
+  for (int e = 0; e < eye; ++e) dof += rig.eyes[e].lid.valid() ? 1 : 0;
+  return dof;
+}
 
 std::vector<Dof> FaceModel::Dofs() const {
   std::vector<Dof> dofs;
@@ -107,6 +144,9 @@ std::vector<Dof> FaceModel::Dofs() const {
   if (HasGaze()) {
     dofs.push_back({"gaze_yaw", DofType::kGaze, rig.gaze.yaw_min_rad, rig.gaze.yaw_max_rad});
     dofs.push_back({"gaze_pitch", DofType::kGaze, rig.gaze.pitch_min_rad, rig.gaze.pitch_max_rad});
+  }
+  for (const EyeSpec& e : rig.eyes) {
+    if (e.lid.valid()) dofs.push_back({LidDofName(e.name), DofType::kLid, 0.0, 1.0});
   }
   return dofs;
 }
@@ -121,6 +161,9 @@ int FaceModel::DofIndex(const std::string& dof_name) const {
   if (dof_name == "jaw") return JawDof();
   if (dof_name == "gaze_yaw") return GazeYawDof();
   if (dof_name == "gaze_pitch") return GazePitchDof();
+  for (int e = 0; e < static_cast<int>(rig.eyes.size()); ++e) {
+    if (rig.eyes[e].lid.valid() && LidDofName(rig.eyes[e].name) == dof_name) return LidDof(e);
+  }
   return rig.MuscleIndex(dof_name);
 }
 
@@ -135,6 +178,12 @@ Eigen::VectorXd FaceModel::ClampDofs(const Eigen::VectorXd& dofs) const {
   if (HasGaze() && out.size() > muscles + 2) {
     out[muscles + 1] = std::clamp(out[muscles + 1], rig.gaze.yaw_min_rad, rig.gaze.yaw_max_rad);
     out[muscles + 2] = std::clamp(out[muscles + 2], rig.gaze.pitch_min_rad, rig.gaze.pitch_max_rad);
+  }
+  Eigen::Index lid = muscles + 3;  // the blinks, in [0, 1], follow the gaze
+  for (const EyeSpec& e : rig.eyes) {
+    if (!e.lid.valid()) continue;
+    if (lid < out.size()) out[lid] = std::clamp(out[lid], 0.0, 1.0);
+    ++lid;
   }
   return out;
 }
@@ -163,6 +212,27 @@ void FaceModel::Validate() const {
     throw InputError("face '" + name + "': mm_per_unit must be > 0");
   }
   rig.Validate(n);
+  // A lid's geometry must define its hinge (method.md §3 "Eyelids"): distinct corners, margins
+  // off the corner line through the eye centre and apart from each other.
+  for (const EyeSpec& e : rig.eyes) {
+    if (!e.lid.valid()) continue;
+    const std::string where = "face '" + name + "': eye '" + e.name + "': lid: ";
+    const double tiny = 1e-9 * e.radius;
+    const Eigen::Vector3d corners = neutral.col(e.lid.outer) - neutral.col(e.lid.inner);
+    if (!(corners.norm() > tiny)) throw InputError(where + "the inner and outer corners are one point");
+    const Eigen::Vector3d a = corners.normalized();
+    auto across = [&](int v) {
+      const Eigen::Vector3d d = neutral.col(v) - e.centre;
+      return Eigen::Vector3d(d - a * a.dot(d));
+    };
+    const Eigen::Vector3d u = across(e.lid.upper), l = across(e.lid.lower);
+    if (!(u.norm() > tiny && l.norm() > tiny)) {
+      throw InputError(where + "a margin vertex lies on the corner-to-corner line through the eye centre");
+    }
+    if (std::abs(std::atan2(a.dot(u.cross(l)), u.dot(l))) < 1e-6) {
+      throw InputError(where + "the upper and lower margins lie in one direction from the eye centre");
+    }
+  }
 }
 
 FaceModel SubdivideFace(const FaceModel& face, int steps) {

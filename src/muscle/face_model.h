@@ -1,6 +1,6 @@
 // The face model: a triangle mesh (OpenMesh) with per-vertex jaw weights, named landmarks, the
-// muscle rig (muscles, jaw hinge, gaze, eyeballs, marker vertices) and its DOF set.
-// method.md §0 (frames and units), §3 (jaw and eyes).
+// muscle rig (muscles, jaw hinge, gaze, eyeballs and their lids, marker vertices) and its DOF set.
+// method.md §0 (frames and units), §3 (jaw, eyes and eyelids).
 //
 // Model space: x toward the image right (the "left" of names is the −x side, as in GeoFace),
 // y up, z out of the face toward the viewer; units are the face's own (`units`, `mm_per_unit`).
@@ -41,7 +41,15 @@ struct GazeLimits {
   double pitch_max_rad = 0.4;
 };
 
-// An eyeball, generated as a sphere looking along +z (sclera, iris, pupil).
+// An eye's lids (method.md §3 "Eyelids"): the mesh vertices of the middle of the upper lid's
+// margin, the middle of the lower lid's margin and the inner and outer corners of the eye. An
+// eye with a valid lid gets a blink DOF; −1 everywhere is no lid.
+struct EyeLidSpec {
+  int upper = -1, lower = -1, inner = -1, outer = -1;
+  bool valid() const { return upper >= 0 && lower >= 0 && inner >= 0 && outer >= 0; }
+};
+
+// An eyeball, generated as a sphere looking along +z (sclera, iris, pupil), and its lids.
 struct EyeSpec {
   std::string name;
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
@@ -49,7 +57,12 @@ struct EyeSpec {
   double iris_radius = 5.8;
   double pupil_radius = 2.4;
   Eigen::Vector3f iris_colour = Eigen::Vector3f(0.30f, 0.45f, 0.60f);
+  EyeLidSpec lid;
 };
+
+// The blink DOF's name of the eye named `eye_name`: `blink_L` for "left", `blink_R` for "right",
+// else `blink_<name>`.
+std::string LidDofName(const std::string& eye_name);
 
 enum class MarkerRole { kAnchor, kExpression };
 
@@ -68,12 +81,12 @@ struct MuscleRig {
   std::vector<EyeSpec> eyes;
   std::vector<MarkerSpec> markers;
 
-  // Throws InputError on a bad muscle, a duplicate name or a marker vertex outside the mesh.
+  // Throws InputError on a bad muscle, a duplicate name, or a marker or lid vertex outside the mesh.
   void Validate(int vertex_count) const;
   int MuscleIndex(const std::string& name) const;  // −1 when absent
 };
 
-enum class DofType { kLinear, kEllipsoid, kJaw, kGaze };
+enum class DofType { kLinear, kEllipsoid, kJaw, kGaze, kLid };
 std::string_view DofTypeName(DofType type);
 
 struct Dof {
@@ -109,12 +122,17 @@ class FaceModel {
   int TriangleCount() const { return static_cast<int>(triangles.size()); }
 
   // DOF vector layout (docs/formats.md): muscles in rig order, then `jaw`, then `gaze_yaw`,
-  // `gaze_pitch` when the face has eyes.
+  // `gaze_pitch` when the face has eyes, then one blink per eye with a lid (`blink_L`,
+  // `blink_R`, in eye order; 0 open, 1 closed).
   int DofCount() const;
   int JawDof() const { return static_cast<int>(rig.muscles.size()); }
   int GazeYawDof() const { return HasGaze() ? JawDof() + 1 : -1; }
   int GazePitchDof() const { return HasGaze() ? JawDof() + 2 : -1; }
   bool HasGaze() const { return !rig.eyes.empty(); }
+  // The blink DOF of eye `eye`; −1 when that eye has no lid (or there is no such eye).
+  int LidDof(int eye) const;
+  bool HasLids() const { return LidCount() > 0; }
+  int LidCount() const;  // eyes with a lid
   std::vector<Dof> Dofs() const;
   std::vector<std::string> DofNames() const;
   int DofIndex(const std::string& name) const;  // −1 when absent
