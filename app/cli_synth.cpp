@@ -24,6 +24,7 @@ struct SynthArgs {
   double fps = 30.0;
   std::string head_motion = "on";
   std::string gaze = "off";
+  std::string blinks = "off";
   double blur = 0.0;
   bool hand = false;
   double hand_start = 1.0;
@@ -73,6 +74,10 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--gaze", a->gaze,
                   "Eye movements: saccades between fixations (±20° yaw, ±12° pitch) from 1.5 s on; truth in "
                   "dofs_truth.csv")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--blinks", a->blinks,
+                  "Blinks every 1.5-5 s from 1.5 s on (a face with eyelids); truth in dofs_truth.csv")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   cmd->add_option("--blur", a->blur, "Gaussian blur sigma, pixels")->capture_default_str();
@@ -164,6 +169,7 @@ void AddSynthCommand(CLI::App& app) {
     o.view_elevation_deg = a->elevation;
     o.head_motion.enabled = a->head_motion == "on";
     o.gaze.enabled = a->gaze == "on";
+    o.blinks.enabled = a->blinks == "on";
     o.render.blur_sigma_px = a->blur;
     o.render.conform_stickers = a->conforming;
     o.noise_sigma = a->noise;

@@ -108,6 +108,24 @@ TEST(FindPupil, APupilPartlyUnderTheLidIsPlacedByWhatShows) {
   }
 }
 
+TEST(FindPupil, TheUpperHalfShowsUnderALowerLidAndHidesUnderAnUpperOne) {
+  DrawnEye open;
+  open.centre = Eigen::Vector2d(32.3, 24.4);
+  open.lid_top = -4.5;
+  open.lid_bottom = 4.6;
+  const PupilObservation a = FindPupil(Draw(open), {32.0, 24.0}, 7.0, open.iris_r, open.pupil_r);
+  DrawnEye down = open;  // looking down: the lower lid over the pupil's lower third
+  down.lid_bottom = 0.6;
+  const PupilObservation b = FindPupil(Draw(down), {32.0, 24.0}, 7.0, down.iris_r, down.pupil_r);
+  DrawnEye closing = open;  // the upper lid down to 0.6 px above the centre
+  closing.lid_top = -0.6;
+  const PupilObservation c = FindPupil(Draw(closing), {32.0, 24.0}, 7.0, closing.iris_r, closing.pupil_r);
+  ASSERT_TRUE(a.found && b.found && c.found);
+  EXPECT_NEAR(a.upper_visible, 1.0, 0.1);
+  EXPECT_GT(b.upper_visible, 0.8 * a.upper_visible) << "a lower lid hides the lower half";
+  EXPECT_LT(c.upper_visible, 0.6 * a.upper_visible) << "an upper lid as far from the centre hides the upper";
+}
+
 TEST(FindPupil, APupilUnderTheLidIsNotFound) {
   DrawnEye e;
   e.centre = Eigen::Vector2d(32.5, 24.5);

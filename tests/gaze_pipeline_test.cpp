@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "pipeline/offline.h"
@@ -99,18 +100,38 @@ TEST(GazeFromImages, EyesWithoutPupilsLeaveTheGazeAtRestAndSaySo) {
   EXPECT_NE(run.neutral_status.find("right eye"), std::string::npos) << run.neutral_status;
 }
 
-TEST(GazeFromImages, ProcessScoresTheGazeAgainstTheTruth) {
+// `frames` of `performance` with the eyes looking about (and blinking), noise 2 and head motion,
+// written as a session and processed with the default options.
+ProcessSummary ProcessLookingAbout(const std::string& performance, std::int64_t frames, bool blinks) {
   const LoadedFace face = LoadFace("default");
   SynthOptions o;
   o.noise_sigma = 2.0;
   o.gaze.enabled = true;
-  SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
+  o.blinks.enabled = blinks;
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, performance), o);
   SynthSessionOptions so;
-  so.frames = 120;
+  so.frames = frames;
   so.face_spec = "default";
   const auto tmp = TestTempDir();
   WriteSynthSession(performer, so, tmp / "session");
-  const ProcessSummary s = ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  return ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+}
+
+TEST(GazeFromImages, BlinksAreFoundWithinAFrameOfTheirOnset) {
+  // 12 s of the six expressions with the eyes looking about and blinking every 1.5–5 s, the head
+  // moving: each blink found within one frame of when its lids pass half closed, none found
+  // that was not there, and the lids' DOFs follow the truth.
+  ASSERT_TRUE(LoadFace("default").face.HasLids());
+  const ProcessSummary s = ProcessLookingAbout("all", 360, /*blinks=*/true);
+  EXPECT_GE(s.true_blinks, 2);
+  EXPECT_GE(s.blink_f1, 0.97) << s.matched_blinks << " of " << s.true_blinks << " true, " << s.solved_blinks
+                              << " solved";
+  EXPECT_LT(s.blink_closure_rmse, 0.25);
+  EXPECT_LT(s.gaze_error_deg_median, 2.0) << "the gaze held through the blinks";
+}
+
+TEST(GazeFromImages, ProcessScoresTheGazeAgainstTheTruth) {
+  const ProcessSummary s = ProcessLookingAbout("happiness", 120, /*blinks=*/false);
   EXPECT_GE(s.gaze_measured_fraction, 0.97);
   EXPECT_GE(s.gaze_error_deg_median, 0.0);
   EXPECT_LT(s.gaze_error_deg_median, 2.0);

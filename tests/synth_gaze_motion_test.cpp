@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "synth/gaze_motion.h"
 #include "synth/performer.h"
@@ -167,6 +168,54 @@ TEST(SynthGazeMotion, DrivesThePerformersGazeDofs) {
     moved = moved || g.norm() > 0.0;
   }
   EXPECT_TRUE(moved);
+}
+
+TEST(SynthBlinkMotion, BlinksOfTheirShapeAtSeededIntervals) {
+  BlinkMotionOptions o;
+  o.enabled = true;
+  const BlinkMotion blinks(o, 5);
+  EXPECT_EQ(blinks.ClosureAt(0.0), 0.0);
+  EXPECT_EQ(blinks.ClosureAt(o.start_s - 1e-9), 0.0);
+  const std::vector<double> onsets = blinks.OnsetsIn(0.0, 120.0);
+  ASSERT_GE(onsets.size(), 120.0 / (o.max_interval_s + o.BlinkS()));
+  ASSERT_LE(onsets.size(), 120.0 / o.min_interval_s + 1);
+  EXPECT_GE(onsets.front(), o.start_s + o.min_interval_s);
+  for (size_t k = 1; k < onsets.size(); ++k) {
+    const double open = onsets[k] - onsets[k - 1] - o.BlinkS();
+    EXPECT_GE(open, o.min_interval_s - 1e-9);
+    EXPECT_LE(open, o.max_interval_s + 1e-9);
+  }
+  for (double t0 : onsets) {
+    EXPECT_NEAR(blinks.ClosureAt(t0), 0.0, 1e-9);
+    EXPECT_NEAR(blinks.ClosureAt(t0 + o.close_s / 2), 0.5, 1e-9);  // the smoothstep's middle
+    EXPECT_EQ(blinks.ClosureAt(t0 + o.close_s + o.closed_s / 2), 1.0);
+    EXPECT_NEAR(blinks.ClosureAt(t0 + o.close_s + o.closed_s + o.open_s / 2), 0.5, 1e-9);
+    EXPECT_EQ(blinks.ClosureAt(t0 + o.BlinkS() + 1e-6), 0.0);
+  }
+  // Another seed blinks at other times; the schedule repeats after its period.
+  EXPECT_NE(BlinkMotion(o, 6).OnsetsIn(0.0, 30.0), blinks.OnsetsIn(0.0, 30.0));
+  for (double t : {3.0, 17.25, 42.0}) {
+    EXPECT_DOUBLE_EQ(blinks.ClosureAt(t), blinks.ClosureAt(t + BlinkMotion::kPeriodS));
+  }
+  o.enabled = false;
+  EXPECT_EQ(BlinkMotion(o, 5).ClosureAt(onsets.front() + o.close_s), 0.0);
+}
+
+TEST(SynthBlinkMotion, RefusesBadOptions) {
+  BlinkMotionOptions o;
+  o.min_interval_s = 6.0;  // above max_interval_s
+  EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.close_s = -0.1;
+  try {
+    o.Check();
+    FAIL() << "a negative close_s was taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("close_s"), std::string::npos) << e.what();
+  }
+  o = {};
+  o.open_s = 3.0;
+  EXPECT_THROW(o.Check(), InputError);
 }
 
 }  // namespace

@@ -122,6 +122,7 @@ void PipelineWorker::Open(const SourceRequest& request) {
       o.keep_bgr = false;
       o.webcam = request.webcam;
       o.gaze.enabled = request.eye_movements;
+      o.blinks.enabled = request.eye_movements;
       o.rig.distortion[0] = request.lens_k1;  // the rig's calibration below carries it
       // The camera should not take the CPU the app needs: noise cycled over 16 frames, unless an
       // effect renders the whole image every frame.

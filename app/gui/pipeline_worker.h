@@ -32,7 +32,7 @@ struct SourceRequest {
   double fps = 60.0;
   double noise = 2.0;
   QString performance = "all";
-  bool eye_movements = true;  // the performer looks about (synth/gaze_motion.h)
+  bool eye_movements = true;  // the performer looks about and blinks (synth/gaze_motion.h)
   WebcamOptions webcam;       // what the synthetic performer's two webcams do (synth/webcam.h)
   double lens_k1 = 0.0;       // and their lenses' radial distortion (OpenCV's k1; a wide lens: −0.2)
   // kSpec: a source_factory.h spec (v4l2:…, dc1394, session:DIR, videos:L,R, images:L,R)

@@ -73,11 +73,11 @@ SourceDialog::SourceDialog(const SourceRequest& current, QWidget* parent) : QDia
   synth_form->addRow(tr("Rate"), synth_fps_);
   synth_form->addRow(tr("Sensor noise"), synth_noise_);
   synth_form->addRow(tr("Performance"), performance_);
-  eye_movements_ = new QCheckBox(tr("saccades between fixations (±20° yaw, ±12° pitch)"));
+  eye_movements_ = new QCheckBox(tr("saccades between fixations (±20° yaw, ±12° pitch) and blinks"));
   eye_movements_->setObjectName("eye_movements");
   eye_movements_->setChecked(current.eye_movements);
   eye_movements_->setToolTip(
-      tr("The performer looks about from 1.5 s on; the pipeline measures the gaze from the images"));
+      tr("The performer looks about and blinks from 1.5 s on; the pipeline measures both from the images"));
   synth_form->addRow(tr("Eye movements"), eye_movements_);
   // What two USB webcams do (docs/method.md "Synthetic webcams"), each off at 0.
   auto spin = [](const char* name, double lo, double hi, double value, const QString& suffix, int decimals) {

@@ -1,6 +1,7 @@
 #include "pipeline/offline.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -233,6 +234,13 @@ Json ProcessSummary::ToJson() const {
     j["apex_frames"] = apex_frames;
     j["label_swaps"] = label_swaps;
     j["solved_marker_rmse_mm"] = solved_marker_rmse_mm;
+    if (blink_closure_rmse >= 0.0) {
+      j["blinks"] = {{"true", true_blinks},
+                     {"solved", solved_blinks},
+                     {"matched", matched_blinks},
+                     {"closure_rmse", blink_closure_rmse}};
+      if (blink_f1 >= 0.0) j["blinks"]["f1"] = blink_f1;
+    }
     if (gaze_error_deg_median >= 0.0) {
       j["gaze_error_deg"] = {{"median", gaze_error_deg_median},
                              {"p95", gaze_error_deg_p95},
@@ -372,6 +380,8 @@ struct Scores {
   int apex_frames = 0, apex_correct = 0;
   std::vector<double> gaze_errors_deg;  // solved frames of a face with eyes
   long gaze_measured = 0;
+  // Solved frames of a face with eyelids: frame, the true and the solved mean blink DOF.
+  std::vector<std::array<double, 3>> lids;
   long label_swaps = 0;
   std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> head_poses;  // solved, true
   // Still stretches (truth DOFs unchanged for ≥ 0.5 s after the neutral): the filtered
@@ -474,6 +484,18 @@ void ScoreSolved(const FrameRecord& r, long f, const Eigen::VectorXd& true_dofs,
     sc->gaze_errors_deg.push_back(std::acos(std::clamp(solved.dot(truth), -1.0, 1.0)) * 180.0 / std::numbers::pi);
     sc->gaze_measured += r.gaze.valid;
   }
+  if (face.HasLids()) {
+    double truth = 0.0, solved = 0.0;
+    int count = 0;
+    for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+      const int k = face.LidDof(e);
+      if (k < 0) continue;
+      truth += true_dofs[k];
+      solved += r.dofs[k];
+      ++count;
+    }
+    sc->lids.push_back({static_cast<double>(f), truth / count, solved / count});
+  }
   // The solved face's marker motion against the performer's true marker motion.
   const auto th = ctx.truth.head.find(f), th0 = ctx.truth.head.begin();
   if (th != ctx.truth.head.end()) {
@@ -488,10 +510,12 @@ void ScoreSolved(const FrameRecord& r, long f, const Eigen::VectorXd& true_dofs,
   ctx.pipeline.deformer().Deform(r.dofs, &sc->p_solved);
   sc->mesh_se += (sc->p_true - sc->p_solved).colwise().squaredNorm().sum();
   sc->mesh_n += sc->p_true.cols();
-  // Apex frames: the truth sits exactly on a preset other than neutral.
+  // Apex frames: the truth's muscles and jaw sit exactly on a preset other than neutral (the eyes
+  // look about and blink as they will: no preset holds them).
+  const Eigen::Index expression_dofs = face.JawDof() + 1;
   for (size_t p = 0; p < presets.names.size(); ++p) {
     if (presets.names[p] == "neutral") continue;
-    if ((true_dofs - presets.dofs[p]).cwiseAbs().maxCoeff() < 1e-9) {
+    if ((true_dofs.head(expression_dofs) - presets.dofs[p].head(expression_dofs)).cwiseAbs().maxCoeff() < 1e-9) {
       ++sc->apex_frames;
       sc->apex_correct += r.expression.nearest == static_cast<int>(p);
     }
@@ -537,6 +561,38 @@ std::size_t RunPass(FrameFeed& feed, Pipeline& pipeline, const ProcessOptions& o
 }
 
 // The summary's errors against the truth, from the scores.
+// Blinks against the truth (ProcessSummary::blink_f1): the first frame of each run of frames more
+// than half closed, in the truth and in the solve, matched greedily within one frame.
+void ScoreBlinks(const std::vector<std::array<double, 3>>& lids, ProcessSummary* s) {
+  if (lids.empty()) return;
+  std::vector<double> truth_onsets, solved_onsets;
+  bool truth_closed = false, solved_closed = false;
+  double se = 0.0;
+  for (const auto& [frame, truth, solved] : lids) {
+    if (truth > 0.5 && !truth_closed) truth_onsets.push_back(frame);
+    if (solved > 0.5 && !solved_closed) solved_onsets.push_back(frame);
+    truth_closed = truth > 0.5;
+    solved_closed = solved > 0.5;
+    se += (solved - truth) * (solved - truth);
+  }
+  s->blink_closure_rmse = std::sqrt(se / static_cast<double>(lids.size()));
+  s->true_blinks = static_cast<int>(truth_onsets.size());
+  s->solved_blinks = static_cast<int>(solved_onsets.size());
+  if (truth_onsets.empty()) return;  // nothing to score a detector by
+  std::vector<bool> used(solved_onsets.size(), false);
+  for (double t : truth_onsets) {
+    for (size_t k = 0; k < solved_onsets.size(); ++k) {
+      if (used[k] || std::abs(solved_onsets[k] - t) > 1.0) continue;
+      used[k] = true;
+      ++s->matched_blinks;
+      break;
+    }
+  }
+  const double precision = s->solved_blinks ? static_cast<double>(s->matched_blinks) / s->solved_blinks : 0.0;
+  const double recall = static_cast<double>(s->matched_blinks) / s->true_blinks;
+  s->blink_f1 = precision + recall > 0.0 ? 2.0 * precision * recall / (precision + recall) : 0.0;
+}
+
 void SummariseTruth(const Scores& sc, const ScoreContext& ctx, ProcessSummary* s) {
   s->findable_tracked_fraction =
       sc.findable_n ? static_cast<double>(sc.findable_found) / static_cast<double>(sc.findable_n) : -1.0;
@@ -559,6 +615,7 @@ void SummariseTruth(const Scores& sc, const ScoreContext& ctx, ProcessSummary* s
     s->gaze_error_deg_p95 = Quantile(sc.gaze_errors_deg, 0.95);
     s->gaze_measured_fraction = static_cast<double>(sc.gaze_measured) / static_cast<double>(sc.gaze_errors_deg.size());
   }
+  ScoreBlinks(sc.lids, s);
 }
 
 // The summary's figures from the scores of a pass that took `seconds` (its last still stretch

@@ -81,7 +81,13 @@ struct ProcessSummary {
   // frames, for a face with eyes: median, p95 and the fraction of frames whose pupils were
   // measured (docs/method.md "Gaze from the images"); −1 without eyes or truth.
   double gaze_error_deg_median = -1.0, gaze_error_deg_p95 = -1.0, gaze_measured_fraction = -1.0;
-  PinnedReport pinned;  // frames with a DOF on a bound other than its rest value
+  // Blinks, for a face with eyelids whose truth blinks: a blink is a run of solved frames whose
+  // lids (the mean of the blink DOFs) are more than half closed; a solved blink matches a true
+  // one whose first such frame is at most one frame from its own. F1 over the take; -1 without.
+  int true_blinks = 0, solved_blinks = 0, matched_blinks = 0;
+  double blink_f1 = -1.0;
+  double blink_closure_rmse = -1.0;  // the blink DOFs against the truth over the solved frames
+  PinnedReport pinned;               // frames with a DOF on a bound other than its rest value
   // The performer model: {"from": "fitted from the session" | FILE | "none", …} (as import's).
   Json performer;
   // Two videos: the offset used between them (ms) and, when estimated, how.

@@ -484,14 +484,22 @@ void Pipeline::TrackGaze(const StereoFrame& frame, size_t samples_before, bool n
   }
   if (neutral_.valid && r->outcome == FrameOutcome::kSolved) {
     r->gaze = eye_tracker_->Measure(frame, world_from_head);
+    // The gaze and lid DOFs are the eyes' alone (the IK leaves them free): set, within the face's
+    // range; the gaze held while no pupil shows (a blink).
+    std::vector<int> set;
     if (r->gaze.valid) {
-      // The gaze DOFs are the eyes' alone (the IK leaves them free): set, within the face's range.
       dofs_[face.GazeYawDof()] = r->gaze.yaw;
       dofs_[face.GazePitchDof()] = r->gaze.pitch;
-      dofs_ = face.ClampDofs(dofs_);
-      r->dofs[face.GazeYawDof()] = dofs_[face.GazeYawDof()];
-      r->dofs[face.GazePitchDof()] = dofs_[face.GazePitchDof()];
+      set = {face.GazeYawDof(), face.GazePitchDof()};
     }
+    for (int e = 0; e < static_cast<int>(r->gaze.eyes.size()) && e < static_cast<int>(face.rig.eyes.size()); ++e) {
+      const int lid = face.LidDof(e);
+      if (lid < 0 || !r->gaze.eyes[static_cast<size_t>(e)].closure_valid) continue;
+      dofs_[lid] = r->gaze.eyes[static_cast<size_t>(e)].closure;
+      set.push_back(lid);
+    }
+    dofs_ = face.ClampDofs(dofs_);
+    for (int k : set) r->dofs[k] = dofs_[k];
   }
   r->times.eyes_us = Us(t0, Clock::now());
   r->times.total_us += r->times.eyes_us;

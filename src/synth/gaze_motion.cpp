@@ -92,4 +92,65 @@ Eigen::Vector2d GazeMotion::YawPitchAt(double t_s) const {
   return deg * (std::numbers::pi / 180.0);
 }
 
+void BlinkMotionOptions::Check() const {
+  const auto finite_non_negative = [](const char* name, double v) {
+    if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(std::string("blinks: ") + name + " must be >= 0");
+  };
+  finite_non_negative("start_s", start_s);
+  finite_non_negative("close_s", close_s);
+  finite_non_negative("closed_s", closed_s);
+  finite_non_negative("open_s", open_s);
+  if (!(min_interval_s > 0.0) || !(min_interval_s <= max_interval_s) || !(max_interval_s <= 60.0)) {
+    throw InputError("blinks: the intervals must be 0 < min_interval_s <= max_interval_s <= 60 s");
+  }
+  if (!(BlinkS() > 0.0 && BlinkS() <= 2.0))
+    throw InputError("blinks: a blink (close_s + closed_s + open_s) must last (0, 2] s");
+}
+
+BlinkMotion::BlinkMotion(const BlinkMotionOptions& options, std::uint64_t seed) : options_(options) {
+  options_.Check();
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL ^ 0x5bd1e995ULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // The first blink after an open interval, the last one ending before the period does (so the
+  // repetition starts open, as the first period does).
+  for (double t = 0.0;;) {
+    t += options_.min_interval_s + (options_.max_interval_s - options_.min_interval_s) * unit(rng);
+    if (t + options_.BlinkS() >= kPeriodS) break;
+    onsets_.push_back(t);
+    t += options_.BlinkS();
+  }
+}
+
+double BlinkMotion::ClosureAt(double t_s) const {
+  if (!options_.enabled || !(t_s >= options_.start_s) || onsets_.empty()) return 0.0;
+  const double tau = std::fmod(t_s - options_.start_s, kPeriodS);
+  const auto it = std::upper_bound(onsets_.begin(), onsets_.end(), tau);
+  if (it == onsets_.begin()) return 0.0;
+  const double u = tau - *(it - 1);  // into the last blink that started
+  const auto smooth = [](double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+  };
+  const BlinkMotionOptions& o = options_;
+  if (u < o.close_s) return smooth(u / o.close_s);
+  if (u < o.close_s + o.closed_s) return 1.0;
+  if (u < o.BlinkS()) return 1.0 - smooth((u - o.close_s - o.closed_s) / o.open_s);
+  return 0.0;
+}
+
+std::vector<double> BlinkMotion::OnsetsIn(double t0_s, double t1_s) const {
+  std::vector<double> out;
+  if (!options_.enabled || onsets_.empty()) return out;
+  const double first_period = std::floor(std::max(0.0, t0_s - options_.start_s) / kPeriodS);
+  for (double p = first_period;; ++p) {
+    const double base = options_.start_s + p * kPeriodS;
+    if (base >= t1_s) break;
+    for (double onset : onsets_) {
+      const double t = base + onset;
+      if (t >= t0_s && t < t1_s) out.push_back(t);
+    }
+  }
+  return out;
+}
+
 }  // namespace facecap

@@ -60,4 +60,41 @@ class GazeMotion {
   std::vector<Eigen::Vector2d> targets_;  // degrees (yaw, pitch); one more than fixations_, the last (0, 0)
 };
 
+// Seeded blinks (both eyes together): the lids stay open for a time drawn uniformly from
+// [min_interval_s, max_interval_s], then close along a smoothstep over close_s, stay closed for
+// closed_s and open over open_s (a person blinks every 2–10 s; a blink lasts 0.2–0.4 s, its
+// opening slower than its closing). None before start_s (the neutral is captured open-eyed).
+// Drawn for 600 s from start_s and repeated, as the gaze.
+struct BlinkMotionOptions {
+  bool enabled = false;
+  double start_s = 1.5;
+  double min_interval_s = 1.5;  // open between two blinks
+  double max_interval_s = 5.0;
+  double close_s = 0.08;
+  double closed_s = 0.05;
+  double open_s = 0.18;
+
+  // Throws InputError naming the field: negative or non-finite values, intervals not
+  // 0 < min_interval_s <= max_interval_s <= 60 s, a blink (close + closed + open) of 0 or over 2 s.
+  void Check() const;
+  double BlinkS() const { return close_s + closed_s + open_s; }
+};
+
+class BlinkMotion {
+ public:
+  static constexpr double kPeriodS = 600.0;
+
+  BlinkMotion(const BlinkMotionOptions& options, std::uint64_t seed);
+
+  // How far the lids are closed at time t: 0 open … 1 closed (the face's blink DOFs). Zero when
+  // disabled or before start_s.
+  double ClosureAt(double t_s) const;
+  // The times (s) at which the blinks of [t0, t1) start closing, for scoring.
+  std::vector<double> OnsetsIn(double t0_s, double t1_s) const;
+
+ private:
+  BlinkMotionOptions options_;
+  std::vector<double> onsets_;  // from options_.start_s, within one period, increasing
+};
+
 }  // namespace facecap

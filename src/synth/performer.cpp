@@ -182,6 +182,7 @@ void SynthOptions::Check() const {
   rig.Check();
   head_motion.Check();
   gaze.Check();
+  blinks.Check();
   render.Check();
   webcam.Check();
   if (NeedsFreshNoise() && background_noise_frames > 0) {
@@ -236,6 +237,7 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
       rig_(MakeStereoRig((options.Check(), options.rig))),
       motion_(options.head_motion, options.seed),
       gaze_motion_(options.gaze, options.seed),
+      blink_motion_(options.blinks, options.seed),
       deformer_(face_) {
   face = face_;  // from here on the performer's own face (the given one without a variation)
   script_.Validate();
@@ -316,6 +318,12 @@ Eigen::VectorXd SyntheticPerformer::DofsAt(double t_s) const {
     const Eigen::Vector2d gaze = gaze_motion_.YawPitchAt(t_s);  // radians, as the gaze DOFs
     dofs[face_->GazeYawDof()] += gaze.x();
     dofs[face_->GazePitchDof()] += gaze.y();
+  }
+  if (options_.blinks.enabled) {
+    const double closure = blink_motion_.ClosureAt(t_s);
+    for (int e = 0; e < static_cast<int>(face_->rig.eyes.size()); ++e) {
+      if (face_->LidDof(e) >= 0) dofs[face_->LidDof(e)] += closure;
+    }
   }
   return face_->ClampDofs(dofs);
 }

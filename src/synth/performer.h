@@ -78,6 +78,8 @@ struct SynthOptions {
   HeadMotionOptions head_motion;
   // Eye movements (synth/gaze_motion.h) over the script's gaze; off by default.
   GazeMotionOptions gaze;
+  // Blinks (synth/gaze_motion.h) over the script's blink DOFs, for a face with eyelids; off by default.
+  BlinkMotionOptions blinks;
 
   double marker_diameter_mm = 8.0;
   Eigen::Vector3f marker_rgb = Eigen::Vector3f(30.f, 60.f, 200.f) / 255.f;
@@ -159,6 +161,7 @@ class SyntheticPerformer {
   const Script& script() const { return script_; }
   const SynthOptions& options() const { return options_; }
   const VirtualStereoRig& rig() const { return rig_; }
+  const BlinkMotion& blink_motion() const { return blink_motion_; }
   const std::vector<WallDisc>& distractors() const { return distractors_; }
 
   // Frames covering the performance: floor(duration · fps) + 1.
@@ -201,6 +204,7 @@ class SyntheticPerformer {
   VirtualStereoRig rig_;
   HeadMotion motion_;
   GazeMotion gaze_motion_;
+  BlinkMotion blink_motion_;
   FaceDeformer deformer_;
   Eigen::Vector3d face_centre_world_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d centre_in_head_ = Eigen::Vector3d::Zero();

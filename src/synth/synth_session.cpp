@@ -93,6 +93,13 @@ Json SynthJson(const SyntheticPerformer& p, const SynthSessionOptions& o, std::i
                  {"min_fixation_s", so.gaze.min_fixation_s},
                  {"max_fixation_s", so.gaze.max_fixation_s},
                  {"saccade_speed_deg_s", so.gaze.saccade_speed_deg_s}};
+  opt["blinks"] = {{"enabled", so.blinks.enabled},
+                   {"start_s", so.blinks.start_s},
+                   {"min_interval_s", so.blinks.min_interval_s},
+                   {"max_interval_s", so.blinks.max_interval_s},
+                   {"close_s", so.blinks.close_s},
+                   {"closed_s", so.blinks.closed_s},
+                   {"open_s", so.blinks.open_s}};
   opt["noise_sigma"] = so.noise_sigma;
   opt["blur_sigma_px"] = so.render.blur_sigma_px;
   opt["sticker_supersampling"] = so.render.sticker_supersampling;

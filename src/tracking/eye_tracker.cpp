@@ -183,6 +183,26 @@ bool FitDiscClearOfLids(const LumaPatch& p, double bright, double dark, double l
   return c.allFinite();
 }
 
+// The share of a dark disc's upper half (above its centre's row) that shows: the coverage
+// clamp((bright − Y) / (bright − dark), 0, 1) of the pixels within radius + 1, each by the part of
+// it above the centre, over half the disc's area. A closing upper lid hides this half first; a lower lid the other.
+double UpperHalfCoverage(const LumaPatch& p, double bright, double dark, double radius, const Eigen::Vector2d& c) {
+  const double reach = radius + 1.0;
+  double sum = 0.0;
+  const int x0 = std::max(p.x0, static_cast<int>(std::floor(c.x() - reach)));
+  const int x1 = std::min(p.x0 + p.w - 1, static_cast<int>(std::ceil(c.x() + reach)));
+  const int y0 = std::max(p.y0, static_cast<int>(std::floor(c.y() - reach)));
+  const int y1 = std::min(p.y0 + p.h - 1, static_cast<int>(std::floor(c.y())));
+  for (int y = y0; y <= y1; ++y) {
+    const double above = std::clamp(c.y() - y, 0.0, 1.0);  // the part of the row above the centre
+    for (int x = x0; x <= x1; ++x) {
+      if (std::hypot(x + 0.5 - c.x(), y + 0.5 - c.y()) > reach) continue;
+      sum += above * std::clamp((bright - p.at(x, y)) / (bright - dark), 0.0, 1.0);
+    }
+  }
+  return sum / (0.5 * 3.14159265358979323846 * radius * radius);
+}
+
 double Median(std::vector<float> v) {
   if (v.empty()) return 0.0;
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -256,6 +276,8 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
     const double lid_level = iris_level + std::max(options.min_pupil_contrast, 0.3 * (iris_level - pupil_level));
     if (!FitDiscClearOfLids(patch, iris_level, pupil_level, lid_level, pupil_radius_px, &centre)) {
       out.visible_fraction = 0.0;
+    } else {
+      out.upper_visible = UpperHalfCoverage(patch, iris_level, pupil_level, pupil_radius_px, centre);
     }
   } else if (iris_contrast >= options.min_dark_iris_contrast) {
     // A dark iris hides its pupil: the iris is placed by its own coverage against the ring.
@@ -264,6 +286,7 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
     const double dark = Median(LevelsBetween(patch, iris_centre, 0.0, iris_radius_px - 1.0));
     const double area = CoverageCentroid(patch, ring_level, dark, iris_radius_px, &centre);
     out.visible_fraction = area / (pi * iris_radius_px * iris_radius_px);
+    out.upper_visible = UpperHalfCoverage(patch, ring_level, dark, iris_radius_px, centre);
   }
   out.pixel = centre;
   out.found = out.visible_fraction >= options.min_visible_fraction && centre.allFinite() &&
@@ -281,10 +304,15 @@ EyeTracker::EyeTracker(const StereoRig& rig, std::vector<EyeGeometry> eyes, cons
   options_.Validate();
   neutral_sum_.assign(eyes_.size(), Eigen::Vector3d::Zero());
   neutral_count_.assign(eyes_.size(), 0);
+  neutral_pupil_sum_.assign(eyes_.size(), 0.0);
+  neutral_pupil_count_.assign(eyes_.size(), 0);
+  open_pupil_.assign(eyes_.size(), 1.0);
+  neutral_contrast_sum_.assign(eyes_.size(), 0.0);
+  open_contrast_.assign(eyes_.size(), 0.0);
 }
 
-EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, const EyeGeometry& eye,
-                                      const Eigen::Isometry3d& world_from_head) const {
+EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eigen::Isometry3d& world_from_head) const {
+  const EyeGeometry& eye = eyes_[static_cast<size_t>(e)];
   EyeMeasurement m;
   const Eigen::Vector3d centre = world_from_head * eye.centre_in_head;
   const Eigen::Vector3d forward = world_from_head.linear() * eye.ForwardInHead();
@@ -296,6 +324,8 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, const EyeGeometr
   const std::array<Eigen::Vector3d, 2> origins{Eigen::Vector3d::Zero(), -right_to_world * rig_.t};
   Eigen::Vector3d dir_sum = Eigen::Vector3d::Zero();
   int rays = 0;
+  double closure_sum = 0.0;
+  int closure_views = 0;
   for (int v = 0; v < 2; ++v) {
     const Eigen::Vector3d in_cam = v == 0 ? pupil0 : rig_.RightFromWorld(pupil0);
     if (!(in_cam.z() > 0.0)) continue;
@@ -303,6 +333,21 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, const EyeGeometr
     const Eigen::Vector2d expected = cams[v]->Project(in_cam);
     m.views[v] = FindPupil(*images[v], expected, options_.search_radius_mm * px_per_mm, eye.iris_radius_mm * px_per_mm,
                            eye.pupil_radius_mm * px_per_mm, options_);
+    // An iris stands out of its ring (sclera and lids) about as much as at the neutral: a dark
+    // disc standing out by less than 0.65 of that is a shut lid's crease or shading.
+    PupilObservation& seen = m.views[v];
+    if (seen.iris_contrast < kShutIrisContrast * open_contrast_[static_cast<size_t>(e)]) {
+      seen.found = false;
+      seen.visible_fraction = seen.upper_visible = 0.0;
+    }
+    // The lids: from a view that sees the eye from within 60° of its front, inside the image.
+    const double margin = (options_.search_radius_mm + 2.0 * eye.iris_radius_mm) * px_per_mm;
+    const bool inside = expected.x() > margin && expected.y() > margin && expected.x() < images[v]->width - margin &&
+                        expected.y() < images[v]->height - margin;
+    if (inside && (origins[v] - centre).normalized().dot(forward) > 0.5) {
+      closure_sum += 1.0 - std::clamp(seen.upper_visible / open_pupil_[static_cast<size_t>(e)], 0.0, 1.0);
+      ++closure_views;
+    }
     if (!m.views[v].found) continue;
     // The pupil's ray met with the eyeball (the near side); a ray that misses it, at its closest.
     const Eigen::Vector2d n = cams[v]->Normalise(m.views[v].pixel);
@@ -318,6 +363,10 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, const EyeGeometr
     dir_sum += (p - centre).normalized();
     ++rays;
   }
+  if (closure_views > 0) {
+    m.closure_valid = true;
+    m.closure = closure_sum / closure_views;
+  }
   if (rays == 0) return m;
   m.found = true;
   const Eigen::Vector3d dir_world = dir_sum.normalized();
@@ -332,8 +381,8 @@ GazeMeasurement EyeTracker::Measure(const StereoFrame& frame, const Eigen::Isome
   GazeMeasurement g;
   double yaw = 0.0, pitch = 0.0;
   int found = 0;
-  for (const EyeGeometry& eye : eyes_) {
-    g.eyes.push_back(MeasureEye(frame, eye, world_from_head));
+  for (int e = 0; e < static_cast<int>(eyes_.size()); ++e) {
+    g.eyes.push_back(MeasureEye(frame, e, world_from_head));
     if (g.eyes.back().found) {
       yaw += g.eyes.back().yaw;
       pitch += g.eyes.back().pitch;
@@ -353,6 +402,12 @@ void EyeTracker::AddNeutralFrame(const StereoFrame& frame, const Eigen::Isometry
   const Eigen::Isometry3d head_from_world = world_from_head.inverse();
   for (size_t e = 0; e < eyes_.size(); ++e) {
     const EyeMeasurement& m = g.eyes[e];
+    for (const PupilObservation& view : m.views) {
+      if (!view.found) continue;
+      neutral_pupil_sum_[e] += view.upper_visible;
+      neutral_contrast_sum_[e] += view.iris_contrast;
+      ++neutral_pupil_count_[e];
+    }
     if (!m.views[0].found || !m.views[1].found) continue;
     const TriangulatedPoint t = Triangulate(rig_, m.views[0].pixel, m.views[1].pixel);
     if (!t.valid) continue;
@@ -372,8 +427,15 @@ std::string EyeTracker::FinishNeutral(int min_frames) {
       msg << (msg.tellp() > 0 ? "; " : "") << "the " << eye.name << " eye's pupil was seen by both cameras in "
           << neutral_count_[e] << " neutral frames: its centre is the face model's";
     }
+    if (neutral_pupil_count_[e] >= min_frames && neutral_pupil_sum_[e] > 0.0) {
+      open_pupil_[e] = neutral_pupil_sum_[e] / neutral_pupil_count_[e];
+      open_contrast_[e] = neutral_contrast_sum_[e] / neutral_pupil_count_[e];
+    }
     neutral_sum_[e].setZero();
     neutral_count_[e] = 0;
+    neutral_pupil_sum_[e] = 0.0;
+    neutral_contrast_sum_[e] = 0.0;
+    neutral_pupil_count_[e] = 0;
   }
   return msg.str();
 }

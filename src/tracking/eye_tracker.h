@@ -12,6 +12,9 @@
 //    straight ahead): the pupil triangulated from both views, averaged, less the eyeball's radius
 //    along the face's forward direction at that eye. Each frame then intersects each view's pupil
 //    ray with the eyeball (both views averaged), so the stereo depth's noise does not enter.
+//  - The lids: the neutral also gives the open eye's pupil (its visible fraction, its iris's
+//    contrast); a view whose iris stands out far less is looking at a shut lid, and the closure
+//    is 1 − the visible share of the pupil's upper half relative to the open eye's.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,6 +50,9 @@ struct PupilObservation {
   double iris_contrast = 0.0;                       // grey levels, ring − iris
   double pupil_contrast = 0.0;                      // grey levels, iris − pupil (0: placed by the iris)
   double visible_fraction = 0.0;                    // of the pupil's (or iris's) expected area
+  // The same of its upper half alone (image rows above its centre), which a closing upper lid
+  // hides first and a lower lid, as the eye looks down, does not reach.
+  double upper_visible = 0.0;
 };
 
 // The pupil in one view near `expected_px` (all sizes in pixels at the eye's depth).
@@ -71,6 +77,11 @@ struct EyeMeasurement {
   bool found = false;                     // the pupil seen in at least one view
   Eigen::Vector3d pupil_in_world = Eigen::Vector3d::Zero();
   double yaw = 0.0, pitch = 0.0;  // radians, the face's gaze convention (yaw > 0 toward model +x)
+  // How far the lids are closed, 0 open (as at the neutral) … 1 closed: 1 − the visible share of
+  // the pupil's upper half relative to the neutral's, the mean over the views that see the eye
+  // (a pupil not found counts as covered).
+  double closure = 0.0;
+  bool closure_valid = false;  // some view saw where the eye is
 };
 
 struct GazeMeasurement {
@@ -85,6 +96,10 @@ Eigen::Vector2d GazeAnglesOf(const Eigen::Vector3d& direction_in_model);
 
 class EyeTracker {
  public:
+  // A view's iris must stand out of its ring by this share of the neutral's (open eyes: 0.8–1.2
+  // of it over the default head's takes; a shut lid's crease 0.3–0.6).
+  static constexpr double kShutIrisContrast = 0.65;
+
   EyeTracker(const StereoRig& rig, std::vector<EyeGeometry> eyes, const EyeTrackerOptions& options = {});
 
   const std::vector<EyeGeometry>& eyes() const { return eyes_; }
@@ -92,21 +107,27 @@ class EyeTracker {
   // Finds each eye's pupil in both views, with the head at `world_from_head`, and the gaze.
   GazeMeasurement Measure(const StereoFrame& frame, const Eigen::Isometry3d& world_from_head) const;
 
-  // Neutral calibration: frames of the neutral capture (gaze straight ahead), then Finish, which
-  // moves each eye's centre to the eyeball's radius behind its mean triangulated pupil. An eye
-  // whose pupil both views saw in fewer than `min_frames` keeps its centre; the message says so.
+  // Neutral calibration: frames of the neutral capture (gaze straight ahead, lids open), then
+  // Finish, which moves each eye's centre to the eyeball's radius behind its mean triangulated
+  // pupil, and takes the mean visible share of the pupil's upper half as the open eye's. An eye whose pupil both
+  // views saw in fewer than `min_frames` keeps its centre (and an open fraction of 1); the
+  // message says so.
   void AddNeutralFrame(const StereoFrame& frame, const Eigen::Isometry3d& world_from_head);
   std::string FinishNeutral(int min_frames = 2);
 
  private:
-  EyeMeasurement MeasureEye(const StereoFrame& frame, const EyeGeometry& eye,
-                            const Eigen::Isometry3d& world_from_head) const;
+  EyeMeasurement MeasureEye(const StereoFrame& frame, int eye, const Eigen::Isometry3d& world_from_head) const;
 
   StereoRig rig_;
   std::vector<EyeGeometry> eyes_;
   EyeTrackerOptions options_;
   std::vector<Eigen::Vector3d> neutral_sum_;  // per eye, triangulated pupils in the head frame
   std::vector<int> neutral_count_;
+  std::vector<double> neutral_pupil_sum_;  // per eye, the pupil's visible fraction over the views
+  std::vector<int> neutral_pupil_count_;
+  std::vector<double> open_pupil_;            // per eye, the pupil's visible fraction with the lids open
+  std::vector<double> neutral_contrast_sum_;  // per eye, the iris's contrast to its ring
+  std::vector<double> open_contrast_;         // per eye, at the neutral (0: no check)
 };
 
 }  // namespace facecap
