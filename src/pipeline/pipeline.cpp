@@ -425,7 +425,7 @@ FrameRecord Pipeline::Process(const StereoFrame& frame) {
 std::vector<EyeGeometry> Pipeline::EyesInHead(const Eigen::Matrix3Xd& head_mm, const std::vector<bool>& found) const {
   const FaceModel& face = face_->face;
   // Least squares head = A · model + b over the markers seen (a face's proportions differ from
-  // the performer's; an affine map takes them up, and any three of the 13 markers fix it).
+  // the performer's; an affine map takes them up, and any four markers not in one plane fix it).
   std::vector<int> use;
   for (size_t j = 0; j < face.rig.markers.size() && j < found.size(); ++j) {
     if (found[j] && head_mm.col(static_cast<Eigen::Index>(j)).allFinite()) use.push_back(static_cast<int>(j));
