@@ -15,6 +15,7 @@
 #include "synth/stereo_rig.h"
 #include "synth/synth_session.h"
 #include "test_faces.h"
+#include "test_sessions.h"
 
 namespace facecap {
 namespace {
@@ -109,12 +110,7 @@ ProcessSummary ProcessLookingAbout(const std::string& performance, std::int64_t 
   o.gaze.enabled = true;
   o.blinks.enabled = blinks;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, performance), o);
-  SynthSessionOptions so;
-  so.frames = frames;
-  so.face_spec = "default";
-  const auto tmp = TestTempDir();
-  WriteSynthSession(performer, so, tmp / "session");
-  return ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
+  return WriteAndProcess(performer, frames);
 }
 
 TEST(GazeFromImages, BlinksAreFoundWithinAFrameOfTheirOnset) {

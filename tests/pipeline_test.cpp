@@ -15,6 +15,7 @@
 #include "synth/stereo_rig.h"
 #include "synth/synth_session.h"
 #include "test_faces.h"
+#include "test_sessions.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -38,17 +39,6 @@ std::filesystem::path MakeSession(const std::filesystem::path& base, const std::
   const auto dir = base / name;
   WriteSynthSession(performer, so, dir);
   return dir;
-}
-
-// Writes `frames` of `performer` as a session of the default face in this test's folder and
-// processes it with the default options.
-ProcessSummary WriteAndProcess(SyntheticPerformer& performer, std::int64_t frames) {
-  SynthSessionOptions so;
-  so.frames = frames;
-  so.face_spec = "default";
-  const auto tmp = TestTempDir();
-  WriteSynthSession(performer, so, tmp / "session");
-  return ProcessSession(tmp / "session", tmp / "out", ProcessOptions{});
 }
 
 TEST(Pipeline, TracksSolvesAndWritesASyntheticPerformance) {

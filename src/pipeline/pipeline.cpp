@@ -467,7 +467,7 @@ void Pipeline::TrackGaze(const StereoFrame& frame, size_t samples_before, bool n
   const auto t0 = Clock::now();
   const bool sampled = neutral_samples_.size() == samples_before + 1;
   const bool finished = !neutral_before && neutral_.valid;
-  if ((sampled && samples_before == 0) || (finished && !eye_tracker_) || (neutral_.valid && !eye_tracker_)) {
+  if ((sampled && samples_before == 0) || (neutral_.valid && !eye_tracker_)) {
     // A capture starts (again), or a neutral came from a file: the eyes from the markers.
     const bool from_frame = sampled || finished;
     std::vector<bool> all(static_cast<size_t>(neutral_.in_head.cols()), true);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <utility>
 
@@ -200,7 +201,7 @@ double UpperHalfCoverage(const LumaPatch& p, double bright, double dark, double 
       sum += above * std::clamp((bright - p.at(x, y)) / (bright - dark), 0.0, 1.0);
     }
   }
-  return sum / (0.5 * 3.14159265358979323846 * radius * radius);
+  return sum / (0.5 * std::numbers::pi * radius * radius);
 }
 
 double Median(std::vector<float> v) {
@@ -258,7 +259,7 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
   // The iris level from the iris between the pupil and the limbus, the pupil's from the darkest
   // pixel inside; the band is taken again about the first centroid, where no pixel of it can
   // hold the pupil's or the sclera's edge.
-  const double pi = 3.14159265358979323846;
+  constexpr double pi = std::numbers::pi;
   Eigen::Vector2d centre = iris_centre;
   const double band_in = pupil_radius_px + 0.9, band_out = std::max(band_in + 0.5, iris_radius_px - 1.0);
   double iris_level = Median(LevelsBetween(patch, iris_centre, band_in, band_out));
