@@ -150,6 +150,17 @@ class FaceDeformerTest : public testing::TestWithParam<std::string> {
   std::unique_ptr<FaceDeformer> deformer_;
 };
 
+// Every vertex a lid (upper or lower) can move, with an even spread of the rest.
+std::vector<int> WithLidVertices(const FaceDeformer& deformer, std::vector<int> vertices) {
+  for (int e = 0; e < static_cast<int>(deformer.face().rig.eyes.size()); ++e) {
+    for (const auto part : {FaceDeformer::LidPart::kUpper, FaceDeformer::LidPart::kLower}) {
+      const std::vector<int>& lid = deformer.LidVertices(e, part);
+      vertices.insert(vertices.end(), lid.begin(), lid.end());
+    }
+  }
+  return vertices;
+}
+
 TEST_P(FaceDeformerTest, DeformEqualsNaive) {
   std::mt19937 rng(1);
   std::vector<Eigen::VectorXd> samples = {face().NeutralDofs(), BoundDofs(face(), true), BoundDofs(face(), false)};
@@ -221,13 +232,9 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
   const FaceModel& f = face();
   const std::vector<Dof> dof_list = f.Dofs();
   std::mt19937 rng(4);
-  int jaw_checked = 0, jaw_kinks = 0, muscle_checked = 0, lid_checked = 0;
+  int jaw_checked = 0, jaw_kinks = 0, muscle_checked = 0, lid_checked = 0, pitch_checked = 0;
   // An even spread of the face and every vertex a lid moves.
-  std::vector<int> vertices = SampleVertices(600);
-  for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
-    const std::vector<int>& lid = deformer().LidVertices(e);
-    vertices.insert(vertices.end(), lid.begin(), lid.end());
-  }
+  const std::vector<int> vertices = WithLidVertices(deformer(), SampleVertices(600));
   for (int sample = 0; sample < 3; ++sample) {
     const Eigen::VectorXd dofs = RandomDofs(f, rng, 0.1);
     for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
@@ -241,15 +248,16 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
       ASSERT_EQ(jac.cols(), f.DofCount());
       ASSERT_TRUE(jac.allFinite()) << "vertex " << v;
       const std::vector<int> vertex_dofs = deformer().VertexDofs(v);
-      const bool lidded =
-          std::any_of(vertex_dofs.begin(), vertex_dofs.end(), [&](int d) { return dof_list[d].type == DofType::kLid; });
+      const bool lidded = std::any_of(vertex_dofs.begin(), vertex_dofs.end(), [&](int d) {
+        return dof_list[d].type == DofType::kLid || dof_list[d].type == DofType::kGaze;
+      });
       const Eigen::Vector3d pt = deformer().JawRotated(v, theta);
       EXPECT_LE((pt - HandJawRotated(f, v, theta)).norm(), kTol);
       for (int d = 0; d < f.DofCount(); ++d) {
         const Eigen::Vector3d col = jac.col(d);
         const DofType type = dof_list[d].type;
-        if (type == DofType::kGaze) {
-          EXPECT_EQ(col, Eigen::Vector3d::Zero()) << "gaze moves the skin";
+        if (type == DofType::kGaze && d == f.GazeYawDof()) {
+          EXPECT_EQ(col, Eigen::Vector3d::Zero()) << "the gaze yaw moves the skin";
           continue;
         }
         if (col != Eigen::Vector3d::Zero()) {
@@ -275,10 +283,10 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
           }
           EXPECT_LE((col - central).norm(), kFdTol * scale)
               << "jaw column at vertex " << v << ": " << col.transpose() << " vs " << central.transpose();
-        } else if (type == DofType::kLid) {
-          // A blink turns the vertex about its lid's hinge: smooth, no zone edges.
+        } else if (type == DofType::kLid || type == DofType::kGaze) {
+          // A blink or the gaze pitch turns the vertex about its lids' hinges: smooth, no zone edges.
           EXPECT_LE((col - central).norm(), kFdTol * scale) << dof_list[d].name << " at vertex " << v;
-          if (col != Eigen::Vector3d::Zero()) ++lid_checked;
+          if (col != Eigen::Vector3d::Zero()) ++(type == DofType::kLid ? lid_checked : pitch_checked);
         } else {
           // Contractions enter linearly: the column is δ_m(p_θ) exactly (turned by a lid's
           // rotation where one moves the vertex, which the finite differences check).
@@ -295,6 +303,7 @@ TEST_P(FaceDeformerTest, JacobianMatchesFiniteDifferences) {
   EXPECT_GT(jaw_checked, 0);
   if (f.HasLids()) {
     EXPECT_GT(lid_checked, 0);
+    EXPECT_GT(pitch_checked, 0);
   }
   EXPECT_LE(jaw_kinks, kMaxKinkFraction * jaw_checked) << jaw_kinks << " of " << jaw_checked;
 }
@@ -436,15 +445,8 @@ TEST_P(FaceDeformerTest, EyeGazeDirections) {
   }
 }
 
-// Every vertex a lid can move, with an even spread of the rest.
-std::vector<int> WithLidVertices(const FaceDeformer& deformer, std::vector<int> vertices) {
-  for (int e = 0; e < static_cast<int>(deformer.face().rig.eyes.size()); ++e) {
-    const std::vector<int>& lid = deformer.LidVertices(e);
-    vertices.insert(vertices.end(), lid.begin(), lid.end());
-  }
-  return vertices;
-}
-
+// Open lids with the gaze level (the lids then at their rest angle) leave the face as without lids;
+// the gaze pitch's column alone tells them apart (the lids follow it).
 TEST_P(FaceDeformerTest, OpenLidsLeaveTheFaceExactlyAsWithoutLids) {
   const FaceModel& f = face();
   FaceModel bare = f;
@@ -458,6 +460,7 @@ TEST_P(FaceDeformerTest, OpenLidsLeaveTheFaceExactlyAsWithoutLids) {
     for (int e = 0; e < static_cast<int>(f.rig.eyes.size()); ++e) {
       if (f.LidDof(e) >= 0) dofs[f.LidDof(e)] = 0.0;
     }
+    if (f.HasGaze()) dofs[f.GazePitchDof()] = 0.0;
     const Eigen::VectorXd bare_dofs = dofs.head(bare.DofCount());
     deformer().Deform(dofs, &with);
     bare_deformer.Deform(bare_dofs, &without);
@@ -471,7 +474,8 @@ TEST_P(FaceDeformerTest, OpenLidsLeaveTheFaceExactlyAsWithoutLids) {
     for (int v : WithLidVertices(deformer(), SampleVertices(300))) {
       ASSERT_EQ(deformer().DeformVertex(dofs, v), bare_deformer.DeformVertex(bare_dofs, v)) << "vertex " << v;
       const Eigen::Matrix3Xd jac = deformer().VertexJacobian(dofs, v);
-      const Eigen::Matrix3Xd skin = jac.leftCols(bare.DofCount());
+      Eigen::Matrix3Xd skin = jac.leftCols(bare.DofCount());
+      if (f.HasGaze()) skin.col(f.GazePitchDof()).setZero();
       ASSERT_EQ(skin, bare_deformer.VertexJacobian(bare_dofs, v)) << "vertex " << v;
     }
   }
@@ -524,7 +528,8 @@ TEST_P(FaceDeformerTest, SubdividedFaceMovesTheOriginalVerticesAlike) {
 // A synthetic eye at the origin, radius 1 (mm), looking along +z: corners (∓1, 0, 1), so the
 // hinge axis is +x and t = (x + 1)/2; the margins at 1.2 from the centre, 53.13° (upper) and
 // 126.87° (lower) from +y toward +z in the y–z plane, so Δφ = +73.74° (about +x, upper → lower).
-// φ (positive toward the brow) is then 53.13° minus a vertex's angle from +y toward +z.
+// φ (positive toward the brow) is then 53.13° minus a vertex's angle from +y toward +z; the lower
+// lid's φ (positive toward the cheek) that angle minus 126.87°, its far edge 1 − S(φ; 12°, 35°).
 FaceModel LidFace() {
   auto at = [](double angle_deg, double r, double x = 0.0) {
     const double a = angle_deg * kPi / 180.0;
@@ -541,7 +546,8 @@ FaceModel LidFace() {
                                                at(kUpper, 1.2, 0.8),   // 7 t = 0.9: f_side = S(0.1; 0, 0.3) = 7/27
                                                at(kUpper, 1.2, 1.5),   // 8 t = 1.25: beyond the outer corner
                                                {0.0, 1.0, -0.1},       // 9 behind the eye centre's plane
-                                               at(kUpper + 10.0, 1.2)};  // 10 φ = −10°: below the margin's ramp
+                                               at(kUpper + 10.0, 1.2),  // 10 φ = −10°: below the margin's ramp
+                                               at(180.0 - kUpper + 23.5, 1.2)};  // 11 lower lid, 23.5° down: 1/2
   MuscleRig rig;
   EyeSpec eye;
   eye.name = "left";
@@ -600,6 +606,69 @@ TEST(Eyelid, WeightsAndClosingMatchHandValues) {
   EXPECT_LE((deformer.DeformVertex(dofs, 2) - face.neutral.col(3)).norm(), kTol);
   dofs[blink] = 0.5;
   EXPECT_LE((deformer.DeformVertex(dofs, 2) - Eigen::Vector3d(0, 0, 1.2)).norm(), kTol);
+}
+
+// The lids follow the eye's vertical turn: the upper by 0.9 of it, the lower by 0.3 (the shares of
+// EyeLidSpec); shut, the upper margin lies on the lower wherever the eye looks.
+TEST(Eyelid, TheLidsFollowTheGazePitchByTheirShares) {
+  const FaceModel face = LidFace();
+  const FaceDeformer deformer(&face);
+  const int blink = face.LidDof(0), pitch = face.GazePitchDof();
+  const double delta_phi = 2.0 * std::atan2(0.6, 0.8);
+  const std::vector<int> lower_vertices = {3, 11};
+  EXPECT_EQ(deformer.LidVertices(0, FaceDeformer::LidPart::kLower), lower_vertices);
+  ASSERT_EQ(deformer.LidWeights(0, FaceDeformer::LidPart::kLower).size(), 2u);
+  EXPECT_NEAR(deformer.LidWeights(0, FaceDeformer::LidPart::kLower)[0], 1.0, 1e-12);
+  EXPECT_NEAR(deformer.LidWeights(0, FaceDeformer::LidPart::kLower)[1], 0.5, 1e-12);
+  // The eye turns by −ψ about +x, which is the hinge axis here.
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
+  for (const auto& [b, psi] :
+       std::vector<std::pair<double, double>>{{0.0, -0.3}, {0.0, 0.2}, {0.5, -0.3}, {1.0, 0.25}}) {
+    SCOPED_TRACE(testing::Message() << "blink " << b << ", pitch " << psi);
+    Eigen::VectorXd dofs = face.NeutralDofs();
+    dofs[blink] = b;
+    dofs[pitch] = psi;
+    const double by_pitch_upper = -0.9 * (1.0 - b) - 0.3 * b, by_pitch_lower = -0.3;
+    const double upper = b * delta_phi + psi * by_pitch_upper, lower = psi * by_pitch_lower;
+    Eigen::Matrix3Xd p, naive;
+    deformer.Deform(dofs, &p);
+    DeformNaive(face, dofs, &naive);
+    EXPECT_LE(MaxColumnDiff(p, naive), kTol);
+    auto turned = [&](int v, double angle) {
+      return Eigen::Vector3d(Eigen::AngleAxisd(angle, x) * face.neutral.col(v));
+    };
+    EXPECT_LE((p.col(2) - turned(2, upper)).norm(), kTol);
+    EXPECT_LE((p.col(4) - turned(4, 0.5 * upper)).norm(), kTol);
+    EXPECT_LE((p.col(3) - turned(3, lower)).norm(), kTol);
+    EXPECT_LE((p.col(11) - turned(11, 0.5 * lower)).norm(), kTol);
+    for (int v : {0, 1, 8, 9, 10}) EXPECT_EQ(p.col(v), face.neutral.col(v)) << "vertex " << v;
+    if (b == 0.0) {
+      // Down (ψ < 0) lowers both margins, the upper the more: the fissure narrows.
+      EXPECT_EQ(p.col(2).y() < face.neutral.col(2).y(), psi < 0.0);
+      EXPECT_EQ(p.col(3).y() < face.neutral.col(3).y(), psi < 0.0);
+    }
+    if (b == 1.0) {
+      EXPECT_LE((p.col(2) - p.col(3)).norm(), kTol) << "shut, the margins meet";
+    }
+    // ∂p/∂ψ = w ∂β/∂ψ a × (p − c), ∂p/∂b = w (Δφ + ψ (f_shut − f_open)) a × (p − c).
+    EXPECT_LE((deformer.VertexJacobian(dofs, 2).col(pitch) - by_pitch_upper * x.cross(p.col(2))).norm(), kTol);
+    EXPECT_LE((deformer.VertexJacobian(dofs, 2).col(blink) - (delta_phi + psi * 0.6) * x.cross(p.col(2))).norm(), kTol);
+    EXPECT_LE((deformer.VertexJacobian(dofs, 3).col(pitch) - by_pitch_lower * x.cross(p.col(3))).norm(), kTol);
+    EXPECT_EQ(deformer.VertexJacobian(dofs, 3).col(blink), Eigen::Vector3d::Zero()) << "a blink leaves the lower lid";
+  }
+  // Shares of 0: the lids stay wherever the eye looks.
+  FaceModel still = face;
+  still.rig.eyes[0].lid.upper_follow = still.rig.eyes[0].lid.lower_follow = 0.0;
+  const FaceDeformer still_deformer(&still);
+  Eigen::VectorXd dofs = still.NeutralDofs();
+  dofs[pitch] = -0.3;
+  Eigen::Matrix3Xd p;
+  still_deformer.Deform(dofs, &p);
+  EXPECT_EQ(p, still.neutral);
+  EXPECT_EQ(still_deformer.VertexJacobian(dofs, 2).col(pitch), Eigen::Vector3d::Zero());
+  // Shares outside [0, 1.5] are refused by name.
+  still.rig.eyes[0].lid.upper_follow = 2.0;
+  EXPECT_THROW(still.Validate(), InputError);
 }
 
 TEST(Eyelid, DegenerateLidGeometryIsRefused) {
@@ -668,17 +737,50 @@ TEST_F(DefaultHeadLids, ABlinkClosesTheUpperMarginOntoTheLower) {
   }
 }
 
+// Looking down, the default head's upper lid keeps its place over the iris (it turns 0.9 of the
+// eye's turn about its hinge) and the lower lid comes down a third as far: no white shows above
+// the iris, as on a real face.
+TEST_F(DefaultHeadLids, LookingDownTheLidsComeDownWithTheEye) {
+  const FaceModel& f = face();
+  for (int e = 0; e < 2; ++e) {
+    SCOPED_TRACE(f.rig.eyes[e].name);
+    const EyeLidSpec& lid = f.rig.eyes[e].lid;
+    const Eigen::Vector3d c = f.rig.eyes[e].centre;
+    const Eigen::Vector3d a = (f.neutral.col(lid.outer) - f.neutral.col(lid.inner)).normalized();
+    Eigen::VectorXd dofs = f.NeutralDofs();
+    dofs[f.GazePitchDof()] = -0.2;
+    Eigen::Matrix3Xd p;
+    deformer().Deform(dofs, &p);
+    // The angle each margin turned about the hinge, against the eye's own turn about it.
+    auto turned = [&](int v) {
+      const Eigen::Vector3d d0 = f.neutral.col(v) - c, d1 = p.col(v) - c;
+      return std::atan2(a.dot(d0.cross(d1)), (d0 - a * a.dot(d0)).dot(d1 - a * a.dot(d1)));
+    };
+    const double eye_turn = 0.2 * a.x();  // −ψ about +x, seen about a
+    EXPECT_NEAR(turned(lid.upper), 0.9 * eye_turn, 1e-9);
+    EXPECT_NEAR(turned(lid.lower), 0.3 * eye_turn, 0.02 * std::abs(eye_turn));
+    EXPECT_LT(p.col(lid.upper).y(), f.neutral.col(lid.upper).y() - 1.5 / f.mm_per_unit) << "the upper lid came down";
+    // Shut while looking down: the margins still meet.
+    dofs[f.LidDof(e)] = 1.0;
+    deformer().Deform(dofs, &p);
+    EXPECT_LE((p.col(lid.upper) - p.col(lid.lower)).norm() * f.mm_per_unit, 1.5);
+  }
+}
+
 TEST_F(DefaultHeadLids, NoMarkerMovesWithALid) {
   const FaceModel& f = face();
   ASSERT_FALSE(f.rig.markers.empty());
   std::mt19937 rng(13);
   for (const MarkerSpec& m : f.rig.markers) {
     for (int e = 0; e < 2; ++e) {
-      const std::vector<int>& lid = deformer().LidVertices(e);
-      EXPECT_FALSE(std::binary_search(lid.begin(), lid.end(), m.vertex)) << m.name;
+      for (const auto part : {FaceDeformer::LidPart::kUpper, FaceDeformer::LidPart::kLower}) {
+        const std::vector<int>& lid = deformer().LidVertices(e, part);
+        EXPECT_FALSE(std::binary_search(lid.begin(), lid.end(), m.vertex)) << m.name;
+      }
     }
     const std::vector<int> dofs = deformer().VertexDofs(m.vertex);
     for (int e = 0; e < 2; ++e) EXPECT_EQ(std::count(dofs.begin(), dofs.end(), f.LidDof(e)), 0) << m.name;
+    EXPECT_EQ(std::count(dofs.begin(), dofs.end(), f.GazePitchDof()), 0) << m.name;
   }
   for (int sample = 0; sample < 3; ++sample) {
     Eigen::VectorXd open = RandomDofs(f, rng), shut = open;
@@ -686,6 +788,8 @@ TEST_F(DefaultHeadLids, NoMarkerMovesWithALid) {
       open[f.LidDof(e)] = 0.0;
       shut[f.LidDof(e)] = 1.0;
     }
+    open[f.GazePitchDof()] = 0.0;
+    shut[f.GazePitchDof()] = -0.2;  // looking down as well
     Eigen::Matrix3Xd p_open, p_shut;
     deformer().Deform(open, &p_open);
     deformer().Deform(shut, &p_shut);
@@ -695,6 +799,7 @@ TEST_F(DefaultHeadLids, NoMarkerMovesWithALid) {
       const Eigen::Matrix3Xd jac = deformer().VertexJacobian(shut, m.vertex);
       EXPECT_EQ(jac.col(f.LidDof(0)), Eigen::Vector3d::Zero()) << m.name;
       EXPECT_EQ(jac.col(f.LidDof(1)), Eigen::Vector3d::Zero()) << m.name;
+      EXPECT_EQ(jac.col(f.GazePitchDof()), Eigen::Vector3d::Zero()) << m.name;
     }
   }
 }

@@ -170,31 +170,38 @@ TEST_P(IkOnFace, BlinksAreNeverSolvedFromTheMarkers) {
   }
 }
 
-// Even a sticker that a lid moves leaves the blink to the images: the IK holds it and the
-// marker's model position follows it.
-TEST(IkLids, AStickerOnALidDoesNotMakeTheBlinkSolved) {
+// Even a sticker that a lid moves leaves the blink and the gaze (which the lid follows) to the
+// images: the IK holds them and the marker's model position follows them.
+TEST(IkLids, AStickerOnALidDoesNotMakeTheBlinkOrTheGazeSolved) {
   LoadedFace loaded = LoadFace("default");
   FaceModel& face = loaded.face;
   ASSERT_TRUE(face.HasLids());
-  const int blink = face.LidDof(0);
+  const int blink = face.LidDof(0), pitch = face.GazePitchDof();
   face.rig.markers.push_back({"lid_sticker", face.rig.eyes[0].lid.upper, MarkerRole::kExpression});
   const FaceDeformer deformer(&face);
   const IkSolver solver(&deformer, BindMarkers(deformer, face.rig.markers));
   const MarkerBinding& b = solver.bindings().back();
   const std::vector<int> moving = deformer.VertexDofs(b.vertex);
-  EXPECT_EQ(std::count(moving.begin(), moving.end(), blink), 1);
-  EXPECT_EQ(std::count(b.dofs.begin(), b.dofs.end(), blink), 0);
+  for (int k : {blink, pitch}) {
+    EXPECT_EQ(std::count(moving.begin(), moving.end(), k), 1);
+    EXPECT_EQ(std::count(b.dofs.begin(), b.dofs.end(), k), 0);
+  }
   Eigen::VectorXd truth = face.NeutralDofs();
   truth[blink] = 0.6;
+  truth[pitch] = -0.15;
   const Observability obs = solver.Analyse(truth);
-  EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), blink), obs.unobserved.end());
+  for (int k : {blink, pitch}) {
+    EXPECT_NE(std::find(obs.unobserved.begin(), obs.unobserved.end(), k), obs.unobserved.end());
+  }
   const Eigen::Matrix3Xd goals = solver.MarkerPositions(truth);
   for (const double held : {0.6, 0.0}) {
     Eigen::VectorXd previous = face.NeutralDofs();
     previous[blink] = held;
+    previous[pitch] = held == 0.6 ? -0.15 : 0.0;
     Eigen::VectorXd out;
     const IkSummary s = solver.Solve(goals, {}, previous, IkOptions{}, &out);
     EXPECT_EQ(out[blink], held);
+    EXPECT_EQ(out[pitch], previous[pitch]);
     if (held == 0.6) {
       EXPECT_LE(s.residual, kExactResidual) << s.BriefReport();
     }

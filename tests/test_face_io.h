@@ -92,6 +92,8 @@ inline void ExpectSameRig(const MuscleRig& a, const MuscleRig& b) {
     EXPECT_EQ(a.eyes[i].lid.lower, b.eyes[i].lid.lower);
     EXPECT_EQ(a.eyes[i].lid.inner, b.eyes[i].lid.inner);
     EXPECT_EQ(a.eyes[i].lid.outer, b.eyes[i].lid.outer);
+    EXPECT_EQ(a.eyes[i].lid.upper_follow, b.eyes[i].lid.upper_follow);
+    EXPECT_EQ(a.eyes[i].lid.lower_follow, b.eyes[i].lid.lower_follow);
   }
   ASSERT_EQ(a.markers.size(), b.markers.size());
   for (size_t i = 0; i < a.markers.size(); ++i) {

@@ -115,10 +115,12 @@ std::vector<MarkerBinding> BindMarkers(const FaceDeformer& deformer, const std::
     if (m.vertex < 0 || m.vertex >= deformer.face().VertexCount()) {
       throw InputError("marker '" + m.name + "': vertex " + std::to_string(m.vertex) + " is not on the face");
     }
-    // The blinks come from the images, as the gaze does: the IK never solves them, even for a
-    // sticker a lid moves (its motion is then part of the model's marker position).
+    // The blinks and the gaze come from the images: the IK never solves them, even for a sticker
+    // a lid moves (its motion is then part of the model's marker position).
     std::vector<int> dofs = deformer.VertexDofs(m.vertex);
-    std::erase_if(dofs, [&](int k) { return info[static_cast<size_t>(k)].type == DofType::kLid; });
+    std::erase_if(dofs, [&](int k) {
+      return info[static_cast<size_t>(k)].type == DofType::kLid || info[static_cast<size_t>(k)].type == DofType::kGaze;
+    });
     out.push_back({m.name, m.vertex, m.role, std::move(dofs)});
   }
   return out;
@@ -179,7 +181,7 @@ IkSolver::IkSolver(const FaceDeformer* deformer, std::vector<MarkerBinding> bind
   for (size_t i = 0; i < dofs.size(); ++i) {
     lower_[static_cast<Eigen::Index>(i)] = dofs[i].min;
     upper_[static_cast<Eigen::Index>(i)] = dofs[i].max;
-    from_images_[i] = dofs[i].type == DofType::kLid;
+    from_images_[i] = dofs[i].type == DofType::kLid || dofs[i].type == DofType::kGaze;
   }
   neutral_ = deformer_->face().NeutralDofs();
 }
@@ -479,8 +481,10 @@ Observability IkSolver::Analyse(const Eigen::VectorXd& dofs, double relative_tol
   Observability out;
   std::vector<int> observed;
   for (int k = 0; k < n; ++k) {
-    // A blink is never solved from the markers (BindMarkers), whatever a lid does to a sticker.
-    if (jac.col(k).norm() == 0.0 || info[static_cast<size_t>(k)].type == DofType::kLid) {
+    // A blink or the gaze is never solved from the markers (BindMarkers), whatever a lid does to a
+    // sticker.
+    const DofType type = info[static_cast<size_t>(k)].type;
+    if (jac.col(k).norm() == 0.0 || type == DofType::kLid || type == DofType::kGaze) {
       out.unobserved.push_back(k);
     } else {
       observed.push_back(k);

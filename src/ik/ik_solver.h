@@ -156,7 +156,7 @@ class IkSolver {
   const FaceDeformer* deformer_;
   std::vector<MarkerBinding> bindings_;
   Eigen::VectorXd lower_, upper_, neutral_;
-  std::vector<bool> from_images_;  // per DOF: a blink, which the IK never solves
+  std::vector<bool> from_images_;  // per DOF: a blink or the gaze, which the IK never solves
   Eigen::MatrixXd correction_;     // empty, or (3 · markers) × DOFs
 };
 

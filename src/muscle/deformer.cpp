@@ -11,11 +11,13 @@ constexpr int kJawSamples = 32;  // candidate search over the jaw range
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 // The lid weight's edges (method.md §3 "Eyelids"): along the corners (fractions of the corner
-// line), about the hinge from the upper margin (radians, positive toward the brow) and out from
-// the eye centre (mm beyond the eyeball's radius).
+// line), about the hinge from the lid's margin (radians, positive away from the fissure: toward
+// the brow for the upper lid, the cheek for the lower) and out from the eye centre (mm beyond the
+// eyeball's radius).
 constexpr double kLidSideRamp = 0.3;
-constexpr double kLidBelowZero = -6.0 * kDeg, kLidBelowFull = -2.0 * kDeg;
-constexpr double kLidAboveFull = 20.0 * kDeg, kLidAboveZero = 50.0 * kDeg;
+constexpr double kLidFissureZero = -6.0 * kDeg, kLidFissureFull = -2.0 * kDeg;
+constexpr double kUpperLidOuterFull = 20.0 * kDeg, kUpperLidOuterZero = 50.0 * kDeg;
+constexpr double kLowerLidOuterFull = 12.0 * kDeg, kLowerLidOuterZero = 35.0 * kDeg;
 constexpr double kLidDepthFullMm = 4.0, kLidDepthZeroMm = 10.0;
 
 Eigen::Vector3d Rotate(const Eigen::Vector3d& axis, double angle, const Eigen::Vector3d& v) {
@@ -70,13 +72,10 @@ void FaceDeformer::PrepareLids() {
   const FaceModel& face = *face_;
   const int n = face.VertexCount();
   const int eyes = static_cast<int>(face.rig.eyes.size());
-  lids_.assign(static_cast<size_t>(eyes), PreparedLid{});
+  lids_.assign(2 * static_cast<size_t>(eyes), PreparedLid{});
   for (int e = 0; e < eyes; ++e) {
     const EyeSpec& eye = face.rig.eyes[e];
     if (!eye.lid.valid()) continue;
-    PreparedLid& lid = lids_[e];
-    lid.dof = face.LidDof(e);
-    lid.centre = eye.centre;
     const Eigen::Vector3d& c = eye.centre;
     const Eigen::Vector3d inner = face.neutral.col(eye.lid.inner), outer = face.neutral.col(eye.lid.outer);
     const Eigen::Vector3d corners = outer - inner;
@@ -88,10 +87,23 @@ void FaceDeformer::PrepareLids() {
     if (!(u.norm() > 0.0 && l.norm() > 0.0)) continue;
     const double delta_phi = SignedAngle(u, l, a);
     if (delta_phi == 0.0 || !std::isfinite(delta_phi)) continue;
-    lid.axis = a;
-    lid.delta_phi = delta_phi;
-    // φ is measured from the upper margin, positive toward the brow (away from the lower margin).
-    const double toward_brow = delta_phi > 0.0 ? -1.0 : 1.0;
+    // The eye turns by −ψ about +x (GazeRotation); a lid following it by a share f turns about its
+    // own hinge by −f ψ (a·x), the part of that turn about a.
+    const double per_pitch = -a.x();
+    PreparedLid& upper = lids_[2 * static_cast<size_t>(e)];
+    PreparedLid& lower = lids_[2 * static_cast<size_t>(e) + 1];
+    for (PreparedLid* lid : {&upper, &lower}) {
+      lid->blink_dof = face.LidDof(e);
+      lid->pitch_dof = face.HasGaze() ? face.GazePitchDof() : -1;
+      lid->centre = c;
+      lid->axis = a;
+    }
+    upper.shut = delta_phi;
+    upper.follow_open = eye.lid.upper_follow * per_pitch;
+    upper.follow_shut = lower.follow_open = lower.follow_shut = eye.lid.lower_follow * per_pitch;
+    // φ from a margin, positive away from the other margin: toward the brow from the upper one,
+    // toward the cheek from the lower.
+    const double away_from_lower = delta_phi > 0.0 ? -1.0 : 1.0;
     const double t_inner = a.dot(inner - c), t_outer = a.dot(outer - c);
     const double r_full = eye.radius + kLidDepthFullMm / face.mm_per_unit;
     const double r_zero = eye.radius + kLidDepthZeroMm / face.mm_per_unit;
@@ -101,14 +113,20 @@ void FaceDeformer::PrepareLids() {
       const double t = (a.dot(d) - t_inner) / (t_outer - t_inner);
       const double side = Smoothstep(t, 0.0, kLidSideRamp) * Smoothstep(1.0 - t, 0.0, kLidSideRamp);
       if (side <= 0.0) continue;
-      const double phi = toward_brow * SignedAngle(u, across(d), a);
-      const double up =
-          Smoothstep(phi, kLidBelowZero, kLidBelowFull) * (1.0 - Smoothstep(phi, kLidAboveFull, kLidAboveZero));
       const double depth = 1.0 - Smoothstep(d.norm(), r_full, r_zero);
-      const double w = side * up * depth;
-      if (w > 0.0) {
-        lid.vertices.push_back(v);
-        lid.weights.push_back(w);
+      const double phi_upper = away_from_lower * SignedAngle(u, across(d), a);
+      const double phi_lower = -away_from_lower * SignedAngle(l, across(d), a);
+      const double w_upper = side * depth * Smoothstep(phi_upper, kLidFissureZero, kLidFissureFull) *
+                             (1.0 - Smoothstep(phi_upper, kUpperLidOuterFull, kUpperLidOuterZero));
+      const double w_lower = side * depth * Smoothstep(phi_lower, kLidFissureZero, kLidFissureFull) *
+                             (1.0 - Smoothstep(phi_lower, kLowerLidOuterFull, kLowerLidOuterZero));
+      if (w_upper > 0.0) {
+        upper.vertices.push_back(v);
+        upper.weights.push_back(w_upper);
+      }
+      if (w_lower > 0.0) {
+        lower.vertices.push_back(v);
+        lower.weights.push_back(w_lower);
       }
     }
   }
@@ -121,24 +139,26 @@ void FaceDeformer::PrepareLids() {
   vertex_lids_.assign(static_cast<size_t>(vertex_lid_start_[n]), 0);
   vertex_lid_weights_.assign(static_cast<size_t>(vertex_lid_start_[n]), 0.0);
   std::vector<int> next(vertex_lid_start_.begin(), vertex_lid_start_.end() - 1);
-  for (int e = 0; e < eyes; ++e) {
-    const PreparedLid& lid = lids_[e];
+  for (int k = 0; k < static_cast<int>(lids_.size()); ++k) {
+    const PreparedLid& lid = lids_[k];
     for (size_t i = 0; i < lid.vertices.size(); ++i) {
       const int slot = next[lid.vertices[i]]++;
-      vertex_lids_[slot] = e;
+      vertex_lids_[slot] = k;
       vertex_lid_weights_[slot] = lid.weights[i];
     }
   }
 }
 
-const std::vector<int>& FaceDeformer::LidVertices(int eye) const {
+const std::vector<int>& FaceDeformer::LidVertices(int eye, LidPart part) const {
   static const std::vector<int> kNone;
-  return eye >= 0 && eye < static_cast<int>(lids_.size()) ? lids_[eye].vertices : kNone;
+  const size_t k = 2 * static_cast<size_t>(eye) + (part == LidPart::kLower ? 1 : 0);
+  return eye >= 0 && k < lids_.size() ? lids_[k].vertices : kNone;
 }
 
-const std::vector<double>& FaceDeformer::LidWeights(int eye) const {
+const std::vector<double>& FaceDeformer::LidWeights(int eye, LidPart part) const {
   static const std::vector<double> kNone;
-  return eye >= 0 && eye < static_cast<int>(lids_.size()) ? lids_[eye].weights : kNone;
+  const size_t k = 2 * static_cast<size_t>(eye) + (part == LidPart::kLower ? 1 : 0);
+  return eye >= 0 && k < lids_.size() ? lids_[k].weights : kNone;
 }
 
 void FaceDeformer::RebuildMuscles(const std::vector<int>& muscles) {
@@ -222,15 +242,16 @@ void FaceDeformer::Deform(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* posi
       positions->col(v) += k * pm.Displacement(jaw_rotated_.col(v));
     }
   }
-  // The lids last, about their hinges; a lid at 0 is skipped, which leaves the face bit-identical.
+  // The lids last, about their hinges; a lid at angle 0 (open, gaze level) is skipped, which
+  // leaves the face bit-identical.
   for (const PreparedLid& lid : lids_) {
     if (lid.vertices.empty()) continue;
-    const double blink = dofs[lid.dof];
-    if (blink == 0.0) continue;
+    const double angle = lid.Angle(lid.Blink(dofs), lid.Pitch(dofs));
+    if (angle == 0.0) continue;
     for (size_t i = 0; i < lid.vertices.size(); ++i) {
       const int v = lid.vertices[i];
       const Eigen::Vector3d d = positions->col(v) - lid.centre;
-      positions->col(v) = lid.centre + Rotate(lid.axis, blink * lid.delta_phi * lid.weights[i], d);
+      positions->col(v) = lid.centre + Rotate(lid.axis, angle * lid.weights[i], d);
     }
   }
 }
@@ -247,10 +268,10 @@ Eigen::Vector3d FaceDeformer::DeformVertex(const Eigen::VectorXd& dofs_in, int v
   }
   for (int i = vertex_lid_start_[v]; i < vertex_lid_start_[v + 1]; ++i) {
     const PreparedLid& lid = lids_[vertex_lids_[i]];
-    const double blink = dofs[lid.dof];
-    if (blink == 0.0) continue;
+    const double angle = lid.Angle(lid.Blink(dofs), lid.Pitch(dofs));
+    if (angle == 0.0) continue;
     const Eigen::Vector3d d = p - lid.centre;
-    p = lid.centre + Rotate(lid.axis, blink * lid.delta_phi * vertex_lid_weights_[i], d);
+    p = lid.centre + Rotate(lid.axis, angle * vertex_lid_weights_[i], d);
   }
   return p;
 }
@@ -296,14 +317,15 @@ void FaceDeformer::EvaluateVertices(const Eigen::VectorXd& dofs, const std::vect
     if (jacobian && w > 0.0) {
       jacobian->block<3, 1>(3 * i, face.JawDof()) = chain * (w * jaw.axis.cross(pt - jaw.pivot));
     }
-    // The lids, in eye order: each rotates the position and every column before it, then adds its
-    // own column Δφ · w_l · a_l × (p − c).
-    for (int c = vertex_lid_start_[v]; c < vertex_lid_start_[v + 1]; ++c) {
+    // The lids, in lids_ order: each rotates the position and every column before it (a lid DOF
+    // that earlier lids share, once), then adds its own columns w_l ∂β · a_l × (p − c).
+    const int first_lid = vertex_lid_start_[v];
+    for (int c = first_lid; c < vertex_lid_start_[v + 1]; ++c) {
       const PreparedLid& lid = lids_[vertex_lids_[c]];
       const double lid_weight = vertex_lid_weights_[c];
-      const double blink = dofs[lid.dof];
-      if (blink != 0.0) {
-        const double angle = blink * lid.delta_phi * lid_weight;
+      const double blink = lid.Blink(dofs), pitch = lid.Pitch(dofs);
+      const double angle = lid.Angle(blink, pitch) * lid_weight;
+      if (angle != 0.0) {
         const Eigen::Vector3d d = p - lid.centre;
         p = lid.centre + Rotate(lid.axis, angle, d);
         if (jacobian) {
@@ -314,11 +336,25 @@ void FaceDeformer::EvaluateVertices(const Eigen::VectorXd& dofs, const std::vect
           };
           for (int m = vertex_muscle_start_[v]; m < vertex_muscle_start_[v + 1]; ++m) carry(vertex_muscles_[m]);
           if (w > 0.0) carry(face.JawDof());
-          for (int earlier = vertex_lid_start_[v]; earlier < c; ++earlier) carry(lids_[vertex_lids_[earlier]].dof);
+          // Each distinct DOF of the earlier lids (a handful at most: the check is quadratic).
+          auto met_before = [&](int dof, int upto, bool include_blink_of_upto) {
+            for (int k = first_lid; k < upto; ++k) {
+              const PreparedLid& e = lids_[vertex_lids_[k]];
+              if (e.blink_dof == dof || e.pitch_dof == dof) return true;
+            }
+            return include_blink_of_upto && lids_[vertex_lids_[upto]].blink_dof == dof;
+          };
+          for (int earlier = first_lid; earlier < c; ++earlier) {
+            const PreparedLid& e = lids_[vertex_lids_[earlier]];
+            if (e.blink_dof >= 0 && !met_before(e.blink_dof, earlier, false)) carry(e.blink_dof);
+            if (e.pitch_dof >= 0 && !met_before(e.pitch_dof, earlier, true)) carry(e.pitch_dof);
+          }
         }
       }
       if (jacobian) {
-        jacobian->block<3, 1>(3 * i, lid.dof) = (lid.delta_phi * lid_weight) * lid.axis.cross(p - lid.centre);
+        const Eigen::Vector3d turn = lid_weight * lid.axis.cross(p - lid.centre);
+        if (lid.blink_dof >= 0) jacobian->block<3, 1>(3 * i, lid.blink_dof) += lid.AngleByBlink(pitch) * turn;
+        if (lid.pitch_dof >= 0) jacobian->block<3, 1>(3 * i, lid.pitch_dof) += lid.AngleByPitch(blink) * turn;
       }
     }
     positions->col(i) = p;
@@ -329,7 +365,15 @@ std::vector<int> FaceDeformer::VertexDofs(int v) const {
   std::vector<int> out(vertex_muscles_.begin() + vertex_muscle_start_[v],
                        vertex_muscles_.begin() + vertex_muscle_start_[v + 1]);
   if (face_->jaw_weights[v] > 0.0) out.push_back(face_->JawDof());
-  for (int i = vertex_lid_start_[v]; i < vertex_lid_start_[v + 1]; ++i) out.push_back(lids_[vertex_lids_[i]].dof);
+  auto add = [&](int dof) {
+    if (dof >= 0 && std::find(out.begin(), out.end(), dof) == out.end()) out.push_back(dof);
+  };
+  for (int i = vertex_lid_start_[v]; i < vertex_lid_start_[v + 1]; ++i) {
+    const PreparedLid& lid = lids_[vertex_lids_[i]];
+    if (lid.shut != 0.0 || lid.follow_shut != lid.follow_open) add(lid.blink_dof);
+    if (lid.follow_open != 0.0 || lid.follow_shut != 0.0) add(lid.pitch_dof);
+  }
+  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -358,18 +402,19 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
   const double theta = dofs[face.JawDof()];
   const Jaw& jaw = face.rig.jaw;
   const int n = face.VertexCount();
-  // Each closing lid's hinge, worked out here from the neutral positions (its weights per vertex
-  // below, for every vertex).
+  // Each lid's hinge, worked out here from the neutral positions (its weights per vertex below,
+  // for every vertex): the upper lid closes onto the lower and follows the gaze pitch by its share,
+  // the lower lid follows by its own.
   struct Hinge {
-    Eigen::Vector3d c, a, u;
-    double delta_phi, blink, t_inner, t_outer, radius;
+    Eigen::Vector3d c, a, margin;
+    double away, angle, t_inner, t_outer, radius, outer_full, outer_zero;
   };
   std::vector<Hinge> hinges;
+  const double pitch = face.HasGaze() ? dofs[face.GazePitchDof()] : 0.0;
   for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
     const EyeSpec& eye = face.rig.eyes[e];
     if (!eye.lid.valid()) continue;
     const double blink = dofs[face.LidDof(e)];
-    if (blink == 0.0) continue;
     const Eigen::Vector3d c = eye.centre;
     const Eigen::Vector3d inner = face.neutral.col(eye.lid.inner), outer = face.neutral.col(eye.lid.outer);
     if ((outer - inner).norm() == 0.0) continue;
@@ -379,7 +424,14 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
     if (u.norm() == 0.0 || l.norm() == 0.0) continue;
     const double delta_phi = std::atan2(u.cross(l).dot(a), u.dot(l));
     if (delta_phi == 0.0 || !std::isfinite(delta_phi)) continue;
-    hinges.push_back({c, a, u, delta_phi, blink, (inner - c).dot(a), (outer - c).dot(a), eye.radius});
+    // The eye's turn −pitch about +x, as a turn about the hinge: −pitch a.x.
+    const double eye_turn = -pitch * a.x();
+    const double lower_turn = eye.lid.lower_follow * eye_turn;
+    const double upper_turn = (1.0 - blink) * eye.lid.upper_follow * eye_turn + blink * (delta_phi + lower_turn);
+    const double away = delta_phi > 0.0 ? -1.0 : 1.0;  // from the upper margin, toward the brow
+    const double t_inner = (inner - c).dot(a), t_outer = (outer - c).dot(a);
+    hinges.push_back({c, a, u, away, upper_turn, t_inner, t_outer, eye.radius, 20.0 * kDeg, 50.0 * kDeg});
+    hinges.push_back({c, a, l, -away, lower_turn, t_inner, t_outer, eye.radius, 12.0 * kDeg, 35.0 * kDeg});
   }
   auto step = [](double x, double e0, double e1) {
     const double s = std::min(1.0, std::max(0.0, (x - e0) / (e1 - e0)));
@@ -394,16 +446,16 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
       p += dofs[static_cast<Eigen::Index>(mi)] * UnitDisplacement(face.rig.muscles[mi], pt);
     }
     for (const Hinge& h : hinges) {
+      if (h.angle == 0.0) continue;
       const Eigen::Vector3d d = p0 - h.c;
       if (d.z() < 0.0) continue;
       const double t = (d.dot(h.a) - h.t_inner) / (h.t_outer - h.t_inner);
       const Eigen::Vector3d o = d - d.dot(h.a) * h.a;
-      double phi = std::atan2(h.u.cross(o).dot(h.a), h.u.dot(o));  // toward the lower margin when signed as Δφ
-      if (h.delta_phi > 0.0) phi = -phi;                           // now positive toward the brow
+      const double phi = h.away * std::atan2(h.margin.cross(o).dot(h.a), h.margin.dot(o));  // away from the fissure
       const double w = step(t, 0.0, 0.3) * step(1.0 - t, 0.0, 0.3) * step(phi, -6.0 * kDeg, -2.0 * kDeg) *
-                       (1.0 - step(phi, 20.0 * kDeg, 50.0 * kDeg)) *
+                       (1.0 - step(phi, h.outer_full, h.outer_zero)) *
                        (1.0 - step(d.norm(), h.radius + 4.0 / face.mm_per_unit, h.radius + 10.0 / face.mm_per_unit));
-      if (w > 0.0) p = h.c + Eigen::AngleAxisd(h.blink * h.delta_phi * w, h.a) * (p - h.c);
+      if (w > 0.0) p = h.c + Eigen::AngleAxisd(h.angle * w, h.a) * (p - h.c);
     }
     positions->col(v) = p;
   }

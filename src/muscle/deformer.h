@@ -6,12 +6,16 @@
 //   ∂p_mj/∂k_m = δ_m(p_θ)                                   (exact: linear in k)
 //   ∂p_mj/∂θ   = (I + Σ_m k_m ∂δ_m/∂p |p_θ) · w · a × (p_θ − r)   (exact; method.md gives its
 //                                                                first term, the paper's Eq. 15)
-// Eyelids last (method.md §3 "Eyelids"), per eye with a lid and blink b ∈ [0, 1]: a hinge on the
-// corner-to-corner direction a_l through the eye centre c, the vertex's lid weight w_l (from its
-// neutral position) and the angle Δφ that carries the upper margin onto the lower:
-//   p = c + Rot(a_l, b · Δφ · w_l)(p_mj − c)          (skipped when b = 0: bit-identical)
-//   ∂p/∂b = Δφ · w_l · a_l × (p − c),   every other column ∂p/∂x = Rot · ∂p_mj/∂x
-// Gaze moves only the eyeballs (EyeFromNeutral).
+// Eyelids last (method.md §3 "Eyelids"), per eye with a lid, blink b ∈ [0, 1] and gaze pitch ψ:
+// each lid (upper, lower) a hinge on the corner-to-corner direction a_l through the eye centre c,
+// the vertex's lid weight w_l (from its neutral position) and the lid's hinge angle
+//   β(b, ψ) = b · β_shut + ψ · (f_open + (f_shut − f_open) · b)
+// (upper lid: β_shut = Δφ, which carries the upper margin onto the lower, and the lids' shares of
+// the eye's vertical turn; lower lid: β_shut = 0, f_open = f_shut):
+//   p = c + Rot(a_l, w_l · β)(p_mj − c)               (skipped when β = 0: bit-identical)
+//   ∂p/∂b = w_l ∂β/∂b · a_l × (p − c),   ∂p/∂ψ = w_l ∂β/∂ψ · a_l × (p − c),
+//   every other column ∂p/∂x = Rot · ∂p_mj/∂x
+// The gaze yaw moves only the eyeballs (EyeFromNeutral).
 //
 // Each muscle precomputes the vertices it can ever reach (over the whole jaw range), and each lid
 // the vertices with w_l > 0, so a frame costs the size of the zones, not vertices × muscles.
@@ -44,8 +48,8 @@ class FaceDeformer {
   // One vertex, for the IK (same result as Deform's column v).
   Eigen::Vector3d DeformVertex(const Eigen::VectorXd& dofs, int v) const;
 
-  // Exact ∂p_v/∂dofs (3 × DofCount) at `dofs` (clamped). Gaze columns are zero for the skin, a
-  // blink's column is zero off its lid.
+  // Exact ∂p_v/∂dofs (3 × DofCount) at `dofs` (clamped). The gaze yaw's column is zero for the
+  // skin; a blink's and the gaze pitch's are zero off the lids.
   Eigen::Matrix3Xd VertexJacobian(const Eigen::VectorXd& dofs, int v) const;
 
   // The IK's hot path: positions (3 × n) of `vertices` and, when `jacobian` is given, their
@@ -59,27 +63,38 @@ class FaceDeformer {
 
   // Vertices muscle m can move at some jaw angle in range (sorted).
   const std::vector<int>& MuscleCandidates(int m) const { return candidates_[m]; }
-  // DOFs that can move vertex v: muscles whose candidate set holds it, the jaw if w > 0 and the
-  // blink of each lid whose weight at v is > 0 (in that order, ascending).
+  // DOFs that can move vertex v: muscles whose candidate set holds it, the jaw if w > 0, then the
+  // blink and the gaze pitch where a lid whose weight at v is > 0 turns with them (each once).
   std::vector<int> VertexDofs(int v) const;
 
-  // The vertices lid `eye` moves (w_l > 0, ascending) and their weights; empty for an eye without
-  // a lid.
-  const std::vector<int>& LidVertices(int eye) const;
-  const std::vector<double>& LidWeights(int eye) const;
+  // The vertices an eye's upper lid (which blinks) or lower lid moves (w_l > 0, ascending) and
+  // their weights; empty for an eye without a lid.
+  enum class LidPart { kUpper, kLower };
+  const std::vector<int>& LidVertices(int eye, LidPart part = LidPart::kUpper) const;
+  const std::vector<double>& LidWeights(int eye, LidPart part = LidPart::kUpper) const;
 
   // Rigid motion of eye `eye` for the gaze in `dofs`: yaw > 0 looks toward +x, pitch > 0 up.
   Eigen::Isometry3d EyeFromNeutral(const Eigen::VectorXd& dofs, int eye) const;
 
  private:
-  // An eye's lid hinge (method.md §3 "Eyelids"), from the neutral positions.
+  // One lid's hinge (method.md §3 "Eyelids"), from the neutral positions.
   struct PreparedLid {
-    int dof = -1;                                      // its blink DOF
+    int blink_dof = -1;                                // the eye's blink DOF
+    int pitch_dof = -1;                                // the gaze pitch it follows (−1: no gaze)
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // the eye centre c
     Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   // a_l, the corners' direction
-    double delta_phi = 0.0;                            // Δφ: upper margin → lower margin about a_l
+    double shut = 0.0;                                 // β_shut (rad): Δφ for the upper lid, 0 for the lower
+    double follow_open = 0.0;                          // f_open: hinge angle per radian of gaze pitch, eye open
+    double follow_shut = 0.0;                          // f_shut: the same, eye shut
     std::vector<int> vertices;                         // w_l > 0, ascending
     std::vector<double> weights;                       // w_l, alongside
+    double Angle(double blink, double pitch) const {
+      return blink * shut + pitch * (follow_open + (follow_shut - follow_open) * blink);
+    }
+    double AngleByBlink(double pitch) const { return shut + pitch * (follow_shut - follow_open); }
+    double AngleByPitch(double blink) const { return follow_open + (follow_shut - follow_open) * blink; }
+    double Blink(const Eigen::VectorXd& dofs) const { return blink_dof >= 0 ? dofs[blink_dof] : 0.0; }
+    double Pitch(const Eigen::VectorXd& dofs) const { return pitch_dof >= 0 ? dofs[pitch_dof] : 0.0; }
   };
 
   std::vector<int> ReachableVertices(int muscle) const;  // sorted
@@ -92,8 +107,8 @@ class FaceDeformer {
   std::vector<int> jaw_vertices_;         // vertices with jaw weight > 0
   std::vector<int> vertex_muscle_start_;  // CSR: muscles that can reach each vertex
   std::vector<int> vertex_muscles_;
-  std::vector<PreparedLid> lids_;      // one per eye (empty vertices: no lid)
-  std::vector<int> vertex_lid_start_;  // CSR: the lids that move each vertex, in eye order
+  std::vector<PreparedLid> lids_;      // 2e: eye e's upper lid, 2e + 1 its lower (empty: no lid)
+  std::vector<int> vertex_lid_start_;  // CSR: the lids that move each vertex, in lids_ order
   std::vector<int> vertex_lids_;       // index into lids_
   std::vector<double> vertex_lid_weights_;
   mutable Eigen::Matrix3Xd jaw_rotated_;  // workspace

@@ -167,6 +167,8 @@ void MergeRig(const Json& doc, const std::string& source, MuscleRig* rig) {
         e.lid.lower = GetInt(lid, "lower", lid_where);
         e.lid.inner = GetInt(lid, "inner", lid_where);
         e.lid.outer = GetInt(lid, "outer", lid_where);
+        e.lid.upper_follow = GetNumberOr(lid, "upper_follow", e.lid.upper_follow, lid_where);
+        e.lid.lower_follow = GetNumberOr(lid, "lower_follow", e.lid.lower_follow, lid_where);
       }
       rig->eyes.push_back(e);
     }
@@ -466,7 +468,12 @@ std::string FormatMuscleRig(const MuscleRig& rig) {
                 {"pupil_radius", e.pupil_radius},
                 {"iris_colour", FromVec3(e.iris_colour.cast<double>())}};
     if (e.lid.valid()) {
-      eye["lid"] = {{"upper", e.lid.upper}, {"lower", e.lid.lower}, {"inner", e.lid.inner}, {"outer", e.lid.outer}};
+      eye["lid"] = {{"upper", e.lid.upper},
+                    {"lower", e.lid.lower},
+                    {"inner", e.lid.inner},
+                    {"outer", e.lid.outer},
+                    {"upper_follow", e.lid.upper_follow},
+                    {"lower_follow", e.lid.lower_follow}};
     }
     doc["eyes"].push_back(eye);
   }

@@ -77,6 +77,13 @@ void MuscleRig::Validate(int vertex_count) const {
                          " is outside the mesh (" + std::to_string(vertex_count) + " vertices)");
       }
     }
+    for (const auto& [field, share] :
+         {std::pair{"upper_follow", lid.upper_follow}, {"lower_follow", lid.lower_follow}}) {
+      if (!(share >= 0.0 && share <= 1.5)) {
+        throw InputError("eye '" + e.name + "': lid." + field + " must be in [0, 1.5] (the share of the eye's " +
+                         "vertical turn the lid follows; 0: it stays)");
+      }
+    }
   }
   std::set<std::string> marker_names;
   for (const MarkerSpec& mk : markers) {

@@ -43,9 +43,12 @@ struct GazeLimits {
 
 // An eye's lids (method.md §3 "Eyelids"): the mesh vertices of the middle of the upper lid's
 // margin, the middle of the lower lid's margin and the inner and outer corners of the eye. An
-// eye with a valid lid gets a blink DOF; −1 everywhere is no lid.
+// eye with a valid lid gets a blink DOF; −1 everywhere is no lid. The lids follow the eye's
+// vertical turn by the shares `upper_follow` and `lower_follow` (a real upper lid keeps its place
+// over the iris as the eye looks up or down; the lower lid moves about a third as far).
 struct EyeLidSpec {
   int upper = -1, lower = -1, inner = -1, outer = -1;
+  double upper_follow = 0.9, lower_follow = 0.3;
   bool valid() const { return upper >= 0 && lower >= 0 && inner >= 0 && outer >= 0; }
 };
 
