@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "util/smoothstep.h"
+
 namespace facecap {
 namespace {
 
@@ -33,12 +35,6 @@ Eigen::Matrix3d RotationMatrix(const Eigen::Vector3d& axis, double angle) {
   Eigen::Matrix3d cross;
   cross << 0.0, -axis.z(), axis.y(), axis.z(), 0.0, -axis.x(), -axis.y(), axis.x(), 0.0;
   return c * Eigen::Matrix3d::Identity() + s * cross + (1.0 - c) * axis * axis.transpose();
-}
-
-// 0 at or below e0, 1 at or above e1, 3t² − 2t³ between.
-double Smoothstep(double x, double e0, double e1) {
-  const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
 }
 
 // The angle about unit `axis` from u to v (both taken orthogonal to the axis), in (−π, π].

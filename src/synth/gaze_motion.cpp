@@ -7,6 +7,7 @@
 #include <string>
 
 #include "util/error.h"
+#include "util/smoothstep.h"
 
 namespace facecap {
 namespace {
@@ -127,14 +128,10 @@ double BlinkMotion::ClosureAt(double t_s) const {
   const auto it = std::upper_bound(onsets_.begin(), onsets_.end(), tau);
   if (it == onsets_.begin()) return 0.0;
   const double u = tau - *(it - 1);  // into the last blink that started
-  const auto smooth = [](double x) {
-    x = std::clamp(x, 0.0, 1.0);
-    return x * x * (3.0 - 2.0 * x);
-  };
   const BlinkMotionOptions& o = options_;
-  if (u < o.close_s) return smooth(u / o.close_s);
+  if (u < o.close_s) return Smoothstep(u, 0.0, o.close_s);
   if (u < o.close_s + o.closed_s) return 1.0;
-  if (u < o.BlinkS()) return 1.0 - smooth((u - o.close_s - o.closed_s) / o.open_s);
+  if (u < o.BlinkS()) return 1.0 - Smoothstep(u - o.close_s - o.closed_s, 0.0, o.open_s);
   return 0.0;
 }
 
