@@ -192,6 +192,29 @@ TEST(GazeAnglesOf, InvertsTheFacesGazeRotation) {
   }
 }
 
+// A lid shut is shut for every camera: a view that lost the iris while another sees the pupil
+// missed it; only when every view lost it is the eye shut.
+TEST(CombineViewClosures, AViewThatLostTheIrisCountsOnlyWhenEveryViewLostIt) {
+  EXPECT_DOUBLE_EQ(CombineViewClosures({{0.1, false}, {0.3, false}}), 0.2);
+  EXPECT_DOUBLE_EQ(CombineViewClosures({{0.1, false}, {1.0, true}}), 0.1) << "one view missed the iris";
+  EXPECT_DOUBLE_EQ(CombineViewClosures({{0.8, false}, {1.0, true}}), 0.8) << "closing: the other view says how far";
+  EXPECT_DOUBLE_EQ(CombineViewClosures({{1.0, true}, {1.0, true}}), 1.0) << "shut";
+  EXPECT_DOUBLE_EQ(CombineViewClosures({{1.0, true}}), 1.0);
+  EXPECT_TRUE(std::isnan(CombineViewClosures({})));
+}
+
+// At 30 frames/s a lid that swings its range in 50 ms moves at most 2/3 of it per frame.
+TEST(LimitLidSwing, TheLidMovesNoFasterThanItsFastestSwing) {
+  const double dt = 1.0 / 30.0;
+  EXPECT_NEAR(LimitLidSwing(0.1, 1.0, dt, 0.05), 0.1 + 2.0 / 3.0, 1e-12) << "a one-frame jump is held back";
+  EXPECT_NEAR(LimitLidSwing(0.9, 0.0, dt, 0.05), 0.9 - 2.0 / 3.0, 1e-12) << "and so is the way back";
+  EXPECT_DOUBLE_EQ(LimitLidSwing(0.2, 0.6, dt, 0.05), 0.6) << "a real blink's 80 ms closing passes";
+  EXPECT_DOUBLE_EQ(LimitLidSwing(0.0, 1.0, 0.2, 0.05), 1.0) << "after a gap of frames the lid may have shut";
+  EXPECT_DOUBLE_EQ(LimitLidSwing(0.0, 1.0, dt, 0.0), 1.0) << "0: no limit";
+  EXPECT_DOUBLE_EQ(LimitLidSwing(0.0, 1.0, -dt, 0.05), 1.0) << "time going back (a seek): no limit";
+  EXPECT_DOUBLE_EQ(LimitLidSwing(0.0, 1.0, 0.0, 0.05), 1.0) << "the first frame";
+}
+
 TEST(EyeTrackerOptions, RefusesNonsense) {
   EyeTrackerOptions o;
   o.search_radius_mm = 0.0;
@@ -201,6 +224,9 @@ TEST(EyeTrackerOptions, RefusesNonsense) {
   EXPECT_THROW(o.Validate(), InputError);
   o = {};
   o.min_pupil_contrast = -1.0;
+  EXPECT_THROW(o.Validate(), InputError);
+  o = {};
+  o.min_lid_swing_s = -0.05;
   EXPECT_THROW(o.Validate(), InputError);
 }
 

@@ -474,6 +474,7 @@ void Pipeline::TrackGaze(const StereoFrame& frame, size_t samples_before, bool n
     const std::vector<EyeGeometry> eyes =
         from_frame ? EyesInHead(r->head_mm, r->Found()) : EyesInHead(neutral_.in_head, all);
     eye_tracker_ = eyes.empty() ? nullptr : std::make_unique<EyeTracker>(rig_, eyes, options_.eyes);
+    lid_time_s_ = -1.0;
   }
   if (!eye_tracker_) return;
   const Eigen::Isometry3d world_from_head = r->head_from_world.inverse();
@@ -485,18 +486,21 @@ void Pipeline::TrackGaze(const StereoFrame& frame, size_t samples_before, bool n
   if (neutral_.valid && r->outcome == FrameOutcome::kSolved) {
     r->gaze = eye_tracker_->Measure(frame, world_from_head);
     // The gaze and lid DOFs are the eyes' alone (the IK leaves them free): set, within the face's
-    // range; the gaze held while no pupil shows (a blink).
+    // range; the gaze held while no pupil shows (a blink), the lids no faster than a lid swings.
     std::vector<int> set;
     if (r->gaze.valid) {
       dofs_[face.GazeYawDof()] = r->gaze.yaw;
       dofs_[face.GazePitchDof()] = r->gaze.pitch;
       set = {face.GazeYawDof(), face.GazePitchDof()};
     }
+    const double lid_dt = lid_time_s_ >= 0.0 ? r->time_s - lid_time_s_ : 0.0;
     for (int e = 0; e < static_cast<int>(r->gaze.eyes.size()) && e < static_cast<int>(face.rig.eyes.size()); ++e) {
       const int lid = face.LidDof(e);
       if (lid < 0 || !r->gaze.eyes[static_cast<size_t>(e)].closure_valid) continue;
-      dofs_[lid] = r->gaze.eyes[static_cast<size_t>(e)].closure;
+      dofs_[lid] = LimitLidSwing(dofs_[lid], r->gaze.eyes[static_cast<size_t>(e)].closure, lid_dt,
+                                 options_.eyes.min_lid_swing_s);
       set.push_back(lid);
+      lid_time_s_ = r->time_s;
     }
     dofs_ = face.ClampDofs(dofs_);
     for (int k : set) r->dofs[k] = dofs_[k];

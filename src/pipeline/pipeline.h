@@ -173,6 +173,7 @@ class Pipeline {
   IkSolver ik_;
   std::unique_ptr<ExpressionEstimator> expression_;
   std::unique_ptr<EyeTracker> eye_tracker_;
+  double lid_time_s_ = -1.0;  // when the lid DOFs were last set from the images
   std::vector<int> anchors_;
   double base_muscle_prior_mm2_ = 0.0;  // options.ik's, restored when the performer is removed
   std::shared_ptr<const DofPrior> base_prior_;

@@ -237,6 +237,9 @@ void EyeTrackerOptions::Validate() const {
   if (!(min_visible_fraction >= 0.0 && min_visible_fraction <= 1.0)) {
     throw InputError("eye tracker: min_visible_fraction must be in [0, 1]");
   }
+  if (!(min_lid_swing_s >= 0.0) || !std::isfinite(min_lid_swing_s)) {
+    throw InputError("eye tracker: min_lid_swing_s must be ≥ 0 seconds (0: no limit)");
+  }
 }
 
 PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_px, double search_radius_px,
@@ -295,6 +298,24 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
   return out;
 }
 
+double CombineViewClosures(const std::vector<ViewClosure>& views) {
+  double sum = 0.0;
+  int showing = 0;
+  for (const ViewClosure& v : views) {
+    if (v.shut) continue;
+    sum += v.closure;
+    ++showing;
+  }
+  if (showing > 0) return sum / showing;
+  return views.empty() ? std::nan("") : 1.0;
+}
+
+double LimitLidSwing(double previous, double measured, double dt_s, double min_swing_s) {
+  if (!(dt_s > 0.0) || !(min_swing_s > 0.0) || !std::isfinite(previous)) return measured;
+  const double step = dt_s / min_swing_s;
+  return std::clamp(measured, previous - step, previous + step);
+}
+
 Eigen::Vector2d GazeAnglesOf(const Eigen::Vector3d& direction_in_model) {
   const Eigen::Vector3d d = direction_in_model.normalized();
   return {std::atan2(d.x(), d.z()), std::asin(std::clamp(d.y(), -1.0, 1.0))};
@@ -325,8 +346,7 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eig
   const std::array<Eigen::Vector3d, 2> origins{Eigen::Vector3d::Zero(), -right_to_world * rig_.t};
   Eigen::Vector3d dir_sum = Eigen::Vector3d::Zero();
   int rays = 0;
-  double closure_sum = 0.0;
-  int closure_views = 0;
+  std::vector<ViewClosure> lids;
   for (int v = 0; v < 2; ++v) {
     const Eigen::Vector3d in_cam = v == 0 ? pupil0 : rig_.RightFromWorld(pupil0);
     if (!(in_cam.z() > 0.0)) continue;
@@ -337,7 +357,8 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eig
     // An iris stands out of its ring (sclera and lids) about as much as at the neutral: a dark
     // disc standing out by less than 0.65 of that is a shut lid's crease or shading.
     PupilObservation& seen = m.views[v];
-    if (seen.iris_contrast < kShutIrisContrast * open_contrast_[static_cast<size_t>(e)]) {
+    const bool shut = seen.iris_contrast < kShutIrisContrast * open_contrast_[static_cast<size_t>(e)];
+    if (shut) {
       seen.found = false;
       seen.visible_fraction = seen.upper_visible = 0.0;
     }
@@ -346,8 +367,7 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eig
     const bool inside = expected.x() > margin && expected.y() > margin && expected.x() < images[v]->width - margin &&
                         expected.y() < images[v]->height - margin;
     if (inside && (origins[v] - centre).normalized().dot(forward) > 0.5) {
-      closure_sum += 1.0 - std::clamp(seen.upper_visible / open_pupil_[static_cast<size_t>(e)], 0.0, 1.0);
-      ++closure_views;
+      lids.push_back({1.0 - std::clamp(seen.upper_visible / open_pupil_[static_cast<size_t>(e)], 0.0, 1.0), shut});
     }
     if (!m.views[v].found) continue;
     // The pupil's ray met with the eyeball (the near side); a ray that misses it, at its closest.
@@ -364,9 +384,9 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eig
     dir_sum += (p - centre).normalized();
     ++rays;
   }
-  if (closure_views > 0) {
+  if (!lids.empty()) {
     m.closure_valid = true;
-    m.closure = closure_sum / closure_views;
+    m.closure = CombineViewClosures(lids);
   }
   if (rays == 0) return m;
   m.found = true;

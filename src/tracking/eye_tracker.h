@@ -41,6 +41,10 @@ struct EyeTrackerOptions {
   double min_dark_iris_contrast = 60.0;
   // A pupil showing less than this fraction of its area is taken as covered (a closing lid).
   double min_visible_fraction = 0.35;
+  // A lid swings from open to shut, or back, in no less than this (s; the fastest blinks close in
+  // about 50 ms): the blink DOF moves at most the frame's time over it per frame (LimitLidSwing),
+  // so that an iris the cameras miss for one frame does not blink the face. 0: no limit.
+  double min_lid_swing_s = 0.05;
   void Validate() const;  // throws InputError
 };
 
@@ -77,9 +81,8 @@ struct EyeMeasurement {
   bool found = false;                     // the pupil seen in at least one view
   Eigen::Vector3d pupil_in_world = Eigen::Vector3d::Zero();
   double yaw = 0.0, pitch = 0.0;  // radians, the face's gaze convention (yaw > 0 toward model +x)
-  // How far the lids are closed, 0 open (as at the neutral) … 1 closed: 1 − the visible share of
-  // the pupil's upper half relative to the neutral's, the mean over the views that see the eye
-  // (a pupil not found counts as covered).
+  // How far the lids are closed, 0 open (as at the neutral) … 1 closed: the views that see the eye
+  // combined by CombineViewClosures.
   double closure = 0.0;
   bool closure_valid = false;  // some view saw where the eye is
 };
@@ -89,6 +92,24 @@ struct GazeMeasurement {
   bool valid = false;             // some eye was found
   double yaw = 0.0, pitch = 0.0;  // radians, the mean over the eyes found
 };
+
+// One view's reading of an eye's lids: its closure (1 − the visible share of the pupil's upper half
+// relative to the neutral's) and whether the iris vanished from it (`shut`: it stood out of its
+// ring by less than EyeTracker::kShutIrisContrast of the neutral's).
+struct ViewClosure {
+  double closure = 0.0;
+  bool shut = false;
+};
+
+// An eye's closure from the views that see it: the mean over the views whose iris shows; 1 when
+// every view lost its iris. A lid shut is shut for every camera, so an iris that one view misses
+// while another sees it was missed (far to a side, foreshortened), not covered. NaN for no view.
+double CombineViewClosures(const std::vector<ViewClosure>& views);
+
+// The blink DOF after a frame: `measured` brought within `dt_s / min_swing_s` of `previous` (a lid
+// swings its whole range in no less than `min_swing_s`); `measured` itself when either time is not
+// positive.
+double LimitLidSwing(double previous, double measured, double dt_s, double min_swing_s);
 
 // The gaze angles of a direction given in the face model's axes: yaw about +y toward +x, then
 // pitch up (muscle/deformer.h GazeRotation's convention).
