@@ -26,6 +26,7 @@
 #include "rbf/rbf.h"
 #include "stream/live_link_face.h"
 #include "stream/osc_streamer.h"
+#include "synth/synth_session.h"
 #include "tracking/blob_detector.h"
 #include "tracking/calibration.h"
 #include "tracking/marker_calibration.h"
@@ -96,7 +97,9 @@ void DeclareProcessOptions(CLI::App* cmd, ProcessArgs* a) {
                   "A session folder (or session:DIR), or videos:LEFT,RIGHT | images:LEFT_DIR,RIGHT_DIR with --calib")
       ->required();
   cmd->add_option("--out", a->out, "Output folder")->required();
-  cmd->add_option("--face", a->face, kFaceHelp)->capture_default_str();
+  cmd->add_option("--face", a->face,
+                  std::string(kFaceHelp) + " (default: the face a synthetic session was rendered with, else default)")
+      ->capture_default_str();
   cmd->add_option("--calib", a->calib, "Calibration (default: the session's; needed for videos and images)");
   cmd->add_option("--template", a->templ, "Marker template (default: the face's markers)");
   cmd->add_option("--performer", a->performer,
@@ -239,6 +242,35 @@ void SetProcessFilterAndInputs(ProcessArgs& a, ProcessOptions* o) {
                 << (done == total ? "\n" : "") << std::flush;
     };
   }
+}
+
+// A synthetic session is solved with the face it was rendered with unless --face says otherwise:
+// its truth (the DOFs, the presets its apexes hold) is that face's.
+void ResolveProcessFace(bool face_given, ProcessArgs* a) {
+  std::filesystem::path dir;
+  if (std::filesystem::is_directory(a->dir)) {
+    dir = a->dir;
+  } else if (a->dir.rfind("session:", 0) == 0) {
+    dir = a->dir.substr(8);
+  }
+  if (dir.empty()) return;
+  const std::string made_with = SyntheticSessionFace(dir);
+  if (made_with.empty() || made_with == a->face) return;
+  if (face_given) {
+    std::cerr << "process: the session was rendered with the face '" << made_with << "' and is solved with '" << a->face
+              << "': its scores against the truth compare two faces\n";
+    return;
+  }
+  try {
+    (void)LoadFace(made_with);
+  } catch (const InputError& e) {
+    std::cerr << "process: the session was rendered with the face '" << made_with << "', which cannot be loaded here ("
+              << e.what() << "); solving with the default head (--face to choose)\n";
+    return;
+  }
+  std::cerr << "process: solving with the face the session was rendered with, '" << made_with
+            << "' (--face to choose another)\n";
+  a->face = made_with;
 }
 
 // Runs `process` and prints its notices, the streams' summaries and the summary.
@@ -680,7 +712,8 @@ void AddProcessCommand(CLI::App& app) {
       app.add_subcommand("process", "Track a recorded session, two videos or two image folders and solve their DOFs");
   auto a = std::make_shared<ProcessArgs>();
   DeclareProcessOptions(cmd, a.get());
-  cmd->callback([a]() {
+  cmd->callback([a, cmd]() {
+    ResolveProcessFace(cmd->count("--face") > 0, a.get());
     ProcessOptions o;
     SetProcessTracking(*a, &o);
     // The stream (off unless --osc) checks its destination and map before any work is done.

@@ -454,6 +454,30 @@ TEST(Cli, ProcessNamesADamagedTruthFile) {
   EXPECT_NE(r.err.find("no 'world_x' column"), std::string::npos) << r.err;
 }
 
+// A session rendered with GeoFace is solved with GeoFace unless --face says otherwise: its truth
+// (the DOFs, the presets its apexes hold) is GeoFace's, and solved with the default head it
+// scored no apex at all.
+TEST(Cli, ProcessSolvesASyntheticSessionWithTheFaceItWasRenderedWith) {
+  const fs::path dir = TestTempDir();
+  RunResult r = RunCli("synth --face geoface --performance happiness --frames 90 --out " + Quote((dir / "s").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("process " + Quote((dir / "s").string()) + " --out " + Quote((dir / "r").string()) + " --quiet --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("solving with the face the session was rendered with, 'geoface'"), std::string::npos) << r.err;
+  const std::string header = Slurp(dir / "r" / "dofs.csv").substr(0, 200);
+  EXPECT_NE(header.find("L_Zygomatic_Major"), std::string::npos) << header;
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out;
+  EXPECT_GT(j["apex_frames"].get<int>(), 0);
+  EXPECT_EQ(j["expression_accuracy"].get<double>(), 1.0);
+  // Asked for another face, process does as told and says what the scores then compare.
+  r = RunCli("process " + Quote((dir / "s").string()) + " --face default --out " + Quote((dir / "d").string()) +
+             " --quiet --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("compare two faces"), std::string::npos) << r.err;
+  EXPECT_NE(Slurp(dir / "d" / "dofs.csv").find("zygomatic_major_L"), std::string::npos);
+}
+
 // The rig from the stickers of a take with head motion, with a typed focal length and the
 // measured distance between the eye corners, against the rig that rendered it.
 // Through Motion-JPEG (4:2:0 chroma) the calibration reads each sticker as a pixel pair's

@@ -162,6 +162,13 @@ class CsvFile {
 
 }  // namespace
 
+std::string SyntheticSessionFace(const std::filesystem::path& dir) {
+  const std::filesystem::path path = dir / "synth.json";
+  if (!std::filesystem::is_regular_file(path)) return "";
+  const Json j = ParseJson(ReadTextFile(path), path.string());
+  return j.is_object() && j.contains("face") && j["face"].is_string() ? j["face"].get<std::string>() : "";
+}
+
 void WritePng(const Image& bgr, const std::filesystem::path& path) {
   if (bgr.format != PixelFormat::kBgr) throw InputError(path.string() + ": WritePng needs BGR");
   const cv::Mat mat(bgr.height, bgr.width, CV_8UC3, const_cast<std::uint8_t*>(bgr.data.data()),

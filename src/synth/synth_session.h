@@ -45,6 +45,11 @@ struct SynthSessionSummary {
 SynthSessionSummary WriteSynthSession(SyntheticPerformer& performer, const SynthSessionOptions& options,
                                       const std::filesystem::path& dir);
 
+// The face a synthetic session in `dir` was made with (synth.json's "face": a face spec as
+// LoadFace takes it, or the face's name); empty when `dir` holds no synth.json or it does not
+// say (InputError when it is not JSON).
+std::string SyntheticSessionFace(const std::filesystem::path& dir);
+
 // Writes an 8-bit BGR image as PNG through OpenCV (InputError on failure).
 void WritePng(const Image& bgr, const std::filesystem::path& path);
 
