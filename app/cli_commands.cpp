@@ -261,13 +261,7 @@ void ResolveProcessFace(bool face_given, ProcessArgs* a) {
               << "': its scores against the truth compare two faces\n";
     return;
   }
-  try {
-    (void)LoadFace(made_with);
-  } catch (const InputError& e) {
-    std::cerr << "process: the session was rendered with the face '" << made_with << "', which cannot be loaded here ("
-              << e.what() << "); solving with the default head (--face to choose)\n";
-    return;
-  }
+  // Loaded once, by the processing itself: a face that is not found here is named by its error.
   std::cerr << "process: solving with the face the session was rendered with, '" << made_with
             << "' (--face to choose another)\n";
   a->face = made_with;
