@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "test_faces.h"
 #include "tracking/colour_predicate.h"
 #include "tracking/marker_tracker.h"
+#include "util/error.h"
 
 namespace facecap {
 namespace {
@@ -166,6 +168,65 @@ TEST(MarkerTracker, StartsOverWhenEveryMarkerIsLostAndRefusesTooFewCandidates) {
   int tracked = 0;
   EXPECT_LT(WorstError(r, moved, &tracked), kLabelTolMm);
   EXPECT_EQ(tracked, scene.templ.size());
+}
+
+// The neutral reference of a head at the rig's origin pose: its head frame is the world's.
+NeutralReference NeutralAt(const Eigen::Matrix3Xd& markers) {
+  NeutralReference neutral;
+  neutral.valid = true;
+  neutral.in_head = markers;
+  neutral.spread_mm = Eigen::VectorXd::Constant(markers.cols(), 0.1);
+  neutral.frames = 30;
+  return neutral;
+}
+
+// A wide-open jaw takes the chin further from its neutral place than a label swap would put a
+// marker (the default head's chin sits 27 mm below the lower lip), and the lower lip of an open
+// jaw lies where the chin rests. A track that moves on continuously goes as far as the jaw
+// takes it; a marker missed for a frame is looked for where it was last seen, not at its
+// neutral place, where another sticker now is.
+TEST(MarkerTracker, AWideOpenJawKeepsTheChinAndTheLowerLipApart) {
+  const Scene scene;
+  MarkerTracker tracker(scene.rig, ColourPredicate::DefaultBlue(), scene.templ);
+  const int chin = scene.templ.Index("chin");
+  const int lip = scene.templ.Index("lower_lip");
+  ASSERT_GE(chin, 0);
+  ASSERT_GE(lip, 0);
+  const Eigen::Matrix3Xd neutral = scene.Markers(0.0, Eigen::Vector3d::Zero());
+  ASSERT_TRUE(tracker.Track(scene.Render(neutral, 0)).initialised);
+  tracker.SetNeutral(NeutralAt(neutral));
+  // The jaw opens over 30 frames (the chin 40 mm down, the lower lip 24 mm: 5 mm from the
+  // chin's neutral place), is held, and both stickers are missed for a frame while it is held.
+  const TrackerOptions defaults;
+  bool beyond_gate = false;
+  for (int f = 1; f <= 45; ++f) {
+    const double a = std::min(1.0, f / 30.0);
+    Eigen::Matrix3Xd x = neutral;
+    x.col(chin) += Eigen::Vector3d(0.0, 40.0 * a, 4.0 * a);
+    x.col(lip) += Eigen::Vector3d(0.0, 24.0 * a, 2.0 * a);
+    beyond_gate = beyond_gate || (x.col(chin) - neutral.col(chin)).norm() > defaults.max_neutral_deviation_mm;
+    const std::set<int> hidden = f == 36 ? std::set<int>{chin, lip} : std::set<int>{};
+    const TrackingResult r = tracker.Track(scene.Render(x, static_cast<std::uint64_t>(f), hidden));
+    SCOPED_TRACE(f);
+    ASSERT_TRUE(r.initialised) << r.status;
+    int tracked = 0;
+    EXPECT_LT(WorstError(r, x, &tracked), kLabelTolMm) << "no marker on another's sticker";
+    EXPECT_EQ(tracked, scene.templ.size() - static_cast<int>(hidden.size()));
+  }
+  EXPECT_TRUE(beyond_gate) << "the test must take the chin past the neutral gate";
+}
+
+TEST(MarkerTracker, RefusesGatesThatContradictEachOther) {
+  TrackerOptions o;
+  o.max_excursion_mm = o.max_neutral_deviation_mm - 1.0;
+  EXPECT_THROW(o.Validate(), InputError);
+  o = TrackerOptions{};
+  o.max_face_speed_mm_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(o.Validate(), InputError);
+  o = TrackerOptions{};
+  o.rescue_lost_frames = -1;
+  EXPECT_THROW(o.Validate(), InputError);
+  EXPECT_NO_THROW(TrackerOptions{}.Validate());
 }
 
 }  // namespace

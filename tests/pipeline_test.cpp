@@ -302,10 +302,12 @@ TEST(Pipeline, TheFindableTrackedFractionLeavesOutWhatTheHandHides) {
 
 TEST(Pipeline, TheTrackerFollowsTheOpenJawWhileSurpriseRaisesTheForeheadAnchor) {
   // Surprise raises the forehead anchor 7.8 mm (frontalis) and drops the chin 21 mm (jaw). The
-  // tracker's head model predicts lost markers and gates every marker against its neutral place;
-  // fitted to all four anchors it tilts with the forehead, and the chin then fell outside the
-  // gate and stayed lost (measured, seed 1: chin found 0.94 with 57 label swaps; seeds 2 and 3:
-  // 0.66 and 0.64). Leaving out the moved anchor keeps every marker (1.000 on the three seeds).
+  // tracker's head model predicts lost markers and gates every marker in the head frame; fitted
+  // to all four anchors it tilts with the forehead, and the chin, judged by its distance from
+  // its neutral place alone, fell outside the gate and stayed lost (measured, seed 1: chin found
+  // 0.94 with 57 label swaps; seeds 2 and 3: 0.66 and 0.64). Leaving out the moved anchor keeps
+  // every marker (1.000 on the three seeds), and so does following the chin from frame to frame
+  // (TrackerOptions::max_excursion_mm): either protection on its own holds the chin.
   const LoadedFace face = LoadFace("default");
   SynthOptions o;
   o.noise_sigma = 2.0;
@@ -329,12 +331,17 @@ TEST(Pipeline, TheTrackerFollowsTheOpenJawWhileSurpriseRaisesTheForeheadAnchor) 
   EXPECT_GE(chin_found(robust), 0.99);
   EXPECT_EQ(robust.label_swaps, 0);
   EXPECT_LT(robust.mesh_rmse_mm, 1.0);
-  // The same session with every anchor kept in the head model (and the head frame).
+  // The same session with every anchor kept in the head model (and the head frame), and then
+  // also with a marker judged by its neutral place alone.
   ProcessOptions plain;
   plain.pipeline.anchor_outlier_mm = 0.0;
   const ProcessSummary all_anchors = ProcessSession(tmp / "session", tmp / "plain", plain);
-  EXPECT_LT(chin_found(all_anchors), 0.9);
+  EXPECT_GE(chin_found(all_anchors), 0.99);
+  EXPECT_EQ(all_anchors.label_swaps, 0);
   EXPECT_GT(all_anchors.mesh_rmse_mm, robust.mesh_rmse_mm);
+  plain.pipeline.tracker.max_excursion_mm = plain.pipeline.tracker.max_neutral_deviation_mm;
+  const ProcessSummary neutral_gate = ProcessSession(tmp / "session", tmp / "neutral_gate", plain);
+  EXPECT_LT(chin_found(neutral_gate), 0.9);
 }
 
 TEST(Pipeline, AnchorsLostHoldTheDofsUntilThreeReturn) {

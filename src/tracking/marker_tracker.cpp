@@ -70,6 +70,13 @@ void TrackerOptions::Validate() const {
   if (!(max_epipolar_px > 0 && max_reprojection_px > 0 && max_neutral_deviation_mm > 0)) {
     throw InputError("tracker: thresholds must be > 0");
   }
+  if (!(max_excursion_mm >= max_neutral_deviation_mm && max_face_speed_mm_s >= 0.0 && continuity_slack_mm >= 0.0 &&
+        max_continuity_step_mm >= 0.0) ||
+      !std::isfinite(max_excursion_mm + max_face_speed_mm_s + continuity_slack_mm + max_continuity_step_mm)) {
+    throw InputError(
+        "tracker: max_excursion_mm must be >= max_neutral_deviation_mm, and max_face_speed_mm_s, "
+        "continuity_slack_mm and max_continuity_step_mm finite and >= 0");
+  }
   if (!(anchor_outlier_mm >= 0.0) || !std::isfinite(anchor_outlier_mm)) {
     throw InputError("tracker: anchor_outlier_mm must be >= 0 (0 keeps every anchor)");
   }
@@ -77,8 +84,8 @@ void TrackerOptions::Validate() const {
     throw InputError(
         "tracker: init_depth_cost_px_per_mm must be >= 0, init_face_ball_factor > 0 and init_label_iterations >= 1");
   }
-  if (rescue_rim_px < 0 || !(typical_area_rate > 0.0 && typical_area_rate <= 1.0)) {
-    throw InputError("tracker: rescue_rim_px must be >= 0 and typical_area_rate in (0, 1]");
+  if (rescue_rim_px < 0 || rescue_lost_frames < 0 || !(typical_area_rate > 0.0 && typical_area_rate <= 1.0)) {
+    throw InputError("tracker: rescue_rim_px and rescue_lost_frames must be >= 0 and typical_area_rate in (0, 1]");
   }
   if (!(init_min_depth_mm > 0 && init_max_depth_mm > init_min_depth_mm)) {
     throw InputError("tracker: initialisation depth range must be increasing and > 0");
@@ -106,6 +113,12 @@ MarkerTracker::MarkerTracker(const StereoRig& rig, const ColourPredicate& predic
   world_ = Eigen::Matrix3Xd::Zero(3, template_.size());
   reprojection_.assign(static_cast<size_t>(template_.size()), 0.0);
   typical_area_.assign(static_cast<size_t>(template_.size()), {0.0, 0.0});
+  ForgetLastSeen();
+}
+
+void MarkerTracker::ForgetLastSeen() {
+  last_in_head_ = Eigen::Matrix3Xd::Constant(3, template_.size(), std::numeric_limits<double>::quiet_NaN());
+  last_seen_ns_.assign(static_cast<size_t>(template_.size()), 0);
 }
 
 void MarkerTracker::Reset() {
@@ -115,6 +128,7 @@ void MarkerTracker::Reset() {
   excluded_anchor_ = -1;
   last_stamp_ns_[0] = last_stamp_ns_[1] = 0;
   typical_area_.assign(static_cast<size_t>(template_.size()), {0.0, 0.0});
+  ForgetLastSeen();
   for (TemplateMarker& m : template_.markers) {
     m.lost = true;
     m.lost_frames = 0;
@@ -127,6 +141,7 @@ void MarkerTracker::SetNeutral(const NeutralReference& neutral) {
     throw InputError("tracker: the neutral reference does not match the template's markers");
   }
   template_.neutral = neutral;
+  ForgetLastSeen();  // the head frame is the neutral's: the last places were in another one
 }
 
 TrackingResult MarkerTracker::Track(const StereoFrame& frame_in) {
@@ -329,6 +344,7 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
     world_.col(m) = t.point_in_world;
     reprojection_[m] = t.reprojection_px;
   }
+  ForgetLastSeen();  // new labels: nothing to go on from
   all_lost_frames_ = 0;
   return true;
 }
@@ -387,7 +403,13 @@ void MarkerTracker::PredictSearchRegions(StepState* step) const {
       if (!tm.lost) {
         predicted = tm.position[v] + tm.velocity[v];
       } else if (step->have_head) {
-        const Eigen::Vector3d x = step->world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
+        // Where it was last seen relative to the head (an expression held while a sticker was
+        // missed leaves it there, and its neutral place may now hold a neighbour: the lower lip
+        // of an open jaw lies where the chin rests), else its neutral place.
+        const bool seen = !std::isnan(last_in_head_(0, m));
+        const Eigen::Vector3d x =
+            step->world_from_head *
+            Eigen::Vector3d(seen ? last_in_head_.col(m) : Eigen::Vector3d(template_.neutral.in_head.col(m)));
         predicted = v == 0 ? rig_.ProjectLeft(x) : rig_.ProjectRight(x);
       } else {
         predicted = tm.position[v];
@@ -423,9 +445,14 @@ void MarkerTracker::RescueFaded(const Image& image, int v, std::vector<Blob>* bl
   // the predicate's hue (ColourPredicate::RelativeTo; a shadow only scales the skin's chroma).
   double hue = std::numeric_limits<double>::quiet_NaN();
   for (int m = 0; m < n; ++m) {
-    // Only a track that goes on (found in the previous frame), near where it was going: the
-    // rescue follows a sticker that faded, it does not search for a lost one.
-    if (assigned[m] >= 0 || template_.markers[m].lost) continue;
+    // Only a track that goes on, near where it was going: found in the previous frame, or lost
+    // for at most `rescue_lost_frames` and predicted where it was last seen relative to the head
+    // (a sticker in the shadow of a lip that rolled out fades for a frame or two). The rescue
+    // follows a sticker that faded, it does not search for one that is gone: lost for longer it
+    // is more likely hidden, and the rescue then finds the piece a hand leaves of it.
+    const TemplateMarker& tm = template_.markers[m];
+    if (assigned[m] >= 0) continue;
+    if (tm.lost && (tm.lost_frames > options_.rescue_lost_frames || std::isnan(last_in_head_(0, m)))) continue;
     if (std::isnan(hue)) hue = predicate_.MeanHue();
     if (std::isnan(hue)) break;
     const Eigen::Vector2d& predicted = step->predicted[m][v];
@@ -491,9 +518,10 @@ int MarkerTracker::AcceptMarkers(const StereoFrame& frame, const StepState& step
       t = Triangulate(rig_, l_at_left, r_at_left, true);
       ok = t.valid && t.reprojection_px <= options_.max_reprojection_px;
     }
+    Eigen::Vector3d in_head = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     if (ok && step.have_head) {
-      const Eigen::Vector3d expected = step.world_from_head * Eigen::Vector3d(template_.neutral.in_head.col(m));
-      ok = (t.point_in_world - expected).norm() <= options_.max_neutral_deviation_mm;
+      in_head = step.world_from_head.inverse() * t.point_in_world;
+      ok = ContinuousOrNearNeutral(m, in_head, frame.left.timestamp_ns);
     }
     if (ok) {
       for (int v = 0; v < 2; ++v) {
@@ -509,6 +537,8 @@ int MarkerTracker::AcceptMarkers(const StereoFrame& frame, const StepState& step
       }
       tm.lost = false;
       tm.lost_frames = 0;
+      last_in_head_.col(m) = in_head;  // NaN without a head model: no continuity to go on from
+      last_seen_ns_[m] = frame.left.timestamp_ns;
       world_.col(m) = t.point_in_world;
       reprojection_[m] = t.reprojection_px;
       ++found;
@@ -520,6 +550,16 @@ int MarkerTracker::AcceptMarkers(const StereoFrame& frame, const StepState& step
     }
   }
   return found;
+}
+
+bool MarkerTracker::ContinuousOrNearNeutral(int m, const Eigen::Vector3d& in_head, std::int64_t stamp_ns) const {
+  const double from_neutral = (in_head - template_.neutral.in_head.col(m)).norm();
+  if (from_neutral <= options_.max_neutral_deviation_mm) return true;
+  if (from_neutral > options_.max_excursion_mm || std::isnan(last_in_head_(0, m))) return false;
+  const double since_s = 1e-9 * static_cast<double>(std::max<std::int64_t>(0, stamp_ns - last_seen_ns_[m]));
+  const double step_mm =
+      std::min(options_.max_continuity_step_mm, options_.continuity_slack_mm + options_.max_face_speed_mm_s * since_s);
+  return (in_head - last_in_head_.col(m)).norm() <= step_mm;
 }
 
 void MarkerTracker::UpdateLossAndRecover(const StereoFrame& frame, int found, TrackingResult* result) {
@@ -549,6 +589,7 @@ void MarkerTracker::UpdateLossAndRecover(const StereoFrame& frame, int found, Tr
     if (fresh.Initialise(frame, &probe) && fresh.ConsistentWithNeutral()) {
       template_ = fresh.template_;
       world_ = fresh.world_;
+      ForgetLastSeen();  // new labels: nothing to go on from
       reprojection_ = fresh.reprojection_;
       poor_frames_ = 0;
       result->left_candidates = std::move(probe.left_candidates);

@@ -9,8 +9,9 @@
 // velocity); candidates are assigned one-to-one (minimum total distance); a marker needs both
 // views, the epipolar constraint and a small reprojection error. Once a neutral reference is
 // known, a rigid fit of the anchors (leaving out one an expression moved) gates every marker against its neutral
-// head-frame position (catching label swaps) and predicts where lost markers will reappear. Loss: a marker with no
-// acceptable candidate keeps its previous position and is flagged lost.
+// head-frame position (catching label swaps), lets a marker that moves on continuously from its last place go further
+// (the chin of an open jaw), and predicts a lost marker where it was last seen relative to the head. Loss: a marker
+// with no acceptable candidate keeps its previous position and is flagged lost.
 #pragma once
 
 #include <array>
@@ -31,7 +32,18 @@ struct TrackerOptions {
   double max_search_radius_px = 40.0;
   double max_epipolar_px = 3.0;
   double max_reprojection_px = 2.5;
-  double max_neutral_deviation_mm = 25.0;  // gate in the head frame (needs a neutral reference)
+  // Gates in the head frame (they need a neutral reference). A marker found again after a loss,
+  // or relabelled by a recovery, lies within `max_neutral_deviation_mm` of its neutral place. A
+  // marker that goes on from its last place may lie as far as `max_excursion_mm` from it (the
+  // chin of a wide-open jaw moves 30–45 mm) when it moved no faster than `max_face_speed_mm_s`
+  // (plus `continuity_slack_mm` of noise, at most `max_continuity_step_mm`: short of the 20–35 mm
+  // between neighbouring stickers, so a track cannot step onto a neighbour) since it was last seen there
+  // (docs/method.md §5.3).
+  double max_neutral_deviation_mm = 25.0;
+  double max_excursion_mm = 50.0;
+  double max_face_speed_mm_s = 300.0;
+  double continuity_slack_mm = 3.0;
+  double max_continuity_step_mm = 15.0;
   // The head model leaves out an anchor this far (mm) from where the others put it
   // (FitRigidRobust); 0 keeps every anchor. The pipeline sets it to its own head-frame value.
   double anchor_outlier_mm = 1.5;
@@ -77,6 +89,10 @@ struct TrackerOptions {
   double rescue_contrast = 12.0;
   double rescue_angle_deg = 30.0;
   int rescue_rim_px = 2;  // a rescued blob this close to another sticker's box is that sticker's rim
+  // A marker lost for at most this many frames is rescued too, around where it was last seen
+  // relative to the head (0: only a marker found in the previous frame). Longer, the rescue
+  // finds the visible piece of a sticker coming out from behind a hand (10 mm off in depth).
+  int rescue_lost_frames = 3;
   // The rate of the running mean of each marker's blob area (per frame found).
   double typical_area_rate = 0.1;
   void Validate() const;
@@ -125,6 +141,8 @@ class MarkerTracker {
   // The tracked markers sit where the neutral reference puts them, up to a rigid motion of the
   // anchors (true without a neutral).
   bool ConsistentWithNeutral() const;
+  // The head-frame gate of AcceptMarkers for marker m seen at `in_head` (options' comment).
+  bool ContinuousOrNearNeutral(int m, const Eigen::Vector3d& in_head, std::int64_t stamp_ns) const;
   void Fill(TrackingResult* result) const;
 
   StereoRig rig_;
@@ -139,6 +157,11 @@ class MarkerTracker {
   std::int64_t last_stamp_ns_[2] = {0, 0};  // the previous frame's left and right timestamps
   StereoFrame converted_;                   // BGR frames as YUYV (Track)
   std::vector<std::array<double, 2>> typical_area_;  // per marker and view, pixels (0: none yet)
+  // Where each marker was last accepted in the head frame and when (the left stamp); NaN when it
+  // was not accepted with a head model since the last (re)initialisation.
+  Eigen::Matrix3Xd last_in_head_;
+  std::vector<std::int64_t> last_seen_ns_;
+  void ForgetLastSeen();
   std::array<ChromaSampling, 2> sampling_{ChromaSampling::kHalfHorizontal, ChromaSampling::kHalfHorizontal};
   Eigen::Matrix3Xd world_;
   std::vector<double> reprojection_;
