@@ -179,12 +179,7 @@ void AddSynthCommand(CLI::App& app) {
     o.appearance.skin_tone = a->skin_tone;
     o.appearance_after = o.appearance;
     if (a->lighting_change >= 0.0) {
-      o.appearance_change_s = a->lighting_change;
-      o.appearance_ramp_s = 0.5;
-      o.appearance_after.lighting.diffuse = 0.45;
-      o.appearance_after.lighting.ambient = 0.3;
-      o.appearance_after.lighting.to_light = Eigen::Vector3d(0.5, -0.3, -1.0).normalized();
-      if (a->skin_tone_after > 0.0) o.appearance_after.skin_tone = a->skin_tone_after;
+      o.DimAndTurnTheLight(a->lighting_change, a->skin_tone_after > 0.0 ? a->skin_tone_after : a->skin_tone);
     }
     o.hand.enabled = a->hand;
     o.hand.start_s = a->hand_start;

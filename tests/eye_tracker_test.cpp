@@ -136,6 +136,47 @@ TEST(FindPupil, APupilUnderTheLidIsNotFound) {
   EXPECT_LT(p.visible_fraction, 0.35);
 }
 
+// The light scales what every surface sends back; the pupil sends back nothing.
+DrawnEye Lit(DrawnEye e, double light) {
+  e.skin *= light;
+  e.sclera *= light;
+  e.iris *= light;
+  e.pupil *= light;
+  return e;
+}
+
+TEST(FindPupil, TheIrisContrastAndThePupilsBlacknessStayAsTheLightDims) {
+  DrawnEye e;
+  e.centre = Eigen::Vector2d(32.3, 24.6);
+  e.noise = 1.0;
+  const PupilObservation bright = FindPupil(Draw(e), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+  const PupilObservation dim = FindPupil(Draw(Lit(e, 0.45)), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+  ASSERT_TRUE(bright.found);
+  ASSERT_TRUE(dim.found);
+  EXPECT_LT(dim.iris_contrast, 0.6 * bright.iris_contrast) << "the grey levels fall with the light";
+  EXPECT_NEAR(dim.iris_relative_contrast, bright.iris_relative_contrast, 0.1 * bright.iris_relative_contrast);
+  EXPECT_LE(bright.pupil_to_ring, EyeTracker::kBlackPupil);
+  EXPECT_LE(dim.pupil_to_ring, EyeTracker::kBlackPupil);
+  // A socket in shade: the skin and sclera about the iris darken, the iris less; the pupil is
+  // black still.
+  DrawnEye shaded = Lit(e, 0.6);
+  shaded.skin *= 0.6;
+  shaded.sclera *= 0.7;
+  const PupilObservation s = FindPupil(Draw(shaded), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+  ASSERT_TRUE(s.found);
+  EXPECT_LT(s.iris_relative_contrast, 0.65 * bright.iris_relative_contrast) << "the shade must bite";
+  EXPECT_LE(s.pupil_to_ring, EyeTracker::kBlackPupil);
+  // A shut lid with a crease across it, dim or bright, has no black pupil.
+  DrawnEye shut = e;
+  shut.lid_top = 0.2;
+  shut.lid_bottom = 0.9;
+  shut.pupil = shut.iris = shut.sclera = 95;  // the crease: a dark band where the lids meet
+  for (double light : {1.0, 0.45}) {
+    const PupilObservation p = FindPupil(Draw(Lit(shut, light)), {32.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+    EXPECT_GT(p.pupil_to_ring, EyeTracker::kBlackPupil) << light;
+  }
+}
+
 TEST(FindPupil, ADarkIrisIsPlacedByItsOwnDisc) {
   DrawnEye e;
   e.centre = Eigen::Vector2d(31.2, 23.7);

@@ -137,5 +137,24 @@ TEST(GazeFromImages, ProcessScoresTheGazeAgainstTheTruth) {
   EXPECT_DOUBLE_EQ(json["gaze_error_deg"]["median"].get<double>(), s.gaze_error_deg_median);
 }
 
+TEST(GazeFromImages, ALampTurnedDownAndAsideDoesNotShutTheEyes) {
+  // 6 s of happiness with the eyes looking about and no blink; from 2.5 s the light dims and
+  // turns to the other side (0.5 s), which shades one eye's socket, and the skin looks darker
+  // under it. The irises then stand out of their rings by half the neutral's contrast on the
+  // shaded side, but the pupils stay black: the eyes stay open (judged by the neutral's contrast
+  // alone, the shaded eye was shut from then on).
+  const LoadedFace face = LoadFace("default");
+  SynthOptions o;
+  o.noise_sigma = 2.0;
+  o.gaze.enabled = true;
+  o.DimAndTurnTheLight(2.5, 0.7);
+  SyntheticPerformer performer(&face.face, PerformanceByName(face, "happiness"), o);
+  const ProcessSummary s = WriteAndProcess(performer, 180);
+  EXPECT_EQ(s.true_blinks, 0);
+  EXPECT_EQ(s.solved_blinks, 0);
+  EXPECT_LT(s.blink_closure_rmse, 0.1);
+  EXPECT_GE(s.gaze_measured_fraction, 0.95);
+}
+
 }  // namespace
 }  // namespace facecap

@@ -261,13 +261,7 @@ TEST(Pipeline, BlueDistractorsAndALightingAndSkinChangeCauseNoLabelSwaps) {
   o.head_motion.enabled = true;
   o.blue_distractors = 12;
   o.seed = 5;
-  o.appearance_after = o.appearance;
-  o.appearance_change_s = 2.0;
-  o.appearance_ramp_s = 0.5;
-  o.appearance_after.lighting.diffuse = 0.45;
-  o.appearance_after.lighting.ambient = 0.3;
-  o.appearance_after.lighting.to_light = Eigen::Vector3d(0.5, -0.3, -1.0).normalized();
-  o.appearance_after.skin_tone = 0.7;
+  o.DimAndTurnTheLight(2.0, 0.7);
   SyntheticPerformer performer(&face.face, PerformanceByName(face, "surprise"), o);
   ASSERT_EQ(performer.distractors().size(), 12u);
   const ProcessSummary s = WriteAndProcess(performer, 150);

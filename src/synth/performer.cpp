@@ -178,6 +178,16 @@ bool SynthOptions::NeedsFreshNoise() const {
          webcam.defocus_px[1] > 0.0;
 }
 
+void SynthOptions::DimAndTurnTheLight(double at_s, double skin_tone_after) {
+  appearance_after = appearance;
+  appearance_change_s = at_s;
+  appearance_ramp_s = 0.5;
+  appearance_after.lighting.diffuse = 0.45;
+  appearance_after.lighting.ambient = 0.3;
+  appearance_after.lighting.to_light = Eigen::Vector3d(0.5, -0.3, -1.0).normalized();
+  appearance_after.skin_tone = skin_tone_after;
+}
+
 void SynthOptions::Check() const {
   rig.Check();
   head_motion.Check();

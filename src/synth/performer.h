@@ -118,6 +118,9 @@ struct SynthOptions {
   bool NeedsFreshNoise() const;
   // Throws InputError naming the option at fault.
   void Check() const;
+  // From `at_s` on (a 0.5 s ramp) the light dims and turns to the face's other side, shading one
+  // eye's socket, and the skin reads `skin_tone_after` times the face's (`--lighting-change`).
+  void DimAndTurnTheLight(double at_s, double skin_tone_after);
 };
 
 struct MarkerTruth {

@@ -16,6 +16,8 @@ namespace {
 // BGR is weighed as BT.601 luma; the level matters to no threshold here, only differences do.
 struct LumaPatch {
   int x0 = 0, y0 = 0, w = 0, h = 0;
+  // The luma of black: 16 in a camera's studio-range YUYV/UYVY, 0 in BGR and grey images.
+  float black = 0.f;
   std::vector<float> y;
   float at(int x, int yy) const { return y[static_cast<size_t>(yy - y0) * w + (x - x0)]; }
 };
@@ -30,6 +32,7 @@ void ReadLuma(const Image& image, int x0, int y0, int x1, int y1, LumaPatch* pat
   patch->w = std::max(0, x1 - x0);
   patch->h = std::max(0, y1 - y0);
   patch->y.resize(static_cast<size_t>(patch->w) * patch->h);
+  patch->black = image.format == PixelFormat::kYuyv || image.format == PixelFormat::kUyvy ? 16.f : 0.f;
   for (int yy = y0; yy < y1; ++yy) {
     const std::uint8_t* row = image.row(yy);
     float* out = patch->y.data() + static_cast<size_t>(yy - y0) * patch->w;
@@ -70,9 +73,10 @@ std::vector<Offset> DiscOffsets(double r_in, double r_out) {
   return out;
 }
 
-// The integer centre whose disc of the iris radius is darkest against its ring, and the contrast.
+// The integer centre whose disc of the iris radius is darkest against its ring, the contrast and
+// the ring's mean level there.
 bool FindIris(const LumaPatch& p, const Eigen::Vector2d& expected, double search_px, double iris_px, int* cx, int* cy,
-              double* contrast) {
+              double* contrast, double* ring_level) {
   const std::vector<Offset> disc = DiscOffsets(0.0, iris_px);
   const std::vector<Offset> ring = DiscOffsets(iris_px + 0.5, 1.6 * iris_px + 0.5);
   if (disc.empty() || ring.empty()) return false;
@@ -93,6 +97,7 @@ bool FindIris(const LumaPatch& p, const Eigen::Vector2d& expected, double search
         best = c;
         *cx = x;
         *cy = y;
+        *ring_level = sr / ring.size();
       }
     }
   }
@@ -253,9 +258,13 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
            static_cast<int>(std::ceil(expected_px.y() + reach)), &patch);
   if (patch.w == 0 || patch.h == 0) return out;
   int ix = 0, iy = 0;
-  double iris_contrast = 0.0;
-  if (!FindIris(patch, expected_px, search_radius_px, iris_radius_px, &ix, &iy, &iris_contrast)) return out;
+  double iris_contrast = 0.0, ring_level = 0.0;
+  if (!FindIris(patch, expected_px, search_radius_px, iris_radius_px, &ix, &iy, &iris_contrast, &ring_level)) {
+    return out;
+  }
   out.iris_contrast = iris_contrast;
+  const double lit_ring = ring_level - patch.black;  // what the light puts on the ring
+  out.iris_relative_contrast = lit_ring > 0.0 ? iris_contrast / lit_ring : 0.0;
   if (iris_contrast < options.min_iris_contrast) return out;
   const Eigen::Vector2d iris_centre(ix + 0.5, iy + 0.5);
 
@@ -268,6 +277,7 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
   double iris_level = Median(LevelsBetween(patch, iris_centre, band_in, band_out));
   std::vector<float> inner = LevelsBetween(patch, iris_centre, 0.0, pupil_radius_px + 1.0);
   const double pupil_level = inner.empty() ? iris_level : *std::min_element(inner.begin(), inner.end());
+  out.pupil_to_ring = lit_ring > 0.0 ? (pupil_level - patch.black) / lit_ring : 1.0;
   if (iris_level - pupil_level >= options.min_pupil_contrast) {
     CoverageCentroid(patch, iris_level, pupil_level, pupil_radius_px, &centre);
     iris_level = Median(LevelsBetween(patch, centre, band_in, band_out));
@@ -355,9 +365,13 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eig
     m.views[v] = FindPupil(*images[v], expected, options_.search_radius_mm * px_per_mm, eye.iris_radius_mm * px_per_mm,
                            eye.pupil_radius_mm * px_per_mm, options_);
     // An iris stands out of its ring (sclera and lids) about as much as at the neutral: a dark
-    // disc standing out by less than 0.65 of that is a shut lid's crease or shading.
+    // disc standing out by less than 0.65 of that is a shut lid's crease or shading. Both are
+    // taken relative to the ring's light, which a lamp turned down scales as it scales the
+    // contrast. A light that turns shades one eye's socket, the ring darkening toward the iris,
+    // while the pupil stays black: a pupil that is black against the ring shows an open eye.
     PupilObservation& seen = m.views[v];
-    const bool shut = seen.iris_contrast < kShutIrisContrast * open_contrast_[static_cast<size_t>(e)];
+    const bool shut = seen.iris_relative_contrast < kShutIrisContrast * open_contrast_[static_cast<size_t>(e)] &&
+                      !(seen.pupil_to_ring <= kBlackPupil);
     if (shut) {
       seen.found = false;
       seen.visible_fraction = seen.upper_visible = 0.0;
@@ -426,7 +440,7 @@ void EyeTracker::AddNeutralFrame(const StereoFrame& frame, const Eigen::Isometry
     for (const PupilObservation& view : m.views) {
       if (!view.found) continue;
       neutral_pupil_sum_[e] += view.upper_visible;
-      neutral_contrast_sum_[e] += view.iris_contrast;
+      neutral_contrast_sum_[e] += view.iris_relative_contrast;
       ++neutral_pupil_count_[e];
     }
     if (!m.views[0].found || !m.views[1].found) continue;

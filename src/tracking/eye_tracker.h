@@ -52,8 +52,12 @@ struct PupilObservation {
   bool found = false;
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // facecap's convention (centres at + 0.5)
   double iris_contrast = 0.0;                       // grey levels, ring − iris
-  double pupil_contrast = 0.0;                      // grey levels, iris − pupil (0: placed by the iris)
-  double visible_fraction = 0.0;                    // of the pupil's (or iris's) expected area
+  // The same over the ring's level above black, and the pupil's darkest level above black over
+  // the ring's (0: black; 1: no darker than the ring): both stay as the light dims.
+  double iris_relative_contrast = 0.0;
+  double pupil_to_ring = 1.0;
+  double pupil_contrast = 0.0;    // grey levels, iris − pupil (0: placed by the iris)
+  double visible_fraction = 0.0;  // of the pupil's (or iris's) expected area
   // The same of its upper half alone (image rows above its centre), which a closing upper lid
   // hides first and a lower lid, as the eye looks down, does not reach.
   double upper_visible = 0.0;
@@ -95,7 +99,8 @@ struct GazeMeasurement {
 
 // One view's reading of an eye's lids: its closure (1 − the visible share of the pupil's upper half
 // relative to the neutral's) and whether the iris vanished from it (`shut`: it stood out of its
-// ring by less than EyeTracker::kShutIrisContrast of the neutral's).
+// ring by less than EyeTracker::kShutIrisContrast of the neutral's, each relative to the ring's
+// light, and no black pupil showed).
 struct ViewClosure {
   double closure = 0.0;
   bool shut = false;
@@ -120,6 +125,10 @@ class EyeTracker {
   // A view's iris must stand out of its ring by this share of the neutral's (open eyes: 0.8–1.2
   // of it over the default head's takes; a shut lid's crease 0.3–0.6).
   static constexpr double kShutIrisContrast = 0.65;
+  // A pupil whose darkest level, above black, is at most this share of its ring's is black: the
+  // eye is open whatever its iris's contrast (open eyes 0.00–0.07 over the default head's takes,
+  // a dimmed and turned light included; a shut lid's darkest crease 0.23–0.66).
+  static constexpr double kBlackPupil = 0.15;
 
   EyeTracker(const StereoRig& rig, std::vector<EyeGeometry> eyes, const EyeTrackerOptions& options = {});
 
@@ -147,7 +156,7 @@ class EyeTracker {
   std::vector<double> neutral_pupil_sum_;  // per eye, the pupil's visible fraction over the views
   std::vector<int> neutral_pupil_count_;
   std::vector<double> open_pupil_;            // per eye, the pupil's visible fraction with the lids open
-  std::vector<double> neutral_contrast_sum_;  // per eye, the iris's contrast to its ring
+  std::vector<double> neutral_contrast_sum_;  // per eye, the iris's relative contrast to its ring
   std::vector<double> open_contrast_;         // per eye, at the neutral (0: no check)
 };
 
