@@ -55,7 +55,266 @@ struct FakeV4l2Ops::Device {
     }
     return nullptr;
   }
+
+  // An ioctl's answer as a driver gives it: 0, or the errno it fails with (ENOTTY: not one of
+  // the requests the V4L2 backend makes).
+  int Answer(unsigned long request, void* arg);
+  int QueryCapability(v4l2_capability* cap) const;
+  int EnumerateFormat(v4l2_fmtdesc* desc) const;
+  int EnumerateFrameSize(v4l2_frmsizeenum* fs) const;
+  int EnumerateFrameInterval(v4l2_frmivalenum* iv) const;
+  int SetFormat(const v4l2_format& wanted);  // S_FMT: a supported format and size chosen
+  void GetFormat(v4l2_format* fmt) const;
+  int SetRate(v4l2_streamparm* parm);
+  int SetControl(const v4l2_control& ctrl);
+  int RequestBuffers(v4l2_requestbuffers* req);
+  int QueryBuffer(v4l2_buffer* buf) const;
+  int QueueBuffer(const v4l2_buffer& buf);
+  int StreamOn();
+  void StreamOff();
+  int Dequeue(v4l2_buffer* buf);
+  // Buffer `index` filled with the frame of `sequence`; returns its bytes used.
+  std::uint32_t FillFrame(std::uint32_t index, std::uint32_t sequence);
 };
+
+int FakeV4l2Ops::Device::Answer(unsigned long request, void* arg) {
+  switch (request) {
+    case VIDIOC_QUERYCAP:
+      return QueryCapability(static_cast<v4l2_capability*>(arg));
+    case VIDIOC_ENUM_FMT:
+      return EnumerateFormat(static_cast<v4l2_fmtdesc*>(arg));
+    case VIDIOC_ENUM_FRAMESIZES:
+      return EnumerateFrameSize(static_cast<v4l2_frmsizeenum*>(arg));
+    case VIDIOC_ENUM_FRAMEINTERVALS:
+      return EnumerateFrameInterval(static_cast<v4l2_frmivalenum*>(arg));
+    case VIDIOC_G_FMT:
+    case VIDIOC_S_FMT: {
+      auto* fmt = static_cast<v4l2_format*>(arg);
+      if (fmt->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return EINVAL;
+      if (request == VIDIOC_S_FMT) {
+        if (const int err = SetFormat(*fmt)) return err;
+      }
+      GetFormat(fmt);
+      return 0;
+    }
+    case VIDIOC_S_PARM:
+      return SetRate(static_cast<v4l2_streamparm*>(arg));
+    case VIDIOC_S_CTRL:
+      return SetControl(*static_cast<const v4l2_control*>(arg));
+    case VIDIOC_REQBUFS:
+      return RequestBuffers(static_cast<v4l2_requestbuffers*>(arg));
+    case VIDIOC_QUERYBUF:
+      return QueryBuffer(static_cast<v4l2_buffer*>(arg));
+    case VIDIOC_QBUF:
+      return QueueBuffer(*static_cast<const v4l2_buffer*>(arg));
+    case VIDIOC_STREAMON:
+      return StreamOn();
+    case VIDIOC_STREAMOFF:
+      StreamOff();
+      return 0;
+    case VIDIOC_DQBUF:
+      return Dequeue(static_cast<v4l2_buffer*>(arg));
+    default:
+      return ENOTTY;
+  }
+}
+
+int FakeV4l2Ops::Device::QueryCapability(v4l2_capability* cap) const {
+  std::memset(cap, 0, sizeof *cap);
+  std::strncpy(reinterpret_cast<char*>(cap->driver), config.driver.c_str(), sizeof cap->driver - 1);
+  std::strncpy(reinterpret_cast<char*>(cap->card), config.card.c_str(), sizeof cap->card - 1);
+  std::strncpy(reinterpret_cast<char*>(cap->bus_info), config.bus.c_str(), sizeof cap->bus_info - 1);
+  cap->version = (6U << 16) | (1U << 8);
+  cap->device_caps = config.capture_capable ? (V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING)
+                                            : (V4L2_CAP_META_CAPTURE | V4L2_CAP_STREAMING);
+  cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
+  return 0;
+}
+
+int FakeV4l2Ops::Device::EnumerateFormat(v4l2_fmtdesc* desc) const {
+  if (desc->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || desc->index >= config.formats.size()) return EINVAL;
+  const auto& f = config.formats[desc->index];
+  desc->pixelformat = f.fourcc;
+  desc->flags = f.fourcc == V4L2_PIX_FMT_MJPEG ? V4L2_FMT_FLAG_COMPRESSED : 0;
+  std::memset(desc->description, 0, sizeof desc->description);
+  std::strncpy(reinterpret_cast<char*>(desc->description), f.description.c_str(), sizeof desc->description - 1);
+  return 0;
+}
+
+int FakeV4l2Ops::Device::EnumerateFrameSize(v4l2_frmsizeenum* fs) const {
+  const FakeV4l2Format* f = Format(fs->pixel_format);
+  if (!f || fs->index >= f->sizes.size()) return EINVAL;
+  fs->type = V4L2_FRMSIZE_TYPE_DISCRETE;
+  fs->discrete.width = static_cast<std::uint32_t>(f->sizes[fs->index].first);
+  fs->discrete.height = static_cast<std::uint32_t>(f->sizes[fs->index].second);
+  return 0;
+}
+
+int FakeV4l2Ops::Device::EnumerateFrameInterval(v4l2_frmivalenum* iv) const {
+  const FakeV4l2Format* f = Format(iv->pixel_format);
+  if (!f || iv->index >= f->fps.size()) return EINVAL;
+  const bool has_size = std::any_of(f->sizes.begin(), f->sizes.end(), [&](const auto& s) {
+    return s.first == static_cast<int>(iv->width) && s.second == static_cast<int>(iv->height);
+  });
+  if (!has_size) return EINVAL;
+  iv->type = V4L2_FRMIVAL_TYPE_DISCRETE;
+  iv->discrete.numerator = 1;
+  iv->discrete.denominator = static_cast<std::uint32_t>(f->fps[iv->index]);
+  return 0;
+}
+
+int FakeV4l2Ops::Device::SetFormat(const v4l2_format& wanted) {
+  if (!buffers.empty()) return EBUSY;
+  // Like real drivers: an unknown format or size is replaced by a supported one.
+  const FakeV4l2Format* f = Format(wanted.fmt.pix.pixelformat);
+  if (!f) f = &config.formats.front();
+  std::pair<int, int> size = f->sizes.front();
+  for (const auto& s : f->sizes) {
+    if (s.first == static_cast<int>(wanted.fmt.pix.width) && s.second == static_cast<int>(wanted.fmt.pix.height)) {
+      size = s;
+    }
+  }
+  state.fourcc = f->fourcc;
+  state.width = size.first;
+  state.height = size.second;
+  if (state.fps == 0) state.fps = f->fps.empty() ? 30 : f->fps.front();
+  const int bpp = f->fourcc == V4L2_PIX_FMT_GREY ? 1 : 2;
+  bytes_per_line = f->fourcc == V4L2_PIX_FMT_MJPEG ? 0 : static_cast<std::uint32_t>(size.first * bpp);
+  size_image = static_cast<std::uint32_t>(size.first * size.second * 2);
+  if (f->fourcc == V4L2_PIX_FMT_MJPEG) {
+    size_image = std::max<std::uint32_t>(size_image, static_cast<std::uint32_t>(config.mjpeg_frame.size()));
+  }
+  return 0;
+}
+
+void FakeV4l2Ops::Device::GetFormat(v4l2_format* fmt) const {
+  fmt->fmt.pix.pixelformat = state.fourcc;
+  fmt->fmt.pix.width = static_cast<std::uint32_t>(state.width);
+  fmt->fmt.pix.height = static_cast<std::uint32_t>(state.height);
+  fmt->fmt.pix.bytesperline = bytes_per_line;
+  fmt->fmt.pix.sizeimage = size_image;
+  fmt->fmt.pix.field = V4L2_FIELD_NONE;
+  fmt->fmt.pix.colorspace = V4L2_COLORSPACE_SRGB;
+}
+
+int FakeV4l2Ops::Device::SetRate(v4l2_streamparm* parm) {
+  if (!config.rate_settable) return ENOTTY;
+  if (parm->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return EINVAL;
+  const FakeV4l2Format* f = Format(state.fourcc);
+  auto& tpf = parm->parm.capture.timeperframe;
+  const double want = tpf.numerator ? static_cast<double>(tpf.denominator) / tpf.numerator : 30.0;
+  int best = f && !f->fps.empty() ? f->fps.front() : 30;
+  if (f) {
+    for (int r : f->fps) {
+      if (std::abs(r - want) < std::abs(best - want)) best = r;
+    }
+  }
+  state.fps = best;
+  parm->parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
+  tpf.numerator = 1;
+  tpf.denominator = static_cast<std::uint32_t>(best);
+  return 0;
+}
+
+int FakeV4l2Ops::Device::SetControl(const v4l2_control& ctrl) {
+  if (config.unsupported_controls.count(ctrl.id)) return EINVAL;
+  state.controls[ctrl.id] = ctrl.value;
+  return 0;
+}
+
+int FakeV4l2Ops::Device::RequestBuffers(v4l2_requestbuffers* req) {
+  if (req->memory != V4L2_MEMORY_MMAP || req->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return EINVAL;
+  if (state.streaming) return EBUSY;
+  if (req->count == 0) {
+    if (state.mapped > 0) return EBUSY;
+    buffers.clear();
+  } else {
+    req->count = std::min<std::uint32_t>(req->count, 8);
+    buffers.assign(req->count, std::vector<std::uint8_t>(size_image, 0));
+  }
+  queued.clear();
+  state.buffers = buffers.size();
+  return 0;
+}
+
+int FakeV4l2Ops::Device::QueryBuffer(v4l2_buffer* buf) const {
+  if (buf->index >= buffers.size()) return EINVAL;
+  buf->length = static_cast<std::uint32_t>(buffers[buf->index].size());
+  buf->m.offset = buf->index * 0x100000U;
+  buf->flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+  return 0;
+}
+
+int FakeV4l2Ops::Device::QueueBuffer(const v4l2_buffer& buf) {
+  if (buf.index >= buffers.size()) return EINVAL;
+  if (std::find(queued.begin(), queued.end(), buf.index) != queued.end()) return EINVAL;
+  queued.push_back(buf.index);
+  return 0;
+}
+
+int FakeV4l2Ops::Device::StreamOn() {
+  if (buffers.empty()) return EINVAL;
+  state.streaming = true;
+  stream_start = std::chrono::steady_clock::now();
+  next_sequence = 0;
+  return 0;
+}
+
+void FakeV4l2Ops::Device::StreamOff() {
+  state.streaming = false;
+  queued.clear();
+}
+
+int FakeV4l2Ops::Device::Dequeue(v4l2_buffer* buf) {
+  if (!state.streaming) return EINVAL;
+  ++dqbuf_calls;
+  if (config.eagain_every > 0 && dqbuf_calls % config.eagain_every == 0) return EAGAIN;
+  if (queued.empty()) return EAGAIN;
+  const std::uint32_t s = NextDelivered();
+  if (config.realtime && std::chrono::steady_clock::now() < DueTime(s)) return EAGAIN;
+  if (config.unplug_after >= 0 && delivered >= config.unplug_after) {
+    unplugged = true;
+    return ENODEV;
+  }
+  const std::uint32_t index = queued.front();
+  queued.pop_front();
+  const std::uint32_t used = FillFrame(index, s);
+  std::memset(buf, 0, sizeof *buf);
+  buf->index = index;
+  buf->type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  buf->memory = V4L2_MEMORY_MMAP;
+  buf->bytesused = used;
+  buf->length = static_cast<std::uint32_t>(buffers[index].size());
+  buf->m.offset = index * 0x100000U;
+  buf->field = V4L2_FIELD_NONE;
+  buf->sequence = s;
+  if (config.driver_timestamps) {
+    const std::int64_t t = Timestamp(s);
+    buf->timestamp.tv_sec = t / 1'000'000'000;
+    buf->timestamp.tv_usec = (t % 1'000'000'000) / 1000;
+    buf->flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
+  } else {
+    buf->flags = V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN;
+  }
+  if (config.error_sequences.count(s)) buf->flags |= V4L2_BUF_FLAG_ERROR;
+  buf->flags |= V4L2_BUF_FLAG_DONE;
+  next_sequence = s + 1;
+  ++delivered;
+  return 0;
+}
+
+std::uint32_t FakeV4l2Ops::Device::FillFrame(std::uint32_t index, std::uint32_t sequence) {
+  auto& data = buffers[index];
+  if (state.fourcc == V4L2_PIX_FMT_MJPEG) {
+    std::copy(config.mjpeg_frame.begin(), config.mjpeg_frame.end(), data.begin());
+    return static_cast<std::uint32_t>(config.mjpeg_frame.size());
+  }
+  for (int y = 0; y < state.height; ++y) {
+    std::uint8_t* row = data.data() + static_cast<std::size_t>(y) * bytes_per_line;
+    for (std::uint32_t i = 0; i < bytes_per_line; ++i) row[i] = FakeV4l2Pattern(sequence, static_cast<int>(i), y);
+  }
+  return bytes_per_line * static_cast<std::uint32_t>(state.height);
+}
 
 FakeV4l2Ops::FakeV4l2Ops() = default;
 FakeV4l2Ops::~FakeV4l2Ops() = default;
@@ -227,211 +486,10 @@ int FakeV4l2Ops::Ioctl(int fd, unsigned long request, void* arg) {
   }
   Device& d = *dp;
   std::lock_guard dlock(d.mutex);
-  auto fail = [](int err) {
-    errno = err;
-    return -1;
-  };
-  if (d.unplugged) return fail(ENODEV);
-  const auto& cfg = d.config;
-  switch (request) {
-    case VIDIOC_QUERYCAP: {
-      auto* cap = static_cast<v4l2_capability*>(arg);
-      std::memset(cap, 0, sizeof *cap);
-      std::strncpy(reinterpret_cast<char*>(cap->driver), cfg.driver.c_str(), sizeof cap->driver - 1);
-      std::strncpy(reinterpret_cast<char*>(cap->card), cfg.card.c_str(), sizeof cap->card - 1);
-      std::strncpy(reinterpret_cast<char*>(cap->bus_info), cfg.bus.c_str(), sizeof cap->bus_info - 1);
-      cap->version = (6U << 16) | (1U << 8);
-      cap->device_caps = cfg.capture_capable ? (V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING)
-                                             : (V4L2_CAP_META_CAPTURE | V4L2_CAP_STREAMING);
-      cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
-      return 0;
-    }
-    case VIDIOC_ENUM_FMT: {
-      auto* desc = static_cast<v4l2_fmtdesc*>(arg);
-      if (desc->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || desc->index >= cfg.formats.size()) return fail(EINVAL);
-      const auto& f = cfg.formats[desc->index];
-      desc->pixelformat = f.fourcc;
-      desc->flags = f.fourcc == V4L2_PIX_FMT_MJPEG ? V4L2_FMT_FLAG_COMPRESSED : 0;
-      std::memset(desc->description, 0, sizeof desc->description);
-      std::strncpy(reinterpret_cast<char*>(desc->description), f.description.c_str(), sizeof desc->description - 1);
-      return 0;
-    }
-    case VIDIOC_ENUM_FRAMESIZES: {
-      auto* fs = static_cast<v4l2_frmsizeenum*>(arg);
-      const FakeV4l2Format* f = d.Format(fs->pixel_format);
-      if (!f || fs->index >= f->sizes.size()) return fail(EINVAL);
-      fs->type = V4L2_FRMSIZE_TYPE_DISCRETE;
-      fs->discrete.width = static_cast<std::uint32_t>(f->sizes[fs->index].first);
-      fs->discrete.height = static_cast<std::uint32_t>(f->sizes[fs->index].second);
-      return 0;
-    }
-    case VIDIOC_ENUM_FRAMEINTERVALS: {
-      auto* iv = static_cast<v4l2_frmivalenum*>(arg);
-      const FakeV4l2Format* f = d.Format(iv->pixel_format);
-      if (!f || iv->index >= f->fps.size()) return fail(EINVAL);
-      const bool has_size = std::any_of(f->sizes.begin(), f->sizes.end(), [&](const auto& s) {
-        return s.first == static_cast<int>(iv->width) && s.second == static_cast<int>(iv->height);
-      });
-      if (!has_size) return fail(EINVAL);
-      iv->type = V4L2_FRMIVAL_TYPE_DISCRETE;
-      iv->discrete.numerator = 1;
-      iv->discrete.denominator = static_cast<std::uint32_t>(f->fps[iv->index]);
-      return 0;
-    }
-    case VIDIOC_G_FMT:
-    case VIDIOC_S_FMT: {
-      auto* fmt = static_cast<v4l2_format*>(arg);
-      if (fmt->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
-      if (request == VIDIOC_S_FMT) {
-        if (!d.buffers.empty()) return fail(EBUSY);
-        // Like real drivers: an unknown format or size is replaced by a supported one.
-        const FakeV4l2Format* f = d.Format(fmt->fmt.pix.pixelformat);
-        if (!f) f = &cfg.formats.front();
-        std::pair<int, int> size = f->sizes.front();
-        for (const auto& s : f->sizes) {
-          if (s.first == static_cast<int>(fmt->fmt.pix.width) && s.second == static_cast<int>(fmt->fmt.pix.height)) {
-            size = s;
-          }
-        }
-        d.state.fourcc = f->fourcc;
-        d.state.width = size.first;
-        d.state.height = size.second;
-        if (d.state.fps == 0) d.state.fps = f->fps.empty() ? 30 : f->fps.front();
-        const int bpp = f->fourcc == V4L2_PIX_FMT_GREY ? 1 : 2;
-        d.bytes_per_line = f->fourcc == V4L2_PIX_FMT_MJPEG ? 0 : static_cast<std::uint32_t>(size.first * bpp);
-        d.size_image = static_cast<std::uint32_t>(size.first * size.second * 2);
-        if (f->fourcc == V4L2_PIX_FMT_MJPEG) {
-          d.size_image = std::max<std::uint32_t>(d.size_image, static_cast<std::uint32_t>(cfg.mjpeg_frame.size()));
-        }
-      }
-      fmt->fmt.pix.pixelformat = d.state.fourcc;
-      fmt->fmt.pix.width = static_cast<std::uint32_t>(d.state.width);
-      fmt->fmt.pix.height = static_cast<std::uint32_t>(d.state.height);
-      fmt->fmt.pix.bytesperline = d.bytes_per_line;
-      fmt->fmt.pix.sizeimage = d.size_image;
-      fmt->fmt.pix.field = V4L2_FIELD_NONE;
-      fmt->fmt.pix.colorspace = V4L2_COLORSPACE_SRGB;
-      return 0;
-    }
-    case VIDIOC_S_PARM: {
-      auto* parm = static_cast<v4l2_streamparm*>(arg);
-      if (!cfg.rate_settable) return fail(ENOTTY);
-      if (parm->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
-      const FakeV4l2Format* f = d.Format(d.state.fourcc);
-      auto& tpf = parm->parm.capture.timeperframe;
-      const double want = tpf.numerator ? static_cast<double>(tpf.denominator) / tpf.numerator : 30.0;
-      int best = f && !f->fps.empty() ? f->fps.front() : 30;
-      if (f) {
-        for (int r : f->fps) {
-          if (std::abs(r - want) < std::abs(best - want)) best = r;
-        }
-      }
-      d.state.fps = best;
-      parm->parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
-      tpf.numerator = 1;
-      tpf.denominator = static_cast<std::uint32_t>(best);
-      return 0;
-    }
-    case VIDIOC_S_CTRL: {
-      auto* ctrl = static_cast<v4l2_control*>(arg);
-      if (cfg.unsupported_controls.count(ctrl->id)) return fail(EINVAL);
-      d.state.controls[ctrl->id] = ctrl->value;
-      return 0;
-    }
-    case VIDIOC_REQBUFS: {
-      auto* req = static_cast<v4l2_requestbuffers*>(arg);
-      if (req->memory != V4L2_MEMORY_MMAP || req->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
-      if (d.state.streaming) return fail(EBUSY);
-      if (req->count == 0) {
-        if (d.state.mapped > 0) return fail(EBUSY);
-        d.buffers.clear();
-      } else {
-        req->count = std::min<std::uint32_t>(req->count, 8);
-        d.buffers.assign(req->count, std::vector<std::uint8_t>(d.size_image, 0));
-      }
-      d.queued.clear();
-      d.state.buffers = d.buffers.size();
-      return 0;
-    }
-    case VIDIOC_QUERYBUF: {
-      auto* buf = static_cast<v4l2_buffer*>(arg);
-      if (buf->index >= d.buffers.size()) return fail(EINVAL);
-      buf->length = static_cast<std::uint32_t>(d.buffers[buf->index].size());
-      buf->m.offset = buf->index * 0x100000U;
-      buf->flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
-      return 0;
-    }
-    case VIDIOC_QBUF: {
-      auto* buf = static_cast<v4l2_buffer*>(arg);
-      if (buf->index >= d.buffers.size()) return fail(EINVAL);
-      if (std::find(d.queued.begin(), d.queued.end(), buf->index) != d.queued.end()) return fail(EINVAL);
-      d.queued.push_back(buf->index);
-      return 0;
-    }
-    case VIDIOC_STREAMON: {
-      if (d.buffers.empty()) return fail(EINVAL);
-      d.state.streaming = true;
-      d.stream_start = std::chrono::steady_clock::now();
-      d.next_sequence = 0;
-      return 0;
-    }
-    case VIDIOC_STREAMOFF: {
-      d.state.streaming = false;
-      d.queued.clear();
-      return 0;
-    }
-    case VIDIOC_DQBUF: {
-      auto* buf = static_cast<v4l2_buffer*>(arg);
-      if (!d.state.streaming) return fail(EINVAL);
-      ++d.dqbuf_calls;
-      if (cfg.eagain_every > 0 && d.dqbuf_calls % cfg.eagain_every == 0) return fail(EAGAIN);
-      if (d.queued.empty()) return fail(EAGAIN);
-      const std::uint32_t s = d.NextDelivered();
-      if (cfg.realtime && std::chrono::steady_clock::now() < d.DueTime(s)) return fail(EAGAIN);
-      if (cfg.unplug_after >= 0 && d.delivered >= cfg.unplug_after) {
-        d.unplugged = true;
-        return fail(ENODEV);
-      }
-      const std::uint32_t index = d.queued.front();
-      d.queued.pop_front();
-      auto& data = d.buffers[index];
-      std::uint32_t used = d.size_image;
-      if (d.state.fourcc == V4L2_PIX_FMT_MJPEG) {
-        std::copy(cfg.mjpeg_frame.begin(), cfg.mjpeg_frame.end(), data.begin());
-        used = static_cast<std::uint32_t>(cfg.mjpeg_frame.size());
-      } else {
-        used = d.bytes_per_line * static_cast<std::uint32_t>(d.state.height);
-        for (int y = 0; y < d.state.height; ++y) {
-          std::uint8_t* row = data.data() + static_cast<std::size_t>(y) * d.bytes_per_line;
-          for (std::uint32_t i = 0; i < d.bytes_per_line; ++i) row[i] = FakeV4l2Pattern(s, static_cast<int>(i), y);
-        }
-      }
-      std::memset(buf, 0, sizeof *buf);
-      buf->index = index;
-      buf->type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-      buf->memory = V4L2_MEMORY_MMAP;
-      buf->bytesused = used;
-      buf->length = static_cast<std::uint32_t>(data.size());
-      buf->m.offset = index * 0x100000U;
-      buf->field = V4L2_FIELD_NONE;
-      buf->sequence = s;
-      if (cfg.driver_timestamps) {
-        const std::int64_t t = d.Timestamp(s);
-        buf->timestamp.tv_sec = t / 1'000'000'000;
-        buf->timestamp.tv_usec = (t % 1'000'000'000) / 1000;
-        buf->flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
-      } else {
-        buf->flags = V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN;
-      }
-      if (cfg.error_sequences.count(s)) buf->flags |= V4L2_BUF_FLAG_ERROR;
-      buf->flags |= V4L2_BUF_FLAG_DONE;
-      d.next_sequence = s + 1;
-      ++d.delivered;
-      return 0;
-    }
-    default:
-      return fail(ENOTTY);
-  }
+  const int err = d.unplugged ? ENODEV : d.Answer(request, arg);
+  if (err == 0) return 0;
+  errno = err;
+  return -1;
 }
 
 }  // namespace facecap
