@@ -13,6 +13,7 @@
 #include <QSignalSpy>
 #include <QSurfaceFormat>
 #include <QTest>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 
@@ -273,13 +274,15 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   for (int i = 0; i < n; i += 2) {
     const Eigen::Vector2d uv = truth.truth.markers[i].views[0].uv;
     for (int dy = -2; dy <= 2; ++dy) {
-      for (int dx = -2; dx <= 2; ++dx) sticker.push_back(QPoint(std::lround(uv.x()) + dx, std::lround(uv.y()) + dy));
+      for (int dx = -2; dx <= 2; ++dx)
+        sticker.push_back(QPoint(static_cast<int>(std::floor(uv.x())) + dx, static_cast<int>(std::floor(uv.y())) + dy));
     }
   }
   const Eigen::Vector2d cheek = truth.truth.markers[0].views[0].uv;
   for (int dy = -3; dy <= 3; ++dy) {
     for (int dx = 12; dx <= 18; ++dx)
-      background.push_back(QPoint(std::lround(cheek.x()) + dx, std::lround(cheek.y()) + dy));
+      background.push_back(
+          QPoint(static_cast<int>(std::floor(cheek.x())) + dx, static_cast<int>(std::floor(cheek.y())) + dy));
   }
   for (int y = 10; y < 40; ++y) {
     for (int x = 10; x < 40; ++x) background.push_back(QPoint(x, y));
@@ -296,7 +299,7 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   // It generalises to the stickers it was not shown.
   for (int i = 1; i < n; i += 2) {
     const Eigen::Vector2d uv = truth.truth.markers[i].views[0].uv;
-    EXPECT_TRUE(accepted(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y()))))
+    EXPECT_TRUE(accepted(static_cast<int>(std::floor(uv.x())), static_cast<int>(std::floor(uv.y()))))
         << truth.truth.markers[i].name << " is not accepted";
   }
   // Brushing every sticker in both views as the brush does (radius 2), and the skin around them
@@ -319,7 +322,9 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
       const Eigen::Vector2d uv = truth.truth.markers[i].views[view].uv;
       for (int dy = -2; dy <= 2; ++dy) {
         for (int dx = -2; dx <= 2; ++dx) {
-          if (dx * dx + dy * dy <= 4) sticker.push_back(QPoint(std::lround(uv.x()) + dx, std::lround(uv.y()) + dy));
+          if (dx * dx + dy * dy <= 4)
+            sticker.push_back(
+                QPoint(static_cast<int>(std::floor(uv.x())) + dx, static_cast<int>(std::floor(uv.y())) + dy));
         }
       }
     }
@@ -337,7 +342,9 @@ TEST(GuiEdit, BrushingMarkerAndBackgroundPixelsTrainsThePredicate) {
   EXPECT_FALSE(pixels.isEmpty());
   EXPECT_TRUE(spy.at(0).at(2).toBool());
   for (const QPoint& p : pixels)
-    EXPECT_LE((p - QPoint(std::lround(cheek.x()), std::lround(cheek.y()))).manhattanLength(), 8);
+    EXPECT_LE((p - QPoint(static_cast<int>(std::floor(cheek.x())), static_cast<int>(std::floor(cheek.y()))))
+                  .manhattanLength(),
+              8);
 }
 
 TEST(GuiEdit, NeutralCaptureThenTemplateAndRbfFilesRoundTrip) {

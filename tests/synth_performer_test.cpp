@@ -203,8 +203,7 @@ TEST(SynthPerformer, GroundTruthIsConsistent) {
       EXPECT_LT((t.world_from_head * m.point_in_head - m.point_in_world).norm(), kGeomTol);
       for (int v = 0; v < 2; ++v) {
         const PinholeCamera& cam = v == 0 ? p.rig().left : p.rig().right;
-        const Eigen::Vector3d h = cam.ProjectionMatrix() * m.point_in_world.homogeneous();
-        EXPECT_LT((h.hnormalized() - m.views[v].uv).norm(), kPixelTol);
+        EXPECT_LT((cam.ProjectFromWorld(m.point_in_world) - m.views[v].uv).norm(), kPixelTol);
         EXPECT_LT((m.views[v].uv_disc - m.views[v].uv).norm(), 0.02);  // perspective bias
         // Every sticker is seen whole by both cameras (the default rig's anchors include the
         // nasion rather than a philtrum sticker the nose hides from the upper camera).
@@ -266,8 +265,8 @@ TEST(SynthPerformer, HandOccludesMarkersAndIsFlagged) {
         EXPECT_LT(m.views[v].visible_fraction, 0.01);
         // …and there is no blue where it would be.
         const Image& bgr = frame.bgr[v];
-        const int x = static_cast<int>(std::lround(m.views[v].uv.x()));
-        const int y = static_cast<int>(std::lround(m.views[v].uv.y()));
+        const int x = static_cast<int>(std::floor(m.views[v].uv.x()));  // the pixel it lies on
+        const int y = static_cast<int>(std::floor(m.views[v].uv.y()));
         const std::uint8_t* px = bgr.row(y) + 3 * x;
         EXPECT_LT(static_cast<int>(px[0]) - px[2], 0) << m.name;
       }
@@ -340,7 +339,8 @@ TEST(SynthPerformer, DistractorsAreBlueAndOnTheWall) {
   SynthFrame frame;
   p.Render(0, &frame);
   for (const WallDisc& d : p.distractors()) {
-    const Eigen::Vector2d uv = p.rig().left.Project(Eigen::Vector3d(d.centre.x(), d.centre.y(), o.wall.distance_mm));
+    const Eigen::Vector2d uv =
+        p.rig().left.ProjectFromWorld(Eigen::Vector3d(d.centre.x(), d.centre.y(), o.wall.distance_mm));
     if (!p.rig().left.InImage(uv)) continue;
     const std::uint8_t* px =
         frame.bgr[0].row(static_cast<int>(std::lround(uv.y()))) + 3 * static_cast<int>(std::lround(uv.x()));

@@ -29,7 +29,7 @@ SynthOptions QuietOptions() {
 double StickerRadiusPx(const SyntheticPerformer& p, const MarkerTruth& m, int view) {
   const PinholeCamera& cam = view == 0 ? p.rig().left : p.rig().right;
   const double z = (cam.cam_from_world * m.point_in_world).z();
-  return 0.5 * p.options().marker_diameter_mm * cam.fx / z;
+  return 0.5 * p.options().marker_diameter_mm * cam.k(0, 0) / z;
 }
 
 // b − k·r with k = skin b / skin r vanishes on the lit skin (a colour predicate trained on skin
@@ -72,7 +72,7 @@ Eigen::Vector2d PlateCentroid(const Image& with, const Image& plate, const Eigen
   for (int y = static_cast<int>(guess.y()) - r; y <= static_cast<int>(guess.y()) + r + 1; ++y) {
     for (int x = static_cast<int>(guess.x()) - r; x <= static_cast<int>(guess.x()) + r + 1; ++x) {
       if (x < 0 || y < 0 || x >= with.width || y >= with.height) continue;
-      if (std::hypot(x - guess.x(), y - guess.y()) > radius_px + 1.5) continue;
+      if (std::hypot(x + 0.5 - guess.x(), y + 0.5 - guess.y()) > radius_px + 1.5) continue;  // facecap's pixels
       peak = std::max(peak, beta(with, x, y));
     }
   }
@@ -80,12 +80,12 @@ Eigen::Vector2d PlateCentroid(const Image& with, const Image& plate, const Eigen
   for (int y = static_cast<int>(guess.y()) - r; y <= static_cast<int>(guess.y()) + r + 1; ++y) {
     for (int x = static_cast<int>(guess.x()) - r; x <= static_cast<int>(guess.x()) + r + 1; ++x) {
       if (x < 0 || y < 0 || x >= with.width || y >= with.height) continue;
-      if (std::hypot(x - guess.x(), y - guess.y()) > radius_px + 1.5) continue;
+      if (std::hypot(x + 0.5 - guess.x(), y + 0.5 - guess.y()) > radius_px + 1.5) continue;
       const double bp = beta(plate, x, y);
       const double w = std::clamp((beta(with, x, y) - bp) / (peak - bp), 0.0, 1.0);
       sw += w;
-      sx += w * x;
-      sy += w * y;
+      sx += w * (x + 0.5);
+      sy += w * (y + 0.5);
     }
   }
   return {sx / sw, sy / sw};

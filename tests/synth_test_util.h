@@ -48,7 +48,8 @@ inline BlobCentroid MeasureBlueCentroid(const Image& bgr, const Eigen::Vector2d&
                                         double red_weight = 1.0) {
   BlobCentroid out;
   const int half = static_cast<int>(std::ceil(radius_px)) + 6;
-  const int cx = static_cast<int>(std::lround(guess.x())), cy = static_cast<int>(std::lround(guess.y()));
+  // facecap's pixels: pixel (x, y) covers [x, x + 1) × [y, y + 1), its centre at + 0.5.
+  const int cx = static_cast<int>(std::floor(guess.x())), cy = static_cast<int>(std::floor(guess.y()));
   const int x0 = std::max(0, cx - half), x1 = std::min(bgr.width - 1, cx + half);
   const int y0 = std::max(0, cy - half), y1 = std::min(bgr.height - 1, cy + half);
   const int w = x1 - x0 + 1, h = y1 - y0 + 1;
@@ -149,8 +150,8 @@ inline BlobCentroid MeasureBlueCentroid(const Image& bgr, const Eigen::Vector2d&
       const double b0 = background(x + x0, y + y0);
       const double wt = std::clamp((beta[y * w + x] - b0) / (peak - b0), 0.0, 1.0);
       sw += wt;
-      sx += wt * (x + x0);
-      sy += wt * (y + y0);
+      sx += wt * (x + x0 + 0.5);
+      sy += wt * (y + y0 + 0.5);
     }
   }
   if (sw <= 0.0) return out;

@@ -117,7 +117,7 @@ TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
   o.rig.distortion = {-0.6, 0.2, 0.002, -0.002, 0.0};  // strong, so that the face near the centre moves
   o.head_motion.enabled = true;
   SyntheticPerformer p(&face.face, PerformanceByName(face, "happiness"), o);
-  EXPECT_TRUE(p.rig().left.distorted());
+  EXPECT_TRUE(p.rig().left.Distorted());
   SynthFrame f;
   p.Render(40, &f);
   const ColourPredicate predicate = ColourPredicate::DefaultBlue();
@@ -127,10 +127,9 @@ TEST(Webcam, ALensDistortsTheImagesAndTheTruthAlike) {
   for (const MarkerTruth& m : f.truth.markers) {
     const Eigen::Vector2d truth = m.views[0].uv_disc;
     double best = 1e9;
-    // The tracker's pixel centres sit at integer + 0.5, the renderer's at integers.
-    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - truth).norm());
+    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x, b.y) - truth).norm());
     worst = std::max(worst, best);
-    const Eigen::Vector2d pinhole = p.rig().left.Project(m.point_in_world);
+    const Eigen::Vector2d pinhole = p.rig().left.ProjectFromWorld(m.point_in_world);
     moved = std::max(moved, (pinhole - m.views[0].uv).norm());
   }
   std::cout << "lens: stickers moved up to " << moved << " px; detected within " << worst << " px of the truth\n";
@@ -244,7 +243,7 @@ TEST(Webcam, ARollingShutterReadsRowsOutInTurnAndTheTrackerUndoesIt) {
   for (size_t k = 0; k < f.truth.markers.size(); ++k) {
     const Eigen::Vector2d truth = f.truth.markers[k].views[0].uv_disc;
     double best = 1e9;
-    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - truth).norm());
+    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x, b.y) - truth).norm());
     worst = std::max(worst, best);
     moved = std::max(moved, (truth - fg.truth.markers[k].views[0].uv_disc).norm());
     EXPECT_LT((f.truth.markers[k].point_in_world - fg.truth.markers[k].point_in_world).norm(), 1e-9)
@@ -273,8 +272,7 @@ double WorstCentroidError(const SynthFrame& f, int view) {
   double worst = 0.0;
   for (const MarkerTruth& m : f.truth.markers) {
     double best = 1e9;
-    for (const Blob& b : blobs)
-      best = std::min(best, (Eigen::Vector2d(b.x - 0.5, b.y - 0.5) - m.views[view].uv_disc).norm());
+    for (const Blob& b : blobs) best = std::min(best, (Eigen::Vector2d(b.x, b.y) - m.views[view].uv_disc).norm());
     worst = std::max(worst, best);
   }
   return worst;

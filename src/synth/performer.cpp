@@ -87,9 +87,13 @@ LensWarp LensMap(const PinholeCamera& cam) {
   for (int y = 0; y < cam.height; ++y) {
     for (int x = 0; x < cam.width; ++x) grid.emplace_back(static_cast<float>(x), static_cast<float>(y));
   }
-  cv::Mat k = (cv::Mat_<double>(3, 3) << cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0);
+  // The grid in K's pixel convention (OpenCV's), as the renderer's raster (synth/renderer.cpp).
+  cv::Mat k(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) k.at<double>(r, c) = cam.k(r, c);
+  }
   cv::Mat d(1, 5, CV_64F);
-  for (int i = 0; i < 5; ++i) d.at<double>(0, i) = cam.distortion[static_cast<size_t>(i)];
+  for (int i = 0; i < 5; ++i) d.at<double>(0, i) = cam.distortion[i];
   std::vector<cv::Point2f> undistorted;
   cv::undistortPoints(grid, undistorted, k, d, cv::noArray(), k,
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-6));
@@ -265,7 +269,7 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
   face_centre_world_ = rig_.Midpoint() + options_.face_distance_mm * axis;
   for (int v = 0; v < 2; ++v) {
     const PinholeCamera& cam = v == 0 ? rig_.left : rig_.right;
-    if (cam.distorted()) lens_maps_[v] = LensMap(cam);
+    if (cam.Distorted()) lens_maps_[v] = LensMap(cam);
   }
   const double radius_units = 0.5 * options_.marker_diameter_mm / s;
   for (const MarkerSpec& m : face->rig.markers) {
@@ -286,8 +290,8 @@ SyntheticPerformer::SyntheticPerformer(const FaceModel* face, Script performance
   std::mt19937_64 rng(options_.seed ^ 0xbb67ae8584caa73bULL);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double wall_z = options_.wall.distance_mm;
-  const double half_w = 0.5 * rig_.left.width / rig_.left.fx * wall_z * 0.9;
-  const double half_h = 0.5 * rig_.left.height / rig_.left.fy * wall_z * 0.9;
+  const double half_w = 0.5 * rig_.left.width / rig_.left.k(0, 0) * wall_z * 0.9;
+  const double half_h = 0.5 * rig_.left.height / rig_.left.k(1, 1) * wall_z * 0.9;
   const double head_half_w = 0.5 * (face->neutral.row(0).maxCoeff() - face->neutral.row(0).minCoeff()) * s * wall_z /
                                  options_.face_distance_mm +
                              80.0;
@@ -603,11 +607,11 @@ void SyntheticPerformer::RenderTimedView(int v, double t_view, FrameTruth* truth
       const float w = 1.0f / static_cast<float>(samples);
       for (std::ptrdiff_t i = begin; i < end; ++i) composed.bgr[i] += w * views_[v].bgr[i];
       if (2 * s + 1 != samples) continue;  // the truth is the middle render's: the band's own time
-      // A sticker's truth is the band that read out the row its image centre lies on (pixel y
-      // covers [y − ½, y + ½)).
+      // A sticker's truth is the band that read out the row its image centre lies on (pixel row
+      // y covers [y, y + 1)).
       for (size_t k = 0; k < stickers.size(); ++k) {
         const double y = stickers[k].uv.y();
-        const double off = y < y0 - 0.5 ? (y0 - 0.5) - y : (y >= y1 - 0.5 ? y - (y1 - 0.5) : 0.0);
+        const double off = y < y0 ? y0 - y : (y >= y1 ? y - y1 : 0.0);
         if (off < nearest[k]) {
           nearest[k] = off;
           truth->markers[k].views[v] = stickers[k];

@@ -34,6 +34,22 @@ void PlaneBasis(const Eigen::Vector3d& n, Eigen::Vector3d* a, Eigen::Vector3d* b
   *b = n.cross(*a);
 }
 
+// The raster's grid is K's, OpenCV's pixel convention: the buffer's pixel (x, y) has its centre
+// at (x, y) there, which is facecap's pixel (x + ½, y + ½) (docs/method.md §0; the virtual
+// cameras have no skew). What leaves the renderer, the stickers' truth, is in facecap's pixels.
+Eigen::Vector2d RasterOf(const PinholeCamera& cam, const Eigen::Vector3d& point_in_cam) {
+  return {cam.k(0, 0) * point_in_cam.x() / point_in_cam.z() + cam.k(0, 2),
+          cam.k(1, 1) * point_in_cam.y() / point_in_cam.z() + cam.k(1, 2)};
+}
+// The ray (z = 1) through raster position (u, v).
+Eigen::Vector3d RasterRay(const PinholeCamera& cam, double u, double v) {
+  return {(u - cam.k(0, 2)) / cam.k(0, 0), (v - cam.k(1, 2)) / cam.k(1, 1), 1.0};
+}
+bool InRaster(const PinholeCamera& cam, const Eigen::Vector2d& uv) {
+  return uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() < cam.width - 0.5 && uv.y() < cam.height - 0.5;
+}
+Eigen::Vector2d PixelOfRaster(const Eigen::Vector2d& uv) { return uv + Eigen::Vector2d(0.5, 0.5); }
+
 struct PixelBox {
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // inclusive
   bool empty() const { return x1 < x0 || y1 < y0; }
@@ -52,7 +68,7 @@ bool DiscBox(const PinholeCamera& cam, const Eigen::Vector3d& c, const Eigen::Ve
     const Eigen::Vector3d p =
         c + radius / std::cos(std::numbers::pi / kRimSamples) * (std::cos(phi) * a + std::sin(phi) * b);
     if (p.z() <= kNearMm) return false;
-    const Eigen::Vector2d uv = cam.ProjectFromCamera(p);
+    const Eigen::Vector2d uv = RasterOf(cam, p);
     umin = std::min(umin, uv.x());
     umax = std::max(umax, uv.x());
     vmin = std::min(vmin, uv.y());
@@ -114,7 +130,7 @@ PreparedEllipsoid PrepareEllipsoid(const PinholeCamera& cam, const Ellipsoid& e)
       p.whole_image = true;
       break;
     }
-    const Eigen::Vector2d uv = cam.ProjectFromCamera(pc);
+    const Eigen::Vector2d uv = RasterOf(cam, pc);
     umin = std::min(umin, uv.x());
     umax = std::max(umax, uv.x());
     vmin = std::min(vmin, uv.y());
@@ -206,7 +222,7 @@ void ViewRasteriser::DrawWall() {
   const Eigen::Matrix3d rot = world_from_cam.linear();
   for (int y = 0; y < cam_.height; ++y) {
     for (int x = 0; x < cam_.width; ++x) {
-      const Eigen::Vector3d dir = rot * cam_.RayInCamera(x, y);
+      const Eigen::Vector3d dir = rot * RasterRay(cam_, x, y);
       Eigen::Vector3f rgb = scene_.wall.bottom_rgb;
       if (dir.z() > 1e-9) {
         const double t = (scene_.wall.distance_mm - origin.z()) / dir.z();
@@ -236,7 +252,7 @@ void ViewRasteriser::DrawDistractors() {
         int hits = 0;
         for (int j = 0; j < s; ++j) {
           for (int i = 0; i < s; ++i) {
-            const Eigen::Vector3d d = cam_.RayInCamera(x + (i + 0.5) / s - 0.5, y + (j + 0.5) / s - 0.5);
+            const Eigen::Vector3d d = RasterRay(cam_, x + (i + 0.5) / s - 0.5, y + (j + 0.5) / s - 0.5);
             const double t = plane / n.dot(d);
             if ((t * d - c).squaredNorm() <= disc.radius_mm * disc.radius_mm) ++hits;
           }
@@ -266,8 +282,8 @@ void ViewRasteriser::DrawMesh(const SceneMesh& mesh) {
     pv.valid = pc.z() > kNearMm;
     if (!pv.valid) continue;
     pv.inv_z = 1.0 / pc.z();
-    pv.u = cam_.fx * pc.x() * pv.inv_z + cam_.cx;
-    pv.v = cam_.fy * pc.y() * pv.inv_z + cam_.cy;
+    pv.u = cam_.k(0, 0) * pc.x() * pv.inv_z + cam_.k(0, 2);  // raster coordinates (RasterOf)
+    pv.v = cam_.k(1, 1) * pc.y() * pv.inv_z + cam_.k(1, 2);
     const float shade = 255.0f * Shade(light, nrm.col(i));
     const Eigen::Vector3f albedo = per_vertex ? Eigen::Vector3f(mesh.colours->col(i)) : mesh.albedo;
     pv.r = shade * albedo[0] * light.colour[0];
@@ -404,10 +420,11 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
     const Eigen::Vector3d c = cam_.cam_from_world * st.centre;
     const Eigen::Vector3d n = cam_.cam_from_world.linear() * st.normal;
     if (c.z() <= kNearMm) continue;  // kOutside
-    view.uv = cam_.ProjectFromCamera(c);
+    const Eigen::Vector2d raster = RasterOf(cam_, c);
+    view.uv = PixelOfRaster(raster);
     const bool facing = n.dot(c) < 0.0;
     view.uv_disc = facing ? ProjectedDiscCentre(cam_, st) : view.uv;
-    if (!cam_.InImage(view.uv)) continue;  // kOutside
+    if (!InRaster(cam_, raster)) continue;  // kOutside
     view.state = StickerVisibility::kHidden;
     PixelBox full, box;
     if (!facing || !DiscBox(cam_, c, n, st.radius_mm, &full, &box)) continue;
@@ -440,7 +457,7 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
         for (int j = 0; j < s; ++j) {
           for (int i = 0; i < s; ++i) {
             const double su = x + (i + 0.5) / s - 0.5, sv = y + (j + 0.5) / s - 0.5;
-            const Eigen::Vector3d d = cam_.RayInCamera(su, sv);
+            const Eigen::Vector3d d = RasterRay(cam_, su, sv);
             const double t = plane / n.dot(d);
             const bool in_disc = t > kNearMm && (t * d - c).squaredNorm() <= r2;
             inside += in_disc;
@@ -481,7 +498,7 @@ void ViewRasteriser::DrawStickers(std::vector<StickerView>* views) {
         px[2] += cov * (sr - px[2]);
       }
     }
-    if (conform && cover_w > 0.0) view.uv_disc = Eigen::Vector2d(cover_u / cover_w, cover_v / cover_w);
+    if (conform && cover_w > 0.0) view.uv_disc = PixelOfRaster(Eigen::Vector2d(cover_u / cover_w, cover_v / cover_w));
     view.visible_fraction = total > 0 ? std::min(1.0, static_cast<double>(drawn) / total) : 0.0;
     view.state = view.visible_fraction >= kVisibleFraction ? StickerVisibility::kVisible
                  : view.visible_fraction < kHiddenFraction ? StickerVisibility::kHidden
@@ -497,7 +514,7 @@ void ViewRasteriser::DrawOccluders() {
     for (int y = e.box.y0; y <= e.box.y1; ++y) {
       for (int x = e.box.x0; x <= e.box.x1; ++x) {
         Eigen::Vector3d q;
-        const double t = e.Hit(cam_.RayInCamera(x, y), &q);
+        const double t = e.Hit(RasterRay(cam_, x, y), &q);
         if (t <= 0.0) continue;
         float& zb = InvZ(x, y);
         const float iz = static_cast<float>(1.0 / t);
@@ -602,10 +619,10 @@ Eigen::Vector2d ProjectedDiscCentre(const PinholeCamera& camera, const Sticker& 
   h.col(0) = sticker.radius_mm * a;
   h.col(1) = sticker.radius_mm * b;
   h.col(2) = c;
-  h = camera.K() * h;
+  h = camera.k * h;
   const Eigen::Matrix3d hinv = h.inverse();
   const Eigen::Matrix3d q = hinv.transpose() * Eigen::Vector3d(1, 1, -1).asDiagonal() * hinv;
-  return q.topLeftCorner<2, 2>().partialPivLu().solve(-q.topRightCorner<2, 1>());
+  return PixelOfRaster(q.topLeftCorner<2, 2>().partialPivLu().solve(-q.topRightCorner<2, 1>()));
 }
 
 void RenderBackground(const PinholeCamera& camera, const Scene& scene, ViewBuffers* buffers) {

@@ -98,6 +98,7 @@ enum class StickerVisibility : std::uint8_t {
 };
 const char* StickerVisibilityName(StickerVisibility v);
 
+// Pixels are facecap's (centres at integer + 0.5), as the tracker's.
 struct StickerView {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // projection of the disc centre
   // Area centroid of its image (flat disc: the image ellipse's centre; conforming sticker: the

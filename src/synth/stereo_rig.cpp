@@ -7,19 +7,6 @@
 
 namespace facecap {
 
-Eigen::Matrix3d PinholeCamera::K() const {
-  Eigen::Matrix3d k;
-  k << fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0;
-  return k;
-}
-
-Eigen::Matrix<double, 3, 4> PinholeCamera::ProjectionMatrix() const {
-  Eigen::Matrix<double, 3, 4> rt;
-  rt.leftCols<3>() = cam_from_world.linear();
-  rt.col(3) = cam_from_world.translation();
-  return K() * rt;
-}
-
 void StereoRigOptions::Check() const {
   if (width <= 0 || height <= 0 || width % 2 != 0) {
     throw InputError("stereo rig: image size " + std::to_string(width) + "x" + std::to_string(height) +
@@ -45,10 +32,10 @@ VirtualStereoRig MakeStereoRig(const StereoRigOptions& options) {
   for (PinholeCamera* cam : {&rig.left, &rig.right}) {
     cam->width = options.width;
     cam->height = options.height;
-    cam->fx = cam->fy = options.focal_px;
-    cam->cx = 0.5 * (options.width - 1);
-    cam->cy = 0.5 * (options.height - 1);
-    cam->distortion = options.distortion;
+    // The principal point at the image's centre: facecap's (w/2, h/2), OpenCV's half a pixel less.
+    cam->k << options.focal_px, 0.0, 0.5 * (options.width - 1), 0.0, options.focal_px, 0.5 * (options.height - 1), 0.0,
+        0.0, 1.0;
+    for (int i = 0; i < 5; ++i) cam->distortion[i] = options.distortion[static_cast<size_t>(i)];
   }
   // Right camera centre in the world (= left camera) frame.
   const Eigen::Vector3d offset = options.vertical ? Eigen::Vector3d(0.0, options.baseline_mm, 0.0)
@@ -80,28 +67,10 @@ VirtualStereoRig MakeStereoRig(const StereoRigOptions& options) {
   return rig;
 }
 
-Eigen::Vector2d PinholeCamera::Distort(const Eigen::Vector2d& uv) const {
-  const double x = (uv.x() - cx) / fx, y = (uv.y() - cy) / fy;
-  const auto& [k1, k2, p1, p2, k3] = distortion;
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-  const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-  return {fx * xd + cx, fy * yd + cy};
-}
-
 StereoRig CalibrationOf(const VirtualStereoRig& rig) {
   StereoRig out;
-  out.left.k = rig.left.K();
-  out.right.k = rig.right.K();
-  out.left.width = rig.left.width;
-  out.left.height = rig.left.height;
-  out.right.width = rig.right.width;
-  out.right.height = rig.right.height;
-  for (int i = 0; i < 5; ++i) {
-    out.left.distortion[i] = rig.left.distortion[static_cast<size_t>(i)];
-    out.right.distortion[i] = rig.right.distortion[static_cast<size_t>(i)];
-  }
+  out.left = rig.left;  // the cameras' model is the calibration's
+  out.right = rig.right;
   // The world is the left camera's frame only if left.cam_from_world is the identity; express
   // the pair relative to the left camera either way.
   const Eigen::Isometry3d right_from_left = rig.RightFromLeft();

@@ -1,12 +1,11 @@
-// A calibrated stereo rig of ideal pinhole cameras (method.md §0): the camera model the synthetic
-// performer renders with and the tracking can triangulate with.
+// The virtual stereo rig the synthetic performer is filmed by (method.md §0). Its cameras are
+// the calibration's camera model (tracking/stereo_rig.h: K with OpenCV's principal point,
+// OpenCV's lens model, facecap's pixels with centres at integer + 0.5), placed in the world.
 //
 // Frames: OpenCV camera frame (x right, y down, z forward), millimetres. World = the left
-// (reference) camera's frame, so left.cam_from_world is the identity. Pixel convention: OpenCV's,
-// the centre of pixel (i, j) is at (u, v) = (i, j); pixel i covers [i − ½, i + ½).
-// Projection: (u, v, 1)ᵀ ∝ K [R | T] X with K = [fx 0 cx; 0 fy cy; 0 0 1], R, T = cam_from_world.
-// Lens distortion (k1 k2 p1 p2 k3, OpenCV's model and order) is applied to the rendered images
-// afterwards (synth/performer.h); the renderer itself projects through the pinhole.
+// (reference) camera's frame, so left.cam_from_world is the identity. The renderer draws through
+// the pinhole (synth/renderer.h); the lens's distortion is applied to the drawn images afterwards
+// (synth/performer.h), and to the truth's pixels with `Distort`.
 #pragma once
 
 #include "tracking/stereo_rig.h"
@@ -18,39 +17,14 @@
 
 namespace facecap {
 
-struct PinholeCamera {
-  int width = 640;
-  int height = 480;
-  double fx = 770.0;
-  double fy = 770.0;
-  double cx = 319.5;
-  double cy = 239.5;
-  std::array<double, 5> distortion{};  // k1 k2 p1 p2 k3 (OpenCV): what the lens adds to the pinhole
+struct PinholeCamera : CameraIntrinsics {
   Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
 
-  Eigen::Matrix3d K() const;
-  // P = K [R | T] (3 × 4).
-  Eigen::Matrix<double, 3, 4> ProjectionMatrix() const;
   // Camera centre in the world frame.
   Eigen::Vector3d CentreInWorld() const { return cam_from_world.inverse().translation(); }
-  // Pixel of a point in the camera frame (z > 0 expected; no check).
-  Eigen::Vector2d ProjectFromCamera(const Eigen::Vector3d& point_in_cam) const {
-    return {fx * point_in_cam.x() / point_in_cam.z() + cx, fy * point_in_cam.y() / point_in_cam.z() + cy};
-  }
-  Eigen::Vector2d Project(const Eigen::Vector3d& point_in_world) const {
-    return ProjectFromCamera(cam_from_world * point_in_world);
-  }
-  // Direction (z = 1) in the camera frame of the ray through pixel (u, v).
-  Eigen::Vector3d RayInCamera(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
-  bool distorted() const {
-    for (double d : distortion)
-      if (d != 0.0) return true;
-    return false;
-  }
-  // The pixel at which the lens shows what the pinhole puts at `uv` (OpenCV's model).
-  Eigen::Vector2d Distort(const Eigen::Vector2d& uv) const;
-  bool InImage(const Eigen::Vector2d& uv) const {
-    return uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() < width - 0.5 && uv.y() < height - 0.5;
+  // Pixel of a world point through the pinhole (the lens left out; z > 0 expected, no check).
+  Eigen::Vector2d ProjectFromWorld(const Eigen::Vector3d& point_in_world) const {
+    return ProjectPinhole(cam_from_world * point_in_world);
   }
 };
 

@@ -31,8 +31,8 @@ Json CameraJson(const char* name, const PinholeCamera& cam) {
   Json j;
   j["name"] = name;
   j["image_size"] = {cam.width, cam.height};
-  j["K"] = MatrixJson(cam.K());
-  j["distortion"] = Json(std::vector<double>(cam.distortion.begin(), cam.distortion.end()));
+  j["K"] = MatrixJson(cam.k);
+  j["distortion"] = Json(std::vector<double>(cam.distortion.data(), cam.distortion.data() + cam.distortion.size()));
   j["R"] = MatrixJson(cam.cam_from_world.linear());
   j["T"] = FromVec3(cam.cam_from_world.translation());
   return j;

@@ -112,7 +112,7 @@ std::unique_ptr<IndexedStereoSource> MakeChessboardSource(const ChessboardSource
       plane.col(0) = cam_r.col(0);
       plane.col(1) = cam_r.col(1);
       plane.col(2) = cam_t;
-      const Eigen::Matrix3d h = cam.K() * plane * board_from_texture;
+      const Eigen::Matrix3d h = cam.k * plane * board_from_texture;  // OpenCV's pixels, as cv::warpPerspective
       cv::Mat hm(3, 3, CV_64F);
       for (int row = 0; row < 3; ++row) {
         for (int col = 0; col < 3; ++col) hm.at<double>(row, col) = h(row, col);

@@ -22,6 +22,16 @@ Eigen::Vector2d CameraIntrinsics::Project(const Eigen::Vector3d& p) const {
   return {k(0, 0) * xd + k(0, 1) * yd + k(0, 2) + 0.5, k(1, 1) * yd + k(1, 2) + 0.5};
 }
 
+Eigen::Vector2d CameraIntrinsics::ProjectPinhole(const Eigen::Vector3d& p) const {
+  const double x = p.x() / p.z(), y = p.y() / p.z();
+  return {k(0, 0) * x + k(0, 1) * y + k(0, 2) + 0.5, k(1, 1) * y + k(1, 2) + 0.5};
+}
+
+Eigen::Vector3d CameraIntrinsics::PinholeRay(const Eigen::Vector2d& pixel) const {
+  const double y = (pixel.y() - 0.5 - k(1, 2)) / k(1, 1);
+  return {(pixel.x() - 0.5 - k(0, 2) - k(0, 1) * y) / k(0, 0), y, 1.0};
+}
+
 Eigen::Vector2d CameraIntrinsics::Normalise(const Eigen::Vector2d& pixel) const {
   const double yd = (pixel.y() - 0.5 - k(1, 2)) / k(1, 1);
   const double xd = (pixel.x() - 0.5 - k(0, 2) - k(0, 1) * yd) / k(0, 0);

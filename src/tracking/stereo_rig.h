@@ -21,6 +21,17 @@ struct CameraIntrinsics {
   Eigen::Vector2d Project(const Eigen::Vector3d& point_in_cam) const;
   // Undistorted normalised image coordinates (x/z, y/z) of a pixel (iterative inverse).
   Eigen::Vector2d Normalise(const Eigen::Vector2d& pixel) const;
+  // The same through the pinhole alone, the lens left out (what a renderer draws before its
+  // image is distorted), and the ray (z = 1) through a pixel of that pinhole image.
+  Eigen::Vector2d ProjectPinhole(const Eigen::Vector3d& point_in_cam) const;
+  Eigen::Vector3d PinholeRay(const Eigen::Vector2d& pixel) const;
+  // Where the lens shows what the pinhole puts at `pinhole_pixel`.
+  Eigen::Vector2d Distort(const Eigen::Vector2d& pinhole_pixel) const { return Project(PinholeRay(pinhole_pixel)); }
+  bool Distorted() const { return !distortion.isZero(); }
+  // Whether a pixel lies on the image: [0, width) × [0, height).
+  bool InImage(const Eigen::Vector2d& pixel) const {
+    return pixel.x() >= 0.0 && pixel.y() >= 0.0 && pixel.x() < width && pixel.y() < height;
+  }
 };
 
 struct StereoRig {
