@@ -92,6 +92,11 @@ struct ProcessStreams {
 };
 
 // Declares `process`'s options into `a`.
+// A command's SOURCE: a folder is a session, anything else a source spec (SourceSpec::Parse).
+SourceSpec SourceOrSession(const std::string& text) {
+  return SourceSpec::Parse(std::filesystem::is_directory(text) ? "session:" + text : text);
+}
+
 void DeclareProcessOptions(CLI::App* cmd, ProcessArgs* a) {
   cmd->add_option("SOURCE", a->dir,
                   "A session folder (or session:DIR), or videos:LEFT,RIGHT | images:LEFT_DIR,RIGHT_DIR with --calib")
@@ -197,7 +202,7 @@ void OpenProcessStreams(const ProcessArgs& a, ProcessStreams* st) {
     lo.to = ParseLiveLinkDestination(a.livelink);
     lo.max_rate_hz = a.osc_rate;
     // Frame numbers at the take's own rate: a session's, or the source's.
-    const SourceSpec spec = SourceSpec::Parse(std::filesystem::is_directory(a.dir) ? "session:" + a.dir : a.dir);
+    const SourceSpec spec = SourceOrSession(a.dir);
     const double fps = spec.kind == SourceSpec::Kind::kSession ? ReadSessionMetadata(spec.left).fps
                                                                : OpenStereoSource(spec)->Info().fps;
     if (fps >= 1.0 && fps <= 1000.0) lo.fps = fps;
@@ -247,14 +252,9 @@ void SetProcessFilterAndInputs(ProcessArgs& a, ProcessOptions* o) {
 // A synthetic session is solved with the face it was rendered with unless --face says otherwise:
 // its truth (the DOFs, the presets its apexes hold) is that face's.
 void ResolveProcessFace(bool face_given, ProcessArgs* a) {
-  std::filesystem::path dir;
-  if (std::filesystem::is_directory(a->dir)) {
-    dir = a->dir;
-  } else if (a->dir.rfind("session:", 0) == 0) {
-    dir = a->dir.substr(8);
-  }
-  if (dir.empty()) return;
-  const std::string made_with = SyntheticSessionFace(dir);
+  const SourceSpec spec = SourceOrSession(a->dir);
+  if (spec.kind != SourceSpec::Kind::kSession) return;
+  const std::string made_with = SyntheticSessionFace(spec.left);
   if (made_with.empty() || made_with == a->face) return;
   if (face_given) {
     std::cerr << "process: the session was rendered with the face '" << made_with << "' and is solved with '" << a->face
@@ -609,8 +609,7 @@ void AddCalibrateMarkersCommand(CLI::App& app) {
     }
     if (!(a->seconds > 0.0)) throw InputError("--seconds must be > 0");
     o.Validate();
-    const SourceSpec spec =
-        SourceSpec::Parse(std::filesystem::is_directory(a->source) ? "session:" + a->source : a->source);
+    const SourceSpec spec = SourceOrSession(a->source);
     if (spec.kind == SourceSpec::Kind::kV4l2 || spec.kind == SourceSpec::Kind::kDc1394) {
       throw InputError(a->source + ": record the take first (facecap-cli record " + a->source +
                        " --out SESSION --seconds 20), then calibrate from the session");

@@ -353,6 +353,7 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
 struct MarkerTracker::StepState {
   bool have_head = false;
   Eigen::Isometry3d world_from_head = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d head_from_world = Eigen::Isometry3d::Identity();
   std::vector<std::array<Eigen::Vector2d, 2>> predicted;  // per marker and view
   std::vector<double> radius;                             // per marker, the search region's half-size
   std::array<std::vector<PixelRect>, 2> rois;
@@ -385,6 +386,7 @@ void MarkerTracker::FitHeadModel(StepState* step) {
     if (fit.valid) {
       step->have_head = true;
       step->world_from_head = fit.target_from_source;
+      step->head_from_world = fit.target_from_source.inverse();
     }
   }
 }
@@ -520,7 +522,7 @@ int MarkerTracker::AcceptMarkers(const StereoFrame& frame, const StepState& step
     }
     Eigen::Vector3d in_head = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     if (ok && step.have_head) {
-      in_head = step.world_from_head.inverse() * t.point_in_world;
+      in_head = step.head_from_world * t.point_in_world;
       ok = ContinuousOrNearNeutral(m, in_head, frame.left.timestamp_ns);
     }
     if (ok) {
