@@ -9,6 +9,7 @@
 #                        each for SECONDS (default 600), one at a time, niced (docs/robustness.md)
 #   ./facecap.sh build   install and build Release only
 #   ./facecap.sh format  rewrite the C++ sources as .clang-format lays them out (test checks it)
+#   ./facecap.sh tidy    build Release, run .clang-tidy's checks on the core libraries (test runs it)
 #   ./facecap.sh deps    install the Debian packages only
 #   ./facecap.sh bench   build Release, run every benchmark, write docs/performance.md
 #   ./facecap.sh soak [MINUTES]  the synthetic performer live at 60 frames/s through the pipeline for
@@ -27,7 +28,7 @@ packages=(
   libopencv-dev libdc1394-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev libgl-dev libegl-dev
   libgl1-mesa-dri libglx-mesa0 mesa-utils xvfb xauth x11-utils imagemagick
-  liblo-dev python3 clang-format
+  liblo-dev python3 clang-format clang-tidy
 )
 # The glTF validator test runs the npm package gltf-validator under Node.js; Debian's nodejs and
 # npm only where no node is installed already (a node from elsewhere would conflict).
@@ -128,6 +129,21 @@ check_format() {
   echo "facecap: every C++ source as .clang-format lays it out"
 }
 
+# The core libraries (src/ but the Qt renderer) through .clang-tidy's checks, with the Release
+# build's compile commands; any finding fails. About ten minutes of one core.
+run_tidy() {
+  echo "facecap: clang-tidy on the core libraries (src/ but render/)"
+  local log="$build_dir/release/clang-tidy.log"
+  if ! run-clang-tidy -quiet -p "$build_dir/release" -j "$jobs" -extra-arg=-Wno-unknown-warning-option \
+    "^$root/src/(?!render/).*\.cpp\$" >"$log" 2>&1; then
+    sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -v ' warnings\( and [0-9]* errors\)\? generated\.$' |
+      grep -A3 -E '^/.*: (error|warning): ' >&2 || true
+    echo "facecap: clang-tidy found the above in the core (whole log: $log)" >&2
+    exit 1
+  fi
+  echo "facecap: clang-tidy found nothing in the core"
+}
+
 format_sources() {
   (cd "$root" && cxx_sources | xargs clang-format -i)
 }
@@ -136,6 +152,7 @@ run_tests() {
   check_disk "$tests_need_gib"
   check_format
   build_release
+  run_tidy
   echo "facecap: Release tests"
   (cd "$build_dir/release" && with_xvfb ctest --output-on-failure -j "$jobs")
   echo "facecap: ASan+UBSan build and tests (core and CLI)"
@@ -261,11 +278,12 @@ case "${1:-}" in
   build) install_deps && build_release ;;
   deps) install_deps ;;
   format) install_deps && format_sources ;;
+  tidy) install_deps && build_release && run_tidy ;;
   bench) install_deps && run_bench ;;
   soak) install_deps && run_soak "${2:-30}" ;;
   fuzz) packages+=(clang libclang-rt-14-dev) && install_deps && run_fuzz "${2:-600}" "${@:3}" ;;
   *)
-    sed -n '2,16p' "$0"
+    sed -n '2,17p' "$0"
     exit 2
     ;;
 esac

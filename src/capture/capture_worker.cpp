@@ -57,7 +57,7 @@ CaptureWorker::~CaptureWorker() {
   StopRecording();
 }
 
-void CaptureWorker::Emit(CaptureEvent event) {
+void CaptureWorker::Emit(const CaptureEvent& event) {
   {
     std::lock_guard lock(mutex_);
     events_.push_back(event);
@@ -220,7 +220,7 @@ SessionWriter::Summary CaptureWorker::StopRecording() {
           writer->folder().string() + ": " + std::to_string(dropped) +
               " frames were not recorded because the disk could not keep up"});
   }
-  const SessionWriter::Summary summary = writer->Close();
+  SessionWriter::Summary summary = writer->Close();
   Emit({CaptureEvent::Type::kRecordingStopped, std::nullopt, writer->folder().string() + ": " + summary.OneLine()});
   return summary;
 }

@@ -75,7 +75,7 @@ class CaptureWorker {
  private:
   void RunCapture();
   void RunRecorder();
-  void Emit(CaptureEvent event);
+  void Emit(const CaptureEvent& event);
 
   std::unique_ptr<StereoSource> source_;
   Options options_;

@@ -8,6 +8,7 @@
 // your own lock. Timestamps in nanoseconds on one clock for both cameras.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -61,7 +62,7 @@ class FramePairer {
 
   Options options_;
   std::int64_t tolerance_ns_;
-  std::deque<CameraFrame> pending_[2];
+  std::array<std::deque<CameraFrame>, 2> pending_;
   std::deque<StereoFrame> ready_;
   std::uint64_t next_sequence_ = 0;
   double sum_skew_ = 0.0;

@@ -123,6 +123,7 @@ void V4l2Camera::Start() {
 void V4l2Camera::Negotiate() {
   const std::vector<V4l2FormatInfo> offered = QueryV4l2Formats(ops_, fd_);
   std::vector<std::string> offered_names;
+  offered_names.reserve(offered.size());
   for (const auto& f : offered) offered_names.push_back(f.name);
   const std::string want = std::to_string(options_.width) + "x" + std::to_string(options_.height);
 

@@ -46,6 +46,7 @@ class SystemOps final : public V4l2DeviceOps {
     }
     std::sort(found.begin(), found.end());
     std::vector<std::string> out;
+    out.reserve(found.size());
     for (auto& [n, path] : found) out.push_back(std::move(path));
     return out;
   }

@@ -38,6 +38,7 @@ double FullContraction(const Muscle& m) { return m.max > 0.0 ? m.max : m.min; }
 // eye order (its target the lid's displacement at blink 1).
 std::vector<int> MorphDofs(const FaceModel& face) {
   std::vector<int> dofs;
+  dofs.reserve(face.rig.muscles.size() + face.rig.eyes.size());
   for (int m = 0; m < static_cast<int>(face.rig.muscles.size()); ++m) dofs.push_back(m);
   for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
     if (face.LidDof(e) >= 0) dofs.push_back(face.LidDof(e));
@@ -71,9 +72,9 @@ class GltfBuilder {
       Json lo = Json::array(), hi = Json::array();
       for (int c = 0; c < components; ++c) {
         float mn = std::numeric_limits<float>::max(), mx = std::numeric_limits<float>::lowest();
-        for (int i = 0; i < count; ++i) {
-          mn = std::min(mn, data[static_cast<size_t>(i * components + c)]);
-          mx = std::max(mx, data[static_cast<size_t>(i * components + c)]);
+        for (size_t i = static_cast<size_t>(c); i < data.size(); i += static_cast<size_t>(components)) {
+          mn = std::min(mn, data[i]);
+          mx = std::max(mx, data[i]);
         }
         lo.push_back(mn);
         hi.push_back(mx);
@@ -350,10 +351,11 @@ std::vector<int> AddNodes(const GlbInput& in, GltfBuilder* b) {
 void AddSkin(const GlbInput& in, GltfBuilder* b) {
   const Eigen::Vector3d pivot = in.face.rig.jaw.pivot * in.scale;
   std::vector<float> ibm(32, 0.0f);
-  for (int j = 0; j < 2; ++j) {
-    for (int k = 0; k < 4; ++k) ibm[static_cast<size_t>(j * 16 + k * 5)] = 1.0f;
+  // Two column-major 4 × 4 matrices: the head joint's identity, then the jaw's translation by −pivot.
+  for (size_t j = 0; j < 2; ++j) {
+    for (size_t k = 0; k < 4; ++k) ibm[j * 16 + k * 5] = 1.0f;
   }
-  for (int k = 0; k < 3; ++k) ibm[static_cast<size_t>(16 + 12 + k)] = static_cast<float>(-pivot[k]);
+  for (size_t k = 0; k < 3; ++k) ibm[16 + 12 + k] = static_cast<float>(-pivot[static_cast<Eigen::Index>(k)]);
   b->doc["skins"] = Json::array(
       {{{"name", "facecap_rig"}, {"joints", {0, 1}}, {"skeleton", 0}, {"inverseBindMatrices", b->AddMat4s(ibm)}}});
 }

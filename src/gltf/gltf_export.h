@@ -65,6 +65,7 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
 
 // A parsed GLB container: the JSON chunk and the BIN chunk. Throws InputError on a malformed
 // header, chunk or JSON (used by the tests and to read facecap's own files back).
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's destructor, seen as able to throw.
 struct Glb {
   nlohmann::json json;
   std::vector<std::uint8_t> bin;

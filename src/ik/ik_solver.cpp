@@ -208,7 +208,7 @@ void IkSolver::SetCorrection(const Eigen::MatrixXd& correction) {
 
 Eigen::Vector3d IkSolver::Marker(const Eigen::VectorXd& dofs, int j) const {
   Eigen::Vector3d p = deformer_->DeformVertex(dofs, bindings_[j].vertex);
-  if (correction_.size() != 0) p += correction_.middleRows(3 * j, 3) * (dofs - neutral_);
+  if (correction_.size() != 0) p += correction_.middleRows(XyzRow(j), 3) * (dofs - neutral_);
   return p;
 }
 
@@ -286,7 +286,7 @@ IkSummary IkSolver::SolveTranspose(const Eigen::Matrix3Xd& goals, const std::vec
     } else if (k < jaw) {
       c = face.rig.muscles[k].AnchorPoint() - e;
     }
-    if (correction_.size() != 0) c += correction_.block(3 * marker, k, 3, 1);
+    if (correction_.size() != 0) c += correction_.block(XyzRow(marker), k, 3, 1);
     return c;
   };
   for (int it = 0; it < options.max_iterations; ++it) {
@@ -322,7 +322,7 @@ std::vector<int> IkSolver::ActiveDofs(const std::vector<int>& used, Eigen::Index
     for (int k : bindings_[j].dofs) seen[k] = true;
     if (correction_.size() != 0) {
       for (Eigen::Index k = 0; k < correction_.cols(); ++k) {
-        if (correction_.block(3 * j, k, 3, 1).squaredNorm() > 0.0) seen[static_cast<size_t>(k)] = true;
+        if (correction_.block(XyzRow(j), k, 3, 1).squaredNorm() > 0.0) seen[static_cast<size_t>(k)] = true;
       }
     }
   }
@@ -365,8 +365,9 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const
   const bool corrected = correction_.size() != 0;
   Eigen::MatrixXd used_correction;
   if (corrected) {
-    used_correction.resize(3 * m, dofs->size());
-    for (int row = 0; row < m; ++row) used_correction.middleRows(3 * row, 3) = correction_.middleRows(3 * used[row], 3);
+    used_correction.resize(XyzRow(m), dofs->size());
+    for (int row = 0; row < m; ++row)
+      used_correction.middleRows(XyzRow(row), 3) = correction_.middleRows(XyzRow(used[row]), 3);
   }
 
   std::vector<int> vertices;
@@ -375,13 +376,13 @@ IkSummary IkSolver::SolveDampedLeastSquares(const Eigen::Matrix3Xd& goals, const
     vertices.push_back(bindings_[used[row]].vertex);
     used_goals.col(row) = goals.col(used[row]);
   }
-  Eigen::VectorXd r(3 * m);
-  Eigen::MatrixXd jac(3 * m, n), full_jac;
+  Eigen::VectorXd r(XyzRow(m));
+  Eigen::MatrixXd jac(XyzRow(m), n), full_jac;
   Eigen::Matrix3Xd positions;
   auto evaluate = [&](const Eigen::VectorXd& phi, bool with_jacobian) {
     deformer_->EvaluateVertices(phi, vertices, &positions, with_jacobian ? &full_jac : nullptr);
     positions -= used_goals;
-    r = Eigen::Map<const Eigen::VectorXd>(positions.data(), 3 * m);
+    r = Eigen::Map<const Eigen::VectorXd>(positions.data(), XyzRow(m));
     if (corrected) r += used_correction * (phi - neutral_);
     if (with_jacobian) {
       for (int c = 0; c < n; ++c) {

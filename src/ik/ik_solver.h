@@ -20,6 +20,9 @@
 
 namespace facecap {
 
+// The first of marker j's three rows (x, y, z) in a stacked residual, Jacobian or correction.
+inline Eigen::Index XyzRow(int j) { return 3 * static_cast<Eigen::Index>(j); }
+
 // A marker bound to its end-effector vertex, with the DOFs that can move that vertex.
 struct MarkerBinding {
   std::string name;

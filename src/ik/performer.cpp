@@ -181,7 +181,7 @@ struct PerformerFitState {
 // The fit's verdict that the take is the face's own: no correction, the model's own motion.
 PerformerModel AsTheFace(PerformerFitState* st) {
   PerformerModel& model = st->model;
-  model.correction = Eigen::MatrixXd::Zero(3 * st->markers, st->n);
+  model.correction = Eigen::MatrixXd::Zero(XyzRow(st->markers), st->n);
   model.gain = Eigen::VectorXd::Ones(st->n);
   model.muscle_prior_mm2 = st->ik.muscle_prior_mm2;
   model.preset_prior = false;
@@ -229,9 +229,9 @@ void RefitLocalTerms(const IkSolver& plain, const TakeSolve& solve, PerformerFit
       if (!goal.allFinite()) continue;
       const Eigen::VectorXd d = solve.dofs[f] - st->neutral;
       Eigen::Vector3d model_pos =
-          plain.deformer().DeformVertex(solve.dofs[f], st->bindings[j].vertex) + c.middleRows(3 * j, 3) * d;
+          plain.deformer().DeformVertex(solve.dofs[f], st->bindings[j].vertex) + c.middleRows(XyzRow(j), 3) * d;
       const Eigen::VectorXd active = st->model.gain.cwiseProduct(d);  // the performer's activations
-      Eigen::Vector3d y = goal - model_pos + st->local_terms.middleRows(3 * j, 3) * active;
+      Eigen::Vector3d y = goal - model_pos + st->local_terms.middleRows(XyzRow(j), 3) * active;
       Eigen::VectorXd z(p);
       for (Eigen::Index q = 0; q < p; ++q) z[q] = active[ks[q]] / st->range[ks[q]];
       ztz.noalias() += z * z.transpose();
@@ -239,9 +239,9 @@ void RefitLocalTerms(const IkSolver& plain, const TakeSolve& solve, PerformerFit
     }
     ztz.diagonal().array() += st->options.ridge_frames;
     const Eigen::MatrixXd coef = LocalTerms(ztz, zty, ks, st->face.JawDof());  // p × 3, per unit of range
-    st->local_terms.middleRows(3 * j, 3).setZero();
+    st->local_terms.middleRows(XyzRow(j), 3).setZero();
     for (Eigen::Index q = 0; q < p; ++q) {
-      st->local_terms.block(3 * j, ks[q], 3, 1) = coef.row(q).transpose() / st->range[ks[q]];
+      st->local_terms.block(XyzRow(j), ks[q], 3, 1) = coef.row(q).transpose() / st->range[ks[q]];
     }
   }
 }
@@ -323,8 +323,8 @@ PerformerModel FitPerformer(const IkSolver& solver, const TakeGoals& take, const
   for (const MarkerBinding& b : st.bindings) model.marker_names.push_back(b.name);
   model.dof_names = face.DofNames();
   model.gain = Eigen::VectorXd::Ones(n);
-  st.local_terms = Eigen::MatrixXd::Zero(3 * st.markers, n);
-  st.mean_jacobian = Eigen::MatrixXd::Zero(3 * st.markers, n);
+  st.local_terms = Eigen::MatrixXd::Zero(XyzRow(st.markers), n);
+  st.mean_jacobian = Eigen::MatrixXd::Zero(XyzRow(st.markers), n);
 
   IkSolver s = solver;
   s.SetCorrection(Eigen::MatrixXd());
@@ -426,6 +426,7 @@ void PerformerModel::CheckFor(const FaceModel& face_model, const std::vector<Mar
                      "'; calibrate the performer on this face (facecap-cli calibrate-performer)");
   }
   std::vector<std::string> names;
+  names.reserve(bindings.size());
   for (const MarkerBinding& b : bindings) names.push_back(b.name);
   if (names != marker_names) {
     std::string have, want;

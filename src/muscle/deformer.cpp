@@ -215,7 +215,7 @@ void FaceDeformer::IndexVertexMuscles() {
 Eigen::Vector3d FaceDeformer::JawRotated(int v, double theta) const {
   const FaceModel& face = *face_;
   const double w = face.jaw_weights[v];
-  const Eigen::Vector3d p0 = face.neutral.col(v);
+  Eigen::Vector3d p0 = face.neutral.col(v);
   if (w <= 0.0 || theta == 0.0) return p0;
   const Jaw& jaw = face.rig.jaw;
   return jaw.pivot + Rotate(jaw.axis, w * theta, p0 - jaw.pivot);

@@ -12,8 +12,8 @@ EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings, int segments) {
   // pupil edges puts colour boundaries on the sphere.
   const double iris_angle = std::asin(std::min(1.0, eye.iris_radius / eye.radius));
   const double pupil_angle = std::asin(std::min(1.0, eye.pupil_radius / eye.radius));
-  const Eigen::Vector3f sclera(0.93f, 0.92f, 0.88f);
-  const Eigen::Vector3f pupil(0.03f, 0.03f, 0.04f);
+  Eigen::Vector3f sclera(0.93f, 0.92f, 0.88f);
+  Eigen::Vector3f pupil(0.03f, 0.03f, 0.04f);
   auto colour_at = [&](double polar) -> Eigen::Vector3f {
     if (polar <= pupil_angle) return pupil;
     if (polar <= iris_angle) {

@@ -19,7 +19,7 @@ namespace {
 // Reads whitespace-separated tokens with their line numbers, for messages that cite the line.
 class TokenReader {
  public:
-  TokenReader(const std::filesystem::path& path, std::string text) : path_(path.string()) {
+  TokenReader(const std::filesystem::path& path, const std::string& text) : path_(path.string()) {
     std::istringstream in(text);
     std::string line;
     int line_no = 0;
@@ -112,14 +112,13 @@ std::vector<Muscle> LoadGeoFaceMuscles(const std::filesystem::path& muscle_dat) 
   for (Muscle& m : muscles) {
     for (const Muscle& other : muscles) {
       if (&other == &m) continue;
-      std::string a = m.name, b = other.name;
-      auto strip = [](std::string s) {
+      auto strip = [](const std::string& s) {
         for (const char* p : {"Left_", "Right_", "L_", "R_"}) {
           if (s.rfind(p, 0) == 0) return s.substr(std::char_traits<char>::length(p));
         }
         return std::string();
       };
-      const std::string sa = strip(a), sb = strip(b);
+      const std::string sa = strip(m.name), sb = strip(other.name);
       if (!sa.empty() && sa == sb) m.mirror = other.name;
     }
   }
@@ -147,6 +146,7 @@ GeoFaceData LoadGeoFace(const std::filesystem::path& dir) {
   // Merge: reflect nodes off the mid-line.
   std::vector<int> mirror(n);
   std::vector<Eigen::Vector3d> all;
+  all.reserve(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) all.push_back(half.col(i));
   for (int i = 0; i < n; ++i) {
     if (std::abs(half(0, i)) < 1e-9) {

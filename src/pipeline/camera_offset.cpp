@@ -125,13 +125,17 @@ void CoarseOffset(const StickerMotion& m, double max_offset_s, CameraOffsetEstim
     }
     return saa > 0.0 && sbb > 0.0 ? sab / std::sqrt(saa * sbb) : -1.0;
   };
-  std::vector<double> corr(static_cast<size_t>(2 * max_lag + 1));
+  std::vector<double> corr(2 * static_cast<size_t>(max_lag) + 1);
+  const auto at = [&](int lag) -> double& {
+    const int index = lag + max_lag;
+    return corr[static_cast<size_t>(index)];
+  };
   int best = 0;
   for (int lag = -max_lag; lag <= max_lag; ++lag) {
-    corr[static_cast<size_t>(lag + max_lag)] = correlation(lag);
-    if (corr[static_cast<size_t>(lag + max_lag)] > corr[static_cast<size_t>(best + max_lag)]) best = lag;
+    at(lag) = correlation(lag);
+    if (at(lag) > at(best)) best = lag;
   }
-  out->correlation = corr[static_cast<size_t>(best + max_lag)];
+  out->correlation = at(best);
   if (!(out->correlation > 0.3)) {
     throw InputError("offset between the videos: the two views' motion does not correlate (best " +
                      std::to_string(out->correlation) +
@@ -143,8 +147,7 @@ void CoarseOffset(const StickerMotion& m, double max_offset_s, CameraOffsetEstim
   }
   double sub = 0.0;
   {
-    const double cm = corr[static_cast<size_t>(best - 1 + max_lag)], c0 = corr[static_cast<size_t>(best + max_lag)],
-                 cp = corr[static_cast<size_t>(best + 1 + max_lag)];
+    const double cm = at(best - 1), c0 = at(best), cp = at(best + 1);
     const double den = cm - 2.0 * c0 + cp;
     if (den < 0.0) sub = std::clamp(0.5 * (cm - cp) / den, -0.5, 0.5);
   }
@@ -218,6 +221,7 @@ double SolveOffsetDelta(const std::vector<EpipolarSample>& samples) {
     const Eigen::Vector2d x = a.ldlt().solve(b);
     delta = x[0], bias = x[1];
     std::vector<double> abs_res;
+    abs_res.reserve(samples.size());
     for (const EpipolarSample& s : samples) abs_res.push_back(std::abs(s.d0 + s.g * delta + bias));
     const double limit = 3.0 * 1.4826 * Quantile(abs_res, 0.5);
     for (size_t i = 0; i < samples.size(); ++i) use[i] = std::abs(samples[i].d0 + samples[i].g * delta + bias) <= limit;

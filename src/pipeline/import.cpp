@@ -105,6 +105,7 @@ PreparedImport Prepare(const MarkerTrajectories& t, const std::string& source, c
   std::vector<int>& external = prep.external;
   face.face.rig.markers.clear();
   std::vector<std::string> face_names;
+  face_names.reserve(all.size());
   for (const MarkerSpec& m : all) face_names.push_back(m.name);
   for (const auto& [f, e] : map.facecap_to_external) {
     if (std::find(face_names.begin(), face_names.end(), f) == face_names.end()) {

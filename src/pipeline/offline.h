@@ -37,6 +37,7 @@ struct ProcessOptions {
   double max_offset_s = 5.0;
 };
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's destructor, seen as able to throw.
 struct ProcessSummary {
   std::size_t frames = 0;
   std::size_t corrupt_frames = 0;

@@ -89,7 +89,7 @@ MarkerTemplate TemplateForFace(const FaceModel& face) {
 }
 
 Pipeline::Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPredicate& predicate,
-                   MarkerTemplate marker_template, const PipelineOptions& options)
+                   const MarkerTemplate& marker_template, const PipelineOptions& options)
     : face_(face),
       rig_(rig),
       options_(options),

@@ -119,7 +119,7 @@ class Pipeline {
  public:
   // `face` is not owned and must outlive the pipeline.
   Pipeline(const LoadedFace* face, const StereoRig& rig, const ColourPredicate& predicate,
-           MarkerTemplate marker_template, const PipelineOptions& options = {});
+           const MarkerTemplate& marker_template, const PipelineOptions& options = {});
 
   // Tracking (predicate → blobs → template → triangulation), then the stages of ProcessMarkers.
   FrameRecord Process(const StereoFrame& frame);

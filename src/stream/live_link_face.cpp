@@ -166,8 +166,8 @@ LiveLinkFaceFrame LiveLinkFaceSender::Frame(double time_s, const Eigen::VectorXd
   if (face_->HasGaze()) {
     const Eigen::VectorXd clamped = face_->ClampDofs(dofs);
     for (int eye = 0; eye < 2; ++eye) {
-      f.values[static_cast<size_t>(55 + 3 * eye)] = static_cast<float>(clamped[face_->GazeYawDof()]);
-      f.values[static_cast<size_t>(56 + 3 * eye)] = static_cast<float>(clamped[face_->GazePitchDof()]);
+      f.values[55 + 3 * static_cast<size_t>(eye)] = static_cast<float>(clamped[face_->GazeYawDof()]);
+      f.values[56 + 3 * static_cast<size_t>(eye)] = static_cast<float>(clamped[face_->GazePitchDof()]);
     }
   }
   return f;

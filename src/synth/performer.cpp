@@ -556,7 +556,8 @@ void SyntheticPerformer::RenderViews(std::int64_t frame, const std::array<Eigen:
         QuantiseWithNoise(views_[v], r, options_.noise_sigma, options_.seed, stream, &region_bgr_);
         BgrToYuyv(region_bgr_, &region_yuyv_, options_.yuv_range);
         for (int y = 0; y < region_yuyv_.height; ++y) {
-          std::copy_n(region_yuyv_.row(y), 2 * region_yuyv_.width, cf.image.row(r.y0 + y) + 2 * r.x0);
+          std::copy_n(region_yuyv_.row(y), 2 * region_yuyv_.width,
+                      cf.image.row(r.y0 + y) + 2 * static_cast<std::ptrdiff_t>(r.x0));
         }
       }
       if (webcam_image) {
@@ -588,7 +589,7 @@ void SyntheticPerformer::RenderTimedView(int v, double t_view, FrameTruth* truth
   for (int b = 0; b < bands; ++b) {
     const int y0 = b * cam.height / bands, y1 = (b + 1) * cam.height / bands;
     const double t_band = t_view + 1e-3 * webcam.readout_ms * (0.5 * (y0 + y1)) / cam.height;
-    const auto row = static_cast<size_t>(3 * cam.width);
+    const size_t row = 3 * static_cast<size_t>(cam.width);
     const auto begin = static_cast<std::ptrdiff_t>(row * y0), end = static_cast<std::ptrdiff_t>(row * y1);
     for (int s = 0; s < samples; ++s) {
       // Spread evenly over the exposure, centred on the band's capture time.

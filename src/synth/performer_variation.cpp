@@ -34,7 +34,7 @@ PerformerVariation PerformerVariation::Random(const FaceModel& face, std::uint64
   auto direction = [&]() {
     std::normal_distribution<double> g(0.0, 1.0);
     Eigen::Vector3d d(g(rng), g(rng), g(rng));
-    return Eigen::Vector3d(d.normalized());
+    return d.normalized();  // a Vector3d (PlainObject), not an expression
   };
   PerformerVariation v;
   v.seed = seed;

@@ -147,7 +147,8 @@ void ApplyGains(const ChannelGains& gains, Image* bgr) {
 
 void DefocusDisc(double radius_px, int width, int height, std::vector<float>* bgr) {
   if (radius_px <= 0.0) return;
-  if (bgr->size() != static_cast<size_t>(3 * width * height)) throw InputError("DefocusDisc: the image's size");
+  if (bgr->size() != 3 * static_cast<size_t>(width) * static_cast<size_t>(height))
+    throw InputError("DefocusDisc: the image's size");
   // The kernel: each tap the area of its pixel inside the disc, by 8 × 8 sub-samples.
   const int h = static_cast<int>(std::ceil(radius_px - 0.5)) + 1;
   cv::Mat kernel(2 * h + 1, 2 * h + 1, CV_32F, cv::Scalar(0));

@@ -22,15 +22,15 @@ namespace {
 inline YuvSample PixelYuv(const Image& image, const std::uint8_t* row, int x) {
   switch (image.format) {
     case PixelFormat::kYuyv: {
-      const std::uint8_t* m = row + (x & ~1) * 2;
+      const std::uint8_t* m = row + static_cast<std::ptrdiff_t>(x & ~1) * 2;
       return {m[(x & 1) ? 2 : 0], m[1], m[3]};
     }
     case PixelFormat::kUyvy: {
-      const std::uint8_t* m = row + (x & ~1) * 2;
+      const std::uint8_t* m = row + static_cast<std::ptrdiff_t>(x & ~1) * 2;
       return {m[(x & 1) ? 3 : 1], m[0], m[2]};
     }
     case PixelFormat::kBgr: {
-      const std::uint8_t* p = row + x * 3;
+      const std::uint8_t* p = row + static_cast<std::ptrdiff_t>(x) * 3;
       return BgrToYuv(p[0], p[1], p[2]);
     }
     case PixelFormat::kGrey:
@@ -624,7 +624,7 @@ void BlobDetector::ThresholdIntoMask(const Image& image, const PixelRect& rect) 
       const int uo = image.format == PixelFormat::kYuyv ? 1 : 0;
       // Macropixel j holds image pixels 2j and 2j + 1; those inside the rect are tested.
       auto test_pair = [&](int j) {
-        const std::uint8_t* mp = row + 4 * j;
+        const std::uint8_t* mp = row + 4 * static_cast<std::ptrdiff_t>(j);
         const std::uint8_t u = mp[uo], v = mp[uo + 2];
         if (u < box.u_min || u > box.u_max || v < box.v_min || v > box.v_max || !pred.TestChroma(u, v)) return;
         for (int k = 0; k < 2; ++k) {
@@ -650,7 +650,8 @@ void BlobDetector::ThresholdIntoMask(const Image& image, const PixelRect& rect) 
         const __m128i hi_v = _mm_load_si128(reinterpret_cast<const __m128i*>(hi_bytes));
         const __m128i ones = _mm_set1_epi32(-1);
         for (; j + 4 <= j_end; j += 4) {
-          const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + 4 * j));
+          const __m128i px =
+              _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + 4 * static_cast<std::ptrdiff_t>(j)));
           const __m128i in =
               _mm_and_si128(_mm_cmpeq_epi8(_mm_max_epu8(px, lo_v), px), _mm_cmpeq_epi8(_mm_min_epu8(px, hi_v), px));
           int bits = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(in, ones)));

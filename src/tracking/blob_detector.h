@@ -62,7 +62,7 @@ enum class ChromaSampling {
 class BlobDetector {
  public:
   // `predicate` is not owned and must outlive the detector.
-  BlobDetector(const ColourPredicate* predicate, const BlobDetectorOptions& options = {});
+  explicit BlobDetector(const ColourPredicate* predicate, const BlobDetectorOptions& options = {});
 
   // Whole image, or only inside `rois` (clipped; overlapping ROIs are searched once each and
   // duplicate blobs dropped). YUYV and UYVY are read natively; BGR and grey are converted.

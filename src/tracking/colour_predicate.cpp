@@ -67,7 +67,7 @@ void ColourPredicate::Train(const std::vector<YuvSample>& positive, const std::v
   if (positive.empty()) {
     throw InputError("predicate training: no marker pixels given; brush over the stickers first");
   }
-  std::vector<int> pos(kCells * kCells, 0), neg(kCells * kCells, 0);
+  std::vector<int> pos(kTableSize, 0), neg(kTableSize, 0);
   int y_lo = 255, y_hi = 0;
   for (const YuvSample& s : positive) {
     ++pos[Cell(s.u, s.v)];
@@ -75,8 +75,8 @@ void ColourPredicate::Train(const std::vector<YuvSample>& positive, const std::v
     y_hi = std::max<int>(y_hi, s.y);
   }
   for (const YuvSample& s : negative) ++neg[Cell(s.u, s.v)];
-  std::array<std::uint8_t, kCells * kCells> core{};
-  for (int c = 0; c < kCells * kCells; ++c) {
+  std::array<std::uint8_t, kTableSize> core{};
+  for (std::size_t c = 0; c < kTableSize; ++c) {
     core[c] = pos[c] >= options.min_count && neg[c] <= options.negative_ratio * pos[c] ? 1 : 0;
   }
   table_ = core;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -36,6 +37,7 @@ class ColourPredicate {
  public:
   static constexpr int kBits = 6;  // 64 × 64 (U, V) cells of 4 levels each
   static constexpr int kCells = 1 << kBits;
+  static constexpr std::size_t kTableSize = std::size_t{kCells} * kCells;  // one cell per (U, V)
 
   ColourPredicate();  // accepts nothing
   // Blue stickers under normal indoor light: chroma pointing toward +U (blue-difference) and
@@ -83,7 +85,7 @@ class ColourPredicate {
 
   int y_min_ = 25;
   int y_max_ = 235;
-  std::array<std::uint8_t, kCells * kCells> table_{};
+  std::array<std::uint8_t, kTableSize> table_{};
 };
 
 }  // namespace facecap

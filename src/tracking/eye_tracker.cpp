@@ -37,16 +37,17 @@ void ReadLuma(const Image& image, int x0, int y0, int x1, int y1, LumaPatch* pat
     const std::uint8_t* row = image.row(yy);
     float* out = patch->y.data() + static_cast<size_t>(yy - y0) * patch->w;
     for (int x = x0; x < x1; ++x) {
+      const auto i = static_cast<std::ptrdiff_t>(x);
       float v = 0.f;
       switch (image.format) {
         case PixelFormat::kYuyv:
-          v = row[2 * x];
+          v = row[2 * i];
           break;
         case PixelFormat::kUyvy:
-          v = row[2 * x + 1];
+          v = row[2 * i + 1];
           break;
         case PixelFormat::kBgr:
-          v = 0.114f * row[3 * x] + 0.587f * row[3 * x + 1] + 0.299f * row[3 * x + 2];
+          v = 0.114f * row[3 * i] + 0.587f * row[3 * i + 1] + 0.299f * row[3 * i + 2];
           break;
         case PixelFormat::kGrey:
           v = row[x];

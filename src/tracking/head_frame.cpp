@@ -79,7 +79,7 @@ double MaxResidual(const RigidFit& fit, const Eigen::Matrix3Xd& source, const Ei
 
 RigidFit FitRigidRobust(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<bool>& use,
                         double outlier, int keep_out) {
-  const RigidFit all = FitRigid(source, target, use);
+  RigidFit all = FitRigid(source, target, use);
   if (!all.valid || all.used < 4 || !(outlier > 0.0)) return all;
   std::vector<bool> in(static_cast<size_t>(std::min(source.cols(), target.cols())), false);
   for (size_t i = 0; i < in.size(); ++i) in[i] = use.empty() || use[i];

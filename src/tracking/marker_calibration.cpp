@@ -269,6 +269,7 @@ Match MakeMatch(const StickerInput& in, int f, const Eigen::Vector2d& l, const E
 std::vector<const Match*> Subsample(const std::vector<const Match*>& all, int max_count) {
   if (static_cast<int>(all.size()) <= max_count) return all;
   std::vector<const Match*> out;
+  out.reserve(static_cast<size_t>(max_count));
   const double step = static_cast<double>(all.size()) / max_count;
   for (int k = 0; k < max_count; ++k) out.push_back(all[static_cast<size_t>(k * step)]);
   return out;
@@ -369,6 +370,7 @@ RigPose ChoosePose(const StickerInput& in, const std::vector<const Match*>& pool
     RefinePose(InliersOf(in, pose, pooled, options.ransac_threshold_px), focal, &pose.r, &pose.t);
     RefinePose(InliersOf(in, pose, pooled, options.ransac_threshold_px), focal, &pose.r, &pose.t);
     std::vector<double> d;
+    d.reserve(pooled.size());
     const Eigen::Matrix3d e = Skew(pose.t.normalized()) * pose.r;
     for (const Match* m : pooled) d.push_back(std::abs(focal * Sampson(e, *m)));
     const double cost = Quantile(d, 0.5);
@@ -464,6 +466,7 @@ std::vector<Match> MatchInEpipolarBand(const StickerInput& in, const RigPose& po
 // the band.
 void RefineOnBandMatches(const StickerInput& in, const std::vector<Match>& second, RigPose* pose) {
   std::vector<const Match*> final_all;
+  final_all.reserve(second.size());
   for (const Match& m : second) final_all.push_back(&m);
   if (static_cast<int>(final_all.size()) < in.options.min_correspondences) {
     throw InputError("calibration from the stickers: only " + std::to_string(final_all.size()) +

@@ -270,6 +270,7 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
     const double radius =
         options_.init_face_ball_factor * std::max(1.0, (layout.colwise() - cl).colwise().norm().maxCoeff());
     std::vector<Eigen::Vector3d> all;
+    all.reserve(stereo.size());
     for (const auto& [li, ri] : stereo) all.push_back(tri[li][ri].point_in_world);
     auto near = [&](const Eigen::Vector3d& centre) {
       std::vector<int> in;
@@ -293,6 +294,7 @@ bool MarkerTracker::Initialise(const StereoFrame& frame, TrackingResult* result)
       return false;
     }
     std::vector<std::pair<int, int>> kept;
+    kept.reserve(best.size());
     for (int k : best) kept.push_back(stereo[k]);
     stereo = kept;
   }

@@ -208,7 +208,7 @@ PoseTable ReadPoseTable(const std::filesystem::path& path) {
   for (size_t r = 0; r < t.rows.size(); ++r) {
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     for (int k = 0; k < 9; ++k) pose.linear()(k / 3, k % 3) = t.Number(r, cols[static_cast<size_t>(k)]);
-    for (int k = 0; k < 3; ++k) pose.translation()[k] = t.Number(r, cols[static_cast<size_t>(9 + k)]);
+    for (int k = 0; k < 3; ++k) pose.translation()[k] = t.Number(r, cols[9 + static_cast<size_t>(k)]);
     const Eigen::Matrix3d& rot = pose.linear();
     if (!(rot * rot.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || rot.determinant() < 0.0) {
       throw InputError(t.source + ":" + std::to_string(t.lines[r]) + ": r00…r22 are not a rotation");

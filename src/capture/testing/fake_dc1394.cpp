@@ -230,7 +230,7 @@ dc1394error_t FakeDc1394Ops::CaptureSetup(dc1394camera_t* camera, std::uint32_t 
   if (c->config.setup_error != DC1394_SUCCESS) return c->config.setup_error;
   if (c->state.mode != DC1394_VIDEO_MODE_640x480_YUV422) return DC1394_INVALID_VIDEO_MODE;
   c->frames.assign(buffers, dc1394video_frame_t{});
-  c->images.assign(buffers, std::vector<std::uint8_t>(640 * 480 * 2));
+  c->images.assign(buffers, std::vector<std::uint8_t>(std::size_t{640} * 480 * 2));
   c->out.assign(buffers, false);
   c->next_slot = 0;
   c->next_frame = 0;
