@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -31,6 +33,9 @@ constexpr double kTimeTol = 1e-5;     // seconds, float32 animation times
 // the jaw-rotated positions in the deformer but at the neutral ones in a morph target.
 constexpr double kDefaultHeadBoundMm = 2.5;
 constexpr double kGeoFaceBoundMm = 6.0;
+// Stated bound on the lids between the corners of (blink, gaze pitch), where a viewer blends the
+// chords of arcs the deformer turns along (docs/formats.md).
+constexpr double kLidFollowBoundMm = 2.0;
 
 // Reads accessor `index` as floats (tightly packed, float components only).
 std::vector<float> ReadFloatAccessor(const Glb& glb, int index) {
@@ -89,17 +94,28 @@ TEST_P(GltfFaces, StructureMatchesTheFace) {
   EXPECT_EQ(count(prim["attributes"]["WEIGHTS_0"]), face.VertexCount());
   EXPECT_EQ(count(prim["indices"]), 3 * face.TriangleCount());
 
-  // One morph target per muscle DOF, then one per blink, named after the DOF.
-  const int muscles = static_cast<int>(face.rig.muscles.size());
-  const int targets = muscles + face.LidCount();
-  ASSERT_GT(muscles, 0);
+  // One morph target per muscle DOF, then one per blink, named after the DOF; with lids and a
+  // gaze, the lids' following of the gaze up and down, then per lid what following adds shut.
+  std::vector<std::string> names;
+  for (const Muscle& m : face.rig.muscles) names.push_back(m.name);
+  for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+    if (face.LidDof(e) >= 0) names.push_back(face.DofNames()[static_cast<size_t>(face.LidDof(e))]);
+  }
+  if (face.HasLids() && face.HasGaze()) {
+    names.insert(names.end(), {"look_up", "look_down"});
+    for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+      if (face.LidDof(e) < 0) continue;
+      const std::string blink = face.DofNames()[static_cast<size_t>(face.LidDof(e))];
+      names.insert(names.end(), {blink + "_look_up", blink + "_look_down"});
+    }
+  }
+  const int targets = static_cast<int>(names.size());
+  ASSERT_GT(face.rig.muscles.size(), 0u);
   ASSERT_EQ(static_cast<int>(prim["targets"].size()), targets);
   ASSERT_EQ(static_cast<int>(j["meshes"][0]["extras"]["targetNames"].size()), targets);
   ASSERT_EQ(j["meshes"][0]["weights"].size(), static_cast<size_t>(targets));
   for (int m = 0; m < targets; ++m) {
-    const std::string name = m < muscles ? face.rig.muscles[static_cast<size_t>(m)].name
-                                         : face.DofNames()[static_cast<size_t>(face.GazePitchDof() + 1 + m - muscles)];
-    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m], name);
+    EXPECT_EQ(j["meshes"][0]["extras"]["targetNames"][m], names[static_cast<size_t>(m)]);
     EXPECT_EQ(count(prim["targets"][m]["POSITION"]), face.VertexCount());
   }
 
@@ -154,7 +170,7 @@ TEST_P(GltfFaces, MorphTargetsFromTheFileReproduceTheDeformerAtNeutralJaw) {
     ++checked;
   }
   EXPECT_EQ(checked, 7);
-  ASSERT_EQ(targets.size(), face.rig.muscles.size() + static_cast<size_t>(face.LidCount()));
+  ASSERT_EQ(targets.size(), MorphChannels(face).size());
   for (int e = 0, t = static_cast<int>(face.rig.muscles.size()); e < static_cast<int>(face.rig.eyes.size()); ++e) {
     if (face.LidDof(e) < 0) continue;
     Eigen::VectorXd shut = face.NeutralDofs();
@@ -195,6 +211,82 @@ TEST_P(GltfFaces, JawKeysAreThePerformanceJawAngles) {
   EXPECT_GT(max_theta, 0.1);  // the demo opens the jaw (surprise)
 }
 
+// The lids follow the gaze in the file as in the forward model: from the file's own buffers and
+// weight channel, the face at every corner of (blink per eye, gaze pitch) is the deformer's to
+// float rounding, and between the corners (the viewer blends chords of the lids' arcs) within
+// kLidFollowBoundMm. The weights of the performance follow MorphChannel for every key.
+TEST(GltfLids, FollowTheGazeFromTheFilesOwnBuffers) {
+  const Exported e = ExportWithDemo("default");
+  const FaceModel& face = e.loaded.face;
+  ASSERT_TRUE(face.HasLids() && face.HasGaze());
+  const double to_units = 1000.0 / face.mm_per_unit;
+  const Json& prim = e.glb.json["meshes"][0]["primitives"][0];
+  const Eigen::Matrix3Xd base = ToMatrix(ReadFloatAccessor(e.glb, prim["attributes"]["POSITION"]), to_units);
+  std::vector<Eigen::Matrix3Xd> targets;
+  for (const Json& t : prim["targets"]) targets.push_back(ToMatrix(ReadFloatAccessor(e.glb, t["POSITION"]), to_units));
+  const std::vector<MorphChannel> channels = MorphChannels(face);
+  ASSERT_EQ(targets.size(), channels.size());
+
+  FaceDeformer deformer(&face);
+  const Dof pitch = face.Dofs()[static_cast<size_t>(face.GazePitchDof())];
+  const int left = face.LidDof(0), right = face.LidDof(1);
+  Eigen::Matrix3Xd truth;
+  const auto worst_mm = [&](double b_left, double b_right, double psi) {
+    Eigen::VectorXd dofs = face.NeutralDofs();
+    dofs[left] = b_left, dofs[right] = b_right, dofs[face.GazePitchDof()] = psi;
+    deformer.Deform(dofs, &truth);
+    Eigen::Matrix3Xd gltf = base;
+    for (size_t t = 0; t < targets.size(); ++t) gltf += channels[t].Weight(dofs) * targets[t];
+    return (gltf - truth).colwise().norm().maxCoeff() * face.mm_per_unit;
+  };
+  double between = 0.0;
+  for (const double psi : {pitch.min, 0.0, pitch.max}) {
+    for (const double bl : {0.0, 1.0}) {
+      for (const double br : {0.0, 1.0}) {
+        EXPECT_LT(worst_mm(bl, br, psi), kFloatTolMm) << "blinks " << bl << ", " << br << ", pitch " << psi;
+      }
+    }
+    between = std::max({between, worst_mm(0.5, 0.0, 0.5 * psi), worst_mm(0.5, 1.0, psi), worst_mm(0.0, 0.5, psi)});
+  }
+  std::cout << "lids between the corners: worst " << between << " mm; half blink, level gaze "
+            << worst_mm(0.5, 0.5, 0.0) << " mm; open, half down " << worst_mm(0.0, 0.0, 0.5 * pitch.min)
+            << " mm; half blink, far down " << worst_mm(0.5, 0.5, pitch.min) << " mm; half blink, far up "
+            << worst_mm(0.5, 0.5, pitch.max) << " mm; lids still (look_down's largest move) "
+            << targets[face.rig.muscles.size() + 3].colwise().norm().maxCoeff() * face.mm_per_unit << " mm\n";
+  EXPECT_LT(between, kLidFollowBoundMm);
+  // The lids do move with the gaze (a still lid would pass the corners' test only by luck).
+  EXPECT_GT(targets[static_cast<size_t>(face.rig.muscles.size()) + 2].colwise().norm().maxCoeff() * face.mm_per_unit,
+            2.0);
+
+  const Json& anim = e.glb.json["animations"][0];
+  const Json& wc = anim["channels"][0];
+  const std::vector<float> w = ReadFloatAccessor(e.glb, anim["samplers"][wc["sampler"].get<int>()]["output"]);
+  ASSERT_EQ(w.size(), e.performance.times.size() * channels.size());
+  for (size_t i = 0; i < e.performance.times.size(); ++i) {
+    const Eigen::VectorXd d = face.ClampDofs(e.performance.dofs[i]);
+    for (size_t c = 0; c < channels.size(); ++c) {
+      ASSERT_NEAR(w[i * channels.size() + c], channels[c].Weight(d), 1e-6) << channels[c].name << " key " << i;
+    }
+  }
+}
+
+// A viewer's face (GltfPoseModel) against the deformer with the eyes looking far down, shut and open.
+TEST(GltfLids, PoseModelFollowsTheGaze) {
+  const LoadedFace loaded = LoadTestFace("default");
+  const FaceModel& face = loaded.face;
+  FaceDeformer deformer(&face);
+  const GltfPoseModel pose(face);
+  Eigen::Matrix3Xd truth, gltf;
+  for (const double b : {0.0, 0.3, 1.0}) {
+    Eigen::VectorXd dofs = face.NeutralDofs();
+    dofs[face.GazePitchDof()] = face.Dofs()[static_cast<size_t>(face.GazePitchDof())].min;
+    dofs[face.LidDof(0)] = dofs[face.LidDof(1)] = b;
+    deformer.Deform(dofs, &truth);
+    pose.Pose(dofs, &gltf);
+    EXPECT_LT((gltf - truth).colwise().norm().maxCoeff() * face.mm_per_unit, kLidFollowBoundMm) << "blink " << b;
+  }
+}
+
 TEST_P(GltfFaces, LinearisationErrorOverThePresetsIsWithinTheStatedBound) {
   const LoadedFace loaded = LoadTestFace(GetParam());
   const LinearisationError e = MeasureGltfLinearisation(loaded);
@@ -214,7 +306,7 @@ TEST(GltfExport, FaceWithoutAPerformanceHasNoAnimation) {
   const Glb glb = ParseGlb(BuildGlb(loaded.face, nullptr, {}, &s), "mem");
   EXPECT_FALSE(glb.json.contains("animations"));
   EXPECT_EQ(s.keyframes, 0);
-  EXPECT_EQ(s.morph_targets, 23);  // 21 muscles and the two blinks
+  EXPECT_EQ(s.morph_targets, 29);  // 21 muscles, two blinks, two looks, and each blink's two looks
 }
 
 TEST(GltfExport, StepScriptKeepsItsKeysAndStepSampler) {
@@ -233,9 +325,9 @@ TEST(GltfExport, StepScriptKeepsItsKeysAndStepSampler) {
   const std::vector<float> times = ReadFloatAccessor(glb, sampler["input"]);
   EXPECT_EQ(times, (std::vector<float>{0.0f, 0.5f, 2.0f}));
   const std::vector<float> w = ReadFloatAccessor(glb, sampler["output"]);
-  ASSERT_EQ(w.size(), 3u * 23u);  // per key: 21 muscles, then blink_L and blink_R
+  ASSERT_EQ(w.size(), 3u * 29u);  // per key: 21 muscles, blink_L and blink_R, then the six looks
   EXPECT_FLOAT_EQ(w[0], 0.5f);    // zygomatic_major_L 5 of max 10
-  EXPECT_FLOAT_EQ(w[23], 1.0f);
+  EXPECT_FLOAT_EQ(w[29], 1.0f);
   EXPECT_FLOAT_EQ(w[1], 0.0f);   // zygomatic_major_R not in the script
   EXPECT_FLOAT_EQ(w[21], 0.0f);  // the lids open
 }

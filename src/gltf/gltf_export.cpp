@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <map>
@@ -34,21 +35,28 @@ constexpr int kElementArrayBuffer = 34963;
 // at or below 0), so that a morph weight of 1 is full contraction.
 double FullContraction(const Muscle& m) { return m.max > 0.0 ? m.max : m.min; }
 
-// The DOFs with a morph target, in target order: every muscle in rig order, then each blink in
-// eye order (its target the lid's displacement at blink 1).
-std::vector<int> MorphDofs(const FaceModel& face) {
-  std::vector<int> dofs;
-  dofs.reserve(face.rig.muscles.size() + face.rig.eyes.size());
-  for (int m = 0; m < static_cast<int>(face.rig.muscles.size()); ++m) dofs.push_back(m);
-  for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
-    if (face.LidDof(e) >= 0) dofs.push_back(face.LidDof(e));
-  }
-  return dofs;
+// A channel's displacement at weight 1, from the forward model at the neutral jaw. A product
+// channel (a blink times a gaze) holds what the two together add beyond each alone, so that the
+// viewer's sum b·B + w·L + b·w·X is the model exactly at b, w ∈ {0, 1}.
+// `of` maps a deformed mesh to what is stored (its positions, or its unit normals); the result is
+// that quantity's change.
+Eigen::Matrix3Xd MorphDisplacement(const FaceModel& face, const FaceDeformer& deformer, const MorphChannel& c,
+                                   const std::function<Eigen::Matrix3Xd(const Eigen::Matrix3Xd&)>& of) {
+  const Eigen::Matrix3Xd rest = of(face.neutral);
+  const auto change = [&](bool dof, bool pitch) {
+    Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
+    if (dof) dofs[c.dof] = c.full;
+    if (pitch) dofs[c.pitch] = c.pitch_full;
+    Eigen::Matrix3Xd moved;
+    deformer.Deform(dofs, &moved);
+    return Eigen::Matrix3Xd(of(moved) - rest);
+  };
+  if (c.dof >= 0 && c.pitch >= 0) return change(true, true) - change(true, false) - change(false, true);
+  return change(c.dof >= 0, c.pitch >= 0);
 }
 
-// The DOF value a morph target holds (its weight 1): full contraction for a muscle, 1 for a blink.
-double MorphFull(const FaceModel& face, int dof) {
-  return dof < face.JawDof() ? FullContraction(face.rig.muscles[static_cast<size_t>(dof)]) : 1.0;
+Eigen::Matrix3Xd MorphDisplacement(const FaceModel& face, const FaceDeformer& deformer, const MorphChannel& c) {
+  return MorphDisplacement(face, deformer, c, [](const Eigen::Matrix3Xd& p) { return p; });
 }
 
 // Appends typed arrays to the BIN chunk and records their bufferViews and accessors.
@@ -252,31 +260,27 @@ Json FacePrimitiveAttributes(const GlbInput& in, const Eigen::Matrix3Xd& normals
   return attributes;
 }
 
-// The morph targets, one per muscle (its displacement at full contraction) and one per blink (at
-// blink 1), and their names.
+// The morph targets, one per MorphChannel, and their names.
 struct MorphTargets {
   Json targets = Json::array();
   Json names = Json::array();
 };
 
 // The morph targets' displacements and, with options.morph_normals, their normals' changes.
-MorphTargets AddMorphTargets(const GlbInput& in, const Eigen::Matrix3Xd& normals, GltfBuilder* b) {
+MorphTargets AddMorphTargets(const GlbInput& in, GltfBuilder* b) {
   const FaceModel& face = in.face;
-  const std::vector<Dof> info = face.Dofs();
   FaceDeformer deformer(&face);
   MorphTargets morphs;
-  for (const int m : MorphDofs(face)) {
-    Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
-    dofs[m] = MorphFull(face, m);
-    Eigen::Matrix3Xd moved;
-    deformer.Deform(dofs, &moved);
+  for (const MorphChannel& c : MorphChannels(face)) {
     Json t;
-    t["POSITION"] = b->AddFloats(ToFloats(moved - face.neutral, in.scale), 3, true, kArrayBuffer);
+    t["POSITION"] = b->AddFloats(ToFloats(MorphDisplacement(face, deformer, c), in.scale), 3, true, kArrayBuffer);
     if (in.options.morph_normals) {
-      t["NORMAL"] = b->AddFloats(ToFloats(UnitNormals(moved, face.triangles) - normals, 1.0), 3, false, kArrayBuffer);
+      const auto unit_normals = [&](const Eigen::Matrix3Xd& p) { return UnitNormals(p, face.triangles); };
+      t["NORMAL"] =
+          b->AddFloats(ToFloats(MorphDisplacement(face, deformer, c, unit_normals), 1.0), 3, false, kArrayBuffer);
     }
     morphs.targets.push_back(t);
-    morphs.names.push_back(info[static_cast<size_t>(m)].name);
+    morphs.names.push_back(c.name);
   }
   return morphs;
 }
@@ -284,11 +288,11 @@ MorphTargets AddMorphTargets(const GlbInput& in, const Eigen::Matrix3Xd& normals
 // Face mesh: its attributes, morph targets (named for Blender) and indices, in the skin material.
 Json FacePrimitiveMesh(const GlbInput& in, GltfBuilder* b) {
   const FaceModel& face = in.face;
-  const auto targets = MorphDofs(face).size();
+  const auto targets = MorphChannels(face).size();
   const Eigen::Matrix3Xd normals = UnitNormals(face.neutral, face.triangles);
   const std::vector<std::uint32_t> indices = TriangleIndices(face.triangles);
   const Json attributes = FacePrimitiveAttributes(in, normals, b);
-  const MorphTargets morphs = AddMorphTargets(in, normals, b);
+  const MorphTargets morphs = AddMorphTargets(in, b);
   Json primitive = {{"attributes", attributes}, {"indices", b->AddIndices(indices)}, {"material", 0}, {"mode", 4}};
   Json face_mesh = {{"name", face.name.empty() ? "face" : face.name}, {"primitives", Json::array({primitive})}};
   if (targets > 0) {
@@ -370,7 +374,7 @@ struct AnimationSpan {
 AnimationSpan AddAnimation(const GlbInput& in, const Performance& p, const std::vector<int>& eye_nodes,
                            GltfBuilder* b) {
   const FaceModel& face = in.face;
-  const std::vector<int> morph_dofs = MorphDofs(face);
+  const std::vector<MorphChannel> morphs = MorphChannels(face);
   const double t0 = p.times.front();
   std::vector<float> times;
   std::vector<size_t> keys;  // performance keys kept (float times must stay increasing)
@@ -392,10 +396,11 @@ AnimationSpan AddAnimation(const GlbInput& in, const Performance& p, const std::
     channels.push_back(
         {{"sampler", static_cast<int>(samplers.size()) - 1}, {"target", {{"node", node}, {"path", path}}}});
   };
-  if (!morph_dofs.empty()) {
+  if (!morphs.empty()) {
     std::vector<float> w;
     for (size_t i : keys) {
-      for (const int m : morph_dofs) w.push_back(static_cast<float>(p.dofs[i][m] / MorphFull(face, m)));
+      const Eigen::VectorXd d = face.ClampDofs(p.dofs[i]);
+      for (const MorphChannel& c : morphs) w.push_back(static_cast<float>(c.Weight(d)));
     }
     add(2, "weights", w, 1);
   }
@@ -458,7 +463,7 @@ std::vector<std::uint8_t> BuildGlb(const FaceModel& face, const Performance* per
   if (summary) {
     summary->vertices = face.VertexCount();
     summary->triangles = face.TriangleCount();
-    summary->morph_targets = static_cast<int>(MorphDofs(face).size());
+    summary->morph_targets = static_cast<int>(MorphChannels(face).size());
     summary->joints = 2;
     summary->eyes = in.eyes ? static_cast<int>(face.rig.eyes.size()) : 0;
     summary->keyframes = span.keyframes;
@@ -515,25 +520,48 @@ Glb ReadGlb(const std::filesystem::path& path) {
   return ParseGlb(bytes, path.string());
 }
 
-GltfPoseModel::GltfPoseModel(const FaceModel& face) : face_(&face), target_dofs_(MorphDofs(face)) {
-  FaceDeformer deformer(&face);
-  for (const int m : target_dofs_) {
-    Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
-    dofs[m] = MorphFull(face, m);
-    Eigen::Matrix3Xd moved;
-    deformer.Deform(dofs, &moved);
-    targets_.push_back(moved - face.neutral);
+double MorphChannel::Weight(const Eigen::VectorXd& dofs) const {
+  const double by_dof = dof >= 0 ? dofs[dof] / full : 1.0;
+  return pitch >= 0 ? by_dof * std::max(0.0, dofs[pitch] / pitch_full) : by_dof;
+}
+
+std::vector<MorphChannel> MorphChannels(const FaceModel& face) {
+  std::vector<MorphChannel> out;
+  out.reserve(face.rig.muscles.size() + 3 * face.rig.eyes.size() + 2);  // muscles, blinks, looks
+  const std::vector<Dof> info = face.Dofs();
+  for (int m = 0; m < static_cast<int>(face.rig.muscles.size()); ++m) {
+    out.push_back({info[static_cast<size_t>(m)].name, m, FullContraction(face.rig.muscles[static_cast<size_t>(m)])});
   }
+  std::vector<int> blinks;
+  for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+    if (face.LidDof(e) >= 0) blinks.push_back(face.LidDof(e));
+  }
+  for (const int b : blinks) out.push_back({info[static_cast<size_t>(b)].name, b, 1.0});
+  if (blinks.empty() || !face.HasGaze()) return out;
+  const int pitch = face.GazePitchDof();
+  const Dof& p = info[static_cast<size_t>(pitch)];
+  const std::pair<const char*, double> looks[] = {{"look_up", p.max}, {"look_down", p.min}};
+  for (const auto& [look, full] : looks) {
+    if (full != 0.0) out.push_back({look, -1, 1.0, pitch, full});
+  }
+  for (const int b : blinks) {
+    for (const auto& [look, full] : looks) {
+      if (full != 0.0) out.push_back({info[static_cast<size_t>(b)].name + "_" + look, b, 1.0, pitch, full});
+    }
+  }
+  return out;
+}
+
+GltfPoseModel::GltfPoseModel(const FaceModel& face) : face_(&face), channels_(MorphChannels(face)) {
+  FaceDeformer deformer(&face);
+  for (const MorphChannel& c : channels_) targets_.push_back(MorphDisplacement(face, deformer, c));
 }
 
 void GltfPoseModel::Pose(const Eigen::VectorXd& dofs_in, Eigen::Matrix3Xd* positions) const {
   const FaceModel& face = *face_;
   const Eigen::VectorXd dofs = face.ClampDofs(dofs_in);
   Eigen::Matrix3Xd morphed = face.neutral;
-  for (size_t t = 0; t < targets_.size(); ++t) {
-    const int m = target_dofs_[t];
-    morphed += (dofs[m] / MorphFull(face, m)) * targets_[t];
-  }
+  for (size_t t = 0; t < targets_.size(); ++t) morphed += channels_[t].Weight(dofs) * targets_[t];
   const Eigen::Matrix3d r = JawRotation(face, dofs[face.JawDof()]).toRotationMatrix();
   const Eigen::Vector3d& c = face.rig.jaw.pivot;
   positions->resize(3, morphed.cols());

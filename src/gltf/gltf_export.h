@@ -73,8 +73,23 @@ struct Glb {
 Glb ParseGlb(const std::vector<std::uint8_t>& bytes, const std::string& source);
 Glb ReadGlb(const std::filesystem::path& path);
 
+// One morph target of the exported face mesh, in target order (docs/formats.md): each muscle
+// (weight k / max), each blink (weight b), the lids' following of the gaze looking up and down
+// with the eyes open (weight ψ / ψ_max, or ψ / ψ_min, where positive), and per eye what following
+// changes once that eye is shut (weight b times the former). Its weight at `dofs` is
+// (dof ≥ 0 ? dofs[dof] / full : 1) · (pitch ≥ 0 ? max(0, dofs[pitch] / pitch_full) : 1).
+struct MorphChannel {
+  std::string name;
+  int dof = -1;
+  double full = 1.0;
+  int pitch = -1;
+  double pitch_full = 1.0;
+  double Weight(const Eigen::VectorXd& dofs) const;
+};
+std::vector<MorphChannel> MorphChannels(const FaceModel& face);
+
 // What a glTF viewer shows for `dofs` given the exported rig, in model units: morph targets
-// (weights k/max, and the blinks) then linear-blend skinning of the jaw joint; skin vertices only.
+// (MorphChannel's weights) then linear-blend skinning of the jaw joint; skin vertices only.
 class GltfPoseModel {
  public:
   explicit GltfPoseModel(const FaceModel& face);
@@ -82,8 +97,8 @@ class GltfPoseModel {
 
  private:
   const FaceModel* face_;
-  std::vector<int> target_dofs_;           // the DOF of each morph target: muscles, then blinks
-  std::vector<Eigen::Matrix3Xd> targets_;  // displacement at full contraction (blink 1), per target
+  std::vector<MorphChannel> channels_;     // one per morph target
+  std::vector<Eigen::Matrix3Xd> targets_;  // each target's displacement at weight 1
 };
 
 // The worst distance (mm) between GltfPoseModel and FaceDeformer over the face's presets, and
