@@ -624,7 +624,8 @@ void BlobDetector::ThresholdIntoMask(const Image& image, const PixelRect& rect) 
       const int uo = image.format == PixelFormat::kYuyv ? 1 : 0;
       // Macropixel j holds image pixels 2j and 2j + 1; those inside the rect are tested.
       auto test_pair = [&](int j) {
-        const std::uint8_t* mp = row + 4 * static_cast<std::ptrdiff_t>(j);
+        const int offset = 4 * j;  // an int offset (a row is far below 2³¹ bytes), as the loop wants it
+        const std::uint8_t* mp = row + offset;
         const std::uint8_t u = mp[uo], v = mp[uo + 2];
         if (u < box.u_min || u > box.u_max || v < box.v_min || v > box.v_max || !pred.TestChroma(u, v)) return;
         for (int k = 0; k < 2; ++k) {
