@@ -126,6 +126,35 @@ TEST(FindPupil, TheUpperHalfShowsUnderALowerLidAndHidesUnderAnUpperOne) {
   EXPECT_LT(c.upper_visible, 0.6 * a.upper_visible) << "an upper lid as far from the centre hides the upper";
 }
 
+TEST(FindPupil, APupilInTheNarrowCornerOfTheOpeningStillShowsItsUpperHalf) {
+  // Looking far to a side, the pupil sits where the opening narrows toward its corner: both lids
+  // come within a few tenths of a pixel of its rim, so that almost every pixel about it lies beside
+  // a lid and the disc cannot be fitted clear of them. Nothing covers it, though: the view must
+  // read an open eye (its upper half showing as in the wide-open eye), not a shut one.
+  DrawnEye wide;
+  wide.centre = Eigen::Vector2d(32.3, 24.2);
+  wide.lid_top = -4.5;
+  wide.lid_bottom = 4.5;
+  wide.iris_r = 4.0;
+  wide.pupil_r = 1.8;
+  const PupilObservation open = FindPupil(Draw(wide), {32.0, 24.0}, 7.0, wide.iris_r, wide.pupil_r);
+  ASSERT_TRUE(open.found);
+  int placed = 0;
+  for (int k = 0; k < 40; ++k) {
+    DrawnEye e = wide;
+    e.centre = Eigen::Vector2d(38.0 + 0.07 * k, 24.2);  // 6–8.7 px from the opening's centre
+    e.lid_top = -2.8;  // the arcs at the pupil: about 0.3 px above its top, at its bottom
+    e.lid_bottom = 3.0;
+    e.iris = 85;
+    e.noise = 4.0;
+    e.seed = static_cast<unsigned>(k + 1);
+    const PupilObservation p = FindPupil(Draw(e), {38.0, 24.0}, 7.0, e.iris_r, e.pupil_r);
+    EXPECT_GT(p.upper_visible, 0.75 * open.upper_visible) << "x " << e.centre.x();
+    placed += p.found ? 1 : 0;
+  }
+  EXPECT_GE(placed, 36) << "where the disc can be fitted, the pupil is placed for the gaze";
+}
+
 TEST(FindPupil, APupilUnderTheLidIsNotFound) {
   DrawnEye e;
   e.centre = Eigen::Vector2d(32.5, 24.5);

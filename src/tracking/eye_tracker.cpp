@@ -139,7 +139,12 @@ double CoverageCentroid(const LumaPatch& p, double bright, double dark, double r
 // centroid toward the visible part. Over the other pixels within radius + 1.5, the coverage w
 // (as CoverageCentroid) is fitted by a disc whose edge ramps over one pixel,
 // D = clamp(radius + 0.5 − |p − c|, 0, 1), by Gauss–Newton on c. Pixels beside a lid pixel are
-// left out too (they are part lid). Returns false when too few pixels remain.
+// left out too (they are part lid). The fit is pulled toward the centroid it starts from by
+// kCentroidPull (coverage² per px²), so that a direction no clear pixel constrains (a small
+// pupil whose one side lies beside the lid or the sclera) keeps the centroid's place instead of
+// leaving the fit singular. Returns false when too few pixels remain to fit (`centre` is then the
+// centroid).
+constexpr double kCentroidPull = 0.05;
 bool FitDiscClearOfLids(const LumaPatch& p, double bright, double dark, double lid_level, double radius,
                         Eigen::Vector2d* centre) {
   const double reach = radius + 1.5;
@@ -166,10 +171,11 @@ bool FitDiscClearOfLids(const LumaPatch& p, double bright, double dark, double l
   }
   if (!any_lid) return true;  // the centroid is the fit
   if (samples.size() < 6) return false;
-  Eigen::Vector2d c = *centre;
+  const Eigen::Vector2d start = *centre;
+  Eigen::Vector2d c = start;
   for (int it = 0; it < 8; ++it) {
-    Eigen::Matrix2d jtj = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d jtr = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d jtj = kCentroidPull * Eigen::Matrix2d::Identity();
+    Eigen::Vector2d jtr = -kCentroidPull * (c - start);
     for (const Sample& s : samples) {
       const Eigen::Vector2d d(s.x - c.x(), s.y - c.y());
       const double dist = d.norm();
@@ -181,7 +187,6 @@ bool FitDiscClearOfLids(const LumaPatch& p, double bright, double dark, double l
         jtr += j * (s.w - model);
       }
     }
-    if (jtj.determinant() < 1e-6) return false;
     const Eigen::Vector2d step = jtj.ldlt().solve(jtr);
     c += step.cwiseMax(-1.0).cwiseMin(1.0);
     if (step.norm() < 1e-4) break;
@@ -274,6 +279,7 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
   // hold the pupil's or the sclera's edge.
   constexpr double pi = std::numbers::pi;
   Eigen::Vector2d centre = iris_centre;
+  bool placed = true;
   const double band_in = pupil_radius_px + 0.9, band_out = std::max(band_in + 0.5, iris_radius_px - 1.0);
   double iris_level = Median(LevelsBetween(patch, iris_centre, band_in, band_out));
   std::vector<float> inner = LevelsBetween(patch, iris_centre, 0.0, pupil_radius_px + 1.0);
@@ -289,11 +295,8 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
     out.visible_fraction = area / (pi * pupil_radius_px * pupil_radius_px);
     // Skin is brighter than the iris by more than the iris's own texture and noise.
     const double lid_level = iris_level + std::max(options.min_pupil_contrast, 0.3 * (iris_level - pupil_level));
-    if (!FitDiscClearOfLids(patch, iris_level, pupil_level, lid_level, pupil_radius_px, &centre)) {
-      out.visible_fraction = 0.0;
-    } else {
-      out.upper_visible = UpperHalfCoverage(patch, iris_level, pupil_level, pupil_radius_px, centre);
-    }
+    placed = FitDiscClearOfLids(patch, iris_level, pupil_level, lid_level, pupil_radius_px, &centre);
+    out.upper_visible = UpperHalfCoverage(patch, iris_level, pupil_level, pupil_radius_px, centre);
   } else if (iris_contrast >= options.min_dark_iris_contrast) {
     // A dark iris hides its pupil: the iris is placed by its own coverage against the ring.
     centre = iris_centre;
@@ -304,7 +307,7 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
     out.upper_visible = UpperHalfCoverage(patch, ring_level, dark, iris_radius_px, centre);
   }
   out.pixel = centre;
-  out.found = out.visible_fraction >= options.min_visible_fraction && centre.allFinite() &&
+  out.found = placed && out.visible_fraction >= options.min_visible_fraction && centre.allFinite() &&
               (centre - iris_centre).norm() <= iris_radius_px;
   return out;
 }

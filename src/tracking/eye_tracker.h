@@ -49,7 +49,7 @@ struct EyeTrackerOptions {
 };
 
 struct PupilObservation {
-  bool found = false;
+  bool found = false;  // placed, for the gaze (`upper_visible` is read whenever the pupil shows)
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // facecap's convention (centres at + 0.5)
   double iris_contrast = 0.0;                       // grey levels, ring − iris
   // The same over the ring's level above black, and the pupil's darkest level above black over
