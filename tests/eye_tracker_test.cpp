@@ -262,6 +262,29 @@ TEST(GazeAnglesOf, InvertsTheFacesGazeRotation) {
   }
 }
 
+// The open pupil's share by gaze: bilinear between the grid's nodes (exact for a bilinear
+// function), the gaze clamped onto the grid, 1 without one.
+TEST(OpenPupilShares, InterpolatesBilinearlyAndClampsOntoTheGrid) {
+  OpenPupilShares g;
+  g.yaw_min = -0.6;
+  g.pitch_min = -0.4;
+  g.step = 0.1;
+  g.yaws = 13;
+  g.pitches = 9;
+  auto f = [](double y, double p) { return 0.7 + 0.2 * y - 0.3 * p + 0.5 * y * p; };
+  for (int p = 0; p < g.pitches; ++p) {
+    for (int y = 0; y < g.yaws; ++y) g.share.push_back(f(g.yaw_min + 0.1 * y, g.pitch_min + 0.1 * p));
+  }
+  for (const double yaw : {-0.6, -0.33, 0.0, 0.17, 0.6}) {
+    for (const double pitch : {-0.4, -0.05, 0.21, 0.4}) EXPECT_NEAR(g.At(yaw, pitch), f(yaw, pitch), 1e-12);
+  }
+  EXPECT_NEAR(g.At(0.9, -0.7), f(0.6, -0.4), 1e-12) << "beyond the range: its edge";
+  EXPECT_DOUBLE_EQ(g.At(std::nan(""), 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(OpenPupilShares{}.At(0.3, 0.2), 1.0) << "no grid";
+  g.share.pop_back();
+  EXPECT_DOUBLE_EQ(g.At(0.3, 0.2), 1.0) << "a grid of the wrong size is no grid";
+}
+
 // A lid shut is shut for every camera: a view that lost the iris while another sees the pupil
 // missed it; only when every view lost it is the eye shut.
 TEST(CombineViewClosures, AViewThatLostTheIrisCountsOnlyWhenEveryViewLostIt) {

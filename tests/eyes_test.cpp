@@ -112,5 +112,55 @@ TEST(Eyes, GeoFaceHasNoLids) {
   for (int e = 0; e < static_cast<int>(loaded.face.rig.eyes.size()); ++e) EXPECT_EQ(loaded.face.LidDof(e), -1);
 }
 
+// With no skin in front of the eye, what shows of the pupil's upper half is its foreshortening
+// alone: cos of the angle between the gaze and the camera's axis.
+TEST(OpenPupilUpperShare, WithoutSkinItIsTheForeshortening) {
+  LoadedFace loaded = LoadTestFace("default");
+  FaceModel& face = loaded.face;
+  face.triangles.clear();
+  const FaceDeformer deformer(&face);
+  for (const double yaw : {-0.5, -0.2, 0.0, 0.3}) {
+    for (const double pitch : {-0.3, 0.0, 0.25}) {
+      const double share = OpenPupilUpperShare(deformer, 0, yaw, pitch);
+      EXPECT_NEAR(share, std::cos(yaw) * std::cos(pitch), 1e-12) << yaw << ", " << pitch;
+    }
+  }
+}
+
+// The default head's lids (method.md §3): the pupil shows whole looking ahead; looking up and
+// toward the nose, the pupil in the opening's inner corner, the upper lid's arch comes over it
+// (the glance the eye tracker read half shut); looking up and outward it does not; the two eyes
+// mirror each other.
+TEST(OpenPupilUpperShare, TheLidsArchHidesThePupilTowardTheOuterCorner) {
+  const LoadedFace loaded = LoadTestFace("default");
+  const FaceModel& face = loaded.face;
+  const FaceDeformer deformer(&face);
+  ASSERT_EQ(face.rig.eyes.size(), 2u);
+  const int left = face.rig.eyes[0].centre.x() < face.rig.eyes[1].centre.x() ? 0 : 1;  // at −x
+  const int right = 1 - left;
+  for (int e = 0; e < 2; ++e) EXPECT_GT(OpenPupilUpperShare(deformer, e, 0.0, 0.0), 0.97) << e;
+  // Yaw > 0 turns the eyes toward +x: the −x eye toward the nose.
+  const double inner = OpenPupilUpperShare(deformer, left, 0.3, 0.2);
+  const double outer = OpenPupilUpperShare(deformer, left, -0.3, 0.2);
+  EXPECT_LT(inner, 0.7);
+  EXPECT_GT(outer, 0.85);
+  std::vector<double> yaws, pitches;
+  for (int i = 0; i <= 8; ++i) yaws.push_back(-0.6 + 0.15 * i);
+  for (int i = 0; i <= 4; ++i) pitches.push_back(-0.4 + 0.2 * i);
+  const std::vector<double> l = OpenPupilUpperShares(deformer, left, yaws, pitches);
+  const std::vector<double> r = OpenPupilUpperShares(deformer, right, yaws, pitches);
+  ASSERT_EQ(l.size(), yaws.size() * pitches.size());
+  for (size_t p = 0; p < pitches.size(); ++p) {
+    for (size_t y = 0; y < yaws.size(); ++y) {
+      const double share = l[p * yaws.size() + y];
+      EXPECT_DOUBLE_EQ(share, OpenPupilUpperShare(deformer, left, yaws[y], pitches[p]));
+      EXPECT_GE(share, 0.0);
+      EXPECT_LE(share, 1.0);
+      EXPECT_NEAR(share, r[p * yaws.size() + (yaws.size() - 1 - y)], 0.05)
+          << "mirrored at " << yaws[y] << ", " << pitches[p];
+    }
+  }
+}
+
 }  // namespace
 }  // namespace facecap

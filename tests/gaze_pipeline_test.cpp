@@ -16,6 +16,7 @@
 #include "synth/synth_session.h"
 #include "test_faces.h"
 #include "test_sessions.h"
+#include "util/csv.h"
 
 namespace facecap {
 namespace {
@@ -103,14 +104,15 @@ TEST(GazeFromImages, EyesWithoutPupilsLeaveTheGazeAtRestAndSaySo) {
 
 // `frames` of `performance` with the eyes looking about (and blinking), noise 2 and head motion,
 // written as a session and processed with the default options.
-ProcessSummary ProcessLookingAbout(const std::string& performance, std::int64_t frames, bool blinks) {
+ProcessSummary ProcessLookingAbout(const std::string& performance, std::int64_t frames, bool blinks,
+                                   std::filesystem::path* out_dir = nullptr) {
   const LoadedFace face = LoadFace("default");
   SynthOptions o;
   o.noise_sigma = 2.0;
   o.gaze.enabled = true;
   o.blinks.enabled = blinks;
   SyntheticPerformer performer(&face.face, PerformanceByName(face, performance), o);
-  return WriteAndProcess(performer, frames);
+  return WriteAndProcess(performer, frames, out_dir);
 }
 
 TEST(GazeFromImages, BlinksAreFoundWithinAFrameOfTheirOnset) {
@@ -124,6 +126,24 @@ TEST(GazeFromImages, BlinksAreFoundWithinAFrameOfTheirOnset) {
                               << " solved";
   EXPECT_LT(s.blink_closure_rmse, 0.25);
   EXPECT_LT(s.gaze_error_deg_median, 2.0) << "the gaze held through the blinks";
+}
+
+TEST(GazeFromImages, AnOpenEyeLookingUpTowardTheNoseIsNotReadHalfShut) {
+  // 18 s of the six expressions with the eyes looking about (±20° yaw, ±12° pitch), no blink:
+  // looking up toward the nose the upper lid's arch covers part of the pupil's upper half, which
+  // against the neutral's (looking ahead) read about half shut; against what the open eye shows
+  // at the measured gaze it reads open.
+  std::filesystem::path out;
+  const ProcessSummary s = ProcessLookingAbout("all", 540, /*blinks=*/false, &out);
+  EXPECT_EQ(s.solved_blinks, 0);
+  const CsvTable dofs = ReadCsvTable(out / "dofs.csv");
+  double most = 0.0;
+  for (const char* lid : {"blink_L", "blink_R"}) {
+    const int c = dofs.RequireColumn(lid);
+    for (std::size_t row = 0; row < dofs.rows.size(); ++row) most = std::max(most, dofs.Number(row, c));
+  }
+  EXPECT_LT(most, 0.45) << "the most closed an open eye was read (0.60 against the neutral's share)";
+  EXPECT_LT(s.blink_closure_rmse, 0.07);
 }
 
 TEST(GazeFromImages, ProcessScoresTheGazeAgainstTheTruth) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "muscle/deformer.h"
+
 namespace facecap {
 
 EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings, int segments) {
@@ -63,6 +65,105 @@ EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings, int segments) {
     mesh.triangles.emplace_back(n - 1, ring(rings - 2, s + 1), ring(rings - 2, s));
   }
   return mesh;
+}
+
+namespace {
+
+// Whether the ray o + t·d, t > 0, meets triangle (a, b, c) (Möller–Trumbore).
+bool RayHitsTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a,
+                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d h = d.cross(e2);
+  const double det = e1.dot(h);
+  if (std::abs(det) < 1e-12) return false;
+  const Eigen::Vector3d s = o - a;
+  const double u = s.dot(h) / det;
+  if (u < 0.0 || u > 1.0) return false;
+  const Eigen::Vector3d q = s.cross(e1);
+  const double v = d.dot(q) / det;
+  if (v < 0.0 || u + v > 1.0) return false;
+  return e2.dot(q) / det > 0.0;
+}
+
+}  // namespace
+
+double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch) {
+  return OpenPupilUpperShares(deformer, eye, {yaw}, {pitch}).front();
+}
+
+std::vector<double> OpenPupilUpperShares(const FaceDeformer& deformer, int eye, const std::vector<double>& yaws,
+                                         const std::vector<double>& pitches) {
+  const FaceModel& face = deformer.face();
+  std::vector<double> out(yaws.size() * pitches.size(), 1.0);
+  if (!face.HasGaze() || eye < 0 || eye >= static_cast<int>(face.rig.eyes.size())) return out;
+  const EyeSpec& spec = face.rig.eyes[static_cast<size_t>(eye)];
+  // The skin that can stand between the pupil and the camera: triangles with a corner within two
+  // eyeball radii of the eye's centre and in front of it (a lid turns a few millimetres).
+  std::vector<int> vertices;
+  std::vector<int> local(static_cast<size_t>(face.VertexCount()), -1);
+  std::vector<Eigen::Vector3i> near;
+  for (const Eigen::Vector3i& t : face.triangles) {
+    bool close = false;
+    for (int k = 0; k < 3 && !close; ++k) {
+      const Eigen::Vector3d p = face.neutral.col(t[k]);
+      close = (p - spec.centre).norm() < 2.0 * spec.radius && p.z() > spec.centre.z();
+    }
+    if (!close) continue;
+    Eigen::Vector3i l;
+    for (int k = 0; k < 3; ++k) {
+      int& slot = local[static_cast<size_t>(t[k])];
+      if (slot < 0) {
+        slot = static_cast<int>(vertices.size());
+        vertices.push_back(t[k]);
+      }
+      l[k] = slot;
+    }
+    near.push_back(l);
+  }
+  constexpr int kRings = 10, kSpokes = 36;
+  const Eigen::Vector3d toward_camera = Eigen::Vector3d::UnitZ();
+  Eigen::Matrix3Xd skin;
+  for (size_t pi = 0; pi < pitches.size(); ++pi) {
+    for (size_t yi = 0; yi < yaws.size(); ++yi) {
+      Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
+      dofs[face.GazeYawDof()] = yaws[yi];
+      dofs[face.GazePitchDof()] = pitches[pi];
+      dofs = face.ClampDofs(dofs);
+      deformer.EvaluateVertices(dofs, vertices, &skin, nullptr);
+      const Eigen::Vector3d gaze = deformer.EyeFromNeutral(dofs, eye).linear() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d centre = spec.centre + spec.radius * gaze;  // the pupil's
+      // The pupil's disc, in equal-area samples on the eyeball's cap about the gaze.
+      const Eigen::Vector3d u = gaze.cross(Eigen::Vector3d::UnitY()).normalized();
+      const Eigen::Vector3d v = u.cross(gaze);
+      int upper = 0, shown = 0;
+      for (int i = 0; i < kRings; ++i) {
+        const double rho = spec.pupil_radius * std::sqrt((i + 0.5) / kRings);
+        for (int j = 0; j < kSpokes; ++j) {
+          const double a = 2.0 * std::numbers::pi * (j + 0.5) / kSpokes;
+          const Eigen::Vector3d on_disc = rho * (std::cos(a) * u + std::sin(a) * v);
+          const Eigen::Vector3d p = spec.centre + spec.radius * (spec.radius * gaze + on_disc).normalized();
+          if (p.y() <= centre.y()) continue;
+          ++upper;
+          bool hidden = false;
+          for (const Eigen::Vector3i& t : near) {
+            const double x0 = skin(0, t[0]), x1 = skin(0, t[1]), x2 = skin(0, t[2]);
+            const double y0 = skin(1, t[0]), y1 = skin(1, t[1]), y2 = skin(1, t[2]);
+            if (p.x() < std::min({x0, x1, x2}) || p.x() > std::max({x0, x1, x2}) || p.y() < std::min({y0, y1, y2}) ||
+                p.y() > std::max({y0, y1, y2})) {
+              continue;  // the ray runs along +z: it misses a triangle whose outline does not hold p
+            }
+            if (RayHitsTriangle(p, toward_camera, skin.col(t[0]), skin.col(t[1]), skin.col(t[2]))) {
+              hidden = true;
+              break;
+            }
+          }
+          shown += hidden ? 0 : 1;
+        }
+      }
+      out[pi * yaws.size() + yi] = upper == 0 ? 0.0 : std::max(0.0, gaze.z()) * static_cast<double>(shown) / upper;
+    }
+  }
+  return out;
 }
 
 }  // namespace facecap

@@ -10,6 +10,8 @@
 
 namespace facecap {
 
+class FaceDeformer;
+
 struct EyeMesh {
   Eigen::Matrix3Xd positions;  // model space, neutral gaze
   Eigen::Matrix3Xd normals;
@@ -18,5 +20,18 @@ struct EyeMesh {
 };
 
 EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings = 24, int segments = 32);
+
+// What a camera straight in front of the face (looking along −z) sees of eye `eye`'s pupil with
+// the lids open (blink 0) and following the gaze (yaw, pitch in radians, the face's convention):
+// the projected area of the pupil's upper half (above its centre's row) that no skin of the
+// deformed face hides, over half the pupil's frontal area. 1 for a pupil looking straight ahead
+// clear of the lids; less as it turns (foreshortening) and as a lid's arch comes over it toward
+// the eye's corners. The eye tracker reads a view's closure against this open share at the
+// measured gaze (docs/method.md "Gaze from the images"). Rays are cast by hand (Möller–Trumbore)
+// against the skin triangles near the eye: no library here does it for a mesh this small.
+double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch);
+// The same on a grid: element [p · yaws.size() + y] is the share at (yaws[y], pitches[p]).
+std::vector<double> OpenPupilUpperShares(const FaceDeformer& deformer, int eye, const std::vector<double>& yaws,
+                                         const std::vector<double>& pitches);
 
 }  // namespace facecap

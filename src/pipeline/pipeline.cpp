@@ -5,6 +5,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "muscle/eyes.h"
 #include "tracking/head_frame.h"
 #include "util/error.h"
 
@@ -448,8 +449,35 @@ std::vector<EyeGeometry> Pipeline::EyesInHead(const Eigen::Matrix3Xd& head_mm, c
   Eigen::Matrix3d rotation = svd.matrixU() * svd.matrixV().transpose();
   if (rotation.determinant() < 0.0) return eyes;  // a mirrored face: no gaze axes
   const double s = face.mm_per_unit;
-  for (const EyeSpec& spec : face.rig.eyes) {
+  if (open_shares_.size() != face.rig.eyes.size()) {
+    // Over the face's gaze range every 0.1 rad, bilinear between (toward a corner the share halves
+    // within 0.15 rad; a 0.05 rad grid reads the blinks no better).
+    open_shares_.assign(face.rig.eyes.size(), OpenPupilShares{});
+    const GazeLimits& g = face.rig.gaze;
+    constexpr double kStep = 0.1;
+    OpenPupilShares grid;
+    grid.step = kStep;
+    grid.yaw_min = g.yaw_min_rad;
+    grid.pitch_min = g.pitch_min_rad;
+    grid.yaws = 1 + static_cast<int>(std::ceil((g.yaw_max_rad - g.yaw_min_rad) / kStep - 1e-9));
+    grid.pitches = 1 + static_cast<int>(std::ceil((g.pitch_max_rad - g.pitch_min_rad) / kStep - 1e-9));
+    std::vector<double> yaws, pitches;
+    for (int i = 0; i < grid.yaws; ++i) yaws.push_back(grid.yaw_min + i * kStep);
+    for (int i = 0; i < grid.pitches; ++i) pitches.push_back(grid.pitch_min + i * kStep);
+    for (size_t e = 0; e < face.rig.eyes.size(); ++e) {
+      if (!face.rig.eyes[e].lid.valid()) continue;  // no lid: no closure to read
+      const int eye = static_cast<int>(e);
+      const double ahead = OpenPupilUpperShare(deformer_, eye, 0.0, 0.0);
+      if (!(ahead > 0.0)) continue;  // the lids hide the pupil even looking ahead: nothing to scale
+      grid.share = OpenPupilUpperShares(deformer_, eye, yaws, pitches);
+      for (double& v : grid.share) v /= ahead;
+      open_shares_[e] = grid;
+    }
+  }
+  for (size_t e = 0; e < face.rig.eyes.size(); ++e) {
+    const EyeSpec& spec = face.rig.eyes[e];
     EyeGeometry eye;
+    eye.open_shares = open_shares_[e];
     eye.name = spec.name;
     eye.centre_in_head = a * spec.centre + b;
     eye.model_from_head = rotation;

@@ -173,6 +173,9 @@ class Pipeline {
   IkSolver ik_;
   std::unique_ptr<ExpressionEstimator> expression_;
   std::unique_ptr<EyeTracker> eye_tracker_;
+  // Per eye, how much of the open pupil shows by gaze (the face's lids), computed when the eyes
+  // are first placed: it depends on the mesh and the lids alone, which a session does not change.
+  mutable std::vector<OpenPupilShares> open_shares_;
   double lid_time_s_ = -1.0;  // when the lid DOFs were last set from the images
   std::vector<int> anchors_;
   double base_muscle_prior_mm2_ = 0.0;  // options.ik's, restored when the performer is removed

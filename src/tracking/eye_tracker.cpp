@@ -312,6 +312,22 @@ PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_p
   return out;
 }
 
+double OpenPupilShares::At(double yaw, double pitch) const {
+  if (yaws < 1 || pitches < 1 || share.size() != static_cast<size_t>(yaws) * static_cast<size_t>(pitches) ||
+      !(step > 0.0) || !std::isfinite(yaw) || !std::isfinite(pitch)) {
+    return 1.0;
+  }
+  const double fy = std::clamp((yaw - yaw_min) / step, 0.0, yaws - 1.0);
+  const double fp = std::clamp((pitch - pitch_min) / step, 0.0, pitches - 1.0);
+  const int y0 = std::min(static_cast<int>(fy), yaws - 1), p0 = std::min(static_cast<int>(fp), pitches - 1);
+  const int y1 = std::min(y0 + 1, yaws - 1), p1 = std::min(p0 + 1, pitches - 1);
+  const double ty = fy - y0, tp = fp - p0;
+  auto at = [&](int p, int y) {
+    return share[static_cast<size_t>(p) * static_cast<size_t>(yaws) + static_cast<size_t>(y)];
+  };
+  return (1.0 - tp) * ((1.0 - ty) * at(p0, y0) + ty * at(p0, y1)) + tp * ((1.0 - ty) * at(p1, y0) + ty * at(p1, y1));
+}
+
 double CombineViewClosures(const std::vector<ViewClosure>& views) {
   double sum = 0.0;
   int showing = 0;
@@ -380,26 +396,37 @@ EyeMeasurement EyeTracker::MeasureEye(const StereoFrame& frame, int e, const Eig
       seen.found = false;
       seen.visible_fraction = seen.upper_visible = 0.0;
     }
-    // The lids: from a view that sees the eye from within 60° of its front, inside the image.
+    // The pupil's ray met with the eyeball (the near side); a ray that misses it, at its closest.
+    // A pupil that shows but could not be placed (jammed between the lids) still says roughly
+    // where the eye looks, which is all its lids' reading needs.
+    const bool shows = m.views[v].found || (seen.upper_visible > 0.0 && seen.pixel.allFinite());
+    Eigen::Vector3d dir = forward;
+    if (shows) {
+      const Eigen::Vector2d n = cams[v]->Normalise(seen.pixel);
+      Eigen::Vector3d d(n.x(), n.y(), 1.0);
+      if (v == 1) d = right_to_world * d;
+      d.normalize();
+      const Eigen::Vector3d oc = centre - origins[v];
+      const double along = d.dot(oc);
+      const double miss2 = oc.squaredNorm() - along * along;
+      const double r2 = eye.radius_mm * eye.radius_mm;
+      const Eigen::Vector3d p = miss2 <= r2 ? Eigen::Vector3d(origins[v] + (along - std::sqrt(r2 - miss2)) * d)
+                                            : Eigen::Vector3d(origins[v] + along * d);
+      dir = (p - centre).normalized();
+    }
+    // The lids: from a view that sees the eye from within 60° of its front, inside the image,
+    // against what the open eye shows at the gaze this view measures.
     const double margin = (options_.search_radius_mm + 2.0 * eye.iris_radius_mm) * px_per_mm;
     const bool inside = expected.x() > margin && expected.y() > margin && expected.x() < images[v]->width - margin &&
                         expected.y() < images[v]->height - margin;
     if (inside && (origins[v] - centre).normalized().dot(forward) > 0.5) {
-      lids.push_back({1.0 - std::clamp(seen.upper_visible / open_pupil_[static_cast<size_t>(e)], 0.0, 1.0), shut});
+      const Eigen::Vector2d angles = GazeAnglesOf(eye.model_from_head * (world_from_head.linear().transpose() * dir));
+      const double open =
+          open_pupil_[static_cast<size_t>(e)] * std::max(kLeastOpenShare, eye.open_shares.At(angles.x(), angles.y()));
+      lids.push_back({1.0 - std::clamp(seen.upper_visible / open, 0.0, 1.0), shut});
     }
     if (!m.views[v].found) continue;
-    // The pupil's ray met with the eyeball (the near side); a ray that misses it, at its closest.
-    const Eigen::Vector2d n = cams[v]->Normalise(m.views[v].pixel);
-    Eigen::Vector3d d(n.x(), n.y(), 1.0);
-    if (v == 1) d = right_to_world * d;
-    d.normalize();
-    const Eigen::Vector3d oc = centre - origins[v];
-    const double along = d.dot(oc);
-    const double miss2 = oc.squaredNorm() - along * along;
-    const double r2 = eye.radius_mm * eye.radius_mm;
-    const Eigen::Vector3d p = miss2 <= r2 ? Eigen::Vector3d(origins[v] + (along - std::sqrt(r2 - miss2)) * d)
-                                          : Eigen::Vector3d(origins[v] + along * d);
-    dir_sum += (p - centre).normalized();
+    dir_sum += dir;
     ++rays;
   }
   if (!lids.empty()) {

@@ -14,7 +14,8 @@
 //    ray with the eyeball (both views averaged), so the stereo depth's noise does not enter.
 //  - The lids: the neutral also gives the open eye's pupil (its visible fraction, its iris's
 //    contrast); a view whose iris stands out far less is looking at a shut lid, and the closure
-//    is 1 − the visible share of the pupil's upper half relative to the open eye's.
+//    is 1 − the visible share of the pupil's upper half relative to the open eye's at the gaze
+//    that view measures (the neutral's, scaled by the face's OpenPupilShares).
 #pragma once
 
 #include <Eigen/Core>
@@ -67,6 +68,18 @@ struct PupilObservation {
 PupilObservation FindPupil(const Image& image, const Eigen::Vector2d& expected_px, double search_radius_px,
                            double iris_radius_px, double pupil_radius_px, const EyeTrackerOptions& options = {});
 
+// How much of an open eye's pupil shows, by gaze: the visible share of its upper half relative
+// to that looking straight ahead (from the face's lids, muscle/eyes.h OpenPupilUpperShare), on a
+// regular grid of yaw and pitch (radians). Looking up and toward the nose the upper lid's arch
+// comes over the pupil: the default head shows half of its upper half at yaw 17°, pitch 11°.
+struct OpenPupilShares {
+  double yaw_min = 0.0, pitch_min = 0.0, step = 0.0;
+  int yaws = 0, pitches = 0;
+  std::vector<double> share;  // share[pitch index · yaws + yaw index]
+  // Bilinear, the gaze clamped onto the grid; 1 without a grid.
+  double At(double yaw, double pitch) const;
+};
+
 // One eye of the face, placed in the performer's head frame (mm).
 struct EyeGeometry {
   std::string name;
@@ -77,6 +90,7 @@ struct EyeGeometry {
   double radius_mm = 12.0;  // centre to pupil
   double iris_radius_mm = 5.8;
   double pupil_radius_mm = 2.4;
+  OpenPupilShares open_shares;  // empty: the open eye shows as much at every gaze
   Eigen::Vector3d ForwardInHead() const { return model_from_head.row(2).transpose(); }
 };
 
@@ -97,10 +111,11 @@ struct GazeMeasurement {
   double yaw = 0.0, pitch = 0.0;  // radians, the mean over the eyes found
 };
 
-// One view's reading of an eye's lids: its closure (1 − the visible share of the pupil's upper half
-// relative to the neutral's) and whether the iris vanished from it (`shut`: it stood out of its
-// ring by less than EyeTracker::kShutIrisContrast of the neutral's, each relative to the ring's
-// light, and no black pupil showed).
+// One view's reading of an eye's lids: its closure (1 − the visible share of the pupil's upper
+// half relative to the open eye's at the view's gaze: the neutral's, times OpenPupilShares) and
+// whether the iris vanished from it (`shut`: it stood out of its ring by less than
+// EyeTracker::kShutIrisContrast of the neutral's, each relative to the ring's light, and no black
+// pupil showed).
 struct ViewClosure {
   double closure = 0.0;
   bool shut = false;
@@ -129,6 +144,9 @@ class EyeTracker {
   // eye is open whatever its iris's contrast (open eyes 0.00–0.07 over the default head's takes,
   // a dimmed and turned light included; a shut lid's darkest crease 0.23–0.66).
   static constexpr double kBlackPupil = 0.15;
+  // A view's closure is read against at least this share of the neutral's open pupil: where the
+  // open lids themselves hide nearly all of it (far up toward a corner), what shows says little.
+  static constexpr double kLeastOpenShare = 0.25;
 
   EyeTracker(const StereoRig& rig, std::vector<EyeGeometry> eyes, const EyeTrackerOptions& options = {});
 
