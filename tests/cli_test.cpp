@@ -111,9 +111,9 @@ TEST(Cli, InfoJsonDescribesGeoFace) {
   EXPECT_EQ(j["vertices"], kGeoFaceVertices);
   EXPECT_EQ(j["triangles"], kGeoFaceTriangles);
   EXPECT_EQ(j["eyes"], 2);
-  // 21 muscles, jaw, gaze yaw and pitch (docs/formats.md "DOFs").
+  // 21 muscles, jaw, gaze yaw and pitch, blink_L and blink_R (docs/formats.md "DOFs").
   ASSERT_TRUE(j["dofs"].is_array());
-  EXPECT_EQ(j["dofs"].size(), 24u);
+  EXPECT_EQ(j["dofs"].size(), 26u);
   for (const auto& d : j["dofs"]) {
     EXPECT_TRUE(d["name"].is_string()) << d;
     EXPECT_TRUE(d["type"].is_string()) << d;
@@ -153,7 +153,7 @@ TEST(Cli, InfoTextMentionsTheCounts) {
   const RunResult r = RunCli("info --face geoface");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("478 vertices"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("24 DOFs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("26 DOFs"), std::string::npos) << r.out;
 }
 
 TEST(Cli, DeformWritesTheExpression) {

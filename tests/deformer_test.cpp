@@ -1083,6 +1083,10 @@ TEST_F(GeoFaceDeformerTest, MirroredMusclesGiveMirroredDeformation) {
     const Eigen::VectorXd dofs = RandomDofs(f, rng);
     Eigen::VectorXd mirrored = dofs;
     for (size_t m = 0; m < twin.size(); ++m) mirrored[twin[m]] = dofs[m];
+    if (f.HasLids()) {  // the eyes mirror each other too: each blinks as the other did
+      mirrored[f.LidDof(0)] = dofs[f.LidDof(1)];
+      mirrored[f.LidDof(1)] = dofs[f.LidDof(0)];
+    }
     Eigen::Matrix3Xd p, q;
     deformer.Deform(dofs, &p);
     deformer.Deform(mirrored, &q);

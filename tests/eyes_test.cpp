@@ -104,12 +104,33 @@ TEST(Eyes, AMuscleMayNotTakeABlinksName) {
 
 // GeoFace's mesh has an opening around each eye but no lid margin near the eyeball (its nearest
 // vertices are 15 mm from the eye centre): no lid, so its DOFs are the muscles, jaw and gaze.
-TEST(Eyes, GeoFaceHasNoLids) {
+// GeoFace's eyes sit behind an open 13-vertex rim standing 5–8 mm in front of the eyeball; the
+// rim's top and bottom are its lid margins (muscles.json), and a blink closes the rim over the
+// pupil as the default head's lids close.
+TEST(Eyes, GeoFacesRimClosesOverThePupil) {
   ASSERT_TRUE(HaveGeoFaceData());
   const LoadedFace loaded = LoadTestFace("geoface");
-  EXPECT_FALSE(loaded.face.HasLids());
-  EXPECT_EQ(loaded.face.DofCount(), 24);
-  for (int e = 0; e < static_cast<int>(loaded.face.rig.eyes.size()); ++e) EXPECT_EQ(loaded.face.LidDof(e), -1);
+  const FaceModel& face = loaded.face;
+  ASSERT_TRUE(face.HasLids());
+  EXPECT_EQ(face.DofCount(), 26);
+  const FaceDeformer deformer(&face);
+  for (int e = 0; e < static_cast<int>(face.rig.eyes.size()); ++e) {
+    EXPECT_GE(face.LidDof(e), 0);
+    EXPECT_GT(OpenPupilUpperShare(deformer, e, 0.0, 0.0), 0.97) << "open: the rim clear of the pupil";
+    EXPECT_LT(OpenPupilUpperShare(deformer, e, 0.0, 0.0, 0.5), 0.8) << "half shut: the lid over the pupil's top";
+    EXPECT_EQ(OpenPupilUpperShare(deformer, e, 0.0, 0.0, 1.0), 0.0) << "shut";
+  }
+  // The lids reach neither the brow nor the eye-corner stickers, shut or following the gaze.
+  for (const double pitch : {face.rig.gaze.pitch_min_rad, 0.0, face.rig.gaze.pitch_max_rad}) {
+    Eigen::VectorXd dofs = face.NeutralDofs();
+    dofs[face.LidDof(0)] = dofs[face.LidDof(1)] = 1.0;
+    dofs[face.GazePitchDof()] = pitch;
+    Eigen::Matrix3Xd p;
+    deformer.Deform(dofs, &p);
+    for (const MarkerSpec& m : face.rig.markers) {
+      EXPECT_EQ((p.col(m.vertex) - face.neutral.col(m.vertex)).norm(), 0.0) << m.name << " at pitch " << pitch;
+    }
+  }
 }
 
 // With no skin in front of the eye, what shows of the pupil's upper half is its foreshortening
@@ -138,7 +159,10 @@ TEST(OpenPupilUpperShare, TheLidsArchHidesThePupilTowardTheOuterCorner) {
   ASSERT_EQ(face.rig.eyes.size(), 2u);
   const int left = face.rig.eyes[0].centre.x() < face.rig.eyes[1].centre.x() ? 0 : 1;  // at −x
   const int right = 1 - left;
-  for (int e = 0; e < 2; ++e) EXPECT_GT(OpenPupilUpperShare(deformer, e, 0.0, 0.0), 0.97) << e;
+  for (int e = 0; e < 2; ++e) {
+    EXPECT_GT(OpenPupilUpperShare(deformer, e, 0.0, 0.0), 0.97) << e;
+    EXPECT_EQ(OpenPupilUpperShare(deformer, e, 0.0, 0.0, 1.0), 0.0) << e << ": a shut lid hides the pupil";
+  }
   // Yaw > 0 turns the eyes toward +x: the −x eye toward the nose.
   const double inner = OpenPupilUpperShare(deformer, left, 0.3, 0.2);
   const double outer = OpenPupilUpperShare(deformer, left, -0.3, 0.2);

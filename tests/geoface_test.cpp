@@ -269,8 +269,8 @@ TEST_F(GeoFaceAssetTest, AddsThreeEllipsoidMusclesJawEyesAndMarkers) {
   EXPECT_GT(face().rig.jaw.max_rad, 0.0);
   EXPECT_LE(face().rig.jaw.min_rad, 0.0);
   EXPECT_EQ(face().rig.eyes.size(), 2u);
-  // 21 muscles, jaw, gaze yaw and pitch.
-  EXPECT_EQ(face().DofCount(), 24);
+  // 21 muscles, jaw, gaze yaw and pitch, a blink per eye (the rim of its eye hole closes).
+  EXPECT_EQ(face().DofCount(), 26);
   const std::vector<std::string> markers = {
       "forehead",       "left_outer_eye", "below_nose",  "right_outer_eye",   "left_mid_brow",
       "right_mid_brow", "left_cheek",     "right_cheek", "left_mouth_corner", "right_mouth_corner",

@@ -31,7 +31,7 @@ TEST(GuiInterchange, ExportsTheFaceAndItsPerformanceAsGlb) {
   const auto path = TestTempDir() / "gui.glb";
   ASSERT_TRUE(window.ExportGltf(QString::fromStdString(path.string())));
   const Glb glb = ReadGlb(path);
-  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(), window.face()->face.rig.muscles.size());
+  EXPECT_EQ(glb.json["meshes"][0]["primitives"][0]["targets"].size(), MorphChannels(window.face()->face).size());
   ASSERT_EQ(glb.json["animations"].size(), 1u);
   // An unwritable path is a message, not a crash, and nothing is written.
   EXPECT_FALSE(window.ExportGltf("/nonexistent-dir/x.glb"));

@@ -70,7 +70,8 @@ TEST(GltfCli, ExportsAScriptAsAnAnimatedGlb) {
                                       Quote((dir / "g.glb").string()) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["morph_targets"], 21);
+  // 21 muscles, a blink per eye, look_up and look_down, and per eye what the gaze adds once shut.
+  EXPECT_EQ(j["morph_targets"], 29);
   EXPECT_EQ(j["keyframes"], 3);
   EXPECT_DOUBLE_EQ(j["duration_s"].get<double>(), 2.0);
   const Glb glb = ReadGlb(dir / "g.glb");

@@ -86,26 +86,42 @@ TEST(MuscleRigIo, LidsRoundTripAndAnEyeWithoutOneWritesNone) {
   MuscleRig rig = HandRig();
   rig.eyes[0].lid.upper_follow = 0.75;
   rig.eyes[0].lid.lower_follow = 0.25;
+  rig.eyes[0].lid.shut_past_deg = 12.5;
   const std::string text = FormatMuscleRig(rig);
   Json doc = Json::parse(text);
   ASSERT_EQ(doc["eyes"].size(), 2u);
-  EXPECT_EQ(
-      doc["eyes"][0]["lid"],
-      Json({{"upper", 2}, {"lower", 1}, {"inner", 0}, {"outer", 3}, {"upper_follow", 0.75}, {"lower_follow", 0.25}}));
+  EXPECT_EQ(doc["eyes"][0]["lid"], Json({{"upper", 2},
+                                         {"lower", 1},
+                                         {"inner", 0},
+                                         {"outer", 3},
+                                         {"upper_follow", 0.75},
+                                         {"lower_follow", 0.25},
+                                         {"shut_past_deg", 12.5}}));
   EXPECT_FALSE(doc["eyes"][1].contains("lid"));
   const MuscleRig back = ParseMuscleRig(text, "rig.json", 4);
   EXPECT_TRUE(back.eyes[0].lid.valid());
   EXPECT_EQ(back.eyes[0].lid.upper_follow, 0.75);
   EXPECT_EQ(back.eyes[0].lid.lower_follow, 0.25);
+  EXPECT_EQ(back.eyes[0].lid.shut_past_deg, 12.5);
   EXPECT_FALSE(back.eyes[1].lid.valid());
   EXPECT_EQ(back.eyes[1].lid.upper, -1);
   // A lid without the shares follows as a real one does (0.9 and 0.3); a share out of range is
   // refused by name.
   doc["eyes"][0]["lid"].erase("upper_follow");
   doc["eyes"][0]["lid"].erase("lower_follow");
+  doc["eyes"][0]["lid"].erase("shut_past_deg");
   const MuscleRig defaults = ParseMuscleRig(doc.dump(), "rig.json", 4);
   EXPECT_EQ(defaults.eyes[0].lid.upper_follow, 0.9);
   EXPECT_EQ(defaults.eyes[0].lid.lower_follow, 0.3);
+  EXPECT_EQ(defaults.eyes[0].lid.shut_past_deg, 0.0) << "the margins meet as modelled";
+  doc["eyes"][0]["lid"]["shut_past_deg"] = 45.0;
+  try {
+    ParseMuscleRig(doc.dump(), "rig.json", 4);
+    ADD_FAILURE() << "a lid turning 45 degrees past the lower margin was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lid.shut_past_deg"), std::string::npos) << e.what();
+  }
+  doc["eyes"][0]["lid"].erase("shut_past_deg");
   doc["eyes"][0]["lid"]["lower_follow"] = -0.5;
   try {
     ParseMuscleRig(doc.dump(), "rig.json", 4);

@@ -20,7 +20,22 @@ constexpr double kLidSideRamp = 0.3;
 constexpr double kLidFissureZero = -6.0 * kDeg, kLidFissureFull = -2.0 * kDeg;
 constexpr double kUpperLidOuterFull = 20.0 * kDeg, kUpperLidOuterZero = 50.0 * kDeg;
 constexpr double kLowerLidOuterFull = 12.0 * kDeg, kLowerLidOuterZero = 35.0 * kDeg;
-constexpr double kLidDepthFullMm = 4.0, kLidDepthZeroMm = 10.0;
+constexpr double kLidDepthFullMm = 4.0, kLidDepthZeroMm = 10.0, kLidBeyondMarginMm = 2.0, kLidMarginFadeMm = 3.0;
+
+// Where a lid's weight starts and ends fading with the distance from the eye centre (method.md §3
+// "Eyelids"): from 4 mm beyond the eyeball to 10 mm beyond it, or, where the margins stand further
+// out (GeoFace's rim stands 5-8 mm in front of its eyeball), from 2 mm beyond the farther margin
+// over 3 mm (the brow above is not the lid's).
+struct LidDepth {
+  double full, zero;
+};
+LidDepth LidDepthOf(const FaceModel& face, const EyeSpec& eye) {
+  const double margin = std::max((face.neutral.col(eye.lid.upper) - eye.centre).norm(),
+                                 (face.neutral.col(eye.lid.lower) - eye.centre).norm());
+  const double full =
+      std::max(eye.radius + kLidDepthFullMm / face.mm_per_unit, margin + kLidBeyondMarginMm / face.mm_per_unit);
+  return {full, std::max(eye.radius + kLidDepthZeroMm / face.mm_per_unit, full + kLidMarginFadeMm / face.mm_per_unit)};
+}
 
 Eigen::Vector3d Rotate(const Eigen::Vector3d& axis, double angle, const Eigen::Vector3d& v) {
   const double c = std::cos(angle);
@@ -94,15 +109,15 @@ void FaceDeformer::PrepareLids() {
       lid->centre = c;
       lid->axis = a;
     }
-    upper.shut = delta_phi;
+    upper.shut = delta_phi + std::copysign(eye.lid.shut_past_deg * kDeg, delta_phi);
     upper.follow_open = eye.lid.upper_follow * per_pitch;
     upper.follow_shut = lower.follow_open = lower.follow_shut = eye.lid.lower_follow * per_pitch;
     // φ from a margin, positive away from the other margin: toward the brow from the upper one,
     // toward the cheek from the lower.
     const double away_from_lower = delta_phi > 0.0 ? -1.0 : 1.0;
     const double t_inner = a.dot(inner - c), t_outer = a.dot(outer - c);
-    const double r_full = eye.radius + kLidDepthFullMm / face.mm_per_unit;
-    const double r_zero = eye.radius + kLidDepthZeroMm / face.mm_per_unit;
+    const LidDepth depth_range = LidDepthOf(face, eye);
+    const double r_full = depth_range.full, r_zero = depth_range.zero;
     for (int v = 0; v < n; ++v) {
       const Eigen::Vector3d d = face.neutral.col(v) - c;
       if (d.z() < 0.0) continue;  // behind the eye centre's plane (forward is +z)
@@ -403,7 +418,9 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
   // the lower lid follows by its own.
   struct Hinge {
     Eigen::Vector3d c, a, margin;
-    double away, angle, t_inner, t_outer, radius, outer_full, outer_zero;
+    double away, angle, t_inner, t_outer;
+    LidDepth depth;
+    double outer_full, outer_zero;
   };
   std::vector<Hinge> hinges;
   const double pitch = face.HasGaze() ? dofs[face.GazePitchDof()] : 0.0;
@@ -423,11 +440,13 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
     // The eye's turn −pitch about +x, as a turn about the hinge: −pitch a.x.
     const double eye_turn = -pitch * a.x();
     const double lower_turn = eye.lid.lower_follow * eye_turn;
-    const double upper_turn = (1.0 - blink) * eye.lid.upper_follow * eye_turn + blink * (delta_phi + lower_turn);
+    const double shut = delta_phi + std::copysign(eye.lid.shut_past_deg * kDeg, delta_phi);
+    const double upper_turn = (1.0 - blink) * eye.lid.upper_follow * eye_turn + blink * (shut + lower_turn);
     const double away = delta_phi > 0.0 ? -1.0 : 1.0;  // from the upper margin, toward the brow
     const double t_inner = (inner - c).dot(a), t_outer = (outer - c).dot(a);
-    hinges.push_back({c, a, u, away, upper_turn, t_inner, t_outer, eye.radius, 20.0 * kDeg, 50.0 * kDeg});
-    hinges.push_back({c, a, l, -away, lower_turn, t_inner, t_outer, eye.radius, 12.0 * kDeg, 35.0 * kDeg});
+    const LidDepth depth = LidDepthOf(face, eye);
+    hinges.push_back({c, a, u, away, upper_turn, t_inner, t_outer, depth, 20.0 * kDeg, 50.0 * kDeg});
+    hinges.push_back({c, a, l, -away, lower_turn, t_inner, t_outer, depth, 12.0 * kDeg, 35.0 * kDeg});
   }
   auto step = [](double x, double e0, double e1) {
     const double s = std::min(1.0, std::max(0.0, (x - e0) / (e1 - e0)));
@@ -450,7 +469,7 @@ void DeformNaive(const FaceModel& face, const Eigen::VectorXd& dofs_in, Eigen::M
       const double phi = h.away * std::atan2(h.margin.cross(o).dot(h.a), h.margin.dot(o));  // away from the fissure
       const double w = step(t, 0.0, 0.3) * step(1.0 - t, 0.0, 0.3) * step(phi, -6.0 * kDeg, -2.0 * kDeg) *
                        (1.0 - step(phi, h.outer_full, h.outer_zero)) *
-                       (1.0 - step(d.norm(), h.radius + 4.0 / face.mm_per_unit, h.radius + 10.0 / face.mm_per_unit));
+                       (1.0 - step(d.norm(), h.depth.full, h.depth.zero));
       if (w > 0.0) p = h.c + Eigen::AngleAxisd(h.angle * w, h.a) * (p - h.c);
     }
     positions->col(v) = p;

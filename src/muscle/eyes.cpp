@@ -87,12 +87,12 @@ bool RayHitsTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const E
 
 }  // namespace
 
-double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch) {
-  return OpenPupilUpperShares(deformer, eye, {yaw}, {pitch}).front();
+double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch, double blink) {
+  return OpenPupilUpperShares(deformer, eye, {yaw}, {pitch}, blink).front();
 }
 
 std::vector<double> OpenPupilUpperShares(const FaceDeformer& deformer, int eye, const std::vector<double>& yaws,
-                                         const std::vector<double>& pitches) {
+                                         const std::vector<double>& pitches, double blink) {
   const FaceModel& face = deformer.face();
   std::vector<double> out(yaws.size() * pitches.size(), 1.0);
   if (!face.HasGaze() || eye < 0 || eye >= static_cast<int>(face.rig.eyes.size())) return out;
@@ -128,6 +128,7 @@ std::vector<double> OpenPupilUpperShares(const FaceDeformer& deformer, int eye, 
       Eigen::VectorXd dofs = Eigen::VectorXd::Zero(face.DofCount());
       dofs[face.GazeYawDof()] = yaws[yi];
       dofs[face.GazePitchDof()] = pitches[pi];
+      if (face.LidDof(eye) >= 0) dofs[face.LidDof(eye)] = blink;
       dofs = face.ClampDofs(dofs);
       deformer.EvaluateVertices(dofs, vertices, &skin, nullptr);
       const Eigen::Vector3d gaze = deformer.EyeFromNeutral(dofs, eye).linear() * Eigen::Vector3d::UnitZ();

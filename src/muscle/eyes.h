@@ -29,9 +29,10 @@ EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings = 24, int segments = 32);
 // the eye's corners. The eye tracker reads a view's closure against this open share at the
 // measured gaze (docs/method.md "Gaze from the images"). Rays are cast by hand (Möller–Trumbore)
 // against the skin triangles near the eye: no library here does it for a mesh this small.
-double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch);
+// `blink` closes the lids that far instead (1: shut, and nothing of the pupil shows).
+double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch, double blink = 0.0);
 // The same on a grid: element [p · yaws.size() + y] is the share at (yaws[y], pitches[p]).
 std::vector<double> OpenPupilUpperShares(const FaceDeformer& deformer, int eye, const std::vector<double>& yaws,
-                                         const std::vector<double>& pitches);
+                                         const std::vector<double>& pitches, double blink = 0.0);
 
 }  // namespace facecap

@@ -169,6 +169,7 @@ void MergeRig(const Json& doc, const std::string& source, MuscleRig* rig) {
         e.lid.outer = GetInt(lid, "outer", lid_where);
         e.lid.upper_follow = GetNumberOr(lid, "upper_follow", e.lid.upper_follow, lid_where);
         e.lid.lower_follow = GetNumberOr(lid, "lower_follow", e.lid.lower_follow, lid_where);
+        e.lid.shut_past_deg = GetNumberOr(lid, "shut_past_deg", e.lid.shut_past_deg, lid_where);
       }
       rig->eyes.push_back(e);
     }
@@ -473,7 +474,8 @@ std::string FormatMuscleRig(const MuscleRig& rig) {
                     {"inner", e.lid.inner},
                     {"outer", e.lid.outer},
                     {"upper_follow", e.lid.upper_follow},
-                    {"lower_follow", e.lid.lower_follow}};
+                    {"lower_follow", e.lid.lower_follow},
+                    {"shut_past_deg", e.lid.shut_past_deg}};
     }
     doc["eyes"].push_back(eye);
   }

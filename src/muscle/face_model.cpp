@@ -84,6 +84,10 @@ void MuscleRig::Validate(int vertex_count) const {
                          "vertical turn the lid follows; 0: it stays)");
       }
     }
+    if (!(lid.shut_past_deg >= 0.0 && lid.shut_past_deg <= 30.0)) {
+      throw InputError("eye '" + e.name + "': lid.shut_past_deg must be in [0, 30] (how far past the lower " +
+                       "margin the shut upper lid turns)");
+    }
   }
   std::set<std::string> marker_names;
   for (const MarkerSpec& mk : markers) {

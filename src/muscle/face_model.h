@@ -49,6 +49,9 @@ struct GazeLimits {
 struct EyeLidSpec {
   int upper = -1, lower = -1, inner = -1, outer = -1;
   double upper_follow = 0.9, lower_follow = 0.3;
+  // How far past the lower margin the shut upper lid turns (degrees, [0, 30]): for a mesh whose
+  // margins, turned onto each other in the middle, still leave a gap toward the corners.
+  double shut_past_deg = 0.0;
   bool valid() const { return upper >= 0 && lower >= 0 && inner >= 0 && outer >= 0; }
 };
 
