@@ -152,7 +152,7 @@ TEST(OpenPupilUpperShare, WithoutSkinItIsTheForeshortening) {
 // toward the nose, the pupil in the opening's inner corner, the upper lid's arch comes over it
 // (the glance the eye tracker read half shut); looking up and outward it does not; the two eyes
 // mirror each other.
-TEST(OpenPupilUpperShare, TheLidsArchHidesThePupilTowardTheOuterCorner) {
+TEST(OpenPupilUpperShare, TheLidsArchHidesThePupilLookingUpTowardTheNose) {
   const LoadedFace loaded = LoadTestFace("default");
   const FaceModel& face = loaded.face;
   const FaceDeformer deformer(&face);
