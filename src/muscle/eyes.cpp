@@ -5,7 +5,6 @@
 #include <numbers>
 
 #include "muscle/deformer.h"
-#include "muscle/mesh_edit.h"
 
 namespace facecap {
 
@@ -68,6 +67,26 @@ EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings, int segments) {
   return mesh;
 }
 
+namespace {
+
+// Whether the ray o + t·d, t > 0, meets triangle (a, b, c) (Möller–Trumbore).
+bool RayHitsTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a,
+                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d h = d.cross(e2);
+  const double det = e1.dot(h);
+  if (std::abs(det) < 1e-12) return false;
+  const Eigen::Vector3d s = o - a;
+  const double u = s.dot(h) / det;
+  if (u < 0.0 || u > 1.0) return false;
+  const Eigen::Vector3d q = s.cross(e1);
+  const double v = d.dot(q) / det;
+  if (v < 0.0 || u + v > 1.0) return false;
+  return e2.dot(q) / det > 0.0;
+}
+
+}  // namespace
+
 double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch, double blink) {
   return OpenPupilUpperShares(deformer, eye, {yaw}, {pitch}, blink).front();
 }
@@ -126,7 +145,20 @@ std::vector<double> OpenPupilUpperShares(const FaceDeformer& deformer, int eye, 
           const Eigen::Vector3d p = spec.centre + spec.radius * (spec.radius * gaze + on_disc).normalized();
           if (p.y() <= centre.y()) continue;
           ++upper;
-          shown += IntersectMesh(skin, near, p, toward_camera, nullptr, nullptr) ? 0 : 1;
+          bool hidden = false;
+          for (const Eigen::Vector3i& t : near) {
+            const double x0 = skin(0, t[0]), x1 = skin(0, t[1]), x2 = skin(0, t[2]);
+            const double y0 = skin(1, t[0]), y1 = skin(1, t[1]), y2 = skin(1, t[2]);
+            if (p.x() < std::min({x0, x1, x2}) || p.x() > std::max({x0, x1, x2}) || p.y() < std::min({y0, y1, y2}) ||
+                p.y() > std::max({y0, y1, y2})) {
+              continue;  // the ray runs along +z: it misses a triangle whose outline does not hold p
+            }
+            if (RayHitsTriangle(p, toward_camera, skin.col(t[0]), skin.col(t[1]), skin.col(t[2]))) {
+              hidden = true;
+              break;
+            }
+          }
+          shown += hidden ? 0 : 1;
         }
       }
       out[pi * yaws.size() + yi] = upper == 0 ? 0.0 : std::max(0.0, gaze.z()) * static_cast<double>(shown) / upper;

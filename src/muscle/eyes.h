@@ -27,8 +27,8 @@ EyeMesh MakeEyeMesh(const EyeSpec& eye, int rings = 24, int segments = 32);
 // deformed face hides, over half the pupil's frontal area. 1 for a pupil looking straight ahead
 // clear of the lids; less as it turns (foreshortening) and as a lid's arch comes over it toward
 // the eye's corners. The eye tracker reads a view's closure against this open share at the
-// measured gaze (docs/method.md "Gaze from the images"). Rays are cast (IntersectMesh, the
-// picking's) against the skin triangles near the eye.
+// measured gaze (docs/method.md "Gaze from the images"). Rays are cast by hand (Möller–Trumbore)
+// against the skin triangles near the eye: no library here does it for a mesh this small.
 // `blink` closes the lids that far instead (1: shut, and nothing of the pupil shows).
 double OpenPupilUpperShare(const FaceDeformer& deformer, int eye, double yaw, double pitch, double blink = 0.0);
 // The same on a grid: element [p · yaws.size() + y] is the share at (yaws[y], pitches[p]).
